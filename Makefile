@@ -1,0 +1,38 @@
+# icedem: the two commands a new user needs.
+#   make run   install what is missing (Debian 12, as root), build, calibrate the Bohai mean ice
+#   make test  install what is missing, build, run the whole test suite
+BUILD ?= build
+JOBS  ?= $(shell nproc)
+PKGS  := cmake make g++ pkg-config libeigen3-dev libnlopt-cxx-dev libceres-dev libhdf5-dev \
+         hdf5-tools libtomlplusplus-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev \
+         python3-h5py python3-matplotlib
+
+.PHONY: deps configure build run test bench clean
+
+# Install only the Debian packages that are not there yet; no network is touched otherwise.
+deps:
+	@missing=""; for p in $(PKGS); do \
+	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q "install ok installed" || missing="$$missing $$p"; \
+	done; \
+	if [ -n "$$missing" ]; then \
+	  echo "installing:$$missing" >&2; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing; \
+	fi
+
+configure: deps
+	@cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release > $(BUILD).configure.log 2>&1 || (cat $(BUILD).configure.log; exit 1)
+
+build: configure
+	cmake --build $(BUILD) -j $(JOBS)
+
+run: build
+	./$(BUILD)/icedem calibrate --target bohai-mean --validate --out $(BUILD)/bohai_mean_calibration.h5
+
+test: build
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) -LE slow
+
+bench: build
+	./$(BUILD)/bench/icedem_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+
+clean:
+	rm -rf $(BUILD) $(BUILD).configure.log

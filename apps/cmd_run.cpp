@@ -1,0 +1,119 @@
+// `icedem run FILE.toml [--set key=value ...] [--out FILE.h5] [--json] [--repeat N]`: one
+// forward run of a scene (or N seeded repeats), a summary on stdout, the result in HDF5.
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <thread>
+
+#include "apps/commands.h"
+#include "apps/common.h"
+#include "io/result_file.h"
+#include <memory>
+
+namespace app {
+
+namespace {
+
+struct RunArgs {
+  std::string file;
+  std::vector<std::string> overrides;
+  std::string out;
+  bool json = false;
+  bool quiet = false;
+  int repeat = 1;
+  int jobs = 0;
+};
+
+// N runs with seeds seed, seed + 1, ...: each seed draws its own imperfections (SPEC 5.4).
+std::vector<dem::Result> run_repeats(const io::RunConfig& base, int n, int jobs, bool quiet) {
+  std::vector<dem::Result> out(n);
+  std::atomic<int> next{0}, done{0};
+  const int workers = std::max(1, std::min(n, jobs > 0 ? jobs : static_cast<int>(std::thread::hardware_concurrency())));
+  std::vector<std::thread> pool;
+  for (int w = 0; w < workers; ++w)
+    pool.emplace_back([&] {
+      for (int k; (k = next++) < n;) {
+        io::RunConfig c = base;
+        c.material.seed = base.material.seed + static_cast<std::uint64_t>(k);
+        out[k] = dem::simulate(c.scene, c.material, c.run);
+        const int d = ++done;
+        if (!quiet)
+          std::fprintf(stderr, "run: repeat %d/%d done (seed %llu: %.4g MPa, %s)\n", d, n,
+                       static_cast<unsigned long long>(c.material.seed), out[k].peak_stress / 1e6,
+                       dem::to_string(out[k].status));
+      }
+    });
+  for (auto& t : pool) t.join();
+  return out;
+}
+
+void run_command(const RunArgs& a) {
+  const io::RunConfig cfg = load_run_config(a.file, a.overrides);
+  if (a.repeat > 1 && cfg.material.position_jitter == 0 && cfg.material.weibull_modulus == 0)
+    throw Exit(kExitBadInput,
+               a.file + ": --repeat " + std::to_string(a.repeat) +
+                   " needs seeded imperfections: set imperfections.position_jitter > 0 or "
+                   "imperfections.weibull_modulus >= 1 (a perfect lattice repeats itself exactly)");
+  std::vector<dem::Result> runs;
+  if (a.repeat > 1) {
+    runs = run_repeats(cfg, a.repeat, a.jobs, a.quiet);
+  } else {
+    runs.push_back(run_forward(cfg, a.quiet ? dem::Hooks{} : stderr_progress("run " + cfg.scene_name)));
+  }
+  const dem::Result& r = runs.front();
+  for (const dem::Result& x : runs)
+    if (x.status == dem::Status::Diverged) throw Exit(kExitDiverged, x.message);
+
+  if (!a.out.empty()) {
+    try {
+      io::write_result_file(a.out, r, io::to_toml(cfg));
+    } catch (const std::exception& e) {
+      throw Exit(kExitFailure, std::string("cannot write the result: ") + e.what());
+    }
+  }
+
+  double mean = 0, sd = 0;
+  std::vector<double> values;
+  for (const dem::Result& x : runs) values.push_back(x.peak_stress / 1e6);
+  for (double v : values) mean += v / values.size();
+  for (double v : values) sd += values.size() > 1 ? (v - mean) * (v - mean) / (values.size() - 1) : 0;
+  sd = std::sqrt(sd);
+
+  if (a.json) {
+    io::Json j = result_json(r);
+    if (a.repeat > 1) {
+      io::Json rep;
+      rep.add("n", a.repeat).add("mean_MPa", mean).add("std_MPa", sd).add("values_MPa", values);
+      j.add("repeat", rep);
+    }
+    if (!a.out.empty()) j.add("out", a.out);
+    std::printf("%s\n", j.str().c_str());
+  } else {
+    std::fputs(result_summary(r).c_str(), stdout);
+    if (a.repeat > 1)
+      std::printf("  repeats         %d seeds: mean %.4g MPa, std %.3g MPa\n", a.repeat, mean, sd);
+    if (!a.out.empty()) std::printf("  result          %s\n", a.out.c_str());
+  }
+  if (r.status != dem::Status::Ok)
+    std::fprintf(stderr, "run: warning: %s: %s\n", dem::to_string(r.status), r.message.c_str());
+}
+
+}  // namespace
+
+void add_run_command(CLI::App& app) {
+  auto a = std::make_shared<RunArgs>();
+  CLI::App* cmd = app.add_subcommand("run", "One forward run of a scene (compression or bending)");
+  cmd->add_option("file", a->file, "Scene file (TOML), e.g. examples/compression.toml")->required();
+  cmd->add_option("--set", a->overrides, "Override a key: section.key=value (repeatable)");
+  cmd->add_option("--out", a->out, "Write the result to this HDF5 file (and .xmf beside it)");
+  cmd->add_flag("--json", a->json, "Print exactly one JSON object on stdout");
+  cmd->add_flag("--quiet", a->quiet, "No progress on stderr");
+  cmd->add_option("--repeat", a->repeat, "Run N seeds (seed, seed+1, ...) and report mean and std")
+      ->check(CLI::Range(1, 10000));
+  cmd->add_option("--jobs", a->jobs, "Worker threads for --repeat (default: all cores)")
+      ->check(CLI::Range(0, 1024));
+  cmd->callback([a] { run_command(*a); });
+}
+
+}  // namespace app

@@ -1,0 +1,83 @@
+#include "apps/common.h"
+
+#include <cstdio>
+
+#include "apps/commands.h"
+
+namespace app {
+
+io::RunConfig load_run_config(const std::string& path, const std::vector<std::string>& overrides) {
+  try {
+    return io::load_config(path, overrides);
+  } catch (const io::ConfigError& e) {
+    throw Exit(kExitBadInput, e.what());
+  } catch (const dem::ParameterError& e) {
+    throw Exit(kExitBadInput, path + ": " + e.what());
+  }
+}
+
+dem::Result run_forward(const io::RunConfig& c, const dem::Hooks& hooks) {
+  try {
+    return dem::simulate(c.scene, c.material, c.run, hooks);
+  } catch (const dem::ParameterError& e) {
+    throw Exit(kExitBadInput, e.what());
+  }
+}
+
+dem::Hooks stderr_progress(const std::string& label) {
+  dem::Hooks h;
+  h.progress_interval_s = 1.0;
+  h.progress = [label](const dem::Progress& p) {
+    std::fprintf(stderr, "%s: step %lld  t %.4g s  displacement %.4g mm  stress %.4g MPa  peak %.4g MPa  broken %d\n",
+                 label.c_str(), static_cast<long long>(p.step), p.time, p.displacement * 1e3,
+                 p.stress / 1e6, p.peak_stress / 1e6, p.broken);
+  };
+  return h;
+}
+
+io::Json result_json(const dem::Result& r) {
+  io::Json j;
+  j.add("scene", r.scene)
+      .add("status", dem::to_string(r.status))
+      .add("peak_stress_MPa", r.peak_stress / 1e6)
+      .add("peak_force_N", r.peak_force)
+      .add("strain_at_peak", r.strain_at_peak)
+      .add("deflection_at_peak_mm", r.deflection_at_peak * 1e3)
+      // Compression: Young's modulus from the initial slope; bending: flexural modulus.
+      .add("modulus_GPa", r.modulus / 1e9)
+      .add("particles", r.particles)
+      .add("bonds", r.bonds)
+      .add("broken_tension", r.broken_tension)
+      .add("broken_shear", r.broken_shear)
+      .add("steps", static_cast<long long>(r.steps))
+      .add("dt_s", r.dt)
+      .add("dt_critical_s", r.dt_critical)
+      .add("wall_s", r.wall_s)
+      .add("failed_step", static_cast<long long>(r.failed_step))
+      .add("message", r.message);
+  return j;
+}
+
+std::string result_summary(const dem::Result& r) {
+  char buf[1024];
+  const bool comp = r.scene == "compression";
+  std::snprintf(buf, sizeof buf,
+                "%s: %s\n"
+                "  %s          %.4g MPa (P_max %.4g N)\n"
+                "  %s %.4g%s\n"
+                "  %s         %.4g GPa\n"
+                "  particles       %d, bonds %d\n"
+                "  broken bonds    %d tension, %d shear\n"
+                "  steps           %lld at dt %.4g s (%.2f of critical %.4g s), wall %.2f s\n",
+                r.scene.c_str(), dem::to_string(r.status), comp ? "sigma_c" : "sigma_f",
+                r.peak_stress / 1e6, r.peak_force,
+                comp ? "strain at peak " : "deflection peak", comp ? r.strain_at_peak : r.deflection_at_peak * 1e3,
+                comp ? "" : " mm", comp ? "modulus" : "E_flex ", r.modulus / 1e9, r.particles, r.bonds,
+                r.broken_tension, r.broken_shear, static_cast<long long>(r.steps), r.dt,
+                r.dt_critical > 0 ? r.dt / r.dt_critical : 0, r.dt_critical, r.wall_s);
+  std::string s = buf;
+  if (!r.message.empty()) s += "  note            " + r.message + "\n";
+  return s;
+}
+
+}  // namespace app

@@ -1,0 +1,29 @@
+// Shared plumbing of the subcommands: configuration loading with errors mapped to exit codes,
+// progress lines on stderr, and the JSON form of a forward run.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "dem/simulate.h"
+#include "io/config.h"
+#include "io/json.h"
+
+namespace app {
+
+// load_config, with a ConfigError or dem::ParameterError turned into app::Exit(kExitBadInput).
+io::RunConfig load_run_config(const std::string& path, const std::vector<std::string>& overrides);
+
+// Runs simulate(), translating a ParameterError into Exit(kExitBadInput).
+dem::Result run_forward(const io::RunConfig& c, const dem::Hooks& hooks = {});
+
+// A progress line on stderr about once a second: "<label> step ... stress ... peak ...".
+dem::Hooks stderr_progress(const std::string& label);
+
+// The contract keys of `icedem run --json` (see README).
+io::Json result_json(const dem::Result& r);
+
+// One human line per quantity, for stdout.
+std::string result_summary(const dem::Result& r);
+
+}  // namespace app

@@ -1,0 +1,29 @@
+// icedem: calibrate the micro-parameters of a bonded-particle DEM of sea ice.
+#include <cstdio>
+#include <exception>
+
+#include "apps/commands.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"icedem: calibrate bonded-particle DEM micro-parameters of sea ice"};
+  app.require_subcommand(1);
+  app::add_run_command(app);
+  app::add_ice_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return app::kExitBadInput;
+  } catch (const app::Exit& e) {
+    if (e.what()[0]) std::fprintf(stderr, "icedem: %s\n", e.what());
+    return e.code;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "icedem: error: %s\n", e.what());
+    return app::kExitFailure;
+  }
+  return app::kExitOk;
+}

@@ -1,0 +1,209 @@
+#include "calibrate/fit.h"
+
+#include <Eigen/SVD>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <stdexcept>
+
+#include "calibrate/ceres_fit.h"
+#include "calibrate/nlopt_fit.h"
+
+namespace cal {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+std::string fmt(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
+bool fail(std::string* error, const std::string& message) {
+  if (error) *error = message;
+  return false;
+}
+
+std::string join(const std::vector<std::string>& v) {
+  std::string s;
+  for (size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + v[i];
+  return s;
+}
+
+// sigma_c and sigma_f are independent; the ratio is c / f, so it adds information only when
+// at most one of them is a target.
+int independent_targets(const Targets& t) {
+  const int n = int(t.sigma_c_MPa.has_value()) + int(t.sigma_f_MPa.has_value());
+  return n + (t.ratio && n < 2 ? 1 : 0);
+}
+
+// Numerical rank with a relative threshold: a DEM Jacobian is never exactly singular.
+int rank_of(const Eigen::VectorXd& sv) {
+  if (sv.size() == 0 || sv(0) <= 0) return 0;
+  return static_cast<int>((sv.array() > 1e-8 * sv(0)).count());
+}
+
+// Jacobian, singular values, condition number and Gauss-Newton uncertainty at the best point.
+void add_sensitivity(FitResult& r, Objective& objective, const FitOptions& options) {
+  const ParameterSpace& space = objective.space();
+  const int k = space.dim();
+  const Stencil s = central_difference(objective, r.unit, options.fd_step, options.threads);
+  if (!s.ok) {
+    r.identifiability += "\nsensitivity: a difference stencil point failed; no Jacobian";
+    return;
+  }
+  const int m = static_cast<int>(s.jacobian.rows());
+  r.jacobian = s.jacobian;
+  r.jacobian_physical = s.jacobian;
+  for (int j = 0; j < k; ++j) r.jacobian_physical.col(j) /= space.dphysical_du(j, r.unit[j]);
+
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(r.jacobian);
+  r.singular_values = svd.singularValues();
+  const int rank = rank_of(r.singular_values);  // <= min(m, k)
+  r.condition_number = rank < k ? kInf : r.singular_values(0) / r.singular_values(k - 1);
+
+  // A target with relative scatter s moves its unweighted relative error by s, so the
+  // covariance uses J0 = W^-1 J (rows divided by the weights): Cov = s^2 (J0^T J0)^-1.
+  const std::vector<double> w = objective.targets().weights();
+  Eigen::MatrixXd J0 = r.jacobian_physical;
+  for (int i = 0; i < m; ++i) J0.row(i) /= w[i];
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd0(J0, Eigen::ComputeThinV);
+  const Eigen::VectorXd sv0 = svd0.singularValues();
+  r.parameter_sigma.assign(k, kInf);
+  if (rank == k && rank_of(sv0) == k) {
+    const Eigen::MatrixXd V = svd0.matrixV();
+    for (int j = 0; j < k; ++j) {
+      double var = 0;
+      for (int i = 0; i < k; ++i) var += V(j, i) * V(j, i) / (sv0(i) * sv0(i));
+      r.parameter_sigma[j] = options.scatter * std::sqrt(var);
+    }
+  }
+  r.identifiability += "\nJacobian at the best point: rank " + std::to_string(rank) + " of " +
+                       std::to_string(k) + ", condition number " + fmt(r.condition_number);
+  if (rank == k && r.condition_number > 1e4)
+    r.identifiability += " (nearly rank deficient: some combination is poorly determined)";
+}
+
+}  // namespace
+
+bool FitOptions::IsValid(std::string* error) const {
+  const auto& m = fit_methods();
+  if (std::find(m.begin(), m.end(), method) == m.end())
+    return fail(error, "method = '" + method + "' is unknown (allowed: " + join(m) + ")");
+  if (max_evaluations < 1)
+    return fail(error, "max_evaluations = " + std::to_string(max_evaluations) + " must be >= 1");
+  if (!(rel_tolerance > 0 && rel_tolerance < 1))
+    return fail(error, "rel_tolerance = " + fmt(rel_tolerance) + " must be in (0, 1)");
+  if (!(fd_step > 0 && fd_step <= 0.5))
+    return fail(error, "fd_step = " + fmt(fd_step) + " must be in (0, 0.5] of the unit box");
+  if (threads < 1 || threads > 1024)
+    return fail(error, "threads = " + std::to_string(threads) + " must be in [1, 1024]");
+  if (!(initial_step > 0 && initial_step <= 0.5))
+    return fail(error, "initial_step = " + fmt(initial_step) + " must be in (0, 0.5]");
+  if (!(global_share > 0 && global_share <= 1))
+    return fail(error, "global_share = " + fmt(global_share) + " must be in (0, 1]");
+  if (restarts < 0 || restarts > 100)
+    return fail(error, "restarts = " + std::to_string(restarts) + " must be in [0, 100]");
+  if (!(scatter > 0 && std::isfinite(scatter)))
+    return fail(error, "scatter = " + fmt(scatter) + " must be finite and > 0");
+  return true;
+}
+
+const std::vector<std::string>& fit_methods() {
+  static const std::vector<std::string> m = {"bobyqa",   "cobyla",         "sbplx", "neldermead",
+                                             "direct-l", "crs2",           "isres", "esch",
+                                             "ceres-lm", "ceres-surrogate"};
+  return m;
+}
+
+bool identifiable(const ParameterSpace& space, const Targets& targets) {
+  if (space.dim() > independent_targets(targets)) return false;
+  // SPEC 9: the ratio does not depend on sigma_n^b, so a ratio alone cannot fix it.
+  if (space.is_free("sigma_n_MPa") && !targets.sigma_c_MPa && !targets.sigma_f_MPa) return false;
+  return true;
+}
+
+std::string identifiability_report(const ParameterSpace& space, const Targets& targets) {
+  const int k = space.dim(), m = independent_targets(targets);
+  std::string s = "free parameters (" + std::to_string(k) + "): " + join(space.free_names()) +
+                  "; independent targets (" + std::to_string(m) + "): " + join(targets.names());
+  if (targets.ratio && m < targets.count())
+    s += "\nthe ratio target is sigma_c / sigma_f: it weighs their balance but adds no information";
+  const bool ratio_only = !targets.sigma_c_MPa && !targets.sigma_f_MPa;
+  if (k > m) {
+    s += "\nNOT IDENTIFIABLE: " + std::to_string(k) + " unknowns, " + std::to_string(m) +
+         " independent targets, so a " + std::to_string(k - m) +
+         "-dimensional family of parameter sets matches the data equally well. With stiffness "
+         "fixed, sigma_c / sigma_n^b and sigma_f / sigma_n^b depend only on (alpha, mu_b) "
+         "(SPEC 9): fix alpha (the paper fixes alpha = 1) or mu_b, or add a target.";
+  } else if (space.is_free("sigma_n_MPa") && ratio_only) {
+    s += "\nNOT IDENTIFIABLE: the ratio sigma_c / sigma_f does not depend on sigma_n^b (SPEC 9); "
+         "fix sigma_n_MPa or add a strength target.";
+  } else {
+    s += "\nidentifiable: the targets can fix every free parameter";
+    if (k < m) s += " (overdetermined: least squares, not every residual may reach tolerance)";
+    if (k > 0 && ratio_only) s += "; the ratio fixes only (alpha, mu_b), sigma_n^b stays as given";
+  }
+  return s;
+}
+
+FitResult fit(Objective& objective, const FitOptions& options) {
+  std::string error;
+  if (!options.IsValid(&error)) throw std::invalid_argument("fit options: " + error);
+  if (!objective.space().IsValid(&error)) throw std::invalid_argument(error);
+  if (!objective.targets().IsValid(&error)) throw std::invalid_argument(error);
+  const auto start = std::chrono::steady_clock::now();
+  const ParameterSpace& space = objective.space();
+
+  FitResult r;
+  r.method = options.method;
+  r.free_names = space.free_names();
+  r.residual_names = objective.targets().names();
+  r.identifiable = identifiable(space, objective.targets());
+  r.identifiability = identifiability_report(space, objective.targets());
+  if (!r.identifiable && !options.allow_underdetermined) {
+    r.stop_reason = "not identifiable (no run made); see identifiability";
+    return r;
+  }
+
+  const int runs0 = objective.runs(), hits0 = objective.hits(), failures0 = objective.failures();
+  objective.set_budget(objective.visited() + options.max_evaluations);
+  if (space.dim() == 0) {
+    objective.evaluate({});
+    r.stop_reason = "no free parameters: one evaluation";
+  } else if (is_nlopt_method(options.method)) {
+    r.stop_reason = run_nlopt(objective, options);
+  } else if (options.method == "ceres-lm") {
+    r.stop_reason = run_ceres_lm(objective, options);
+  } else {
+    r.stop_reason = run_ceres_surrogate(objective, options);
+  }
+
+  if (const auto best = objective.best()) {
+    r.point = best->point;
+    r.parameters = ParameterSpace::named(best->point);
+    r.unit = best->unit;
+    r.strengths = best->strengths;
+    r.residuals = best->residuals;
+    r.cost = best->cost;
+    r.converged = within_tolerance(best->residuals, options.rel_tolerance);
+    if (options.sensitivity && space.dim() > 0) {
+      objective.set_budget(-1);  // the sensitivity is extra to the search budget
+      add_sensitivity(r, objective, options);
+    }
+  } else {
+    r.stop_reason += " (no forward run succeeded)";
+  }
+  r.history = objective.history();
+  r.evaluations = objective.runs() - runs0;
+  r.cache_hits = objective.hits() - hits0;
+  r.failures = objective.failures() - failures0;
+  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return r;
+}
+
+}  // namespace cal

@@ -1,0 +1,87 @@
+// Calibration by name: options, the identifiability check made before any run (SPEC 9: two
+// targets cannot fix three unknowns), dispatch to the NLopt or Ceres adapter, and the result
+// with the sensitivity at the best point (Jacobian, singular values, Gauss-Newton uncertainty).
+// The problem (Objective: forward, parameter space, targets, cache) is apart from the options.
+#pragma once
+
+#include <Eigen/Core>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "calibrate/objective.h"
+#include "calibrate/parameters.h"
+
+namespace cal {
+
+struct FitOptions {
+  // bobyqa, cobyla, sbplx, neldermead (NLopt local); direct-l, crs2, isres, esch (NLopt
+  // global, then a bobyqa polish from the global best); ceres-lm (Levenberg-Marquardt on
+  // difference Jacobians); ceres-surrogate (LM steps on a fitted linear model, fewer runs).
+  std::string method = "bobyqa";
+  int max_evaluations = 60;      // distinct points visited (forward runs + reused journal points)
+  double rel_tolerance = 0.005;  // converged when every residual |r_i| < this
+  // Central-difference step in the unit box. A DEM's response jumps at each bond break, so
+  // the step must straddle many jumps (Ceres' default 1e-6 relative step sees only plateaus).
+  double fd_step = 0.03;
+  int threads = 2;    // forward runs side by side (difference stencils, sensitivity)
+  unsigned seed = 1;  // stochastic global methods (crs2, isres, esch)
+
+  double initial_step = 0.15;  // local NLopt methods' first step in the unit box
+  double global_share = 0.6;   // global methods: share of max_evaluations before the polish
+  int restarts = 3;            // local NLopt methods: restarts from the best after a natural stop
+  double scatter = 0.1;        // relative 1-sigma scatter of the targets, for parameter_sigma
+  bool sensitivity = true;     // Jacobian at the best point (up to 2k runs beyond the budget)
+  bool allow_underdetermined = false;  // run even when the identifiability check fails
+
+  bool IsValid(std::string* error) const;
+};
+
+// The method names fit() accepts.
+const std::vector<std::string>& fit_methods();
+
+// Can the targets fix the free parameters? Counts independent targets (the ratio adds none
+// when both strengths are targets) against free parameters and applies SPEC 9: the ratio
+// does not depend on sigma_n^b. The report says which unknowns the data determine.
+bool identifiable(const ParameterSpace& space, const Targets& targets);
+std::string identifiability_report(const ParameterSpace& space, const Targets& targets);
+
+struct FitResult {
+  bool converged = false;  // every residual within rel_tolerance at the best point
+  bool identifiable = true;
+  std::string method, stop_reason;
+  std::string identifiability;  // identifiability_report(), plus the numerical rank after the fit
+
+  std::vector<std::string> free_names;       // order of the unit box, Jacobian columns, sigma
+  std::map<std::string, double> parameters;  // best point: sigma_n_MPa, sigma_s_MPa, alpha, mu_b
+  Point point;                               // the same, as the forward model sees it
+  std::vector<double> unit;                  // the best point in the unit box
+  Strengths strengths;                       // at the best point
+  std::vector<std::string> residual_names;   // sigma_c, sigma_f, ratio (those targeted)
+  std::vector<double> residuals;
+  double cost = kNaN;  // 0.5 sum r_i^2
+
+  int evaluations = 0;  // forward runs actually made (sensitivity included)
+  int cache_hits = 0;
+  int failures = 0;  // forward runs that failed (rejected points)
+  double wall_s = 0;
+
+  // Sensitivity at the best point by central differences (fd_step), cached points reused.
+  Eigen::MatrixXd jacobian;           // m x k, d r_i / d u_j (unit box)
+  Eigen::MatrixXd jacobian_physical;  // m x k, d r_i / d p_j (p_j in its own unit)
+  Eigen::VectorXd singular_values;    // of the unit-box Jacobian
+  double condition_number = kNaN;     // s_max / s_min of the unit-box Jacobian (inf if singular)
+  // 1-sigma of each free parameter (physical units) from Cov = s^2 (J0^T J0)^-1, J0 the
+  // physical Jacobian of the unweighted relative errors, s = FitOptions::scatter; infinite
+  // when the Jacobian is rank deficient.
+  std::vector<double> parameter_sigma;
+
+  std::vector<Evaluation> history;  // every point visited in this fit, by index
+};
+
+// Throws std::invalid_argument when the options, the space or the targets are invalid; an
+// unidentifiable problem returns at once with identifiable = false and no run made (unless
+// allow_underdetermined). Sets the objective's budget to max_evaluations.
+FitResult fit(Objective& objective, const FitOptions& options);
+
+}  // namespace cal

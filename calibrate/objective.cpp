@@ -1,0 +1,289 @@
+#include "calibrate/objective.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <climits>
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <thread>
+
+namespace cal {
+
+namespace {
+bool fail(std::string* error, const std::string& message) {
+  if (error) *error = message;
+  return false;
+}
+bool positive(double v) {
+  return std::isfinite(v) && v > 0;
+}
+}  // namespace
+
+bool Targets::IsValid(std::string* error) const {
+  if (count() == 0) return fail(error, "targets: none given (sigma_c, sigma_f or ratio)");
+  if (sigma_c_MPa && !positive(*sigma_c_MPa)) return fail(error, "targets: sigma_c must be > 0");
+  if (sigma_f_MPa && !positive(*sigma_f_MPa)) return fail(error, "targets: sigma_f must be > 0");
+  if (ratio && !positive(*ratio)) return fail(error, "targets: ratio must be > 0");
+  if (!positive(w_c) || !positive(w_f) || !positive(w_ratio))
+    return fail(error, "targets: weights must be finite and > 0");
+  return true;
+}
+
+int Targets::count() const {
+  return int(sigma_c_MPa.has_value()) + int(sigma_f_MPa.has_value()) + int(ratio.has_value());
+}
+
+std::vector<std::string> Targets::names() const {
+  std::vector<std::string> n;
+  if (sigma_c_MPa) n.push_back("sigma_c");
+  if (sigma_f_MPa) n.push_back("sigma_f");
+  if (ratio) n.push_back("ratio");
+  return n;
+}
+
+std::vector<double> Targets::weights() const {
+  std::vector<double> w;
+  if (sigma_c_MPa) w.push_back(w_c);
+  if (sigma_f_MPa) w.push_back(w_f);
+  if (ratio) w.push_back(w_ratio);
+  return w;
+}
+
+std::vector<double> residuals(const Targets& t, const Strengths& s) {
+  // A strength that is missing, zero or negative cannot be compared: NaN marks it.
+  auto rel = [](double achieved, double target, double w) {
+    return positive(achieved) ? w * (achieved / target - 1.0) : kNaN;
+  };
+  std::vector<double> r;
+  if (t.sigma_c_MPa) r.push_back(rel(s.sigma_c_MPa, *t.sigma_c_MPa, t.w_c));
+  if (t.sigma_f_MPa) r.push_back(rel(s.sigma_f_MPa, *t.sigma_f_MPa, t.w_f));
+  if (t.ratio) {
+    const bool both = positive(s.sigma_c_MPa) && positive(s.sigma_f_MPa);
+    r.push_back(both ? rel(s.sigma_c_MPa / s.sigma_f_MPa, *t.ratio, t.w_ratio) : kNaN);
+  }
+  return r;
+}
+
+bool within_tolerance(const std::vector<double>& r, double tol) {
+  return !r.empty() && std::all_of(r.begin(), r.end(), [&](double x) { return std::abs(x) < tol; });
+}
+
+Objective::Objective(Forward forward, ParameterSpace space, Targets targets, Journal journal)
+    : forward_(std::move(forward)),
+      space_(std::move(space)),
+      targets_(std::move(targets)),
+      journal_(std::move(journal)) {}
+
+Evaluation Objective::run(const Point& p, const std::vector<double>& u) const {
+  Evaluation e;
+  e.point = p;
+  e.unit = u;
+  const auto start = std::chrono::steady_clock::now();
+  try {
+    e.strengths = forward_(p, targets_.need_c(), targets_.need_f());
+  } catch (const std::exception& ex) {
+    // A throwing forward is a rejected point, not the end of the calibration.
+    e.strengths = Strengths{false, std::string("forward threw: ") + ex.what()};
+  }
+  e.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (e.strengths.ok) {
+    e.residuals = residuals(targets_, e.strengths);
+    e.ok = std::all_of(e.residuals.begin(), e.residuals.end(),
+                       [](double r) { return std::isfinite(r); });
+    if (!e.ok) e.strengths.message = "a needed strength is missing, not positive or not finite";
+  }
+  if (e.ok) {
+    e.cost = 0;
+    for (double r : e.residuals) e.cost += 0.5 * r * r;
+  } else {
+    e.residuals.clear();
+  }
+  return e;
+}
+
+Evaluation Objective::evaluate(const std::vector<double>& u_in) {
+  const std::vector<double> u = space_.clamp(u_in);
+  const Point p = space_.resolve(u);
+  std::promise<Evaluation> promise;
+  std::shared_future<Evaluation> result;
+  {
+    std::lock_guard lock(mutex_);
+    auto it = cache_.find(key_of(p));
+    if (it != cache_.end()) {
+      if (!it->second.visited) {
+        if (budget_ >= 0 && visited_ >= budget_) throw BudgetExhausted();
+        it->second.visited = true;
+        ++visited_;
+      }
+      ++hits_;
+      // A hit may still be in flight on another thread: get() waits for it.
+      result = it->second.result;
+    } else {
+      if (budget_ >= 0 && visited_ >= budget_) throw BudgetExhausted();
+      // Insert the future before running, so a concurrent request for the same point waits
+      // for this run instead of starting its own.
+      cache_[key_of(p)] = Entry{promise.get_future().share(), true};
+      ++visited_;
+    }
+  }
+  if (result.valid()) return result.get();
+
+  Evaluation e = run(p, u);  // outside the lock: runs go side by side
+  {
+    std::lock_guard lock(mutex_);
+    e.index = next_index_++;
+    ++runs_;
+    if (!e.ok) ++failures_;
+  }
+  promise.set_value(e);
+  if (journal_) {
+    std::lock_guard lock(journal_mutex_);
+    journal_(e);
+  }
+  return e;
+}
+
+std::vector<Evaluation> Objective::evaluate_batch(const std::vector<std::vector<double>>& us,
+                                                  int threads) {
+  std::vector<Evaluation> out(us.size());
+  std::atomic<size_t> next{0};
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  auto work = [&] {
+    for (size_t i; (i = next++) < us.size();) {
+      try {
+        out[i] = evaluate(us[i]);
+      } catch (...) {
+        std::lock_guard lock(error_mutex);
+        if (!error) error = std::current_exception();
+      }
+    }
+  };
+  const int n = std::clamp(threads, 1, static_cast<int>(std::max<size_t>(us.size(), 1)));
+  std::vector<std::thread> pool;
+  for (int t = 1; t < n; ++t) pool.emplace_back(work);
+  work();  // the calling thread is worker 0
+  for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+  return out;
+}
+
+std::optional<Evaluation> Objective::lookup(const std::vector<double>& u) const {
+  const Point p = space_.resolve(space_.clamp(u));
+  std::lock_guard lock(mutex_);
+  auto it = cache_.find(key_of(p));
+  if (it == cache_.end() ||
+      it->second.result.wait_for(std::chrono::seconds(0)) != std::future_status::ready)
+    return std::nullopt;
+  return it->second.result.get();
+}
+
+void Objective::preload(const std::vector<Evaluation>& journal) {
+  std::lock_guard lock(mutex_);
+  for (Evaluation e : journal) {
+    if (cache_.count(key_of(e.point))) continue;
+    if (e.unit.size() != static_cast<size_t>(space_.dim())) e.unit = space_.to_unit(e.point);
+    std::promise<Evaluation> ready;
+    ready.set_value(e);
+    cache_[key_of(e.point)] = Entry{ready.get_future().share(), false};
+    next_index_ = std::max(next_index_, e.index + 1);
+  }
+}
+
+void Objective::set_budget(int max_points) {
+  std::lock_guard lock(mutex_);
+  budget_ = max_points;
+}
+
+int Objective::remaining() const {
+  std::lock_guard lock(mutex_);
+  return budget_ < 0 ? INT_MAX : std::max(0, budget_ - visited_);
+}
+
+int Objective::runs() const {
+  std::lock_guard lock(mutex_);
+  return runs_;
+}
+int Objective::hits() const {
+  std::lock_guard lock(mutex_);
+  return hits_;
+}
+int Objective::failures() const {
+  std::lock_guard lock(mutex_);
+  return failures_;
+}
+int Objective::visited() const {
+  std::lock_guard lock(mutex_);
+  return visited_;
+}
+
+std::vector<Evaluation> Objective::history() const {
+  std::vector<Evaluation> h;
+  {
+    std::lock_guard lock(mutex_);
+    for (const auto& [key, entry] : cache_)
+      if (entry.visited &&
+          entry.result.wait_for(std::chrono::seconds(0)) == std::future_status::ready)
+        h.push_back(entry.result.get());
+  }
+  std::sort(h.begin(), h.end(), [](const auto& a, const auto& b) { return a.index < b.index; });
+  return h;
+}
+
+std::optional<Evaluation> Objective::best() const {
+  std::optional<Evaluation> best;
+  // Ties (a plateau of a jumpy response) go to the earliest point, so the answer is stable.
+  for (const Evaluation& e : history())
+    if (e.ok && (!best || e.cost < best->cost)) best = e;
+  return best;
+}
+
+Stencil central_difference(Objective& objective, const std::vector<double>& u_in, double h,
+                           int threads) {
+  const std::vector<double> u = objective.space().clamp(u_in);
+  h = std::clamp(h, 1e-12, 0.5);  // the shifted stencil needs 2h <= 1
+  const int k = static_cast<int>(u.size());
+  // Stencil: the centre, then lo_j and hi_j per column, shifted inside the box at a bound
+  // so that the span stays 2h (h <= 0.5).
+  std::vector<std::vector<double>> points{u};
+  std::vector<double> lo(k), hi(k);
+  for (int j = 0; j < k; ++j) {
+    lo[j] = std::clamp(u[j] - h, 0.0, 1.0 - 2 * h);
+    hi[j] = lo[j] + 2 * h;
+    if (u[j] - h >= 0 && u[j] + h <= 1) lo[j] = u[j] - h, hi[j] = u[j] + h;
+    for (double x : {lo[j], hi[j]}) {
+      points.push_back(u);
+      points.back()[j] = x;
+    }
+  }
+  const std::vector<Evaluation> e = objective.evaluate_batch(points, threads);
+  Stencil s;
+  s.center = e[0];
+  if (!s.center.ok) return s;
+  const int m = static_cast<int>(s.center.residuals.size());
+  s.jacobian.setZero(m, k);
+  auto r = [&](const Evaluation& x) {
+    return Eigen::Map<const Eigen::VectorXd>(x.residuals.data(), m);
+  };
+  for (int j = 0; j < k; ++j) {
+    const Evaluation& a = e[1 + 2 * j];
+    const Evaluation& b = e[2 + 2 * j];
+    if (a.ok && b.ok) {
+      s.jacobian.col(j) = (r(b) - r(a)) / (hi[j] - lo[j]);
+    } else if (a.ok || b.ok) {
+      // One side failed (e.g. diverged): a one-sided difference from the centre.
+      const Evaluation& good = a.ok ? a : b;
+      const double du = (a.ok ? lo[j] : hi[j]) - u[j];
+      if (du == 0) return s;
+      s.jacobian.col(j) = (r(good) - r(s.center)) / du;
+    } else {
+      return s;
+    }
+  }
+  s.ok = true;
+  return s;
+}
+
+}  // namespace cal

@@ -1,0 +1,140 @@
+// The calibration objective: unit-box coordinates -> full bond parameters -> forward run ->
+// weighted relative residuals. Owns the evaluation cache (a DEM run costs minutes, so the same
+// point never runs twice, and a journal read back after an interruption seeds it) and the
+// evaluation budget. Knows nothing of any optimiser: the NLopt and Ceres adapters translate a
+// failed run (ok = false) into their own language (a penalty or forced stop; false).
+#pragma once
+
+#include <Eigen/Core>
+#include <functional>
+#include <future>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include "calibrate/parameters.h"
+
+namespace cal {
+
+// What one forward run measured. ok = false is a rejected point (diverged, no peak, ...);
+// a strength that was not asked for stays NaN.
+struct Strengths {
+  bool ok = false;
+  std::string message;
+  double sigma_c_MPa = kNaN;  // uniaxial compressive strength, Eq. 10 [MPa]
+  double sigma_f_MPa = kNaN;  // flexural strength, Eq. 11 [MPa]
+};
+
+// The forward model: must be deterministic and thread-safe (batches call it side by side).
+// need_c / need_f say which test the targets need, so an unneeded one is not run.
+using Forward = std::function<Strengths(const Point& p, bool need_c, bool need_f)>;
+
+// Measured macro strengths to match. Residuals are weighted relative errors,
+// w (achieved / target - 1), in the order sigma_c, sigma_f, ratio for those present.
+struct Targets {
+  std::optional<double> sigma_c_MPa, sigma_f_MPa;
+  std::optional<double> ratio;  // sigma_c / sigma_f [-]
+  double w_c = 1, w_f = 1, w_ratio = 1;
+
+  bool IsValid(std::string* error) const;  // at least one; targets and weights finite, > 0
+  int count() const;
+  bool need_c() const { return sigma_c_MPa || ratio; }
+  bool need_f() const { return sigma_f_MPa || ratio; }
+  std::vector<std::string> names() const;  // "sigma_c", "sigma_f", "ratio"
+  std::vector<double> weights() const;
+};
+
+// Weighted relative residuals; NaN entries when a needed strength is missing or not positive
+// (the caller turns that into a rejected point).
+std::vector<double> residuals(const Targets& t, const Strengths& s);
+bool within_tolerance(const std::vector<double>& r, double tol);  // every |r_i| < tol
+
+// One forward run, as the journal records it.
+struct Evaluation {
+  int index = -1;            // order of completion, 0-based; a resumed run continues the count
+  Point point;               // the cache key
+  std::vector<double> unit;  // unit-box coordinates that produced it (recomputed if empty)
+  Strengths strengths;
+  std::vector<double> residuals;  // empty when !ok
+  double cost = kNaN;             // 0.5 sum r_i^2; NaN when !ok (never handed to an optimiser)
+  bool ok = false;
+  double wall_s = 0;  // forward run time [s]
+};
+
+using Journal = std::function<void(const Evaluation&)>;
+
+// A new point was asked for after the budget of distinct points was spent.
+struct BudgetExhausted : std::runtime_error {
+  BudgetExhausted() : std::runtime_error("evaluation budget exhausted") {}
+};
+
+class Objective {
+ public:
+  // journal is called once per forward run (never for a cache hit), one call at a time.
+  Objective(Forward forward, ParameterSpace space, Targets targets, Journal journal = {});
+  Objective(const Objective&) = delete;
+  Objective& operator=(const Objective&) = delete;
+
+  const ParameterSpace& space() const { return space_; }
+  const Targets& targets() const { return targets_; }
+
+  // The evaluation at unit coordinates u (clamped into the box). Thread-safe; a point already
+  // run, preloaded or in flight on another thread is a hit. Throws BudgetExhausted.
+  Evaluation evaluate(const std::vector<double>& u);
+  // Several points, up to `threads` forward runs at once; results in input order.
+  std::vector<Evaluation> evaluate_batch(const std::vector<std::vector<double>>& us, int threads);
+  // The cached evaluation at u, without running or counting anything.
+  std::optional<Evaluation> lookup(const std::vector<double>& u) const;
+
+  // Seed the cache from a journal (e.g. after an interruption): those points are hits.
+  void preload(const std::vector<Evaluation>& journal);
+
+  // At most max_points distinct points visited (run or reused); < 0: unlimited. Counting
+  // reused points too makes a resumed calibration replay the same trajectory to the same end.
+  void set_budget(int max_points);
+  int remaining() const;  // distinct points still allowed (INT_MAX when unlimited)
+
+  int runs() const;      // forward runs made by this object
+  int hits() const;      // requests served from the cache
+  int failures() const;  // forward runs with ok = false
+  int visited() const;   // distinct points visited (runs + reused preloaded points)
+
+  std::optional<Evaluation> best() const;   // lowest cost among the visited ok points
+  std::vector<Evaluation> history() const;  // the visited points, by index
+
+ private:
+  struct Entry {
+    std::shared_future<Evaluation> result;
+    bool visited = false;
+  };
+  using Key = std::tuple<double, double, double>;
+  static Key key_of(const Point& p) { return {p.sigma_n_MPa, p.sigma_s_MPa, p.mu_b}; }
+  Evaluation run(const Point& p, const std::vector<double>& u) const;
+
+  Forward forward_;
+  ParameterSpace space_;
+  Targets targets_;
+  Journal journal_;
+
+  mutable std::mutex mutex_;  // guards everything below
+  std::map<Key, Entry> cache_;
+  int budget_ = -1, visited_ = 0, runs_ = 0, hits_ = 0, failures_ = 0, next_index_ = 0;
+  std::mutex journal_mutex_;  // one journal call at a time
+};
+
+// Central differences of the residuals at u with unit-box step h (stencil shifted inside the
+// box at a bound; one-sided where one side fails), the 2k stencil points run as one batch.
+// ok = false when the centre fails or both sides of some column fail.
+struct Stencil {
+  bool ok = false;
+  Evaluation center;
+  Eigen::MatrixXd jacobian;  // m x k, d r_i / d u_j
+};
+Stencil central_difference(Objective& objective, const std::vector<double>& u, double h,
+                           int threads);
+
+}  // namespace cal

@@ -1,0 +1,198 @@
+#include "dem/critical_step.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <variant>
+
+#include "dem/random.h"
+
+namespace dem {
+
+namespace {
+
+using Mat3 = Eigen::Matrix3d;
+using Block = Eigen::Matrix<double, 12, 12>;
+
+Mat3 skew(const Vec3& r) {
+  Mat3 s;
+  s << 0, -r.z(), r.y(), r.z(), 0, -r.x(), -r.y(), r.x(), 0;
+  return s;
+}
+
+// Stiffness of one spring pair in the local coordinates (u_i, theta_i, u_j, theta_j):
+// K = B1^T D B1 + B2^T Dr B2, with delta = B1 q the relative displacement of the contact point
+// and B2 q = theta_j - theta_i the relative rotation.
+Block pair_block(const Vec3& n, Real a_i, Real a_j, Real kn, Real ks, Real kb, Real kt) {
+  const Mat3 nn = n * n.transpose();
+  const Mat3 ip = Mat3::Identity() - nn;
+  const Mat3 d = kn * nn + ks * ip;
+  const Mat3 dr = kt * nn + kb * ip;
+  Eigen::Matrix<double, 3, 12> b1 = Eigen::Matrix<double, 3, 12>::Zero();
+  b1.block<3, 3>(0, 0) = -Mat3::Identity();
+  b1.block<3, 3>(0, 3) = skew(a_i * n);    // -(theta_i x r_i), r_i = a_i n
+  b1.block<3, 3>(0, 6) = Mat3::Identity();
+  b1.block<3, 3>(0, 9) = skew(a_j * n);    // theta_j x r_j, r_j = -a_j n
+  Eigen::Matrix<double, 3, 12> b2 = Eigen::Matrix<double, 3, 12>::Zero();
+  b2.block<3, 3>(0, 3) = -Mat3::Identity();
+  b2.block<3, 3>(0, 9) = Mat3::Identity();
+  return b1.transpose() * d * b1 + b2.transpose() * dr * b2;
+}
+
+// Stiffness of a sphere against a rigid tool, in (u, theta): contact point at r = -R n.
+Eigen::Matrix<double, 6, 6> tool_block(const Vec3& n, Real radius, Real kn, Real ks) {
+  const Mat3 nn = n * n.transpose();
+  const Mat3 d = kn * nn + ks * (Mat3::Identity() - nn);
+  Eigen::Matrix<double, 3, 6> b;
+  b.block<3, 3>(0, 0) = Mat3::Identity();
+  b.block<3, 3>(0, 3) = skew(radius * n);  // theta x r = -r x theta, r = -R n
+  return b.transpose() * d * b;
+}
+
+// Visits every spring of the linearised system: f(i, j, block12) for pairs and
+// g(i, block6) for tool contacts.
+template <class PairF, class ToolF>
+void for_each_spring(const Model& m, const State& s, PairF&& pair, ToolF&& tool) {
+  const Particles& pp = m.particles;
+  for (size_t b = 0; b < m.bonds.size(); ++b) {
+    if (s.bonds[b].broken) continue;
+    const BondParams& p = m.bonds[b];
+    const Vec3 d = s.x[p.j] - s.x[p.i];
+    const Real dist = d.norm();
+    const Real ri = pp.radius[p.i], rj = pp.radius[p.j];
+    pair(p.i, p.j,
+         pair_block(d / dist, 0.5 * (dist + ri - rj), 0.5 * (dist + rj - ri), p.kn, p.ks, p.kb, p.kt));
+  }
+  for (const Contact& c : s.contacts) {
+    const Vec3 d = s.x[c.j] - s.x[c.i];
+    const Real dist = d.norm();
+    const Real ri = pp.radius[c.i], rj = pp.radius[c.j];
+    if (dist >= (c.from_bond ? c.rest : ri + rj)) continue;
+    const Real r_disk = std::min(ri, rj);
+    const Real kn = m.youngs_modulus * kPi * r_disk * r_disk / (ri + rj);
+    pair(c.i, c.j, pair_block(d / dist, 0.5 * (dist + ri - rj), 0.5 * (dist + rj - ri), kn,
+                              m.ks_over_kn * kn, 0, 0));
+  }
+  // Tools count for every sphere that touches them or nearly does (a 1 % of R gap closes
+  // within a few steps of loading).
+  for (size_t t = 0; t < m.tools.size(); ++t) {
+    for (Index i = 0; i < pp.size(); ++i) {
+      const Real r = pp.radius[i];
+      Vec3 n;
+      Real gap;
+      std::visit(
+          [&](const auto& tl) {
+            using T = std::decay_t<decltype(tl)>;
+            const Vec3 origin = tl.point + s.tool_offset[t];
+            if constexpr (std::is_same_v<T, Plane>) {
+              n = tl.normal;
+              gap = n.dot(s.x[i] - origin) - r;
+            } else {
+              Vec3 q = s.x[i] - origin;
+              q -= tl.axis * tl.axis.dot(q);
+              n = q.normalized();
+              gap = q.norm() - tl.radius - r;
+            }
+          },
+          m.tools[t]);
+      if (gap < 0.01 * r) {
+        const Real kn = pp.kn_wall[i];
+        tool(i, tool_block(n, r, kn, m.ks_over_kn * kn));
+      }
+    }
+  }
+}
+
+// Per-DOF scaling M^-1/2.
+Eigen::VectorXd inverse_sqrt_mass(const Model& m) {
+  const Particles& pp = m.particles;
+  Eigen::VectorXd w(6 * pp.size());
+  for (Index i = 0; i < pp.size(); ++i) {
+    w.segment<3>(6 * i).setConstant(std::sqrt(pp.inv_mass[i]));
+    w.segment<3>(6 * i + 3).setConstant(std::sqrt(pp.inv_inertia[i]));
+  }
+  return w;
+}
+
+}  // namespace
+
+void stiffness_product(const Model& m, const State& s, const Eigen::VectorXd& x, Eigen::VectorXd& y) {
+  y.setZero(x.size());
+  for_each_spring(
+      m, s,
+      [&](Index i, Index j, const Block& k) {
+        Eigen::Matrix<double, 12, 1> q;
+        q << x.segment<6>(6 * i), x.segment<6>(6 * j);
+        const Eigen::Matrix<double, 12, 1> f = k * q;
+        y.segment<6>(6 * i) += f.head<6>();
+        y.segment<6>(6 * j) += f.tail<6>();
+      },
+      [&](Index i, const Eigen::Matrix<double, 6, 6>& k) {
+        y.segment<6>(6 * i) += k * x.segment<6>(6 * i);
+      });
+}
+
+CriticalStep critical_step(const Model& m, const State& s) {
+  const Index np = m.particles.size();
+  const Eigen::VectorXd w = inverse_sqrt_mass(m);
+  const int n = 6 * np;
+  CriticalStep out{};
+
+  // Gershgorin: omega_max^2 <= max_r sum_c |A_rc|, A = M^-1/2 K M^-1/2.
+  Eigen::VectorXd rows = Eigen::VectorXd::Zero(n);
+  for_each_spring(
+      m, s,
+      [&](Index i, Index j, const Block& k) {
+        int dof[12];
+        for (int a = 0; a < 6; ++a) dof[a] = 6 * i + a, dof[6 + a] = 6 * j + a;
+        for (int r = 0; r < 12; ++r)
+          for (int c = 0; c < 12; ++c) rows[dof[r]] += std::abs(k(r, c)) * w[dof[r]] * w[dof[c]];
+      },
+      [&](Index i, const Eigen::Matrix<double, 6, 6>& k) {
+        for (int r = 0; r < 6; ++r)
+          for (int c = 0; c < 6; ++c)
+            rows[6 * i + r] += std::abs(k(r, c)) * w[6 * i + r] * w[6 * i + c];
+      });
+  out.omega_gershgorin = std::sqrt(rows.size() ? rows.maxCoeff() : 0.0);
+
+  // Lanczos with full reorthogonalisation from a deterministic random start.
+  const int iters = std::min(n, n > 30000 ? 80 : 150);
+  Eigen::MatrixXd q(n, iters + 1);
+  Eigen::VectorXd alpha(iters), beta(iters + 1);
+  Rng rng(12345);
+  Eigen::VectorXd v(n), y;
+  for (int r = 0; r < n; ++r) v[r] = rng.symmetric();
+  q.col(0) = v / v.norm();
+  int k = 0;
+  for (; k < iters; ++k) {
+    stiffness_product(m, s, w.cwiseProduct(q.col(k)), y);
+    Eigen::VectorXd r = w.cwiseProduct(y);
+    alpha[k] = q.col(k).dot(r);
+    for (int pass = 0; pass < 2; ++pass)  // twice is enough (Kahan-Parlett)
+      r -= q.leftCols(k + 1) * (q.leftCols(k + 1).transpose() * r);
+    beta[k + 1] = r.norm();
+    if (beta[k + 1] < 1e-12 * std::abs(alpha[k]) || k + 1 == iters) {
+      ++k;
+      break;
+    }
+    q.col(k + 1) = r / beta[k + 1];
+  }
+  Eigen::MatrixXd t = Eigen::MatrixXd::Zero(k, k);
+  for (int a = 0; a < k; ++a) {
+    t(a, a) = alpha[a];
+    if (a + 1 < k) t(a, a + 1) = t(a + 1, a) = beta[a + 1];
+  }
+  const Real lambda = k ? Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(t).eigenvalues().maxCoeff() : 0;
+  out.omega_lanczos = std::sqrt(std::max(lambda, 0.0));
+  const Real omega =
+      std::min(1.005 * out.omega_lanczos, out.omega_gershgorin > 0 ? out.omega_gershgorin : 1e300);
+  out.dt = omega > 0 ? 2 / omega : 1e300;
+
+  Real single = 1e300;
+  for (const BondParams& b : m.bonds)
+    single = std::min(single, std::sqrt(m.particles.mass[b.i] / b.kn));
+  out.dt_single_bond = single;
+  return out;
+}
+
+}  // namespace dem

@@ -1,0 +1,99 @@
+// Material, scene and run parameters: plain structs, SI units, defaults from the paper's Table 1
+// (Ji et al. 2016) and ../shared/SPEC.md. validate() throws ParameterError naming the field,
+// its value and the allowed range; nothing here is read from files (that is io/).
+#pragma once
+
+#include <stdexcept>
+#include <string>
+#include <variant>
+
+#include "dem/types.h"
+
+namespace dem {
+
+// Bad input: the field (SI name), the offending value and the allowed range.
+struct ParameterError : std::invalid_argument {
+  ParameterError(std::string field, double value, std::string range);
+  std::string field;
+  double value;
+  std::string range;
+};
+
+enum class BondRadiusRule { Min, Mean };  // SPEC 2: disk radius min(Ra, Rb) or (Ra + Rb) / 2
+enum class Damping { Local, Viscous, None };
+enum class Lattice { HCP, FCC };
+
+struct Material {
+  Real youngs_modulus = 1.0e9;  // E [Pa]; Kn = E A / (Ra + Rb)  (Table 1: Kn = pi D E / 4)
+  Real density = 920.0;         // rho [kg/m^3]
+  Real sigma_n = 0.74e6;        // bond tensile strength sigma_n^b [Pa]
+  Real sigma_s = 0.37e6;        // bond shear strength sigma_s^b [Pa] (Table 1: 0.5 sigma_n^b)
+  Real mu_b = 0.0;              // bond friction, Eq. 3 [-]
+  Real mu = 0.1;                // friction between separated particles [-]
+  Real mu_wall = 0.1;           // friction between particles and tools [-]
+  Real ks_over_kn = 0.5;        // Ks / Kn = 1 / beta (Eq. 9, beta = 2)
+  Real kns_over_kn = 0.5;       // softening stiffness Kns / Kn (Fig. 2a)
+  Real wall_kn_factor = 1.0;    // tool normal stiffness / particle-pair Kn [-]
+  BondRadiusRule bond_radius = BondRadiusRule::Min;
+  // Seeded imperfections (SPEC 5.4); the paper's perfect lattice is the default.
+  Real position_jitter = 0.0;  // uniform jitter of each centre, fraction of D [-]
+  Real weibull_modulus = 0.0;  // bond strength scatter, Weibull modulus m (0 = none) [-]
+  std::uint64_t seed = 1;
+
+  void validate() const;
+};
+
+struct CompressionScene {
+  Real diameter = 0.020;    // D [m]
+  Real a1 = 0.100;          // nominal section, row direction [m]
+  Real a2 = 0.075;          // nominal section, across rows [m]
+  Real height = 0.2286;     // H1, loading axis = stacking direction [m]
+  // Quasi-static speed: halving it changes the mean sigma_c by < 1 % (docs/reproduction.md).
+  Real loading_speed = 0.0125;  // top plate speed once a bond softens [m/s]
+  Real approach_speed = 0.05;   // top plate speed before any bond softens [m/s]
+  Lattice lattice = Lattice::HCP;
+
+  void validate() const;
+};
+
+enum class BendingStacking { Width, Height };  // which way the HCP layers stack
+enum class BendingSection { Nominal, Envelope, Tributary };  // section that enters Eq. 11
+
+struct BendingScene {
+  Real diameter = 0.016;      // D [m]
+  Real width = 0.052;         // b1 [m]
+  Real height = 0.060;        // h1 = b2, vertical [m]
+  Real length = 0.500;        // L1 [m]
+  Real span = 0.400;          // support span S [m]
+  Real support_radius = 0.010;  // support cylinder radius [m]
+  Real nose_radius = 0.010;     // loading cylinder radius [m]
+  Real loading_speed = 0.00625;  // loading cylinder speed once a bond softens [m/s]
+  Real approach_speed = 0.05;    // loading cylinder speed before any bond softens [m/s]
+  BendingStacking stacking = BendingStacking::Width;
+  BendingSection section = BendingSection::Nominal;
+  Lattice lattice = Lattice::HCP;
+
+  void validate() const;
+};
+
+using Scene = std::variant<CompressionScene, BendingScene>;
+
+struct RunOptions {
+  Real dt_fraction = 0.8;          // time step / critical step [-]
+  bool allow_overcritical = false; // run a step above the critical one (for stability tests)
+  Damping damping = Damping::Local;
+  Real local_damping = 0.7;        // Cundall local non-viscous damping coefficient [-]
+  Real viscous_damping = 0.05;     // viscous contact damping, fraction of critical [-]
+  Real stop_fraction = 0.5;        // stop once the load falls below this fraction of the peak
+  Real max_displacement = 0.0;     // tool displacement limit [m]; 0 = scene default
+  bool gravity = false;            // 9.81 m/s^2 downwards
+  Step max_steps = 20'000'000;
+  Index curve_every = 10;          // record the load curve every n steps
+  Index snapshot_every = 0;        // particle snapshots every n steps; 0 = none
+  Index check_every = 64;          // divergence checks every n steps
+  Real runaway_speed_factor = 1.0; // a particle faster than this x sqrt(E / rho) has diverged
+
+  void validate() const;
+};
+
+}  // namespace dem

@@ -1,0 +1,75 @@
+// What one forward run returns: the measurement, its curve, the break record and (on request)
+// particle snapshots. Plain data; SI units.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "dem/types.h"
+
+namespace dem {
+
+enum class Status {
+  Ok,         // the measurement is complete (peak passed and load fell below the stop fraction)
+  NoPeak,     // displacement or step limit reached before the stop rule fired
+  Diverged,   // the integration blew up; message names the step
+  Refused,    // the run was not started (e.g. a step above the critical one)
+  Cancelled,  // stopped from outside
+};
+const char* to_string(Status s);
+
+enum class BreakMode : std::int8_t { Tension = 0, Shear = 1 };
+
+struct BreakEvent {
+  Step step;
+  Real time;      // [s]
+  BreakMode mode;
+  Index bond;
+  Vec3 position;  // bond centre at breakage [m]
+};
+
+// Load curve sampled every RunOptions::curve_every steps.
+struct Curve {
+  std::vector<Real> time;          // [s]
+  std::vector<Real> displacement;  // tool displacement [m]
+  std::vector<Real> force;         // reaction on the moving tool [N]
+  std::vector<Real> stress;        // Eq. 10 or Eq. 11 [Pa]
+  std::vector<Real> strain;        // axial strain (compression) or 0 (bending) [-]
+};
+
+struct Snapshot {
+  Step step;
+  Real time;                   // [s]
+  std::vector<Vec3> position;  // [m]
+  std::vector<Vec3> velocity;  // [m/s]
+  std::vector<Real> damage;    // per particle: mean damage of its bonds, broken = 1 [-]
+};
+
+struct Result {
+  Status status = Status::Refused;
+  std::string message;        // empty when Ok
+  Step failed_step = -1;      // step at which a divergence was detected
+  std::string scene;          // "compression" or "bending"
+
+  Real peak_force = 0;         // P_max [N]
+  Real peak_stress = 0;        // sigma_c (Eq. 10) or sigma_f (Eq. 11) [Pa]
+  Real strain_at_peak = 0;     // compression: displacement / H1 [-]
+  Real deflection_at_peak = 0; // tool displacement at peak [m]
+  Real modulus = 0;            // compression: E from the initial slope [Pa]; bending: P/delta [N/m]
+
+  Index particles = 0, bonds = 0;
+  Index broken_tension = 0, broken_shear = 0;
+  Step steps = 0;
+  Real dt = 0, dt_critical = 0;  // [s]
+  Real wall_s = 0;               // wall-clock time [s]
+
+  // Energy account at the end [J]: work of the tools, kinetic, bond strain, damped.
+  Real work_input = 0, kinetic_energy = 0, strain_energy = 0;
+
+  Curve curve;
+  std::vector<BreakEvent> breaks;
+  std::vector<Real> radius;        // per particle [m], for snapshots
+  std::vector<Snapshot> snapshots;
+};
+
+}  // namespace dem

@@ -1,0 +1,39 @@
+// Uniaxial compression (SPEC 5.1, the paper's Fig. 3): an HCP block between two plates, the
+// loading axis along the stacking direction; sigma_c = P_max / (a1 a2) (Eq. 10).
+#include <cmath>
+
+#include "dem/scenes/scene.h"
+
+namespace dem {
+
+SceneSetup setup_compression(const CompressionScene& c) {
+  SceneSetup s;
+  s.name = "compression";
+  s.diameter = c.diameter;
+  const Real r = c.diameter / 2;
+  // Lattice axes (row, rows, layers) = (x, y, z): layers stack along the loading axis z.
+  s.counts = counts_for_box(c.lattice, c.diameter, {c.a1, c.a2, c.height});
+  s.x = lattice_positions(c.lattice, c.diameter, s.counts);
+  s.radius.assign(s.x.size(), r);
+  Real zmax = 0;
+  for (const Vec3& p : s.x) zmax = std::max(zmax, p.z());
+  // Plates touch the end layers with zero gap: no seating phase to simulate.
+  s.tools.push_back(Plane{Vec3(0, 0, -r), Vec3::UnitZ(), Vec3::Zero()});
+  s.tools.push_back(Plane{Vec3(0, 0, zmax + r), -Vec3::UnitZ(), Vec3(0, 0, -c.loading_speed)});
+  s.loading_tool = 1;
+  s.load_direction = Vec3::UnitZ();  // the particles push the top plate up
+  // Eq. 10 uses the nominal section; the strain gauge is the lattice height H1 (SPEC 5.1).
+  // A zero nominal size (a one-row sample) falls back to one diameter.
+  s.section_width = c.a1 > 0 ? c.a1 : c.diameter;
+  s.section_height = c.a2 > 0 ? c.a2 : c.diameter;
+  s.gauge_length = zmax > 0 ? zmax : c.diameter;
+  s.stress_per_force = 1 / (s.section_width * s.section_height);
+  s.strain_per_displacement = 1 / s.gauge_length;
+  s.modulus_per_stiffness = s.gauge_length / (s.section_width * s.section_height);
+  s.default_max_displacement = 0.02 * s.gauge_length;
+  s.loading_speed = c.loading_speed;
+  s.approach_speed = c.approach_speed;
+  return s;
+}
+
+}  // namespace dem

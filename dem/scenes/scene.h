@@ -1,0 +1,36 @@
+// A scene turns a test description into particles, tools and a measurement rule: which tool's
+// reaction is the load P, and how P and the tool displacement become stress and strain.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "dem/model.h"
+#include "dem/packing.h"
+#include "dem/params.h"
+
+namespace dem {
+
+struct SceneSetup {
+  std::string name;
+  Real diameter = 0;            // [m]
+  Counts counts{};              // lattice counts (row, rows, layers)
+  std::vector<Vec3> x;          // sphere centres [m]
+  std::vector<Real> radius;     // [m]
+  std::vector<Tool> tools;
+  Index loading_tool = 0;       // the moving tool; its reaction along load_direction is P
+  Vec3 load_direction = Vec3::UnitZ();
+  Real stress_per_force = 0;    // sigma = P x this (Eq. 10 or 11) [1/m^2]
+  Real strain_per_displacement = 0;  // compression: 1 / H1 [1/m]; bending: 0
+  Real modulus_per_stiffness = 0;    // modulus = this x dP/d(displacement) [1/m]
+  Real default_max_displacement = 0; // [m]
+  Real loading_speed = 0;            // [m/s]
+  Real approach_speed = 0;           // before the first bond softens [m/s]
+  // Geometry kept for reports.
+  Real section_width = 0, section_height = 0, span = 0, gauge_length = 0;  // [m]
+};
+
+SceneSetup setup_compression(const CompressionScene& c);
+SceneSetup setup_bending(const BendingScene& b);
+
+}  // namespace dem

@@ -1,0 +1,215 @@
+// The forward function: scene -> particles, bonds and tools; critical step; explicit run until
+// the measurement is complete (SPEC 5.3); divergence watch; the measured strength.
+#include "dem/simulate.h"
+
+#include <chrono>
+#include <cmath>
+#include <string>
+#include <variant>
+
+#include "dem/critical_step.h"
+#include "dem/random.h"
+#include "dem/scenes/scene.h"
+#include "dem/simulation.h"
+
+namespace dem {
+
+const char* to_string(Status s) {
+  switch (s) {
+    case Status::Ok: return "ok";
+    case Status::NoPeak: return "no_peak";
+    case Status::Diverged: return "diverged";
+    case Status::Refused: return "refused";
+    case Status::Cancelled: return "cancelled";
+  }
+  return "unknown";
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Secant slope of stress against strain (or force against displacement) between 10 % and 40 %
+// of the peak on the rising branch: the initial modulus without the first contact transient.
+Real initial_slope(const std::vector<Real>& y, const std::vector<Real>& x, Real peak) {
+  int lo = -1, hi = -1;
+  for (size_t k = 0; k < y.size(); ++k) {
+    if (lo < 0 && y[k] >= 0.1 * peak) lo = static_cast<int>(k);
+    if (y[k] >= 0.4 * peak) {
+      hi = static_cast<int>(k);
+      break;
+    }
+  }
+  if (lo < 0 || hi <= lo || x[hi] == x[lo]) return 0;
+  return (y[hi] - y[lo]) / (x[hi] - x[lo]);
+}
+
+void take_snapshot(const Simulation& sim, Result& r) {
+  const State& s = sim.state();
+  const Model& m = sim.model();
+  Snapshot snap;
+  snap.step = s.step;
+  snap.time = s.time;
+  snap.position = s.x;
+  snap.velocity = s.v;
+  snap.damage.assign(s.x.size(), 0);
+  std::vector<int> count(s.x.size(), 0);
+  for (size_t b = 0; b < m.bonds.size(); ++b) {
+    const Real d = s.bonds[b].broken ? 1 : 1 - s.bonds[b].secant;
+    for (Index p : {m.bonds[b].i, m.bonds[b].j}) {
+      snap.damage[p] += d;
+      ++count[p];
+    }
+  }
+  for (size_t p = 0; p < s.x.size(); ++p)
+    if (count[p]) snap.damage[p] /= count[p];
+  r.snapshots.push_back(std::move(snap));
+}
+
+}  // namespace
+
+Result simulate(const Scene& scene, const Material& material, const RunOptions& opt,
+                const Hooks& hooks) {
+  const auto start = Clock::now();
+  material.validate();
+  opt.validate();
+  std::visit([](const auto& s) { s.validate(); }, scene);
+  SceneSetup setup = std::visit(
+      [](const auto& s) {
+        if constexpr (std::is_same_v<std::decay_t<decltype(s)>, CompressionScene>)
+          return setup_compression(s);
+        else
+          return setup_bending(s);
+      },
+      scene);
+
+  Result r;
+  r.scene = setup.name;
+  if (material.position_jitter > 0) {  // seeded imperfection (SPEC 5.4)
+    Rng rng(material.seed);
+    for (Vec3& p : setup.x)
+      for (int a = 0; a < 3; ++a) p[a] += material.position_jitter * setup.diameter * rng.symmetric();
+  }
+  // Bonds join spheres whose gap is below 1e-6 of the radius sum, widened to cover the jitter.
+  const Real gap_tolerance = 1e-6 + 3.5 * material.position_jitter;
+  Model model = build_model(setup.x, setup.radius, material, gap_tolerance);
+  model.tools = setup.tools;
+  if (opt.gravity) model.gravity = Vec3(0, 0, -9.81);
+  r.particles = model.particles.size();
+  r.bonds = static_cast<Index>(model.bonds.size());
+  r.radius = setup.radius;
+
+  StepSettings settings;
+  settings.damping = opt.damping;
+  settings.local_damping = opt.local_damping;
+  settings.viscous_damping = opt.viscous_damping;
+  Simulation run(std::move(model), setup.x, settings);
+  const CriticalStep crit = critical_step(run.model(), run.state());
+  r.dt_critical = crit.dt;
+  r.dt = opt.dt_fraction * crit.dt;
+  run.set_dt(r.dt);
+
+  const Real max_disp = opt.max_displacement > 0 ? opt.max_displacement : setup.default_max_displacement;
+  const Real runaway = opt.runaway_speed_factor * std::sqrt(material.youngs_modulus / material.density);
+  const Index tool = setup.loading_tool;
+  Real peak = 0;
+  Step last_good_curve = 0;  // curve length at the last passed divergence check
+  auto next_progress = start + std::chrono::duration<double>(hooks.progress_interval_s);
+  r.status = Status::NoPeak;
+  r.message = "displacement limit reached before the load fell below the stop fraction";
+
+  // The elastic approach to the first damage is rate-independent when quasi-static: it may run
+  // faster, and the tools slow to the loading speed once a bond starts to soften.
+  run.state().tool_speed_factor = setup.approach_speed / setup.loading_speed;
+  for (Step step = 0;; ++step) {
+    const State& s = run.state();
+    if (s.softening_bonds > 0) run.state().tool_speed_factor = 1;
+    const Real disp = run.tool_displacement(tool).norm();
+    const Real force = s.tool_force[tool].dot(setup.load_direction);
+    if (step > 0 && force > peak) {
+      peak = force;
+      r.peak_force = force;
+      r.deflection_at_peak = disp;
+    }
+    if (step % opt.curve_every == 0) {
+      r.curve.time.push_back(s.time);
+      r.curve.displacement.push_back(disp);
+      r.curve.force.push_back(force);
+      r.curve.stress.push_back(force * setup.stress_per_force);
+      r.curve.strain.push_back(disp * setup.strain_per_displacement);
+    }
+    if (opt.snapshot_every > 0 && step % opt.snapshot_every == 0) take_snapshot(run, r);
+
+    // SPEC 5.3: complete once the load has fallen below the stop fraction of the peak, but
+    // only after a bond has broken (early elastic oscillations can dip below a running peak).
+    const Index broken = s.broken_tension + s.broken_shear;
+    if (broken > 0 && peak > 0 && force < opt.stop_fraction * peak) {
+      r.status = Status::Ok;
+      r.message.clear();
+      break;
+    }
+    if (disp >= max_disp || step >= opt.max_steps) break;
+
+    if (step % opt.check_every == 0) {
+      // Divergence: non-finite state, a particle faster than the elastic wave speed, or
+      // kinetic energy beyond all the work put in (a dissipative system cannot gain energy).
+      Real vmax2 = 0;
+      bool finite = true;
+      for (size_t i = 0; i < s.x.size(); ++i) {
+        const Real v2 = s.v[i].squaredNorm() + s.w[i].squaredNorm() * setup.radius[i] * setup.radius[i];
+        finite = finite && std::isfinite(v2) && std::isfinite(s.x[i].squaredNorm());
+        vmax2 = std::max(vmax2, v2);
+      }
+      const Real ke = finite ? run.kinetic_energy() : 0;
+      const Real budget = 2 * std::abs(s.work_input) + 1e-12 * peak * setup.diameter + 1e-300;
+      std::string why;
+      if (!finite) why = "non-finite positions or velocities";
+      else if (vmax2 > runaway * runaway) why = "a particle moves faster than the elastic wave speed";
+      else if (step > 0 && ke > budget && ke > 1e-9) why = "kinetic energy exceeds twice the work input";
+      if (!why.empty()) {
+        r.status = Status::Diverged;
+        r.failed_step = s.step;
+        r.message = "simulation diverged at step " + std::to_string(s.step) + " (t = " +
+                    std::to_string(s.time) + " s): " + why + "; dt = " + std::to_string(r.dt) +
+                    " s is " + std::to_string(opt.dt_fraction) + " of the critical step";
+        break;
+      }
+      last_good_curve = static_cast<Step>(r.curve.time.size());
+      if (hooks.cancel && hooks.cancel->load(std::memory_order_relaxed)) {
+        r.status = Status::Cancelled;
+        r.message = "cancelled";
+        break;
+      }
+      if (hooks.progress && Clock::now() >= next_progress) {
+        next_progress = Clock::now() + std::chrono::duration<double>(hooks.progress_interval_s);
+        hooks.progress({s.step, s.time, disp, force * setup.stress_per_force,
+                        peak * setup.stress_per_force, broken});
+      }
+    }
+    run.step();
+  }
+
+  const State& s = run.state();
+  if (r.status == Status::Diverged) {
+    // Nothing recorded after the last healthy check may reach the output.
+    for (auto* v : {&r.curve.time, &r.curve.displacement, &r.curve.force, &r.curve.stress, &r.curve.strain})
+      v->resize(static_cast<size_t>(last_good_curve));
+    r.snapshots.clear();
+    r.kinetic_energy = r.strain_energy = 0;
+  } else {
+    r.kinetic_energy = run.kinetic_energy();
+    r.strain_energy = run.strain_energy();
+  }
+  r.peak_stress = r.peak_force * setup.stress_per_force;
+  r.strain_at_peak = r.deflection_at_peak * setup.strain_per_displacement;
+  r.modulus = initial_slope(r.curve.force, r.curve.displacement, r.peak_force) * setup.modulus_per_stiffness;
+  r.broken_tension = s.broken_tension;
+  r.broken_shear = s.broken_shear;
+  r.breaks = run.breaks();
+  r.steps = s.step;
+  r.work_input = std::isfinite(s.work_input) ? s.work_input : 0;
+  r.wall_s = std::chrono::duration<double>(Clock::now() - start).count();
+  return r;
+}
+
+}  // namespace dem

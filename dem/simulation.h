@@ -1,0 +1,63 @@
+// One running simulation: a Model, its State, and the stepping machinery (forces, contact
+// search, integration). The hot loops run over plain contiguous arrays; tools are a closed set
+// dispatched once per tool per step, never per particle.
+#pragma once
+
+#include <vector>
+
+#include "dem/model.h"
+#include "dem/params.h"
+#include "dem/result.h"
+#include "dem/state.h"
+
+namespace dem {
+
+struct StepSettings {
+  Real dt = 0;                     // [s]
+  Damping damping = Damping::Local;
+  Real local_damping = 0.7;        // Cundall coefficient [-]
+  Real viscous_damping = 0.05;     // fraction of critical, bonds and contacts [-]
+};
+
+class Simulation {
+ public:
+  Simulation(Model model, const std::vector<Vec3>& x, const StepSettings& settings);
+
+  void step();  // x(t), v(t - dt/2) -> x(t + dt), v(t + dt/2)
+  void set_dt(Real dt) { settings_.dt = dt; }
+
+  const Model& model() const { return model_; }
+  const State& state() const { return state_; }
+  State& state() { return state_; }
+  const StepSettings& settings() const { return settings_; }
+  const std::vector<BreakEvent>& breaks() const { return breaks_; }
+  Index loose_particles() const { return loose_count_; }
+
+  // Tool position offset at the current time [m].
+  Vec3 tool_displacement(Index tool) const;
+
+  Real kinetic_energy() const;  // translational + rotational [J]
+  Real strain_energy() const;   // bonds (damaged secant) + contacts' normal springs [J]
+
+ private:
+  template <bool Viscous>
+  void compute_forces();
+  void compute_tool_forces();
+  void integrate();
+  void break_bond(Index b, BreakMode mode);
+  void update_contact_list();
+
+  Model model_;
+  State state_;
+  StepSettings settings_;
+  std::vector<BreakEvent> breaks_;
+  // Contact search: only particles with a broken bond ("loose") can reach a non-bonded
+  // neighbour, so an intact lattice searches nothing.
+  std::vector<char> loose_;
+  Index loose_count_ = 0;
+  bool search_dirty_ = false;
+  std::vector<Vec3> x_at_search_;
+  Real skin_ = 0;
+};
+
+}  // namespace dem

@@ -1,0 +1,70 @@
+// A minimal JSON object writer for --json output: one object, keys in insertion order,
+// non-finite numbers written as null (never NaN in output).
+#pragma once
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace io {
+
+class Json {
+ public:
+  Json& add(std::string_view key, double v) { return raw(key, number(v)); }
+  Json& add(std::string_view key, long long v) { return raw(key, std::to_string(v)); }
+  Json& add(std::string_view key, int v) { return raw(key, std::to_string(v)); }
+  Json& add(std::string_view key, bool v) { return raw(key, v ? "true" : "false"); }
+  Json& add(std::string_view key, const char* v) { return raw(key, quote(v)); }
+  Json& add(std::string_view key, const std::string& v) { return raw(key, quote(v)); }
+  Json& add(std::string_view key, const Json& v) { return raw(key, v.str()); }
+  Json& add(std::string_view key, const std::vector<std::string>& v) {
+    std::string s = "[";
+    for (size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + quote(v[i]);
+    return raw(key, s + "]");
+  }
+  Json& add(std::string_view key, const std::vector<double>& v) {
+    std::string s = "[";
+    for (size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + number(v[i]);
+    return raw(key, s + "]");
+  }
+  // Insert an already-serialised JSON value.
+  Json& raw(std::string_view key, const std::string& value) {
+    body_ += (body_.empty() ? "" : ", ") + quote(key) + ": " + value;
+    return *this;
+  }
+  std::string str() const { return "{" + body_ + "}"; }
+
+  static std::string number(double v) {
+    if (!std::isfinite(v)) return "null";
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.10g", v);
+    return buf;
+  }
+  static std::string quote(std::string_view s) {
+    std::string out = "\"";
+    for (char c : s) {
+      switch (c) {
+        case '"': out += "\\\""; break;
+        case '\\': out += "\\\\"; break;
+        case '\n': out += "\\n"; break;
+        case '\t': out += "\\t"; break;
+        default:
+          if (static_cast<unsigned char>(c) < 0x20) {
+            char buf[8];
+            std::snprintf(buf, sizeof buf, "\\u%04x", c);
+            out += buf;
+          } else {
+            out += c;
+          }
+      }
+    }
+    return out + "\"";
+  }
+
+ private:
+  std::string body_;
+};
+
+}  // namespace io

@@ -1,0 +1,16 @@
+# One GoogleTest program per tests/test_<module>.cpp; each is a ctest entry (gtest_discover_tests
+# would multiply start-up cost), labelled "slow" when its name ends in _slow.
+include(GoogleTest)
+file(GLOB TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+foreach(src ${TEST_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE icedem_calibrate icedem_io icedem_datasets icedem_dem
+                        GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE ICEDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                             ICEDEM_BINARY="$<TARGET_FILE:icedem>")
+  add_test(NAME ${name} COMMAND ${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  if(name MATCHES "_slow$")
+    set_tests_properties(${name} PROPERTIES LABELS slow)
+  endif()
+endforeach()

@@ -1,0 +1,423 @@
+// Closed-form checks of the pure interaction laws (dem/bond_law.h, dem/contact_law.h), called
+// directly with constructed PairSteps: the elastic parallel bond (SPEC 2), tensile softening
+// (Eqs. 5-7), the damage-reduced Mohr-Coulomb shear strength (Eqs. 3, 4, 8) and the frictional
+// contact after breakage (SPEC 2.3). Sign conventions: loads are those on j, the normal points
+// i -> j, the bond's normal force is tension-positive.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+#include "dem/bond_law.h"
+#include "dem/contact_law.h"
+#include "dem/model.h"
+
+namespace {
+
+using namespace dem;
+
+constexpr Real kD = 0.020, kR = kD / 2;
+
+// Two touching D = 20 mm spheres along x with the Table 1 material (or a variant).
+BondParams pair_bond(const Material& mat = Material{}) {
+  const Model m = build_model({Vec3(0, 0, 0), Vec3(kD, 0, 0)}, {kR, kR}, mat, 1e-6);
+  EXPECT_EQ(m.bonds.size(), 1u);
+  return m.bonds.at(0);
+}
+
+// A step that moves nothing but the centre distance.
+PairStep at_distance(const Vec3& n, Real distance) {
+  PairStep k;
+  k.normal = n;
+  k.distance = distance;
+  k.slip.setZero();
+  k.rotation.setZero();
+  k.tilt.setZero();
+  k.spin = 0;
+  return k;
+}
+
+Real rel_err(Real actual, Real expected) { return std::abs(actual - expected) / std::abs(expected); }
+
+// Tensile force (tension > 0) of the bond along its normal.
+Real tension(const PairLoad& load, const Vec3& n) { return -load.force.dot(n); }
+
+// The monotone envelope of Fig. 2a: elastic to F_max at u0, then linear softening to u_max.
+Real envelope(const BondParams& p, Real u) {
+  if (u <= p.u0) return p.kn * u;
+  if (u >= p.u_max) return 0;
+  return p.f_max - p.kns * (u - p.u0);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Elastic parallel bond
+
+TEST(BondLaw, ElasticComponentsMatchStiffnesses) {
+  const BondParams p = pair_bond();
+  // An oblique bond normal and an orthonormal in-plane basis.
+  const Vec3 n = Vec3(1, 2, -0.5).normalized();
+  const Vec3 t1 = n.unitOrthogonal();
+  const Vec3 t2 = n.cross(t1);
+  BondState s;
+  s.normal = n;
+  const Real e = 2e-6;                             // extension [m] (u0 = 14.8 um)
+  const Vec3 slip = 1.5e-7 * t1 - 0.7e-7 * t2;     // tangential slip of j [m]
+  const Vec3 rot_bend = 2e-5 * t2 + 1e-5 * t1;     // relative bending rotation [rad]
+  const Real rot_twist = 3e-5;                     // relative twist [rad]
+  PairStep k = at_distance(n, p.length0 + e);
+  k.slip = slip;
+  k.rotation = rot_bend + rot_twist * n;
+  PairLoad load;
+  ASSERT_EQ(parallel_bond(p, s, k, load), BondEvent::None);
+
+  const Vec3 f_shear = load.force - n * n.dot(load.force);
+  const Vec3 m_bend = load.moment - n * n.dot(load.moment);
+  EXPECT_LT(rel_err(tension(load, n), p.kn * e), 1e-9);             // Fn = Kn u
+  EXPECT_LT((f_shear + p.ks * slip).norm() / (p.ks * slip.norm()), 1e-9);  // Fs = -Ks slip
+  EXPECT_LT((m_bend + p.kb * rot_bend).norm() / (p.kb * rot_bend.norm()), 1e-9);
+  EXPECT_LT(rel_err(-n.dot(load.moment), p.kt * rot_twist), 1e-9);  // Mt = -kt theta_t
+  // The stored history is the undamaged elastic load.
+  EXPECT_LT((s.shear - f_shear).norm(), 1e-12 * f_shear.norm());
+  EXPECT_EQ(s.secant, 1);
+  // Damage is driven by u_eq = u + |M| Rb A / (I Kn), the edge stress of Eq. 1 (here elastic).
+  const Real inertia = kPi * std::pow(kR, 4) / 4;
+  EXPECT_LT(rel_err(s.u_hist, e + m_bend.norm() * kR * p.area / (inertia * p.kn)), 1e-9);
+  EXPECT_LT(s.u_hist, p.u0);
+
+  // Compression uses the same Kn (the bond resists both ways while intact).
+  BondState c;
+  c.normal = n;
+  PairLoad lc;
+  ASSERT_EQ(parallel_bond(p, c, at_distance(n, p.length0 - e), lc), BondEvent::None);
+  EXPECT_LT(rel_err(tension(lc, n), -p.kn * e), 1e-9);
+  EXPECT_LT((lc.force - n * n.dot(lc.force)).norm(), 1e-15);
+}
+
+TEST(BondLaw, IncrementsAccumulateLinearly) {
+  const BondParams p = pair_bond();
+  const Vec3 n = Vec3::UnitX();
+  BondState s;
+  s.normal = n;
+  PairLoad load;
+  const Vec3 ds(0, 1e-8, -2e-8);
+  const Vec3 dth(3e-7, 1e-6, 4e-7);
+  for (int step = 1; step <= 50; ++step) {
+    PairStep k = at_distance(n, p.length0);
+    k.slip = ds;
+    k.rotation = dth;
+    ASSERT_EQ(parallel_bond(p, s, k, load), BondEvent::None);
+    const Vec3 fs_expected = -p.ks * step * ds;
+    const Vec3 mb_expected = -p.kb * step * Vec3(0, dth.y(), dth.z());
+    const Real mt_expected = -p.kt * step * dth.x();
+    EXPECT_LT((load.force - fs_expected).norm(), 1e-9 * fs_expected.norm());
+    EXPECT_LT((load.moment - mb_expected - mt_expected * n).norm(), 1e-9 * mb_expected.norm());
+  }
+  // Reversing the motion brings every history component back to zero.
+  for (int step = 0; step < 50; ++step) {
+    PairStep k = at_distance(n, p.length0);
+    k.slip = -ds;
+    k.rotation = -dth;
+    ASSERT_EQ(parallel_bond(p, s, k, load), BondEvent::None);
+  }
+  EXPECT_LT(load.force.norm(), 1e-9 * p.ks * 50 * ds.norm());
+  EXPECT_LT(load.moment.norm(), 1e-9 * p.kb * 50 * dth.norm());
+}
+
+TEST(BondLaw, CarryWithFrameKeepsMagnitudeAndPlane) {
+  const Vec3 n0 = Vec3::UnitX();
+  const Eigen::AngleAxisd rot(1e-3, Vec3(0, 0.6, 0.8));
+  const Vec3 n1 = rot * n0;
+  Vec3 v(0, 3, -4);
+  const Real before = v.norm();
+  carry_with_frame(v, n1, n0.cross(n1), 2e-3);
+  EXPECT_NEAR(v.norm(), before, 1e-14 * before);
+  EXPECT_NEAR(v.dot(n1), 0, 1e-14 * before);
+  // The vector followed the frame: it agrees with the rigidly rotated vector to second order
+  // (tilt by the rotation, then 2e-3 rad of spin about the normal).
+  const Vec3 expected = Eigen::AngleAxisd(2e-3, n1) * (rot * Vec3(0, 3, -4));
+  EXPECT_LT((v - expected).norm(), 1e-5 * before);
+  Vec3 zero = Vec3::Zero();
+  carry_with_frame(zero, n1, n0.cross(n1), 0.1);
+  EXPECT_EQ(zero.norm(), 0);
+}
+
+TEST(BondLaw, BendingDamagesAtTheBeamTheoryEdgeStress) {
+  // Pure bending: sigma_max = |M| Rb / I (Eq. 1) reaches sigma_n at theta = u0 / Rb.
+  const BondParams p = pair_bond();
+  const Real theta_crit = Material{}.sigma_n * kPi * std::pow(kR, 4) / 4 / (kR * p.kb);
+  EXPECT_LT(rel_err(theta_crit, p.u0 / kR), 1e-12);
+  for (Real f : {0.999, 1.001, 1.5}) {
+    BondState s;
+    s.normal = Vec3::UnitX();
+    PairStep k = at_distance(Vec3::UnitX(), p.length0);
+    k.rotation = Vec3(0, 0, f * theta_crit);
+    PairLoad load;
+    ASSERT_EQ(parallel_bond(p, s, k, load), BondEvent::None);
+    if (f < 1) {
+      EXPECT_EQ(s.secant, 1) << f;
+    } else {
+      EXPECT_LT(s.secant, 1) << f;
+      EXPECT_LT(rel_err(s.secant, secant_factor(p, f * p.u0)), 1e-12) << f;
+      // The damage scales the bending moment too.
+      EXPECT_LT(rel_err(load.moment.norm(), s.secant * p.kb * f * theta_crit), 1e-9) << f;
+    }
+  }
+  // Tension and bending add: u_eq = u + |M| Rb A / (I Kn).
+  BondState s;
+  s.normal = Vec3::UnitX();
+  PairStep k = at_distance(Vec3::UnitX(), p.length0 + 0.5 * p.u0);
+  k.rotation = Vec3(0, 0.6 * theta_crit, 0);
+  PairLoad load;
+  ASSERT_EQ(parallel_bond(p, s, k, load), BondEvent::None);
+  EXPECT_LT(rel_err(s.u_hist, 1.1 * p.u0), 1e-12);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Tensile softening (Eqs. 5-7)
+
+TEST(BondLaw, SecantFactorAndShearReduction) {
+  const BondParams p = pair_bond();
+  EXPECT_EQ(secant_factor(p, 0.5 * p.u0), 1);
+  EXPECT_EQ(secant_factor(p, p.u0), 1);
+  EXPECT_EQ(secant_factor(p, p.u_max), 0);
+  for (Real u : {1.2 * p.u0, 2 * p.u0, 2.9 * p.u0}) {
+    // (1 - omega) Kn u is the softening line.
+    EXPECT_LT(rel_err(secant_factor(p, u) * p.kn * u, envelope(p, u)), 1e-12);
+    BondState s;
+    s.u_hist = u;
+    s.secant = secant_factor(p, u);
+    // lambda = residual tensile strength / F_max (Eq. 8).
+    EXPECT_LT(rel_err(shear_reduction(p, s), envelope(p, u) / p.f_max), 1e-12);
+  }
+  // Eq. 7 with psi: omega = (psi - 1) / psi, psi = u / u0 * Kn / (Kn + Kns) ... written as the
+  // secant of the softening line; spot-check the midpoint of the softening branch.
+  const Real u_mid = 0.5 * (p.u0 + p.u_max);
+  EXPECT_LT(rel_err(secant_factor(p, u_mid), 0.5 * p.f_max / (p.kn * u_mid)), 1e-12);
+  EXPECT_LT(rel_err(p.u_max, 3 * p.u0), 1e-12);  // Kns = Kn / 2
+}
+
+TEST(BondLaw, TensileSofteningPathUnloadReloadAndBreak) {
+  const BondParams p = pair_bond();
+  const Vec3 n = Vec3(0.3, -0.4, 0.866).normalized();
+  BondState s;
+  s.normal = n;
+  // Path: 0 -> u_mid (softening), u_mid -> -u0/2 (unload into compression), back to u_mid
+  // (reload), then on to the break. du = u_max / 3000.
+  const Real du = p.u_max / 3000;
+  const Real u_mid = 0.5 * (p.u0 + p.u_max);
+  std::vector<Real> path;
+  for (Real u = 0; u < u_mid; u += du) path.push_back(u);
+  for (Real u = u_mid; u > -0.5 * p.u0; u -= du) path.push_back(u);
+  for (Real u = -0.5 * p.u0; u < u_mid; u += du) path.push_back(u);
+  for (Real u = u_mid; u < 1.01 * p.u_max; u += du) path.push_back(u);
+
+  Real work = 0, u_prev = 0, f_prev = 0, secant_prev = 1, u_hist = 0;
+  Real secant_mid = -1;
+  bool broke = false;
+  Real u_break = 0;
+  for (size_t q = 0; q < path.size(); ++q) {
+    const Real u = path[q];
+    PairLoad load;
+    const BondEvent e = parallel_bond(p, s, at_distance(n, p.length0 + u), load);
+    if (e != BondEvent::None) {
+      EXPECT_EQ(e, BondEvent::BrokeTension);
+      // Reported at u_max: the first sample at or beyond it.
+      EXPECT_GE(u, p.u_max * (1 - 1e-12));
+      EXPECT_LT(u, p.u_max + 1.01 * du);
+      work += 0.5 * (f_prev + 0) * (p.u_max - u_prev);  // the last sliver down to F = 0
+      broke = true;
+      u_break = u;
+      break;
+    }
+    const Real f = tension(load, n);
+    u_hist = std::max(u_hist, u);
+    if (std::abs(u - u_mid) < 0.5 * du && secant_mid < 0) secant_mid = s.secant;
+    // Damage never decreases (history maximum).
+    EXPECT_LE(s.secant, secant_prev) << "u = " << u;
+    secant_prev = s.secant;
+    Real expected;
+    if (u >= u_hist) {
+      expected = envelope(p, u);  // on the monotone envelope
+    } else if (u >= 0) {
+      expected = s.secant * p.kn * u;  // damaged secant (1 - omega) Kn through the origin
+      EXPECT_LT(rel_err(s.secant, secant_factor(p, u_hist)), 1e-12);
+    } else {
+      expected = p.kn * u;  // the crack closes: full Kn in compression
+    }
+    EXPECT_NEAR(f, expected, 1e-9 * p.f_max) << "u / u0 = " << u / p.u0;
+    if (q > 0) work += 0.5 * (f + f_prev) * (u - u_prev);
+    u_prev = u;
+    f_prev = f;
+  }
+  ASSERT_TRUE(broke);
+  // The unload/reload branch was the secant of the midpoint: (1 - omega) = (F_max/2) / (Kn u_mid).
+  EXPECT_LT(rel_err(secant_mid, 0.5 * p.f_max / (p.kn * u_mid)), 2 * du / u_mid);
+  // Fracture energy: the unload/reload loop encloses no area, so the work to break is the
+  // triangle F_max u_max / 2.
+  const Real g_f = 0.5 * p.f_max * p.u_max;
+  const Real err = std::abs(work - g_f) / g_f;
+  std::printf("[measure] dissipated energy %.6e J vs F_max u_max / 2 = %.6e J: error %.3e"
+              " (break at u / u_max = %.5f)\n",
+              work, g_f, err, u_break / p.u_max);
+  EXPECT_LT(err, 0.01);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Shear failure (Eqs. 3, 4, 8)
+
+struct ShearBreak {
+  Real tau_before;  // shear stress at the last intact step [Pa]
+  Real tau_break;   // elastic shear stress at the slip where it broke [Pa]
+  Real lambda;      // shear reduction factor at the time of the ramp
+  Real secant;
+  BondEvent event;
+};
+
+// Optional tensile excursion to u_damage (0 = none), then a compressive preload of normal stress
+// sigma_pre (< 0: tensile preload), then a shear-slip ramp until the bond breaks.
+ShearBreak shear_ramp(const BondParams& p, Real u_damage, Real sigma_pre, Real tau_guess) {
+  const Vec3 n = Vec3::UnitZ();
+  BondState s;
+  s.normal = n;
+  PairLoad load;
+  for (int q = 1; q <= 100 && u_damage > 0; ++q)
+    EXPECT_EQ(parallel_bond(p, s, at_distance(n, p.length0 + u_damage * q / 100), load), BondEvent::None);
+  // The crack closes: the compressive normal force uses the undamaged Kn.
+  const Real d = p.length0 - sigma_pre * p.area / (sigma_pre > 0 ? p.kn : s.secant * p.kn);
+  EXPECT_EQ(parallel_bond(p, s, at_distance(n, d), load), BondEvent::None);
+  EXPECT_LT(rel_err(-tension(load, n) / p.area, sigma_pre), 1e-9);
+  ShearBreak out{};
+  out.lambda = shear_reduction(p, s);
+  out.secant = s.secant;
+  const Vec3 dir = Vec3(1, 1, 0).normalized();
+  const Real ds = tau_guess * p.area / (s.secant * p.ks) / 4000;  // 4000 steps to the guess
+  for (int q = 1; q < 100000; ++q) {
+    PairStep k = at_distance(n, d);
+    k.slip = ds * dir;
+    const BondEvent e = parallel_bond(p, s, k, load);
+    if (e != BondEvent::None) {
+      out.event = e;
+      out.tau_break = s.secant * p.ks * q * ds / p.area;
+      return out;
+    }
+    out.tau_before = (load.force - n * n.dot(load.force)).norm() / p.area;
+  }
+  ADD_FAILURE() << "no shear break";
+  return out;
+}
+
+void check_shear_break(const Material& mat, Real u_damage_over_u0, Real sigma_pre) {
+  const BondParams p = pair_bond(mat);
+  // lambda predicted from the softening line (Eq. 8).
+  const Real u_damage = u_damage_over_u0 * p.u0;
+  const Real lambda = u_damage > p.u0 ? envelope(p, u_damage) / p.f_max : 1;
+  const Real tau_b = lambda * mat.sigma_s + mat.mu_b * std::max(sigma_pre, 0.0);
+  const ShearBreak b = shear_ramp(p, u_damage, sigma_pre, tau_b);
+  EXPECT_EQ(b.event, BondEvent::BrokeShear);
+  EXPECT_LT(rel_err(b.lambda, lambda), 1e-9);
+  const Real err = std::abs(b.tau_break - tau_b) / tau_b;
+  std::printf("[measure] shear break mu_b %.2f lambda %.4f sigma_pre %.3g MPa: tau %.6g MPa vs "
+              "%.6g MPa (error %.2e)\n",
+              mat.mu_b, b.lambda, sigma_pre / 1e6, b.tau_break / 1e6, tau_b / 1e6, err);
+  EXPECT_LT(err, 0.005);
+  EXPECT_LE(b.tau_before, tau_b * (1 + 1e-12));  // nothing breaks below the strength
+  EXPECT_GE(b.tau_break, tau_b * (1 - 1e-12));
+}
+
+TEST(BondLaw, ShearBreakUnderCompressionNoBondFriction) {
+  Material mat;
+  mat.mu_b = 0;
+  check_shear_break(mat, 0, mat.sigma_n);
+}
+
+TEST(BondLaw, ShearBreakUnderCompressionWithBondFriction) {
+  Material mat;
+  mat.mu_b = 0.2;
+  check_shear_break(mat, 0, mat.sigma_n);
+  check_shear_break(mat, 0, 3 * mat.sigma_n);
+}
+
+TEST(BondLaw, ShearBreakOfDamagedBond) {
+  for (Real mu_b : {0.0, 0.2}) {
+    Material mat;
+    mat.mu_b = mu_b;
+    check_shear_break(mat, 1.8, mat.sigma_n);  // softening branch: lambda = 0.6
+  }
+}
+
+TEST(BondLaw, ShearBreakInTensionIgnoresBondFriction) {
+  // sigma_n of Eq. 3 is the compressive stress: 0 under tension.
+  Material mat;
+  mat.mu_b = 0.3;
+  check_shear_break(mat, 0, -0.5 * mat.sigma_n);
+}
+
+TEST(BondLaw, TwistAloneBreaksInShear) {
+  // tau_max = |Mt| Rb / J reaches sigma_s at theta = sigma_s J / (Rb kt).
+  const BondParams p = pair_bond();
+  const Real polar = kPi * std::pow(kR, 4) / 2;
+  const Real theta = Material{}.sigma_s * polar / (kR * p.kt);
+  for (Real f : {0.998, 1.002}) {
+    BondState s;
+    s.normal = Vec3::UnitX();
+    PairStep k = at_distance(Vec3::UnitX(), p.length0);
+    k.rotation = Vec3(f * theta, 0, 0);
+    PairLoad load;
+    EXPECT_EQ(parallel_bond(p, s, k, load), f < 1 ? BondEvent::None : BondEvent::BrokeShear) << f;
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Frictional contact after breakage (SPEC 2.3)
+
+TEST(ContactLaw, CompressionOnlyNoCohesion) {
+  const Real kn = 1.5e7, ks = 0.75e7, mu = 0.1;
+  const Vec3 n = Vec3(0, 1, 1).normalized();
+  Vec3 shear(0.5, 0, 0);  // a history from an earlier overlap
+  PairLoad load;
+  for (Real overlap : {-1e-6, 0.0}) {
+    Vec3 h = shear;
+    PairStep k = at_distance(n, kD);
+    k.slip = Vec3(1e-7, 0, 0);
+    frictional_contact(kn, ks, mu, overlap, k, h, load);
+    EXPECT_EQ(load.force.norm(), 0) << overlap;
+    EXPECT_EQ(load.moment.norm(), 0) << overlap;
+    EXPECT_EQ(h.norm(), 0) << "history kept at overlap " << overlap;
+  }
+  // In overlap: pushes j away from i with Kn x overlap.
+  Vec3 h = Vec3::Zero();
+  frictional_contact(kn, ks, mu, 2e-6, at_distance(n, kD), h, load);
+  EXPECT_LT((load.force - kn * 2e-6 * n).norm(), 1e-12 * kn * 2e-6);
+}
+
+TEST(ContactLaw, CoulombLimitWhileSliding) {
+  const Real kn = 1.5e7, ks = 0.75e7, mu = 0.1, overlap = 1e-6;
+  const Vec3 n = Vec3::UnitZ();
+  const Real fn = kn * overlap;
+  const Vec3 dir = Vec3(3, 4, 0).normalized();
+  const Real ds = mu * fn / ks / 50;  // sticks for 50 steps, then slides
+  Vec3 h = Vec3::Zero();
+  PairLoad load;
+  for (int q = 1; q <= 200; ++q) {
+    PairStep k = at_distance(n, kD);
+    k.slip = ds * dir;
+    frictional_contact(kn, ks, mu, overlap, k, h, load);
+    const Vec3 fs = load.force - n * n.dot(load.force);
+    EXPECT_NEAR(n.dot(load.force), fn, 1e-12 * fn);
+    EXPECT_LE(fs.norm(), mu * fn * (1 + 1e-12));
+    const Real expected = std::min(ks * q * ds, mu * fn);
+    EXPECT_NEAR(fs.norm(), expected, 1e-9 * mu * fn) << q;
+    EXPECT_LT((fs.normalized() + dir).norm(), 1e-12);  // opposes the slip
+  }
+  // Reversal: the capped spring unloads elastically at once (no memory of the slid distance).
+  PairStep k = at_distance(n, kD);
+  k.slip = -ds * dir;
+  frictional_contact(kn, ks, mu, overlap, k, h, load);
+  EXPECT_NEAR(load.force.head<2>().norm(), mu * fn - ks * ds, 1e-9 * mu * fn);
+  // The limit follows the normal force when the overlap shrinks.
+  frictional_contact(kn, ks, mu, 0.5 * overlap, at_distance(n, kD), h, load);
+  EXPECT_NEAR(load.force.head<2>().norm(), 0.5 * mu * fn, 1e-9 * mu * fn);
+}
+
+}  // namespace

@@ -1,0 +1,461 @@
+// The calibration's optimiser plumbing on an analytic stand-in for the DEM (no simulation):
+// sigma_c = sigma_n (3.2 + 13 mu_b) g(alpha), sigma_f = 2 sigma_n h(alpha), shaped like the
+// paper's Eqs. 13-14 and homogeneous of degree one in sigma_n as SPEC 9 says the DEM is.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <mutex>
+
+#include "calibrate/fit.h"
+#include "calibrate/objective.h"
+#include "calibrate/parameters.h"
+
+namespace {
+
+using cal::Evaluation;
+using cal::FitOptions;
+using cal::FitResult;
+using cal::Objective;
+using cal::ParameterSpace;
+using cal::ParamSpec;
+using cal::Point;
+using cal::Strengths;
+using cal::Targets;
+
+double g(double alpha) {
+  return 0.6 + 0.4 * alpha / (0.5 + alpha);
+}
+double h(double alpha) {
+  return 0.8 + 0.2 * std::exp(-alpha);
+}
+
+// The known optimum: the paper's alpha = 1, sigma_n^b = 0.74 MPa and mu_b = 0.1.
+constexpr double kSigmaN = 0.74, kMuB = 0.1, kAlpha = 1.0;
+
+Strengths analytic(const Point& p) {
+  Strengths s;
+  s.ok = true;
+  s.sigma_c_MPa = p.sigma_n_MPa * (3.2 + 13 * p.mu_b) * g(p.alpha());
+  s.sigma_f_MPa = 2.0 * p.sigma_n_MPa * h(p.alpha());
+  return s;
+}
+
+// A staircase of tiny steps, like bond breaks: every strength is quantised to 0.2 % of its
+// value at the optimum, flat between jumps, so a tiny difference step sees no slope. The
+// optimum stays reachable (the rounding error is at most 0.1 %, the tolerance 0.5 %).
+Strengths jumpy(const Point& p) {
+  const Strengths at_optimum = analytic({kSigmaN, kAlpha * kSigmaN, kMuB});
+  Strengths s = analytic(p);
+  const double qc = 0.002 * at_optimum.sigma_c_MPa, qf = 0.002 * at_optimum.sigma_f_MPa;
+  s.sigma_c_MPa = qc * std::round(s.sigma_c_MPa / qc);
+  s.sigma_f_MPa = qf * std::round(s.sigma_f_MPa / qf);
+  return s;
+}
+
+Targets truth_targets() {
+  const Strengths s = analytic({kSigmaN, kAlpha * kSigmaN, kMuB});
+  Targets t;
+  t.sigma_c_MPa = s.sigma_c_MPa;
+  t.sigma_f_MPa = s.sigma_f_MPa;
+  return t;
+}
+
+// sigma_n (log scale) and mu_b free, alpha fixed at 1 as the paper does; the start is far off.
+ParameterSpace two_free() {
+  return ParameterSpace({{"sigma_n_MPa", 0.1, 2.0, 0.3, true, false, 0},
+                         {"alpha", 0, 0, 0, false, true, kAlpha},
+                         {"mu_b", 0.0, 0.3, 0.25, false, false, 0}});
+}
+
+// A Forward that records every point it is asked for, and checks the bounds.
+struct Recorder {
+  std::function<Strengths(const Point&)> model = analytic;
+  std::atomic<int> calls{0};
+  std::atomic<int> outside{0};
+  cal::Forward forward() {
+    return [this](const Point& p, bool, bool) {
+      ++calls;
+      if (p.sigma_n_MPa < 0.1 || p.sigma_n_MPa > 2.0 || p.mu_b < 0 || p.mu_b > 0.3) ++outside;
+      return model(p);
+    };
+  }
+};
+
+void expect_optimum(const FitResult& r, double tol_sigma_n = 0.01, double tol_mu_b = 0.01) {
+  EXPECT_TRUE(r.converged) << r.method << ": " << r.stop_reason;
+  EXPECT_NEAR(r.parameters.at("sigma_n_MPa"), kSigmaN, tol_sigma_n) << r.method;
+  EXPECT_NEAR(r.parameters.at("mu_b"), kMuB, tol_mu_b) << r.method;
+  EXPECT_NEAR(r.parameters.at("alpha"), kAlpha, 1e-12) << r.method;
+  for (double x : r.residuals) EXPECT_LT(std::abs(x), 0.005) << r.method;
+}
+
+TEST(ParameterSpace, MapsUnitBoxBothWays) {
+  const ParameterSpace s = two_free();
+  ASSERT_TRUE(s.IsValid(nullptr));
+  ASSERT_EQ(s.dim(), 2);
+  EXPECT_EQ(s.free_names(), (std::vector<std::string>{"sigma_n_MPa", "mu_b"}));
+  // Log map: u = 0.5 is the geometric mean of the bounds.
+  EXPECT_NEAR(s.to_physical(0, 0.5), std::sqrt(0.1 * 2.0), 1e-12);
+  EXPECT_NEAR(s.to_physical(1, 0.5), 0.15, 1e-12);
+  EXPECT_NEAR(s.to_unit(0, s.to_physical(0, 0.3)), 0.3, 1e-12);
+  // Out-of-box coordinates are clamped: no point outside the bounds ever reaches the model.
+  EXPECT_DOUBLE_EQ(s.to_physical(0, 1.7), 2.0);
+  const Point p = s.resolve({0.5, 0.0});
+  EXPECT_NEAR(p.sigma_s_MPa, p.sigma_n_MPa * kAlpha, 1e-12);
+  EXPECT_EQ(p.mu_b, 0.0);
+  EXPECT_NEAR(s.dphysical_du(0, 0.5), p.sigma_n_MPa * std::log(20.0), 1e-12);
+  // Names not listed take Table 1: alpha = 0.5, mu_b = 0.
+  const Point q = ParameterSpace({{"sigma_n_MPa", 0.1, 2.0, 0.74, false, false, 0}}).resolve({0.0});
+  EXPECT_NEAR(q.sigma_s_MPa, 0.05, 1e-12);
+  EXPECT_EQ(q.mu_b, 0.0);
+}
+
+TEST(ParameterSpace, RejectsBadSpecs) {
+  std::string e;
+  EXPECT_FALSE(ParameterSpace({{"sigma_x", 0, 1, 0.5, false, false, 0}}).IsValid(&e));
+  EXPECT_NE(e.find("unknown"), std::string::npos) << e;
+  EXPECT_FALSE(ParameterSpace({{"mu_b", 0.3, 0.1, 0.2, false, false, 0}}).IsValid(&e));
+  EXPECT_FALSE(ParameterSpace({{"mu_b", 0.0, 0.3, 0.5, false, false, 0}}).IsValid(&e));
+  EXPECT_NE(e.find("initial"), std::string::npos) << e;
+  EXPECT_FALSE(ParameterSpace({{"mu_b", 0.0, 0.3, 0.1, true, false, 0}}).IsValid(&e));
+  EXPECT_NE(e.find("log"), std::string::npos) << e;
+  EXPECT_FALSE(ParameterSpace({{"sigma_s_MPa", 0.1, 1, 0.5, false, false, 0},
+                               {"alpha", 0.2, 2, 1, false, false, 0}})
+                   .IsValid(&e));
+  EXPECT_NE(e.find("both"), std::string::npos) << e;
+  EXPECT_FALSE(ParameterSpace(
+                   {{"mu_b", 0, 0.3, 0.1, false, false, 0}, {"mu_b", 0, 0.3, 0.1, false, false, 0}})
+                   .IsValid(&e));
+  EXPECT_FALSE(ParameterSpace({{"alpha", 0, 0, 0, false, true, -1}}).IsValid(&e));
+}
+
+TEST(FitOptions, IsValidRejectsBadOptions) {
+  std::string e;
+  EXPECT_TRUE(FitOptions{}.IsValid(&e)) << e;
+  auto bad = [&](auto change) {
+    FitOptions o;
+    change(o);
+    return !o.IsValid(&e) && !e.empty();
+  };
+  EXPECT_TRUE(bad([](FitOptions& o) { o.method = "newton"; }));
+  EXPECT_NE(e.find("newton"), std::string::npos) << e;
+  EXPECT_TRUE(bad([](FitOptions& o) { o.max_evaluations = 0; }));
+  EXPECT_TRUE(bad([](FitOptions& o) { o.rel_tolerance = 0; }));
+  EXPECT_TRUE(bad([](FitOptions& o) { o.fd_step = 0; }));
+  EXPECT_TRUE(bad([](FitOptions& o) { o.fd_step = 0.7; }));
+  EXPECT_TRUE(bad([](FitOptions& o) { o.threads = 0; }));
+  EXPECT_TRUE(bad([](FitOptions& o) { o.scatter = -1; }));
+  EXPECT_TRUE(bad([](FitOptions& o) { o.global_share = 0; }));
+  // fit() refuses them before any run.
+  Recorder rec;
+  Objective obj(rec.forward(), two_free(), truth_targets());
+  FitOptions o;
+  o.fd_step = -1;
+  EXPECT_THROW(cal::fit(obj, o), std::invalid_argument);
+  EXPECT_EQ(rec.calls, 0);
+}
+
+TEST(Targets, WeightedRelativeResiduals) {
+  Targets t;
+  t.sigma_c_MPa = 2.0;
+  t.ratio = 2.0;
+  t.w_ratio = 0.5;
+  ASSERT_TRUE(t.IsValid(nullptr));
+  EXPECT_TRUE(t.need_c() && t.need_f());  // the ratio needs both tests
+  const auto r = cal::residuals(t, Strengths{true, "", 3.0, 1.0});
+  ASSERT_EQ(r.size(), 2u);
+  EXPECT_DOUBLE_EQ(r[0], 0.5);
+  EXPECT_DOUBLE_EQ(r[1], 0.25);
+  EXPECT_FALSE(Targets{}.IsValid(nullptr));
+}
+
+TEST(Objective, CachesAndCountsHits) {
+  Recorder rec;
+  std::vector<Evaluation> journal;
+  Objective obj(rec.forward(), two_free(), truth_targets(),
+                [&](const Evaluation& e) { journal.push_back(e); });
+  const Evaluation a = obj.evaluate({0.3, 0.4});
+  const Evaluation b = obj.evaluate({0.3, 0.4});
+  EXPECT_EQ(rec.calls, 1);
+  EXPECT_EQ(obj.runs(), 1);
+  EXPECT_EQ(obj.hits(), 1);
+  EXPECT_EQ(a.cost, b.cost);
+  EXPECT_EQ(journal.size(), 1u);  // a hit is not journalled again
+  // A batch with duplicates, run on 4 threads: each distinct point runs once.
+  const std::vector<std::vector<double>> batch = {{0.1, 0.1}, {0.2, 0.2}, {0.1, 0.1},
+                                                  {0.3, 0.4}, {0.2, 0.2}, {0.9, 0.9}};
+  const auto out = obj.evaluate_batch(batch, 4);
+  EXPECT_EQ(rec.calls, 4);
+  EXPECT_EQ(obj.runs(), 4);
+  EXPECT_EQ(obj.hits(), 4);  // one before, two duplicates and {0.3, 0.4} again
+  EXPECT_EQ(out[0].point, out[2].point);
+  EXPECT_EQ(journal.size(), 4u);
+  EXPECT_EQ(obj.history().size(), 4u);
+}
+
+// Every method finds the known optimum from a far start, and never leaves the bounds.
+class EveryMethod : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(EveryMethod, FindsKnownOptimumWithinBounds) {
+  Recorder rec;
+  Objective obj(rec.forward(), two_free(), truth_targets());
+  FitOptions o;  // the default budget, 60 runs (global methods: 36 search + 24 polish)
+  o.method = GetParam();
+  const FitResult r = cal::fit(obj, o);
+  expect_optimum(r);
+  EXPECT_EQ(rec.outside, 0);
+  EXPECT_LE(r.history.size(), static_cast<size_t>(o.max_evaluations + 4));
+  EXPECT_EQ(r.evaluations, rec.calls);
+  std::printf("[ counts   ] %-10s forward runs %3d (sensitivity included), hits %3d: %s\n",
+              o.method.c_str(), r.evaluations, r.cache_hits, r.stop_reason.c_str());
+}
+
+INSTANTIATE_TEST_SUITE_P(Calibrate, EveryMethod, ::testing::ValuesIn(cal::fit_methods()),
+                         [](const auto& info) {
+                           std::string n = info.param;
+                           for (char& c : n)
+                             if (c == '-') c = '_';
+                           return n;
+                         });
+
+TEST(Sensitivity, JacobianAndUncertaintyAtTheOptimum) {
+  Recorder rec;
+  Objective obj(rec.forward(), two_free(), truth_targets());
+  const FitResult r = cal::fit(obj, FitOptions{});
+  ASSERT_TRUE(r.converged) << r.stop_reason;
+  ASSERT_EQ(r.jacobian.rows(), 2);
+  ASSERT_EQ(r.jacobian.cols(), 2);
+  // d r_f / d sigma_n = 1 / sigma_n (sigma_f is proportional to it), and r_f ignores mu_b.
+  EXPECT_NEAR(r.jacobian_physical(1, 0), 1.0 / r.parameters.at("sigma_n_MPa"), 0.02);
+  EXPECT_NEAR(r.jacobian_physical(1, 1), 0.0, 1e-9);
+  // d r_c / d mu_b = 13 / (3.2 + 13 mu_b).
+  EXPECT_NEAR(r.jacobian_physical(0, 1), 13 / (3.2 + 13 * r.parameters.at("mu_b")), 0.05);
+  EXPECT_TRUE(std::isfinite(r.condition_number));
+  EXPECT_GT(r.condition_number, 1.0);
+  ASSERT_EQ(r.parameter_sigma.size(), 2u);
+  // 10 % scatter in sigma_f alone puts 10 % on sigma_n.
+  EXPECT_NEAR(r.parameter_sigma[0], 0.1 * kSigmaN, 0.01);
+  EXPECT_GT(r.parameter_sigma[1], 0.0);
+  EXPECT_TRUE(std::isfinite(r.parameter_sigma[1]));
+}
+
+// The difference step must straddle the staircase: at Ceres' default scale (1e-6) every
+// difference is zero or a spike; at 3 % of the box the trend shows through.
+TEST(Jumpy, DifferenceStepMustStraddleTheJumps) {
+  Recorder rec;
+  rec.model = jumpy;
+  Objective wide(rec.forward(), two_free(), truth_targets());
+  FitOptions o;
+  o.method = "ceres-lm";
+  o.max_evaluations = 100;
+  const FitResult good = cal::fit(wide, o);
+  expect_optimum(good, 0.02, 0.02);
+
+  Objective narrow(rec.forward(), two_free(), truth_targets());
+  o.fd_step = 1e-6;
+  const FitResult bad = cal::fit(narrow, o);
+  EXPECT_FALSE(bad.converged) << bad.stop_reason;
+  std::printf("[ jumpy    ] fd_step 0.03: %d runs, %s | fd_step 1e-6: %d runs, %s\n",
+              good.evaluations, good.stop_reason.c_str(), bad.evaluations, bad.stop_reason.c_str());
+
+  // The derivative-free methods and the surrogate cope with the staircase as it is.
+  for (const std::string method : {"bobyqa", "cobyla", "ceres-surrogate"}) {
+    Objective dfo(rec.forward(), two_free(), truth_targets());
+    FitOptions b;
+    b.method = method;
+    expect_optimum(cal::fit(dfo, b), 0.02, 0.02);
+  }
+}
+
+// A forward that diverges on part of the domain: rejected points, never a NaN, and the fit
+// still converges. The failing corner holds the start, so failures are certain.
+Strengths fails_in_corner(const Point& p) {
+  if (p.sigma_n_MPa < 0.4 && p.mu_b > 0.15) return Strengths{false, "diverged at step 123"};
+  return analytic(p);
+}
+
+TEST(FailedRuns, AreRejectedAndTheFitStillConverges) {
+  for (const std::string method : {"bobyqa", "cobyla", "sbplx", "neldermead", "direct-l"}) {
+    Recorder rec;
+    rec.model = fails_in_corner;
+    Objective obj(rec.forward(), two_free(), truth_targets());
+    FitOptions o;
+    o.method = method;
+    const FitResult r = cal::fit(obj, o);
+    expect_optimum(r);
+    EXPECT_GT(r.failures, 0) << method;
+    for (const Evaluation& e : r.history) {
+      if (e.ok)
+        EXPECT_TRUE(std::isfinite(e.cost));
+      else
+        EXPECT_TRUE(e.residuals.empty());
+    }
+  }
+  // Ceres: start outside the failing set (a failed first point ends an LM solve), which lies
+  // in the way: a stripe of sigma_n^b across the box and a band of low mu_b.
+  Recorder rec;
+  rec.model = [](const Point& p) {
+    if (p.mu_b < 0.05 || (p.sigma_n_MPa > 0.45 && p.sigma_n_MPa < 0.5))
+      return Strengths{false, "diverged"};
+    return analytic(p);
+  };
+  ParameterSpace s({{"sigma_n_MPa", 0.1, 2.0, 0.3, true, false, 0},
+                    {"alpha", 0, 0, 0, false, true, kAlpha},
+                    {"mu_b", 0.0, 0.3, 0.29, false, false, 0}});
+  for (const std::string method : {"ceres-lm", "ceres-surrogate"}) {
+    Objective obj(rec.forward(), s, truth_targets());
+    FitOptions o;
+    o.method = method;
+    const FitResult r = cal::fit(obj, o);
+    expect_optimum(r);
+    EXPECT_GT(r.failures, 0) << method;
+    std::printf("[ failures ] %s: %d of %d runs failed, %s\n", method.c_str(), r.failures,
+                r.evaluations, r.stop_reason.c_str());
+  }
+}
+
+TEST(FailedRuns, EveryPointFailingStopsCleanly) {
+  for (const std::string method : {"bobyqa", "cobyla", "direct-l", "ceres-lm", "ceres-surrogate"}) {
+    Recorder rec;
+    rec.model = [](const Point&) { return Strengths{false, "diverged"}; };
+    Objective obj(rec.forward(), two_free(), truth_targets());
+    FitOptions o;
+    o.method = method;
+    const FitResult r = cal::fit(obj, o);
+    EXPECT_FALSE(r.converged);
+    EXPECT_LE(r.evaluations, 5) << method << ": " << r.stop_reason;
+    EXPECT_EQ(r.failures, r.evaluations);
+    EXPECT_TRUE(r.parameters.empty());
+  }
+}
+
+// Resume: a second calibration seeded with the first one's journal replays the same
+// trajectory from the cache and runs nothing; half a journal saves half the runs.
+TEST(Resume, PreloadedJournalIsReused) {
+  for (const std::string method : {"bobyqa", "cobyla", "ceres-lm", "ceres-surrogate", "crs2"}) {
+    FitOptions o;
+    o.method = method;
+    o.max_evaluations = 200;
+    std::vector<Evaluation> journal;
+    Recorder first;
+    Objective a(first.forward(), two_free(), truth_targets(),
+                [&](const Evaluation& e) { journal.push_back(e); });
+    const FitResult ra = cal::fit(a, o);
+    ASSERT_TRUE(ra.converged) << method;
+    ASSERT_EQ(journal.size(), static_cast<size_t>(ra.evaluations));
+
+    Recorder second;
+    Objective b(second.forward(), two_free(), truth_targets());
+    b.preload(journal);
+    const FitResult rb = cal::fit(b, o);
+    EXPECT_EQ(rb.evaluations, 0) << method;
+    EXPECT_EQ(second.calls, 0) << method;
+    EXPECT_EQ(rb.parameters, ra.parameters) << method;
+    EXPECT_EQ(rb.history.size(), ra.history.size()) << method;
+
+    // An interruption half way: the resumed fit runs only the missing half.
+    const std::vector<Evaluation> half(journal.begin(), journal.begin() + journal.size() / 2);
+    Recorder third;
+    Objective c(third.forward(), two_free(), truth_targets());
+    c.preload(half);
+    const FitResult rc = cal::fit(c, o);
+    EXPECT_EQ(rc.evaluations, ra.evaluations - static_cast<int>(half.size())) << method;
+    EXPECT_EQ(rc.parameters, ra.parameters) << method;
+  }
+}
+
+TEST(Identifiability, ThreeUnknownsTwoTargetsIsRefusedBeforeAnyRun) {
+  const ParameterSpace three({{"sigma_n_MPa", 0.1, 2.0, 0.5, true, false, 0},
+                              {"alpha", 0.2, 2.0, 1.0, true, false, 0},
+                              {"mu_b", 0.0, 0.3, 0.1, false, false, 0}});
+  ASSERT_TRUE(three.IsValid(nullptr));
+  EXPECT_FALSE(cal::identifiable(three, truth_targets()));
+  const std::string report = cal::identifiability_report(three, truth_targets());
+  EXPECT_NE(report.find("NOT IDENTIFIABLE"), std::string::npos) << report;
+  EXPECT_NE(report.find("alpha"), std::string::npos) << report;
+
+  Recorder rec;
+  Objective obj(rec.forward(), three, truth_targets());
+  const FitResult r = cal::fit(obj, FitOptions{});
+  EXPECT_FALSE(r.identifiable);
+  EXPECT_FALSE(r.converged);
+  EXPECT_EQ(rec.calls, 0);
+  EXPECT_EQ(r.evaluations, 0);
+
+  // Allowed anyway, the sensitivity shows the rank deficiency: 2 x 3 Jacobian.
+  FitOptions o;
+  o.allow_underdetermined = true;
+  o.method = "ceres-lm";
+  const FitResult u = cal::fit(obj, o);
+  EXPECT_TRUE(u.converged) << u.stop_reason;
+  EXPECT_TRUE(std::isinf(u.condition_number));
+  for (double s : u.parameter_sigma) EXPECT_TRUE(std::isinf(s));
+
+  // The ratio alone cannot fix sigma_n (SPEC 9); two strengths and the paper's alpha = 1 can.
+  Targets ratio_only;
+  ratio_only.ratio = 2.0;
+  EXPECT_FALSE(cal::identifiable(ParameterSpace({{"sigma_n_MPa", 0.1, 2.0, 0.5, true, false, 0}}),
+                                 ratio_only));
+  EXPECT_TRUE(
+      cal::identifiable(ParameterSpace({{"mu_b", 0.0, 0.3, 0.1, false, false, 0}}), ratio_only));
+  EXPECT_TRUE(cal::identifiable(two_free(), truth_targets()));
+}
+
+// The analytic ratio is at least 3.2 g(1) / (2 h(1)) (mu_b = 0): a target below it cannot be
+// met, and the fit ends unconverged at the nearest point, the bound mu_b = 0.
+TEST(Unreachable, RatioBelowTheModelsMinimum) {
+  const double min_ratio = 3.2 * g(1.0) / (2.0 * h(1.0));
+  Targets t;
+  t.ratio = 0.8 * min_ratio;
+  const ParameterSpace s({{"sigma_n_MPa", 0, 0, 0, false, true, 0.74},
+                          {"alpha", 0, 0, 0, false, true, 1.0},
+                          {"mu_b", 0.0, 0.3, 0.2, false, false, 0}});
+  for (const std::string method :
+       {"bobyqa", "cobyla", "neldermead", "direct-l", "ceres-lm", "ceres-surrogate"}) {
+    Recorder rec;
+    Objective obj(rec.forward(), s, t);
+    FitOptions o;
+    o.method = method;
+    const FitResult r = cal::fit(obj, o);
+    EXPECT_FALSE(r.converged) << method;
+    EXPECT_NEAR(r.parameters.at("mu_b"), 0.0, 1e-3) << method << ": " << r.stop_reason;
+    EXPECT_NEAR(r.residuals.at(0), 0.25, 1e-3) << method;
+    EXPECT_LE(r.history.size(), static_cast<size_t>(o.max_evaluations + 2)) << method;
+    std::printf("[ no reach ] %-10s forward runs %3d: %s\n", method.c_str(), r.evaluations,
+                r.stop_reason.c_str());
+  }
+}
+
+TEST(Budget, StopsAtMaxEvaluations) {
+  for (const std::string method : {"bobyqa", "direct-l", "ceres-lm", "ceres-surrogate"}) {
+    Recorder rec;
+    Objective obj(rec.forward(), two_free(), truth_targets());
+    FitOptions o;
+    o.method = method;
+    o.max_evaluations = 7;
+    o.sensitivity = false;
+    const FitResult r = cal::fit(obj, o);
+    EXPECT_FALSE(r.converged) << method;
+    EXPECT_LE(r.evaluations, 7) << method;
+    EXPECT_NE(r.stop_reason.find("max_evaluations"), std::string::npos) << r.stop_reason;
+  }
+}
+
+// The batch evaluator runs the stencils side by side; the answer does not depend on it.
+TEST(Threads, SameAnswerForAnyWorkerCount) {
+  FitResult r[2];
+  for (int i = 0; i < 2; ++i) {
+    Recorder rec;
+    Objective obj(rec.forward(), two_free(), truth_targets());
+    FitOptions o;
+    o.method = "ceres-lm";
+    o.threads = i == 0 ? 1 : 4;
+    r[i] = cal::fit(obj, o);
+  }
+  EXPECT_EQ(r[0].parameters, r[1].parameters);
+  EXPECT_EQ(r[0].evaluations, r[1].evaluations);
+}
+
+}  // namespace
