@@ -16,6 +16,9 @@ if(ICEDEM_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 add_compile_options(-Wall -Wextra)
+# sqrt without errno: the hot loop's square roots become single instructions (~30 % faster
+# bond loop, measured with bench/). Nothing in icedem reads errno.
+add_compile_options(-fno-math-errno)
 
 find_package(Threads REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)

@@ -7,7 +7,7 @@ PKGS  := cmake make g++ pkg-config libeigen3-dev libnlopt-cxx-dev libceres-dev l
          hdf5-tools libtomlplusplus-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev \
          python3-h5py python3-matplotlib
 
-.PHONY: deps configure build run test bench clean
+.PHONY: deps configure build run test bench clean fuzz
 
 # Install only the Debian packages that are not there yet; no network is touched otherwise.
 deps:
@@ -26,13 +26,21 @@ build: configure
 	cmake --build $(BUILD) -j $(JOBS)
 
 run: build
-	./$(BUILD)/icedem calibrate --target bohai-mean --validate --out $(BUILD)/bohai_mean_calibration.h5
+	./$(BUILD)/icedem calibrate --target bohai-mean --validate --restart --out $(BUILD)/bohai_mean_calibration.h5
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) -LE slow
 
 bench: build
 	./$(BUILD)/bench/icedem_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+
+# libFuzzer targets of every input reader (fuzz/), each run for FUZZ_SECONDS (issue 8).
+FUZZ_SECONDS ?= 60
+fuzz: deps
+	@$(MAKE) --no-print-directory deps PKGS="clang libclang-rt-dev"
+	@cmake -S fuzz -B $(BUILD)-fuzz -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang > $(BUILD)-fuzz.configure.log 2>&1 || (cat $(BUILD)-fuzz.configure.log; exit 1)
+	cmake --build $(BUILD)-fuzz -j $(JOBS)
+	fuzz/run_fuzzers.sh $(BUILD)-fuzz $(FUZZ_SECONDS)
 
 clean:
 	rm -rf $(BUILD) $(BUILD).configure.log

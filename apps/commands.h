@@ -21,5 +21,11 @@ struct Exit : std::runtime_error {
 
 void add_ice_command(CLI::App& app);
 void add_run_command(CLI::App& app);
+void add_sweep_command(CLI::App& app);
+void add_analyze_command(CLI::App& app);
+void add_study_command(CLI::App& app);
+void add_calibrate_command(CLI::App& app);
+void add_invert_command(CLI::App& app);
+void add_validate_command(CLI::App& app);
 
 }  // namespace app

@@ -8,6 +8,7 @@ int main(int argc, char** argv) {
   CLI::App app{"icedem: calibrate bonded-particle DEM micro-parameters of sea ice"};
   app.require_subcommand(1);
   app::add_run_command(app);
+  app::add_study_command(app);
   app::add_ice_command(app);
   try {
     app.parse(argc, argv);

@@ -29,16 +29,30 @@ struct PairLoad {
 
 enum class BondEvent { None, BrokeTension, BrokeShear };
 
-// Carries an in-plane history vector with the rotating pair (frame rotation of the incremental
-// law), keeping its magnitude: a rigid rotation must change no force.
-inline void carry_with_frame(Vec3& v, const Vec3& normal, const Vec3& tilt, Real spin) {
-  const Real before = v.squaredNorm();
-  if (before == 0) return;
-  v -= v.cross(tilt);
-  v -= v.cross(normal * spin);
+// The rotation of the contact frame in one step: the normal's tilt plus the pair's mean spin
+// about the normal, as a Cayley (Rodrigues-Gibbs) rotation: a = phi / 2 rotates a vector by
+// v + c (a x v + a x (a x v)), c = 2 / (1 + a.a), which is exactly orthogonal, so a rigid rotation
+// changes no force magnitude, with no sqrt.
+struct FrameRotation {
+  Vec3 a;
+  Real c;
+};
+inline FrameRotation frame_rotation(const Vec3& normal, const Vec3& tilt, Real spin) {
+  // The spin axis: the mid-step normal, n - tilt x n / 2 to second order.
+  const Vec3 a = 0.5 * (tilt + (normal - 0.5 * tilt.cross(normal)) * spin);
+  return {a, 2 / (1 + a.squaredNorm())};
+}
+
+// Carries an in-plane history vector with the rotating pair (the frame rotation of the
+// incremental law), then removes the sliver of normal component left by the tilt's O(theta^3)
+// mismatch.
+inline void carry_with_frame(Vec3& v, const Vec3& normal, const FrameRotation& r) {
+  const Vec3 av = r.a.cross(v);
+  v += r.c * (av + r.a.cross(av));
   v -= normal * normal.dot(v);
-  const Real after = v.squaredNorm();
-  if (after > 0) v *= std::sqrt(before / after);
+}
+inline void carry_with_frame(Vec3& v, const Vec3& normal, const Vec3& tilt, Real spin) {
+  carry_with_frame(v, normal, frame_rotation(normal, tilt, spin));
 }
 
 // 1 - omega for a history extension u (Eqs. 5-7, linear softening): 1 up to u0, then the secant
@@ -57,11 +71,12 @@ inline Real shear_reduction(const BondParams& p, const BondState& s) {
 
 // Advances the bond one step and returns its load on j, or reports the break (the load is then
 // zero and the caller turns the pair into a contact).
-inline BondEvent parallel_bond(const BondParams& p, BondState& s, const PairStep& k, PairLoad& out) {
+[[gnu::always_inline]] inline BondEvent parallel_bond(const BondParams& p, BondState& s, const PairStep& k, PairLoad& out) {
   const Vec3& n = k.normal;
   // Incremental shear force and moments, rotated with the contact frame (SPEC 2).
-  carry_with_frame(s.shear, n, k.tilt, k.spin);
-  carry_with_frame(s.bend, n, k.tilt, k.spin);
+  const FrameRotation frame = frame_rotation(n, k.tilt, k.spin);
+  carry_with_frame(s.shear, n, frame);
+  carry_with_frame(s.bend, n, frame);
   s.shear -= p.ks * k.slip;
   const Real twist_increment = n.dot(k.rotation);
   s.bend -= p.kb * (k.rotation - n * twist_increment);
@@ -82,10 +97,13 @@ inline BondEvent parallel_bond(const BondParams& p, BondState& s, const PairStep
   const Real twist = s.secant * s.twist;
 
   // Mohr-Coulomb shear strength with bond friction, reduced by damage (Eqs. 3, 8).
-  const Real tau_max = shear.norm() / p.area + std::abs(twist) * p.edge_twist;  // Eq. 1
+  // tau_max = |Fs| / A + |Mt| Rb / J > tau_b (Eq. 1), compared as |Fs| > A (tau_b - |Mt| Rb / J)
+  // in squares: no sqrt on the hot path.
   const Real sigma_c = fn < 0 ? -fn / p.area : 0;
   const Real tau_b = shear_reduction(p, s) * p.shear_strength + p.mu_b * sigma_c;
-  if (tau_max > tau_b) return BondEvent::BrokeShear;  // no shear softening: breaks at once
+  const Real shear_room = p.area * (tau_b - std::abs(twist) * p.edge_twist);
+  if (shear_room < 0 || shear.squaredNorm() > shear_room * shear_room)
+    return BondEvent::BrokeShear;  // no shear softening: breaks at once
 
   out.force = -fn * n + shear;
   out.moment = s.secant * s.bend + twist * n;

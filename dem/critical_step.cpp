@@ -68,10 +68,8 @@ void for_each_spring(const Model& m, const State& s, PairF&& pair, ToolF&& tool)
     const Real dist = d.norm();
     const Real ri = pp.radius[c.i], rj = pp.radius[c.j];
     if (dist >= (c.from_bond ? c.rest : ri + rj)) continue;
-    const Real r_disk = std::min(ri, rj);
-    const Real kn = m.youngs_modulus * kPi * r_disk * r_disk / (ri + rj);
-    pair(c.i, c.j, pair_block(d / dist, 0.5 * (dist + ri - rj), 0.5 * (dist + rj - ri), kn,
-                              m.ks_over_kn * kn, 0, 0));
+    pair(c.i, c.j, pair_block(d / dist, 0.5 * (dist + ri - rj), 0.5 * (dist + rj - ri), c.kn,
+                              c.ks, 0, 0));
   }
   // Tools count for every sphere that touches them or nearly does (a 1 % of R gap closes
   // within a few steps of loading).
@@ -193,6 +191,10 @@ CriticalStep critical_step(const Model& m, const State& s) {
     single = std::min(single, std::sqrt(m.particles.mass[b.i] / b.kn));
   out.dt_single_bond = single;
   return out;
+}
+
+Real damped_critical_step(Real dt_crit, Damping damping, Real local_damping) {
+  return damping == Damping::Local ? dt_crit / std::sqrt(1 + local_damping) : dt_crit;
 }
 
 }  // namespace dem

@@ -7,6 +7,7 @@
 #pragma once
 
 #include "dem/model.h"
+#include "dem/params.h"
 #include "dem/state.h"
 
 namespace dem {
@@ -21,6 +22,13 @@ struct CriticalStep {
 // omega from Lanczos with full reorthogonalisation, raised by 0.5 % so that the estimate is not
 // below omega_max through incomplete convergence; capped by the Gershgorin bound.
 CriticalStep critical_step(const Model& m, const State& s);
+
+// The critical step of the damped system. Cundall local damping scales each force component by
+// 1 - alpha or 1 + alpha; when force and motion oppose it is amplified by 1 + alpha, which acts
+// as a stiffness 1 + alpha times larger: dt_crit / sqrt(1 + alpha). Viscous damping below
+// critical only shortens the step by a few per cent at the damping ratios allowed; it is not
+// counted.
+Real damped_critical_step(Real dt_crit, Damping damping, Real local_damping);
 
 // y = K x for the linearised system at the current state (x, y of size 6 N: per particle
 // displacement then rotation). Exposed for tests.

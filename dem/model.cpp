@@ -31,6 +31,7 @@ Model build_model(const std::vector<Vec3>& x, const std::vector<Real>& radius, c
   m.mu_wall = mat.mu_wall;
   m.ks_over_kn = mat.ks_over_kn;
   m.youngs_modulus = mat.youngs_modulus;
+  m.bond_radius = mat.bond_radius;
   m.density = mat.density;
 
   Rng rng(mat.seed ^ 0x5bd1e995ull);

@@ -3,6 +3,7 @@
 // during a run; State (state.h) is what steps.
 #pragma once
 
+#include <algorithm>
 #include <variant>
 #include <vector>
 
@@ -64,6 +65,14 @@ struct Model {
   Real ks_over_kn = 0.5;   // for contacts (same Kn, Ks as the bonds)
   Real youngs_modulus = 1e9, density = 920;
   Vec3 gravity = Vec3::Zero();  // [m/s^2]
+
+  BondRadiusRule bond_radius = BondRadiusRule::Min;
+  // Kn = E A / (Ra + Rb) with the bond disk of the material's rule: the stiffness of a pair
+  // that meets without ever having been bonded.
+  Real pair_kn(Real ra, Real rb) const {
+    const Real r = bond_radius == BondRadiusRule::Min ? std::min(ra, rb) : 0.5 * (ra + rb);
+    return youngs_modulus * kPi * r * r / (ra + rb);
+  }
 
   bool bonded(Index a, Index b) const {
     for (Index k = bond_start[a]; k < bond_start[a + 1]; ++k)

@@ -70,7 +70,9 @@ struct BendingScene {
   Real loading_speed = 0.00625;  // loading cylinder speed once a bond softens [m/s]
   Real approach_speed = 0.05;    // loading cylinder speed before any bond softens [m/s]
   BendingStacking stacking = BendingStacking::Width;
-  BendingSection section = BendingSection::Nominal;
+  // The section the lattice represents (n x spacing): the least biased reading under refinement
+  // (docs/reproduction.md, bending geometry study).
+  BendingSection section = BendingSection::Tributary;
   Lattice lattice = Lattice::HCP;
 
   void validate() const;

@@ -4,6 +4,8 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <string>
 #include <variant>
 
@@ -105,15 +107,19 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
   settings.viscous_damping = opt.viscous_damping;
   Simulation run(std::move(model), setup.x, settings);
   const CriticalStep crit = critical_step(run.model(), run.state());
-  r.dt_critical = crit.dt;
-  r.dt = opt.dt_fraction * crit.dt;
+  r.dt_critical = damped_critical_step(crit.dt, opt.damping, opt.local_damping);
+  r.dt = opt.dt_fraction * r.dt_critical;
   run.set_dt(r.dt);
 
   const Real max_disp = opt.max_displacement > 0 ? opt.max_displacement : setup.default_max_displacement;
   const Real runaway = opt.runaway_speed_factor * std::sqrt(material.youngs_modulus / material.density);
   const Index tool = setup.loading_tool;
   Real peak = 0;
-  Step last_good_curve = 0;  // curve length at the last passed divergence check
+  // What was measured up to the last passed divergence check.
+  struct {
+    Step curve_size = 0;
+    Real peak_force = 0, deflection_at_peak = 0;
+  } healthy;
   auto next_progress = start + std::chrono::duration<double>(hooks.progress_interval_s);
   r.status = Status::NoPeak;
   r.message = "displacement limit reached before the load fell below the stop fraction";
@@ -143,29 +149,34 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
     // SPEC 5.3: complete once the load has fallen below the stop fraction of the peak, but
     // only after a bond has broken (early elastic oscillations can dip below a running peak).
     const Index broken = s.broken_tension + s.broken_shear;
-    if (broken > 0 && peak > 0 && force < opt.stop_fraction * peak) {
-      r.status = Status::Ok;
-      r.message.clear();
-      break;
-    }
-    if (disp >= max_disp || step >= opt.max_steps) break;
+    const bool complete = broken > 0 && peak > 0 && force < opt.stop_fraction * peak;
+    const bool at_limit = disp >= max_disp || step >= opt.max_steps;
 
-    if (step % opt.check_every == 0) {
+    // A run never ends, healthy, without a final divergence check.
+    if (complete || at_limit || step % opt.check_every == 0) {
       // Divergence: non-finite state, a particle faster than the elastic wave speed, or
       // kinetic energy beyond all the work put in (a dissipative system cannot gain energy).
-      Real vmax2 = 0;
-      bool finite = true;
-      for (size_t i = 0; i < s.x.size(); ++i) {
-        const Real v2 = s.v[i].squaredNorm() + s.w[i].squaredNorm() * setup.radius[i] * setup.radius[i];
-        finite = finite && std::isfinite(v2) && std::isfinite(s.x[i].squaredNorm());
-        vmax2 = std::max(vmax2, v2);
-      }
-      const Real ke = finite ? run.kinetic_energy() : 0;
+      // The peaks since the last check, so that a blow-up between checks is seen too.
+      bool finite = std::isfinite(s.peak_kinetic) && std::isfinite(s.peak_speed2);
+      for (size_t i = 0; finite && i < s.x.size(); ++i) finite = std::isfinite(s.x[i].squaredNorm());
+      const Real vmax2 = s.peak_speed2;
+      const Real ke = finite ? s.peak_kinetic : 0;
+      run.state().peak_kinetic = run.state().peak_speed2 = 0;
       const Real budget = 2 * std::abs(s.work_input) + 1e-12 * peak * setup.diameter + 1e-300;
+      // Energy balance: what the particles hold (kinetic + elastic) cannot exceed the work of
+      // the tools less what local damping removed (friction, softening and breaks only
+      // dissipate more). An unstable step creates energy from nothing and fails this even
+      // when breaks and damping keep it from exploding.
+      const bool balance_checked = opt.damping != Damping::Viscous && step > 0;
+      const Real held = balance_checked && finite ? run.kinetic_energy() + run.strain_energy() : 0;
+      const Real available = s.work_input - s.damping_work;
       std::string why;
       if (!finite) why = "non-finite positions or velocities";
       else if (vmax2 > runaway * runaway) why = "a particle moves faster than the elastic wave speed";
       else if (step > 0 && ke > budget && ke > 1e-9) why = "kinetic energy exceeds twice the work input";
+      else if (balance_checked && held > 1.1 * available + 0.05 * s.work_input + 1e-9)
+        why = "the particles hold more energy than the tools put in (" + std::to_string(held) +
+              " J against " + std::to_string(available) + " J net of damping)";
       if (!why.empty()) {
         r.status = Status::Diverged;
         r.failed_step = s.step;
@@ -174,7 +185,13 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
                     " s is " + std::to_string(opt.dt_fraction) + " of the critical step";
         break;
       }
-      last_good_curve = static_cast<Step>(r.curve.time.size());
+      healthy = {static_cast<Step>(r.curve.time.size()), r.peak_force, r.deflection_at_peak};
+      if (complete) {
+        r.status = Status::Ok;
+        r.message.clear();
+        break;
+      }
+      if (at_limit) break;
       if (hooks.cancel && hooks.cancel->load(std::memory_order_relaxed)) {
         r.status = Status::Cancelled;
         r.message = "cancelled";
@@ -193,7 +210,9 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
   if (r.status == Status::Diverged) {
     // Nothing recorded after the last healthy check may reach the output.
     for (auto* v : {&r.curve.time, &r.curve.displacement, &r.curve.force, &r.curve.stress, &r.curve.strain})
-      v->resize(static_cast<size_t>(last_good_curve));
+      v->resize(static_cast<size_t>(healthy.curve_size));
+    r.peak_force = healthy.peak_force;
+    r.deflection_at_peak = healthy.deflection_at_peak;
     r.snapshots.clear();
     r.kinetic_energy = r.strain_energy = 0;
   } else {

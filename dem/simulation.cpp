@@ -20,7 +20,7 @@ struct PairGeometry {
   Vec3 v_rel;  // relative velocity of j at the contact point [m/s]
 };
 
-inline PairGeometry pair_geometry(const State& s, Index i, Index j, Real ri, Real rj,
+[[gnu::always_inline]] inline PairGeometry pair_geometry(const State& s, Index i, Index j, Real ri, Real rj,
                                   const Vec3& normal_before, Real dt) {
   PairGeometry g;
   const Vec3 d = s.x[j] - s.x[i];
@@ -29,16 +29,20 @@ inline PairGeometry pair_geometry(const State& s, Index i, Index j, Real ri, Rea
   const Vec3& n = g.k.normal;
   g.a_i = 0.5 * (g.k.distance + ri - rj);
   g.a_j = 0.5 * (g.k.distance + rj - ri);
-  g.v_rel = (s.v[j] - s.v[i]) - (g.a_i * s.w[i] + g.a_j * s.w[j]).cross(n);
+  // The half-step velocities move the pair from the last step's geometry to this one's, so
+  // the lever arms are taken along the mid-step normal: a rigid rotation then gives no slip to
+  // second order in dt.
+  const Vec3 n_mid = 0.5 * (n + normal_before);
+  g.v_rel = (s.v[j] - s.v[i]) - (g.a_i * s.w[i] + g.a_j * s.w[j]).cross(n_mid);
   g.k.slip = (g.v_rel - n * n.dot(g.v_rel)) * dt;
   g.k.rotation = (s.w[j] - s.w[i]) * dt;
   g.k.tilt = normal_before.cross(n);
-  g.k.spin = 0.5 * n.dot(s.w[i] + s.w[j]) * dt;
+  g.k.spin = 0.5 * n_mid.dot(s.w[i] + s.w[j]) * dt;
   return g;
 }
 
 // Applies a pair load: force F and moment M on j, the opposite on i, and the torques of F.
-inline void apply(State& s, Index i, Index j, const PairGeometry& g, const PairLoad& load) {
+[[gnu::always_inline]] inline void apply(State& s, Index i, Index j, const PairGeometry& g, const PairLoad& load) {
   const Vec3 arm_torque = -g.k.normal.cross(load.force);  // r x F for both (see PairGeometry)
   s.f[j] += load.force;
   s.f[i] -= load.force;
@@ -83,6 +87,8 @@ void Simulation::break_bond(Index b, BreakMode mode) {
   c.from_bond = true;
   c.rest = p.length0;
   c.normal = s.normal;
+  c.kn = p.kn;
+  c.ks = p.ks;
   state_.contacts.push_back(c);
   for (Index q : {p.i, p.j})
     if (!loose_[q]) {
@@ -132,15 +138,11 @@ void Simulation::compute_forces() {
     const PairGeometry g = pair_geometry(s, c.i, c.j, ri, rj, c.normal, dt);
     c.normal = g.k.normal;
     const Real overlap = (c.from_bond ? c.rest : ri + rj) - g.k.distance;
-    // Same stiffness as a bond between the two spheres (SPEC 2.3).
-    const Real r_disk = std::min(ri, rj);
-    const Real kn = model_.youngs_modulus * kPi * r_disk * r_disk / (ri + rj);
     PairLoad load;
-    frictional_contact(kn, model_.ks_over_kn * kn, model_.mu, overlap, g.k, c.shear, load);
+    frictional_contact(c.kn, c.ks, model_.mu, overlap, g.k, c.shear, load);
     if constexpr (Viscous)
       if (overlap > 0)
-        load.force += viscous_force(g, kn, model_.ks_over_kn * kn,
-                                    1 / (pp.inv_mass[c.i] + pp.inv_mass[c.j]), zeta);
+        load.force += viscous_force(g, c.kn, c.ks, 1 / (pp.inv_mass[c.i] + pp.inv_mass[c.j]), zeta);
     apply(s, c.i, c.j, g, load);
   }
   compute_tool_forces();
@@ -210,6 +212,7 @@ void Simulation::integrate() {
   const Index n = pp.size();
   const bool local = settings_.damping == Damping::Local;
   const Real alpha = settings_.local_damping;
+  Real kinetic = 0, speed2 = 0, damped = 0;
   for (Index i = 0; i < n; ++i) {
     Vec3 f = s.f[i], t = s.t[i];
     if (local) {
@@ -219,15 +222,26 @@ void Simulation::integrate() {
       // to a quarter period near the critical step and then feeds them instead of damping.
       const Vec3 v_now = s.v[i] + 0.5 * dt * pp.inv_mass[i] * f;
       const Vec3 w_now = s.w[i] + 0.5 * dt * pp.inv_inertia[i] * t;
+      Vec3 fd, td;
       for (int a = 0; a < 3; ++a) {
-        f[a] -= alpha * std::abs(f[a]) * ((v_now[a] > 0) - (v_now[a] < 0));
-        t[a] -= alpha * std::abs(t[a]) * ((w_now[a] > 0) - (w_now[a] < 0));
+        fd[a] = alpha * std::abs(f[a]) * ((v_now[a] > 0) - (v_now[a] < 0));
+        td[a] = alpha * std::abs(t[a]) * ((w_now[a] > 0) - (w_now[a] < 0));
       }
+      f -= fd;
+      t -= td;
+      damped += (fd.dot(v_now) + td.dot(w_now)) * dt;
     }
     s.v[i] += dt * pp.inv_mass[i] * f;
     s.x[i] += dt * s.v[i];
     s.w[i] += dt * pp.inv_inertia[i] * t;  // spheres: isotropic inertia, no gyroscopic term
+    const Real v2 = s.v[i].squaredNorm(), w2 = s.w[i].squaredNorm();
+    kinetic += pp.mass[i] * v2 + w2 / pp.inv_inertia[i];
+    speed2 = std::max(speed2, v2 + w2 * pp.radius[i] * pp.radius[i]);
   }
+  s.damping_work += damped;
+  // NaN must stick: std::max would drop it.
+  if (!(0.5 * kinetic <= s.peak_kinetic)) s.peak_kinetic = 0.5 * kinetic;
+  if (!(speed2 <= s.peak_speed2)) s.peak_speed2 = speed2;
   s.time += dt;
   ++s.step;
 }
@@ -265,6 +279,8 @@ void Simulation::update_contact_list() {
       c.i = a;
       c.j = b;
       c.normal = (s.x[b] - s.x[a]).normalized();
+      c.kn = model_.pair_kn(pp.radius[a], pp.radius[b]);
+      c.ks = model_.ks_over_kn * c.kn;
       auto it = std::lower_bound(
           old_search.begin(), old_search.end(), key(a, b),
           [&](const Contact& o, std::uint64_t k) { return key(o.i, o.j) < k; });
@@ -310,6 +326,11 @@ Real Simulation::strain_energy() const {
     e += 0.5 * (ext > 0 ? g : 1) * p.kn * ext * ext;
     e += 0.5 * g * (bs.shear.squaredNorm() / p.ks + bs.bend.squaredNorm() / p.kb +
                     bs.twist * bs.twist / p.kt);
+  }
+  const Particles& pp = model_.particles;
+  for (const Contact& c : s.contacts) {
+    const Real overlap = (c.from_bond ? c.rest : pp.radius[c.i] + pp.radius[c.j]) - (s.x[c.j] - s.x[c.i]).norm();
+    if (overlap > 0) e += 0.5 * c.kn * overlap * overlap + 0.5 * c.shear.squaredNorm() / c.ks;
   }
   return e;
 }

@@ -25,6 +25,7 @@ struct Contact {
   Vec3 normal = Vec3::Zero();  // unit normal i -> j at the last step
   bool from_bond = false;      // the pair was bonded: it stays in the list for good
   Real rest = 0;               // contact distance: generation distance for broken bonds [m]
+  Real kn = 0, ks = 0;         // the pair's bond stiffnesses (SPEC 2.3) [N/m]
 };
 
 struct ToolContact {
@@ -47,6 +48,10 @@ struct State {
   Index broken_tension = 0, broken_shear = 0;
   Index softening_bonds = 0;      // bonds that have entered tensile softening (or broken)
   Real work_input = 0;           // work of the tools on the particles [J]
+  Real damping_work = 0;         // energy removed by local damping [J]
+  // Largest kinetic energy [J] and particle speed squared (spin at the surface included)
+  // [m^2/s^2] since the last divergence check: a blow-up between checks is still seen.
+  Real peak_kinetic = 0, peak_speed2 = 0;
 };
 
 struct Model;

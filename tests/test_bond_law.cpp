@@ -38,10 +38,14 @@ PairStep at_distance(const Vec3& n, Real distance) {
   return k;
 }
 
-Real rel_err(Real actual, Real expected) { return std::abs(actual - expected) / std::abs(expected); }
+Real rel_err(Real actual, Real expected) {
+  return std::abs(actual - expected) / std::abs(expected);
+}
 
 // Tensile force (tension > 0) of the bond along its normal.
-Real tension(const PairLoad& load, const Vec3& n) { return -load.force.dot(n); }
+Real tension(const PairLoad& load, const Vec3& n) {
+  return -load.force.dot(n);
+}
 
 // The monotone envelope of Fig. 2a: elastic to F_max at u0, then linear softening to u_max.
 Real envelope(const BondParams& p, Real u) {
@@ -61,10 +65,10 @@ TEST(BondLaw, ElasticComponentsMatchStiffnesses) {
   const Vec3 t2 = n.cross(t1);
   BondState s;
   s.normal = n;
-  const Real e = 2e-6;                             // extension [m] (u0 = 14.8 um)
-  const Vec3 slip = 1.5e-7 * t1 - 0.7e-7 * t2;     // tangential slip of j [m]
-  const Vec3 rot_bend = 2e-5 * t2 + 1e-5 * t1;     // relative bending rotation [rad]
-  const Real rot_twist = 3e-5;                     // relative twist [rad]
+  const Real e = 2e-6;                          // extension [m] (u0 = 14.8 um)
+  const Vec3 slip = 1.5e-7 * t1 - 0.7e-7 * t2;  // tangential slip of j [m]
+  const Vec3 rot_bend = 2e-5 * t2 + 1e-5 * t1;  // relative bending rotation [rad]
+  const Real rot_twist = 3e-5;                  // relative twist [rad]
   PairStep k = at_distance(n, p.length0 + e);
   k.slip = slip;
   k.rotation = rot_bend + rot_twist * n;
@@ -73,7 +77,7 @@ TEST(BondLaw, ElasticComponentsMatchStiffnesses) {
 
   const Vec3 f_shear = load.force - n * n.dot(load.force);
   const Vec3 m_bend = load.moment - n * n.dot(load.moment);
-  EXPECT_LT(rel_err(tension(load, n), p.kn * e), 1e-9);             // Fn = Kn u
+  EXPECT_LT(rel_err(tension(load, n), p.kn * e), 1e-9);                    // Fn = Kn u
   EXPECT_LT((f_shear + p.ks * slip).norm() / (p.ks * slip.norm()), 1e-9);  // Fs = -Ks slip
   EXPECT_LT((m_bend + p.kb * rot_bend).norm() / (p.kb * rot_bend.norm()), 1e-9);
   EXPECT_LT(rel_err(-n.dot(load.moment), p.kt * rot_twist), 1e-9);  // Mt = -kt theta_t
@@ -131,7 +135,8 @@ TEST(BondLaw, CarryWithFrameKeepsMagnitudeAndPlane) {
   Vec3 v(0, 3, -4);
   const Real before = v.norm();
   carry_with_frame(v, n1, n0.cross(n1), 2e-3);
-  EXPECT_NEAR(v.norm(), before, 1e-14 * before);
+  // A first-order update without renormalisation would change |v| by O(theta^2) = 1e-6 here.
+  EXPECT_NEAR(v.norm(), before, 1e-10 * before);
   EXPECT_NEAR(v.dot(n1), 0, 1e-14 * before);
   // The vector followed the frame: it agrees with the rigidly rotated vector to second order
   // (tilt by the rotation, then 2e-3 rad of spin about the normal).
@@ -190,8 +195,14 @@ TEST(BondLaw, SecantFactorAndShearReduction) {
     // lambda = residual tensile strength / F_max (Eq. 8).
     EXPECT_LT(rel_err(shear_reduction(p, s), envelope(p, u) / p.f_max), 1e-12);
   }
-  // Eq. 7 with psi: omega = (psi - 1) / psi, psi = u / u0 * Kn / (Kn + Kns) ... written as the
-  // secant of the softening line; spot-check the midpoint of the softening branch.
+  // Eqs. 6 and 7 as printed: omega = (psi - 1) / psi with
+  // psi = Kn^2 u / ((Kns + Kn) F_max - Kns Kn u) on the softening branch, so 1 - omega = 1 / psi.
+  for (Real u : {1.01 * p.u0, 1.5 * p.u0, 2.5 * p.u0, 2.99 * p.u0}) {
+    const Real psi = p.kn * p.kn * u / ((p.kns + p.kn) * p.f_max - p.kns * p.kn * u);
+    const Real omega = (psi - 1) / psi;
+    EXPECT_LT(rel_err(secant_factor(p, u), 1 - omega), 1e-12) << u / p.u0;
+  }
+  // The midpoint of the softening branch carries F_max / 2.
   const Real u_mid = 0.5 * (p.u0 + p.u_max);
   EXPECT_LT(rel_err(secant_factor(p, u_mid), 0.5 * p.f_max / (p.kn * u_mid)), 1e-12);
   EXPECT_LT(rel_err(p.u_max, 3 * p.u0), 1e-12);  // Kns = Kn / 2
@@ -257,9 +268,10 @@ TEST(BondLaw, TensileSofteningPathUnloadReloadAndBreak) {
   // triangle F_max u_max / 2.
   const Real g_f = 0.5 * p.f_max * p.u_max;
   const Real err = std::abs(work - g_f) / g_f;
-  std::printf("[measure] dissipated energy %.6e J vs F_max u_max / 2 = %.6e J: error %.3e"
-              " (break at u / u_max = %.5f)\n",
-              work, g_f, err, u_break / p.u_max);
+  std::printf(
+      "[measure] dissipated energy %.6e J vs F_max u_max / 2 = %.6e J: error %.3e"
+      " (break at u / u_max = %.5f)\n",
+      work, g_f, err, u_break / p.u_max);
   EXPECT_LT(err, 0.01);
 }
 
@@ -282,7 +294,8 @@ ShearBreak shear_ramp(const BondParams& p, Real u_damage, Real sigma_pre, Real t
   s.normal = n;
   PairLoad load;
   for (int q = 1; q <= 100 && u_damage > 0; ++q)
-    EXPECT_EQ(parallel_bond(p, s, at_distance(n, p.length0 + u_damage * q / 100), load), BondEvent::None);
+    EXPECT_EQ(parallel_bond(p, s, at_distance(n, p.length0 + u_damage * q / 100), load),
+              BondEvent::None);
   // The crack closes: the compressive normal force uses the undamaged Kn.
   const Real d = p.length0 - sigma_pre * p.area / (sigma_pre > 0 ? p.kn : s.secant * p.kn);
   EXPECT_EQ(parallel_bond(p, s, at_distance(n, d), load), BondEvent::None);
@@ -317,9 +330,10 @@ void check_shear_break(const Material& mat, Real u_damage_over_u0, Real sigma_pr
   EXPECT_EQ(b.event, BondEvent::BrokeShear);
   EXPECT_LT(rel_err(b.lambda, lambda), 1e-9);
   const Real err = std::abs(b.tau_break - tau_b) / tau_b;
-  std::printf("[measure] shear break mu_b %.2f lambda %.4f sigma_pre %.3g MPa: tau %.6g MPa vs "
-              "%.6g MPa (error %.2e)\n",
-              mat.mu_b, b.lambda, sigma_pre / 1e6, b.tau_break / 1e6, tau_b / 1e6, err);
+  std::printf(
+      "[measure] shear break mu_b %.2f lambda %.4f sigma_pre %.3g MPa: tau %.6g MPa vs "
+      "%.6g MPa (error %.2e)\n",
+      mat.mu_b, b.lambda, sigma_pre / 1e6, b.tau_break / 1e6, tau_b / 1e6, err);
   EXPECT_LT(err, 0.005);
   EXPECT_LE(b.tau_before, tau_b * (1 + 1e-12));  // nothing breaks below the strength
   EXPECT_GE(b.tau_break, tau_b * (1 - 1e-12));

@@ -111,8 +111,12 @@ void check_coordination(Lattice type) {
   }
 }
 
-TEST(Packing, HcpInteriorHas12Bonds) { check_coordination(Lattice::HCP); }
-TEST(Packing, FccInteriorHas12Bonds) { check_coordination(Lattice::FCC); }
+TEST(Packing, HcpInteriorHas12Bonds) {
+  check_coordination(Lattice::HCP);
+}
+TEST(Packing, FccInteriorHas12Bonds) {
+  check_coordination(Lattice::FCC);
+}
 
 TEST(Packing, HcpAndFccDifferOnlyFromTheThirdLayer) {
   // HCP stacks A B A B, FCC A B C: the first two layers coincide, the third does not.
@@ -169,7 +173,8 @@ TEST(Packing, BondParametersFollowTable1) {
   const Model m = build_model({Vec3(0, 0, 0), Vec3(d, 0, 0)}, {r, r}, mat, 1e-6);
   ASSERT_EQ(m.bonds.size(), 1u);
   const BondParams& b = m.bonds[0];
-  const Real area = kPi * r * r, inertia = kPi * std::pow(r, 4) / 4, polar = kPi * std::pow(r, 4) / 2;
+  const Real area = kPi * r * r, inertia = kPi * std::pow(r, 4) / 4,
+             polar = kPi * std::pow(r, 4) / 2;
   const Real kn = kPi * d * mat.youngs_modulus / 4;
   auto rel = [](Real a, Real e) { return std::abs(a - e) / std::abs(e); };
   EXPECT_LT(rel(b.kn, kn), 1e-14);

@@ -103,12 +103,18 @@ TEST(Params, MaterialRejectsBadValues) {
 // NaN compares false with everything: every real-valued field must still reject it.
 TEST(Params, EveryRealFieldRejectsNaN) {
   const std::vector<std::pair<const char*, double Material::*>> material = {
-      {"youngs_modulus", &Material::youngs_modulus}, {"density", &Material::density},
-      {"sigma_n", &Material::sigma_n},               {"sigma_s", &Material::sigma_s},
-      {"mu_b", &Material::mu_b},                     {"mu", &Material::mu},
-      {"mu_wall", &Material::mu_wall},               {"ks_over_kn", &Material::ks_over_kn},
-      {"kns_over_kn", &Material::kns_over_kn},       {"wall_kn_factor", &Material::wall_kn_factor},
-      {"position_jitter", &Material::position_jitter}, {"weibull_modulus", &Material::weibull_modulus},
+      {"youngs_modulus", &Material::youngs_modulus},
+      {"density", &Material::density},
+      {"sigma_n", &Material::sigma_n},
+      {"sigma_s", &Material::sigma_s},
+      {"mu_b", &Material::mu_b},
+      {"mu", &Material::mu},
+      {"mu_wall", &Material::mu_wall},
+      {"ks_over_kn", &Material::ks_over_kn},
+      {"kns_over_kn", &Material::kns_over_kn},
+      {"wall_kn_factor", &Material::wall_kn_factor},
+      {"position_jitter", &Material::position_jitter},
+      {"weibull_modulus", &Material::weibull_modulus},
   };
   for (const auto& [field, member] : material) {
     Material m;
@@ -116,8 +122,10 @@ TEST(Params, EveryRealFieldRejectsNaN) {
     expect_rejected(m, field, kNaN);
   }
   const std::vector<std::pair<const char*, double CompressionScene::*>> compression = {
-      {"diameter", &CompressionScene::diameter}, {"a1", &CompressionScene::a1},
-      {"a2", &CompressionScene::a2}, {"height", &CompressionScene::height},
+      {"diameter", &CompressionScene::diameter},
+      {"a1", &CompressionScene::a1},
+      {"a2", &CompressionScene::a2},
+      {"height", &CompressionScene::height},
       {"loading_speed", &CompressionScene::loading_speed},
   };
   for (const auto& [field, member] : compression) {
@@ -126,10 +134,14 @@ TEST(Params, EveryRealFieldRejectsNaN) {
     expect_rejected(c, field, kNaN);
   }
   const std::vector<std::pair<const char*, double BendingScene::*>> bending = {
-      {"diameter", &BendingScene::diameter},   {"width", &BendingScene::width},
-      {"height", &BendingScene::height},       {"length", &BendingScene::length},
-      {"span", &BendingScene::span},           {"support_radius", &BendingScene::support_radius},
-      {"nose_radius", &BendingScene::nose_radius}, {"loading_speed", &BendingScene::loading_speed},
+      {"diameter", &BendingScene::diameter},
+      {"width", &BendingScene::width},
+      {"height", &BendingScene::height},
+      {"length", &BendingScene::length},
+      {"span", &BendingScene::span},
+      {"support_radius", &BendingScene::support_radius},
+      {"nose_radius", &BendingScene::nose_radius},
+      {"loading_speed", &BendingScene::loading_speed},
   };
   for (const auto& [field, member] : bending) {
     BendingScene b;
@@ -137,8 +149,10 @@ TEST(Params, EveryRealFieldRejectsNaN) {
     expect_rejected(b, field, kNaN);
   }
   const std::vector<std::pair<const char*, double RunOptions::*>> run = {
-      {"dt_fraction", &RunOptions::dt_fraction},         {"local_damping", &RunOptions::local_damping},
-      {"viscous_damping", &RunOptions::viscous_damping}, {"stop_fraction", &RunOptions::stop_fraction},
+      {"dt_fraction", &RunOptions::dt_fraction},
+      {"local_damping", &RunOptions::local_damping},
+      {"viscous_damping", &RunOptions::viscous_damping},
+      {"stop_fraction", &RunOptions::stop_fraction},
       {"max_displacement", &RunOptions::max_displacement},
       {"runaway_speed_factor", &RunOptions::runaway_speed_factor},
   };
