@@ -8,8 +8,13 @@ int main(int argc, char** argv) {
   CLI::App app{"icedem: calibrate bonded-particle DEM micro-parameters of sea ice"};
   app.require_subcommand(1);
   app::add_run_command(app);
+  app::add_sweep_command(app);
+  app::add_analyze_command(app);
   app::add_study_command(app);
   app::add_ice_command(app);
+  app::add_calibrate_command(app);
+  app::add_invert_command(app);
+  app::add_validate_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

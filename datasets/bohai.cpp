@@ -10,6 +10,7 @@
 #include <utility>
 
 #include "datasets/errors.h"
+#include "io/toml_text.h"
 #include "datasets/range.h"
 
 #ifndef ICEDEM_DATASETS_DIR
@@ -23,31 +24,6 @@ namespace {
 // The paper rounds every value to 0.01: sigma_c / sigma_f of the rounded strengths can differ
 // from the quoted ratio by up to about 0.016 (2.37 (0.005 / 2.56 + 0.005 / 1.08)).
 constexpr double kRatioTolerance = 0.02;
-
-std::string type_name(const toml::node& node) {
-  switch (node.type()) {
-    case toml::node_type::table:
-      return "a table";
-    case toml::node_type::array:
-      return "an array";
-    case toml::node_type::string:
-      return "a string";
-    case toml::node_type::integer:
-      return "an integer";
-    case toml::node_type::floating_point:
-      return "a floating-point number";
-    case toml::node_type::boolean:
-      return "a boolean";
-    case toml::node_type::date:
-      return "a date";
-    case toml::node_type::time:
-      return "a time";
-    case toml::node_type::date_time:
-      return "a date-time";
-    default:
-      return "nothing";
-  }
-}
 
 std::string join(std::string_view parent, std::string_view key) {
   return parent.empty() ? std::string(key) : std::string(parent) + "." + std::string(key);
@@ -78,7 +54,7 @@ class Reader {
                            std::string_view key) const {
     const std::string expected = "a table [" + join(parent, key) + "]";
     const toml::node& node = require(t, parent, key, expected);
-    if (!node.is_table()) fail(join(parent, key), "is " + type_name(node), expected, &node);
+    if (!node.is_table()) fail(join(parent, key), "is " + io::toml_type_name(node), expected, &node);
     return *node.as_table();
   }
 
@@ -86,7 +62,7 @@ class Reader {
     const toml::node& node = require(t, parent, key, "a non-empty string");
     const auto value = node.value<std::string>();
     if (!node.is_string() || !value || value->empty()) {
-      fail(join(parent, key), "is " + type_name(node), "a non-empty string", &node);
+      fail(join(parent, key), "is " + io::toml_type_name(node), "a non-empty string", &node);
     }
     return *value;
   }
@@ -95,11 +71,11 @@ class Reader {
                                    std::string_view key) const {
     const std::string expected = "an array of strings";
     const toml::node& node = require(t, parent, key, expected);
-    if (!node.is_array()) fail(join(parent, key), "is " + type_name(node), expected, &node);
+    if (!node.is_array()) fail(join(parent, key), "is " + io::toml_type_name(node), expected, &node);
     std::vector<std::string> out;
     for (const toml::node& item : *node.as_array()) {
       if (!item.is_string()) {
-        fail(join(parent, key), "holds " + type_name(item), expected, &item);
+        fail(join(parent, key), "holds " + io::toml_type_name(item), expected, &item);
       }
       out.push_back(*item.value<std::string>());
     }
@@ -110,7 +86,7 @@ class Reader {
                          const std::string& unit) const {
     const std::string expected = "a positive number" + unit;
     const toml::node& node = require(t, parent, key, expected);
-    if (!node.is_number()) fail(join(parent, key), "is " + type_name(node), expected, &node);
+    if (!node.is_number()) fail(join(parent, key), "is " + io::toml_type_name(node), expected, &node);
     const double v = *node.value<double>();
     if (!(v > 0.0) || !std::isfinite(v)) {
       fail(join(parent, key), "is " + format_value(v), expected, &node);
@@ -121,7 +97,7 @@ class Reader {
   int positive_integer(const toml::table& t, std::string_view parent, std::string_view key) const {
     const std::string expected = "a positive integer";
     const toml::node& node = require(t, parent, key, expected);
-    if (!node.is_integer()) fail(join(parent, key), "is " + type_name(node), expected, &node);
+    if (!node.is_integer()) fail(join(parent, key), "is " + io::toml_type_name(node), expected, &node);
     const std::int64_t v = *node.value<std::int64_t>();
     if (v <= 0 || v > 1000000000) {
       fail(join(parent, key), "is " + std::to_string(v), expected, &node);
@@ -134,14 +110,14 @@ class Reader {
     const std::string expected = "an array of three positive numbers [mm]";
     const toml::node& node = require(t, parent, key, expected);
     if (!node.is_array() || node.as_array()->size() != 3) {
-      fail(join(parent, key), "is " + type_name(node) + " of the wrong shape", expected, &node);
+      fail(join(parent, key), "is " + io::toml_type_name(node) + " of the wrong shape", expected, &node);
     }
     std::array<double, 3> out{};
     for (size_t i = 0; i < 3; ++i) {
       const toml::node& item = *node.as_array()->get(i);
       const auto v = item.value<double>();
       if (!item.is_number() || !v || !(*v > 0.0)) {
-        fail(join(parent, key), "holds " + type_name(item), expected, &item);
+        fail(join(parent, key), "holds " + io::toml_type_name(item), expected, &item);
       }
       out[i] = *v;
     }
@@ -222,7 +198,7 @@ BohaiDataset load_bohai(const std::string& path) {
   for (const auto& [key, node] : targets) {
     const std::string name(key.str());
     const std::string where = "targets." + name;
-    if (!node.is_table()) r.fail(where, "is " + type_name(node), "a table [" + where + "]", &node);
+    if (!node.is_table()) r.fail(where, "is " + io::toml_type_name(node), "a table [" + where + "]", &node);
     const toml::table& t = *node.as_table();
     r.no_unknown_keys(t, where, {"statistic", "sigma_c_MPa", "sigma_f_MPa", "ratio"});
 

@@ -1,8 +1,11 @@
-// A uniform cell grid over a set of points: neighbour queries in O(1) per point.
+// A hashed uniform cell grid over a set of points: neighbour queries in O(1) per point, memory
+// O(number of points) whatever their spread. (A dense grid over the bounding box grows with
+// its volume: one runaway fragment 3 m away made 2e6 cells of 24 mm.)
 #pragma once
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <vector>
 
 #include "dem/types.h"
@@ -17,65 +20,74 @@ class CellGrid {
   CellGrid() = default;
 
   void build(const std::vector<Vec3>& x, Real cell) {
-    x_ = &x;
     cell_ = cell;
     lo_ = x.empty() ? Vec3::Zero() : x[0];
-    Vec3 hi = lo_;
-    for (const Vec3& p : x) {
-      lo_ = lo_.cwiseMin(p);
-      hi = hi.cwiseMax(p);
-    }
-    for (int a = 0; a < 3; ++a)
-      dims_[a] = std::clamp(static_cast<int>((hi[a] - lo_[a]) / cell_) + 1, 1, 1 << 10);
-    // Counting sort of points into cells: start_[c] .. start_[c+1] index into order_.
-    const size_t ncell = static_cast<size_t>(dims_[0]) * dims_[1] * dims_[2];
-    start_.assign(ncell + 1, 0);
-    cell_of_.resize(x.size());
+    for (const Vec3& p : x) lo_ = lo_.cwiseMin(p);
+    // Power-of-two table of at least twice the points: few collisions, O(n) memory.
+    size_t buckets = 16;
+    while (buckets < 2 * x.size()) buckets *= 2;
+    mask_ = buckets - 1;
+    // Counting sort of points into buckets: start_[b] .. start_[b+1] index into order_.
+    start_.assign(buckets + 1, 0);
+    key_.resize(x.size());
+    std::vector<std::uint32_t> bucket_of(x.size());
     for (size_t i = 0; i < x.size(); ++i) {
-      cell_of_[i] = cell_index(x[i]);
-      ++start_[cell_of_[i] + 1];
+      key_[i] = key_of(x[i]);
+      bucket_of[i] = bucket(key_[i]);
+      ++start_[bucket_of[i] + 1];
     }
-    for (size_t c = 0; c < ncell; ++c) start_[c + 1] += start_[c];
+    for (size_t b = 0; b < buckets; ++b) start_[b + 1] += start_[b];
     order_.resize(x.size());
     std::vector<Index> fill(start_.begin(), start_.end() - 1);
-    for (size_t i = 0; i < x.size(); ++i) order_[fill[cell_of_[i]]++] = static_cast<Index>(i);
+    for (size_t i = 0; i < x.size(); ++i) order_[fill[bucket_of[i]]++] = static_cast<Index>(i);
   }
 
-  // Calls f(j) for every point j in the 27 cells around p (p itself included if in the set).
+  size_t buckets() const { return start_.size() - 1; }
+
+  // Calls f(j) once for every point j in the 27 cells around p (p itself included if in the
+  // set). Points of other cells that share a bucket are skipped by their exact cell key.
   template <class F>
   void for_each_near(const Vec3& p, F&& f) const {
-    int c[3];
-    for (int a = 0; a < 3; ++a) c[a] = coord(p[a], a);
-    for (int dz = -1; dz <= 1; ++dz) {
-      const int z = c[2] + dz;
-      if (z < 0 || z >= dims_[2]) continue;
-      for (int dy = -1; dy <= 1; ++dy) {
-        const int y = c[1] + dy;
-        if (y < 0 || y >= dims_[1]) continue;
+    const Key c = key_of(p);
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx) {
-          const int xx = c[0] + dx;
-          if (xx < 0 || xx >= dims_[0]) continue;
-          const size_t cell = (static_cast<size_t>(z) * dims_[1] + y) * dims_[0] + xx;
-          for (Index k = start_[cell]; k < start_[cell + 1]; ++k) f(order_[k]);
+          const Key k{c.x + dx, c.y + dy, c.z + dz};
+          const std::uint32_t b = bucket(k);
+          for (Index n = start_[b]; n < start_[b + 1]; ++n) {
+            const Index j = order_[n];
+            if (key_[j] == k) f(j);
+          }
         }
-      }
-    }
   }
 
  private:
-  int coord(Real v, int a) const {
-    return std::clamp(static_cast<int>(std::floor((v - lo_[a]) / cell_)), 0, dims_[a] - 1);
+  struct Key {
+    std::int64_t x, y, z;
+    bool operator==(const Key&) const = default;
+  };
+  Key key_of(const Vec3& p) const {
+    // Clamped so that a non-finite or absurdly far point cannot overflow the conversion; the
+    // divergence check stops such a run.
+    auto c = [&](int a) {
+      const Real v = std::floor((p[a] - lo_[a]) / cell_);
+      return static_cast<std::int64_t>(std::clamp<Real>(std::isfinite(v) ? v : 0, -1e15, 1e15));
+    };
+    return {c(0), c(1), c(2)};
   }
-  Index cell_index(const Vec3& p) const {
-    return static_cast<Index>((static_cast<size_t>(coord(p[2], 2)) * dims_[1] + coord(p[1], 1)) *
-                                  dims_[0] + coord(p[0], 0));
+  std::uint32_t bucket(const Key& k) const {
+    // Teschner et al. (2003) spatial hash primes.
+    const std::uint64_t h = static_cast<std::uint64_t>(k.x) * 73856093u ^
+                            static_cast<std::uint64_t>(k.y) * 19349663u ^
+                            static_cast<std::uint64_t>(k.z) * 83492791u;
+    return static_cast<std::uint32_t>(h & mask_);
   }
 
-  const std::vector<Vec3>* x_ = nullptr;
   Real cell_ = 1;
   Vec3 lo_ = Vec3::Zero();
-  int dims_[3] = {1, 1, 1};
-  std::vector<Index> start_, order_, cell_of_;
+  std::uint64_t mask_ = 15;
+  std::vector<Index> start_, order_;
+  std::vector<Key> key_;
 };
 
 }  // namespace dem

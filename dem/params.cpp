@@ -22,15 +22,17 @@ ParameterError::ParameterError(std::string f, double v, std::string r)
     : std::invalid_argument(describe(f, v, r)), field(std::move(f)), value(v), range(std::move(r)) {}
 
 void Material::validate() const {
-  require(youngs_modulus > 0 && std::isfinite(youngs_modulus), "youngs_modulus", youngs_modulus, "> 0 Pa");
-  require(density > 0 && std::isfinite(density), "density", density, "> 0 kg/m^3");
-  require(sigma_n > 0 && std::isfinite(sigma_n), "sigma_n", sigma_n, "> 0 Pa");
-  require(sigma_s > 0 && std::isfinite(sigma_s), "sigma_s", sigma_s, "> 0 Pa");
+  // Physical ranges a few decades around ice: beyond them the critical step or the stresses
+  // overflow (E = 1e299 Pa gives an infinite frequency), and no ice model lives there.
+  require(youngs_modulus >= 1e6 && youngs_modulus <= 1e12, "youngs_modulus", youngs_modulus, "[1e6, 1e12] Pa");
+  require(density >= 1 && density <= 1e5, "density", density, "[1, 1e5] kg/m^3");
+  require(sigma_n > 0 && sigma_n <= 1e10, "sigma_n", sigma_n, "(0, 1e10] Pa");
+  require(sigma_s > 0 && sigma_s <= 1e10, "sigma_s", sigma_s, "(0, 1e10] Pa");
   require(mu_b >= 0 && mu_b <= 10, "mu_b", mu_b, "[0, 10]");
   require(mu >= 0 && mu <= 10, "mu", mu, "[0, 10]");
   require(mu_wall >= 0 && mu_wall <= 10, "mu_wall", mu_wall, "[0, 10]");
   require(ks_over_kn > 0 && ks_over_kn <= 10, "ks_over_kn", ks_over_kn, "(0, 10]");
-  require(kns_over_kn > 0 && std::isfinite(kns_over_kn), "kns_over_kn", kns_over_kn, "> 0");
+  require(kns_over_kn > 0 && kns_over_kn <= 1000, "kns_over_kn", kns_over_kn, "(0, 1000]");
   require(wall_kn_factor > 0 && wall_kn_factor <= 100, "wall_kn_factor", wall_kn_factor, "(0, 100]");
   require(position_jitter >= 0 && position_jitter <= 0.1, "position_jitter", position_jitter, "[0, 0.1] of D");
   require(weibull_modulus == 0 || (weibull_modulus >= 1 && weibull_modulus <= 1000), "weibull_modulus",
@@ -38,7 +40,7 @@ void Material::validate() const {
 }
 
 void CompressionScene::validate() const {
-  require(diameter > 0 && diameter < 1, "diameter", diameter, "(0, 1) m");
+  require(diameter >= 1e-4 && diameter < 1, "diameter", diameter, "[1e-4, 1) m");
   require(a1 >= 0 && a1 < 10, "a1", a1, "[0, 10) m");
   require(a2 >= 0 && a2 < 10, "a2", a2, "[0, 10) m");
   require(height > 0 && height < 10, "height", height, "(0, 10) m");
@@ -51,7 +53,7 @@ void CompressionScene::validate() const {
 }
 
 void BendingScene::validate() const {
-  require(diameter > 0 && diameter < 1, "diameter", diameter, "(0, 1) m");
+  require(diameter >= 1e-4 && diameter < 1, "diameter", diameter, "[1e-4, 1) m");
   require(width >= 0 && width < 10, "width", width, "[0, 10) m");
   require(height > 0 && height < 10, "height", height, "(0, 10) m");
   require(length > 0 && length < 100, "length", length, "(0, 100) m");
@@ -66,7 +68,9 @@ void BendingScene::validate() const {
 }
 
 void RunOptions::validate() const {
-  require(dt_fraction > 0 && dt_fraction <= 10, "dt_fraction", dt_fraction, "(0, 10] (above 1 only with allow_overcritical)");
+  // Below 1e-3 of the critical step a run takes millions of steps to go nowhere.
+  require(dt_fraction >= 1e-3 && dt_fraction <= 10, "dt_fraction", dt_fraction,
+          "[0.001, 10] (above 1 only with allow_overcritical)");
   if (!allow_overcritical)
     require(dt_fraction <= 1, "dt_fraction", dt_fraction,
             "(0, 1]: a step above the critical one diverges; set allow_overcritical to force it");

@@ -10,7 +10,6 @@
 #include <variant>
 
 #include "dem/critical_step.h"
-#include "dem/random.h"
 #include "dem/scenes/scene.h"
 #include "dem/simulation.h"
 
@@ -76,22 +75,18 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
   material.validate();
   opt.validate();
   std::visit([](const auto& s) { s.validate(); }, scene);
+  const Imperfection imperfection{material.position_jitter, material.seed};
   SceneSetup setup = std::visit(
-      [](const auto& s) {
+      [&](const auto& s) {
         if constexpr (std::is_same_v<std::decay_t<decltype(s)>, CompressionScene>)
-          return setup_compression(s);
+          return setup_compression(s, imperfection);
         else
-          return setup_bending(s);
+          return setup_bending(s, imperfection);
       },
       scene);
 
   Result r;
   r.scene = setup.name;
-  if (material.position_jitter > 0) {  // seeded imperfection (SPEC 5.4)
-    Rng rng(material.seed);
-    for (Vec3& p : setup.x)
-      for (int a = 0; a < 3; ++a) p[a] += material.position_jitter * setup.diameter * rng.symmetric();
-  }
   // Bonds join spheres whose gap is below 1e-6 of the radius sum, widened to cover the jitter.
   const Real gap_tolerance = 1e-6 + 3.5 * material.position_jitter;
   Model model = build_model(setup.x, setup.radius, material, gap_tolerance);
@@ -191,7 +186,12 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
         r.message.clear();
         break;
       }
-      if (at_limit) break;
+      if (at_limit) {
+        if (disp < max_disp)
+          r.message = "step limit reached (run.max_steps = " + std::to_string(opt.max_steps) +
+                      ") before the load fell below the stop fraction";
+        break;
+      }
       if (hooks.cancel && hooks.cancel->load(std::memory_order_relaxed)) {
         r.status = Status::Cancelled;
         r.message = "cancelled";

@@ -215,6 +215,7 @@ void Simulation::integrate() {
   Real kinetic = 0, speed2 = 0, damped = 0;
   for (Index i = 0; i < n; ++i) {
     Vec3 f = s.f[i], t = s.t[i];
+    Vec3 fd = Vec3::Zero(), td = Vec3::Zero();
     if (local) {
       // Cundall local non-viscous damping: each component of the out-of-balance force is
       // reduced by alpha |F| against the motion. The motion is the velocity at time t,
@@ -222,18 +223,22 @@ void Simulation::integrate() {
       // to a quarter period near the critical step and then feeds them instead of damping.
       const Vec3 v_now = s.v[i] + 0.5 * dt * pp.inv_mass[i] * f;
       const Vec3 w_now = s.w[i] + 0.5 * dt * pp.inv_inertia[i] * t;
-      Vec3 fd, td;
       for (int a = 0; a < 3; ++a) {
         fd[a] = alpha * std::abs(f[a]) * ((v_now[a] > 0) - (v_now[a] < 0));
         td[a] = alpha * std::abs(t[a]) * ((w_now[a] > 0) - (w_now[a] < 0));
       }
       f -= fd;
       t -= td;
-      damped += (fd.dot(v_now) + td.dot(w_now)) * dt;
     }
+    const Vec3 v_old = s.v[i], w_old = s.w[i];
     s.v[i] += dt * pp.inv_mass[i] * f;
     s.x[i] += dt * s.v[i];
     s.w[i] += dt * pp.inv_inertia[i] * t;  // spheres: isotropic inertia, no gyroscopic term
+    // The work damping removed in this step, with the velocity the leapfrog actually moves at,
+    // (v(t - dt/2) + v(t + dt/2)) / 2: it then balances the kinetic energy change exactly.
+    // (v(t) from the undamped force overestimated it by alpha^2 |F|^2 dt^2 / 2m, enough in
+    // fast modes to make a stable run look as if it created energy.)
+    damped += 0.5 * dt * (fd.dot(v_old + s.v[i]) + td.dot(w_old + s.w[i]));
     const Real v2 = s.v[i].squaredNorm(), w2 = s.w[i].squaredNorm();
     kinetic += pp.mass[i] * v2 + w2 / pp.inv_inertia[i];
     speed2 = std::max(speed2, v2 + w2 * pp.radius[i] * pp.radius[i]);

@@ -1,5 +1,7 @@
 #include "io/config.h"
 
+#include "io/toml_text.h"
+
 #include <algorithm>
 #include <array>
 #include <cctype>
@@ -269,12 +271,12 @@ static_assert(std::is_same_v<std::variant_alternative_t<1, dem::Scene>, dem::Ben
 
 using M = dem::Material;
 constexpr std::array<Field<M>, 14> kMaterialFields{{
-    {"material", "E_GPa", &M::youngs_modulus, kGPa, gt(0),
+    {"material", "E_GPa", &M::youngs_modulus, kGPa, closed(1e-3, 1e3),
      "Young's modulus E; bond normal stiffness Kn = E A / (Ra + Rb)", "youngs_modulus"},
-    {"material", "density_kg_m3", &M::density, kKgM3, gt(0), "particle density rho", "density"},
-    {"material", "sigma_n_MPa", &M::sigma_n, kMPa, gt(0),
+    {"material", "density_kg_m3", &M::density, kKgM3, closed(1, 1e5), "particle density rho", "density"},
+    {"material", "sigma_n_MPa", &M::sigma_n, kMPa, open_closed(0, 1e4),
      "bond tensile strength sigma_n^b (Eqs. 5-7)", "sigma_n"},
-    {"material", "sigma_s_MPa", &M::sigma_s, kMPa, gt(0),
+    {"material", "sigma_s_MPa", &M::sigma_s, kMPa, open_closed(0, 1e4),
      "bond shear strength sigma_s^b (Eq. 3; Table 1: 0.5 sigma_n^b)", "sigma_s"},
     {"material", "mu_b", &M::mu_b, kOne, closed(0, 10), "bond friction coefficient (Eq. 3)",
      "mu_b"},
@@ -284,7 +286,7 @@ constexpr std::array<Field<M>, 14> kMaterialFields{{
      "friction between particles and plates or cylinders", "mu_wall"},
     {"material", "ks_over_kn", &M::ks_over_kn, kOne, open_closed(0, 10),
      "bond shear stiffness Ks / Kn = 1 / beta (Table 1: beta = 2)", "ks_over_kn"},
-    {"material", "kns_over_kn", &M::kns_over_kn, kOne, gt(0),
+    {"material", "kns_over_kn", &M::kns_over_kn, kOne, open_closed(0, 1000),
      "tensile softening stiffness Kns / Kn (Fig. 2a)", "kns_over_kn"},
     {"material", "wall_kn_factor", &M::wall_kn_factor, kOne, open_closed(0, 100),
      "tool normal stiffness as a multiple of the particle pair Kn", "wall_kn_factor"},
@@ -300,7 +302,7 @@ constexpr std::array<Field<M>, 14> kMaterialFields{{
 
 using C = dem::CompressionScene;
 constexpr std::array<Field<C>, 7> kCompressionFields{{
-    {"compression", "diameter_mm", &C::diameter, kMm, open(0, 1000), "particle diameter D",
+    {"compression", "diameter_mm", &C::diameter, kMm, closed_open(0.1, 1000), "particle diameter D",
      "diameter"},
     {"compression", "a1_mm", &C::a1, kMm, closed_open(0, 10000),
      "nominal section a1 along the rows (Eq. 10: sigma_c = P_max / (a1 a2))", "a1"},
@@ -319,7 +321,7 @@ constexpr std::array<Field<C>, 7> kCompressionFields{{
 
 using B = dem::BendingScene;
 constexpr std::array<Field<B>, 12> kBendingFields{{
-    {"bending", "diameter_mm", &B::diameter, kMm, open(0, 1000), "particle diameter D", "diameter"},
+    {"bending", "diameter_mm", &B::diameter, kMm, closed_open(0.1, 1000), "particle diameter D", "diameter"},
     {"bending", "width_mm", &B::width, kMm, closed_open(0, 10000), "beam width b1 (Eq. 11)",
      "width"},
     {"bending", "height_mm", &B::height, kMm, open(0, 10000),
@@ -346,7 +348,7 @@ constexpr std::array<Field<B>, 12> kBendingFields{{
 
 using R = dem::RunOptions;
 constexpr std::array<Field<R>, 13> kRunFields{{
-    {"run", "dt_fraction", &R::dt_fraction, kOne, open_closed(0, 10),
+    {"run", "dt_fraction", &R::dt_fraction, kOne, closed(1e-3, 10),
      "time step / critical step 2 / omega_max (above 1 only with allow_overcritical)",
      "dt_fraction"},
     {"run", "allow_overcritical", &R::allow_overcritical, kOne, kAny,
@@ -430,31 +432,6 @@ bool is_section(std::string_view name) {
 
 // ---------------------------------------------------------------------------------------------
 // Messages.
-
-std::string type_name(const toml::node& n) {
-  switch (n.type()) {
-    case toml::node_type::table:
-      return "a table";
-    case toml::node_type::array:
-      return "an array";
-    case toml::node_type::string:
-      return "a string";
-    case toml::node_type::integer:
-      return "an integer";
-    case toml::node_type::floating_point:
-      return "a floating-point number";
-    case toml::node_type::boolean:
-      return "a boolean";
-    case toml::node_type::date:
-      return "a date";
-    case toml::node_type::time:
-      return "a time";
-    case toml::node_type::date_time:
-      return "a date-time";
-    default:
-      return "nothing";
-  }
-}
 
 // The value as TOML would print it, shortened; for messages.
 std::string value_text(const toml::node& n) {
@@ -593,7 +570,7 @@ void read_field(const Field<S>& f, const toml::node& n, S& s, const std::string&
   const std::string key = dotted(f);
   const auto type_error = [&](const std::string& expected) {
     return error_at(&n, file, key,
-                    "expected " + expected + ", got " + type_name(n) + " (" + value_text(n) + ")");
+                    "expected " + expected + ", got " + toml_type_name(n) + " (" + value_text(n) + ")");
   };
   const auto integer = [&](std::int64_t lo, std::int64_t hi, std::string_view bits) {
     const auto* v = n.as_integer();
@@ -797,7 +774,7 @@ void set_known(toml::table& t, const std::string& key, Node&& value, const std::
   toml::table* st = s->as_table();
   if (!st)
     throw ConfigError(source, std::string(sec),
-                      "expected a table, got " + type_name(*s) + " (" + value_text(*s) + ")");
+                      "expected a table, got " + toml_type_name(*s) + " (" + value_text(*s) + ")");
   st->insert_or_assign(std::string(leaf), std::forward<Node>(value));
 }
 
@@ -958,7 +935,7 @@ RunConfig parse_config(const toml::table& t, const std::string& file) {
   for (const auto& s : kSections)
     if (const toml::node* n = t.get(s.name); n && !n->is_table())
       throw error_at(n, file, std::string(s.name),
-                     "expected a table [" + std::string(s.name) + "], got " + type_name(*n) + " (" +
+                     "expected a table [" + std::string(s.name) + "], got " + toml_type_name(*n) + " (" +
                          value_text(*n) + ")");
 
   RunConfig c;
@@ -967,7 +944,7 @@ RunConfig parse_config(const toml::table& t, const std::string& file) {
     if (!str)
       throw error_at(n, file, "scene",
                      "expected a string, one of " + names_text(kSceneNames) + ", got " +
-                         type_name(*n) + " (" + value_text(*n) + ")");
+                         toml_type_name(*n) + " (" + value_text(*n) + ")");
     if (std::find(kSceneNames.begin(), kSceneNames.end(), str->get()) == kSceneNames.end())
       throw error_at(n, file, "scene",
                      "scene = " + toml_quote(str->get()) +

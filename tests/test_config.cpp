@@ -153,7 +153,7 @@ TEST(Config, RoundTripOfDefaults) {
 TEST(Config, RoundTripOfAwkwardValuesIsExact) {
   io::RunConfig c = io::default_config("bending");
   c.material.youngs_modulus = 1.0e9 / 3.0;
-  c.material.density = 0.1 + 0.2;
+  c.material.density = 900 + 0.1 + 0.2;  // not representable exactly
   c.material.sigma_n = std::nextafter(0.74e6, 1e9);
   c.material.sigma_s = 123456.789e-3;
   c.material.mu_b = 1e-7 * dem::kPi;
@@ -346,21 +346,21 @@ TEST(Config, OutOfRangeNamesFileKeyValueAndRange) {
   };
   const Case cases[] = {
       {"[compression]\ndiameter_mm = -3",
-       "compression.diameter_mm = -3 is out of range (allowed: (0, 1000) mm)"},
+       "compression.diameter_mm = -3 is out of range (allowed: [0.1, 1000) mm)"},
       {"[bending]\nsupport_radius_mm = -1",
        "bending.support_radius_mm = -1 is out of range (allowed: (0, 1000) mm)"},
       {"[bending]\nnose_radius_mm = 0", "bending.nose_radius_mm = 0 is out of range"},
       {"[material]\ndensity_kg_m3 = -920",
-       "material.density_kg_m3 = -920 is out of range (allowed: > 0 kg/m^3)"},
+       "material.density_kg_m3 = -920 is out of range (allowed: [1, 100000] kg/m^3)"},
       {"[material]\nmu = -0.1", "material.mu = -0.1 is out of range (allowed: [0, 10])"},
       {"[material]\nmu_wall = -1", "material.mu_wall = -1 is out of range (allowed: [0, 10])"},
       {"[material]\nsigma_n_MPa = 0",
-       "material.sigma_n_MPa = 0 is out of range (allowed: > 0 MPa)"},
+       "material.sigma_n_MPa = 0 is out of range (allowed: (0, 10000] MPa)"},
       {"[material]\nsigma_s_MPa = -0.5",
-       "material.sigma_s_MPa = -0.5 is out of range (allowed: > 0 MPa)"},
-      {"[material]\nE_GPa = 0", "material.E_GPa = 0 is out of range (allowed: > 0 GPa)"},
-      {"[material]\nkns_over_kn = 0", "material.kns_over_kn = 0 is out of range (allowed: > 0)"},
-      {"[material]\nkns_over_kn = -1", "material.kns_over_kn = -1 is out of range (allowed: > 0)"},
+       "material.sigma_s_MPa = -0.5 is out of range (allowed: (0, 10000] MPa)"},
+      {"[material]\nE_GPa = 0", "material.E_GPa = 0 is out of range (allowed: [0.001, 1000] GPa)"},
+      {"[material]\nkns_over_kn = 0", "material.kns_over_kn = 0 is out of range (allowed: (0, 1000])"},
+      {"[material]\nkns_over_kn = -1", "material.kns_over_kn = -1 is out of range (allowed: (0, 1000])"},
       {"[imperfections]\nweibull_modulus = 0.5",
        "imperfections.weibull_modulus = 0.5 is out of range (allowed: 0 (off) or [1, 1000])"},
       {"[imperfections]\nseed = -1", "imperfections.seed = -1 is out of range (allowed: >= 0)"},

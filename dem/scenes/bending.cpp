@@ -24,7 +24,7 @@ Real touching_axis_height(const std::vector<Vec3>& x, Real r, Real rc, Real xc, 
 }
 }  // namespace
 
-SceneSetup setup_bending(const BendingScene& b) {
+SceneSetup setup_bending(const BendingScene& b, const Imperfection& imp) {
   SceneSetup s;
   s.name = "bending";
   s.diameter = b.diameter;
@@ -39,6 +39,7 @@ SceneSetup setup_bending(const BendingScene& b) {
   s.x.reserve(lat.size());
   for (const Vec3& p : lat)
     s.x.push_back(layers_across_width ? Vec3(p.x(), p.z(), p.y()) : Vec3(p.x(), p.y(), p.z()));
+  jitter_positions(s.x, b.diameter, imp);
   s.radius.assign(s.x.size(), r);
 
   // Mid-span is the lattice's centroid along the beam, so the supports and the nose sit

@@ -6,7 +6,7 @@
 
 namespace dem {
 
-SceneSetup setup_compression(const CompressionScene& c) {
+SceneSetup setup_compression(const CompressionScene& c, const Imperfection& imp) {
   SceneSetup s;
   s.name = "compression";
   s.diameter = c.diameter;
@@ -14,11 +14,15 @@ SceneSetup setup_compression(const CompressionScene& c) {
   // Lattice axes (row, rows, layers) = (x, y, z): layers stack along the loading axis z.
   s.counts = counts_for_box(c.lattice, c.diameter, {c.a1, c.a2, c.height});
   s.x = lattice_positions(c.lattice, c.diameter, s.counts);
+  jitter_positions(s.x, c.diameter, imp);
   s.radius.assign(s.x.size(), r);
-  Real zmax = 0;
-  for (const Vec3& p : s.x) zmax = std::max(zmax, p.z());
-  // Plates touch the end layers with zero gap: no seating phase to simulate.
-  s.tools.push_back(Plane{Vec3(0, 0, -r), Vec3::UnitZ(), Vec3::Zero()});
+  Real zmin = s.x[0].z(), zmax = s.x[0].z();
+  for (const Vec3& p : s.x) {
+    zmin = std::min(zmin, p.z());
+    zmax = std::max(zmax, p.z());
+  }
+  // Plates touch the outermost spheres with zero gap: no seating phase to simulate.
+  s.tools.push_back(Plane{Vec3(0, 0, zmin - r), Vec3::UnitZ(), Vec3::Zero()});
   s.tools.push_back(Plane{Vec3(0, 0, zmax + r), -Vec3::UnitZ(), Vec3(0, 0, -c.loading_speed)});
   s.loading_tool = 1;
   s.load_direction = Vec3::UnitZ();  // the particles push the top plate up
@@ -26,7 +30,7 @@ SceneSetup setup_compression(const CompressionScene& c) {
   // A zero nominal size (a one-row sample) falls back to one diameter.
   s.section_width = c.a1 > 0 ? c.a1 : c.diameter;
   s.section_height = c.a2 > 0 ? c.a2 : c.diameter;
-  s.gauge_length = zmax > 0 ? zmax : c.diameter;
+  s.gauge_length = zmax - zmin > 0 ? zmax - zmin : c.diameter;
   s.stress_per_force = 1 / (s.section_width * s.section_height);
   s.strain_per_displacement = 1 / s.gauge_length;
   s.modulus_per_stiffness = s.gauge_length / (s.section_width * s.section_height);

@@ -2,6 +2,7 @@
 // reaction is the load P, and how P and the tool displacement become stress and strain.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -30,7 +31,16 @@ struct SceneSetup {
   Real section_width = 0, section_height = 0, span = 0, gauge_length = 0;  // [m]
 };
 
-SceneSetup setup_compression(const CompressionScene& c);
-SceneSetup setup_bending(const BendingScene& b);
+// Seeded position jitter of a perfect lattice (SPEC 5.4): each coordinate moves by up to
+// `fraction` x D, uniformly. Applied before the tools are placed, so that they touch the
+// perturbed sample without overlapping it (a preloaded sample breaks bonds at t = 0).
+struct Imperfection {
+  Real fraction = 0;
+  std::uint64_t seed = 0;
+};
+void jitter_positions(std::vector<Vec3>& x, Real diameter, const Imperfection& imp);
+
+SceneSetup setup_compression(const CompressionScene& c, const Imperfection& imp = {});
+SceneSetup setup_bending(const BendingScene& b, const Imperfection& imp = {});
 
 }  // namespace dem

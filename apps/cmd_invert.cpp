@@ -1,0 +1,207 @@
+// `icedem invert PAIRS.csv --out FITTED.csv [--constraint alpha=1|mu_b=V] [--check all|none|N]`:
+// many measured (sigma_c, sigma_f) pairs to bond parameters at once, sharing a 1-D table of
+// forward runs (calibrate/invert.h), each row forward-checked and marked feasible or not.
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+
+#include "apps/commands.h"
+#include "calibrate/calibration_config.h"
+#include "calibrate/invert.h"
+#include "io/json.h"
+
+namespace app {
+
+namespace {
+
+struct InvertArgs {
+  std::string file;
+  std::string out;
+  std::string calibration;  // optional calibration file: scenes, set, constraint, bounds
+  std::string constraint;
+  std::vector<double> range;
+  int table_points = 6;
+  double reference_sigma_n = 0;
+  std::string check = "all";
+  int polish = 2;
+  double tolerance = 0.01;
+  std::string compression, bending;
+  std::vector<std::string> set;
+  bool json = false;
+  bool quiet = false;
+};
+
+std::string fmt(double v, const char* f = "%.4g") {
+  if (!std::isfinite(v)) return "-";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, v);
+  return buf;
+}
+
+void invert_command(const InvertArgs& a) {
+  cal::CalibrationConfig c;
+  std::vector<cal::MeasuredPair> pairs;
+  std::optional<cal::DemForward> forward;
+  cal::InvertOptions o;
+  try {
+    if (!a.calibration.empty()) c = cal::load_calibration(a.calibration);
+    if (!a.compression.empty()) c.compression = std::filesystem::absolute(a.compression).string();
+    if (!a.bending.empty()) c.bending = std::filesystem::absolute(a.bending).string();
+    c.set.insert(c.set.end(), a.set.begin(), a.set.end());
+    if (!a.constraint.empty()) {
+      const auto eq = a.constraint.find('=');
+      const std::string name = a.constraint.substr(0, eq);
+      if (name != "alpha" && name != "mu_b")
+        throw Exit(kExitBadInput, "invert: --constraint " + a.constraint + ": expected alpha=VALUE or mu_b=VALUE");
+      c.fix = name;
+      c.fix_value = eq == std::string::npos ? (name == "alpha" ? 1.0 : 0.0) : std::stod(a.constraint.substr(eq + 1));
+    }
+    if (c.fix == "none")
+      throw Exit(kExitBadInput, "invert: a pair (sigma_c, sigma_f) fixes two unknowns: give --constraint alpha=V or mu_b=V");
+    pairs = cal::read_pairs_csv(a.file);
+    forward.emplace(cal::make_forward(c));
+  } catch (const io::ConfigError& e) {
+    throw Exit(kExitBadInput, std::string("invert: ") + e.what());
+  } catch (const std::invalid_argument&) {
+    throw Exit(kExitBadInput, "invert: --constraint " + a.constraint + ": the value is not a number");
+  }
+  // The tabulated parameter is the one the constraint leaves free.
+  o.shape = c.fix == "alpha" ? "mu_b" : "alpha";
+  o.fixed_value = c.fix_value;
+  const cal::ParamEntry& range = o.shape == "mu_b" ? c.mu_b : c.alpha;
+  o.lower = range.lower;
+  o.upper = range.upper;
+  if (!a.range.empty()) {
+    if (a.range.size() != 2) throw Exit(kExitBadInput, "invert: --range takes two numbers, LOWER,UPPER");
+    o.lower = a.range[0], o.upper = a.range[1];
+  }
+  o.sigma_n_lower = c.sigma_n.lower;
+  o.sigma_n_upper = c.sigma_n.upper;
+  o.table_points = a.table_points;
+  o.reference_sigma_n = a.reference_sigma_n;
+  o.polish = a.polish;
+  o.rel_tolerance = a.tolerance;
+  if (a.check == "all") {
+    o.check = -1;
+  } else if (a.check == "none") {
+    o.check = 0;
+  } else {
+    try {
+      size_t used = 0;
+      o.check = std::stoi(a.check, &used);
+      if (used != a.check.size() || o.check < 0) throw std::invalid_argument("");
+    } catch (const std::exception&) {
+      throw Exit(kExitBadInput, "invert: --check " + a.check + ": expected all, none or a count");
+    }
+  }
+  std::string error;
+  if (!o.IsValid(&error)) throw Exit(kExitBadInput, "invert: " + error);
+
+  cal::InvertReport rep;
+  try {
+    rep = cal::invert(forward->forward(), pairs, o, [&](const std::string& line) {
+      if (!a.quiet) std::fprintf(stderr, "%s\n", line.c_str());
+    });
+  } catch (const std::runtime_error& e) {
+    throw Exit(kExitFailure, e.what());
+  }
+  if (!a.out.empty()) {
+    std::ofstream f(a.out, std::ios::binary);
+    f << cal::fitted_csv(rep);
+    if (!f) throw Exit(kExitFailure, "invert: cannot write " + a.out);
+  }
+  int feasible = 0, within = 0, checked = 0;
+  for (const auto& r : rep.rows) feasible += r.feasible, within += r.within_tolerance, checked += r.checked;
+  if (a.json) {
+    io::Json j;
+    io::Json table;
+    table.add("parameter", o.shape)
+        .add("fixed", c.fix)
+        .add("fixed_value", o.fixed_value)
+        .add("sigma_n_ref_MPa", rep.table.sigma_n_ref)
+        .add("t", rep.table.t)
+        .add("sigma_c_over_sigma_n", rep.table.c_over_sn)
+        .add("sigma_f_over_sigma_n", rep.table.f_over_sn)
+        .add("ratio", rep.table.ratio);
+    std::string rows = "[";
+    for (size_t i = 0; i < rep.rows.size(); ++i) {
+      const auto& r = rep.rows[i];
+      io::Json row;
+      row.add("id", r.pair.id)
+          .add("sigma_c_MPa", r.pair.sigma_c_MPa)
+          .add("sigma_f_MPa", r.pair.sigma_f_MPa)
+          .add("feasible", r.feasible)
+          .add("sigma_n_MPa", r.point.sigma_n_MPa)
+          .add("sigma_s_MPa", r.point.sigma_s_MPa)
+          .add("alpha", r.point.alpha())
+          .add("mu_b", r.point.mu_b)
+          .add("checked", r.checked)
+          .add("within_tolerance", r.within_tolerance)
+          .add("err_sigma_c", r.err_c)
+          .add("err_sigma_f", r.err_f)
+          .add("checks", r.checks)
+          .add("reason", r.reason);
+      rows += (i ? ", " : "") + row.str();
+    }
+    rows += "]";
+    j.add("pairs", static_cast<int>(rep.rows.size()))
+        .add("feasible", feasible)
+        .add("checked", checked)
+        .add("within_tolerance", within)
+        .add("evaluations", rep.evaluations)
+        .add("wall_s", rep.wall_s)
+        .add("table", table)
+        .raw("rows", rows);
+    if (!a.out.empty()) j.add("out", a.out);
+    std::printf("%s\n", j.str().c_str());
+  } else {
+    std::printf("inverted %zu pairs with %s = %s: %d feasible, %d of %d checked within %s %%; %d forward pairs, %.1f s\n",
+                rep.rows.size(), c.fix.c_str(), fmt(o.fixed_value).c_str(), feasible, within, checked,
+                fmt(100 * o.rel_tolerance, "%.3g").c_str(), rep.evaluations, rep.wall_s);
+    std::printf("  %-10s %8s %8s %7s %8s %10s %8s %9s %9s\n", "id", "sigma_c", "sigma_f", "ratio", "feasible",
+                "sigma_n", o.shape.c_str(), "err_c %", "err_f %");
+    for (const auto& r : rep.rows)
+      std::printf("  %-10s %8.4g %8.4g %7.4g %8s %10.4g %8.4g %9s %9s\n", r.pair.id.c_str(), r.pair.sigma_c_MPa,
+                  r.pair.sigma_f_MPa, r.pair.sigma_c_MPa / r.pair.sigma_f_MPa, r.feasible ? "yes" : "no",
+                  r.point.sigma_n_MPa, o.shape == "mu_b" ? r.point.mu_b : r.point.alpha(),
+                  r.checked ? fmt(100 * r.err_c, "%+.2f").c_str() : "-",
+                  r.checked ? fmt(100 * r.err_f, "%+.2f").c_str() : "-");
+    if (!a.out.empty()) std::printf("  fitted           %s\n", a.out.c_str());
+  }
+}
+
+}  // namespace
+
+void add_invert_command(CLI::App& app) {
+  auto a = std::make_shared<InvertArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "invert", "Many (sigma_c, sigma_f) pairs to bond parameters at once, sharing forward runs");
+  cmd->add_option("file", a->file, "CSV with columns sigma_c_MPa, sigma_f_MPa (and id)")->required();
+  cmd->add_option("--out", a->out, "Write the fitted rows to this CSV");
+  cmd->add_option("--calibration", a->calibration,
+                  "Calibration file for scenes, overrides, constraint and bounds (examples/calibrate.toml)");
+  cmd->add_option("--constraint", a->constraint, "alpha=VALUE (default alpha=1: tabulate mu_b) or mu_b=VALUE");
+  cmd->add_option("--range", a->range, "Range of the tabulated parameter, LOWER,UPPER")->delimiter(',');
+  cmd->add_option("--table-points", a->table_points, "Forward pairs in the table")
+      ->check(CLI::Range(2, 100))
+      ->capture_default_str();
+  cmd->add_option("--reference-sigma-n", a->reference_sigma_n, "sigma_n of the table [MPa] (default: from the pairs)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--check", a->check, "Forward-check all pairs, none, or N spread pairs")->capture_default_str();
+  cmd->add_option("--polish", a->polish, "Newton corrections per checked pair outside the tolerance")
+      ->check(CLI::Range(0, 20))
+      ->capture_default_str();
+  cmd->add_option("--tolerance", a->tolerance, "Relative error a check must reach")
+      ->check(CLI::Range(1e-6, 0.99))
+      ->capture_default_str();
+  cmd->add_option("--compression", a->compression, "Base compression run file");
+  cmd->add_option("--bending", a->bending, "Base bending run file");
+  cmd->add_option("--set", a->set, "Override a key of both run files: section.key=value (repeatable)");
+  cmd->add_flag("--json", a->json, "Print exactly one JSON object on stdout");
+  cmd->add_flag("--quiet", a->quiet, "No progress on stderr");
+  cmd->callback([a] { invert_command(*a); });
+}
+
+}  // namespace app

@@ -1,0 +1,161 @@
+// `icedem validate RESULT.h5|PARAMS.toml [--dt-fractions ...] [--speed-factors ...]
+// [--diameter-factors ...] [--seeds N] [--json]`: fresh forward runs of a fitted parameter set
+// (a calibration result, or a calibration file with a [fitted] section), optionally at other
+// time-step fractions, loading speeds or particle sizes, with a table of errors against the
+// targets. The work is calibrate/validate.h.
+#include <cstdio>
+#include <memory>
+
+#include "apps/commands.h"
+#include "calibrate/calibration_config.h"
+#include "calibrate/journal.h"
+#include "calibrate/validate.h"
+#include "io/json.h"
+
+namespace app {
+
+namespace {
+
+struct ValidateArgs {
+  std::string file;
+  std::vector<double> dt_fractions, speed_factors, diameter_factors;
+  int seeds = -1;
+  double jitter = 0;
+  std::string target;
+  double sigma_c = 0, sigma_f = 0;
+  std::vector<std::string> set;
+  bool json = false;
+  bool quiet = false;
+  CLI::Option* dt_option = nullptr;
+};
+
+bool is_hdf5(const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) return false;
+  unsigned char sig[8] = {};
+  const size_t n = std::fread(sig, 1, 8, f);
+  std::fclose(f);
+  static const unsigned char kSig[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
+  return n == 8 && std::equal(sig, sig + 8, kSig);
+}
+
+cal::CalibrationConfig load_params(const std::string& path) {
+  if (is_hdf5(path)) {
+    std::map<std::string, std::string> texts;
+    try {
+      texts = cal::read_result_texts(path);
+    } catch (const std::exception& e) {
+      throw Exit(kExitBadInput, std::string("validate: ") + e.what());
+    }
+    const auto it = texts.find("result_toml");
+    if (it == texts.end())
+      throw Exit(kExitBadInput, "validate: " + path + ": /result has no result_toml (not an icedem calibration)");
+    const std::string source = path + ":/result/result_toml";
+    toml::table t;
+    try {
+      t = toml::parse(it->second, source);
+    } catch (const toml::parse_error& e) {
+      throw Exit(kExitBadInput, source + ": syntax error: " + std::string(e.description()));
+    }
+    return cal::parse_calibration(t, source);
+  }
+  return cal::load_calibration(path);
+}
+
+void validate_command(const ValidateArgs& a) {
+  cal::CalibrationConfig c;
+  std::optional<cal::DemForward> forward;
+  cal::Targets targets;
+  try {
+    c = load_params(a.file);
+    if (!c.has_fitted())
+      throw io::ConfigError(a.file, "fitted",
+                            "no fitted parameters: give [fitted] sigma_n_MPa (> 0), alpha (> 0) and mu_b (>= 0), "
+                            "or a result file of icedem calibrate");
+    if (!a.target.empty()) c.dataset = a.target, c.sigma_c_MPa = c.sigma_f_MPa = c.ratio = 0;
+    if (a.sigma_c > 0) c.sigma_c_MPa = a.sigma_c;
+    if (a.sigma_f > 0) c.sigma_f_MPa = a.sigma_f;
+    if (a.dt_option->count() > 0) c.dt_fractions = a.dt_fractions;
+    if (!a.speed_factors.empty()) c.speed_factors = a.speed_factors;
+    if (!a.diameter_factors.empty()) c.diameter_factors = a.diameter_factors;
+    if (a.seeds >= 0) c.seeds = a.seeds;
+    if (a.jitter > 0) c.position_jitter = a.jitter;
+    c.set.insert(c.set.end(), a.set.begin(), a.set.end());
+    c.validate();
+    targets = cal::make_targets(c);
+    forward.emplace(cal::make_forward(c));
+  } catch (const io::ConfigError& e) {
+    throw Exit(kExitBadInput, std::string("validate: ") + e.what());
+  }
+  const cal::Point p = c.fitted_point();
+  cal::ValidationOptions vo;
+  vo.dt_fractions = c.dt_fractions;
+  vo.speed_factors = c.speed_factors;
+  vo.diameter_factors = c.diameter_factors;
+  vo.seeds = c.seeds;
+  vo.position_jitter = c.position_jitter;
+  std::vector<cal::ValidationCase> cases = {{"as fitted (fresh run)", "fit", {}}};
+  for (const auto& k : cal::validation_cases(vo, *forward, p)) cases.push_back(k);
+  if (!a.quiet)
+    std::fprintf(stderr, "validate: sigma_n %.5g MPa, alpha %.4g, mu_b %.4g: %zu forward pairs\n", p.sigma_n_MPa,
+                 p.alpha(), p.mu_b, cases.size());
+  const cal::ValidationReport rep = cal::run_validation(
+      *forward, p, targets, cases, [&](const cal::ValidationRow& row, int done, int total) {
+        if (!a.quiet)
+          std::fprintf(stderr, "validate: %d/%d %s: sigma_c %.4g MPa, sigma_f %.4g MPa (%.1f s)\n", done, total,
+                       row.c.label.c_str(), row.compression.peak_stress_MPa, row.bending.peak_stress_MPa,
+                       std::max(row.compression.wall_s, row.bending.wall_s));
+      });
+  const std::vector<std::string> overrides = forward->run_overrides(p);
+  if (a.json) {
+    io::Json j;
+    io::Json params;
+    params.add("sigma_n_MPa", p.sigma_n_MPa).add("sigma_s_MPa", p.sigma_s_MPa).add("alpha", p.alpha()).add("mu_b", p.mu_b);
+    io::Json t;
+    if (targets.sigma_c_MPa) t.add("sigma_c_MPa", *targets.sigma_c_MPa);
+    if (targets.sigma_f_MPa) t.add("sigma_f_MPa", *targets.sigma_f_MPa);
+    if (targets.ratio) t.add("ratio", *targets.ratio);
+    j.add("parameters", params).add("targets", t).add("run_overrides", overrides);
+    j.add("compression_config", cal::compression_path(c)).add("bending_config", cal::bending_path(c));
+    j.add("validation", cal::validation_json(rep));
+    std::printf("%s\n", j.str().c_str());
+  } else {
+    std::printf("forward validation of sigma_n^b %.5g MPa, alpha %.4g, mu_b %.4g (%s)\n", p.sigma_n_MPa, p.alpha(),
+                p.mu_b, a.file.c_str());
+    std::fputs(cal::validation_table(rep, targets).c_str(), stdout);
+    std::printf("  wall time %.1f s, %d failed\n", rep.wall_s, rep.failed);
+  }
+  for (const cal::ValidationRow& row : rep.rows)
+    if (row.compression.status == dem::Status::Diverged || row.bending.status == dem::Status::Diverged)
+      throw Exit(kExitDiverged, "validate: " + row.c.label + ": " +
+                                    (row.compression.status == dem::Status::Diverged ? row.compression.message
+                                                                                      : row.bending.message));
+}
+
+}  // namespace
+
+void add_validate_command(CLI::App& app) {
+  auto a = std::make_shared<ValidateArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "validate", "Forward runs of fitted parameters (a calibrate result .h5, or a .toml with [fitted]) "
+                  "with a table of errors against the targets");
+  cmd->add_option("file", a->file, "RESULT.h5 from icedem calibrate, or PARAMS.toml with [fitted]")->required();
+  a->dt_option = cmd->add_option("--dt-fractions", a->dt_fractions, "Time-step fractions to rerun (comma list)")
+                     ->delimiter(',');
+  cmd->add_option("--speed-factors", a->speed_factors, "Loading speeds times these (comma list)")->delimiter(',');
+  cmd->add_option("--diameter-factors", a->diameter_factors, "Particle diameters times these (comma list)")
+      ->delimiter(',');
+  cmd->add_option("--seeds", a->seeds, "Seeded runs with position jitter")->check(CLI::Range(0, 100));
+  cmd->add_option("--jitter", a->jitter, "Position jitter of the seeded runs, fraction of D")
+      ->check(CLI::Range(1e-6, 0.1));
+  cmd->add_option("--target", a->target, "Compare with bohai-mean or bohai-max instead")
+      ->check(CLI::IsMember({"bohai-mean", "bohai-max"}));
+  cmd->add_option("--sigma-c", a->sigma_c, "Compare with this sigma_c [MPa]")->check(CLI::PositiveNumber);
+  cmd->add_option("--sigma-f", a->sigma_f, "Compare with this sigma_f [MPa]")->check(CLI::PositiveNumber);
+  cmd->add_option("--set", a->set, "Override a key of both run files: section.key=value (repeatable)");
+  cmd->add_flag("--json", a->json, "Print exactly one JSON object on stdout");
+  cmd->add_flag("--quiet", a->quiet, "No progress on stderr");
+  cmd->callback([a] { validate_command(*a); });
+}
+
+}  // namespace app

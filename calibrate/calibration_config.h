@@ -1,0 +1,148 @@
+// The calibration problem as a user writes it (examples/calibrate.toml) and the driver that
+// solves it. Owns: reading the TOML calibration file (strict: an unknown key, a wrong type or a
+// value out of range is an io::ConfigError naming the file, the key and the allowed values),
+// writing it back with every key (to_toml), turning it into the pieces of calibrate/ (targets,
+// parameter space under the constraint, DEM forward model, fingerprint), and run_calibration():
+// physics-aware start, optimiser, sensitivity, feasibility verdict.
+//
+// Identifiability (SPEC 9): two targets cannot fix sigma_n^b, alpha and mu_b together. The
+// [constraint] section fixes one of alpha and mu_b; the default, alpha = 1, is the paper's and
+// the one this model's measurements support for the Bohai targets (docs/calibration.md).
+#pragma once
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "calibrate/dem_forward.h"
+#include "calibrate/fit.h"
+#include "calibrate/journal.h"
+#include "calibrate/objective.h"
+#include "calibrate/parameters.h"
+#include "calibrate/scaling_start.h"
+
+namespace cal {
+
+// One free-parameter entry, [parameters.<name>].
+struct ParamEntry {
+  double lower = 0, upper = 1;  // bounds, in the parameter's unit
+  double initial = 0.5;         // the naive start (start = "initial"), inside the bounds
+  bool log = false;             // the optimiser's unit box maps to log(value)
+  bool fixed = false;           // fixed at value (the constraint fixes alpha or mu_b this way)
+  double value = 0;
+};
+
+struct CalibrationConfig {
+  std::string file;  // the file it came from; "" = built-in defaults (relative paths: cwd)
+
+  // [targets]: a dataset's statistics, then explicit values (0 = not a target) on top.
+  std::string dataset;  // "" | "bohai-mean" | "bohai-max"
+  double sigma_c_MPa = 0, sigma_f_MPa = 0, ratio = 0;
+  double weight_sigma_c = 1, weight_sigma_f = 1, weight_ratio = 1;
+  double scatter = 0.1;  // relative 1-sigma scatter of each target, for parameter_sigma
+
+  // [scenes]: base run configurations ("" = examples/ of the source tree) and overrides
+  // applied to both, in `icedem run --set` form.
+  std::string compression, bending;
+  std::vector<std::string> set;
+  // Empty: one run per scene and point. Else each point is the mean over runs at these
+  // time-step fractions (SPEC 5.4), at that many times the cost.
+  std::vector<double> replica_dt_fractions;
+
+  // [constraint]: fix "alpha" or "mu_b" at value, or "none" (then [parameters] decides).
+  std::string fix = "alpha";
+  double fix_value = 1.0;
+
+  // [parameters.*]. The initial values are the naive start (Table 1).
+  ParamEntry sigma_n{0.05, 5.0, 0.74, true, false, 0.74};
+  ParamEntry alpha{0.1, 10.0, 0.5, true, false, 0.5};
+  ParamEntry mu_b{0.0, 1.0, 0.0, false, false, 0.0};
+
+  // [method]
+  std::string method = "scaling";  // scaling | the names of cal::fit_methods()
+  std::string start = "scaling";   // scaling | paper | initial (see run_calibration)
+  int start_evaluations = 2;       // start = "scaling": iterations before the optimiser
+  int max_evaluations = 20;        // forward points (compression + bending pairs), start included
+  double rel_tolerance = 0.01;     // every relative error below this: converged
+  double fd_step = 0.05;           // central-difference step, unit box (above the DEM's jumps)
+  double secant_min_step = 0.02;   // scaling: shortest unit-box step that estimates a slope
+  int threads = 2;                 // points side by side in difference stencils
+  int seed = 1;                    // stochastic global methods
+  double initial_step = 0.15;      // NLopt local methods' first step, unit box
+  double global_share = 0.6;       // global methods: share of the budget before the polish
+  int restarts = 3;                // NLopt local methods: restarts after a natural stop
+  bool sensitivity = true;         // Jacobian by central differences at the result (2k points)
+
+  // [validate]: forward validation of a fit (`--validate`, `icedem validate`).
+  std::vector<double> dt_fractions = {0.7, 0.75, 0.85};
+  std::vector<double> speed_factors;     // loading speeds times these
+  std::vector<double> diameter_factors;  // particle diameters times these
+  int seeds = 0;                         // seeded repeats with position jitter
+  double position_jitter = 0.005;        // fraction of D, for the seeded repeats
+
+  // [fitted]: a parameter set to validate (written by calibrate into its result); 0 = absent.
+  double fitted_sigma_n = 0, fitted_alpha = 0, fitted_mu_b = -1;
+  bool has_fitted() const { return fitted_sigma_n > 0 && fitted_alpha > 0 && fitted_mu_b >= 0; }
+  Point fitted_point() const;
+
+  // Cross-field rules (bounds ordered, initial inside, method known, ...); throws
+  // io::ConfigError naming file and key.
+  void validate() const;
+};
+
+// Reads and validates a calibration file; throws io::ConfigError (file, key, detail).
+CalibrationConfig load_calibration(const std::string& path);
+CalibrationConfig parse_calibration(const toml::table& t, const std::string& file);
+// Every key with its value and a comment; parse_calibration(to_toml(c)) == c.
+std::string to_toml(const CalibrationConfig& c);
+
+// The methods run_calibration accepts: "scaling" and cal::fit_methods().
+std::vector<std::string> calibration_methods();
+
+// The pieces of the problem. Targets: the dataset's values with explicit ones on top (throws
+// io::ConfigError for an unknown dataset). The space lists sigma_n_MPa, alpha and mu_b, the
+// constraint's parameter fixed.
+Targets make_targets(const CalibrationConfig& c);
+ParameterSpace make_space(const CalibrationConfig& c);
+// Base paths resolved against the calibration file's directory ("" = the examples).
+std::string compression_path(const CalibrationConfig& c);
+std::string bending_path(const CalibrationConfig& c);
+DemForward make_forward(const CalibrationConfig& c);
+// The resolved problem (targets, space, constraint, base configurations) that the journal's
+// fingerprint hashes; method and budget are not part of it, so a resume may change them.
+std::string problem_text(const CalibrationConfig& c, const DemForward& forward);
+
+// One line of progress (stderr in the CLI).
+using CalibrationLog = std::function<void(const std::string&)>;
+
+struct CalibrationOutcome {
+  FitResult fit;  // best point, residuals, strengths, sensitivity (Jacobian, sigma)
+  bool identifiable = true;
+  bool feasible = false;   // every relative error within rel_tolerance
+  bool reachable = true;   // false: no point in the bounds reaches the targets
+  std::string status;      // converged | unreachable | max_evaluations | failed | not_identifiable
+  std::string reason;      // a sentence for people
+  std::string method, start;
+  Point first_guess;                  // where the start phase began
+  int start_evaluations = 0;          // forward points run by the start phase
+  int search_evaluations = 0;         // by the optimiser (start phase excluded)
+  int sensitivity_evaluations = 0;    // by the sensitivity stencil
+  int evaluations = 0;                // start + search (what reaching the fit cost)
+  int reused = 0;                     // journal rows reused from an earlier run
+  int evaluations_to_tolerance = -1;  // distinct points until the first one within tolerance
+  double wall_to_tolerance = kNaN;    // [s] of this invocation until then (reused: 0)
+  double wall_s = 0;                  // [s] start + search
+  double total_wall_s = 0;            // [s] sensitivity included
+  std::vector<std::string> run_overrides;
+  std::vector<Evaluation> history;  // every point visited, in index order
+};
+
+// Solves the problem. The start phase: "scaling" runs start_evaluations iterations of the
+// scaling method (the whole method when method = "scaling"), "paper" takes Eqs. 12-14 without
+// a run, "initial" the [parameters] initial values. The optimiser then starts from the best
+// point so far, sharing the cache. journal (may be null) is resumed and appended to.
+CalibrationOutcome run_calibration(const CalibrationConfig& c, const DemForward& forward,
+                                   JournalFile* journal, const CalibrationLog& log = {});
+
+}  // namespace cal

@@ -1,0 +1,111 @@
+// The real forward model of a calibration: a bond-parameter Point -> sigma_c (compression
+// scene) and sigma_f (bending scene), each run from a base run configuration (a TOML file plus
+// --set style overrides), with material.sigma_n_MPa / sigma_s_MPa / mu_b taken from the point.
+//
+// The point enters a run exactly as `icedem run FILE --set material.sigma_n_MPa=...` would put
+// it there: as override strings (shortest round-trip decimals) applied to the base TOML table,
+// then parsed. So run_overrides(p) reproduces a calibration's run bit for bit from the command
+// line, with no unit conversion done twice in different ways.
+//
+// Thread-safe and without globals: the base tables are read once and never modified; each call
+// copies them. The two scenes of one point run side by side on two std::threads.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <toml++/toml.h>
+
+#include "calibrate/objective.h"
+#include "calibrate/parameters.h"
+#include "dem/result.h"
+#include "io/config.h"
+
+namespace cal {
+
+// A base run configuration: a TOML file and the overrides applied to it, in order.
+struct SceneBase {
+  std::string path;
+  std::vector<std::string> overrides;
+};
+
+// examples/ of the source tree (located from the datasets' compile definition), and the two
+// default base files in it.
+std::string default_examples_dir();
+std::string default_compression_path();
+std::string default_bending_path();
+
+// The shortest decimal that reads back as exactly v ("0.74", "0.22734510928347001").
+std::string round_trip(double v);
+
+// "material.sigma_n_MPa=...", "material.sigma_s_MPa=...", "material.mu_b=..." for p.
+std::vector<std::string> point_overrides(const Point& p);
+
+// One scene's outcome at a point, kept for reports (failure mode, wall time).
+struct SceneRun {
+  dem::Status status = dem::Status::Refused;
+  std::string message;
+  double peak_stress_MPa = kNaN;
+  int broken_tension = 0, broken_shear = 0;
+  double wall_s = 0;
+};
+
+class DemForward {
+ public:
+  // Reads both base files and applies their overrides; throws io::ConfigError (file, key) for
+  // bad input. The compression base must have scene = "compression", the bending base
+  // scene = "bending" (else a ConfigError naming the file and key "scene").
+  //
+  // replica_dt_fractions: empty, one run per scene and point; else every point runs each scene
+  // once per time-step fraction listed and returns the mean strengths (SPEC 5.4: a perfect
+  // lattice's peak jumps with any small change, so means over perturbed runs are what converge).
+  DemForward(SceneBase compression, SceneBase bending,
+             std::vector<double> replica_dt_fractions = {});
+
+  // sigma_c and/or sigma_f at p (means over the replicas). A run whose status is not Ok, or
+  // that throws (invalid parameters), is a failed point: ok = false with a message naming the
+  // scene.
+  Strengths operator()(const Point& p, bool need_c, bool need_f) const;
+
+  // One scene ("compression" | "bending") at p, with extra overrides after the point's.
+  SceneRun run_scene(const std::string& scene, const Point& p,
+                     const std::vector<std::string>& extra = {}) const;
+
+  // The resolved configuration of a scene at p (base, base overrides, point overrides, extra).
+  io::RunConfig config(const std::string& scene, const Point& p,
+                       const std::vector<std::string>& extra = {}) const;
+
+  // The key=value list that makes `icedem run <base file> --set ...` run p: the base overrides
+  // followed by point_overrides(p). The same list serves both base files (a section a scene
+  // does not use is read and ignored). With replicas, add "run.dt_fraction=<f>" for each.
+  std::vector<std::string> run_overrides(const Point& p) const;
+  const std::vector<double>& replica_dt_fractions() const { return replicas_; }
+
+  const SceneBase& compression() const { return compression_; }
+  const SceneBase& bending() const { return bending_; }
+  // A forward with extra overrides appended to both bases (validation variants).
+  DemForward with_overrides(const std::vector<std::string>& extra) const;
+
+  // Resolved base configurations (to_toml) of both scenes, for fingerprints and result files.
+  std::string resolved_text() const;
+
+  // As a cal::Forward (shares this object's immutable state).
+  Forward forward() const;
+
+ private:
+  struct Base {
+    SceneBase source;
+    toml::table table;  // file + overrides, before the point
+  };
+  static Base load(const SceneBase& b, const std::string& scene);
+
+  // One scene at p: a single run, or the mean over the replicas (the first failure fails it).
+  SceneRun run_replicated(const std::string& scene, const Point& p) const;
+
+  SceneBase compression_, bending_;
+  std::vector<double> replicas_;
+  std::shared_ptr<const Base> c_, b_;
+};
+
+}  // namespace cal

@@ -1,0 +1,325 @@
+#include "calibrate/invert.h"
+
+#include <algorithm>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "io/config.h"
+
+namespace cal {
+
+namespace {
+
+std::string fmt(double v, const char* f = "%.6g") {
+  if (!std::isfinite(v)) return "";
+  char buf[48];
+  std::snprintf(buf, sizeof buf, f, v);
+  return buf;
+}
+
+std::vector<std::string> split_csv(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cell;
+  bool quoted = false;
+  for (size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') cell += '"', ++i;
+      else if (c == '"') quoted = false;
+      else cell += c;
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      out.push_back(cell), cell.clear();
+    } else if (c != '\r') {
+      cell += c;
+    }
+  }
+  out.push_back(cell);
+  return out;
+}
+
+std::string trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t");
+  if (b == std::string::npos) return "";
+  return s.substr(b, s.find_last_not_of(" \t") - b + 1);
+}
+
+std::string csv_cell(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
+// Piecewise-linear interpolation of y at x in the ascending table xs.
+double interp(const std::vector<double>& xs, const std::vector<double>& ys, double x) {
+  if (x <= xs.front()) return ys.front();
+  if (x >= xs.back()) return ys.back();
+  const size_t i = std::upper_bound(xs.begin(), xs.end(), x) - xs.begin() - 1;
+  const double w = (x - xs[i]) / (xs[i + 1] - xs[i]);
+  return ys[i] + w * (ys[i + 1] - ys[i]);
+}
+
+// Slope of log y over the table segment holding x.
+double log_slope(const std::vector<double>& xs, const std::vector<double>& ys, double x) {
+  size_t i = std::upper_bound(xs.begin(), xs.end(), x) - xs.begin();
+  i = std::clamp<size_t>(i, 1, xs.size() - 1) - 1;
+  return (std::log(ys[i + 1]) - std::log(ys[i])) / (xs[i + 1] - xs[i]);
+}
+
+}  // namespace
+
+std::vector<MeasuredPair> read_pairs_csv(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw io::ConfigError(path, "", "cannot open the pairs file");
+  std::string line;
+  int n = 0;
+  std::vector<std::string> header;
+  while (std::getline(in, line)) {
+    ++n;
+    if (!trim(line).empty() && trim(line)[0] != '#') {
+      header = split_csv(line);
+      break;
+    }
+  }
+  if (header.empty()) throw io::ConfigError(path, "", "empty file: expected a header with sigma_c_MPa and sigma_f_MPa");
+  int ic = -1, iff = -1, iid = -1;
+  for (size_t i = 0; i < header.size(); ++i) {
+    const std::string h = trim(header[i]);
+    if (h == "sigma_c_MPa") ic = static_cast<int>(i);
+    if (h == "sigma_f_MPa") iff = static_cast<int>(i);
+    if (h == "id") iid = static_cast<int>(i);
+  }
+  if (ic < 0) throw io::ConfigError(path, "sigma_c_MPa", "no such column in the header (line " + std::to_string(n) + ")", n);
+  if (iff < 0) throw io::ConfigError(path, "sigma_f_MPa", "no such column in the header (line " + std::to_string(n) + ")", n);
+  std::vector<MeasuredPair> out;
+  while (std::getline(in, line)) {
+    ++n;
+    if (trim(line).empty() || trim(line)[0] == '#') continue;
+    const std::vector<std::string> cells = split_csv(line);
+    auto number = [&](int i, const char* col) {
+      if (i >= static_cast<int>(cells.size()))
+        throw io::ConfigError(path, col, "line " + std::to_string(n) + " has no value in this column", n);
+      const std::string s = trim(cells[i]);
+      double v = 0;
+      const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+      if (r.ec != std::errc() || r.ptr != s.data() + s.size())
+        throw io::ConfigError(path, col, "line " + std::to_string(n) + ": \"" + s + "\" is not a number", n);
+      if (!(std::isfinite(v) && v > 0))
+        throw io::ConfigError(path, col, "line " + std::to_string(n) + ": " + s + " must be > 0 MPa", n);
+      return v;
+    };
+    MeasuredPair p;
+    p.line = n;
+    p.sigma_c_MPa = number(ic, "sigma_c_MPa");
+    p.sigma_f_MPa = number(iff, "sigma_f_MPa");
+    p.id = iid >= 0 && iid < static_cast<int>(cells.size()) ? trim(cells[iid]) : "row-" + std::to_string(out.size() + 1);
+    out.push_back(p);
+  }
+  if (out.empty()) throw io::ConfigError(path, "", "no data rows after the header");
+  return out;
+}
+
+bool InvertOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& m) {
+    if (error) *error = m;
+    return false;
+  };
+  if (shape != "mu_b" && shape != "alpha") return fail("shape = '" + shape + "' must be mu_b or alpha");
+  if (shape == "mu_b" && !(fixed_value > 0)) return fail("alpha = " + fmt(fixed_value) + " must be > 0");
+  if (shape == "alpha" && !(fixed_value >= 0)) return fail("mu_b = " + fmt(fixed_value) + " must be >= 0");
+  if (!(upper > lower) || !(lower >= 0) || (shape == "alpha" && !(lower > 0)))
+    return fail("table range [" + fmt(lower) + ", " + fmt(upper) + "] must be ordered, " +
+                (shape == "alpha" ? "alpha > 0" : "mu_b >= 0"));
+  if (table_points < 2 || table_points > 100) return fail("table_points = " + std::to_string(table_points) + " must be in [2, 100]");
+  if (!(reference_sigma_n >= 0)) return fail("reference_sigma_n must be >= 0 (0 = automatic)");
+  if (check < -1) return fail("check must be -1 (all), 0 (none) or a count");
+  if (polish < 0 || polish > 20) return fail("polish = " + std::to_string(polish) + " must be in [0, 20]");
+  if (!(rel_tolerance > 0 && rel_tolerance < 1)) return fail("rel_tolerance must be in (0, 1)");
+  if (!(sigma_n_lower > 0 && sigma_n_upper > sigma_n_lower)) return fail("sigma_n bounds must be ordered and > 0");
+  return true;
+}
+
+InvertReport invert(const Forward& forward, const std::vector<MeasuredPair>& pairs,
+                    const InvertOptions& o, const InvertLog& log) {
+  std::string error;
+  if (!o.IsValid(&error)) throw std::invalid_argument("invert: " + error);
+  const auto t0 = std::chrono::steady_clock::now();
+  InvertReport rep;
+  const bool mu_shape = o.shape == "mu_b";
+  auto point_at = [&](double sn, double t) {
+    const double alpha = mu_shape ? o.fixed_value : t;
+    const double mu = mu_shape ? t : o.fixed_value;
+    return Point{sn, alpha * sn, mu};
+  };
+  auto run = [&](const Point& p) {
+    ++rep.evaluations;
+    try {
+      return forward(p, true, true);
+    } catch (const std::exception& e) {
+      return Strengths{false, e.what()};
+    }
+  };
+
+  // The grid in t: linear for mu_b, logarithmic for alpha.
+  std::vector<double> grid;
+  for (int i = 0; i < o.table_points; ++i) {
+    const double w = static_cast<double>(i) / (o.table_points - 1);
+    grid.push_back(mu_shape ? o.lower + w * (o.upper - o.lower)
+                            : o.lower * std::pow(o.upper / o.lower, w));
+  }
+
+  // Reference sigma_n: the pairs' typical sigma_f over this model's sigma_f / sigma_n (one probe
+  // pair in mid-range), so that the table sits at the loading rates the pairs will see.
+  double log_tf = 0;
+  for (const MeasuredPair& p : pairs) log_tf += std::log(p.sigma_f_MPa) / pairs.size();
+  double sn_ref = o.reference_sigma_n;
+  if (!(sn_ref > 0)) {
+    const double t_mid = grid[grid.size() / 2];
+    const double sn_probe = std::exp(log_tf) / 2.03;  // Eq. 14 as the first guess
+    const Strengths s = run(point_at(sn_probe, t_mid));
+    if (s.ok && s.sigma_f_MPa > 0)
+      sn_ref = std::exp(log_tf) / (s.sigma_f_MPa / sn_probe);
+    else
+      sn_ref = sn_probe;
+    if (log)
+      log("invert: probe at sigma_n " + fmt(sn_probe, "%.4g") + " MPa, " + o.shape + " " +
+          fmt(t_mid, "%.4g") + ": sigma_f / sigma_n = " +
+          (s.ok ? fmt(s.sigma_f_MPa / sn_probe, "%.4g") : "failed (" + s.message + ")") +
+          "; reference sigma_n " + fmt(sn_ref, "%.4g") + " MPa");
+  }
+  sn_ref = std::clamp(sn_ref, o.sigma_n_lower, o.sigma_n_upper);
+
+  // The table.
+  SurrogateTable& tab = rep.table;
+  tab.sigma_n_ref = sn_ref;
+  for (double t : grid) {
+    const Strengths s = run(point_at(sn_ref, t));
+    if (log)
+      log("invert: table " + o.shape + " " + fmt(t, "%.4g") + ": " +
+          (s.ok ? "sigma_c " + fmt(s.sigma_c_MPa, "%.4g") + ", sigma_f " + fmt(s.sigma_f_MPa, "%.4g") +
+                      " MPa, ratio " + fmt(s.sigma_c_MPa / s.sigma_f_MPa, "%.4g")
+                : "failed: " + s.message));
+    if (!s.ok || !(s.sigma_c_MPa > 0 && s.sigma_f_MPa > 0)) continue;  // dropped from the table
+    tab.t.push_back(t);
+    tab.c_over_sn.push_back(s.sigma_c_MPa / sn_ref);
+    tab.f_over_sn.push_back(s.sigma_f_MPa / sn_ref);
+    tab.ratio.push_back(s.sigma_c_MPa / s.sigma_f_MPa);
+  }
+  if (tab.t.size() < 2) throw std::runtime_error("invert: fewer than two table runs succeeded");
+
+  // Which pairs are checked: all, none, or n spread over the file.
+  std::vector<bool> check(pairs.size(), o.check != 0);
+  if (o.check > 0 && o.check < static_cast<int>(pairs.size())) {
+    std::fill(check.begin(), check.end(), false);
+    for (int k = 0; k < o.check; ++k)
+      check[static_cast<size_t>(std::llround((k + 0.5) * pairs.size() / o.check - 0.5))] = true;
+  }
+
+  const double r_lo = *std::min_element(tab.ratio.begin(), tab.ratio.end());
+  const double r_hi = *std::max_element(tab.ratio.begin(), tab.ratio.end());
+  for (size_t k = 0; k < pairs.size(); ++k) {
+    const MeasuredPair& pr = pairs[k];
+    InvertRow row;
+    row.pair = pr;
+    const double R = pr.sigma_c_MPa / pr.sigma_f_MPa;
+    // t from the ratio: the first table segment that brackets it.
+    double t = kNaN;
+    for (size_t i = 0; i + 1 < tab.t.size(); ++i) {
+      const double a = tab.ratio[i] - R, b = tab.ratio[i + 1] - R;
+      if (a * b <= 0) {
+        t = a == b ? tab.t[i] : tab.t[i] + (tab.t[i + 1] - tab.t[i]) * a / (a - b);
+        break;
+      }
+    }
+    row.feasible = std::isfinite(t);
+    if (!row.feasible) {
+      size_t best = 0;
+      for (size_t i = 1; i < tab.t.size(); ++i)
+        if (std::abs(std::log(tab.ratio[i] / R)) < std::abs(std::log(tab.ratio[best] / R))) best = i;
+      t = tab.t[best];
+      row.reason = "ratio " + fmt(R, "%.4g") + " outside the reachable range [" + fmt(r_lo, "%.4g") +
+                   ", " + fmt(r_hi, "%.4g") + "] for " + o.shape + " in [" + fmt(o.lower, "%.4g") +
+                   ", " + fmt(o.upper, "%.4g") + "]; nearest reachable point at " + o.shape + " = " +
+                   fmt(t, "%.4g");
+    }
+    // sigma_n balancing both strengths' errors (exact for both when the ratio matches).
+    auto balanced_sn = [&](double tt) {
+      const double cs = interp(tab.t, tab.c_over_sn, tt), fs = interp(tab.t, tab.f_over_sn, tt);
+      return std::clamp(std::sqrt(pr.sigma_c_MPa / cs * pr.sigma_f_MPa / fs), o.sigma_n_lower, o.sigma_n_upper);
+    };
+    double sn = balanced_sn(t);
+    row.point = point_at(sn, t);
+
+    if (check[k]) {
+      row.checked = true;
+      double best_cost = INFINITY;
+      for (int step = 0; step <= o.polish; ++step) {
+        const Point p = point_at(sn, t);
+        const Strengths s = run(p);
+        ++row.checks;
+        if (!s.ok) {
+          if (row.achieved.ok) break;  // keep the last good check
+          row.achieved = s;
+          row.reason += (row.reason.empty() ? "" : "; ") + std::string("check failed: ") + s.message;
+          break;
+        }
+        const double ec = s.sigma_c_MPa / pr.sigma_c_MPa - 1, ef = s.sigma_f_MPa / pr.sigma_f_MPa - 1;
+        const double cost = ec * ec + ef * ef;
+        if (cost < best_cost) {
+          best_cost = cost;
+          row.point = p, row.achieved = s, row.err_c = ec, row.err_f = ef;
+        }
+        row.within_tolerance = std::abs(row.err_c) < o.rel_tolerance && std::abs(row.err_f) < o.rel_tolerance;
+        if (row.within_tolerance || step == o.polish) break;
+        // Newton in (log sn, t): the scaling law column and the table's t slopes.
+        const double gc = std::log(s.sigma_c_MPa / pr.sigma_c_MPa), gf = std::log(s.sigma_f_MPa / pr.sigma_f_MPa);
+        const double a = log_slope(tab.t, tab.c_over_sn, t), b = log_slope(tab.t, tab.f_over_sn, t);
+        double dt = 0;
+        if (row.feasible && std::abs(a - b) > 1e-9) dt = -(gc - gf) / (a - b);
+        const double t_new = std::clamp(t + dt, tab.t.front(), tab.t.back());
+        dt = t_new - t;
+        const double dlsn = -0.5 * ((gc + a * dt) + (gf + b * dt));
+        t = t_new;
+        sn = std::clamp(sn * std::exp(dlsn), o.sigma_n_lower, o.sigma_n_upper);
+      }
+      if (log)
+        log("invert: " + pr.id + " (ratio " + fmt(R, "%.4g") + "): sigma_n " + fmt(row.point.sigma_n_MPa, "%.4g") +
+            " MPa, " + o.shape + " " + fmt(mu_shape ? row.point.mu_b : row.point.alpha(), "%.4g") +
+            (row.achieved.ok ? ", checked: sigma_c " + fmt(100 * row.err_c, "%+.2f") + " %, sigma_f " +
+                                   fmt(100 * row.err_f, "%+.2f") + " % (" + std::to_string(row.checks) + " runs)"
+                             : ", check failed") +
+            (row.feasible ? "" : " [infeasible]"));
+    }
+    rep.rows.push_back(row);
+  }
+  rep.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return rep;
+}
+
+std::string fitted_csv(const InvertReport& r) {
+  std::string s =
+      "id,sigma_c_MPa,sigma_f_MPa,ratio,feasible,sigma_n_MPa,sigma_s_MPa,alpha,mu_b,checked,"
+      "achieved_sigma_c_MPa,achieved_sigma_f_MPa,err_sigma_c,err_sigma_f,within_tolerance,checks,reason\n";
+  for (const InvertRow& row : r.rows) {
+    const bool ach = row.checked && row.achieved.ok;
+    s += csv_cell(row.pair.id) + "," + fmt(row.pair.sigma_c_MPa, "%.17g") + "," +
+         fmt(row.pair.sigma_f_MPa, "%.17g") + "," + fmt(row.pair.sigma_c_MPa / row.pair.sigma_f_MPa) + "," +
+         (row.feasible ? "true" : "false") + "," + fmt(row.point.sigma_n_MPa, "%.17g") + "," +
+         fmt(row.point.sigma_s_MPa, "%.17g") + "," + fmt(row.point.alpha(), "%.17g") + "," +
+         fmt(row.point.mu_b, "%.17g") + "," + (row.checked ? "true" : "false") + "," +
+         (ach ? fmt(row.achieved.sigma_c_MPa) : "") + "," + (ach ? fmt(row.achieved.sigma_f_MPa) : "") + "," +
+         (ach ? fmt(row.err_c) : "") + "," + (ach ? fmt(row.err_f) : "") + "," +
+         (row.checked ? (row.within_tolerance ? "true" : "false") : "") + "," + std::to_string(row.checks) +
+         "," + csv_cell(row.reason) + "\n";
+  }
+  return s;
+}
+
+}  // namespace cal

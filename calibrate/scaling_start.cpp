@@ -1,0 +1,412 @@
+#include "calibrate/scaling_start.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+#include <vector>
+
+namespace cal {
+
+namespace {
+
+// The paper's relations (Ji et al. 2016, alpha = 1): Eqs. 12, 13, 14.
+constexpr double kEq12Slope = 6.59, kEq12Intercept = 1.57;   // sigma_c / sigma_f vs mu_b
+constexpr double kEq13Slope = 13.27, kEq13Intercept = 3.19;  // sigma_c / sigma_b vs mu_b
+constexpr double kEq14 = 2.03;                               // sigma_f / sigma_b
+
+std::string fmt(double v, const char* f = "%.4g") {
+  char buf[48];
+  std::snprintf(buf, sizeof buf, f, v);
+  return buf;
+}
+
+int free_index(const ParameterSpace& s, const std::string& name) {
+  const auto names = s.free_names();
+  const auto it = std::find(names.begin(), names.end(), name);
+  return it == names.end() ? -1 : static_cast<int>(it - names.begin());
+}
+
+double value_of(const Point& p, const std::string& name) {
+  if (name == "sigma_n_MPa") return p.sigma_n_MPa;
+  if (name == "alpha") return p.alpha();
+  if (name == "mu_b") return p.mu_b;
+  return p.sigma_s_MPa;
+}
+
+// The equations the iteration solves, in log form: log(achieved / target).
+enum class Eq { C, F, Ratio };
+
+struct Setup {
+  int i_sn = -1, i_t = -1;  // indices into the unit vector; -1 = fixed
+  std::string t_name;       // mu_b | alpha | ""
+  std::vector<Eq> eqs;
+  double tc = kNaN, tf = kNaN, tr = kNaN;  // targets [MPa], [-]
+};
+
+Setup make_setup(const ParameterSpace& space, const Targets& targets, std::string* why) {
+  Setup s;
+  auto no = [&](const std::string& m) {
+    if (why) *why = m;
+    s.eqs.clear();
+    return s;
+  };
+  for (const std::string& n : space.free_names()) {
+    if (n == "sigma_n_MPa") {
+      s.i_sn = free_index(space, n);
+    } else if (n == "mu_b" || n == "alpha") {
+      if (s.i_t >= 0)
+        return no("the scaling method solves for one shape parameter; both alpha and mu_b are "
+                  "free (fix one: the constraint)");
+      s.i_t = free_index(space, n);
+      s.t_name = n;
+    } else {
+      return no("the scaling method needs alpha, not sigma_s_MPa, as the free shear parameter");
+    }
+  }
+  if (const auto pair = strength_pair(targets)) {
+    s.eqs = {Eq::C, Eq::F};
+    s.tc = pair->sigma_c_MPa;
+    s.tf = pair->sigma_f_MPa;
+  } else if (targets.sigma_c_MPa) {
+    s.eqs = {Eq::C};
+    s.tc = *targets.sigma_c_MPa;
+  } else if (targets.sigma_f_MPa) {
+    s.eqs = {Eq::F};
+    s.tf = *targets.sigma_f_MPa;
+  } else if (targets.ratio) {
+    s.eqs = {Eq::Ratio};
+    s.tr = *targets.ratio;
+  }
+  if (targets.ratio) s.tr = *targets.ratio;
+  const int k = (s.i_sn >= 0) + (s.i_t >= 0);
+  if (k > static_cast<int>(s.eqs.size()))
+    return no("the targets cannot fix " + std::to_string(k) +
+              " free parameters (give sigma_c and sigma_f, or one of them and the ratio)");
+  if (s.i_sn >= 0 && s.eqs == std::vector<Eq>{Eq::Ratio})
+    return no("the ratio alone cannot fix sigma_n_MPa (SPEC 9): add a strength target");
+  return s;
+}
+
+// Log residuals of an evaluation, one per equation.
+Eigen::VectorXd log_residuals(const Setup& s, const Strengths& st) {
+  Eigen::VectorXd g(s.eqs.size());
+  for (size_t i = 0; i < s.eqs.size(); ++i) {
+    switch (s.eqs[i]) {
+      case Eq::C: g(i) = std::log(st.sigma_c_MPa / s.tc); break;
+      case Eq::F: g(i) = std::log(st.sigma_f_MPa / s.tf); break;
+      case Eq::Ratio: g(i) = std::log(st.sigma_c_MPa / st.sigma_f_MPa / s.tr); break;
+    }
+  }
+  return g;
+}
+
+// d g / d log sigma_n: the scaling law (strengths proportional to sigma_n, the ratio not).
+Eigen::VectorXd sn_column(const Setup& s) {
+  Eigen::VectorXd j(s.eqs.size());
+  for (size_t i = 0; i < s.eqs.size(); ++i) j(i) = s.eqs[i] == Eq::Ratio ? 0.0 : 1.0;
+  return j;
+}
+
+// d g / d mu_b from Eqs. 12-14 at mu_b (the prior before any secant exists).
+Eigen::VectorXd paper_mu_column(const Setup& s, double mu) {
+  Eigen::VectorXd j(s.eqs.size());
+  for (size_t i = 0; i < s.eqs.size(); ++i) {
+    switch (s.eqs[i]) {
+      case Eq::C: j(i) = kEq13Slope / (kEq13Slope * mu + kEq13Intercept); break;
+      case Eq::F: j(i) = 0.0; break;  // Eq. 14: sigma_f independent of mu_b
+      case Eq::Ratio: j(i) = kEq12Slope / (kEq12Slope * mu + kEq12Intercept); break;
+    }
+  }
+  return j;
+}
+
+// The residual that sigma_n cannot remove: the log ratio error (or the one equation when
+// sigma_n is fixed). Its sign change brackets the root in t.
+double shape_residual(const Setup& s, const Eigen::VectorXd& g) {
+  if (s.eqs.size() == 2) return g(0) - g(1);
+  return g(0);
+}
+
+struct Iterate {
+  Evaluation e;
+  double log_sn = kNaN, t = kNaN;  // physical
+  double ut = kNaN;                // unit coordinate of t
+  Eigen::VectorXd g;
+};
+
+}  // namespace
+
+std::optional<StrengthPair> strength_pair(const Targets& t) {
+  if (t.sigma_c_MPa && t.sigma_f_MPa) return StrengthPair{*t.sigma_c_MPa, *t.sigma_f_MPa};
+  if (t.sigma_c_MPa && t.ratio) return StrengthPair{*t.sigma_c_MPa, *t.sigma_c_MPa / *t.ratio};
+  if (t.sigma_f_MPa && t.ratio) return StrengthPair{*t.ratio * *t.sigma_f_MPa, *t.sigma_f_MPa};
+  return std::nullopt;
+}
+
+Point paper_first_guess(const ParameterSpace& space, const Targets& targets) {
+  Point p = space.resolve(space.initial_unit());
+  const int i_mu = free_index(space, "mu_b"), i_sn = free_index(space, "sigma_n_MPa");
+  const auto pair = strength_pair(targets);
+  const std::optional<double> ratio =
+      pair ? std::optional<double>(pair->sigma_c_MPa / pair->sigma_f_MPa) : targets.ratio;
+  std::vector<double> u = space.initial_unit();
+  if (i_mu >= 0 && ratio) {
+    // Eq. 12 inverted.
+    u[i_mu] = space.to_unit(i_mu, std::max(0.0, (*ratio - kEq12Intercept) / kEq12Slope));
+    p = space.resolve(u);
+  }
+  if (i_sn >= 0) {
+    // Eq. 13 from sigma_c and Eq. 14 from sigma_f; with both, their geometric mean (they agree
+    // when the target ratio follows Eq. 12 inside the bounds).
+    std::vector<double> est;
+    const std::optional<double> tc = pair ? pair->sigma_c_MPa : targets.sigma_c_MPa;
+    const std::optional<double> tf = pair ? pair->sigma_f_MPa : targets.sigma_f_MPa;
+    if (tc) est.push_back(*tc / (kEq13Slope * p.mu_b + kEq13Intercept));
+    if (tf) est.push_back(*tf / kEq14);
+    if (!est.empty()) {
+      double logsum = 0;
+      for (double v : est) logsum += std::log(v);
+      u[i_sn] = space.to_unit(i_sn, std::exp(logsum / est.size()));
+      p = space.resolve(u);
+    }
+  }
+  return p;
+}
+
+bool scaling_applicable(const ParameterSpace& space, const Targets& targets, std::string* why) {
+  std::string w;
+  const Setup s = make_setup(space, targets, &w);
+  if (s.eqs.empty()) {
+    if (why) *why = w.empty() ? "no target the scaling method can use" : w;
+    return false;
+  }
+  return true;
+}
+
+ScalingResult scaling_solve(Objective& objective, const ScalingOptions& options,
+                            const ScalingProgress& progress) {
+  const ParameterSpace& space = objective.space();
+  std::string why;
+  const Setup s = make_setup(space, objective.targets(), &why);
+  if (s.eqs.empty()) throw std::invalid_argument("method scaling: " + why);
+  const int k = space.dim();
+  const double tol = options.rel_tolerance;
+
+  ScalingResult res;
+  const int runs0 = objective.runs();
+  objective.set_budget(objective.visited() + options.max_evaluations);
+  const Point guess =
+      options.paper_guess ? paper_first_guess(space, objective.targets())
+                          : space.resolve(space.initial_unit());
+  res.first_guess = guess;
+
+  // Bounds of the iteration's variables.
+  double lsn_lo = 0, lsn_hi = 0, t_lo = 0, t_hi = 0;
+  if (s.i_sn >= 0)
+    lsn_lo = std::log(space.free_spec(s.i_sn).lower), lsn_hi = std::log(space.free_spec(s.i_sn).upper);
+  if (s.i_t >= 0) t_lo = space.free_spec(s.i_t).lower, t_hi = space.free_spec(s.i_t).upper;
+
+  auto unit_of = [&](double log_sn, double t) {
+    std::vector<double> u(k);
+    if (s.i_sn >= 0) u[s.i_sn] = space.to_unit(s.i_sn, std::exp(log_sn));
+    if (s.i_t >= 0) u[s.i_t] = space.to_unit(s.i_t, t);
+    return u;
+  };
+  auto make_iterate = [&](const Evaluation& e) {
+    Iterate it;
+    it.e = e;
+    it.log_sn = std::log(e.point.sigma_n_MPa);
+    if (s.i_t >= 0) {
+      it.t = value_of(e.point, s.t_name);
+      it.ut = space.to_unit(s.i_t, it.t);
+    }
+    if (e.ok) it.g = log_residuals(s, e.strengths);
+    return it;
+  };
+  auto finish = [&](const std::string& stop, const std::string& reason) {
+    res.stop_reason = stop;
+    if (!reason.empty()) res.reason = reason;
+    res.best = objective.best();
+    res.converged = res.best && within_tolerance(res.best->residuals, tol);
+    if (res.converged) res.stop_reason = "converged";
+    res.runs = objective.runs() - runs0;
+    return res;
+  };
+
+  std::vector<Iterate> done;     // ok iterates of this solve, in order
+  std::vector<double> tried_ut;  // unit coordinate of t of every point asked for, failed or not
+  Iterate center;
+  int consecutive_failures = 0, stuck = 0;
+  double next_lsn = std::log(guess.sigma_n_MPa);
+  double next_t = s.i_t >= 0 ? value_of(guess, s.t_name) : kNaN;
+  std::string note = options.paper_guess ? "first guess: Eqs. 12-14" : "first guess: initial";
+
+  try {
+    for (int iter = 0; iter < 4 * options.max_evaluations + 8; ++iter) {
+      const std::vector<double> u = unit_of(next_lsn, next_t);
+      const int known = objective.visited();
+      const bool cached = objective.lookup(u).has_value();
+      const Evaluation e = objective.evaluate(u);
+      if (s.i_t >= 0) tried_ut.push_back(space.to_unit(s.i_t, value_of(e.point, s.t_name)));
+      if (progress) progress(e, note);
+      if (cached && objective.visited() == known && iter > 0 && !done.empty() &&
+          e.point == done.back().e.point)
+        return finish("stalled", "the iteration proposed the same point twice (noise floor)");
+      if (e.ok && within_tolerance(e.residuals, tol)) return finish("converged", "");
+
+      if (!e.ok) {
+        // A failed run: step back halfway towards the last good point.
+        if (++consecutive_failures > 3 || done.empty())
+          return finish("failed", "forward runs failed near the iterate: " + e.strengths.message);
+        next_lsn = 0.5 * (next_lsn + center.log_sn);
+        if (s.i_t >= 0) next_t = 0.5 * (next_t + center.t);
+        note = "retreat after a failed run";
+        continue;
+      }
+      consecutive_failures = 0;
+      Iterate cur = make_iterate(e);
+      done.push_back(cur);
+      // Newton from the latest point, unless it is far worse than the best one.
+      center = cur;
+      for (const Iterate& d : done)
+        if (d.e.cost < 0.25 * center.e.cost) center = d;
+      const Eigen::VectorXd& g0 = center.g;
+      const int m = static_cast<int>(s.eqs.size());
+
+      // The Jacobian in (log sn, t): the scaling law column and a t column.
+      Eigen::VectorXd jt = Eigen::VectorXd::Zero(m);
+      bool have_jt = false;
+      if (s.i_t >= 0) {
+        // Secant from the centre and the most recent point at least secant_min_step away in t
+        // (the most recent carries the newest information: a centre kept from earlier must
+        // not reuse the slope that proposed the last point, or it proposes it again).
+        const Iterate* partner = nullptr;
+        for (auto d = done.rbegin(); d != done.rend() && !partner; ++d)
+          if (std::abs(d->ut - center.ut) >= options.secant_min_step) partner = &*d;
+        if (partner) {
+          const Eigen::VectorXd dg = center.g - partner->g;
+          const double dlsn = center.log_sn - partner->log_sn;
+          const Eigen::VectorXd scaled =
+              s.i_sn >= 0 ? Eigen::VectorXd(sn_column(s) * dlsn) : Eigen::VectorXd::Zero(m);
+          jt = (dg - scaled) / (center.t - partner->t);
+          have_jt = true;
+          note = "secant";
+        } else if (s.t_name == "mu_b") {
+          jt = paper_mu_column(s, center.t);
+          have_jt = true;
+          note = "slope from Eqs. 12-13";
+        }
+      }
+
+      // The step: least squares on J [dlsn, dt] = -g0.
+      double dlsn = 0, dt = 0;
+      std::vector<int> cols;  // which variables take part
+      Eigen::MatrixXd J(m, 0);
+      if (s.i_sn >= 0) {
+        J.conservativeResize(m, J.cols() + 1);
+        J.col(J.cols() - 1) = sn_column(s);
+        cols.push_back(0);
+      }
+      if (s.i_t >= 0 && have_jt) {
+        J.conservativeResize(m, J.cols() + 1);
+        J.col(J.cols() - 1) = jt;
+        cols.push_back(1);
+      }
+      if (J.cols() > 0) {
+        const Eigen::VectorXd d = J.jacobiSvd(Eigen::ComputeThinU | Eigen::ComputeThinV).solve(-g0);
+        for (size_t c = 0; c < cols.size(); ++c) (cols[c] == 0 ? dlsn : dt) = d(c);
+      }
+      if (s.i_t >= 0 && !have_jt) {
+        // No slope in t yet (alpha): a probe step inward, sigma_n balanced meanwhile.
+        const double ut = center.ut + (center.ut + options.probe_step <= 1 ? 1 : -1) * options.probe_step;
+        dt = space.to_physical(s.i_t, ut) - center.t;
+        note = "probe step in " + s.t_name;
+      }
+
+      bool clamped = false;
+      double t_new = center.t;
+      if (s.i_t >= 0) {
+        // At most half the box in one step: the secant is local.
+        const double span = t_hi - t_lo;
+        dt = std::clamp(dt, -0.5 * span, 0.5 * span);
+        t_new = center.t + dt;
+        if (t_new < t_lo || t_new > t_hi) clamped = true;
+        t_new = std::clamp(t_new, t_lo, t_hi);
+        // Bracket on the shape residual: the closest pair of opposite signs.
+        const Iterate *a = nullptr, *b = nullptr;
+        for (const Iterate& p : done)
+          for (const Iterate& q : done) {
+            const double sp = shape_residual(s, p.g), sq = shape_residual(s, q.g);
+            if (!(sp < 0 && sq > 0)) continue;
+            if (!a || std::abs(p.t - q.t) < std::abs(a->t - b->t)) a = &p, b = &q;
+          }
+        if (a && b) {
+          const double lo = std::min(a->t, b->t), hi = std::max(a->t, b->t);
+          if (!(t_new > lo && t_new < hi)) {
+            const double sa = shape_residual(s, a->g), sb = shape_residual(s, b->g);
+            t_new = a->t - sa * (b->t - a->t) / (sb - sa);  // false position
+            if (!(t_new > lo && t_new < hi)) t_new = 0.5 * (lo + hi);
+            note = "false position in the bracket [" + fmt(lo) + ", " + fmt(hi) + "]";
+          }
+          clamped = false;
+        }
+        dt = t_new - center.t;
+        // sigma_n for the step actually taken: least squares with dt fixed.
+        if (s.i_sn >= 0) {
+          const Eigen::VectorXd js = sn_column(s);
+          const Eigen::VectorXd rhs = have_jt ? Eigen::VectorXd(g0 + jt * dt) : g0;
+          dlsn = -js.dot(rhs) / js.squaredNorm();
+        }
+      }
+      if (s.i_sn >= 0) dlsn = std::clamp(dlsn, -std::log(4.0), std::log(4.0));
+
+      // A ratio beyond reach: t sits at a bound and the step still points outside. The ratio
+      // need not be monotone in t (with mu_b = 0 it dips near alpha = 1 and then rises), so
+      // the other end of the range is tried before the verdict.
+      const bool at_bound = s.i_t >= 0 && clamped && std::abs(t_new - center.t) < 1e-12 * (1 + std::abs(t_new));
+      // (Tried counts failed runs too: a failed end is not tried again.)
+      const double other_ut = center.ut > 0.5 ? 0.0 : 1.0;
+      const bool other_end_known = std::any_of(tried_ut.begin(), tried_ut.end(),
+                                               [&](double u) { return std::abs(u - other_ut) < 1e-9; });
+      if (at_bound && !other_end_known) {
+        t_new = space.to_physical(s.i_t, other_ut);
+        if (s.i_sn >= 0) {
+          const Eigen::VectorXd js = sn_column(s);
+          dlsn = std::clamp(-js.dot(g0) / js.squaredNorm(), -std::log(4.0), std::log(4.0));
+        }
+        next_lsn = s.i_sn >= 0 ? std::clamp(center.log_sn + dlsn, lsn_lo, lsn_hi) : center.log_sn;
+        next_t = t_new;
+        note = "the other end of the " + s.t_name + " range (no bracket at this one)";
+        continue;
+      }
+      if (at_bound) {
+        ++stuck;
+        const double sh = shape_residual(s, center.g);
+        const double ratio = center.e.strengths.sigma_c_MPa / center.e.strengths.sigma_f_MPa;
+        const double target_ratio = s.eqs.size() == 2 ? s.tc / s.tf : s.tr;
+        res.reachable = false;
+        res.reason = "the target " + std::string(s.eqs.size() == 2 ? "ratio sigma_c / sigma_f = " : "") +
+                     fmt(target_ratio) + " is out of reach: at " + s.t_name + " = " + fmt(center.t) +
+                     " (its " + (center.t >= t_hi ? "upper" : "lower") + " bound) the model gives " +
+                     fmt(ratio) + ", still " + (sh < 0 ? "below" : "above") +
+                     " the target; the nearest reachable point has " + s.t_name + " at that bound";
+        if (std::abs(dlsn) < 0.25 * tol || stuck >= 3) return finish("unreachable", "");
+      } else {
+        stuck = 0;
+        res.reachable = true;
+        res.reason.clear();
+      }
+      next_lsn = s.i_sn >= 0 ? std::clamp(center.log_sn + dlsn, lsn_lo, lsn_hi) : center.log_sn;
+      next_t = t_new;
+      if (!(s.i_t >= 0) && std::abs(dlsn) < 1e-12)
+        return finish("stalled", "no step left (the remaining residual is not reducible)");
+    }
+    return finish("stalled", "iteration limit");
+  } catch (const BudgetExhausted&) {
+    return finish("max_evaluations", res.reason);
+  }
+}
+
+}  // namespace cal

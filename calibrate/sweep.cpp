@@ -1,0 +1,509 @@
+#include "calibrate/sweep.h"
+
+#include "io/toml_text.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <optional>
+#include <set>
+#include <sstream>
+
+namespace cal {
+namespace {
+
+using io::ConfigError;
+
+// More runs than this is a typo in a range, not a study (every append rewrites the table).
+constexpr std::size_t kMaxRuns = 100000;
+
+struct Where {
+  int line = 0, column = 0;
+};
+Where where(const toml::node& n) {
+  return {static_cast<int>(n.source().begin.line), static_cast<int>(n.source().begin.column)};
+}
+Where where(const toml::key& k) {
+  return {static_cast<int>(k.source().begin.line), static_cast<int>(k.source().begin.column)};
+}
+ConfigError error(const std::string& file, const std::string& key, const std::string& detail,
+                  Where w = {}) {
+  return ConfigError(file, key, detail, w.line, w.column);
+}
+
+std::string join(const std::vector<std::string>& v, const std::string& sep) {
+  std::string s;
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? sep : "") + v[i];
+  return s;
+}
+
+// The sections of a run file ("material", "run", ...), from the config's own key list.
+const std::set<std::string>& sections() {
+  static const std::set<std::string> s = [] {
+    std::set<std::string> out;
+    for (const std::string& k : io::known_keys())
+      if (const auto dot = k.find('.'); dot != std::string::npos) out.insert(k.substr(0, dot));
+    return out;
+  }();
+  return s;
+}
+
+// The config's own "unknown key (did you mean ...?)" text.
+std::string unknown_key_detail(const std::string& key) {
+  toml::table scratch;
+  try {
+    io::set_value(scratch, key, toml::value<bool>(false));
+  } catch (const ConfigError& e) {
+    return e.detail;
+  }
+  return "unknown key";
+}
+
+const char* const kScenes[] = {"compression", "bending"};
+
+// Values are rounded to 12 significant digits, so a range step lands on the decimal the user
+// means (0.1 + 2 x 0.1 is 0.3, not 0.30000000000000004) and the table prints cleanly.
+double round12(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.12g", v);
+  return std::strtod(buf, nullptr);
+}
+
+bool numeric(const AxisValue& v) {
+  return std::holds_alternative<std::int64_t>(v) || std::holds_alternative<double>(v);
+}
+double as_double(const AxisValue& v) {
+  if (const auto* i = std::get_if<std::int64_t>(&v)) return static_cast<double>(*i);
+  return std::get<double>(v);
+}
+bool same_value(const AxisValue& a, const AxisValue& b) {
+  if (numeric(a) && numeric(b)) return as_double(a) == as_double(b);
+  return a == b;
+}
+
+std::unique_ptr<toml::node> to_node(const AxisValue& v) {
+  return std::visit(
+      [](const auto& x) -> std::unique_ptr<toml::node> {
+        using T = std::decay_t<decltype(x)>;
+        return std::make_unique<toml::value<T>>(x);
+      },
+      v);
+}
+
+// A configuration key written in a key map ([set], [axes]): either "section.key" in quotes or
+// nested as [axes.section] key = ...
+struct KeyEntry {
+  std::string key;
+  const toml::node* node;
+  Where at;
+};
+
+std::vector<KeyEntry> key_entries(const toml::table& t, const std::string& file,
+                                  const std::string& label, bool axes) {
+  std::vector<KeyEntry> out;
+  std::set<std::string> seen;
+  const auto add = [&](std::string key, const toml::node& n, Where w) {
+    if (key == "scene")
+      throw error(file, label + ".scene", "the scenes are given by sweep.scenes, not by " + label,
+                  w);
+    if (!io::is_known_key(key)) throw error(file, label + "." + key, unknown_key_detail(key), w);
+    if (!seen.insert(key).second)
+      throw error(file, label + "." + key, "is given twice (dotted and nested?)", w);
+    out.push_back({std::move(key), &n, w});
+  };
+  for (const auto& [k, n] : t) {
+    const std::string name(k.str());
+    const toml::table* sub = n.as_table();
+    // A section written nested; an axis range table is not a section (its keys are from, to...).
+    if (sub && sections().count(name) && !(axes && sub->contains("from"))) {
+      for (const auto& [k2, n2] : *sub) add(name + "." + std::string(k2.str()), n2, where(k2));
+    } else {
+      add(name, n, where(k));
+    }
+  }
+  // File order: toml++ keeps tables sorted by name, the source positions keep the order written.
+  std::stable_sort(out.begin(), out.end(), [](const KeyEntry& a, const KeyEntry& b) {
+    return std::pair(a.at.line, a.at.column) < std::pair(b.at.line, b.at.column);
+  });
+  return out;
+}
+
+void check_keys(const toml::table& t, const std::string& file, const std::string& label,
+                const std::vector<std::string>& allowed) {
+  for (const auto& [k, n] : t) {
+    const std::string name(k.str());
+    if (std::find(allowed.begin(), allowed.end(), name) == allowed.end())
+      throw error(file, (label.empty() ? "" : label + ".") + name,
+                  "unknown key (allowed: " + join(allowed, ", ") + ")", where(k));
+  }
+}
+
+std::string resolve_path(const std::string& sweep_file, const std::string& rel) {
+  namespace fs = std::filesystem;
+  const fs::path p(rel);
+  if (p.is_absolute()) return rel;
+  return (fs::path(sweep_file).parent_path() / p).lexically_normal().string();
+}
+
+// A base run file, checked on its own first so that its errors carry its own lines.
+toml::table read_run_file(const std::string& path) {
+  toml::table t = io::read_toml_file(path);
+  io::parse_config(t, path);
+  return t;
+}
+
+// The base table of one scene: its run file and inline sections, then [set], then the scene.
+toml::table base_table(const toml::table& root, const std::string& file, const std::string& scene,
+                       const std::vector<KeyEntry>& common) {
+  toml::table t;
+  const toml::node* b = nullptr;
+  if (const toml::table* base = root.get_as<toml::table>("base")) b = base->get(scene);
+  const std::string label = "base." + scene;
+  if (b) {
+    if (const auto* s = b->as_string()) {
+      t = read_run_file(resolve_path(file, s->get()));
+    } else if (const auto* inl = b->as_table()) {
+      if (const toml::node* f = inl->get("file")) {
+        const auto* fs = f->as_string();
+        if (!fs)
+          throw error(file, label + ".file", "expected a string (a run file), got " + io::toml_type_name(*f),
+                      where(*f));
+        t = read_run_file(resolve_path(file, fs->get()));
+      }
+      for (const auto& [k, n] : *inl) {
+        const std::string name(k.str());
+        if (name == "file") continue;
+        const toml::table* sec = n.as_table();
+        if (!sections().count(name) || !sec)
+          throw error(file, label + "." + name,
+                      "expected `file` or a run-file section table (" +
+                          join({sections().begin(), sections().end()}, ", ") + ")",
+                      where(k));
+        for (const auto& [k2, n2] : *sec) {
+          const std::string key = name + "." + std::string(k2.str());
+          if (!io::is_known_key(key))
+            throw error(file, label + "." + key, unknown_key_detail(key), where(k2));
+          io::set_value(t, key, n2);
+        }
+      }
+    } else {
+      throw error(file, label, "expected a run file name or a table, got " + io::toml_type_name(*b),
+                  where(*b));
+    }
+  }
+  for (const KeyEntry& e : common) io::set_value(t, e.key, *e.node);
+  io::set_value(t, "scene", toml::value<std::string>(scene));
+  return t;
+}
+
+// Run-file text without comments and blank lines: what the fingerprint hashes.
+std::string canonical(const std::string& toml_text) {
+  std::istringstream in(toml_text);
+  std::string out, line;
+  while (std::getline(in, line)) {
+    bool quoted = false;
+    std::size_t cut = line.size();
+    for (std::size_t i = 0; i < line.size(); ++i) {
+      if (line[i] == '"' && (i == 0 || line[i - 1] != '\\')) quoted = !quoted;
+      if (line[i] == '#' && !quoted) {
+        cut = i;
+        break;
+      }
+    }
+    line.resize(cut);
+    while (!line.empty() && (line.back() == ' ' || line.back() == '\t')) line.pop_back();
+    if (!line.empty()) out += line + "\n";
+  }
+  return out;
+}
+
+std::uint64_t fnv1a(const std::string& s) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (unsigned char c : s) {
+    h ^= c;
+    h *= 0x100000001b3ULL;
+  }
+  return h;
+}
+
+std::string describe_point(const Sweep& s, const RunPoint& r) {
+  std::string d = "run " + std::to_string(r.index) + ": scene " + s.scenes[r.scene];
+  for (std::size_t a = 0; a < s.axes.size(); ++a)
+    d += ", " + s.axes[a].key + " = " + to_text(s.axes[a].values[r.choice[a]]);
+  return d;
+}
+
+}  // namespace
+
+std::string to_text(const AxisValue& v) {
+  return std::visit(
+      [](const auto& x) -> std::string {
+        using T = std::decay_t<decltype(x)>;
+        if constexpr (std::is_same_v<T, std::int64_t>) {
+          return std::to_string(x);
+        } else if constexpr (std::is_same_v<T, double>) {
+          char buf[32];
+          std::snprintf(buf, sizeof buf, "%.15g", x);
+          return buf;
+        } else if constexpr (std::is_same_v<T, bool>) {
+          return x ? "true" : "false";
+        } else {
+          return "\"" + x + "\"";
+        }
+      },
+      v);
+}
+
+std::string key_unit(const std::string& dotted_key) {
+  static const std::pair<const char*, const char*> kSuffixes[] = {
+      {"_MPa", "MPa"}, {"_GPa", "GPa"}, {"_mm", "mm"}, {"_m_s", "m/s"}, {"_kg_m3", "kg/m^3"}};
+  for (const auto& [suffix, unit] : kSuffixes) {
+    const std::string s = suffix;
+    if (dotted_key.size() > s.size() &&
+        dotted_key.compare(dotted_key.size() - s.size(), s.size(), s) == 0)
+      return unit;
+  }
+  return "";
+}
+
+std::vector<AxisValue> expand_axis(const toml::node& n, const std::string& file,
+                                   const std::string& key) {
+  std::vector<AxisValue> values;
+  if (const toml::array* a = n.as_array()) {
+    if (a->empty()) throw error(file, key, "the axis is empty (give at least one value)", where(n));
+    for (const toml::node& e : *a) {
+      if (const auto* i = e.as_integer())
+        values.emplace_back(i->get());
+      else if (const auto* d = e.as_floating_point())
+        values.emplace_back(d->get());
+      else if (const auto* b = e.as_boolean())
+        values.emplace_back(b->get());
+      else if (const auto* s = e.as_string())
+        values.emplace_back(s->get());
+      else
+        throw error(file, key,
+                    "axis values must be numbers, booleans or strings, got " + io::toml_type_name(e),
+                    where(e));
+    }
+  } else if (const toml::table* r = n.as_table()) {
+    check_keys(*r, file, key, {"from", "to", "steps", "step", "scale"});
+    const auto number = [&](const char* name, bool required) -> std::optional<double> {
+      const toml::node* v = r->get(name);
+      if (!v) {
+        if (required)
+          throw error(file, key + "." + name, "a range needs `" + std::string(name) + "`",
+                      where(n));
+        return std::nullopt;
+      }
+      if (const auto* i = v->as_integer()) return static_cast<double>(i->get());
+      if (const auto* d = v->as_floating_point()) return d->get();
+      throw error(file, key + "." + name, "expected a number, got " + io::toml_type_name(*v), where(*v));
+    };
+    const double from = *number("from", true), to = *number("to", true);
+    std::string scale = "linear";
+    if (const toml::node* s = r->get("scale")) {
+      if (!s->is_string() || (s->as_string()->get() != "linear" && s->as_string()->get() != "log"))
+        throw error(file, key + ".scale", "expected \"linear\" or \"log\"", where(*s));
+      scale = s->as_string()->get();
+    }
+    const toml::node* steps_node = r->get("steps");
+    const toml::node* step_node = r->get("step");
+    if (!std::isfinite(from) || !std::isfinite(to))
+      throw error(file, key, "from and to must be finite", where(n));
+    if ((steps_node != nullptr) == (step_node != nullptr))
+      throw error(file, key,
+                  "a range needs exactly one of `steps` (number of values, ends included) or "
+                  "`step` (linear spacing)",
+                  where(n));
+    std::int64_t count = 0;
+    if (steps_node) {
+      const auto* i = steps_node->as_integer();
+      if (!i || i->get() < 1)
+        throw error(file, key + ".steps", "expected an integer >= 1 (values, ends included)",
+                    where(*steps_node));
+      count = i->get();
+      if (count == 1 && from != to)
+        throw error(file, key + ".steps", "steps = 1 needs from = to", where(*steps_node));
+    } else {
+      if (scale == "log")
+        throw error(file, key + ".step", "a log range takes `steps`, not `step`",
+                    where(*step_node));
+      const double step = *number("step", true);
+      if (!(step > 0)) throw error(file, key + ".step", "expected a number > 0", where(*step_node));
+      const double k = std::fabs(to - from) / step;
+      if (std::fabs(k - std::round(k)) > 1e-9 * std::max(1.0, k))
+        throw error(file, key + ".step",
+                    "to - from is not a whole number of steps (use `steps` for a count)",
+                    where(*step_node));
+      count = static_cast<std::int64_t>(std::llround(k)) + 1;
+    }
+    if (static_cast<std::size_t>(count) > kMaxRuns)
+      throw error(
+          file, key,
+          std::to_string(count) + " values on one axis (limit " + std::to_string(kMaxRuns) + ")",
+          where(n));
+    if (scale == "log" && !(from > 0 && to > 0))
+      throw error(file, key, "a log range needs from > 0 and to > 0", where(n));
+    // Whole-number ends and spacing give integers (seeds, step counts); anything else floats.
+    const auto is_int = [&](const char* name) {
+      const toml::node* v = r->get(name);
+      return v == nullptr || v->is_integer();
+    };
+    bool integral = scale == "linear" && r->get("from")->is_integer() &&
+                    r->get("to")->is_integer() && is_int("step");
+    std::vector<double> v(count);
+    for (std::int64_t i = 0; i < count; ++i) {
+      const double f = count == 1 ? 0.0 : static_cast<double>(i) / static_cast<double>(count - 1);
+      double x = scale == "log" ? from * std::pow(to / from, f) : from + f * (to - from);
+      if (i == 0) x = from;
+      if (i == count - 1) x = to;
+      v[i] = round12(x);
+      if (v[i] != std::round(v[i])) integral = false;
+    }
+    for (double x : v) {
+      if (integral)
+        values.emplace_back(static_cast<std::int64_t>(std::llround(x)));
+      else
+        values.emplace_back(x);
+    }
+  } else {
+    throw error(
+        file, key,
+        "expected a list of values or a range {from, to, steps | step, scale}, got " + io::toml_type_name(n),
+        where(n));
+  }
+  for (std::size_t i = 0; i < values.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (same_value(values[i], values[j]))
+        throw error(file, key, "the value " + to_text(values[i]) + " appears twice", where(n));
+  return values;
+}
+
+Sweep parse_sweep(const toml::table& t, const std::string& file, const std::string& text) {
+  Sweep s;
+  s.file = file;
+  s.text = text;
+  check_keys(t, file, "", {"sweep", "base", "set", "axes"});
+
+  const toml::table* head = t.get_as<toml::table>("sweep");
+  if (!head) throw error(file, "sweep", "a sweep file needs a [sweep] table with `scenes`");
+  check_keys(*head, file, "sweep", {"name", "description", "scenes"});
+  s.name = std::filesystem::path(file).stem().string();
+  if (const toml::node* n = head->get("name")) {
+    if (!n->is_string()) throw error(file, "sweep.name", "expected a string", where(*n));
+    s.name = n->as_string()->get();
+  }
+  if (const toml::node* n = head->get("description"); n && !n->is_string())
+    throw error(file, "sweep.description", "expected a string", where(*n));
+  const toml::node* sc = head->get("scenes");
+  const toml::array* scenes = sc ? sc->as_array() : nullptr;
+  if (!scenes || scenes->empty())
+    throw error(file, "sweep.scenes",
+                "expected a non-empty list of scenes, e.g. [\"compression\", \"bending\"]",
+                sc ? where(*sc) : Where{});
+  for (const toml::node& n : *scenes) {
+    const auto* str = n.as_string();
+    const std::string name = str ? str->get() : "";
+    if (std::find(std::begin(kScenes), std::end(kScenes), name) == std::end(kScenes))
+      throw error(file, "sweep.scenes",
+                  "each scene is \"compression\" or \"bending\", got " +
+                      (str ? "\"" + name + "\"" : io::toml_type_name(n)),
+                  where(n));
+    if (std::find(s.scenes.begin(), s.scenes.end(), name) != s.scenes.end())
+      throw error(file, "sweep.scenes", "\"" + name + "\" is listed twice", where(n));
+    s.scenes.push_back(name);
+  }
+
+  if (const toml::node* b = t.get("base")) {
+    if (!b->is_table()) throw error(file, "base", "expected a table", where(*b));
+    check_keys(*b->as_table(), file, "base", {"compression", "bending"});
+  }
+  std::vector<KeyEntry> common;
+  if (const toml::node* n = t.get("set")) {
+    if (!n->is_table()) throw error(file, "set", "expected a table of keys", where(*n));
+    common = key_entries(*n->as_table(), file, "set", false);
+  }
+  std::vector<KeyEntry> axis_entries;
+  if (const toml::node* n = t.get("axes")) {
+    if (!n->is_table()) throw error(file, "axes", "expected a table of axes", where(*n));
+    axis_entries = key_entries(*n->as_table(), file, "axes", true);
+  }
+  std::size_t points = 1;
+  for (const KeyEntry& e : axis_entries) {
+    s.axes.push_back({e.key, expand_axis(*e.node, file, "axes." + e.key)});
+    points *= s.axes.back().values.size();
+    if (points * s.scenes.size() > kMaxRuns)
+      throw error(file, "axes",
+                  "the product of the axes exceeds " + std::to_string(kMaxRuns) + " runs", e.at);
+  }
+
+  // Base configurations, each validated on its own first so that its errors name its file.
+  std::vector<toml::table> bases;
+  for (const std::string& scene : s.scenes) {
+    try {
+      bases.push_back(base_table(t, file, scene, common));
+      s.base.push_back(io::parse_config(bases.back(), file));
+    } catch (const ConfigError& e) {
+      if (e.line > 0 && e.file == file) throw;  // already points into the sweep file
+      throw ConfigError(e.file.empty() ? file : e.file, e.key,
+                        e.detail + " (base configuration of scene " + scene + " in " + file + ")",
+                        e.line, e.column);
+    }
+  }
+
+  // The product, every point validated.
+  std::vector<std::vector<std::unique_ptr<toml::node>>> nodes(s.axes.size());
+  for (std::size_t a = 0; a < s.axes.size(); ++a)
+    for (const AxisValue& v : s.axes[a].values) nodes[a].push_back(to_node(v));
+  std::string canon = "icedem sweep 1\n";
+  s.runs.reserve(points * s.scenes.size());
+  for (std::size_t p = 0; p < points; ++p) {
+    std::vector<std::size_t> choice(s.axes.size());
+    for (std::size_t a = s.axes.size(), rest = p; a-- > 0;) {
+      choice[a] = rest % s.axes[a].values.size();
+      rest /= s.axes[a].values.size();
+    }
+    for (std::size_t k = 0; k < s.scenes.size(); ++k) {
+      RunPoint r;
+      r.index = p * s.scenes.size() + k;
+      r.point = p;
+      r.scene = k;
+      r.choice = choice;
+      toml::table cfg = bases[k];
+      for (std::size_t a = 0; a < s.axes.size(); ++a)
+        io::set_value(cfg, s.axes[a].key, *nodes[a][choice[a]]);
+      try {
+        r.config = io::parse_config(cfg, file);
+      } catch (const ConfigError& e) {
+        // A value made by the sweep has no source line: point at its axis instead.
+        Where at{e.line, e.column};
+        if (e.line == 0 && (e.file == file || e.file.empty()))
+          for (std::size_t a = 0; a < s.axes.size(); ++a)
+            if (s.axes[a].key == e.key) at = axis_entries[a].at;
+        throw ConfigError(e.file.empty() ? file : e.file, e.key,
+                          e.detail + " (" + describe_point(s, r) + ")", at.line, at.column);
+      }
+      canon += "run " + std::to_string(r.index) + " " + s.scenes[k] + "\n" +
+               canonical(io::to_toml(r.config));
+      s.runs.push_back(std::move(r));
+    }
+  }
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(fnv1a(canon)));
+  s.fingerprint = "sweep1-" + std::string(hex) + "-" + std::to_string(s.runs.size());
+  return s;
+}
+
+Sweep load_sweep(const std::string& path) {
+  toml::table t = io::read_toml_file(path);
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_sweep(t, path, text.str());
+}
+
+}  // namespace cal

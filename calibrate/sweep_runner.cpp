@@ -1,0 +1,287 @@
+#include "calibrate/sweep_runner.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <thread>
+
+#include "dem/simulate.h"
+
+namespace cal {
+namespace {
+
+using io::Column;
+using Type = io::Column::Type;
+
+// The fixed columns after the axis columns, in order.
+const std::vector<Column>& result_columns() {
+  static const std::vector<Column> c = {
+      {"sigma_n_b_MPa", Type::Float64, "MPa"},
+      {"sigma_s_b_MPa", Type::Float64, "MPa"},
+      {"mu_b", Type::Float64, ""},
+      {"status", Type::String, ""},
+      {"message", Type::String, ""},
+      {"sigma_MPa", Type::Float64, "MPa"},  // sigma_c or sigma_f
+      {"peak_force_N", Type::Float64, "N"},
+      {"strain_at_peak", Type::Float64, ""},
+      {"deflection_mm", Type::Float64, "mm"},  // tool displacement at the peak
+      {"modulus_GPa", Type::Float64, "GPa"},   // Young's (compression) or flexural (bending)
+      {"broken_tension", Type::Int64, ""},
+      {"broken_shear", Type::Int64, ""},
+      {"particles", Type::Int64, ""},
+      {"bonds", Type::Int64, ""},
+      {"steps", Type::Int64, ""},
+      {"dt_s", Type::Float64, "s"},
+      {"failed_step", Type::Int64, ""},
+      {"wall_s", Type::Float64, "s"},
+  };
+  return c;
+}
+
+Type axis_type(const Axis& a) {
+  const auto all = [&](auto pred) { return std::all_of(a.values.begin(), a.values.end(), pred); };
+  if (all([](const AxisValue& v) { return std::holds_alternative<std::int64_t>(v); }))
+    return Type::Int64;
+  if (all([](const AxisValue& v) {
+        return std::holds_alternative<std::int64_t>(v) || std::holds_alternative<double>(v);
+      }))
+    return Type::Float64;
+  return Type::String;
+}
+
+io::Cell axis_cell(const Axis& a, const AxisValue& v) {
+  switch (axis_type(a)) {
+    case Type::Int64:
+      return std::get<std::int64_t>(v);
+    case Type::Float64:
+      return std::holds_alternative<double>(v) ? std::get<double>(v)
+                                               : static_cast<double>(std::get<std::int64_t>(v));
+    case Type::String:
+      break;
+  }
+  if (const auto* s = std::get_if<std::string>(&v)) return *s;
+  return to_text(v);
+}
+
+std::string join(const std::vector<std::string>& v, const std::string& sep) {
+  std::string s;
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? sep : "") + v[i];
+  return s;
+}
+
+// Rewrites the table at `path` with `rows`, atomically: a sorted copy is written beside it and
+// renamed over it, so a crash leaves the unsorted table or the sorted one.
+void rewrite(const io::TableFile& table, const std::vector<io::Row>& rows) {
+  const std::string tmp = table.path() + ".sorted";
+  io::TableFile sorted = io::TableFile::create(tmp, table.spec());
+  sorted.append_many(rows);
+  std::error_code ec;
+  std::filesystem::rename(tmp, table.path(), ec);
+  if (ec) {
+    std::filesystem::remove(tmp);
+    throw std::runtime_error("cannot replace " + table.path() + ": " + ec.message());
+  }
+}
+
+}  // namespace
+
+const std::vector<std::string>& nondeterministic_columns() {
+  static const std::vector<std::string> c = {"wall_s"};
+  return c;
+}
+
+io::TableSpec sweep_table_spec(const Sweep& s) {
+  io::TableSpec spec;
+  spec.kind = kSweepTableKind;
+  spec.fingerprint = s.fingerprint;
+  spec.columns = {
+      {"index", Type::Int64, ""}, {"point", Type::Int64, ""}, {"scene", Type::String, ""}};
+  std::vector<std::string> keys;
+  for (const Axis& a : s.axes) {
+    spec.columns.push_back({a.key, axis_type(a), key_unit(a.key)});
+    keys.push_back(a.key);
+  }
+  for (const Column& c : result_columns()) spec.columns.push_back(c);
+  spec.attributes = {{"name", s.name},
+                     {"sweep_file", s.file},
+                     {"scenes", join(s.scenes, "\n")},
+                     {"axes", join(keys, "\n")},
+                     {"runs", std::to_string(s.runs.size())}};
+  spec.texts["sweep_toml"] = s.text;
+  for (std::size_t k = 0; k < s.scenes.size(); ++k)
+    spec.texts["base_" + s.scenes[k] + "_toml"] = io::to_toml(s.base[k]);
+  return spec;
+}
+
+io::Row sweep_row(const Sweep& s, const RunPoint& r, const dem::Result& x) {
+  io::Row row;
+  row.emplace_back(static_cast<std::int64_t>(r.index));
+  row.emplace_back(static_cast<std::int64_t>(r.point));
+  row.emplace_back(s.scenes[r.scene]);
+  for (std::size_t a = 0; a < s.axes.size(); ++a)
+    row.push_back(axis_cell(s.axes[a], s.axes[a].values[r.choice[a]]));
+  const dem::Material& m = r.config.material;
+  // MPa at the edge: the table is read by people and plotting scripts.
+  row.emplace_back(m.sigma_n / 1e6);
+  row.emplace_back(m.sigma_s / 1e6);
+  row.emplace_back(m.mu_b);
+  row.emplace_back(std::string(dem::to_string(x.status)));
+  row.emplace_back(x.message);
+  row.emplace_back(x.peak_stress / 1e6);
+  row.emplace_back(x.peak_force);
+  row.emplace_back(x.strain_at_peak);
+  row.emplace_back(x.deflection_at_peak * 1e3);
+  row.emplace_back(x.modulus / 1e9);
+  row.emplace_back(static_cast<std::int64_t>(x.broken_tension));
+  row.emplace_back(static_cast<std::int64_t>(x.broken_shear));
+  row.emplace_back(static_cast<std::int64_t>(x.particles));
+  row.emplace_back(static_cast<std::int64_t>(x.bonds));
+  row.emplace_back(static_cast<std::int64_t>(x.steps));
+  row.emplace_back(x.dt);
+  row.emplace_back(static_cast<std::int64_t>(x.failed_step));
+  row.emplace_back(x.wall_s);
+  return row;
+}
+
+SweepSummary run_sweep(const Sweep& s, const std::string& out, const SweepOptions& o) {
+  using Clock = std::chrono::steady_clock;
+  const auto start = Clock::now();
+  const auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - start).count(); };
+
+  io::TableFile table = io::TableFile::open_or_create(out, sweep_table_spec(s), o.restart);
+  std::error_code ec;
+  std::filesystem::remove(out + ".sorted", ec);  // left by a crash during the final rewrite
+
+  const std::size_t ci = table.column_index("index"), cs = table.column_index("scene"),
+                    cst = table.column_index("status");
+  std::vector<char> done(s.runs.size(), 0);
+  SweepSummary sum;
+  sum.total = s.runs.size();
+  for (std::size_t i = 0; i < table.rows(); ++i) {
+    const io::Row& row = table.row(i);
+    const std::int64_t k = std::get<std::int64_t>(row[ci]);
+    if (k < 0 || static_cast<std::size_t>(k) >= s.runs.size() ||
+        std::get<std::string>(row[cs]) != s.scenes[s.runs[k].scene])
+      throw io::TableMismatch("table file " + out + " row " + std::to_string(i) + " (run " +
+                              std::to_string(k) + ") is not a run of this sweep; pass --restart " +
+                              "to discard it, or choose another output file");
+    if (done[k]) continue;
+    done[k] = 1;
+    ++sum.resumed;
+    if (std::get<std::string>(row[cst]) != "ok") ++sum.failed;
+  }
+  std::vector<const RunPoint*> pending;
+  for (const RunPoint& r : s.runs)
+    if (!done[r.index]) pending.push_back(&r);
+
+  std::mutex lock;
+  std::atomic<std::size_t> next{0};
+  std::atomic<bool> stop{false};
+  std::exception_ptr write_error;
+  SweepProgress p;
+  p.total = s.runs.size();
+  p.done = p.resumed = sum.resumed;
+  p.failed = sum.failed;
+  if (o.progress) o.progress(p);
+
+  const auto cancelled = [&] { return o.cancel && o.cancel->load(); };
+  const auto worker = [&] {
+    dem::Hooks hooks;
+    hooks.cancel = &stop;
+    // The kernel polls only its own flag; the progress hook forwards an outside cancel to it.
+    hooks.progress_interval_s = 0.2;
+    hooks.progress = [&](const dem::Progress&) {
+      if (cancelled()) stop = true;
+    };
+    for (std::size_t j; !stop && !cancelled() && (j = next++) < pending.size();) {
+      const RunPoint& r = *pending[j];
+      {
+        std::lock_guard<std::mutex> g(lock);
+        ++p.running;
+      }
+      dem::Result res;
+      bool threw = false;
+      try {
+        res = dem::simulate(r.config.scene, r.config.material, r.config.run, hooks);
+      } catch (const std::exception& e) {
+        res = dem::Result{};
+        res.scene = s.scenes[r.scene];
+        res.message = e.what();
+        threw = true;
+      }
+      std::lock_guard<std::mutex> g(lock);
+      --p.running;
+      if (res.status == dem::Status::Cancelled || write_error) continue;  // not a result
+      io::Row row = sweep_row(s, r, res);
+      if (threw) row[cst] = std::string("error");
+      try {
+        table.append(row);
+      } catch (...) {
+        write_error = std::current_exception();
+        stop = true;
+        continue;
+      }
+      ++sum.ran;
+      ++p.done;
+      const std::string status = std::get<std::string>(row[cst]);
+      if (status != "ok") ++p.failed;
+      p.elapsed_s = elapsed();
+      p.eta_s = p.elapsed_s / static_cast<double>(sum.ran) * static_cast<double>(p.total - p.done);
+      p.last = &r;
+      p.last_status = status;
+      if (o.progress) o.progress(p);
+    }
+  };
+  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+  const std::size_t workers =
+      std::min<std::size_t>(pending.size(), o.jobs > 0 ? static_cast<std::size_t>(o.jobs) : cores);
+  std::vector<std::thread> pool;
+  for (std::size_t w = 0; w < workers; ++w) pool.emplace_back(worker);
+  for (auto& t : pool) t.join();
+  if (write_error) std::rethrow_exception(write_error);
+
+  sum.cancelled = cancelled();
+  sum.failed = p.failed;
+  std::size_t unique = 0;
+  std::vector<char> seen(s.runs.size(), 0);
+  for (std::size_t i = 0; i < table.rows(); ++i) {
+    const auto k = static_cast<std::size_t>(std::get<std::int64_t>(table.row(i)[ci]));
+    if (!seen[k]) ++unique;
+    seen[k] = 1;
+  }
+  sum.complete = unique == s.runs.size();
+
+  // The complete table in run order, one row per run: independent of workers and interruptions.
+  if (sum.complete) {
+    std::vector<io::Row> rows(s.runs.size());
+    std::fill(seen.begin(), seen.end(), 0);
+    bool in_order = table.rows() == s.runs.size();
+    for (std::size_t i = 0; i < table.rows(); ++i) {
+      const auto k = static_cast<std::size_t>(std::get<std::int64_t>(table.row(i)[ci]));
+      if (k != i) in_order = false;
+      if (seen[k]) continue;
+      seen[k] = 1;
+      rows[k] = table.row(i);
+    }
+    if (!in_order) rewrite(table, rows);
+    for (const io::Row& row : rows) {
+      const std::string& status = std::get<std::string>(row[cst]);
+      if (status == "ok") continue;
+      const RunPoint& r = s.runs[static_cast<std::size_t>(std::get<std::int64_t>(row[ci]))];
+      std::string line = "run " + std::to_string(r.index) + " (" + s.scenes[r.scene];
+      for (std::size_t a = 0; a < s.axes.size(); ++a)
+        line += ", " + s.axes[a].key + " = " + to_text(s.axes[a].values[r.choice[a]]);
+      line += "): " + status;
+      const std::string& msg = std::get<std::string>(row[table.column_index("message")]);
+      if (!msg.empty()) line += ": " + msg;
+      sum.failures.push_back(line);
+    }
+  }
+  sum.wall_s = elapsed();
+  return sum;
+}
+
+}  // namespace cal

@@ -1,0 +1,81 @@
+// Runs an expanded sweep over worker threads into a crash-safe io::TableFile.
+//
+// Each finished run is one row, appended (and so written through to disk, atomically) as soon as
+// it finishes: a SIGKILL loses at most the runs in flight. Running the same sweep against the
+// same output resumes: the rows already there are kept and their runs skipped. A table written
+// for another sweep (another fingerprint) is refused with io::TableMismatch unless restart.
+//
+// Results do not depend on the number of workers: every run is a pure function of its
+// configuration (dem::simulate), and once the table is complete its rows are rewritten in run
+// order, so two complete tables of one sweep are equal cell for cell except the wall time.
+//
+// Columns (units in each column's `unit` attribute):
+//   index, point, scene                      run identity (Sweep::runs)
+//   <axis key> ...                           one per axis, as the sweep file wrote the values
+//   sigma_n_b_MPa, sigma_s_b_MPa, mu_b       the bond parameters of the run, axes or not
+//   status, message                          dem::Status text ("ok", "diverged", ...), or "error"
+//   sigma_MPa                                sigma_c (compression, Eq. 10) or sigma_f (Eq. 11)
+//   peak_force_N, strain_at_peak, deflection_mm, modulus_GPa
+//   broken_tension, broken_shear, particles, bonds, steps, dt_s, failed_step
+//   wall_s                                   wall-clock time of the run (not reproducible)
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "calibrate/sweep.h"
+#include "dem/result.h"
+#include "io/table_file.h"
+
+namespace cal {
+
+inline constexpr const char* kSweepTableKind = "sweep";
+
+struct SweepProgress {
+  std::size_t total = 0;    // runs in the sweep
+  std::size_t done = 0;     // runs in the table, resumed ones included
+  std::size_t resumed = 0;  // runs found in the table at the start
+  std::size_t failed = 0;   // runs in the table whose status is not "ok"
+  std::size_t running = 0;  // runs in flight
+  double elapsed_s = 0;     // since run_sweep started
+  double eta_s = std::numeric_limits<double>::quiet_NaN();  // NaN until a run has finished
+  const RunPoint* last = nullptr;  // the run just finished; nullptr for the first call
+  std::string last_status;
+};
+
+struct SweepOptions {
+  int jobs = 0;          // worker threads; 0 = all cores
+  bool restart = false;  // discard an existing output instead of resuming it
+  // Called once before the first run and after every finished run, under the table's lock.
+  std::function<void(const SweepProgress&)> progress;
+  // Set to true (e.g. from a signal handler) to stop: runs in flight are cancelled, not written.
+  const std::atomic<bool>* cancel = nullptr;
+};
+
+struct SweepSummary {
+  std::size_t total = 0, resumed = 0, ran = 0, failed = 0;
+  bool complete = false;   // every run of the sweep is in the table
+  bool cancelled = false;  // stopped through SweepOptions::cancel
+  double wall_s = 0;
+  std::vector<std::string> failures;  // one line per failed run in the table, by index
+};
+
+// The table layout of a sweep: columns, fingerprint, kind "sweep", the sweep file and the
+// resolved base configurations as text datasets.
+io::TableSpec sweep_table_spec(const Sweep& s);
+
+// The row of one finished run.
+io::Row sweep_row(const Sweep& s, const RunPoint& r, const dem::Result& result);
+
+// Runs what the table at `out` lacks. Throws io::TableMismatch for a table of another sweep,
+// std::runtime_error when the table cannot be written.
+SweepSummary run_sweep(const Sweep& s, const std::string& out, const SweepOptions& options = {});
+
+// Columns whose values legitimately differ between two runs of one sweep.
+const std::vector<std::string>& nondeterministic_columns();
+
+}  // namespace cal

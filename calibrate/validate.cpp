@@ -1,0 +1,235 @@
+#include "calibrate/validate.h"
+
+#include <algorithm>
+#include <chrono>
+#include <optional>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <thread>
+#include <variant>
+
+namespace cal {
+
+namespace {
+
+std::string fmt(double v, const char* f = "%.4g") {
+  char buf[48];
+  std::snprintf(buf, sizeof buf, f, v);
+  return buf;
+}
+
+std::string pct(double v) {
+  return std::isfinite(v) ? fmt(100 * v, "%+.2f") : std::string("-");
+}
+
+}  // namespace
+
+std::vector<ValidationCase> validation_cases(const ValidationOptions& o, const DemForward& base,
+                                             const Point& p) {
+  std::vector<ValidationCase> out;
+  const io::RunConfig c = base.config("compression", p);
+  const io::RunConfig b = base.config("bending", p);
+  const auto& cs = std::get<dem::CompressionScene>(c.scene);
+  const auto& bs = std::get<dem::BendingScene>(b.scene);
+  for (double x : o.dt_fractions) {
+    if (x == c.run.dt_fraction && x == b.run.dt_fraction) continue;
+    out.push_back({"dt_fraction " + fmt(x), "dt_fraction", {"run.dt_fraction=" + round_trip(x)}});
+  }
+  // Speeds in m/s as in the file; the approach speed never below the loading speed.
+  for (double x : o.speed_factors) {
+    const double lc = cs.loading_speed * x, lb = bs.loading_speed * x;
+    out.push_back({"speed x" + fmt(x), "speed",
+                   {"compression.loading_speed_m_s=" + round_trip(lc),
+                    "compression.approach_speed_m_s=" + round_trip(std::max(lc, cs.approach_speed)),
+                    "bending.loading_speed_m_s=" + round_trip(lb),
+                    "bending.approach_speed_m_s=" + round_trip(std::max(lb, bs.approach_speed))}});
+  }
+  // Diameters in mm (the file's unit): 20 mm x 0.8 = 16 mm.
+  for (double x : o.diameter_factors)
+    out.push_back({"diameter x" + fmt(x) + " (" + fmt(cs.diameter * 1e3 * x) + ", " +
+                       fmt(bs.diameter * 1e3 * x) + " mm)",
+                   "diameter",
+                   {"compression.diameter_mm=" + round_trip(cs.diameter * 1e3 * x),
+                    "bending.diameter_mm=" + round_trip(bs.diameter * 1e3 * x)}});
+  for (int s = 1; s <= o.seeds; ++s)
+    out.push_back({"seed " + std::to_string(s) + " jitter " + fmt(o.position_jitter), "seed",
+                   {"imperfections.position_jitter=" + round_trip(o.position_jitter),
+                    "imperfections.seed=" + std::to_string(s)}});
+  return out;
+}
+
+void fill_errors(ValidationRow& row, const Targets& t) {
+  const double c = row.compression.peak_stress_MPa, f = row.bending.peak_stress_MPa;
+  const bool okc = row.compression.status == dem::Status::Ok;
+  const bool okf = row.bending.status == dem::Status::Ok;
+  // Targets as plain numbers (NaN = none); a ratio with one strength implies the other.
+  double tc = t.sigma_c_MPa.value_or(kNaN), tf = t.sigma_f_MPa.value_or(kNaN);
+  const double tr = t.ratio ? *t.ratio : tc / tf;
+  if (std::isnan(tc) && std::isfinite(tr)) tc = tr * tf;
+  if (std::isnan(tf) && std::isfinite(tr)) tf = tc / tr;
+  if (okc && std::isfinite(tc)) row.err_c = c / tc - 1;
+  if (okf && std::isfinite(tf)) row.err_f = f / tf - 1;
+  if (okc && okf && std::isfinite(tr)) row.err_ratio = c / f / tr - 1;
+  row.ok = okc && okf;
+}
+
+ValidationRow baseline_row(const Strengths& s, const Targets& targets) {
+  ValidationRow row;
+  row.c = {"fit (as calibrated)", "fit", {}};  // a replica mean when the calibration used them
+  row.compression.status = std::isfinite(s.sigma_c_MPa) ? dem::Status::Ok : dem::Status::Refused;
+  row.compression.peak_stress_MPa = s.sigma_c_MPa;
+  row.bending.status = std::isfinite(s.sigma_f_MPa) ? dem::Status::Ok : dem::Status::Refused;
+  row.bending.peak_stress_MPa = s.sigma_f_MPa;
+  fill_errors(row, targets);
+  return row;
+}
+
+ValidationReport run_validation(const DemForward& base, const Point& p, const Targets& targets,
+                                const std::vector<ValidationCase>& cases, const ValidationLog& log,
+                                const std::optional<ValidationRow>& baseline) {
+  const auto t0 = std::chrono::steady_clock::now();
+  ValidationReport r;
+  r.point = p;
+  int done = 0;
+  if (baseline) r.rows.push_back(*baseline);
+  for (const ValidationCase& c : cases) {
+    ValidationRow row;
+    row.c = c;
+    std::thread tc([&] { row.compression = base.run_scene("compression", p, c.overrides); });
+    row.bending = base.run_scene("bending", p, c.overrides);
+    tc.join();
+    fill_errors(row, targets);
+    if (!row.ok) ++r.failed;
+    r.rows.push_back(row);
+    if (log) log(row, ++done, static_cast<int>(cases.size()));
+  }
+  // Per group, and over every scatter-type row (the fit, time-step fractions, seeds: the
+  // SPEC 5.4 spread of the same physics): mean, spread and worst of the errors.
+  auto summarise = [&](const std::string& name, const std::function<bool(const ValidationRow&)>& in) {
+    GroupSummary s;
+    s.group = name;
+    std::vector<double> ec, ef, er;
+    for (const ValidationRow& row : r.rows)
+      if (in(row) && row.ok) ec.push_back(row.err_c), ef.push_back(row.err_f), er.push_back(row.err_ratio);
+    s.n = static_cast<int>(ec.size());
+    auto mean = [](const std::vector<double>& v) {
+      double m = 0;
+      for (double x : v) m += x / v.size();
+      return v.empty() ? kNaN : m;
+    };
+    auto sd = [&](const std::vector<double>& v) {
+      if (v.size() < 2) return kNaN;
+      const double m = mean(v);
+      double q = 0;
+      for (double x : v) q += (x - m) * (x - m);
+      return std::sqrt(q / (v.size() - 1));
+    };
+    auto worst = [](const std::vector<double>& v) {
+      double w = v.empty() ? kNaN : 0.0;
+      for (double x : v) w = std::max(w, std::abs(x));
+      return w;
+    };
+    s.mean_c = mean(ec), s.mean_f = mean(ef), s.mean_ratio = mean(er);
+    s.sd_c = sd(ec), s.sd_f = sd(ef);
+    s.max_abs_c = worst(ec), s.max_abs_f = worst(ef);
+    r.groups.push_back(s);
+  };
+  std::vector<std::string> order;
+  for (const ValidationRow& row : r.rows)
+    if (std::find(order.begin(), order.end(), row.c.group) == order.end()) order.push_back(row.c.group);
+  for (const std::string& g : order)
+    summarise(g, [&](const ValidationRow& row) { return row.c.group == g; });
+  auto scatter_type = [](const ValidationRow& row) {
+    return row.c.group == "fit" || row.c.group == "dt_fraction" || row.c.group == "seed";
+  };
+  int n_scatter = 0;
+  for (const ValidationRow& row : r.rows) n_scatter += scatter_type(row);
+  if (n_scatter > 1 && order.size() > 1) summarise("scatter", scatter_type);
+  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+io::Json validation_json(const ValidationReport& r) {
+  std::string rows = "[";
+  for (size_t i = 0; i < r.rows.size(); ++i) {
+    const ValidationRow& row = r.rows[i];
+    io::Json j;
+    j.add("label", row.c.label)
+        .add("group", row.c.group)
+        .add("overrides", row.c.overrides)
+        .add("ok", row.ok)
+        .add("sigma_c_MPa", row.compression.peak_stress_MPa)
+        .add("sigma_f_MPa", row.bending.peak_stress_MPa)
+        .add("ratio", row.compression.peak_stress_MPa / row.bending.peak_stress_MPa)
+        .add("err_sigma_c", row.err_c)
+        .add("err_sigma_f", row.err_f)
+        .add("err_ratio", row.err_ratio)
+        .add("compression_status", dem::to_string(row.compression.status))
+        .add("bending_status", dem::to_string(row.bending.status))
+        .add("wall_s", std::max(row.compression.wall_s, row.bending.wall_s));
+    rows += (i ? ", " : "") + j.str();
+  }
+  rows += "]";
+  std::string groups = "[";
+  for (size_t i = 0; i < r.groups.size(); ++i) {
+    const GroupSummary& g = r.groups[i];
+    io::Json j;
+    j.add("group", g.group)
+        .add("n", g.n)
+        .add("mean_err_sigma_c", g.mean_c)
+        .add("mean_err_sigma_f", g.mean_f)
+        .add("mean_err_ratio", g.mean_ratio)
+        .add("sd_err_sigma_c", g.sd_c)
+        .add("sd_err_sigma_f", g.sd_f)
+        .add("max_abs_err_sigma_c", g.max_abs_c)
+        .add("max_abs_err_sigma_f", g.max_abs_f);
+    groups += (i ? ", " : "") + j.str();
+  }
+  groups += "]";
+  io::Json out;
+  out.raw("rows", rows).raw("summary", groups).add("failed", r.failed).add("wall_s", r.wall_s);
+  return out;
+}
+
+std::string validation_table(const ValidationReport& r, const Targets& t) {
+  std::string s;
+  char buf[512];
+  std::snprintf(buf, sizeof buf, "  %-34s %10s %8s %10s %8s %7s %8s  %s\n", "run", "sigma_c", "err_c %",
+                "sigma_f", "err_f %", "ratio", "err_r %", "status");
+  s += buf;
+  if (t.sigma_c_MPa || t.sigma_f_MPa) {
+    std::snprintf(buf, sizeof buf, "  %-34s %10s %8s %10s %8s %7s\n", "target",
+                  t.sigma_c_MPa ? fmt(*t.sigma_c_MPa).c_str() : "-", "",
+                  t.sigma_f_MPa ? fmt(*t.sigma_f_MPa).c_str() : "-", "",
+                  t.sigma_c_MPa && t.sigma_f_MPa ? fmt(*t.sigma_c_MPa / *t.sigma_f_MPa).c_str()
+                  : t.ratio                      ? fmt(*t.ratio).c_str()
+                                                 : "-");
+    s += buf;
+  }
+  for (const ValidationRow& row : r.rows) {
+    const double c = row.compression.peak_stress_MPa, f = row.bending.peak_stress_MPa;
+    std::string status = row.ok ? "ok" : "";
+    if (row.compression.status != dem::Status::Ok)
+      status += std::string("compression ") + dem::to_string(row.compression.status) + " ";
+    if (row.bending.status != dem::Status::Ok)
+      status += std::string("bending ") + dem::to_string(row.bending.status);
+    std::snprintf(buf, sizeof buf, "  %-34s %10s %8s %10s %8s %7s %8s  %s\n", row.c.label.c_str(),
+                  fmt(c).c_str(), pct(row.err_c).c_str(), fmt(f).c_str(), pct(row.err_f).c_str(),
+                  row.ok ? fmt(c / f).c_str() : "-", pct(row.err_ratio).c_str(), status.c_str());
+    s += buf;
+  }
+  for (const GroupSummary& g : r.groups) {
+    std::snprintf(buf, sizeof buf,
+                  "  %-34s err_c mean %s %% (sd %s, worst %s), err_f mean %s %% (sd %s, worst %s), n %d\n",
+                  (g.group + " summary").c_str(), pct(g.mean_c).c_str(),
+                  std::isfinite(g.sd_c) ? fmt(100 * g.sd_c, "%.2f").c_str() : "-",
+                  std::isfinite(g.max_abs_c) ? fmt(100 * g.max_abs_c, "%.2f").c_str() : "-",
+                  pct(g.mean_f).c_str(), std::isfinite(g.sd_f) ? fmt(100 * g.sd_f, "%.2f").c_str() : "-",
+                  std::isfinite(g.max_abs_f) ? fmt(100 * g.max_abs_f, "%.2f").c_str() : "-", g.n);
+    s += buf;
+  }
+  return s;
+}
+
+}  // namespace cal

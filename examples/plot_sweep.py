@@ -1,0 +1,233 @@
+#!/usr/bin/python3
+"""Plots of a sweep table (icedem sweep), as the paper's Figs. 10-16 (Ji et al. 2016).
+
+    /usr/bin/python3 examples/plot_sweep.py study.h5 --out docs/img
+
+writes, for each mu_b in the table, contour maps of sigma_c, sigma_f and sigma_c / sigma_f over
+(sigma_n^b, sigma_s^b) (Figs. 10-13: sweep_contours_mu<mu_b>.png), and the relations at
+sigma_n^b = sigma_s^b = sigma_b: sigma_c / sigma_f against mu_b (Fig. 14, Eq. 12), sigma_c
+against sigma_b and its slope against mu_b (Fig. 15, Eq. 13), sigma_f against mu_b and against
+sigma_b (Fig. 16, Eq. 14), each with the fitted line and the paper's. Only runs with status
+"ok" are drawn; a table that is still filling is fine (missing points are blank).
+Needs h5py, numpy and matplotlib (Debian: python3-h5py python3-matplotlib).
+"""
+import argparse
+import os
+import sys
+
+import h5py
+import numpy as np
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+PAPER_FIG = {0.0: 10, 0.1: 11, 0.2: 12, 0.3: 13}
+EQ12 = (6.59, 1.57)
+EQ13 = (13.27, 3.19)
+EQ14 = 2.03
+DPI = 80
+
+
+def text(values):
+    return np.array([v.decode() if isinstance(v, bytes) else str(v) for v in values])
+
+
+def read_table(path):
+    with h5py.File(path, "r") as f:
+        if f.attrs.get("kind", b"") not in (b"sweep", "sweep"):
+            sys.exit(f"{path}: not a sweep table (kind {f.attrs.get('kind')!r})")
+        g = f["table"]
+        name = f.attrs.get("name", b"")
+        name = name.decode() if isinstance(name, bytes) else str(name)
+        t = {
+            "point": g["point"][:],
+            "scene": text(g["scene"][:]),
+            "sn": g["sigma_n_b_MPa"][:],
+            "ss": g["sigma_s_b_MPa"][:],
+            "mu": g["mu_b"][:],
+            "sigma": g["sigma_MPa"][:],
+            "status": text(g["status"][:]),
+        }
+    return name, t
+
+
+def pairs(t):
+    """Per parameter point with both tests ok: (sn, ss, mu, sigma_c, sigma_f)."""
+    ok = t["status"] == "ok"
+    comp = {p: i for i, p in enumerate(t["point"]) if ok[i] and t["scene"][i] == "compression"}
+    bend = {p: i for i, p in enumerate(t["point"]) if ok[i] and t["scene"][i] == "bending"}
+    rows = []
+    for p, i in comp.items():
+        j = bend.get(p)
+        if j is not None:
+            rows.append((t["sn"][i], t["ss"][i], t["mu"][i], t["sigma"][i], t["sigma"][j]))
+    return np.array(rows).reshape(-1, 5)
+
+
+def grid(x, y, z, xs, ys):
+    out = np.full((len(ys), len(xs)), np.nan)
+    for a, b, c in zip(x, y, z):
+        out[np.searchsorted(ys, b), np.searchsorted(xs, a)] = c
+    return out
+
+
+def contours(t, mu, outdir, prefix, label):
+    ok = (t["status"] == "ok") & np.isclose(t["mu"], mu)
+    xs, ys = np.unique(t["sn"]), np.unique(t["ss"])
+    if len(xs) < 2 or len(ys) < 2:
+        return None
+    X, Y = np.meshgrid(xs, ys)
+    fields = []
+    for scene in ("compression", "bending"):
+        m = ok & (t["scene"] == scene)
+        fields.append(grid(t["sn"][m], t["ss"][m], t["sigma"][m], xs, ys))
+    fields.append(fields[0] / fields[1])
+    titles = [r"(a) $\sigma_c$ (MPa)", r"(b) $\sigma_f$ (MPa)", r"(c) $\sigma_c / \sigma_f$"]
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.9), constrained_layout=True)
+    for ax, z, title in zip(axes, fields, titles):
+        zm = np.ma.masked_invalid(z)
+        if zm.count() >= 4:
+            cf = ax.contourf(X, Y, zm, levels=12, cmap="viridis")
+            cs = ax.contour(X, Y, zm, levels=cf.levels[::2], colors="k", linewidths=0.5)
+            ax.clabel(cs, fmt="%.2g", fontsize=7)
+            fig.colorbar(cf, ax=ax)
+        ax.plot(X, Y, "k.", ms=2)
+        lim = [max(xs[0], ys[0]), min(xs[-1], ys[-1])]
+        ax.plot(lim, lim, "w--", lw=0.8)
+        ax.set_xlabel(r"$\sigma_n^b$ (MPa)")
+        ax.set_ylabel(r"$\sigma_s^b$ (MPa)")
+        ax.set_title(title)
+    fig_no = next((n for m, n in PAPER_FIG.items() if abs(m - mu) < 1e-9), None)
+    ref = f" (paper Fig. {fig_no})" if fig_no else ""
+    fig.suptitle(f"{label}: $\\mu_b$ = {mu:g}{ref}")
+    path = os.path.join(outdir, f"{prefix}contours_mu{mu:g}.png")
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return path
+
+
+def line_fit(x, y):
+    if len(np.unique(x)) < 2:
+        return np.nan, np.nan
+    a, b = np.polyfit(x, y, 1)
+    return a, b
+
+
+def prop_fit(x, y):
+    return float(np.dot(x, y) / np.dot(x, x)) if len(x) and np.dot(x, x) > 0 else np.nan
+
+
+def relations(t, outdir, prefix, label):
+    paths = []
+    diag = np.isclose(t["sn"], t["ss"], rtol=1e-9, atol=0)
+    ok = t["status"] == "ok"
+    mus = np.unique(t["mu"])
+    p = pairs(t)
+    pd = p[np.isclose(p[:, 0], p[:, 1], rtol=1e-9, atol=0)] if len(p) else p
+    mm = np.linspace(min(mus.min(), 0.0), max(mus.max(), 0.3), 20)
+
+    # Fig. 14: sigma_c / sigma_f against mu_b on the diagonal (Eq. 12).
+    fig, ax = plt.subplots(figsize=(5.2, 4), constrained_layout=True)
+    if len(pd):
+        r = pd[:, 3] / pd[:, 4]
+        sc = ax.scatter(pd[:, 2], r, c=pd[:, 0], cmap="viridis", s=18, label="runs")
+        fig.colorbar(sc, ax=ax, label=r"$\sigma_b$ (MPa)")
+        a, b = line_fit(pd[:, 2], r)
+        if np.isfinite(a):
+            ax.plot(mm, a * mm + b, "C0-", label=f"fit {a:.2f} $\\mu_b$ + {b:.2f}")
+    ax.plot(mm, EQ12[0] * mm + EQ12[1], "k--", label="paper Eq. 12: 6.59 $\\mu_b$ + 1.57")
+    ax.set_xlabel(r"$\mu_b$")
+    ax.set_ylabel(r"$\sigma_c / \sigma_f$ at $\sigma_n^b = \sigma_s^b$")
+    ax.set_title(f"{label}: Fig. 14")
+    ax.legend(fontsize=8)
+    paths.append(os.path.join(outdir, f"{prefix}fig14_ratio_vs_mu.png"))
+    fig.savefig(paths[-1], dpi=DPI)
+    plt.close(fig)
+
+    # Fig. 15: sigma_c against sigma_b per mu_b, and the slopes against mu_b (Eq. 13).
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
+    slopes = []
+    for k, mu in enumerate(mus):
+        m = ok & diag & (t["scene"] == "compression") & np.isclose(t["mu"], mu)
+        if not m.any():
+            continue
+        x, y = t["sn"][m], t["sigma"][m]
+        o = np.argsort(x)
+        ax1.plot(x[o], y[o], "o", color=f"C{k}", ms=4, label=f"$\\mu_b$ = {mu:g}")
+        s = prop_fit(x, y)
+        slopes.append((mu, s))
+        xx = np.array([0, x.max()])
+        ax1.plot(xx, s * xx, "-", color=f"C{k}", lw=0.8)
+    ax1.set_xlabel(r"$\sigma_b = \sigma_n^b = \sigma_s^b$ (MPa)")
+    ax1.set_ylabel(r"$\sigma_c$ (MPa)")
+    ax1.set_title("(a) uniaxial compressive strength")
+    ax1.legend(fontsize=8)
+    if slopes:
+        s = np.array(slopes)
+        ax2.plot(s[:, 0], s[:, 1], "o", label=r"slope of $\sigma_c$ vs $\sigma_b$")
+        a, b = line_fit(s[:, 0], s[:, 1])
+        if np.isfinite(a):
+            ax2.plot(mm, a * mm + b, "C0-", label=f"fit {a:.2f} $\\mu_b$ + {b:.2f}")
+    ax2.plot(mm, EQ13[0] * mm + EQ13[1], "k--", label="paper Eq. 13: 13.27 $\\mu_b$ + 3.19")
+    ax2.set_xlabel(r"$\mu_b$")
+    ax2.set_ylabel(r"$\sigma_c / \sigma_b$")
+    ax2.set_title("(b) Eq. 13")
+    ax2.legend(fontsize=8)
+    fig.suptitle(f"{label}: Fig. 15")
+    paths.append(os.path.join(outdir, f"{prefix}fig15_compression.png"))
+    fig.savefig(paths[-1], dpi=DPI)
+    plt.close(fig)
+
+    # Fig. 16: sigma_f against mu_b per sigma_b, and against sigma_b (Eq. 14).
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
+    m = ok & diag & (t["scene"] == "bending")
+    for k, sb in enumerate(np.unique(t["sn"][m])):
+        n = m & np.isclose(t["sn"], sb)
+        o = np.argsort(t["mu"][n])
+        ax1.plot(t["mu"][n][o], t["sigma"][n][o], "o-", ms=4, label=f"$\\sigma_b$ = {sb:g} MPa")
+    ax1.set_xlabel(r"$\mu_b$")
+    ax1.set_ylabel(r"$\sigma_f$ (MPa)")
+    ax1.set_title(r"(a) flexural strength against $\mu_b$")
+    ax1.legend(fontsize=7, ncol=2)
+    if m.any():
+        x, y = t["sn"][m], t["sigma"][m]
+        sc = ax2.scatter(x, y, c=t["mu"][m], cmap="viridis", s=18)
+        fig.colorbar(sc, ax=ax2, label=r"$\mu_b$")
+        e = prop_fit(x, y)
+        xx = np.array([0, x.max()])
+        ax2.plot(xx, e * xx, "C0-", label=f"fit {e:.2f} $\\sigma_b$")
+        ax2.plot(xx, EQ14 * xx, "k--", label=r"paper Eq. 14: 2.03 $\sigma_b$")
+    ax2.set_xlabel(r"$\sigma_b$ (MPa)")
+    ax2.set_ylabel(r"$\sigma_f$ (MPa)")
+    ax2.set_title("(b) Eq. 14")
+    ax2.legend(fontsize=8)
+    fig.suptitle(f"{label}: Fig. 16")
+    paths.append(os.path.join(outdir, f"{prefix}fig16_flexural.png"))
+    fig.savefig(paths[-1], dpi=DPI)
+    plt.close(fig)
+    return paths
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("table", help="sweep table (HDF5) written by icedem sweep")
+    ap.add_argument("--out", default=".", help="output directory (default: .)")
+    ap.add_argument("--prefix", default="sweep_", help="file name prefix (default: sweep_)")
+    a = ap.parse_args()
+    os.makedirs(a.out, exist_ok=True)
+    name, t = read_table(a.table)
+    label = name or os.path.basename(a.table)
+    written = []
+    for mu in np.unique(t["mu"]):
+        p = contours(t, float(mu), a.out, a.prefix, label)
+        if p:
+            written.append(p)
+    written += relations(t, a.out, a.prefix, label)
+    for p in written:
+        print(f"{p} ({os.path.getsize(p) // 1024} KB)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,230 @@
+// The calibrate, validate and invert commands end to end (the built icedem binary) on a small
+// fast scene: the JSON contract's keys, run_overrides that reproduce the fitted runs through
+// `icedem run`, exit statuses (0 reached, 2 bad input, 4 not reached), and the output files.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "calibrate/dem_forward.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::vector<std::string> kSmall = {"compression.diameter_mm=40", "bending.diameter_mm=24",
+                                         "bending.length_mm=300", "bending.span_mm=240",
+                                         "bending.loading_speed_m_s=0.0125"};
+
+struct Output {
+  int code = -1;
+  std::string out, err;
+};
+
+fs::path temp_dir() {
+  const fs::path d = fs::temp_directory_path() / ("icedem_test_calibrate_cli_" + std::to_string(::getpid()));
+  fs::create_directories(d);
+  return d;
+}
+
+std::string read_file(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+Output icedem(const std::string& args) {
+  const fs::path err = temp_dir() / "stderr.txt";
+  const std::string cmd = std::string(ICEDEM_BINARY) + " " + args + " 2>" + err.string();
+  Output o;
+  FILE* p = popen(cmd.c_str(), "r");
+  char buf[4096];
+  for (size_t n; (n = fread(buf, 1, sizeof buf, p)) > 0;) o.out.append(buf, n);
+  const int status = pclose(p);
+  o.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  o.err = read_file(err);
+  return o;
+}
+
+std::string small_sets() {
+  std::string s;
+  for (const std::string& o : kSmall) s += " --set " + o;
+  return s;
+}
+
+// The number after "key": (the first occurrence after `after`).
+double json_number(const std::string& j, const std::string& key, const std::string& after = "") {
+  size_t from = after.empty() ? 0 : j.find("\"" + after + "\"");
+  if (from == std::string::npos) return NAN;
+  const size_t k = j.find("\"" + key + "\": ", from);
+  if (k == std::string::npos) return NAN;
+  return std::strtod(j.c_str() + k + key.size() + 4, nullptr);
+}
+
+std::vector<std::string> json_strings(const std::string& j, const std::string& key) {
+  std::vector<std::string> out;
+  size_t k = j.find("\"" + key + "\": [");
+  if (k == std::string::npos) return out;
+  k += key.size() + 5;
+  const size_t end = j.find(']', k);
+  for (size_t q; (q = j.find('"', k)) < end;) {
+    const size_t e = j.find('"', q + 1);
+    out.push_back(j.substr(q + 1, e - q - 1));
+    k = e + 1;
+  }
+  return out;
+}
+
+struct Truth {
+  double c, f;
+};
+const Truth& truth() {
+  static const Truth t = [] {
+    const cal::DemForward f({cal::default_compression_path(), kSmall}, {cal::default_bending_path(), kSmall});
+    const cal::Strengths s = f({0.5, 0.5, 0.25}, true, true);
+    return Truth{s.sigma_c_MPa, s.sigma_f_MPa};
+  }();
+  return t;
+}
+
+std::string num(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+TEST(CalibrateCli, JsonContractAndRunOverridesReproduceTheFit) {
+  const fs::path dir = temp_dir();
+  const std::string out = (dir / "fit.h5").string();
+  const Output o = icedem("calibrate --sigma-c " + num(truth().c) + " --sigma-f " + num(truth().f) + small_sets() +
+                          " --json --validate --out " + out + " --restart");
+  ASSERT_EQ(o.code, 0) << o.err << o.out;
+  const std::string& j = o.out;
+  // Exactly one JSON object on stdout; progress on stderr.
+  ASSERT_EQ(j.front(), '{');
+  EXPECT_EQ(std::count(j.begin(), j.end(), '\n'), 1);
+  EXPECT_NE(o.err.find("calibrate: [scaling] #0"), std::string::npos) << o.err;
+  for (const char* key :
+       {"\"feasible\": true", "\"parameters\": {", "\"sigma_n_MPa\"", "\"alpha\"", "\"mu_b\"", "\"achieved\": {",
+        "\"sigma_c_MPa\"", "\"sigma_f_MPa\"", "\"ratio\"", "\"relative_error\": {", "\"evaluations\"", "\"wall_s\"",
+        "\"run_overrides\"", "\"sensitivity\"", "\"jacobian_physical\"", "\"condition_number\"", "\"uncertainty\"",
+        "\"parameter_sigma\"", "\"identifiability\"", "\"validation\"", "\"constraint\""})
+    EXPECT_NE(j.find(key), std::string::npos) << key << " missing in " << j;
+  EXPECT_LT(std::abs(json_number(j, "sigma_c", "relative_error")), 0.01);
+  EXPECT_LT(std::abs(json_number(j, "sigma_f", "relative_error")), 0.01);
+  EXPECT_GE(json_number(j, "evaluations"), 1);
+  EXPECT_EQ(json_number(j, "alpha", "parameters"), 1.0);
+
+  // `icedem run examples/<scene>.toml --set <run_overrides>` reproduces the fitted runs.
+  const std::vector<std::string> overrides = json_strings(j, "run_overrides");
+  ASSERT_EQ(overrides.size(), kSmall.size() + 3);
+  std::string sets;
+  for (const std::string& x : overrides) sets += " --set " + x;
+  const double c = json_number(j, "sigma_c_MPa", "achieved"), f = json_number(j, "sigma_f_MPa", "achieved");
+  const Output rc = icedem("run " + std::string(ICEDEM_SOURCE_DIR) + "/examples/compression.toml" + sets + " --json --quiet");
+  const Output rb = icedem("run " + std::string(ICEDEM_SOURCE_DIR) + "/examples/bending.toml" + sets + " --json --quiet");
+  ASSERT_EQ(rc.code, 0) << rc.err;
+  ASSERT_EQ(rb.code, 0) << rb.err;
+  EXPECT_NEAR(json_number(rc.out, "peak_stress_MPa"), c, 1e-8 * c);
+  EXPECT_NEAR(json_number(rb.out, "peak_stress_MPa"), f, 1e-8 * f);
+
+  // validate reads the result file and reruns.
+  const Output v = icedem("validate " + out + " --dt-fractions 0.7 --json --quiet");
+  ASSERT_EQ(v.code, 0) << v.err;
+  EXPECT_NE(v.out.find("\"validation\""), std::string::npos);
+  EXPECT_NE(v.out.find("dt_fraction 0.7"), std::string::npos) << v.out;
+  const Output vt = icedem("validate " + out + " --dt-fractions 0.7 --quiet");
+  EXPECT_NE(vt.out.find("as fitted"), std::string::npos) << vt.out;
+
+  // A rerun with the same --out is a resume: nothing runs again.
+  const Output again = icedem("calibrate --sigma-c " + num(truth().c) + " --sigma-f " + num(truth().f) +
+                              small_sets() + " --json --out " + out);
+  ASSERT_EQ(again.code, 0) << again.err;
+  EXPECT_EQ(json_number(again.out, "evaluations"), 0);
+  EXPECT_EQ(json_number(again.out, "sensitivity_evaluations"), 0);
+  EXPECT_NE(again.err.find("resuming"), std::string::npos) << again.err;
+  fs::remove_all(dir);
+}
+
+TEST(CalibrateCli, UnreachableTargetPrintsItsJsonAndExits4) {
+  const Output o = icedem("calibrate --sigma-c " + num(0.5 * truth().f) + " --sigma-f " + num(truth().f) +
+                          small_sets() + " --json --quiet --no-sensitivity --out \"\"");
+  EXPECT_EQ(o.code, 4) << o.err;
+  EXPECT_NE(o.out.find("\"feasible\": false"), std::string::npos) << o.out;
+  EXPECT_NE(o.out.find("\"status\": \"unreachable\""), std::string::npos) << o.out;
+  EXPECT_NE(o.out.find("\"nearest_reachable\""), std::string::npos) << o.out;
+  EXPECT_NE(o.out.find("out of reach"), std::string::npos) << o.out;
+}
+
+TEST(CalibrateCli, BadInputExits2NamingFileAndKey) {
+  const fs::path dir = temp_dir();
+  const fs::path bad = dir / "bad.toml";
+  std::ofstream(bad) << "[targets]\ndataset = \"bohai-mean\"\n[method]\nmax_evals = 3\n";
+  Output o = icedem("calibrate " + bad.string() + " --json");
+  EXPECT_EQ(o.code, 2);
+  EXPECT_TRUE(o.out.empty()) << o.out;
+  EXPECT_NE(o.err.find(bad.string()), std::string::npos) << o.err;
+  EXPECT_NE(o.err.find("method.max_evals"), std::string::npos) << o.err;
+  EXPECT_NE(o.err.find("max_evaluations"), std::string::npos) << o.err;  // suggested
+
+  std::ofstream(bad) << "[targets]\nsigma_c_MPa = -1\n";
+  o = icedem("calibrate " + bad.string());
+  EXPECT_EQ(o.code, 2);
+  EXPECT_NE(o.err.find("targets.sigma_c_MPa"), std::string::npos) << o.err;
+
+  o = icedem("calibrate --out \"\"");  // no targets at all
+  EXPECT_EQ(o.code, 2);
+  EXPECT_NE(o.err.find("no targets"), std::string::npos) << o.err;
+
+  o = icedem("calibrate --target bohai-mean --constraint beta=2 --out \"\"");
+  EXPECT_EQ(o.code, 2);
+  EXPECT_NE(o.err.find("--constraint"), std::string::npos) << o.err;
+
+  o = icedem("calibrate --target bohai-mean --set material.sigma_x=1 --out \"\"");
+  EXPECT_EQ(o.code, 2);
+  EXPECT_NE(o.err.find("material.sigma_x"), std::string::npos) << o.err;
+
+  // Three unknowns, two targets: refused before any run, with the reason.
+  o = icedem("calibrate --target bohai-mean --constraint none --json --out \"\"");
+  EXPECT_EQ(o.code, 2);
+  EXPECT_NE(o.err.find("NOT IDENTIFIABLE"), std::string::npos) << o.err;
+  EXPECT_NE(o.out.find("\"status\": \"not_identifiable\""), std::string::npos) << o.out;
+
+  std::ofstream(bad) << "[targets]\ndataset = \"bohai-mean\"\n";
+  o = icedem("validate " + bad.string());
+  EXPECT_EQ(o.code, 2);
+  EXPECT_NE(o.err.find("fitted"), std::string::npos) << o.err;
+  fs::remove_all(dir);
+}
+
+TEST(InvertCli, WritesOneRowPerPair) {
+  const fs::path dir = temp_dir();
+  const fs::path pairs = dir / "pairs.csv";
+  std::ofstream(pairs) << "id,sigma_c_MPa,sigma_f_MPa\nok," << num(truth().c) << "," << num(truth().f)
+                       << "\nlow," << num(0.5 * truth().f) << "," << num(truth().f) << "\n";
+  const fs::path fitted = dir / "fitted.csv";
+  const Output o = icedem("invert " + pairs.string() + " --out " + fitted.string() +
+                          " --table-points 4 --range 0,0.6 --check none --json --quiet" + small_sets());
+  ASSERT_EQ(o.code, 0) << o.err;
+  EXPECT_NE(o.out.find("\"pairs\": 2"), std::string::npos) << o.out;
+  EXPECT_NE(o.out.find("\"feasible\": 1"), std::string::npos) << o.out;
+  const std::string csv = read_file(fitted);
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 3);
+  EXPECT_NE(csv.find("\nok,"), std::string::npos) << csv;
+  EXPECT_NE(csv.find(",false,"), std::string::npos) << csv;  // the low-ratio pair
+
+  std::ofstream(pairs) << "id,sigma_c\nx,1\n";
+  const Output bad = icedem("invert " + pairs.string());
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("sigma_c_MPa"), std::string::npos) << bad.err;
+  fs::remove_all(dir);
+}
+
+}  // namespace
