@@ -1,0 +1,94 @@
+// `icedem run` end to end (the built binary): the JSON contract, the HDF5 + XDMF output, and
+// bad input / divergence: exit 2 or 3 with a message naming the file, key or step, and no
+// result file left behind.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "tests/cli.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const fs::path kExamples = fs::path(ICEDEM_SOURCE_DIR) / "examples";
+const std::string kSmall = " --set compression.diameter_mm=40";
+
+fs::path dir() {
+  static const fs::path d = cli::temp_dir("test_run_cli");
+  return d;
+}
+
+fs::path write(const std::string& name, const std::string& text) {
+  const fs::path p = dir() / name;
+  std::ofstream(p) << text;
+  return p;
+}
+
+TEST(RunCli, JsonHasTheContractKeys) {
+  const cli::Output o = cli::icedem("run " + (kExamples / "compression.toml").string() + kSmall + " --json", dir());
+  ASSERT_EQ(o.code, 0) << o.err;
+  for (const char* key : {"scene", "peak_stress_MPa", "strain_at_peak", "deflection_at_peak_mm", "modulus_GPa",
+                          "particles", "bonds", "broken_tension", "broken_shear", "steps", "dt_s", "wall_s",
+                          "status"})
+    EXPECT_NE(o.out.find(std::string("\"") + key + "\":"), std::string::npos) << key << " in " << o.out;
+  // Exactly one JSON object on stdout.
+  EXPECT_EQ(o.out.find('{'), 0u);
+  EXPECT_EQ(o.out.find('{', 1), std::string::npos);
+  EXPECT_EQ(o.out.find("nan"), std::string::npos);
+}
+
+TEST(RunCli, OutWritesHdf5AndXdmf) {
+  const fs::path out = dir() / "run.h5";
+  const cli::Output o = cli::icedem("run " + (kExamples / "compression.toml").string() + kSmall +
+                                        " --set output.snapshot_every=500 --out " + out.string() + " --quiet",
+                                    dir());
+  ASSERT_EQ(o.code, 0) << o.err;
+  EXPECT_TRUE(fs::exists(out));
+  fs::path xmf = out;
+  xmf.replace_extension(".xmf");
+  EXPECT_TRUE(fs::exists(xmf));
+  EXPECT_NE(cli::read_file(xmf).find("run.h5:/snapshots"), std::string::npos);
+}
+
+struct BadInput {
+  std::string name, text, set, expect;  // expect: a phrase the message must hold
+};
+
+TEST(RunCli, BadInputExits2NamingTheProblemAndWritesNothing) {
+  const std::vector<BadInput> cases = {
+      {"missing", "", "", "missing.toml"},
+      {"malformed", "[material\nE_GPa = 1", "", "malformed.toml"},
+      {"unknown_key", "[material]\nE_GPA = 1.0\n", "", "material.E_GPA"},
+      {"wrong_type", "[material]\nE_GPa = \"one\"\n", "", "material.E_GPa"},
+      {"out_of_range", "[material]\nmu_b = -1\n", "", "material.mu_b = -1 is out of range (allowed: [0, 10])"},
+      {"bad_set", "", " --set material.nope=1", "material.nope"},
+      {"bad_set_value", "", " --set run.dt_fraction=2", "run.dt_fraction"},
+  };
+  for (const BadInput& c : cases) {
+    SCOPED_TRACE(c.name);
+    const fs::path file = c.name == "missing" ? dir() / "missing.toml"
+                          : c.text.empty()    ? kExamples / "compression.toml"
+                                              : write(c.name + ".toml", c.text);
+    const fs::path out = dir() / (c.name + ".h5");
+    const cli::Output o = cli::icedem("run " + file.string() + c.set + " --out " + out.string(), dir());
+    EXPECT_EQ(o.code, 2) << o.err;
+    EXPECT_NE(o.err.find(c.expect), std::string::npos) << o.err;
+    EXPECT_FALSE(fs::exists(out));
+  }
+}
+
+TEST(RunCli, DivergedRunExits3NamingTheStepAndWritesNothing) {
+  const fs::path out = dir() / "diverged.h5";
+  const cli::Output o = cli::icedem("run " + (kExamples / "compression.toml").string() + kSmall +
+                                        " --set run.allow_overcritical=true --set run.dt_fraction=1.5 --out " +
+                                        out.string(),
+                                    dir());
+  EXPECT_EQ(o.code, 3) << o.err;
+  EXPECT_NE(o.err.find("diverged at step"), std::string::npos) << o.err;
+  EXPECT_FALSE(fs::exists(out));
+  fs::path xmf = out;
+  EXPECT_FALSE(fs::exists(xmf.replace_extension(".xmf")));
+}
+
+}  // namespace
