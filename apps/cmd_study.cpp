@@ -213,7 +213,8 @@ void study_command(const StudyArgs& a) {
     if (sc.scene == "bending") {
       // The same peak load through the other sections of Eq. 11 (SPEC 5.2).
       dem::BendingScene b = std::get<dem::BendingScene>(case_config(sc, 0, 1).scene);
-      for (auto [sec, name] : {std::pair{dem::BendingSection::Envelope, "envelope"},
+      for (auto [sec, name] : {std::pair{dem::BendingSection::Nominal, "nominal"},
+                               std::pair{dem::BendingSection::Envelope, "envelope"},
                                std::pair{dem::BendingSection::Tributary, "tributary"}}) {
         b.section = sec;
         cr.sections[name].push_back(r.peak_force * dem::setup_bending(b).stress_per_force / 1e6);
@@ -251,13 +252,14 @@ void study_command(const StudyArgs& a) {
   bool any_sections = false;
   for (const CaseResult& cr : results) any_sections = any_sections || !cr.sections.empty();
   if (any_sections) {
-    std::printf("\nThe same runs through the other sections of Eq. 11 (nominal above):\n\n");
+    std::printf("\nThe same peak loads through each section of Eq. 11 (the table above uses the configured one):\n\n");
     std::printf("| group | case | nominal (MPa) | envelope (MPa) | tributary (MPa) |\n|---|---|---|---|---|\n");
     for (size_t k = 0; k < cases.size(); ++k) {
       const CaseResult& cr = results[k];
       if (cr.sections.empty()) continue;
       std::printf("| %s | %s | %.4f | %.4f | %.4f |\n", cases[k].group.c_str(), cases[k].label.c_str(),
-                  mean(cr.values_MPa), mean(cr.sections.at("envelope")), mean(cr.sections.at("tributary")));
+                  mean(cr.sections.at("nominal")), mean(cr.sections.at("envelope")),
+                  mean(cr.sections.at("tributary")));
     }
   }
   std::printf("\n%d replicates per case (time-step fraction x 0.625 ... 1); command: icedem study %s\n",

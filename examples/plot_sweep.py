@@ -1,9 +1,11 @@
 #!/usr/bin/python3
 """Plots of a sweep table (icedem sweep), as the paper's Figs. 10-16 (Ji et al. 2016).
 
-    /usr/bin/python3 examples/plot_sweep.py study.h5 --out docs/img
+    /usr/bin/python3 examples/plot_sweep.py study.h5 [more.h5 ...] --out docs/img
 
-writes, for each mu_b in the table, contour maps of sigma_c, sigma_f and sigma_c / sigma_f over
+Several tables (e.g. the full grid and extra diagonal sweeps) are read as one: a run that
+appears in more than one table (same scene and parameters) is drawn once, and the script says
+whether the copies agree. It writes, for each mu_b in the table, contour maps of sigma_c, sigma_f and sigma_c / sigma_f over
 (sigma_n^b, sigma_s^b) (Figs. 10-13: sweep_contours_mu<mu_b>.png), and the relations at
 sigma_n^b = sigma_s^b = sigma_b: sigma_c / sigma_f against mu_b (Fig. 14, Eq. 12), sigma_c
 against sigma_b and its slope against mu_b (Fig. 15, Eq. 13), sigma_f against mu_b and against
@@ -34,30 +36,71 @@ def text(values):
     return np.array([v.decode() if isinstance(v, bytes) else str(v) for v in values])
 
 
+AXES = ("material.mu_b", "material.sigma_n_MPa", "material.sigma_s_MPa")
+
+
+def attr_text(f, key):
+    v = f.attrs.get(key, b"")
+    return v.decode() if isinstance(v, bytes) else str(v)
+
+
 def read_table(path):
     with h5py.File(path, "r") as f:
-        if f.attrs.get("kind", b"") not in (b"sweep", "sweep"):
+        if attr_text(f, "kind") != "sweep":
             sys.exit(f"{path}: not a sweep table (kind {f.attrs.get('kind')!r})")
         g = f["table"]
-        name = f.attrs.get("name", b"")
-        name = name.decode() if isinstance(name, bytes) else str(name)
+        name = attr_text(f, "name")
+        n = len(g["point"])
+        # Values of axes other than the three strengths: part of a run's identity.
+        others = [k for k in attr_text(f, "axes").split("\n") if k and k not in AXES]
+        other = np.array([", ".join(f"{k} = {text(g[k][i:i + 1])[0]}" for k in others)
+                          for i in range(n)], dtype=object)
         t = {
-            "point": g["point"][:],
             "scene": text(g["scene"][:]),
             "sn": g["sigma_n_b_MPa"][:],
             "ss": g["sigma_s_b_MPa"][:],
             "mu": g["mu_b"][:],
             "sigma": g["sigma_MPa"][:],
             "status": text(g["status"][:]),
+            "other": other,
         }
     return name, t
+
+
+def run_key(t, i, with_scene=True):
+    k = (round(float(t["sn"][i]), 9), round(float(t["ss"][i]), 9), round(float(t["mu"][i]), 9),
+         t["other"][i])
+    return (t["scene"][i],) + k if with_scene else k
+
+
+def merge(tables):
+    """Rows of several tables as one; a run present twice is kept once (the first copy)."""
+    t = {k: np.concatenate([x[k] for x in tables]) for k in tables[0]}
+    seen, keep, differ, same = {}, [], 0, 0
+    for i in range(len(t["sn"])):
+        k = run_key(t, i)
+        if k in seen:
+            j = seen[k]
+            if t["status"][i] == t["status"][j] and t["sigma"][i] == t["sigma"][j]:
+                same += 1
+            else:
+                differ += 1
+            continue
+        seen[k] = i
+        keep.append(i)
+    if same or differ:
+        print(f"{same + differ} runs appear in more than one table: {same} identical, "
+              f"{differ} different (the first copy is drawn)")
+    return {k: v[keep] for k, v in t.items()}
 
 
 def pairs(t):
     """Per parameter point with both tests ok: (sn, ss, mu, sigma_c, sigma_f)."""
     ok = t["status"] == "ok"
-    comp = {p: i for i, p in enumerate(t["point"]) if ok[i] and t["scene"][i] == "compression"}
-    bend = {p: i for i, p in enumerate(t["point"]) if ok[i] and t["scene"][i] == "bending"}
+    comp, bend = {}, {}
+    for i in range(len(t["sn"])):
+        if ok[i] and t["scene"][i] in ("compression", "bending"):
+            (comp if t["scene"][i] == "compression" else bend)[run_key(t, i, False)] = i
     rows = []
     for p, i in comp.items():
         j = bend.get(p)
@@ -84,18 +127,37 @@ def contours(t, mu, outdir, prefix, label):
         m = ok & (t["scene"] == scene)
         fields.append(grid(t["sn"][m], t["ss"][m], t["sigma"][m], xs, ys))
     fields.append(fields[0] / fields[1])
+    # A contour map needs at least one filled 2 x 2 cell (diagonal-only data has none).
+    f = np.isfinite(fields[2])
+    if not (f[:-1, :-1] & f[1:, :-1] & f[:-1, 1:] & f[1:, 1:]).any():
+        return None
     titles = [r"(a) $\sigma_c$ (MPa)", r"(b) $\sigma_f$ (MPa)", r"(c) $\sigma_c / \sigma_f$"]
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.9), constrained_layout=True)
-    for ax, z, title in zip(axes, fields, titles):
+    for k, (ax, z, title) in enumerate(zip(axes, fields, titles)):
         zm = np.ma.masked_invalid(z)
         if zm.count() >= 4:
-            cf = ax.contourf(X, Y, zm, levels=12, cmap="viridis")
-            cs = ax.contour(X, Y, zm, levels=cf.levels[::2], colors="k", linewidths=0.5)
-            ax.clabel(cs, fmt="%.2g", fontsize=7)
-            fig.colorbar(cf, ax=ax)
+            if k == 2:
+                # The ratio spans an order of magnitude: levels that resolve the paper's
+                # range (1.2 to 2.1 at mu_b = 0, 2.6 and 3.5 on the diagonal) and the rest.
+                lv = [1.0, 1.2, 1.4, 1.6, 1.8, 2.1, 2.6, 3.0, 3.5, 4.0, 5.0, 6.0, 8.0, 10.0,
+                      13.0, 16.0, 20.0, 30.0]
+                lo, hi = float(zm.min()), float(zm.max())
+                lv = [lo * 0.999] + [v for v in lv if lo * 0.999 < v < hi * 1.001] + [hi * 1.001]
+                norm = matplotlib.colors.BoundaryNorm(lv, 256)
+                cf = ax.contourf(X, Y, zm, levels=lv, cmap="viridis", norm=norm)
+                cs = ax.contour(X, Y, zm, levels=[v for v in (1.2, 2.1, 2.6, 3.5) if v in lv],
+                                colors="w", linewidths=0.9)
+                ax.clabel(cs, fmt="%.2g", fontsize=8)
+                cb = fig.colorbar(cf, ax=ax, ticks=lv[1:-1])
+                cb.ax.tick_params(labelsize=7)
+            else:
+                cf = ax.contourf(X, Y, zm, levels=12, cmap="viridis")
+                cs = ax.contour(X, Y, zm, levels=cf.levels[::2], colors="k", linewidths=0.5)
+                ax.clabel(cs, fmt="%.2g", fontsize=7)
+                fig.colorbar(cf, ax=ax)
         ax.plot(X, Y, "k.", ms=2)
         lim = [max(xs[0], ys[0]), min(xs[-1], ys[-1])]
-        ax.plot(lim, lim, "w--", lw=0.8)
+        ax.plot(lim, lim, "r--", lw=0.8)
         ax.set_xlabel(r"$\sigma_n^b$ (MPa)")
         ax.set_ylabel(r"$\sigma_s^b$ (MPa)")
         ax.set_title(title)
@@ -138,6 +200,7 @@ def relations(t, outdir, prefix, label):
         if np.isfinite(a):
             ax.plot(mm, a * mm + b, "C0-", label=f"fit {a:.2f} $\\mu_b$ + {b:.2f}")
     ax.plot(mm, EQ12[0] * mm + EQ12[1], "k--", label="paper Eq. 12: 6.59 $\\mu_b$ + 1.57")
+    ax.plot([0.2, 0.3], [2.6, 3.5], "kx", ms=8, label="paper: about 2.6 and 3.5")
     ax.set_xlabel(r"$\mu_b$")
     ax.set_ylabel(r"$\sigma_c / \sigma_f$ at $\sigma_n^b = \sigma_s^b$")
     ax.set_title(f"{label}: Fig. 14")
@@ -212,13 +275,16 @@ def relations(t, outdir, prefix, label):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("table", help="sweep table (HDF5) written by icedem sweep")
+    ap.add_argument("table", nargs="+", help="sweep table(s) (HDF5) written by icedem sweep")
     ap.add_argument("--out", default=".", help="output directory (default: .)")
     ap.add_argument("--prefix", default="sweep_", help="file name prefix (default: sweep_)")
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
-    name, t = read_table(a.table)
-    label = name or os.path.basename(a.table)
+    read = [read_table(p) for p in a.table]
+    t = merge([x[1] for x in read])
+    label = read[0][0] or os.path.basename(a.table[0])
+    if len(read) > 1:
+        label += f" + {len(read) - 1} table(s)"
     written = []
     for mu in np.unique(t["mu"]):
         p = contours(t, float(mu), a.out, a.prefix, label)

@@ -289,3 +289,14 @@ TEST(HardCaseRegression, EnergyBalanceCheckDoesNotStopAStableRun) {
 }
 
 }  // namespace
+
+namespace {
+TEST(HardCaseExplore, ViscousEdge) {
+  for (const char* f : {"0.8", "0.85", "0.9", "0.95", "0.99"}) {
+    hard::check_case(bending(std::string("b30_viscous_dt") + f, {std::string("run.dt_fraction=") + f, "run.damping=\"viscous\""},
+                             Expect::ConvergedOrDiverged));
+    hard::check_case(compression(std::string("c40_viscous_dt") + f, {std::string("run.dt_fraction=") + f, "run.damping=\"viscous\""},
+                                 Expect::ConvergedOrDiverged));
+  }
+}
+}  // namespace
