@@ -63,7 +63,12 @@ void run_command(const RunArgs& a) {
   }
   const dem::Result& r = runs.front();
   for (const dem::Result& x : runs)
-    if (x.status == dem::Status::Diverged) throw Exit(kExitDiverged, x.message);
+    if (x.status == dem::Status::Diverged) {
+      // Scripts still get their one JSON object (status "diverged", the step and the reason,
+      // the last healthy measurements); no result file is written.
+      if (a.json) std::printf("%s\n", result_json(x).str().c_str());
+      throw Exit(kExitDiverged, x.message);
+    }
 
   if (!a.out.empty()) {
     try {

@@ -86,8 +86,10 @@ std::map<std::string, Study> studies() {
       t.cases.push_back(c("damping " + scene, "local 0.7", scene, {}, true));
       t.cases.push_back(c("damping " + scene, "local 0.3", scene, {"run.local_damping=0.3"}));
       t.cases.push_back(c("damping " + scene, "viscous 0.05", scene, {"run.damping=viscous"}));
-      t.cases.push_back(c("damping " + scene, "viscous 0.2", scene,
-                          {"run.damping=viscous", "run.viscous_damping=0.2"}));
+      // At zeta = 0.2 the explicit viscous forces diverge from 0.5 of the critical step on
+      // (measured: compression diverged at step 256 at 0.5, ran at 0.3), so this case runs at 0.3.
+      t.cases.push_back(c("damping " + scene, "viscous 0.2 (dt 0.3)", scene,
+                          {"run.damping=viscous", "run.viscous_damping=0.2", "run.dt_fraction=0.3"}));
       for (double f : {0.1, 0.2, 0.4, 0.8})
         t.cases.push_back(c("dt " + scene, "dt_fraction " + std::to_string(f), scene,
                             {"run.dt_fraction=" + std::to_string(f)}, f == 0.1));
@@ -240,9 +242,14 @@ void study_command(const StudyArgs& a) {
     const double m = mean(cr.values_MPa);
     const double ref = reference[cases[k].group];
     std::vector<double> steps(cr.steps.begin(), cr.steps.end());
-    std::printf("| %s | %s%s | %.4f | %.4f | %+.2f %% | %.0f | %.2f | %d |\n", cases[k].group.c_str(),
-                cases[k].label.c_str(), cases[k].reference ? " (ref)" : "", m, stdev(cr.values_MPa),
-                100 * (m / ref - 1), mean(steps), mean(cr.wall_s), cr.failed);
+    if (cr.values_MPa.empty()) {  // every replicate failed: say why, print no number
+      std::printf("| %s | %s | - | - | - | - | - | %d: %s |\n", cases[k].group.c_str(), cases[k].label.c_str(),
+                  cr.failed, cr.message.c_str());
+    } else {
+      std::printf("| %s | %s%s | %.4f | %.4f | %+.2f %% | %.0f | %.2f | %d |\n", cases[k].group.c_str(),
+                  cases[k].label.c_str(), cases[k].reference ? " (ref)" : "", m, stdev(cr.values_MPa),
+                  100 * (m / ref - 1), mean(steps), mean(cr.wall_s), cr.failed);
+    }
     csv << cases[k].group << "," << cases[k].label << "," << cases[k].scene << "," << m << ","
         << stdev(cr.values_MPa) << "," << m / ref - 1 << "," << mean(steps) << "," << mean(cr.wall_s)
         << "," << cr.failed << ",";

@@ -16,6 +16,7 @@
 #include "calibrate/dem_forward.h"
 #include "calibrate/journal.h"
 #include "calibrate/scaling_start.h"
+#include "calibrate/validate.h"
 #include "dem/simulate.h"
 #include "io/config.h"
 
@@ -260,6 +261,18 @@ TEST(CalibrationFile, MalformedFilesNameFileAndKey) {
   const cal::CalibrationConfig back = cal::load_calibration(p.string());
   EXPECT_EQ(cal::to_toml(back), cal::to_toml(ex));
   fs::remove_all(dir);
+}
+
+// The seeded validation's jitter has one default, whichever way it is reached: the built-in
+// calibration defaults (what calibrate writes into result_toml, which validate reads back),
+// ValidationOptions, and examples/calibrate.toml. (It was 0.005 in CalibrationConfig, which
+// lowers sigma_c by ~40 % at the Bohai mean fit, against 0.0005 everywhere else.)
+TEST(CalibrationFile, SeedJitterDefaultIsTheSameEverywhere) {
+  const cal::CalibrationConfig defaults;
+  EXPECT_EQ(defaults.position_jitter, cal::ValidationOptions{}.position_jitter);
+  const cal::CalibrationConfig ex =
+      cal::load_calibration(std::string(ICEDEM_SOURCE_DIR) + "/examples/calibrate.toml");
+  EXPECT_EQ(ex.position_jitter, defaults.position_jitter);
 }
 
 TEST(Identifiability, ThreeFreeParametersAreRefusedBeforeAnyRun) {

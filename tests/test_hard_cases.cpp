@@ -7,6 +7,8 @@
 //
 // The regression tests at the end reproduce bugs found by this suite in code this file does not
 // own; they are skipped (GTEST_SKIP, naming the bug) until the bug is fixed.
+#include <cstdlib>
+
 #include "dem/cell_grid.h"
 #include "tests/hard_cases.h"
 
@@ -135,8 +137,12 @@ TEST(HardCases, LoadingRateChangesTheStrengthButStaysFinite) {
   EXPECT_GT(faster.r.peak_stress, fast.r.peak_stress);
 }
 
-// Post-failure rubble: crushing on to 15 % strain, far past the peak (the stop rule nearly off),
-// with most bonds broken and the contact search doing the work.
+// Post-failure rubble: crushing on past the peak with the stop rule nearly off (stop_fraction
+// 1e-9, displacement limit 15 % strain), most bonds broken and the contact search doing the work.
+// Measured: the 32-sphere sample shatters, the fragments fly off faster than the plate (41 x its
+// speed) and the plate force drops to exactly 0 at 0.63 mm, which ends the run by the stop rule
+// (stop_fraction must be > 0); so this case covers a mostly broken lattice and the contact
+// search over loose fragments, not a long crush (docs/stability.md, "What remains").
 TEST(HardCases, RubbleStaysFiniteAndBounded) {
   const hard::Outcome o = hard::check_case(
       compression("c40_rubble", {"run.stop_fraction=1e-9", "run.max_displacement_mm=30"}, Expect::Converged));
@@ -149,7 +155,7 @@ TEST(HardCases, RubbleStaysFiniteAndBounded) {
 
 // ---------------------------------------------------------------------------------------------
 // Regression tests for bugs found by this suite in code this file does not own (docs/stability.md,
-// "Findings"). All seven are fixed; each test now guards its fix.
+// "Findings"). BUGs 1-7 are fixed and each test now guards its fix; BUGs 8 and 9 are open (skipped).
 
 // BUG 1, fixed in the working tree by the kernel change of 20:30-20:35 (dem/critical_step.h
 // damped_critical_step; r.dt = opt.dt_fraction * r.dt_critical in dem/simulate.cpp). Before it, the
@@ -288,15 +294,49 @@ TEST(HardCaseRegression, EnergyBalanceCheckDoesNotStopAStableRun) {
               Expect::Peak));
 }
 
-}  // namespace
-
-namespace {
-TEST(HardCaseExplore, ViscousEdge) {
-  for (const char* f : {"0.8", "0.85", "0.9", "0.95", "0.99"}) {
-    hard::check_case(bending(std::string("b30_viscous_dt") + f, {std::string("run.dt_fraction=") + f, "run.damping=\"viscous\""},
-                             Expect::ConvergedOrDiverged));
-    hard::check_case(compression(std::string("c40_viscous_dt") + f, {std::string("run.dt_fraction=") + f, "run.damping=\"viscous\""},
-                                 Expect::ConvergedOrDiverged));
+// BUG 8, OPEN (dem/critical_step.cpp damped_critical_step returns dt_crit unchanged for
+// Damping::Viscous; found by this suite, docs/stability.md "Findings"). Like Cundall local damping
+// (BUG 1), a dashpot evaluated with the leapfrog's half-step velocity shortens the stable step:
+// for one mode of damping ratio z it is 2 / omega (sqrt(1 + z^2) - z). The pair dashpot
+// c = 2 zeta sqrt(m_eff k) (zeta = run.viscous_damping, 0.05) damps the lattice's highest mode
+// more than zeta because omega_max is about 3 x sqrt(k / m_eff) (docs/model.md), so the run
+// diverges below the accepted fraction 1. Measured (c40 and b30, viscous, zeta = 0.05): stable at
+// dt_fraction 0.8 and 0.85; "diverged at step 48" (c40) and "step 128" (b30) at 0.9, step 24 / 28
+// at 0.95, step 19 / 21 at 0.99. The outcome is a named error, so the cases above accept it, but
+// every accepted fraction should be stable as it is for local damping. Suggested fix:
+// damped_critical_step(dt, Viscous, zeta) = dt (sqrt(1 + z^2) - z) with z = 3 zeta (0.86 at the
+// default; or z from omega_max and the smallest pair frequency). Skipped until fixed; run it with
+// ICEDEM_OPEN_BUGS=1 to see it fail.
+TEST(HardCaseRegression, ViscousDampingStepIsStableBelowTheCriticalFraction) {
+  if (!std::getenv("ICEDEM_OPEN_BUGS")) GTEST_SKIP() << "BUG 8 open (docs/stability.md): viscous damping diverges at dt_fraction >= 0.9";
+  for (const char* f : {"0.9", "0.99"}) {
+    const std::vector<std::string> set = {std::string("run.dt_fraction=") + f, "run.damping=\"viscous\""};
+    hard::check_case(compression(std::string("c40_viscous_dt") + f, set, Expect::Peak));
+    hard::check_case(bending(std::string("b30_viscous_dt") + f, set, Expect::Peak));
   }
 }
+
+// BUG 9, OPEN (dem/simulate.cpp, the stop rule `complete = broken > 0 && peak > 0 && force <
+// opt.stop_fraction * peak`, SPEC 5.3 taken literally; found by the slow suite's b16_weibull_1,
+// docs/stability.md "Findings"). With wide strength scatter (imperfections.weibull_modulus = 1)
+// a near-zero-strength bond under a tool breaks as the tool arrives; the sphere it held gives way,
+// the tool force drops to nearly 0 and the rule ends the run as a completed measurement ("ok")
+// with the contact load as the peak. Measured: b30 (seed 1) "ok" after 61 steps at 0.187 MPa with
+// 1 of 163 bonds broken, while the same beam with the stop rule relaxed (stop_fraction = 1e-9)
+// carries 0.961 MPa (5,032 steps, 21 breaks); the paper's D = 16 mm beam: "ok" after 237 steps
+// at 0.141 MPa (12 of 3,678 bonds broken; also at stop_fraction 0.1), relaxed 0.719 MPa after
+// 56,024 steps. The calibrator then sees sigma_f five times too low and no warning. Suggested
+// fix: a run completes only when the load stayed below stop_fraction x peak over a displacement
+// window after the peak (for example 10 % of the displacement at the peak, at least 1e-3 D),
+// so a transient contact drop cannot end it. Skipped until fixed; ICEDEM_OPEN_BUGS=1 runs it.
+TEST(HardCaseRegression, LocalFailureUnderAToolDoesNotEndTheMeasurement) {
+  if (!std::getenv("ICEDEM_OPEN_BUGS")) GTEST_SKIP() << "BUG 9 open (docs/stability.md): premature stop at Weibull m = 1";
+  const hard::Outcome relaxed = hard::check_case(
+      bending("b30_weibull_1_relaxed_stop", {"imperfections.weibull_modulus=1", "run.stop_fraction=1e-9"}, Expect::Peak));
+  const hard::Outcome o = hard::check_case(bending("b30_weibull_1", {"imperfections.weibull_modulus=1"}, Expect::Peak));
+  EXPECT_GT(o.r.peak_stress, 0.5 * relaxed.r.peak_stress)
+      << "stopped after " << o.r.steps << " steps with " << o.r.broken_tension + o.r.broken_shear << " of " << o.r.bonds
+      << " bonds broken";
+}
+
 }  // namespace

@@ -85,7 +85,9 @@ std::vector<Case> slow_cases() {
                   Expect::Peak),
       bending("b16_speed_1m_s", {"bending.loading_speed_m_s=1", "bending.approach_speed_m_s=1"}, Expect::Peak),
       bending("b16_speed_10m_s", {"bending.loading_speed_m_s=10", "bending.approach_speed_m_s=10"}, Expect::Peak),
-      // Seeded strength scatter (Weibull m = 1, the widest allowed).
+      // Seeded strength scatter (Weibull m = 1, the widest allowed). The beam's "ok" at 0.14 MPa is
+      // BUG 9 (open): a premature stop on a contact failure under a tool; the beam carries 0.72 MPa
+      // with the stop rule relaxed (test_hard_cases.cpp, LocalFailureUnderAToolDoesNotEndTheMeasurement).
       compression("c20_weibull_1", {"imperfections.weibull_modulus=1"}, Expect::Peak),
       bending("b16_weibull_1", {"imperfections.weibull_modulus=1"}, Expect::Peak),
       // Degenerate samples at D = 20 / 16 mm.

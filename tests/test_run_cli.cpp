@@ -81,10 +81,12 @@ TEST(RunCli, BadInputExits2NamingTheProblemAndWritesNothing) {
 TEST(RunCli, DivergedRunExits3NamingTheStepAndWritesNothing) {
   const fs::path out = dir() / "diverged.h5";
   const cli::Output o = cli::icedem("run " + (kExamples / "compression.toml").string() + kSmall +
-                                        " --set run.allow_overcritical=true --set run.dt_fraction=1.5 --out " +
+                                        " --set run.allow_overcritical=true --set run.dt_fraction=1.5 --json --out " +
                                         out.string(),
                                     dir());
   EXPECT_EQ(o.code, 3) << o.err;
+  EXPECT_NE(o.out.find("\"status\": \"diverged\""), std::string::npos) << o.out;
+  EXPECT_EQ(o.out.find("nan"), std::string::npos) << o.out;
   EXPECT_NE(o.err.find("diverged at step"), std::string::npos) << o.err;
   EXPECT_FALSE(fs::exists(out));
   fs::path xmf = out;
