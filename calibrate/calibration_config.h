@@ -79,7 +79,7 @@ struct CalibrationConfig {
   std::vector<double> speed_factors;     // loading speeds times these
   std::vector<double> diameter_factors;  // particle diameters times these
   int seeds = 0;                         // seeded repeats with position jitter
-  double position_jitter = 0.005;        // fraction of D, for the seeded repeats
+  double position_jitter = 0.0005;       // fraction of D, for the seeded repeats (= ValidationOptions')
 
   // [fitted]: a parameter set to validate (written by calibrate into its result); 0 = absent.
   double fitted_sigma_n = 0, fitted_alpha = 0, fitted_mu_b = -1;
