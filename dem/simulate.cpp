@@ -2,6 +2,7 @@
 // the measurement is complete (SPEC 5.3); divergence watch; the measured strength.
 #include "dem/simulate.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -67,6 +68,20 @@ void take_snapshot(const Simulation& sim, Result& r) {
   r.snapshots.push_back(std::move(snap));
 }
 
+// The tools start at full speed against a sample at rest. The impact stress of that start,
+// relative to the bond strength, scales as v sqrt(E rho) / sigma_n^b; the fast approach was
+// validated (docs/reproduction.md: within 0.3 % of a constant-speed run) at Table 1, 0.05 m/s
+// with sigma_n^b = 0.74 MPa, E = 1 GPa, rho = 920 kg/m^3, where this number is 0.0648. A
+// weaker (or stiffer, denser) sample gets a proportionally slower approach, never slower than
+// the loading speed. Without the cap, at sigma_n^b = 0.1 MPa the 0.05 m/s approach broke bonds
+// by impact, the beam bounced off the nose and the stop rule measured the impact (0.507 MPa
+// against 0.279 MPa quasi-static).
+constexpr Real kApproachImpactNumber = 0.065;
+Real approach_speed(const SceneSetup& setup, const Material& m) {
+  const Real cap = kApproachImpactNumber * m.sigma_n / std::sqrt(m.youngs_modulus * m.density);
+  return std::max(setup.loading_speed, std::min(setup.approach_speed, cap));
+}
+
 }  // namespace
 
 Result simulate(const Scene& scene, const Material& material, const RunOptions& opt,
@@ -121,7 +136,7 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
 
   // The elastic approach to the first damage is rate-independent when quasi-static: it may run
   // faster, and the tools slow to the loading speed once a bond starts to soften.
-  run.state().tool_speed_factor = setup.approach_speed / setup.loading_speed;
+  run.state().tool_speed_factor = approach_speed(setup, material) / setup.loading_speed;
   for (Step step = 0;; ++step) {
     const State& s = run.state();
     if (s.softening_bonds > 0) run.state().tool_speed_factor = 1;
