@@ -253,7 +253,9 @@ def relations(t, outdir, prefix, label):
     ax1.set_xlabel(r"$\mu_b$")
     ax1.set_ylabel(r"$\sigma_f$ (MPa)")
     ax1.set_title(r"(a) flexural strength against $\mu_b$")
-    ax1.legend(fontsize=7, ncol=2)
+    if m.any():  # headroom so that the legend does not cover the lines
+        ax1.set_ylim(0, 1.5 * float(np.nanmax(t["sigma"][m])))
+    ax1.legend(fontsize=7, ncol=3, loc="upper center")
     if m.any():
         x, y = t["sn"][m], t["sigma"][m]
         sc = ax2.scatter(x, y, c=t["mu"][m], cmap="viridis", s=18)
