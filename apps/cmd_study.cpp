@@ -13,6 +13,7 @@
 #include <mutex>
 #include <sstream>
 #include <thread>
+#include <ctime>
 
 #include "apps/commands.h"
 #include "apps/common.h"
@@ -113,6 +114,22 @@ std::map<std::string, Study> studies() {
       a.cases.push_back(c(scene, "stop_fraction 0.8", scene, {"run.stop_fraction=0.8"}));
       a.cases.push_back(c(scene, "local damping 0.9", scene, {"run.local_damping=0.9"}));
       a.cases.push_back(c(scene, "density x4 (mass scaling)", scene, {"material.density_kg_m3=3680"}));
+      // Further knobs (issue 7): each one default moved towards cheaper or dearer.
+      const bool comp = scene == "compression";
+      a.cases.push_back(c(scene, "0.5x loading speed", scene,
+                          {sec + "loading_speed_m_s=" + std::string(comp ? "0.00625" : "0.003125")}));
+      a.cases.push_back(c(scene, "4x loading speed", scene,
+                          {sec + "loading_speed_m_s=" + std::string(comp ? "0.05" : "0.025")}));
+      a.cases.push_back(c(scene, "approach 0.1 m/s", scene, {sec + "approach_speed_m_s=0.1"}));
+      a.cases.push_back(c(scene, "approach 0.2 m/s", scene, {sec + "approach_speed_m_s=0.2"}));
+      a.cases.push_back(c(scene, "dt_fraction 0.9", scene, {"run.dt_fraction=0.9"}));
+      a.cases.push_back(c(scene, "dt_fraction 0.95", scene, {"run.dt_fraction=0.95"}));
+      a.cases.push_back(c(scene, "stop_fraction 0.9", scene, {"run.stop_fraction=0.9"}));
+      a.cases.push_back(c(scene, "local damping 0.5", scene, {"run.local_damping=0.5"}));
+      a.cases.push_back(c(scene, "density x16 (mass scaling)", scene, {"material.density_kg_m3=14720"}));
+      // Particle size changes the model, not only its numerics: listed for the cost it saves.
+      a.cases.push_back(c(scene, comp ? "D 25 mm (coarser)" : "D 20 mm (coarser)", scene,
+                          {sec + "diameter_mm=" + std::string(comp ? "25" : "20")}));
     }
     s["accuracy"] = a;
   }
@@ -123,6 +140,7 @@ struct CaseResult {
   std::vector<double> values_MPa;
   std::vector<long long> steps;
   std::vector<double> wall_s;
+  std::vector<double> cpu_s;  // thread CPU time per run: robust on a shared, loaded machine
   int failed = 0;
   std::string message;
   std::map<std::string, std::vector<double>> sections;  // bending: sigma_f with other Eq. 11 sections
@@ -181,6 +199,12 @@ void study_command(const StudyArgs& a) {
     for (int r = 0; r < a.replicates; ++r) jobs.push_back({k, r});
   std::vector<CaseResult> results(cases.size());
   std::vector<dem::Result> runs(jobs.size());
+  std::vector<double> cpu(jobs.size(), 0);
+  auto thread_cpu = [] {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+  };
   std::atomic<size_t> next{0}, done{0};
   std::mutex print;
   const int workers = std::max(1, a.jobs > 0 ? a.jobs : static_cast<int>(std::thread::hardware_concurrency()));
@@ -191,7 +215,9 @@ void study_command(const StudyArgs& a) {
       for (size_t k; (k = next++) < jobs.size();) {
         const StudyCase& sc = cases[jobs[k].case_index];
         const io::RunConfig cfg = case_config(sc, jobs[k].replicate, a.replicates);
+        const double cpu0 = thread_cpu();
         runs[k] = dem::simulate(cfg.scene, cfg.material, cfg.run);
+        cpu[k] = thread_cpu() - cpu0;
         const size_t d = ++done;
         std::lock_guard<std::mutex> lock(print);
         std::fprintf(stderr, "study %s: %zu/%zu  %s / %s  %.4g MPa  %s\n", a.name.c_str(), d,
@@ -221,6 +247,7 @@ void study_command(const StudyArgs& a) {
     }
     cr.steps.push_back(r.steps);
     cr.wall_s.push_back(r.wall_s);
+    cr.cpu_s.push_back(cpu[k]);
   }
 
   // Reference of each group: its reference case (or its first case).
@@ -230,21 +257,21 @@ void study_command(const StudyArgs& a) {
   for (size_t k = 0; k < cases.size(); ++k)
     if (cases[k].reference) reference[cases[k].group] = mean(results[k].values_MPa);
   std::printf("%s\n\n", it->second.description.c_str());
-  std::printf("| group | case | mean (MPa) | std (MPa) | vs reference | steps | wall per run (s) | failed |\n");
-  std::printf("|---|---|---|---|---|---|---|---|\n");
+  std::printf("| group | case | mean (MPa) | std (MPa) | vs reference | steps | wall per run (s) | CPU per run (s) | failed |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|\n");
   std::ostringstream csv;
-  csv << "group,case,scene,mean_MPa,std_MPa,relative_to_reference,steps,wall_s,failed,values_MPa\n";
+  csv << "group,case,scene,mean_MPa,std_MPa,relative_to_reference,steps,wall_s,cpu_s,failed,values_MPa\n";
   for (size_t k = 0; k < cases.size(); ++k) {
     const CaseResult& cr = results[k];
     const double m = mean(cr.values_MPa);
     const double ref = reference[cases[k].group];
     std::vector<double> steps(cr.steps.begin(), cr.steps.end());
-    std::printf("| %s | %s%s | %.4f | %.4f | %+.2f %% | %.0f | %.2f | %d |\n", cases[k].group.c_str(),
+    std::printf("| %s | %s%s | %.4f | %.4f | %+.2f %% | %.0f | %.2f | %.3f | %d |\n", cases[k].group.c_str(),
                 cases[k].label.c_str(), cases[k].reference ? " (ref)" : "", m, stdev(cr.values_MPa),
-                100 * (m / ref - 1), mean(steps), mean(cr.wall_s), cr.failed);
+                100 * (m / ref - 1), mean(steps), mean(cr.wall_s), mean(cr.cpu_s), cr.failed);
     csv << cases[k].group << "," << cases[k].label << "," << cases[k].scene << "," << m << ","
         << stdev(cr.values_MPa) << "," << m / ref - 1 << "," << mean(steps) << "," << mean(cr.wall_s)
-        << "," << cr.failed << ",";
+        << "," << mean(cr.cpu_s) << "," << cr.failed << ",";
     for (size_t v = 0; v < cr.values_MPa.size(); ++v) csv << (v ? ";" : "") << cr.values_MPa[v];
     csv << "\n";
   }

@@ -1,5 +1,11 @@
 // Kernel throughput (particle-steps/s, bond-steps/s) on the Table 1 compression block, intact
 // and with 30 % of its bonds broken (contacts searched), and whole forward runs of both scenes.
+//
+// Every iteration of a kernel benchmark times the same 100 steps from the same preloaded state
+// (restored outside the timing): the block is first compressed elastically to about 40 % of its
+// peak, so bonds carry load and the particles move. (Stepping one block on and on, as an
+// earlier version did, let the moving plate crush it during the benchmark: the "intact" block
+// had 1,115 contacts by the end, and what was timed depended on the iteration count.)
 #include <benchmark/benchmark.h>
 
 #include "dem/critical_step.h"
@@ -10,6 +16,9 @@
 
 namespace {
 
+constexpr int kPreloadSteps = 1000;  // at the approach speed: ~0.2 mm, ~40 % of the peak load
+constexpr int kTimedSteps = 100;
+
 dem::Simulation table1_block(double broken_fraction) {
   const dem::CompressionScene scene;
   const dem::Material material;
@@ -17,34 +26,41 @@ dem::Simulation table1_block(double broken_fraction) {
   dem::Model model = dem::build_model(setup.x, setup.radius, material, 1e-6);
   model.tools = setup.tools;
   dem::Simulation sim(std::move(model), setup.x, dem::StepSettings{});
-  sim.set_dt(dem::RunOptions{}.dt_fraction * dem::critical_step(sim.model(), sim.state()).dt);
-  // Break a seeded random subset by making those bonds infinitely weak in shear at the first
-  // step: they then become frictional contacts and their particles are searched.
+  sim.set_dt(dem::RunOptions{}.dt_fraction *
+             dem::damped_critical_step(dem::critical_step(sim.model(), sim.state()).dt,
+                                       dem::Damping::Local, 0.7));
+  sim.state().tool_speed_factor = setup.approach_speed / setup.loading_speed;
+  // Break a seeded random subset by making those bonds infinitely weak in shear: they break at
+  // the first step and become frictional contacts, and their particles are searched.
   if (broken_fraction > 0) {
     dem::Rng rng(7);
     dem::Model& m = const_cast<dem::Model&>(sim.model());
     for (auto& b : m.bonds)
       if (rng.uniform() < broken_fraction) b.shear_strength = -1;
   }
-  // Some motion so that nothing is trivially zero.
-  dem::Rng rng(3);
-  for (auto& v : sim.state().v) v = dem::Vec3(rng.symmetric(), rng.symmetric(), rng.symmetric()) * 1e-3;
+  for (int k = 0; k < kPreloadSteps; ++k) sim.step();
   return sim;
 }
 
 void run_steps(benchmark::State& state, double broken_fraction) {
-  dem::Simulation sim = table1_block(broken_fraction);
-  sim.step();  // breaks happen here, outside the timing
+  const dem::Simulation preloaded = table1_block(broken_fraction);
+  dem::Simulation sim = preloaded;
   for (auto _ : state) {
-    for (int k = 0; k < 100; ++k) sim.step();
+    state.PauseTiming();
+    sim = preloaded;
+    state.ResumeTiming();
+    for (int k = 0; k < kTimedSteps; ++k) sim.step();
     benchmark::ClobberMemory();
   }
-  const double steps = 100.0 * state.iterations();
+  const dem::State& s = preloaded.state();
+  const double intact = static_cast<double>(s.bonds.size() - s.broken_tension - s.broken_shear);
+  const double steps = static_cast<double>(kTimedSteps) * state.iterations();
   state.counters["particle_steps/s"] =
       benchmark::Counter(steps * sim.model().particles.size(), benchmark::Counter::kIsRate);
-  state.counters["bond_steps/s"] =
-      benchmark::Counter(steps * sim.model().bonds.size(), benchmark::Counter::kIsRate);
-  state.counters["contacts"] = static_cast<double>(sim.state().contacts.size());
+  state.counters["bond_steps/s"] = benchmark::Counter(steps * intact, benchmark::Counter::kIsRate);
+  state.counters["intact_bonds"] = intact;
+  state.counters["contacts"] = static_cast<double>(s.contacts.size());
+  state.counters["load_kN"] = s.tool_force[1].norm() / 1e3;
 }
 
 void BM_IntactBlock(benchmark::State& state) { run_steps(state, 0.0); }
@@ -53,9 +69,14 @@ void BM_Block30PercentBroken(benchmark::State& state) { run_steps(state, 0.3); }
 template <class Scene>
 void forward_run(benchmark::State& state) {
   dem::Result r;
+  // r is read after the loop, so the runs cannot be optimised away.
   for (auto _ : state) r = dem::simulate(Scene{}, dem::Material{}, dem::RunOptions{});
   state.counters["steps"] = static_cast<double>(r.steps);
   state.counters["peak_MPa"] = r.peak_stress / 1e6;
+  state.counters["peak_kN"] = r.peak_force / 1e3;
+  state.counters["particle_steps/s"] =
+      benchmark::Counter(static_cast<double>(r.steps) * r.particles * state.iterations(),
+                         benchmark::Counter::kIsRate);
 }
 
 BENCHMARK(BM_IntactBlock)->Unit(benchmark::kMicrosecond);

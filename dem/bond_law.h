@@ -74,18 +74,24 @@ inline Real shear_reduction(const BondParams& p, const BondState& s) {
 [[gnu::always_inline]] inline BondEvent parallel_bond(const BondParams& p, BondState& s, const PairStep& k, PairLoad& out) {
   const Vec3& n = k.normal;
   // Incremental shear force and moments, rotated with the contact frame (SPEC 2).
+  // Worked on in registers and stored once: updating the history in place made every step
+  // reload a Vec3 that had just been stored in two pieces (a store-forwarding stall that was
+  // the hottest instruction of the bond loop, perf). Same arithmetic, bit-identical.
   const FrameRotation frame = frame_rotation(n, k.tilt, k.spin);
-  carry_with_frame(s.shear, n, frame);
-  carry_with_frame(s.bend, n, frame);
-  s.shear -= p.ks * k.slip;
+  Vec3 shear_el = s.shear, bend = s.bend;
+  carry_with_frame(shear_el, n, frame);
+  carry_with_frame(bend, n, frame);
+  shear_el -= p.ks * k.slip;
   const Real twist_increment = n.dot(k.rotation);
-  s.bend -= p.kb * (k.rotation - n * twist_increment);
+  bend -= p.kb * (k.rotation - n * twist_increment);
   s.twist -= p.kt * twist_increment;
+  s.shear = shear_el;
+  s.bend = bend;
   const Real extension = k.distance - p.length0;  // > 0 in tension
 
   // Damage is driven by the beam-theory edge stress of the undamaged bond (Eq. 1), as an
   // equivalent extension u_eq = sigma_max A / Kn; it never heals (history maximum).
-  const Real u_eq = extension + p.bend_to_extension * s.bend.norm();
+  const Real u_eq = extension + p.bend_to_extension * bend.norm();
   if (u_eq > s.u_hist) {
     s.u_hist = u_eq;
     s.secant = secant_factor(p, u_eq);
@@ -93,7 +99,7 @@ inline Real shear_reduction(const BondParams& p, const BondState& s) {
   }
   // Tension follows the damaged secant (1 - omega) Kn (Eq. 5); a crack closes in compression.
   const Real fn = extension > 0 ? s.secant * p.kn * extension : p.kn * extension;  // tension > 0
-  const Vec3 shear = s.secant * s.shear;
+  const Vec3 shear = s.secant * shear_el;
   const Real twist = s.secant * s.twist;
 
   // Mohr-Coulomb shear strength with bond friction, reduced by damage (Eqs. 3, 8).
@@ -106,7 +112,7 @@ inline Real shear_reduction(const BondParams& p, const BondState& s) {
     return BondEvent::BrokeShear;  // no shear softening: breaks at once
 
   out.force = -fn * n + shear;
-  out.moment = s.secant * s.bend + twist * n;
+  out.moment = s.secant * bend + twist * n;
   return BondEvent::None;
 }
 

@@ -15,13 +15,16 @@ inline void frictional_contact(Real kn, Real ks, Real mu, Real overlap, const Pa
     out = PairLoad{};
     return;
   }
-  carry_with_frame(shear, k.normal, k.tilt, k.spin);
-  shear -= ks * k.slip;
+  // In registers, stored once (see parallel_bond): same arithmetic.
+  Vec3 fs = shear;
+  carry_with_frame(fs, k.normal, k.tilt, k.spin);
+  fs -= ks * k.slip;
   const Real fn = kn * overlap;
   const Real limit = mu * fn;
-  const Real s2 = shear.squaredNorm();
-  if (s2 > limit * limit) shear *= limit / std::sqrt(s2);  // sliding: Coulomb
-  out.force = fn * k.normal + shear;
+  const Real s2 = fs.squaredNorm();
+  if (s2 > limit * limit) fs *= limit / std::sqrt(s2);  // sliding: Coulomb
+  shear = fs;
+  out.force = fn * k.normal + fs;
   out.moment.setZero();
 }
 

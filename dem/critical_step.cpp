@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <variant>
+#include <vector>
 
 #include "dem/random.h"
 
@@ -112,22 +113,54 @@ Eigen::VectorXd inverse_sqrt_mass(const Model& m) {
   return w;
 }
 
+// The linearised system's springs, assembled once: the Lanczos iteration applies the same
+// blocks 150 times, and rebuilding them each time was 80 % of the critical-step cost (callgrind).
+// Visiting order and arithmetic are those of for_each_spring, so products are bit-identical.
+struct SpringList {
+  std::vector<Index> pair_i, pair_j, tool_i;
+  std::vector<Block> pair_k;
+  std::vector<Eigen::Matrix<double, 6, 6>> tool_k;
+
+  SpringList(const Model& m, const State& s) {
+    for_each_spring(
+        m, s,
+        [&](Index i, Index j, const Block& k) {
+          pair_i.push_back(i);
+          pair_j.push_back(j);
+          pair_k.push_back(k);
+        },
+        [&](Index i, const Eigen::Matrix<double, 6, 6>& k) {
+          tool_i.push_back(i);
+          tool_k.push_back(k);
+        });
+  }
+
+  template <class PairF, class ToolF>
+  void visit(PairF&& pair, ToolF&& tool) const {
+    for (size_t b = 0; b < pair_k.size(); ++b) pair(pair_i[b], pair_j[b], pair_k[b]);
+    for (size_t b = 0; b < tool_k.size(); ++b) tool(tool_i[b], tool_k[b]);
+  }
+
+  void product(const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
+    y.setZero(x.size());
+    visit(
+        [&](Index i, Index j, const Block& k) {
+          Eigen::Matrix<double, 12, 1> q;
+          q << x.segment<6>(6 * i), x.segment<6>(6 * j);
+          const Eigen::Matrix<double, 12, 1> f = k * q;
+          y.segment<6>(6 * i) += f.head<6>();
+          y.segment<6>(6 * j) += f.tail<6>();
+        },
+        [&](Index i, const Eigen::Matrix<double, 6, 6>& k) {
+          y.segment<6>(6 * i) += k * x.segment<6>(6 * i);
+        });
+  }
+};
+
 }  // namespace
 
 void stiffness_product(const Model& m, const State& s, const Eigen::VectorXd& x, Eigen::VectorXd& y) {
-  y.setZero(x.size());
-  for_each_spring(
-      m, s,
-      [&](Index i, Index j, const Block& k) {
-        Eigen::Matrix<double, 12, 1> q;
-        q << x.segment<6>(6 * i), x.segment<6>(6 * j);
-        const Eigen::Matrix<double, 12, 1> f = k * q;
-        y.segment<6>(6 * i) += f.head<6>();
-        y.segment<6>(6 * j) += f.tail<6>();
-      },
-      [&](Index i, const Eigen::Matrix<double, 6, 6>& k) {
-        y.segment<6>(6 * i) += k * x.segment<6>(6 * i);
-      });
+  SpringList(m, s).product(x, y);
 }
 
 CriticalStep critical_step(const Model& m, const State& s) {
@@ -135,11 +168,11 @@ CriticalStep critical_step(const Model& m, const State& s) {
   const Eigen::VectorXd w = inverse_sqrt_mass(m);
   const int n = 6 * np;
   CriticalStep out{};
+  const SpringList springs(m, s);
 
   // Gershgorin: omega_max^2 <= max_r sum_c |A_rc|, A = M^-1/2 K M^-1/2.
   Eigen::VectorXd rows = Eigen::VectorXd::Zero(n);
-  for_each_spring(
-      m, s,
+  springs.visit(
       [&](Index i, Index j, const Block& k) {
         int dof[12];
         for (int a = 0; a < 6; ++a) dof[a] = 6 * i + a, dof[6 + a] = 6 * j + a;
@@ -163,7 +196,7 @@ CriticalStep critical_step(const Model& m, const State& s) {
   q.col(0) = v / v.norm();
   int k = 0;
   for (; k < iters; ++k) {
-    stiffness_product(m, s, w.cwiseProduct(q.col(k)), y);
+    springs.product(w.cwiseProduct(q.col(k)), y);
     Eigen::VectorXd r = w.cwiseProduct(y);
     alpha[k] = q.col(k).dot(r);
     for (int pass = 0; pass < 2; ++pass)  // twice is enough (Kahan-Parlett)
