@@ -36,6 +36,8 @@ for exe in "$build"/fuzz_*; do
     if ! "$exe" "$fuzz/regressions/$target"/* > "$build/artifacts/$target/regressions.log" 2>&1; then
       echo "   a kept regression input fails again: $build/artifacts/$target/regressions.log"
       status=1
+      summary="$summary
+$name: a kept input of fuzz/regressions/$target fails again, see $build/artifacts/$target/regressions.log"
     fi
   fi
   echo "== $name: ${seconds} s"
