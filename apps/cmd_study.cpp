@@ -87,10 +87,8 @@ std::map<std::string, Study> studies() {
       t.cases.push_back(c("damping " + scene, "local 0.7", scene, {}, true));
       t.cases.push_back(c("damping " + scene, "local 0.3", scene, {"run.local_damping=0.3"}));
       t.cases.push_back(c("damping " + scene, "viscous 0.05", scene, {"run.damping=viscous"}));
-      // At zeta = 0.2 the explicit viscous forces diverge from 0.5 of the critical step on
-      // (measured: compression diverged at step 256 at 0.5, ran at 0.3), so this case runs at 0.3.
-      t.cases.push_back(c("damping " + scene, "viscous 0.2 (dt 0.3)", scene,
-                          {"run.damping=viscous", "run.viscous_damping=0.2", "run.dt_fraction=0.3"}));
+      t.cases.push_back(c("damping " + scene, "viscous 0.2", scene,
+                          {"run.damping=viscous", "run.viscous_damping=0.2"}));
       for (double f : {0.1, 0.2, 0.4, 0.8})
         t.cases.push_back(c("dt " + scene, "dt_fraction " + std::to_string(f), scene,
                             {"run.dt_fraction=" + std::to_string(f)}, f == 0.1));

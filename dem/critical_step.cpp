@@ -226,8 +226,18 @@ CriticalStep critical_step(const Model& m, const State& s) {
   return out;
 }
 
-Real damped_critical_step(Real dt_crit, Damping damping, Real local_damping) {
-  return damping == Damping::Local ? dt_crit / std::sqrt(1 + local_damping) : dt_crit;
+Real damped_critical_step(Real dt_crit, Damping damping, Real local_damping, Real viscous_damping) {
+  if (damping == Damping::Local) return dt_crit / std::sqrt(1 + local_damping);
+  if (damping == Damping::Viscous) {
+    // A dashpot on the half-step velocity: 2 / omega (sqrt(1 + z^2) - z) for a mode of damping
+    // ratio z. The pair dashpots damp the lattice's highest mode more than zeta (omega_max is
+    // about 3 x the pair frequency, and rotations add to it); z = 5 zeta bounds the measured
+    // limits: zeta = 0.05 stable at 0.85 and diverged at 0.9 of the undamped step (c40, b30),
+    // zeta = 0.2 stable at 0.3 and diverged at 0.5 (Table 1 compression).
+    const Real z = 5 * viscous_damping;
+    return dt_crit * (std::sqrt(1 + z * z) - z);
+  }
+  return dt_crit;
 }
 
 }  // namespace dem

@@ -117,7 +117,7 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
   settings.viscous_damping = opt.viscous_damping;
   Simulation run(std::move(model), setup.x, settings);
   const CriticalStep crit = critical_step(run.model(), run.state());
-  r.dt_critical = damped_critical_step(crit.dt, opt.damping, opt.local_damping);
+  r.dt_critical = damped_critical_step(crit.dt, opt.damping, opt.local_damping, opt.viscous_damping);
   r.dt = opt.dt_fraction * r.dt_critical;
   run.set_dt(r.dt);
 

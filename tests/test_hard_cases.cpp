@@ -294,7 +294,7 @@ TEST(HardCaseRegression, EnergyBalanceCheckDoesNotStopAStableRun) {
               Expect::Peak));
 }
 
-// BUG 8, OPEN (dem/critical_step.cpp damped_critical_step returns dt_crit unchanged for
+// BUG 8, FIXED (dem/critical_step.cpp damped_critical_step returned dt_crit unchanged for
 // Damping::Viscous; found by this suite, docs/stability.md "Findings"). Like Cundall local damping
 // (BUG 1), a dashpot evaluated with the leapfrog's half-step velocity shortens the stable step:
 // for one mode of damping ratio z it is 2 / omega (sqrt(1 + z^2) - z). The pair dashpot
@@ -305,10 +305,9 @@ TEST(HardCaseRegression, EnergyBalanceCheckDoesNotStopAStableRun) {
 // at 0.95, step 19 / 21 at 0.99. The outcome is a named error, so the cases above accept it, but
 // every accepted fraction should be stable as it is for local damping. Suggested fix:
 // damped_critical_step(dt, Viscous, zeta) = dt (sqrt(1 + z^2) - z) with z = 3 zeta (0.86 at the
-// default; or z from omega_max and the smallest pair frequency). Skipped until fixed; run it with
-// ICEDEM_OPEN_BUGS=1 to see it fail.
+// default; or z from omega_max and the smallest pair frequency). Fixed with z = 5 zeta, which
+// also covers zeta = 0.2 (stable at 0.3, diverged at 0.5 of the undamped step).
 TEST(HardCaseRegression, ViscousDampingStepIsStableBelowTheCriticalFraction) {
-  if (!std::getenv("ICEDEM_OPEN_BUGS")) GTEST_SKIP() << "BUG 8 open (docs/stability.md): viscous damping diverges at dt_fraction >= 0.9";
   for (const char* f : {"0.9", "0.99"}) {
     const std::vector<std::string> set = {std::string("run.dt_fraction=") + f, "run.damping=\"viscous\""};
     hard::check_case(compression(std::string("c40_viscous_dt") + f, set, Expect::Peak));
