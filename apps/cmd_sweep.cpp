@@ -2,6 +2,9 @@
 // product of a sweep file's axes, run over worker threads into a crash-safe HDF5 table that a
 // second call resumes (calibrate/sweep.h, calibrate/sweep_runner.h).
 //
+// Under an MPI launcher (`mpirun -np N icedem sweep ...`, built with ICEDEM_MPI) the runs go to
+// the ranks instead (dist/mpi_sweep.h, docs/distributed.md); the table is the same.
+//
 // Exit status: 0 when the table is complete (runs that diverged are rows with their status, and
 // are listed on stderr); 2 for a bad sweep file or an output that belongs to another sweep; 1 if
 // interrupted (SIGINT, SIGTERM: the finished runs are kept) or the table cannot be written.
@@ -11,12 +14,17 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <string>
 #include <memory>
 #include <thread>
 
 #include "apps/commands.h"
 #include "calibrate/sweep.h"
 #include "calibrate/sweep_runner.h"
+#ifdef ICEDEM_HAVE_MPI
+#include "dist/mpi_sweep.h"
+#endif
 
 namespace app {
 
@@ -29,6 +37,9 @@ struct SweepArgs {
   bool restart = false;
   bool quiet = false;
   bool dry_run = false;
+  int master_jobs = -1;      // MPI: compute threads on rank 0 (-1: --jobs)
+  double heartbeat_s = 1.0;  // MPI
+  double timeout_s = 60.0;   // MPI
 };
 
 // Set by SIGINT and SIGTERM; a lock-free atomic store is async-signal-safe.
@@ -93,7 +104,122 @@ void dry_run(const cal::Sweep& s) {
   std::printf("  fingerprint %s\n", s.fingerprint.c_str());
 }
 
+#ifndef ICEDEM_HAVE_MPI
+// Started by an MPI launcher (or srun) with more than one process: every copy would run the
+// whole sweep into the same file.
+bool under_mpi_launcher() {
+  for (const char* v :
+       {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "MPI_LOCALNRANKS", "SLURM_STEP_NUM_TASKS"})
+    if (const char* e = std::getenv(v); e && std::atoi(e) > 1) return true;
+  return false;
+}
+#endif
+
+void summary_lines(const cal::Sweep& s, const SweepArgs& a, const cal::SweepSummary& sum,
+                   const std::string& extra) {
+  const std::size_t in_table = sum.resumed + sum.ran;
+  if (sum.cancelled || !sum.complete)
+    throw Exit(kExitFailure, "sweep: interrupted with " + std::to_string(in_table) + " of " +
+                                 std::to_string(sum.total) + " runs in " + a.out +
+                                 "; run the same command again to resume");
+  for (std::size_t i = 0; i < sum.failures.size() && i < 20; ++i)
+    std::fprintf(stderr, "sweep: failed: %s\n", sum.failures[i].c_str());
+  if (sum.failures.size() > 20)
+    std::fprintf(stderr, "sweep: ... and %zu more failed runs (status column of %s)\n",
+                 sum.failures.size() - 20, a.out.c_str());
+  std::printf("sweep %s: %zu runs in %s (%zu resumed, %zu run now, %zu failed), wall %s%s\n",
+              s.name.c_str(), sum.total, a.out.c_str(), sum.resumed, sum.ran, sum.failed,
+              duration_text(sum.wall_s).c_str(), extra.c_str());
+  std::printf("  next: icedem analyze %s\n", a.out.c_str());
+}
+
+struct SignalGuard {
+  struct sigaction old_int {}, old_term{};
+  SignalGuard() {
+    g_interrupted = false;
+    struct sigaction act {};
+    act.sa_handler = on_signal;
+    sigemptyset(&act.sa_mask);
+    ::sigaction(SIGINT, &act, &old_int);
+    ::sigaction(SIGTERM, &act, &old_term);
+  }
+  ~SignalGuard() {
+    ::sigaction(SIGINT, &old_int, nullptr);
+    ::sigaction(SIGTERM, &old_term, nullptr);
+  }
+};
+
+#ifdef ICEDEM_HAVE_MPI
+// Every rank runs this; rank 0 prints, the others only report their own failures.
+void sweep_command_mpi(const SweepArgs& a) {
+  dist::Session mpi;
+  const bool master = mpi.rank() == 0;
+  cal::Sweep s;
+  int code = 0;
+  std::string message;
+  try {
+    s = cal::load_sweep(a.file);
+  } catch (const io::ConfigError& e) {
+    code = kExitBadInput;
+    message = e.what();
+  } catch (const dem::ParameterError& e) {
+    code = kExitBadInput;
+    message = a.file + ": " + e.what();
+  }
+  if (code == 0 && !a.dry_run && a.out.empty()) {
+    code = kExitBadInput;
+    message = "sweep: --out FILE.h5 is required";
+  }
+  if (a.dry_run) {
+    if (!master) throw Exit(code, "");
+    if (code != 0) throw Exit(code, message);
+    dry_run(s);
+    return;
+  }
+  dist::MpiSweepOptions o;
+  o.jobs = a.jobs > 0 ? a.jobs : 1;
+  o.master_jobs = a.master_jobs;
+  o.restart = a.restart;
+  o.heartbeat_s = a.heartbeat_s;
+  o.timeout_s = a.timeout_s;
+  o.cancel = &g_interrupted;
+  if (master && !a.quiet) {
+    o.progress = progress_printer(s);
+    std::fprintf(stderr, "sweep: %d MPI ranks (rank 0 schedules and writes %s), %d thread%s per "
+                 "worker rank, %d on rank 0\n",
+                 mpi.size(), a.out.c_str(), o.jobs, o.jobs == 1 ? "" : "s",
+                 o.master_jobs < 0 ? o.jobs : o.master_jobs);
+  }
+  if (master)
+    o.log = [](const std::string& line) { std::fprintf(stderr, "sweep: %s\n", line.c_str()); };
+  dist::MpiSweepResult r;
+  {
+    SignalGuard signals;
+    r = dist::run_sweep_mpi(mpi, code, message, s, a.out, o);
+  }
+  if (!master) {
+    if (!r.message.empty()) std::fprintf(stderr, "icedem: %s\n", r.message.c_str());
+    if (r.exit_code != 0) throw Exit(r.exit_code, "");
+    return;
+  }
+  if (r.exit_code != 0) throw Exit(r.exit_code, r.message);
+  std::string extra = ", " + std::to_string(mpi.size()) + " ranks";
+  if (r.reassigned)
+    extra += ", " + std::to_string(r.reassigned) + (r.reassigned == 1 ? " run" : " runs") +
+             " reassigned";
+  summary_lines(s, a, r.summary, extra);
+}
+#endif
+
 void sweep_command(const SweepArgs& a) {
+#ifdef ICEDEM_HAVE_MPI
+  if (dist::launched_by_mpi()) return sweep_command_mpi(a);
+#else
+  if (under_mpi_launcher())
+    throw Exit(kExitBadInput,
+               "sweep: started by mpirun, but this icedem is built without MPI (ICEDEM_MPI=OFF): "
+               "every rank would run the whole sweep; run it without mpirun (--jobs N threads)");
+#endif
   cal::Sweep s;
   try {
     s = cal::load_sweep(a.file);
@@ -113,42 +239,16 @@ void sweep_command(const SweepArgs& a) {
   o.restart = a.restart;
   o.cancel = &g_interrupted;
   if (!a.quiet) o.progress = progress_printer(s);
-  g_interrupted = false;
-  struct sigaction act {
-  }, old_int{}, old_term{};
-  act.sa_handler = on_signal;
-  sigemptyset(&act.sa_mask);
-  ::sigaction(SIGINT, &act, &old_int);
-  ::sigaction(SIGTERM, &act, &old_term);
   cal::SweepSummary sum;
   try {
+    SignalGuard signals;
     sum = cal::run_sweep(s, a.out, o);
   } catch (const io::TableMismatch& e) {
-    ::sigaction(SIGINT, &old_int, nullptr);
-    ::sigaction(SIGTERM, &old_term, nullptr);
     throw Exit(kExitBadInput, a.out + ": " + e.what());
   } catch (const std::exception& e) {
-    ::sigaction(SIGINT, &old_int, nullptr);
-    ::sigaction(SIGTERM, &old_term, nullptr);
     throw Exit(kExitFailure, std::string("sweep: ") + e.what());
   }
-  ::sigaction(SIGINT, &old_int, nullptr);
-  ::sigaction(SIGTERM, &old_term, nullptr);
-
-  const std::size_t in_table = sum.resumed + sum.ran;
-  if (sum.cancelled || !sum.complete)
-    throw Exit(kExitFailure, "sweep: interrupted with " + std::to_string(in_table) + " of " +
-                                 std::to_string(sum.total) + " runs in " + a.out +
-                                 "; run the same command again to resume");
-  for (std::size_t i = 0; i < sum.failures.size() && i < 20; ++i)
-    std::fprintf(stderr, "sweep: failed: %s\n", sum.failures[i].c_str());
-  if (sum.failures.size() > 20)
-    std::fprintf(stderr, "sweep: ... and %zu more failed runs (status column of %s)\n",
-                 sum.failures.size() - 20, a.out.c_str());
-  std::printf("sweep %s: %zu runs in %s (%zu resumed, %zu run now, %zu failed), wall %s\n",
-              s.name.c_str(), sum.total, a.out.c_str(), sum.resumed, sum.ran, sum.failed,
-              duration_text(sum.wall_s).c_str());
-  std::printf("  next: icedem analyze %s\n", a.out.c_str());
+  summary_lines(s, a, sum, "");
 }
 
 }  // namespace
@@ -160,15 +260,34 @@ void add_sweep_command(CLI::App& app) {
   cmd->add_option("file", a->file, "Sweep file (TOML), e.g. examples/paper_study.toml")->required();
   cmd->add_option("--out", a->out,
                   "Output table (HDF5); an existing one of the same sweep resumes");
-  cmd->add_option("--jobs", a->jobs, "Worker threads (default 0: all cores)")
+  cmd->add_option("--jobs", a->jobs,
+                  "Worker threads (default 0: all cores; under mpirun: threads per rank, "
+                  "default 1)")
       ->check(CLI::Range(0, 1024));
+#ifdef ICEDEM_HAVE_MPI
+  cmd->add_option("--master-jobs", a->master_jobs,
+                  "Under mpirun: compute threads on rank 0 besides scheduling (default: --jobs)")
+      ->check(CLI::Range(0, 1024));
+  cmd->add_option("--mpi-heartbeat", a->heartbeat_s,
+                  "Under mpirun: heartbeat period of every rank, seconds (default 1)")
+      ->check(CLI::Range(0.01, 3600.0));
+  cmd->add_option("--mpi-timeout", a->timeout_s,
+                  "Under mpirun: a rank silent this long (seconds) is presumed dead and its runs "
+                  "are handed to others (default 60)")
+      ->check(CLI::Range(0.1, 86400.0));
+#endif
   cmd->add_flag("--restart", a->restart, "Discard an existing output instead of resuming it");
   cmd->add_flag("--quiet", a->quiet, "No progress on stderr");
   cmd->add_flag("--dry-run", a->dry_run, "Validate and list the axes, run nothing");
   cmd->footer(
       "Exit status: 0 the table is complete (runs that failed are rows with their status), 1 "
       "interrupted or the table cannot be written (run the same command again to resume), 2 a bad "
-      "sweep file or an output that belongs to another sweep (see --restart).");
+      "sweep file or an output that belongs to another sweep (see --restart)."
+#ifdef ICEDEM_HAVE_MPI
+      " Under mpirun rank 0 schedules the runs over the ranks and writes the table "
+      "(docs/distributed.md)."
+#endif
+  );
   cmd->callback([a] { sweep_command(*a); });
 }
 

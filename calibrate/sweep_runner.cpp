@@ -146,6 +146,24 @@ io::Row sweep_row(const Sweep& s, const RunPoint& r, const dem::Result& x) {
   return row;
 }
 
+std::optional<io::Row> run_sweep_point(const Sweep& s, const RunPoint& r, const dem::Hooks& hooks) {
+  dem::Result res;
+  bool threw = false;
+  try {
+    res = dem::simulate(r.config.scene, r.config.material, r.config.run, hooks);
+  } catch (const std::exception& e) {
+    res = dem::Result{};
+    res.scene = s.scenes[r.scene];
+    res.message = e.what();
+    threw = true;
+  }
+  if (res.status == dem::Status::Cancelled) return std::nullopt;
+  io::Row row = sweep_row(s, r, res);
+  // index, point, scene, the axes, sigma_n_b, sigma_s_b, mu_b, then status.
+  if (threw) row[3 + s.axes.size() + 3] = std::string("error");
+  return row;
+}
+
 SweepSummary run_sweep(const Sweep& s, const std::string& out, const SweepOptions& o) {
   using Clock = std::chrono::steady_clock;
   const auto start = Clock::now();
@@ -178,9 +196,9 @@ SweepSummary run_sweep(const Sweep& s, const std::string& out, const SweepOption
     if (!done[r.index]) pending.push_back(&r);
 
   std::mutex lock;
-  std::atomic<std::size_t> next{0};
   std::atomic<bool> stop{false};
   std::exception_ptr write_error;
+  std::vector<char> delivered(s.runs.size(), 0);
   SweepProgress p;
   p.total = s.runs.size();
   p.done = p.resumed = sum.resumed;
@@ -188,59 +206,63 @@ SweepSummary run_sweep(const Sweep& s, const std::string& out, const SweepOption
   if (o.progress) o.progress(p);
 
   const auto cancelled = [&] { return o.cancel && o.cancel->load(); };
-  const auto worker = [&] {
-    dem::Hooks hooks;
-    hooks.cancel = &stop;
-    // The kernel polls only its own flag; the progress hook forwards an outside cancel to it.
-    hooks.progress_interval_s = 0.2;
-    hooks.progress = [&](const dem::Progress&) {
-      if (cancelled()) stop = true;
-    };
-    for (std::size_t j; !stop && !cancelled() && (j = next++) < pending.size();) {
-      const RunPoint& r = *pending[j];
-      {
-        std::lock_guard<std::mutex> g(lock);
-        ++p.running;
-      }
-      dem::Result res;
-      bool threw = false;
-      try {
-        res = dem::simulate(r.config.scene, r.config.material, r.config.run, hooks);
-      } catch (const std::exception& e) {
-        res = dem::Result{};
-        res.scene = s.scenes[r.scene];
-        res.message = e.what();
-        threw = true;
-      }
-      std::lock_guard<std::mutex> g(lock);
-      --p.running;
-      if (res.status == dem::Status::Cancelled || write_error) continue;  // not a result
-      io::Row row = sweep_row(s, r, res);
-      if (threw) row[cst] = std::string("error");
-      try {
-        table.append(row);
-      } catch (...) {
-        write_error = std::current_exception();
-        stop = true;
-        continue;
-      }
-      ++sum.ran;
-      ++p.done;
-      const std::string status = std::get<std::string>(row[cst]);
-      if (status != "ok") ++p.failed;
-      p.elapsed_s = elapsed();
-      p.eta_s = p.elapsed_s / static_cast<double>(sum.ran) * static_cast<double>(p.total - p.done);
-      p.last = &r;
-      p.last_status = status;
-      if (o.progress) o.progress(p);
-    }
+  SweepSink sink;
+  sink.running = [&](int delta) {
+    std::lock_guard<std::mutex> g(lock);
+    p.running = static_cast<std::size_t>(static_cast<long>(p.running) + delta);
   };
-  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
-  const std::size_t workers =
-      std::min<std::size_t>(pending.size(), o.jobs > 0 ? static_cast<std::size_t>(o.jobs) : cores);
-  std::vector<std::thread> pool;
-  for (std::size_t w = 0; w < workers; ++w) pool.emplace_back(worker);
-  for (auto& t : pool) t.join();
+  sink.stopped = [&] { return stop.load() || cancelled(); };
+  sink.finished = [&](const RunPoint& r, const io::Row& row) {
+    std::lock_guard<std::mutex> g(lock);
+    if (write_error) return false;
+    if (r.index >= s.runs.size() || done[r.index] || delivered[r.index]) return true;  // twice
+    try {
+      table.append(row);
+    } catch (...) {
+      write_error = std::current_exception();
+      stop = true;
+      return false;
+    }
+    delivered[r.index] = 1;
+    ++sum.ran;
+    ++p.done;
+    const std::string status = std::get<std::string>(row[cst]);
+    if (status != "ok") ++p.failed;
+    p.elapsed_s = elapsed();
+    p.eta_s = p.elapsed_s / static_cast<double>(sum.ran) * static_cast<double>(p.total - p.done);
+    p.last = &r;
+    p.last_status = status;
+    if (o.progress) o.progress(p);
+    return true;
+  };
+
+  if (o.executor) {
+    o.executor(s, pending, sink);
+  } else {
+    std::atomic<std::size_t> next{0};
+    const auto worker = [&] {
+      dem::Hooks hooks;
+      hooks.cancel = &stop;
+      // The kernel polls only its own flag; the progress hook forwards an outside cancel to it.
+      hooks.progress_interval_s = 0.2;
+      hooks.progress = [&](const dem::Progress&) {
+        if (cancelled()) stop = true;
+      };
+      for (std::size_t j; !sink.stopped() && (j = next++) < pending.size();) {
+        const RunPoint& r = *pending[j];
+        sink.running(+1);
+        const std::optional<io::Row> row = run_sweep_point(s, r, hooks);
+        sink.running(-1);
+        if (row && !sink.finished(r, *row)) break;
+      }
+    };
+    const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+    const std::size_t workers = std::min<std::size_t>(
+        pending.size(), o.jobs > 0 ? static_cast<std::size_t>(o.jobs) : cores);
+    std::vector<std::thread> pool;
+    for (std::size_t w = 0; w < workers; ++w) pool.emplace_back(worker);
+    for (auto& t : pool) t.join();
+  }
   if (write_error) std::rethrow_exception(write_error);
 
   sum.cancelled = cancelled();

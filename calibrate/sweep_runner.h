@@ -5,6 +5,10 @@
 // same output resumes: the rows already there are kept and their runs skipped. A table written
 // for another sweep (another fingerprint) is refused with io::TableMismatch unless restart.
 //
+// Where the runs execute is pluggable (SweepOptions::executor): by default a pool of threads in
+// this process; dist/mpi_sweep.h hands them to MPI ranks instead and keeps everything else (table,
+// resume, fingerprint refusal, final ordering) here, so both paths write the same table.
+//
 // Results do not depend on the number of workers: every run is a pure function of its
 // configuration (dem::simulate), and once the table is complete its rows are rewritten in run
 // order, so two complete tables of one sweep are equal cell for cell except the wall time.
@@ -24,11 +28,13 @@
 #include <cstdint>
 #include <functional>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "calibrate/sweep.h"
 #include "dem/result.h"
+#include "dem/simulate.h"
 #include "io/table_file.h"
 
 namespace cal {
@@ -47,13 +53,33 @@ struct SweepProgress {
   std::string last_status;
 };
 
+// What an executor reports back to run_sweep. Every member is thread-safe.
+struct SweepSink {
+  // A run was handed out (+1), or came back or was taken back (-1): the progress' running count.
+  std::function<void(int)> running;
+  // A finished run's row (run_sweep_point's); written through to the table before it returns.
+  // Returns false when the sweep must stop (the table cannot be written). A run delivered a second
+  // time (e.g. by a worker presumed dead that came back) is ignored.
+  std::function<bool(const RunPoint&, const io::Row&)> finished;
+  // True once SweepOptions::cancel is set or a write failed: hand out no more runs, cancel the
+  // runs in flight if possible.
+  std::function<bool()> stopped;
+};
+
+// Runs every run of `pending` (hand them out in this order), reporting each finished one through
+// `sink`; returns when all are delivered or sink.stopped(). A cancelled run is not delivered.
+using SweepExecutor =
+    std::function<void(const Sweep&, const std::vector<const RunPoint*>& pending, SweepSink& sink)>;
+
 struct SweepOptions {
-  int jobs = 0;          // worker threads; 0 = all cores
+  int jobs = 0;          // worker threads (of the default executor); 0 = all cores
   bool restart = false;  // discard an existing output instead of resuming it
   // Called once before the first run and after every finished run, under the table's lock.
   std::function<void(const SweepProgress&)> progress;
   // Set to true (e.g. from a signal handler) to stop: runs in flight are cancelled, not written.
   const std::atomic<bool>* cancel = nullptr;
+  // Where the runs execute; empty = `jobs` threads in this process.
+  SweepExecutor executor;
 };
 
 struct SweepSummary {
@@ -70,6 +96,10 @@ io::TableSpec sweep_table_spec(const Sweep& s);
 
 // The row of one finished run.
 io::Row sweep_row(const Sweep& s, const RunPoint& r, const dem::Result& result);
+
+// One run as its table row: dem::simulate, an exception becoming status "error" with its message.
+// std::nullopt when the run was cancelled through hooks.cancel (not a result).
+std::optional<io::Row> run_sweep_point(const Sweep& s, const RunPoint& r, const dem::Hooks& hooks);
 
 // Runs what the table at `out` lacks. Throws io::TableMismatch for a table of another sweep,
 // std::runtime_error when the table cannot be written.
