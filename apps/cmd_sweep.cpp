@@ -203,7 +203,8 @@ void sweep_command_mpi(const SweepArgs& a) {
     return;
   }
   if (r.exit_code != 0) throw Exit(r.exit_code, r.message);
-  std::string extra = ", " + std::to_string(mpi.size()) + " ranks";
+  std::string extra =
+      ", " + std::to_string(mpi.size()) + (mpi.size() == 1 ? " MPI rank" : " MPI ranks");
   if (r.reassigned)
     extra += ", " + std::to_string(r.reassigned) + (r.reassigned == 1 ? " run" : " runs") +
              " reassigned";

@@ -218,7 +218,9 @@ class Master {
       kill.check(0, delivered);
       if (remaining == 0) break;
       bool any = false;
-      for (int k = 0; k < 64; ++k) {
+      // Drain every waiting message before judging silence: a master busy writing the table
+      // must not take the heartbeats still queued for a dead worker's.
+      for (;;) {
         int flag = 0;
         MPI_Status st;
         MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &st);
