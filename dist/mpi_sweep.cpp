@@ -205,6 +205,23 @@ class Master {
         }
       });
 
+    // The pool is joined however the loop ends (a malformed message throws).
+    struct Joiner {
+      Master& m;
+      std::atomic<bool>& cancel;
+      std::vector<std::thread>& pool;
+      ~Joiner() {
+        if (pool.empty() || !pool.front().joinable()) return;
+        cancel = true;
+        {
+          std::lock_guard<std::mutex> g(m.m_);
+          m.closing_ = true;
+        }
+        m.cv_.notify_all();
+        for (std::thread& t : pool) t.join();
+      }
+    } joiner{*this, cancel_local, pool};
+
     const KillHook kill;
     Backoff backoff;
     auto last_ping = Clock::now();
@@ -247,6 +264,10 @@ class Master {
             throw std::runtime_error("rank " + std::to_string(st.MPI_SOURCE) +
                                      " sent a result for run " + std::to_string(index) +
                                      ", which is not a run of this sweep");
+          if (row.empty() || !std::holds_alternative<std::int64_t>(row[0]) ||
+              std::get<std::int64_t>(row[0]) != index)
+            throw std::runtime_error("rank " + std::to_string(st.MPI_SOURCE) +
+                                     " sent a malformed row for run " + std::to_string(index));
           const auto i = static_cast<std::size_t>(index);
           const auto it = std::find(w.in_flight.begin(), w.in_flight.end(), i);
           if (it != w.in_flight.end()) {
