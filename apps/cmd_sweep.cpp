@@ -261,10 +261,15 @@ void add_sweep_command(CLI::App& app) {
   cmd->add_option("file", a->file, "Sweep file (TOML), e.g. examples/paper_study.toml")->required();
   cmd->add_option("--out", a->out,
                   "Output table (HDF5); an existing one of the same sweep resumes");
+#ifdef ICEDEM_HAVE_MPI
   cmd->add_option("--jobs", a->jobs,
                   "Worker threads (default 0: all cores; under mpirun: threads per rank, "
                   "default 1)")
       ->check(CLI::Range(0, 1024));
+#else
+  cmd->add_option("--jobs", a->jobs, "Worker threads (default 0: all cores)")
+      ->check(CLI::Range(0, 1024));
+#endif
 #ifdef ICEDEM_HAVE_MPI
   cmd->add_option("--master-jobs", a->master_jobs,
                   "Under mpirun: compute threads on rank 0 besides scheduling (default: --jobs)")
