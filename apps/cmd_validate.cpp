@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "apps/commands.h"
+#include "io/toml_text.h"
 #include "calibrate/calibration_config.h"
 #include "calibrate/journal.h"
 #include "calibrate/validate.h"
@@ -51,6 +52,9 @@ cal::CalibrationConfig load_params(const std::string& path) {
     if (it == texts.end())
       throw Exit(kExitBadInput, "validate: " + path + ": /result has no result_toml (not an icedem calibration)");
     const std::string source = path + ":/result/result_toml";
+    if (const auto at = io::non_ascii_outside_strings(it->second))
+      throw Exit(kExitBadInput, source + ":" + std::to_string(at->line) + ":" + std::to_string(at->column) +
+                                    ": syntax error: a non-ASCII character outside a string or comment");
     toml::table t;
     try {
       t = toml::parse(it->second, source);

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <initializer_list>
 #include <string_view>
 #include <utility>
@@ -148,8 +150,14 @@ toml::table parse(const std::string& path) {
   if (!std::filesystem::is_regular_file(path, ec)) {
     throw DatasetError(path + ": cannot read the file: expected the Bohai dataset (TOML) there");
   }
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (const auto at = io::non_ascii_outside_strings(text.str()))
+    throw DatasetError(path + ": line " + std::to_string(at->line) + ", column " + std::to_string(at->column) +
+                       ": not valid TOML (a non-ASCII character outside a string or comment)");
   try {
-    return toml::parse_file(path);
+    return toml::parse(text.str(), path);
   } catch (const toml::parse_error& e) {
     throw DatasetError(path + ": line " + std::to_string(e.source().begin.line) + ", column " +
                        std::to_string(e.source().begin.column) + ": not valid TOML (" +

@@ -829,6 +829,9 @@ toml::table read_toml_file(const std::string& path) {
   std::ostringstream text;
   text << in.rdbuf();
   if (in.bad()) throw ConfigError(path, "", std::string("cannot read: ") + std::strerror(errno));
+  if (const auto at = non_ascii_outside_strings(text.str()))
+    throw ConfigError(path, "", "syntax error: a non-ASCII character outside a string or comment", at->line,
+                      at->column);
 #if TOML_EXCEPTIONS
   try {
     return toml::parse(text.str(), path);
@@ -853,6 +856,7 @@ namespace {
 // Parses "v = <text>" with the override's source as its path; nullopt when it is not exactly one
 // TOML value.
 std::optional<toml::table> parse_value(const std::string& text, const std::string& source) {
+  if (non_ascii_outside_strings("v = " + text)) return std::nullopt;
 #if TOML_EXCEPTIONS
   try {
     toml::table t = toml::parse("v = " + text, source);

@@ -14,6 +14,7 @@
 #include <string>
 
 #include "io/config.h"
+#include "io/toml_text.h"
 
 namespace {
 
@@ -445,4 +446,26 @@ TEST(Config, MissingFileNamesThePath) {
   }
   EXPECT_THROW(io::read_toml_file(std::filesystem::temp_directory_path().string()),
                io::ConfigError);
+}
+
+// toml++ 3.3 reaches undefined behaviour on some non-ASCII bytes outside strings (fuzz/regressions,
+// upstream #190/#295): every reader refuses them first, naming the line and column; non-ASCII text
+// in strings and comments stays legal TOML.
+TEST(Config, NonAsciiOutsideStringsIsRefusedBeforeParsing) {
+  EXPECT_FALSE(io::non_ascii_outside_strings("# température\nname = \"glace é\"\ns = '''ü\n'''\n"));
+  const auto at = io::non_ascii_outside_strings("[material]\nmu_b = 1 \xc2\xb0\n");
+  ASSERT_TRUE(at);
+  EXPECT_EQ(at->line, 2);
+  EXPECT_EQ(at->column, 10);
+  EXPECT_TRUE(io::non_ascii_outside_strings("a = \"x\"\n\xc3\xa9 = 1\n"));
+  const std::string path = (std::filesystem::temp_directory_path() / "icedem_test_non_ascii.toml").string();
+  std::ofstream(path) << "[material]\nmu_b = 1 \xc2\xb0\n";
+  try {
+    io::read_toml_file(path);
+    ADD_FAILURE() << "accepted";
+  } catch (const io::ConfigError& e) {
+    EXPECT_TRUE(contains(e.what(), "non-ASCII")) << e.what();
+    EXPECT_TRUE(contains(e.what(), ":2:10")) << e.what();
+  }
+  std::filesystem::remove(path);
 }

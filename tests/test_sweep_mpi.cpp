@@ -253,7 +253,9 @@ TEST_F(SweepMpi, KilledWorkersRunIsReassigned) {
                       {"--enable-recovery", "--mca", "orte_abort_on_non_zero_status", "0"},
                       {"sweep", file, "--out", out, "--mpi-heartbeat", "0.1", "--mpi-timeout",
                        "2"},
-                      "2:2",
+                      // Its first run: on an idle machine the others finish the 8 runs before
+                      // rank 2 would receive a second one (seen on a clean-clone check).
+                      "2:1",
                       log});
   const std::string text = slurp(log);
   EXPECT_EQ(rc, 0) << text;
