@@ -856,7 +856,11 @@ namespace {
 // Parses "v = <text>" with the override's source as its path; nullopt when it is not exactly one
 // TOML value.
 std::optional<toml::table> parse_value(const std::string& text, const std::string& source) {
-  if (non_ascii_outside_strings("v = " + text)) return std::nullopt;
+  // Values of run files are numbers, booleans and ASCII names: refuse any other byte before
+  // toml++ sees it (its 3.3 release reaches undefined behaviour on some, found by fuzz/).
+  for (const char ch : text)
+    if (static_cast<unsigned char>(ch) >= 0x80 || (static_cast<unsigned char>(ch) < 0x20 && ch != '\t'))
+      return std::nullopt;
 #if TOML_EXCEPTIONS
   try {
     toml::table t = toml::parse("v = " + text, source);
