@@ -3,16 +3,12 @@
 // `icedem run`, exit statuses (0 reached, 2 bad input, 4 not reached), and the output files.
 #include <gtest/gtest.h>
 
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
 #include "calibrate/dem_forward.h"
+#include "tests/cli.h"
 
 namespace {
 
@@ -22,36 +18,12 @@ const std::vector<std::string> kSmall = {"compression.diameter_mm=40", "bending.
                                          "bending.length_mm=300", "bending.span_mm=240",
                                          "bending.loading_speed_m_s=0.0125"};
 
-struct Output {
-  int code = -1;
-  std::string out, err;
-};
+using cli::Output;
+using cli::read_file;
 
-fs::path temp_dir() {
-  const fs::path d = fs::temp_directory_path() / ("icedem_test_calibrate_cli_" + std::to_string(::getpid()));
-  fs::create_directories(d);
-  return d;
-}
+fs::path temp_dir() { return cli::temp_dir("test_calibrate_cli"); }
 
-std::string read_file(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-Output icedem(const std::string& args) {
-  const fs::path err = temp_dir() / "stderr.txt";
-  const std::string cmd = std::string(ICEDEM_BINARY) + " " + args + " 2>" + err.string();
-  Output o;
-  FILE* p = popen(cmd.c_str(), "r");
-  char buf[4096];
-  for (size_t n; (n = fread(buf, 1, sizeof buf, p)) > 0;) o.out.append(buf, n);
-  const int status = pclose(p);
-  o.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  o.err = read_file(err);
-  return o;
-}
+Output icedem(const std::string& args) { return cli::icedem(args, temp_dir()); }
 
 std::string small_sets() {
   std::string s;

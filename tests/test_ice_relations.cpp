@@ -14,6 +14,7 @@
 #include "datasets/ice_relations.h"
 #include "datasets/ice_targets.h"
 #include "datasets/synthetic_pairs.h"
+#include "tests/cli.h"
 
 namespace {
 
@@ -358,16 +359,8 @@ struct CommandRun {
 };
 
 CommandRun run_icedem(const std::string& args) {
-  CommandRun r;
-  const std::string cmd = std::string("'") + ICEDEM_BINARY + "' " + args + " 2>/dev/null";
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  const int status = pclose(p);
-  r.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  const cli::Output o = cli::icedem(args, cli::temp_dir("test_ice_relations"));
+  return {o.code, o.out};
 }
 
 // True if s is one JSON object: balanced braces outside strings, closing only at the end.

@@ -16,29 +16,16 @@
 #include "calibrate/sweep.h"
 #include "calibrate/sweep_runner.h"
 #include "io/table_file.h"
+#include "tests/test_dir.h"
 
 namespace fs = std::filesystem;
 using cal::AxisValue;
 
 namespace {
 
-class Sweep : public ::testing::Test {
+class Sweep : public TestDir {
  protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() /
-           ("icedem_sweep_" + std::to_string(::getpid()) + "_" + info->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string write(const std::string& name, const std::string& text) const {
-    const std::string p = (dir_ / name).string();
-    std::ofstream(p) << text;
-    return p;
-  }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
-  fs::path dir_;
+  Sweep() : TestDir("icedem_sweep_") {}
 };
 
 // Small, fast scenes: 32-particle compression, 48-particle beam (about 0.1 s a run).

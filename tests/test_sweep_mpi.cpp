@@ -19,6 +19,7 @@
 #include "calibrate/sweep.h"
 #include "calibrate/sweep_runner.h"
 #include "io/table_file.h"
+#include "tests/test_dir.h"
 
 namespace fs = std::filesystem;
 
@@ -26,7 +27,7 @@ namespace {
 
 std::string tiny_sweep(const std::string& mu_values = "[0.0, 0.2]");
 
-class SweepMpi : public ::testing::Test {
+class SweepMpi : public TestDir {
  public:
   // The threaded table of tiny_sweep(), computed once for the suite.
   static void SetUpTestSuite() {
@@ -46,21 +47,7 @@ class SweepMpi : public ::testing::Test {
   static fs::path shared_;
 
  protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() /
-           ("icedem_sweep_mpi_" + std::to_string(::getpid()) + "_" + info->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string write(const std::string& name, const std::string& text) const {
-    const std::string p = (dir_ / name).string();
-    std::ofstream(p) << text;
-    return p;
-  }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
-  fs::path dir_;
+  SweepMpi() : TestDir("icedem_sweep_mpi_") {}
 };
 fs::path SweepMpi::shared_;
 
