@@ -77,6 +77,7 @@ void RunOptions::validate() const {
   require(local_damping >= 0 && local_damping < 1, "local_damping", local_damping, "[0, 1)");
   require(viscous_damping >= 0 && viscous_damping <= 1, "viscous_damping", viscous_damping, "[0, 1]");
   require(stop_fraction > 0 && stop_fraction < 1, "stop_fraction", stop_fraction, "(0, 1)");
+  require(stop_hold_periods >= 0 && stop_hold_periods <= 10, "stop_hold_periods", stop_hold_periods, "[0, 10]");
   require(max_displacement >= 0 && max_displacement < 10, "max_displacement", max_displacement, "[0, 10) m");
   require(max_steps > 0, "max_steps", static_cast<double>(max_steps), "> 0");
   require(curve_every >= 1, "curve_every", curve_every, ">= 1");

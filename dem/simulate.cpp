@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <numbers>
 #include <string>
 #include <variant>
 
@@ -131,6 +132,9 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
     Real peak_force = 0, deflection_at_peak = 0;
   } healthy;
   auto next_progress = start + std::chrono::duration<double>(hooks.progress_interval_s);
+  Real sample_mass = 0;
+  for (Real m : run.model().particles.mass) sample_mass += m;
+  Real below_since = -1;  // when the load last fell below the stop fraction of the peak
   r.status = Status::NoPeak;
   r.message = "displacement limit reached before the load fell below the stop fraction";
 
@@ -157,10 +161,24 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
     if (opt.snapshot_every > 0 && step % opt.snapshot_every == 0) take_snapshot(run, r);
 
     // SPEC 5.3: complete once the load has fallen below the stop fraction of the peak, but
-    // only after a bond has broken (early elastic oscillations can dip below a running peak).
+    // only after a bond has broken (early elastic oscillations can dip below a running peak),
+    // and only once the load has stayed down for the hold time: a weak bond that breaks under a
+    // tool sets the sample vibrating, and the dip of that vibration recovers within half a period
+    // (BUG 9, docs/stability.md: at Weibull m = 1 the beam "failed" at 0.19 MPa on such a dip,
+    // its true peak is 0.96 MPa). The period is estimated from the secant stiffness at the peak
+    // and the whole sample's mass, 2 pi sqrt(M delta_peak / P_peak), which overestimates the
+    // period of the lowest mode: the hold errs on the long side.
     const Index broken = s.broken_tension + s.broken_shear;
-    const bool complete = broken > 0 && peak > 0 && force < opt.stop_fraction * peak;
-    const bool at_limit = disp >= max_disp || step >= opt.max_steps;
+    const bool below = broken > 0 && peak > 0 && force < opt.stop_fraction * peak;
+    if (!below) below_since = -1;
+    else if (below_since < 0) below_since = s.time;
+    const Real hold = opt.stop_hold_periods * 2 * std::numbers::pi *
+                      std::sqrt(sample_mass * r.deflection_at_peak / peak);
+    // At the displacement limit a load that is down stays down: the measurement is complete
+    // however short the hold so far (a fast, dynamic run can reach the limit within the hold).
+    const bool at_disp_limit = disp >= max_disp;
+    const bool complete = below && (s.time - below_since >= hold || at_disp_limit);
+    const bool at_limit = at_disp_limit || step >= opt.max_steps;
 
     // A run never ends, healthy, without a final divergence check.
     if (complete || at_limit || step % opt.check_every == 0) {

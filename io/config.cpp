@@ -347,7 +347,7 @@ constexpr std::array<Field<B>, 12> kBendingFields{{
 }};
 
 using R = dem::RunOptions;
-constexpr std::array<Field<R>, 13> kRunFields{{
+constexpr std::array<Field<R>, 14> kRunFields{{
     {"run", "dt_fraction", &R::dt_fraction, kOne, closed(1e-3, 10),
      "time step / critical step 2 / omega_max (above 1 only with allow_overcritical)",
      "dt_fraction"},
@@ -362,6 +362,10 @@ constexpr std::array<Field<R>, 13> kRunFields{{
     {"run", "stop_fraction", &R::stop_fraction, kOne, open(0, 1),
      "stop once the load falls below this fraction of the peak (after a bond broke)",
      "stop_fraction"},
+    {"run", "stop_hold_periods", &R::stop_hold_periods, kOne, closed(0, 10),
+     "... and stays below it over this many periods 2 pi sqrt(M delta_peak / P_peak) of the "
+     "loaded sample (a dip of a vibration after a local break recovers within half a period)",
+     "stop_hold_periods"},
     {"run", "max_displacement_mm", &R::max_displacement, kMm, closed_open(0, 10000),
      "tool displacement limit (0 = scene default)", "max_displacement"},
     {"run", "gravity", &R::gravity, kOne, kAny, "gravity, 9.81 m/s^2 downwards", "gravity"},

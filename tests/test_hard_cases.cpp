@@ -315,27 +315,31 @@ TEST(HardCaseRegression, ViscousDampingStepIsStableBelowTheCriticalFraction) {
   }
 }
 
-// BUG 9, OPEN (dem/simulate.cpp, the stop rule `complete = broken > 0 && peak > 0 && force <
-// opt.stop_fraction * peak`, SPEC 5.3 taken literally; found by the slow suite's b16_weibull_1,
+// BUG 9, fixed (dem/simulate.cpp, the stop rule; found by the slow suite's b16_weibull_1,
 // docs/stability.md "Findings"). With wide strength scatter (imperfections.weibull_modulus = 1)
-// a near-zero-strength bond under a tool breaks as the tool arrives; the sphere it held gives way,
-// the tool force drops to nearly 0 and the rule ends the run as a completed measurement ("ok")
-// with the contact load as the peak. Measured: b30 (seed 1) "ok" after 61 steps at 0.187 MPa with
-// 1 of 163 bonds broken, while the same beam with the stop rule relaxed (stop_fraction = 1e-9)
-// carries 0.961 MPa (5,032 steps, 21 breaks); the paper's D = 16 mm beam: "ok" after 237 steps
-// at 0.141 MPa (12 of 3,678 bonds broken; also at stop_fraction 0.1), relaxed 0.719 MPa after
-// 56,024 steps. The calibrator then sees sigma_f five times too low and no warning. Suggested
-// fix: a run completes only when the load stayed below stop_fraction x peak over a displacement
-// window after the peak (for example 10 % of the displacement at the peak, at least 1e-3 D),
-// so a transient contact drop cannot end it. Skipped until fixed; ICEDEM_OPEN_BUGS=1 runs it.
+// a near-zero-strength bond under a tool breaks as the tool arrives; the beam vibrates, the
+// tool force dips below half the contact load and SPEC 5.3 taken literally ended the run as a
+// completed measurement ("ok") with the contact load as the peak: b30 "ok" after 61 steps at
+// 0.187 MPa with 1 of 163 bonds broken, while the same beam with the stop rule relaxed
+// (stop_fraction = 1e-9) carries 0.961 MPa (21 breaks). The fix: the load must stay below the
+// stop fraction for run.stop_hold_periods (default 0.5) of the sample's estimated period
+// 2 pi sqrt(M delta_peak / P_peak). Measured on b30: holds 0 and 0.1 still stop on the dip,
+// 0.2 and above find the true peak (weibull m = 1 and alpha = 0.02 alike).
 TEST(HardCaseRegression, LocalFailureUnderAToolDoesNotEndTheMeasurement) {
-  if (!std::getenv("ICEDEM_OPEN_BUGS")) GTEST_SKIP() << "BUG 9 open (docs/stability.md): premature stop at Weibull m = 1";
   const hard::Outcome relaxed = hard::check_case(
       bending("b30_weibull_1_relaxed_stop", {"imperfections.weibull_modulus=1", "run.stop_fraction=1e-9"}, Expect::Peak));
   const hard::Outcome o = hard::check_case(bending("b30_weibull_1", {"imperfections.weibull_modulus=1"}, Expect::Peak));
-  EXPECT_GT(o.r.peak_stress, 0.5 * relaxed.r.peak_stress)
+  EXPECT_NEAR(o.r.peak_stress, relaxed.r.peak_stress, 1e-9 * relaxed.r.peak_stress)
       << "stopped after " << o.r.steps << " steps with " << o.r.broken_tension + o.r.broken_shear << " of " << o.r.bonds
       << " bonds broken";
+  EXPECT_LT(o.r.steps, relaxed.r.steps) << "the hold must still end the run after the true peak";
+  // Without the hold the old rule comes back: the dip ends the run on the contact load.
+  const hard::Outcome no_hold = hard::check_case(
+      bending("b30_weibull_1_no_hold", {"imperfections.weibull_modulus=1", "run.stop_hold_periods=0"}, Expect::Peak));
+  EXPECT_LT(no_hold.r.peak_stress, 0.5 * relaxed.r.peak_stress);
+  // The same dip with a tiny shear strength (alpha = 0.02): 0.180 MPa without the hold.
+  const hard::Outcome alpha = hard::check_case(bending("b30_alpha_0.02_hold", {"material.sigma_s_MPa=0.0148"}, Expect::Peak));
+  EXPECT_GT(alpha.r.broken_tension + alpha.r.broken_shear, 20) << "peak " << alpha.r.peak_stress << " MPa";
 }
 
 }  // namespace

@@ -153,6 +153,7 @@ TEST(Params, EveryRealFieldRejectsNaN) {
       {"local_damping", &RunOptions::local_damping},
       {"viscous_damping", &RunOptions::viscous_damping},
       {"stop_fraction", &RunOptions::stop_fraction},
+      {"stop_hold_periods", &RunOptions::stop_hold_periods},
       {"max_displacement", &RunOptions::max_displacement},
       {"runaway_speed_factor", &RunOptions::runaway_speed_factor},
   };
