@@ -77,6 +77,7 @@ void print_json(const cal::Analysis& a, const std::string& file, long long expec
   e14.add("slope", a.eq14.slope).add("r2", a.eq14.r2);
   j.add("eq12", e12).add("eq13", e13).add("eq14", e14);
   j.add("runs", static_cast<long long>(a.runs)).add("failed", static_cast<long long>(a.failed));
+  j.add("contact_lost", static_cast<long long>(a.contact_lost));
 
   j.add("file", file).add("expected_runs", expected);
   j.add("complete", expected >= 0 && static_cast<long long>(a.runs) >= expected);
@@ -123,7 +124,12 @@ void print_text(const cal::Analysis& a, const std::string& file, const std::stri
   std::printf("analysis of %s (sweep %s): %zu runs", file.c_str(), name.c_str(), a.runs);
   if (expected >= 0 && static_cast<long long>(a.runs) < expected)
     std::printf(" of %lld (incomplete)", expected);
-  std::printf(", %zu failed, %zu points with both tests\n\n", a.failed, a.pairs);
+  std::printf(", %zu failed, %zu points with both tests\n", a.failed, a.pairs);
+  if (a.contact_lost > 0)
+    std::printf("%zu ok runs left out: their loading tool lost contact with the sample before any bond\n"
+                "broke (the sample slid on the other tools), so their peak is not a strength\n",
+                a.contact_lost);
+  std::printf("\n");
 
   std::printf("%-44s %-34s %s\n", "relation", "this study", "paper");
   std::printf("%-44s a %-6s b %-6s r2 %-6s n %-4zu %s\n",

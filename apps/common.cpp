@@ -54,7 +54,9 @@ io::Json result_json(const dem::Result& r) {
       .add("dt_critical_s", r.dt_critical)
       .add("wall_s", r.wall_s)
       .add("failed_step", static_cast<long long>(r.failed_step))
-      .add("message", r.message);
+      .add("message", r.message)
+      .add("contact_lost_step", static_cast<long long>(r.contact_lost_step))
+      .add("warning", r.warning);
   return j;
 }
 
@@ -77,6 +79,7 @@ std::string result_summary(const dem::Result& r) {
                 r.dt_critical > 0 ? r.dt / r.dt_critical : 0, r.dt_critical, r.wall_s);
   std::string s = buf;
   if (!r.message.empty()) s += "  note            " + r.message + "\n";
+  if (!r.warning.empty()) s += "  WARNING         " + r.warning + "\n";
   return s;
 }
 

@@ -113,6 +113,11 @@ std::vector<SweepRow> sweep_rows(const io::TableFile& t) {
   const auto mu = t.column_doubles("mu_b");
   const auto sigma = t.column_doubles("sigma_MPa");
   const auto status = t.column_strings("status");
+  // Tables written before the column existed have no contact_lost_step: nothing is flagged.
+  std::vector<double> lost;
+  const auto& cols = t.columns();
+  if (std::any_of(cols.begin(), cols.end(), [](const io::Column& c) { return c.name == "contact_lost_step"; }))
+    lost = t.column_doubles("contact_lost_step");
   std::vector<std::size_t> other_cols;
   for (const std::string& k : others) other_cols.push_back(t.column_index(k));
   std::vector<SweepRow> rows(t.rows());
@@ -125,6 +130,7 @@ std::vector<SweepRow> sweep_rows(const io::TableFile& t) {
     r.mu_b = mu[i];
     r.sigma = sigma[i];
     r.status = status[i];
+    r.contact_lost = !lost.empty() && lost[i] >= 0;
     for (std::size_t c = 0; c < other_cols.size(); ++c) {
       const io::Cell& cell = t.row(i)[other_cols[c]];
       std::string v = std::visit(
@@ -163,6 +169,10 @@ Analysis analyze(const std::vector<SweepRow>& rows) {
       continue;
     }
     ++a.ok;
+    if (r.contact_lost) {
+      ++a.contact_lost;
+      continue;
+    }
     auto& m = r.scene == "compression" ? comp : bend;
     m.emplace(r.point, &r);
   }

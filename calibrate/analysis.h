@@ -53,6 +53,7 @@ struct SweepRow {
   double sigma = kUnset;                      // sigma_c or sigma_f [MPa]
   std::string status;                         // "ok" or the failure
   std::string others;                         // values of the other axes: a group key
+  bool contact_lost = false;                  // the tool lost contact before any break
 };
 // Throws std::runtime_error naming the file when it is not a sweep table.
 std::vector<SweepRow> sweep_rows(const io::TableFile& table);
@@ -87,6 +88,9 @@ struct ScalingCheck {
 
 struct Analysis {
   std::size_t runs = 0, ok = 0, failed = 0;  // rows, rows "ok", rows not "ok"
+  // "ok" rows whose loading tool lost contact before any bond broke (contact_lost_step >= 0):
+  // their peak is a re-contact artefact, so they are left out of every fit and range below.
+  std::size_t contact_lost = 0;
   std::size_t pairs = 0;                     // points with both scenes ok
   LinearFit eq12, eq13, eq14;
   std::vector<MuFit> eq13_per_mu;          // sigma_c = k sigma_b at each mu_b

@@ -36,6 +36,7 @@ const std::vector<Column>& result_columns() {
       {"steps", Type::Int64, ""},
       {"dt_s", Type::Float64, "s"},
       {"failed_step", Type::Int64, ""},
+      {"contact_lost_step", Type::Int64, ""},  // dem::Result::contact_lost_step, -1 = never
       {"wall_s", Type::Float64, "s"},
   };
   return c;
@@ -142,6 +143,7 @@ io::Row sweep_row(const Sweep& s, const RunPoint& r, const dem::Result& x) {
   row.emplace_back(static_cast<std::int64_t>(x.steps));
   row.emplace_back(x.dt);
   row.emplace_back(static_cast<std::int64_t>(x.failed_step));
+  row.emplace_back(static_cast<std::int64_t>(x.contact_lost_step));
   row.emplace_back(x.wall_s);
   return row;
 }

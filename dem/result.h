@@ -49,6 +49,12 @@ struct Result {
   Status status = Status::Refused;
   std::string message;        // empty when Ok
   Step failed_step = -1;      // step at which a divergence was detected
+  // First step at which the loading tool lost all contact with a sample that had started to
+  // soften, before any bond broke, when the peak came after it: the sample slid away on the
+  // other tools (bending beams with strong bonds slide along their length on the supports) and
+  // the peak is a re-contact artefact, not a strength; `warning` says so. -1: not so.
+  Step contact_lost_step = -1;
+  std::string warning;        // empty unless the measurement is suspect (see above)
   std::string scene;          // "compression" or "bending"
 
   Real peak_force = 0;         // P_max [N]

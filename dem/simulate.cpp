@@ -134,6 +134,7 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
   auto next_progress = start + std::chrono::duration<double>(hooks.progress_interval_s);
   Real sample_mass = 0;
   for (Real m : run.model().particles.mass) sample_mass += m;
+  Step peak_step = 0;
   Real below_since = -1;  // when the load last fell below the stop fraction of the peak
   r.status = Status::NoPeak;
   r.message = "displacement limit reached before the load fell below the stop fraction";
@@ -146,10 +147,14 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
     if (s.softening_bonds > 0) run.state().tool_speed_factor = 1;
     const Real disp = run.tool_displacement(tool).norm();
     const Real force = s.tool_force[tool].dot(setup.load_direction);
+    if (r.contact_lost_step < 0 && s.softening_bonds > 0 && s.broken_tension + s.broken_shear == 0 &&
+        force <= 0)
+      r.contact_lost_step = s.step;
     if (step > 0 && force > peak) {
       peak = force;
       r.peak_force = force;
       r.deflection_at_peak = disp;
+      peak_step = s.step;
     }
     if (step % opt.curve_every == 0) {
       r.curve.time.push_back(s.time);
@@ -253,6 +258,12 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
     r.strain_energy = run.strain_energy();
   }
   r.peak_stress = r.peak_force * setup.stress_per_force;
+  // A loss of contact after the peak (the beam slid once the measurement was made) is harmless.
+  if (r.contact_lost_step >= 0 && (peak_step < r.contact_lost_step || r.status == Status::Diverged))
+    r.contact_lost_step = -1;
+  if (r.contact_lost_step >= 0)
+    r.warning = "the loading tool lost contact with the sample at step " + std::to_string(r.contact_lost_step) +
+                ", before any bond broke (the sample slid on the other tools): the peak is not a strength";
   r.strain_at_peak = r.deflection_at_peak * setup.strain_per_displacement;
   r.modulus = initial_slope(r.curve.force, r.curve.displacement, r.peak_force) * setup.modulus_per_stiffness;
   r.broken_tension = s.broken_tension;

@@ -51,6 +51,8 @@ void write_summary(hid_t file, const dem::Result& r) {
   h5::write_attr_i64(g, "broken_shear", r.broken_shear);
   h5::write_attr_i64(g, "steps", r.steps);
   h5::write_attr_i64(g, "failed_step", r.failed_step);
+  h5::write_attr_i64(g, "contact_lost_step", r.contact_lost_step);
+  h5::write_attr_str(g, "warning", r.warning);
   h5::write_attr_f64(g, "dt_s", r.dt);
   h5::write_attr_f64(g, "dt_critical_s", r.dt_critical);
   h5::write_attr_f64(g, "wall_s", r.wall_s);

@@ -176,6 +176,20 @@ TEST(Analysis, FailedRunsAreCountedAndLeftOut) {
   EXPECT_NEAR(a.eq13.slope, 13.27, 1e-9);  // the relations still hold on the rest
 }
 
+TEST(Analysis, RunsThatLostToolContactAreCountedAndLeftOut) {
+  std::vector<cal::SweepRow> rows = paper_grid();
+  // A bending run far off the relations (a re-contact "peak"), flagged as the kernel flags it.
+  rows[1].sigma *= 3;  // bending at point 0 (diagonal, mu_b 0)
+  rows[1].contact_lost = true;
+  const cal::Analysis a = cal::analyze(rows);
+  EXPECT_EQ(a.failed, 0u);
+  EXPECT_EQ(a.contact_lost, 1u);
+  EXPECT_EQ(a.ok, 392u);
+  EXPECT_EQ(a.pairs, 195u);
+  EXPECT_EQ(a.eq12.n, 27u);
+  EXPECT_NEAR(a.eq14.slope, 2.03, 1e-9);  // unpolluted by the flagged run
+}
+
 TEST(Analysis, ReadsASweepTable) {
   // A sweep's table filled with made-up results: the rows come back as written.
   const std::string text = R"(
