@@ -74,6 +74,7 @@ SceneRun DemForward::run_scene(const std::string& scene, const Point& p,
     const dem::Result r = dem::simulate(c.scene, c.material, c.run);
     s.status = r.status;
     s.message = r.message;
+    s.warning = r.warning;
     s.peak_stress_MPa = r.peak_stress / 1e6;
     s.broken_tension = r.broken_tension;
     s.broken_shear = r.broken_shear;
@@ -94,9 +95,9 @@ SceneRun DemForward::run_replicated(const std::string& scene, const Point& p) co
   for (double dt : replicas_) {
     const SceneRun r = run_scene(scene, p, {"run.dt_fraction=" + round_trip(dt)});
     mean.wall_s += r.wall_s;
-    if (r.status != dem::Status::Ok) {
+    if (r.status != dem::Status::Ok || !r.warning.empty()) {
       SceneRun failed = r;
-      failed.message = "at run.dt_fraction=" + round_trip(dt) + ": " + r.message;
+      failed.message = "at run.dt_fraction=" + round_trip(dt) + ": " + r.message + r.warning;
       return failed;
     }
     mean.peak_stress_MPa += r.peak_stress_MPa / replicas_.size();
@@ -121,14 +122,16 @@ Strengths DemForward::operator()(const Point& p, bool need_c, bool need_f) const
   Strengths s;
   s.ok = true;
   auto take = [&](const SceneRun& r, const char* name, double& out) {
-    if (r.status == dem::Status::Ok) {
+    // A run that completed but whose peak is not a strength (the sample slid off the loading
+    // tool and was loaded again) is a rejected point like a failed one, never a fit.
+    if (r.status == dem::Status::Ok && r.warning.empty()) {
       out = r.peak_stress_MPa;
       return;
     }
     s.ok = false;
     if (!s.message.empty()) s.message += "; ";
-    s.message += std::string(name) + ": " + dem::to_string(r.status) +
-                 (r.message.empty() ? "" : ": " + r.message);
+    const std::string why = r.message.empty() ? r.warning : r.message;
+    s.message += std::string(name) + ": " + dem::to_string(r.status) + (why.empty() ? "" : ": " + why);
   };
   if (need_c) take(c, "compression", s.sigma_c_MPa);
   if (need_f) take(f, "bending", s.sigma_f_MPa);

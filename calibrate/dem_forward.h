@@ -46,6 +46,7 @@ std::vector<std::string> point_overrides(const Point& p);
 struct SceneRun {
   dem::Status status = dem::Status::Refused;
   std::string message;
+  std::string warning;  // dem::Result::warning: the peak is not a strength (a rejected point)
   double peak_stress_MPa = kNaN;
   int broken_tension = 0, broken_shear = 0;
   double wall_s = 0;
