@@ -141,8 +141,11 @@ struct CalibrationOutcome {
 // Solves the problem. The start phase: "scaling" runs start_evaluations iterations of the
 // scaling method (the whole method when method = "scaling"), "paper" takes Eqs. 12-14 without
 // a run, "initial" the [parameters] initial values. The optimiser then starts from the best
-// point so far, sharing the cache. journal (may be null) is resumed and appended to.
+// point so far, sharing the cache. journal (may be null) is resumed and appended to. executor:
+// where the forward runs go (empty: threads of this process, c.threads points at once in a
+// batch; dist::mpi_executor: MPI ranks); the outcome is the same either way, wall times aside.
 CalibrationOutcome run_calibration(const CalibrationConfig& c, const DemForward& forward,
-                                   JournalFile* journal, const CalibrationLog& log = {});
+                                   JournalFile* journal, const CalibrationLog& log = {},
+                                   const BatchExecutor& executor = {});
 
 }  // namespace cal

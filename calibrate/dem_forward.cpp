@@ -86,17 +86,41 @@ SceneRun DemForward::run_scene(const std::string& scene, const Point& p,
   return s;
 }
 
-SceneRun DemForward::run_replicated(const std::string& scene, const Point& p) const {
-  if (replicas_.empty()) return run_scene(scene, p);
+std::vector<SceneTask> DemForward::tasks(const Point& p, bool need_c, bool need_f) const {
+  std::vector<SceneTask> out;
+  for (const bool compression : {true, false}) {
+    if (!(compression ? need_c : need_f)) continue;
+    if (replicas_.empty()) out.push_back({p, compression, -1});
+    for (std::size_t r = 0; r < replicas_.size(); ++r)
+      out.push_back({p, compression, static_cast<int>(r)});
+  }
+  return out;
+}
+
+SceneRun DemForward::run_task(const SceneTask& t) const {
+  const char* scene = t.compression ? "compression" : "bending";
+  if (t.replica < 0) return run_scene(scene, t.point);
+  if (t.replica >= static_cast<int>(replicas_.size())) {
+    SceneRun bad;
+    bad.message = "replica " + std::to_string(t.replica) + " of " +
+                  std::to_string(replicas_.size());
+    return bad;
+  }
+  return run_scene(scene, t.point,
+                   {"run.dt_fraction=" + round_trip(replicas_[static_cast<std::size_t>(t.replica)])});
+}
+
+SceneRun DemForward::reduce(const std::vector<SceneRun>& runs) const {
+  if (replicas_.empty()) return runs.empty() ? SceneRun{} : runs.front();
   SceneRun mean;
   mean.status = dem::Status::Ok;
   mean.peak_stress_MPa = 0;
-  for (double dt : replicas_) {
-    const SceneRun r = run_scene(scene, p, {"run.dt_fraction=" + round_trip(dt)});
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const SceneRun& r = runs[i];
     mean.wall_s += r.wall_s;
     if (r.status != dem::Status::Ok) {
       SceneRun failed = r;
-      failed.message = "at run.dt_fraction=" + round_trip(dt) + ": " + r.message;
+      failed.message = "at run.dt_fraction=" + round_trip(replicas_[i]) + ": " + r.message;
       return failed;
     }
     mean.peak_stress_MPa += r.peak_stress_MPa / replicas_.size();
@@ -106,21 +130,15 @@ SceneRun DemForward::run_replicated(const std::string& scene, const Point& p) co
   return mean;
 }
 
-Strengths DemForward::operator()(const Point& p, bool need_c, bool need_f) const {
-  SceneRun c, f;
-  if (need_c && need_f) {
-    // Side by side: the bending run on the calling thread, compression on a second one.
-    std::thread tc([&] { c = run_replicated("compression", p); });
-    f = run_replicated("bending", p);
-    tc.join();
-  } else if (need_c) {
-    c = run_replicated("compression", p);
-  } else if (need_f) {
-    f = run_replicated("bending", p);
-  }
+Strengths DemForward::combine(const std::vector<SceneTask>& tasks, const std::vector<SceneRun>& runs,
+                              bool need_c, bool need_f) const {
+  std::vector<SceneRun> cr, fr;
+  for (std::size_t i = 0; i < tasks.size() && i < runs.size(); ++i)
+    (tasks[i].compression ? cr : fr).push_back(runs[i]);
   Strengths s;
   s.ok = true;
-  auto take = [&](const SceneRun& r, const char* name, double& out) {
+  auto take = [&](const std::vector<SceneRun>& scene_runs, const char* name, double& out) {
+    const SceneRun r = reduce(scene_runs);
     if (r.status == dem::Status::Ok) {
       out = r.peak_stress_MPa;
       return;
@@ -130,9 +148,34 @@ Strengths DemForward::operator()(const Point& p, bool need_c, bool need_f) const
     s.message += std::string(name) + ": " + dem::to_string(r.status) +
                  (r.message.empty() ? "" : ": " + r.message);
   };
-  if (need_c) take(c, "compression", s.sigma_c_MPa);
-  if (need_f) take(f, "bending", s.sigma_f_MPa);
+  if (need_c) take(cr, "compression", s.sigma_c_MPa);
+  if (need_f) take(fr, "bending", s.sigma_f_MPa);
   return s;
+}
+
+Strengths DemForward::operator()(const Point& p, bool need_c, bool need_f) const {
+  const std::vector<SceneTask> ts = tasks(p, need_c, need_f);
+  std::vector<SceneRun> runs(ts.size());
+  // One scene's runs in order, stopping at its first failure (that one fails the scene; the
+  // runs left out would not change the outcome).
+  auto scene = [&](bool compression) {
+    for (std::size_t i = 0; i < ts.size(); ++i) {
+      if (ts[i].compression != compression) continue;
+      runs[i] = run_task(ts[i]);
+      if (runs[i].status != dem::Status::Ok) return;
+    }
+  };
+  if (need_c && need_f) {
+    // Side by side: the bending runs on the calling thread, compression on a second one.
+    std::thread tc([&] { scene(true); });
+    scene(false);
+    tc.join();
+  } else {
+    scene(need_c);
+  }
+  // Runs left out after a failure are default (Refused) SceneRuns after it: reduce() stops at
+  // the first failure, so they are never looked at.
+  return combine(ts, runs, need_c, need_f);
 }
 
 std::vector<std::string> DemForward::run_overrides(const Point& p) const {

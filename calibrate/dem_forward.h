@@ -51,6 +51,13 @@ struct SceneRun {
   double wall_s = 0;
 };
 
+// One scene run of a forward evaluation: the unit that goes to a thread or an MPI rank.
+struct SceneTask {
+  Point point;
+  bool compression = true;  // else bending
+  int replica = -1;         // index into replica_dt_fractions(); -1 = no replicas
+};
+
 class DemForward {
  public:
   // Reads both base files and applies their overrides; throws io::ConfigError (file, key) for
@@ -67,6 +74,14 @@ class DemForward {
   // that throws (invalid parameters), is a failed point: ok = false with a message naming the
   // scene.
   Strengths operator()(const Point& p, bool need_c, bool need_f) const;
+
+  // The same evaluation in pieces, for executors that spread scene runs over processes:
+  // operator() == combine(tasks(...), run_task of each), bit for bit. Tasks come compression
+  // first, replicas in order.
+  std::vector<SceneTask> tasks(const Point& p, bool need_c, bool need_f) const;
+  SceneRun run_task(const SceneTask& t) const;
+  Strengths combine(const std::vector<SceneTask>& tasks, const std::vector<SceneRun>& runs,
+                    bool need_c, bool need_f) const;
 
   // One scene ("compression" | "bending") at p, with extra overrides after the point's.
   SceneRun run_scene(const std::string& scene, const Point& p,
@@ -100,8 +115,9 @@ class DemForward {
   };
   static Base load(const SceneBase& b, const std::string& scene);
 
-  // One scene at p: a single run, or the mean over the replicas (the first failure fails it).
-  SceneRun run_replicated(const std::string& scene, const Point& p) const;
+  // One scene's runs (a single run, or its replicas in order) to its SceneRun: the mean over
+  // the replicas, the first failure failing it.
+  SceneRun reduce(const std::vector<SceneRun>& runs) const;
 
   SceneBase compression_, bending_;
   std::vector<double> replicas_;

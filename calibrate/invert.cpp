@@ -9,6 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "calibrate/executor.h"
 #include "io/config.h"
 
 namespace cal {
@@ -143,11 +144,12 @@ bool InvertOptions::IsValid(std::string* error) const {
   if (polish < 0 || polish > 20) return fail("polish = " + std::to_string(polish) + " must be in [0, 20]");
   if (!(rel_tolerance > 0 && rel_tolerance < 1)) return fail("rel_tolerance must be in (0, 1)");
   if (!(sigma_n_lower > 0 && sigma_n_upper > sigma_n_lower)) return fail("sigma_n bounds must be ordered and > 0");
+  if (threads < 1 || threads > 1024) return fail("threads = " + std::to_string(threads) + " must be in [1, 1024]");
   return true;
 }
 
 InvertReport invert(const Forward& forward, const std::vector<MeasuredPair>& pairs,
-                    const InvertOptions& o, const InvertLog& log) {
+                    const InvertOptions& o, const InvertLog& log, const BatchExecutor& executor) {
   std::string error;
   if (!o.IsValid(&error)) throw std::invalid_argument("invert: " + error);
   const auto t0 = std::chrono::steady_clock::now();
@@ -158,13 +160,11 @@ InvertReport invert(const Forward& forward, const std::vector<MeasuredPair>& pai
     const double mu = mu_shape ? t : o.fixed_value;
     return Point{sn, alpha * sn, mu};
   };
-  auto run = [&](const Point& p) {
-    ++rep.evaluations;
-    try {
-      return forward(p, true, true);
-    } catch (const std::exception& e) {
-      return Strengths{false, e.what()};
-    }
+  const BatchExecutor exec = executor ? executor : thread_executor(forward);
+  // Every forward pair of the inversion goes through here, a batch at a time.
+  auto run_batch = [&](const std::vector<Point>& points) {
+    rep.evaluations += static_cast<int>(points.size());
+    return run_points(exec, points, true, true, o.threads);
   };
 
   // The grid in t: linear for mu_b, logarithmic for alpha.
@@ -183,7 +183,7 @@ InvertReport invert(const Forward& forward, const std::vector<MeasuredPair>& pai
   if (!(sn_ref > 0)) {
     const double t_mid = grid[grid.size() / 2];
     const double sn_probe = std::exp(log_tf) / 2.03;  // Eq. 14 as the first guess
-    const Strengths s = run(point_at(sn_probe, t_mid));
+    const Strengths s = run_batch({point_at(sn_probe, t_mid)}).front();
     if (s.ok && s.sigma_f_MPa > 0)
       sn_ref = std::exp(log_tf) / (s.sigma_f_MPa / sn_probe);
     else
@@ -196,11 +196,15 @@ InvertReport invert(const Forward& forward, const std::vector<MeasuredPair>& pai
   }
   sn_ref = std::clamp(sn_ref, o.sigma_n_lower, o.sigma_n_upper);
 
-  // The table.
+  // The table: its points are independent, one batch.
   SurrogateTable& tab = rep.table;
   tab.sigma_n_ref = sn_ref;
-  for (double t : grid) {
-    const Strengths s = run(point_at(sn_ref, t));
+  std::vector<Point> table_points;
+  for (double t : grid) table_points.push_back(point_at(sn_ref, t));
+  const std::vector<Strengths> table_runs = run_batch(table_points);
+  for (size_t i = 0; i < grid.size(); ++i) {
+    const double t = grid[i];
+    const Strengths& s = table_runs[i];
     if (log)
       log("invert: table " + o.shape + " " + fmt(t, "%.4g") + ": " +
           (s.ok ? "sigma_c " + fmt(s.sigma_c_MPa, "%.4g") + ", sigma_f " + fmt(s.sigma_f_MPa, "%.4g") +
@@ -222,8 +226,15 @@ InvertReport invert(const Forward& forward, const std::vector<MeasuredPair>& pai
       check[static_cast<size_t>(std::llround((k + 0.5) * pairs.size() / o.check - 0.5))] = true;
   }
 
+  // Each pair from the table alone.
   const double r_lo = *std::min_element(tab.ratio.begin(), tab.ratio.end());
   const double r_hi = *std::max_element(tab.ratio.begin(), tab.ratio.end());
+  struct Polish {  // a checked pair's Newton iteration between its checks
+    double t = kNaN, sn = kNaN, best_cost = INFINITY;
+    int step = 0;
+    bool done = false;
+  };
+  std::vector<Polish> state(pairs.size());
   for (size_t k = 0; k < pairs.size(); ++k) {
     const MeasuredPair& pr = pairs[k];
     InvertRow row;
@@ -250,55 +261,73 @@ InvertReport invert(const Forward& forward, const std::vector<MeasuredPair>& pai
                    fmt(t, "%.4g");
     }
     // sigma_n balancing both strengths' errors (exact for both when the ratio matches).
-    auto balanced_sn = [&](double tt) {
-      const double cs = interp(tab.t, tab.c_over_sn, tt), fs = interp(tab.t, tab.f_over_sn, tt);
-      return std::clamp(std::sqrt(pr.sigma_c_MPa / cs * pr.sigma_f_MPa / fs), o.sigma_n_lower, o.sigma_n_upper);
-    };
-    double sn = balanced_sn(t);
+    const double cs = interp(tab.t, tab.c_over_sn, t), fs = interp(tab.t, tab.f_over_sn, t);
+    const double sn = std::clamp(std::sqrt(pr.sigma_c_MPa / cs * pr.sigma_f_MPa / fs), o.sigma_n_lower,
+                                 o.sigma_n_upper);
     row.point = point_at(sn, t);
-
-    if (check[k]) {
-      row.checked = true;
-      double best_cost = INFINITY;
-      for (int step = 0; step <= o.polish; ++step) {
-        const Point p = point_at(sn, t);
-        const Strengths s = run(p);
-        ++row.checks;
-        if (!s.ok) {
-          if (row.achieved.ok) break;  // keep the last good check
-          row.achieved = s;
-          row.reason += (row.reason.empty() ? "" : "; ") + std::string("check failed: ") + s.message;
-          break;
-        }
-        const double ec = s.sigma_c_MPa / pr.sigma_c_MPa - 1, ef = s.sigma_f_MPa / pr.sigma_f_MPa - 1;
-        const double cost = ec * ec + ef * ef;
-        if (cost < best_cost) {
-          best_cost = cost;
-          row.point = p, row.achieved = s, row.err_c = ec, row.err_f = ef;
-        }
-        row.within_tolerance = std::abs(row.err_c) < o.rel_tolerance && std::abs(row.err_f) < o.rel_tolerance;
-        if (row.within_tolerance || step == o.polish) break;
-        // Newton in (log sn, t): the scaling law column and the table's t slopes.
-        const double gc = std::log(s.sigma_c_MPa / pr.sigma_c_MPa), gf = std::log(s.sigma_f_MPa / pr.sigma_f_MPa);
-        const double a = log_slope(tab.t, tab.c_over_sn, t), b = log_slope(tab.t, tab.f_over_sn, t);
-        double dt = 0;
-        if (row.feasible && std::abs(a - b) > 1e-9) dt = -(gc - gf) / (a - b);
-        const double t_new = std::clamp(t + dt, tab.t.front(), tab.t.back());
-        dt = t_new - t;
-        const double dlsn = -0.5 * ((gc + a * dt) + (gf + b * dt));
-        t = t_new;
-        sn = std::clamp(sn * std::exp(dlsn), o.sigma_n_lower, o.sigma_n_upper);
-      }
-      if (log)
-        log("invert: " + pr.id + " (ratio " + fmt(R, "%.4g") + "): sigma_n " + fmt(row.point.sigma_n_MPa, "%.4g") +
-            " MPa, " + o.shape + " " + fmt(mu_shape ? row.point.mu_b : row.point.alpha(), "%.4g") +
-            (row.achieved.ok ? ", checked: sigma_c " + fmt(100 * row.err_c, "%+.2f") + " %, sigma_f " +
-                                   fmt(100 * row.err_f, "%+.2f") + " % (" + std::to_string(row.checks) + " runs)"
-                             : ", check failed") +
-            (row.feasible ? "" : " [infeasible]"));
-    }
+    row.checked = check[k];
+    state[k] = Polish{t, sn, INFINITY, 0, !check[k]};
     rep.rows.push_back(row);
   }
+
+  // The checks in rounds: the next check of every pair still polishing, one batch per round.
+  // A pair's own chain (check, Newton step, check, ...) is exactly the one-by-one loop.
+  for (;;) {
+    std::vector<size_t> who;
+    std::vector<Point> points;
+    for (size_t k = 0; k < pairs.size(); ++k)
+      if (!state[k].done) who.push_back(k), points.push_back(point_at(state[k].sn, state[k].t));
+    if (who.empty()) break;
+    const std::vector<Strengths> runs = run_batch(points);
+    for (size_t n = 0; n < who.size(); ++n) {
+      const size_t k = who[n];
+      const MeasuredPair& pr = pairs[k];
+      InvertRow& row = rep.rows[k];
+      Polish& st = state[k];
+      const Point& p = points[n];
+      const Strengths& s = runs[n];
+      ++row.checks;
+      st.done = true;  // unless a Newton step follows
+      if (!s.ok) {
+        if (row.achieved.ok) continue;  // keep the last good check
+        row.achieved = s;
+        row.reason += (row.reason.empty() ? "" : "; ") + std::string("check failed: ") + s.message;
+        continue;
+      }
+      const double ec = s.sigma_c_MPa / pr.sigma_c_MPa - 1, ef = s.sigma_f_MPa / pr.sigma_f_MPa - 1;
+      const double cost = ec * ec + ef * ef;
+      if (cost < st.best_cost) {
+        st.best_cost = cost;
+        row.point = p, row.achieved = s, row.err_c = ec, row.err_f = ef;
+      }
+      row.within_tolerance = std::abs(row.err_c) < o.rel_tolerance && std::abs(row.err_f) < o.rel_tolerance;
+      if (row.within_tolerance || st.step == o.polish) continue;
+      // Newton in (log sn, t): the scaling law column and the table's t slopes.
+      const double gc = std::log(s.sigma_c_MPa / pr.sigma_c_MPa), gf = std::log(s.sigma_f_MPa / pr.sigma_f_MPa);
+      const double a = log_slope(tab.t, tab.c_over_sn, st.t), b = log_slope(tab.t, tab.f_over_sn, st.t);
+      double dt = 0;
+      if (row.feasible && std::abs(a - b) > 1e-9) dt = -(gc - gf) / (a - b);
+      const double t_new = std::clamp(st.t + dt, tab.t.front(), tab.t.back());
+      dt = t_new - st.t;
+      const double dlsn = -0.5 * ((gc + a * dt) + (gf + b * dt));
+      st.t = t_new;
+      st.sn = std::clamp(st.sn * std::exp(dlsn), o.sigma_n_lower, o.sigma_n_upper);
+      ++st.step;
+      st.done = false;
+    }
+  }
+  if (log)
+    for (const InvertRow& row : rep.rows) {
+      if (!row.checked) continue;
+      const double R = row.pair.sigma_c_MPa / row.pair.sigma_f_MPa;
+      log("invert: " + row.pair.id + " (ratio " + fmt(R, "%.4g") + "): sigma_n " +
+          fmt(row.point.sigma_n_MPa, "%.4g") + " MPa, " + o.shape + " " +
+          fmt(mu_shape ? row.point.mu_b : row.point.alpha(), "%.4g") +
+          (row.achieved.ok ? ", checked: sigma_c " + fmt(100 * row.err_c, "%+.2f") + " %, sigma_f " +
+                                 fmt(100 * row.err_f, "%+.2f") + " % (" + std::to_string(row.checks) + " runs)"
+                           : ", check failed") +
+          (row.feasible ? "" : " [infeasible]"));
+    }
   rep.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return rep;
 }

@@ -7,7 +7,8 @@
 // (all of them, a subset, or none) and, while outside the tolerance, polished by Newton steps
 // whose t slopes come from the table and whose sigma_n^b column is the scaling law; that
 // corrects the loading-rate effects the law ignores. A pair whose ratio lies outside the table's
-// range is infeasible and gets the nearest reachable point (t at the end of the range).
+// range is infeasible and gets the nearest reachable point (t at the end of the range). The
+// forward runs go out in batches (see invert()).
 #pragma once
 
 #include <functional>
@@ -39,6 +40,7 @@ struct InvertOptions {
   int polish = 2;                    // Newton corrections per checked pair outside tolerance
   double rel_tolerance = 0.01;
   double sigma_n_lower = 0.01, sigma_n_upper = 50;  // [MPa] clamp of the result
+  int threads = 1;  // forward pairs side by side in a batch (the thread executor's)
 
   bool IsValid(std::string* error) const;
 };
@@ -70,9 +72,14 @@ struct InvertReport {
 
 using InvertLog = std::function<void(const std::string&)>;
 
-// Throws std::invalid_argument for invalid options.
+// Throws std::invalid_argument for invalid options. The forward pairs go out in batches: the
+// table's points as one, then the checks in rounds (every checked pair's first check, then the
+// second of those still polishing, ...); each pair's chain of checks is the same as one after
+// the other, so the report does not depend on the executor (threads or MPI ranks, empty =
+// thread_executor(forward) with options.threads) or on the order runs finish in.
 InvertReport invert(const Forward& forward, const std::vector<MeasuredPair>& pairs,
-                    const InvertOptions& options, const InvertLog& log = {});
+                    const InvertOptions& options, const InvertLog& log = {},
+                    const BatchExecutor& executor = {});
 
 // The output CSV: id, targets, feasible, parameters, check results, reason.
 std::string fitted_csv(const InvertReport& r);

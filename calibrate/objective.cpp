@@ -1,5 +1,7 @@
 #include "calibrate/objective.h"
 
+#include "calibrate/executor.h"
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -72,22 +74,18 @@ bool within_tolerance(const std::vector<double>& r, double tol) {
 
 Objective::Objective(Forward forward, ParameterSpace space, Targets targets, Journal journal)
     : forward_(std::move(forward)),
+      executor_(thread_executor(forward_)),
       space_(std::move(space)),
       targets_(std::move(targets)),
       journal_(std::move(journal)) {}
 
-Evaluation Objective::run(const Point& p, const std::vector<double>& u) const {
+Evaluation Objective::assess(const Point& p, const std::vector<double>& u, const Strengths& s,
+                             double wall_s) const {
   Evaluation e;
   e.point = p;
   e.unit = u;
-  const auto start = std::chrono::steady_clock::now();
-  try {
-    e.strengths = forward_(p, targets_.need_c(), targets_.need_f());
-  } catch (const std::exception& ex) {
-    // A throwing forward is a rejected point, not the end of the calibration.
-    e.strengths = Strengths{false, std::string("forward threw: ") + ex.what()};
-  }
-  e.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  e.strengths = s;
+  e.wall_s = wall_s;
   if (e.strengths.ok) {
     e.residuals = residuals(targets_, e.strengths);
     e.ok = std::all_of(e.residuals.begin(), e.residuals.end(),
@@ -103,70 +101,90 @@ Evaluation Objective::run(const Point& p, const std::vector<double>& u) const {
   return e;
 }
 
-Evaluation Objective::evaluate(const std::vector<double>& u_in) {
-  const std::vector<double> u = space_.clamp(u_in);
-  const Point p = space_.resolve(u);
-  std::promise<Evaluation> promise;
-  std::shared_future<Evaluation> result;
-  {
-    std::lock_guard lock(mutex_);
-    auto it = cache_.find(key_of(p));
-    if (it != cache_.end()) {
-      if (!it->second.visited) {
-        if (budget_ >= 0 && visited_ >= budget_) throw BudgetExhausted();
-        it->second.visited = true;
-        ++visited_;
-      }
-      ++hits_;
-      // A hit may still be in flight on another thread: get() waits for it.
-      result = it->second.result;
-    } else {
-      if (budget_ >= 0 && visited_ >= budget_) throw BudgetExhausted();
-      // Insert the future before running, so a concurrent request for the same point waits
-      // for this run instead of starting its own.
-      cache_[key_of(p)] = Entry{promise.get_future().share(), true};
-      ++visited_;
-    }
-  }
-  if (result.valid()) return result.get();
-
-  Evaluation e = run(p, u);  // outside the lock: runs go side by side
-  {
-    std::lock_guard lock(mutex_);
-    e.index = next_index_++;
-    ++runs_;
-    if (!e.ok) ++failures_;
-  }
-  promise.set_value(e);
-  if (journal_) {
-    std::lock_guard lock(journal_mutex_);
-    journal_(e);
-  }
-  return e;
+Evaluation Objective::evaluate(const std::vector<double>& u) {
+  return evaluate_batch({u}, 1).front();
 }
 
 std::vector<Evaluation> Objective::evaluate_batch(const std::vector<std::vector<double>>& us,
                                                   int threads) {
-  std::vector<Evaluation> out(us.size());
-  std::atomic<size_t> next{0};
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  auto work = [&] {
-    for (size_t i; (i = next++) < us.size();) {
-      try {
-        out[i] = evaluate(us[i]);
-      } catch (...) {
-        std::lock_guard lock(error_mutex);
-        if (!error) error = std::current_exception();
-      }
-    }
+  // 1. Under the lock, in input order: hits (run, preloaded or in flight elsewhere) take the
+  // cached future; new points reserve an index and a cache entry, so that a concurrent request
+  // for the same point waits for this run instead of starting its own.
+  struct Job {
+    Point point;
+    std::vector<double> unit;
+    int index;
+    std::promise<Evaluation> promise;
   };
-  const int n = std::clamp(threads, 1, static_cast<int>(std::max<size_t>(us.size(), 1)));
-  std::vector<std::thread> pool;
-  for (int t = 1; t < n; ++t) pool.emplace_back(work);
-  work();  // the calling thread is worker 0
-  for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
+  std::vector<Job> jobs;
+  std::vector<std::shared_future<Evaluation>> results(us.size());
+  bool exhausted = false;
+  {
+    std::lock_guard lock(mutex_);
+    for (std::size_t i = 0; i < us.size(); ++i) {
+      std::vector<double> u = space_.clamp(us[i]);
+      const Point p = space_.resolve(u);
+      auto it = cache_.find(key_of(p));
+      if (it != cache_.end()) {
+        if (!it->second.visited) {
+          if (budget_ >= 0 && visited_ >= budget_) {
+            exhausted = true;  // the rest still counts its hits, as single calls would
+            continue;
+          }
+          it->second.visited = true;
+          ++visited_;
+        }
+        ++hits_;
+        results[i] = it->second.result;
+        continue;
+      }
+      if (budget_ >= 0 && visited_ >= budget_) {
+        exhausted = true;
+        continue;
+      }
+      jobs.push_back(Job{p, std::move(u), next_index_++, {}});
+      results[i] = jobs.back().promise.get_future().share();
+      cache_[key_of(p)] = Entry{results[i], true};
+      ++visited_;
+    }
+  }
+
+  // 2. The new points as one batch of the executor, each journalled as it finishes.
+  if (!jobs.empty()) {
+    std::vector<Point> points;
+    for (const Job& j : jobs) points.push_back(j.point);
+    std::vector<char> fulfilled(jobs.size(), 0);
+    try {
+      executor_(points, targets_.need_c(), targets_.need_f(), threads,
+                [&](std::size_t k, const Strengths& s, double wall_s) {
+                  Job& j = jobs[k];
+                  Evaluation e = assess(j.point, j.unit, s, wall_s);
+                  e.index = j.index;
+                  {
+                    std::lock_guard lock(mutex_);
+                    ++runs_;
+                    if (!e.ok) ++failures_;
+                  }
+                  j.promise.set_value(e);
+                  fulfilled[k] = 1;
+                  if (journal_) {
+                    std::lock_guard lock(journal_mutex_);
+                    journal_(e);
+                  }
+                });
+    } catch (...) {
+      // The executor cannot go on (e.g. every MPI worker lost): waiters get the error too.
+      for (std::size_t k = 0; k < jobs.size(); ++k)
+        if (!fulfilled[k]) jobs[k].promise.set_exception(std::current_exception());
+      throw;
+    }
+  }
+  if (exhausted) throw BudgetExhausted();
+
+  // 3. Results in input order (a hit in flight on another thread waits here).
+  std::vector<Evaluation> out;
+  out.reserve(us.size());
+  for (const auto& r : results) out.push_back(r.get());
   return out;
 }
 

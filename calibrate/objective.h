@@ -6,6 +6,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstddef>
 #include <functional>
 #include <future>
 #include <map>
@@ -32,6 +33,17 @@ struct Strengths {
 // The forward model: must be deterministic and thread-safe (batches call it side by side).
 // need_c / need_f say which test the targets need, so an unneeded one is not run.
 using Forward = std::function<Strengths(const Point& p, bool need_c, bool need_f)>;
+
+// Called once per point of a batch as soon as its strengths are known, possibly from several
+// threads at once (the caller serialises what needs it). wall_s: the point's forward time [s].
+using PointDone = std::function<void(std::size_t i, const Strengths& s, double wall_s)>;
+
+// Runs every point (need_c / need_f: which tests the targets need), `threads` points side by
+// side where the executor runs threads, and returns when every point is done. A forward that
+// throws is a rejected point (ok = false, "forward threw: ..."), never an exception here; an
+// executor that cannot run at all (every MPI worker lost) throws std::runtime_error.
+using BatchExecutor = std::function<void(const std::vector<Point>& points, bool need_c,
+                                         bool need_f, int threads, const PointDone& done)>;
 
 // Measured macro strengths to match. Residuals are weighted relative errors,
 // w (achieved / target - 1), in the order sigma_c, sigma_f, ratio for those present.
@@ -75,9 +87,13 @@ struct BudgetExhausted : std::runtime_error {
 class Objective {
  public:
   // journal is called once per forward run (never for a cache hit), one call at a time.
+  // The forward runs go through thread_executor(forward) unless set_executor() says otherwise.
   Objective(Forward forward, ParameterSpace space, Targets targets, Journal journal = {});
   Objective(const Objective&) = delete;
   Objective& operator=(const Objective&) = delete;
+
+  // Where batches run (e.g. dist::mpi_executor: over MPI ranks). Call before any evaluation.
+  void set_executor(BatchExecutor executor) { executor_ = std::move(executor); }
 
   const ParameterSpace& space() const { return space_; }
   const Targets& targets() const { return targets_; }
@@ -85,7 +101,10 @@ class Objective {
   // The evaluation at unit coordinates u (clamped into the box). Thread-safe; a point already
   // run, preloaded or in flight on another thread is a hit. Throws BudgetExhausted.
   Evaluation evaluate(const std::vector<double>& u);
-  // Several points, up to `threads` forward runs at once; results in input order.
+  // Several points as one batch of the executor (threads: up to that many runs at once on the
+  // thread executor); results in input order. The new points take their indices in input order
+  // before any runs, so the journal's indices do not depend on which run finished first. When
+  // the budget runs out inside the batch, the points before are run and BudgetExhausted thrown.
   std::vector<Evaluation> evaluate_batch(const std::vector<std::vector<double>>& us, int threads);
   // The cached evaluation at u, without running or counting anything.
   std::optional<Evaluation> lookup(const std::vector<double>& u) const;
@@ -113,9 +132,12 @@ class Objective {
   };
   using Key = std::tuple<double, double, double>;
   static Key key_of(const Point& p) { return {p.sigma_n_MPa, p.sigma_s_MPa, p.mu_b}; }
-  Evaluation run(const Point& p, const std::vector<double>& u) const;
+  // The evaluation of a finished forward run (residuals, cost), index not set.
+  Evaluation assess(const Point& p, const std::vector<double>& u, const Strengths& s,
+                    double wall_s) const;
 
   Forward forward_;
+  BatchExecutor executor_;
   ParameterSpace space_;
   Targets targets_;
   Journal journal_;
