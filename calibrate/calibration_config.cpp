@@ -74,7 +74,7 @@ const std::vector<KeyDoc>& key_docs() {
       {"parameters.mu_b.log", "Optimise log(mu_b); needs lower > 0. Allowed: true | false."},
       {"parameters.mu_b.fixed", "Fix mu_b at value (constraint.fix = \"mu_b\" does this). Allowed: true | false."},
       {"parameters.mu_b.value", "Value when fixed. Allowed: >= 0."},
-      {"method.name", "Optimiser: \"scaling\" (SPEC 9 root find), bobyqa, cobyla, sbplx, neldermead, direct-l, crs2, isres, esch, ceres-lm, ceres-surrogate."},
+      {"method.name", "Optimiser: \"scaling\" (SPEC 9 root find), bobyqa, cobyla, sbplx, neldermead, direct-l, crs2, isres, esch, multistart, ceres-lm, ceres-surrogate."},
       {"method.start", "Start of the optimiser: \"scaling\" (start_evaluations iterations of the scaling method), \"paper\" (Eqs. 12-14, no run) or \"initial\" ([parameters] initial)."},
       {"method.start_evaluations", "Forward points of the scaling start (start = \"scaling\", method other than scaling). Allowed: [1, 100]."},
       {"method.max_evaluations", "Budget of forward points (each a compression and a bending run), start included; the sensitivity adds up to 4. Allowed: [1, 10000]."},
@@ -82,9 +82,9 @@ const std::vector<KeyDoc>& key_docs() {
       {"method.fd_step", "Central-difference step in the unit box (sensitivity, ceres-lm); must straddle the DEM's jumps. Allowed: (0, 0.5]."},
       {"method.secant_min_step", "Scaling method: shortest unit-box step whose secant is trusted as a slope. Allowed: (0, 0.5]."},
       {"method.threads", "Points run side by side in a difference stencil (each point runs its two tests on two threads). Allowed: [1, 64]."},
-      {"method.seed", "Random seed of the stochastic global methods (crs2, isres, esch). Allowed: >= 0."},
+      {"method.seed", "Random seed of the stochastic global methods (crs2, isres, esch) and of multistart's Latin hypercube. Allowed: >= 0."},
       {"method.initial_step", "First step of the NLopt local methods, unit box. Allowed: (0, 0.5]."},
-      {"method.global_share", "Global methods: share of the budget before the BOBYQA polish. Allowed: (0, 1]."},
+      {"method.global_share", "Global methods: share of the budget before the BOBYQA polish (multistart: the population, run as one batch). Allowed: (0, 1]."},
       {"method.restarts", "NLopt local methods: restarts from the best point after a natural stop. Allowed: [0, 100]."},
       {"method.sensitivity", "Jacobian, condition number and parameter sigma at the result, by central differences (2 points per free parameter). Allowed: true | false."},
       {"validate.dt_fractions", "Forward validation: rerun the fit at these time-step fractions (SPEC 5.4: a perfect lattice's scatter). Allowed: each in (0, 1]."},
@@ -650,7 +650,8 @@ int shape_index(const ParameterSpace& s) {
 }  // namespace
 
 CalibrationOutcome run_calibration(const CalibrationConfig& c, const DemForward& forward,
-                                   JournalFile* journal, const CalibrationLog& log) {
+                                   JournalFile* journal, const CalibrationLog& log,
+                                   const BatchExecutor& executor) {
   const auto t0 = Clock::now();
   auto seconds = [&] { return std::chrono::duration<double>(Clock::now() - t0).count(); };
   const Targets targets = make_targets(c);
@@ -705,6 +706,7 @@ CalibrationOutcome run_calibration(const CalibrationConfig& c, const DemForward&
   const Forward f = forward.forward();
   const double tol = c.rel_tolerance;
   Objective a(f, space, targets, on_run);
+  if (executor) a.set_executor(executor);
   a.preload(previous);
 
   // Start phase.
@@ -756,6 +758,7 @@ CalibrationOutcome run_calibration(const CalibrationConfig& c, const DemForward&
   if (!start_done) {
     set_phase("search");
     Objective b(f, space_starting_at(space, start_unit), targets, on_run);
+    if (executor) b.set_executor(executor);
     b.preload(seen);
     fo.max_evaluations = std::max(1, c.max_evaluations - a.visited());
     const FitResult r = fit(b, fo);
@@ -798,6 +801,7 @@ CalibrationOutcome run_calibration(const CalibrationConfig& c, const DemForward&
   } else if (best) {
     set_phase("sensitivity");
     Objective s(f, space_starting_at(space, best->unit), targets, on_run);
+    if (executor) s.set_executor(executor);
     s.preload(seen);
     // ceres-surrogate evaluates its start first and exactly (BOBYQA would move a start closer
     // than its first step to a bound); with a budget of one point it stops there.

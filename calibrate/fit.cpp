@@ -116,7 +116,7 @@ bool FitOptions::IsValid(std::string* error) const {
 const std::vector<std::string>& fit_methods() {
   static const std::vector<std::string> m = {"bobyqa",   "cobyla",         "sbplx", "neldermead",
                                              "direct-l", "crs2",           "isres", "esch",
-                                             "ceres-lm", "ceres-surrogate"};
+                                             "multistart", "ceres-lm",     "ceres-surrogate"};
   return m;
 }
 

@@ -16,7 +16,9 @@ namespace cal {
 
 struct FitOptions {
   // bobyqa, cobyla, sbplx, neldermead (NLopt local); direct-l, crs2, isres, esch (NLopt
-  // global, then a bobyqa polish from the global best); ceres-lm (Levenberg-Marquardt on
+  // global, then a bobyqa polish from the global best); multistart (a Latin-hypercube
+  // population as one batch, global_share of the budget, then bobyqa from its best members in
+  // turn); ceres-lm (Levenberg-Marquardt on
   // difference Jacobians); ceres-surrogate (LM steps on a fitted linear model, fewer runs).
   std::string method = "bobyqa";
   int max_evaluations = 60;      // distinct points visited (forward runs + reused journal points)

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <map>
 #include <nlopt.hpp>
+#include <random>
 
 namespace cal {
 
@@ -191,10 +192,67 @@ std::string run_local(nlopt::algorithm algorithm, Context& c, std::vector<double
   return reason;
 }
 
+// A Latin hypercube of n points in the k-dimensional unit box, from a fixed generator (the
+// same points on every platform and in every process: mt19937 is fully specified, and the
+// draws are turned into numbers here rather than by a standard-library distribution).
+std::vector<std::vector<double>> latin_hypercube(int n, int k, unsigned seed) {
+  std::mt19937 rng(seed);
+  auto uniform = [&] { return (static_cast<double>(rng()) + 0.5) / 4294967296.0; };
+  std::vector<std::vector<double>> x(n, std::vector<double>(k));
+  for (int j = 0; j < k; ++j) {
+    std::vector<int> perm(n);
+    for (int i = 0; i < n; ++i) perm[i] = i;
+    for (int i = n - 1; i > 0; --i)
+      std::swap(perm[i], perm[std::min(i, static_cast<int>(uniform() * (i + 1)))]);
+    for (int i = 0; i < n; ++i) x[i][j] = (perm[i] + uniform()) / n;
+  }
+  return x;
+}
+
+// "multistart": a population first, then local searches. The start point and a Latin hypercube
+// over the box (global_share of the budget in all) run as ONE batch, the population the
+// executor can spread over threads or MPI ranks; then BOBYQA (with its restarts) from the best
+// member, then from the next best, while the budget lasts and the tolerance is not met.
+std::string run_multistart(Context& c, const FitOptions& options) {
+  Objective& objective = *c.objective;
+  const int k = objective.space().dim();
+  const int population =
+      std::clamp(static_cast<int>(std::lround(options.global_share * options.max_evaluations)), 1,
+                 std::max(1, objective.remaining()));
+  std::vector<std::vector<double>> design{objective.space().initial_unit()};
+  for (auto& u : latin_hypercube(population - 1, k, options.seed)) design.push_back(u);
+  std::vector<Evaluation> members;
+  try {
+    members = objective.evaluate_batch(design, options.threads);
+  } catch (const BudgetExhausted&) {
+    return "multistart: max_evaluations in the population";
+  }
+  std::string reason = "multistart: population of " + std::to_string(population);
+  // Starts by cost, the failed members last (never a start); ties keep the design order.
+  std::vector<std::size_t> order;
+  for (std::size_t i = 0; i < members.size(); ++i)
+    if (members[i].ok) order.push_back(i);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return members[a].cost < members[b].cost;
+  });
+  if (order.empty()) return reason + ": every forward run failed";
+  for (std::size_t n = 0; n < order.size(); ++n) {
+    const auto best = objective.best();
+    if (best && within_tolerance(best->residuals, c.tol)) return reason + "; converged";
+    if (objective.remaining() == 0) return reason + "; max_evaluations";
+    const std::string local = run_local(nlopt::LN_BOBYQA, c, members[order[n]].unit, options);
+    reason += "; bobyqa from member " + std::to_string(order[n]) + ": " + local;
+    if (local == "converged" || local == "max_evaluations" || local == "every forward run failed")
+      return reason;
+  }
+  return reason;
+}
+
 }  // namespace
 
 bool is_nlopt_method(const std::string& method) {
-  return local_methods().count(method) || global_methods().count(method);
+  return local_methods().count(method) || global_methods().count(method) ||
+         method == "multistart";
 }
 
 std::string run_nlopt(Objective& objective, const FitOptions& options) {
@@ -209,6 +267,8 @@ std::string run_nlopt(Objective& objective, const FitOptions& options) {
 
   if (auto it = local_methods().find(options.method); it != local_methods().end())
     return run_local(it->second, c, objective.space().initial_unit(), options);
+
+  if (options.method == "multistart") return run_multistart(c, options);
 
   // Global: the search gets a share of the budget, the BOBYQA polish the rest.
   const nlopt::algorithm global = global_methods().at(options.method);

@@ -5,6 +5,9 @@
 // into a clean stop. COBYLA gets the minimax form (min t, |r_i| <= t) that suits its linear
 // models; a local method that stops on its own is restarted from the best point while that
 // pays (FitOptions::restarts), since a staircase response traps a shrunken trust region.
+// "multistart" (ours, not NLopt's) evaluates a population (the start and a Latin hypercube) as
+// one batch, then runs BOBYQA from its best members in turn: the method whose batches are worth
+// spreading over MPI ranks.
 #pragma once
 
 #include <string>
