@@ -2,15 +2,18 @@
 // [--ratio R] [--ice ...] [--constraint alpha=1|mu_b=V|none] [--method M] [--json] [--validate]
 // [--out FILE.h5]`: bond parameters that reproduce target strengths, their sensitivity and
 // uncertainty, the journal and result in HDF5, and (with --validate) forward-validated errors.
-// The work is calibrate/ (cal::run_calibration); this file maps options and prints.
+// The work is calibrate/ (cal::run_calibration); this file maps options and prints. Under mpirun
+// the forward runs go to the ranks (apps/over_ranks.h).
 #include <Eigen/Core>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <memory>
 #include <optional>
 
 #include "apps/commands.h"
+#include "apps/over_ranks.h"
 #include "calibrate/calibration_config.h"
 #include "calibrate/validate.h"
 #include "datasets/errors.h"
@@ -48,6 +51,7 @@ struct CalibrateArgs {
   bool json = false;
   bool quiet = false;
   bool print_config = false;
+  RankOptions ranks;  // under mpirun
 };
 
 std::string fmt(double v, const char* f = "%.4g") {
@@ -174,33 +178,38 @@ std::string result_toml(cal::CalibrationConfig c, const cal::Point& p) {
          cal::to_toml(c);
 }
 
-void calibrate_command(const CalibrateArgs& a) {
-  if (a.print_config) {
-    // The resolved calibration file (every key, its value and a comment), nothing run.
-    try {
-      std::fputs(cal::to_toml(resolve_config(a)).c_str(), stdout);
-    } catch (const io::ConfigError& e) {
-      throw Exit(kExitBadInput, e.what());
-    }
-    return;
-  }
+// The problem as every rank loads it (throws Exit: bad input).
+struct Problem {
   cal::CalibrationConfig c;
   std::optional<cal::DemForward> forward;
   cal::Targets targets;
   cal::ParameterSpace space;
+};
+
+void load_problem(const CalibrateArgs& a, Problem& p) {
+  cal::CalibrationConfig& c = p.c;
   try {
     c = resolve_config(a);
-    targets = cal::make_targets(c);
+    p.targets = cal::make_targets(c);
     std::string error;
-    if (!targets.IsValid(&error))
+    if (!p.targets.IsValid(&error))
       throw Exit(kExitBadInput, "calibrate: no targets: give a file with [targets], --target bohai-mean|bohai-max, "
                                 "--sigma-c/--sigma-f/--ratio or --ice");
-    space = cal::make_space(c);
-    if (!space.IsValid(&error)) throw io::ConfigError(c.file.empty() ? "calibration" : c.file, "parameters", error);
-    forward.emplace(cal::make_forward(c));
+    p.space = cal::make_space(c);
+    if (!p.space.IsValid(&error)) throw io::ConfigError(c.file.empty() ? "calibration" : c.file, "parameters", error);
+    p.forward.emplace(cal::make_forward(c));
   } catch (const io::ConfigError& e) {
     throw Exit(kExitBadInput, e.what());
   }
+}
+
+// Everything after loading: journal, calibration, validation, output. executor: where the
+// forward runs go (empty: threads of this process).
+void solve(const CalibrateArgs& a, Problem& p, const cal::BatchExecutor& executor) {
+  const cal::CalibrationConfig& c = p.c;
+  const std::optional<cal::DemForward>& forward = p.forward;
+  const cal::Targets& targets = p.targets;
+  const cal::ParameterSpace& space = p.space;
   auto log = [&](const std::string& line) {
     if (!a.quiet) std::fprintf(stderr, "calibrate: %s\n", line.c_str());
   };
@@ -236,7 +245,7 @@ void calibrate_command(const CalibrateArgs& a) {
 
   cal::CalibrationOutcome r;
   try {
-    r = cal::run_calibration(c, *forward, journal.get(), log);
+    r = cal::run_calibration(c, *forward, journal.get(), log, executor);
   } catch (const io::ConfigError& e) {
     throw Exit(kExitBadInput, e.what());
   }
@@ -426,6 +435,41 @@ void calibrate_command(const CalibrateArgs& a) {
     throw Exit(kExitNotReached, "calibrate: targets not reached (" + r.status + "): " + r.reason);
 }
 
+void print_config(const CalibrateArgs& a) {
+  // The resolved calibration file (every key, its value and a comment), nothing run.
+  try {
+    std::fputs(cal::to_toml(resolve_config(a)).c_str(), stdout);
+  } catch (const io::ConfigError& e) {
+    throw Exit(kExitBadInput, e.what());
+  }
+}
+
+void calibrate_command(const CalibrateArgs& a) {
+  if (over_ranks("calibrate")) {
+    if (a.print_config) {
+      // Nothing to run: rank 0 prints, the others need not even start MPI.
+      const char* rank = std::getenv("OMPI_COMM_WORLD_RANK");
+      if (!rank) rank = std::getenv("PMIX_RANK");
+      if (!rank) rank = std::getenv("PMI_RANK");
+      if (!rank || std::atoi(rank) == 0) print_config(a);
+      return;
+    }
+    Problem p;
+    run_over_ranks(
+        "calibrate", a.ranks, a.quiet,
+        [&]() -> const cal::DemForward& {
+          load_problem(a, p);
+          return *p.forward;
+        },
+        [&](const cal::BatchExecutor& executor) { solve(a, p, executor); });
+    return;
+  }
+  if (a.print_config) return print_config(a);
+  Problem p;
+  load_problem(a, p);
+  solve(a, p, {});
+}
+
 }  // namespace
 
 void add_calibrate_command(CLI::App& app) {
@@ -451,7 +495,7 @@ void add_calibrate_command(CLI::App& app) {
   cmd->add_option("--constraint", a->constraint,
                   "Fix one unknown (SPEC 9): alpha=VALUE (default alpha=1, the paper's), mu_b=VALUE, or none");
   cmd->add_option("--method", a->method, "scaling (default), bobyqa, cobyla, sbplx, neldermead, direct-l, crs2, "
-                                         "isres, esch, ceres-lm, ceres-surrogate");
+                                         "isres, esch, multistart, ceres-lm, ceres-surrogate");
   cmd->add_option("--start", a->start, "Start of the optimiser: scaling (default), paper, initial")
       ->check(CLI::IsMember({"scaling", "paper", "initial"}));
   cmd->add_option("--max-evaluations", a->max_evaluations, "Budget of forward pairs (default 20)")
@@ -477,6 +521,12 @@ void add_calibrate_command(CLI::App& app) {
   cmd->add_flag("--quiet", a->quiet, "No progress on stderr");
   cmd->add_flag("--print-config", a->print_config,
                 "Print the resolved calibration file (every key with its value) and exit");
+  add_rank_options(cmd, a->ranks);
+#ifdef ICEDEM_HAVE_MPI
+  cmd->footer("Under mpirun the forward runs of every batch (the multistart population, difference "
+              "stencils, the sensitivity) go to the ranks; rank 0 writes the output, the same as a "
+              "threaded run (docs/distributed.md).");
+#endif
   cmd->callback([a] { calibrate_command(*a); });
 }
 

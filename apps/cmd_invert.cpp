@@ -1,6 +1,7 @@
 // `icedem invert PAIRS.csv --out FITTED.csv [--constraint alpha=1|mu_b=V] [--check all|none|N]`:
 // many measured (sigma_c, sigma_f) pairs to bond parameters at once, sharing a 1-D table of
-// forward runs (calibrate/invert.h), each row forward-checked and marked feasible or not.
+// forward runs (calibrate/invert.h), each row forward-checked and marked feasible or not. Under
+// mpirun the forward runs go to the ranks (apps/over_ranks.h).
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -8,6 +9,7 @@
 #include <memory>
 
 #include "apps/commands.h"
+#include "apps/over_ranks.h"
 #include "calibrate/calibration_config.h"
 #include "calibrate/invert.h"
 #include "io/json.h"
@@ -31,6 +33,8 @@ struct InvertArgs {
   std::vector<std::string> set;
   bool json = false;
   bool quiet = false;
+  int threads = 1;    // forward pairs side by side in a batch
+  RankOptions ranks;  // under mpirun
 };
 
 std::string fmt(double v, const char* f = "%.4g") {
@@ -40,11 +44,19 @@ std::string fmt(double v, const char* f = "%.4g") {
   return buf;
 }
 
-void invert_command(const InvertArgs& a) {
+// The problem as every rank loads it (throws Exit: bad input).
+struct Problem {
   cal::CalibrationConfig c;
   std::vector<cal::MeasuredPair> pairs;
   std::optional<cal::DemForward> forward;
   cal::InvertOptions o;
+};
+
+void load_problem(const InvertArgs& a, Problem& p) {
+  cal::CalibrationConfig& c = p.c;
+  std::vector<cal::MeasuredPair>& pairs = p.pairs;
+  std::optional<cal::DemForward>& forward = p.forward;
+  cal::InvertOptions& o = p.o;
   try {
     if (!a.calibration.empty()) c = cal::load_calibration(a.calibration);
     if (!a.compression.empty()) c.compression = std::filesystem::absolute(a.compression).string();
@@ -96,14 +108,23 @@ void invert_command(const InvertArgs& a) {
       throw Exit(kExitBadInput, "invert: --check " + a.check + ": expected all, none or a count");
     }
   }
+  o.threads = a.threads;
   std::string error;
   if (!o.IsValid(&error)) throw Exit(kExitBadInput, "invert: " + error);
+}
 
+// The inversion and its output. executor: where the forward runs go (empty: threads).
+void solve(const InvertArgs& a, const Problem& p, const cal::BatchExecutor& executor) {
+  const cal::CalibrationConfig& c = p.c;
+  const cal::InvertOptions& o = p.o;
   cal::InvertReport rep;
   try {
-    rep = cal::invert(forward->forward(), pairs, o, [&](const std::string& line) {
-      if (!a.quiet) std::fprintf(stderr, "%s\n", line.c_str());
-    });
+    rep = cal::invert(
+        p.forward->forward(), p.pairs, o,
+        [&](const std::string& line) {
+          if (!a.quiet) std::fprintf(stderr, "%s\n", line.c_str());
+        },
+        executor);
   } catch (const std::runtime_error& e) {
     throw Exit(kExitFailure, e.what());
   }
@@ -172,6 +193,22 @@ void invert_command(const InvertArgs& a) {
   }
 }
 
+void invert_command(const InvertArgs& a) {
+  Problem p;
+  if (over_ranks("invert")) {
+    run_over_ranks(
+        "invert", a.ranks, a.quiet,
+        [&]() -> const cal::DemForward& {
+          load_problem(a, p);
+          return *p.forward;
+        },
+        [&](const cal::BatchExecutor& executor) { solve(a, p, executor); });
+    return;
+  }
+  load_problem(a, p);
+  solve(a, p, {});
+}
+
 }  // namespace
 
 void add_invert_command(CLI::App& app) {
@@ -201,6 +238,14 @@ void add_invert_command(CLI::App& app) {
   cmd->add_option("--set", a->set, "Override a key of both run files: section.key=value (repeatable)");
   cmd->add_flag("--json", a->json, "Print exactly one JSON object on stdout");
   cmd->add_flag("--quiet", a->quiet, "No progress on stderr");
+  cmd->add_option("--threads", a->threads,
+                  "Forward pairs side by side in a batch: the table, each round of checks (default 1)")
+      ->check(CLI::Range(1, 64));
+  add_rank_options(cmd, a->ranks);
+#ifdef ICEDEM_HAVE_MPI
+  cmd->footer("Under mpirun the forward runs (the table, each round of checks) go to the ranks; rank 0 "
+              "writes the output, the same as a threaded run (docs/distributed.md).");
+#endif
   cmd->callback([a] { invert_command(*a); });
 }
 

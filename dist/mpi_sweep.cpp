@@ -8,7 +8,6 @@
 #define MPICH_SKIP_MPICXX 1
 #endif
 #include <mpi.h>
-#include <signal.h>
 
 #include <algorithm>
 #include <chrono>
@@ -35,29 +34,14 @@ constexpr int kTagAssign = 10;    // master -> worker: run index (int64)
 constexpr int kTagStop = 11;      // master -> worker: exit code (int); no more runs
 constexpr int kTagPing = 12;      // master -> worker: alive
 
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t) {
-  return std::chrono::duration<double>(Clock::now() - t).count();
-}
-
-// Idle polling: MPI_Iprobe and a short sleep instead of a blocking receive, which in Open MPI
-// spins a core at 100 % (and the master shares its cores with compute threads).
-class Backoff {
- public:
-  void reset() { us_ = 200; }
-  void wait() {
-    std::this_thread::sleep_for(std::chrono::microseconds(us_));
-    us_ = std::min(us_ * 2, 20000);
-  }
-
- private:
-  int us_ = 200;
-};
+using wire::Backoff;
+using wire::Clock;
+using wire::put;
+using wire::Reader;
+using wire::seconds_since;
+using wire::send_int;
 
 // ---- rows on the wire: every cell bit for bit ----
-void put(std::string& b, const void* p, std::size_t n) {
-  b.append(static_cast<const char*>(p), n);
-}
 std::string encode(std::int64_t index, const io::Row& row) {
   std::string b;
   put(b, &index, sizeof index);
@@ -79,15 +63,6 @@ std::string encode(std::int64_t index, const io::Row& row) {
   }
   return b;
 }
-struct Reader {
-  const std::string& b;
-  std::size_t at = 0;
-  void get(void* p, std::size_t n) {
-    if (at + n > b.size()) throw std::runtime_error("truncated result message");
-    std::memcpy(p, b.data() + at, n);
-    at += n;
-  }
-};
 io::Row decode(const std::string& b, std::int64_t& index) {
   Reader r{b};
   r.get(&index, sizeof index);
@@ -120,35 +95,12 @@ io::Row decode(const std::string& b, std::int64_t& index) {
 }
 
 std::string receive_bytes(const MPI_Status& st) {
-  int count = 0;
-  MPI_Get_count(&st, MPI_BYTE, &count);
-  std::string b(static_cast<std::size_t>(std::max(count, 0)), '\0');
-  MPI_Recv(b.data(), count, MPI_BYTE, st.MPI_SOURCE, st.MPI_TAG, MPI_COMM_WORLD,
-           MPI_STATUS_IGNORE);
-  return b;
+  return wire::receive_bytes(st.MPI_SOURCE, st.MPI_TAG);
 }
 
-void send_int(int value, int to, int tag) {
-  MPI_Send(&value, 1, MPI_INT, to, tag, MPI_COMM_WORLD);
-}
-
-// A fault-injection hook for the tests: ICEDEM_MPI_TEST_KILL="rank:count" makes that rank SIGKILL
-// itself when it receives its count-th run (a worker: the run is lost in flight) or once count
-// rows are written (rank 0). Never set outside tests.
-struct KillHook {
-  int rank = -1;
-  std::size_t count = 0;
-  KillHook() {
-    if (const char* e = std::getenv("ICEDEM_MPI_TEST_KILL")) {
-      unsigned long c = 0;
-      if (std::sscanf(e, "%d:%lu", &rank, &c) == 2) count = c;
-      else rank = -1;
-    }
-  }
-  void check(int me, std::size_t n) const {
-    if (me == rank && n >= count) ::raise(SIGKILL);
-  }
-};
+// ICEDEM_MPI_TEST_KILL (dist/mpi_common.h): a worker kills itself on its count-th run, rank 0
+// once count rows are written.
+using wire::KillHook;
 
 // ---- rank 0 ----
 struct WorkerState {
@@ -517,38 +469,7 @@ int work(const Session& mpi, const cal::Sweep& s, const MpiSweepOptions& o, std:
   return code;
 }
 
-void broadcast_string(std::string& s) {
-  long n = static_cast<long>(s.size());
-  MPI_Bcast(&n, 1, MPI_LONG, 0, MPI_COMM_WORLD);
-  s.resize(static_cast<std::size_t>(n));
-  if (n) MPI_Bcast(s.data(), static_cast<int>(n), MPI_CHAR, 0, MPI_COMM_WORLD);
-}
-
 }  // namespace
-
-bool launched_by_mpi() {
-  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_RANK", "PMI_SIZE",
-                        "MPI_LOCALNRANKS", "MV2_COMM_WORLD_SIZE"})
-    if (std::getenv(v)) return true;
-  return false;
-}
-
-Session::Session(int* argc, char*** argv) {
-  int provided = 0;
-  MPI_Init_thread(argc, argv, MPI_THREAD_FUNNELED, &provided);
-  if (provided < MPI_THREAD_FUNNELED) {
-    MPI_Finalize();
-    throw std::runtime_error("the MPI library does not support threads (MPI_THREAD_FUNNELED)");
-  }
-  // Errors are return codes, not aborts: a send to a dead rank must not take the master down.
-  MPI_Comm_set_errhandler(MPI_COMM_WORLD, MPI_ERRORS_RETURN);
-  MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
-  MPI_Comm_size(MPI_COMM_WORLD, &size_);
-}
-
-Session::~Session() {
-  MPI_Finalize();
-}
 
 MpiSweepResult run_sweep_mpi(const Session& mpi, int load_code, const std::string& load_message,
                              const cal::Sweep& s, const std::string& out,
@@ -556,48 +477,12 @@ MpiSweepResult run_sweep_mpi(const Session& mpi, int load_code, const std::strin
   MpiSweepResult result;
   const bool master = mpi.rank() == 0;
 
-  // 1. Rank 0's verdict on the sweep file and its fingerprint.
-  int master_code = load_code;
-  MPI_Bcast(&master_code, 1, MPI_INT, 0, MPI_COMM_WORLD);
-  if (master_code != 0) {
-    result.exit_code = master_code;
-    if (master) result.message = load_message;
-    return result;
-  }
-  std::string fingerprint = master ? s.fingerprint : std::string();
-  broadcast_string(fingerprint);
+  // 1. The start-up agreement on the sweep file (collective, the last one).
+  result.exit_code = agree(mpi, load_code, load_message, load_code == 0 ? s.fingerprint : "",
+                           "the sweep file", "sweep and base files", result.message);
+  if (result.exit_code != 0) return result;
 
-  // 2. Every rank must have expanded the same sweep (same files, same code).
-  const int mine = load_code != 0 ? 1 : (s.fingerprint != fingerprint ? 2 : 0);
-  std::vector<int> all(master ? static_cast<std::size_t>(mpi.size()) : 1, 0);
-  MPI_Gather(&mine, 1, MPI_INT, all.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
-  int verdict = 0;
-  if (master) {
-    for (int k = 1; k < mpi.size(); ++k) {
-      if (all[static_cast<std::size_t>(k)] == 0) continue;
-      verdict = 2;
-      result.message += std::string(result.message.empty() ? "" : "; ") + "rank " +
-                        std::to_string(k) +
-                        (all[static_cast<std::size_t>(k)] == 1
-                             ? " cannot read the sweep file (its message is above)"
-                             : " expanded the sweep file differently (fingerprint)") +
-                        "; every rank must see the same sweep and base files";
-    }
-  }
-  MPI_Bcast(&verdict, 1, MPI_INT, 0, MPI_COMM_WORLD);
-  if (verdict != 0) {
-    result.exit_code = verdict;
-    if (!master) {
-      if (load_code != 0)
-        result.message = "rank " + std::to_string(mpi.rank()) + ": " + load_message;
-      else if (mine == 2)
-        result.message = "rank " + std::to_string(mpi.rank()) + ": fingerprint " +
-                         s.fingerprint + ", rank 0 has " + fingerprint;
-    }
-    return result;
-  }
-
-  // 3. Point to point from here on.
+  // 2. Point to point from here on.
   if (!master) {
     result.exit_code = work(mpi, s, o, result.message);
     return result;
@@ -610,14 +495,7 @@ MpiSweepResult run_sweep_mpi(const Session& mpi, int load_code, const std::strin
   so.executor = [&](const cal::Sweep& sw, const std::vector<const cal::RunPoint*>& pending,
                     cal::SweepSink& sink) { m.execute(sw, pending, sink); };
   const auto stop_all = [&](int code) {
-    // Non-blocking: a dead rank must not hold up the others. The buffer outlives MPI_Finalize.
-    static int stop_code;
-    stop_code = code;
-    for (int k = 1; k < mpi.size(); ++k) {
-      MPI_Request req;
-      if (MPI_Isend(&stop_code, 1, MPI_INT, k, kTagStop, MPI_COMM_WORLD, &req) == MPI_SUCCESS)
-        MPI_Request_free(&req);
-    }
+    for (int k = 1; k < mpi.size(); ++k) wire::send_stop(code, k, kTagStop);
   };
   try {
     result.summary = cal::run_sweep(s, out, so);

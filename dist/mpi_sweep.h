@@ -30,26 +30,9 @@
 
 #include "calibrate/sweep.h"
 #include "calibrate/sweep_runner.h"
+#include "dist/mpi_common.h"  // Session, launched_by_mpi
 
 namespace dist {
-
-// True when this process was started by an MPI launcher (mpirun, mpiexec, srun with PMI/PMIx):
-// the MPI path is taken only then, so a plain `icedem sweep` never initialises MPI.
-bool launched_by_mpi();
-
-// MPI_Init_thread (funneled: only the main thread calls MPI) and MPI_Finalize.
-class Session {
- public:
-  Session(int* argc = nullptr, char*** argv = nullptr);
-  ~Session();
-  Session(const Session&) = delete;
-  Session& operator=(const Session&) = delete;
-  int rank() const { return rank_; }
-  int size() const { return size_; }
-
- private:
-  int rank_ = 0, size_ = 1;
-};
 
 struct MpiSweepOptions {
   int jobs = 1;           // compute threads per worker rank

@@ -1,0 +1,144 @@
+#include "dist/mpi_common.h"
+
+// The C API only (the deprecated C++ bindings would need libmpi_cxx).
+#ifndef OMPI_SKIP_MPICXX
+#define OMPI_SKIP_MPICXX 1
+#endif
+#ifndef MPICH_SKIP_MPICXX
+#define MPICH_SKIP_MPICXX 1
+#endif
+#include <mpi.h>
+#include <signal.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <thread>
+#include <vector>
+
+namespace dist {
+
+bool launched_by_mpi() {
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_RANK", "PMI_SIZE",
+                        "MPI_LOCALNRANKS", "MV2_COMM_WORLD_SIZE"})
+    if (std::getenv(v)) return true;
+  return false;
+}
+
+Session::Session(int* argc, char*** argv) {
+  int provided = 0;
+  MPI_Init_thread(argc, argv, MPI_THREAD_FUNNELED, &provided);
+  if (provided < MPI_THREAD_FUNNELED) {
+    MPI_Finalize();
+    throw std::runtime_error("the MPI library does not support threads (MPI_THREAD_FUNNELED)");
+  }
+  // Errors are return codes, not aborts: a send to a dead rank must not take the master down.
+  MPI_Comm_set_errhandler(MPI_COMM_WORLD, MPI_ERRORS_RETURN);
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
+  MPI_Comm_size(MPI_COMM_WORLD, &size_);
+}
+
+Session::~Session() {
+  MPI_Finalize();
+}
+
+namespace {
+void broadcast_string(std::string& s) {
+  long n = static_cast<long>(s.size());
+  MPI_Bcast(&n, 1, MPI_LONG, 0, MPI_COMM_WORLD);
+  s.resize(static_cast<std::size_t>(n));
+  if (n) MPI_Bcast(s.data(), static_cast<int>(n), MPI_CHAR, 0, MPI_COMM_WORLD);
+}
+}  // namespace
+
+int agree(const Session& mpi, int load_code, const std::string& load_message,
+          const std::string& fingerprint, const std::string& input, const std::string& files,
+          std::string& message) {
+  const bool master = mpi.rank() == 0;
+  message.clear();
+  // 1. Rank 0's verdict on its input and its fingerprint.
+  int master_code = load_code;
+  MPI_Bcast(&master_code, 1, MPI_INT, 0, MPI_COMM_WORLD);
+  if (master_code != 0) {
+    if (master) message = load_message;
+    return master_code;
+  }
+  std::string theirs = master ? fingerprint : std::string();
+  broadcast_string(theirs);
+
+  // 2. Every rank must have loaded the same thing (same files, same code).
+  const int mine = load_code != 0 ? 1 : (fingerprint != theirs ? 2 : 0);
+  std::vector<int> all(master ? static_cast<std::size_t>(mpi.size()) : 1, 0);
+  MPI_Gather(&mine, 1, MPI_INT, all.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
+  int verdict = 0;
+  if (master) {
+    for (int k = 1; k < mpi.size(); ++k) {
+      const int v = all[static_cast<std::size_t>(k)];
+      if (v == 0) continue;
+      verdict = 2;
+      message += std::string(message.empty() ? "" : "; ") + "rank " + std::to_string(k) +
+                 (v == 1 ? " cannot read " + input + " (its message is above)"
+                         : " expanded " + input + " differently (fingerprint)") +
+                 "; every rank must see the same " + files;
+    }
+  }
+  MPI_Bcast(&verdict, 1, MPI_INT, 0, MPI_COMM_WORLD);
+  if (verdict != 0 && !master) {
+    if (load_code != 0)
+      message = "rank " + std::to_string(mpi.rank()) + ": " + load_message;
+    else if (mine == 2)
+      message = "rank " + std::to_string(mpi.rank()) + ": fingerprint " + fingerprint +
+                ", rank 0 has " + theirs;
+  }
+  return verdict;
+}
+
+namespace wire {
+
+void Backoff::wait() {
+  std::this_thread::sleep_for(std::chrono::microseconds(us_));
+  us_ = std::min(us_ * 2, 20000);
+}
+
+std::string receive_bytes(int source, int tag) {
+  MPI_Status st;
+  MPI_Probe(source, tag, MPI_COMM_WORLD, &st);  // already probed: returns at once
+  int count = 0;
+  MPI_Get_count(&st, MPI_BYTE, &count);
+  std::string b(static_cast<std::size_t>(std::max(count, 0)), '\0');
+  MPI_Recv(b.data(), count, MPI_BYTE, source, tag, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+  return b;
+}
+
+void send_bytes(const std::string& b, int to, int tag) {
+  MPI_Send(b.data(), static_cast<int>(b.size()), MPI_BYTE, to, tag, MPI_COMM_WORLD);
+}
+
+void send_int(int value, int to, int tag) {
+  MPI_Send(&value, 1, MPI_INT, to, tag, MPI_COMM_WORLD);
+}
+
+void send_stop(int code, int to, int tag) {
+  // The buffer must outlive the send, which is never waited for (it may even outlive
+  // MPI_Finalize towards a dead rank): static, one value for every rank.
+  static int stop_code;
+  stop_code = code;
+  MPI_Request req;
+  if (MPI_Isend(&stop_code, 1, MPI_INT, to, tag, MPI_COMM_WORLD, &req) == MPI_SUCCESS)
+    MPI_Request_free(&req);
+}
+
+KillHook::KillHook() {
+  if (const char* e = std::getenv("ICEDEM_MPI_TEST_KILL")) {
+    unsigned long c = 0;
+    if (std::sscanf(e, "%d:%lu", &rank, &c) == 2) count = c;
+    else rank = -1;
+  }
+}
+
+void KillHook::check(int me, std::size_t n) const {
+  if (me == rank && n >= count) ::raise(SIGKILL);
+}
+
+}  // namespace wire
+}  // namespace dist
