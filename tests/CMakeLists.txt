@@ -2,9 +2,9 @@
 # would multiply start-up cost), labelled "slow" when its name ends in _slow.
 include(GoogleTest)
 file(GLOB TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
-# The MPI sweep tests (mpirun -np 2/3 --oversubscribe) exist only in an MPI build.
+# The MPI tests (test_*_mpi.cpp: mpirun -np 2/3 --oversubscribe) exist only in an MPI build.
 if(NOT ICEDEM_MPI)
-  list(FILTER TEST_SOURCES EXCLUDE REGEX "test_sweep_mpi\\.cpp$")
+  list(FILTER TEST_SOURCES EXCLUDE REGEX "_mpi\\.cpp$")
 endif()
 foreach(src ${TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
@@ -14,7 +14,7 @@ foreach(src ${TEST_SOURCES})
   target_compile_definitions(${name} PRIVATE ICEDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                              ICEDEM_BINARY="$<TARGET_FILE:icedem>")
   add_test(NAME ${name} COMMAND ${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-  if(name STREQUAL "test_sweep_mpi")
+  if(name MATCHES "_mpi$")
     target_compile_definitions(${name} PRIVATE ICEDEM_MPIEXEC="${MPIEXEC_EXECUTABLE}")
     # Spawns mpirun with 2-3 ranks: run it alone so that it does not starve the others.
     set_tests_properties(${name} PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)

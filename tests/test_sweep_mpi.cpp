@@ -3,22 +3,18 @@
 // refuses a table of another sweep; killing the job (a SIGKILLed rank aborts an Open MPI job)
 // loses only the runs in flight and a rerun resumes; with mpirun --enable-recovery a SIGKILLed
 // worker's run goes to another rank within the same job.
-#include <fcntl.h>
 #include <gtest/gtest.h>
-#include <signal.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <bit>
-#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-#include <thread>
 
 #include "calibrate/sweep.h"
 #include "calibrate/sweep_runner.h"
 #include "io/table_file.h"
+#include "tests/mpi_launch.h"
 #include "tests/test_dir.h"
 
 namespace fs = std::filesystem;
@@ -86,61 +82,8 @@ void expect_same_table(const std::string& a_path, const std::string& b_path) {
   }
 }
 
-struct Launch {
-  int ranks = 2;
-  std::vector<std::string> mpirun_extra;  // e.g. --enable-recovery
-  std::vector<std::string> args;          // icedem arguments
-  std::string kill;                       // ICEDEM_MPI_TEST_KILL
-  std::string log;                        // stderr to this file ("" = /dev/null)
-};
-
-pid_t spawn(const Launch& l) {
-  std::vector<std::string> argv = {ICEDEM_MPIEXEC, "-np", std::to_string(l.ranks),
-                                   "--oversubscribe"};
-  if (::geteuid() == 0) argv.push_back("--allow-run-as-root");
-  argv.insert(argv.end(), l.mpirun_extra.begin(), l.mpirun_extra.end());
-  argv.push_back(ICEDEM_BINARY);
-  argv.insert(argv.end(), l.args.begin(), l.args.end());
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    std::vector<char*> cargv;
-    for (std::string& s : argv) cargv.push_back(s.data());
-    cargv.push_back(nullptr);
-    // Containers that forbid process_vm_readv break Open MPI's shared-memory single copy;
-    // plain copies work everywhere and the test sweeps move a few rows.
-    ::setenv("OMPI_MCA_btl_vader_single_copy_mechanism", "none", 1);
-    if (!l.kill.empty()) ::setenv("ICEDEM_MPI_TEST_KILL", l.kill.c_str(), 1);
-    else ::unsetenv("ICEDEM_MPI_TEST_KILL");
-    const int null = ::open("/dev/null", O_WRONLY);
-    const int err =
-        l.log.empty() ? null : ::open(l.log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    ::dup2(null, STDOUT_FILENO);
-    ::dup2(err, STDERR_FILENO);
-    ::execv(cargv[0], cargv.data());
-    ::_exit(127);
-  }
-  return pid;
-}
-
-// Waits at most `limit`; a job that hangs is terminated (SIGTERM: mpirun then kills its ranks)
-// and reported as -1000.
-int wait_exit(pid_t pid, std::chrono::seconds limit = std::chrono::seconds(120)) {
-  const auto deadline = std::chrono::steady_clock::now() + limit;
-  int status = 0;
-  while (::waitpid(pid, &status, WNOHANG) == 0) {
-    if (std::chrono::steady_clock::now() > deadline) {
-      ::kill(pid, SIGTERM);
-      ::waitpid(pid, &status, 0);
-      return -1000;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
-}
-
-int run(const Launch& l) {
-  return wait_exit(spawn(l));
-}
+using mpi_test::Launch;
+using mpi_test::run;
 
 std::string slurp(const std::string& p) {
   std::ifstream in(p);
