@@ -25,19 +25,20 @@ dem::Simulation table1_block(double broken_fraction) {
   dem::SceneSetup setup = dem::setup_compression(scene);
   dem::Model model = dem::build_model(setup.x, setup.radius, material, 1e-6);
   model.tools = setup.tools;
+  // Break a seeded random subset by making those bonds infinitely weak in shear: they break at
+  // the first step and become frictional contacts, and their particles are searched. (Before
+  // the Simulation is made: it copies the bond constants. The critical step does not depend on
+  // the strengths.)
+  if (broken_fraction > 0) {
+    dem::Rng rng(7);
+    for (auto& b : model.bonds)
+      if (rng.uniform() < broken_fraction) b.shear_strength = -1;
+  }
   dem::Simulation sim(std::move(model), setup.x, dem::StepSettings{});
   sim.set_dt(dem::RunOptions{}.dt_fraction *
              dem::damped_critical_step(dem::critical_step(sim.model(), sim.state()).dt,
                                        dem::Damping::Local, 0.7));
   sim.state().tool_speed_factor = setup.approach_speed / setup.loading_speed;
-  // Break a seeded random subset by making those bonds infinitely weak in shear: they break at
-  // the first step and become frictional contacts, and their particles are searched.
-  if (broken_fraction > 0) {
-    dem::Rng rng(7);
-    dem::Model& m = const_cast<dem::Model&>(sim.model());
-    for (auto& b : m.bonds)
-      if (rng.uniform() < broken_fraction) b.shear_strength = -1;
-  }
   for (int k = 0; k < kPreloadSteps; ++k) sim.step();
   return sim;
 }

@@ -28,4 +28,23 @@ inline void frictional_contact(Real kn, Real ks, Real mu, Real overlap, const Pa
   out.moment.setZero();
 }
 
+// frictional_contact() on T (dem/lanes.h), branch-free: returns the force on j and updates the
+// shear spring; the moment is zero.
+template <class T, class K>
+[[gnu::always_inline]] inline V3<T> frictional_contact(const K& kn, const K& ks, Real mu, T overlap,
+                                                       const PairStepT<T>& k, V3<T>& shear) {
+  const T zero = splat<T>(0);
+  V3<T> fs = carry_with_frame(shear, k.normal, frame_rotation(k)) - ks * k.slip;
+  const T fn = kn * overlap;
+  const T limit = mu * fn;
+  const T s2 = dot(fs, fs);
+  const auto sliding = s2 > limit * limit;  // Coulomb
+  const V3<T> capped = fs * (limit / lane_sqrt(s2));
+  fs = {sliding ? capped.x : fs.x, sliding ? capped.y : fs.y, sliding ? capped.z : fs.z};
+  const V3<T> force = fn * k.normal + fs;
+  const auto apart = overlap <= zero;  // no force, no memory
+  shear = {apart ? zero : fs.x, apart ? zero : fs.y, apart ? zero : fs.z};
+  return {apart ? zero : force.x, apart ? zero : force.y, apart ? zero : force.z};
+}
+
 }  // namespace dem

@@ -12,50 +12,36 @@ namespace dem {
 
 namespace {
 
-// Kinematics of a sphere pair this step. r_i = a_i n and r_j = -a_j n are the lever arms from
-// the centres to the contact point, which sits in the middle of the overlap (or gap).
-struct PairGeometry {
-  PairStep k;
-  Real a_i, a_j;
-  Vec3 v_rel;  // relative velocity of j at the contact point [m/s]
+// Kinematics of a sphere pair this step, on T = Lanes (dem/lanes.h): two pairs at once. r_i =
+// a_i n and r_j = -a_j n are the lever arms from the centres to the contact point, which sits
+// in the middle of the overlap (or gap).
+template <class T>
+struct PairKinematics {
+  PairStepT<T> k;
+  T a_i, a_j;
+  V3<T> v_rel;
 };
-
-[[gnu::always_inline]] inline PairGeometry pair_geometry(const State& s, Index i, Index j, Real ri, Real rj,
-                                  const Vec3& normal_before, Real dt) {
-  PairGeometry g;
-  const Vec3 d = s.x[j] - s.x[i];
-  g.k.distance = d.norm();
+template <class T>
+[[gnu::always_inline]] inline PairKinematics<T> pair_kinematics(
+    const V3<T>& xi, const V3<T>& xj, const V3<T>& vi, const V3<T>& vj, const V3<T>& wi,
+    const V3<T>& wj, T ri, T rj, const V3<T>& normal_before, Real dt) {
+  PairKinematics<T> g;
+  const V3<T> d = xj - xi;
+  g.k.distance = lane_sqrt(dot(d, d));
   g.k.normal = d / g.k.distance;
-  const Vec3& n = g.k.normal;
+  const V3<T>& n = g.k.normal;
   g.a_i = 0.5 * (g.k.distance + ri - rj);
   g.a_j = 0.5 * (g.k.distance + rj - ri);
   // The half-step velocities move the pair from the last step's geometry to this one's, so
   // the lever arms are taken along the mid-step normal: a rigid rotation then gives no slip to
   // second order in dt.
-  const Vec3 n_mid = 0.5 * (n + normal_before);
-  g.v_rel = (s.v[j] - s.v[i]) - (g.a_i * s.w[i] + g.a_j * s.w[j]).cross(n_mid);
-  g.k.slip = (g.v_rel - n * n.dot(g.v_rel)) * dt;
-  g.k.rotation = (s.w[j] - s.w[i]) * dt;
-  g.k.tilt = normal_before.cross(n);
-  g.k.spin = 0.5 * n_mid.dot(s.w[i] + s.w[j]) * dt;
+  const V3<T> n_mid = 0.5 * (n + normal_before);
+  g.v_rel = (vj - vi) - cross(g.a_i * wi + g.a_j * wj, n_mid);
+  g.k.slip = (g.v_rel - n * dot(n, g.v_rel)) * dt;
+  g.k.rotation = (wj - wi) * dt;
+  g.k.tilt = cross(normal_before, n);
+  g.k.spin = 0.5 * dot(n_mid, wi + wj) * dt;
   return g;
-}
-
-// Applies a pair load: force F and moment M on j, the opposite on i, and the torques of F.
-[[gnu::always_inline]] inline void apply(State& s, Index i, Index j, const PairGeometry& g, const PairLoad& load) {
-  const Vec3 arm_torque = -g.k.normal.cross(load.force);  // r x F for both (see PairGeometry)
-  s.f[j] += load.force;
-  s.f[i] -= load.force;
-  s.t[j] += g.a_j * arm_torque + load.moment;
-  s.t[i] += g.a_i * arm_torque - load.moment;
-}
-
-// Viscous damping of a pair: c = 2 zeta sqrt(m_eff k) on the normal and tangential velocity.
-inline Vec3 viscous_force(const PairGeometry& g, Real kn, Real ks, Real m_eff, Real zeta) {
-  const Vec3& n = g.k.normal;
-  const Real vn = n.dot(g.v_rel);
-  const Vec3 vt = g.v_rel - vn * n;
-  return -2 * zeta * (std::sqrt(m_eff * kn) * vn * n + std::sqrt(m_eff * ks) * vt);
 }
 
 }  // namespace
@@ -66,6 +52,47 @@ Simulation::Simulation(Model model, const std::vector<Vec3>& x, const StepSettin
   Real rmax = 0;
   for (Real r : model_.particles.radius) rmax = std::max(rmax, r);
   skin_ = 0.2 * rmax;
+  collect_intact_bonds();
+}
+
+void Simulation::collect_intact_bonds() {
+  IntactBonds& a = intact_;
+  const Particles& pp = model_.particles;
+  for (auto* v : {&a.id, &a.i, &a.j}) v->clear();
+  for (auto* v : {&a.ri, &a.rj, &a.length0, &a.kn, &a.ks, &a.kb, &a.kt, &a.area, &a.edge_twist,
+                  &a.bend_to_extension, &a.f_max, &a.u0, &a.u_max, &a.kns, &a.shear_strength,
+                  &a.mu_b, &a.visc_n, &a.visc_s})
+    v->clear();
+  auto add = [&](Index b) {
+    const BondParams& p = model_.bonds[b];
+    a.id.push_back(b);
+    a.i.push_back(p.i);
+    a.j.push_back(p.j);
+    a.ri.push_back(pp.radius[p.i]);
+    a.rj.push_back(pp.radius[p.j]);
+    a.length0.push_back(p.length0);
+    a.kn.push_back(p.kn);
+    a.ks.push_back(p.ks);
+    a.kb.push_back(p.kb);
+    a.kt.push_back(p.kt);
+    a.area.push_back(p.area);
+    a.edge_twist.push_back(p.edge_twist);
+    a.bend_to_extension.push_back(p.bend_to_extension);
+    a.f_max.push_back(p.f_max);
+    a.u0.push_back(p.u0);
+    a.u_max.push_back(p.u_max);
+    a.kns.push_back(p.kns);
+    a.shear_strength.push_back(p.shear_strength);
+    a.mu_b.push_back(p.mu_b);
+    // Viscous dashpot constants sqrt(m_eff K), m_eff = m_i m_j / (m_i + m_j).
+    const Real m_eff = 1 / (pp.inv_mass[p.i] + pp.inv_mass[p.j]);
+    a.visc_n.push_back(std::sqrt(m_eff * p.kn));
+    a.visc_s.push_back(std::sqrt(m_eff * p.ks));
+  };
+  for (Index b = 0; b < static_cast<Index>(model_.bonds.size()); ++b)
+    if (!state_.bonds[b].broken) add(b);
+  a.count = static_cast<Index>(a.id.size());
+  while (a.id.size() % kLanes) add(a.id.back());
 }
 
 Vec3 Simulation::tool_displacement(Index tool) const {
@@ -98,6 +125,70 @@ void Simulation::break_bond(Index b, BreakMode mode) {
     }
 }
 
+// Bonds (Eqs. 1-8), kLanes at a time: positions, velocities, spins and history gathered into
+// lanes, the law on lanes (bond_law), then loads applied and breaks handled one bond at a time
+// in bond order, so that every sum takes its terms in the same order as a plain loop.
+template <bool Viscous>
+void Simulation::bond_forces() {
+  static_assert(kLanes == 2);
+  State& s = state_;
+  const IntactBonds& a = intact_;
+  const Real dt = settings_.dt;
+  const Real zeta = settings_.viscous_damping;
+  bool broke = false;
+  for (Index k = 0; k < a.count; k += kLanes) {
+    const Index i0 = a.i[k], i1 = a.i[k + 1], j0 = a.j[k], j1 = a.j[k + 1];
+    BondState& s0 = s.bonds[a.id[k]];
+    BondState& s1 = s.bonds[a.id[k + 1]];
+    const auto ld = [k](const std::vector<Real>& v) { return load_lanes(v.data() + k); };
+    const struct {
+      Lanes length0, kn, ks, kb, kt, area, edge_twist, bend_to_extension, f_max, u0, u_max, kns,
+          shear_strength, mu_b;
+    } p{ld(a.length0), ld(a.kn), ld(a.ks), ld(a.kb), ld(a.kt), ld(a.area), ld(a.edge_twist),
+        ld(a.bend_to_extension), ld(a.f_max), ld(a.u0), ld(a.u_max), ld(a.kns),
+        ld(a.shear_strength), ld(a.mu_b)};
+    const PairKinematics<Lanes> g = pair_kinematics(
+        v3(s.x[i0], s.x[i1]), v3(s.x[j0], s.x[j1]), v3(s.v[i0], s.v[i1]), v3(s.v[j0], s.v[j1]),
+        v3(s.w[i0], s.w[i1]), v3(s.w[j0], s.w[j1]), ld(a.ri), ld(a.rj), v3(s0.normal, s1.normal), dt);
+    BondHistory<Lanes> h{v3(s0.shear, s1.shear), v3(s0.bend, s1.bend), Lanes{s0.twist, s1.twist},
+                         Lanes{s0.u_hist, s1.u_hist}, Lanes{s0.secant, s1.secant}};
+    const LaneMask was_softening = h.u_hist > p.u0;
+    BondStep<Lanes> r = bond_law(p, h, g.k);
+    if constexpr (Viscous) {  // viscous damping: c = 2 zeta sqrt(m_eff k) on vn and vt
+      const V3<Lanes>& n = g.k.normal;
+      const Lanes vn = dot(n, g.v_rel);
+      const V3<Lanes> vt = g.v_rel - vn * n;
+      r.force = r.force + -2 * zeta * (ld(a.visc_n) * vn * n + ld(a.visc_s) * vt);
+    }
+    // The load on j, the opposite on i, and the torques of the force: r x F for both.
+    const V3<Lanes> arm_torque = -cross(g.k.normal, r.force);
+    const V3<Lanes> t_j = g.a_j * arm_torque + r.moment, t_i = g.a_i * arm_torque - r.moment;
+    const LaneMask starts_softening = ~was_softening & ((h.u_hist > p.u0) | r.tension | r.shear);
+    for (int l = 0; l < kLanes && k + l < a.count; ++l) {
+      BondState& bs = l == 0 ? s0 : s1;
+      bs.normal = lane(g.k.normal, l);
+      bs.shear = lane(h.shear, l);
+      bs.bend = lane(h.bend, l);
+      bs.twist = h.twist[l];
+      bs.u_hist = h.u_hist[l];
+      bs.secant = h.secant[l];
+      if (starts_softening[l]) ++s.softening_bonds;
+      if (r.tension[l] | r.shear[l]) {
+        break_bond(a.id[k + l], r.tension[l] ? BreakMode::Tension : BreakMode::Shear);
+        broke = true;
+        continue;
+      }
+      const Index i = l == 0 ? i0 : i1, j = l == 0 ? j0 : j1;
+      const Vec3 force = lane(r.force, l);
+      s.f[j] += force;
+      s.f[i] -= force;
+      s.t[j] += lane(t_j, l);
+      s.t[i] += lane(t_i, l);
+    }
+  }
+  if (broke) collect_intact_bonds();
+}
+
 template <bool Viscous>
 void Simulation::compute_forces() {
   State& s = state_;
@@ -110,40 +201,47 @@ void Simulation::compute_forces() {
     s.t[i].setZero();
   }
 
-  // Bonds (Eqs. 1-8).
-  const Index nb = static_cast<Index>(model_.bonds.size());
-  for (Index b = 0; b < nb; ++b) {
-    BondState& bs = s.bonds[b];
-    if (bs.broken) continue;
-    const BondParams& p = model_.bonds[b];
-    const bool was_softening = bs.u_hist > p.u0;
-    const PairGeometry g =
-        pair_geometry(s, p.i, p.j, pp.radius[p.i], pp.radius[p.j], bs.normal, dt);
-    bs.normal = g.k.normal;
-    PairLoad load;
-    const BondEvent e = parallel_bond(p, bs, g.k, load);
-    if (!was_softening && (bs.u_hist > p.u0 || e != BondEvent::None)) ++s.softening_bonds;
-    if (e != BondEvent::None) {
-      break_bond(b, e == BondEvent::BrokeTension ? BreakMode::Tension : BreakMode::Shear);
-      continue;
-    }
-    if constexpr (Viscous)
-      load.force += viscous_force(g, p.kn, p.ks, 1 / (pp.inv_mass[p.i] + pp.inv_mass[p.j]), zeta);
-    apply(s, p.i, p.j, g, load);
-  }
+  bond_forces<Viscous>();
 
-  // Frictional contacts (broken bonds and pairs found by the search).
-  for (Contact& c : s.contacts) {
-    const Real ri = pp.radius[c.i], rj = pp.radius[c.j];
-    const PairGeometry g = pair_geometry(s, c.i, c.j, ri, rj, c.normal, dt);
-    c.normal = g.k.normal;
-    const Real overlap = (c.from_bond ? c.rest : ri + rj) - g.k.distance;
-    PairLoad load;
-    frictional_contact(c.kn, c.ks, model_.mu, overlap, g.k, c.shear, load);
-    if constexpr (Viscous)
-      if (overlap > 0)
-        load.force += viscous_force(g, c.kn, c.ks, 1 / (pp.inv_mass[c.i] + pp.inv_mass[c.j]), zeta);
-    apply(s, c.i, c.j, g, load);
+  // Frictional contacts (broken bonds and pairs found by the search), kLanes at a time as
+  // the bonds; an odd last contact takes lane 0 alone.
+  const Index nc = static_cast<Index>(s.contacts.size());
+  for (Index k = 0; k < nc; k += kLanes) {
+    Contact& c0 = s.contacts[k];
+    Contact& c1 = s.contacts[std::min(k + 1, nc - 1)];
+    const Real ri0 = pp.radius[c0.i], rj0 = pp.radius[c0.j], ri1 = pp.radius[c1.i], rj1 = pp.radius[c1.j];
+    const PairKinematics<Lanes> g = pair_kinematics(
+        v3(s.x[c0.i], s.x[c1.i]), v3(s.x[c0.j], s.x[c1.j]), v3(s.v[c0.i], s.v[c1.i]),
+        v3(s.v[c0.j], s.v[c1.j]), v3(s.w[c0.i], s.w[c1.i]), v3(s.w[c0.j], s.w[c1.j]),
+        Lanes{ri0, ri1}, Lanes{rj0, rj1}, v3(c0.normal, c1.normal), dt);
+    const Lanes overlap =
+        Lanes{c0.from_bond ? c0.rest : ri0 + rj0, c1.from_bond ? c1.rest : ri1 + rj1} - g.k.distance;
+    const Lanes kn{c0.kn, c1.kn}, ks{c0.ks, c1.ks};
+    V3<Lanes> shear = v3(c0.shear, c1.shear);
+    V3<Lanes> force = frictional_contact(kn, ks, model_.mu, overlap, g.k, shear);
+    if constexpr (Viscous) {  // viscous damping as for the bonds, where the pair touches
+      const Lanes m_eff = 1 / (Lanes{pp.inv_mass[c0.i], pp.inv_mass[c1.i]} +
+                               Lanes{pp.inv_mass[c0.j], pp.inv_mass[c1.j]});
+      const V3<Lanes>& n = g.k.normal;
+      const Lanes vn = dot(n, g.v_rel);
+      const V3<Lanes> vt = g.v_rel - vn * n;
+      const V3<Lanes> f = force + -2 * zeta * (lane_sqrt(m_eff * kn) * vn * n + lane_sqrt(m_eff * ks) * vt);
+      const LaneMask touching = overlap > splat<Lanes>(0);
+      force = {touching ? f.x : force.x, touching ? f.y : force.y, touching ? f.z : force.z};
+    }
+    const V3<Lanes> zero{splat<Lanes>(0), splat<Lanes>(0), splat<Lanes>(0)};  // no moment
+    const V3<Lanes> arm_torque = -cross(g.k.normal, force);
+    const V3<Lanes> t_j = g.a_j * arm_torque + zero, t_i = g.a_i * arm_torque - zero;
+    for (int l = 0; l < kLanes && k + l < nc; ++l) {
+      Contact& c = l == 0 ? c0 : c1;
+      c.normal = lane(g.k.normal, l);
+      c.shear = lane(shear, l);
+      const Vec3 f = lane(force, l);
+      s.f[c.j] += f;
+      s.f[c.i] -= f;
+      s.t[c.j] += lane(t_j, l);
+      s.t[c.i] += lane(t_i, l);
+    }
   }
   compute_tool_forces();
 }

@@ -42,6 +42,9 @@ class Simulation {
  private:
   template <bool Viscous>
   void compute_forces();
+  template <bool Viscous>
+  void bond_forces();
+  void collect_intact_bonds();
   void compute_tool_forces();
   void integrate();
   void break_bond(Index b, BreakMode mode);
@@ -58,6 +61,17 @@ class Simulation {
   bool search_dirty_ = false;
   std::vector<Vec3> x_at_search_;
   Real skin_ = 0;
+
+  // The intact bonds in bond order, with the constants the bond law reads, as structure of
+  // arrays: the bond loop takes two bonds per SSE2 instruction from them (kLanes). Padded to a
+  // multiple of kLanes by repeating the last bond (its extra lane is computed and dropped);
+  // rebuilt after a step in which bonds broke (rare: no allocation, the capacity stays).
+  struct IntactBonds {
+    Index count = 0;  // before the padding
+    std::vector<Index> id, i, j;
+    std::vector<Real> ri, rj, length0, kn, ks, kb, kt, area, edge_twist, bend_to_extension,
+        f_max, u0, u_max, kns, shear_strength, mu_b, visc_n, visc_s;
+  } intact_;
 };
 
 }  // namespace dem

@@ -7,11 +7,13 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <vector>
 
 #include "dem/bond_law.h"
 #include "dem/contact_law.h"
 #include "dem/model.h"
+#include "dem/random.h"
 
 namespace {
 
@@ -435,3 +437,118 @@ TEST(ContactLaw, CoulombLimitWhileSliding) {
 }
 
 }  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// The bond law on lanes (two bonds per SSE2 register, the bond loop of dem/simulation.cpp) must
+// give bit for bit what the scalar law gives, and the scalar law what the Eigen formulation it
+// replaced gave (kept here as the reference), in every state: elastic, softening, breaking.
+
+// The Eigen formulation of the law before it was written on V3<T> (commit 9068553).
+BondEvent eigen_reference_bond(const BondParams& p, BondState& s, const PairStep& k, PairLoad& out) {
+  const Vec3& n = k.normal;
+  const FrameRotation frame = frame_rotation(n, k.tilt, k.spin);
+  Vec3 shear_el = s.shear, bend = s.bend;
+  carry_with_frame(shear_el, n, frame);
+  carry_with_frame(bend, n, frame);
+  shear_el -= p.ks * k.slip;
+  const Real twist_increment = n.dot(k.rotation);
+  bend -= p.kb * (k.rotation - n * twist_increment);
+  s.twist -= p.kt * twist_increment;
+  s.shear = shear_el;
+  s.bend = bend;
+  const Real extension = k.distance - p.length0;
+  const Real u_eq = extension + p.bend_to_extension * bend.norm();
+  if (u_eq > s.u_hist) {
+    s.u_hist = u_eq;
+    s.secant = secant_factor(p, u_eq);
+    if (u_eq >= p.u_max) return BondEvent::BrokeTension;
+  }
+  const Real fn = extension > 0 ? s.secant * p.kn * extension : p.kn * extension;
+  const Vec3 shear = s.secant * shear_el;
+  const Real twist = s.secant * s.twist;
+  const Real sigma_c = fn < 0 ? -fn / p.area : 0;
+  const Real tau_b = shear_reduction(p, s) * p.shear_strength + p.mu_b * sigma_c;
+  const Real shear_room = p.area * (tau_b - std::abs(twist) * p.edge_twist);
+  if (shear_room < 0 || shear.squaredNorm() > shear_room * shear_room) return BondEvent::BrokeShear;
+  out.force = -fn * n + shear;
+  out.moment = s.secant * bend + twist * n;
+  return BondEvent::None;
+}
+
+bool same_bits(Real a, Real b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+bool same_bits(const Vec3& a, const Vec3& b) {
+  return same_bits(a.x(), b.x()) && same_bits(a.y(), b.y()) && same_bits(a.z(), b.z());
+}
+bool same_bits(const BondState& a, const BondState& b) {
+  return same_bits(a.shear, b.shear) && same_bits(a.bend, b.bend) && same_bits(a.twist, b.twist) &&
+         same_bits(a.u_hist, b.u_hist) && same_bits(a.secant, b.secant);
+}
+
+TEST(BondLaw, LanesAndScalarAndEigenAgreeBitForBit) {
+  Rng rng(42);
+  Material mat;
+  mat.mu_b = 0.3;
+  const BondParams p0 = pair_bond(mat);
+  auto vec = [&](Real scale) { return Vec3(rng.symmetric(), rng.symmetric(), rng.symmetric()) * scale; };
+  int events[3] = {0, 0, 0};
+  for (int trial = 0; trial < 4000; ++trial) {
+    BondParams p[2];
+    BondState s[2];
+    PairStep k[2];
+    for (int l = 0; l < 2; ++l) {
+      p[l] = p0;
+      p[l].shear_strength *= 0.5 + rng.uniform();
+      // History: anywhere from undamaged to nearly broken; loads up to the strength.
+      s[l].u_hist = rng.uniform() < 0.5 ? 0 : rng.uniform() * p0.u_max;
+      s[l].secant = secant_factor(p0, s[l].u_hist);
+      k[l].normal = vec(1).normalized();
+      s[l].shear = vec(p0.f_max);
+      s[l].shear -= k[l].normal * k[l].normal.dot(s[l].shear);
+      s[l].bend = vec(p0.f_max * kR / 4);
+      s[l].twist = rng.symmetric() * p0.f_max * kR / 4;
+      k[l].distance = p0.length0 + rng.symmetric() * 1.5 * p0.u_max;
+      k[l].slip = vec(0.3 * p0.u0);
+      k[l].rotation = vec(0.3 * p0.u0 / kR);
+      k[l].tilt = vec(1e-3);
+      k[l].spin = rng.symmetric() * 1e-3;
+    }
+    BondHistory<Lanes> h{v3(s[0].shear, s[1].shear), v3(s[0].bend, s[1].bend), Lanes{s[0].twist, s[1].twist},
+                         Lanes{s[0].u_hist, s[1].u_hist}, Lanes{s[0].secant, s[1].secant}};
+    const struct {
+      Lanes length0, kn, ks, kb, kt, area, edge_twist, bend_to_extension, f_max, u0, u_max, kns, shear_strength, mu_b;
+    } pl{{p[0].length0, p[1].length0}, {p[0].kn, p[1].kn}, {p[0].ks, p[1].ks}, {p[0].kb, p[1].kb},
+         {p[0].kt, p[1].kt}, {p[0].area, p[1].area}, {p[0].edge_twist, p[1].edge_twist},
+         {p[0].bend_to_extension, p[1].bend_to_extension}, {p[0].f_max, p[1].f_max}, {p[0].u0, p[1].u0},
+         {p[0].u_max, p[1].u_max}, {p[0].kns, p[1].kns}, {p[0].shear_strength, p[1].shear_strength},
+         {p[0].mu_b, p[1].mu_b}};
+    const PairStepT<Lanes> kl{v3(k[0].normal, k[1].normal), Lanes{k[0].distance, k[1].distance},
+                              v3(k[0].slip, k[1].slip), v3(k[0].rotation, k[1].rotation),
+                              v3(k[0].tilt, k[1].tilt), Lanes{k[0].spin, k[1].spin}};
+    const BondStep<Lanes> r = bond_law(pl, h, kl);
+    for (int l = 0; l < 2; ++l) {
+      BondState scalar = s[l], reference = s[l];
+      PairLoad ls, lr;
+      const BondEvent es = parallel_bond(p[l], scalar, k[l], ls);
+      const BondEvent er = eigen_reference_bond(p[l], reference, k[l], lr);
+      ASSERT_EQ(es, er) << trial;
+      ASSERT_TRUE(same_bits(scalar, reference)) << trial;
+      ASSERT_TRUE(same_bits(ls.force, lr.force) && same_bits(ls.moment, lr.moment)) << trial;
+      ++events[static_cast<int>(es)];
+      BondState lanes = s[l];
+      lanes.shear = lane(h.shear, l);
+      lanes.bend = lane(h.bend, l);
+      lanes.twist = h.twist[l];
+      lanes.u_hist = h.u_hist[l];
+      lanes.secant = h.secant[l];
+      ASSERT_TRUE(same_bits(lanes, scalar)) << trial << " lane " << l;
+      const BondEvent el = r.tension[l] ? BondEvent::BrokeTension : r.shear[l] ? BondEvent::BrokeShear : BondEvent::None;
+      ASSERT_EQ(el, es) << trial << " lane " << l;
+      if (es == BondEvent::None)
+        ASSERT_TRUE(same_bits(lane(r.force, l), ls.force) && same_bits(lane(r.moment, l), ls.moment)) << trial;
+    }
+  }
+  // Every path was taken.
+  EXPECT_GT(events[0], 400);
+  EXPECT_GT(events[1], 400);
+  EXPECT_GT(events[2], 400);
+}

@@ -135,6 +135,12 @@ TEST(Scenes, FailureModesShearInCompressionTensionInBending) {
   const dem::Result b = dem::simulate(dem::BendingScene{}, m, o);
   ASSERT_EQ(b.status, dem::Status::Ok) << b.message;
   EXPECT_GT(b.broken_tension, b.broken_shear);
+  // Table 1 to the printed digit (docs/reproduction.md): an optimisation of the kernel that
+  // changes any rounding shows here first (docs/performance.md keeps them bit-identical).
+  EXPECT_EQ(c.steps, 6218);
+  EXPECT_NEAR(c.peak_stress / 1e6, 2.400482178, 5e-10);
+  EXPECT_EQ(b.steps, 6634);
+  EXPECT_NEAR(b.peak_stress / 1e6, 1.276809249, 5e-10);
 }
 
 }  // namespace
