@@ -13,6 +13,7 @@
 #include <mutex>
 #include <sstream>
 #include <thread>
+#include <variant>
 #include <ctime>
 
 #include "apps/commands.h"
@@ -159,8 +160,12 @@ double stdev(const std::vector<double>& v) {
   return std::sqrt(s / (v.size() - 1));
 }
 
-io::RunConfig case_config(const StudyCase& sc, int replicate, int replicates) {
+// `common` (--set) applies to every case first, so that a case's own overrides win: a whole
+// study can be run on a coarser sample (the functional test runs one on a tiny block).
+io::RunConfig case_config(const StudyCase& sc, int replicate, int replicates,
+                          const std::vector<std::string>& common = {}) {
   toml::table t = toml::parse(io::to_toml(io::default_config(sc.scene)));
+  for (const std::string& o : common) io::apply_override(t, o);
   for (const std::string& o : sc.overrides) io::apply_override(t, o, "study case " + sc.label);
   io::RunConfig cfg = io::parse_config(t, "study case " + sc.label);
   // Perturbation: the time-step fraction scaled by 0.625 ... 1 (SPEC 5.4).
@@ -175,6 +180,7 @@ struct StudyArgs {
   int replicates = 4;
   std::string csv;
   std::string only_group;
+  std::vector<std::string> set;  // overrides for every case
 };
 
 void study_command(const StudyArgs& a) {
@@ -189,6 +195,21 @@ void study_command(const StudyArgs& a) {
   for (const StudyCase& sc : it->second.cases)
     if (a.only_group.empty() || sc.group == a.only_group) cases.push_back(sc);
   if (cases.empty()) throw Exit(kExitBadInput, "study: no case in group '" + a.only_group + "'");
+
+  // Every case's configuration is checked here, in the main thread: a bad --set is exit 2
+  // with the key named, not an exception in a worker.
+  for (const StudyCase& sc : cases) {
+    try {
+      const io::RunConfig cfg = case_config(sc, 0, 1, a.set);
+      std::visit([](const auto& scene) { scene.validate(); }, cfg.scene);
+      cfg.material.validate();
+      cfg.run.validate();
+    } catch (const io::ConfigError& e) {
+      throw Exit(kExitBadInput, std::string("study: ") + e.what());
+    } catch (const dem::ParameterError& e) {
+      throw Exit(kExitBadInput, "study case " + sc.label + ": " + e.what());
+    }
+  }
 
   struct Job {
     size_t case_index;
@@ -214,7 +235,7 @@ void study_command(const StudyArgs& a) {
     pool.emplace_back([&] {
       for (size_t k; (k = next++) < jobs.size();) {
         const StudyCase& sc = cases[jobs[k].case_index];
-        const io::RunConfig cfg = case_config(sc, jobs[k].replicate, a.replicates);
+        const io::RunConfig cfg = case_config(sc, jobs[k].replicate, a.replicates, a.set);
         const double cpu0 = thread_cpu();
         runs[k] = dem::simulate(cfg.scene, cfg.material, cfg.run);
         cpu[k] = thread_cpu() - cpu0;
@@ -238,7 +259,7 @@ void study_command(const StudyArgs& a) {
     const StudyCase& sc = cases[jobs[k].case_index];
     if (sc.scene == "bending") {
       // The same peak load through the other sections of Eq. 11 (SPEC 5.2).
-      dem::BendingScene b = std::get<dem::BendingScene>(case_config(sc, 0, 1).scene);
+      dem::BendingScene b = std::get<dem::BendingScene>(case_config(sc, 0, 1, a.set).scene);
       for (auto [sec, name] : {std::pair{dem::BendingSection::Nominal, "nominal"},
                                std::pair{dem::BendingSection::Envelope, "envelope"},
                                std::pair{dem::BendingSection::Tributary, "tributary"}}) {
@@ -314,6 +335,8 @@ void add_study_command(CLI::App& app) {
   cmd->add_option("--replicates", a->replicates, "Perturbed runs per case")->check(CLI::Range(1, 64));
   cmd->add_option("--group", a->only_group, "Run only the cases of this group");
   cmd->add_option("--csv", a->csv, "Also write the table as CSV");
+  cmd->add_option("--set", a->set,
+                  "KEY=VALUE applied to every case before its own overrides (repeatable)");
   cmd->callback([a] { study_command(*a); });
 }
 

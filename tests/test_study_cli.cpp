@@ -1,0 +1,57 @@
+// `icedem study accuracy` end to end (the built binary) on a tiny block: every case of the
+// compression group runs (D = 40 mm: 2 x 2 x 7 spheres, a fraction of a second each), the table
+// and the CSV have one row per case, the reference reads 0 against itself, and each case's
+// replicates, steps and CPU time are reported. Checks the runner, not the numbers.
+#include <gtest/gtest.h>
+
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "tests/cli.h"
+
+namespace {
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> parts;
+  std::stringstream in(s);
+  for (std::string p; std::getline(in, p, sep);) parts.push_back(p);
+  return parts;
+}
+
+TEST(StudyCli, AccuracyStudyOnATinyBlock) {
+  const auto dir = cli::temp_dir("test_study_cli");
+  const auto csv = dir / "accuracy.csv";
+  const cli::Output o = cli::icedem("study accuracy --group compression --replicates 2 --jobs 2"
+                                    " --set compression.diameter_mm=40 --set bending.diameter_mm=30"
+                                    " --csv " + csv.string(), dir);
+  ASSERT_EQ(o.code, 0) << o.err;
+  EXPECT_NE(o.out.find("| compression | reference (slow, dt 0.4) (ref) |"), std::string::npos) << o.out;
+  EXPECT_NE(o.out.find("2 replicates per case"), std::string::npos) << o.out;
+
+  const std::vector<std::string> lines = split(cli::read_file(csv), '\n');
+  ASSERT_GE(lines.size(), 2u);
+  EXPECT_EQ(lines[0], "group,case,scene,mean_MPa,std_MPa,relative_to_reference,steps,wall_s,cpu_s,failed,values_MPa");
+  EXPECT_EQ(lines.size(), 19u) << "a header and the 18 compression cases";
+  for (size_t k = 1; k < lines.size(); ++k) {
+    const std::vector<std::string> f = split(lines[k], ',');
+    ASSERT_EQ(f.size(), 11u) << lines[k];
+    EXPECT_EQ(f[0], "compression");
+    EXPECT_EQ(f[2], "compression");
+    EXPECT_GT(std::stod(f[3]), 0) << lines[k];   // mean strength
+    EXPECT_GT(std::stod(f[6]), 100) << lines[k];  // steps
+    EXPECT_GE(std::stod(f[8]), 0) << lines[k];   // CPU time
+    EXPECT_EQ(f[9], "0") << lines[k];             // no replicate failed
+    EXPECT_EQ(split(f[10], ';').size(), 2u) << lines[k];  // both replicates' values
+    if (f[1] == "reference (slow, dt 0.4)") EXPECT_EQ(std::stod(f[5]), 0);
+  }
+}
+
+TEST(StudyCli, UnknownStudyAndBadOverrideExit2) {
+  const auto dir = cli::temp_dir("test_study_cli_bad");
+  EXPECT_EQ(cli::icedem("study nonesuch", dir).code, 2);
+  const cli::Output o = cli::icedem("study accuracy --group compression --set compression.diameter_mm=-1", dir);
+  EXPECT_EQ(o.code, 2) << o.err;
+}
+
+}  // namespace
