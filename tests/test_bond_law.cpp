@@ -489,7 +489,7 @@ TEST(BondLaw, LanesAndScalarAndEigenAgreeBitForBit) {
   Material mat;
   mat.mu_b = 0.3;
   const BondParams p0 = pair_bond(mat);
-  auto vec = [&](Real scale) { return Vec3(rng.symmetric(), rng.symmetric(), rng.symmetric()) * scale; };
+  auto vec = [&](Real scale) -> Vec3 { return Vec3(rng.symmetric(), rng.symmetric(), rng.symmetric()) * scale; };
   int events[3] = {0, 0, 0};
   for (int trial = 0; trial < 4000; ++trial) {
     BondParams p[2];
@@ -547,8 +547,9 @@ TEST(BondLaw, LanesAndScalarAndEigenAgreeBitForBit) {
         ASSERT_TRUE(same_bits(lane(r.force, l), ls.force) && same_bits(lane(r.moment, l), ls.moment)) << trial;
     }
   }
-  // Every path was taken.
-  EXPECT_GT(events[0], 400);
-  EXPECT_GT(events[1], 400);
-  EXPECT_GT(events[2], 400);
+  // Every path was taken (of 8,000 bond steps: about 5,000 intact, 2,800 tension, 130 shear
+  // breaks).
+  EXPECT_GT(events[0], 1000);
+  EXPECT_GT(events[1], 1000);
+  EXPECT_GT(events[2], 50);
 }
