@@ -1,7 +1,8 @@
 // `icedem study accuracy` end to end (the built binary) on a tiny block: every case of the
-// compression group runs (D = 40 mm: 2 x 2 x 7 spheres, a fraction of a second each), the table
+// compression group runs (D = 40 mm instead of 20: a fraction of a second each), the table
 // and the CSV have one row per case, the reference reads 0 against itself, and each case's
-// replicates, steps and CPU time are reported. Checks the runner, not the numbers.
+// replicates, steps and CPU time are reported (about 2 s in all). Checks the runner, not the
+// numbers.
 #include <gtest/gtest.h>
 
 #include <sstream>
@@ -34,16 +35,18 @@ TEST(StudyCli, AccuracyStudyOnATinyBlock) {
   EXPECT_EQ(lines[0], "group,case,scene,mean_MPa,std_MPa,relative_to_reference,steps,wall_s,cpu_s,failed,values_MPa");
   EXPECT_EQ(lines.size(), 19u) << "a header and the 18 compression cases";
   for (size_t k = 1; k < lines.size(); ++k) {
+    // Fields counted from the end: a case label may hold a comma ("reference (slow, dt 0.4)").
     const std::vector<std::string> f = split(lines[k], ',');
-    ASSERT_EQ(f.size(), 11u) << lines[k];
+    ASSERT_GE(f.size(), 11u) << lines[k];
+    const size_t n = f.size();
     EXPECT_EQ(f[0], "compression");
-    EXPECT_EQ(f[2], "compression");
-    EXPECT_GT(std::stod(f[3]), 0) << lines[k];   // mean strength
-    EXPECT_GT(std::stod(f[6]), 100) << lines[k];  // steps
-    EXPECT_GE(std::stod(f[8]), 0) << lines[k];   // CPU time
-    EXPECT_EQ(f[9], "0") << lines[k];             // no replicate failed
-    EXPECT_EQ(split(f[10], ';').size(), 2u) << lines[k];  // both replicates' values
-    if (f[1] == "reference (slow, dt 0.4)") EXPECT_EQ(std::stod(f[5]), 0);
+    EXPECT_EQ(f[n - 9], "compression") << lines[k];  // scene
+    EXPECT_GT(std::stod(f[n - 8]), 0) << lines[k];    // mean strength
+    EXPECT_GT(std::stod(f[n - 5]), 100) << lines[k];  // steps
+    EXPECT_GE(std::stod(f[n - 3]), 0) << lines[k];    // CPU time
+    EXPECT_EQ(f[n - 2], "0") << lines[k];             // no replicate failed
+    EXPECT_EQ(split(f[n - 1], ';').size(), 2u) << lines[k];  // both replicates' values
+    if (lines[k].rfind("compression,reference (slow, dt 0.4),", 0) == 0) EXPECT_EQ(std::stod(f[n - 6]), 0);
   }
 }
 
