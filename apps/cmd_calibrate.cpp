@@ -285,6 +285,18 @@ void calibrate_command(const CalibrateArgs& a) {
     j.add("parameters", params_json(r.fit.point));
     j.add("achieved", achieved_json(r.fit.strengths));
     j.add("relative_error", errors_json(targets, r.fit.strengths));
+    if (r.step) {
+      // The cascade step that straddles the target (status discontinuous).
+      io::Json st;
+      st.add("parameter", r.step->parameter)
+          .add("quantity", r.step->quantity)
+          .add("target", r.step->target)
+          .add("below", io::Json().add(r.step->parameter, r.step->below_t).add("value", r.step->below_value)
+                            .add("sigma_n_MPa", r.step->below_sigma_n))
+          .add("above", io::Json().add(r.step->parameter, r.step->above_t).add("value", r.step->above_value)
+                            .add("sigma_n_MPa", r.step->above_sigma_n));
+      j.add("step", st);
+    }
     if (!r.feasible) {
       io::Json n;
       n.add("parameters", params_json(r.fit.point)).add("achieved", achieved_json(r.fit.strengths));

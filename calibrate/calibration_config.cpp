@@ -649,6 +649,29 @@ int shape_index(const ParameterSpace& s) {
 
 }  // namespace
 
+std::string converged_reason(const Targets& t, const Strengths& s, double tol) {
+  const double implied = s.sigma_c_MPa / s.sigma_f_MPa;
+  std::vector<std::string> names, errors;
+  if (t.sigma_c_MPa) names.push_back("sigma_c"), errors.push_back(fmt(100 * (s.sigma_c_MPa / *t.sigma_c_MPa - 1), "%+.2f") + " %");
+  if (t.sigma_f_MPa) names.push_back("sigma_f"), errors.push_back(fmt(100 * (s.sigma_f_MPa / *t.sigma_f_MPa - 1), "%+.2f") + " %");
+  if (t.ratio) names.push_back("the ratio sigma_c / sigma_f"), errors.push_back(fmt(100 * (implied / *t.ratio - 1), "%+.2f") + " %");
+  auto list = [](const std::vector<std::string>& v) {
+    std::string r;
+    for (size_t i = 0; i < v.size(); ++i) r += (i == 0 ? "" : i + 1 == v.size() ? " and " : ", ") + v[i];
+    return r;
+  };
+  const bool weighted = t.w_c != 1 || t.w_f != 1 || t.w_ratio != 1;
+  std::string r = (names.size() == 1 ? names[0] + " is" : list(names) + " are") + " within " +
+                  fmt(100 * tol, "%.3g") + " % of " + (names.size() == 1 ? "its target" : "their targets") +
+                  (weighted ? " (weighted errors)" : "") + " (" + join(errors) + ")";
+  // The ratio two strength targets imply is not a target of its own: their errors add in it.
+  if (t.sigma_c_MPa && t.sigma_f_MPa && !t.ratio)
+    r += "; the ratio sigma_c / sigma_f they imply (" + fmt(*t.sigma_c_MPa / *t.sigma_f_MPa, "%.4g") + ") is " +
+         fmt(100 * (implied / (*t.sigma_c_MPa / *t.sigma_f_MPa) - 1), "%+.2f") +
+         " % off, not a target (the two errors add in it)";
+  return r;
+}
+
 CalibrationOutcome run_calibration(const CalibrationConfig& c, const DemForward& forward,
                                    JournalFile* journal, const CalibrationLog& log) {
   const auto t0 = Clock::now();
@@ -834,10 +857,11 @@ CalibrationOutcome run_calibration(const CalibrationConfig& c, const DemForward&
     out.reachable = false;
   } else if (out.feasible) {
     out.status = "converged";
-    out.reason = "every relative error is below " + fmt(100 * tol, "%.3g") + " %";
+    out.reason = converged_reason(targets, best->strengths, tol);
   } else if (c.method == "scaling" || (sres.stop_reason == "unreachable")) {
     out.status = sres.stop_reason == "converged" ? "max_evaluations" : sres.stop_reason;
     out.reachable = sres.reachable;
+    out.step = sres.step;
     out.reason = !sres.reason.empty() ? sres.reason
                                       : "not converged (" + sres.stop_reason + ") within " +
                                             std::to_string(c.max_evaluations) + " evaluations";

@@ -121,8 +121,11 @@ struct CalibrationOutcome {
   bool identifiable = true;
   bool feasible = false;   // every relative error within rel_tolerance
   bool reachable = true;   // false: no point in the bounds reaches the targets
-  std::string status;      // converged | unreachable | max_evaluations | failed | not_identifiable
+  // converged | unreachable | discontinuous | max_evaluations | not_converged | failed |
+  // not_identifiable
+  std::string status;
   std::string reason;      // a sentence for people
+  std::optional<ShapeStep> step;  // status discontinuous: the step that straddles the target
   std::string method, start;
   Point first_guess;                  // where the start phase began
   int start_evaluations = 0;          // forward points run by the start phase
@@ -137,6 +140,11 @@ struct CalibrationOutcome {
   std::vector<std::string> run_overrides;
   std::vector<Evaluation> history;  // every point visited, in index order
 };
+
+// The verdict's sentence for a fit within tolerance: which targets it covers, with their
+// errors, and (two strength targets, no ratio target) the error of the ratio they imply,
+// which is not covered.
+std::string converged_reason(const Targets& t, const Strengths& s, double tol);
 
 // Solves the problem. The start phase: "scaling" runs start_evaluations iterations of the
 // scaling method (the whole method when method = "scaling"), "paper" takes Eqs. 12-14 without

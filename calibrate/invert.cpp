@@ -222,6 +222,18 @@ InvertReport invert(const Forward& forward, const std::vector<MeasuredPair>& pai
       check[static_cast<size_t>(std::llround((k + 0.5) * pairs.size() / o.check - 0.5))] = true;
   }
 
+  std::string failed_note;  // table points whose runs failed
+  {
+    std::vector<std::string> failed;
+    for (double t : grid)
+      if (std::find(tab.t.begin(), tab.t.end(), t) == tab.t.end()) failed.push_back(fmt(t, "%.4g"));
+    if (!failed.empty()) {
+      std::string l;
+      for (size_t i = 0; i < failed.size(); ++i) l += (i ? ", " : "") + failed[i];
+      failed_note = " (the table's run" + std::string(failed.size() > 1 ? "s" : "") + " at " + o.shape + " = " + l +
+                    " failed; requested range [" + fmt(o.lower, "%.4g") + ", " + fmt(o.upper, "%.4g") + "])";
+    }
+  }
   const double r_lo = *std::min_element(tab.ratio.begin(), tab.ratio.end());
   const double r_hi = *std::max_element(tab.ratio.begin(), tab.ratio.end());
   for (size_t k = 0; k < pairs.size(); ++k) {
@@ -244,10 +256,12 @@ InvertReport invert(const Forward& forward, const std::vector<MeasuredPair>& pai
       for (size_t i = 1; i < tab.t.size(); ++i)
         if (std::abs(std::log(tab.ratio[i] / R)) < std::abs(std::log(tab.ratio[best] / R))) best = i;
       t = tab.t[best];
+      // The range the table really covers: runs that failed (at mu_b = 1 the compression test
+      // has no peak) are not in it, so name their t rather than the requested range.
       row.reason = "ratio " + fmt(R, "%.4g") + " outside the reachable range [" + fmt(r_lo, "%.4g") +
-                   ", " + fmt(r_hi, "%.4g") + "] for " + o.shape + " in [" + fmt(o.lower, "%.4g") +
-                   ", " + fmt(o.upper, "%.4g") + "]; nearest reachable point at " + o.shape + " = " +
-                   fmt(t, "%.4g");
+                   ", " + fmt(r_hi, "%.4g") + "] for " + o.shape + " in [" + fmt(tab.t.front(), "%.4g") +
+                   ", " + fmt(tab.t.back(), "%.4g") + "]" + failed_note +
+                   "; nearest reachable point at " + o.shape + " = " + fmt(t, "%.4g");
     }
     // sigma_n balancing both strengths' errors (exact for both when the ratio matches).
     auto balanced_sn = [&](double tt) {

@@ -136,6 +136,89 @@ struct Iterate {
   Eigen::VectorXd g;
 };
 
+// The largest |shape residual| (log) from which sigma_n^b can still bring every target within
+// tol: with two strength equations a log ratio error R splits into errors R w_f / (w_c + w_f)
+// and R w_c / (w_c + w_f), whose weighted sizes are both R w_c w_f / (w_c + w_f); a ratio
+// target must itself be within tol. Conservative on the log scale (-log(1 - tol) > tol).
+double shape_limit(const Setup& s, const Targets& t, double tol) {
+  const double edge = -std::log1p(-tol);
+  if (s.eqs.size() == 2) {
+    double limit = edge * (1 / t.w_c + 1 / t.w_f);
+    if (t.ratio && t.sigma_c_MPa && t.sigma_f_MPa) limit = std::min(limit, edge / t.w_ratio);
+    return limit;
+  }
+  switch (s.eqs.front()) {
+    case Eq::C: return edge / t.w_c;
+    case Eq::F: return edge / t.w_f;
+    case Eq::Ratio: return edge / t.w_ratio;
+  }
+  return edge;
+}
+
+// The shape quantity (the ratio with two equations, else the one target) of an iterate.
+double shape_value(const Setup& s, const Strengths& st) {
+  if (s.eqs.size() == 2) return st.sigma_c_MPa / st.sigma_f_MPa;
+  switch (s.eqs.front()) {
+    case Eq::C: return st.sigma_c_MPa;
+    case Eq::F: return st.sigma_f_MPa;
+    case Eq::Ratio: return st.sigma_c_MPa / st.sigma_f_MPa;
+  }
+  return kNaN;
+}
+
+ShapeStep make_step(const Setup& s, const Iterate& a, const Iterate& b) {
+  // below = the end whose shape residual is negative.
+  const bool a_below = shape_residual(s, a.g) < 0;
+  const Iterate& lo = a_below ? a : b;
+  const Iterate& hi = a_below ? b : a;
+  ShapeStep st;
+  st.parameter = s.t_name;
+  st.below_t = lo.t, st.above_t = hi.t;
+  st.below_value = shape_value(s, lo.e.strengths), st.above_value = shape_value(s, hi.e.strengths);
+  st.below_sigma_n = lo.e.point.sigma_n_MPa, st.above_sigma_n = hi.e.point.sigma_n_MPa;
+  if (s.eqs.size() == 2) {
+    st.quantity = "ratio", st.target = s.tc / s.tf;
+  } else {
+    switch (s.eqs.front()) {
+      case Eq::C: st.quantity = "sigma_c", st.target = s.tc; break;
+      case Eq::F: st.quantity = "sigma_f", st.target = s.tf; break;
+      case Eq::Ratio: st.quantity = "ratio", st.target = s.tr; break;
+    }
+  }
+  return st;
+}
+
+std::string step_reason(const ParameterSpace& space, const Setup& s, const Targets& t, const ShapeStep& st,
+                        double limit, double bracket_min_width, const std::optional<Evaluation>& best,
+                        double tol) {
+  std::string fixed;
+  for (const ParamSpec& p : space.specs())
+    if (p.fixed && (p.name == "alpha" || p.name == "mu_b")) fixed = " with " + p.name + " = " + fmt(p.value);
+  const std::string q = st.quantity == "ratio" ? "the ratio sigma_c / sigma_f" : st.quantity;
+  const std::string unit = st.quantity == "ratio" ? "" : " MPa";
+  std::string r = "not reached: " + q + " jumps across its target " + fmt(st.target) + unit + " between " +
+                  s.t_name + " = " + fmt(st.below_t, "%.6g") + " (" + fmt(st.below_value) + unit + ", sigma_n^b " +
+                  fmt(st.below_sigma_n) + " MPa) and " + s.t_name + " = " + fmt(st.above_t, "%.6g") + " (" +
+                  fmt(st.above_value) + unit + ", sigma_n^b " + fmt(st.above_sigma_n) + " MPa)" + fixed +
+                  ", a step of the lattice's failure cascade (the bracket is narrower than " +
+                  fmt(100 * bracket_min_width, "%.3g") + " % of the " + s.t_name +
+                  " range); neither side comes within " + fmt(100 * (std::exp(limit) - 1), "%.3g") +
+                  " % of the target, as " +
+                  (s.eqs.size() == 2 ? "both strengths within " + fmt(100 * tol, "%.3g") + " % would need"
+                                     : "the tolerance needs");
+  if (best && best->ok) {
+    const Strengths& b = best->strengths;
+    r += "; the nearest point found (sigma_n^b " + fmt(best->point.sigma_n_MPa) + " MPa, " + s.t_name + " " +
+         fmt(s.t_name == "alpha" ? best->point.alpha() : best->point.mu_b) + ") has";
+    std::string sep = " ";
+    if (t.sigma_c_MPa) r += sep + "sigma_c " + fmt(100 * (b.sigma_c_MPa / *t.sigma_c_MPa - 1), "%+.2f") + " %", sep = ", ";
+    if (t.sigma_f_MPa) r += sep + "sigma_f " + fmt(100 * (b.sigma_f_MPa / *t.sigma_f_MPa - 1), "%+.2f") + " %", sep = ", ";
+    if (t.ratio) r += sep + "ratio " + fmt(100 * (b.sigma_c_MPa / b.sigma_f_MPa / *t.ratio - 1), "%+.2f") + " %";
+  }
+  r += ". Smooth the step with --replicas 0.75,0.8,0.85, try another constraint, or loosen --tolerance";
+  return r;
+}
+
 }  // namespace
 
 std::optional<StrengthPair> strength_pair(const Targets& t) {
@@ -343,6 +426,17 @@ ScalingResult scaling_solve(Objective& objective, const ScalingOptions& options,
             if (!a || std::abs(p.t - q.t) < std::abs(a->t - b->t)) a = &p, b = &q;
           }
         if (a && b) {
+          // A collapsed bracket whose ends both miss: a step of the cascade, not a root.
+          if (std::abs(a->ut - b->ut) < options.bracket_min_width) {
+            const double sa = shape_residual(s, a->g), sb = shape_residual(s, b->g);
+            const double limit = shape_limit(s, objective.targets(), tol);
+            if (std::min(std::abs(sa), std::abs(sb)) > limit) {
+              res.reachable = false;
+              res.step = make_step(s, *a, *b);
+              return finish("discontinuous", step_reason(space, s, objective.targets(), *res.step, limit,
+                                                           options.bracket_min_width, objective.best(), tol));
+            }
+          }
           const double lo = std::min(a->t, b->t), hi = std::max(a->t, b->t);
           if (!(t_new > lo && t_new < hi)) {
             const double sa = shape_residual(s, a->g), sb = shape_residual(s, b->g);

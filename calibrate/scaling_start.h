@@ -53,16 +53,36 @@ struct ScalingOptions {
   double secant_min_step = 0.02;  // shortest unit-box step in t that estimates a slope
   double probe_step = 0.1;        // unit-box step in t when no slope is known (alpha)
   bool paper_guess = true;        // start from Eqs. 12-14; false: from the space's initial
+  // A bracket on the shape residual narrower than this (unit box of t) whose two ends both
+  // miss the target by more than the tolerance allows (the ratio by more than 2 x tol, which
+  // sigma_n^b cannot split into two errors below tol) is a step of the lattice's cascade, not
+  // a root: the iteration stops there (stop_reason "discontinuous") instead of crossing it
+  // until the budget is spent.
+  double bracket_min_width = 1e-3;
+};
+
+// A jump of the shape residual across its target (a cascade step), as the iteration saw it:
+// the two closest points on either side.
+struct ShapeStep {
+  std::string parameter;             // mu_b | alpha
+  double below_t = kNaN, above_t = kNaN;            // t of the two bracket ends
+  double below_value = kNaN, above_value = kNaN;    // the shape quantity there (the ratio
+                                                    // sigma_c / sigma_f, or the one strength)
+  double below_sigma_n = kNaN, above_sigma_n = kNaN;  // [MPa]
+  double target = kNaN;                             // the shape quantity's target
+  std::string quantity;                             // "ratio" | "sigma_c" | "sigma_f"
 };
 
 struct ScalingResult {
   bool converged = false;
   bool reachable = true;    // false: the ratio lies beyond what t reaches within its bounds
-  std::string stop_reason;  // converged | max_evaluations | unreachable | failed | stalled
+  // converged | max_evaluations | unreachable | discontinuous | failed | stalled
+  std::string stop_reason;
   std::string reason;       // a sentence for people (why unreachable, what is nearest)
   Point first_guess;
   std::optional<Evaluation> best;  // the objective's best point
   int runs = 0;                    // forward runs made
+  std::optional<ShapeStep> step;   // set with stop_reason "discontinuous"
 };
 
 // Called after each iteration's evaluation (progress lines).

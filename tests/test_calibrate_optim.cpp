@@ -3,14 +3,17 @@
 // paper's Eqs. 13-14 and homogeneous of degree one in sigma_n as SPEC 9 says the DEM is.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <mutex>
 
+#include "calibrate/calibration_config.h"
 #include "calibrate/fit.h"
 #include "calibrate/objective.h"
 #include "calibrate/parameters.h"
+#include "calibrate/scaling_start.h"
 
 namespace {
 
@@ -456,6 +459,133 @@ TEST(Threads, SameAnswerForAnyWorkerCount) {
   }
   EXPECT_EQ(r[0].parameters, r[1].parameters);
   EXPECT_EQ(r[0].evaluations, r[1].evaluations);
+}
+
+
+// The scaling method on a stand-in with a cascade step, shaped like the Bohai maximum on the
+// perfect lattice (docs/calibration.md section 4): sigma_f = 2.5 sigma_n, sigma_c = sigma_n
+// (5 + 5 mu_b) times `jump` above a step at mu_b = 0.082 + 0.03 (sigma_n - 1) (the step moves
+// with sigma_n, as the real one does), linear across a ramp of width `ramp` (0: a true step).
+struct StepModel {
+  double jump = 1.09, ramp = 0.0;
+  Strengths operator()(const Point& p) const {
+    const double mu_step = 0.082 + 0.03 * (p.sigma_n_MPa - 1.0);
+    double factor = 1.0;
+    if (ramp <= 0)
+      factor = p.mu_b > mu_step ? jump : 1.0;
+    else
+      factor = 1.0 + (jump - 1.0) * std::clamp((p.mu_b - mu_step) / ramp, 0.0, 1.0);
+    Strengths s;
+    s.ok = true;
+    s.sigma_c_MPa = p.sigma_n_MPa * (5.0 + 5.0 * p.mu_b) * factor;
+    s.sigma_f_MPa = 2.5 * p.sigma_n_MPa;
+    return s;
+  }
+};
+
+// The space of the default constraint: sigma_n^b free (log), alpha = 1, mu_b in [0, 1].
+ParameterSpace default_space() {
+  return ParameterSpace({{"sigma_n_MPa", 0.05, 5.0, 0.74, true, false, 0},
+                         {"alpha", 0, 0, 0, false, true, 1.0},
+                         {"mu_b", 0.0, 1.0, 0.0, false, false, 0}});
+}
+
+Targets ratio_targets(double ratio) {
+  Targets t;
+  t.sigma_f_MPa = 2.5;
+  t.sigma_c_MPa = ratio * 2.5;
+  return t;
+}
+
+// The ratio at the step is 2.164 below and 2.359 above (sigma_n = 1); a target of 2.26 lies in
+// the jump, 4 % from either side: no sigma_n^b splits that into two errors below 1 %. The
+// iteration must see the collapsed bracket and say so, well before the budget is spent.
+TEST(ScalingStep, ACollapsedBracketAcrossTheTargetIsReportedNotCrossedForever) {
+  int calls = 0;
+  const StepModel model;
+  Objective obj([&](const Point& p, bool, bool) { ++calls; return model(p); }, default_space(),
+                ratio_targets(2.26));
+  cal::ScalingOptions o;
+  o.max_evaluations = 30;
+  const cal::ScalingResult r = cal::scaling_solve(obj, o);
+  EXPECT_FALSE(r.converged);
+  EXPECT_FALSE(r.reachable);
+  EXPECT_EQ(r.stop_reason, "discontinuous") << r.reason;
+  EXPECT_LT(r.runs, 20) << "the budget was spent crossing the step";
+  ASSERT_TRUE(r.step.has_value());
+  EXPECT_EQ(r.step->parameter, "mu_b");
+  EXPECT_EQ(r.step->quantity, "ratio");
+  EXPECT_NEAR(r.step->target, 2.26, 1e-12);
+  EXPECT_LT(r.step->below_value, 2.26);
+  EXPECT_GT(r.step->above_value, 2.26);
+  EXPECT_LT(std::abs(r.step->above_t - r.step->below_t), o.bracket_min_width);
+  // The step really lies there (its position at the bracket ends' sigma_n).
+  const double at = 0.082 + 0.03 * (0.5 * (r.step->below_sigma_n + r.step->above_sigma_n) - 1.0);
+  EXPECT_NEAR(0.5 * (r.step->below_t + r.step->above_t), at, 0.002);
+  EXPECT_NE(r.reason.find("not reached"), std::string::npos) << r.reason;
+  EXPECT_NE(r.reason.find("jumps across its target"), std::string::npos) << r.reason;
+  EXPECT_NE(r.reason.find("alpha = 1"), std::string::npos) << r.reason;
+  EXPECT_NE(r.reason.find("nearest point found"), std::string::npos) << r.reason;
+  // The nearest point is the best one visited, not a fit.
+  ASSERT_TRUE(r.best.has_value());
+  EXPECT_FALSE(cal::within_tolerance(r.best->residuals, o.rel_tolerance));
+  EXPECT_EQ(calls, r.runs);
+  std::printf("[ step     ] %d forward points: %s\n", r.runs, r.reason.c_str());
+}
+
+// The same step with the target just above it (2.34: the upper side starts at +0.8 %, within
+// the 2 % that sigma_n^b can split into two errors below 1 %): reachable, and reached. This is
+// the Bohai mean's situation.
+TEST(ScalingStep, AStepWhoseUpperSideIsWithinReachConverges) {
+  const StepModel model;
+  Objective obj([&](const Point& p, bool, bool) { return model(p); }, default_space(), ratio_targets(2.34));
+  cal::ScalingOptions o;
+  o.max_evaluations = 30;
+  const cal::ScalingResult r = cal::scaling_solve(obj, o);
+  EXPECT_TRUE(r.converged) << r.stop_reason << ": " << r.reason;
+  EXPECT_FALSE(r.step.has_value());
+  ASSERT_TRUE(r.best.has_value());
+  for (double e : r.best->residuals) EXPECT_LT(std::abs(e), 0.01);
+}
+
+// A steep but continuous ramp (9 % over mu_b 0.004, four times the collapse width) holds a
+// root: the iteration must find it, not call it a step.
+TEST(ScalingStep, ASteepRampIsNotAStep) {
+  StepModel model;
+  model.ramp = 0.004;
+  Objective obj([&](const Point& p, bool, bool) { return model(p); }, default_space(), ratio_targets(2.26));
+  cal::ScalingOptions o;
+  o.max_evaluations = 30;
+  const cal::ScalingResult r = cal::scaling_solve(obj, o);
+  EXPECT_TRUE(r.converged) << r.stop_reason << ": " << r.reason;
+  EXPECT_NE(r.stop_reason, "discontinuous");
+}
+
+// The verdict of a fit says which errors it covers: the targets', not the implied ratio's.
+TEST(Verdict, ConvergedReasonNamesTheTargetsAndTheImpliedRatio) {
+  Strengths s;
+  s.ok = true;
+  s.sigma_c_MPa = 2.56 * 1.0091;
+  s.sigma_f_MPa = 1.08 * (1 - 0.0099);
+  Targets two;
+  two.sigma_c_MPa = 2.56;
+  two.sigma_f_MPa = 1.08;
+  const std::string r = cal::converged_reason(two, s, 0.01);
+  EXPECT_NE(r.find("sigma_c and sigma_f are within 1 % of their targets (+0.91 %, -0.99 %)"), std::string::npos) << r;
+  EXPECT_NE(r.find("the ratio sigma_c / sigma_f they imply (2.37) is +1.92 % off, not a target"),
+            std::string::npos)
+      << r;
+  EXPECT_EQ(r.find("every relative error"), std::string::npos) << r;
+  // A ratio target is covered and named; no "implied" sentence then.
+  Targets three = two;
+  three.ratio = 2.56 / 1.08;
+  const std::string r3 = cal::converged_reason(three, s, 0.01);
+  EXPECT_NE(r3.find("sigma_c, sigma_f and the ratio sigma_c / sigma_f are within 1 %"), std::string::npos) << r3;
+  EXPECT_EQ(r3.find("imply"), std::string::npos) << r3;
+  Targets one;
+  one.sigma_f_MPa = 1.08;
+  EXPECT_NE(cal::converged_reason(one, s, 0.01).find("sigma_f is within 1 % of its target (-0.99 %)"),
+            std::string::npos);
 }
 
 }  // namespace

@@ -132,6 +132,33 @@ TEST(Invert, MuBFixedTabulatesAlpha) {
   EXPECT_EQ(r.rows[0].point.mu_b, 0.2);
 }
 
+// A pair beyond the table when the table's last run failed (at mu_b = 1 the real compression
+// test has no peak): the reason names the range the table covers, [0, 0.8], and the failed
+// point, not the requested [0, 1].
+TEST(Invert, RangeMessageNamesTheRangeTheTableCovers) {
+  const cal::Forward f = [](const cal::Point& p, bool, bool) {
+    if (p.mu_b > 0.95) {
+      cal::Strengths s;
+      s.message = "no peak before the displacement limit";
+      return s;
+    }
+    return analytic(p);
+  };
+  cal::InvertOptions o;  // mu_b in [0, 1], 6 points: 0, 0.2, ..., 1
+  o.check = 0;
+  const cal::InvertReport r = cal::invert(f, {{"too-high", 50.0, 1.0, 0}, {"too-low", 0.5, 1.0, 0}}, o);
+  ASSERT_EQ(r.table.t.size(), 5u);
+  EXPECT_DOUBLE_EQ(r.table.t.back(), 0.8);
+  for (const cal::InvertRow& row : r.rows) {
+    EXPECT_FALSE(row.feasible) << row.pair.id;
+    EXPECT_NE(row.reason.find("for mu_b in [0, 0.8]"), std::string::npos) << row.reason;
+    EXPECT_NE(row.reason.find("run at mu_b = 1 failed"), std::string::npos) << row.reason;
+    EXPECT_EQ(row.reason.find("in [0, 1]"), std::string::npos) << row.reason;
+  }
+  EXPECT_EQ(r.rows[0].point.mu_b, 0.8);  // the nearest reachable point: the table's end
+  EXPECT_EQ(r.rows[1].point.mu_b, 0.0);
+}
+
 TEST(Invert, RoundTripOnTheRealDem) {
   cal::CalibrationConfig c;
   c.set = {"compression.diameter_mm=40", "bending.diameter_mm=24", "bending.length_mm=300",
