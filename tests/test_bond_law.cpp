@@ -543,8 +543,9 @@ TEST(BondLaw, LanesAndScalarAndEigenAgreeBitForBit) {
       ASSERT_TRUE(same_bits(lanes, scalar)) << trial << " lane " << l;
       const BondEvent el = r.tension[l] ? BondEvent::BrokeTension : r.shear[l] ? BondEvent::BrokeShear : BondEvent::None;
       ASSERT_EQ(el, es) << trial << " lane " << l;
-      if (es == BondEvent::None)
+      if (es == BondEvent::None) {
         ASSERT_TRUE(same_bits(lane(r.force, l), ls.force) && same_bits(lane(r.moment, l), ls.moment)) << trial;
+      }
     }
   }
   // Every path was taken (of 8,000 bond steps: about 5,000 intact, 2,800 tension, 130 shear

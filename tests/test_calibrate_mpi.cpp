@@ -109,11 +109,11 @@ TEST_F(OverRanks, InvertGivesTheThreadedCsv) {
 
 TEST_F(OverRanks, BadInputExits2OnEveryRank) {
   const std::string log = path("log");
-  EXPECT_EQ(run({2, {}, {"invert", path("missing.csv"), "--quiet"}, "", log}), 2) << slurp(log);
+  EXPECT_EQ(run({2, {}, {"invert", path("missing.csv"), "--quiet"}, "", log, ""}), 2) << slurp(log);
   EXPECT_NE(slurp(log).find("missing.csv"), std::string::npos) << slurp(log);
   EXPECT_EQ(run({2, {}, {"calibrate", "--sigma-c", "1", "--sigma-f", "0.5", "--set",
                          "material.sigma_x=1", "--out", ""},
-                 "", log}),
+                 "", log, ""}),
             2)
       << slurp(log);
   EXPECT_NE(slurp(log).find("material.sigma_x"), std::string::npos) << slurp(log);
@@ -134,7 +134,8 @@ TEST_F(OverRanks, KilledWorkersRunsAreReassigned) {
                       {"--enable-recovery", "--mca", "orte_abort_on_non_zero_status", "0"},
                       args,
                       "2:1",
-                      log});
+                      log,
+                      ""});
   const std::string text = slurp(log);
   EXPECT_EQ(rc, 0) << text;
   EXPECT_NE(text.find("rank 2 presumed dead"), std::string::npos) << text;
