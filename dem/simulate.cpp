@@ -177,12 +177,13 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
     const bool below = broken > 0 && peak > 0 && force < opt.stop_fraction * peak;
     if (!below) below_since = -1;
     else if (below_since < 0) below_since = s.time;
-    const Real hold = opt.stop_hold_periods * 2 * std::numbers::pi *
-                      std::sqrt(sample_mass * r.deflection_at_peak / peak);
     // At the displacement limit a load that is down stays down: the measurement is complete
     // however short the hold so far (a fast, dynamic run can reach the limit within the hold).
+    // The hold (a square root) is evaluated only while the load is down.
     const bool at_disp_limit = disp >= max_disp;
-    const bool complete = below && (s.time - below_since >= hold || at_disp_limit);
+    const bool complete =
+        below && (at_disp_limit || s.time - below_since >= opt.stop_hold_periods * 2 * std::numbers::pi *
+                                                             std::sqrt(sample_mass * r.deflection_at_peak / peak));
     const bool at_limit = at_disp_limit || step >= opt.max_steps;
 
     // A run never ends, healthy, without a final divergence check.

@@ -1,13 +1,6 @@
 #include "dist/mpi_sweep.h"
 
-// The C API only (the deprecated C++ bindings would need libmpi_cxx).
-#ifndef OMPI_SKIP_MPICXX
-#define OMPI_SKIP_MPICXX 1
-#endif
-#ifndef MPICH_SKIP_MPICXX
-#define MPICH_SKIP_MPICXX 1
-#endif
-#include <mpi.h>
+#include "dist/mpi_c.h"
 
 #include <algorithm>
 #include <chrono>
