@@ -12,30 +12,64 @@
 #include <cstring>
 #include <type_traits>
 
-#include "dem/types.h"
+#include "dem/scalar.h"
 
 namespace dem {
 
-using Lanes = double __attribute__((vector_size(16)));
+// A GCC vector of W doubles: W = 2 is one SSE2 register (baseline x86-64), 4 one AVX2
+// register, 8 one AVX-512 register. The wider ones are used only inside functions compiled for
+// that instruction set (dem/bond_kernel*.cpp), chosen at run time.
+template <int W>
+struct LaneVector {
+  typedef double type __attribute__((vector_size(W * sizeof(double))));
+};
+template <int W>
+using LanesOf = typename LaneVector<W>::type;
+using Lanes = LanesOf<2>;
 using LaneMask = decltype(Lanes{} < Lanes{});  // per lane: all ones or zero (long)
 constexpr int kLanes = 2;
 
 template <class T>
-inline T splat(Real v) {
-  if constexpr (std::is_same_v<T, Real>) return v;
-  else return T{v, v};
+inline constexpr bool is_lanes = !std::is_same_v<T, Real> && sizeof(T) % sizeof(Real) == 0 &&
+                                 std::is_same_v<std::remove_cvref_t<decltype(T{}[0])>, Real>;
+template <class T>
+inline constexpr int lane_count = std::is_same_v<T, Real> ? 1 : static_cast<int>(sizeof(T) / sizeof(Real));
+
+template <class T>
+[[gnu::always_inline]] inline T splat(Real v) {
+  if constexpr (std::is_same_v<T, Real>) {
+    return v;
+  } else {
+    T r{};
+    for (int l = 0; l < lane_count<T>; ++l) r[l] = v;
+    return r;
+  }
 }
-inline Lanes load_lanes(const Real* p) {  // two consecutive values
-  Lanes v;
+template <class T = Lanes>
+[[gnu::always_inline]] inline T load_lanes(const Real* p) {  // lane_count<T> consecutive values
+  T v;
   std::memcpy(&v, p, sizeof v);
   return v;
 }
+template <class T>
+[[gnu::always_inline]] inline void store_lanes(Real* p, const T& v) {
+  std::memcpy(p, &v, sizeof v);
+}
 
 inline Real lane_sqrt(Real a) { return std::sqrt(a); }
-inline Lanes lane_sqrt(Lanes a) { return Lanes{std::sqrt(a[0]), std::sqrt(a[1])}; }  // one sqrtpd
+template <class T>
+  requires is_lanes<T>
+[[gnu::always_inline]] inline T lane_sqrt(T a) {  // one sqrtpd / vsqrtpd
+  T r{};
+  for (int l = 0; l < lane_count<T>; ++l) r[l] = __builtin_sqrt(a[l]);
+  return r;
+}
 inline Real lane_abs(Real a) { return std::abs(a); }
-inline Lanes lane_abs(Lanes a) {  // clears the sign bit, as std::abs does
-  return (Lanes)((LaneMask)a & (LaneMask){0x7fffffffffffffffL, 0x7fffffffffffffffL});
+template <class T>
+  requires is_lanes<T>
+[[gnu::always_inline]] inline T lane_abs(T a) {  // clears the sign bit, as std::abs does
+  using M = decltype(a < a);
+  return (T)((M)a & (M{} + 0x7fffffffffffffffL));
 }
 
 template <class T>
@@ -53,12 +87,5 @@ template <class T>
 inline V3<T> cross(const V3<T>& a, const V3<T>& b) {
   return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
-
-inline V3<Real> v3(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
-inline Vec3 vec3(const V3<Real>& v) { return {v.x, v.y, v.z}; }
-inline V3<Lanes> v3(const Vec3& a, const Vec3& b) {  // a in lane 0, b in lane 1
-  return {Lanes{a.x(), b.x()}, Lanes{a.y(), b.y()}, Lanes{a.z(), b.z()}};
-}
-inline Vec3 lane(const V3<Lanes>& v, int l) { return {v.x[l], v.y[l], v.z[l]}; }
 
 }  // namespace dem

@@ -2,49 +2,16 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 #include <variant>
 
 #include "dem/bond_law.h"
 #include "dem/cell_grid.h"
 #include "dem/contact_law.h"
+#include "dem/pair_kinematics.h"
 
 namespace dem {
-
-namespace {
-
-// Kinematics of a sphere pair this step, on T = Lanes (dem/lanes.h): two pairs at once. r_i =
-// a_i n and r_j = -a_j n are the lever arms from the centres to the contact point, which sits
-// in the middle of the overlap (or gap).
-template <class T>
-struct PairKinematics {
-  PairStepT<T> k;
-  T a_i, a_j;
-  V3<T> v_rel;
-};
-template <class T>
-[[gnu::always_inline]] inline PairKinematics<T> pair_kinematics(
-    const V3<T>& xi, const V3<T>& xj, const V3<T>& vi, const V3<T>& vj, const V3<T>& wi,
-    const V3<T>& wj, T ri, T rj, const V3<T>& normal_before, Real dt) {
-  PairKinematics<T> g;
-  const V3<T> d = xj - xi;
-  g.k.distance = lane_sqrt(dot(d, d));
-  g.k.normal = d / g.k.distance;
-  const V3<T>& n = g.k.normal;
-  g.a_i = 0.5 * (g.k.distance + ri - rj);
-  g.a_j = 0.5 * (g.k.distance + rj - ri);
-  // The half-step velocities move the pair from the last step's geometry to this one's, so
-  // the lever arms are taken along the mid-step normal: a rigid rotation then gives no slip to
-  // second order in dt.
-  const V3<T> n_mid = 0.5 * (n + normal_before);
-  g.v_rel = (vj - vi) - cross(g.a_i * wi + g.a_j * wj, n_mid);
-  g.k.slip = (g.v_rel - n * dot(n, g.v_rel)) * dt;
-  g.k.rotation = (wj - wi) * dt;
-  g.k.tilt = cross(normal_before, n);
-  g.k.spin = 0.5 * dot(n_mid, wi + wj) * dt;
-  return g;
-}
-
-}  // namespace
 
 Simulation::Simulation(Model model, const std::vector<Vec3>& x, const StepSettings& settings)
     : model_(std::move(model)), state_(initial_state(model_, x)), settings_(settings) {
@@ -52,47 +19,48 @@ Simulation::Simulation(Model model, const std::vector<Vec3>& x, const StepSettin
   Real rmax = 0;
   for (Real r : model_.particles.radius) rmax = std::max(rmax, r);
   skin_ = 0.2 * rmax;
+  lane_width_ = settings_.lane_width == 0 ? default_lane_width() : settings_.lane_width;
+  const std::vector<int> widths = available_lane_widths();
+  if (std::find(widths.begin(), widths.end(), lane_width_) == widths.end())
+    throw std::invalid_argument("bond lane width " + std::to_string(lane_width_) +
+                                " is not available on this CPU");
+  kernel_ = bond_kernel(lane_width_, settings_.damping == Damping::Viscous);
   collect_intact_bonds();
 }
 
 void Simulation::collect_intact_bonds() {
+  static_assert(sizeof(Vec3) == 3 * sizeof(Real), "the kernel reads Vec3 arrays as 3 Reals each");
   IntactBonds& a = intact_;
   const Particles& pp = model_.particles;
-  for (auto* v : {&a.id, &a.i, &a.j}) v->clear();
-  for (auto* v : {&a.ri, &a.rj, &a.length0, &a.kn, &a.ks, &a.kb, &a.kt, &a.area, &a.edge_twist,
-                  &a.bend_to_extension, &a.f_max, &a.u0, &a.u_max, &a.kns, &a.shear_strength,
-                  &a.mu_b, &a.visc_n, &a.visc_s})
-    v->clear();
-  auto add = [&](Index b) {
+  a.id.clear();
+  for (Index b = 0; b < static_cast<Index>(model_.bonds.size()); ++b)
+    if (!state_.bonds[b].broken) a.id.push_back(b);
+  a.count = static_cast<Index>(a.id.size());
+  a.dead = 0;
+  a.alive.assign(a.count, 1);
+  while (a.id.size() % kMaxLanes) a.id.push_back(a.id.back());
+  a.stride = static_cast<Index>(a.id.size());
+  a.i.resize(a.stride);
+  a.j.resize(a.stride);
+  a.columns.resize(static_cast<std::size_t>(kBondColumns) * a.stride);
+  a.events.resize(a.stride);
+  for (Index k = 0; k < a.stride; ++k) {
+    const Index b = a.id[k];
     const BondParams& p = model_.bonds[b];
-    a.id.push_back(b);
-    a.i.push_back(p.i);
-    a.j.push_back(p.j);
-    a.ri.push_back(pp.radius[p.i]);
-    a.rj.push_back(pp.radius[p.j]);
-    a.length0.push_back(p.length0);
-    a.kn.push_back(p.kn);
-    a.ks.push_back(p.ks);
-    a.kb.push_back(p.kb);
-    a.kt.push_back(p.kt);
-    a.area.push_back(p.area);
-    a.edge_twist.push_back(p.edge_twist);
-    a.bend_to_extension.push_back(p.bend_to_extension);
-    a.f_max.push_back(p.f_max);
-    a.u0.push_back(p.u0);
-    a.u_max.push_back(p.u_max);
-    a.kns.push_back(p.kns);
-    a.shear_strength.push_back(p.shear_strength);
-    a.mu_b.push_back(p.mu_b);
+    const BondState& s = state_.bonds[b];
+    a.i[k] = p.i;
+    a.j[k] = p.j;
     // Viscous dashpot constants sqrt(m_eff K), m_eff = m_i m_j / (m_i + m_j).
     const Real m_eff = 1 / (pp.inv_mass[p.i] + pp.inv_mass[p.j]);
-    a.visc_n.push_back(std::sqrt(m_eff * p.kn));
-    a.visc_s.push_back(std::sqrt(m_eff * p.ks));
-  };
-  for (Index b = 0; b < static_cast<Index>(model_.bonds.size()); ++b)
-    if (!state_.bonds[b].broken) add(b);
-  a.count = static_cast<Index>(a.id.size());
-  while (a.id.size() % kLanes) add(a.id.back());
+    const Real column[kBondColumns] = {
+        pp.radius[p.i], pp.radius[p.j], p.length0, p.kn, p.ks, p.kb, p.kt, p.area, p.edge_twist,
+        p.bend_to_extension, p.f_max, p.u0, p.u_max, p.kns, p.shear_strength, p.mu_b,
+        std::sqrt(m_eff * p.kn), std::sqrt(m_eff * p.ks),
+        s.normal.x(), s.normal.y(), s.normal.z(), s.shear.x(), s.shear.y(), s.shear.z(),
+        s.bend.x(), s.bend.y(), s.bend.z(), s.twist, s.u_hist, s.secant,
+        0, 0, 0, 0, 0, 0, 0, 0, 0};
+    for (int c = 0; c < kBondColumns; ++c) a.columns[static_cast<std::size_t>(c) * a.stride + k] = column[c];
+  }
 }
 
 Vec3 Simulation::tool_displacement(Index tool) const {
@@ -125,68 +93,52 @@ void Simulation::break_bond(Index b, BreakMode mode) {
     }
 }
 
-// Bonds (Eqs. 1-8), kLanes at a time: positions, velocities, spins and history gathered into
-// lanes, the law on lanes (bond_law), then loads applied and breaks handled one bond at a time
-// in bond order, so that every sum takes its terms in the same order as a plain loop.
+// Bonds (Eqs. 1-8): the kinematics and the law on lanes for all intact bonds (bond_kernel,
+// dem/bond_kernel.h), then the history written back, the loads applied and breaks handled one
+// bond at a time in bond order, so that every sum takes its terms in the same order as a plain
+// loop, whatever the lane width.
 template <bool Viscous>
 void Simulation::bond_forces() {
-  static_assert(kLanes == 2);
   State& s = state_;
-  const IntactBonds& a = intact_;
-  const Real dt = settings_.dt;
-  const Real zeta = settings_.viscous_damping;
-  bool broke = false;
-  for (Index k = 0; k < a.count; k += kLanes) {
-    const Index i0 = a.i[k], i1 = a.i[k + 1], j0 = a.j[k], j1 = a.j[k + 1];
-    BondState& s0 = s.bonds[a.id[k]];
-    BondState& s1 = s.bonds[a.id[k + 1]];
-    const auto ld = [k](const std::vector<Real>& v) { return load_lanes(v.data() + k); };
-    const struct {
-      Lanes length0, kn, ks, kb, kt, area, edge_twist, bend_to_extension, f_max, u0, u_max, kns,
-          shear_strength, mu_b;
-    } p{ld(a.length0), ld(a.kn), ld(a.ks), ld(a.kb), ld(a.kt), ld(a.area), ld(a.edge_twist),
-        ld(a.bend_to_extension), ld(a.f_max), ld(a.u0), ld(a.u_max), ld(a.kns),
-        ld(a.shear_strength), ld(a.mu_b)};
-    const PairKinematics<Lanes> g = pair_kinematics(
-        v3(s.x[i0], s.x[i1]), v3(s.x[j0], s.x[j1]), v3(s.v[i0], s.v[i1]), v3(s.v[j0], s.v[j1]),
-        v3(s.w[i0], s.w[i1]), v3(s.w[j0], s.w[j1]), ld(a.ri), ld(a.rj), v3(s0.normal, s1.normal), dt);
-    BondHistory<Lanes> h{v3(s0.shear, s1.shear), v3(s0.bend, s1.bend), Lanes{s0.twist, s1.twist},
-                         Lanes{s0.u_hist, s1.u_hist}, Lanes{s0.secant, s1.secant}};
-    const LaneMask was_softening = h.u_hist > p.u0;
-    BondStep<Lanes> r = bond_law(p, h, g.k);
-    if constexpr (Viscous) {  // viscous damping: c = 2 zeta sqrt(m_eff k) on vn and vt
-      const V3<Lanes>& n = g.k.normal;
-      const Lanes vn = dot(n, g.v_rel);
-      const V3<Lanes> vt = g.v_rel - vn * n;
-      r.force = r.force + -2 * zeta * (ld(a.visc_n) * vn * n + ld(a.visc_s) * vt);
+  IntactBonds& a = intact_;
+  if (a.count == 0) return;
+  const BondKernelArgs args{s.x.data()->data(), s.v.data()->data(), s.w.data()->data(),
+                            a.i.data(), a.j.data(), a.columns.data(), a.stride, a.events.data(),
+                            settings_.dt, settings_.viscous_damping};
+  kernel_(args, 0, a.stride);
+  const auto col = [&](int c) { return a.columns.data() + static_cast<std::size_t>(c) * a.stride; };
+  const Real *nx = col(kColNx), *ny = col(kColNy), *nz = col(kColNz);
+  const Real *sx = col(kColShearX), *sy = col(kColShearY), *sz = col(kColShearZ);
+  const Real *bx = col(kColBendX), *by = col(kColBendY), *bz = col(kColBendZ);
+  const Real *twist = col(kColTwist), *u_hist = col(kColUHist), *secant = col(kColSecant);
+  const Real *fx = col(kColFx), *fy = col(kColFy), *fz = col(kColFz);
+  const Real *tix = col(kColTix), *tiy = col(kColTiy), *tiz = col(kColTiz);
+  const Real *tjx = col(kColTjx), *tjy = col(kColTjy), *tjz = col(kColTjz);
+  for (Index k = 0; k < a.count; ++k) {
+    if (!a.alive[k]) continue;
+    BondState& bs = s.bonds[a.id[k]];
+    bs.normal = Vec3(nx[k], ny[k], nz[k]);
+    bs.shear = Vec3(sx[k], sy[k], sz[k]);
+    bs.bend = Vec3(bx[k], by[k], bz[k]);
+    bs.twist = twist[k];
+    bs.u_hist = u_hist[k];
+    bs.secant = secant[k];
+    const std::int64_t e = a.events[k];
+    if (e & kEventStartsSoftening) ++s.softening_bonds;
+    if (e & (kEventTension | kEventShear)) {
+      break_bond(a.id[k], e & kEventTension ? BreakMode::Tension : BreakMode::Shear);
+      a.alive[k] = 0;
+      ++a.dead;
+      continue;
     }
-    // The load on j, the opposite on i, and the torques of the force: r x F for both.
-    const V3<Lanes> arm_torque = -cross(g.k.normal, r.force);
-    const V3<Lanes> t_j = g.a_j * arm_torque + r.moment, t_i = g.a_i * arm_torque - r.moment;
-    const LaneMask starts_softening = ~was_softening & ((h.u_hist > p.u0) | r.tension | r.shear);
-    for (int l = 0; l < kLanes && k + l < a.count; ++l) {
-      BondState& bs = l == 0 ? s0 : s1;
-      bs.normal = lane(g.k.normal, l);
-      bs.shear = lane(h.shear, l);
-      bs.bend = lane(h.bend, l);
-      bs.twist = h.twist[l];
-      bs.u_hist = h.u_hist[l];
-      bs.secant = h.secant[l];
-      if (starts_softening[l]) ++s.softening_bonds;
-      if (r.tension[l] | r.shear[l]) {
-        break_bond(a.id[k + l], r.tension[l] ? BreakMode::Tension : BreakMode::Shear);
-        broke = true;
-        continue;
-      }
-      const Index i = l == 0 ? i0 : i1, j = l == 0 ? j0 : j1;
-      const Vec3 force = lane(r.force, l);
-      s.f[j] += force;
-      s.f[i] -= force;
-      s.t[j] += lane(t_j, l);
-      s.t[i] += lane(t_i, l);
-    }
+    const Index i = a.i[k], j = a.j[k];
+    const Vec3 force(fx[k], fy[k], fz[k]);
+    s.f[j] += force;
+    s.f[i] -= force;
+    s.t[j] += Vec3(tjx[k], tjy[k], tjz[k]);
+    s.t[i] += Vec3(tix[k], tiy[k], tiz[k]);
   }
-  if (broke) collect_intact_bonds();
+  if (a.dead > 0 && a.dead >= a.count / 16) collect_intact_bonds();
 }
 
 template <bool Viscous>

@@ -5,6 +5,7 @@
 
 #include <vector>
 
+#include "dem/bond_kernel.h"
 #include "dem/model.h"
 #include "dem/params.h"
 #include "dem/result.h"
@@ -17,6 +18,7 @@ struct StepSettings {
   Damping damping = Damping::Local;
   Real local_damping = 0.7;        // Cundall coefficient [-]
   Real viscous_damping = 0.05;     // fraction of critical, bonds and contacts [-]
+  int lane_width = 0;              // bond kernel lanes 2, 4 or 8 (dem/bond_kernel.h); 0: default
 };
 
 class Simulation {
@@ -32,6 +34,7 @@ class Simulation {
   const StepSettings& settings() const { return settings_; }
   const std::vector<BreakEvent>& breaks() const { return breaks_; }
   Index loose_particles() const { return loose_count_; }
+  int lane_width() const { return lane_width_; }  // of the bond kernel in use
 
   // Tool position offset at the current time [m].
   Vec3 tool_displacement(Index tool) const;
@@ -62,16 +65,23 @@ class Simulation {
   std::vector<Vec3> x_at_search_;
   Real skin_ = 0;
 
-  // The intact bonds in bond order, with the constants the bond law reads, as structure of
-  // arrays: the bond loop takes two bonds per SSE2 instruction from them (kLanes). Padded to a
-  // multiple of kLanes by repeating the last bond (its extra lane is computed and dropped);
-  // rebuilt after a step in which bonds broke (rare: no allocation, the capacity stays).
+  // The intact bonds in bond order, with the constants the bond law reads and their history,
+  // as the structure of arrays of dem/bond_kernel.h. Padded to a multiple of kMaxLanes by
+  // repeating the last bond (its extra lanes are computed and dropped); rebuilt after a step in
+  // which many bonds broke (no allocation, the capacity stays): a bond that breaks stays in its
+  // slot, marked dead (computed and dropped), until a sixteenth of the slots are dead. The
+  // history columns are the working copy; State::bonds is written from them every step.
   struct IntactBonds {
-    Index count = 0;  // before the padding
+    Index count = 0;   // slots before the padding
+    Index stride = 0;  // after it
+    Index dead = 0;    // slots of bonds broken since the last rebuild
     std::vector<Index> id, i, j;
-    std::vector<Real> ri, rj, length0, kn, ks, kb, kt, area, edge_twist, bend_to_extension,
-        f_max, u0, u_max, kns, shear_strength, mu_b, visc_n, visc_s;
+    std::vector<char> alive;            // count
+    std::vector<Real> columns;          // kBondColumns x stride
+    std::vector<std::int64_t> events;   // stride
   } intact_;
+  int lane_width_ = 2;
+  BondKernel kernel_ = nullptr;  // lane_width_, with or without viscous damping
 };
 
 }  // namespace dem
