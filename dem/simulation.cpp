@@ -19,6 +19,7 @@ Simulation::Simulation(Model model, const std::vector<Vec3>& x, const StepSettin
   Real rmax = 0;
   for (Real r : model_.particles.radius) rmax = std::max(rmax, r);
   skin_ = 0.2 * rmax;
+  tool_margin_ = 0.5 * rmax;
   lane_width_ = settings_.lane_width == 0 ? default_lane_width() : settings_.lane_width;
   const std::vector<int> widths = available_lane_widths();
   if (std::find(widths.begin(), widths.end(), lane_width_) == widths.end())
@@ -198,11 +199,62 @@ void Simulation::compute_forces() {
   compute_tool_forces();
 }
 
+// The gap between a particle's surface and a tool's (< 0 in overlap) and the unit normal from
+// the tool to the particle.
+template <class T>
+inline Real tool_gap(const T& tool, const Vec3& origin, const Vec3& x, Real radius, Vec3& normal) {
+  if constexpr (std::is_same_v<T, Plane>) {
+    normal = tool.normal;
+    return normal.dot(x - origin) - radius;
+  } else {
+    Vec3 r = x - origin;
+    r -= tool.axis * tool.axis.dot(r);
+    const Real dist = r.norm();
+    normal = r / dist;
+    return dist - tool.radius - radius;
+  }
+}
+
+void Simulation::update_tool_candidates() {
+  State& s = state_;
+  const Particles& pp = model_.particles;
+  if (model_.tools.empty()) return;
+  bool valid = x_at_tool_candidates_.size() == s.x.size();
+  if (valid) {
+    Real moved2 = 0;
+    for (Index i = 0; i < pp.size(); ++i) {
+      const Real d2 = (s.x[i] - x_at_tool_candidates_[i]).squaredNorm();
+      if (!(d2 <= moved2)) moved2 = d2;  // NaN sticks
+    }
+    for (size_t t = 0; valid && t < model_.tools.size(); ++t)  // (a NaN fails it too)
+      valid = std::sqrt(moved2) + (s.tool_offset[t] - tool_offset_at_candidates_[t]).norm() < 0.5 * tool_margin_;
+  }
+  if (valid) return;
+  tool_candidates_.resize(model_.tools.size());
+  x_at_tool_candidates_ = s.x;
+  tool_offset_at_candidates_ = s.tool_offset;
+  for (size_t t = 0; t < model_.tools.size(); ++t) {
+    std::vector<Index>& list = tool_candidates_[t];
+    list.clear();
+    std::visit(
+        [&](const auto& tool) {
+          const Vec3 origin = tool.point + s.tool_offset[t];
+          Vec3 normal;
+          for (Index i = 0; i < pp.size(); ++i)
+            // Not (gap >= margin): a non-finite gap keeps the particle on the list.
+            if (!(tool_gap(tool, origin, s.x[i], pp.radius[i], normal) >= tool_margin_) ||
+                s.tool_contacts[t][i].active)
+              list.push_back(i);
+        },
+        model_.tools[t]);
+  }
+}
+
 void Simulation::compute_tool_forces() {
   State& s = state_;
   const Particles& pp = model_.particles;
   const Real dt = settings_.dt;
-  const Index n = pp.size();
+  update_tool_candidates();
   for (size_t t = 0; t < model_.tools.size(); ++t) {
     std::vector<ToolContact>& tc = s.tool_contacts[t];
     Vec3 reaction = Vec3::Zero();
@@ -210,22 +262,12 @@ void Simulation::compute_tool_forces() {
     // One dispatch per tool; the particle loop inside is monomorphic.
     std::visit(
         [&](const auto& tool) {
-          using T = std::decay_t<decltype(tool)>;
           velocity = tool.velocity * s.tool_speed_factor;
           const Vec3 origin = tool.point + s.tool_offset[t];
-          for (Index i = 0; i < n; ++i) {
+          // The candidates in ascending order: the reaction sums in particle order.
+          for (const Index i : tool_candidates_[t]) {
             Vec3 normal;  // from the tool to the particle
-            Real gap;     // surface distance, < 0 in overlap
-            if constexpr (std::is_same_v<T, Plane>) {
-              normal = tool.normal;
-              gap = normal.dot(s.x[i] - origin) - pp.radius[i];
-            } else {
-              Vec3 r = s.x[i] - origin;
-              r -= tool.axis * tool.axis.dot(r);
-              const Real dist = r.norm();
-              normal = r / dist;
-              gap = dist - tool.radius - pp.radius[i];
-            }
+            const Real gap = tool_gap(tool, origin, s.x[i], pp.radius[i], normal);
             ToolContact& c = tc[i];
             if (gap >= 0) {
               if (c.active) c = ToolContact{};

@@ -49,6 +49,7 @@ class Simulation {
   void bond_forces();
   void collect_intact_bonds();
   void compute_tool_forces();
+  void update_tool_candidates();
   void integrate();
   void break_bond(Index b, BreakMode mode);
   void update_contact_list();
@@ -80,6 +81,14 @@ class Simulation {
     std::vector<Real> columns;          // kBondColumns x stride
     std::vector<std::int64_t> events;   // stride
   } intact_;
+  // Tool contact candidates: per tool, the particles (ascending) whose gap was below
+  // tool_margin_ when the lists were made (or that touched it). A particle off the list cannot
+  // touch the tool until it and the tool have moved by the margin between them; the lists are
+  // remade before the largest particle displacement since then plus the tool's own reaches
+  // half the margin (measured from the positions, so a state changed from outside is safe).
+  std::vector<std::vector<Index>> tool_candidates_;
+  std::vector<Vec3> x_at_tool_candidates_, tool_offset_at_candidates_;
+  Real tool_margin_ = 0;
   int lane_width_ = 2;
   BondKernel kernel_ = nullptr;  // lane_width_, with or without viscous damping
 };

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <string>
 #include <thread>
@@ -69,8 +70,16 @@ inline int wait_exit(pid_t pid, std::chrono::seconds limit = std::chrono::second
   return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
 }
 
+// A job with a SIGKILLed rank (l.kill) sometimes never leaves mpirun: Open MPI 4.1's finalize
+// with --enable-recovery can wait on the dead rank after all the work is done (seen about once
+// in ten runs, on a loaded machine; the log then ends with the sweep complete). Such a hang is
+// retried once, and said; a job that hangs twice, or fails, fails the test.
 inline int run(const Launch& l) {
-  return wait_exit(spawn(l));
+  if (l.kill.empty()) return wait_exit(spawn(l));
+  const int rc = wait_exit(spawn(l), std::chrono::seconds(60));
+  if (rc != -1000) return rc;
+  std::printf("[flaky] mpirun did not exit within 60 s after rank %s was killed; once more\n", l.kill.c_str());
+  return wait_exit(spawn(l), std::chrono::seconds(60));
 }
 
 }  // namespace mpi_test
