@@ -115,29 +115,38 @@ void Simulation::bond_forces() {
   const Real *fx = col(kColFx), *fy = col(kColFy), *fz = col(kColFz);
   const Real *tix = col(kColTix), *tiy = col(kColTiy), *tiz = col(kColTiz);
   const Real *tjx = col(kColTjx), *tjy = col(kColTjy), *tjz = col(kColTjz);
-  for (Index k = 0; k < a.count; ++k) {
-    if (!a.alive[k]) continue;
-    BondState& bs = s.bonds[a.id[k]];
-    bs.normal = Vec3(nx[k], ny[k], nz[k]);
-    bs.shear = Vec3(sx[k], sy[k], sz[k]);
-    bs.bend = Vec3(bx[k], by[k], bz[k]);
-    bs.twist = twist[k];
-    bs.u_hist = u_hist[k];
-    bs.secant = secant[k];
-    const std::int64_t e = a.events[k];
-    if (e & kEventStartsSoftening) ++s.softening_bonds;
-    if (e & (kEventTension | kEventShear)) {
-      break_bond(a.id[k], e & kEventTension ? BreakMode::Tension : BreakMode::Shear);
-      a.alive[k] = 0;
-      ++a.dead;
-      continue;
+  // A run of consecutive bonds of the same particle i keeps f_i and t_i in registers: the same
+  // operations in the same order, without a store and reload between bonds (no bond has j = i,
+  // so the run's other updates never touch them).
+  for (Index k = 0; k < a.count;) {
+    const Index i = a.i[k];
+    Vec3 f_i = s.f[i], t_i = s.t[i];
+    for (; k < a.count && a.i[k] == i; ++k) {
+      if (!a.alive[k]) continue;
+      BondState& bs = s.bonds[a.id[k]];
+      bs.normal = Vec3(nx[k], ny[k], nz[k]);
+      bs.shear = Vec3(sx[k], sy[k], sz[k]);
+      bs.bend = Vec3(bx[k], by[k], bz[k]);
+      bs.twist = twist[k];
+      bs.u_hist = u_hist[k];
+      bs.secant = secant[k];
+      const std::int64_t e = a.events[k];
+      if (e & kEventStartsSoftening) ++s.softening_bonds;
+      if (e & (kEventTension | kEventShear)) {
+        break_bond(a.id[k], e & kEventTension ? BreakMode::Tension : BreakMode::Shear);
+        a.alive[k] = 0;
+        ++a.dead;
+        continue;
+      }
+      const Index j = a.j[k];
+      const Vec3 force(fx[k], fy[k], fz[k]);
+      s.f[j] += force;
+      f_i -= force;
+      s.t[j] += Vec3(tjx[k], tjy[k], tjz[k]);
+      t_i += Vec3(tix[k], tiy[k], tiz[k]);
     }
-    const Index i = a.i[k], j = a.j[k];
-    const Vec3 force(fx[k], fy[k], fz[k]);
-    s.f[j] += force;
-    s.f[i] -= force;
-    s.t[j] += Vec3(tjx[k], tjy[k], tjz[k]);
-    s.t[i] += Vec3(tix[k], tiy[k], tiz[k]);
+    s.f[i] = f_i;
+    s.t[i] = t_i;
   }
   if (a.dead > 0 && a.dead >= a.count / 16) collect_intact_bonds();
 }
