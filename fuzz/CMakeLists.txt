@@ -32,6 +32,9 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 # The kernel, io and datasets: what the scene and dataset readers need.
 file(GLOB CORE_SOURCES CONFIGURE_DEPENDS ${ICEDEM_ROOT}/dem/*.cpp ${ICEDEM_ROOT}/dem/scenes/*.cpp
      ${ICEDEM_ROOT}/io/*.cpp ${ICEDEM_ROOT}/datasets/*.cpp)
+# The wide bond kernels need their instruction-set flags (dem/CMakeLists.txt): the 2-lane one is
+# what the fuzzers run.
+list(FILTER CORE_SOURCES EXCLUDE REGEX "bond_kernel_avx")
 add_library(fuzz_core STATIC ${CORE_SOURCES})
 target_include_directories(fuzz_core PUBLIC ${ICEDEM_ROOT} ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(fuzz_core PUBLIC ICEDEM_DATASETS_DIR="${ICEDEM_ROOT}/datasets")

@@ -23,3 +23,10 @@ foreach(src ${TEST_SOURCES})
     set_tests_properties(${name} PROPERTIES LABELS slow)
   endif()
 endforeach()
+
+# The AVX objects must define nothing but the kernels (tests/cmake/check_wide_kernel_symbols.cmake).
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64" AND CMAKE_NM)
+  add_test(NAME wide_kernel_symbols
+           COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DARCHIVE=$<TARGET_FILE:icedem_dem>
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/check_wide_kernel_symbols.cmake)
+endif()
