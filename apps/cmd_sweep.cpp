@@ -172,7 +172,11 @@ void sweep_command_mpi(const SweepArgs& a) {
   }
   if (a.dry_run) {
     if (!master) throw Exit(code, "");
-    if (code != 0) throw Exit(code, message);
+    if (code != 0) {
+      std::fprintf(stderr, "icedem: %s\n", message.c_str());  // before MPI_Finalize, as below
+      std::fflush(stderr);
+      throw Exit(code, "");
+    }
     dry_run(s);
     return;
   }
@@ -202,7 +206,13 @@ void sweep_command_mpi(const SweepArgs& a) {
     if (r.exit_code != 0) throw Exit(r.exit_code, "");
     return;
   }
-  if (r.exit_code != 0) throw Exit(r.exit_code, r.message);
+  if (r.exit_code != 0) {
+    // Said here, before MPI_Finalize (a fence): once a worker has exited non-zero, mpirun may
+    // end rank 0 before main() would print the reason.
+    if (!r.message.empty()) std::fprintf(stderr, "icedem: %s\n", r.message.c_str());
+    std::fflush(stderr);
+    throw Exit(r.exit_code, "");
+  }
   std::string extra =
       ", " + std::to_string(mpi.size()) + (mpi.size() == 1 ? " MPI rank" : " MPI ranks");
   if (r.reassigned)

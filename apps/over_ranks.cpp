@@ -70,8 +70,11 @@ void run_over_ranks(const std::string& command, const RankOptions& o, bool quiet
   const int verdict = dist::agree(mpi, code, message, fingerprint, "the " + command + " problem",
                                   "calibration, base run and pairs files", why);
   if (verdict != 0) {
-    if (!master && !why.empty()) std::fprintf(stderr, "icedem: %s\n", why.c_str());
-    throw Exit(verdict, master ? why : "");
+    // Said here, before MPI_Finalize (a fence): once a worker has exited non-zero, mpirun may
+    // end rank 0 before main() would print the reason.
+    if (!why.empty()) std::fprintf(stderr, "icedem: %s\n", why.c_str());
+    std::fflush(stderr);
+    throw Exit(verdict, "");
   }
 
   dist::FarmOptions fo;
