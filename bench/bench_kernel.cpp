@@ -6,7 +6,13 @@
 // peak, so bonds carry load and the particles move. (Stepping one block on and on, as an
 // earlier version did, let the moving plate crush it during the benchmark: the "intact" block
 // had 1,115 contacts by the end, and what was timed depended on the iteration count.)
+//
+// The kernel benchmarks run once per bond-kernel lane width the CPU has (/lanes:2 SSE2, 4
+// AVX2, 8 AVX-512F; the results are the same bits); the forward runs use the default width
+// (the widest, or ICEDEM_LANES).
 #include <benchmark/benchmark.h>
+
+#include "dem/bond_kernel.h"
 
 #include "dem/critical_step.h"
 #include "dem/random.h"
@@ -19,7 +25,7 @@ namespace {
 constexpr int kPreloadSteps = 1000;  // at the approach speed: ~0.2 mm, ~40 % of the peak load
 constexpr int kTimedSteps = 100;
 
-dem::Simulation table1_block(double broken_fraction) {
+dem::Simulation table1_block(double broken_fraction, int lane_width) {
   const dem::CompressionScene scene;
   const dem::Material material;
   dem::SceneSetup setup = dem::setup_compression(scene);
@@ -34,7 +40,9 @@ dem::Simulation table1_block(double broken_fraction) {
     for (auto& b : model.bonds)
       if (rng.uniform() < broken_fraction) b.shear_strength = -1;
   }
-  dem::Simulation sim(std::move(model), setup.x, dem::StepSettings{});
+  dem::StepSettings settings;
+  settings.lane_width = lane_width;
+  dem::Simulation sim(std::move(model), setup.x, settings);
   sim.set_dt(dem::RunOptions{}.dt_fraction *
              dem::damped_critical_step(dem::critical_step(sim.model(), sim.state()).dt,
                                        dem::Damping::Local, 0.7));
@@ -44,7 +52,7 @@ dem::Simulation table1_block(double broken_fraction) {
 }
 
 void run_steps(benchmark::State& state, double broken_fraction) {
-  const dem::Simulation preloaded = table1_block(broken_fraction);
+  const dem::Simulation preloaded = table1_block(broken_fraction, static_cast<int>(state.range(0)));
   dem::Simulation sim = preloaded;
   for (auto _ : state) {
     state.PauseTiming();
@@ -62,6 +70,7 @@ void run_steps(benchmark::State& state, double broken_fraction) {
   state.counters["intact_bonds"] = intact;
   state.counters["contacts"] = static_cast<double>(s.contacts.size());
   state.counters["load_kN"] = s.tool_force[1].norm() / 1e3;
+  state.counters["lanes"] = sim.lane_width();
 }
 
 void BM_IntactBlock(benchmark::State& state) { run_steps(state, 0.0); }
@@ -78,10 +87,16 @@ void forward_run(benchmark::State& state) {
   state.counters["particle_steps/s"] =
       benchmark::Counter(static_cast<double>(r.steps) * r.particles * state.iterations(),
                          benchmark::Counter::kIsRate);
+  state.counters["lanes"] = dem::default_lane_width();
 }
 
-BENCHMARK(BM_IntactBlock)->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_Block30PercentBroken)->Unit(benchmark::kMicrosecond);
+void each_lane_width(benchmark::internal::Benchmark* b) {
+  b->ArgName("lanes");
+  for (int w : dem::available_lane_widths()) b->Arg(w);
+}
+
+BENCHMARK(BM_IntactBlock)->Apply(each_lane_width)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Block30PercentBroken)->Apply(each_lane_width)->Unit(benchmark::kMicrosecond);
 BENCHMARK(forward_run<dem::CompressionScene>)->Name("BM_CompressionForwardRun")->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(forward_run<dem::BendingScene>)->Name("BM_BendingForwardRun")->Unit(benchmark::kMillisecond)->Iterations(2);
 
