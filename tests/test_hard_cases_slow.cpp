@@ -84,7 +84,11 @@ std::vector<Case> slow_cases() {
       compression("c20_speed_10m_s", {"compression.loading_speed_m_s=10", "compression.approach_speed_m_s=10"},
                   Expect::Peak),
       bending("b16_speed_1m_s", {"bending.loading_speed_m_s=1", "bending.approach_speed_m_s=1"}, Expect::Peak),
-      bending("b16_speed_10m_s", {"bending.loading_speed_m_s=10", "bending.approach_speed_m_s=10"}, Expect::Peak),
+      // An impact at 1,600 times the quasi-static speed: the load dips below the stop fraction
+      // at step ~125 and bounces back before the stop rule's hold (BUG 9) is over, and the
+      // displacement limit comes at step 244 with the load up: no_peak, named. (Before the hold
+      // it stopped "ok" on the dip, at the same 39.16 MPa impact peak.)
+      bending("b16_speed_10m_s", {"bending.loading_speed_m_s=10", "bending.approach_speed_m_s=10"}, Expect::Converged),
       // Seeded strength scatter (Weibull m = 1, the widest allowed). The beam's "ok" at 0.14 MPa is
       // BUG 9 (open): a premature stop on a contact failure under a tool; the beam carries 0.72 MPa
       // with the stop rule relaxed (test_hard_cases.cpp, LocalFailureUnderAToolDoesNotEndTheMeasurement).
