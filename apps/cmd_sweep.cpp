@@ -153,72 +153,64 @@ struct SignalGuard {
 // Every rank runs this; rank 0 prints, the others only report their own failures.
 void sweep_command_mpi(const SweepArgs& a) {
   dist::Session mpi;
-  const bool master = mpi.rank() == 0;
-  cal::Sweep s;
-  int code = 0;
-  std::string message;
-  try {
-    s = cal::load_sweep(a.file);
-  } catch (const io::ConfigError& e) {
-    code = kExitBadInput;
-    message = e.what();
-  } catch (const dem::ParameterError& e) {
-    code = kExitBadInput;
-    message = a.file + ": " + e.what();
-  }
-  if (code == 0 && !a.dry_run && a.out.empty()) {
-    code = kExitBadInput;
-    message = "sweep: --out FILE.h5 is required";
-  }
-  if (a.dry_run) {
-    if (!master) throw Exit(code, "");
-    if (code != 0) {
-      std::fprintf(stderr, "icedem: %s\n", message.c_str());  // before MPI_Finalize, as below
-      std::fflush(stderr);
-      throw Exit(code, "");
+  say_exits_now([&] {
+    const bool master = mpi.rank() == 0;
+    cal::Sweep s;
+    int code = 0;
+    std::string message;
+    try {
+      s = cal::load_sweep(a.file);
+    } catch (const io::ConfigError& e) {
+      code = kExitBadInput;
+      message = e.what();
+    } catch (const dem::ParameterError& e) {
+      code = kExitBadInput;
+      message = a.file + ": " + e.what();
     }
-    dry_run(s);
-    return;
-  }
-  dist::MpiSweepOptions o;
-  o.jobs = a.jobs > 0 ? a.jobs : 1;
-  o.master_jobs = a.master_jobs;
-  o.restart = a.restart;
-  o.heartbeat_s = a.heartbeat_s;
-  o.timeout_s = a.timeout_s;
-  o.cancel = &g_interrupted;
-  if (master && !a.quiet) {
-    o.progress = progress_printer(s);
-    std::fprintf(stderr, "sweep: %d MPI ranks (rank 0 schedules and writes %s), %d thread%s per "
-                 "worker rank, %d on rank 0\n",
-                 mpi.size(), a.out.c_str(), o.jobs, o.jobs == 1 ? "" : "s",
-                 o.master_jobs < 0 ? o.jobs : o.master_jobs);
-  }
-  if (master)
-    o.log = [](const std::string& line) { std::fprintf(stderr, "sweep: %s\n", line.c_str()); };
-  dist::MpiSweepResult r;
-  {
-    SignalGuard signals;
-    r = dist::run_sweep_mpi(mpi, code, message, s, a.out, o);
-  }
-  if (!master) {
-    if (!r.message.empty()) std::fprintf(stderr, "icedem: %s\n", r.message.c_str());
-    if (r.exit_code != 0) throw Exit(r.exit_code, "");
-    return;
-  }
-  if (r.exit_code != 0) {
-    // Said here, before MPI_Finalize (a fence): once a worker has exited non-zero, mpirun may
-    // end rank 0 before main() would print the reason.
-    if (!r.message.empty()) std::fprintf(stderr, "icedem: %s\n", r.message.c_str());
-    std::fflush(stderr);
-    throw Exit(r.exit_code, "");
-  }
-  std::string extra =
-      ", " + std::to_string(mpi.size()) + (mpi.size() == 1 ? " MPI rank" : " MPI ranks");
-  if (r.reassigned)
-    extra += ", " + std::to_string(r.reassigned) + (r.reassigned == 1 ? " run" : " runs") +
-             " reassigned";
-  summary_lines(s, a, r.summary, extra);
+    if (code == 0 && !a.dry_run && a.out.empty()) {
+      code = kExitBadInput;
+      message = "sweep: --out FILE.h5 is required";
+    }
+    if (a.dry_run) {
+      if (!master) throw Exit(code, "");
+      if (code != 0) throw Exit(code, message);
+      dry_run(s);
+      return;
+    }
+    dist::MpiSweepOptions o;
+    o.jobs = a.jobs > 0 ? a.jobs : 1;
+    o.master_jobs = a.master_jobs;
+    o.restart = a.restart;
+    o.heartbeat_s = a.heartbeat_s;
+    o.timeout_s = a.timeout_s;
+    o.cancel = &g_interrupted;
+    if (master && !a.quiet) {
+      o.progress = progress_printer(s);
+      std::fprintf(stderr, "sweep: %d MPI ranks (rank 0 schedules and writes %s), %d thread%s per "
+                   "worker rank, %d on rank 0\n",
+                   mpi.size(), a.out.c_str(), o.jobs, o.jobs == 1 ? "" : "s",
+                   o.master_jobs < 0 ? o.jobs : o.master_jobs);
+    }
+    if (master)
+      o.log = [](const std::string& line) { std::fprintf(stderr, "sweep: %s\n", line.c_str()); };
+    dist::MpiSweepResult r;
+    {
+      SignalGuard signals;
+      r = dist::run_sweep_mpi(mpi, code, message, s, a.out, o);
+    }
+    if (!master) {
+      if (!r.message.empty()) std::fprintf(stderr, "icedem: %s\n", r.message.c_str());
+      if (r.exit_code != 0) throw Exit(r.exit_code, "");
+      return;
+    }
+    if (r.exit_code != 0) throw Exit(r.exit_code, r.message);
+    std::string extra =
+        ", " + std::to_string(mpi.size()) + (mpi.size() == 1 ? " MPI rank" : " MPI ranks");
+    if (r.reassigned)
+      extra += ", " + std::to_string(r.reassigned) + (r.reassigned == 1 ? " run" : " runs") +
+               " reassigned";
+    summary_lines(s, a, r.summary, extra);
+  });
 }
 #endif
 

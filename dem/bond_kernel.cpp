@@ -53,11 +53,14 @@ int default_lane_width() {
 }
 
 BondKernel bond_kernel(int width, bool viscous) {
+  const std::vector<int> w = available_lane_widths();
+  if (std::find(w.begin(), w.end(), width) == w.end())
+    throw std::invalid_argument("bond lane width " + std::to_string(width) +
+                                " is not available on this CPU");
 #ifdef ICEDEM_WIDE_LANES
   if (width == 8) return viscous ? bond_kernel_avx512_viscous : bond_kernel_avx512;
   if (width == 4) return viscous ? bond_kernel_avx2_viscous : bond_kernel_avx2;
 #endif
-  if (width != 2) throw std::invalid_argument("bond lane width " + std::to_string(width) + " is not built");
   return viscous ? bond_kernel_sse2_viscous : bond_kernel_sse2;
 }
 

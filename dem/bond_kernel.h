@@ -61,7 +61,8 @@ std::vector<int> available_lane_widths();
 // The widest available, or the environment's ICEDEM_LANES (2, 4 or 8) if set; an unknown or
 // unavailable value throws std::invalid_argument naming the variable and the allowed values.
 int default_lane_width();
-// The kernel of that width (an available one), with or without viscous damping.
+// The kernel of that width, with or without viscous damping; an unavailable width throws
+// std::invalid_argument.
 BondKernel bond_kernel(int width, bool viscous);
 
 }  // namespace dem

@@ -78,21 +78,8 @@ void for_each_spring(const Model& m, const State& s, PairF&& pair, ToolF&& tool)
     for (Index i = 0; i < pp.size(); ++i) {
       const Real r = pp.radius[i];
       Vec3 n;
-      Real gap;
-      std::visit(
-          [&](const auto& tl) {
-            using T = std::decay_t<decltype(tl)>;
-            const Vec3 origin = tl.point + s.tool_offset[t];
-            if constexpr (std::is_same_v<T, Plane>) {
-              n = tl.normal;
-              gap = n.dot(s.x[i] - origin) - r;
-            } else {
-              Vec3 q = s.x[i] - origin;
-              q -= tl.axis * tl.axis.dot(q);
-              n = q.normalized();
-              gap = q.norm() - tl.radius - r;
-            }
-          },
+      const Real gap = std::visit(
+          [&](const auto& tl) { return tool_gap(tl, tl.point + s.tool_offset[t], s.x[i], r, n); },
           m.tools[t]);
       if (gap < 0.01 * r) {
         const Real kn = pp.kn_wall[i];

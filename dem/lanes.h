@@ -45,7 +45,7 @@ template <class T>
     return r;
   }
 }
-template <class T = Lanes>
+template <class T>
 [[gnu::always_inline]] inline T load_lanes(const Real* p) {  // lane_count<T> consecutive values
   T v;
   std::memcpy(&v, p, sizeof v);

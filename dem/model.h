@@ -55,6 +55,20 @@ struct Cylinder {
 
 using Tool = std::variant<Plane, Cylinder>;
 
+// The gap between a sphere's surface and a tool's (< 0 in overlap) with the tool at `origin`
+// (its point plus its displacement), and the unit normal from the tool to the sphere.
+inline Real tool_gap(const Plane& tool, const Vec3& origin, const Vec3& x, Real radius, Vec3& normal) {
+  normal = tool.normal;
+  return normal.dot(x - origin) - radius;
+}
+inline Real tool_gap(const Cylinder& tool, const Vec3& origin, const Vec3& x, Real radius, Vec3& normal) {
+  Vec3 r = x - origin;
+  r -= tool.axis * tool.axis.dot(r);
+  const Real dist = r.norm();
+  normal = r / dist;
+  return dist - tool.radius - radius;
+}
+
 struct Model {
   Particles particles;
   std::vector<BondParams> bonds;

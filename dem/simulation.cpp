@@ -2,8 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <stdexcept>
-#include <string>
 #include <variant>
 
 #include "dem/bond_law.h"
@@ -21,10 +19,6 @@ Simulation::Simulation(Model model, const std::vector<Vec3>& x, const StepSettin
   skin_ = 0.2 * rmax;
   tool_margin_ = 0.5 * rmax;
   lane_width_ = settings_.lane_width == 0 ? default_lane_width() : settings_.lane_width;
-  const std::vector<int> widths = available_lane_widths();
-  if (std::find(widths.begin(), widths.end(), lane_width_) == widths.end())
-    throw std::invalid_argument("bond lane width " + std::to_string(lane_width_) +
-                                " is not available on this CPU");
   kernel_ = bond_kernel(lane_width_, settings_.damping == Damping::Viscous);
   collect_intact_bonds();
 }
@@ -165,8 +159,8 @@ void Simulation::compute_forces() {
 
   bond_forces<Viscous>();
 
-  // Frictional contacts (broken bonds and pairs found by the search), kLanes at a time as
-  // the bonds; an odd last contact takes lane 0 alone.
+  // Frictional contacts (broken bonds and pairs found by the search), kLanes (2, SSE2) at a
+  // time; an odd last contact takes lane 0 alone.
   const Index nc = static_cast<Index>(s.contacts.size());
   for (Index k = 0; k < nc; k += kLanes) {
     Contact& c0 = s.contacts[k];
@@ -206,22 +200,6 @@ void Simulation::compute_forces() {
     }
   }
   compute_tool_forces();
-}
-
-// The gap between a particle's surface and a tool's (< 0 in overlap) and the unit normal from
-// the tool to the particle.
-template <class T>
-inline Real tool_gap(const T& tool, const Vec3& origin, const Vec3& x, Real radius, Vec3& normal) {
-  if constexpr (std::is_same_v<T, Plane>) {
-    normal = tool.normal;
-    return normal.dot(x - origin) - radius;
-  } else {
-    Vec3 r = x - origin;
-    r -= tool.axis * tool.axis.dot(r);
-    const Real dist = r.norm();
-    normal = r / dist;
-    return dist - tool.radius - radius;
-  }
 }
 
 void Simulation::update_tool_candidates() {

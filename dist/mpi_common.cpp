@@ -4,8 +4,11 @@
 #include <signal.h>
 
 #include <algorithm>
+#include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
+#include <deque>
+#include <mutex>
 #include <thread>
 #include <vector>
 
@@ -84,6 +87,127 @@ int agree(const Session& mpi, int load_code, const std::string& load_message,
                 ", rank 0 has " + theirs;
   }
   return verdict;
+}
+
+int serve_assignments(const Session& mpi, const WorkerLoop& w, std::string& message) {
+  using wire::Clock;
+  using wire::seconds_since;
+  const int jobs = std::max(1, w.jobs);
+  std::mutex m;
+  std::condition_variable cv;
+  std::deque<std::pair<std::uint64_t, std::string>> todo;
+  std::vector<std::pair<std::uint64_t, std::optional<std::string>>> done;
+  bool closing = false;
+
+  std::vector<std::thread> pool;
+  for (int t = 0; t < jobs; ++t)
+    pool.emplace_back([&] {
+      for (;;) {
+        std::pair<std::uint64_t, std::string> task;
+        {
+          std::unique_lock<std::mutex> l(m);
+          cv.wait(l, [&] { return closing || !todo.empty(); });
+          if (closing) return;
+          task = std::move(todo.front());
+          todo.pop_front();
+        }
+        std::optional<std::string> result = w.compute(task.first, task.second);
+        std::lock_guard<std::mutex> g(m);
+        done.emplace_back(task.first, std::move(result));
+      }
+    });
+
+  const wire::KillHook kill;
+  std::size_t received = 0;
+  int assigned = 0;  // tasks on this rank not yet reported
+  bool awaiting = false;
+  int code = 0;
+  auto last_sent = Clock::now(), last_master = Clock::now();
+  wire::Backoff backoff;
+  const char empty = 0;
+  for (bool stop = false; !stop;) {
+    if (w.stop_rank && w.stop_rank->load()) {
+      code = 1;
+      break;
+    }
+    if (!awaiting && assigned < jobs) {
+      MPI_Send(&empty, 0, MPI_BYTE, 0, w.tags.request, MPI_COMM_WORLD);
+      awaiting = true;
+      last_sent = Clock::now();
+    }
+    bool any = false;
+    for (;;) {
+      int flag = 0;
+      MPI_Status st;
+      MPI_Iprobe(0, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &st);
+      if (!flag) break;
+      any = true;
+      last_master = Clock::now();
+      if (st.MPI_TAG == w.tags.assign) {
+        std::uint64_t id = 0;
+        std::string task, error;
+        const bool ok = w.receive(id, task, error);
+        awaiting = false;
+        ++received;
+        kill.check(mpi.rank(), received);
+        if (!ok) {
+          message = error;
+          code = 1;
+          stop = true;
+          break;
+        }
+        ++assigned;
+        {
+          std::lock_guard<std::mutex> g(m);
+          todo.emplace_back(id, std::move(task));
+        }
+        cv.notify_one();
+      } else {
+        int value = 0;
+        MPI_Recv(&value, 1, MPI_INT, 0, st.MPI_TAG, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+        if (st.MPI_TAG == w.tags.stop) {
+          code = value;
+          stop = true;
+          break;
+        }
+      }
+    }
+    if (stop) break;
+    std::vector<std::pair<std::uint64_t, std::optional<std::string>>> finished;
+    {
+      std::lock_guard<std::mutex> g(m);
+      finished.swap(done);
+    }
+    for (auto& [id, result] : finished) {
+      --assigned;
+      if (!result) continue;
+      w.send(id, *result);
+      last_sent = Clock::now();
+      any = true;
+    }
+    if (seconds_since(last_sent) > w.heartbeat_s) {
+      MPI_Send(&empty, 0, MPI_BYTE, 0, w.tags.heartbeat, MPI_COMM_WORLD);
+      last_sent = Clock::now();
+    }
+    if (seconds_since(last_master) > w.timeout_s) {
+      message = "rank " + std::to_string(mpi.rank()) + ": no word from rank 0 for " +
+                std::to_string(static_cast<int>(w.timeout_s)) + " s; giving up";
+      code = 1;
+      break;
+    }
+    if (any)
+      backoff.reset();
+    else
+      backoff.wait();
+  }
+  if (w.cancel_computes) *w.cancel_computes = true;
+  {
+    std::lock_guard<std::mutex> g(m);
+    closing = true;
+  }
+  cv.notify_all();
+  for (std::thread& t : pool) t.join();
+  return code;
 }
 
 namespace wire {

@@ -5,10 +5,13 @@
 // agreement everything is point to point, so a dead rank cannot hang a collective.
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <functional>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -42,6 +45,28 @@ class Session {
 int agree(const Session& mpi, int load_code, const std::string& load_message,
           const std::string& fingerprint, const std::string& input, const std::string& files,
           std::string& message);
+
+// A worker rank (1..N-1) of either protocol: asks rank 0 for work whenever one of its `jobs`
+// threads is idle, runs what it is given on those threads, sends the results back, says it is
+// alive every heartbeat_s, and ends on rank 0's stop (returning its code), on `stop_rank` (1),
+// on a malformed assignment or on rank 0's silence for timeout_s (1 with `message`).
+struct WorkerLoop {
+  int jobs = 1;
+  double heartbeat_s = 1, timeout_s = 30;
+  struct {
+    int request, heartbeat, assign, stop;  // the protocol's message tags
+  } tags{};
+  const std::atomic<bool>* stop_rank = nullptr;  // e.g. SIGINT
+  // Receives the probed tags.assign message: false with `error` if it is not a task of this job.
+  std::function<bool(std::uint64_t& id, std::string& task, std::string& error)> receive{};
+  // Runs one task on a pool thread; nullopt: nothing to report (a cancelled run).
+  std::function<std::optional<std::string>(std::uint64_t id, const std::string& task)> compute{};
+  // Sends one result to rank 0 (main thread).
+  std::function<void(std::uint64_t id, const std::string& result)> send{};
+  // Set when the loop ends, before the threads are joined: runs that can stop early do.
+  std::atomic<bool>* cancel_computes = nullptr;
+};
+int serve_assignments(const Session& mpi, const WorkerLoop& w, std::string& message);
 
 namespace wire {
 

@@ -303,121 +303,28 @@ int run_master(const Session& mpi, const FarmOptions& o, Farm::Compute local,
 
 int serve_tasks(const Session& mpi, const FarmOptions& o, const Farm::Compute& compute,
                 std::string& message) {
-  const int jobs = std::max(1, o.jobs);
-  std::mutex m;
-  std::condition_variable cv;
-  std::deque<std::pair<std::uint64_t, std::string>> todo;
-  std::vector<std::pair<std::uint64_t, std::string>> done;
-  bool closing = false;
-
-  std::vector<std::thread> pool;
-  for (int t = 0; t < jobs; ++t)
-    pool.emplace_back([&] {
-      for (;;) {
-        std::pair<std::uint64_t, std::string> task;
-        {
-          std::unique_lock<std::mutex> l(m);
-          cv.wait(l, [&] { return closing || !todo.empty(); });
-          if (closing) return;
-          task = std::move(todo.front());
-          todo.pop_front();
-        }
-        std::string result = compute(task.second);
-        std::lock_guard<std::mutex> g(m);
-        done.emplace_back(task.first, std::move(result));
-      }
-    });
-
-  const wire::KillHook kill;
-  std::size_t received = 0;
-  int assigned = 0;  // tasks on this rank not yet reported
-  bool awaiting = false;
-  int code = 0;
-  auto last_sent = Clock::now(), last_master = Clock::now();
-  Backoff backoff;
-  const char empty = 0;
-  for (bool stop = false; !stop;) {
-    if (!awaiting && assigned < jobs) {
-      MPI_Send(&empty, 0, MPI_BYTE, 0, kTagRequest, MPI_COMM_WORLD);
-      awaiting = true;
-      last_sent = Clock::now();
+  WorkerLoop w{.jobs = o.jobs, .heartbeat_s = o.heartbeat_s, .timeout_s = o.timeout_s,
+               .tags = {kTagRequest, kTagHeartbeat, kTagAssign, kTagStop}};
+  w.receive = [&](std::uint64_t& id, std::string& task, std::string& error) {
+    const std::string bytes = wire::receive_bytes(0, kTagAssign);
+    if (bytes.size() < sizeof id) {
+      error = "rank " + std::to_string(mpi.rank()) + ": a truncated task from rank 0";
+      return false;
     }
-    bool any = false;
-    for (;;) {
-      int flag = 0;
-      MPI_Status st;
-      MPI_Iprobe(0, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &st);
-      if (!flag) break;
-      any = true;
-      last_master = Clock::now();
-      if (st.MPI_TAG == kTagAssign) {
-        const std::string bytes = wire::receive_bytes(0, kTagAssign);
-        awaiting = false;
-        ++received;
-        kill.check(mpi.rank(), received);
-        if (bytes.size() < sizeof(std::uint64_t)) {
-          message = "rank " + std::to_string(mpi.rank()) + ": a truncated task from rank 0";
-          code = 1;
-          stop = true;
-          break;
-        }
-        std::uint64_t id = 0;
-        std::memcpy(&id, bytes.data(), sizeof id);
-        ++assigned;
-        {
-          std::lock_guard<std::mutex> g(m);
-          todo.emplace_back(id, bytes.substr(sizeof id));
-        }
-        cv.notify_one();
-      } else {
-        int value = 0;
-        MPI_Recv(&value, 1, MPI_INT, 0, st.MPI_TAG, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
-        if (st.MPI_TAG == kTagStop) {
-          code = value;
-          stop = true;
-          break;
-        }
-      }
-    }
-    if (stop) break;
-    std::vector<std::pair<std::uint64_t, std::string>> finished;
-    {
-      std::lock_guard<std::mutex> g(m);
-      finished.swap(done);
-    }
-    for (auto& [id, result] : finished) {
-      --assigned;
-      std::string b;
-      wire::put_value(b, id);
-      b += result;
-      wire::send_bytes(b, 0, kTagResult);
-      last_sent = Clock::now();
-      any = true;
-    }
-    if (seconds_since(last_sent) > o.heartbeat_s) {
-      MPI_Send(&empty, 0, MPI_BYTE, 0, kTagHeartbeat, MPI_COMM_WORLD);
-      last_sent = Clock::now();
-    }
-    if (seconds_since(last_master) > o.timeout_s) {
-      message = "rank " + std::to_string(mpi.rank()) + ": no word from rank 0 for " +
-                std::to_string(static_cast<int>(o.timeout_s)) + " s; giving up";
-      code = 1;
-      break;
-    }
-    if (any)
-      backoff.reset();
-    else
-      backoff.wait();
-  }
-  {
-    std::lock_guard<std::mutex> g(m);
-    closing = true;
-  }
-  cv.notify_all();
+    std::memcpy(&id, bytes.data(), sizeof id);
+    task = bytes.substr(sizeof id);
+    return true;
+  };
   // A forward run cannot be interrupted: the threads finish the run they are in (a worker
   // told to stop has none, since rank 0 stops the workers only when every batch is done).
-  for (std::thread& t : pool) t.join();
-  return code;
+  w.compute = [&](std::uint64_t, const std::string& task) { return std::optional<std::string>(compute(task)); };
+  w.send = [](std::uint64_t id, const std::string& result) {
+    std::string b;
+    wire::put_value(b, id);
+    b += result;
+    wire::send_bytes(b, 0, kTagResult);
+  };
+  return serve_assignments(mpi, w, message);
 }
 
 // ---- scene runs on the wire ----

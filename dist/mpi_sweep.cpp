@@ -341,125 +341,32 @@ class Master {
 
 // ---- ranks 1..N-1 ----
 int work(const Session& mpi, const cal::Sweep& s, const MpiSweepOptions& o, std::string& message) {
-  const int jobs = std::max(1, o.jobs);
-  std::mutex m;
-  std::condition_variable cv;
-  std::deque<const cal::RunPoint*> todo;
-  std::vector<std::pair<std::size_t, std::optional<io::Row>>> done;
-  bool closing = false;
   std::atomic<bool> cancel_runs{false};
-
-  std::vector<std::thread> pool;
-  for (int t = 0; t < jobs; ++t)
-    pool.emplace_back([&] {
-      dem::Hooks hooks;
-      hooks.cancel = &cancel_runs;
-      for (;;) {
-        const cal::RunPoint* r = nullptr;
-        {
-          std::unique_lock<std::mutex> l(m);
-          cv.wait(l, [&] { return closing || !todo.empty(); });
-          if (closing) return;
-          r = todo.front();
-          todo.pop_front();
-        }
-        std::optional<io::Row> row = cal::run_sweep_point(s, *r, hooks);
-        std::lock_guard<std::mutex> g(m);
-        done.emplace_back(r->index, std::move(row));
-      }
-    });
-
-  const KillHook kill;
-  std::size_t received = 0;
-  int assigned = 0;  // runs on this rank not yet reported
-  bool awaiting = false;
-  int code = 0;
-  auto last_sent = Clock::now(), last_master = Clock::now();
-  Backoff backoff;
-  const char empty = 0;
-  for (bool stop = false; !stop;) {
-    if (o.cancel && o.cancel->load()) {
-      code = 1;
-      break;
+  WorkerLoop w{.jobs = o.jobs, .heartbeat_s = o.heartbeat_s, .timeout_s = o.timeout_s,
+               .tags = {kTagRequest, kTagHeartbeat, kTagAssign, kTagStop}};
+  w.stop_rank = o.cancel;
+  w.cancel_computes = &cancel_runs;
+  w.receive = [&](std::uint64_t& id, std::string&, std::string& error) {
+    std::int64_t index = -1;
+    MPI_Recv(&index, 1, MPI_INT64_T, 0, kTagAssign, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+    if (index < 0 || static_cast<std::size_t>(index) >= s.runs.size()) {
+      error = "rank 0 assigned run " + std::to_string(index) + ", not a run of this sweep";
+      return false;
     }
-    if (!awaiting && assigned < jobs) {
-      MPI_Send(&empty, 0, MPI_BYTE, 0, kTagRequest, MPI_COMM_WORLD);
-      awaiting = true;
-      last_sent = Clock::now();
-    }
-    bool any = false;
-    for (;;) {
-      int flag = 0;
-      MPI_Status st;
-      MPI_Iprobe(0, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &st);
-      if (!flag) break;
-      any = true;
-      last_master = Clock::now();
-      if (st.MPI_TAG == kTagAssign) {
-        std::int64_t index = -1;
-        MPI_Recv(&index, 1, MPI_INT64_T, 0, kTagAssign, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
-        awaiting = false;
-        ++received;
-        kill.check(mpi.rank(), received);
-        if (index < 0 || static_cast<std::size_t>(index) >= s.runs.size()) {
-          message = "rank 0 assigned run " + std::to_string(index) + ", not a run of this sweep";
-          code = 1;
-          stop = true;
-          break;
-        }
-        ++assigned;
-        {
-          std::lock_guard<std::mutex> g(m);
-          todo.push_back(&s.runs[static_cast<std::size_t>(index)]);
-        }
-        cv.notify_one();
-      } else {
-        int value = 0;
-        MPI_Recv(&value, 1, MPI_INT, 0, st.MPI_TAG, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
-        if (st.MPI_TAG == kTagStop) {
-          code = value;
-          stop = true;
-          break;
-        }
-      }
-    }
-    if (stop) break;
-    std::vector<std::pair<std::size_t, std::optional<io::Row>>> finished;
-    {
-      std::lock_guard<std::mutex> g(m);
-      finished.swap(done);
-    }
-    for (auto& [index, row] : finished) {
-      --assigned;
-      if (!row) continue;
-      const std::string b = encode(static_cast<std::int64_t>(index), *row);
-      MPI_Send(b.data(), static_cast<int>(b.size()), MPI_BYTE, 0, kTagResult, MPI_COMM_WORLD);
-      last_sent = Clock::now();
-      any = true;
-    }
-    if (seconds_since(last_sent) > o.heartbeat_s) {
-      MPI_Send(&empty, 0, MPI_BYTE, 0, kTagHeartbeat, MPI_COMM_WORLD);
-      last_sent = Clock::now();
-    }
-    if (seconds_since(last_master) > o.timeout_s) {
-      message = "rank " + std::to_string(mpi.rank()) + ": no word from rank 0 for " +
-                std::to_string(static_cast<int>(o.timeout_s)) + " s; giving up";
-      code = 1;
-      break;
-    }
-    if (any)
-      backoff.reset();
-    else
-      backoff.wait();
-  }
-  cancel_runs = true;
-  {
-    std::lock_guard<std::mutex> g(m);
-    closing = true;
-  }
-  cv.notify_all();
-  for (std::thread& t : pool) t.join();
-  return code;
+    id = static_cast<std::uint64_t>(index);
+    return true;
+  };
+  w.compute = [&](std::uint64_t id, const std::string&) -> std::optional<std::string> {
+    dem::Hooks hooks;
+    hooks.cancel = &cancel_runs;
+    const std::optional<io::Row> row = cal::run_sweep_point(s, s.runs[id], hooks);
+    if (!row) return std::nullopt;  // cancelled
+    return encode(static_cast<std::int64_t>(id), *row);
+  };
+  w.send = [](std::uint64_t, const std::string& b) {
+    MPI_Send(b.data(), static_cast<int>(b.size()), MPI_BYTE, 0, kTagResult, MPI_COMM_WORLD);
+  };
+  return serve_assignments(mpi, w, message);
 }
 
 }  // namespace
