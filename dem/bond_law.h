@@ -67,8 +67,7 @@ inline void carry_with_frame(Vec3& v, const Vec3& normal, const Vec3& tilt, Real
 
 // Shear reduction factor lambda = residual tensile strength / sigma_n^b (Eq. 8).
 inline Real shear_reduction(const BondParams& p, const BondState& s) {
-  if (s.u_hist <= p.u0) return 1;
-  return s.secant * p.kn * s.u_hist / p.f_max;
+  return shear_reduction(p, s.u_hist, s.secant);
 }
 
 // One bond, on BondState: returns its load on j, or reports the break (the load is then zero

@@ -16,6 +16,14 @@ inline T secant_factor(const P& p, T u) {
   return u <= p.u0 ? splat<T>(1) : u >= p.u_max ? splat<T>(0) : soft;
 }
 
+// The shear reduction factor of Eq. 8, lambda = residual tensile strength / sigma_n^b: 1 up
+// to u0, then the softening line's force (1 - omega) Kn u_hist over F_max. It scales the shear
+// and twisting stiffness and the shear strength alike.
+template <class T, class P>
+[[gnu::always_inline]] inline T shear_reduction(const P& p, T u_hist, T secant) {
+  return u_hist <= p.u0 ? splat<T>(1) : secant * p.kn * u_hist / p.f_max;
+}
+
 // The bond law on a number type T: Real for one bond, Lanes for two at once (dem/lanes.h; the
 // bond loop in dem/simulation.cpp). Branch-free, so that both lanes take the same path: every
 // alternative is computed and the right one selected, with the arithmetic of each unchanged.
@@ -59,7 +67,7 @@ template <class T>
 template <class T, class P>
 [[gnu::always_inline]] inline BondStep<T> bond_law(const P& p, BondHistory<T>& s, const PairStepT<T>& k) {
   const V3<T>& n = k.normal;
-  const T one = splat<T>(1), zero = splat<T>(0);
+  const T zero = splat<T>(0);
   // Incremental shear force and moments, carried with the contact frame (SPEC 2).
   const FrameRotationT<T> frame = frame_rotation(k);
   const V3<T> shear_el = carry_with_frame(s.shear, n, frame) - p.ks * k.slip;
@@ -79,16 +87,19 @@ template <class T, class P>
   BondStep<T> out;
   out.tension = grows & (u_eq >= p.u_max);
   // Tension follows the damaged secant (1 - omega) Kn (Eq. 5); a crack closes in compression.
+  // The bending moment is the normal stress's (k_b = (Kn / A) I): it follows the secant too.
   const T fn = extension > zero ? s.secant * p.kn * extension : p.kn * extension;  // tension > 0
-  const V3<T> shear = s.secant * shear_el;
-  const T twist = s.secant * s.twist;
+  // Eq. 8: the shear stiffness and strength both fall by lambda = residual tensile strength /
+  // sigma_n^b, so that without bond friction a damaged bond fails at the shear displacement of
+  // an intact one. The twist is a shear stress (k_t = (Ks / A) J): lambda too.
+  const T lambda = shear_reduction(p, s.u_hist, s.secant);
+  const V3<T> shear = lambda * shear_el;
+  const T twist = lambda * s.twist;
 
-  // Mohr-Coulomb shear strength with bond friction, reduced by damage (Eqs. 3, 8):
-  // lambda = residual tensile strength / sigma_n^b. tau_max = |Fs| / A + |Mt| Rb / J > tau_b
-  // (Eq. 1), compared as |Fs| > A (tau_b - |Mt| Rb / J) in squares: no sqrt on the hot path.
-  // No shear softening: the bond breaks at once.
+  // Mohr-Coulomb shear strength with bond friction, reduced by damage (Eqs. 3, 8).
+  // tau_max = |Fs| / A + |Mt| Rb / J > tau_b (Eq. 1), compared as |Fs| > A (tau_b - |Mt| Rb / J)
+  // in squares: no sqrt on the hot path. No shear softening: the bond breaks at once.
   const T sigma_c = fn < zero ? -fn / p.area : zero;
-  const T lambda = s.u_hist <= p.u0 ? one : s.secant * p.kn * s.u_hist / p.f_max;
   const T tau_b = lambda * p.shear_strength + p.mu_b * sigma_c;
   const T shear_room = p.area * (tau_b - lane_abs(twist) * p.edge_twist);
   out.shear = (shear_room < zero) | (dot(shear, shear) > shear_room * shear_room);

@@ -406,10 +406,10 @@ Real Simulation::strain_energy() const {
     if (bs.broken) continue;
     const BondParams& p = model_.bonds[b];
     const Real ext = (s.x[p.j] - s.x[p.i]).norm() - p.length0;
-    const Real g = bs.secant;
-    e += 0.5 * (ext > 0 ? g : 1) * p.kn * ext * ext;
-    e += 0.5 * g * (bs.shear.squaredNorm() / p.ks + bs.bend.squaredNorm() / p.kb +
-                    bs.twist * bs.twist / p.kt);
+    // Each damaged spring holds its factor times the undamaged energy of its history.
+    const Real g = bs.secant, lambda = shear_reduction(p, bs.u_hist, bs.secant);
+    e += 0.5 * (ext > 0 ? g : 1) * p.kn * ext * ext + 0.5 * g * bs.bend.squaredNorm() / p.kb;
+    e += 0.5 * lambda * (bs.shear.squaredNorm() / p.ks + bs.twist * bs.twist / p.kt);
   }
   const Particles& pp = model_.particles;
   for (const Contact& c : s.contacts) {

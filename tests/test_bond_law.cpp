@@ -281,16 +281,17 @@ TEST(BondLaw, TensileSofteningPathUnloadReloadAndBreak) {
 // Shear failure (Eqs. 3, 4, 8)
 
 struct ShearBreak {
-  Real tau_before;  // shear stress at the last intact step [Pa]
-  Real tau_break;   // elastic shear stress at the slip where it broke [Pa]
-  Real lambda;      // shear reduction factor at the time of the ramp
-  Real secant;
+  Real slip_before;   // shear slip at the last intact step [m]
+  Real slip_break;    // shear slip at the step where it broke [m]
+  Real worst_stiffness;  // largest relative defect of |Fs| = lambda Ks slip while intact
+  Real lambda;        // shear reduction factor at the time of the ramp
   BondEvent event;
 };
 
 // Optional tensile excursion to u_damage (0 = none), then a compressive preload of normal stress
-// sigma_pre (< 0: tensile preload), then a shear-slip ramp until the bond breaks.
-ShearBreak shear_ramp(const BondParams& p, Real u_damage, Real sigma_pre, Real tau_guess) {
+// sigma_pre (< 0: tensile preload), then a shear-slip ramp of 4000 steps to slip_guess and on
+// until the bond breaks.
+ShearBreak shear_ramp(const BondParams& p, Real u_damage, Real sigma_pre, Real slip_guess) {
   const Vec3 n = Vec3::UnitZ();
   BondState s;
   s.normal = n;
@@ -304,41 +305,48 @@ ShearBreak shear_ramp(const BondParams& p, Real u_damage, Real sigma_pre, Real t
   EXPECT_LT(rel_err(-tension(load, n) / p.area, sigma_pre), 1e-9);
   ShearBreak out{};
   out.lambda = shear_reduction(p, s);
-  out.secant = s.secant;
   const Vec3 dir = Vec3(1, 1, 0).normalized();
-  const Real ds = tau_guess * p.area / (s.secant * p.ks) / 4000;  // 4000 steps to the guess
+  const Real ds = slip_guess / 4000;
   for (int q = 1; q < 100000; ++q) {
     PairStep k = at_distance(n, d);
     k.slip = ds * dir;
     const BondEvent e = parallel_bond(p, s, k, load);
     if (e != BondEvent::None) {
       out.event = e;
-      out.tau_break = s.secant * p.ks * q * ds / p.area;
+      out.slip_break = q * ds;
       return out;
     }
-    out.tau_before = (load.force - n * n.dot(load.force)).norm() / p.area;
+    out.slip_before = q * ds;
+    const Real fs = (load.force - n * n.dot(load.force)).norm();
+    out.worst_stiffness = std::max(out.worst_stiffness, rel_err(fs, out.lambda * p.ks * q * ds));
   }
   ADD_FAILURE() << "no shear break";
   return out;
 }
 
+// Eq. 8 with Fig. 2b: a bond damaged to lambda has the shear stiffness lambda Ks and breaks at
+// F_s = A (lambda sigma_s^b + mu_b sigma_c), i.e. at the slip A (lambda sigma_s^b + mu_b sigma_c)
+// / (lambda Ks).
 void check_shear_break(const Material& mat, Real u_damage_over_u0, Real sigma_pre) {
   const BondParams p = pair_bond(mat);
   // lambda predicted from the softening line (Eq. 8).
   const Real u_damage = u_damage_over_u0 * p.u0;
   const Real lambda = u_damage > p.u0 ? envelope(p, u_damage) / p.f_max : 1;
   const Real tau_b = lambda * mat.sigma_s + mat.mu_b * std::max(sigma_pre, 0.0);
-  const ShearBreak b = shear_ramp(p, u_damage, sigma_pre, tau_b);
+  const Real slip_b = tau_b * p.area / (lambda * p.ks);
+  const ShearBreak b = shear_ramp(p, u_damage, sigma_pre, slip_b);
   EXPECT_EQ(b.event, BondEvent::BrokeShear);
   EXPECT_LT(rel_err(b.lambda, lambda), 1e-9);
-  const Real err = std::abs(b.tau_break - tau_b) / tau_b;
+  EXPECT_LT(b.worst_stiffness, 1e-9);
   std::printf(
-      "[measure] shear break mu_b %.2f lambda %.4f sigma_pre %.3g MPa: tau %.6g MPa vs "
-      "%.6g MPa (error %.2e)\n",
-      mat.mu_b, b.lambda, sigma_pre / 1e6, b.tau_break / 1e6, tau_b / 1e6, err);
-  EXPECT_LT(err, 0.005);
-  EXPECT_LE(b.tau_before, tau_b * (1 + 1e-12));  // nothing breaks below the strength
-  EXPECT_GE(b.tau_break, tau_b * (1 - 1e-12));
+      "[measure] shear break mu_b %.2f lambda %.4f sigma_pre %.3g MPa: slip %.6g um vs %.6g um "
+      "(closed form), stiffness defect %.1e\n",
+      mat.mu_b, b.lambda, sigma_pre / 1e6, b.slip_break * 1e6, slip_b * 1e6, b.worst_stiffness);
+  // Nothing breaks below the strength, and it breaks on the first step beyond it (4000 steps
+  // to the closed-form slip).
+  EXPECT_LE(b.slip_before, slip_b * (1 + 1e-12));
+  EXPECT_GE(b.slip_break, slip_b * (1 - 1e-12));
+  EXPECT_LT(b.slip_break - b.slip_before, slip_b / 3999);
 }
 
 TEST(BondLaw, ShearBreakUnderCompressionNoBondFriction) {
@@ -359,6 +367,7 @@ TEST(BondLaw, ShearBreakOfDamagedBond) {
     Material mat;
     mat.mu_b = mu_b;
     check_shear_break(mat, 1.8, mat.sigma_n);  // softening branch: lambda = 0.6
+    check_shear_break(mat, 2.5, mat.sigma_n);  // lambda = 0.25
   }
 }
 
@@ -370,17 +379,26 @@ TEST(BondLaw, ShearBreakInTensionIgnoresBondFriction) {
 }
 
 TEST(BondLaw, TwistAloneBreaksInShear) {
-  // tau_max = |Mt| Rb / J reaches sigma_s at theta = sigma_s J / (Rb kt).
+  // tau_max = |Mt| Rb / J reaches lambda sigma_s at theta = sigma_s J / (Rb kt): the twisting
+  // stiffness falls by lambda with the strength (Eq. 8), so the angle is that of an intact bond.
   const BondParams p = pair_bond();
   const Real polar = kPi * std::pow(kR, 4) / 2;
   const Real theta = Material{}.sigma_s * polar / (kR * p.kt);
-  for (Real f : {0.998, 1.002}) {
-    BondState s;
-    s.normal = Vec3::UnitX();
-    PairStep k = at_distance(Vec3::UnitX(), p.length0);
-    k.rotation = Vec3(f * theta, 0, 0);
-    PairLoad load;
-    EXPECT_EQ(parallel_bond(p, s, k, load), f < 1 ? BondEvent::None : BondEvent::BrokeShear) << f;
+  for (Real u_damage : {0.0, 1.8 * p.u0}) {
+    const Real lambda = u_damage > p.u0 ? envelope(p, u_damage) / p.f_max : 1;
+    for (Real f : {0.998, 1.002}) {
+      BondState s;
+      s.normal = Vec3::UnitX();
+      s.u_hist = u_damage;
+      s.secant = secant_factor(p, u_damage);
+      PairStep k = at_distance(Vec3::UnitX(), p.length0);
+      k.rotation = Vec3(f * theta, 0, 0);
+      PairLoad load;
+      EXPECT_EQ(parallel_bond(p, s, k, load), f < 1 ? BondEvent::None : BondEvent::BrokeShear) << f;
+      if (f < 1) {
+        EXPECT_LT(rel_err(-load.moment.x(), lambda * p.kt * f * theta), 1e-12) << u_damage;
+      }
+    }
   }
 }
 
@@ -464,10 +482,11 @@ BondEvent eigen_reference_bond(const BondParams& p, BondState& s, const PairStep
     if (u_eq >= p.u_max) return BondEvent::BrokeTension;
   }
   const Real fn = extension > 0 ? s.secant * p.kn * extension : p.kn * extension;
-  const Vec3 shear = s.secant * shear_el;
-  const Real twist = s.secant * s.twist;
+  const Real lambda = s.u_hist <= p.u0 ? 1 : s.secant * p.kn * s.u_hist / p.f_max;
+  const Vec3 shear = lambda * shear_el;
+  const Real twist = lambda * s.twist;
   const Real sigma_c = fn < 0 ? -fn / p.area : 0;
-  const Real tau_b = shear_reduction(p, s) * p.shear_strength + p.mu_b * sigma_c;
+  const Real tau_b = lambda * p.shear_strength + p.mu_b * sigma_c;
   const Real shear_room = p.area * (tau_b - std::abs(twist) * p.edge_twist);
   if (shear_room < 0 || shear.squaredNorm() > shear_room * shear_room) return BondEvent::BrokeShear;
   out.force = -fn * n + shear;
