@@ -416,6 +416,22 @@ Real Simulation::strain_energy() const {
     const Real overlap = (c.from_bond ? c.rest : pp.radius[c.i] + pp.radius[c.j]) - (s.x[c.j] - s.x[c.i]).norm();
     if (overlap > 0) e += 0.5 * c.kn * overlap * overlap + 0.5 * c.shear.squaredNorm() / c.ks;
   }
+  // The tools' springs, with the tool stiffness: they hold a quarter of the work in an elastic
+  // compression, which the energy balance of the divergence watch must see.
+  for (size_t t = 0; t < model_.tools.size(); ++t)
+    std::visit(
+        [&](const auto& tool) {
+          const Vec3 origin = tool.point + s.tool_offset[t];
+          for (Index i = 0; i < pp.size(); ++i) {
+            const ToolContact& c = s.tool_contacts[t][i];
+            if (!c.active) continue;
+            Vec3 normal;
+            const Real overlap = -tool_gap(tool, origin, s.x[i], pp.radius[i], normal);
+            const Real kn = pp.kn_wall[i];
+            if (overlap > 0) e += 0.5 * kn * overlap * overlap + 0.5 * c.shear.squaredNorm() / (model_.ks_over_kn * kn);
+          }
+        },
+        model_.tools[t]);
   return e;
 }
 

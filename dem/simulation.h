@@ -40,7 +40,7 @@ class Simulation {
   Vec3 tool_displacement(Index tool) const;
 
   Real kinetic_energy() const;  // translational + rotational [J]
-  Real strain_energy() const;   // bonds (damaged secant) + contacts' normal springs [J]
+  Real strain_energy() const;   // bonds (damaged springs), contacts' and tools' springs [J]
 
  private:
   template <bool Viscous>

@@ -689,6 +689,29 @@ CompressionScene small_compression() {
   return c;
 }
 
+TEST(Simulation, EnergyBalanceClosesWithTheToolSprings) {
+  // Undamped, elastic (bonds too strong to soften) compression of a small block to 0.1 mm: the
+  // work of the plates is all held as kinetic energy and strain energy of the bonds and of the
+  // plates' contact springs, which hold 38 % of it here. The work sums F(t) v dt to the
+  // plate's mid-step position, the strain energy is taken a half step later: they differ by
+  // about 1 / (steps to the end), here 1 / 2000.
+  Material mat;
+  mat.sigma_n = mat.sigma_s = 1e9;
+  RunOptions opt;
+  opt.damping = Damping::None;
+  opt.max_displacement = 1e-4;
+  CompressionScene scene = small_compression();
+  scene.approach_speed = 0.0125;
+  const Result r = simulate(scene, mat, opt);
+  EXPECT_EQ(r.broken_tension + r.broken_shear, 0);
+  ASSERT_GT(r.work_input, 0);
+  const Real held = r.kinetic_energy + r.strain_energy;
+  std::printf("[measure] undamped compression: work %.6e J, kinetic %.6e J + strain %.6e J, "
+              "balance error %.2e\n",
+              r.work_input, r.kinetic_energy, r.strain_energy, (held - r.work_input) / r.work_input);
+  EXPECT_LT(std::abs(held - r.work_input), 1e-3 * r.work_input);
+}
+
 TEST(Simulation, SimulateIsDeterministicAndThreadSafe) {
   const CompressionScene scene = small_compression();
   const Material mat;
