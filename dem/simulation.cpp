@@ -260,20 +260,25 @@ void Simulation::compute_tool_forces() {
               if (c.active) c = ToolContact{};
               continue;
             }
+            if (!c.active) c.normal = normal;  // a new contact has not turned
             c.active = true;
-            // Slip of the particle's contact point relative to the tool surface.
-            const Vec3 v_rel = s.v[i] - pp.radius[i] * s.w[i].cross(normal) - velocity;
-            PairStep k;
-            k.normal = normal;
-            k.slip = (v_rel - normal * normal.dot(v_rel)) * dt;
-            k.tilt.setZero();
-            k.spin = 0;
-            PairLoad load;
+            // As for a pair of particles (pair_kinematics), the tool being the partner that
+            // neither spins nor turns: the slip of the contact point with the lever arm along
+            // the mid-step normal, and the shear spring carried with the contact frame (the
+            // normal's tilt plus the pair's mean spin about it), so that it keeps its
+            // magnitude when a sphere rolls over a cylinder.
+            const Vec3 n_mid = 0.5 * (normal + c.normal);
+            const Vec3 v_rel = s.v[i] - pp.radius[i] * s.w[i].cross(n_mid) - velocity;
+            const PairStepT<Real> k{v3(normal), 0, v3((v_rel - normal * normal.dot(v_rel)) * dt), {0, 0, 0},
+                                    v3(c.normal.cross(normal)), 0.5 * n_mid.dot(s.w[i]) * dt};
+            V3<Real> shear = v3(c.shear);
             const Real kn = pp.kn_wall[i];
-            frictional_contact(kn, model_.ks_over_kn * kn, model_.mu_wall, -gap, k, c.shear, load);
-            s.f[i] += load.force;
-            s.t[i] += -pp.radius[i] * normal.cross(load.force);
-            reaction -= load.force;
+            const Vec3 force = vec3(frictional_contact(kn, model_.ks_over_kn * kn, model_.mu_wall, -gap, k, shear));
+            c.shear = vec3(shear);
+            c.normal = normal;
+            s.f[i] += force;
+            s.t[i] += -pp.radius[i] * normal.cross(force);
+            reaction -= force;
           }
         },
         model_.tools[t]);

@@ -29,7 +29,8 @@ struct Contact {
 };
 
 struct ToolContact {
-  Vec3 shear = Vec3::Zero();  // shear spring force on the particle [N]
+  Vec3 shear = Vec3::Zero();   // shear spring force on the particle [N]
+  Vec3 normal = Vec3::Zero();  // unit normal from the tool to the particle at the last step
   bool active = false;
 };
 

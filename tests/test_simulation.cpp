@@ -689,6 +689,42 @@ CompressionScene small_compression() {
   return c;
 }
 
+TEST(Simulation, ToolShearSpringTurnsWithTheNormalOfARollingSphere) {
+  // A sphere rolls without slip a quarter turn around a fixed cylinder (axis z) in 200 steps,
+  // its kinematics imposed (infinite mass and inertia); the stuck shear spring it started with
+  // must turn with the contact normal and keep its magnitude. (Projecting the spring on the new
+  // tangent plane instead loses a factor cos(dphi) per step, 0.6 % over the quarter turn.)
+  const Real rc = 0.03, overlap = 1e-6, rho = rc + kR - overlap, dt = 1e-6;
+  const int steps = 200;
+  const Real dphi = 0.5 * kPi / steps;
+  const auto at = [&](Real phi) { return Vec3(std::cos(phi), std::sin(phi), 0); };
+  const auto tangent = [&](Real phi) { return Vec3(-std::sin(phi), std::cos(phi), 0); };
+  Model m = build_model({rho * at(0)}, {kR}, Material{}, 1e-6);
+  m.particles.inv_mass[0] = m.particles.inv_inertia[0] = 0;
+  m.tools.push_back(Cylinder{Vec3::Zero(), Vec3::UnitZ(), rc, Vec3::Zero()});
+  const Real f0 = 0.5 * m.mu_wall * m.particles.kn_wall[0] * overlap;  // below Coulomb: stuck
+  Simulation sim(std::move(m), {rho * at(0)}, undamped(dt));
+  State& s = sim.state();
+  s.tool_contacts[0][0] = ToolContact{f0 * tangent(0), at(0), true};
+  Real worst_magnitude = 0, worst_direction = 0;
+  for (int k = 1; k <= steps; ++k) {
+    const Real phi = k * dphi;
+    // x(t) on the circle, the half-step velocity that brought it there, and the spin that
+    // leaves the mid-step contact point at rest: v = R w x n_mid, |n_mid| = cos(dphi / 2).
+    s.x[0] = rho * at(phi);
+    s.v[0] = rho * (at(phi) - at(phi - dphi)) / dt;
+    s.w[0] = s.v[0].norm() / (kR * std::cos(0.5 * dphi)) * Vec3::UnitZ();
+    sim.step();
+    const Vec3 shear = s.tool_contacts[0][0].shear;
+    worst_magnitude = std::max(worst_magnitude, std::abs(shear.norm() - f0) / f0);
+    worst_direction = std::max(worst_direction, (shear - f0 * tangent(phi)).norm() / f0);
+  }
+  std::printf("[measure] rolling a quarter turn: spring magnitude defect %.2e, direction defect %.2e\n",
+              worst_magnitude, worst_direction);
+  EXPECT_LT(worst_magnitude, 1e-9);
+  EXPECT_LT(worst_direction, 1e-4);
+}
+
 TEST(Simulation, EnergyBalanceClosesWithTheToolSprings) {
   // Undamped, elastic (bonds too strong to soften) compression of a small block to 0.1 mm: the
   // work of the plates is all held as kinetic energy and strain energy of the bonds and of the
