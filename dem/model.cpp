@@ -91,7 +91,6 @@ State initial_state(const Model& m, const std::vector<Vec3>& x) {
   s.x = x;
   s.v.assign(n, Vec3::Zero());
   s.w.assign(n, Vec3::Zero());
-  s.q.assign(n, Eigen::Vector4d(1, 0, 0, 0));
   s.f.assign(n, Vec3::Zero());
   s.t.assign(n, Vec3::Zero());
   s.bonds.resize(m.bonds.size());

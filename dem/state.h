@@ -38,7 +38,6 @@ struct State {
   Real time = 0;  // [s]
   Step step = 0;
   std::vector<Vec3> x, v, w;     // position [m], velocity [m/s], spin [rad/s]
-  std::vector<Eigen::Vector4d> q;  // orientation quaternion (w, x, y, z), for output only
   std::vector<Vec3> f, t;        // force [N], torque [N m]
   std::vector<BondState> bonds;
   std::vector<Contact> contacts;
