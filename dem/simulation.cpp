@@ -92,7 +92,6 @@ void Simulation::break_bond(Index b, BreakMode mode) {
 // dem/bond_kernel.h), then the history written back, the loads applied and breaks handled one
 // bond at a time in bond order, so that every sum takes its terms in the same order as a plain
 // loop, whatever the lane width.
-template <bool Viscous>
 void Simulation::bond_forces() {
   State& s = state_;
   IntactBonds& a = intact_;
@@ -145,19 +144,19 @@ void Simulation::bond_forces() {
   if (a.dead > 0 && a.dead >= a.count / 16) collect_intact_bonds();
 }
 
-template <bool Viscous>
 void Simulation::compute_forces() {
   State& s = state_;
   const Particles& pp = model_.particles;
   const Real dt = settings_.dt;
   const Real zeta = settings_.viscous_damping;
   const Index n = pp.size();
+  const bool viscous = settings_.damping == Damping::Viscous;
   for (Index i = 0; i < n; ++i) {
     s.f[i] = pp.mass[i] * model_.gravity;
     s.t[i].setZero();
   }
 
-  bond_forces<Viscous>();
+  bond_forces();
 
   // Frictional contacts (broken bonds and pairs found by the search), kLanes (2, SSE2) at a
   // time; an odd last contact takes lane 0 alone.
@@ -175,7 +174,7 @@ void Simulation::compute_forces() {
     const Lanes kn{c0.kn, c1.kn}, ks{c0.ks, c1.ks};
     V3<Lanes> shear = v3(c0.shear, c1.shear);
     V3<Lanes> force = frictional_contact(kn, ks, model_.mu, overlap, g.k, shear);
-    if constexpr (Viscous) {  // viscous damping as for the bonds, where the pair touches
+    if (viscous) {  // viscous damping as for the bonds, where the pair touches
       const Lanes m_eff = 1 / (Lanes{pp.inv_mass[c0.i], pp.inv_mass[c1.i]} +
                                Lanes{pp.inv_mass[c0.j], pp.inv_mass[c1.j]});
       const V3<Lanes>& n = g.k.normal;
@@ -185,9 +184,9 @@ void Simulation::compute_forces() {
       const LaneMask touching = overlap > splat<Lanes>(0);
       force = {touching ? f.x : force.x, touching ? f.y : force.y, touching ? f.z : force.z};
     }
-    const V3<Lanes> zero{splat<Lanes>(0), splat<Lanes>(0), splat<Lanes>(0)};  // no moment
+    // A contact has no moment: the torques are those of the force at the contact point.
     const V3<Lanes> arm_torque = -cross(g.k.normal, force);
-    const V3<Lanes> t_j = g.a_j * arm_torque + zero, t_i = g.a_i * arm_torque - zero;
+    const V3<Lanes> t_j = g.a_j * arm_torque, t_i = g.a_i * arm_torque;
     for (int l = 0; l < kLanes && k + l < nc; ++l) {
       Contact& c = l == 0 ? c0 : c1;
       c.normal = lane(g.k.normal, l);
@@ -387,10 +386,7 @@ void Simulation::update_contact_list() {
 
 void Simulation::step() {
   if (loose_count_ > 0) update_contact_list();
-  if (settings_.damping == Damping::Viscous)
-    compute_forces<true>();
-  else
-    compute_forces<false>();
+  compute_forces();
   integrate();
 }
 

@@ -43,10 +43,8 @@ class Simulation {
   Real strain_energy() const;   // bonds (damaged springs), contacts' and tools' springs [J]
 
  private:
-  template <bool Viscous>
   void compute_forces();
-  template <bool Viscous>
-  void bond_forces();
+  void bond_forces();  // the bond kernel_ (viscous or not) and the loads in bond order
   void collect_intact_bonds();
   void compute_tool_forces();
   void update_tool_candidates();
