@@ -1,6 +1,7 @@
-// The parallel bond law (dem/bond_law.h) on a number type T: Real for one bond, or lanes of
-// several bonds (dem/lanes.h). Eigen-free, so that the bond kernel can be compiled for wider
-// instruction sets without sharing any inline function with baseline code.
+// The parallel bond law of Ji et al. (2016), Eqs. 1-8 (dem/bond_law.h), on a number type T:
+// Real for one bond, or lanes of several bonds (dem/lanes.h). Eigen-free, so that the bond kernel
+// can be compiled for wider instruction sets without sharing any inline function with baseline
+// code.
 #pragma once
 
 #include "dem/lanes.h"

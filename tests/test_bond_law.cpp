@@ -10,10 +10,9 @@
 #include <cstring>
 #include <vector>
 
-#include "dem/bond_law.h"
-#include "dem/contact_law.h"
 #include "dem/model.h"
 #include "dem/random.h"
+#include "tests/scalar_law.h"
 
 namespace {
 
@@ -461,7 +460,22 @@ TEST(ContactLaw, CoulombLimitWhileSliding) {
 // give bit for bit what the scalar law gives, and the scalar law what the Eigen formulation it
 // replaced gave (kept here as the reference), in every state: elastic, softening, breaking.
 
-// The Eigen formulation of the law before it was written on V3<T> (commit 9068553).
+// The Eigen formulation of the law before it was written on V3<T> (commit 9068553), with its
+// own frame rotation: the Cayley rotation by a = (tilt + spin n_mid) / 2 on Eigen vectors.
+struct FrameRotation {
+  Vec3 a;
+  Real c;
+};
+FrameRotation frame_rotation(const Vec3& normal, const Vec3& tilt, Real spin) {
+  const Vec3 a = 0.5 * (tilt + (normal - 0.5 * tilt.cross(normal)) * spin);
+  return {a, 2 / (1 + a.squaredNorm())};
+}
+void carry_with_frame(Vec3& v, const Vec3& normal, const FrameRotation& r) {
+  const Vec3 av = r.a.cross(v);
+  v += r.c * (av + r.a.cross(av));
+  v -= normal * normal.dot(v);
+}
+
 BondEvent eigen_reference_bond(const BondParams& p, BondState& s, const PairStep& k, PairLoad& out) {
   const Vec3& n = k.normal;
   const FrameRotation frame = frame_rotation(n, k.tilt, k.spin);

@@ -23,11 +23,10 @@
 #include <cstdio>
 #include <vector>
 
-#include "dem/bond_law.h"
-#include "dem/contact_law.h"
 #include "dem/model.h"
 #include "dem/random.h"
 #include "dem/simulation.h"
+#include "tests/scalar_law.h"
 
 namespace {
 
