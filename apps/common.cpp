@@ -1,6 +1,7 @@
 #include "apps/common.h"
 
 #include <cstdio>
+#include <limits>
 
 #include "apps/commands.h"
 
@@ -57,6 +58,17 @@ io::Json result_json(const dem::Result& r) {
       .add("message", r.message)
       .add("contact_lost_step", static_cast<long long>(r.contact_lost_step))
       .add("warning", r.warning);
+  // Geometry actually used and where the sample failed (dem/result.h); null where the key
+  // does not apply to the scene.
+  const bool bending = r.scene == "bending";
+  const double na = std::numeric_limits<double>::quiet_NaN();
+  j.add("span_mm", bending ? r.span * 1e3 : na)
+      .add("span_requested_mm", bending ? r.span_requested * 1e3 : na)
+      .add("max_horizontal_reaction_fraction", r.max_horizontal_reaction_fraction)
+      .add("breaks_before_peak", static_cast<long long>(r.breaks_before_peak))
+      .add("tension_zone_break_fraction", r.tension_zone_break_fraction)
+      .add("breaks_near_platens", bending ? na : static_cast<double>(r.breaks_near_platens))
+      .add("breaks_near_platens_before_peak", bending ? na : static_cast<double>(r.breaks_near_platens_before_peak));
   return j;
 }
 
@@ -78,6 +90,19 @@ std::string result_summary(const dem::Result& r) {
                 r.broken_tension, r.broken_shear, static_cast<long long>(r.steps), r.dt,
                 r.dt_critical > 0 ? r.dt / r.dt_critical : 0, r.dt_critical, r.wall_s);
   std::string s = buf;
+  if (comp)
+    std::snprintf(buf, sizeof buf, "  breaks          %d up to the peak, %d near a platen (%d in all)\n",
+                  r.breaks_before_peak, r.breaks_near_platens_before_peak, r.breaks_near_platens);
+  else
+    std::snprintf(buf, sizeof buf,
+                  "  span            %.4g mm (asked %.4g mm)\n"
+                  "  breaks          %d up to the peak, %.0f %% of them in the tension zone\n",
+                  r.span * 1e3, r.span_requested * 1e3, r.breaks_before_peak,
+                  r.breaks_before_peak > 0 ? 100 * r.tension_zone_break_fraction : 0.0);
+  s += buf;
+  std::snprintf(buf, sizeof buf, "  tool reaction   across the load at most %.3g of P_max up to the peak\n",
+                r.max_horizontal_reaction_fraction);
+  s += buf;
   if (!r.message.empty()) s += "  note            " + r.message + "\n";
   if (!r.warning.empty()) s += "  WARNING         " + r.warning + "\n";
   return s;

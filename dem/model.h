@@ -44,6 +44,7 @@ struct Plane {
   Vec3 point;     // a point on the plane at t = 0 [m]
   Vec3 normal;    // unit, pointing towards the particles
   Vec3 velocity;  // [m/s]
+  bool frictionless = false;  // no tangential force (a roller); otherwise Model::mu_wall
 };
 
 struct Cylinder {
@@ -51,6 +52,7 @@ struct Cylinder {
   Vec3 axis;      // unit
   Real radius;    // [m]
   Vec3 velocity;  // [m/s]
+  bool frictionless = false;  // no tangential force (a roller); otherwise Model::mu_wall
 };
 
 using Tool = std::variant<Plane, Cylinder>;

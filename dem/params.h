@@ -58,6 +58,8 @@ struct CompressionScene {
 
 enum class BendingStacking { Width, Height };  // which way the HCP layers stack
 enum class BendingSection { Nominal, Envelope, Tributary };  // section that enters Eq. 11
+// Support cylinders with the tool friction mu_wall, or rollers that take no tangential force.
+enum class BendingSupports { Fixed, Roller };
 
 struct BendingScene {
   Real diameter = 0.016;      // D [m]
@@ -74,6 +76,7 @@ struct BendingScene {
   // (docs/reproduction.md, bending geometry study).
   BendingSection section = BendingSection::Tributary;
   Lattice lattice = Lattice::HCP;
+  BendingSupports supports = BendingSupports::Fixed;
 
   void validate() const;
 };

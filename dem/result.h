@@ -2,6 +2,7 @@
 // particle snapshots. Plain data; SI units.
 #pragma once
 
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -62,6 +63,19 @@ struct Result {
   Real strain_at_peak = 0;     // compression: displacement / H1 [-]
   Real deflection_at_peak = 0; // tool displacement at peak [m]
   Real modulus = 0;            // compression: E from the initial slope [Pa]; bending: P/delta [N/m]
+
+  // Bending: the support span of Eq. 11, the whole number of D nearest the one asked for [m].
+  Real span = 0, span_requested = 0;
+  // The largest net force of all the tools across the loading direction (bending: along and
+  // across the beam) up to the peak, over P_max: a symmetric sample feels none [-].
+  Real max_horizontal_reaction_fraction = 0;
+  // Where the bonds broke up to the peak (breaks at or before the peak's step). Bending: the
+  // fraction of them in the tension half (below the neutral axis, which moves down with the
+  // nose) within one beam height of mid-span, NaN if none broke. Compression: how many lie
+  // within one D of a platen, up to the peak and over the whole run.
+  Index breaks_before_peak = 0;
+  Real tension_zone_break_fraction = std::numeric_limits<Real>::quiet_NaN();
+  Index breaks_near_platens_before_peak = 0, breaks_near_platens = 0;
 
   Index particles = 0, bonds = 0;
   Index broken_tension = 0, broken_shear = 0;

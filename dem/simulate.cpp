@@ -135,6 +135,7 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
   Real sample_mass = 0;
   for (Real m : run.model().particles.mass) sample_mass += m;
   Step peak_step = 0;
+  Real max_lateral = 0, max_lateral_to_peak = 0;  // net tool force across the load [N]
   Real below_since = -1;  // when the load last fell below the stop fraction of the peak
   r.status = Status::NoPeak;
   r.message = "displacement limit reached before the load fell below the stop fraction";
@@ -150,11 +151,15 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
     if (r.contact_lost_step < 0 && s.softening_bonds > 0 && s.broken_tension + s.broken_shear == 0 &&
         force <= 0)
       r.contact_lost_step = s.step;
+    Vec3 net = Vec3::Zero();
+    for (const Vec3& f : s.tool_force) net += f;
+    max_lateral = std::max(max_lateral, (net - setup.load_direction * net.dot(setup.load_direction)).norm());
     if (step > 0 && force > peak) {
       peak = force;
       r.peak_force = force;
       r.deflection_at_peak = disp;
       peak_step = s.step;
+      max_lateral_to_peak = max_lateral;
     }
     if (step % opt.curve_every == 0) {
       r.curve.time.push_back(s.time);
@@ -270,6 +275,10 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
   r.broken_tension = s.broken_tension;
   r.broken_shear = s.broken_shear;
   r.breaks = run.breaks();
+  r.span = setup.span;
+  r.span_requested = setup.span_requested;
+  r.max_horizontal_reaction_fraction = r.peak_force > 0 ? max_lateral_to_peak / r.peak_force : 0;
+  locate_breaks(setup, peak_step, r);
   r.steps = s.step;
   r.work_input = std::isfinite(s.work_input) ? s.work_input : 0;
   r.wall_s = std::chrono::duration<double>(Clock::now() - start).count();

@@ -270,7 +270,8 @@ void Simulation::compute_tool_forces() {
             k.spin = 0;
             PairLoad load;
             const Real kn = pp.kn_wall[i];
-            frictional_contact(kn, model_.ks_over_kn * kn, model_.mu_wall, -gap, k, c.shear, load);
+            frictional_contact(kn, model_.ks_over_kn * kn, tool.frictionless ? 0 : model_.mu_wall, -gap, k,
+                               c.shear, load);
             s.f[i] += load.force;
             s.t[i] += -pp.radius[i] * normal.cross(load.force);
             reaction -= load.force;

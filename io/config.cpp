@@ -263,6 +263,7 @@ constexpr std::array<std::string_view, 3> kDampingNames{"local", "viscous", "non
 constexpr std::array<std::string_view, 2> kLatticeNames{"hcp", "fcc"};
 constexpr std::array<std::string_view, 2> kStackingNames{"width", "height"};
 constexpr std::array<std::string_view, 3> kSectionNames{"nominal", "envelope", "tributary"};
+constexpr std::array<std::string_view, 2> kSupportsNames{"fixed", "roller"};
 // In the order of the dem::Scene alternatives.
 constexpr std::array<std::string_view, 2> kSceneNames{"compression", "bending"};
 static_assert(std::variant_size_v<dem::Scene> == kSceneNames.size());
@@ -320,7 +321,7 @@ constexpr std::array<Field<C>, 7> kCompressionFields{{
 }};
 
 using B = dem::BendingScene;
-constexpr std::array<Field<B>, 12> kBendingFields{{
+constexpr std::array<Field<B>, 13> kBendingFields{{
     {"bending", "diameter_mm", &B::diameter, kMm, closed_open(0.1, 1000), "particle diameter D", "diameter"},
     {"bending", "width_mm", &B::width, kMm, closed_open(0, 10000), "beam width b1 (Eq. 11)",
      "width"},
@@ -344,6 +345,9 @@ constexpr std::array<Field<B>, 12> kBendingFields{{
      "section in Eq. 11: nominal b1 x h1, sphere envelope, or tributary (n x spacing)", "section"},
     {"bending", "lattice", choice<&B::lattice>(kLatticeNames), kOne, kAny, "particle packing",
      "lattice"},
+    {"bending", "supports", choice<&B::supports>(kSupportsNames), kOne, kAny,
+     "support cylinders with the tool friction mu_wall, or rollers without tangential force",
+     "supports"},
 }};
 
 using R = dem::RunOptions;

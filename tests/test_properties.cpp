@@ -404,18 +404,19 @@ TEST(Properties, ToolContactsNeverPullAndStayWithinCoulomb) {
     const Real gap = 1e-3 * r * rng.symmetric();
     const Vec3 tool_v = random_vec(rng, log_uniform(rng, 1e-4, 10));
     const bool cylinder = rng.uniform() < 0.5;
+    const bool roller = rng.uniform() < 0.25;  // a frictionless tool: Coulomb with mu = 0
     if (cylinder) {
       const Real rc = log_uniform(rng, 0.002, 0.05);
       const Vec3 off = axis_or_normal.unitOrthogonal();
-      m.tools.push_back(Cylinder{-(rc + r + gap) * off, axis_or_normal, rc, tool_v});
+      m.tools.push_back(Cylinder{-(rc + r + gap) * off, axis_or_normal, rc, tool_v, roller});
     } else {
-      m.tools.push_back(Plane{-(r + gap) * axis_or_normal, axis_or_normal, tool_v});
+      m.tools.push_back(Plane{-(r + gap) * axis_or_normal, axis_or_normal, tool_v, roller});
     }
     StepSettings st;
     st.dt = dt;
     st.damping = Damping::None;
     Simulation sim(std::move(m), {Vec3::Zero()}, st);
-    const Real mu = mat.mu_wall;
+    const Real mu = roller ? 0 : mat.mu_wall;
     for (int step = 0; step < 5; ++step) {
       State& s = sim.state();
       s.v[0] = random_vec(rng, 1e-3 * r / dt);
@@ -430,7 +431,8 @@ TEST(Properties, ToolContactsNeverPullAndStayWithinCoulomb) {
       const Real fn = f.dot(n), fs = (f - n * fn).norm();
       const Real f_scale = kn * r * 1e-3;
       const std::string where = "case " + std::to_string(c) + " step " + std::to_string(step);
-      bool ok = finite(f) && fn >= 0 && fs <= mu * fn * (1 + 1e-9) + 1e-15 * f_scale &&
+      // 1e-12 fn: the rounding of the normal, all that is left of fs on a frictionless tool.
+      bool ok = finite(f) && fn >= 0 && fs <= mu * fn * (1 + 1e-9) + 1e-12 * fn + 1e-15 * f_scale &&
                 (sim.state().tool_force[0] + f).norm() <= 1e-12 * f_scale;
       if (fn > 0) ++touching;
       if (fn > 0 && fs >= mu * fn * (1 - 1e-9)) ++sliding;

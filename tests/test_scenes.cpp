@@ -2,7 +2,9 @@
 // synthetic loads, and small end-to-end runs that peak, stop by the stop rule and repeat.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <set>
 
 #include "dem/scenes/scene.h"
 #include "dem/simulate.h"
@@ -42,13 +44,15 @@ TEST(Scenes, Eq10StressIsLoadOverNominalSection) {
 TEST(Scenes, BendingBeamSpanAndEq11) {
   dem::BendingScene b;
   const dem::SceneSetup s = dem::setup_bending(b);
-  // 5 layers across the 52 mm width, 5 rows over the 60 mm height, 31 spheres along 500 mm.
-  EXPECT_EQ(s.x.size(), 31u * 5 * 5);
+  // 5 layers across the 52 mm width, 5 rows over the 60 mm height, 31 spheres along 500 mm,
+  // less the 13 row ends without a mirror image (rows offset by 0, D/2 and D: 9, 12 and 4 rows).
+  EXPECT_EQ(s.x.size(), 31u * 5 * 5 - 13);
   ASSERT_EQ(s.tools.size(), 3u);
   const auto& left = std::get<dem::Cylinder>(s.tools[0]);
   const auto& right = std::get<dem::Cylinder>(s.tools[1]);
   const auto& nose = std::get<dem::Cylinder>(s.tools[2]);
-  EXPECT_NEAR(right.point.x() - left.point.x(), b.span, 1e-12);
+  EXPECT_NEAR(right.point.x() - left.point.x(), b.span, 1e-12);  // 25 D: no rounding
+  EXPECT_EQ(s.span, b.span);
   EXPECT_NEAR(nose.point.x(), 0.5 * (left.point.x() + right.point.x()), 1e-12);
   EXPECT_GT(nose.point.z(), left.point.z());
   // Eq. 11 with the nominal section: sigma_f = 3/2 P S / (b1 h1^2).
@@ -61,6 +65,61 @@ TEST(Scenes, BendingBeamSpanAndEq11) {
   const dem::SceneSetup t = dem::setup_bending(b);
   const Real bw = 5 * std::sqrt(2.0 / 3) * b.diameter, h = 5 * std::sqrt(3.0) / 2 * b.diameter;
   EXPECT_NEAR(P * t.stress_per_force, 1.5 * P * 0.400 / (bw * h * h), 1e-6);
+}
+
+// Whether the mirror image about x = c of every centre is a centre (to 1e-6 D).
+bool mirror_symmetric(const std::vector<dem::Vec3>& x, Real c, Real d) {
+  const auto key = [d](const dem::Vec3& p) {
+    return std::array<long long, 3>{std::llround(p.x() / (1e-6 * d)), std::llround(p.y() / (1e-6 * d)),
+                                    std::llround(p.z() / (1e-6 * d))};
+  };
+  std::set<std::array<long long, 3>> keys;
+  for (const dem::Vec3& p : x) keys.insert(key(p));
+  for (const dem::Vec3& p : x)
+    if (!keys.count(key(dem::Vec3(2 * c - p.x(), p.y(), p.z())))) return false;
+  return true;
+}
+
+// The spheres a cylinder touches (gap below 1e-9 D).
+std::vector<dem::Vec3> touched(const dem::SceneSetup& s, const dem::Cylinder& cyl) {
+  std::vector<dem::Vec3> t;
+  for (size_t i = 0; i < s.x.size(); ++i) {
+    dem::Vec3 d = s.x[i] - cyl.point;
+    d -= d.dot(cyl.axis) * cyl.axis;
+    if (d.norm() - cyl.radius - s.radius[i] < 1e-9 * s.diameter) t.push_back(s.x[i]);
+  }
+  return t;
+}
+
+TEST(Scenes, BendingSampleAndToolsAreMirrorSymmetricAboutTheNose) {
+  for (const dem::Lattice lattice : {dem::Lattice::HCP, dem::Lattice::FCC})
+    for (const dem::BendingStacking stacking : {dem::BendingStacking::Width, dem::BendingStacking::Height})
+      for (const Real d : {0.016, 0.012, 0.010, 0.008}) {
+        dem::BendingScene b;
+        b.lattice = lattice;
+        b.stacking = stacking;
+        b.diameter = d;
+        SCOPED_TRACE(std::to_string(static_cast<int>(lattice)) + " " + std::to_string(static_cast<int>(stacking)) +
+                     " D " + std::to_string(d));
+        const dem::SceneSetup s = dem::setup_bending(b);
+        const auto& left = std::get<dem::Cylinder>(s.tools[0]);
+        const auto& right = std::get<dem::Cylinder>(s.tools[1]);
+        const auto& nose = std::get<dem::Cylinder>(s.tools[2]);
+        const Real c = nose.point.x();
+        EXPECT_TRUE(mirror_symmetric(s.x, c, d));
+        EXPECT_NEAR(left.point.x() + right.point.x(), 2 * c, 1e-12);
+        EXPECT_NEAR(left.point.z(), right.point.z(), 1e-12);
+        // The span: the whole number of D nearest the 400 mm asked for.
+        EXPECT_NEAR(s.span, d * std::round(b.span / d), 1e-12);
+        EXPECT_NEAR(right.point.x() - left.point.x(), s.span, 1e-12);
+        EXPECT_EQ(s.span_requested, b.span);
+        // Each tool touches the sample symmetrically about its own axis.
+        for (const dem::Cylinder* tool : {&left, &right, &nose}) {
+          const std::vector<dem::Vec3> t = touched(s, *tool);
+          EXPECT_FALSE(t.empty());
+          EXPECT_TRUE(mirror_symmetric(t, tool->point.x(), d));
+        }
+      }
 }
 
 TEST(Scenes, ToolsTouchAJitteredSampleWithoutOverlap) {
@@ -125,6 +184,78 @@ TEST(Scenes, SmallRunsPeakStopByTheStopRuleAndRepeat) {
   }
 }
 
+// A symmetric beam under the symmetric load: the tools' reactions have no net component along
+// the beam and its centre of mass does not move along it before the first break.
+TEST(Scenes, SymmetricBeamIsNotPushedAlongItsLength) {
+  for (const dem::BendingSupports supports : {dem::BendingSupports::Fixed, dem::BendingSupports::Roller}) {
+    dem::BendingScene b = small_beam();
+    b.supports = supports;
+    dem::RunOptions o;
+    o.snapshot_every = 50;
+    const dem::Result r = dem::simulate(b, dem::Material{}, o);
+    ASSERT_EQ(r.status, dem::Status::Ok) << r.message;
+    ASSERT_FALSE(r.breaks.empty());
+    EXPECT_LT(r.max_horizontal_reaction_fraction, 0.01);
+    EXPECT_LT(r.contact_lost_step, 0);
+    const auto centre_x = [&](const dem::Snapshot& snap) {
+      Real sum = 0;
+      for (const dem::Vec3& p : snap.position) sum += p.x();
+      return sum / static_cast<Real>(snap.position.size());
+    };
+    int checked = 0;
+    for (const dem::Snapshot& snap : r.snapshots) {
+      if (snap.step >= r.breaks.front().step) break;
+      // Softening bonds break the symmetry in the last digits and the beam then vibrates along
+      // its length by about 1e-6 D. With the tools at the centroid of the full lattice instead,
+      // this beam drifted 2.1 mm (0.07 D) before its first break, under a net horizontal tool
+      // force of 4.5 % of P_max (14 % on rollers).
+      EXPECT_NEAR(centre_x(snap), centre_x(r.snapshots.front()), 1e-5 * b.diameter) << "step " << snap.step;
+      ++checked;
+    }
+    EXPECT_GT(checked, 10);
+  }
+}
+
+// The break-location bookkeeping on breaks placed by hand.
+TEST(Scenes, BreakLocationsAreCountedAgainstTheScenesFailureZones) {
+  const dem::SceneSetup beam = dem::setup_bending(small_beam());
+  Real z_lo = 1e9, z_hi = -1e9;
+  for (const dem::Vec3& p : beam.x) {
+    z_lo = std::min(z_lo, p.z());
+    z_hi = std::max(z_hi, p.z());
+  }
+  const Real c = std::get<dem::Cylinder>(beam.tools[2]).point.x(), h = z_hi - z_lo + beam.diameter;
+  const Real mid = (z_lo + z_hi) / 2, delta = 0.001;  // the nose has moved 1 mm at t = 1 s
+  dem::Result r;
+  r.curve.time = {0, 2};
+  r.curve.displacement = {0, 2 * delta};
+  const auto at = [](dem::Step step, Real x, Real z) {
+    return dem::BreakEvent{step, static_cast<Real>(step), dem::BreakMode::Tension, 0, dem::Vec3(x, 0, z)};
+  };
+  r.breaks = {at(1, c + 0.9 * h, mid - delta - 1e-4),   // tension zone
+              at(1, c - 0.9 * h, mid - delta + 1e-4),   // above the displaced neutral axis
+              at(1, c + 1.1 * h, z_lo),                  // too far from mid-span
+              at(1, c, z_lo),                            // tension zone
+              at(2, c, z_lo)};                           // after the peak
+  dem::locate_breaks(beam, 1, r);
+  EXPECT_EQ(r.breaks_before_peak, 4);
+  EXPECT_DOUBLE_EQ(r.tension_zone_break_fraction, 0.5);
+
+  const dem::SceneSetup block = dem::setup_compression(small_compression());
+  const Real bottom = std::get<dem::Plane>(block.tools[0]).point.z();
+  const Real top = std::get<dem::Plane>(block.tools[1]).point.z() - delta;  // at t = 1 s
+  const Real d = block.diameter;
+  dem::Result q;
+  q.curve = r.curve;
+  q.breaks = {at(1, 0, bottom + 0.99 * d), at(1, 0, bottom + 1.01 * d), at(1, 0, top - 0.99 * d),
+              at(1, 0, top - 1.01 * d), at(2, 0, bottom)};
+  dem::locate_breaks(block, 1, q);
+  EXPECT_EQ(q.breaks_before_peak, 4);
+  EXPECT_EQ(q.breaks_near_platens_before_peak, 2);
+  EXPECT_EQ(q.breaks_near_platens, 3);
+  EXPECT_TRUE(std::isnan(q.tension_zone_break_fraction));
+}
+
 TEST(Scenes, FailureModesShearInCompressionTensionInBending) {
   // The paper's Figs. 5-6: compression fails mostly in shear, bending in tension.
   const dem::Material m;
@@ -139,8 +270,8 @@ TEST(Scenes, FailureModesShearInCompressionTensionInBending) {
   // changes any rounding shows here first (docs/performance.md keeps them bit-identical).
   EXPECT_EQ(c.steps, 6218);
   EXPECT_NEAR(c.peak_stress / 1e6, 2.400482178, 5e-10);
-  EXPECT_EQ(b.steps, 6634);
-  EXPECT_NEAR(b.peak_stress / 1e6, 1.276809249, 5e-10);
+  EXPECT_EQ(b.steps, 6449);
+  EXPECT_NEAR(b.peak_stress / 1e6, 1.314050145, 5e-10);
 }
 
 }  // namespace

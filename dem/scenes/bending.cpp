@@ -22,6 +22,48 @@ Real touching_axis_height(const std::vector<Vec3>& x, Real r, Real rc, Real xc, 
   }
   return best;
 }
+
+// Every multiple of D/2 along the rows is a mirror plane of the infinite lattice (rows are
+// offset by 0, D/2 or D). Keeps the spheres whose mirror image about the plane x = c is in the
+// sample, for the c that keeps the most (the one nearest the sample's middle on a tie), and
+// returns c. `lat` is in lattice axes, rows of n_row spheres in ascending x (lattice_positions).
+Real make_mirror_symmetric(std::vector<Vec3>& lat, int n_row, Real d) {
+  const auto half_steps = [d](Real x) { return std::lround(2 * x / d); };
+  long h_lo = half_steps(lat.front().x()), h_hi = h_lo;
+  for (const Vec3& p : lat) {
+    h_lo = std::min(h_lo, half_steps(p.x()));
+    h_hi = std::max(h_hi, half_steps(p.x()));
+  }
+  // Mirror about c = C D/2 maps half-step h to 2C - h; a row [first, last] keeps the h with
+  // 2C - h in [first, last].
+  const auto kept = [&](long c2, std::vector<Vec3>* out) {
+    size_t n = 0;
+    for (size_t row = 0; row < lat.size(); row += n_row) {
+      const long first = half_steps(lat[row].x()), last = half_steps(lat[row + n_row - 1].x());
+      for (size_t i = row; i < row + n_row; ++i) {
+        const long mirror = c2 - half_steps(lat[i].x());
+        if (mirror < first || mirror > last) continue;
+        ++n;
+        if (out) out->push_back(lat[i]);
+      }
+    }
+    return n;
+  };
+  long best = h_lo + h_hi;  // 2C at the middle; C itself must be a whole number of half-steps
+  size_t best_kept = 0;
+  for (long c = (h_lo + h_hi) / 2 - 1; c <= (h_lo + h_hi + 1) / 2 + 1; ++c) {
+    const size_t n = kept(2 * c, nullptr);
+    if (n > best_kept || (n == best_kept && std::abs(2 * c - h_lo - h_hi) < std::abs(best - h_lo - h_hi))) {
+      best = 2 * c;
+      best_kept = n;
+    }
+  }
+  std::vector<Vec3> symmetric;
+  symmetric.reserve(best_kept);
+  kept(best, &symmetric);
+  lat = std::move(symmetric);
+  return best * d / 4;
+}
 }  // namespace
 
 SceneSetup setup_bending(const BendingScene& b, const Imperfection& imp) {
@@ -36,29 +78,41 @@ SceneSetup setup_bending(const BendingScene& b, const Imperfection& imp) {
                                                       : std::array<Real, 3>{b.length, b.width, b.height};
   s.counts = counts_for_box(b.lattice, b.diameter, box);
   std::vector<Vec3> lat = lattice_positions(b.lattice, b.diameter, s.counts);
+  // The sample is made mirror-symmetric about the plane of the nose before the jitter, so that
+  // the tools touch it symmetrically and do not push it along its length.
+  const Real xc = make_mirror_symmetric(lat, s.counts[0], b.diameter);
+  Real x_lo = xc, x_hi = xc;
+  for (const Vec3& p : lat) {
+    x_lo = std::min(x_lo, p.x());
+    x_hi = std::max(x_hi, p.x());
+  }
   s.x.reserve(lat.size());
   for (const Vec3& p : lat)
     s.x.push_back(layers_across_width ? Vec3(p.x(), p.z(), p.y()) : Vec3(p.x(), p.y(), p.z()));
   jitter_positions(s.x, b.diameter, imp);
   s.radius.assign(s.x.size(), r);
 
-  // Mid-span is the lattice's centroid along the beam, so the supports and the nose sit
-  // symmetrically with respect to the particles and the beam is not pushed along its length.
-  Real xc = 0;
   Vec3 lo = s.x[0], hi = s.x[0];
   for (const Vec3& p : s.x) {
-    xc += p.x();
     lo = lo.cwiseMin(p);
     hi = hi.cwiseMax(p);
   }
-  xc /= static_cast<Real>(s.x.size());
+  // The supports sit on mirror planes of the lattice too (on a sphere's apex or midway between
+  // two): the span is a whole number of diameters, the nearest to the one asked for.
+  const Real half_length = (x_hi - x_lo) / 2 + 1e-9 * b.diameter;  // x_hi - xc = xc - x_lo
+  if (b.span / 2 > half_length + b.diameter / 4)
+    throw ParameterError("span", b.span, "at most the lattice length " + std::to_string(x_hi - x_lo) + " m");
+  Real n_span = std::max<Real>(1, std::round(b.span / b.diameter));
+  if (n_span * b.diameter / 2 > half_length) n_span = std::max<Real>(1, n_span - 1);
+  s.span_requested = b.span;
+  s.span = n_span * b.diameter;
   const Vec3 axis = Vec3::UnitY();
-  if (b.span / 2 > std::min(xc - lo.x(), hi.x() - xc))
-    throw ParameterError("span", b.span, "at most the lattice length " + std::to_string(hi.x() - lo.x()) + " m");
   for (Real side : {-1.0, 1.0}) {
-    const Real xs = xc + side * b.span / 2;
-    s.tools.push_back(Cylinder{Vec3(xs, 0, touching_axis_height(s.x, r, b.support_radius, xs, true)),
-                               axis, b.support_radius, Vec3::Zero()});
+    const Real xs = xc + side * s.span / 2;
+    Cylinder support{Vec3(xs, 0, touching_axis_height(s.x, r, b.support_radius, xs, true)), axis,
+                     b.support_radius, Vec3::Zero()};
+    support.frictionless = b.supports == BendingSupports::Roller;
+    s.tools.push_back(support);
   }
   s.tools.push_back(Cylinder{Vec3(xc, 0, touching_axis_height(s.x, r, b.nose_radius, xc, false)),
                              axis, b.nose_radius, Vec3(0, 0, -b.loading_speed)});
@@ -85,13 +139,12 @@ SceneSetup setup_bending(const BendingScene& b, const Imperfection& imp) {
       break;
   }
   if (s.section_width <= 0) s.section_width = b.diameter;
-  s.span = b.span;
-  s.stress_per_force = 1.5 * b.span / (s.section_width * s.section_height * s.section_height);
+  s.stress_per_force = 1.5 * s.span / (s.section_width * s.section_height * s.section_height);
   s.strain_per_displacement = 0;
   // Flexural modulus from the initial slope: E = S^3 / (4 b h^3) dP/d(delta).
   s.modulus_per_stiffness =
-      std::pow(b.span, 3) / (4 * s.section_width * std::pow(s.section_height, 3));
-  s.default_max_displacement = 0.02 * b.span;
+      std::pow(s.span, 3) / (4 * s.section_width * std::pow(s.section_height, 3));
+  s.default_max_displacement = 0.02 * s.span;
   s.loading_speed = b.loading_speed;
   s.approach_speed = b.approach_speed;
   return s;

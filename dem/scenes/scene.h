@@ -9,6 +9,7 @@
 #include "dem/model.h"
 #include "dem/packing.h"
 #include "dem/params.h"
+#include "dem/result.h"
 
 namespace dem {
 
@@ -29,6 +30,7 @@ struct SceneSetup {
   Real approach_speed = 0;           // before the first bond softens [m/s]
   // Geometry kept for reports.
   Real section_width = 0, section_height = 0, span = 0, gauge_length = 0;  // [m]
+  Real span_requested = 0;  // bending: the span asked for; `span` is the nearest whole number of D [m]
 };
 
 // Seeded position jitter of a perfect lattice (SPEC 5.4): each coordinate moves by up to
@@ -42,5 +44,9 @@ void jitter_positions(std::vector<Vec3>& x, Real diameter, const Imperfection& i
 
 SceneSetup setup_compression(const CompressionScene& c, const Imperfection& imp = {});
 SceneSetup setup_bending(const BendingScene& b, const Imperfection& imp = {});
+
+// Fills the Result's break-location fields (result.h) from its breaks and load curve; a break
+// at or before peak_step counts as before the peak.
+void locate_breaks(const SceneSetup& s, Step peak_step, Result& r);
 
 }  // namespace dem
