@@ -329,7 +329,8 @@ constexpr std::array<Field<B>, 13> kBendingFields{{
      "beam height h1 = b2, vertical, the loading direction (Eq. 11)", "height"},
     {"bending", "length_mm", &B::length, kMm, open(0, 100000), "beam length L1", "length"},
     {"bending", "span_mm", &B::span, kMm, gt(0),
-     "support span S, below length_mm (Eq. 11: sigma_f = 3/2 P_max S / (b1 h1^2))", "span"},
+     "support span S, below length_mm (Eq. 11: sigma_f = 3/2 P_max S / (b1 h1^2)); used rounded to a "
+     "whole number of D (the result's span_mm)", "span"},
     {"bending", "support_radius_mm", &B::support_radius, kMm, open(0, 1000),
      "support cylinder radius", "support_radius"},
     {"bending", "nose_radius_mm", &B::nose_radius, kMm, open(0, 1000), "loading cylinder radius",

@@ -120,9 +120,11 @@ TEST(DemForward, AFailedRunIsARejectedPointWithTheSceneNamed) {
 
 // A bending run whose beam slid off the loading cylinder (dem::Result::warning) completed, but
 // its peak is not a strength: the point is rejected like a failed run. The b30 beam at
-// sigma_b = 2 MPa (tests/test_hard_cases.cpp, LostToolContactIsFlagged) does it.
+// sigma_b = 2 MPa without tool friction (tests/test_hard_cases.cpp, LostToolContactIsFlagged)
+// does it.
 TEST(DemForward, ARunThatLostToolContactIsARejectedPoint) {
   const std::vector<std::string> b30 = {"bending.diameter_mm=30", "bending.length_mm=250", "bending.span_mm=200",
+                                        "bending.stacking=\"height\"", "material.mu_wall=0",
                                         "run.max_steps=100000"};
   const cal::DemForward f({cal::default_compression_path(), kSmall}, {cal::default_bending_path(), b30});
   const cal::Strengths s = f(cal::Point{2.0, 2.0, 0.0}, false, true);

@@ -342,15 +342,16 @@ TEST(HardCaseRegression, LocalFailureUnderAToolDoesNotEndTheMeasurement) {
   EXPECT_GT(alpha.r.broken_tension + alpha.r.broken_shear, 20) << "peak " << alpha.r.peak_stress << " MPa";
 }
 
-// The loading tool losing contact before any break (dem::Result::contact_lost_step). With strong
-// bonds the paper's beam slides along its length on the supports (mu_wall = 0.1), leaves the
-// nose and is loaded again later: the "peak" (6.95 MPa at sigma_b = 2 MPa, at 5.7 mm) is a
-// re-contact artefact (docs/parametric_study.md). The b30 beam at sigma_b = 2 MPa does the same
-// from step 2,207. The b30 beam at Table 1 strengths slides too (1.4 mm by step 4,000) and loses
-// contact from step 2,564, but after its peak (step 1,143): not flagged.
+// The loading tool losing contact before any break (dem::Result::contact_lost_step): the beam
+// slid away on the supports and the later "peak" is a re-contact artefact. The symmetric scene
+// holds the beams on tool friction; without it (mu_wall = 0) the b30 beam with layers stacked
+// vertically at sigma_b = 2 MPa loses the nose at step 3,728, before any break, and peaks after
+// that. The b30 beam at Table 1 strengths keeps contact.
 TEST(HardCaseRegression, LostToolContactIsFlagged) {
-  const hard::Outcome slid = hard::check_case(bending(
-      "b30_sigma_2MPa", {"material.sigma_n_MPa=2", "material.sigma_s_MPa=2"}, Expect::Peak));
+  const hard::Outcome slid = hard::check_case(
+      bending("b30_sigma_2MPa_frictionless",
+              {"material.sigma_n_MPa=2", "material.sigma_s_MPa=2", "material.mu_wall=0", "bending.stacking=\"height\""},
+              Expect::Peak));
   EXPECT_GE(slid.r.contact_lost_step, 0);
   EXPECT_NE(slid.r.warning.find("lost contact"), std::string::npos) << slid.r.warning;
   const hard::Outcome table1 = hard::check_case(bending("b30_table1_contact", {}, Expect::Peak));

@@ -187,6 +187,9 @@ TEST(Scenes, SmallRunsPeakStopByTheStopRuleAndRepeat) {
 // A symmetric beam under the symmetric load: the tools' reactions have no net component along
 // the beam and its centre of mass does not move along it before the first break.
 TEST(Scenes, SymmetricBeamIsNotPushedAlongItsLength) {
+  // Its 200 mm span is nearest 7 D = 210 mm, which would put the supports under the outermost
+  // spheres (7 D between them); 6 D keeps them D/2 inside.
+  EXPECT_NEAR(dem::setup_bending(small_beam()).span, 6 * small_beam().diameter, 1e-12);
   for (const dem::BendingSupports supports : {dem::BendingSupports::Fixed, dem::BendingSupports::Roller}) {
     dem::BendingScene b = small_beam();
     b.supports = supports;

@@ -98,12 +98,13 @@ SceneSetup setup_bending(const BendingScene& b, const Imperfection& imp) {
     hi = hi.cwiseMax(p);
   }
   // The supports sit on mirror planes of the lattice too (on a sphere's apex or midway between
-  // two): the span is a whole number of diameters, the nearest to the one asked for.
-  const Real half_length = (x_hi - x_lo) / 2 + 1e-9 * b.diameter;  // x_hi - xc = xc - x_lo
+  // two): the span is a whole number of diameters, the nearest to the one asked for that keeps
+  // them D/2 inside the outermost centres (not under a lone corner sphere at a row's end).
+  const Real half_length = (x_hi - x_lo) / 2;  // x_hi - xc = xc - x_lo
   if (b.span / 2 > half_length + b.diameter / 4)
     throw ParameterError("span", b.span, "at most the lattice length " + std::to_string(x_hi - x_lo) + " m");
-  Real n_span = std::max<Real>(1, std::round(b.span / b.diameter));
-  if (n_span * b.diameter / 2 > half_length) n_span = std::max<Real>(1, n_span - 1);
+  const Real n_max = std::floor((2 * half_length - b.diameter) / b.diameter + 1e-9);
+  const Real n_span = std::max<Real>(1, std::min(n_max, std::round(b.span / b.diameter)));
   s.span_requested = b.span;
   s.span = n_span * b.diameter;
   const Vec3 axis = Vec3::UnitY();
