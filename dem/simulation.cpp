@@ -272,7 +272,7 @@ void Simulation::compute_tool_forces() {
                                     v3(c.normal.cross(normal)), 0.5 * n_mid.dot(s.w[i]) * dt};
             V3<Real> shear = v3(c.shear);
             const Real kn = pp.kn_wall[i];
-            const Vec3 force = vec3(frictional_contact(kn, model_.ks_over_kn * kn, model_.mu_wall, -gap, k, shear));
+            const Vec3 force = vec3(frictional_contact(kn, model_.ks_over_kn * kn, tool.frictionless ? 0 : model_.mu_wall, -gap, k, shear));
             c.shear = vec3(shear);
             c.normal = normal;
             s.f[i] += force;

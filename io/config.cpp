@@ -263,6 +263,7 @@ constexpr std::array<std::string_view, 3> kDampingNames{"local", "viscous", "non
 constexpr std::array<std::string_view, 2> kLatticeNames{"hcp", "fcc"};
 constexpr std::array<std::string_view, 2> kStackingNames{"width", "height"};
 constexpr std::array<std::string_view, 3> kSectionNames{"nominal", "envelope", "tributary"};
+constexpr std::array<std::string_view, 2> kSupportsNames{"fixed", "roller"};
 // In the order of the dem::Scene alternatives.
 constexpr std::array<std::string_view, 2> kSceneNames{"compression", "bending"};
 static_assert(std::variant_size_v<dem::Scene> == kSceneNames.size());
@@ -320,7 +321,7 @@ constexpr std::array<Field<C>, 7> kCompressionFields{{
 }};
 
 using B = dem::BendingScene;
-constexpr std::array<Field<B>, 12> kBendingFields{{
+constexpr std::array<Field<B>, 13> kBendingFields{{
     {"bending", "diameter_mm", &B::diameter, kMm, closed_open(0.1, 1000), "particle diameter D", "diameter"},
     {"bending", "width_mm", &B::width, kMm, closed_open(0, 10000), "beam width b1 (Eq. 11)",
      "width"},
@@ -328,7 +329,8 @@ constexpr std::array<Field<B>, 12> kBendingFields{{
      "beam height h1 = b2, vertical, the loading direction (Eq. 11)", "height"},
     {"bending", "length_mm", &B::length, kMm, open(0, 100000), "beam length L1", "length"},
     {"bending", "span_mm", &B::span, kMm, gt(0),
-     "support span S, below length_mm (Eq. 11: sigma_f = 3/2 P_max S / (b1 h1^2))", "span"},
+     "support span S, below length_mm (Eq. 11: sigma_f = 3/2 P_max S / (b1 h1^2)); used rounded to a "
+     "whole number of D (the result's span_mm)", "span"},
     {"bending", "support_radius_mm", &B::support_radius, kMm, open(0, 1000),
      "support cylinder radius", "support_radius"},
     {"bending", "nose_radius_mm", &B::nose_radius, kMm, open(0, 1000), "loading cylinder radius",
@@ -344,6 +346,9 @@ constexpr std::array<Field<B>, 12> kBendingFields{{
      "section in Eq. 11: nominal b1 x h1, sphere envelope, or tributary (n x spacing)", "section"},
     {"bending", "lattice", choice<&B::lattice>(kLatticeNames), kOne, kAny, "particle packing",
      "lattice"},
+    {"bending", "supports", choice<&B::supports>(kSupportsNames), kOne, kAny,
+     "support cylinders with the tool friction mu_wall, or rollers without tangential force",
+     "supports"},
 }};
 
 using R = dem::RunOptions;
