@@ -1,0 +1,251 @@
+#include "dem/random_packing.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "dem/cell_grid.h"
+#include "dem/random.h"
+#include "dem/scalar.h"
+
+namespace dem {
+
+namespace {
+
+// Relaxation: the spheres are quenched by FIRE (Bitzek et al. 2006, Phys. Rev. Lett. 97, 170201)
+// on the harmonic overlap energy of pairs and faces, the O'Hern et al. (2003, Phys. Rev. E 68,
+// 011306) protocol for jammed packings: below the jamming density the overlaps vanish, above it
+// they stay. Lengths in mean diameters, unit stiffness, masses proportional to volume.
+constexpr Real kRelaxed = 1e-3;     // largest overlap that counts as relaxed [mean diameters]
+constexpr Real kBalanced = 1e-6;    // net force per sphere that counts as balanced [mean diameters]
+constexpr int kMaxIterations = 20000;
+constexpr int kStall = 1000;
+
+void check(const RandomPackingSpec& s) {
+  auto bad = [](const std::string& field, const std::string& why) {
+    throw std::invalid_argument("random packing: " + field + " " + why);
+  };
+  for (int a = 0; a < 3; ++a)
+    if (!(s.box[a] > 0) || !std::isfinite(s.box[a])) bad("box", "must be positive and finite");
+  if (!(s.d_min > 0) || !std::isfinite(s.d_min)) bad("d_min", "must be positive and finite");
+  if (!(s.d_max >= s.d_min) || !std::isfinite(s.d_max)) bad("d_max", "must be finite and >= d_min");
+  if (s.d_max > s.box.minCoeff()) bad("d_max", "must fit the box's smallest side");
+  if (!(s.solid_fraction > 0 && s.solid_fraction < 0.74)) bad("solid_fraction", "must be in (0, 0.74)");
+  if (!(s.lognormal_sigma > 0 && s.lognormal_sigma <= 2)) bad("lognormal_sigma", "must be in (0, 2]");
+}
+
+Real draw_diameter(const RandomPackingSpec& s, Rng& rng) {
+  switch (s.distribution) {
+    case SizeDistribution::Monodisperse:
+      return s.d_min;
+    case SizeDistribution::Uniform:
+      return s.d_min + (s.d_max - s.d_min) * rng.uniform();
+    case SizeDistribution::Lognormal: {
+      // Median sqrt(d_min d_max); redrawn (Box-Muller) until inside [d_min, d_max].
+      const Real median = std::sqrt(s.d_min * s.d_max);
+      for (int k = 0; k < 1000; ++k) {
+        const Real g = std::sqrt(-2 * std::log(rng.uniform_open())) * std::cos(2 * kPi * rng.uniform());
+        const Real d = median * std::exp(s.lognormal_sigma * g);
+        if (d >= s.d_min && d <= s.d_max) return d;
+      }
+      return median;
+    }
+  }
+  return s.d_min;
+}
+
+// Spheres drawn until their volume reaches `fraction` of the box; each centre uniform in the
+// part of the box its sphere fits. One draw order, so a smaller fraction gives a prefix of the
+// same spheres.
+void draw_spheres(const RandomPackingSpec& s, Real fraction, RandomPacking& p) {
+  Rng rng(s.seed * 0x9e3779b97f4a7c15ull + 0x2545f4914f6cdd1dull);
+  const Real target = fraction * s.box.prod();
+  Real volume = 0;
+  p.x.clear();
+  p.radius.clear();
+  while (volume < target) {
+    const Real d = draw_diameter(s, rng);
+    Vec3 c;
+    for (int a = 0; a < 3; ++a) c[a] = d / 2 + (s.box[a] - d) * rng.uniform();
+    p.x.push_back(c);
+    p.radius.push_back(d / 2);
+    volume += kPi * d * d * d / 6;
+  }
+}
+
+// Pairs within reach plus a skin, remade once a sphere has moved half the skin.
+struct PairList {
+  std::vector<BondPair> pairs;
+  std::vector<Vec3> x_at_build;
+  Real skin = 0;
+
+  void update(const std::vector<Vec3>& x, const std::vector<Real>& r, Real rmax) {
+    if (!x_at_build.empty()) {
+      Real moved2 = 0;
+      for (size_t i = 0; i < x.size(); ++i) moved2 = std::max(moved2, (x[i] - x_at_build[i]).squaredNorm());
+      if (moved2 < 0.25 * skin * skin) return;
+    }
+    x_at_build = x;
+    pairs.clear();
+    CellGrid grid(x, 2 * rmax + skin);
+    for (Index i = 0; i < static_cast<Index>(x.size()); ++i)
+      grid.for_each_near(x[i], [&](Index j) {
+        const Real reach = r[i] + r[j] + skin;
+        if (j > i && (x[j] - x[i]).squaredNorm() < reach * reach) pairs.push_back({i, j});
+      });
+    std::sort(pairs.begin(), pairs.end(),
+              [](const BondPair& a, const BondPair& b) { return a.i != b.i ? a.i < b.i : a.j < b.j; });
+  }
+};
+
+// Overlap forces (unit stiffness) of pairs and box faces; returns the largest overlap [m].
+Real overlap_forces(const Vec3& box, const std::vector<Vec3>& x, const std::vector<Real>& r,
+                    const PairList& list, std::vector<Vec3>& f) {
+  std::fill(f.begin(), f.end(), Vec3::Zero());
+  Real worst = 0;
+  for (const BondPair& pr : list.pairs) {
+    const Vec3 d = x[pr.j] - x[pr.i];
+    const Real reach = r[pr.i] + r[pr.j];
+    const Real d2 = d.squaredNorm();
+    if (d2 >= reach * reach) continue;
+    const Real dist = std::sqrt(d2);
+    const Vec3 normal = dist > 0 ? Vec3(d / dist) : Vec3::UnitZ();
+    const Real overlap = reach - dist;
+    worst = std::max(worst, overlap);
+    f[pr.i] -= overlap * normal;
+    f[pr.j] += overlap * normal;
+  }
+  for (size_t i = 0; i < x.size(); ++i)
+    for (int a = 0; a < 3; ++a) {  // the box faces are rigid planes
+      const Real low = r[i] - x[i][a], high = x[i][a] + r[i] - box[a];
+      if (low > 0) f[i][a] += low, worst = std::max(worst, low);
+      if (high > 0) f[i][a] -= high, worst = std::max(worst, high);
+    }
+  return worst;
+}
+
+// FIRE to an energy minimum: true when the overlaps vanish there (below kRelaxed mean
+// diameters), false when they stay (jammed) or the iterations run out.
+bool quench(const Vec3& box, RandomPacking& p, Real mean_d) {
+  const Index n = static_cast<Index>(p.x.size());
+  const Real rmax = *std::max_element(p.radius.begin(), p.radius.end());
+  std::vector<Vec3> v(n, Vec3::Zero()), f(n);
+  std::vector<Real> inv_m(n);
+  for (Index i = 0; i < n; ++i) inv_m[i] = std::pow(mean_d / (2 * p.radius[i]), 3);
+  PairList list;
+  list.skin = 0.2 * mean_d;
+  // Unit stiffness per metre of overlap, unit mass for a mean sphere: periods of about 2 pi.
+  const Real dt_max = 0.2, alpha0 = 0.1;
+  Real dt = 0.05, alpha = alpha0;
+  int since_reset = 0;
+  list.update(p.x, p.radius, rmax);
+  Real worst = overlap_forces(box, p.x, p.radius, list, f);
+  Real worst_before = worst;
+  for (p.sweeps = 0; p.sweeps < kMaxIterations; ++p.sweeps) {
+    if (worst < kRelaxed * mean_d) return true;
+    // Jammed: over the last kStall iterations the largest overlap shrank by under a tenth.
+    if (p.sweeps % kStall == 0 && p.sweeps > 0) {
+      if (worst > 0.9 * worst_before) return false;
+      worst_before = worst;
+    }
+    Real power = 0, vv = 0, ff = 0, fmax2 = 0;
+    for (Index i = 0; i < n; ++i) {
+      power += f[i].dot(v[i]);
+      vv += v[i].squaredNorm();
+      ff += f[i].squaredNorm();
+      fmax2 = std::max(fmax2, f[i].squaredNorm());
+    }
+    // At a minimum the forces balance while the overlaps stay: jammed.
+    if (fmax2 < kBalanced * kBalanced * mean_d * mean_d) return false;
+    if (power > 0) {
+      const Real mix = ff > 0 ? std::sqrt(vv / ff) : 0;
+      for (Index i = 0; i < n; ++i) v[i] = (1 - alpha) * v[i] + alpha * mix * f[i];
+      if (++since_reset > 5) dt = std::min(dt * 1.1, dt_max), alpha *= 0.99;
+    } else {
+      for (Vec3& vi : v) vi.setZero();
+      dt *= 0.5;
+      alpha = alpha0;
+      since_reset = 0;
+    }
+    for (Index i = 0; i < n; ++i) {  // semi-implicit Euler, as FIRE's MD step
+      v[i] += dt * inv_m[i] * f[i];
+      p.x[i] += dt * v[i];
+    }
+    list.update(p.x, p.radius, rmax);
+    worst = overlap_forces(box, p.x, p.radius, list, f);
+  }
+  return false;
+}
+
+Real mean_diameter(const std::vector<Real>& radius) {
+  Real d = 0;
+  for (Real r : radius) d += 2 * r;
+  return d / static_cast<Real>(radius.size());
+}
+
+Real largest_overlap(const Vec3& box, const std::vector<Vec3>& x, const std::vector<Real>& r) {
+  std::vector<Vec3> f(x.size());
+  PairList list;
+  list.update(x, r, *std::max_element(r.begin(), r.end()));
+  return overlap_forces(box, x, r, list, f);
+}
+
+}  // namespace
+
+RandomPacking pack_random(const RandomPackingSpec& spec) {
+  check(spec);
+  RandomPacking p;
+  draw_spheres(spec, spec.solid_fraction, p);
+  // A draw above the box's jamming density keeps its overlaps: drop the last-drawn spheres
+  // (scattered at random) worth 1.5 % of the volume and quench on from where it stopped.
+  for (int pass = 0; pass < 40; ++pass) {
+    if (quench(spec.box, p, mean_diameter(p.radius))) break;
+    const size_t keep = static_cast<size_t>(0.985 * static_cast<Real>(p.x.size()));
+    p.x.resize(keep);
+    p.radius.resize(keep);
+  }
+  p.max_overlap = largest_overlap(spec.box, p.x, p.radius) / mean_diameter(p.radius);
+  return p;
+}
+
+PackingStats packing_stats(const std::vector<Vec3>& x, const std::vector<Real>& radius,
+                           const std::vector<BondPair>& bonds, Real box_volume) {
+  PackingStats st;
+  st.particles = static_cast<Index>(x.size());
+  Real solid = 0;
+  for (Real r : radius) solid += 4.0 / 3.0 * kPi * r * r * r;
+  st.porosity = 1 - solid / box_volume;
+  st.coordination = x.empty() ? 0 : 2.0 * static_cast<Real>(bonds.size()) / static_cast<Real>(x.size());
+  if (bonds.empty()) return st;
+  Eigen::Matrix3d fabric = Eigen::Matrix3d::Zero();
+  for (const BondPair& b : bonds) {
+    const Vec3 n = (x[b.j] - x[b.i]).normalized();
+    fabric += n * n.transpose();
+  }
+  fabric /= static_cast<Real>(bonds.size());
+  const Eigen::Matrix3d a = 7.5 * (fabric - Eigen::Matrix3d::Identity() / 3);
+  st.fabric_anisotropy = std::sqrt(1.5 * (a.array() * a.array()).sum());
+  return st;
+}
+
+std::vector<Real> coordination_by_wall_distance(const std::vector<Vec3>& x,
+                                                const std::vector<BondPair>& bonds,
+                                                const Vec3& box, Real bin, int bins) {
+  std::vector<Real> count(bins, 0), total(bins, 0);
+  std::vector<int> z(x.size(), 0);
+  for (const BondPair& b : bonds) ++z[b.i], ++z[b.j];
+  for (size_t i = 0; i < x.size(); ++i) {
+    Real wall = std::numeric_limits<Real>::max();
+    for (int a = 0; a < 3; ++a) wall = std::min({wall, x[i][a], box[a] - x[i][a]});
+    const int k = static_cast<int>(std::max<Real>(0, wall) / bin);
+    if (k >= bins) continue;
+    count[k] += 1;
+    total[k] += z[i];
+  }
+  for (int k = 0; k < bins; ++k) total[k] = count[k] > 0 ? total[k] / count[k] : 0;
+  return total;
+}
+
+}  // namespace dem

@@ -1,0 +1,62 @@
+// Dense random packings of spheres in a box, by radius expansion (docs/model.md, "Random
+// packings"): spheres placed at random at a fraction of their size grow in steps, and after
+// each step their overlaps with each other and with the six faces of the box are relaxed away.
+// The faces are the tools' planes (the platens, the beam's top and bottom), so the packing is
+// seated against them as the standard methods seat theirs. Deterministic per seed.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "dem/packing.h"
+#include "dem/types.h"
+
+namespace dem {
+
+enum class SizeDistribution { Monodisperse, Uniform, Lognormal };
+
+struct RandomPackingSpec {
+  Vec3 box = Vec3(0.1, 0.1, 0.1);  // extents; spheres fill [0, box] [m]
+  Real d_min = 0.010;              // smallest diameter [m]
+  Real d_max = 0.015;              // largest diameter [m] (= d_min: monodisperse)
+  SizeDistribution distribution = SizeDistribution::Uniform;
+  Real lognormal_sigma = 0.25;     // sd of ln D (lognormal, clipped to [d_min, d_max]) [-]
+  // Solid fraction the spheres are drawn for. Dense random packings jam near 0.64 (monodisperse)
+  // and a little above it (polydisperse); the wall layers lower what a small box holds.
+  Real solid_fraction = 0.60;
+  std::uint64_t seed = 1;
+};
+
+struct RandomPacking {
+  std::vector<Vec3> x;
+  std::vector<Real> radius;
+  Real max_overlap = 0;  // largest remaining overlap / mean diameter (pairs and faces) [-]
+  int sweeps = 0;        // FIRE iterations of the last quench
+};
+
+// Throws std::invalid_argument naming the field for an impossible spec (empty box, d_min > d_max,
+// a box that cannot hold one sphere).
+RandomPacking pack_random(const RandomPackingSpec& spec);
+
+// What a user needs to judge a packing: how full it is, how connected, and whether its contact
+// directions favour an axis.
+struct PackingStats {
+  Index particles = 0;
+  Real porosity = 0;            // 1 - sphere volume / box volume [-]
+  Real coordination = 0;        // mean bonds per sphere [-]
+  // Deviatoric fabric: with F = <n (x) n> over the bonds and a = 15/2 dev(F) (the density of
+  // bond directions E(n) = (1 + a : n n) / 4 pi), the scalar sqrt(3/2 a : a). 0 for isotropic
+  // directions, and for the HCP and FCC lattices too (their 12 directions have an isotropic
+  // second moment); N random directions give about 7 / sqrt(N) by chance.
+  Real fabric_anisotropy = 0;
+};
+PackingStats packing_stats(const std::vector<Vec3>& x, const std::vector<Real>& radius,
+                           const std::vector<BondPair>& bonds, Real box_volume);
+
+// Mean coordination against the distance of the centre from the nearest box face, in bins of
+// `bin` [m]: entry k covers [k bin, (k + 1) bin). Wall layers show as a dip or a peak near 0.
+std::vector<Real> coordination_by_wall_distance(const std::vector<Vec3>& x,
+                                                const std::vector<BondPair>& bonds,
+                                                const Vec3& box, Real bin, int bins);
+
+}  // namespace dem

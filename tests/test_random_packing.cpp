@@ -1,0 +1,163 @@
+// Dense random packings (dem/random_packing.h): sizes as drawn, inside the box, no overlaps, the
+// porosity and coordination of dense random packings, isotropic bond directions, the same
+// packing for the same seed, and a bonded packing that stays at rest.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "dem/cell_grid.h"
+#include "dem/model.h"
+#include "dem/random.h"
+#include "dem/random_packing.h"
+#include "dem/simulation.h"
+
+namespace {
+
+using namespace dem;
+
+constexpr Real kBondTolerance = 0.01;  // gap / (Ra + Rb) below which spheres are bonded
+
+RandomPackingSpec small_box(std::uint64_t seed = 1) {
+  RandomPackingSpec s;
+  s.box = Vec3(0.060, 0.060, 0.090);
+  s.d_min = 0.008;
+  s.d_max = 0.012;
+  s.seed = seed;
+  return s;
+}
+
+const RandomPacking& small_packing() {
+  static const RandomPacking p = pack_random(small_box());
+  return p;
+}
+
+// Porosity of the box [lo, hi], by sampling points: the fraction outside every sphere.
+Real sampled_porosity(const RandomPacking& p, const Vec3& lo, const Vec3& hi, int samples) {
+  CellGrid grid(p.x, 2 * *std::max_element(p.radius.begin(), p.radius.end()));
+  Rng rng(7);
+  int solid = 0;
+  for (int k = 0; k < samples; ++k) {
+    Vec3 q;
+    for (int a = 0; a < 3; ++a) q[a] = lo[a] + (hi[a] - lo[a]) * rng.uniform();
+    bool inside = false;
+    grid.for_each_near(q, [&](Index j) { inside = inside || (p.x[j] - q).norm() < p.radius[j]; });
+    solid += inside;
+  }
+  return 1 - static_cast<Real>(solid) / samples;
+}
+
+TEST(RandomPacking, SizesInsideTheRangeAndSpheresInsideTheBox) {
+  const RandomPackingSpec s = small_box();
+  const RandomPacking& p = small_packing();
+  ASSERT_GT(p.x.size(), 100u);
+  const Real slack = 1e-3 * s.d_max;  // the quench stops below 1e-3 mean diameters of overlap
+  for (size_t i = 0; i < p.x.size(); ++i) {
+    EXPECT_GE(2 * p.radius[i], s.d_min);
+    EXPECT_LE(2 * p.radius[i], s.d_max);
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_GE(p.x[i][a] - p.radius[i], -slack);
+      EXPECT_LE(p.x[i][a] + p.radius[i], s.box[a] + slack);
+    }
+  }
+  EXPECT_LT(p.max_overlap, 1e-3);
+}
+
+TEST(RandomPacking, PorosityAndCoordinationOfADenseRandomPacking) {
+  // Dense random sphere packings: porosity 0.36-0.40 away from walls (random close packing
+  // 0.36, Scott and Kilgour 1969), 5-6 contacts per sphere within a small gap tolerance.
+  RandomPackingSpec s = small_box();
+  s.box = Vec3(0.100, 0.075, 0.150);
+  const RandomPacking p = pack_random(s);
+  const Real margin = s.d_max;
+  const Real interior = sampled_porosity(p, Vec3::Constant(margin), s.box - Vec3::Constant(margin), 100000);
+  EXPECT_GT(interior, 0.35);
+  EXPECT_LT(interior, 0.41);
+  const auto bonds = touching_pairs(p.x, p.radius, kBondTolerance);
+  const PackingStats st = packing_stats(p.x, p.radius, bonds, s.box.prod());
+  EXPECT_GT(st.porosity, interior);  // the wall layers are looser than the bulk
+  EXPECT_LT(st.porosity, 0.46);
+  EXPECT_GT(st.coordination, 5.0);
+  EXPECT_LT(st.coordination, 6.5);
+  // Isotropic: within three times what chance gives for this many directions.
+  EXPECT_LT(st.fabric_anisotropy, 3 * 7 / std::sqrt(static_cast<Real>(bonds.size())));
+}
+
+TEST(RandomPacking, FabricAnisotropyOfKnownDirectionSets) {
+  // Bonds only along x: F = diag(1, 0, 0), a = 15/2 dev F, sqrt(3/2 a:a) = 7.5.
+  const std::vector<Vec3> x{Vec3::Zero(), Vec3(1, 0, 0), Vec3(2, 0, 0)};
+  const std::vector<Real> r(3, 0.5);
+  const PackingStats line = packing_stats(x, r, {{0, 1}, {1, 2}}, 10);
+  EXPECT_NEAR(line.fabric_anisotropy, 7.5, 1e-12);
+  EXPECT_NEAR(line.coordination, 4.0 / 3, 1e-12);
+  // Bonds along the three axes: F = I / 3, isotropic.
+  const std::vector<Vec3> y{Vec3::Zero(), Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(0, 0, 1)};
+  const PackingStats axes = packing_stats(y, std::vector<Real>(4, 0.5), {{0, 1}, {0, 2}, {0, 3}}, 10);
+  EXPECT_NEAR(axes.fabric_anisotropy, 0, 1e-12);
+  EXPECT_NEAR(axes.porosity, 1 - 4 * (4.0 / 3 * kPi * 0.125) / 10, 1e-12);
+}
+
+TEST(RandomPacking, SameSeedSamePackingOtherSeedAnother) {
+  const RandomPacking& a = small_packing();
+  const RandomPacking b = pack_random(small_box(1));
+  ASSERT_EQ(a.x.size(), b.x.size());
+  for (size_t i = 0; i < a.x.size(); ++i) {
+    EXPECT_EQ(a.x[i], b.x[i]);
+    EXPECT_EQ(a.radius[i], b.radius[i]);
+  }
+  const RandomPacking c = pack_random(small_box(2));
+  EXPECT_NE(a.x[0], c.x[0]);
+}
+
+TEST(RandomPacking, MonodisperseAndLognormalSizes) {
+  RandomPackingSpec s = small_box();
+  s.distribution = SizeDistribution::Monodisperse;
+  s.d_max = s.d_min;
+  for (Real r : pack_random(s).radius) EXPECT_EQ(2 * r, s.d_min);
+  s.distribution = SizeDistribution::Lognormal;
+  s.d_max = 0.016;
+  const RandomPacking p = pack_random(s);
+  Real log_mean = 0;
+  for (Real r : p.radius) {
+    EXPECT_GE(2 * r, s.d_min);
+    EXPECT_LE(2 * r, s.d_max);
+    log_mean += std::log(2 * r);
+  }
+  // Median sqrt(d_min d_max), clipped symmetrically in ln D: the mean of ln D stays near it.
+  EXPECT_NEAR(log_mean / static_cast<Real>(p.radius.size()), std::log(std::sqrt(s.d_min * s.d_max)), 0.05);
+}
+
+TEST(RandomPacking, BondedPackingLeftAloneStaysAtRest) {
+  const RandomPacking& p = small_packing();
+  Model m = build_model(p.x, p.radius, Material{}, kBondTolerance);
+  ASSERT_GT(m.bonds.size(), p.x.size());
+  StepSettings st;
+  st.damping = Damping::None;
+  Simulation sim(std::move(m), p.x, st);
+  sim.set_dt(1e-7);
+  for (int k = 0; k < 200; ++k) sim.step();
+  Real moved = 0;
+  for (size_t i = 0; i < p.x.size(); ++i) moved = std::max(moved, (sim.state().x[i] - p.x[i]).norm());
+  EXPECT_LT(moved, 1e-12 * small_box().d_min);
+  EXPECT_EQ(sim.state().broken_tension + sim.state().broken_shear, 0);
+}
+
+TEST(RandomPacking, ImpossibleSpecsNameTheirField) {
+  RandomPackingSpec s = small_box();
+  s.d_max = 0.5 * s.d_min;
+  EXPECT_THROW(pack_random(s), std::invalid_argument);
+  s = small_box();
+  s.d_max = 0.2;  // larger than the box
+  try {
+    pack_random(s);
+    FAIL() << "a sphere larger than the box was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("d_max"), std::string::npos) << e.what();
+  }
+  s = small_box();
+  s.solid_fraction = 0.8;
+  EXPECT_THROW(pack_random(s), std::invalid_argument);
+}
+
+}  // namespace
