@@ -47,6 +47,7 @@ void CompressionScene::validate() const {
   require(loading_speed > 0 && loading_speed <= 100, "loading_speed", loading_speed, "(0, 100] m/s");
   require(approach_speed >= loading_speed && approach_speed <= 100, "approach_speed", approach_speed,
           "[loading_speed, 100] m/s");
+  require(size_ratio >= 1 && size_ratio <= 10, "size_ratio", size_ratio, "[1, 10]");
   // At most about a million particles: beyond that a run is not what this tool is for.
   const double n = (a1 / diameter + 1) * (a2 / (0.866 * diameter) + 1) * (height / (0.816 * diameter) + 1);
   require(n <= 1e6, "diameter", diameter, "a particle count below 1e6 for the given box");

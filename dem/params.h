@@ -21,7 +21,10 @@ struct ParameterError : std::invalid_argument {
 
 enum class BondRadiusRule { Min, Mean };  // SPEC 2: disk radius min(Ra, Rb) or (Ra + Rb) / 2
 enum class Damping { Local, Viscous, None };
-enum class Lattice { HCP, FCC };
+// Regular lattices, or a dense random packing of spheres with a size distribution
+// (dem/random_packing.h).
+enum class Lattice { HCP, FCC, Random };
+enum class SizeDistribution { Monodisperse, Uniform, Lognormal };
 
 struct Material {
   Real youngs_modulus = 1.0e9;  // E [Pa]; Kn = E A / (Ra + Rb)  (Table 1: Kn = pi D E / 4)
@@ -52,6 +55,9 @@ struct CompressionScene {
   Real loading_speed = 0.0125;  // top plate speed once a bond softens [m/s]
   Real approach_speed = 0.05;   // top plate speed before any bond softens [m/s]
   Lattice lattice = Lattice::HCP;
+  // Random packings: diameters between D_min and D_max = size_ratio D_min with mean D.
+  Real size_ratio = 1.5;
+  SizeDistribution size_distribution = SizeDistribution::Uniform;
 
   void validate() const;
 };

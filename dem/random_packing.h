@@ -9,11 +9,10 @@
 #include <vector>
 
 #include "dem/packing.h"
+#include "dem/params.h"
 #include "dem/types.h"
 
 namespace dem {
-
-enum class SizeDistribution { Monodisperse, Uniform, Lognormal };
 
 struct RandomPackingSpec {
   Vec3 box = Vec3(0.1, 0.1, 0.1);  // extents; spheres fill [0, box] [m]

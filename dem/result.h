@@ -64,6 +64,9 @@ struct Result {
   Real modulus = 0;            // compression: E from the initial slope [Pa]; bending: P/delta [N/m]
 
   Index particles = 0, bonds = 0;
+  // The bonded sample (dem/random_packing.h): porosity in the nominal box, bonds per sphere,
+  // deviatoric fabric of the bond directions.
+  Real porosity = 0, coordination = 0, fabric_anisotropy = 0;
   Index broken_tension = 0, broken_shear = 0;
   Step steps = 0;
   Real dt = 0, dt_critical = 0;  // [s]

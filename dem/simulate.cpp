@@ -103,13 +103,23 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
 
   Result r;
   r.scene = setup.name;
-  // Bonds join spheres whose gap is below 1e-6 of the radius sum, widened to cover the jitter.
-  const Real gap_tolerance = 1e-6 + 3.5 * material.position_jitter;
+  // Bonds join spheres whose gap is below the scene's tolerance (1e-6 of the radius sum for
+  // a lattice), widened to cover the jitter.
+  const Real gap_tolerance = setup.bond_gap + 3.5 * material.position_jitter;
   Model model = build_model(setup.x, setup.radius, material, gap_tolerance);
   model.tools = setup.tools;
   if (opt.gravity) model.gravity = Vec3(0, 0, -9.81);
   r.particles = model.particles.size();
   r.bonds = static_cast<Index>(model.bonds.size());
+  {
+    std::vector<BondPair> pairs;
+    pairs.reserve(model.bonds.size());
+    for (const BondParams& b : model.bonds) pairs.push_back({b.i, b.j});
+    const PackingStats st = packing_stats(setup.x, setup.radius, pairs, setup.box_volume);
+    r.porosity = st.porosity;
+    r.coordination = st.coordination;
+    r.fabric_anisotropy = st.fabric_anisotropy;
+  }
   r.radius = setup.radius;
 
   StepSettings settings;

@@ -260,7 +260,10 @@ struct Field {
 
 constexpr std::array<std::string_view, 2> kBondRadiusNames{"min", "mean"};
 constexpr std::array<std::string_view, 3> kDampingNames{"local", "viscous", "none"};
+// In the order of dem::Lattice; the bending scene has no random packing yet.
+constexpr std::array<std::string_view, 3> kPackingNames{"hcp", "fcc", "random"};
 constexpr std::array<std::string_view, 2> kLatticeNames{"hcp", "fcc"};
+constexpr std::array<std::string_view, 3> kSizeDistributionNames{"monodisperse", "uniform", "lognormal"};
 constexpr std::array<std::string_view, 2> kStackingNames{"width", "height"};
 constexpr std::array<std::string_view, 3> kSectionNames{"nominal", "envelope", "tributary"};
 // In the order of the dem::Scene alternatives.
@@ -301,7 +304,7 @@ constexpr std::array<Field<M>, 14> kMaterialFields{{
 }};
 
 using C = dem::CompressionScene;
-constexpr std::array<Field<C>, 7> kCompressionFields{{
+constexpr std::array<Field<C>, 9> kCompressionFields{{
     {"compression", "diameter_mm", &C::diameter, kMm, closed_open(0.1, 1000), "particle diameter D",
      "diameter"},
     {"compression", "a1_mm", &C::a1, kMm, closed_open(0, 10000),
@@ -315,8 +318,14 @@ constexpr std::array<Field<C>, 7> kCompressionFields{{
     {"compression", "approach_speed_m_s", &C::approach_speed, kMs, open_closed(0, 100),
      "top plate speed before any bond softens (the elastic approach; >= loading_speed_m_s)",
      "approach_speed"},
-    {"compression", "lattice", choice<&C::lattice>(kLatticeNames), kOne, kAny, "particle packing",
+    {"compression", "lattice", choice<&C::lattice>(kPackingNames), kOne, kAny,
+     "particle packing: a lattice, or a dense random packing seeded by imperfections.seed",
      "lattice"},
+    {"compression", "size_ratio", &C::size_ratio, kOne, closed(1, 10),
+     "random packing: D_max / D_min, the mean diameter being diameter_mm (1 = monodisperse)",
+     "size_ratio"},
+    {"compression", "size_distribution", choice<&C::size_distribution>(kSizeDistributionNames), kOne,
+     kAny, "random packing: diameters uniform or lognormal between D_min and D_max", "size_distribution"},
 }};
 
 using B = dem::BendingScene;

@@ -103,6 +103,17 @@ TEST(Config, EachExampleParsesToTheDefaultsOfItsScene) {
   }
 }
 
+// Compares an example file with the text it must hold (or writes it, when updating).
+void check_example(const std::string& path, const std::string& expected, bool update) {
+  {
+    if (update) std::ofstream(path, std::ios::binary) << expected;
+    std::ifstream in(path, std::ios::binary);
+    const std::string actual((std::istreambuf_iterator<char>(in)),
+                             std::istreambuf_iterator<char>());
+    EXPECT_EQ(actual, expected) << path << " is stale; regenerate it with ICEDEM_UPDATE_EXAMPLES=1";
+  }
+}
+
 // The examples are to_toml() of the defaults, comments included, so that no default, range or
 // doc line can drift from the descriptor tables. After changing those, regenerate them with
 //   ICEDEM_UPDATE_EXAMPLES=1 tests/test_config --gtest_filter=Config.ExamplesAreTheWrittenDefaults
@@ -111,12 +122,14 @@ TEST(Config, ExamplesAreTheWrittenDefaults) {
   for (const std::string scene : {"compression", "bending"}) {
     const std::string path = kExamples + scene + ".toml";
     const std::string expected = io::to_toml(io::default_config(scene));
-    if (update) std::ofstream(path, std::ios::binary) << expected;
-    std::ifstream in(path, std::ios::binary);
-    const std::string actual((std::istreambuf_iterator<char>(in)),
-                             std::istreambuf_iterator<char>());
-    EXPECT_EQ(actual, expected) << path << " is stale; regenerate it with ICEDEM_UPDATE_EXAMPLES=1";
+    check_example(path, expected, update);
   }
+  // The random-packing example: the compression defaults but for the packing.
+  io::RunConfig random = io::default_config("compression");
+  auto& c = std::get<dem::CompressionScene>(random.scene);
+  c.lattice = dem::Lattice::Random;
+  c.diameter = 0.010;
+  check_example(kExamples + "compression_random.toml", io::to_toml(random), update);
 }
 
 TEST(Config, EveryKnownKeyIsInEachExample) {
@@ -132,7 +145,7 @@ TEST(Config, KnownKeys) {
   const auto keys = io::known_keys();
   EXPECT_EQ(keys.back(), "scene");
   EXPECT_EQ(std::set<std::string>(keys.begin(), keys.end()).size(), keys.size());
-  EXPECT_EQ(keys.size(), 14u + 7u + 12u + 14u + 1u);
+  EXPECT_EQ(keys.size(), 14u + 9u + 12u + 14u + 1u);
   for (const char* k : {"material.sigma_n_MPa", "imperfections.seed", "compression.diameter_mm",
                         "bending.section", "run.damping", "output.snapshot_every", "scene"})
     EXPECT_TRUE(io::is_known_key(k)) << k;

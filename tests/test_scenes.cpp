@@ -31,6 +31,33 @@ TEST(Scenes, CompressionIsThePapers5x5x15Lattice) {
   EXPECT_NEAR(s.gauge_length, 14 * std::sqrt(2.0 / 3) * c.diameter, 1e-12);
 }
 
+TEST(Scenes, RandomCompressionSampleIsSeatedAndAtRest) {
+  // A random packing fills the nominal box, seated on both plates: each plate touches the
+  // outermost sphere with zero gap and no sphere crosses it; bonded at rest, nothing moves.
+  dem::CompressionScene c;
+  c.lattice = dem::Lattice::Random;
+  c.diameter = 0.012;
+  c.a1 = c.a2 = 0.048;
+  c.height = 0.072;
+  const dem::SceneSetup s = dem::setup_compression(c, {0, 3});
+  ASSERT_GT(s.x.size(), 50u);
+  const Real bottom = std::get<dem::Plane>(s.tools[0]).point.z();
+  const Real top = std::get<dem::Plane>(s.tools[1]).point.z();
+  Real lowest = 1e9, highest = -1e9;
+  for (size_t i = 0; i < s.x.size(); ++i) {
+    lowest = std::min(lowest, s.x[i].z() - s.radius[i]);
+    highest = std::max(highest, s.x[i].z() + s.radius[i]);
+  }
+  EXPECT_EQ(bottom, lowest);
+  EXPECT_EQ(top, highest);
+  EXPECT_NEAR(top - bottom, c.height, 2e-3 * c.diameter);  // packed against the box faces
+  EXPECT_EQ(s.gauge_length, top - bottom);
+  EXPECT_NEAR(s.section_width * s.section_height, c.a1 * c.a2, 1e-15);
+  // The same seed gives the same sample; another seed another.
+  EXPECT_EQ(dem::setup_compression(c, {0, 3}).x, s.x);
+  EXPECT_NE(dem::setup_compression(c, {0, 4}).x[0], s.x[0]);
+}
+
 TEST(Scenes, Eq10StressIsLoadOverNominalSection) {
   const dem::CompressionScene c;
   const dem::SceneSetup s = dem::setup_compression(c);

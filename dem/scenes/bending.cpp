@@ -86,6 +86,7 @@ SceneSetup setup_bending(const BendingScene& b, const Imperfection& imp) {
   }
   if (s.section_width <= 0) s.section_width = b.diameter;
   s.span = b.span;
+  s.box_volume = b.length * b.width * b.height;
   s.stress_per_force = 1.5 * b.span / (s.section_width * s.section_height * s.section_height);
   s.strain_per_displacement = 0;
   // Flexural modulus from the initial slope: E = S^3 / (4 b h^3) dP/d(delta).

@@ -9,6 +9,7 @@
 #include "dem/model.h"
 #include "dem/packing.h"
 #include "dem/params.h"
+#include "dem/random_packing.h"
 
 namespace dem {
 
@@ -29,7 +30,15 @@ struct SceneSetup {
   Real approach_speed = 0;           // before the first bond softens [m/s]
   // Geometry kept for reports.
   Real section_width = 0, section_height = 0, span = 0, gauge_length = 0;  // [m]
+  // Bonds join spheres whose gap is below this fraction of their radius sum.
+  Real bond_gap = 1e-6;
+  Real box_volume = 0;  // the nominal sample box, for the porosity [m^3]
 };
+
+// A dense random packing of the box [0, box] (dem/random_packing.h) with diameters of mean D
+// between D_min and size_ratio D_min, into s.x, s.radius and s.bond_gap.
+void place_random_packing(SceneSetup& s, const Vec3& box, Real mean_diameter, Real size_ratio,
+                          SizeDistribution distribution, std::uint64_t seed);
 
 // Seeded position jitter of a perfect lattice (SPEC 5.4): each coordinate moves by up to
 // `fraction` x D, uniformly. Applied before the tools are placed, so that they touch the
