@@ -10,6 +10,7 @@
 #include "dem/packing.h"
 #include "dem/params.h"
 #include "dem/result.h"
+#include "dem/random_packing.h"
 
 namespace dem {
 
@@ -31,7 +32,15 @@ struct SceneSetup {
   // Geometry kept for reports.
   Real section_width = 0, section_height = 0, span = 0, gauge_length = 0;  // [m]
   Real span_requested = 0;  // bending: the span asked for; `span` is the nearest whole number of D [m]
+  // Bonds join spheres whose gap is below this fraction of their radius sum.
+  Real bond_gap = 1e-6;
+  Real box_volume = 0;  // the nominal sample box, for the porosity [m^3]
 };
+
+// A dense random packing of the box [0, box] (dem/random_packing.h) with diameters of mean D
+// between D_min and size_ratio D_min, into s.x, s.radius and s.bond_gap.
+void place_random_packing(SceneSetup& s, const Vec3& box, Real mean_diameter, Real size_ratio,
+                          SizeDistribution distribution, std::uint64_t seed);
 
 // Seeded position jitter of a perfect lattice (SPEC 5.4): each coordinate moves by up to
 // `fraction` x D, uniformly. Applied before the tools are placed, so that they touch the
