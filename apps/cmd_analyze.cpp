@@ -1,6 +1,6 @@
 // `icedem analyze FILE.h5 [--json]`: the paper's relations (Eqs. 12-14), the strength-ratio
-// ranges and the SPEC 9 scaling law, fitted from a sweep table (calibrate/analysis.h), beside
-// the paper's values. --json prints exactly one object on stdout.
+// ranges and the docs/model.md 9 scaling law, fitted from a sweep table (calibrate/analysis.h),
+// beside the paper's values. --json prints exactly one object on stdout.
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -166,7 +166,7 @@ void print_text(const cal::Analysis& a, const std::string& file, const std::stri
                 num(g.min).c_str(), num(g.max).c_str(), num(mean_of(d)).c_str(), ref.c_str());
   }
 
-  std::printf("\nscaling law (SPEC 9): sigma / sigma_n^b at equal alpha and mu_b\n");
+  std::printf("\nscaling law (docs/model.md 9): sigma / sigma_n^b at equal alpha and mu_b\n");
   if (a.scaling.empty()) std::printf("  no runs differ by a common strength factor\n");
   for (const cal::ScalingCheck& c : a.scaling) {
     std::printf("  %-11s %3zu groups, spread (max - min) / mean: median %s, max %s\n",

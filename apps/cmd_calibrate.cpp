@@ -505,7 +505,7 @@ void add_calibrate_command(CLI::App& app) {
   cmd->add_option("--ice-type", a->ice_type, "With --ice: granular, horizontal-columnar, vertical-columnar")
       ->capture_default_str();
   cmd->add_option("--constraint", a->constraint,
-                  "Fix one unknown (SPEC 9): alpha=VALUE (default alpha=1, the paper's), mu_b=VALUE, or none");
+                  "Fix one unknown (docs/model.md 9): alpha=VALUE (default alpha=1, the paper's), mu_b=VALUE, or none");
   cmd->add_option("--method", a->method, "scaling (default), bobyqa, cobyla, sbplx, neldermead, direct-l, crs2, "
                                          "isres, esch, multistart, ceres-lm, ceres-surrogate");
   cmd->add_option("--start", a->start, "Start of the optimiser: scaling (default), paper, initial")

@@ -25,7 +25,7 @@ struct RunArgs {
   int jobs = 0;
 };
 
-// N runs with seeds seed, seed + 1, ...: each seed draws its own imperfections (SPEC 5.4).
+// N runs with seeds seed, seed + 1, ...: each seed draws its own imperfections (docs/model.md 5.4).
 std::vector<dem::Result> run_repeats(const io::RunConfig& base, int n, int jobs, bool quiet) {
   std::vector<dem::Result> out(n);
   std::atomic<int> next{0}, done{0};

@@ -1,8 +1,8 @@
 // `icedem study NAME [--jobs N] [--replicates N] [--csv FILE]`: built-in convergence and
 // sensitivity studies of the two scenes. Each case is the scene's defaults plus overrides, run
-// at several perturbed time-step fractions (SPEC 5.4: a perfect lattice fails by a cascade, so
-// single runs scatter by a percent or two); the table gives the mean, the scatter, the change
-// against a reference case, the steps and the wall time per run.
+// at several perturbed time-step fractions (docs/model.md 5.4: a perfect lattice fails by a
+// cascade, so single runs scatter by a percent or two); the table gives the mean, the scatter, the
+// change against a reference case, the steps and the wall time per run.
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -65,7 +65,8 @@ std::map<std::string, Study> studies() {
     s["quasi-static"] = q;
   }
   {
-    Study g{"Three-point bending geometry (SPEC 5.2): stacking, span, tool radius, particle size.",
+    Study g{"Three-point bending geometry (docs/model.md 5.2): stacking, span, tool radius, "
+            "particle size.",
             {}};
     for (std::string st : {"width", "height"})
       g.cases.push_back(c("stacking", st, "bending", {"bending.stacking=" + st}, st == "width"));
@@ -168,7 +169,7 @@ io::RunConfig case_config(const StudyCase& sc, int replicate, int replicates,
   for (const std::string& o : common) io::apply_override(t, o);
   for (const std::string& o : sc.overrides) io::apply_override(t, o, "study case " + sc.label);
   io::RunConfig cfg = io::parse_config(t, "study case " + sc.label);
-  // Perturbation: the time-step fraction scaled by 0.625 ... 1 (SPEC 5.4).
+  // Perturbation: the time-step fraction scaled by 0.625 ... 1 (docs/model.md 5.4).
   const double f = replicates > 1 ? 0.625 + 0.375 * replicate / (replicates - 1) : 1.0;
   cfg.run.dt_fraction *= f;
   return cfg;
@@ -258,7 +259,7 @@ void study_command(const StudyArgs& a) {
     cr.values_MPa.push_back(r.peak_stress / 1e6);
     const StudyCase& sc = cases[jobs[k].case_index];
     if (sc.scene == "bending") {
-      // The same peak load through the other sections of Eq. 11 (SPEC 5.2).
+      // The same peak load through the other sections of Eq. 11 (docs/model.md 5.2).
       dem::BendingScene b = std::get<dem::BendingScene>(case_config(sc, 0, 1, a.set).scene);
       for (auto [sec, name] : {std::pair{dem::BendingSection::Nominal, "nominal"},
                                std::pair{dem::BendingSection::Envelope, "envelope"},

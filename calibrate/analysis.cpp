@@ -224,7 +224,7 @@ Analysis analyze(const std::vector<SweepRow>& rows) {
     a.eq14_per_mu.push_back({mu, fit_proportional(xy.first, xy.second)});
   a.eq14 = fit_proportional(all_b, all_f);
 
-  // SPEC 9: sigma / sigma_n^b is a function of (alpha, mu_b) alone.
+  // docs/model.md 9: sigma / sigma_n^b is a function of (alpha, mu_b) alone.
   using Key = std::tuple<std::string, double, double, std::string>;
   std::map<Key, std::vector<std::pair<double, double>>> groups;
   for (const auto* m : {&comp, &bend})

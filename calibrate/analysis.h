@@ -1,5 +1,5 @@
 // Analysis of a sweep table against the paper's parametric study (Ji et al. 2016, section
-// "Parametric study"; ../shared/SPEC.md sections 7 and 9):
+// "Parametric study"; docs/model.md 7 and 9):
 //   Eq. 12  sigma_c / sigma_f = a mu_b + b      at sigma_n^b = sigma_s^b (paper: 6.59, 1.57)
 //   Eq. 13  sigma_c / sigma_b = c mu_b + d      (paper: 13.27, 3.19); as in the paper's Fig. 15,
 //           the slope of sigma_c against sigma_b = sigma_n^b = sigma_s^b is fitted per mu_b
@@ -7,8 +7,9 @@
 //   Eq. 14  sigma_f = e sigma_b                  through the origin, all mu_b (paper: 2.03)
 // the range of sigma_c / sigma_f over the grid at each mu_b (Fig. 10c: 1.2 to 2.1 at mu_b = 0),
 // the ratio on the diagonal sigma_n^b = sigma_s^b (paper: about 2.6 at mu_b = 0.2 and 3.5 at
-// 0.3), and SPEC 9's scaling law: runs that differ only by a common factor s on both strengths
-// (same alpha = sigma_s^b / sigma_n^b, same mu_b, same other axes) should share sigma / sigma_n^b.
+// 0.3), and the scaling law (docs/model.md 9): runs that differ only by a common factor s on both
+// strengths (same alpha = sigma_s^b / sigma_n^b, same mu_b, same other axes) should share
+// sigma / sigma_n^b.
 //
 // Only runs with status "ok" enter; a ratio needs both scenes of one parameter point. Strengths
 // in MPa, as in the table. r2 is 1 - SS_res / SS_tot with SS_tot about the mean, also for the

@@ -5,7 +5,7 @@
 // parameter space under the constraint, DEM forward model, fingerprint), and run_calibration():
 // physics-aware start, optimiser, sensitivity, feasibility verdict.
 //
-// Identifiability (SPEC 9): two targets cannot fix sigma_n^b, alpha and mu_b together. The
+// Identifiability (docs/model.md 9): two targets cannot fix sigma_n^b, alpha and mu_b together. The
 // [constraint] section fixes one of alpha and mu_b; the default, alpha = 1, is the paper's and
 // the one this model's measurements support for the Bohai targets (docs/calibration.md).
 #pragma once
@@ -47,7 +47,7 @@ struct CalibrationConfig {
   std::string compression, bending;
   std::vector<std::string> set;
   // Empty: one run per scene and point. Else each point is the mean over runs at these
-  // time-step fractions (SPEC 5.4), at that many times the cost.
+  // time-step fractions (docs/model.md 5.4), at that many times the cost.
   std::vector<double> replica_dt_fractions;
 
   // [constraint]: fix "alpha" or "mu_b" at value, or "none" (then [parameters] decides).

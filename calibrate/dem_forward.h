@@ -66,7 +66,7 @@ class DemForward {
   // scene = "bending" (else a ConfigError naming the file and key "scene").
   //
   // replica_dt_fractions: empty, one run per scene and point; else every point runs each scene
-  // once per time-step fraction listed and returns the mean strengths (SPEC 5.4: a perfect
+  // once per time-step fraction listed and returns the mean strengths (docs/model.md 5.4: a perfect
   // lattice's peak jumps with any small change, so means over perturbed runs are what converge).
   DemForward(SceneBase compression, SceneBase bending,
              std::vector<double> replica_dt_fractions = {});

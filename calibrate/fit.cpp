@@ -122,7 +122,7 @@ const std::vector<std::string>& fit_methods() {
 
 bool identifiable(const ParameterSpace& space, const Targets& targets) {
   if (space.dim() > independent_targets(targets)) return false;
-  // SPEC 9: the ratio does not depend on sigma_n^b, so a ratio alone cannot fix it.
+  // docs/model.md 9: the ratio does not depend on sigma_n^b, so a ratio alone cannot fix it.
   if (space.is_free("sigma_n_MPa") && !targets.sigma_c_MPa && !targets.sigma_f_MPa) return false;
   return true;
 }
@@ -139,10 +139,10 @@ std::string identifiability_report(const ParameterSpace& space, const Targets& t
          " independent targets, so a " + std::to_string(k - m) +
          "-dimensional family of parameter sets matches the data equally well. With stiffness "
          "fixed, sigma_c / sigma_n^b and sigma_f / sigma_n^b depend only on (alpha, mu_b) "
-         "(SPEC 9): fix alpha (the paper fixes alpha = 1) or mu_b, or add a target.";
+         "(docs/model.md 9): fix alpha (the paper fixes alpha = 1) or mu_b, or add a target.";
   } else if (space.is_free("sigma_n_MPa") && ratio_only) {
-    s += "\nNOT IDENTIFIABLE: the ratio sigma_c / sigma_f does not depend on sigma_n^b (SPEC 9); "
-         "fix sigma_n_MPa or add a strength target.";
+    s += "\nNOT IDENTIFIABLE: the ratio sigma_c / sigma_f does not depend on sigma_n^b "
+         "(docs/model.md 9); fix sigma_n_MPa or add a strength target.";
   } else {
     s += "\nidentifiable: the targets can fix every free parameter";
     if (k < m) s += " (overdetermined: least squares, not every residual may reach tolerance)";

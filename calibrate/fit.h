@@ -1,4 +1,4 @@
-// Calibration by name: options, the identifiability check made before any run (SPEC 9: two
+// Calibration by name: options, the identifiability check made before any run (docs/model.md 9: two
 // targets cannot fix three unknowns), dispatch to the NLopt or Ceres adapter, and the result
 // with the sensitivity at the best point (Jacobian, singular values, Gauss-Newton uncertainty).
 // The problem (Objective: forward, parameter space, targets, cache) is apart from the options.
@@ -43,7 +43,7 @@ struct FitOptions {
 const std::vector<std::string>& fit_methods();
 
 // Can the targets fix the free parameters? Counts independent targets (the ratio adds none
-// when both strengths are targets) against free parameters and applies SPEC 9: the ratio
+// when both strengths are targets) against free parameters and applies docs/model.md 9: the ratio
 // does not depend on sigma_n^b. The report says which unknowns the data determine.
 bool identifiable(const ParameterSpace& space, const Targets& targets);
 std::string identifiability_report(const ParameterSpace& space, const Targets& targets);

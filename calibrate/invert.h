@@ -1,8 +1,8 @@
 // Batch inversion: many measured (sigma_c, sigma_f) pairs, each to bond parameters, sharing the
 // forward runs. With one shape parameter t fixed by a constraint (mu_b with alpha fixed, or
-// alpha with mu_b fixed) the scaling law (SPEC 9) makes sigma_c / sigma_n^b, sigma_f / sigma_n^b
-// and their ratio functions of t alone, so a 1-D table over t from a few forward pairs at one
-// reference sigma_n^b is a surrogate for every pair: t from the ratio by interpolation, then
+// alpha with mu_b fixed) the scaling law (docs/model.md 9) makes sigma_c / sigma_n^b,
+// sigma_f / sigma_n^b and their ratio functions of t alone, so a 1-D table over t from a few
+// forward pairs at one reference sigma_n^b is a surrogate for every pair: t from the ratio by interpolation, then
 // sigma_n^b by division (balancing the two strengths' errors). Each pair is then forward-checked
 // (all of them, a subset, or none) and, while outside the tolerance, polished by Newton steps
 // whose t slopes come from the table and whose sigma_n^b column is the scaling law; that

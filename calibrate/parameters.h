@@ -26,8 +26,8 @@ struct Point {
 // The names a ParamSpec may carry: sigma_n_MPa, sigma_s_MPa, alpha, mu_b.
 const std::vector<std::string>& known_parameters();
 
-// Value a name takes when the space does not list it (Table 1, SPEC 6): sigma_n^b = 0.74 MPa,
-// alpha = 0.5, mu_b = 0. A missing sigma_s follows sigma_n through alpha.
+// Value a name takes when the space does not list it (Table 1, docs/model.md 6):
+// sigma_n^b = 0.74 MPa, alpha = 0.5, mu_b = 0. A missing sigma_s follows sigma_n through alpha.
 double reference_value(const std::string& name);
 
 struct ParamSpec {

@@ -85,7 +85,7 @@ Setup make_setup(const ParameterSpace& space, const Targets& targets, std::strin
     return no("the targets cannot fix " + std::to_string(k) +
               " free parameters (give sigma_c and sigma_f, or one of them and the ratio)");
   if (s.i_sn >= 0 && s.eqs == std::vector<Eq>{Eq::Ratio})
-    return no("the ratio alone cannot fix sigma_n_MPa (SPEC 9): add a strength target");
+    return no("the ratio alone cannot fix sigma_n_MPa (docs/model.md 9): add a strength target");
   return s;
 }
 

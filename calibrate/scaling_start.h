@@ -1,5 +1,5 @@
-// The physics-aware start and the "scaling" method (SPEC 9). With stiffness fixed, scaling both
-// bond strengths by s scales every force at failure by s, so sigma_c / sigma_n^b and
+// The physics-aware start and the "scaling" method (docs/model.md 9). With stiffness fixed, scaling
+// both bond strengths by s scales every force at failure by s, so sigma_c / sigma_n^b and
 // sigma_f / sigma_n^b depend only on the shape of the bond law, (alpha, mu_b). With one shape
 // parameter t free (mu_b with alpha fixed, or alpha with mu_b fixed) the ratio sigma_c / sigma_f
 // is a function of t alone (a 1-D root find), and sigma_n^b then follows from either strength

@@ -105,7 +105,7 @@ ValidationReport run_validation(const DemForward& base, const Point& p, const Ta
     if (log) log(row, ++done, static_cast<int>(cases.size()));
   }
   // Per group, and over every scatter-type row (the fit, time-step fractions, seeds: the
-  // SPEC 5.4 spread of the same physics): mean, spread and worst of the errors.
+  // docs/model.md 5.4 spread of the same physics): mean, spread and worst of the errors.
   auto summarise = [&](const std::string& name, const std::function<bool(const ValidationRow&)>& in) {
     GroupSummary s;
     s.group = name;

@@ -1,5 +1,5 @@
 // Forward validation of a fitted parameter set: fresh runs of both tests at the fitted point,
-// perturbed the ways SPEC 5.4 says a perfect lattice must be judged (time-step fractions,
+// perturbed the ways docs/model.md 5.4 says a perfect lattice must be judged (time-step fractions,
 // seeded imperfections) and the ways a user may ask about transfer (other particle sizes,
 // loading speeds), with each run's error against the targets and the mean and spread over the
 // perturbed runs: the error a user can expect from the fit, not the optimiser's best point.

@@ -60,7 +60,7 @@ template <class T, class P>
 [[gnu::always_inline]] inline BondStep<T> bond_law(const P& p, BondHistory<T>& s, const PairStepT<T>& k) {
   const V3<T>& n = k.normal;
   const T one = splat<T>(1), zero = splat<T>(0);
-  // Incremental shear force and moments, carried with the contact frame (SPEC 2).
+  // Incremental shear force and moments, carried with the contact frame (docs/model.md 2).
   const FrameRotationT<T> frame = frame_rotation(k);
   const V3<T> shear_el = carry_with_frame(s.shear, n, frame) - p.ks * k.slip;
   const T twist_increment = dot(n, k.rotation);

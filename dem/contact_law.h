@@ -1,5 +1,6 @@
-// Linear frictional contact after breakage (SPEC 2.3) and against tools (SPEC 3): same Kn and Ks
-// as the bonds, compression only, no cohesion, the shear spring capped at the Coulomb limit.
+// Linear frictional contact after breakage (docs/model.md 2.3) and against tools (docs/model.md 3):
+// same Kn and Ks as the bonds, compression only, no cohesion, the shear spring capped at the
+// Coulomb limit.
 #pragma once
 
 #include "dem/bond_law.h"

@@ -1,7 +1,7 @@
-// The critical time step of the whole bonded system (SPEC 4): 2 / omega_max, with omega_max^2
-// the largest eigenvalue of the mass-normalised stiffness M^-1/2 K M^-1/2 over all translational
-// and rotational degrees of freedom: every bond (normal, shear, bending, twisting and the
-// shear-rotation coupling through the lever arms), every contact and every touching tool.
+// The critical time step of the whole bonded system (docs/model.md 4.2): 2 / omega_max, with
+// omega_max^2 the largest eigenvalue of the mass-normalised stiffness M^-1/2 K M^-1/2 over all
+// translational and rotational degrees of freedom: every bond (normal, shear, bending, twisting and
+// the shear-rotation coupling through the lever arms), every contact and every touching tool.
 // A single bond's sqrt(m / Kn) overestimates the step by a factor of about 2.3 in a 12-neighbour
 // lattice.
 #pragma once

@@ -21,8 +21,8 @@ struct Particles {  // structure of arrays, one entry per sphere
   Index size() const { return static_cast<Index>(radius.size()); }
 };
 
-// One parallel bond (SPEC 2). Stiffnesses and strengths are per bond so that strength scatter
-// and unequal radii need no special case in the hot loop.
+// One parallel bond (docs/model.md 2). Stiffnesses and strengths are per bond so that strength
+// scatter and unequal radii need no special case in the hot loop.
 struct BondParams {
   Index i, j;              // particles; forces below act on j, the opposite on i
   Real length0;            // rest centre distance [m] (stress-free at generation)

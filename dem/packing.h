@@ -17,8 +17,8 @@ using Counts = std::array<int, 3>;
 // Centre-to-centre extents of a lattice along (row, row-stacking, layer-stacking) [m].
 std::array<Real, 3> lattice_extent(Lattice type, Real diameter, const Counts& n);
 
-// The largest lattice whose centre-to-centre extents fit the nominal box (SPEC 5.1), with a
-// tolerance of 2 % of D so that 4 sqrt(2/3) 16 mm = 52.26 mm counts as fitting 52 mm.
+// The largest lattice whose centre-to-centre extents fit the nominal box (docs/model.md 5.1), with
+// a tolerance of 2 % of D so that 4 sqrt(2/3) 16 mm = 52.26 mm counts as fitting 52 mm.
 Counts counts_for_box(Lattice type, Real diameter, const std::array<Real, 3>& box);
 
 // Sphere centres in lattice axes (row, row-stacking, layer), the minimum corner at the origin.

@@ -1,5 +1,5 @@
 // Material, scene and run parameters: plain structs, SI units, defaults from the paper's Table 1
-// (Ji et al. 2016) and ../shared/SPEC.md. validate() throws ParameterError naming the field,
+// (Ji et al. 2016) and docs/model.md. validate() throws ParameterError naming the field,
 // its value and the allowed range; nothing here is read from files (that is io/).
 #pragma once
 
@@ -19,7 +19,7 @@ struct ParameterError : std::invalid_argument {
   std::string range;
 };
 
-enum class BondRadiusRule { Min, Mean };  // SPEC 2: disk radius min(Ra, Rb) or (Ra + Rb) / 2
+enum class BondRadiusRule { Min, Mean };  // min(Ra, Rb) or (Ra + Rb) / 2, docs/model.md 2
 enum class Damping { Local, Viscous, None };
 enum class Lattice { HCP, FCC };
 
@@ -35,7 +35,7 @@ struct Material {
   Real kns_over_kn = 0.5;       // softening stiffness Kns / Kn (Fig. 2a)
   Real wall_kn_factor = 1.0;    // tool normal stiffness / particle-pair Kn [-]
   BondRadiusRule bond_radius = BondRadiusRule::Min;
-  // Seeded imperfections (SPEC 5.4); the paper's perfect lattice is the default.
+  // Seeded imperfections (docs/model.md 5.4); the paper's perfect lattice is the default.
   Real position_jitter = 0.0;  // uniform jitter of each centre, fraction of D [-]
   Real weibull_modulus = 0.0;  // bond strength scatter, Weibull modulus m (0 = none) [-]
   std::uint64_t seed = 1;

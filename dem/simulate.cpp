@@ -1,5 +1,5 @@
 // The forward function: scene -> particles, bonds and tools; critical step; explicit run until
-// the measurement is complete (SPEC 5.3); divergence watch; the measured strength.
+// the measurement is complete (docs/model.md 5.3); divergence watch; the measured strength.
 #include "dem/simulate.h"
 
 #include <algorithm>
@@ -165,7 +165,7 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
     }
     if (opt.snapshot_every > 0 && step % opt.snapshot_every == 0) take_snapshot(run, r);
 
-    // SPEC 5.3: complete once the load has fallen below the stop fraction of the peak, but
+    // docs/model.md 5.3: complete once the load has fallen below the stop fraction of the peak, but
     // only after a bond has broken (early elastic oscillations can dip below a running peak),
     // and only once the load has stayed down for the hold time: a weak bond that breaks under a
     // tool sets the sample vibrating, and the dip of that vibration recovers within half a period

@@ -25,7 +25,7 @@ struct Contact {
   Vec3 normal = Vec3::Zero();  // unit normal i -> j at the last step
   bool from_bond = false;      // the pair was bonded: it stays in the list for good
   Real rest = 0;               // contact distance: generation distance for broken bonds [m]
-  Real kn = 0, ks = 0;         // the pair's bond stiffnesses (SPEC 2.3) [N/m]
+  Real kn = 0, ks = 0;         // the pair's bond stiffnesses (docs/model.md 2.3) [N/m]
 };
 
 struct ToolContact {

@@ -408,7 +408,7 @@ struct Section {
 };
 constexpr std::array<Section, 6> kSections{{
     {"material", "Bond and contact parameters (Ji et al. 2016, Table 1)."},
-    {"imperfections", "Seeded imperfections (SPEC 5.4); the defaults give the perfect lattice."},
+    {"imperfections", "Seeded imperfections (docs/model.md 5.4); defaults: the perfect lattice."},
     {"compression", "Uniaxial compression (Fig. 3): sigma_c = P_max / (a1 a2), Eq. 10."},
     {"bending", "Three-point bending (Fig. 4): sigma_f = 3/2 P_max S / (b1 h1^2), Eq. 11."},
     {"run", "Time integration, damping and stopping."},

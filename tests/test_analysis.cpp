@@ -19,9 +19,9 @@ namespace {
 const std::vector<double> kStrengths = {0.1, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0};  // MPa
 const std::vector<double> kMu = {0.0, 0.1, 0.2, 0.3};
 
-// A grid that obeys the paper exactly: homogeneous of degree one in the strengths (SPEC 9),
-// Eq. 13 on the diagonal for sigma_c and Eq. 14 for sigma_f; off the diagonal some smooth
-// function of alpha.
+// A grid that obeys the paper exactly: homogeneous of degree one in the strengths
+// (docs/model.md 9), Eq. 13 on the diagonal for sigma_c and Eq. 14 for sigma_f; off the diagonal
+// some smooth function of alpha.
 std::vector<cal::SweepRow> paper_grid() {
   std::vector<cal::SweepRow> rows;
   std::int64_t point = 0;

@@ -1,8 +1,8 @@
 // Closed-form checks of the pure interaction laws (dem/bond_law.h, dem/contact_law.h), called
-// directly with constructed PairSteps: the elastic parallel bond (SPEC 2), tensile softening
-// (Eqs. 5-7), the damage-reduced Mohr-Coulomb shear strength (Eqs. 3, 4, 8) and the frictional
-// contact after breakage (SPEC 2.3). Sign conventions: loads are those on j, the normal points
-// i -> j, the bond's normal force is tension-positive.
+// directly with constructed PairSteps: the elastic parallel bond (docs/model.md 2), tensile
+// softening (Eqs. 5-7), the damage-reduced Mohr-Coulomb shear strength (Eqs. 3, 4, 8) and the
+// frictional contact after breakage (docs/model.md 2.3). Sign conventions: loads are those on j,
+// the normal points i -> j, the bond's normal force is tension-positive.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -385,7 +385,7 @@ TEST(BondLaw, TwistAloneBreaksInShear) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Frictional contact after breakage (SPEC 2.3)
+// Frictional contact after breakage (docs/model.md 2.3)
 
 TEST(ContactLaw, CompressionOnlyNoCohesion) {
   const Real kn = 1.5e7, ks = 0.75e7, mu = 0.1;

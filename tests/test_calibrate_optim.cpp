@@ -1,6 +1,6 @@
 // The calibration's optimiser plumbing on an analytic stand-in for the DEM (no simulation):
 // sigma_c = sigma_n (3.2 + 13 mu_b) g(alpha), sigma_f = 2 sigma_n h(alpha), shaped like the
-// paper's Eqs. 13-14 and homogeneous of degree one in sigma_n as SPEC 9 says the DEM is.
+// paper's Eqs. 13-14 and homogeneous of degree one in sigma_n as docs/model.md 9 says the DEM is.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -396,7 +396,7 @@ TEST(Identifiability, ThreeUnknownsTwoTargetsIsRefusedBeforeAnyRun) {
   EXPECT_TRUE(std::isinf(u.condition_number));
   for (double s : u.parameter_sigma) EXPECT_TRUE(std::isinf(s));
 
-  // The ratio alone cannot fix sigma_n (SPEC 9); two strengths and the paper's alpha = 1 can.
+  // The ratio alone cannot fix sigma_n (docs/model.md 9); two strengths and alpha = 1 can.
   Targets ratio_only;
   ratio_only.ratio = 2.0;
   EXPECT_FALSE(cal::identifiable(ParameterSpace({{"sigma_n_MPa", 0.1, 2.0, 0.5, true, false, 0}}),

@@ -1,8 +1,8 @@
 // The critical time step (dem/critical_step.h) and the linearised stiffness behind it: the
 // Lanczos estimate against a dense eigen-solve, the Gershgorin bound, consistency of
 // stiffness_product with the forces Simulation::step() computes, a cantilever solved statically
-// against beam theory, and the run's behaviour just below and just above the estimate (SPEC 4),
-// including the refusal and the divergence report of dem::simulate().
+// against beam theory, and the run's behaviour just below and just above the estimate
+// (docs/model.md 4.2), including the refusal and the divergence report of dem::simulate().
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
@@ -94,7 +94,7 @@ TEST(CriticalStep, LanczosMatchesDenseEigenSolveOnHcpBlock) {
 }
 
 TEST(CriticalStep, LanczosMatchesDenseEigenSolveWithTools) {
-  // A small compression sample between its two plates: the tool contacts count (SPEC 4).
+  // A small compression sample between its two plates: the tool contacts count (docs/model.md 4.2).
   CompressionScene c;
   c.a1 = 0.04;
   c.a2 = 0.035;
@@ -112,7 +112,7 @@ TEST(CriticalStep, LanczosMatchesDenseEigenSolveWithTools) {
 }
 
 TEST(CriticalStep, TwelveNeighboursShortenTheStepBy2To2Point6) {
-  // SPEC 4: a single bond's sqrt(m / Kn) is about 2.3 times the true critical step of HCP.
+  // docs/model.md 4.2: a single bond's sqrt(m / Kn) is about 2.3 times HCP's true critical step.
   for (const Counts& n : {Counts{5, 5, 6}, Counts{5, 5, 15}}) {
     const Block b = hcp_block(n);
     const CriticalStep c = critical_step(b.model, initial_state(b.model, b.x));

@@ -155,7 +155,8 @@ TEST(HardCases, RubbleStaysFiniteAndBounded) {
 
 // ---------------------------------------------------------------------------------------------
 // Regression tests for bugs found by this suite in code this file does not own (docs/stability.md,
-// "Findings"). BUGs 1-7 are fixed and each test now guards its fix; BUGs 8 and 9 are open (skipped).
+// "Findings"). BUGs 1-7 are fixed and each test now guards its fix; BUGs 8 and 9 are open
+// (skipped).
 
 // BUG 1, fixed in the working tree by the kernel change of 20:30-20:35 (dem/critical_step.h
 // damped_critical_step; r.dt = opt.dt_fraction * r.dt_critical in dem/simulate.cpp). Before it, the
@@ -318,13 +319,13 @@ TEST(HardCaseRegression, ViscousDampingStepIsStableBelowTheCriticalFraction) {
 // BUG 9, fixed (dem/simulate.cpp, the stop rule; found by the slow suite's b16_weibull_1,
 // docs/stability.md "Findings"). With wide strength scatter (imperfections.weibull_modulus = 1)
 // a near-zero-strength bond under a tool breaks as the tool arrives; the beam vibrates, the
-// tool force dips below half the contact load and SPEC 5.3 taken literally ended the run as a
-// completed measurement ("ok") with the contact load as the peak: b30 "ok" after 61 steps at
-// 0.187 MPa with 1 of 163 bonds broken, while the same beam with the stop rule relaxed
-// (stop_fraction = 1e-9) carries 0.961 MPa (21 breaks). The fix: the load must stay below the
-// stop fraction for run.stop_hold_periods (default 0.5) of the sample's estimated period
-// 2 pi sqrt(M delta_peak / P_peak). Measured on b30: holds 0 and 0.1 still stop on the dip,
-// 0.2 and above find the true peak (weibull m = 1 and alpha = 0.02 alike).
+// tool force dips below half the contact load and the stop rule without its hold
+// (docs/model.md 5.3) ended the run as a completed measurement ("ok") with the contact load as the
+// peak: b30 "ok" after 61 steps at 0.187 MPa with 1 of 163 bonds broken, while the same beam with
+// the stop rule relaxed (stop_fraction = 1e-9) carries 0.961 MPa (21 breaks). The fix: the load
+// must stay below the stop fraction for run.stop_hold_periods (default 0.5) of the sample's
+// estimated period 2 pi sqrt(M delta_peak / P_peak). Measured on b30: holds 0 and 0.1 still stop on
+// the dip, 0.2 and above find the true peak (weibull m = 1 and alpha = 0.02 alike).
 TEST(HardCaseRegression, LocalFailureUnderAToolDoesNotEndTheMeasurement) {
   const hard::Outcome relaxed = hard::check_case(
       bending("b30_weibull_1_relaxed_stop", {"imperfections.weibull_modulus=1", "run.stop_fraction=1e-9"}, Expect::Peak));

@@ -91,7 +91,8 @@ std::vector<Case> slow_cases() {
       bending("b16_speed_10m_s", {"bending.loading_speed_m_s=10", "bending.approach_speed_m_s=10"}, Expect::Converged),
       // Seeded strength scatter (Weibull m = 1, the widest allowed). The beam's "ok" at 0.14 MPa is
       // BUG 9 (open): a premature stop on a contact failure under a tool; the beam carries 0.72 MPa
-      // with the stop rule relaxed (test_hard_cases.cpp, LocalFailureUnderAToolDoesNotEndTheMeasurement).
+      // with the stop rule relaxed (test_hard_cases.cpp,
+      // LocalFailureUnderAToolDoesNotEndTheMeasurement).
       compression("c20_weibull_1", {"imperfections.weibull_modulus=1"}, Expect::Peak),
       bending("b16_weibull_1", {"imperfections.weibull_modulus=1"}, Expect::Peak),
       // Degenerate samples at D = 20 / 16 mm.
@@ -124,8 +125,9 @@ TEST(HardCasesSlow, SmallParticlesInThePaperBox) {
               o.r.bonds, static_cast<long long>(o.r.steps), o.r.wall_s, o.r.peak_stress / 1e6);
 }
 
-// The time-step fraction moves a perfect lattice's peak only by its cascade scatter (SPEC 5.4):
-// the spread over 0.05 to 0.95 of the damped critical step, reported, with a loose bound.
+// The time-step fraction moves a perfect lattice's peak only by its cascade scatter
+// (docs/model.md 5.4): the spread over 0.05 to 0.95 of the damped critical step, reported, with a
+// loose bound.
 TEST(HardCasesSlow, TimeStepFractionScatter) {
   std::vector<double> peaks;
   for (const char* f : {"0.05", "0.2", "0.5", "0.8", "0.95"}) {

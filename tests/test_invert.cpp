@@ -17,8 +17,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Homogeneous of degree one in sigma_n (SPEC 9) with a small rate effect, so that the polish
-// has something to correct: sigma_c = sn^0.97 (3.2 + 13 mu_b), sigma_f = 2 sn^0.97.
+// Homogeneous of degree one in sigma_n (docs/model.md 9) with a small rate effect, so that the
+// polish has something to correct: sigma_c = sn^0.97 (3.2 + 13 mu_b), sigma_f = 2 sn^0.97.
 cal::Strengths analytic(const cal::Point& p) {
   cal::Strengths s;
   s.ok = true;

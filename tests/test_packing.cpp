@@ -1,5 +1,5 @@
-// Lattices and bond topology (dem/packing.h, build_model): the SPEC 5.1 / 5.2 sample sizes, the
-// 12-neighbour coordination of HCP and FCC, and a deterministic, sorted bond list.
+// Lattices and bond topology (dem/packing.h, build_model): the docs/model.md 5.1 / 5.2 sample
+// sizes, the 12-neighbour coordination of HCP and FCC, and a deterministic, sorted bond list.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -32,7 +32,7 @@ std::vector<int> coordination(const std::vector<BondPair>& pairs, size_t n) {
 }
 
 TEST(Packing, CompressionSampleExtents) {
-  // SPEC 5.1: 5 x 5 x 15 HCP at D = 20 mm spans 100 x 75.05 x 228.6 mm centre to centre.
+  // docs/model.md 5.1: 5 x 5 x 15 HCP at D = 20 mm spans 100 x 75.05 x 228.6 mm centre to centre.
   const Real d = 0.020;
   const Counts n{5, 5, 15};
   const auto x = lattice_positions(Lattice::HCP, d, n);
@@ -55,7 +55,8 @@ TEST(Packing, CompressionSampleExtents) {
 
 TEST(Packing, CountsForBox) {
   EXPECT_EQ(counts_for_box(Lattice::HCP, 0.020, {0.100, 0.075, 0.2286}), (Counts{5, 5, 15}));
-  // SPEC 5.2: bending box at D = 16 mm, lattice axes (length, height, width) = (500, 60, 52).
+  // docs/model.md 5.2: bending box at D = 16 mm, lattice axes (length, height, width) =
+  // (500, 60, 52).
   EXPECT_EQ(counts_for_box(Lattice::HCP, 0.016, {0.500, 0.060, 0.052}), (Counts{31, 5, 5}));
   // A count one larger along any axis no longer fits (the rule is "the largest that fits").
   const Real tol = 0.02 * 0.016;
@@ -167,7 +168,8 @@ TEST(Packing, BuildModelBondsMatchTouchingPairs) {
 
 TEST(Packing, BondParametersFollowTable1) {
   // Two touching equal spheres: Kn = pi D E / 4, Ks = Kns = Kn / 2, A = pi R^2,
-  // kb = Kn I / A, kt = Ks J / A (SPEC 2), F_max = A sigma_n, u_max = F_max (1/Kn + 1/Kns).
+  // kb = Kn I / A, kt = Ks J / A (docs/model.md 2), F_max = A sigma_n,
+  // u_max = F_max (1/Kn + 1/Kns).
   const Real d = 0.02, r = d / 2;
   const Material mat;
   const Model m = build_model({Vec3(0, 0, 0), Vec3(d, 0, 0)}, {r, r}, mat, 1e-6);

@@ -177,7 +177,7 @@ TEST(Properties, BondLawInvariantsOnRandomWalks) {
       const std::string where = "walk " + std::to_string(walk) + " step " + std::to_string(step);
       const Real f_scale = p.f_max + p.kn * std::abs(distance - p.length0);
       if (broken) {
-        // The broken bond's contact (SPEC 2.3): compression only, Coulomb-capped shear.
+        // The broken bond's contact (docs/model.md 2.3): compression only, Coulomb-capped shear.
         PairLoad c, cq;
         const Real overlap = p.length0 - k.distance;
         frictional_contact(p.kn, p.ks, pair.material.mu, overlap, k, contact_shear, c);

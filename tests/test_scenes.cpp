@@ -1,4 +1,4 @@
-// The paper's two scenes (SPEC 5.1, 5.2): geometry, the stress formulas Eq. 10 and 11 on
+// The paper's two scenes (docs/model.md 5.1, 5.2): geometry, the stress formulas Eq. 10 and 11 on
 // synthetic loads, and small end-to-end runs that peak, stop by the stop rule and repeat.
 #include <gtest/gtest.h>
 
@@ -27,7 +27,7 @@ TEST(Scenes, CompressionIsThePapers5x5x15Lattice) {
   }
   EXPECT_DOUBLE_EQ(std::get<dem::Plane>(s.tools[0]).point.z(), zmin - c.diameter / 2);
   EXPECT_DOUBLE_EQ(std::get<dem::Plane>(s.tools[1]).point.z(), zmax + c.diameter / 2);
-  // H1 = 14 layers of sqrt(2/3) D = 228.6 mm (SPEC 5.1).
+  // H1 = 14 layers of sqrt(2/3) D = 228.6 mm (docs/model.md 5.1).
   EXPECT_NEAR(s.gauge_length, 14 * std::sqrt(2.0 / 3) * c.diameter, 1e-12);
 }
 

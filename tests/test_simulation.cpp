@@ -527,7 +527,7 @@ TEST(Simulation, CantileverWithLocalDampingSettlesNearTheDampedCriticalStep) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Tensile break and the frictional contact that follows (SPEC 2.3)
+// Tensile break and the frictional contact that follows (docs/model.md 2.3)
 
 TEST(Simulation, TensileBreakIsRecordedThenOnlyCompressionAndFrictionRemain) {
   const Vec3 n = Vec3::UnitZ();
@@ -621,9 +621,9 @@ TEST(Simulation, LooseParticleFindsANonBondedNeighbour) {
 }
 
 TEST(Simulation, BrokenBondContactKeepsTheBondStiffness) {
-  // SPEC 2.3: after breakage, a linear contact "with the same Kn". With the mean-radius disk rule
-  // and unequal spheres the bond's Kn = E pi ((Ra + Rb) / 2)^2 / (Ra + Rb) differs from the
-  // min-radius value; the contact must use the bond's.
+  // docs/model.md 2.3: after breakage, a linear contact "with the same Kn". With the mean-radius
+  // disk rule and unequal spheres the bond's Kn = E pi ((Ra + Rb) / 2)^2 / (Ra + Rb) differs from
+  // the min-radius value; the contact must use the bond's.
   Material mat;
   mat.bond_radius = BondRadiusRule::Mean;
   const Real ra = 0.010, rb = 0.006;

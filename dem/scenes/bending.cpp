@@ -1,5 +1,5 @@
-// Three-point bending (SPEC 5.2, the paper's Fig. 4): an HCP beam on two support cylinders, a
-// loading cylinder at mid-span; sigma_f = 3/2 P_max S / (b1 h1^2) (Eq. 11).
+// Three-point bending (docs/model.md 5.2, the paper's Fig. 4): an HCP beam on two support
+// cylinders, a loading cylinder at mid-span; sigma_f = 3/2 P_max S / (b1 h1^2) (Eq. 11).
 #include <cmath>
 #include <limits>
 #include <string>
@@ -65,7 +65,7 @@ SceneSetup setup_bending(const BendingScene& b, const Imperfection& imp) {
   s.loading_tool = 2;
   s.load_direction = Vec3::UnitZ();
 
-  // The section that enters Eq. 11 (SPEC 5.2: an open question answered by measurement).
+  // The section that enters Eq. 11 (docs/model.md 5.2: an open question answered by measurement).
   const int n_width = layers_across_width ? s.counts[2] : s.counts[1];
   const int n_height = layers_across_width ? s.counts[1] : s.counts[2];
   const Real pitch_width = b.diameter * (layers_across_width ? std::sqrt(2.0 / 3) : std::sqrt(3.0) / 2);

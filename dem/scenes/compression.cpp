@@ -1,5 +1,5 @@
-// Uniaxial compression (SPEC 5.1, the paper's Fig. 3): an HCP block between two plates, the
-// loading axis along the stacking direction; sigma_c = P_max / (a1 a2) (Eq. 10).
+// Uniaxial compression (docs/model.md 5.1, the paper's Fig. 3): an HCP block between two plates,
+// the loading axis along the stacking direction; sigma_c = P_max / (a1 a2) (Eq. 10).
 #include <cmath>
 
 #include "dem/scenes/scene.h"
@@ -26,7 +26,7 @@ SceneSetup setup_compression(const CompressionScene& c, const Imperfection& imp)
   s.tools.push_back(Plane{Vec3(0, 0, zmax + r), -Vec3::UnitZ(), Vec3(0, 0, -c.loading_speed)});
   s.loading_tool = 1;
   s.load_direction = Vec3::UnitZ();  // the particles push the top plate up
-  // Eq. 10 uses the nominal section; the strain gauge is the lattice height H1 (SPEC 5.1).
+  // Eq. 10 uses the nominal section; the strain gauge is the lattice height H1 (docs/model.md 5.1).
   // A zero nominal size (a one-row sample) falls back to one diameter.
   s.section_width = c.a1 > 0 ? c.a1 : c.diameter;
   s.section_height = c.a2 > 0 ? c.a2 : c.diameter;

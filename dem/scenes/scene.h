@@ -31,7 +31,7 @@ struct SceneSetup {
   Real section_width = 0, section_height = 0, span = 0, gauge_length = 0;  // [m]
 };
 
-// Seeded position jitter of a perfect lattice (SPEC 5.4): each coordinate moves by up to
+// Seeded position jitter of a perfect lattice (docs/model.md 5.4): each coordinate moves by up to
 // `fraction` x D, uniformly. Applied before the tools are placed, so that they touch the
 // perturbed sample without overlapping it (a preloaded sample breaks bonds at t = 0).
 struct Imperfection {
