@@ -34,7 +34,7 @@ test: build
 bench: build
 	./$(BUILD)/bench/icedem_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 
-# libFuzzer targets of every input reader (fuzz/), each run for FUZZ_SECONDS (issue 8).
+# libFuzzer targets of every input reader (fuzz/), each run for FUZZ_SECONDS.
 FUZZ_SECONDS ?= 60
 fuzz: deps
 	@$(MAKE) --no-print-directory deps PKGS="clang libclang-rt-dev"

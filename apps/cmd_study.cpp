@@ -116,7 +116,7 @@ std::map<std::string, Study> studies() {
       a.cases.push_back(c(scene, "stop_fraction 0.8", scene, {"run.stop_fraction=0.8"}));
       a.cases.push_back(c(scene, "local damping 0.9", scene, {"run.local_damping=0.9"}));
       a.cases.push_back(c(scene, "density x4 (mass scaling)", scene, {"material.density_kg_m3=3680"}));
-      // Further knobs (issue 7): each one default moved towards cheaper or dearer.
+      // Further knobs: each one default moved towards cheaper or dearer.
       const bool comp = scene == "compression";
       a.cases.push_back(c(scene, "0.5x loading speed", scene,
                           {sec + "loading_speed_m_s=" + std::string(comp ? "0.00625" : "0.003125")}));

@@ -1,5 +1,5 @@
 // The hard-case harness shared by tests/test_hard_cases.cpp (the fast subset, default suite) and
-// tests/test_hard_cases_slow.cpp (the full suite, ctest label "slow"); issue 8, item 1.
+// tests/test_hard_cases_slow.cpp (the full suite, ctest label "slow").
 //
 // A case is an example file plus `--set` overrides, exactly what `icedem run` takes, so every row
 // of docs/stability.md is reproduced by the command the test prints:
@@ -119,7 +119,7 @@ inline bool all_finite(const std::vector<Real>& v) {
   return std::all_of(v.begin(), v.end(), [](Real x) { return std::isfinite(x); });
 }
 
-// The physical-sense checks of a converged run (issue 8).
+// The physical-sense checks of a converged run (docs/stability.md, section 1).
 inline void expect_sensible(const Case& c, const Outcome& o) {
   const dem::Result& r = o.r;
   for (const auto* v : {&r.curve.time, &r.curve.displacement, &r.curve.force, &r.curve.stress, &r.curve.strain})

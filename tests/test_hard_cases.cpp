@@ -1,12 +1,12 @@
-// Hard cases, fast subset (issue 8, item 1; the full suite is test_hard_cases_slow.cpp): both
+// Hard cases, fast subset (the full suite is test_hard_cases_slow.cpp): both
 // scenes on small lattices (compression at D = 40 mm, 32 particles; a 250 mm beam at D = 30 mm,
 // 48 particles) at the edges of the parameter space a calibrator may visit, degenerate samples,
 // post-failure rubble, dynamic loading and runs that never peak. Each case converges to a
 // sensible result or stops with a named error (tests/hard_cases.h); the outcome is pinned.
 // Every row prints as "[hard] | name | command | ..." for docs/stability.md.
 //
-// The regression tests at the end reproduce bugs found by this suite in code this file does not
-// own; they are skipped (GTEST_SKIP, naming the bug) until the bug is fixed.
+// The regression tests at the end each guard one hazard of the kernel (docs/stability.md,
+// section 5): the situation that exposes it and the outcome the kernel must give there.
 #include <cstdlib>
 
 #include "dem/cell_grid.h"
@@ -97,8 +97,8 @@ std::vector<Case> fast_cases() {
                   {"compression.diameter_mm=20", "compression.a1_mm=0", "compression.a2_mm=0", "compression.height_mm=1"},
                   Expect::NoPeak),
       bending("b30_one_layer", {"bending.width_mm=0"}, Expect::Peak),
-      // A chain of 9 spheres: stable, but the energy-balance check of commit 01752d3 stops it as
-      // diverged (regression test EnergyBalanceCheckDoesNotStopAStableRun, BUG 7).
+      // A chain of 9 spheres, the edge case of the energy-balance check (its strict version is
+      // the regression test EnergyBalanceCheckDoesNotStopAStableRun).
       bending("b30_one_row", {"bending.width_mm=0", "bending.height_mm=1"}, Expect::ConvergedOrDiverged),
       bending("b30_layers_vertical", {"bending.stacking=\"height\""}, Expect::Peak),
       // Runs that never reach a peak within the displacement or step limit.
@@ -139,10 +139,10 @@ TEST(HardCases, LoadingRateChangesTheStrengthButStaysFinite) {
 
 // Post-failure rubble: crushing on past the peak with the stop rule nearly off (stop_fraction
 // 1e-9, displacement limit 15 % strain), most bonds broken and the contact search doing the work.
-// Measured: the 32-sphere sample shatters, the fragments fly off faster than the plate (41 x its
-// speed) and the plate force drops to exactly 0 at 0.63 mm, which ends the run by the stop rule
-// (stop_fraction must be > 0); so this case covers a mostly broken lattice and the contact
-// search over loose fragments, not a long crush (docs/stability.md, "What remains").
+// The 32-sphere sample shatters: the fragments fly off faster than the plate and the plate force
+// drops to exactly 0, which ends the run by the stop rule (stop_fraction must be > 0); so this
+// case covers a mostly broken lattice and the contact search over loose fragments, not a long
+// crush (docs/stability.md, section 6).
 TEST(HardCases, RubbleStaysFiniteAndBounded) {
   const hard::Outcome o = hard::check_case(
       compression("c40_rubble", {"run.stop_fraction=1e-9", "run.max_displacement_mm=30"}, Expect::Converged));
@@ -154,31 +154,25 @@ TEST(HardCases, RubbleStaysFiniteAndBounded) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Regression tests for bugs found by this suite in code this file does not own (docs/stability.md,
-// "Findings"). BUGs 1-7 are fixed and each test now guards its fix; BUGs 8 and 9 are open
-// (skipped).
+// Regression tests: one hazard each (docs/stability.md, section 5).
 
-// BUG 1, fixed in the working tree by the kernel change of 20:30-20:35 (dem/critical_step.h
-// damped_critical_step; r.dt = opt.dt_fraction * r.dt_critical in dem/simulate.cpp). Before it, the
-// critical step was that of the undamped system, but Cundall local damping shortens the stable
-// step to about 1 / sqrt(1 + local_damping) of it, 0.767 at the default 0.7 (measured: the b30 beam
-// at sigma_n^b = 100 MPa was stable at dt_fraction 0.78 and diverged at 0.79), so the default
-// dt_fraction 0.8 was above the limit: that beam diverged at step 320, the paper's D = 16 mm beam
-// at 100 MPa at step 23936, b30 with alpha = 50 at step 320.
+// The default time step under the default damping. Cundall local damping shortens the stable step
+// to about 1 / sqrt(1 + local_damping) of the undamped critical step (0.767 at 0.7), so the run's
+// step is the damped critical step times dt_fraction (dem/critical_step.h damped_critical_step).
+// Strong bonds, which keep the lattice intact and elastic for long, are where a step above the
+// damped limit shows: both beams must run at the default fraction without diverging.
 TEST(HardCaseRegression, DefaultStepIsStableUnderDefaultLocalDamping) {
   hard::check_case(bending("b30_sigma_100MPa_default_dt", {"material.sigma_n_MPa=100", "material.sigma_s_MPa=50"},
                            Expect::NoPeak));
   hard::check_case(bending("b30_alpha_50_default_dt", {"material.sigma_s_MPa=37"}, Expect::Peak));
 }
 
-// BUG 2 (dem/simulate.cpp: the divergence check ran only when step % check_every == 0 and the stop
-// rule set Status::Ok without one): a blow-up that breaks bonds and drops the load between two
-// checks was reported as a completed measurement. Measured with the kernel built at 20:21: with
-// run.check_every = 100000 the b30 beam at sigma_n^b = 100 MPa ended "ok" at 1.42 MPa after 324
-// steps (the stable result is no_peak at 26 MPa); at the default check_every = 64, local_damping
-// 0.5 with dt_fraction 0.87 ended "ok" at 0.95 MPa after 181 steps. Either run must now give the
-// stable answer or stop as Diverged; a forced overcritical step with checks sparser than the run
-// must stop as Diverged.
+// A blow-up between two divergence checks (run.check_every apart) breaks bonds and drops the load,
+// which the stop rule would take for a completed measurement; a final check before any "ok" or
+// limit stop prevents that. With sparse checks, or a damping and step close to the stability
+// edge, the strong beam must give the stable answer (no_peak at the reference peak, within 2 %)
+// or stop as diverged; a forced overcritical step with checks sparser than the run must stop as
+// diverged.
 TEST(HardCaseRegression, BlowUpBetweenChecksIsNotReportedAsAMeasurement) {
   const std::vector<std::string> strong = {"material.sigma_n_MPa=100", "material.sigma_s_MPa=50"};
   const hard::Outcome reference =
@@ -197,15 +191,11 @@ TEST(HardCaseRegression, BlowUpBetweenChecksIsNotReportedAsAMeasurement) {
                                Expect::Diverged));
 }
 
-// BUG 3 (dem/simulate.cpp: the position jitter was applied after setup_compression / setup_bending
-// placed the tools against the unjittered lattice): with imperfections.position_jitter > 0 the end
-// particles started inside the plates (the beam inside the nose and supports) by up to jitter x D.
-// The overlap forces snapped bonds in the first steps and the stop rule fired: at 0.005,
-// compression D = 40 mm ended "ok" after 13 steps at 0.82 MPa. Fixed: the scenes jitter the
-// lattice before placing the tools. A jitter small against the bond failure elongation
-// (sigma_n^b / E = 7.4e-4 D) must leave the strength nearly unchanged; a large one (0.005 D,
-// seven times that elongation) lowers it, because the plates then meet one sphere at a time, but
-// no bond may break before the tool has loaded the sample.
+// Position jitter is applied before the tools are placed, so the tools touch the perturbed sample
+// without overlapping it (an overlap would snap bonds in the first steps and end the run on a
+// false peak). No bond may break before the tool has loaded the sample (step 100); a jitter small
+// against the bond failure elongation (sigma_n^b / E = 7.4e-4 D) must leave the strength nearly
+// unchanged; a large one (0.005 D) lowers it, because the plates then meet one sphere at a time.
 TEST(HardCaseRegression, JitteredSampleIsNotPreloadedByTheTools) {
   for (const char* scene : {"compression", "bending"}) {
     const bool c = std::string(scene) == "compression";
@@ -227,23 +217,16 @@ TEST(HardCaseRegression, JitteredSampleIsNotPreloadedByTheTools) {
   }
 }
 
-// BUG 4 (dem/simulate.cpp: r.message is preset to "displacement limit reached ..." and the loop
-// ends on `disp >= max_disp || step >= opt.max_steps` without saying which): a run stopped by
-// run.max_steps says it reached the displacement limit.
+// A run stopped by run.max_steps says so, not "displacement limit reached".
 TEST(HardCaseRegression, StepLimitIsNamedInTheMessage) {
   const hard::Outcome o = hard::check_case(compression("c40_step_limit", {"run.max_steps=100"}, Expect::NoPeak));
   EXPECT_NE(o.r.message.find("step limit"), std::string::npos) << o.r.message;
 }
 
-// BUG 5 (dem/cell_grid.h, CellGrid::build: dims = extent / cell per axis, clamped at 1024, and
-// start_ holds one entry per cell): the grid's memory and build time grow with the cube of the
-// particles' bounding box, not with their number. Two particles 3 m apart on a diagonal with the
-// D = 20 mm cell (0.024 m) make 2e6 cells (94 ms per build, measured); 6 m, 1.6e7 cells (0.7 s);
-// from 24.6 m on the clamp gives 1024^3 = 1.07e9 cells, 4.3 GB for start_ alone. The contact list
-// is rebuilt whenever a loose particle moved half a skin, i.e. every step for a fast fragment,
-// and a runaway particle is only stopped at the next divergence check (up to
-// run.check_every = 100000 steps later). Suggested fix: hash the occupied cells (a table sized
-// to the number of points), or grow the cell until the cell count is O(number of points).
+// The contact grid hashes the occupied cells, so its memory grows with the number of points, not
+// with the volume of their bounding box: a fragment that runs away (the contact list is rebuilt
+// every step for it until the next divergence check) must not make a dense grid of 1e9 cells.
+// Two points 3 m apart with the D = 20 mm cell need a handful of buckets and find each other.
 TEST(HardCaseRegression, ContactGridSizeDoesNotScaleWithTheBoundingBoxVolume) {
   const std::vector<dem::Vec3> x{dem::Vec3::Zero(), dem::Vec3(3, 3, 3)};
   const dem::CellGrid grid(x, 0.024);
@@ -253,15 +236,9 @@ TEST(HardCaseRegression, ContactGridSizeDoesNotScaleWithTheBoundingBoxVolume) {
   EXPECT_EQ(near, 1);
 }
 
-// BUG 6 (dem/params.cpp validate() bounds sizes, moduli and densities only by > 0 and finite;
-// dem/critical_step.cpp `out.dt = omega > 0 ? 2 / omega : 1e300` turns a non-finite omega_max into
-// a step of 1e300 s): inputs at absurd scales pass validation and fail inside the run. Measured:
-// material.E_GPa = 1e299 or density_kg_m3 = 1e-300 give omega_max = inf, dt = 1e300 s and
-// "diverged at step 1 (t = 6135719910778963786...)" with a 300-digit time; diameter_mm = 1e-300
-// (a1 = a2 = 0, height_mm = 1e-300) gives peak_stress = NaN (0 x an infinite 1 / D^2);
-// run.dt_fraction = 1e-300 is accepted and steps without moving until run.max_steps (2e7 by
-// default, hours). Suggested fix: physical ranges in validate() (for example D >= 1e-4 m, E and
-// rho within a few decades of ice, dt_fraction >= 1e-3) and a refusal when omega_max is not finite.
+// Inputs at absurd scales are refused by validation, naming the key, before any work: a modulus
+// or density that makes omega_max infinite, a diameter that makes the stress NaN, a time-step
+// fraction that would step for hours without moving.
 TEST(HardCaseRegression, AbsurdScalesAreRefusedBeforeAnyWork) {
   for (const Case& c :
        {compression("c40_E_1e299GPa", {"material.E_GPa=1e299"}, Expect::Refused, "material.E_GPa"),
@@ -274,20 +251,12 @@ TEST(HardCaseRegression, AbsurdScalesAreRefusedBeforeAnyWork) {
     hard::check_case(c);
 }
 
-// BUG 7 (introduced by commit 01752d3: dem/simulation.cpp Simulation::integrate accumulates the
-// local-damping work as (fd . v_now) dt with v_now = v(t - dt/2) + dt/2 F / m from the undamped
-// force, and dem/simulate.cpp stops a run when kinetic + strain energy > 1.1 (W - damping work) +
-// 0.05 W): the damping work is overestimated by about alpha^2 |F|^2 dt^2 / (2 m) per particle and
-// step, which is comparable to the dissipation itself in fast modes, so a stable run can hold
-// "more energy than the tools put in". Measured on the b30 one-row beam (9 spheres, a chain):
-// "diverged at step 64 ... 0.000335 J against 0.000253 J net of damping" at the default
-// dt_fraction 0.8, at step 31 with check_every = 1 and dt_fraction 0.6; stepping the same model
-// by hand at 0.6 the fastest particle stays at 0.045-0.067 m/s (the nose moves at 0.05 m/s) for
-// 400 steps while the ratio held / (W - damping work) peaks at 1.29 (step 30) and falls below 1:
-// nothing blows up. Undamped, dt_fraction 0.99 runs to the peak (1.34 MPa). Suggested fix: count
-// the damping work with the velocity the step actually uses, (v(t - dt/2) + v(t + dt/2)) / 2,
-// and the kinetic energy with synchronised velocities; or give the check a tolerance that
-// covers the leapfrog's O(dt^2) energy error.
+// The energy-balance check (kinetic + strain energy against the work of the tools net of the
+// damping work) counts the local-damping work with the velocity the leapfrog actually moves at,
+// (v(t - dt/2) + v(t + dt/2)) / 2; counted with the undamped force's velocity it overestimates
+// the dissipation by about alpha^2 |F|^2 dt^2 / (2 m) per particle and step, which in the fast
+// modes of a 9-sphere chain is as large as the dissipation itself. That chain is stable at the
+// default step and at 0.6 with a check every step: it must reach its peak.
 TEST(HardCaseRegression, EnergyBalanceCheckDoesNotStopAStableRun) {
   hard::check_case(bending("b30_one_row", {"bending.width_mm=0", "bending.height_mm=1"}, Expect::Peak));
   hard::check_case(
@@ -295,19 +264,11 @@ TEST(HardCaseRegression, EnergyBalanceCheckDoesNotStopAStableRun) {
               Expect::Peak));
 }
 
-// BUG 8, FIXED (dem/critical_step.cpp damped_critical_step returned dt_crit unchanged for
-// Damping::Viscous; found by this suite, docs/stability.md "Findings"). Like Cundall local damping
-// (BUG 1), a dashpot evaluated with the leapfrog's half-step velocity shortens the stable step:
-// for one mode of damping ratio z it is 2 / omega (sqrt(1 + z^2) - z). The pair dashpot
-// c = 2 zeta sqrt(m_eff k) (zeta = run.viscous_damping, 0.05) damps the lattice's highest mode
-// more than zeta because omega_max is about 3 x sqrt(k / m_eff) (docs/model.md), so the run
-// diverges below the accepted fraction 1. Measured (c40 and b30, viscous, zeta = 0.05): stable at
-// dt_fraction 0.8 and 0.85; "diverged at step 48" (c40) and "step 128" (b30) at 0.9, step 24 / 28
-// at 0.95, step 19 / 21 at 0.99. The outcome is a named error, so the cases above accept it, but
-// every accepted fraction should be stable as it is for local damping. Suggested fix:
-// damped_critical_step(dt, Viscous, zeta) = dt (sqrt(1 + z^2) - z) with z = 3 zeta (0.86 at the
-// default; or z from omega_max and the smallest pair frequency). Fixed with z = 5 zeta, which
-// also covers zeta = 0.2 (stable at 0.3, diverged at 0.5 of the undamped step).
+// Viscous damping shortens the stable step as local damping does: a dashpot evaluated with the
+// leapfrog's half-step velocity gives 2 / omega (sqrt(1 + z^2) - z) for one mode of damping ratio
+// z, and the pair dashpot c = 2 zeta sqrt(m_eff k) damps the lattice's highest mode more than
+// zeta (omega_max is about 3 x sqrt(k / m_eff)). The damped critical step uses z = 5 zeta
+// (docs/model.md 4.1), so every accepted fraction, 0.9 and 0.99 here, must run to a peak.
 TEST(HardCaseRegression, ViscousDampingStepIsStableBelowTheCriticalFraction) {
   for (const char* f : {"0.9", "0.99"}) {
     const std::vector<std::string> set = {std::string("run.dt_fraction=") + f, "run.damping=\"viscous\""};
@@ -316,16 +277,14 @@ TEST(HardCaseRegression, ViscousDampingStepIsStableBelowTheCriticalFraction) {
   }
 }
 
-// BUG 9, fixed (dem/simulate.cpp, the stop rule; found by the slow suite's b16_weibull_1,
-// docs/stability.md "Findings"). With wide strength scatter (imperfections.weibull_modulus = 1)
-// a near-zero-strength bond under a tool breaks as the tool arrives; the beam vibrates, the
-// tool force dips below half the contact load and the stop rule without its hold
-// (docs/model.md 5.3) ended the run as a completed measurement ("ok") with the contact load as the
-// peak: b30 "ok" after 61 steps at 0.187 MPa with 1 of 163 bonds broken, while the same beam with
-// the stop rule relaxed (stop_fraction = 1e-9) carries 0.961 MPa (21 breaks). The fix: the load
-// must stay below the stop fraction for run.stop_hold_periods (default 0.5) of the sample's
-// estimated period 2 pi sqrt(M delta_peak / P_peak). Measured on b30: holds 0 and 0.1 still stop on
-// the dip, 0.2 and above find the true peak (weibull m = 1 and alpha = 0.02 alike).
+// A local failure under a tool does not end the measurement (docs/model.md 5.3). With wide
+// strength scatter (imperfections.weibull_modulus = 1) a near-zero-strength bond under a tool
+// breaks as the tool arrives; the beam vibrates and the tool force dips below half the contact
+// load. The run completes only once the load has stayed below the stop fraction for
+// run.stop_hold_periods (default 0.5) of the sample's estimated period, so it must find the same
+// peak as with the stop rule relaxed (stop_fraction = 1e-9), and still stop earlier than that
+// run. With the hold at 0 the dip ends the run below half the true peak; with a tiny shear
+// strength (alpha = 0.02) the hold must let the beam break more than 20 bonds.
 TEST(HardCaseRegression, LocalFailureUnderAToolDoesNotEndTheMeasurement) {
   const hard::Outcome relaxed = hard::check_case(
       bending("b30_weibull_1_relaxed_stop", {"imperfections.weibull_modulus=1", "run.stop_fraction=1e-9"}, Expect::Peak));
@@ -338,7 +297,7 @@ TEST(HardCaseRegression, LocalFailureUnderAToolDoesNotEndTheMeasurement) {
   const hard::Outcome no_hold = hard::check_case(
       bending("b30_weibull_1_no_hold", {"imperfections.weibull_modulus=1", "run.stop_hold_periods=0"}, Expect::Peak));
   EXPECT_LT(no_hold.r.peak_stress, 0.5 * relaxed.r.peak_stress);
-  // The same dip with a tiny shear strength (alpha = 0.02): 0.180 MPa without the hold.
+  // The same dip with a tiny shear strength (alpha = 0.02).
   const hard::Outcome alpha = hard::check_case(bending("b30_alpha_0.02_hold", {"material.sigma_s_MPa=0.0148"}, Expect::Peak));
   EXPECT_GT(alpha.r.broken_tension + alpha.r.broken_shear, 20) << "peak " << alpha.r.peak_stress << " MPa";
 }

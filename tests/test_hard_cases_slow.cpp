@@ -1,4 +1,4 @@
-// Hard cases, full suite (issue 8, item 1; ctest label "slow", not in `make test`): the paper-size
+// Hard cases, full suite (ctest label "slow", not in `make test`): the paper-size
 // scenes of examples/ (compression 5 x 5 x 15 at D = 20 mm, 375 particles; the 500 mm beam at
 // D = 16 mm, 775 particles) at the edges of the parameter space, small particles (D = 5 mm in
 // the compression box, about 21,000 particles), the time-step fraction from 0.05 to 0.99, dynamic
@@ -85,14 +85,12 @@ std::vector<Case> slow_cases() {
                   Expect::Peak),
       bending("b16_speed_1m_s", {"bending.loading_speed_m_s=1", "bending.approach_speed_m_s=1"}, Expect::Peak),
       // An impact at 1,600 times the quasi-static speed: the load dips below the stop fraction
-      // at step ~125 and bounces back before the stop rule's hold (BUG 9) is over, and the
-      // displacement limit comes at step 244 with the load up: no_peak, named. (Before the hold
-      // it stopped "ok" on the dip, at the same 39.16 MPa impact peak.)
+      // and bounces back before the stop rule's hold (docs/model.md 5.3) is over, and the
+      // displacement limit may come with the load up: ok or no_peak, either named.
       bending("b16_speed_10m_s", {"bending.loading_speed_m_s=10", "bending.approach_speed_m_s=10"}, Expect::Converged),
-      // Seeded strength scatter (Weibull m = 1, the widest allowed). The beam's "ok" at 0.14 MPa is
-      // BUG 9 (open): a premature stop on a contact failure under a tool; the beam carries 0.72 MPa
-      // with the stop rule relaxed (test_hard_cases.cpp,
-      // LocalFailureUnderAToolDoesNotEndTheMeasurement).
+      // Seeded strength scatter (Weibull m = 1, the widest allowed): weak bonds under the tools
+      // fail at first contact, and the run must still measure the sample's peak (the small-beam
+      // version is test_hard_cases.cpp, LocalFailureUnderAToolDoesNotEndTheMeasurement).
       compression("c20_weibull_1", {"imperfections.weibull_modulus=1"}, Expect::Peak),
       bending("b16_weibull_1", {"imperfections.weibull_modulus=1"}, Expect::Peak),
       // Degenerate samples at D = 20 / 16 mm.

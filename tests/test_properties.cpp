@@ -1,6 +1,6 @@
 // Seeded property tests of the interaction laws (dem/bond_law.h, dem/contact_law.h) and of the
 // pair and tool loads Simulation::step() applies, on thousands of random kinematics drawn across
-// the parameter ranges of issue 8 (alpha 0.02-50, mu_b 0-1, bond strengths 0.01-100 MPa,
+// the hard cases' parameter ranges (alpha 0.02-50, mu_b 0-1, bond strengths 0.01-100 MPa,
 // E 0.05-20 GPa, Ks/Kn 0.01-1, Kns/Kn 0.05-10, unequal radii, both bond-radius rules).
 // test_bond_law.cpp checks the laws against closed forms on hand-made steps; here the same laws
 // meet random walks that soften, unload, twist, tilt and break, and must keep their invariants:
