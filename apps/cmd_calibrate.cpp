@@ -1,7 +1,8 @@
 // `icedem calibrate [FILE.toml] [--target bohai-mean|bohai-max] [--sigma-c MPa] [--sigma-f MPa]
 // [--ratio R] [--ice ...] [--constraint alpha=1|mu_b=V|none] [--method M] [--json] [--validate]
 // [--out FILE.h5]`: bond parameters that reproduce target strengths, their sensitivity and
-// uncertainty, the journal and result in HDF5, and (with --validate) forward-validated errors.
+// uncertainty, the journal and result in HDF5 (by default a file named after the targets,
+// default_result_stem()), and (with --validate) forward-validated errors.
 // The work is calibrate/ (cal::run_calibration); this file maps options and prints. Under mpirun
 // the forward runs go to the ranks (apps/over_ranks.h).
 #include <Eigen/Core>
@@ -44,7 +45,8 @@ struct CalibrateArgs {
   std::string compression, bending;
   std::vector<std::string> set;
   std::vector<double> replicas;
-  std::string out = "calibration.h5";
+  std::string out;  // unless out_option was given: named by default_result_stem()
+  CLI::Option* out_option = nullptr;
   bool restart = false;
   bool validate = false;
   bool no_sensitivity = false;
@@ -203,6 +205,59 @@ void load_problem(const CalibrateArgs& a, Problem& p) {
   }
 }
 
+// The default result file, named after what it holds, so that calibrations of other targets never
+// meet in one file and a repeated one resumes its own: calibration_<targets>[_<constraint>].h5,
+// e.g. calibration_bohai-mean.h5, calibration_sigma_c3_sigma_f1.2_mu_b0.h5. The targets are the
+// dataset and the values given explicitly; the constraint is left out when it is the default,
+// alpha = 1. Without the ".h5": the stem.
+std::string default_result_stem(const cal::CalibrationConfig& c) {
+  std::string name = "calibration";
+  if (!c.dataset.empty()) name += "_" + c.dataset;
+  if (c.sigma_c_MPa > 0) name += "_sigma_c" + fmt(c.sigma_c_MPa, "%g");
+  if (c.sigma_f_MPa > 0) name += "_sigma_f" + fmt(c.sigma_f_MPa, "%g");
+  if (c.ratio > 0) name += "_ratio" + fmt(c.ratio, "%g");
+  if (c.fix == "none") return name + "_free";
+  if (c.fix == "alpha" && c.fix_value == 1.0) return name;
+  return name + "_" + c.fix + fmt(c.fix_value, "%g");
+}
+
+// Opens the journal: --out, or the default name. A default name that already holds another
+// problem (other run settings, bounds or weights for the same targets) is not an error: that
+// problem keeps its file, --restart included, and this one goes to the stem plus its
+// fingerprint, where a repeat finds it again.
+std::unique_ptr<cal::JournalFile> open_journal(const CalibrateArgs& a, const Problem& p,
+                                               const cal::CalibrationLog& log) {
+  const bool given = a.out_option && a.out_option->count() > 0;
+  if (given && a.out.empty()) return nullptr;
+  const std::string problem = cal::problem_text(p.c, *p.forward);
+  const std::string fingerprint = cal::fingerprint_of(problem);
+  auto open = [&](const std::string& path, bool restart) {
+    return std::make_unique<cal::JournalFile>(
+        path, p.space, p.targets, fingerprint,
+        std::map<std::string, std::string>{{"problem", problem}, {"calibration_toml", cal::to_toml(p.c)}},
+        restart);
+  };
+  try {
+    if (given) return open(a.out, a.restart);
+    const std::string stem = default_result_stem(p.c);
+    std::unique_ptr<cal::JournalFile> own;
+    try {
+      own = open(stem + ".h5", false);
+    } catch (const io::TableMismatch&) {
+      const std::string path = stem + "_" + fingerprint.substr(0, 8) + ".h5";
+      log(stem + ".h5 holds another calibration problem; this one is kept in " + path);
+      return open(path, a.restart);
+    }
+    if (!a.restart) return own;
+    own.reset();
+    return open(stem + ".h5", true);
+  } catch (const io::TableMismatch& e) {
+    throw Exit(kExitBadInput, std::string("calibrate: --out: ") + e.what());
+  } catch (const std::exception& e) {
+    throw Exit(kExitFailure, std::string("calibrate: --out: ") + e.what());
+  }
+}
+
 // Everything after loading: journal, calibration, validation, output. executor: where the
 // forward runs go (empty: threads of this process).
 void solve(const CalibrateArgs& a, Problem& p, const cal::BatchExecutor& executor) {
@@ -214,20 +269,7 @@ void solve(const CalibrateArgs& a, Problem& p, const cal::BatchExecutor& executo
     if (!a.quiet) std::fprintf(stderr, "calibrate: %s\n", line.c_str());
   };
 
-  std::unique_ptr<cal::JournalFile> journal;
-  if (!a.out.empty()) {
-    const std::string problem = cal::problem_text(c, *forward);
-    try {
-      journal = std::make_unique<cal::JournalFile>(
-          a.out, space, targets, cal::fingerprint_of(problem),
-          std::map<std::string, std::string>{{"problem", problem}, {"calibration_toml", cal::to_toml(c)}},
-          a.restart);
-    } catch (const io::TableMismatch& e) {
-      throw Exit(kExitBadInput, std::string("calibrate: --out: ") + e.what());
-    } catch (const std::exception& e) {
-      throw Exit(kExitFailure, std::string("calibrate: --out: ") + e.what());
-    }
-  }
+  const std::unique_ptr<cal::JournalFile> journal = open_journal(a, p, log);
 
   std::string target_text;
   if (!c.dataset.empty()) target_text = c.dataset + " ";
@@ -524,9 +566,11 @@ void add_calibrate_command(CLI::App& app) {
   cmd->add_option("--replicas", a->replicas,
                   "Each point the mean over runs at these time-step fractions (comma list), e.g. 0.75,0.8,0.85")
       ->delimiter(',');
-  cmd->add_option("--out", a->out, "Journal and result (HDF5); resumed when it exists; \"\" = none")
-      ->capture_default_str();
-  cmd->add_flag("--restart", a->restart, "Discard an existing journal at --out");
+  a->out_option = cmd->add_option(
+      "--out", a->out,
+      "Journal and result (HDF5); resumed when it exists; \"\" = none. Default: named after the "
+      "targets and the constraint, e.g. calibration_bohai-mean.h5, calibration_sigma_c3_sigma_f1.2_mu_b0.h5");
+  cmd->add_flag("--restart", a->restart, "Discard the existing journal (at --out, or this problem's default file)");
   cmd->add_flag("--validate", a->validate, "Forward-validate the fit (fresh runs, [validate] of the file)");
   cmd->add_flag("--no-sensitivity", a->no_sensitivity, "Skip the Jacobian (saves 2 pairs per free parameter)");
   cmd->add_flag("--json", a->json, "Print exactly one JSON object on stdout");

@@ -30,10 +30,13 @@ inline std::string read_file(const std::filesystem::path& p) {
   return s.str();
 }
 
-// `args` is appended to the binary's path as a shell command line.
-inline Output icedem(const std::string& args, const std::filesystem::path& dir) {
+// `args` is appended to the binary's path as a shell command line; it runs in the working
+// directory `cwd` when one is given.
+inline Output icedem(const std::string& args, const std::filesystem::path& dir,
+                     const std::filesystem::path& cwd = {}) {
   const auto err = dir / "stderr.txt";
-  const std::string cmd = std::string(ICEDEM_BINARY) + " " + args + " 2>" + err.string();
+  const std::string cd = cwd.empty() ? "" : "cd '" + cwd.string() + "' && ";
+  const std::string cmd = cd + std::string(ICEDEM_BINARY) + " " + args + " 2>" + err.string();
   Output o;
   FILE* p = popen(cmd.c_str(), "r");
   char buf[4096];

@@ -40,6 +40,14 @@ double json_number(const std::string& j, const std::string& key, const std::stri
   return std::strtod(j.c_str() + k + key.size() + 4, nullptr);
 }
 
+// The string after "key": (its first occurrence).
+std::string json_string(const std::string& j, const std::string& key) {
+  const size_t k = j.find("\"" + key + "\": \"");
+  if (k == std::string::npos) return "";
+  const size_t from = k + key.size() + 5;
+  return j.substr(from, j.find('"', from) - from);
+}
+
 std::vector<std::string> json_strings(const std::string& j, const std::string& key) {
   std::vector<std::string> out;
   size_t k = j.find("\"" + key + "\": [");
@@ -123,6 +131,48 @@ TEST(CalibrateCli, JsonContractAndRunOverridesReproduceTheFit) {
   EXPECT_EQ(json_number(again.out, "sensitivity_evaluations"), 0);
   EXPECT_NE(again.err.find("resuming"), std::string::npos) << again.err;
   fs::remove_all(dir);
+}
+
+// Without --out the result file is named after the targets and the constraint: a calibration of
+// other targets gets its own file instead of stopping on the first one's, a repeat resumes its own
+// file, and the same targets with other run settings (another problem) do not touch it.
+TEST(CalibrateCli, DefaultResultFileIsNamedAfterTheTargets) {
+  const fs::path cwd = temp_dir() / "default_names";
+  fs::remove_all(cwd);
+  fs::create_directories(cwd);
+  auto calibrate = [&](const std::string& args) {
+    const Output o = cli::icedem("calibrate " + args + small_sets() + " --max-evaluations 1 --no-sensitivity --json",
+                                 temp_dir(), cwd);
+    EXPECT_TRUE(o.code == 0 || o.code == 4) << args << ": exit " << o.code << "\n" << o.err;
+    return o;
+  };
+  const std::string first = "--sigma-c 1.5 --sigma-f 0.8";
+  const Output a = calibrate(first);
+  EXPECT_EQ(json_string(a.out, "out"), "calibration_sigma_c1.5_sigma_f0.8.h5");
+  EXPECT_EQ(json_number(a.out, "reused_evaluations"), 0);
+  const Output b = calibrate("--sigma-c 2 --sigma-f 0.8");
+  EXPECT_EQ(json_string(b.out, "out"), "calibration_sigma_c2_sigma_f0.8.h5");
+  const Output c = calibrate("--target bohai-mean --constraint mu_b=0.2");
+  EXPECT_EQ(json_string(c.out, "out"), "calibration_bohai-mean_mu_b0.2.h5");
+  const Output d = calibrate("--ratio 2.5 --sigma-f 1 --constraint alpha=0.5");
+  EXPECT_EQ(json_string(d.out, "out"), "calibration_sigma_f1_ratio2.5_alpha0.5.h5");
+  for (const Output* o : {&a, &b, &c, &d}) EXPECT_TRUE(fs::exists(cwd / json_string(o->out, "out")));
+
+  const Output other = calibrate(first + " --set run.dt_fraction=0.7");
+  const std::string other_out = json_string(other.out, "out");
+  EXPECT_EQ(other_out.rfind("calibration_sigma_c1.5_sigma_f0.8_", 0), 0u) << other_out;
+  EXPECT_NE(other_out, json_string(a.out, "out"));
+  EXPECT_EQ(json_number(other.out, "reused_evaluations"), 0);
+
+  const Output again = calibrate(first);
+  EXPECT_EQ(json_string(again.out, "out"), json_string(a.out, "out"));
+  EXPECT_EQ(json_number(again.out, "reused_evaluations"), 1);
+  EXPECT_EQ(json_number(calibrate(first + " --set run.dt_fraction=0.7").out, "reused_evaluations"), 1);
+
+  const Output named = calibrate(first + " --out mine.h5");
+  EXPECT_EQ(json_string(named.out, "out"), "mine.h5");
+  EXPECT_TRUE(fs::exists(cwd / "mine.h5"));
+  fs::remove_all(cwd);
 }
 
 TEST(CalibrateCli, UnreachableTargetPrintsItsJsonAndExits4) {
