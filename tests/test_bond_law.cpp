@@ -443,7 +443,7 @@ TEST(ContactLaw, CoulombLimitWhileSliding) {
 // give bit for bit what the scalar law gives, and the scalar law what the Eigen formulation it
 // replaced gave (kept here as the reference), in every state: elastic, softening, breaking.
 
-// The Eigen formulation of the law before it was written on V3<T> (commit 9068553).
+// The law written with Eigen vectors, an independent formulation of the same equations.
 BondEvent eigen_reference_bond(const BondParams& p, BondState& s, const PairStep& k, PairLoad& out) {
   const Vec3& n = k.normal;
   const FrameRotation frame = frame_rotation(n, k.tilt, k.spin);

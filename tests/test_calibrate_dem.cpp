@@ -277,8 +277,8 @@ TEST(CalibrationFile, MalformedFilesNameFileAndKey) {
 
 // The seeded validation's jitter has one default, whichever way it is reached: the built-in
 // calibration defaults (what calibrate writes into result_toml, which validate reads back),
-// ValidationOptions, and examples/calibrate.toml. (It was 0.005 in CalibrationConfig, which
-// lowers sigma_c by ~40 % at the Bohai mean fit, against 0.0005 everywhere else.)
+// ValidationOptions, and examples/calibrate.toml. (A jitter of 0.005 D instead of 0.0005 lowers
+// sigma_c by ~40 % at the Bohai mean fit, so a mismatch would change every seeded validation.)
 TEST(CalibrationFile, SeedJitterDefaultIsTheSameEverywhere) {
   const cal::CalibrationConfig defaults;
   EXPECT_EQ(defaults.position_jitter, cal::ValidationOptions{}.position_jitter);
