@@ -169,8 +169,8 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
     // only after a bond has broken (early elastic oscillations can dip below a running peak),
     // and only once the load has stayed down for the hold time: a weak bond that breaks under a
     // tool sets the sample vibrating, and the dip of that vibration recovers within half a period
-    // (BUG 9, docs/stability.md: at Weibull m = 1 the beam "failed" at 0.19 MPa on such a dip,
-    // its true peak is 0.96 MPa). The period is estimated from the secant stiffness at the peak
+    // (docs/stability.md section 5: without the hold, a beam at Weibull m = 1 ends at 0.19 MPa on
+    // such a dip, against its true peak of 0.96 MPa). The period is estimated from the secant stiffness at the peak
     // and the whole sample's mass, 2 pi sqrt(M delta_peak / P_peak), which overestimates the
     // period of the lowest mode: the hold errs on the long side.
     const Index broken = s.broken_tension + s.broken_shear;
