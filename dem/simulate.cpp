@@ -1,5 +1,5 @@
 // The forward function: scene -> particles, bonds and tools; critical step; explicit run until
-// the measurement is complete (SPEC 5.3); divergence watch; the measured strength.
+// the measurement is complete (docs/model.md 5.3); divergence watch; the measured strength.
 #include "dem/simulate.h"
 
 #include <algorithm>
@@ -180,12 +180,12 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
     }
     if (opt.snapshot_every > 0 && step % opt.snapshot_every == 0) take_snapshot(run, r);
 
-    // SPEC 5.3: complete once the load has fallen below the stop fraction of the peak, but
+    // docs/model.md 5.3: complete once the load has fallen below the stop fraction of the peak, but
     // only after a bond has broken (early elastic oscillations can dip below a running peak),
     // and only once the load has stayed down for the hold time: a weak bond that breaks under a
     // tool sets the sample vibrating, and the dip of that vibration recovers within half a period
-    // (BUG 9, docs/stability.md: at Weibull m = 1 the beam "failed" at 0.19 MPa on such a dip,
-    // its true peak is 0.96 MPa). The period is estimated from the secant stiffness at the peak
+    // (docs/stability.md section 5: without the hold, a beam at Weibull m = 1 ends at 0.19 MPa on
+    // such a dip, against its true peak of 0.96 MPa). The period is estimated from the secant stiffness at the peak
     // and the whole sample's mass, 2 pi sqrt(M delta_peak / P_peak), which overestimates the
     // period of the lowest mode: the hold errs on the long side.
     const Index broken = s.broken_tension + s.broken_shear;

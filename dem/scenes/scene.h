@@ -42,7 +42,7 @@ struct SceneSetup {
 void place_random_packing(SceneSetup& s, const Vec3& box, Real mean_diameter, Real size_ratio,
                           SizeDistribution distribution, std::uint64_t seed);
 
-// Seeded position jitter of a perfect lattice (SPEC 5.4): each coordinate moves by up to
+// Seeded position jitter of a perfect lattice (docs/model.md 5.4): each coordinate moves by up to
 // `fraction` x D, uniformly. Applied before the tools are placed, so that they touch the
 // perturbed sample without overlapping it (a preloaded sample breaks bonds at t = 0).
 struct Imperfection {
