@@ -28,7 +28,7 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(GTest REQUIRED)
-# MPI-distributed sweeps (dist/, docs/distributed.md): on by default only where an MPI is found;
+# MPI-distributed sweeps, calibrations and inversions (parallel/, docs/distributed.md): on by default only where an MPI is found;
 # without it nothing changes (threads only).
 find_package(MPI COMPONENTS C QUIET)
 option(ICEDEM_MPI "Build icedem with MPI-distributed sweeps (mpirun -np N icedem sweep ...)"
@@ -43,10 +43,9 @@ endif()
 add_subdirectory(dem)
 add_subdirectory(io)
 add_subdirectory(datasets)
+add_subdirectory(parallel)
 add_subdirectory(calibrate)
-if(ICEDEM_MPI)
-  add_subdirectory(dist)
-endif()
+add_subdirectory(study)
 add_subdirectory(apps)
 
 enable_testing()

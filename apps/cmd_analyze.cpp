@@ -6,7 +6,7 @@
 #include <memory>
 
 #include "apps/commands.h"
-#include "calibrate/analysis.h"
+#include "study/analysis.h"
 #include "io/json.h"
 #include "io/table_file.h"
 

@@ -20,10 +20,10 @@
 #include <thread>
 
 #include "apps/commands.h"
-#include "calibrate/sweep.h"
-#include "calibrate/sweep_runner.h"
+#include "study/sweep.h"
+#include "study/sweep_runner.h"
 #ifdef ICEDEM_HAVE_MPI
-#include "dist/mpi_sweep.h"
+#include "study/sweep_mpi.h"
 #endif
 
 namespace app {

@@ -6,7 +6,7 @@
 
 #include "calibrate/journal.h"
 #ifdef ICEDEM_HAVE_MPI
-#include "dist/mpi_forward.h"
+#include "calibrate/forward_mpi.h"
 #endif
 
 namespace app {

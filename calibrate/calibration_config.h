@@ -20,7 +20,7 @@
 #include "calibrate/journal.h"
 #include "calibrate/objective.h"
 #include "calibrate/parameters.h"
-#include "calibrate/scaling_start.h"
+#include "calibrate/scaling_method.h"
 
 namespace cal {
 

@@ -50,15 +50,18 @@ icedem_fuzzer(fuzz_scene_toml fuzz_core)
 icedem_fuzzer(fuzz_set_override fuzz_core)
 icedem_fuzzer(fuzz_datasets_toml fuzz_core)
 
-# The calibration readers (sweep, calibration/target TOML, pairs CSV) live in calibrate/, which
-# links NLopt and Ceres; built only when those are found, and when calibrate/ has the reader.
+# The calibration readers (calibration/target TOML, pairs CSV) live in calibrate/, the sweep
+# reader in study/; calibrate/ links NLopt and Ceres, so these are built only when those are
+# found, and when the folder has the reader. The MPI paths (*_mpi.cpp) are left out.
 find_package(NLopt QUIET)
 find_package(Ceres QUIET)
 if(NLopt_FOUND AND Ceres_FOUND)
-  file(GLOB CALIBRATE_SOURCES CONFIGURE_DEPENDS ${ICEDEM_ROOT}/calibrate/*.cpp)
+  file(GLOB CALIBRATE_SOURCES CONFIGURE_DEPENDS ${ICEDEM_ROOT}/calibrate/*.cpp
+       ${ICEDEM_ROOT}/study/*.cpp)
+  list(FILTER CALIBRATE_SOURCES EXCLUDE REGEX "_mpi\\.cpp$")
   add_library(fuzz_calibrate STATIC ${CALIBRATE_SOURCES})
   target_link_libraries(fuzz_calibrate PUBLIC fuzz_core NLopt::nlopt Ceres::ceres)
-  if(EXISTS ${ICEDEM_ROOT}/calibrate/sweep.h)
+  if(EXISTS ${ICEDEM_ROOT}/study/sweep.h)
     icedem_fuzzer(fuzz_sweep_toml fuzz_calibrate)
   endif()
   if(EXISTS ${ICEDEM_ROOT}/calibrate/calibration_config.h)

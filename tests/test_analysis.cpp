@@ -8,9 +8,9 @@
 #include <filesystem>
 #include <random>
 
-#include "calibrate/analysis.h"
-#include "calibrate/sweep.h"
-#include "calibrate/sweep_runner.h"
+#include "study/analysis.h"
+#include "study/sweep.h"
+#include "study/sweep_runner.h"
 
 namespace fs = std::filesystem;
 

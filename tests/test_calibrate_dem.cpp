@@ -15,7 +15,7 @@
 #include "calibrate/calibration_config.h"
 #include "calibrate/dem_forward.h"
 #include "calibrate/journal.h"
-#include "calibrate/scaling_start.h"
+#include "calibrate/scaling_method.h"
 #include "calibrate/validate.h"
 #include "dem/simulate.h"
 #include "io/config.h"

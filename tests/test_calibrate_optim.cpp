@@ -13,7 +13,7 @@
 #include "calibrate/fit.h"
 #include "calibrate/objective.h"
 #include "calibrate/parameters.h"
-#include "calibrate/scaling_start.h"
+#include "calibrate/scaling_method.h"
 
 namespace {
 

@@ -13,8 +13,8 @@
 #include <fstream>
 #include <thread>
 
-#include "calibrate/sweep.h"
-#include "calibrate/sweep_runner.h"
+#include "study/sweep.h"
+#include "study/sweep_runner.h"
 #include "io/table_file.h"
 #include "tests/test_dir.h"
 

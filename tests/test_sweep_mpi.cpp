@@ -11,8 +11,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "calibrate/sweep.h"
-#include "calibrate/sweep_runner.h"
+#include "study/sweep.h"
+#include "study/sweep_runner.h"
 #include "io/table_file.h"
 #include "tests/mpi_launch.h"
 #include "tests/test_dir.h"

@@ -1,4 +1,4 @@
-#include "calibrate/scaling_start.h"
+#include "calibrate/scaling_method.h"
 
 #include <Eigen/Dense>
 #include <algorithm>

@@ -1,4 +1,4 @@
-#include "calibrate/sweep_runner.h"
+#include "study/sweep_runner.h"
 
 #include <algorithm>
 #include <chrono>

@@ -1,4 +1,4 @@
-#include "calibrate/analysis.h"
+#include "study/analysis.h"
 
 #include <algorithm>
 #include <cmath>

@@ -33,7 +33,7 @@
 #include <string>
 #include <vector>
 
-#include "calibrate/sweep.h"
+#include "study/sweep.h"
 #include "dem/result.h"
 #include "dem/simulate.h"
 #include "io/table_file.h"

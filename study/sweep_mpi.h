@@ -28,9 +28,9 @@
 #include <functional>
 #include <string>
 
-#include "calibrate/sweep.h"
-#include "calibrate/sweep_runner.h"
-#include "dist/mpi_common.h"  // Session, launched_by_mpi
+#include "study/sweep.h"
+#include "study/sweep_runner.h"
+#include "parallel/mpi_farm.h"  // Session, launched_by_mpi
 
 namespace dist {
 

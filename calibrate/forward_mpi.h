@@ -28,7 +28,7 @@
 
 #include "calibrate/dem_forward.h"
 #include "calibrate/objective.h"
-#include "dist/mpi_common.h"
+#include "parallel/mpi_farm.h"
 
 namespace dist {
 

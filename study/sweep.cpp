@@ -1,4 +1,4 @@
-#include "calibrate/sweep.h"
+#include "study/sweep.h"
 
 #include "io/toml_text.h"
 

@@ -1,6 +1,6 @@
-#include "dist/mpi_common.h"
+#include "parallel/mpi_farm.h"
 
-#include "dist/mpi_c.h"
+#include "parallel/mpi_c.h"
 #include <signal.h>
 
 #include <algorithm>

@@ -1,6 +1,6 @@
-#include "dist/mpi_forward.h"
+#include "calibrate/forward_mpi.h"
 
-#include "dist/mpi_c.h"
+#include "parallel/mpi_c.h"
 
 #include <algorithm>
 #include <atomic>
