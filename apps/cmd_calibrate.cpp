@@ -20,6 +20,7 @@
 #include "datasets/ice_targets.h"
 #include "io/json.h"
 #include "io/table_file.h"
+#include "parallel/launcher.h"
 
 namespace app {
 
@@ -460,10 +461,7 @@ void calibrate_command(const CalibrateArgs& a) {
   if (over_ranks("calibrate")) {
     if (a.print_config) {
       // Nothing to run: rank 0 prints, the others need not even start MPI.
-      const char* rank = std::getenv("OMPI_COMM_WORLD_RANK");
-      if (!rank) rank = std::getenv("PMIX_RANK");
-      if (!rank) rank = std::getenv("PMI_RANK");
-      if (!rank || std::atoi(rank) == 0) print_config(a);
+      if (parallel::launched_rank() == 0) print_config(a);
       return;
     }
     Problem p;

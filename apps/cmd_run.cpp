@@ -4,11 +4,11 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
-#include <thread>
 
 #include "apps/commands.h"
 #include "apps/common.h"
 #include "io/result_file.h"
+#include "parallel/thread_pool.h"
 #include <memory>
 
 namespace app {
@@ -28,23 +28,18 @@ struct RunArgs {
 // N runs with seeds seed, seed + 1, ...: each seed draws its own imperfections (SPEC 5.4).
 std::vector<dem::Result> run_repeats(const io::RunConfig& base, int n, int jobs, bool quiet) {
   std::vector<dem::Result> out(n);
-  std::atomic<int> next{0}, done{0};
-  const int workers = std::max(1, std::min(n, jobs > 0 ? jobs : static_cast<int>(std::thread::hardware_concurrency())));
-  std::vector<std::thread> pool;
-  for (int w = 0; w < workers; ++w)
-    pool.emplace_back([&] {
-      for (int k; (k = next++) < n;) {
-        io::RunConfig c = base;
-        c.material.seed = base.material.seed + static_cast<std::uint64_t>(k);
-        out[k] = dem::simulate(c.scene, c.material, c.run);
-        const int d = ++done;
-        if (!quiet)
-          std::fprintf(stderr, "run: repeat %d/%d done (seed %llu: %.4g MPa, %s)\n", d, n,
-                       static_cast<unsigned long long>(c.material.seed), out[k].peak_stress / 1e6,
-                       dem::to_string(out[k].status));
-      }
-    });
-  for (auto& t : pool) t.join();
+  std::atomic<int> done{0};
+  const auto count = static_cast<std::size_t>(n);
+  parallel::for_each_index(count, parallel::threads_for(jobs, count), [&](std::size_t k) {
+    io::RunConfig c = base;
+    c.material.seed = base.material.seed + static_cast<std::uint64_t>(k);
+    out[k] = dem::simulate(c.scene, c.material, c.run);
+    const int d = ++done;
+    if (!quiet)
+      std::fprintf(stderr, "run: repeat %d/%d done (seed %llu: %.4g MPa, %s)\n", d, n,
+                   static_cast<unsigned long long>(c.material.seed), out[k].peak_stress / 1e6,
+                   dem::to_string(out[k].status));
+  });
   return out;
 }
 

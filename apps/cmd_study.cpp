@@ -19,6 +19,7 @@
 #include "apps/commands.h"
 #include "apps/common.h"
 #include "dem/scenes/scene.h"
+#include "parallel/thread_pool.h"
 
 namespace app {
 
@@ -183,16 +184,10 @@ struct StudyArgs {
   std::vector<std::string> set;  // overrides for every case
 };
 
-void study_command(const StudyArgs& a) {
-  const auto all = studies();
-  const auto it = all.find(a.name);
-  if (it == all.end()) {
-    std::string names;
-    for (const auto& [n, s] : all) names += " " + n;
-    throw Exit(kExitBadInput, "study: unknown study '" + a.name + "' (known:" + names + ")");
-  }
+// The cases of `study` that a selects, every configuration checked.
+std::vector<StudyCase> select_cases(const StudyArgs& a, const Study& study) {
   std::vector<StudyCase> cases;
-  for (const StudyCase& sc : it->second.cases)
+  for (const StudyCase& sc : study.cases)
     if (a.only_group.empty() || sc.group == a.only_group) cases.push_back(sc);
   if (cases.empty()) throw Exit(kExitBadInput, "study: no case in group '" + a.only_group + "'");
 
@@ -210,7 +205,11 @@ void study_command(const StudyArgs& a) {
       throw Exit(kExitBadInput, "study case " + sc.label + ": " + e.what());
     }
   }
+  return cases;
+}
 
+// Every case's replicates on a.jobs threads, gathered per case.
+std::vector<CaseResult> run_cases(const StudyArgs& a, const std::vector<StudyCase>& cases) {
   struct Job {
     size_t case_index;
     int replicate;
@@ -226,27 +225,22 @@ void study_command(const StudyArgs& a) {
     clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
     return ts.tv_sec + 1e-9 * ts.tv_nsec;
   };
-  std::atomic<size_t> next{0}, done{0};
+  std::atomic<size_t> done{0};
   std::mutex print;
   const int workers = std::max(1, a.jobs > 0 ? a.jobs : static_cast<int>(std::thread::hardware_concurrency()));
   std::fprintf(stderr, "study %s: %zu runs on %d threads\n", a.name.c_str(), jobs.size(), workers);
-  std::vector<std::thread> pool;
-  for (int w = 0; w < workers; ++w)
-    pool.emplace_back([&] {
-      for (size_t k; (k = next++) < jobs.size();) {
-        const StudyCase& sc = cases[jobs[k].case_index];
-        const io::RunConfig cfg = case_config(sc, jobs[k].replicate, a.replicates, a.set);
-        const double cpu0 = thread_cpu();
-        runs[k] = dem::simulate(cfg.scene, cfg.material, cfg.run);
-        cpu[k] = thread_cpu() - cpu0;
-        const size_t d = ++done;
-        std::lock_guard<std::mutex> lock(print);
-        std::fprintf(stderr, "study %s: %zu/%zu  %s / %s  %.4g MPa  %s\n", a.name.c_str(), d,
-                     jobs.size(), sc.group.c_str(), sc.label.c_str(), runs[k].peak_stress / 1e6,
-                     dem::to_string(runs[k].status));
-      }
-    });
-  for (auto& t : pool) t.join();
+  parallel::for_each_index(jobs.size(), workers, [&](size_t k) {
+    const StudyCase& sc = cases[jobs[k].case_index];
+    const io::RunConfig cfg = case_config(sc, jobs[k].replicate, a.replicates, a.set);
+    const double cpu0 = thread_cpu();
+    runs[k] = dem::simulate(cfg.scene, cfg.material, cfg.run);
+    cpu[k] = thread_cpu() - cpu0;
+    const size_t d = ++done;
+    std::lock_guard<std::mutex> lock(print);
+    std::fprintf(stderr, "study %s: %zu/%zu  %s / %s  %.4g MPa  %s\n", a.name.c_str(), d,
+                 jobs.size(), sc.group.c_str(), sc.label.c_str(), runs[k].peak_stress / 1e6,
+                 dem::to_string(runs[k].status));
+  });
   for (size_t k = 0; k < jobs.size(); ++k) {
     CaseResult& cr = results[jobs[k].case_index];
     const dem::Result& r = runs[k];
@@ -271,14 +265,19 @@ void study_command(const StudyArgs& a) {
     cr.wall_s.push_back(r.wall_s);
     cr.cpu_s.push_back(cpu[k]);
   }
+  return results;
+}
 
+// The tables on stdout, the CSV to a.csv.
+void print_results(const StudyArgs& a, const Study& study, const std::vector<StudyCase>& cases,
+                   const std::vector<CaseResult>& results) {
   // Reference of each group: its reference case (or its first case).
   std::map<std::string, double> reference;
   for (size_t k = 0; k < cases.size(); ++k)
     if (!reference.count(cases[k].group)) reference[cases[k].group] = mean(results[k].values_MPa);
   for (size_t k = 0; k < cases.size(); ++k)
     if (cases[k].reference) reference[cases[k].group] = mean(results[k].values_MPa);
-  std::printf("%s\n\n", it->second.description.c_str());
+  std::printf("%s\n\n", study.description.c_str());
   std::printf("| group | case | mean (MPa) | std (MPa) | vs reference | steps | wall per run (s) | CPU per run (s) | failed |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|\n");
   std::ostringstream csv;
@@ -322,6 +321,18 @@ void study_command(const StudyArgs& a) {
     out << csv.str();
     if (!out) throw Exit(kExitFailure, "study: cannot write " + a.csv);
   }
+}
+
+void study_command(const StudyArgs& a) {
+  const auto all = studies();
+  const auto it = all.find(a.name);
+  if (it == all.end()) {
+    std::string names;
+    for (const auto& [n, s] : all) names += " " + n;
+    throw Exit(kExitBadInput, "study: unknown study '" + a.name + "' (known:" + names + ")");
+  }
+  const std::vector<StudyCase> cases = select_cases(a, it->second);
+  print_results(a, it->second, cases, run_cases(a, cases));
 }
 
 }  // namespace

@@ -1,9 +1,10 @@
 // `icedem sweep FILE.toml --out FILE.h5 [--jobs N] [--restart] [--quiet] [--dry-run]`: the
 // product of a sweep file's axes, run over worker threads into a crash-safe HDF5 table that a
-// second call resumes (calibrate/sweep.h, calibrate/sweep_runner.h).
+// second call resumes (study/sweep.h, study/sweep_runner.h).
 //
 // Under an MPI launcher (`mpirun -np N icedem sweep ...`, built with ICEDEM_MPI) the runs go to
-// the ranks instead (dist/mpi_sweep.h, docs/distributed.md); the table is the same.
+// the ranks instead (study/sweep_mpi.h, apps/over_ranks.h, docs/distributed.md); the table is
+// the same.
 //
 // Exit status: 0 when the table is complete (runs that diverged are rows with their status, and
 // are listed on stderr); 2 for a bad sweep file or an output that belongs to another sweep; 1 if
@@ -15,11 +16,13 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <string>
 #include <memory>
-#include <thread>
+#include <optional>
+#include <string>
 
 #include "apps/commands.h"
+#include "apps/over_ranks.h"
+#include "parallel/launcher.h"
 #include "study/sweep.h"
 #include "study/sweep_runner.h"
 #ifdef ICEDEM_HAVE_MPI
@@ -104,16 +107,30 @@ void dry_run(const cal::Sweep& s) {
   std::printf("  fingerprint %s\n", s.fingerprint.c_str());
 }
 
-#ifndef ICEDEM_HAVE_MPI
-// Started by an MPI launcher (or srun) with more than one process: every copy would run the
-// whole sweep into the same file.
-bool under_mpi_launcher() {
-  for (const char* v :
-       {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "MPI_LOCALNRANKS", "SLURM_STEP_NUM_TASKS"})
-    if (const char* e = std::getenv(v); e && std::atoi(e) > 1) return true;
-  return false;
+cal::Sweep load(const SweepArgs& a) {
+  try {
+    return cal::load_sweep(a.file);
+  } catch (const io::ConfigError& e) {
+    throw Exit(kExitBadInput, e.what());
+  } catch (const dem::ParameterError& e) {
+    throw Exit(kExitBadInput, a.file + ": " + e.what());
+  }
 }
-#endif
+
+// The sweep into a.out; what goes wrong as the Exit it is, on threads or ranks alike.
+cal::SweepSummary run_into_table(const cal::Sweep& s, const SweepArgs& a,
+                                 const cal::SweepOptions& o) {
+  try {
+    return cal::run_sweep(s, a.out, o);
+  } catch (const io::TableMismatch& e) {
+    throw Exit(kExitBadInput, a.out + ": " + e.what());
+  } catch (const parallel::NoRanksLeft& e) {
+    throw Exit(kExitFailure,
+               std::string("sweep: ") + e.what() + "; run the same command again to resume");
+  } catch (const std::exception& e) {
+    throw Exit(kExitFailure, std::string("sweep: ") + e.what());
+  }
+}
 
 void summary_lines(const cal::Sweep& s, const SweepArgs& a, const cal::SweepSummary& sum,
                    const std::string& extra) {
@@ -151,105 +168,64 @@ struct SignalGuard {
 
 #ifdef ICEDEM_HAVE_MPI
 // Every rank runs this; rank 0 prints, the others only report their own failures.
-void sweep_command_mpi(const SweepArgs& a) {
-  dist::Session mpi;
-  say_exits_now([&] {
-    const bool master = mpi.rank() == 0;
-    cal::Sweep s;
-    int code = 0;
-    std::string message;
-    try {
-      s = cal::load_sweep(a.file);
-    } catch (const io::ConfigError& e) {
-      code = kExitBadInput;
-      message = e.what();
-    } catch (const dem::ParameterError& e) {
-      code = kExitBadInput;
-      message = a.file + ": " + e.what();
-    }
-    if (code == 0 && !a.dry_run && a.out.empty()) {
-      code = kExitBadInput;
-      message = "sweep: --out FILE.h5 is required";
-    }
-    if (a.dry_run) {
-      if (!master) throw Exit(code, "");
-      if (code != 0) throw Exit(code, message);
-      dry_run(s);
-      return;
-    }
-    dist::MpiSweepOptions o;
-    o.jobs = a.jobs > 0 ? a.jobs : 1;
-    o.master_jobs = a.master_jobs;
+void sweep_on_ranks(const SweepArgs& a) {
+  RankJob job{"sweep", "the sweep file", "sweep and base files", {}, &g_interrupted};
+  job.options.jobs = a.jobs > 0 ? a.jobs : 1;
+  job.options.master_jobs = a.master_jobs < 0 ? job.options.jobs : a.master_jobs;
+  job.options.heartbeat_s = a.heartbeat_s;
+  job.options.timeout_s = a.timeout_s;
+  cal::Sweep s;
+  std::optional<SignalGuard> signals;  // installed inside the MPI session, as MPI_Init may set its own
+  const auto work = [&] {
+    signals.emplace();
+    s = load(a);
+    if (a.out.empty()) throw Exit(kExitBadInput, "sweep: --out FILE.h5 is required");
+    return RankWork{s.fingerprint, cal::sweep_compute(s)};
+  };
+  run_on_ranks(job, work, [&](parallel::Farm& farm, int ranks) {
+    cal::SweepOptions o;
     o.restart = a.restart;
-    o.heartbeat_s = a.heartbeat_s;
-    o.timeout_s = a.timeout_s;
     o.cancel = &g_interrupted;
-    if (master && !a.quiet) {
+    o.executor = cal::farm_executor(farm);
+    if (!a.quiet) {
       o.progress = progress_printer(s);
       std::fprintf(stderr, "sweep: %d MPI ranks (rank 0 schedules and writes %s), %d thread%s per "
                    "worker rank, %d on rank 0\n",
-                   mpi.size(), a.out.c_str(), o.jobs, o.jobs == 1 ? "" : "s",
-                   o.master_jobs < 0 ? o.jobs : o.master_jobs);
+                   ranks, a.out.c_str(), job.options.jobs, job.options.jobs == 1 ? "" : "s",
+                   job.options.master_jobs);
     }
-    if (master)
-      o.log = [](const std::string& line) { std::fprintf(stderr, "sweep: %s\n", line.c_str()); };
-    dist::MpiSweepResult r;
-    {
-      SignalGuard signals;
-      r = dist::run_sweep_mpi(mpi, code, message, s, a.out, o);
-    }
-    if (!master) {
-      if (!r.message.empty()) std::fprintf(stderr, "icedem: %s\n", r.message.c_str());
-      if (r.exit_code != 0) throw Exit(r.exit_code, "");
-      return;
-    }
-    if (r.exit_code != 0) throw Exit(r.exit_code, r.message);
-    std::string extra =
-        ", " + std::to_string(mpi.size()) + (mpi.size() == 1 ? " MPI rank" : " MPI ranks");
-    if (r.reassigned)
-      extra += ", " + std::to_string(r.reassigned) + (r.reassigned == 1 ? " run" : " runs") +
-               " reassigned";
-    summary_lines(s, a, r.summary, extra);
+    const cal::SweepSummary sum = run_into_table(s, a, o);
+    std::string extra = ", " + std::to_string(ranks) + (ranks == 1 ? " MPI rank" : " MPI ranks");
+    if (const std::size_t n = farm.reassigned())
+      extra += ", " + std::to_string(n) + (n == 1 ? " run" : " runs") + " reassigned";
+    summary_lines(s, a, sum, extra);
   });
 }
 #endif
 
 void sweep_command(const SweepArgs& a) {
-#ifdef ICEDEM_HAVE_MPI
-  if (dist::launched_by_mpi()) return sweep_command_mpi(a);
-#else
-  if (under_mpi_launcher())
-    throw Exit(kExitBadInput,
-               "sweep: started by mpirun, but this icedem is built without MPI (ICEDEM_MPI=OFF): "
-               "every rank would run the whole sweep; run it without mpirun (--jobs N threads)");
-#endif
-  cal::Sweep s;
-  try {
-    s = cal::load_sweep(a.file);
-  } catch (const io::ConfigError& e) {
-    throw Exit(kExitBadInput, e.what());
-  } catch (const dem::ParameterError& e) {
-    throw Exit(kExitBadInput, a.file + ": " + e.what());
-  }
+  const bool ranks = over_ranks("sweep", "sweep", " (--jobs N threads)");
   if (a.dry_run) {
-    dry_run(s);
+    // Nothing to run: rank 0 prints, the others need not even start MPI.
+    if (parallel::launched_rank() == 0) dry_run(load(a));
     return;
   }
+#ifdef ICEDEM_HAVE_MPI
+  if (ranks) return sweep_on_ranks(a);
+#else
+  (void)ranks;
+#endif
+  const cal::Sweep s = load(a);
   if (a.out.empty()) throw Exit(kExitBadInput, "sweep: --out FILE.h5 is required");
-
   cal::SweepOptions o;
   o.jobs = a.jobs;
   o.restart = a.restart;
   o.cancel = &g_interrupted;
   if (!a.quiet) o.progress = progress_printer(s);
   cal::SweepSummary sum;
-  try {
+  {
     SignalGuard signals;
-    sum = cal::run_sweep(s, a.out, o);
-  } catch (const io::TableMismatch& e) {
-    throw Exit(kExitBadInput, a.out + ": " + e.what());
-  } catch (const std::exception& e) {
-    throw Exit(kExitFailure, std::string("sweep: ") + e.what());
+    sum = run_into_table(s, a, o);
   }
   summary_lines(s, a, sum, "");
 }

@@ -20,25 +20,6 @@ struct Exit : std::runtime_error {
   int code;
 };
 
-// The body of a command run under mpirun, inside its dist::Session: an Exit or error is said at
-// once, as main() would say it, and passed on without its message. MPI_Finalize (the Session's
-// end) is a fence, and once a worker has exited non-zero mpirun may end rank 0 before main()
-// gets to print.
-template <class Body>
-void say_exits_now(Body&& body) {
-  try {
-    body();
-  } catch (const Exit& e) {
-    if (e.what()[0]) std::fprintf(stderr, "icedem: %s\n", e.what());
-    std::fflush(stderr);
-    throw Exit(e.code, "");
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "icedem: error: %s\n", e.what());
-    std::fflush(stderr);
-    throw Exit(kExitFailure, "");
-  }
-}
-
 void add_ice_command(CLI::App& app);
 void add_run_command(CLI::App& app);
 void add_sweep_command(CLI::App& app);

@@ -1,10 +1,11 @@
 #include "apps/over_ranks.h"
 
+#include <algorithm>
 #include <cstdio>
-#include <cstdlib>
 #include <exception>
 
 #include "calibrate/journal.h"
+#include "parallel/launcher.h"
 #ifdef ICEDEM_HAVE_MPI
 #include "calibrate/forward_mpi.h"
 #endif
@@ -31,17 +32,117 @@ void add_rank_options(CLI::App* cmd, RankOptions& o) {
 #endif
 }
 
-bool over_ranks(const std::string& command) {
+bool over_ranks(const std::string& command, const std::string& what, const std::string& hint) {
 #ifdef ICEDEM_HAVE_MPI
-  (void)command;
-  return dist::launched_by_mpi();
+  (void)command, (void)what, (void)hint;
+  return parallel::launched_by_mpi();
 #else
-  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "MPI_LOCALNRANKS", "SLURM_STEP_NUM_TASKS"})
-    if (const char* e = std::getenv(v); e && std::atoi(e) > 1)
-      throw Exit(kExitBadInput, command + ": started by mpirun, but this icedem is built without MPI "
-                                          "(ICEDEM_MPI=OFF): every rank would run the whole command; "
-                                          "run it without mpirun");
+  if (parallel::launched_processes() > 1)
+    throw Exit(kExitBadInput, command + ": started by mpirun, but this icedem is built without MPI "
+                                        "(ICEDEM_MPI=OFF): every rank would run the whole " +
+                                  what + "; run it without mpirun" + hint);
   return false;
+#endif
+}
+
+#ifdef ICEDEM_HAVE_MPI
+namespace {
+
+// The body of a command run under mpirun, inside its Session: an Exit or error is said at once,
+// as main() would say it, and passed on without its message. MPI_Finalize (the Session's end) is
+// a fence, and once a worker has exited non-zero mpirun may end rank 0 before main() gets to
+// print.
+template <class Body>
+void say_exits_now(Body&& body) {
+  try {
+    body();
+  } catch (const Exit& e) {
+    if (e.what()[0]) std::fprintf(stderr, "icedem: %s\n", e.what());
+    std::fflush(stderr);
+    throw Exit(e.code, "");
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "icedem: error: %s\n", e.what());
+    std::fflush(stderr);
+    throw Exit(kExitFailure, "");
+  }
+}
+
+// load() on this rank, then the agreement of all ranks; throws the Exit every rank leaves with
+// when they do not agree.
+RankWork load_and_agree(const parallel::Session& mpi, const RankJob& job,
+                        const std::function<RankWork()>& load) {
+  const bool master = mpi.rank() == 0;
+  RankWork work;
+  int code = 0;
+  std::string message;
+  try {
+    work = load();
+  } catch (const Exit& e) {
+    code = e.code == 0 ? kExitFailure : e.code;
+    message = e.what();
+  } catch (const std::exception& e) {
+    code = kExitFailure;
+    message = job.command + ": " + e.what();
+  }
+  std::string why;
+  const int verdict = parallel::agree(mpi, code, message, code == 0 ? work.fingerprint : "",
+                                      job.input, job.files, why);
+  if (verdict != 0) {
+    if (!master && !why.empty()) std::fprintf(stderr, "icedem: %s\n", why.c_str());
+    throw Exit(verdict, master ? why : "");
+  }
+  return work;
+}
+
+parallel::FarmOptions farm_options(const RankJob& job) {
+  parallel::FarmOptions fo;
+  fo.jobs = job.options.jobs;
+  fo.master_jobs = job.options.master_jobs;
+  fo.heartbeat_s = job.options.heartbeat_s;
+  fo.timeout_s = job.options.timeout_s;
+  fo.stop_workers = job.stop;
+  return fo;
+}
+
+}  // namespace
+#endif
+
+void run_on_ranks(const RankJob& job, const std::function<RankWork()>& load,
+                  const std::function<void(parallel::Farm& farm, int ranks)>& client) {
+#ifdef ICEDEM_HAVE_MPI
+  parallel::Session mpi;
+  say_exits_now([&] {
+    const RankWork work = load_and_agree(mpi, job, load);
+    parallel::FarmOptions fo = farm_options(job);
+    if (mpi.rank() != 0) {
+      std::string m;
+      const int rc = parallel::serve_tasks(mpi, fo, work.compute, m);
+      if (!m.empty()) std::fprintf(stderr, "icedem: %s\n", m.c_str());
+      if (rc != 0) throw Exit(rc, "");
+      return;
+    }
+    // Events (a rank presumed dead, back) are printed even with --quiet.
+    fo.log = [&job](const std::string& line) {
+      std::fprintf(stderr, "%s: %s\n", job.command.c_str(), line.c_str());
+    };
+    std::exception_ptr error;
+    parallel::run_master(mpi, fo, work.compute, [&](parallel::Farm& farm) {
+      try {
+        client(farm, mpi.size());
+        return kExitOk;
+      } catch (const Exit& e) {
+        error = std::current_exception();
+        return e.code;
+      } catch (...) {
+        error = std::current_exception();
+        return kExitFailure;
+      }
+    });
+    if (error) std::rethrow_exception(error);
+  });
+#else
+  (void)job, (void)load, (void)client;
+  throw Exit(kExitFailure, "this icedem is built without MPI");
 #endif
 }
 
@@ -49,70 +150,31 @@ void run_over_ranks(const std::string& command, const RankOptions& o, bool quiet
                     const std::function<const cal::DemForward&()>& load,
                     const std::function<void(const cal::BatchExecutor&)>& client) {
 #ifdef ICEDEM_HAVE_MPI
-  dist::Session mpi;
-  say_exits_now([&] {
-    const bool master = mpi.rank() == 0;
-    int code = 0;
-    std::string message;
-    const cal::DemForward* forward = nullptr;
-    try {
-      forward = &load();
-    } catch (const Exit& e) {
-      code = e.code == 0 ? kExitFailure : e.code;
-      message = e.what();
-    } catch (const std::exception& e) {
-      code = kExitFailure;
-      message = command + ": " + e.what();
-    }
-    // The workers compute with the forward model alone: its resolved base runs (and replicas) are
-    // what every rank must share.
-    const std::string fingerprint = forward ? cal::fingerprint_of(forward->resolved_text()) : "";
-    std::string why;
-    const int verdict = dist::agree(mpi, code, message, fingerprint, "the " + command + " problem",
-                                    "calibration, base run and pairs files", why);
-    if (verdict != 0) {
-      if (!master && !why.empty()) std::fprintf(stderr, "icedem: %s\n", why.c_str());
-      throw Exit(verdict, master ? why : "");
-    }
-
-    dist::FarmOptions fo;
-    fo.jobs = o.jobs;
-    fo.master_jobs = o.master_jobs;
-    fo.heartbeat_s = o.heartbeat_s;
-    fo.timeout_s = o.timeout_s;
-    if (!master) {
-      std::string m;
-      const int rc = dist::serve_tasks(mpi, fo, dist::scene_compute(*forward), m);
-      if (!m.empty()) std::fprintf(stderr, "icedem: %s\n", m.c_str());
-      if (rc != 0) throw Exit(rc, "");
-      return;
-    }
-    // Events (a rank presumed dead, back) are printed even with --quiet, as in the sweep.
-    fo.log = [command](const std::string& line) { std::fprintf(stderr, "%s: %s\n", command.c_str(), line.c_str()); };
+  const cal::DemForward* forward = nullptr;
+  const RankJob job{command, "the " + command + " problem", "calibration, base run and pairs files", o};
+  const auto work = [&] {
+    forward = &load();
+    // The workers compute with the forward model alone: its resolved base runs (and replicas)
+    // are what every rank must share.
+    return RankWork{cal::fingerprint_of(forward->resolved_text()), cal::scene_compute(*forward)};
+  };
+  run_on_ranks(job, work, [&](parallel::Farm& farm, int ranks) {
     if (!quiet)
       std::fprintf(stderr,
                    "%s: %d MPI ranks (rank 0 runs the %s and writes its output), %d scene run%s at "
                    "once per worker rank, %d on rank 0\n",
-                   command.c_str(), mpi.size(), command.c_str(), o.jobs, o.jobs == 1 ? "" : "s",
-                   mpi.size() == 1 ? std::max(1, o.master_jobs) : o.master_jobs);
-    std::exception_ptr error;
-    dist::run_master(mpi, fo, dist::scene_compute(*forward), [&](dist::Farm& farm) {
-      int rc = kExitOk;
-      try {
-        client(dist::mpi_executor(farm, *forward));
-      } catch (const Exit& e) {
-        error = std::current_exception();
-        rc = e.code;
-      } catch (...) {
-        error = std::current_exception();
-        rc = kExitFailure;
+                   command.c_str(), ranks, command.c_str(), o.jobs, o.jobs == 1 ? "" : "s",
+                   ranks == 1 ? std::max(1, o.master_jobs) : o.master_jobs);
+    struct Reassigned {  // said however the client ends
+      parallel::Farm& farm;
+      const std::string& command;
+      ~Reassigned() {
+        if (const std::size_t n = farm.reassigned())
+          std::fprintf(stderr, "%s: %zu scene run%s reassigned from presumed-dead ranks\n",
+                       command.c_str(), n, n == 1 ? "" : "s");
       }
-      if (const std::size_t n = farm.reassigned())
-        std::fprintf(stderr, "%s: %zu scene run%s reassigned from presumed-dead ranks\n",
-                     command.c_str(), n, n == 1 ? "" : "s");
-      return rc;
-    });
-    if (error) std::rethrow_exception(error);
+    } said{farm, command};
+    client(cal::farm_executor(farm, *forward));
   });
 #else
   (void)command, (void)o, (void)quiet, (void)load, (void)client;

@@ -151,7 +151,7 @@ std::string converged_reason(const Targets& t, const Strengths& s, double tol);
 // a run, "initial" the [parameters] initial values. The optimiser then starts from the best
 // point so far, sharing the cache. journal (may be null) is resumed and appended to. executor:
 // where the forward runs go (empty: threads of this process, c.threads points at once in a
-// batch; dist::mpi_executor: MPI ranks); the outcome is the same either way, wall times aside.
+// batch; cal::farm_executor: MPI ranks); the outcome is the same either way, wall times aside.
 CalibrationOutcome run_calibration(const CalibrationConfig& c, const DemForward& forward,
                                    JournalFile* journal, const CalibrationLog& log = {},
                                    const BatchExecutor& executor = {});

@@ -6,9 +6,9 @@
 #include <exception>
 #include <filesystem>
 #include <sstream>
-#include <thread>
 
 #include "dem/simulate.h"
+#include "parallel/thread_pool.h"
 
 namespace cal {
 
@@ -169,10 +169,8 @@ Strengths DemForward::operator()(const Point& p, bool need_c, bool need_f) const
     }
   };
   if (need_c && need_f) {
-    // Side by side: the bending runs on the calling thread, compression on a second one.
-    std::thread tc([&] { scene(true); });
-    scene(false);
-    tc.join();
+    // Side by side on two threads.
+    parallel::for_each_index(2, 2, [&](std::size_t k) { scene(k == 0); });
   } else {
     scene(need_c);
   }

@@ -8,7 +8,7 @@
 // line, with no unit conversion done twice in different ways.
 //
 // Thread-safe and without globals: the base tables are read once and never modified; each call
-// copies them. The two scenes of one point run side by side on two std::threads.
+// copies them. The two scenes of one point run side by side on two threads.
 #pragma once
 
 #include <memory>

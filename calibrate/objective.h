@@ -92,7 +92,7 @@ class Objective {
   Objective(const Objective&) = delete;
   Objective& operator=(const Objective&) = delete;
 
-  // Where batches run (e.g. dist::mpi_executor: over MPI ranks). Call before any evaluation.
+  // Where batches run (e.g. cal::farm_executor: over MPI ranks). Call before any evaluation.
   void set_executor(BatchExecutor executor) { executor_ = std::move(executor); }
 
   const ParameterSpace& space() const { return space_; }

@@ -6,8 +6,9 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
-#include <thread>
 #include <variant>
+
+#include "parallel/thread_pool.h"
 
 namespace cal {
 
@@ -96,9 +97,10 @@ ValidationReport run_validation(const DemForward& base, const Point& p, const Ta
   for (const ValidationCase& c : cases) {
     ValidationRow row;
     row.c = c;
-    std::thread tc([&] { row.compression = base.run_scene("compression", p, c.overrides); });
-    row.bending = base.run_scene("bending", p, c.overrides);
-    tc.join();
+    parallel::for_each_index(2, 2, [&](std::size_t k) {  // the two scenes side by side
+      (k == 0 ? row.compression : row.bending) =
+          base.run_scene(k == 0 ? "compression" : "bending", p, c.overrides);
+    });
     fill_errors(row, targets);
     if (!row.ok) ++r.failed;
     r.rows.push_back(row);

@@ -1,8 +1,22 @@
-// What the MPI sweep (dist/mpi_sweep.h) and the MPI forward runs of calibrate and invert
-// (dist/mpi_forward.h) share: the session, the launcher test, the start-up agreement of all
-// ranks, and the small pieces of the protocol (idle polling, byte messages, the test-only kill
-// hook). Only rank 0 talks to the workers and each worker only to rank 0; after the start-up
-// agreement everything is point to point, so a dead rank cannot hang a collective.
+// The task farm over MPI ranks that sweeps (study/sweep_mpi.h) and the forward runs of calibrate
+// and invert (calibrate/forward_mpi.h) run on. Tasks and results are opaque byte strings: the
+// farm knows nothing of what it runs.
+//
+// Rank 0 runs the command on a client thread, which hands batches of tasks to the Farm; the
+// Farm's service loop, on rank 0's main thread (the only thread that calls MPI), hands the tasks
+// to the worker ranks as they ask for work (dynamic scheduling: runs differ in length) and runs
+// some on rank 0's own compute threads, so N ranks are N compute slots. Only rank 0 talks to the
+// workers and each worker only to rank 0; after the start-up agreement (agree) everything is
+// point to point, so a dead rank cannot hang a collective.
+//
+// Failure handling. Every worker sends a heartbeat every heartbeat_s; one silent for timeout_s is
+// presumed dead and its tasks in flight go back to the front of the queue (a late result of a
+// task already delivered is dropped: the first copy wins, the copies are equal). Rank 0 pings the
+// workers likewise, and a worker that hears nothing from rank 0 for timeout_s gives up. Before
+// judging silence rank 0 drains every waiting message, so a rank 0 busy writing its output does
+// not take the heartbeats still queued for a dead worker's. Whether the job survives a rank's
+// death at all is the launcher's choice: Open MPI 4.1's mpirun aborts the whole job unless
+// started with `--enable-recovery` (docs/distributed.md).
 #pragma once
 
 #include <atomic>
@@ -11,15 +25,15 @@
 #include <cstdint>
 #include <cstring>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
-namespace dist {
+#include "parallel/launcher.h"  // launched_by_mpi
 
-// True when this process was started by an MPI launcher (mpirun, mpiexec, srun with PMI/PMIx):
-// the MPI path is taken only then, so a plain `icedem sweep` never initialises MPI.
-bool launched_by_mpi();
+namespace parallel {
 
 // MPI_Init_thread (funneled: only the main thread calls MPI) and MPI_Finalize.
 class Session {
@@ -46,27 +60,77 @@ int agree(const Session& mpi, int load_code, const std::string& load_message,
           const std::string& fingerprint, const std::string& input, const std::string& files,
           std::string& message);
 
-// A worker rank (1..N-1) of either protocol: asks rank 0 for work whenever one of its `jobs`
-// threads is idle, runs what it is given on those threads, sends the results back, says it is
-// alive every heartbeat_s, and ends on rank 0's stop (returning its code), on `stop_rank` (1),
-// on a malformed assignment or on rank 0's silence for timeout_s (1 with `message`).
-struct WorkerLoop {
-  int jobs = 1;
-  double heartbeat_s = 1, timeout_s = 30;
-  struct {
-    int request, heartbeat, assign, stop;  // the protocol's message tags
-  } tags{};
-  const std::atomic<bool>* stop_rank = nullptr;  // e.g. SIGINT
-  // Receives the probed tags.assign message: false with `error` if it is not a task of this job.
-  std::function<bool(std::uint64_t& id, std::string& task, std::string& error)> receive{};
-  // Runs one task on a pool thread; nullopt: nothing to report (a cancelled run).
-  std::function<std::optional<std::string>(std::uint64_t id, const std::string& task)> compute{};
-  // Sends one result to rank 0 (main thread).
-  std::function<void(std::uint64_t id, const std::string& result)> send{};
-  // Set when the loop ends, before the threads are joined: runs that can stop early do.
-  std::atomic<bool>* cancel_computes = nullptr;
+struct FarmOptions {
+  int jobs = 1;              // compute threads per worker rank
+  int master_jobs = 1;       // compute threads on rank 0 (0: it only schedules)
+  double heartbeat_s = 1.0;  // a worker's heartbeat and rank 0's ping period
+  double timeout_s = 60.0;   // silence after which a worker (or rank 0) is presumed dead
+  const std::atomic<bool>* stop_workers = nullptr;  // e.g. SIGINT: a worker rank leaves (code 1)
+  std::function<void(const std::string&)> log;      // rank 0: events (a rank presumed dead, back)
 };
-int serve_assignments(const Session& mpi, const WorkerLoop& w, std::string& message);
+
+// One task's computation, on every rank: pure and thread-safe. It may return nullopt (nothing
+// to report) only once `cancel` is set, which happens when its batch stops or its rank leaves.
+// On a worker rank an exception ends the rank (exit code 1, its message).
+using Compute =
+    std::function<std::optional<std::string>(const std::string& task, const std::atomic<bool>& cancel)>;
+
+// Thrown by Farm::run when nobody is left to compute (every worker presumed dead and no
+// compute thread on rank 0).
+struct NoRanksLeft : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// Rank 0's task farm. run() may be called from any thread but the main one, which runs serve().
+class Farm {
+ public:
+  struct Batch {
+    std::vector<std::string> tasks;
+    // Once per task as it finishes, from the main thread or a compute thread of rank 0 (not
+    // necessarily one at a time). An exception fails the batch: run() rethrows its message.
+    std::function<void(std::size_t i, const std::string& result)> done;
+    // Polled by the service loop: once true, the tasks not yet done are dropped and rank 0's
+    // runs of them cancelled (optional).
+    std::function<bool()> stopped;
+    // +1 when a task is handed out (to a rank or a thread of rank 0), -1 when it comes back or
+    // is taken back (optional).
+    std::function<void(int)> running;
+  };
+
+  // local: what rank 0's compute threads run (o.master_jobs of them; at least one when there
+  // is no other rank).
+  Farm(const Session& mpi, FarmOptions o, Compute local);
+  ~Farm();
+  Farm(const Farm&) = delete;
+  Farm& operator=(const Farm&) = delete;
+
+  // Runs the batch; returns when every task is done or the batch stopped. Throws NoRanksLeft,
+  // or std::runtime_error with done's message.
+  void run(const Batch& batch);
+
+  // The main thread: serves the workers until finished() is true (polled), then tells every
+  // worker to stop with exit code `code()`.
+  void serve(const std::function<bool()>& finished, const std::function<int()>& code);
+
+  std::size_t reassigned() const;  // tasks taken back from presumed-dead workers
+
+ private:
+  struct State;  // queue, batches, workers, compute threads (parallel/mpi_farm.cpp)
+  std::unique_ptr<State> st_;
+};
+
+// Runs client(farm) on a thread of its own while this (the main) thread serves the farm; then
+// stops the workers with client's return value, which run_master returns. An exception of the
+// client is rethrown after the workers are stopped (with code 1).
+int run_master(const Session& mpi, const FarmOptions& o, Compute local,
+               const std::function<int(Farm&)>& client);
+
+// A worker rank (1..N-1): asks rank 0 for a task whenever one of its o.jobs threads is idle,
+// computes it, sends the result back, says it is alive every heartbeat_s, and returns rank 0's
+// stop code; 1 with `message` when rank 0 was silent for o.timeout_s, a task was malformed or
+// compute threw; 1 when o.stop_workers is set.
+int serve_tasks(const Session& mpi, const FarmOptions& o, const Compute& compute,
+                std::string& message);
 
 namespace wire {
 
@@ -123,22 +187,5 @@ struct Reader {
   }
 };
 
-// The probed message (MPI_Iprobe's status, passed as its source and tag), received as bytes.
-std::string receive_bytes(int source, int tag);
-void send_bytes(const std::string& b, int to, int tag);
-void send_int(int value, int to, int tag);
-// Non-blocking, never waited for: a dead rank must not hold up the others. The buffer is static.
-void send_stop(int code, int to, int tag);
-
-// A fault-injection hook for the tests: ICEDEM_MPI_TEST_KILL="rank:count" makes that rank SIGKILL
-// itself when check(rank, n) sees n >= count (a worker: on receiving its count-th task, which is
-// then lost in flight; the sweep's rank 0: once count rows are written). Never set outside tests.
-struct KillHook {
-  int rank = -1;
-  std::size_t count = 0;
-  KillHook();
-  void check(int me, std::size_t n) const;
-};
-
 }  // namespace wire
-}  // namespace dist
+}  // namespace parallel

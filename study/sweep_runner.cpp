@@ -6,9 +6,9 @@
 #include <filesystem>
 #include <map>
 #include <mutex>
-#include <thread>
 
 #include "dem/simulate.h"
+#include "parallel/thread_pool.h"
 
 namespace cal {
 namespace {
@@ -166,20 +166,15 @@ std::optional<io::Row> run_sweep_point(const Sweep& s, const RunPoint& r, const 
   return row;
 }
 
-SweepSummary run_sweep(const Sweep& s, const std::string& out, const SweepOptions& o) {
-  using Clock = std::chrono::steady_clock;
-  const auto start = Clock::now();
-  const auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - start).count(); };
+namespace {
 
-  io::TableFile table = io::TableFile::open_or_create(out, sweep_table_spec(s), o.restart);
-  std::error_code ec;
-  std::filesystem::remove(out + ".sorted", ec);  // left by a crash during the final rewrite
-
+// The rows already in the table: marks their runs done, counts them into `sum`, and returns the
+// runs still to do in run order. A row that is not a run of `s` is a TableMismatch.
+std::vector<const RunPoint*> resume(const io::TableFile& table, const Sweep& s,
+                                    const std::string& out, std::vector<char>& done,
+                                    SweepSummary& sum) {
   const std::size_t ci = table.column_index("index"), cs = table.column_index("scene"),
                     cst = table.column_index("status");
-  std::vector<char> done(s.runs.size(), 0);
-  SweepSummary sum;
-  sum.total = s.runs.size();
   for (std::size_t i = 0; i < table.rows(); ++i) {
     const io::Row& row = table.row(i);
     const std::int64_t k = std::get<std::int64_t>(row[ci]);
@@ -196,6 +191,86 @@ SweepSummary run_sweep(const Sweep& s, const std::string& out, const SweepOption
   std::vector<const RunPoint*> pending;
   for (const RunPoint& r : s.runs)
     if (!done[r.index]) pending.push_back(&r);
+  return pending;
+}
+
+// The default executor: the pending runs on o.jobs threads of this process. `stop` is the
+// kernel's cancel flag; once the sink stops, the runs not yet started are skipped (a failed
+// write stops the sink too).
+void run_on_threads(const Sweep& s, const std::vector<const RunPoint*>& pending, SweepSink& sink,
+                    const SweepOptions& o, std::atomic<bool>& stop) {
+  const auto run = [&](std::size_t j) {
+    if (sink.stopped()) return;
+    dem::Hooks hooks;
+    hooks.cancel = &stop;
+    // The kernel polls only its own flag; the progress hook forwards an outside cancel to it.
+    hooks.progress_interval_s = 0.2;
+    hooks.progress = [&](const dem::Progress&) {
+      if (o.cancel && o.cancel->load()) stop = true;
+    };
+    const RunPoint& r = *pending[j];
+    sink.running(+1);
+    const std::optional<io::Row> row = run_sweep_point(s, r, hooks);
+    sink.running(-1);
+    if (row) sink.finished(r, *row);
+  };
+  parallel::for_each_index(pending.size(), parallel::threads_for(o.jobs, pending.size()), run);
+}
+
+// Whether every run has a row; if so the table is rewritten in run order, one row per run
+// (independent of workers and interruptions), and the failed runs are listed in sum.failures.
+void finish(io::TableFile& table, const Sweep& s, SweepSummary& sum) {
+  const std::size_t ci = table.column_index("index"), cst = table.column_index("status");
+  std::size_t unique = 0;
+  std::vector<char> seen(s.runs.size(), 0);
+  for (std::size_t i = 0; i < table.rows(); ++i) {
+    const auto k = static_cast<std::size_t>(std::get<std::int64_t>(table.row(i)[ci]));
+    if (!seen[k]) ++unique;
+    seen[k] = 1;
+  }
+  sum.complete = unique == s.runs.size();
+  if (!sum.complete) return;
+  std::vector<io::Row> rows(s.runs.size());
+  std::fill(seen.begin(), seen.end(), 0);
+  bool in_order = table.rows() == s.runs.size();
+  for (std::size_t i = 0; i < table.rows(); ++i) {
+    const auto k = static_cast<std::size_t>(std::get<std::int64_t>(table.row(i)[ci]));
+    if (k != i) in_order = false;
+    if (seen[k]) continue;
+    seen[k] = 1;
+    rows[k] = table.row(i);
+  }
+  if (!in_order) rewrite(table, rows);
+  for (const io::Row& row : rows) {
+    const std::string& status = std::get<std::string>(row[cst]);
+    if (status == "ok") continue;
+    const RunPoint& r = s.runs[static_cast<std::size_t>(std::get<std::int64_t>(row[ci]))];
+    std::string line = "run " + std::to_string(r.index) + " (" + s.scenes[r.scene];
+    for (std::size_t a = 0; a < s.axes.size(); ++a)
+      line += ", " + s.axes[a].key + " = " + to_text(s.axes[a].values[r.choice[a]]);
+    line += "): " + status;
+    const std::string& msg = std::get<std::string>(row[table.column_index("message")]);
+    if (!msg.empty()) line += ": " + msg;
+    sum.failures.push_back(line);
+  }
+}
+
+}  // namespace
+
+SweepSummary run_sweep(const Sweep& s, const std::string& out, const SweepOptions& o) {
+  using Clock = std::chrono::steady_clock;
+  const auto start = Clock::now();
+  const auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - start).count(); };
+
+  io::TableFile table = io::TableFile::open_or_create(out, sweep_table_spec(s), o.restart);
+  std::error_code ec;
+  std::filesystem::remove(out + ".sorted", ec);  // left by a crash during the final rewrite
+
+  const std::size_t cst = table.column_index("status");
+  std::vector<char> done(s.runs.size(), 0);
+  SweepSummary sum;
+  sum.total = s.runs.size();
+  const std::vector<const RunPoint*> pending = resume(table, s, out, done, sum);
 
   std::mutex lock;
   std::atomic<bool> stop{false};
@@ -238,72 +313,15 @@ SweepSummary run_sweep(const Sweep& s, const std::string& out, const SweepOption
     return true;
   };
 
-  if (o.executor) {
+  if (o.executor)
     o.executor(s, pending, sink);
-  } else {
-    std::atomic<std::size_t> next{0};
-    const auto worker = [&] {
-      dem::Hooks hooks;
-      hooks.cancel = &stop;
-      // The kernel polls only its own flag; the progress hook forwards an outside cancel to it.
-      hooks.progress_interval_s = 0.2;
-      hooks.progress = [&](const dem::Progress&) {
-        if (cancelled()) stop = true;
-      };
-      for (std::size_t j; !sink.stopped() && (j = next++) < pending.size();) {
-        const RunPoint& r = *pending[j];
-        sink.running(+1);
-        const std::optional<io::Row> row = run_sweep_point(s, r, hooks);
-        sink.running(-1);
-        if (row && !sink.finished(r, *row)) break;
-      }
-    };
-    const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
-    const std::size_t workers = std::min<std::size_t>(
-        pending.size(), o.jobs > 0 ? static_cast<std::size_t>(o.jobs) : cores);
-    std::vector<std::thread> pool;
-    for (std::size_t w = 0; w < workers; ++w) pool.emplace_back(worker);
-    for (auto& t : pool) t.join();
-  }
+  else
+    run_on_threads(s, pending, sink, o, stop);
   if (write_error) std::rethrow_exception(write_error);
 
   sum.cancelled = cancelled();
   sum.failed = p.failed;
-  std::size_t unique = 0;
-  std::vector<char> seen(s.runs.size(), 0);
-  for (std::size_t i = 0; i < table.rows(); ++i) {
-    const auto k = static_cast<std::size_t>(std::get<std::int64_t>(table.row(i)[ci]));
-    if (!seen[k]) ++unique;
-    seen[k] = 1;
-  }
-  sum.complete = unique == s.runs.size();
-
-  // The complete table in run order, one row per run: independent of workers and interruptions.
-  if (sum.complete) {
-    std::vector<io::Row> rows(s.runs.size());
-    std::fill(seen.begin(), seen.end(), 0);
-    bool in_order = table.rows() == s.runs.size();
-    for (std::size_t i = 0; i < table.rows(); ++i) {
-      const auto k = static_cast<std::size_t>(std::get<std::int64_t>(table.row(i)[ci]));
-      if (k != i) in_order = false;
-      if (seen[k]) continue;
-      seen[k] = 1;
-      rows[k] = table.row(i);
-    }
-    if (!in_order) rewrite(table, rows);
-    for (const io::Row& row : rows) {
-      const std::string& status = std::get<std::string>(row[cst]);
-      if (status == "ok") continue;
-      const RunPoint& r = s.runs[static_cast<std::size_t>(std::get<std::int64_t>(row[ci]))];
-      std::string line = "run " + std::to_string(r.index) + " (" + s.scenes[r.scene];
-      for (std::size_t a = 0; a < s.axes.size(); ++a)
-        line += ", " + s.axes[a].key + " = " + to_text(s.axes[a].values[r.choice[a]]);
-      line += "): " + status;
-      const std::string& msg = std::get<std::string>(row[table.column_index("message")]);
-      if (!msg.empty()) line += ": " + msg;
-      sum.failures.push_back(line);
-    }
-  }
+  finish(table, s, sum);
   sum.wall_s = elapsed();
   return sum;
 }

@@ -6,8 +6,8 @@
 // for another sweep (another fingerprint) is refused with io::TableMismatch unless restart.
 //
 // Where the runs execute is pluggable (SweepOptions::executor): by default a pool of threads in
-// this process; dist/mpi_sweep.h hands them to MPI ranks instead and keeps everything else (table,
-// resume, fingerprint refusal, final ordering) here, so both paths write the same table.
+// this process; study/sweep_mpi.h hands them to MPI ranks instead and keeps everything else
+// (table, resume, fingerprint refusal, final ordering) here, so both paths write the same table.
 //
 // Results do not depend on the number of workers: every run is a pure function of its
 // configuration (dem::simulate), and once the table is complete its rows are rewritten in run

@@ -9,7 +9,7 @@ endif()
 foreach(src ${TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE icedem_study icedem_calibrate icedem_io icedem_datasets icedem_dem
+  target_link_libraries(${name} PRIVATE icedem_study icedem_calibrate icedem_parallel icedem_io icedem_datasets icedem_dem
                         GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE ICEDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                              ICEDEM_BINARY="$<TARGET_FILE:icedem>")
