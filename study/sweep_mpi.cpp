@@ -85,7 +85,7 @@ SweepExecutor farm_executor(parallel::Farm& farm) {
       const io::Row row = decode(result, index);
       if (index != static_cast<std::int64_t>(pending[i]->index) || row.empty() ||
           !std::holds_alternative<std::int64_t>(row[0]) || std::get<std::int64_t>(row[0]) != index)
-        throw std::runtime_error("sent a malformed row for run " + std::to_string(pending[i]->index));
+        throw std::runtime_error("a malformed row for run " + std::to_string(pending[i]->index));
       sink.finished(*pending[i], row);
     };
     b.stopped = sink.stopped;
