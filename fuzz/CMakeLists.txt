@@ -59,6 +59,7 @@ if(NLopt_FOUND AND Ceres_FOUND)
   file(GLOB CALIBRATE_SOURCES CONFIGURE_DEPENDS ${ICEDEM_ROOT}/calibrate/*.cpp
        ${ICEDEM_ROOT}/study/*.cpp)
   list(FILTER CALIBRATE_SOURCES EXCLUDE REGEX "_mpi\\.cpp$")
+  list(APPEND CALIBRATE_SOURCES ${ICEDEM_ROOT}/parallel/thread_pool.cpp)
   add_library(fuzz_calibrate STATIC ${CALIBRATE_SOURCES})
   target_link_libraries(fuzz_calibrate PUBLIC fuzz_core NLopt::nlopt Ceres::ceres)
   if(EXISTS ${ICEDEM_ROOT}/study/sweep.h)

@@ -31,8 +31,6 @@
 #include <string>
 #include <vector>
 
-#include "parallel/launcher.h"  // launched_by_mpi
-
 namespace parallel {
 
 // MPI_Init_thread (funneled: only the main thread calls MPI) and MPI_Finalize.
