@@ -1,12 +1,12 @@
 // `icedem analyze FILE.h5 [--json]`: the paper's relations (Eqs. 12-14), the strength-ratio
-// ranges and the docs/model.md 9 scaling law, fitted from a sweep table (calibrate/analysis.h),
+// ranges and the docs/model.md 9 scaling law, fitted from a sweep table (study/analysis.h),
 // beside the paper's values. --json prints exactly one object on stdout.
 #include <cmath>
 #include <cstdio>
 #include <memory>
 
 #include "apps/commands.h"
-#include "calibrate/analysis.h"
+#include "study/analysis.h"
 #include "io/json.h"
 #include "io/table_file.h"
 
