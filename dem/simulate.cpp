@@ -203,12 +203,16 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
       // when breaks and damping keep it from exploding.
       const bool balance_checked = opt.damping != Damping::Viscous && step > 0;
       const Real held = balance_checked && finite ? run.kinetic_energy() + run.strain_energy() : 0;
-      const Real available = s.work_input - s.damping_work;
+      const Real work = run.work_to_tool_position();
+      const Real available = work - s.damping_work;
+      // What is left of the mismatch is of the order of one step of the tools' work (the first
+      // steps of a contact, a fast tool): allowed for, twice over.
+      const Real step_work = std::abs(s.tool_power) * r.dt;
       std::string why;
       if (!finite) why = "non-finite positions or velocities";
       else if (vmax2 > runaway * runaway) why = "a particle moves faster than the elastic wave speed";
       else if (step > 0 && ke > budget && ke > 1e-9) why = "kinetic energy exceeds twice the work input";
-      else if (balance_checked && held > 1.1 * available + 0.05 * s.work_input + 1e-9)
+      else if (balance_checked && held > 1.1 * available + 0.05 * work + 2 * step_work + 1e-9)
         why = "the particles hold more energy than the tools put in (" + std::to_string(held) +
               " J against " + std::to_string(available) + " J net of damping)";
       if (!why.empty()) {
@@ -271,7 +275,8 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
   r.broken_shear = s.broken_shear;
   r.breaks = run.breaks();
   r.steps = s.step;
-  r.work_input = std::isfinite(s.work_input) ? s.work_input : 0;
+  const Real work = run.work_to_tool_position();
+  r.work_input = std::isfinite(work) ? work : 0;
   r.wall_s = std::chrono::duration<double>(Clock::now() - start).count();
   return r;
 }

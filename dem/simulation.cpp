@@ -241,6 +241,7 @@ void Simulation::compute_tool_forces() {
   const Particles& pp = model_.particles;
   const Real dt = settings_.dt;
   update_tool_candidates();
+  s.tool_power = 0;
   for (size_t t = 0; t < model_.tools.size(); ++t) {
     std::vector<ToolContact>& tc = s.tool_contacts[t];
     Vec3 reaction = Vec3::Zero();
@@ -261,18 +262,18 @@ void Simulation::compute_tool_forces() {
             }
             if (!c.active) c.normal = normal;  // a new contact has not turned
             c.active = true;
-            // As for a pair of particles (pair_kinematics), the tool being the partner that
-            // neither spins nor turns: the slip of the contact point with the lever arm along
-            // the mid-step normal, and the shear spring carried with the contact frame (the
-            // normal's tilt plus the pair's mean spin about it), so that it keeps its
-            // magnitude when a sphere rolls over a cylinder.
+            // As for a pair of particles (pair_kinematics): the slip of the contact point with
+            // the lever arm along the mid-step normal, and the shear spring carried with the
+            // contact frame as the normal tilts, so that it keeps its magnitude when a sphere
+            // rolls over a cylinder. The frame is the tool's, which does not spin: no spin
+            // about the normal (the mean spin of a pair is for two bodies that both turn).
             const Vec3 n_mid = 0.5 * (normal + c.normal);
             const Vec3 v_rel = s.v[i] - pp.radius[i] * s.w[i].cross(n_mid) - velocity;
-            const PairStepT<Real> k{v3(normal), 0, v3((v_rel - normal * normal.dot(v_rel)) * dt), {0, 0, 0},
-                                    v3(c.normal.cross(normal)), 0.5 * n_mid.dot(s.w[i]) * dt};
+            const Vec3 slip = (v_rel - normal * normal.dot(v_rel)) * dt;
+            const PairStepT<Real> k{v3(normal), 0, v3(slip), {0, 0, 0}, v3(c.normal.cross(normal)), 0};
             V3<Real> shear = v3(c.shear);
-            const Real kn = pp.kn_wall[i];
-            const Vec3 force = vec3(frictional_contact(kn, model_.ks_over_kn * kn, model_.mu_wall, -gap, k, shear));
+            const Real kn = pp.kn_wall[i], ks = model_.ks_over_kn * kn;
+            const Vec3 force = vec3(frictional_contact(kn, ks, model_.mu_wall, -gap, k, shear));
             c.shear = vec3(shear);
             c.normal = normal;
             s.f[i] += force;
@@ -283,6 +284,7 @@ void Simulation::compute_tool_forces() {
         model_.tools[t]);
     s.tool_force[t] = reaction;
     // Work of the tool on the particles: the force it exerts times its displacement.
+    s.tool_power += -reaction.dot(velocity);
     s.work_input += -reaction.dot(velocity) * dt;
     s.tool_offset[t] += velocity * dt;
   }
@@ -390,6 +392,10 @@ void Simulation::step() {
   integrate();
 }
 
+Real Simulation::work_to_tool_position() const {
+  return state_.work_input + 0.5 * state_.tool_power * settings_.dt;
+}
+
 Real Simulation::kinetic_energy() const {
   const Particles& pp = model_.particles;
   Real e = 0;
@@ -417,8 +423,8 @@ Real Simulation::strain_energy() const {
     const Real overlap = (c.from_bond ? c.rest : pp.radius[c.i] + pp.radius[c.j]) - (s.x[c.j] - s.x[c.i]).norm();
     if (overlap > 0) e += 0.5 * c.kn * overlap * overlap + 0.5 * c.shear.squaredNorm() / c.ks;
   }
-  // The tools' springs, with the tool stiffness: they hold a quarter of the work in an elastic
-  // compression, which the energy balance of the divergence watch must see.
+  // The tools' springs, with the tool stiffness: in an elastic compression they hold a quarter
+  // or more of the work, which the energy balance of the divergence watch must see.
   for (size_t t = 0; t < model_.tools.size(); ++t)
     std::visit(
         [&](const auto& tool) {
@@ -428,8 +434,8 @@ Real Simulation::strain_energy() const {
             if (!c.active) continue;
             Vec3 normal;
             const Real overlap = -tool_gap(tool, origin, s.x[i], pp.radius[i], normal);
-            const Real kn = pp.kn_wall[i];
-            if (overlap > 0) e += 0.5 * kn * overlap * overlap + 0.5 * c.shear.squaredNorm() / (model_.ks_over_kn * kn);
+            const Real kn = pp.kn_wall[i], ks = model_.ks_over_kn * kn;
+            if (overlap > 0) e += 0.5 * kn * overlap * overlap + 0.5 * c.shear.squaredNorm() / ks;
           }
         },
         model_.tools[t]);

@@ -39,6 +39,11 @@ class Simulation {
   // Tool position offset at the current time [m].
   Vec3 tool_displacement(Index tool) const;
 
+  // The tools' work up to their present position [J]. State::work_input sums F(t) v dt, the
+  // work to the mid-step position before the last move; the strain energy is that of the
+  // present position, so the last half step is added at the last force (trapezoidal in the
+  // tool's path).
+  Real work_to_tool_position() const;
   Real kinetic_energy() const;  // translational + rotational [J]
   Real strain_energy() const;   // bonds (damaged springs), contacts' and tools' springs [J]
 

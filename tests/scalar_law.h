@@ -37,7 +37,8 @@ inline Real shear_reduction(const BondParams& p, const BondState& s) {
 }
 
 // One bond, on BondState: returns its load on j, or reports the break (the load is then zero).
-inline BondEvent parallel_bond(const BondParams& p, BondState& s, const PairStep& k, PairLoad& out) {
+inline BondEvent parallel_bond(const BondParams& p, BondState& s, const PairStep& k,
+                               PairLoad& out) {
   BondHistory<Real> h{v3(s.shear), v3(s.bend), s.twist, s.u_hist, s.secant};
   const BondStep<Real> r = bond_law(p, h, lane_step(k));
   s.shear = vec3(h.shear);
@@ -53,8 +54,8 @@ inline BondEvent parallel_bond(const BondParams& p, BondState& s, const PairStep
 }
 
 // The frictional contact: updates the shear spring, gives the load on j (no moment).
-inline void frictional_contact(Real kn, Real ks, Real mu, Real overlap, const PairStep& k, Vec3& shear,
-                               PairLoad& out) {
+inline void frictional_contact(Real kn, Real ks, Real mu, Real overlap, const PairStep& k,
+                               Vec3& shear, PairLoad& out) {
   V3<Real> h = v3(shear);
   out.force = vec3(frictional_contact(kn, ks, mu, overlap, lane_step(k), h));
   out.moment.setZero();

@@ -728,9 +728,8 @@ TEST(Simulation, ToolShearSpringTurnsWithTheNormalOfARollingSphere) {
 TEST(Simulation, EnergyBalanceClosesWithTheToolSprings) {
   // Undamped, elastic (bonds too strong to soften) compression of a small block to 0.1 mm: the
   // work of the plates is all held as kinetic energy and strain energy of the bonds and of the
-  // plates' contact springs, which hold 38 % of it here. The work sums F(t) v dt to the
-  // plate's mid-step position, the strain energy is taken a half step later: they differ by
-  // about 1 / (steps to the end), here 1 / 2000.
+  // plates' contact springs, which hold 38 % of it here. The leapfrog's work and energy differ
+  // by O(1 / steps): 2000 steps (a quarter of the default approach speed).
   Material mat;
   mat.sigma_n = mat.sigma_s = 1e9;
   RunOptions opt;
