@@ -13,6 +13,7 @@
 #include <optional>
 
 #include "apps/commands.h"
+#include "apps/common.h"
 #include "apps/over_ranks.h"
 #include "calibrate/calibration_config.h"
 #include "calibrate/validate.h"
@@ -31,6 +32,7 @@ constexpr int kExitNotReached = 4;
 
 struct CalibrateArgs {
   std::string file;
+  std::string section;
   std::string target;
   double sigma_c = 0, sigma_f = 0, ratio = 0;
   bool ice = false;
@@ -158,6 +160,7 @@ cal::CalibrationConfig resolve_config(const CalibrateArgs& a) {
   if (!a.compression.empty()) c.compression = std::filesystem::absolute(a.compression).string();
   if (!a.bending.empty()) c.bending = std::filesystem::absolute(a.bending).string();
   c.set.insert(c.set.end(), a.set.begin(), a.set.end());
+  if (!a.section.empty()) c.section = a.section;
   if (!a.replicas.empty()) c.replica_dt_fractions = a.replicas;
   const std::string file = c.file;
   c.file = file.empty() ? "command line" : file + " (with the command line)";
@@ -521,6 +524,7 @@ void add_calibrate_command(CLI::App& app) {
   cmd->add_option("--compression", a->compression, "Base compression run file (default examples/compression.toml)");
   cmd->add_option("--bending", a->bending, "Base bending run file (default examples/bending.toml)");
   cmd->add_option("--set", a->set, "Override a key of both run files: section.key=value (repeatable)");
+  add_section_option(cmd, a->section);
   cmd->add_option("--replicas", a->replicas,
                   "Each point the mean over runs at these time-step fractions (comma list), e.g. 0.75,0.8,0.85")
       ->delimiter(',');

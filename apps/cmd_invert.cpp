@@ -9,6 +9,7 @@
 #include <memory>
 
 #include "apps/commands.h"
+#include "apps/common.h"
 #include "apps/over_ranks.h"
 #include "calibrate/calibration_config.h"
 #include "calibrate/invert.h"
@@ -20,6 +21,7 @@ namespace {
 
 struct InvertArgs {
   std::string file;
+  std::string section;
   std::string out;
   std::string calibration;  // optional calibration file: scenes, set, constraint, bounds
   std::string constraint;
@@ -62,6 +64,7 @@ void load_problem(const InvertArgs& a, Problem& p) {
     if (!a.compression.empty()) c.compression = std::filesystem::absolute(a.compression).string();
     if (!a.bending.empty()) c.bending = std::filesystem::absolute(a.bending).string();
     c.set.insert(c.set.end(), a.set.begin(), a.set.end());
+    if (!a.section.empty()) c.section = a.section;
     if (!a.constraint.empty()) {
       const auto eq = a.constraint.find('=');
       const std::string name = a.constraint.substr(0, eq);
@@ -236,6 +239,7 @@ void add_invert_command(CLI::App& app) {
   cmd->add_option("--compression", a->compression, "Base compression run file");
   cmd->add_option("--bending", a->bending, "Base bending run file");
   cmd->add_option("--set", a->set, "Override a key of both run files: section.key=value (repeatable)");
+  add_section_option(cmd, a->section);
   cmd->add_flag("--json", a->json, "Print exactly one JSON object on stdout");
   cmd->add_flag("--quiet", a->quiet, "No progress on stderr");
   cmd->add_option("--threads", a->threads,

@@ -23,6 +23,7 @@ struct RunArgs {
   bool quiet = false;
   int repeat = 1;
   int jobs = 0;
+  std::string section;
 };
 
 // N runs with seeds seed, seed + 1, ...: each seed draws its own imperfections (SPEC 5.4).
@@ -49,7 +50,10 @@ std::vector<dem::Result> run_repeats(const io::RunConfig& base, int n, int jobs,
 }
 
 void run_command(const RunArgs& a) {
-  const io::RunConfig cfg = load_run_config(a.file, a.overrides);
+  std::vector<std::string> overrides = a.overrides;
+  if (!a.section.empty())
+    for (const std::string& o : io::section_overrides(a.section)) overrides.push_back(o);
+  const io::RunConfig cfg = load_run_config(a.file, overrides);
   if (a.repeat > 1 && cfg.material.position_jitter == 0 && cfg.material.weibull_modulus == 0)
     throw Exit(kExitBadInput,
                a.file + ": --repeat " + std::to_string(a.repeat) +
@@ -111,6 +115,7 @@ void add_run_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("run", "One forward run of a scene (compression or bending)");
   cmd->add_option("file", a->file, "Scene file (TOML), e.g. examples/compression.toml")->required();
   cmd->add_option("--set", a->overrides, "Override a key: section.key=value (repeatable)");
+  add_section_option(cmd, a->section);
   cmd->add_option("--out", a->out, "Write the result to this HDF5 file (and .xmf beside it)");
   cmd->add_flag("--json", a->json, "Print exactly one JSON object on stdout");
   cmd->add_flag("--quiet", a->quiet, "No progress on stderr");

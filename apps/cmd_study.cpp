@@ -1,8 +1,10 @@
-// `icedem study NAME [--jobs N] [--replicates N] [--csv FILE]`: built-in convergence and
-// sensitivity studies of the two scenes. Each case is the scene's defaults plus overrides, run
-// at several perturbed time-step fractions (SPEC 5.4: a perfect lattice fails by a cascade, so
-// single runs scatter by a percent or two); the table gives the mean, the scatter, the change
-// against a reference case, the steps and the wall time per run.
+// `icedem study NAME [--jobs N] [--replicates N] [--csv FILE] [--sections-csv FILE]`: built-in
+// convergence and sensitivity studies of the two scenes. Each case is the scene's defaults plus
+// overrides, run at several perturbed time-step fractions (SPEC 5.4: a perfect lattice fails by
+// a cascade, so single runs scatter by a percent or two); the table gives the mean, the scatter,
+// the change against a reference case, the steps and the wall time per run. Every run's peak
+// load is also read through each section rule (the peak force does not depend on it), and the
+// particle-size study fits a size law sigma(D) to each scene and rule.
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -35,11 +37,19 @@ struct StudyCase {
 struct Study {
   std::string description;
   std::vector<StudyCase> cases;
+  int replicates = 4;     // runs per case unless --replicates says otherwise
+  bool size_law = false;  // fit sigma(D) per group (a scene) and section rule
 };
 
 StudyCase c(std::string group, std::string label, std::string scene, std::vector<std::string> o,
             bool ref = false) {
   return {std::move(group), std::move(label), std::move(scene), std::move(o), ref};
+}
+
+std::string number_label(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
 }
 
 std::map<std::string, Study> studies() {
@@ -134,6 +144,20 @@ std::map<std::string, Study> studies() {
     }
     s["accuracy"] = a;
   }
+  {
+    // One run per size gives all three section rules (the peak force does not depend on the
+    // rule). Compression in the paper's 100 x 75 x 228.6 mm box, bending in its 52 x 60 mm
+    // beam: which rule's strength settles as D shrinks (docs/reproduction.md, section 3).
+    Study z{"Particle size: sigma_c and sigma_f against D under each section rule, with a fitted size law.",
+            {}, 1, true};
+    for (double d : {20.0, 14.0, 10.0, 7.0, 5.0})
+      z.cases.push_back(c("compression", "D " + number_label(d) + " mm", "compression",
+                          {"compression.diameter_mm=" + number_label(d)}, d == 5.0));
+    for (double d : {16.0, 12.0, 10.0, 8.0, 6.0})
+      z.cases.push_back(c("bending", "D " + number_label(d) + " mm", "bending",
+                          {"bending.diameter_mm=" + number_label(d)}, d == 6.0));
+    s["particle-size"] = z;
+  }
   return s;
 }
 
@@ -144,8 +168,40 @@ struct CaseResult {
   std::vector<double> cpu_s;  // thread CPU time per run: robust on a shared, loaded machine
   int failed = 0;
   std::string message;
-  std::map<std::string, std::vector<double>> sections;  // bending: sigma_f with other Eq. 11 sections
+  std::map<std::string, std::vector<double>> sections;  // strength under each section rule [MPa]
+  double diameter_mm = 0;
 };
+
+// What one section rule makes of a case's geometry.
+struct RuleSection {
+  std::string rule;
+  double stress_per_force = 0;  // [1/m^2]
+  double width = 0, height = 0;  // [m]
+};
+
+// Each rule's section for a configuration's scene (the particles, not a run, decide it).
+std::vector<RuleSection> rule_sections(const io::RunConfig& cfg) {
+  const dem::Imperfection imp{cfg.material.position_jitter, cfg.material.seed};
+  std::vector<RuleSection> out;
+  for (const std::string& name : io::section_rule_names()) {
+    const auto rule = static_cast<dem::SectionRule>(out.size());
+    const dem::SceneSetup s = std::visit(
+        [&](auto scene) {
+          scene.section = rule;
+          if constexpr (std::is_same_v<decltype(scene), dem::CompressionScene>)
+            return dem::setup_compression(scene, imp);
+          else
+            return dem::setup_bending(scene, imp);
+        },
+        cfg.scene);
+    out.push_back({name, s.stress_per_force, s.section_width, s.section_height});
+  }
+  return out;
+}
+
+double scene_diameter(const io::RunConfig& cfg) {
+  return std::visit([](const auto& s) { return s.diameter; }, cfg.scene);
+}
 
 double mean(const std::vector<double>& v) {
   double m = 0;
@@ -174,12 +230,76 @@ io::RunConfig case_config(const StudyCase& sc, int replicate, int replicates,
   return cfg;
 }
 
+// Least-squares line y = a + b x, with r^2 and the largest |residual| / y.
+struct LineFit {
+  double a = NAN, b = NAN, r2 = NAN, max_rel = NAN;
+};
+LineFit fit_line(const std::vector<double>& x, const std::vector<double>& y) {
+  LineFit f;
+  const size_t n = x.size();
+  if (n < 2) return f;
+  const double mx = mean(x), my = mean(y);
+  double sxx = 0, sxy = 0, syy = 0;
+  for (size_t i = 0; i < n; ++i) {
+    sxx += (x[i] - mx) * (x[i] - mx);
+    sxy += (x[i] - mx) * (y[i] - my);
+    syy += (y[i] - my) * (y[i] - my);
+  }
+  if (sxx == 0) return f;
+  f.b = sxy / sxx;
+  f.a = my - f.b * mx;
+  double ss = 0;
+  f.max_rel = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const double res = y[i] - (f.a + f.b * x[i]);
+    ss += res * res;
+    f.max_rel = std::max(f.max_rel, std::abs(res / y[i]));
+  }
+  f.r2 = syy > 0 ? 1 - ss / syy : 1;
+  return f;
+}
+
+// Per group (one scene) and section rule: sigma(D) = sigma_inf (1 + c D), fitted by least
+// squares in sigma, and sigma = k D^p, fitted in log-log; the change from the coarsest to the
+// finest size says how far the rule's strength is from settled.
+void print_size_laws(const std::vector<StudyCase>& cases, const std::vector<CaseResult>& results) {
+  std::printf("\nSize laws: sigma(D) = sigma_inf (1 + c D) and sigma = k D^p, D in mm (r2 and the largest\n"
+              "relative residual give the fit quality; with 2 sizes every fit is exact):\n\n");
+  std::printf("| scene | section | sizes | coarsest -> finest (MPa) | change | sigma_inf (MPa) | c (1/mm) | r2 | max resid | p | r2 (power) |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::vector<std::string> groups;
+  for (const StudyCase& sc : cases)
+    if (std::find(groups.begin(), groups.end(), sc.group) == groups.end()) groups.push_back(sc.group);
+  for (const std::string& g : groups)
+    for (const std::string& rule : io::section_rule_names()) {
+      std::vector<std::pair<double, double>> pts;  // (D, mean sigma), coarsest first
+      for (size_t k = 0; k < cases.size(); ++k)
+        if (cases[k].group == g && results[k].sections.count(rule))
+          pts.push_back({results[k].diameter_mm, mean(results[k].sections.at(rule))});
+      std::sort(pts.begin(), pts.end(), [](const auto& p, const auto& q) { return p.first > q.first; });
+      if (pts.empty()) continue;
+      std::vector<double> d, s, ld, ls;
+      for (const auto& [dm, sg] : pts) {
+        d.push_back(dm);
+        s.push_back(sg);
+        ld.push_back(std::log(dm));
+        ls.push_back(std::log(sg));
+      }
+      const LineFit lin = fit_line(d, s), pw = fit_line(ld, ls);
+      std::printf("| %s | %s | %zu | %.4f -> %.4f | %+.1f %% | %.4f | %.4g | %.4f | %.2f %% | %.4f | %.4f |\n",
+                  g.c_str(), rule.c_str(), pts.size(), s.front(), s.back(), 100 * (s.back() / s.front() - 1),
+                  lin.a, lin.b / lin.a, lin.r2, 100 * lin.max_rel, pw.b, pw.r2);
+    }
+}
+
 struct StudyArgs {
   std::string name;
   int jobs = 0;
-  int replicates = 4;
-  std::string csv;
+  int replicates = 0;  // 0: the study's own number
+  std::string csv, sections_csv;
   std::string only_group;
+  std::vector<std::string> only_cases;  // labels; empty = all
+  std::string section;                  // --section: both scenes' rule for the main table
   std::vector<std::string> set;  // overrides for every case
 };
 
@@ -192,15 +312,24 @@ void study_command(const StudyArgs& a) {
     throw Exit(kExitBadInput, "study: unknown study '" + a.name + "' (known:" + names + ")");
   }
   std::vector<StudyCase> cases;
+  auto wanted = [&](const StudyCase& sc) {
+    return (a.only_group.empty() || sc.group == a.only_group) &&
+           (a.only_cases.empty() ||
+            std::find(a.only_cases.begin(), a.only_cases.end(), sc.label) != a.only_cases.end());
+  };
   for (const StudyCase& sc : it->second.cases)
-    if (a.only_group.empty() || sc.group == a.only_group) cases.push_back(sc);
-  if (cases.empty()) throw Exit(kExitBadInput, "study: no case in group '" + a.only_group + "'");
+    if (wanted(sc)) cases.push_back(sc);
+  if (cases.empty()) throw Exit(kExitBadInput, "study: no case matches --group / --case");
+  const int replicates = a.replicates > 0 ? a.replicates : it->second.replicates;
+  std::vector<std::string> common = a.set;
+  if (!a.section.empty())
+    for (const std::string& o : io::section_overrides(a.section)) common.push_back(o);
 
   // Every case's configuration is checked here, in the main thread: a bad --set is exit 2
   // with the key named, not an exception in a worker.
   for (const StudyCase& sc : cases) {
     try {
-      const io::RunConfig cfg = case_config(sc, 0, 1, a.set);
+      const io::RunConfig cfg = case_config(sc, 0, 1, common);
       std::visit([](const auto& scene) { scene.validate(); }, cfg.scene);
       cfg.material.validate();
       cfg.run.validate();
@@ -217,8 +346,11 @@ void study_command(const StudyArgs& a) {
   };
   std::vector<Job> jobs;
   for (size_t k = 0; k < cases.size(); ++k)
-    for (int r = 0; r < a.replicates; ++r) jobs.push_back({k, r});
+    for (int r = 0; r < replicates; ++r) jobs.push_back({k, r});
   std::vector<CaseResult> results(cases.size());
+  std::ostringstream sections_csv;
+  sections_csv << "group,case,scene,diameter_mm,replicate,section,sigma_MPa,peak_force_N,"
+                  "section_width_mm,section_height_mm,particles,steps,cpu_s\n";
   std::vector<dem::Result> runs(jobs.size());
   std::vector<double> cpu(jobs.size(), 0);
   auto thread_cpu = [] {
@@ -235,7 +367,7 @@ void study_command(const StudyArgs& a) {
     pool.emplace_back([&] {
       for (size_t k; (k = next++) < jobs.size();) {
         const StudyCase& sc = cases[jobs[k].case_index];
-        const io::RunConfig cfg = case_config(sc, jobs[k].replicate, a.replicates, a.set);
+        const io::RunConfig cfg = case_config(sc, jobs[k].replicate, replicates, common);
         const double cpu0 = thread_cpu();
         runs[k] = dem::simulate(cfg.scene, cfg.material, cfg.run);
         cpu[k] = thread_cpu() - cpu0;
@@ -257,15 +389,16 @@ void study_command(const StudyArgs& a) {
     }
     cr.values_MPa.push_back(r.peak_stress / 1e6);
     const StudyCase& sc = cases[jobs[k].case_index];
-    if (sc.scene == "bending") {
-      // The same peak load through the other sections of Eq. 11 (SPEC 5.2).
-      dem::BendingScene b = std::get<dem::BendingScene>(case_config(sc, 0, 1, a.set).scene);
-      for (auto [sec, name] : {std::pair{dem::BendingSection::Nominal, "nominal"},
-                               std::pair{dem::BendingSection::Envelope, "envelope"},
-                               std::pair{dem::BendingSection::Tributary, "tributary"}}) {
-        b.section = sec;
-        cr.sections[name].push_back(r.peak_force * dem::setup_bending(b).stress_per_force / 1e6);
-      }
+    // The same peak load through each section rule.
+    const io::RunConfig cfg = case_config(sc, jobs[k].replicate, replicates, common);
+    cr.diameter_mm = 1e3 * scene_diameter(cfg);
+    for (const RuleSection& rs : rule_sections(cfg)) {
+      cr.sections[rs.rule].push_back(r.peak_force * rs.stress_per_force / 1e6);
+      if (!a.sections_csv.empty())
+        sections_csv << sc.group << "," << sc.label << "," << sc.scene << "," << cr.diameter_mm << ","
+                     << jobs[k].replicate << "," << rs.rule << "," << r.peak_force * rs.stress_per_force / 1e6
+                     << "," << r.peak_force << "," << 1e3 * rs.width << "," << 1e3 * rs.height << ","
+                     << r.particles << "," << r.steps << "," << cpu[k] << "\n";
     }
     cr.steps.push_back(r.steps);
     cr.wall_s.push_back(r.wall_s);
@@ -305,7 +438,7 @@ void study_command(const StudyArgs& a) {
   bool any_sections = false;
   for (const CaseResult& cr : results) any_sections = any_sections || !cr.sections.empty();
   if (any_sections) {
-    std::printf("\nThe same peak loads through each section of Eq. 11 (the table above uses the configured one):\n\n");
+    std::printf("\nThe same peak loads through each section rule (the table above uses the configured one):\n\n");
     std::printf("| group | case | nominal (MPa) | envelope (MPa) | tributary (MPa) |\n|---|---|---|---|---|\n");
     for (size_t k = 0; k < cases.size(); ++k) {
       const CaseResult& cr = results[k];
@@ -315,12 +448,18 @@ void study_command(const StudyArgs& a) {
                   mean(cr.sections.at("tributary")));
     }
   }
+  if (it->second.size_law) print_size_laws(cases, results);
   std::printf("\n%d replicates per case (time-step fraction x 0.625 ... 1); command: icedem study %s\n",
-              a.replicates, a.name.c_str());
+              replicates, a.name.c_str());
   if (!a.csv.empty()) {
     std::ofstream out(a.csv);
     out << csv.str();
     if (!out) throw Exit(kExitFailure, "study: cannot write " + a.csv);
+  }
+  if (!a.sections_csv.empty()) {
+    std::ofstream out(a.sections_csv);
+    out << sections_csv.str();
+    if (!out) throw Exit(kExitFailure, "study: cannot write " + a.sections_csv);
   }
 }
 
@@ -329,12 +468,18 @@ void study_command(const StudyArgs& a) {
 void add_study_command(CLI::App& app) {
   auto a = std::make_shared<StudyArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "study", "Built-in convergence and sensitivity studies (quasi-static, bending-geometry, sensitivity, accuracy)");
+      "study", "Built-in convergence and sensitivity studies (quasi-static, bending-geometry, sensitivity, accuracy, "
+               "particle-size)");
   cmd->add_option("name", a->name, "Study name")->required();
   cmd->add_option("--jobs", a->jobs, "Worker threads (default: all cores)")->check(CLI::Range(0, 1024));
-  cmd->add_option("--replicates", a->replicates, "Perturbed runs per case")->check(CLI::Range(1, 64));
+  cmd->add_option("--replicates", a->replicates, "Perturbed runs per case (default 4; particle-size: 1)")
+      ->check(CLI::Range(1, 64));
   cmd->add_option("--group", a->only_group, "Run only the cases of this group");
+  cmd->add_option("--case", a->only_cases, "Run only the cases with this label, e.g. \"D 20 mm\" (repeatable)");
   cmd->add_option("--csv", a->csv, "Also write the table as CSV");
+  cmd->add_option("--sections-csv", a->sections_csv,
+                  "Also write every run's strength under each section rule as CSV (one row per run and rule)");
+  add_section_option(cmd, a->section);
   cmd->add_option("--set", a->set,
                   "KEY=VALUE applied to every case before its own overrides (repeatable)");
   cmd->callback([a] { study_command(*a); });

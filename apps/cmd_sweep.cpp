@@ -20,6 +20,7 @@
 #include <thread>
 
 #include "apps/commands.h"
+#include "apps/common.h"
 #include "calibrate/sweep.h"
 #include "calibrate/sweep_runner.h"
 #ifdef ICEDEM_HAVE_MPI
@@ -40,6 +41,7 @@ struct SweepArgs {
   int master_jobs = -1;      // MPI: compute threads on rank 0 (-1: --jobs)
   double heartbeat_s = 1.0;  // MPI
   double timeout_s = 60.0;   // MPI
+  std::string section;       // --section: both scenes' section rule, after the file's [set]
 };
 
 // Set by SIGINT and SIGTERM; a lock-free atomic store is async-signal-safe.
@@ -159,7 +161,7 @@ void sweep_command_mpi(const SweepArgs& a) {
     int code = 0;
     std::string message;
     try {
-      s = cal::load_sweep(a.file);
+      s = cal::load_sweep(a.file, a.section);
     } catch (const io::ConfigError& e) {
       code = kExitBadInput;
       message = e.what();
@@ -225,7 +227,7 @@ void sweep_command(const SweepArgs& a) {
 #endif
   cal::Sweep s;
   try {
-    s = cal::load_sweep(a.file);
+    s = cal::load_sweep(a.file, a.section);
   } catch (const io::ConfigError& e) {
     throw Exit(kExitBadInput, e.what());
   } catch (const dem::ParameterError& e) {
@@ -284,6 +286,7 @@ void add_sweep_command(CLI::App& app) {
                   "are handed to others (default 60)")
       ->check(CLI::Range(0.1, 86400.0));
 #endif
+  add_section_option(cmd, a->section);
   cmd->add_flag("--restart", a->restart, "Discard an existing output instead of resuming it");
   cmd->add_flag("--quiet", a->quiet, "No progress on stderr");
   cmd->add_flag("--dry-run", a->dry_run, "Validate and list the axes, run nothing");

@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "apps/commands.h"
+#include "apps/common.h"
 #include "io/toml_text.h"
 #include "calibrate/calibration_config.h"
 #include "calibrate/journal.h"
@@ -19,6 +20,7 @@ namespace {
 
 struct ValidateArgs {
   std::string file;
+  std::string section;
   std::vector<double> dt_fractions, speed_factors, diameter_factors;
   int seeds = -1;
   double jitter = 0;
@@ -85,6 +87,7 @@ void validate_command(const ValidateArgs& a) {
     if (a.seeds >= 0) c.seeds = a.seeds;
     if (a.jitter > 0) c.position_jitter = a.jitter;
     c.set.insert(c.set.end(), a.set.begin(), a.set.end());
+    if (!a.section.empty()) c.section = a.section;
     c.validate();
     targets = cal::make_targets(c);
     forward.emplace(cal::make_forward(c));
@@ -157,6 +160,7 @@ void add_validate_command(CLI::App& app) {
   cmd->add_option("--sigma-c", a->sigma_c, "Compare with this sigma_c [MPa]")->check(CLI::PositiveNumber);
   cmd->add_option("--sigma-f", a->sigma_f, "Compare with this sigma_f [MPa]")->check(CLI::PositiveNumber);
   cmd->add_option("--set", a->set, "Override a key of both run files: section.key=value (repeatable)");
+  add_section_option(cmd, a->section);
   cmd->add_flag("--json", a->json, "Print exactly one JSON object on stdout");
   cmd->add_flag("--quiet", a->quiet, "No progress on stderr");
   cmd->callback([a] { validate_command(*a); });

@@ -16,6 +16,14 @@ io::RunConfig load_run_config(const std::string& path, const std::vector<std::st
   }
 }
 
+CLI::Option* add_section_option(CLI::App* cmd, std::string& rule) {
+  return cmd
+      ->add_option("--section", rule,
+                   "Section rule of both tests: nominal, envelope or tributary (sets compression.section "
+                   "and bending.section)")
+      ->check(CLI::IsMember(io::section_rule_names()));
+}
+
 dem::Result run_forward(const io::RunConfig& c, const dem::Hooks& hooks) {
   try {
     return dem::simulate(c.scene, c.material, c.run, hooks);
@@ -45,6 +53,13 @@ io::Json result_json(const dem::Result& r) {
       .add("deflection_at_peak_mm", r.deflection_at_peak * 1e3)
       // Compression: Young's modulus from the initial slope; bending: flexural modulus.
       .add("modulus_GPa", r.modulus / 1e9)
+      // The section Eq. 10 or 11 divides by (compression: the loaded face's two sides).
+      .add("section", r.section)
+      .add("section_width_mm", r.section_width * 1e3)
+      .add("section_height_mm", r.section_height * 1e3)
+      // The tool speeds used, after the loading-rate scaling and the approach cap.
+      .add("loading_speed_m_s", r.loading_speed)
+      .add("approach_speed_m_s", r.approach_speed)
       .add("particles", r.particles)
       .add("bonds", r.bonds)
       .add("broken_tension", r.broken_tension)

@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include <CLI/CLI.hpp>
+
 #include "dem/simulate.h"
 #include "io/config.h"
 #include "io/json.h"
@@ -13,6 +15,10 @@ namespace app {
 
 // load_config, with a ConfigError or dem::ParameterError turned into app::Exit(kExitBadInput).
 io::RunConfig load_run_config(const std::string& path, const std::vector<std::string>& overrides);
+
+// `--section RULE`: the section rule of both tests (compression.section and bending.section,
+// docs/model.md "Section"); "" when not given.
+CLI::Option* add_section_option(CLI::App* cmd, std::string& rule);
 
 // Runs simulate(), translating a ParameterError into Exit(kExitBadInput).
 dem::Result run_forward(const io::RunConfig& c, const dem::Hooks& hooks = {});

@@ -53,6 +53,7 @@ const std::vector<KeyDoc>& key_docs() {
       {"scenes.compression", "Base run configuration of the compression test, relative to this file; \"\" = examples/compression.toml of the source tree."},
       {"scenes.bending", "Base run configuration of the bending test, relative to this file; \"\" = examples/bending.toml of the source tree."},
       {"scenes.set", "Overrides applied to both bases, as icedem run --set takes them, e.g. [\"compression.diameter_mm=40\"]."},
+      {"scenes.section", "Section rule of both tests (docs/model.md, \"Section\"), applied to both bases after the overrides, so that sigma_c and sigma_f divide by the same kind of section: \"nominal\" | \"envelope\" | \"tributary\"."},
       {"scenes.replica_dt_fractions", "[] = one run per test and point; else every point is the mean over runs at these time-step fractions (a perfect lattice's peak jumps with tiny changes, SPEC 5.4), at that many times the cost. Allowed: each in (0, 1]."},
       {"constraint.fix", "Two targets cannot fix three unknowns (SPEC 9): fix \"alpha\" (paper: 1) or \"mu_b\" at the value below, or \"none\" ([parameters] fixed flags decide)."},
       {"constraint.value", "Value of the fixed parameter (alpha > 0, mu_b >= 0)."},
@@ -323,6 +324,8 @@ void CalibrationConfig::validate() const {
   if (!(weight_sigma_f > 0)) bad("targets.weight_sigma_f", fmt(weight_sigma_f) + " must be > 0");
   if (!(weight_ratio > 0)) bad("targets.weight_ratio", fmt(weight_ratio) + " must be > 0");
   if (!(scatter > 0)) bad("targets.scatter", fmt(scatter) + " must be > 0");
+  if (!one_of(section, io::section_rule_names()))
+    bad("scenes.section", quote(section) + " is not allowed (allowed: " + allowed(io::section_rule_names()) + ")");
   if (!one_of(fix, kFix))
     bad("constraint.fix", quote(fix) + " is not allowed (allowed: " + allowed(kFix) + ")");
   if (fix == "alpha" && !(fix_value > 0)) bad("constraint.value", "alpha = " + fmt(fix_value) + " must be > 0");
@@ -418,6 +421,7 @@ CalibrationConfig parse_calibration(const toml::table& t, const std::string& fil
   r.string("scenes.compression", c.compression);
   r.string("scenes.bending", c.bending);
   r.strings("scenes.set", c.set);
+  r.string("scenes.section", c.section);
   r.numbers("scenes.replica_dt_fractions", c.replica_dt_fractions);
   r.string("constraint.fix", c.fix);
   r.number("constraint.value", c.fix_value);
@@ -466,6 +470,7 @@ std::string to_toml(const CalibrationConfig& c) {
   v["scenes.compression"] = quote(c.compression);
   v["scenes.bending"] = quote(c.bending);
   v["scenes.set"] = toml_strings(c.set);
+  v["scenes.section"] = quote(c.section);
   v["scenes.replica_dt_fractions"] = toml_numbers(c.replica_dt_fractions);
   v["constraint.fix"] = quote(c.fix);
   v["constraint.value"] = toml_number(c.fix_value);
@@ -595,8 +600,15 @@ std::string bending_path(const CalibrationConfig& c) {
   return resolve_scene_path(c, c.bending, default_bending_path());
 }
 
+std::vector<std::string> scene_overrides(const CalibrationConfig& c) {
+  std::vector<std::string> o = c.set;
+  for (const std::string& s : io::section_overrides(c.section)) o.push_back(s);
+  return o;
+}
+
 DemForward make_forward(const CalibrationConfig& c) {
-  return DemForward({compression_path(c), c.set}, {bending_path(c), c.set}, c.replica_dt_fractions);
+  const std::vector<std::string> o = scene_overrides(c);
+  return DemForward({compression_path(c), o}, {bending_path(c), o}, c.replica_dt_fractions);
 }
 
 std::string problem_text(const CalibrationConfig& c, const DemForward& forward) {

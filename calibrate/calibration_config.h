@@ -46,6 +46,8 @@ struct CalibrationConfig {
   // applied to both, in `icedem run --set` form.
   std::string compression, bending;
   std::vector<std::string> set;
+  // The section rule of both tests, applied after `set`: one rule for sigma_c and sigma_f.
+  std::string section = "tributary";
   // Empty: one run per scene and point. Else each point is the mean over runs at these
   // time-step fractions (SPEC 5.4), at that many times the cost.
   std::vector<double> replica_dt_fractions;
@@ -108,6 +110,8 @@ ParameterSpace make_space(const CalibrationConfig& c);
 // Base paths resolved against the calibration file's directory ("" = the examples).
 std::string compression_path(const CalibrationConfig& c);
 std::string bending_path(const CalibrationConfig& c);
+// The overrides both bases get: `set`, then the section rule of both scenes.
+std::vector<std::string> scene_overrides(const CalibrationConfig& c);
 DemForward make_forward(const CalibrationConfig& c);
 // The resolved problem (targets, space, constraint, base configurations) that the journal's
 // fingerprint hashes; method and budget are not part of it, so a resume may change them.

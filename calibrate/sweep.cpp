@@ -498,8 +498,16 @@ Sweep parse_sweep(const toml::table& t, const std::string& file, const std::stri
   return s;
 }
 
-Sweep load_sweep(const std::string& path) {
+Sweep load_sweep(const std::string& path, const std::string& section) {
   toml::table t = io::read_toml_file(path);
+  if (!section.empty()) {
+    if (!t.contains("set")) t.insert("set", toml::table{});
+    if (toml::table* set = t.get_as<toml::table>("set"))  // else parse_sweep says what is wrong
+      for (const char* scene : {"compression", "bending"}) {
+        if (toml::table* nested = set->get_as<toml::table>(scene)) nested->erase("section");
+        set->insert_or_assign(std::string(scene) + ".section", section);
+      }
+  }
   std::ifstream in(path, std::ios::binary);
   std::ostringstream text;
   text << in.rdbuf();

@@ -64,8 +64,10 @@ struct Sweep {
   std::size_t points() const { return scenes.empty() ? 0 : runs.size() / scenes.size(); }
 };
 
-// Reads, expands and validates a sweep file; throws io::ConfigError.
-Sweep load_sweep(const std::string& path);
+// Reads, expands and validates a sweep file; throws io::ConfigError. A non-empty section rule
+// is added to [set] for both scenes (compression.section and bending.section), replacing the
+// file's own.
+Sweep load_sweep(const std::string& path, const std::string& section = "");
 // The same from a parsed table; `file` names it in messages and anchors relative base paths.
 Sweep parse_sweep(const toml::table& t, const std::string& file, const std::string& text = "");
 

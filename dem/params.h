@@ -22,6 +22,13 @@ struct ParameterError : std::invalid_argument {
 enum class BondRadiusRule { Min, Mean };  // SPEC 2: disk radius min(Ra, Rb) or (Ra + Rb) / 2
 enum class Damping { Local, Viscous, None };
 enum class Lattice { HCP, FCC };
+// The section a strength divides by (docs/model.md, "Section"): the nominal box, the spheres'
+// bounding box, or the tributary section the lattice represents (n rows x their spacing). The
+// same rule in both tests, so that sigma_c / sigma_f compares like with like.
+enum class SectionRule { Nominal, Envelope, Tributary };
+// Tool speeds: as given ("none"), or given at the reference material of Table 1 and scaled to
+// keep the loading-rate number v sqrt(E rho) / sigma_n^b of that case ("material").
+enum class SpeedScaling { Material, None };
 
 struct Material {
   Real youngs_modulus = 1.0e9;  // E [Pa]; Kn = E A / (Ra + Rb)  (Table 1: Kn = pi D E / 4)
@@ -51,13 +58,15 @@ struct CompressionScene {
   // Quasi-static speed: halving it changes the mean sigma_c by < 1 % (docs/reproduction.md).
   Real loading_speed = 0.0125;  // top plate speed once a bond softens [m/s]
   Real approach_speed = 0.05;   // top plate speed before any bond softens [m/s]
+  SpeedScaling speed_scaling = SpeedScaling::Material;
+  // Eq. 10's a1 x a2: the two sides of the loaded face under this rule.
+  SectionRule section = SectionRule::Tributary;
   Lattice lattice = Lattice::HCP;
 
   void validate() const;
 };
 
 enum class BendingStacking { Width, Height };  // which way the HCP layers stack
-enum class BendingSection { Nominal, Envelope, Tributary };  // section that enters Eq. 11
 
 struct BendingScene {
   Real diameter = 0.016;      // D [m]
@@ -69,10 +78,11 @@ struct BendingScene {
   Real nose_radius = 0.010;     // loading cylinder radius [m]
   Real loading_speed = 0.00625;  // loading cylinder speed once a bond softens [m/s]
   Real approach_speed = 0.05;    // loading cylinder speed before any bond softens [m/s]
+  SpeedScaling speed_scaling = SpeedScaling::Material;
   BendingStacking stacking = BendingStacking::Width;
-  // The section the lattice represents (n x spacing): the least biased reading under refinement
-  // (docs/reproduction.md, bending geometry study).
-  BendingSection section = BendingSection::Tributary;
+  // Eq. 11's b1 x h1 under this rule; the tributary section is the least biased under
+  // refinement (docs/reproduction.md, section 3).
+  SectionRule section = SectionRule::Tributary;
   Lattice lattice = Lattice::HCP;
 
   void validate() const;

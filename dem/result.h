@@ -63,6 +63,13 @@ struct Result {
   Real deflection_at_peak = 0; // tool displacement at peak [m]
   Real modulus = 0;            // compression: E from the initial slope [Pa]; bending: P/delta [N/m]
 
+  // The section the stress divides by: its rule ("nominal" | "envelope" | "tributary") and
+  // sides (compression: a1 x a2 of the loaded face; bending: b1 x h1) [m].
+  std::string section;
+  Real section_width = 0, section_height = 0;
+  // The tool speeds of this run, after the loading-rate scaling and the approach cap [m/s].
+  Real loading_speed = 0, approach_speed = 0;
+
   Index particles = 0, bonds = 0;
   Index broken_tension = 0, broken_shear = 0;
   Step steps = 0;

@@ -76,14 +76,34 @@ void take_snapshot(const Simulation& sim, Result& r) {
 // weaker (or stiffer, denser) sample gets a proportionally slower approach, never slower than
 // the loading speed. Without the cap, at sigma_n^b = 0.1 MPa the 0.05 m/s approach broke bonds
 // by impact, the beam bounced off the nose and the stop rule measured the impact (0.507 MPa
-// against 0.279 MPa quasi-static).
+// against 0.279 MPa quasi-static). With loading_speed_scaling = "material" the approach speed
+// is scaled already and stays below the cap unless set above 0.05 m/s (at the reference).
 constexpr Real kApproachImpactNumber = 0.065;
 Real approach_speed(const SceneSetup& setup, const Material& m) {
   const Real cap = kApproachImpactNumber * m.sigma_n / std::sqrt(m.youngs_modulus * m.density);
   return std::max(setup.loading_speed, std::min(setup.approach_speed, cap));
 }
 
+// The scene with its tool speeds scaled for the material.
+Scene scaled_speeds(const Scene& scene, const Material& m) {
+  const Real f = tool_speed_factor(scene, m);
+  return std::visit(
+      [&](auto s) -> Scene {
+        s.loading_speed *= f;
+        s.approach_speed *= f;
+        return s;
+      },
+      scene);
+}
+
 }  // namespace
+
+Real tool_speed_factor(const Scene& scene, const Material& m) {
+  constexpr Real kE = 1e9, kRho = 920, kSigmaN = 0.74e6;  // Table 1
+  const SpeedScaling rule = std::visit([](const auto& s) { return s.speed_scaling; }, scene);
+  if (rule == SpeedScaling::None) return 1;
+  return m.sigma_n / kSigmaN * std::sqrt(kE * kRho / (m.youngs_modulus * m.density));
+}
 
 Result simulate(const Scene& scene, const Material& material, const RunOptions& opt,
                 const Hooks& hooks) {
@@ -92,6 +112,8 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
   opt.validate();
   std::visit([](const auto& s) { s.validate(); }, scene);
   const Imperfection imperfection{material.position_jitter, material.seed};
+  // With the speeds scaled, the run is the same dimensionless problem at every bond strength,
+  // stiffness and density (docs/model.md, "Loading rate").
   SceneSetup setup = std::visit(
       [&](const auto& s) {
         if constexpr (std::is_same_v<std::decay_t<decltype(s)>, CompressionScene>)
@@ -99,7 +121,7 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
         else
           return setup_bending(s, imperfection);
       },
-      scene);
+      scaled_speeds(scene, material));
 
   Result r;
   r.scene = setup.name;
@@ -111,6 +133,11 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
   r.particles = model.particles.size();
   r.bonds = static_cast<Index>(model.bonds.size());
   r.radius = setup.radius;
+  r.section = to_string(setup.section);
+  r.section_width = setup.section_width;
+  r.section_height = setup.section_height;
+  r.loading_speed = setup.loading_speed;
+  r.approach_speed = approach_speed(setup, material);
 
   StepSettings settings;
   settings.damping = opt.damping;
@@ -141,7 +168,7 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
 
   // The elastic approach to the first damage is rate-independent when quasi-static: it may run
   // faster, and the tools slow to the loading speed once a bond starts to soften.
-  run.state().tool_speed_factor = approach_speed(setup, material) / setup.loading_speed;
+  run.state().tool_speed_factor = r.approach_speed / setup.loading_speed;
   for (Step step = 0;; ++step) {
     const State& s = run.state();
     if (s.softening_bonds > 0) run.state().tool_speed_factor = 1;

@@ -25,6 +25,12 @@ struct Hooks {
   const std::atomic<bool>* cancel = nullptr;      // set to true to stop the run
 };
 
+// The factor on a scene's tool speeds for this material: 1 for SpeedScaling::None; for
+// SpeedScaling::Material, what keeps v sqrt(E rho) / sigma_n^b at its value for the reference
+// material of Table 1 (E = 1 GPa, rho = 920 kg/m^3, sigma_n^b = 0.74 MPa), where the speeds
+// were validated as quasi-static (docs/model.md, "Loading rate").
+Real tool_speed_factor(const Scene& scene, const Material& material);
+
 // Throws ParameterError on invalid parameters (before any work); every other outcome,
 // divergence included, is a Status in the Result.
 Result simulate(const Scene& scene, const Material& material, const RunOptions& options,

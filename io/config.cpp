@@ -263,6 +263,7 @@ constexpr std::array<std::string_view, 3> kDampingNames{"local", "viscous", "non
 constexpr std::array<std::string_view, 2> kLatticeNames{"hcp", "fcc"};
 constexpr std::array<std::string_view, 2> kStackingNames{"width", "height"};
 constexpr std::array<std::string_view, 3> kSectionNames{"nominal", "envelope", "tributary"};
+constexpr std::array<std::string_view, 2> kSpeedScalingNames{"material", "none"};
 // In the order of the dem::Scene alternatives.
 constexpr std::array<std::string_view, 2> kSceneNames{"compression", "bending"};
 static_assert(std::variant_size_v<dem::Scene> == kSceneNames.size());
@@ -301,7 +302,7 @@ constexpr std::array<Field<M>, 14> kMaterialFields{{
 }};
 
 using C = dem::CompressionScene;
-constexpr std::array<Field<C>, 7> kCompressionFields{{
+constexpr std::array<Field<C>, 9> kCompressionFields{{
     {"compression", "diameter_mm", &C::diameter, kMm, closed_open(0.1, 1000), "particle diameter D",
      "diameter"},
     {"compression", "a1_mm", &C::a1, kMm, closed_open(0, 10000),
@@ -315,12 +316,19 @@ constexpr std::array<Field<C>, 7> kCompressionFields{{
     {"compression", "approach_speed_m_s", &C::approach_speed, kMs, open_closed(0, 100),
      "top plate speed before any bond softens (the elastic approach; >= loading_speed_m_s)",
      "approach_speed"},
+    {"compression", "loading_speed_scaling", choice<&C::speed_scaling>(kSpeedScalingNames), kOne, kAny,
+     "material: both speeds are for E = 1 GPa, rho = 920 kg/m^3, sigma_n^b = 0.74 MPa and scale by "
+     "(sigma_n^b / 0.74 MPa) sqrt(1 GPa 920 kg/m^3 / (E rho)); none: as given",
+     "speed_scaling"},
+    {"compression", "section", choice<&C::section>(kSectionNames), kOne, kAny,
+     "a1 x a2 in Eq. 10: nominal, sphere envelope, or tributary (n x spacing); as bending.section",
+     "section"},
     {"compression", "lattice", choice<&C::lattice>(kLatticeNames), kOne, kAny, "particle packing",
      "lattice"},
 }};
 
 using B = dem::BendingScene;
-constexpr std::array<Field<B>, 12> kBendingFields{{
+constexpr std::array<Field<B>, 13> kBendingFields{{
     {"bending", "diameter_mm", &B::diameter, kMm, closed_open(0.1, 1000), "particle diameter D", "diameter"},
     {"bending", "width_mm", &B::width, kMm, closed_open(0, 10000), "beam width b1 (Eq. 11)",
      "width"},
@@ -338,10 +346,15 @@ constexpr std::array<Field<B>, 12> kBendingFields{{
     {"bending", "approach_speed_m_s", &B::approach_speed, kMs, open_closed(0, 100),
      "loading cylinder speed before any bond softens (the elastic approach; >= loading_speed_m_s)",
      "approach_speed"},
+    {"bending", "loading_speed_scaling", choice<&B::speed_scaling>(kSpeedScalingNames), kOne, kAny,
+     "material: both speeds are for E = 1 GPa, rho = 920 kg/m^3, sigma_n^b = 0.74 MPa and scale by "
+     "(sigma_n^b / 0.74 MPa) sqrt(1 GPa 920 kg/m^3 / (E rho)); none: as given",
+     "speed_scaling"},
     {"bending", "stacking", choice<&B::stacking>(kStackingNames), kOne, kAny,
      "direction in which the lattice layers stack: across the width or up the height", "stacking"},
     {"bending", "section", choice<&B::section>(kSectionNames), kOne, kAny,
-     "section in Eq. 11: nominal b1 x h1, sphere envelope, or tributary (n x spacing)", "section"},
+     "b1 x h1 in Eq. 11: nominal, sphere envelope, or tributary (n x spacing); as compression.section",
+     "section"},
     {"bending", "lattice", choice<&B::lattice>(kLatticeNames), kOne, kAny, "particle packing",
      "lattice"},
 }};
@@ -1027,6 +1040,14 @@ std::string to_toml(const RunConfig& c) {
   section(other, "Not used while scene = \"" + name + "\" (defaults); read when scene = \"" +
                      other + "\".");
   return out;
+}
+
+std::vector<std::string> section_rule_names() {
+  return {kSectionNames.begin(), kSectionNames.end()};
+}
+
+std::vector<std::string> section_overrides(const std::string& rule) {
+  return {"compression.section=" + rule, "bending.section=" + rule};
 }
 
 std::vector<std::string> known_keys() {

@@ -90,6 +90,12 @@ RunConfig as_written(const RunConfig& c);
 std::vector<std::string> known_keys();
 bool is_known_key(const std::string& dotted);
 
+// The section rules of compression.section and bending.section, in enum order, and the two
+// overrides ("compression.section=R", "bending.section=R") that put one rule in both scenes:
+// what `--section R` and a calibration's scenes.section apply.
+std::vector<std::string> section_rule_names();
+std::vector<std::string> section_overrides(const std::string& rule);
+
 namespace detail {
 // Self-check of the descriptor tables against dem's validate(), for tests: every default inside
 // its key range, every validate() error mapping back to its key, and no key range stricter than

@@ -45,6 +45,11 @@ void write_summary(hid_t file, const dem::Result& r) {
   h5::write_attr_f64(g, "deflection_at_peak_m", r.deflection_at_peak);
   h5::write_attr_f64(g, "modulus", r.modulus);
   h5::write_attr_str(g, "modulus_unit", modulus_unit(r.scene));
+  h5::write_attr_str(g, "section", r.section);
+  h5::write_attr_f64(g, "section_width_m", r.section_width);
+  h5::write_attr_f64(g, "section_height_m", r.section_height);
+  h5::write_attr_f64(g, "loading_speed_m_s", r.loading_speed);
+  h5::write_attr_f64(g, "approach_speed_m_s", r.approach_speed);
   h5::write_attr_i64(g, "particles", r.particles);
   h5::write_attr_i64(g, "bonds", r.bonds);
   h5::write_attr_i64(g, "broken_tension", r.broken_tension);

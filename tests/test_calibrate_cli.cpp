@@ -125,6 +125,13 @@ TEST(CalibrateCli, JsonContractAndRunOverridesReproduceTheFit) {
   fs::remove_all(dir);
 }
 
+TEST(CalibrateCli, SectionOptionSetsTheCalibrationsOneRule) {
+  const Output o = icedem("calibrate --print-config --section nominal");
+  ASSERT_EQ(o.code, 0) << o.err;
+  EXPECT_NE(o.out.find("\nsection = \"nominal\"\n"), std::string::npos) << o.out;
+  EXPECT_EQ(icedem("calibrate --print-config --section middle").code, 2);
+}
+
 TEST(CalibrateCli, UnreachableTargetPrintsItsJsonAndExits4) {
   const Output o = icedem("calibrate --sigma-c " + num(0.5 * truth().f) + " --sigma-f " + num(truth().f) +
                           small_sets() + " --json --quiet --no-sensitivity --out \"\"");

@@ -55,6 +55,22 @@ const cal::Strengths& truth_strengths() {
   return s;
 }
 
+// scenes.section puts one rule in both bases, after scenes.set: a calibration cannot divide
+// sigma_c and sigma_f by sections of different kinds.
+TEST(DemForward, OneSectionRuleReachesBothScenes) {
+  cal::CalibrationConfig c;
+  c.set = {"compression.section=nominal", "bending.section=nominal"};
+  c.section = "envelope";
+  const std::string text = cal::make_forward(c).resolved_text();
+  const std::string bending_base = text.substr(text.find("# bending base"));
+  const std::string compression_base = text.substr(0, text.find("# bending base"));
+  // Each base writes its own scene's table as used (the other one with defaults).
+  EXPECT_EQ(toml::parse(compression_base).at_path("compression.section").value_or(std::string()), "envelope");
+  EXPECT_EQ(toml::parse(bending_base).at_path("bending.section").value_or(std::string()), "envelope");
+  c.section = "middle";
+  EXPECT_THROW(c.validate(), io::ConfigError);
+}
+
 TEST(DemForward, RunsBothScenesDeterministicallyFromTwoThreads) {
   const cal::DemForward f = small_forward();
   const cal::Strengths& a = truth_strengths();

@@ -132,7 +132,7 @@ TEST(Config, KnownKeys) {
   const auto keys = io::known_keys();
   EXPECT_EQ(keys.back(), "scene");
   EXPECT_EQ(std::set<std::string>(keys.begin(), keys.end()).size(), keys.size());
-  EXPECT_EQ(keys.size(), 14u + 7u + 12u + 14u + 1u);
+  EXPECT_EQ(keys.size(), 14u + 9u + 13u + 14u + 1u);
   for (const char* k : {"material.sigma_n_MPa", "imperfections.seed", "compression.diameter_mm",
                         "bending.section", "run.damping", "output.snapshot_every", "scene"})
     EXPECT_TRUE(io::is_known_key(k)) << k;
@@ -165,7 +165,7 @@ TEST(Config, RoundTripOfAwkwardValuesIsExact) {
   b.diameter = 0.016 / 3.0;
   b.span = 0.4 * (1 + 1e-15);
   b.stacking = dem::BendingStacking::Height;
-  b.section = dem::BendingSection::Tributary;
+  b.section = dem::SectionRule::Tributary;
   b.lattice = dem::Lattice::FCC;
   c.run.damping = dem::Damping::None;
   c.run.gravity = true;
@@ -248,7 +248,7 @@ TEST(Config, OverridesOfNumberBoolStringAndScene) {
 
   const io::RunConfig l = io::load_config(kExamples + "bending.toml",
                                           {"bending.section=envelope", "imperfections.seed=42"});
-  EXPECT_EQ(bending(l).section, dem::BendingSection::Envelope);
+  EXPECT_EQ(bending(l).section, dem::SectionRule::Envelope);
   EXPECT_EQ(l.material.seed, 42u);
 }
 

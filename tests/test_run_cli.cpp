@@ -30,12 +30,29 @@ TEST(RunCli, JsonHasTheContractKeys) {
   ASSERT_EQ(o.code, 0) << o.err;
   for (const char* key : {"scene", "peak_stress_MPa", "strain_at_peak", "deflection_at_peak_mm", "modulus_GPa",
                           "particles", "bonds", "broken_tension", "broken_shear", "steps", "dt_s", "wall_s",
-                          "status"})
+                          "status", "section", "section_width_mm", "section_height_mm", "loading_speed_m_s",
+                          "approach_speed_m_s"})
     EXPECT_NE(o.out.find(std::string("\"") + key + "\":"), std::string::npos) << key << " in " << o.out;
   // Exactly one JSON object on stdout.
   EXPECT_EQ(o.out.find('{'), 0u);
   EXPECT_EQ(o.out.find('{', 1), std::string::npos);
   EXPECT_EQ(o.out.find("nan"), std::string::npos);
+}
+
+// --section puts one rule in both scenes; the JSON names it with the two sides it divided by.
+TEST(RunCli, SectionOptionReachesTheRunAndItsJson) {
+  for (const char* scene : {"compression", "bending"}) {
+    const cli::Output o = cli::icedem("run " + (kExamples / (std::string(scene) + ".toml")).string() + kSmall +
+                                          " --set bending.diameter_mm=30 --set bending.length_mm=250"
+                                          " --set bending.span_mm=200 --section nominal --json --quiet",
+                                      dir());
+    ASSERT_EQ(o.code, 0) << o.err;
+    EXPECT_NE(o.out.find("\"section\": \"nominal\""), std::string::npos) << o.out;
+    const bool comp = std::string(scene) == "compression";
+    EXPECT_NE(o.out.find(comp ? "\"section_width_mm\": 100," : "\"section_width_mm\": 52,"), std::string::npos) << o.out;
+    EXPECT_NE(o.out.find(comp ? "\"section_height_mm\": 75," : "\"section_height_mm\": 60,"), std::string::npos) << o.out;
+  }
+  EXPECT_EQ(cli::icedem("run " + (kExamples / "compression.toml").string() + " --section middle", dir()).code, 2);
 }
 
 TEST(RunCli, OutWritesHdf5AndXdmf) {

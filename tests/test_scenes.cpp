@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <variant>
+#include <vector>
 
 #include "dem/scenes/scene.h"
 #include "dem/simulate.h"
@@ -32,11 +34,62 @@ TEST(Scenes, CompressionIsThePapers5x5x15Lattice) {
 }
 
 TEST(Scenes, Eq10StressIsLoadOverNominalSection) {
-  const dem::CompressionScene c;
+  dem::CompressionScene c;
+  c.section = dem::SectionRule::Nominal;
   const dem::SceneSetup s = dem::setup_compression(c);
   const Real P = 18000;  // N
   EXPECT_NEAR(P * s.stress_per_force, P / (0.100 * 0.075), 1e-9);  // 2.4 MPa
   EXPECT_NEAR(1e-3 * s.gauge_length * s.strain_per_displacement, 1e-3, 1e-15);
+}
+
+// The sides of each section rule, by hand. Compression at D = 20 mm: 5 spheres per row (D
+// apart), 5 rows (sqrt(3)/2 D apart; odd rows and B layers shifted by D/2 along the row, B
+// layers by D / (2 sqrt 3) across).
+TEST(Scenes, CompressionSectionRules) {
+  dem::CompressionScene c;
+  const Real D = c.diameter, row = std::sqrt(3.0) / 2 * D;
+  struct Expect {
+    dem::SectionRule rule;
+    Real a1, a2;
+  };
+  for (const Expect& e : {Expect{dem::SectionRule::Nominal, 0.100, 0.075},
+                          Expect{dem::SectionRule::Envelope, 4 * D + D / 2 + D / 2 + D,
+                                 4 * row + D / (2 * std::sqrt(3.0)) + D},
+                          Expect{dem::SectionRule::Tributary, 5 * D, 5 * row}}) {
+    c.section = e.rule;
+    const dem::SceneSetup s = dem::setup_compression(c);
+    EXPECT_EQ(s.section, e.rule);
+    EXPECT_NEAR(s.section_width, e.a1, 1e-12) << dem::to_string(e.rule);
+    EXPECT_NEAR(s.section_height, e.a2, 1e-12) << dem::to_string(e.rule);
+    EXPECT_NEAR(s.stress_per_force, 1 / (e.a1 * e.a2), 1e-9) << dem::to_string(e.rule);
+    EXPECT_NEAR(s.modulus_per_stiffness, s.gauge_length / (e.a1 * e.a2), 1e-9);
+  }
+}
+
+// Bending at D = 16 mm, layers across the width: 5 layers (sqrt(2/3) D apart), 5 rows up the
+// height (sqrt(3)/2 D apart, B layers shifted by D / (2 sqrt 3)).
+TEST(Scenes, BendingSectionRules) {
+  dem::BendingScene b;
+  const Real D = b.diameter, layer = std::sqrt(2.0 / 3) * D, row = std::sqrt(3.0) / 2 * D;
+  struct Expect {
+    dem::SectionRule rule;
+    Real b1, h1;
+  };
+  for (const Expect& e : {Expect{dem::SectionRule::Nominal, 0.052, 0.060},
+                          Expect{dem::SectionRule::Envelope, 4 * layer + D, 4 * row + D / (2 * std::sqrt(3.0)) + D},
+                          Expect{dem::SectionRule::Tributary, 5 * layer, 5 * row}}) {
+    b.section = e.rule;
+    const dem::SceneSetup s = dem::setup_bending(b);
+    EXPECT_EQ(s.section, e.rule);
+    EXPECT_NEAR(s.section_width, e.b1, 1e-12) << dem::to_string(e.rule);
+    EXPECT_NEAR(s.section_height, e.h1, 1e-12) << dem::to_string(e.rule);
+    EXPECT_NEAR(s.stress_per_force, 1.5 * b.span / (e.b1 * e.h1 * e.h1), 1e-6) << dem::to_string(e.rule);
+  }
+}
+
+TEST(Scenes, BothTestsDefaultToTheSameSectionRule) {
+  EXPECT_EQ(dem::CompressionScene{}.section, dem::BendingScene{}.section);
+  EXPECT_EQ(dem::CompressionScene{}.section, dem::SectionRule::Tributary);
 }
 
 TEST(Scenes, BendingBeamSpanAndEq11) {
@@ -52,12 +105,12 @@ TEST(Scenes, BendingBeamSpanAndEq11) {
   EXPECT_NEAR(nose.point.x(), 0.5 * (left.point.x() + right.point.x()), 1e-12);
   EXPECT_GT(nose.point.z(), left.point.z());
   // Eq. 11 with the nominal section: sigma_f = 3/2 P S / (b1 h1^2).
-  b.section = dem::BendingSection::Nominal;
+  b.section = dem::SectionRule::Nominal;
   const dem::SceneSetup n = dem::setup_bending(b);
   const Real P = 1000;
   EXPECT_NEAR(P * n.stress_per_force, 1.5 * P * 0.400 / (0.052 * 0.060 * 0.060), 1e-6);
   // Tributary: 5 layers x sqrt(2/3) D by 5 rows x sqrt(3)/2 D.
-  b.section = dem::BendingSection::Tributary;
+  b.section = dem::SectionRule::Tributary;
   const dem::SceneSetup t = dem::setup_bending(b);
   const Real bw = 5 * std::sqrt(2.0 / 3) * b.diameter, h = 5 * std::sqrt(3.0) / 2 * b.diameter;
   EXPECT_NEAR(P * t.stress_per_force, 1.5 * P * 0.400 / (bw * h * h), 1e-6);
@@ -125,6 +178,41 @@ TEST(Scenes, SmallRunsPeakStopByTheStopRuleAndRepeat) {
   }
 }
 
+// loading_speed_scaling = "material": the speeds are for Table 1 and scale as
+// sigma_n^b / sqrt(E rho), which keeps v sqrt(E rho) / sigma_n^b fixed.
+TEST(Scenes, ToolSpeedFactorKeepsTheLoadingRateNumber) {
+  const dem::Scene c = dem::CompressionScene{}, b = dem::BendingScene{};
+  dem::Material m;
+  EXPECT_EQ(dem::tool_speed_factor(c, m), 1.0);  // Table 1 is the reference: bit-identical runs
+  EXPECT_EQ(dem::tool_speed_factor(b, m), 1.0);
+  m.sigma_n = 2 * 0.74e6;
+  EXPECT_DOUBLE_EQ(dem::tool_speed_factor(c, m), 2.0);
+  m.youngs_modulus = 4e9;
+  EXPECT_DOUBLE_EQ(dem::tool_speed_factor(b, m), 1.0);
+  m.density = 4 * 920.0;
+  EXPECT_DOUBLE_EQ(dem::tool_speed_factor(c, m), 0.5);
+  dem::CompressionScene fixed;
+  fixed.speed_scaling = dem::SpeedScaling::None;
+  EXPECT_EQ(dem::tool_speed_factor(fixed, m), 1.0);
+}
+
+// The run reports the speeds it used: the scene's, times the factor, the approach under its cap.
+TEST(Scenes, RunsReportTheScaledToolSpeeds) {
+  dem::Material m;
+  m.sigma_n = 0.37e6;
+  m.sigma_s = 0.185e6;
+  dem::CompressionScene c = small_compression();
+  const dem::Result scaled = dem::simulate(c, m, dem::RunOptions{});
+  EXPECT_DOUBLE_EQ(scaled.loading_speed, 0.5 * c.loading_speed);
+  EXPECT_DOUBLE_EQ(scaled.approach_speed, 0.5 * c.approach_speed);
+  c.speed_scaling = dem::SpeedScaling::None;
+  const dem::Result fixed = dem::simulate(c, m, dem::RunOptions{});
+  EXPECT_EQ(fixed.loading_speed, c.loading_speed);
+  // The approach cap v sqrt(E rho) / sigma_n^b <= 0.065 binds at a fixed speed.
+  EXPECT_NEAR(fixed.approach_speed, 0.065 * m.sigma_n / std::sqrt(m.youngs_modulus * m.density), 1e-12);
+  EXPECT_GT(scaled.steps, fixed.steps);  // the weaker bond now loads more slowly
+}
+
 TEST(Scenes, FailureModesShearInCompressionTensionInBending) {
   // The paper's Figs. 5-6: compression fails mostly in shear, bending in tension.
   const dem::Material m;
@@ -138,7 +226,7 @@ TEST(Scenes, FailureModesShearInCompressionTensionInBending) {
   // Table 1 to the printed digit (docs/reproduction.md): an optimisation of the kernel that
   // changes any rounding shows here first (docs/performance.md keeps them bit-identical).
   EXPECT_EQ(c.steps, 6218);
-  EXPECT_NEAR(c.peak_stress / 1e6, 2.400482178, 5e-10);
+  EXPECT_NEAR(c.peak_stress / 1e6, 2.078878548, 5e-10);  // tributary 100 x 86.6 mm
   EXPECT_EQ(b.steps, 6634);
   EXPECT_NEAR(b.peak_stress / 1e6, 1.276809249, 5e-10);
 }

@@ -50,6 +50,36 @@ TEST(StudyCli, AccuracyStudyOnATinyBlock) {
   }
 }
 
+// The particle-size study on the two coarsest sizes of each test in smaller boxes (a second or
+// two): one run per size, every run read through the three section rules in the sections CSV,
+// and a size law per scene and rule in the table.
+TEST(StudyCli, ParticleSizeStudyOnCoarseSizes) {
+  const auto dir = cli::temp_dir("test_study_cli_size");
+  const auto csv = dir / "sections.csv";
+  const cli::Output o = cli::icedem(
+      "study particle-size --jobs 2 --case \"D 20 mm\" --case \"D 14 mm\" --case \"D 16 mm\" --case \"D 12 mm\""
+      " --set compression.height_mm=100 --set compression.a1_mm=60 --set compression.a2_mm=45"
+      " --set bending.length_mm=250 --set bending.span_mm=200 --sections-csv " + csv.string(), dir);
+  ASSERT_EQ(o.code, 0) << o.err;
+  for (const char* row : {"| compression | nominal | 2 |", "| compression | tributary | 2 |", "| bending | envelope | 2 |",
+                          "| bending | tributary | 2 |"})
+    EXPECT_NE(o.out.find(row), std::string::npos) << row << " in " << o.out;
+  EXPECT_NE(o.out.find("1 replicates per case"), std::string::npos) << o.out;
+  const std::vector<std::string> lines = split(cli::read_file(csv), '\n');
+  ASSERT_EQ(lines.size(), 1u + 4 * 3) << "a header, then 4 runs x 3 rules";
+  EXPECT_EQ(lines[0], "group,case,scene,diameter_mm,replicate,section,sigma_MPa,peak_force_N,section_width_mm,"
+                      "section_height_mm,particles,steps,cpu_s");
+  for (size_t k = 1; k < lines.size(); ++k) {
+    const std::vector<std::string> f = split(lines[k], ',');
+    ASSERT_EQ(f.size(), 13u) << lines[k];
+    EXPECT_GT(std::stod(f[6]), 0) << lines[k];
+    // sigma = P x stress per force: compression P / (w h), bending 3/2 P S / (w h^2).
+    const double P = std::stod(f[7]), w = 1e-3 * std::stod(f[8]), h = 1e-3 * std::stod(f[9]);
+    const double expect = f[2] == "compression" ? P / (w * h) : 1.5 * P * 0.200 / (w * h * h);
+    EXPECT_NEAR(std::stod(f[6]), expect / 1e6, 1e-4 * expect / 1e6) << lines[k];
+  }
+}
+
 TEST(StudyCli, UnknownStudyAndBadOverrideExit2) {
   const auto dir = cli::temp_dir("test_study_cli_bad");
   EXPECT_EQ(cli::icedem("study nonesuch", dir).code, 2);

@@ -65,25 +65,17 @@ SceneSetup setup_bending(const BendingScene& b, const Imperfection& imp) {
   s.loading_tool = 2;
   s.load_direction = Vec3::UnitZ();
 
-  // The section that enters Eq. 11 (SPEC 5.2: an open question answered by measurement).
+  // Eq. 11's b1 x h1 under the section rule (docs/model.md, "Section").
   const int n_width = layers_across_width ? s.counts[2] : s.counts[1];
   const int n_height = layers_across_width ? s.counts[1] : s.counts[2];
   const Real pitch_width = b.diameter * (layers_across_width ? std::sqrt(2.0 / 3) : std::sqrt(3.0) / 2);
   const Real pitch_height = b.diameter * (layers_across_width ? std::sqrt(3.0) / 2 : std::sqrt(2.0 / 3));
-  switch (b.section) {
-    case BendingSection::Nominal:
-      s.section_width = b.width;
-      s.section_height = b.height;
-      break;
-    case BendingSection::Envelope:  // the spheres' bounding box
-      s.section_width = hi.y() - lo.y() + b.diameter;
-      s.section_height = hi.z() - lo.z() + b.diameter;
-      break;
-    case BendingSection::Tributary:  // what n layers / rows of the lattice represent
-      s.section_width = n_width * pitch_width;
-      s.section_height = n_height * pitch_height;
-      break;
-  }
+  const SectionChoices sections{{b.width, b.height},
+                                {hi.y() - lo.y() + b.diameter, hi.z() - lo.z() + b.diameter},
+                                {n_width * pitch_width, n_height * pitch_height}};
+  s.section = b.section;
+  s.section_width = sections.pick(b.section).width;
+  s.section_height = sections.pick(b.section).height;
   if (s.section_width <= 0) s.section_width = b.diameter;
   s.span = b.span;
   s.stress_per_force = 1.5 * b.span / (s.section_width * s.section_height * s.section_height);

@@ -27,8 +27,23 @@ struct SceneSetup {
   Real default_max_displacement = 0; // [m]
   Real loading_speed = 0;            // [m/s]
   Real approach_speed = 0;           // before the first bond softens [m/s]
-  // Geometry kept for reports.
+  // Geometry kept for reports. The section is the one stress_per_force divides by: for
+  // compression the two sides of the loaded face (a1, a2), for bending b1 and h1.
+  SectionRule section = SectionRule::Tributary;
   Real section_width = 0, section_height = 0, span = 0, gauge_length = 0;  // [m]
+};
+
+const char* to_string(SectionRule rule);
+
+// The two sides of a section under each rule; pick() returns the one the rule names.
+struct SectionSides {
+  Real width = 0, height = 0;  // [m]
+};
+struct SectionChoices {
+  SectionSides nominal;    // the test's nominal box
+  SectionSides envelope;   // the spheres' bounding box: centre-to-centre extent + D
+  SectionSides tributary;  // what the lattice represents: n rows (layers) x their spacing
+  SectionSides pick(SectionRule rule) const;
 };
 
 // Seeded position jitter of a perfect lattice (SPEC 5.4): each coordinate moves by up to
