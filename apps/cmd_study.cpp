@@ -124,7 +124,10 @@ std::map<std::string, Study> studies() {
       a.cases.push_back(c(scene, "dt_fraction 0.4", scene, {"run.dt_fraction=0.4"}));
       a.cases.push_back(c(scene, "stop_fraction 0.8", scene, {"run.stop_fraction=0.8"}));
       a.cases.push_back(c(scene, "local damping 0.9", scene, {"run.local_damping=0.9"}));
-      a.cases.push_back(c(scene, "density x4 (mass scaling)", scene, {"material.density_kg_m3=3680"}));
+      // Mass scaling at fixed tool speeds: with the speeds scaled to the material, a denser
+      // sample is loaded more slowly and the run is the same dimensionless problem.
+      a.cases.push_back(c(scene, "density x4 (mass scaling)", scene,
+                          {"material.density_kg_m3=3680", sec + "loading_speed_scaling=none"}));
       // Further knobs (issue 7): each one default moved towards cheaper or dearer.
       const bool comp = scene == "compression";
       a.cases.push_back(c(scene, "0.5x loading speed", scene,
@@ -137,7 +140,8 @@ std::map<std::string, Study> studies() {
       a.cases.push_back(c(scene, "dt_fraction 0.95", scene, {"run.dt_fraction=0.95"}));
       a.cases.push_back(c(scene, "stop_fraction 0.9", scene, {"run.stop_fraction=0.9"}));
       a.cases.push_back(c(scene, "local damping 0.5", scene, {"run.local_damping=0.5"}));
-      a.cases.push_back(c(scene, "density x16 (mass scaling)", scene, {"material.density_kg_m3=14720"}));
+      a.cases.push_back(c(scene, "density x16 (mass scaling)", scene,
+                          {"material.density_kg_m3=14720", sec + "loading_speed_scaling=none"}));
       // Particle size changes the model, not only its numerics: listed for the cost it saves.
       a.cases.push_back(c(scene, comp ? "D 25 mm (coarser)" : "D 20 mm (coarser)", scene,
                           {sec + "diameter_mm=" + std::string(comp ? "25" : "20")}));

@@ -254,6 +254,24 @@ seed = 7
   EXPECT_FALSE(s.text.empty());
 }
 
+// --section puts one rule in both scenes, over the file's own [set], and changes the fingerprint
+// (a sweep table of another rule is not resumed).
+TEST_F(Sweep, SectionRuleReachesBothScenes) {
+  const std::string file = write("sec.toml", R"(
+[sweep]
+scenes = ["compression", "bending"]
+[set]
+"bending.section" = "nominal"
+[set.compression]
+section = "nominal"
+)");
+  const cal::Sweep s = cal::load_sweep(file, "envelope");
+  ASSERT_EQ(s.runs.size(), 2u);
+  EXPECT_EQ(std::get<dem::CompressionScene>(s.runs[0].config.scene).section, dem::SectionRule::Envelope);
+  EXPECT_EQ(std::get<dem::BendingScene>(s.runs[1].config.scene).section, dem::SectionRule::Envelope);
+  EXPECT_NE(s.fingerprint, cal::load_sweep(file).fingerprint);
+}
+
 TEST(SweepValidate, BadFilesNameFileAndKey) {
   const std::string head = "[sweep]\nscenes = [\"compression\"]\n";
   const auto has = [](const std::string& msg, const std::string& part) {
