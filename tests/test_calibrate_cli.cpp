@@ -96,7 +96,7 @@ TEST(CalibrateCli, JsonContractAndRunOverridesReproduceTheFit) {
 
   // `icedem run examples/<scene>.toml --set <run_overrides>` reproduces the fitted runs.
   const std::vector<std::string> overrides = json_strings(j, "run_overrides");
-  ASSERT_EQ(overrides.size(), kSmall.size() + 3);
+  ASSERT_EQ(overrides.size(), kSmall.size() + 2 + 3);  // --set, the section rule of both scenes, the point
   std::string sets;
   for (const std::string& x : overrides) sets += " --set " + x;
   const double c = json_number(j, "sigma_c_MPa", "achieved"), f = json_number(j, "sigma_f_MPa", "achieved");

@@ -21,8 +21,11 @@ namespace {
 using mpi_test::Launch;
 using mpi_test::run;
 
+// The tiny beam at the default speeds, scaled to sigma_n^b near 0.36 MPa, loses contact with
+// the nose before any bond breaks; at twice the loading speed (as test_calibrate_cli) it does not.
 const std::vector<std::string> kTiny = {"compression.diameter_mm=40", "bending.diameter_mm=30",
-                                        "bending.length_mm=250", "bending.span_mm=200"};
+                                        "bending.length_mm=250", "bending.span_mm=200",
+                                        "bending.loading_speed_m_s=0.0125"};
 
 std::vector<std::string> with_tiny(std::vector<std::string> args) {
   for (const std::string& s : kTiny) args.insert(args.end(), {"--set", s});

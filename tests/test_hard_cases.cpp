@@ -46,7 +46,9 @@ std::vector<Case> fast_cases() {
       // Bond strengths 0.01 to 100 MPa at E = 1 GPa: brittle to nearly unbreakable.
       compression("c40_sigma_0.01MPa", {"material.sigma_n_MPa=0.01", "material.sigma_s_MPa=0.005"}, Expect::Peak),
       compression("c40_sigma_100MPa", {"material.sigma_n_MPa=100", "material.sigma_s_MPa=50"}, Expect::NoPeak),
-      bending("b30_sigma_0.01MPa", {"material.sigma_n_MPa=0.01", "material.sigma_s_MPa=0.005"}, Expect::Peak),
+      // At the fixed Table 1 speed: scaled to this bond (x 0.0135) the beam needs over 10^6 steps.
+      bending("b30_sigma_0.01MPa", {"material.sigma_n_MPa=0.01", "material.sigma_s_MPa=0.005",
+                                    "bending.loading_speed_scaling=none"}, Expect::Peak),
       bending("b30_sigma_100MPa", {"material.sigma_n_MPa=100", "material.sigma_s_MPa=50"}, Expect::NoPeak),
       // E from 0.05 to 20 GPa: at 0.05 GPa the compression sample needs more than the 2 %
       // displacement limit to fail.
@@ -54,7 +56,7 @@ std::vector<Case> fast_cases() {
       compression("c40_E_20GPa", {"material.E_GPa=20"}, Expect::Peak),
       // The beam's failure deflection grows as 1 / E: at 0.05 GPa it is close to the 2 % limit.
       bending("b30_E_0.05GPa", {"material.E_GPa=0.05"}, Expect::Converged),
-      bending("b30_E_20GPa", {"material.E_GPa=20"}, Expect::Peak),
+      bending("b30_E_20GPa", {"material.E_GPa=20", "bending.loading_speed_scaling=none"}, Expect::Peak),
       // Density 100 to 10,000 kg/m^3.
       compression("c40_density_100", {"material.density_kg_m3=100"}, Expect::Peak),
       compression("c40_density_10000", {"material.density_kg_m3=10000"}, Expect::Peak),
@@ -179,7 +181,9 @@ TEST(HardCaseRegression, DefaultStepIsStableUnderDefaultLocalDamping) {
 // stable answer or stop as Diverged; a forced overcritical step with checks sparser than the run
 // must stop as Diverged.
 TEST(HardCaseRegression, BlowUpBetweenChecksIsNotReportedAsAMeasurement) {
-  const std::vector<std::string> strong = {"material.sigma_n_MPa=100", "material.sigma_s_MPa=50"};
+  // At the Table 1 speed, as measured (scaled to this bond the tool would move at 0.84 m/s).
+  const std::vector<std::string> strong = {"material.sigma_n_MPa=100", "material.sigma_s_MPa=50",
+                                           "bending.loading_speed_scaling=none"};
   const hard::Outcome reference =
       hard::check_case(bending("b30_strong_reference", hard::with(strong, {"run.dt_fraction=0.5"}), Expect::NoPeak));
   for (const Case& c :
