@@ -1,10 +1,10 @@
-// `icedem study NAME [--jobs N] [--replicates N] [--csv FILE] [--sections-csv FILE]`: built-in
-// convergence and sensitivity studies of the two scenes. Each case is the scene's defaults plus
-// overrides, run at several perturbed time-step fractions (SPEC 5.4: a perfect lattice fails by
-// a cascade, so single runs scatter by a percent or two); the table gives the mean, the scatter,
-// the change against a reference case, the steps and the wall time per run. Every run's peak
-// load is also read through each section rule (the peak force does not depend on it), and the
-// particle-size study fits a size law sigma(D) to each scene and rule.
+// `icedem study NAME [--jobs N] [--replicates N] [--csv FILE]`: built-in convergence and
+// sensitivity studies of the two scenes. Each case is the scene's defaults plus overrides, run
+// at several perturbed time-step fractions (SPEC 5.4: a perfect lattice fails by a cascade, so
+// single runs scatter by a percent or two); the table gives the mean, the scatter, the change
+// against a reference case, the steps and the wall time per run. Every run's peak load is also
+// read through each section rule (the peak force does not depend on it; --sections-csv FILE),
+// and the particle-size study fits a size law sigma(D) to each scene and rule.
 #include <algorithm>
 #include <atomic>
 #include <cmath>
