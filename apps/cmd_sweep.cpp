@@ -21,6 +21,7 @@
 #include <string>
 
 #include "apps/commands.h"
+#include "apps/common.h"
 #include "apps/over_ranks.h"
 #include "parallel/launcher.h"
 #include "study/sweep.h"
@@ -43,6 +44,7 @@ struct SweepArgs {
   int master_jobs = -1;      // MPI: compute threads on rank 0 (-1: --jobs)
   double heartbeat_s = 1.0;  // MPI
   double timeout_s = 60.0;   // MPI
+  std::string section;       // --section: both scenes' section rule, after the file's [set]
 };
 
 // Set by SIGINT and SIGTERM; a lock-free atomic store is async-signal-safe.
@@ -109,7 +111,7 @@ void dry_run(const cal::Sweep& s) {
 
 cal::Sweep load(const SweepArgs& a) {
   try {
-    return cal::load_sweep(a.file);
+    return cal::load_sweep(a.file, a.section);
   } catch (const io::ConfigError& e) {
     throw Exit(kExitBadInput, e.what());
   } catch (const dem::ParameterError& e) {
@@ -260,6 +262,7 @@ void add_sweep_command(CLI::App& app) {
                   "are handed to others (default 60)")
       ->check(CLI::Range(0.1, 86400.0));
 #endif
+  add_section_option(cmd, a->section);
   cmd->add_flag("--restart", a->restart, "Discard an existing output instead of resuming it");
   cmd->add_flag("--quiet", a->quiet, "No progress on stderr");
   cmd->add_flag("--dry-run", a->dry_run, "Validate and list the axes, run nothing");

@@ -76,6 +76,12 @@ struct Result {
   Index breaks_before_peak = 0;
   Real tension_zone_break_fraction = std::numeric_limits<Real>::quiet_NaN();
   Index breaks_near_platens_before_peak = 0, breaks_near_platens = 0;
+  // The section the stress divides by: its rule ("nominal" | "envelope" | "tributary") and
+  // sides (compression: a1 x a2 of the loaded face; bending: b1 x h1) [m].
+  std::string section;
+  Real section_width = 0, section_height = 0;
+  // The tool speeds of this run, after the loading-rate scaling and the approach cap [m/s].
+  Real loading_speed = 0, approach_speed = 0;
 
   Index particles = 0, bonds = 0;
   // The bonded sample (dem/random_packing.h): porosity in the nominal box, bonds per sphere,

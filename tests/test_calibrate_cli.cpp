@@ -104,7 +104,7 @@ TEST(CalibrateCli, JsonContractAndRunOverridesReproduceTheFit) {
 
   // `icedem run examples/<scene>.toml --set <run_overrides>` reproduces the fitted runs.
   const std::vector<std::string> overrides = json_strings(j, "run_overrides");
-  ASSERT_EQ(overrides.size(), kSmall.size() + 3);
+  ASSERT_EQ(overrides.size(), kSmall.size() + 2 + 3);  // --set, the section rule of both scenes, the point
   std::string sets;
   for (const std::string& x : overrides) sets += " --set " + x;
   const double c = json_number(j, "sigma_c_MPa", "achieved"), f = json_number(j, "sigma_f_MPa", "achieved");
@@ -173,6 +173,13 @@ TEST(CalibrateCli, DefaultResultFileIsNamedAfterTheTargets) {
   EXPECT_EQ(json_string(named.out, "out"), "mine.h5");
   EXPECT_TRUE(fs::exists(cwd / "mine.h5"));
   fs::remove_all(cwd);
+}
+
+TEST(CalibrateCli, SectionOptionSetsTheCalibrationsOneRule) {
+  const Output o = icedem("calibrate --print-config --section nominal");
+  ASSERT_EQ(o.code, 0) << o.err;
+  EXPECT_NE(o.out.find("\nsection = \"nominal\"\n"), std::string::npos) << o.out;
+  EXPECT_EQ(icedem("calibrate --print-config --section middle").code, 2);
 }
 
 TEST(CalibrateCli, UnreachableTargetPrintsItsJsonAndExits4) {

@@ -1,5 +1,6 @@
 // Uniaxial compression (docs/model.md 5.1, the paper's Fig. 3): an HCP block between two plates,
-// the loading axis along the stacking direction; sigma_c = P_max / (a1 a2) (Eq. 10).
+// the loading axis along the stacking direction; sigma_c = P_max / (a1 a2) (Eq. 10), a1 x a2
+// under the configured section rule.
 #include <cmath>
 
 #include "dem/scenes/scene.h"
@@ -12,7 +13,8 @@ SceneSetup setup_compression(const CompressionScene& c, const Imperfection& imp)
   s.diameter = c.diameter;
   const Real r = c.diameter / 2;
   // Lattice axes (row, rows, layers) = (x, y, z): layers stack along the loading axis z.
-  if (c.lattice == Lattice::Random) {
+  const bool random = c.lattice == Lattice::Random;
+  if (random) {
     place_random_packing(s, Vec3(c.a1, c.a2, c.height), c.diameter, c.size_ratio, c.size_distribution, imp.seed);
   } else {
     s.counts = counts_for_box(c.lattice, c.diameter, {c.a1, c.a2, c.height});
@@ -20,25 +22,34 @@ SceneSetup setup_compression(const CompressionScene& c, const Imperfection& imp)
     s.radius.assign(s.x.size(), r);
   }
   jitter_positions(s.x, c.diameter, imp);
-  Real zmin = s.x[0].z(), zmax = s.x[0].z(), bottom = zmin - s.radius[0], top = zmax + s.radius[0];
+  // Centre extents, and the spheres' own (lower and upper surfaces).
+  Vec3 lo = s.x[0], hi = s.x[0], surface_lo = s.x[0], surface_hi = s.x[0];
   for (size_t i = 0; i < s.x.size(); ++i) {
-    zmin = std::min(zmin, s.x[i].z());
-    zmax = std::max(zmax, s.x[i].z());
-    bottom = std::min(bottom, s.x[i].z() - s.radius[i]);
-    top = std::max(top, s.x[i].z() + s.radius[i]);
+    lo = lo.cwiseMin(s.x[i]);
+    hi = hi.cwiseMax(s.x[i]);
+    surface_lo = surface_lo.cwiseMin(s.x[i] - Vec3::Constant(s.radius[i]));
+    surface_hi = surface_hi.cwiseMax(s.x[i] + Vec3::Constant(s.radius[i]));
   }
   // Plates touch the outermost spheres with zero gap: no seating phase to simulate. A random
   // packing was packed against these planes, so its faces are seated.
-  s.tools.push_back(Plane{Vec3(0, 0, bottom), Vec3::UnitZ(), Vec3::Zero()});
-  s.tools.push_back(Plane{Vec3(0, 0, top), -Vec3::UnitZ(), Vec3(0, 0, -c.loading_speed)});
+  s.tools.push_back(Plane{Vec3(0, 0, surface_lo.z()), Vec3::UnitZ(), Vec3::Zero()});
+  s.tools.push_back(Plane{Vec3(0, 0, surface_hi.z()), -Vec3::UnitZ(), Vec3(0, 0, -c.loading_speed)});
   s.loading_tool = 1;
   s.load_direction = Vec3::UnitZ();  // the particles push the top plate up
-  // Eq. 10 uses the nominal section; the strain gauge is the lattice height H1 (docs/model.md 5.1).
-  // A zero nominal size (a one-row sample) falls back to one diameter.
-  s.section_width = c.a1 > 0 ? c.a1 : c.diameter;
-  s.section_height = c.a2 > 0 ? c.a2 : c.diameter;
-  // The lattice's gauge is its centre-to-centre height H1; a random packing's, the plate distance.
-  const Real gauge = c.lattice == Lattice::Random ? top - bottom : zmax - zmin;
+  // Eq. 10's a1 x a2 under the section rule (docs/model.md 5.6). A zero nominal size (a one-row
+  // sample) falls back to one diameter. Lattice rows run along x (D apart) and stack along y
+  // (sqrt(3)/2 D apart); a random packing fills the nominal box, which is what it represents.
+  const SectionSides nominal{c.a1 > 0 ? c.a1 : c.diameter, c.a2 > 0 ? c.a2 : c.diameter};
+  const SectionChoices sections{
+      nominal,
+      {surface_hi.x() - surface_lo.x(), surface_hi.y() - surface_lo.y()},
+      random ? nominal : SectionSides{s.counts[0] * c.diameter, s.counts[1] * c.diameter * std::sqrt(3.0) / 2}};
+  s.section = c.section;
+  s.section_width = sections.pick(c.section).width;
+  s.section_height = sections.pick(c.section).height;
+  // The strain gauge: a lattice's centre-to-centre height H1 (docs/model.md 5.1), a random
+  // packing's plate distance.
+  const Real gauge = random ? surface_hi.z() - surface_lo.z() : hi.z() - lo.z();
   s.gauge_length = gauge > 0 ? gauge : c.diameter;
   s.box_volume = c.a1 * c.a2 * c.height;
   s.stress_per_force = 1 / (s.section_width * s.section_height);
