@@ -52,7 +52,7 @@ struct Result {
   Step failed_step = -1;      // step at which a divergence was detected
   // First step at which the loading tool lost all contact with a sample that had started to
   // soften, before any bond broke, when the peak came after it: the sample slid away on the
-  // other tools (bending beams with strong bonds slide along their length on the supports) and
+  // other tools (a bending beam on frictionless tools can slide along its length) and
   // the peak is a re-contact artefact, not a strength; `warning` says so. -1: not so.
   Step contact_lost_step = -1;
   std::string warning;        // empty unless the measurement is suspect (see above)
