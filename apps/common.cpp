@@ -65,6 +65,7 @@ io::Json result_json(const dem::Result& r) {
   j.add("span_mm", bending ? r.span * 1e3 : na)
       .add("span_requested_mm", bending ? r.span_requested * 1e3 : na)
       .add("max_horizontal_reaction_fraction", r.max_horizontal_reaction_fraction)
+      .add("max_transverse_reaction_fraction", r.max_transverse_reaction_fraction)
       .add("breaks_before_peak", static_cast<long long>(r.breaks_before_peak))
       .add("tension_zone_break_fraction", r.tension_zone_break_fraction)
       .add("breaks_near_platens", bending ? na : static_cast<double>(r.breaks_near_platens))
@@ -100,8 +101,13 @@ std::string result_summary(const dem::Result& r) {
                   r.span * 1e3, r.span_requested * 1e3, r.breaks_before_peak,
                   r.breaks_before_peak > 0 ? 100 * r.tension_zone_break_fraction : 0.0);
   s += buf;
-  std::snprintf(buf, sizeof buf, "  tool reaction   across the load at most %.3g of P_max up to the peak\n",
-                r.max_horizontal_reaction_fraction);
+  if (comp)
+    std::snprintf(buf, sizeof buf, "  tool reaction   across the load at most %.3g of P_max up to the peak\n",
+                  r.max_horizontal_reaction_fraction);
+  else
+    std::snprintf(buf, sizeof buf,
+                  "  tool reaction   along the beam at most %.3g of P_max up to the peak (across %.3g)\n",
+                  r.max_horizontal_reaction_fraction, r.max_transverse_reaction_fraction);
   s += buf;
   if (!r.message.empty()) s += "  note            " + r.message + "\n";
   if (!r.warning.empty()) s += "  WARNING         " + r.warning + "\n";

@@ -66,9 +66,12 @@ struct Result {
 
   // Bending: the support span of Eq. 11, the whole number of D nearest the one asked for [m].
   Real span = 0, span_requested = 0;
-  // The largest net force of all the tools across the loading direction (bending: along and
-  // across the beam) up to the peak, over P_max: a symmetric sample feels none [-].
+  // The largest net force of all the tools across the loading direction up to the peak, over
+  // P_max [-]. Bending: along the beam (a sample mirror-symmetric about mid-span feels none),
+  // and separately across its width (transverse; a lattice not symmetric across the width
+  // feels some); compression: all of it, transverse NaN.
   Real max_horizontal_reaction_fraction = 0;
+  Real max_transverse_reaction_fraction = std::numeric_limits<Real>::quiet_NaN();
   // Where the bonds broke up to the peak (breaks at or before the peak's step). Bending: the
   // fraction of them in the tension half (below the neutral axis, which moves down with the
   // nose) within one beam height of mid-span, NaN if none broke. Compression: how many lie

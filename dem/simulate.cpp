@@ -135,7 +135,9 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
   Real sample_mass = 0;
   for (Real m : run.model().particles.mass) sample_mass += m;
   Step peak_step = 0;
-  Real max_lateral = 0, max_lateral_to_peak = 0;  // net tool force across the load [N]
+  // The net force of all the tools across the load: along the scene's beam axis (if any) and
+  // the rest, largest so far and up to the peak [N].
+  Real max_along = 0, max_across = 0, max_along_to_peak = 0, max_across_to_peak = 0;
   Real below_since = -1;  // when the load last fell below the stop fraction of the peak
   r.status = Status::NoPeak;
   r.message = "displacement limit reached before the load fell below the stop fraction";
@@ -153,13 +155,17 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
       r.contact_lost_step = s.step;
     Vec3 net = Vec3::Zero();
     for (const Vec3& f : s.tool_force) net += f;
-    max_lateral = std::max(max_lateral, (net - setup.load_direction * net.dot(setup.load_direction)).norm());
+    const Vec3 lateral = net - setup.load_direction * net.dot(setup.load_direction);
+    const Real along = std::abs(lateral.dot(setup.beam_axis));
+    max_along = std::max(max_along, along);
+    max_across = std::max(max_across, (lateral - setup.beam_axis * lateral.dot(setup.beam_axis)).norm());
     if (step > 0 && force > peak) {
       peak = force;
       r.peak_force = force;
       r.deflection_at_peak = disp;
       peak_step = s.step;
-      max_lateral_to_peak = max_lateral;
+      max_along_to_peak = max_along;
+      max_across_to_peak = max_across;
     }
     if (step % opt.curve_every == 0) {
       r.curve.time.push_back(s.time);
@@ -277,7 +283,11 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
   r.breaks = run.breaks();
   r.span = setup.span;
   r.span_requested = setup.span_requested;
-  r.max_horizontal_reaction_fraction = r.peak_force > 0 ? max_lateral_to_peak / r.peak_force : 0;
+  const bool beam = setup.beam_axis.squaredNorm() > 0;
+  if (r.peak_force > 0) {
+    r.max_horizontal_reaction_fraction = (beam ? max_along_to_peak : max_across_to_peak) / r.peak_force;
+    if (beam) r.max_transverse_reaction_fraction = max_across_to_peak / r.peak_force;
+  }
   locate_breaks(setup, peak_step, r);
   r.steps = s.step;
   r.work_input = std::isfinite(s.work_input) ? s.work_input : 0;

@@ -119,6 +119,7 @@ SceneSetup setup_bending(const BendingScene& b, const Imperfection& imp) {
                              axis, b.nose_radius, Vec3(0, 0, -b.loading_speed)});
   s.loading_tool = 2;
   s.load_direction = Vec3::UnitZ();
+  s.beam_axis = Vec3::UnitX();
 
   // The section that enters Eq. 11 (SPEC 5.2: an open question answered by measurement).
   const int n_width = layers_across_width ? s.counts[2] : s.counts[1];

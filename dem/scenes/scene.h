@@ -22,6 +22,7 @@ struct SceneSetup {
   std::vector<Tool> tools;
   Index loading_tool = 0;       // the moving tool; its reaction along load_direction is P
   Vec3 load_direction = Vec3::UnitZ();
+  Vec3 beam_axis = Vec3::Zero();  // bending: along the beam (unit); zero for compression
   Real stress_per_force = 0;    // sigma = P x this (Eq. 10 or 11) [1/m^2]
   Real strain_per_displacement = 0;  // compression: 1 / H1 [1/m]; bending: 0
   Real modulus_per_stiffness = 0;    // modulus = this x dP/d(displacement) [1/m]
