@@ -52,7 +52,7 @@ struct Result {
   Step failed_step = -1;      // step at which a divergence was detected
   // First step at which the loading tool lost all contact with a sample that had started to
   // soften, before any bond broke, when the peak came after it: the sample slid away on the
-  // other tools (bending beams with strong bonds slide along their length on the supports) and
+  // other tools (a bending beam on frictionless tools can slide along its length) and
   // the peak is a re-contact artefact, not a strength; `warning` says so. -1: not so.
   Step contact_lost_step = -1;
   std::string warning;        // empty unless the measurement is suspect (see above)
@@ -66,9 +66,12 @@ struct Result {
 
   // Bending: the support span of Eq. 11, the whole number of D nearest the one asked for [m].
   Real span = 0, span_requested = 0;
-  // The largest net force of all the tools across the loading direction (bending: along and
-  // across the beam) up to the peak, over P_max: a symmetric sample feels none [-].
+  // The largest net force of all the tools across the loading direction up to the peak, over
+  // P_max [-]. Bending: along the beam (a sample mirror-symmetric about mid-span feels none),
+  // and separately across its width (transverse; a lattice not symmetric across the width
+  // feels some); compression: all of it, transverse NaN.
   Real max_horizontal_reaction_fraction = 0;
+  Real max_transverse_reaction_fraction = std::numeric_limits<Real>::quiet_NaN();
   // Where the bonds broke up to the peak (breaks at or before the peak's step). Bending: the
   // fraction of them in the tension half (below the neutral axis, which moves down with the
   // nose) within one beam height of mid-span, NaN if none broke. Compression: how many lie
