@@ -191,12 +191,18 @@ void load_problem(const CalibrateArgs& a, Problem& p) {
   try {
     c = resolve_config(a);
     p.targets = cal::make_targets(c);
-    std::string error;
-    if (!p.targets.IsValid(&error))
+    try {
+      p.targets.validate();
+    } catch (const std::invalid_argument&) {
       throw Exit(kExitBadInput, "calibrate: no targets: give a file with [targets], --target bohai-mean|bohai-max, "
                                 "--sigma-c/--sigma-f/--ratio or --ice");
+    }
     p.space = cal::make_space(c);
-    if (!p.space.IsValid(&error)) throw io::ConfigError(c.file.empty() ? "calibration" : c.file, "parameters", error);
+    try {
+      p.space.validate();
+    } catch (const std::invalid_argument& e) {
+      throw io::ConfigError(c.file.empty() ? "calibration" : c.file, "parameters", e.what());
+    }
     p.forward.emplace(cal::make_forward(c));
   } catch (const io::ConfigError& e) {
     throw Exit(kExitBadInput, e.what());

@@ -109,8 +109,11 @@ void load_problem(const InvertArgs& a, Problem& p) {
     }
   }
   o.threads = a.threads;
-  std::string error;
-  if (!o.IsValid(&error)) throw Exit(kExitBadInput, "invert: " + error);
+  try {
+    o.validate();
+  } catch (const std::invalid_argument& e) {
+    throw Exit(kExitBadInput, "invert: " + std::string(e.what()));
+  }
 }
 
 // The inversion and its output. executor: where the forward runs go (empty: threads).

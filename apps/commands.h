@@ -47,5 +47,6 @@ void add_study_command(CLI::App& app);
 void add_calibrate_command(CLI::App& app);
 void add_invert_command(CLI::App& app);
 void add_validate_command(CLI::App& app);
+void add_reference_command(CLI::App& app);
 
 }  // namespace app

@@ -8,6 +8,7 @@
 #include <map>
 #include <mutex>
 #include <set>
+#include <span>
 
 #include "datasets/bohai.h"
 #include "datasets/errors.h"
@@ -19,227 +20,160 @@ namespace {
 
 using io::ConfigError;
 
-std::string fmt(double v, const char* f = "%.6g") {
+std::string fmt(double v, const char* f) {
   char buf[48];
   std::snprintf(buf, sizeof buf, f, v);
   return buf;
 }
 
-std::string join(const std::vector<std::string>& v, const std::string& sep = ", ") {
-  std::string s;
-  for (size_t i = 0; i < v.size(); ++i) s += (i ? sep : "") + v[i];
-  return s;
-}
 
 const std::vector<std::string> kParamNames = {"sigma_n_MPa", "alpha", "mu_b"};
-const std::vector<std::string> kDatasets = {"", "bohai-mean", "bohai-max"};
-const std::vector<std::string> kFix = {"alpha", "mu_b", "none"};
-const std::vector<std::string> kStarts = {"scaling", "paper", "initial"};
+constexpr std::string_view kDatasets[] = {"", "bohai-mean", "bohai-max"};
+constexpr std::string_view kFix[] = {"alpha", "mu_b", "none"};
+constexpr std::string_view kStarts[] = {"scaling", "paper", "initial"};
 
-// Every key of the file, in file order, with a one-line doc (to_toml writes it above the key).
-struct KeyDoc {
-  std::string key, doc;
-};
-const std::vector<KeyDoc>& key_docs() {
-  static const std::vector<KeyDoc> k = {
-      {"targets.dataset", "Field statistics to match: \"bohai-mean\" (sigma_c 2.56, sigma_f 1.08 MPa), \"bohai-max\" (5.98, 2.42), or \"\" (only the values below)."},
-      {"targets.sigma_c_MPa", "Uniaxial compressive strength to match; 0 = not a target (or the dataset's). Allowed: >= 0 MPa."},
-      {"targets.sigma_f_MPa", "Flexural strength to match; 0 = not a target (or the dataset's). Allowed: >= 0 MPa."},
-      {"targets.ratio", "sigma_c / sigma_f to match; 0 = not a target (implied when both strengths are targets). Allowed: >= 0."},
-      {"targets.weight_sigma_c", "Weight of the sigma_c relative error. Allowed: > 0."},
-      {"targets.weight_sigma_f", "Weight of the sigma_f relative error. Allowed: > 0."},
-      {"targets.weight_ratio", "Weight of the ratio relative error. Allowed: > 0."},
-      {"targets.scatter", "Relative 1-sigma scatter of each target, for the parameters' uncertainty. Allowed: > 0."},
-      {"scenes.compression", "Base run configuration of the compression test, relative to this file; \"\" = examples/compression.toml of the source tree."},
-      {"scenes.bending", "Base run configuration of the bending test, relative to this file; \"\" = examples/bending.toml of the source tree."},
-      {"scenes.set", "Overrides applied to both bases, as icedem run --set takes them, e.g. [\"compression.diameter_mm=40\"]."},
-      {"scenes.replica_dt_fractions", "[] = one run per test and point; else every point is the mean over runs at these time-step fractions (a perfect lattice's peak jumps with tiny changes, SPEC 5.4), at that many times the cost. Allowed: each in (0, 1]."},
-      {"constraint.fix", "Two targets cannot fix three unknowns (SPEC 9): fix \"alpha\" (paper: 1) or \"mu_b\" at the value below, or \"none\" ([parameters] fixed flags decide)."},
-      {"constraint.value", "Value of the fixed parameter (alpha > 0, mu_b >= 0)."},
-      {"parameters.sigma_n_MPa.lower", "Lower bound of the bond tensile strength sigma_n^b. Allowed: > 0 MPa."},
-      {"parameters.sigma_n_MPa.upper", "Upper bound. Allowed: > lower."},
-      {"parameters.sigma_n_MPa.initial", "Naive start (start = \"initial\"; Table 1: 0.74). Allowed: [lower, upper]."},
-      {"parameters.sigma_n_MPa.log", "Optimise log(sigma_n^b) (strengths span decades). Allowed: true | false."},
-      {"parameters.sigma_n_MPa.fixed", "Fix sigma_n^b at value instead of fitting it. Allowed: true | false."},
-      {"parameters.sigma_n_MPa.value", "Value when fixed. Allowed: > 0 MPa."},
-      {"parameters.alpha.lower", "Lower bound of alpha = sigma_s^b / sigma_n^b. Allowed: > 0."},
-      {"parameters.alpha.upper", "Upper bound. Allowed: > lower."},
-      {"parameters.alpha.initial", "Naive start (Table 1: 0.5). Allowed: [lower, upper]."},
-      {"parameters.alpha.log", "Optimise log(alpha). Allowed: true | false."},
-      {"parameters.alpha.fixed", "Fix alpha at value (constraint.fix = \"alpha\" does this). Allowed: true | false."},
-      {"parameters.alpha.value", "Value when fixed. Allowed: > 0."},
-      {"parameters.mu_b.lower", "Lower bound of the bond friction mu_b (Eq. 3). Allowed: >= 0."},
-      {"parameters.mu_b.upper", "Upper bound. Allowed: > lower."},
-      {"parameters.mu_b.initial", "Naive start (Table 1: 0). Allowed: [lower, upper]."},
-      {"parameters.mu_b.log", "Optimise log(mu_b); needs lower > 0. Allowed: true | false."},
-      {"parameters.mu_b.fixed", "Fix mu_b at value (constraint.fix = \"mu_b\" does this). Allowed: true | false."},
-      {"parameters.mu_b.value", "Value when fixed. Allowed: >= 0."},
-      {"method.name", "Optimiser: \"scaling\" (SPEC 9 root find), bobyqa, cobyla, sbplx, neldermead, direct-l, crs2, isres, esch, multistart, ceres-lm, ceres-surrogate."},
-      {"method.start", "Start of the optimiser: \"scaling\" (start_evaluations iterations of the scaling method), \"paper\" (Eqs. 12-14, no run) or \"initial\" ([parameters] initial)."},
-      {"method.start_evaluations", "Forward points of the scaling start (start = \"scaling\", method other than scaling). Allowed: [1, 100]."},
-      {"method.max_evaluations", "Budget of forward points (each a compression and a bending run), start included; the sensitivity adds up to 4. Allowed: [1, 10000]."},
-      {"method.rel_tolerance", "Converged when every relative error is below this (a perfect lattice scatters by 1-2 %, SPEC 5.4). Allowed: (0, 1)."},
-      {"method.fd_step", "Central-difference step in the unit box (sensitivity, ceres-lm); must straddle the DEM's jumps. Allowed: (0, 0.5]."},
-      {"method.secant_min_step", "Scaling method: shortest unit-box step whose secant is trusted as a slope. Allowed: (0, 0.5]."},
-      {"method.threads", "Points run side by side in a difference stencil (each point runs its two tests on two threads). Allowed: [1, 64]."},
-      {"method.seed", "Random seed of the stochastic global methods (crs2, isres, esch) and of multistart's Latin hypercube. Allowed: >= 0."},
-      {"method.initial_step", "First step of the NLopt local methods, unit box. Allowed: (0, 0.5]."},
-      {"method.global_share", "Global methods: share of the budget before the BOBYQA polish (multistart: the population, run as one batch). Allowed: (0, 1]."},
-      {"method.restarts", "NLopt local methods: restarts from the best point after a natural stop. Allowed: [0, 100]."},
-      {"method.sensitivity", "Jacobian, condition number and parameter sigma at the result, by central differences (2 points per free parameter). Allowed: true | false."},
-      {"validate.dt_fractions", "Forward validation: rerun the fit at these time-step fractions (SPEC 5.4: a perfect lattice's scatter). Allowed: each in (0, 1]."},
-      {"validate.speed_factors", "Forward validation: rerun with both loading speeds times these. Allowed: each > 0."},
-      {"validate.diameter_factors", "Forward validation: rerun with both particle diameters times these (other particle sizes). Allowed: each in [0.25, 4]."},
-      {"validate.seeds", "Forward validation: this many seeded runs with position jitter. Allowed: [0, 100]."},
-      {"validate.position_jitter", "Position jitter of the seeded runs, fraction of D. Allowed: (0, 0.1]."},
-      {"fitted.sigma_n_MPa", "A fitted parameter set for icedem validate (calibrate writes it into its result); 0 = none. Allowed: >= 0 MPa."},
-      {"fitted.alpha", "Its alpha = sigma_s^b / sigma_n^b; 0 = none. Allowed: >= 0."},
-      {"fitted.mu_b", "Its mu_b; -1 = none. Allowed: >= -1."},
+using C = CalibrationConfig;
+using io::Field;
+// The calibration structs hold MPa as the file does: no shift.
+constexpr io::Unit kMPa{"MPa", "MPa", 0};
+
+// Physical ranges. The bond strength and friction take dem's (a point outside them could not
+// run); a target strength is ice's, a few decades around the Bohai values.
+dem::Range mpa(const dem::Range& si) {
+  return io::to_file(si, io::kMPa);
+}
+const dem::Range kSigmaN = mpa(*dem::range_of<dem::Material>("sigma_n"));
+const dem::Range kMuB = *dem::range_of<dem::Material>("mu_b");
+constexpr dem::Range kAlpha = io::open_closed(0, 100);
+constexpr dem::Range kStrength = io::off_or(0, io::kIceStrengthMPa);
+constexpr dem::Range kUnitStep = io::open_closed(0, 0.5);
+
+// The six keys of [parameters.<name>] for the ParamEntry at member P.
+template <auto P>
+void add_parameter(std::vector<Field<C>>& out, std::string_view section, io::Unit u, dem::Range r,
+                   std::array<std::string_view, 6> docs) {
+  out.push_back({section, "lower", io::path<P, &ParamEntry::lower>(), u, r, docs[0]});
+  out.push_back({section, "upper", io::path<P, &ParamEntry::upper>(), u, r, docs[1]});
+  out.push_back({section, "initial", io::path<P, &ParamEntry::initial>(), u, r, docs[2]});
+  out.push_back({section, "log", io::path<P, &ParamEntry::log>(), io::kOne, io::kAny, docs[3]});
+  out.push_back({section, "fixed", io::path<P, &ParamEntry::fixed>(), io::kOne, io::kAny, docs[4]});
+  out.push_back({section, "value", io::path<P, &ParamEntry::value>(), u, r, docs[5]});
+}
+
+std::vector<Field<C>> make_fields() {
+  static const std::vector<std::string> methods = calibration_methods();
+  static const std::vector<std::string_view> method_names(methods.begin(), methods.end());
+  std::vector<Field<C>> f = {
+      {"targets", "dataset", &C::dataset, io::kOne, io::kAny,
+       "field statistics to match: \"bohai-mean\" (sigma_c 2.56, sigma_f 1.08 MPa), \"bohai-max\" (5.98, 2.42), "
+       "or \"\" (only the values below)", "", kDatasets},
+      {"targets", "sigma_c_MPa", &C::sigma_c_MPa, kMPa, kStrength,
+       "uniaxial compressive strength to match; 0 = not a target (or the dataset's)"},
+      {"targets", "sigma_f_MPa", &C::sigma_f_MPa, kMPa, kStrength,
+       "flexural strength to match; 0 = not a target (or the dataset's)"},
+      {"targets", "ratio", &C::ratio, io::kOne, io::off_or(0, io::kStrengthRatio),
+       "sigma_c / sigma_f to match; 0 = not a target (implied when both strengths are targets)"},
+      {"targets", "weight_sigma_c", &C::weight_sigma_c, io::kOne, io::open_closed(0, 1000),
+       "weight of the sigma_c relative error"},
+      {"targets", "weight_sigma_f", &C::weight_sigma_f, io::kOne, io::open_closed(0, 1000),
+       "weight of the sigma_f relative error"},
+      {"targets", "weight_ratio", &C::weight_ratio, io::kOne, io::open_closed(0, 1000),
+       "weight of the ratio relative error"},
+      {"targets", "scatter", &C::scatter, io::kOne, io::open_closed(0, 10),
+       "relative 1-sigma scatter of each target, for the parameters' uncertainty"},
+      {"scenes", "compression", &C::compression, io::kOne, io::kAny,
+       "base run configuration of the compression test, relative to this file; \"\" = "
+       "examples/compression.toml of the source tree"},
+      {"scenes", "bending", &C::bending, io::kOne, io::kAny,
+       "base run configuration of the bending test, relative to this file; \"\" = examples/bending.toml of the "
+       "source tree"},
+      {"scenes", "set", &C::set, io::kOne, io::kAny,
+       "overrides applied to both bases, as icedem run --set takes them, e.g. [\"compression.diameter_mm=40\"]"},
+      {"scenes", "replica_dt_fractions", &C::replica_dt_fractions, io::kOne, io::open_closed(0, 1),
+       "[] = one run per test and point; else every point is the mean over runs at these time-step fractions (a "
+       "perfect lattice's peak jumps with tiny changes), at that many times the cost"},
+      {"constraint", "fix", &C::fix, io::kOne, io::kAny,
+       "two targets cannot fix three unknowns (docs/calibration.md): fix \"alpha\" (paper: 1) or \"mu_b\" at the value below, or "
+       "\"none\" ([parameters] fixed flags decide)", "", kFix},
+      {"constraint", "value", &C::fix_value, io::kOne, io::closed(0, 100),
+       "value of the fixed parameter (alpha > 0, mu_b >= 0)"},
   };
+  add_parameter<&C::sigma_n>(f, "parameters.sigma_n_MPa", kMPa, kSigmaN,
+                             {"lower bound of the bond tensile strength sigma_n^b", "upper bound, above lower",
+                              "naive start (start = \"initial\"; Table 1: 0.74), in [lower, upper]",
+                              "optimise log(sigma_n^b) (strengths span decades)",
+                              "fix sigma_n^b at value instead of fitting it", "value when fixed"});
+  add_parameter<&C::alpha>(f, "parameters.alpha", io::kOne, kAlpha,
+                           {"lower bound of alpha = sigma_s^b / sigma_n^b", "upper bound, above lower",
+                            "naive start (Table 1: 0.5), in [lower, upper]", "optimise log(alpha)",
+                            "fix alpha at value (constraint.fix = \"alpha\" does this)", "value when fixed"});
+  add_parameter<&C::mu_b>(f, "parameters.mu_b", io::kOne, kMuB,
+                          {"lower bound of the bond friction mu_b (Eq. 3)", "upper bound, above lower",
+                           "naive start (Table 1: 0), in [lower, upper]", "optimise log(mu_b); needs lower > 0",
+                           "fix mu_b at value (constraint.fix = \"mu_b\" does this)", "value when fixed"});
+  const std::vector<Field<C>> rest = {
+      {"method", "name", &C::method, io::kOne, io::kAny,
+       "optimiser: \"scaling\" (root find on the scaling law, Eqs. 12-14), an NLopt method or a Ceres one "
+       "(docs/calibration.md compares them)", "", method_names},
+      {"method", "start", &C::start, io::kOne, io::kAny,
+       "start of the optimiser: \"scaling\" (start_evaluations iterations of the scaling method), \"paper\" (Eqs. "
+       "12-14, no run) or \"initial\" ([parameters] initial)", "", kStarts},
+      {"method", "start_evaluations", &C::start_evaluations, io::kOne, io::closed(1, 100),
+       "forward points of the scaling start (start = \"scaling\", method other than scaling)"},
+      {"method", "max_evaluations", &C::max_evaluations, io::kOne, io::closed(1, 10000),
+       "budget of forward points (each a compression and a bending run), start included; the sensitivity adds up "
+       "to 4"},
+      {"method", "rel_tolerance", &C::rel_tolerance, io::kOne, io::open(0, 1),
+       "converged when every relative error is below this (a perfect lattice scatters by 1-2 %)"},
+      {"method", "fd_step", &C::fd_step, io::kOne, kUnitStep,
+       "central-difference step in the unit box (sensitivity, ceres-lm); must straddle the DEM's jumps"},
+      {"method", "secant_min_step", &C::secant_min_step, io::kOne, kUnitStep,
+       "scaling method: shortest unit-box step whose secant is trusted as a slope"},
+      {"method", "threads", &C::threads, io::kOne, io::closed(1, 64),
+       "points run side by side in a difference stencil (each point runs its two tests on two threads)"},
+      {"method", "seed", &C::seed, io::kOne, io::ge(0),
+       "random seed of the stochastic global methods (crs2, isres, esch) and of multistart's Latin hypercube"},
+      {"method", "initial_step", &C::initial_step, io::kOne, kUnitStep,
+       "first step of the NLopt local methods, unit box"},
+      {"method", "global_share", &C::global_share, io::kOne, io::open_closed(0, 1),
+       "global methods: share of the budget before the BOBYQA polish (multistart: the population, run as one "
+       "batch)"},
+      {"method", "restarts", &C::restarts, io::kOne, io::closed(0, 100),
+       "NLopt local methods: restarts from the best point after a natural stop"},
+      {"method", "sensitivity", &C::sensitivity, io::kOne, io::kAny,
+       "Jacobian, condition number and parameter sigma at the result, by central differences (2 points per free "
+       "parameter)"},
+      {"validate", "dt_fractions", &C::dt_fractions, io::kOne, io::open_closed(0, 1),
+       "forward validation: rerun the fit at these time-step fractions (a perfect lattice's scatter)"},
+      {"validate", "speed_factors", &C::speed_factors, io::kOne, io::open_closed(0, 100),
+       "forward validation: rerun with both loading speeds times these"},
+      {"validate", "diameter_factors", &C::diameter_factors, io::kOne, io::closed(0.25, 4),
+       "forward validation: rerun with both particle diameters times these (other particle sizes)"},
+      {"validate", "seeds", &C::seeds, io::kOne, io::closed(0, 100),
+       "forward validation: this many seeded runs with position jitter"},
+      {"validate", "position_jitter", &C::position_jitter, io::kOne, io::open_closed(0, 0.1),
+       "position jitter of the seeded runs, fraction of D"},
+      {"fitted", "sigma_n_MPa", &C::fitted_sigma_n, kMPa, io::off_or(0, kSigmaN),
+       "a fitted parameter set for icedem validate (calibrate writes it into its result); 0 = none"},
+      {"fitted", "alpha", &C::fitted_alpha, io::kOne, io::off_or(0, kAlpha),
+       "its alpha = sigma_s^b / sigma_n^b; 0 = none"},
+      {"fitted", "mu_b", &C::fitted_mu_b, io::kOne, io::off_or(-1, kMuB), "its mu_b; -1 = none"},
+  };
+  f.insert(f.end(), rest.begin(), rest.end());
+  return f;
+}
+
+std::vector<std::string> known_keys() {
+  std::vector<std::string> k;
+  for (const auto& f : calibration_fields()) k.push_back(io::dotted(f));
   return k;
 }
 
-bool known_key(const std::string& k) {
-  for (const KeyDoc& d : key_docs())
-    if (d.key == k) return true;
-  return false;
-}
-
-size_t edit_distance(const std::string& a, const std::string& b) {
-  std::vector<size_t> prev(b.size() + 1), cur(b.size() + 1);
-  for (size_t j = 0; j <= b.size(); ++j) prev[j] = j;
-  for (size_t i = 1; i <= a.size(); ++i) {
-    cur[0] = i;
-    for (size_t j = 1; j <= b.size(); ++j)
-      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] != b[j - 1])});
-    std::swap(prev, cur);
-  }
-  return prev[b.size()];
-}
-
-std::string unknown_detail(const std::string& key) {
-  std::string best;
-  size_t d = 1000;
-  for (const KeyDoc& k : key_docs()) {
-    const size_t e = edit_distance(key, k.key);
-    if (e < d) d = e, best = k.key;
-  }
-  // A leaf that begins another in the same section (max_evals, max_evaluations) is close too.
-  const size_t dot = key.rfind('.');
-  for (const KeyDoc& k : key_docs()) {
-    if (d <= 4 || dot == std::string::npos || k.key.compare(0, dot + 1, key, 0, dot + 1) != 0) continue;
-    const std::string leaf = key.substr(dot + 1), known = k.key.substr(dot + 1);
-    if (leaf.size() >= 3 && known.compare(0, leaf.size() - 1, leaf, 0, leaf.size() - 1) == 0) best = k.key, d = 0;
-  }
-  std::string s = "unknown key";
-  if (d <= 4) s += " (did you mean " + best + "?)";
-  return s + "; the known keys are in examples/calibrate.toml";
-}
-
-std::string quote(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += c;
-  }
-  return out + "\"";
-}
-
-// Reads typed values with errors naming file, key, line and column.
-struct Reader {
-  const toml::table& root;
-  std::string file;
-
-  const toml::node* find(const std::string& dotted) const {
-    const toml::node* n = &root;
-    size_t start = 0;
-    while (n) {
-      const size_t dot = dotted.find('.', start);
-      const std::string part = dotted.substr(start, dot == std::string::npos ? dot : dot - start);
-      const toml::table* t = n->as_table();
-      n = t ? t->get(part) : nullptr;
-      if (dot == std::string::npos) break;
-      start = dot + 1;
-    }
-    return n;
-  }
-  ConfigError error(const toml::node& n, const std::string& key, const std::string& detail) const {
-    return ConfigError(file, key, detail, static_cast<int>(n.source().begin.line),
-                       static_cast<int>(n.source().begin.column));
-  }
-  void number(const std::string& key, double& out) const {
-    if (const toml::node* n = find(key)) {
-      if (!n->is_number()) throw error(*n, key, "expected a number");
-      out = n->is_integer() ? static_cast<double>(n->as_integer()->get()) : n->as_floating_point()->get();
-      if (!std::isfinite(out)) throw error(*n, key, "must be finite");
-    }
-  }
-  void integer(const std::string& key, int& out) const {
-    if (const toml::node* n = find(key)) {
-      if (!n->is_integer()) throw error(*n, key, "expected an integer");
-      const auto v = n->as_integer()->get();
-      if (v < -1000000000 || v > 1000000000) throw error(*n, key, "integer out of range");
-      out = static_cast<int>(v);
-    }
-  }
-  void boolean(const std::string& key, bool& out) const {
-    if (const toml::node* n = find(key)) {
-      if (!n->is_boolean()) throw error(*n, key, "expected true or false");
-      out = n->as_boolean()->get();
-    }
-  }
-  void string(const std::string& key, std::string& out) const {
-    if (const toml::node* n = find(key)) {
-      if (!n->is_string()) throw error(*n, key, "expected a string");
-      out = n->as_string()->get();
-    }
-  }
-  void strings(const std::string& key, std::vector<std::string>& out) const {
-    if (const toml::node* n = find(key)) {
-      const toml::array* a = n->as_array();
-      if (!a) throw error(*n, key, "expected an array of strings");
-      out.clear();
-      for (const toml::node& e : *a) {
-        if (!e.is_string()) throw error(e, key, "expected an array of strings");
-        out.push_back(e.as_string()->get());
-      }
-    }
-  }
-  void numbers(const std::string& key, std::vector<double>& out) const {
-    if (const toml::node* n = find(key)) {
-      const toml::array* a = n->as_array();
-      if (!a) throw error(*n, key, "expected an array of numbers");
-      out.clear();
-      for (const toml::node& e : *a) {
-        if (!e.is_number()) throw error(e, key, "expected an array of numbers");
-        out.push_back(e.is_integer() ? static_cast<double>(e.as_integer()->get())
-                                     : e.as_floating_point()->get());
-      }
-    }
-  }
-};
-
-// Every leaf key of the document (sections and parameter tables descended).
-void leaf_keys(const toml::table& t, const std::string& prefix,
-               std::vector<std::pair<std::string, const toml::node*>>& out) {
-  for (const auto& [k, node] : t) {
-    const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
-    const bool descend = node.is_table() && (prefix.empty() || prefix == "parameters");
-    if (descend)
-      leaf_keys(*node.as_table(), key, out);
-    else
-      out.push_back({key, &node});
-  }
-}
-
-void read_param(const Reader& r, const std::string& name, ParamEntry& p) {
-  const std::string s = "parameters." + name + ".";
-  r.number(s + "lower", p.lower);
-  r.number(s + "upper", p.upper);
-  r.number(s + "initial", p.initial);
-  r.boolean(s + "log", p.log);
-  r.boolean(s + "fixed", p.fixed);
-  r.number(s + "value", p.value);
+std::vector<std::string> sections() {
+  std::vector<std::string> s = {"parameters"};
+  for (const auto& f : calibration_fields())
+    if (std::find(s.begin(), s.end(), f.section) == s.end()) s.emplace_back(f.section);
+  return s;
 }
 
 const ParamEntry& entry(const CalibrationConfig& c, const std::string& name) {
@@ -248,31 +182,8 @@ const ParamEntry& entry(const CalibrationConfig& c, const std::string& name) {
   return c.mu_b;
 }
 
-bool one_of(const std::string& v, const std::vector<std::string>& allowed) {
-  return std::find(allowed.begin(), allowed.end(), v) != allowed.end();
-}
-
-std::string allowed(const std::vector<std::string>& v) {
-  std::vector<std::string> q;
-  for (const std::string& s : v) q.push_back(quote(s));
-  return join(q, " | ");
-}
-
-std::string toml_number(double v) {
-  std::string s = round_trip(v);
-  return s;
-}
-
-std::string toml_numbers(const std::vector<double>& v) {
-  std::vector<std::string> s;
-  for (double x : v) s.push_back(toml_number(x));
-  return "[" + join(s) + "]";
-}
-
-std::string toml_strings(const std::vector<std::string>& v) {
-  std::vector<std::string> s;
-  for (const std::string& x : v) s.push_back(quote(x));
-  return "[" + join(s) + "]";
+std::string fmt(double v) {
+  return io::number_text(v);
 }
 
 // The unit vector's value of free parameter i, and an initial value that maps back to it
@@ -305,146 +216,44 @@ ParameterSpace space_starting_at(const ParameterSpace& s, const std::vector<doub
 
 }  // namespace
 
+std::span<const io::Field<CalibrationConfig>> calibration_fields() {
+  static const std::vector<Field<C>> fields = make_fields();
+  return fields;
+}
+
 Point CalibrationConfig::fitted_point() const {
   return {fitted_sigma_n, fitted_alpha * fitted_sigma_n, fitted_mu_b};
 }
 
 void CalibrationConfig::validate() const {
   const std::string& f = file.empty() ? std::string("calibration") : file;
-  auto bad = [&](const std::string& key, const std::string& detail) {
-    throw ConfigError(f, key, detail);
-  };
-  if (!one_of(dataset, kDatasets))
-    bad("targets.dataset", quote(dataset) + " is not allowed (allowed: " + allowed(kDatasets) + ")");
-  if (sigma_c_MPa < 0) bad("targets.sigma_c_MPa", fmt(sigma_c_MPa) + " must be >= 0 (0 = none)");
-  if (sigma_f_MPa < 0) bad("targets.sigma_f_MPa", fmt(sigma_f_MPa) + " must be >= 0 (0 = none)");
-  if (ratio < 0) bad("targets.ratio", fmt(ratio) + " must be >= 0 (0 = none)");
-  if (!(weight_sigma_c > 0)) bad("targets.weight_sigma_c", fmt(weight_sigma_c) + " must be > 0");
-  if (!(weight_sigma_f > 0)) bad("targets.weight_sigma_f", fmt(weight_sigma_f) + " must be > 0");
-  if (!(weight_ratio > 0)) bad("targets.weight_ratio", fmt(weight_ratio) + " must be > 0");
-  if (!(scatter > 0)) bad("targets.scatter", fmt(scatter) + " must be > 0");
-  if (!one_of(fix, kFix))
-    bad("constraint.fix", quote(fix) + " is not allowed (allowed: " + allowed(kFix) + ")");
+  io::check_fields(calibration_fields(), *this, f);
+  // Cross-field rules: the schema bounds each key alone.
+  auto bad = [&](const std::string& key, const std::string& detail) { throw ConfigError(f, key, detail); };
   if (fix == "alpha" && !(fix_value > 0)) bad("constraint.value", "alpha = " + fmt(fix_value) + " must be > 0");
-  if (fix == "mu_b" && !(fix_value >= 0)) bad("constraint.value", "mu_b = " + fmt(fix_value) + " must be >= 0");
   for (const std::string& n : kParamNames) {
     const ParamEntry& p = entry(*this, n);
     const std::string s = "parameters." + n + ".";
-    const double floor = n == "mu_b" ? 0.0 : 0.0;
     const bool strict = n != "mu_b";  // strengths and alpha are > 0, friction >= 0
-    auto below = [&](double v) { return strict ? !(v > floor) : !(v >= floor); };
-    if (p.fixed) {
-      if (below(p.value)) bad(s + "value", fmt(p.value) + (strict ? " must be > 0" : " must be >= 0"));
-      continue;
-    }
-    if (below(p.lower)) bad(s + "lower", fmt(p.lower) + (strict ? " must be > 0" : " must be >= 0"));
+    if (p.fixed) continue;
+    if (strict && !(p.lower > 0)) bad(s + "lower", fmt(p.lower) + " must be > 0");
     if (!(p.upper > p.lower)) bad(s + "upper", fmt(p.upper) + " must be > lower = " + fmt(p.lower));
     if (!(p.initial >= p.lower && p.initial <= p.upper))
       bad(s + "initial", fmt(p.initial) + " is outside [" + fmt(p.lower) + ", " + fmt(p.upper) + "]");
     if (p.log && !(p.lower > 0)) bad(s + "log", "log scale needs lower > 0 (lower = " + fmt(p.lower) + ")");
   }
-  const auto methods = calibration_methods();
-  if (!one_of(method, methods))
-    bad("method.name", quote(method) + " is unknown (allowed: " + join(methods) + ")");
-  if (!one_of(start, kStarts))
-    bad("method.start", quote(start) + " is not allowed (allowed: " + allowed(kStarts) + ")");
-  if (start_evaluations < 1 || start_evaluations > 100)
-    bad("method.start_evaluations", std::to_string(start_evaluations) + " must be in [1, 100]");
-  if (max_evaluations < 1 || max_evaluations > 10000)
-    bad("method.max_evaluations", std::to_string(max_evaluations) + " must be in [1, 10000]");
-  if (!(rel_tolerance > 0 && rel_tolerance < 1))
-    bad("method.rel_tolerance", fmt(rel_tolerance) + " must be in (0, 1)");
-  if (!(fd_step > 0 && fd_step <= 0.5)) bad("method.fd_step", fmt(fd_step) + " must be in (0, 0.5]");
-  if (!(secant_min_step > 0 && secant_min_step <= 0.5))
-    bad("method.secant_min_step", fmt(secant_min_step) + " must be in (0, 0.5]");
-  if (threads < 1 || threads > 64) bad("method.threads", std::to_string(threads) + " must be in [1, 64]");
-  if (seed < 0) bad("method.seed", std::to_string(seed) + " must be >= 0");
-  if (!(initial_step > 0 && initial_step <= 0.5))
-    bad("method.initial_step", fmt(initial_step) + " must be in (0, 0.5]");
-  if (!(global_share > 0 && global_share <= 1))
-    bad("method.global_share", fmt(global_share) + " must be in (0, 1]");
-  if (restarts < 0 || restarts > 100) bad("method.restarts", std::to_string(restarts) + " must be in [0, 100]");
-  for (double x : dt_fractions)
-    if (!(x > 0 && x <= 1)) bad("validate.dt_fractions", fmt(x) + " must be in (0, 1]");
-  for (double x : replica_dt_fractions)
-    if (!(x > 0 && x <= 1)) bad("scenes.replica_dt_fractions", fmt(x) + " must be in (0, 1]");
-  for (double x : speed_factors)
-    if (!(x > 0 && x <= 100)) bad("validate.speed_factors", fmt(x) + " must be in (0, 100]");
-  for (double x : diameter_factors)
-    if (!(x >= 0.25 && x <= 4)) bad("validate.diameter_factors", fmt(x) + " must be in [0.25, 4]");
-  if (seeds < 0 || seeds > 100) bad("validate.seeds", std::to_string(seeds) + " must be in [0, 100]");
-  if (!(position_jitter > 0 && position_jitter <= 0.1))
-    bad("validate.position_jitter", fmt(position_jitter) + " must be in (0, 0.1]");
-  if (fitted_sigma_n < 0) bad("fitted.sigma_n_MPa", fmt(fitted_sigma_n) + " must be >= 0 (0 = none)");
-  if (fitted_alpha < 0) bad("fitted.alpha", fmt(fitted_alpha) + " must be >= 0 (0 = none)");
-  if (fitted_mu_b < -1) bad("fitted.mu_b", fmt(fitted_mu_b) + " must be >= 0 (-1 = none)");
 }
 
 CalibrationConfig parse_calibration(const toml::table& t, const std::string& file) {
-  // Unknown keys first, all at once, each with its line.
-  std::vector<std::pair<std::string, const toml::node*>> leaves;
-  leaf_keys(t, "", leaves);
-  std::vector<std::string> unknown;
-  const toml::node* first = nullptr;
-  for (const auto& [key, node] : leaves)
-    if (!known_key(key)) {
-      unknown.push_back(key + " (line " + std::to_string(node->source().begin.line) + "): " +
-                        unknown_detail(key));
-      if (!first) first = node;
-    }
-  if (unknown.size() == 1)
-    throw ConfigError(file, leaves.empty() ? "" : unknown.front().substr(0, unknown.front().find(' ')),
-                      unknown_detail(unknown.front().substr(0, unknown.front().find(' '))),
-                      static_cast<int>(first->source().begin.line),
-                      static_cast<int>(first->source().begin.column));
-  if (!unknown.empty())
-    throw ConfigError(file, "", std::to_string(unknown.size()) + " unknown keys: " + join(unknown, "; "));
+  io::reject_unknown_keys(t, file, known_keys(), sections());
   // A section given as a value, e.g. targets = 2.5.
-  for (const char* s : {"targets", "scenes", "constraint", "parameters", "method", "validate", "fitted"})
-    if (const toml::node* n = t.get(s); n && !n->is_table())
-      throw ConfigError(file, s, std::string("expected a table [") + s + "]");
-
+  for (const std::string& s : sections())
+    if (const toml::node* n = io::find(t, "", s); n && !n->is_table())
+      throw io::error_at(n, file, s, "expected a table [" + s + "], got " + io::toml_type_name(*n));
   CalibrationConfig c;
   c.file = file;
-  const Reader r{t, file};
-  r.string("targets.dataset", c.dataset);
-  r.number("targets.sigma_c_MPa", c.sigma_c_MPa);
-  r.number("targets.sigma_f_MPa", c.sigma_f_MPa);
-  r.number("targets.ratio", c.ratio);
-  r.number("targets.weight_sigma_c", c.weight_sigma_c);
-  r.number("targets.weight_sigma_f", c.weight_sigma_f);
-  r.number("targets.weight_ratio", c.weight_ratio);
-  r.number("targets.scatter", c.scatter);
-  r.string("scenes.compression", c.compression);
-  r.string("scenes.bending", c.bending);
-  r.strings("scenes.set", c.set);
-  r.numbers("scenes.replica_dt_fractions", c.replica_dt_fractions);
-  r.string("constraint.fix", c.fix);
-  r.number("constraint.value", c.fix_value);
-  read_param(r, "sigma_n_MPa", c.sigma_n);
-  read_param(r, "alpha", c.alpha);
-  read_param(r, "mu_b", c.mu_b);
-  r.string("method.name", c.method);
-  r.string("method.start", c.start);
-  r.integer("method.start_evaluations", c.start_evaluations);
-  r.integer("method.max_evaluations", c.max_evaluations);
-  r.number("method.rel_tolerance", c.rel_tolerance);
-  r.number("method.fd_step", c.fd_step);
-  r.number("method.secant_min_step", c.secant_min_step);
-  r.integer("method.threads", c.threads);
-  r.integer("method.seed", c.seed);
-  r.number("method.initial_step", c.initial_step);
-  r.number("method.global_share", c.global_share);
-  r.integer("method.restarts", c.restarts);
-  r.boolean("method.sensitivity", c.sensitivity);
-  r.numbers("validate.dt_fractions", c.dt_fractions);
-  r.numbers("validate.speed_factors", c.speed_factors);
-  r.numbers("validate.diameter_factors", c.diameter_factors);
-  r.integer("validate.seeds", c.seeds);
-  r.number("validate.position_jitter", c.position_jitter);
-  r.number("fitted.sigma_n_MPa", c.fitted_sigma_n);
-  r.number("fitted.alpha", c.fitted_alpha);
-  r.number("fitted.mu_b", c.fitted_mu_b);
+  io::read_fields(calibration_fields(), t, c, file);
+  io::check_fields(calibration_fields(), c, file, &t);
   c.validate();
   return c;
 }
@@ -454,82 +263,26 @@ CalibrationConfig load_calibration(const std::string& path) {
 }
 
 std::string to_toml(const CalibrationConfig& c) {
-  std::map<std::string, std::string> v;
-  v["targets.dataset"] = quote(c.dataset);
-  v["targets.sigma_c_MPa"] = toml_number(c.sigma_c_MPa);
-  v["targets.sigma_f_MPa"] = toml_number(c.sigma_f_MPa);
-  v["targets.ratio"] = toml_number(c.ratio);
-  v["targets.weight_sigma_c"] = toml_number(c.weight_sigma_c);
-  v["targets.weight_sigma_f"] = toml_number(c.weight_sigma_f);
-  v["targets.weight_ratio"] = toml_number(c.weight_ratio);
-  v["targets.scatter"] = toml_number(c.scatter);
-  v["scenes.compression"] = quote(c.compression);
-  v["scenes.bending"] = quote(c.bending);
-  v["scenes.set"] = toml_strings(c.set);
-  v["scenes.replica_dt_fractions"] = toml_numbers(c.replica_dt_fractions);
-  v["constraint.fix"] = quote(c.fix);
-  v["constraint.value"] = toml_number(c.fix_value);
-  for (const std::string& n : kParamNames) {
-    const ParamEntry& p = entry(c, n);
-    const std::string s = "parameters." + n + ".";
-    v[s + "lower"] = toml_number(p.lower);
-    v[s + "upper"] = toml_number(p.upper);
-    v[s + "initial"] = toml_number(p.initial);
-    v[s + "log"] = p.log ? "true" : "false";
-    v[s + "fixed"] = p.fixed ? "true" : "false";
-    v[s + "value"] = toml_number(p.value);
-  }
-  v["method.name"] = quote(c.method);
-  v["method.start"] = quote(c.start);
-  v["method.start_evaluations"] = std::to_string(c.start_evaluations);
-  v["method.max_evaluations"] = std::to_string(c.max_evaluations);
-  v["method.rel_tolerance"] = toml_number(c.rel_tolerance);
-  v["method.fd_step"] = toml_number(c.fd_step);
-  v["method.secant_min_step"] = toml_number(c.secant_min_step);
-  v["method.threads"] = std::to_string(c.threads);
-  v["method.seed"] = std::to_string(c.seed);
-  v["method.initial_step"] = toml_number(c.initial_step);
-  v["method.global_share"] = toml_number(c.global_share);
-  v["method.restarts"] = std::to_string(c.restarts);
-  v["method.sensitivity"] = c.sensitivity ? "true" : "false";
-  v["validate.dt_fractions"] = toml_numbers(c.dt_fractions);
-  v["validate.speed_factors"] = toml_numbers(c.speed_factors);
-  v["validate.diameter_factors"] = toml_numbers(c.diameter_factors);
-  v["validate.seeds"] = std::to_string(c.seeds);
-  v["validate.position_jitter"] = toml_number(c.position_jitter);
-  v["fitted.sigma_n_MPa"] = toml_number(c.fitted_sigma_n);
-  v["fitted.alpha"] = toml_number(c.fitted_alpha);
-  v["fitted.mu_b"] = toml_number(c.fitted_mu_b);
-
   std::string out;
-  std::string section;
-  for (const KeyDoc& d : key_docs()) {
-    const size_t dot = d.key.rfind('.');
-    const std::string sec = d.key.substr(0, dot), key = d.key.substr(dot + 1);
-    if (sec != section) {
-      out += (out.empty() ? "" : "\n") + std::string("[") + sec + "]\n";
-      section = sec;
-    }
-    // One comment line per doc, wrapped at about 98 columns.
-    std::string line = "#";
-    std::string word;
-    auto flush_word = [&] {
-      if (word.empty()) return;
-      if (line.size() + 1 + word.size() > 98) {
-        out += line + "\n";
-        line = "#";
-      }
-      line += " " + word;
-      word.clear();
-    };
-    for (char ch : d.doc) {
-      if (ch == ' ')
-        flush_word();
-      else
-        word += ch;
-    }
-    flush_word();
-    out += line + "\n" + key + " = " + v.at(d.key) + "\n";
+  std::vector<std::string_view> written;
+  for (const auto& f : calibration_fields()) {
+    if (std::find(written.begin(), written.end(), f.section) != written.end()) continue;
+    written.push_back(f.section);
+    out += (out.empty() ? "" : "\n") + std::string("[") + std::string(f.section) + "]\n";
+    io::write_section(out, f.section, calibration_fields(), c);
+  }
+  return out;
+}
+
+std::string calibration_reference() {
+  const CalibrationConfig defaults;
+  std::string out;
+  std::vector<std::string_view> written;
+  for (const auto& f : calibration_fields()) {
+    if (std::find(written.begin(), written.end(), f.section) != written.end()) continue;
+    written.push_back(f.section);
+    out += "\n### [" + std::string(f.section) + "]\n\n" + io::reference_header() +
+           io::reference_rows(calibration_fields(), defaults, f.section);
   }
   return out;
 }
@@ -663,7 +416,7 @@ std::string converged_reason(const Targets& t, const Strengths& s, double tol) {
   const bool weighted = t.w_c != 1 || t.w_f != 1 || t.w_ratio != 1;
   std::string r = (names.size() == 1 ? names[0] + " is" : list(names) + " are") + " within " +
                   fmt(100 * tol, "%.3g") + " % of " + (names.size() == 1 ? "its target" : "their targets") +
-                  (weighted ? " (weighted errors)" : "") + " (" + join(errors) + ")";
+                  (weighted ? " (weighted errors)" : "") + " (" + io::join(errors, ", ") + ")";
   // The ratio two strength targets imply is not a target of its own: their errors add in it.
   if (t.sigma_c_MPa && t.sigma_f_MPa && !t.ratio)
     r += "; the ratio sigma_c / sigma_f they imply (" + fmt(*t.sigma_c_MPa / *t.sigma_f_MPa, "%.4g") + ") is " +
@@ -678,12 +431,19 @@ CalibrationOutcome run_calibration(const CalibrationConfig& c, const DemForward&
   const auto t0 = Clock::now();
   auto seconds = [&] { return std::chrono::duration<double>(Clock::now() - t0).count(); };
   const Targets targets = make_targets(c);
-  std::string error;
-  if (!targets.IsValid(&error))
-    throw ConfigError(c.file.empty() ? "calibration" : c.file, "targets",
-                      error + " (give --target, --sigma-c, --sigma-f or --ratio)");
+  const std::string file = c.file.empty() ? "calibration" : c.file;
+  try {
+    targets.validate();
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(file, "targets", std::string(e.what()) + " (give --target, --sigma-c, --sigma-f or --ratio)");
+  }
   const ParameterSpace space = make_space(c);
-  if (!space.IsValid(&error)) throw ConfigError(c.file.empty() ? "calibration" : c.file, "parameters", error);
+  try {
+    space.validate();
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(file, "parameters", e.what());
+  }
+  std::string error;
 
   CalibrationOutcome out;
   out.method = c.method;

@@ -12,6 +12,7 @@
 
 #include <functional>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,7 @@
 #include "calibrate/objective.h"
 #include "calibrate/parameters.h"
 #include "calibrate/scaling_start.h"
+#include "io/schema.h"
 
 namespace cal {
 
@@ -86,10 +88,16 @@ struct CalibrationConfig {
   bool has_fitted() const { return fitted_sigma_n > 0 && fitted_alpha > 0 && fitted_mu_b >= 0; }
   Point fitted_point() const;
 
-  // Cross-field rules (bounds ordered, initial inside, method known, ...); throws
-  // io::ConfigError naming file and key.
+  // Every key in its range (calibration_fields()), then the cross-field rules (bounds ordered,
+  // initial inside, ...); throws io::ConfigError naming file and key.
   void validate() const;
 };
+
+// The schema of the calibration file: one row per key (section, key, member, unit, range, doc),
+// in file order. Reading, validate(), to_toml, the reference and the example come from it.
+std::span<const io::Field<CalibrationConfig>> calibration_fields();
+// The calibration keys as markdown tables, one per section (docs/reference.md).
+std::string calibration_reference();
 
 // Reads and validates a calibration file; throws io::ConfigError (file, key, detail).
 CalibrationConfig load_calibration(const std::string& path);

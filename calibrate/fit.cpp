@@ -23,11 +23,6 @@ std::string fmt(double v) {
   return buf;
 }
 
-bool fail(std::string* error, const std::string& message) {
-  if (error) *error = message;
-  return false;
-}
-
 std::string join(const std::vector<std::string>& v) {
   std::string s;
   for (size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + v[i];
@@ -90,27 +85,27 @@ void add_sensitivity(FitResult& r, Objective& objective, const FitOptions& optio
 
 }  // namespace
 
-bool FitOptions::IsValid(std::string* error) const {
+void FitOptions::validate() const {
   const auto& m = fit_methods();
   if (std::find(m.begin(), m.end(), method) == m.end())
-    return fail(error, "method = '" + method + "' is unknown (allowed: " + join(m) + ")");
+    throw std::invalid_argument("method = '" + method + "' is unknown (allowed: " + join(m) + ")");
   if (max_evaluations < 1)
-    return fail(error, "max_evaluations = " + std::to_string(max_evaluations) + " must be >= 1");
+    throw std::invalid_argument("max_evaluations = " + std::to_string(max_evaluations) + " must be >= 1");
   if (!(rel_tolerance > 0 && rel_tolerance < 1))
-    return fail(error, "rel_tolerance = " + fmt(rel_tolerance) + " must be in (0, 1)");
+    throw std::invalid_argument("rel_tolerance = " + fmt(rel_tolerance) + " must be in (0, 1)");
   if (!(fd_step > 0 && fd_step <= 0.5))
-    return fail(error, "fd_step = " + fmt(fd_step) + " must be in (0, 0.5] of the unit box");
+    throw std::invalid_argument("fd_step = " + fmt(fd_step) + " must be in (0, 0.5] of the unit box");
   if (threads < 1 || threads > 1024)
-    return fail(error, "threads = " + std::to_string(threads) + " must be in [1, 1024]");
+    throw std::invalid_argument("threads = " + std::to_string(threads) + " must be in [1, 1024]");
   if (!(initial_step > 0 && initial_step <= 0.5))
-    return fail(error, "initial_step = " + fmt(initial_step) + " must be in (0, 0.5]");
+    throw std::invalid_argument("initial_step = " + fmt(initial_step) + " must be in (0, 0.5]");
   if (!(global_share > 0 && global_share <= 1))
-    return fail(error, "global_share = " + fmt(global_share) + " must be in (0, 1]");
+    throw std::invalid_argument("global_share = " + fmt(global_share) + " must be in (0, 1]");
   if (restarts < 0 || restarts > 100)
-    return fail(error, "restarts = " + std::to_string(restarts) + " must be in [0, 100]");
+    throw std::invalid_argument("restarts = " + std::to_string(restarts) + " must be in [0, 100]");
   if (!(scatter > 0 && std::isfinite(scatter)))
-    return fail(error, "scatter = " + fmt(scatter) + " must be finite and > 0");
-  return true;
+    throw std::invalid_argument("scatter = " + fmt(scatter) + " must be finite and > 0");
+
 }
 
 const std::vector<std::string>& fit_methods() {
@@ -152,10 +147,13 @@ std::string identifiability_report(const ParameterSpace& space, const Targets& t
 }
 
 FitResult fit(Objective& objective, const FitOptions& options) {
-  std::string error;
-  if (!options.IsValid(&error)) throw std::invalid_argument("fit options: " + error);
-  if (!objective.space().IsValid(&error)) throw std::invalid_argument(error);
-  if (!objective.targets().IsValid(&error)) throw std::invalid_argument(error);
+  try {
+    options.validate();
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument("fit options: " + std::string(e.what()));
+  }
+  objective.space().validate();
+  objective.targets().validate();
   const auto start = std::chrono::steady_clock::now();
   const ParameterSpace& space = objective.space();
 

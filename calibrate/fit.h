@@ -36,7 +36,7 @@ struct FitOptions {
   bool sensitivity = true;     // Jacobian at the best point (up to 2k runs beyond the budget)
   bool allow_underdetermined = false;  // run even when the identifiability check fails
 
-  bool IsValid(std::string* error) const;
+  void validate() const;  // throws std::invalid_argument saying what is wrong
 };
 
 // The method names fit() accepts.

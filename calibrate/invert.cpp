@@ -76,6 +76,17 @@ double log_slope(const std::vector<double>& xs, const std::vector<double>& ys, d
 
 }  // namespace
 
+std::span<const io::Field<MeasuredPair>> pair_columns() {
+  static const std::vector<io::Field<MeasuredPair>> columns = {
+      {"", "id", &MeasuredPair::id, io::kOne, io::kAny, "name of the pair in the output (default: row-<n>)"},
+      {"", "sigma_c_MPa", &MeasuredPair::sigma_c_MPa, {"MPa", "MPa", 0}, io::kIceStrengthMPa,
+       "measured uniaxial compressive strength"},
+      {"", "sigma_f_MPa", &MeasuredPair::sigma_f_MPa, {"MPa", "MPa", 0}, io::kIceStrengthMPa,
+       "measured flexural strength"},
+  };
+  return columns;
+}
+
 std::vector<MeasuredPair> read_pairs_csv(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw io::ConfigError(path, "", "cannot open the pairs file");
@@ -112,8 +123,12 @@ std::vector<MeasuredPair> read_pairs_csv(const std::string& path) {
       const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
       if (r.ec != std::errc() || r.ptr != s.data() + s.size())
         throw io::ConfigError(path, col, "line " + std::to_string(n) + ": \"" + s + "\" is not a number", n);
-      if (!(std::isfinite(v) && v > 0))
-        throw io::ConfigError(path, col, "line " + std::to_string(n) + ": " + s + " must be > 0 MPa", n);
+      const dem::Range range = io::key_range(pair_columns()[col == std::string("sigma_c_MPa") ? 1 : 2]);
+      if (!range.contains(v))
+        throw io::ConfigError(path, col,
+                              "line " + std::to_string(n) + ": " + col + " = " + s + " is out of range (allowed: " +
+                                  range.text() + ")",
+                              n);
       return v;
     };
     MeasuredPair p;
@@ -127,31 +142,30 @@ std::vector<MeasuredPair> read_pairs_csv(const std::string& path) {
   return out;
 }
 
-bool InvertOptions::IsValid(std::string* error) const {
-  auto fail = [&](const std::string& m) {
-    if (error) *error = m;
-    return false;
-  };
-  if (shape != "mu_b" && shape != "alpha") return fail("shape = '" + shape + "' must be mu_b or alpha");
-  if (shape == "mu_b" && !(fixed_value > 0)) return fail("alpha = " + fmt(fixed_value) + " must be > 0");
-  if (shape == "alpha" && !(fixed_value >= 0)) return fail("mu_b = " + fmt(fixed_value) + " must be >= 0");
+void InvertOptions::validate() const {
+  if (shape != "mu_b" && shape != "alpha") throw std::invalid_argument("shape = '" + shape + "' must be mu_b or alpha");
+  if (shape == "mu_b" && !(fixed_value > 0)) throw std::invalid_argument("alpha = " + fmt(fixed_value) + " must be > 0");
+  if (shape == "alpha" && !(fixed_value >= 0)) throw std::invalid_argument("mu_b = " + fmt(fixed_value) + " must be >= 0");
   if (!(upper > lower) || !(lower >= 0) || (shape == "alpha" && !(lower > 0)))
-    return fail("table range [" + fmt(lower) + ", " + fmt(upper) + "] must be ordered, " +
+    throw std::invalid_argument("table range [" + fmt(lower) + ", " + fmt(upper) + "] must be ordered, " +
                 (shape == "alpha" ? "alpha > 0" : "mu_b >= 0"));
-  if (table_points < 2 || table_points > 100) return fail("table_points = " + std::to_string(table_points) + " must be in [2, 100]");
-  if (!(reference_sigma_n >= 0)) return fail("reference_sigma_n must be >= 0 (0 = automatic)");
-  if (check < -1) return fail("check must be -1 (all), 0 (none) or a count");
-  if (polish < 0 || polish > 20) return fail("polish = " + std::to_string(polish) + " must be in [0, 20]");
-  if (!(rel_tolerance > 0 && rel_tolerance < 1)) return fail("rel_tolerance must be in (0, 1)");
-  if (!(sigma_n_lower > 0 && sigma_n_upper > sigma_n_lower)) return fail("sigma_n bounds must be ordered and > 0");
-  if (threads < 1 || threads > 1024) return fail("threads = " + std::to_string(threads) + " must be in [1, 1024]");
-  return true;
+  if (table_points < 2 || table_points > 100) throw std::invalid_argument("table_points = " + std::to_string(table_points) + " must be in [2, 100]");
+  if (!(reference_sigma_n >= 0)) throw std::invalid_argument("reference_sigma_n must be >= 0 (0 = automatic)");
+  if (check < -1) throw std::invalid_argument("check must be -1 (all), 0 (none) or a count");
+  if (polish < 0 || polish > 20) throw std::invalid_argument("polish = " + std::to_string(polish) + " must be in [0, 20]");
+  if (!(rel_tolerance > 0 && rel_tolerance < 1)) throw std::invalid_argument("rel_tolerance must be in (0, 1)");
+  if (!(sigma_n_lower > 0 && sigma_n_upper > sigma_n_lower)) throw std::invalid_argument("sigma_n bounds must be ordered and > 0");
+  if (threads < 1 || threads > 1024) throw std::invalid_argument("threads = " + std::to_string(threads) + " must be in [1, 1024]");
+
 }
 
 InvertReport invert(const Forward& forward, const std::vector<MeasuredPair>& pairs,
                     const InvertOptions& o, const InvertLog& log, const BatchExecutor& executor) {
-  std::string error;
-  if (!o.IsValid(&error)) throw std::invalid_argument("invert: " + error);
+  try {
+    o.validate();
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument("invert: " + std::string(e.what()));
+  }
   const auto t0 = std::chrono::steady_clock::now();
   InvertReport rep;
   const bool mu_shape = o.shape == "mu_b";

@@ -12,11 +12,13 @@
 #pragma once
 
 #include <functional>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "calibrate/objective.h"
 #include "calibrate/parameters.h"
+#include "io/schema.h"
 
 namespace cal {
 
@@ -28,7 +30,10 @@ struct MeasuredPair {
 
 // A CSV with a header naming at least sigma_c_MPa and sigma_f_MPa (and optionally id; other
 // columns are ignored). Throws io::ConfigError naming the file, the column and the line.
+// Every value must lie in its column's range (pair_columns(): the calibration targets' ranges).
 std::vector<MeasuredPair> read_pairs_csv(const std::string& path);
+// The columns the pairs table is read by (section ""), for the reference and the checks.
+std::span<const io::Field<MeasuredPair>> pair_columns();
 
 struct InvertOptions {
   std::string shape = "mu_b";  // tabulated: "mu_b" (alpha fixed) | "alpha" (mu_b fixed)
@@ -42,7 +47,7 @@ struct InvertOptions {
   double sigma_n_lower = 0.01, sigma_n_upper = 50;  // [MPa] clamp of the result
   int threads = 1;  // forward pairs side by side in a batch (the thread executor's)
 
-  bool IsValid(std::string* error) const;
+  void validate() const;  // throws std::invalid_argument saying what is wrong
 };
 
 struct SurrogateTable {

@@ -9,28 +9,25 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <stdexcept>
 #include <thread>
 
 namespace cal {
 
 namespace {
-bool fail(std::string* error, const std::string& message) {
-  if (error) *error = message;
-  return false;
-}
 bool positive(double v) {
   return std::isfinite(v) && v > 0;
 }
 }  // namespace
 
-bool Targets::IsValid(std::string* error) const {
-  if (count() == 0) return fail(error, "targets: none given (sigma_c, sigma_f or ratio)");
-  if (sigma_c_MPa && !positive(*sigma_c_MPa)) return fail(error, "targets: sigma_c must be > 0");
-  if (sigma_f_MPa && !positive(*sigma_f_MPa)) return fail(error, "targets: sigma_f must be > 0");
-  if (ratio && !positive(*ratio)) return fail(error, "targets: ratio must be > 0");
+void Targets::validate() const {
+  if (count() == 0) throw std::invalid_argument("targets: none given (sigma_c, sigma_f or ratio)");
+  if (sigma_c_MPa && !positive(*sigma_c_MPa)) throw std::invalid_argument("targets: sigma_c must be > 0");
+  if (sigma_f_MPa && !positive(*sigma_f_MPa)) throw std::invalid_argument("targets: sigma_f must be > 0");
+  if (ratio && !positive(*ratio)) throw std::invalid_argument("targets: ratio must be > 0");
   if (!positive(w_c) || !positive(w_f) || !positive(w_ratio))
-    return fail(error, "targets: weights must be finite and > 0");
-  return true;
+    throw std::invalid_argument("targets: weights must be finite and > 0");
+
 }
 
 int Targets::count() const {

@@ -52,7 +52,8 @@ struct Targets {
   std::optional<double> ratio;  // sigma_c / sigma_f [-]
   double w_c = 1, w_f = 1, w_ratio = 1;
 
-  bool IsValid(std::string* error) const;  // at least one; targets and weights finite, > 0
+  // At least one; targets and weights finite, > 0. Throws std::invalid_argument.
+  void validate() const;
   int count() const;
   bool need_c() const { return sigma_c_MPa || ratio; }
   bool need_f() const { return sigma_f_MPa || ratio; }

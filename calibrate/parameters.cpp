@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <set>
+#include <stdexcept>
 
 namespace cal {
 
@@ -13,11 +14,6 @@ std::string fmt(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.6g", v);
   return buf;
-}
-
-bool fail(std::string* error, const std::string& message) {
-  if (error) *error = message;
-  return false;
 }
 
 // The value of a named parameter at a full point.
@@ -48,38 +44,38 @@ ParameterSpace::ParameterSpace(std::vector<ParamSpec> specs) : specs_(std::move(
     if (!specs_[i].fixed) free_.push_back(i);
 }
 
-bool ParameterSpace::IsValid(std::string* error) const {
+void ParameterSpace::validate() const {
   const auto& known = known_parameters();
   std::set<std::string> seen;
   for (const ParamSpec& s : specs_) {
     const std::string where = "parameter '" + s.name + "': ";
     if (std::find(known.begin(), known.end(), s.name) == known.end())
-      return fail(error, where + "unknown name (allowed: sigma_n_MPa, sigma_s_MPa, alpha, mu_b)");
-    if (!seen.insert(s.name).second) return fail(error, where + "listed twice");
+      throw std::invalid_argument(where + "unknown name (allowed: sigma_n_MPa, sigma_s_MPa, alpha, mu_b)");
+    if (!seen.insert(s.name).second) throw std::invalid_argument(where + "listed twice");
     // The physical floor of each name: strengths and alpha positive, friction non-negative.
     const double floor = s.name == "mu_b" ? 0.0 : std::numeric_limits<double>::min();
     if (s.fixed) {
       if (!std::isfinite(s.value) || s.value < floor)
-        return fail(error, where + "fixed value = " + fmt(s.value) + " must be finite and " +
+        throw std::invalid_argument(where + "fixed value = " + fmt(s.value) + " must be finite and " +
                                (s.name == "mu_b" ? ">= 0" : "> 0"));
       continue;
     }
     if (!std::isfinite(s.lower) || !std::isfinite(s.upper) || !(s.lower < s.upper))
-      return fail(error, where + "bounds [" + fmt(s.lower) + ", " + fmt(s.upper) +
+      throw std::invalid_argument(where + "bounds [" + fmt(s.lower) + ", " + fmt(s.upper) +
                              "] must be finite with lower < upper");
     if (s.lower < floor)
-      return fail(error, where + "lower = " + fmt(s.lower) + " must be " +
+      throw std::invalid_argument(where + "lower = " + fmt(s.lower) + " must be " +
                              (s.name == "mu_b" ? ">= 0" : "> 0"));
     if (s.log_scale && !(s.lower > 0))
-      return fail(error, where + "log scale needs lower > 0 (lower = " + fmt(s.lower) + ")");
+      throw std::invalid_argument(where + "log scale needs lower > 0 (lower = " + fmt(s.lower) + ")");
     if (!(s.initial >= s.lower && s.initial <= s.upper))
-      return fail(error, where + "initial = " + fmt(s.initial) + " is outside [" + fmt(s.lower) +
+      throw std::invalid_argument(where + "initial = " + fmt(s.initial) + " is outside [" + fmt(s.lower) +
                              ", " + fmt(s.upper) + "]");
   }
   // Either defines sigma_s^b; both at once would be two answers to one question.
   if (seen.count("sigma_s_MPa") && seen.count("alpha"))
-    return fail(error, "parameters 'sigma_s_MPa' and 'alpha' both given: list only one");
-  return true;
+    throw std::invalid_argument("parameters 'sigma_s_MPa' and 'alpha' both given: list only one");
+
 }
 
 std::vector<std::string> ParameterSpace::free_names() const {

@@ -46,7 +46,7 @@ class ParameterSpace {
 
   // Names known and unique, bounds ordered and finite, initial inside, log needs lower > 0,
   // sigma_s_MPa and alpha not both given (either defines the shear strength).
-  bool IsValid(std::string* error) const;
+  void validate() const;  // throws std::invalid_argument saying what is wrong
 
   const std::vector<ParamSpec>& specs() const { return specs_; }
   int dim() const { return static_cast<int>(free_.size()); }  // k, free parameters

@@ -35,11 +35,7 @@ ConfigError error(const std::string& file, const std::string& key, const std::st
   return ConfigError(file, key, detail, w.line, w.column);
 }
 
-std::string join(const std::vector<std::string>& v, const std::string& sep) {
-  std::string s;
-  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? sep : "") + v[i];
-  return s;
-}
+using io::join;
 
 // The sections of a run file ("material", "run", ...), from the config's own key list.
 const std::set<std::string>& sections() {
@@ -52,16 +48,7 @@ const std::set<std::string>& sections() {
   return s;
 }
 
-// The config's own "unknown key (did you mean ...?)" text.
-std::string unknown_key_detail(const std::string& key) {
-  toml::table scratch;
-  try {
-    io::set_value(scratch, key, toml::value<bool>(false));
-  } catch (const ConfigError& e) {
-    return e.detail;
-  }
-  return "unknown key";
-}
+using io::unknown_key_detail;  // the run configuration's "unknown key (did you mean ...?)"
 
 const char* const kScenes[] = {"compression", "bending"};
 
@@ -132,13 +119,47 @@ std::vector<KeyEntry> key_entries(const toml::table& t, const std::string& file,
   return out;
 }
 
+// The keys of a sweep file, by table: what check_keys allows and what the reference lists.
+struct SweepKey {
+  std::string_view table, key, allowed, doc;
+};
+constexpr SweepKey kSweepKeys[] = {
+    {"", "sweep", "table", "the sweep's name, description and scenes"},
+    {"", "base", "table", "the base run configuration of each scene"},
+    {"", "set", "table of run keys", "overrides applied to every scene, e.g. \"run.dt_fraction\" = 0.8"},
+    {"", "axes", "table of run keys", "the axes, in file order (the first varies slowest)"},
+    {"sweep", "name", "text", "name of the sweep (default: the file's stem)"},
+    {"sweep", "description", "text", "for people"},
+    {"sweep", "scenes", "\"compression\" | \"bending\", each once", "the scenes every point runs"},
+    {"base", "compression", "a run file or a table", "a run file relative to the sweep file, or a table: an "
+                                                     "optional `file` plus run-file sections overriding it"},
+    {"base", "bending", "a run file or a table", "as base.compression, for the bending scene"},
+    {"axes.<key>", "from", "number", "first value of a range"},
+    {"axes.<key>", "to", "number", "last value of a range (included)"},
+    {"axes.<key>", "steps", ">= 1", "number of values, ends included (or `step`)"},
+    {"axes.<key>", "step", "> 0", "linear spacing; to - from a whole number of steps (or `steps`)"},
+    {"axes.<key>", "scale", "\"linear\" | \"log\"", "spacing of a `steps` range (log: from, to > 0)"},
+};
+
+std::vector<std::string> sweep_keys(std::string_view table) {
+  std::vector<std::string> out;
+  for (const SweepKey& k : kSweepKeys)
+    if (k.table == table) out.emplace_back(k.key);
+  return out;
+}
+
+// The keys of one table of the sweep file, with the closest allowed one suggested.
 void check_keys(const toml::table& t, const std::string& file, const std::string& label,
                 const std::vector<std::string>& allowed) {
   for (const auto& [k, n] : t) {
     const std::string name(k.str());
-    if (std::find(allowed.begin(), allowed.end(), name) == allowed.end())
+    if (std::find(allowed.begin(), allowed.end(), name) == allowed.end()) {
+      const auto close = io::suggestions(name, allowed);
       throw error(file, (label.empty() ? "" : label + ".") + name,
-                  "unknown key (allowed: " + join(allowed, ", ") + ")", where(k));
+                  "unknown key (" + (close.empty() ? "" : "did you mean " + join(close, " or ") + "? ") +
+                      "allowed: " + join(allowed, ", ") + ")",
+                  where(k));
+    }
   }
 }
 
@@ -252,10 +273,25 @@ std::string to_text(const AxisValue& v) {
         } else if constexpr (std::is_same_v<T, bool>) {
           return x ? "true" : "false";
         } else {
-          return "\"" + x + "\"";
+          return io::toml_quote(x);
         }
       },
       v);
+}
+
+std::string sweep_reference() {
+  std::string out;
+  std::string_view table = "-";
+  for (const SweepKey& k : kSweepKeys) {
+    if (k.table != table) {
+      table = k.table;
+      out += "\n### " + (table.empty() ? std::string("top level") : "[" + std::string(table) + "]") +
+             "\n\n| key | allowed | meaning |\n|---|---|---|\n";
+    }
+    out += "| `" + (table.empty() ? std::string(k.key) : std::string(table) + "." + std::string(k.key)) + "` | " +
+           io::markdown_cell(k.allowed) + " | " + io::markdown_cell(k.doc) + " |\n";
+  }
+  return out;
 }
 
 std::string key_unit(const std::string& dotted_key) {
@@ -290,7 +326,7 @@ std::vector<AxisValue> expand_axis(const toml::node& n, const std::string& file,
                     where(e));
     }
   } else if (const toml::table* r = n.as_table()) {
-    check_keys(*r, file, key, {"from", "to", "steps", "step", "scale"});
+    check_keys(*r, file, key, sweep_keys("axes.<key>"));
     const auto number = [&](const char* name, bool required) -> std::optional<double> {
       const toml::node* v = r->get(name);
       if (!v) {
@@ -387,11 +423,11 @@ Sweep parse_sweep(const toml::table& t, const std::string& file, const std::stri
   Sweep s;
   s.file = file;
   s.text = text;
-  check_keys(t, file, "", {"sweep", "base", "set", "axes"});
+  check_keys(t, file, "", sweep_keys(""));
 
   const toml::table* head = t.get_as<toml::table>("sweep");
   if (!head) throw error(file, "sweep", "a sweep file needs a [sweep] table with `scenes`");
-  check_keys(*head, file, "sweep", {"name", "description", "scenes"});
+  check_keys(*head, file, "sweep", sweep_keys("sweep"));
   s.name = std::filesystem::path(file).stem().string();
   if (const toml::node* n = head->get("name")) {
     if (!n->is_string()) throw error(file, "sweep.name", "expected a string", where(*n));
@@ -420,7 +456,7 @@ Sweep parse_sweep(const toml::table& t, const std::string& file, const std::stri
 
   if (const toml::node* b = t.get("base")) {
     if (!b->is_table()) throw error(file, "base", "expected a table", where(*b));
-    check_keys(*b->as_table(), file, "base", {"compression", "bending"});
+    check_keys(*b->as_table(), file, "base", sweep_keys("base"));
   }
   std::vector<KeyEntry> common;
   if (const toml::node* n = t.get("set")) {

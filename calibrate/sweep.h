@@ -73,6 +73,10 @@ Sweep parse_sweep(const toml::table& t, const std::string& file, const std::stri
 std::vector<AxisValue> expand_axis(const toml::node& n, const std::string& file,
                                    const std::string& key);
 
+// The sweep file's own keys as markdown tables (docs/reference.md); [set] and [axes] take run
+// configuration keys.
+std::string sweep_reference();
+
 // The unit of a configuration key, from its suffix ("sigma_n_MPa" -> "MPa"); "" if none.
 std::string key_unit(const std::string& dotted_key);
 

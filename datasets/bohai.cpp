@@ -2,6 +2,7 @@
 
 #include <toml++/toml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
@@ -12,7 +13,7 @@
 #include <utility>
 
 #include "datasets/errors.h"
-#include "io/toml_text.h"
+#include "io/schema.h"
 #include "datasets/range.h"
 
 #ifndef ICEDEM_DATASETS_DIR
@@ -84,15 +85,14 @@ class Reader {
     return out;
   }
 
-  double positive_number(const toml::table& t, std::string_view parent, std::string_view key,
-                         const std::string& unit) const {
-    const std::string expected = "a positive number" + unit;
+  // A number in `range` (io/schema.h's ranges of measured ice).
+  double number(const toml::table& t, std::string_view parent, std::string_view key, const dem::Range& range,
+                const std::string& what) const {
+    const std::string expected = what + " in " + range.text();
     const toml::node& node = require(t, parent, key, expected);
     if (!node.is_number()) fail(join(parent, key), "is " + io::toml_type_name(node), expected, &node);
     const double v = *node.value<double>();
-    if (!(v > 0.0) || !std::isfinite(v)) {
-      fail(join(parent, key), "is " + format_value(v), expected, &node);
-    }
+    if (!range.contains(v)) fail(join(parent, key), "is " + format_value(v), expected, &node);
     return v;
   }
 
@@ -129,13 +129,12 @@ class Reader {
   // pbrt-style: a key nobody reads is a typo, and a typo must fail loudly.
   void no_unknown_keys(const toml::table& t, std::string_view parent,
                        std::initializer_list<std::string_view> allowed) const {
+    const std::vector<std::string> names(allowed.begin(), allowed.end());
     for (const auto& [key, node] : t) {
-      bool known = false;
-      for (std::string_view a : allowed) known = known || key.str() == a;
-      if (known) continue;
-      std::string list;
-      for (std::string_view a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
-      fail(join(parent, key.str()), "is unknown", "one of " + list, &node);
+      if (std::find(names.begin(), names.end(), key.str()) != names.end()) continue;
+      const auto close = io::suggestions(std::string(key.str()), names);
+      fail(join(parent, key.str()), "is unknown" + (close.empty() ? "" : " (did you mean " + io::join(close, " or ") + "?)"),
+           "one of " + io::join(names, ", "), &node);
     }
   }
 
@@ -217,9 +216,9 @@ BohaiDataset load_bohai(const std::string& path) {
     }
     TargetIce target;
     target.name = name;
-    target.sigma_c_MPa = r.positive_number(t, where, "sigma_c_MPa", " [MPa]");
-    target.sigma_f_MPa = r.positive_number(t, where, "sigma_f_MPa", " [MPa]");
-    target.ratio = r.positive_number(t, where, "ratio", " (sigma_c / sigma_f)");
+    target.sigma_c_MPa = r.number(t, where, "sigma_c_MPa", io::kIceStrengthMPa, "a positive number");
+    target.sigma_f_MPa = r.number(t, where, "sigma_f_MPa", io::kIceStrengthMPa, "a positive number");
+    target.ratio = r.number(t, where, "ratio", io::kStrengthRatio, "a positive number");
     const double computed = target.sigma_c_MPa / target.sigma_f_MPa;
     if (std::abs(computed - target.ratio) > kRatioTolerance) {
       r.fail(where + ".ratio", "is " + format_value(target.ratio),

@@ -1,89 +1,159 @@
 #include "dem/params.h"
 
-#include <cmath>
 #include <cstdio>
+#include <span>
 
 namespace dem {
 
 namespace {
-std::string describe(const std::string& field, double value, const std::string& range) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.6g", value);
-  return field + " = " + buf + " is out of range (allowed: " + range + ")";
+
+// One bounded field: its member name, its value as a double, its allowed range (SI).
+template <class S>
+struct Rule {
+  std::string_view field;
+  double (*get)(const S&);
+  Range range;
+};
+#define ICEDEM_FIELD(S, m) #m, [](const S& s) { return static_cast<double>(s.m); }
+
+// Physical ranges a few decades around ice: beyond them the critical step or the stresses
+// overflow (E = 1e299 Pa gives an infinite frequency), and no ice model lives there.
+constexpr Rule<Material> kMaterialRules[] = {
+    {ICEDEM_FIELD(Material, youngs_modulus), closed(1e6, 1e12).in("Pa")},
+    {ICEDEM_FIELD(Material, density), closed(1, 1e5).in("kg/m^3")},
+    {ICEDEM_FIELD(Material, sigma_n), open_closed(0, 1e10).in("Pa")},
+    {ICEDEM_FIELD(Material, sigma_s), open_closed(0, 1e10).in("Pa")},
+    {ICEDEM_FIELD(Material, mu_b), closed(0, 10)},
+    {ICEDEM_FIELD(Material, mu), closed(0, 10)},
+    {ICEDEM_FIELD(Material, mu_wall), closed(0, 10)},
+    {ICEDEM_FIELD(Material, ks_over_kn), open_closed(0, 10)},
+    {ICEDEM_FIELD(Material, kns_over_kn), open_closed(0, 1000)},
+    {ICEDEM_FIELD(Material, wall_kn_factor), open_closed(0, 100)},
+    {ICEDEM_FIELD(Material, position_jitter), closed(0, 0.1)},
+    {ICEDEM_FIELD(Material, weibull_modulus), off_or(0, closed(1, 1000))},
+};
+
+constexpr Range kSpeed = open_closed(0, 100).in("m/s");
+constexpr Range kApproach = [] {
+  Range r = closed(0, 100).in("m/s");
+  r.lo_field = "loading_speed";
+  return r;
+}();
+constexpr Range kDiameter = closed_open(1e-4, 1).in("m");
+
+constexpr Rule<CompressionScene> kCompressionRules[] = {
+    {ICEDEM_FIELD(CompressionScene, diameter), kDiameter},
+    {ICEDEM_FIELD(CompressionScene, a1), closed_open(0, 10).in("m")},
+    {ICEDEM_FIELD(CompressionScene, a2), closed_open(0, 10).in("m")},
+    {ICEDEM_FIELD(CompressionScene, height), open(0, 10).in("m")},
+    {ICEDEM_FIELD(CompressionScene, loading_speed), kSpeed},
+    {ICEDEM_FIELD(CompressionScene, approach_speed), kApproach},
+};
+
+constexpr Range kSpan = [] {
+  Range r = open(0, 0).in("m");
+  r.hi_field = "length";
+  return r;
+}();
+constexpr Rule<BendingScene> kBendingRules[] = {
+    {ICEDEM_FIELD(BendingScene, diameter), kDiameter},
+    {ICEDEM_FIELD(BendingScene, width), closed_open(0, 10).in("m")},
+    {ICEDEM_FIELD(BendingScene, height), open(0, 10).in("m")},
+    {ICEDEM_FIELD(BendingScene, length), open(0, 100).in("m")},
+    {ICEDEM_FIELD(BendingScene, span), kSpan},
+    {ICEDEM_FIELD(BendingScene, support_radius), open(0, 1).in("m")},
+    {ICEDEM_FIELD(BendingScene, nose_radius), open(0, 1).in("m")},
+    {ICEDEM_FIELD(BendingScene, loading_speed), kSpeed},
+    {ICEDEM_FIELD(BendingScene, approach_speed), kApproach},
+};
+
+constexpr Rule<RunOptions> kRunRules[] = {
+    // Below 1e-3 of the critical step a run takes millions of steps to go nowhere.
+    {ICEDEM_FIELD(RunOptions, dt_fraction), closed(1e-3, 10)},  // above 1 only with allow_overcritical
+    {ICEDEM_FIELD(RunOptions, local_damping), closed_open(0, 1)},
+    {ICEDEM_FIELD(RunOptions, viscous_damping), closed(0, 1)},
+    {ICEDEM_FIELD(RunOptions, stop_fraction), open(0, 1)},
+    {ICEDEM_FIELD(RunOptions, stop_hold_periods), closed(0, 10)},
+    {ICEDEM_FIELD(RunOptions, max_displacement), closed_open(0, 10).in("m")},
+    {ICEDEM_FIELD(RunOptions, max_steps), ge(1)},
+    {ICEDEM_FIELD(RunOptions, curve_every), ge(1)},
+    {ICEDEM_FIELD(RunOptions, snapshot_every), ge(0)},
+    {ICEDEM_FIELD(RunOptions, check_every), closed(1, 100000)},
+    {ICEDEM_FIELD(RunOptions, runaway_speed_factor), gt(0)},
+};
+#undef ICEDEM_FIELD
+
+std::span<const Rule<Material>> rules(const Material*) { return kMaterialRules; }
+std::span<const Rule<CompressionScene>> rules(const CompressionScene*) { return kCompressionRules; }
+std::span<const Rule<BendingScene>> rules(const BendingScene*) { return kBendingRules; }
+std::span<const Rule<RunOptions>> rules(const RunOptions*) { return kRunRules; }
+
+// Every rule of s, a field bound taken from the named field's value.
+template <class S>
+void check_rules(const S& s) {
+  const auto value_of = [&](std::string_view field) {
+    for (const auto& r : rules(&s))
+      if (r.field == field) return r.get(s);
+    return Range::kInf;
+  };
+  for (const auto& r : rules(&s)) {
+    const double v = r.get(s);
+    const Range bounds = r.range.resolved(value_of(r.range.lo_field), value_of(r.range.hi_field));
+    if (!bounds.contains(v)) throw ParameterError(std::string(r.field), v, r.range);
+  }
 }
 
-// Rejects NaN as well: every comparison with NaN is false.
-void require(bool ok, const char* field, double value, const char* range) {
-  if (!ok || std::isnan(value)) throw ParameterError(field, value, range);
+// At most about a million particles: beyond that a run is not what this tool is for.
+void check_count(double n, double diameter) {
+  if (!(n <= 1e6)) throw ParameterError("diameter", diameter, rule("a particle count below 1e6 for the given box"));
 }
+
+std::string value_text(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
 }  // namespace
 
-ParameterError::ParameterError(std::string f, double v, std::string r)
-    : std::invalid_argument(describe(f, v, r)), field(std::move(f)), value(v), range(std::move(r)) {}
+ParameterError::ParameterError(std::string f, double v, Range r)
+    : std::invalid_argument(f + " = " + value_text(v) + " is out of range (allowed: " + r.text() + ")"),
+      field(std::move(f)),
+      value(v),
+      range(r) {}
+
+template <class S>
+const Range* range_of(std::string_view field) {
+  for (const auto& r : rules(static_cast<const S*>(nullptr)))
+    if (r.field == field) return &r.range;
+  return nullptr;
+}
+template const Range* range_of<Material>(std::string_view);
+template const Range* range_of<CompressionScene>(std::string_view);
+template const Range* range_of<BendingScene>(std::string_view);
+template const Range* range_of<RunOptions>(std::string_view);
 
 void Material::validate() const {
-  // Physical ranges a few decades around ice: beyond them the critical step or the stresses
-  // overflow (E = 1e299 Pa gives an infinite frequency), and no ice model lives there.
-  require(youngs_modulus >= 1e6 && youngs_modulus <= 1e12, "youngs_modulus", youngs_modulus, "[1e6, 1e12] Pa");
-  require(density >= 1 && density <= 1e5, "density", density, "[1, 1e5] kg/m^3");
-  require(sigma_n > 0 && sigma_n <= 1e10, "sigma_n", sigma_n, "(0, 1e10] Pa");
-  require(sigma_s > 0 && sigma_s <= 1e10, "sigma_s", sigma_s, "(0, 1e10] Pa");
-  require(mu_b >= 0 && mu_b <= 10, "mu_b", mu_b, "[0, 10]");
-  require(mu >= 0 && mu <= 10, "mu", mu, "[0, 10]");
-  require(mu_wall >= 0 && mu_wall <= 10, "mu_wall", mu_wall, "[0, 10]");
-  require(ks_over_kn > 0 && ks_over_kn <= 10, "ks_over_kn", ks_over_kn, "(0, 10]");
-  require(kns_over_kn > 0 && kns_over_kn <= 1000, "kns_over_kn", kns_over_kn, "(0, 1000]");
-  require(wall_kn_factor > 0 && wall_kn_factor <= 100, "wall_kn_factor", wall_kn_factor, "(0, 100]");
-  require(position_jitter >= 0 && position_jitter <= 0.1, "position_jitter", position_jitter, "[0, 0.1] of D");
-  require(weibull_modulus == 0 || (weibull_modulus >= 1 && weibull_modulus <= 1000), "weibull_modulus",
-          weibull_modulus, "0 (off) or [1, 1000]");
+  check_rules(*this);
 }
 
 void CompressionScene::validate() const {
-  require(diameter >= 1e-4 && diameter < 1, "diameter", diameter, "[1e-4, 1) m");
-  require(a1 >= 0 && a1 < 10, "a1", a1, "[0, 10) m");
-  require(a2 >= 0 && a2 < 10, "a2", a2, "[0, 10) m");
-  require(height > 0 && height < 10, "height", height, "(0, 10) m");
-  require(loading_speed > 0 && loading_speed <= 100, "loading_speed", loading_speed, "(0, 100] m/s");
-  require(approach_speed >= loading_speed && approach_speed <= 100, "approach_speed", approach_speed,
-          "[loading_speed, 100] m/s");
-  // At most about a million particles: beyond that a run is not what this tool is for.
-  const double n = (a1 / diameter + 1) * (a2 / (0.866 * diameter) + 1) * (height / (0.816 * diameter) + 1);
-  require(n <= 1e6, "diameter", diameter, "a particle count below 1e6 for the given box");
+  check_rules(*this);
+  check_count((a1 / diameter + 1) * (a2 / (0.866 * diameter) + 1) * (height / (0.816 * diameter) + 1), diameter);
 }
 
 void BendingScene::validate() const {
-  require(diameter >= 1e-4 && diameter < 1, "diameter", diameter, "[1e-4, 1) m");
-  require(width >= 0 && width < 10, "width", width, "[0, 10) m");
-  require(height > 0 && height < 10, "height", height, "(0, 10) m");
-  require(length > 0 && length < 100, "length", length, "(0, 100) m");
-  require(span > 0 && span < length, "span", span, "(0, length) m");
-  require(support_radius > 0 && support_radius < 1, "support_radius", support_radius, "(0, 1) m");
-  require(nose_radius > 0 && nose_radius < 1, "nose_radius", nose_radius, "(0, 1) m");
-  require(loading_speed > 0 && loading_speed <= 100, "loading_speed", loading_speed, "(0, 100] m/s");
-  require(approach_speed >= loading_speed && approach_speed <= 100, "approach_speed", approach_speed,
-          "[loading_speed, 100] m/s");
-  const double n = (length / diameter + 1) * (width / (0.816 * diameter) + 1) * (height / (0.866 * diameter) + 1);
-  require(n <= 1e6, "diameter", diameter, "a particle count below 1e6 for the given box");
+  check_rules(*this);
+  check_count((length / diameter + 1) * (width / (0.816 * diameter) + 1) * (height / (0.866 * diameter) + 1),
+              diameter);
 }
 
 void RunOptions::validate() const {
-  // Below 1e-3 of the critical step a run takes millions of steps to go nowhere.
-  require(dt_fraction >= 1e-3 && dt_fraction <= 10, "dt_fraction", dt_fraction,
-          "[0.001, 10] (above 1 only with allow_overcritical)");
-  if (!allow_overcritical)
-    require(dt_fraction <= 1, "dt_fraction", dt_fraction,
-            "(0, 1]: a step above the critical one diverges; set allow_overcritical to force it");
-  require(local_damping >= 0 && local_damping < 1, "local_damping", local_damping, "[0, 1)");
-  require(viscous_damping >= 0 && viscous_damping <= 1, "viscous_damping", viscous_damping, "[0, 1]");
-  require(stop_fraction > 0 && stop_fraction < 1, "stop_fraction", stop_fraction, "(0, 1)");
-  require(stop_hold_periods >= 0 && stop_hold_periods <= 10, "stop_hold_periods", stop_hold_periods, "[0, 10]");
-  require(max_displacement >= 0 && max_displacement < 10, "max_displacement", max_displacement, "[0, 10) m");
-  require(max_steps > 0, "max_steps", static_cast<double>(max_steps), "> 0");
-  require(curve_every >= 1, "curve_every", curve_every, ">= 1");
-  require(snapshot_every >= 0, "snapshot_every", snapshot_every, ">= 0");
-  require(check_every >= 1 && check_every <= 100000, "check_every", check_every, "[1, 100000]");
-  require(runaway_speed_factor > 0, "runaway_speed_factor", runaway_speed_factor, "> 0");
+  check_rules(*this);
+  if (!allow_overcritical && dt_fraction > 1)
+    throw ParameterError("dt_fraction", dt_fraction,
+                         open_closed(0, 1).because(
+                             "a step above the critical one diverges; set allow_overcritical to force it"));
 }
 
 }  // namespace dem

@@ -5,18 +5,21 @@
 
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <variant>
 
+#include "dem/range.h"
 #include "dem/types.h"
 
 namespace dem {
 
-// Bad input: the field (SI name), the offending value and the allowed range.
+// Bad input: the field (SI name), the offending value and the allowed range as data (SI; its
+// texts are literals). what() is "<field> = <value> is out of range (allowed: <range text>)".
 struct ParameterError : std::invalid_argument {
-  ParameterError(std::string field, double value, std::string range);
+  ParameterError(std::string field, double value, Range range);
   std::string field;
   double value;
-  std::string range;
+  Range range;
 };
 
 enum class BondRadiusRule { Min, Mean };  // SPEC 2: disk radius min(Ra, Rb) or (Ra + Rb) / 2
@@ -79,6 +82,12 @@ struct BendingScene {
 };
 
 using Scene = std::variant<CompressionScene, BendingScene>;
+
+// The allowed range of one field of Material, CompressionScene, BendingScene or RunOptions, by
+// its member name as ParameterError names it; nullptr for a field validate() does not bound.
+// validate() checks these and then its cross-field rules; io reads its key ranges from here.
+template <class S>
+const Range* range_of(std::string_view field);
 
 struct RunOptions {
   Real dt_fraction = 0.8;          // time step / critical step [-]

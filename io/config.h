@@ -1,8 +1,9 @@
 // Run configuration from TOML: one file per run (examples/compression.toml, bending.toml).
 //
 // The dem/ parameter structs own every default (member initialisers); this module owns only the
-// mapping between TOML keys and struct fields. One descriptor table per struct (config.cpp) names
-// each key, its member, its file unit, its allowed range and a one-line doc; reading, writing
+// mapping between TOML keys and struct fields. One descriptor table per struct (config.cpp, rows
+// of io/schema.h) names each key, its member, its file unit, its allowed range (kDem: the range
+// dem::range_of() holds for the member) and a one-line doc; reading, writing
 // (to_toml), the list of known keys and the example files all come from it, so no key list is
 // written twice. Units: the file carries MPa, GPa and mm (the unit is in the key name); the
 // structs are SI. The conversion is a decimal shift done in one place, so "228.6" mm becomes
@@ -25,17 +26,9 @@
 #include <vector>
 
 #include "dem/params.h"
+#include "io/schema.h"
 
 namespace io {
-
-// Bad configuration input. what() is "<file>[:line:column]: <key>: <detail>"; the key is empty
-// for file-level errors (cannot open, TOML syntax), where line and column are the parser's.
-// `file` is the path, or the source of an override ("--set"); line is 0 when unknown.
-struct ConfigError : std::runtime_error {
-  ConfigError(std::string file, std::string key, std::string detail, int line = 0, int column = 0);
-  std::string file, key, detail;
-  int line = 0, column = 0;
-};
 
 struct RunConfig {
   std::string scene_name = "compression";  // "compression" | "bending"; follows `scene`
@@ -86,9 +79,15 @@ std::string to_toml(const RunConfig& c);
 // configuration must reproduce the run bit for bit. Validates like parse_config.
 RunConfig as_written(const RunConfig& c);
 
+// Every key as markdown tables, one per section (docs/reference.md).
+std::string run_reference();
+
 // All known dotted keys in file order, "scene" last: "material.E_GPa", ..., "scene".
 std::vector<std::string> known_keys();
 bool is_known_key(const std::string& dotted);
+// Why a dotted key is not a run-configuration key: "unknown key (did you mean run.damping?)",
+// the keys of its section, or the sections.
+std::string unknown_key_detail(const std::string& dotted);
 
 namespace detail {
 // Self-check of the descriptor tables against dem's validate(), for tests: every default inside

@@ -3,6 +3,8 @@
 // paper's Eqs. 13-14 and homogeneous of degree one in sigma_n as SPEC 9 says the DEM is.
 #include <gtest/gtest.h>
 
+#include <stdexcept>
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -16,6 +18,17 @@
 #include "calibrate/scaling_start.h"
 
 namespace {
+
+// What validate() says about x; empty when it accepts x.
+template <class T>
+std::string rejection(const T& x) {
+  try {
+    x.validate();
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
 
 using cal::Evaluation;
 using cal::FitOptions;
@@ -96,7 +109,7 @@ void expect_optimum(const FitResult& r, double tol_sigma_n = 0.01, double tol_mu
 
 TEST(ParameterSpace, MapsUnitBoxBothWays) {
   const ParameterSpace s = two_free();
-  ASSERT_TRUE(s.IsValid(nullptr));
+  ASSERT_TRUE(rejection(s).empty());
   ASSERT_EQ(s.dim(), 2);
   EXPECT_EQ(s.free_names(), (std::vector<std::string>{"sigma_n_MPa", "mu_b"}));
   // Log map: u = 0.5 is the geometric mean of the bounds.
@@ -117,30 +130,30 @@ TEST(ParameterSpace, MapsUnitBoxBothWays) {
 
 TEST(ParameterSpace, RejectsBadSpecs) {
   std::string e;
-  EXPECT_FALSE(ParameterSpace({{"sigma_x", 0, 1, 0.5, false, false, 0}}).IsValid(&e));
+  EXPECT_FALSE((e = rejection(ParameterSpace({{"sigma_x", 0, 1, 0.5, false, false, 0}}))).empty());
   EXPECT_NE(e.find("unknown"), std::string::npos) << e;
-  EXPECT_FALSE(ParameterSpace({{"mu_b", 0.3, 0.1, 0.2, false, false, 0}}).IsValid(&e));
-  EXPECT_FALSE(ParameterSpace({{"mu_b", 0.0, 0.3, 0.5, false, false, 0}}).IsValid(&e));
+  EXPECT_FALSE((e = rejection(ParameterSpace({{"mu_b", 0.3, 0.1, 0.2, false, false, 0}}))).empty());
+  EXPECT_FALSE((e = rejection(ParameterSpace({{"mu_b", 0.0, 0.3, 0.5, false, false, 0}}))).empty());
   EXPECT_NE(e.find("initial"), std::string::npos) << e;
-  EXPECT_FALSE(ParameterSpace({{"mu_b", 0.0, 0.3, 0.1, true, false, 0}}).IsValid(&e));
+  EXPECT_FALSE((e = rejection(ParameterSpace({{"mu_b", 0.0, 0.3, 0.1, true, false, 0}}))).empty());
   EXPECT_NE(e.find("log"), std::string::npos) << e;
-  EXPECT_FALSE(ParameterSpace({{"sigma_s_MPa", 0.1, 1, 0.5, false, false, 0},
+  EXPECT_FALSE((e = rejection(ParameterSpace({{"sigma_s_MPa", 0.1, 1, 0.5, false, false, 0},
                                {"alpha", 0.2, 2, 1, false, false, 0}})
-                   .IsValid(&e));
+                   )).empty());
   EXPECT_NE(e.find("both"), std::string::npos) << e;
-  EXPECT_FALSE(ParameterSpace(
+  EXPECT_FALSE((e = rejection(ParameterSpace(
                    {{"mu_b", 0, 0.3, 0.1, false, false, 0}, {"mu_b", 0, 0.3, 0.1, false, false, 0}})
-                   .IsValid(&e));
-  EXPECT_FALSE(ParameterSpace({{"alpha", 0, 0, 0, false, true, -1}}).IsValid(&e));
+                   )).empty());
+  EXPECT_FALSE((e = rejection(ParameterSpace({{"alpha", 0, 0, 0, false, true, -1}}))).empty());
 }
 
-TEST(FitOptions, IsValidRejectsBadOptions) {
+TEST(FitOptions, ValidateRejectsBadOptions) {
   std::string e;
-  EXPECT_TRUE(FitOptions{}.IsValid(&e)) << e;
+  EXPECT_TRUE((e = rejection(FitOptions{})).empty()) << e;
   auto bad = [&](auto change) {
     FitOptions o;
     change(o);
-    return !o.IsValid(&e) && !e.empty();
+    return !(e = rejection(o)).empty();
   };
   EXPECT_TRUE(bad([](FitOptions& o) { o.method = "newton"; }));
   EXPECT_NE(e.find("newton"), std::string::npos) << e;
@@ -165,13 +178,13 @@ TEST(Targets, WeightedRelativeResiduals) {
   t.sigma_c_MPa = 2.0;
   t.ratio = 2.0;
   t.w_ratio = 0.5;
-  ASSERT_TRUE(t.IsValid(nullptr));
+  ASSERT_TRUE(rejection(t).empty());
   EXPECT_TRUE(t.need_c() && t.need_f());  // the ratio needs both tests
   const auto r = cal::residuals(t, Strengths{true, "", 3.0, 1.0});
   ASSERT_EQ(r.size(), 2u);
   EXPECT_DOUBLE_EQ(r[0], 0.5);
   EXPECT_DOUBLE_EQ(r[1], 0.25);
-  EXPECT_FALSE(Targets{}.IsValid(nullptr));
+  EXPECT_FALSE(rejection(Targets{}).empty());
 }
 
 TEST(Objective, CachesAndCountsHits) {
@@ -373,7 +386,7 @@ TEST(Identifiability, ThreeUnknownsTwoTargetsIsRefusedBeforeAnyRun) {
   const ParameterSpace three({{"sigma_n_MPa", 0.1, 2.0, 0.5, true, false, 0},
                               {"alpha", 0.2, 2.0, 1.0, true, false, 0},
                               {"mu_b", 0.0, 0.3, 0.1, false, false, 0}});
-  ASSERT_TRUE(three.IsValid(nullptr));
+  ASSERT_TRUE(rejection(three).empty());
   EXPECT_FALSE(cal::identifiable(three, truth_targets()));
   const std::string report = cal::identifiability_report(three, truth_targets());
   EXPECT_NE(report.find("NOT IDENTIFIABLE"), std::string::npos) << report;

@@ -32,15 +32,16 @@ ParameterError expect_rejected(const T& config, const std::string& field, double
       EXPECT_TRUE(std::isnan(e.value)) << field;
     else
       EXPECT_EQ(e.value, value) << field;
-    EXPECT_FALSE(e.range.empty()) << field;
+    const std::string range = e.range.text();
+    EXPECT_FALSE(range.empty()) << field;
     // The message a user sees names all three.
     const std::string what = e.what();
     EXPECT_NE(what.find(field), std::string::npos) << what;
-    EXPECT_NE(what.find(e.range), std::string::npos) << what;
+    EXPECT_NE(what.find(range), std::string::npos) << what;
     return e;
   }
   ADD_FAILURE() << field << " = " << value << " was accepted";
-  return ParameterError(field, value, "");
+  return ParameterError(field, value, dem::Range{});
 }
 
 TEST(Params, DefaultsAreValid) {
@@ -238,10 +239,13 @@ TEST(Params, RunOptionsRejectBadValues) {
 }
 
 TEST(Params, ErrorCarriesFieldValueRange) {
-  const ParameterError e("sigma_n", -3.5, "> 0 Pa");
+  const ParameterError e("sigma_n", -3.5, dem::gt(0).in("Pa"));
   EXPECT_EQ(e.field, "sigma_n");
   EXPECT_EQ(e.value, -3.5);
-  EXPECT_EQ(e.range, "> 0 Pa");
+  EXPECT_EQ(e.range.lo, 0);
+  EXPECT_FALSE(e.range.lo_closed);
+  EXPECT_EQ(e.range.unit, "Pa");
+  EXPECT_EQ(e.range.text(), "> 0 Pa");
   const std::string what = e.what();
   EXPECT_NE(what.find("sigma_n"), std::string::npos);
   EXPECT_NE(what.find("-3.5"), std::string::npos);

@@ -54,7 +54,8 @@ SceneSetup setup_bending(const BendingScene& b, const Imperfection& imp) {
   xc /= static_cast<Real>(s.x.size());
   const Vec3 axis = Vec3::UnitY();
   if (b.span / 2 > std::min(xc - lo.x(), hi.x() - xc))
-    throw ParameterError("span", b.span, "at most the lattice length " + std::to_string(hi.x() - lo.x()) + " m");
+    throw ParameterError("span", b.span,  // the lattice length, to the micrometre
+                         open_closed(0, std::round((hi.x() - lo.x()) * 1e6) / 1e6).in("m").because("the lattice length"));
   for (Real side : {-1.0, 1.0}) {
     const Real xs = xc + side * b.span / 2;
     s.tools.push_back(Cylinder{Vec3(xs, 0, touching_axis_height(s.x, r, b.support_radius, xs, true)),
