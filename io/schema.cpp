@@ -159,10 +159,11 @@ std::vector<std::string> suggestions(const std::string& unknown, const std::vect
     const auto [ks, kl] = split_last(k);
     size_t score = edit_distance(unknown, k);
     if (!sec.empty() && !ks.empty()) {
-      // The key without its unit ("diameter" for "diameter_mm") is one edit away.
-      const bool unit_missing =
-          kl.size() > leaf.size() && kl.substr(0, leaf.size()) == leaf && kl[leaf.size()] == '_';
-      const size_t leaf_score = unit_missing ? 1 : edit_distance(leaf, kl);
+      // A shortened key is one edit away: without its unit ("diameter" for "diameter_mm") or
+      // abbreviated ("max_evals" for "max_evaluations").
+      const bool shortened = leaf.size() >= 3 && kl.size() > leaf.size() &&
+                             kl.substr(0, leaf.size() - 1) == leaf.substr(0, leaf.size() - 1);
+      const size_t leaf_score = shortened ? 1 : edit_distance(leaf, kl);
       score = std::min(score, leaf_score + (sec == ks ? 0 : 1));
     }
     scored.emplace_back(score, k);

@@ -58,8 +58,8 @@ std::string value_text(const toml::node& n);
 // Levenshtein distance, case-insensitive.
 size_t edit_distance(std::string_view a, std::string_view b);
 // The known names closest to `unknown` (at most 3, all at the best distance, which is at most
-// max(2, |unknown| / 3)); a leaf that is the known one without its unit suffix ("diameter" for
-// "diameter_mm") or in another section counts as one edit.
+// max(2, |unknown| / 3)); a leaf that shortens the known one ("diameter" for "diameter_mm",
+// "max_evals" for "max_evaluations") or sits in another section counts as one edit.
 std::vector<std::string> suggestions(const std::string& unknown, const std::vector<std::string>& known);
 // Unknown keys, pbrt-style: a key nobody reads is a typo and fails loudly. `known` are the
 // dotted keys of a file kind (top-level keys without a dot), `sections` its tables, dotted

@@ -97,6 +97,7 @@ TEST(Schema, EditDistanceFoldsCase) {
   EXPECT_EQ(io::edit_distance("", "abc"), 3u);
   const std::vector<std::string> known = {"method.max_evaluations", "method.threads", "targets.ratio"};
   EXPECT_EQ(io::suggestions("method.thread", known), std::vector<std::string>{"method.threads"});
+  EXPECT_EQ(io::suggestions("method.max_evals", known), std::vector<std::string>{"method.max_evaluations"});
   EXPECT_TRUE(io::suggestions("nothing.like.it", known).empty());
 }
 
