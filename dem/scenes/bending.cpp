@@ -102,7 +102,8 @@ SceneSetup setup_bending(const BendingScene& b, const Imperfection& imp) {
   // them D/2 inside the outermost centres (not under a lone corner sphere at a row's end).
   const Real half_length = (x_hi - x_lo) / 2;  // x_hi - xc = xc - x_lo
   if (b.span / 2 > half_length + b.diameter / 4)
-    throw ParameterError("span", b.span, "at most the lattice length " + std::to_string(x_hi - x_lo) + " m");
+    throw ParameterError("span", b.span,  // the lattice length, to the micrometre
+                         open_closed(0, std::round((x_hi - x_lo) * 1e6) / 1e6).in("m").because("the lattice length"));
   const Real n_max = std::floor((2 * half_length - b.diameter) / b.diameter + 1e-9);
   const Real n_span = std::max<Real>(1, std::min(n_max, std::round(b.span / b.diameter)));
   s.span_requested = b.span;
