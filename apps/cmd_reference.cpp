@@ -8,7 +8,7 @@
 #include "apps/commands.h"
 #include "calibrate/calibration_config.h"
 #include "calibrate/invert.h"
-#include "calibrate/sweep.h"
+#include "study/sweep.h"
 #include "io/config.h"
 
 namespace app {

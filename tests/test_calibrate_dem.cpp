@@ -141,6 +141,7 @@ TEST(DemForward, AFailedRunIsARejectedPointWithTheSceneNamed) {
 TEST(DemForward, ARunThatLostToolContactIsARejectedPoint) {
   const std::vector<std::string> b30 = {"bending.diameter_mm=30", "bending.length_mm=250", "bending.span_mm=200",
                                         "bending.stacking=\"height\"", "material.mu_wall=0",
+                                        "bending.loading_speed_scaling=\"none\"",
                                         "run.max_steps=100000"};
   const cal::DemForward f({cal::default_compression_path(), kSmall}, {cal::default_bending_path(), b30});
   const cal::Strengths s = f(cal::Point{2.0, 2.0, 0.0}, false, true);

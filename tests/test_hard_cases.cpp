@@ -309,12 +309,13 @@ TEST(HardCaseRegression, LocalFailureUnderAToolDoesNotEndTheMeasurement) {
 // The loading tool losing contact before any break (dem::Result::contact_lost_step): the beam
 // slid away on the supports and the later "peak" is a re-contact artefact. The symmetric scene
 // holds the beams on tool friction; without it (mu_wall = 0) the b30 beam with layers stacked
-// vertically at sigma_b = 2 MPa loses the nose at step 3,728, before any break, and peaks after
-// that. The b30 beam at Table 1 strengths keeps contact.
+// vertically at sigma_b = 2 MPa, loaded at the Table 1 tool speed, loses the nose at step 3,728,
+// before any break, and peaks after that. The b30 beam at Table 1 strengths keeps contact.
 TEST(HardCaseRegression, LostToolContactIsFlagged) {
   const hard::Outcome slid = hard::check_case(
       bending("b30_sigma_2MPa_frictionless",
-              {"material.sigma_n_MPa=2", "material.sigma_s_MPa=2", "material.mu_wall=0", "bending.stacking=\"height\""},
+              {"material.sigma_n_MPa=2", "material.sigma_s_MPa=2", "material.mu_wall=0", "bending.stacking=\"height\"",
+               "bending.loading_speed_scaling=\"none\""},
               Expect::Peak));
   EXPECT_GE(slid.r.contact_lost_step, 0);
   EXPECT_NE(slid.r.warning.find("lost contact"), std::string::npos) << slid.r.warning;

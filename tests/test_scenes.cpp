@@ -377,7 +377,7 @@ TEST(Scenes, RunsReportTheScaledToolSpeeds) {
 TEST(Scenes, FailureModesShearInCompressionTensionInBending) {
   // The paper's Figs. 5-6: compression fails mostly in shear; bending breaks a far larger share
   // in tension. (With Eq. 8's shear stiffness lambda Ks a bond softened in tension keeps its
-  // shear load and may finish in shear: at Table 1 the beam breaks 26 bonds in tension and 37
+  // shear load and may finish in shear: at Table 1 the beam breaks 26 bonds in tension and 42
   // in shear up to the stop, against 114 and 969 in compression.)
   const dem::Material m;
   const dem::RunOptions o;
@@ -393,9 +393,9 @@ TEST(Scenes, FailureModesShearInCompressionTensionInBending) {
   // Table 1 to the printed digit (docs/reproduction.md): an optimisation of the kernel that
   // changes any rounding shows here first (docs/performance.md keeps them bit-identical).
   EXPECT_EQ(c.steps, 6401);
-  EXPECT_NEAR(c.peak_stress / 1e6, 2.478054928, 5e-10);
-  EXPECT_EQ(b.steps, 6659);
-  EXPECT_NEAR(b.peak_stress / 1e6, 1.276848724, 5e-10);
+  EXPECT_NEAR(c.peak_stress / 1e6, 2.146058520, 5e-10);  // tributary 100 x 86.6 mm
+  EXPECT_EQ(b.steps, 6446);
+  EXPECT_NEAR(b.peak_stress / 1e6, 1.314216707, 5e-10);
 }
 
 }  // namespace

@@ -737,6 +737,7 @@ TEST(Simulation, EnergyBalanceClosesWithTheToolSprings) {
   opt.max_displacement = 1e-4;
   CompressionScene scene = small_compression();
   scene.approach_speed = 0.0125;
+  scene.speed_scaling = SpeedScaling::None;  // the speeds as given, not scaled to the strong bonds
   const Result r = simulate(scene, mat, opt);
   EXPECT_EQ(r.broken_tension + r.broken_shear, 0);
   ASSERT_GT(r.work_input, 0);

@@ -51,7 +51,8 @@ TEST(StudyCli, AccuracyStudyOnATinyBlock) {
 }
 
 // The particle-size study on the two coarsest sizes of each test in smaller boxes (a second or
-// two): one run per size, every run read through the three section rules in the sections CSV,
+// two; the 192 mm span is a whole number of both diameters, so the scene applies it as given):
+// one run per size, every run read through the three section rules in the sections CSV,
 // and a size law per scene and rule in the table.
 TEST(StudyCli, ParticleSizeStudyOnCoarseSizes) {
   const auto dir = cli::temp_dir("test_study_cli_size");
@@ -59,7 +60,7 @@ TEST(StudyCli, ParticleSizeStudyOnCoarseSizes) {
   const cli::Output o = cli::icedem(
       "study particle-size --jobs 2 --case \"D 20 mm\" --case \"D 14 mm\" --case \"D 16 mm\" --case \"D 12 mm\""
       " --set compression.height_mm=100 --set compression.a1_mm=60 --set compression.a2_mm=45"
-      " --set bending.length_mm=250 --set bending.span_mm=200 --sections-csv " + csv.string(), dir);
+      " --set bending.length_mm=250 --set bending.span_mm=192 --sections-csv " + csv.string(), dir);
   ASSERT_EQ(o.code, 0) << o.err;
   for (const char* row : {"| compression | nominal | 2 |", "| compression | tributary | 2 |", "| bending | envelope | 2 |",
                           "| bending | tributary | 2 |"})
@@ -75,7 +76,7 @@ TEST(StudyCli, ParticleSizeStudyOnCoarseSizes) {
     EXPECT_GT(std::stod(f[6]), 0) << lines[k];
     // sigma = P x stress per force: compression P / (w h), bending 3/2 P S / (w h^2).
     const double P = std::stod(f[7]), w = 1e-3 * std::stod(f[8]), h = 1e-3 * std::stod(f[9]);
-    const double expect = f[2] == "compression" ? P / (w * h) : 1.5 * P * 0.200 / (w * h * h);
+    const double expect = f[2] == "compression" ? P / (w * h) : 1.5 * P * 0.192 / (w * h * h);
     EXPECT_NEAR(std::stod(f[6]), expect / 1e6, 1e-4 * expect / 1e6) << lines[k];
   }
 }
