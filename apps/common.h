@@ -17,7 +17,7 @@ namespace app {
 io::RunConfig load_run_config(const std::string& path, const std::vector<std::string>& overrides);
 
 // `--section RULE`: the section rule of both tests (compression.section and bending.section,
-// docs/model.md "Section"); "" when not given.
+// docs/model.md 5.6); "" when not given.
 CLI::Option* add_section_option(CLI::App* cmd, std::string& rule);
 
 // Runs simulate(), translating a ParameterError into Exit(kExitBadInput).

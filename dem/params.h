@@ -28,7 +28,7 @@ enum class Damping { Local, Viscous, None };
 // (dem/random_packing.h).
 enum class Lattice { HCP, FCC, Random };
 enum class SizeDistribution { Monodisperse, Uniform, Lognormal };
-// The section a strength divides by (docs/model.md, "Section"): the nominal box, the spheres'
+// The section a strength divides by (docs/model.md 5.6): the nominal box, the spheres'
 // bounding box, or the tributary section the lattice represents (n rows x their spacing). The
 // same rule in both tests, so that sigma_c / sigma_f compares like with like.
 enum class SectionRule { Nominal, Envelope, Tributary };

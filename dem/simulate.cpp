@@ -113,7 +113,7 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
   std::visit([](const auto& s) { s.validate(); }, scene);
   const Imperfection imperfection{material.position_jitter, material.seed};
   // With the speeds scaled, the run is the same dimensionless problem at every bond strength,
-  // stiffness and density (docs/model.md, "Loading rate").
+  // stiffness and density (docs/model.md 5.7).
   SceneSetup setup = std::visit(
       [&](const auto& s) {
         if constexpr (std::is_same_v<std::decay_t<decltype(s)>, CompressionScene>)

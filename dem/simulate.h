@@ -28,7 +28,7 @@ struct Hooks {
 // The factor on a scene's tool speeds for this material: 1 for SpeedScaling::None; for
 // SpeedScaling::Material, what keeps v sqrt(E rho) / sigma_n^b at its value for the reference
 // material of Table 1 (E = 1 GPa, rho = 920 kg/m^3, sigma_n^b = 0.74 MPa), where the speeds
-// were validated as quasi-static (docs/model.md, "Loading rate").
+// were validated as quasi-static (docs/model.md 5.7).
 Real tool_speed_factor(const Scene& scene, const Material& material);
 
 // Throws ParameterError on invalid parameters (before any work); every other outcome,

@@ -1,4 +1,4 @@
-// The section rules shared by both scenes (docs/model.md, "Section").
+// The section rules shared by both scenes (docs/model.md 5.6).
 #include "dem/scenes/scene.h"
 
 namespace dem {
