@@ -22,6 +22,7 @@ struct RunArgs {
   bool json = false;
   bool quiet = false;
   int repeat = 1;
+  int realizations = 1;  // --realizations: as --repeat, the ensemble mean reported as the strength
   int jobs = 0;
   std::string section;
 };
@@ -44,16 +45,27 @@ std::vector<dem::Result> run_repeats(const io::RunConfig& base, int n, int jobs,
   return out;
 }
 
-void run_command(const RunArgs& a) {
+// A scene whose seed draws a new sample: a random packing, or a lattice with imperfections.
+bool seed_varies_sample(const io::RunConfig& c) {
+  const bool random = std::visit([](const auto& s) { return s.lattice == dem::Lattice::Random; }, c.scene);
+  return random || c.material.position_jitter > 0 || c.material.weibull_modulus > 0;
+}
+
+void run_command(RunArgs a) {
+  if (a.realizations > 1 && a.repeat > 1)
+    throw Exit(kExitBadInput, "run: --repeat and --realizations are the same ensemble; give one");
+  const bool ensemble = a.realizations > 1;
+  if (ensemble) a.repeat = a.realizations;
   std::vector<std::string> overrides = a.overrides;
   if (!a.section.empty())
     for (const std::string& o : io::section_overrides(a.section)) overrides.push_back(o);
   const io::RunConfig cfg = load_run_config(a.file, overrides);
-  if (a.repeat > 1 && cfg.material.position_jitter == 0 && cfg.material.weibull_modulus == 0)
+  if (a.repeat > 1 && !seed_varies_sample(cfg))
     throw Exit(kExitBadInput,
-               a.file + ": --repeat " + std::to_string(a.repeat) +
-                   " needs seeded imperfections: set imperfections.position_jitter > 0 or "
-                   "imperfections.weibull_modulus >= 1 (a perfect lattice repeats itself exactly)");
+               a.file + (ensemble ? ": --realizations " : ": --repeat ") + std::to_string(a.repeat) +
+                   " needs samples that differ by seed: a random packing (lattice = \"random\"), "
+                   "imperfections.position_jitter > 0 or imperfections.weibull_modulus >= 1 (a perfect "
+                   "lattice repeats itself exactly)");
   std::vector<dem::Result> runs;
   if (a.repeat > 1) {
     runs = run_repeats(cfg, a.repeat, a.jobs, a.quiet);
@@ -85,7 +97,15 @@ void run_command(const RunArgs& a) {
   sd = std::sqrt(sd);
 
   if (a.json) {
-    io::Json j = result_json(r);
+    // An ensemble's strength is its mean; the other keys are the first realization's.
+    dem::Result shown = r;
+    if (ensemble) shown.peak_stress = mean * 1e6;
+    io::Json j = result_json(shown);
+    if (ensemble) {
+      j.add("peak_stress_sd_MPa", sd)
+          .add("peak_stress_sem_MPa", sd / std::sqrt(static_cast<double>(values.size())))
+          .add("realizations", a.realizations);
+    }
     if (a.repeat > 1) {
       io::Json rep;
       rep.add("n", a.repeat).add("mean_MPa", mean).add("std_MPa", sd).add("values_MPa", values);
@@ -96,7 +116,9 @@ void run_command(const RunArgs& a) {
   } else {
     std::fputs(result_summary(r).c_str(), stdout);
     if (a.repeat > 1)
-      std::printf("  repeats         %d seeds: mean %.4g MPa, std %.3g MPa\n", a.repeat, mean, sd);
+      std::printf("  %s %d seeds: mean %.4g MPa, std %.3g MPa, sem %.3g MPa\n",
+                  ensemble ? "realizations   " : "repeats        ", a.repeat, mean, sd,
+                  sd / std::sqrt(static_cast<double>(values.size())));
     if (!a.out.empty()) std::printf("  result          %s\n", a.out.c_str());
   }
   if (r.status != dem::Status::Ok)
@@ -116,7 +138,11 @@ void add_run_command(CLI::App& app) {
   cmd->add_flag("--quiet", a->quiet, "No progress on stderr");
   cmd->add_option("--repeat", a->repeat, "Run N seeds (seed, seed+1, ...) and report mean and std")
       ->check(CLI::Range(1, 10000));
-  cmd->add_option("--jobs", a->jobs, "Worker threads for --repeat (default: all cores)")
+  cmd->add_option("--realizations", a->realizations,
+                  "Run N samples (seeds seed, seed+1, ...) and report their mean as peak_stress_MPa, with "
+                  "peak_stress_sd_MPa and peak_stress_sem_MPa")
+      ->check(CLI::Range(1, 10000));
+  cmd->add_option("--jobs", a->jobs, "Worker threads for --repeat and --realizations (default: all cores)")
       ->check(CLI::Range(0, 1024));
   cmd->callback([a] { run_command(*a); });
 }

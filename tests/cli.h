@@ -4,7 +4,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -45,6 +47,16 @@ inline Output icedem(const std::string& args, const std::filesystem::path& dir,
   o.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   o.err = read_file(err);
   return o;
+}
+
+// The number after "key": in a JSON text (the first occurrence after the key `after`); NaN if
+// absent.
+inline double json_number(const std::string& j, const std::string& key, const std::string& after = "") {
+  const size_t from = after.empty() ? 0 : j.find("\"" + after + "\"");
+  if (from == std::string::npos) return NAN;
+  const size_t k = j.find("\"" + key + "\": ", from);
+  if (k == std::string::npos) return NAN;
+  return std::strtod(j.c_str() + k + key.size() + 4, nullptr);
 }
 
 }  // namespace cli

@@ -31,14 +31,7 @@ std::string small_sets() {
   return s;
 }
 
-// The number after "key": (the first occurrence after `after`).
-double json_number(const std::string& j, const std::string& key, const std::string& after = "") {
-  size_t from = after.empty() ? 0 : j.find("\"" + after + "\"");
-  if (from == std::string::npos) return NAN;
-  const size_t k = j.find("\"" + key + "\": ", from);
-  if (k == std::string::npos) return NAN;
-  return std::strtod(j.c_str() + k + key.size() + 4, nullptr);
-}
+using cli::json_number;
 
 // The string after "key": (its first occurrence).
 std::string json_string(const std::string& j, const std::string& key) {

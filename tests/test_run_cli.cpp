@@ -3,6 +3,7 @@
 // result file left behind.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 
 #include "tests/cli.h"
@@ -53,6 +54,35 @@ TEST(RunCli, SectionOptionReachesTheRunAndItsJson) {
     EXPECT_NE(o.out.find(comp ? "\"section_height_mm\": 75," : "\"section_height_mm\": 60,"), std::string::npos) << o.out;
   }
   EXPECT_EQ(cli::icedem("run " + (kExamples / "compression.toml").string() + " --section middle", dir()).code, 2);
+}
+
+// --realizations N: N random packings (seeds seed ... seed + N - 1); the JSON's strength is their
+// mean, with the standard deviation and the standard error of the mean beside it, and the
+// packing's porosity and coordination of the first one.
+TEST(RunCli, RealizationsReportTheEnsembleMeanAndItsErrors) {
+  const std::string tiny = " --set compression.lattice=\"random\" --set compression.diameter_mm=12"
+                           " --set compression.a1_mm=48 --set compression.a2_mm=48 --set compression.height_mm=72";
+  const std::string base = "run " + (kExamples / "compression.toml").string() + tiny + " --json --quiet";
+  const cli::Output o = cli::icedem(base + " --realizations 3", dir());
+  ASSERT_EQ(o.code, 0) << o.err;
+  const double mean = cli::json_number(o.out, "peak_stress_MPa");
+  const double sd = cli::json_number(o.out, "peak_stress_sd_MPa");
+  EXPECT_EQ(cli::json_number(o.out, "realizations"), 3);
+  EXPECT_NEAR(cli::json_number(o.out, "peak_stress_sem_MPa"), sd / std::sqrt(3.0), 1e-9 * sd + 1e-12);
+  EXPECT_GT(sd, 0);  // different packings, different strengths
+  for (const char* key : {"porosity", "coordination", "fabric_anisotropy"})
+    EXPECT_NE(o.out.find(std::string("\"") + key + "\":"), std::string::npos) << key;
+  // The mean is that of the three single runs.
+  double sum = 0;
+  for (int seed : {1, 2, 3})
+    sum += cli::json_number(cli::icedem(base + " --set imperfections.seed=" + std::to_string(seed), dir()).out,
+                            "peak_stress_MPa");
+  EXPECT_NEAR(mean, sum / 3, 1e-9 * mean);
+  // A perfect lattice repeats itself: refused, naming the remedy.
+  const cli::Output lattice = cli::icedem("run " + (kExamples / "compression.toml").string() + kSmall +
+                                              " --realizations 2", dir());
+  EXPECT_EQ(lattice.code, 2);
+  EXPECT_NE(lattice.err.find("random"), std::string::npos) << lattice.err;
 }
 
 TEST(RunCli, OutWritesHdf5AndXdmf) {
