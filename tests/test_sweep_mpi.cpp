@@ -149,10 +149,12 @@ TEST_F(SweepMpi, KilledJobResumesToTheSameTable) {
   const std::string ref = reference();
   const std::size_t total = table_rows(ref);
   const std::string log = path("log");
-  // kill: rank 0 (the writer) after 3 rows; then a worker on its 2nd run.
-  for (const std::string kill : {"0:3", "1:2"}) {
+  // kill: rank 0 (the writer) after 3 rows; then the worker on its 3rd run. Rank 0 computes
+  // nothing (--master-jobs 0), so every run goes to the worker whatever the machine's load: a
+  // rank 0 that computes could finish the table before the worker reaches its 3rd run.
+  for (const std::string kill : {"0:3", "1:3"}) {
     const std::string out = path("killed_" + kill.substr(0, 1) + ".h5");
-    const int rc = run({2, {}, {"sweep", file, "--out", out, "--quiet"}, kill, log});
+    const int rc = run({2, {}, {"sweep", file, "--out", out, "--quiet", "--master-jobs", "0"}, kill, log});
     EXPECT_NE(rc, 0) << "kill " << kill << ": " << slurp(log);
     const std::size_t rows = table_rows(out);
     EXPECT_GE(rows, kill == "0:3" ? 3u : 1u) << kill;
