@@ -6,9 +6,9 @@
 #include <memory>
 
 #include "apps/commands.h"
-#include "study/analysis.h"
 #include "io/json.h"
 #include "io/table_file.h"
+#include "study/analysis.h"
 
 namespace app {
 
@@ -126,9 +126,10 @@ void print_text(const cal::Analysis& a, const std::string& file, const std::stri
     std::printf(" of %lld (incomplete)", expected);
   std::printf(", %zu failed, %zu points with both tests\n", a.failed, a.pairs);
   if (a.contact_lost > 0)
-    std::printf("%zu ok runs left out: their loading tool lost contact with the sample before any bond\n"
-                "broke (the sample slid on the other tools), so their peak is not a strength\n",
-                a.contact_lost);
+    std::printf(
+        "%zu ok runs left out: their loading tool lost contact with the sample before any bond\n"
+        "broke (the sample slid on the other tools), so their peak is not a strength\n",
+        a.contact_lost);
   std::printf("\n");
 
   std::printf("%-44s %-34s %s\n", "relation", "this study", "paper");

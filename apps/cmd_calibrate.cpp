@@ -78,13 +78,18 @@ std::string json_matrix(const Eigen::MatrixXd& m) {
 
 io::Json params_json(const cal::Point& p) {
   io::Json j;
-  j.add("sigma_n_MPa", p.sigma_n_MPa).add("sigma_s_MPa", p.sigma_s_MPa).add("alpha", p.alpha()).add("mu_b", p.mu_b);
+  j.add("sigma_n_MPa", p.sigma_n_MPa)
+      .add("sigma_s_MPa", p.sigma_s_MPa)
+      .add("alpha", p.alpha())
+      .add("mu_b", p.mu_b);
   return j;
 }
 
 io::Json achieved_json(const cal::Strengths& s) {
   io::Json j;
-  j.add("sigma_c_MPa", s.sigma_c_MPa).add("sigma_f_MPa", s.sigma_f_MPa).add("ratio", s.sigma_c_MPa / s.sigma_f_MPa);
+  j.add("sigma_c_MPa", s.sigma_c_MPa)
+      .add("sigma_f_MPa", s.sigma_f_MPa)
+      .add("ratio", s.sigma_c_MPa / s.sigma_f_MPa);
   return j;
 }
 
@@ -93,7 +98,7 @@ io::Json errors_json(const cal::Targets& t, const cal::Strengths& s) {
   io::Json j;
   if (t.sigma_c_MPa) j.add("sigma_c", s.sigma_c_MPa / *t.sigma_c_MPa - 1);
   if (t.sigma_f_MPa) j.add("sigma_f", s.sigma_f_MPa / *t.sigma_f_MPa - 1);
-  const double tr = t.ratio ? *t.ratio
+  const double tr = t.ratio                            ? *t.ratio
                     : (t.sigma_c_MPa && t.sigma_f_MPa) ? *t.sigma_c_MPa / *t.sigma_f_MPa
                                                        : cal::kNaN;
   if (std::isfinite(tr)) j.add("ratio", s.sigma_c_MPa / s.sigma_f_MPa / tr - 1);
@@ -200,8 +205,10 @@ void load_problem(const CalibrateArgs& a, Problem& p) {
     try {
       p.targets.validate();
     } catch (const std::invalid_argument&) {
-      throw Exit(kExitBadInput, "calibrate: no targets: give a file with [targets], --target bohai-mean|bohai-max, "
-                                "--sigma-c/--sigma-f/--ratio or --ice");
+      throw Exit(
+          kExitBadInput,
+          "calibrate: no targets: give a file with [targets], --target bohai-mean|bohai-max, "
+          "--sigma-c/--sigma-f/--ratio or --ice");
     }
     p.space = cal::make_space(c);
     try {
@@ -244,7 +251,8 @@ std::unique_ptr<cal::JournalFile> open_journal(const CalibrateArgs& a, const Pro
   auto open = [&](const std::string& path, bool restart) {
     return std::make_unique<cal::JournalFile>(
         path, p.space, p.targets, fingerprint,
-        std::map<std::string, std::string>{{"problem", problem}, {"calibration_toml", cal::to_toml(p.c)}},
+        std::map<std::string, std::string>{{"problem", problem},
+                                           {"calibration_toml", cal::to_toml(p.c)}},
         restart);
   };
   try {
@@ -283,17 +291,20 @@ void solve(const CalibrateArgs& a, Problem& p, const cal::BatchExecutor& executo
 
   std::string target_text;
   if (!c.dataset.empty()) target_text = c.dataset + " ";
-  target_text += "(" + std::string(targets.sigma_c_MPa ? "sigma_c " + fmt(*targets.sigma_c_MPa) + " MPa" : "") +
-                 (targets.sigma_c_MPa && targets.sigma_f_MPa ? ", " : "") +
-                 (targets.sigma_f_MPa ? "sigma_f " + fmt(*targets.sigma_f_MPa) + " MPa" : "") +
-                 (targets.ratio ? std::string(targets.sigma_c_MPa || targets.sigma_f_MPa ? ", " : "") +
-                                      "ratio " + fmt(*targets.ratio)
-                                : "") +
-                 ")";
+  target_text +=
+      "(" +
+      std::string(targets.sigma_c_MPa ? "sigma_c " + fmt(*targets.sigma_c_MPa) + " MPa" : "") +
+      (targets.sigma_c_MPa && targets.sigma_f_MPa ? ", " : "") +
+      (targets.sigma_f_MPa ? "sigma_f " + fmt(*targets.sigma_f_MPa) + " MPa" : "") +
+      (targets.ratio ? std::string(targets.sigma_c_MPa || targets.sigma_f_MPa ? ", " : "") +
+                           "ratio " + fmt(*targets.ratio)
+                     : "") +
+      ")";
   const std::string constraint_text = c.fix == "none" ? "none" : c.fix + " = " + fmt(c.fix_value);
   log("targets " + target_text + ", constraint " + constraint_text + ", method " + c.method +
       (c.method == "scaling" ? "" : " (start: " + c.start + ")") + ", budget " +
-      std::to_string(c.max_evaluations) + " points, tolerance " + fmt(100 * c.rel_tolerance, "%.3g") + " %");
+      std::to_string(c.max_evaluations) + " points, tolerance " +
+      fmt(100 * c.rel_tolerance, "%.3g") + " %");
 
   cal::CalibrationOutcome r;
   try {
@@ -317,7 +328,8 @@ void solve(const CalibrateArgs& a, Problem& p, const cal::BatchExecutor& executo
         *forward, r.fit.point, targets, cases,
         [&](const cal::ValidationRow& row, int done, int total) {
           log("validate " + std::to_string(done) + "/" + std::to_string(total) + " " + row.c.label +
-              ": sigma_c " + fmt(100 * row.err_c, "%+.2f") + " %, sigma_f " + fmt(100 * row.err_f, "%+.2f") + " %");
+              ": sigma_c " + fmt(100 * row.err_c, "%+.2f") + " %, sigma_f " +
+              fmt(100 * row.err_f, "%+.2f") + " %");
         },
         cal::baseline_row(r.fit.strengths, targets));
   }
@@ -325,7 +337,9 @@ void solve(const CalibrateArgs& a, Problem& p, const cal::BatchExecutor& executo
   // JSON (printed with --json, and kept in the result file either way).
   io::Json j;
   j.add("feasible", r.feasible).add("status", r.status).add("reason", r.reason);
-  j.add("converged", r.fit.converged).add("reachable", r.reachable).add("identifiable", r.identifiable);
+  j.add("converged", r.fit.converged)
+      .add("reachable", r.reachable)
+      .add("identifiable", r.identifiable);
   {
     io::Json t;
     if (!c.dataset.empty()) t.add("dataset", c.dataset);
@@ -340,7 +354,8 @@ void solve(const CalibrateArgs& a, Problem& p, const cal::BatchExecutor& executo
     if (c.fix != "none") k.add("value", c.fix_value);
     j.add("constraint", k);
   }
-  j.add("method", c.method).add("start", c.method == "scaling" ? std::string("paper+scaling") : c.start);
+  j.add("method", c.method)
+      .add("start", c.method == "scaling" ? std::string("paper+scaling") : c.start);
   j.add("free", r.fit.free_names);
   if (!r.fit.parameters.empty()) {
     j.add("parameters", params_json(r.fit.point));
@@ -352,9 +367,13 @@ void solve(const CalibrateArgs& a, Problem& p, const cal::BatchExecutor& executo
       st.add("parameter", r.step->parameter)
           .add("quantity", r.step->quantity)
           .add("target", r.step->target)
-          .add("below", io::Json().add(r.step->parameter, r.step->below_t).add("value", r.step->below_value)
+          .add("below", io::Json()
+                            .add(r.step->parameter, r.step->below_t)
+                            .add("value", r.step->below_value)
                             .add("sigma_n_MPa", r.step->below_sigma_n))
-          .add("above", io::Json().add(r.step->parameter, r.step->above_t).add("value", r.step->above_value)
+          .add("above", io::Json()
+                            .add(r.step->parameter, r.step->above_t)
+                            .add("value", r.step->above_value)
                             .add("sigma_n_MPa", r.step->above_sigma_n));
       j.add("step", st);
     }
@@ -382,8 +401,9 @@ void solve(const CalibrateArgs& a, Problem& p, const cal::BatchExecutor& executo
         .add("residuals", r.fit.residual_names)
         .raw("jacobian_unit", json_matrix(r.fit.jacobian))
         .raw("jacobian_physical", json_matrix(r.fit.jacobian_physical))
-        .add("singular_values", std::vector<double>(r.fit.singular_values.data(),
-                                                    r.fit.singular_values.data() + r.fit.singular_values.size()))
+        .add("singular_values",
+             std::vector<double>(r.fit.singular_values.data(),
+                                 r.fit.singular_values.data() + r.fit.singular_values.size()))
         .add("condition_number", r.fit.condition_number);
     j.add("sensitivity", s);
     io::Json u, sig;
@@ -404,8 +424,10 @@ void solve(const CalibrateArgs& a, Problem& p, const cal::BatchExecutor& executo
 
   if (journal) {
     cal::ResultRecord rec;
-    rec.attributes = {{"feasible", r.feasible ? "true" : "false"}, {"status", r.status}, {"method", c.method}};
-    rec.texts = {{"result_json", j.str()}, {"result_toml", result_toml(c, r.fit.point)},
+    rec.attributes = {
+        {"feasible", r.feasible ? "true" : "false"}, {"status", r.status}, {"method", c.method}};
+    rec.texts = {{"result_json", j.str()},
+                 {"result_toml", result_toml(c, r.fit.point)},
                  {"identifiability", r.fit.identifiability}};
     if (!r.fit.parameters.empty()) {
       const cal::Point& p = r.fit.point;
@@ -440,37 +462,44 @@ void solve(const CalibrateArgs& a, Problem& p, const cal::BatchExecutor& executo
     std::printf("%s\n", j.str().c_str());
   } else {
     const cal::Point& p = r.fit.point;
-    std::printf("calibration of %s, constraint %s, method %s\n", target_text.c_str(), constraint_text.c_str(),
-                c.method.c_str());
-    std::printf("  feasible         %s (%s): %s\n", r.feasible ? "yes" : "NO", r.status.c_str(), r.reason.c_str());
+    std::printf("calibration of %s, constraint %s, method %s\n", target_text.c_str(),
+                constraint_text.c_str(), c.method.c_str());
+    std::printf("  feasible         %s (%s): %s\n", r.feasible ? "yes" : "NO", r.status.c_str(),
+                r.reason.c_str());
     if (!r.fit.parameters.empty()) {
       auto sigma_of = [&](const std::string& name) {
         for (size_t i = 0; i < r.fit.free_names.size() && i < r.fit.parameter_sigma.size(); ++i)
           if (r.fit.free_names[i] == name)
-            return "  (1-sigma " + fmt(r.fit.parameter_sigma[i]) + " at " + fmt(100 * c.scatter, "%.3g") +
-                   " % target scatter)";
+            return "  (1-sigma " + fmt(r.fit.parameter_sigma[i]) + " at " +
+                   fmt(100 * c.scatter, "%.3g") + " % target scatter)";
         return std::string(space.is_free(name) ? "" : "  (fixed)");
       };
-      std::printf("  sigma_n^b        %.5g MPa%s\n", p.sigma_n_MPa, sigma_of("sigma_n_MPa").c_str());
-      std::printf("  alpha            %.5g%s  (sigma_s^b %.5g MPa)\n", p.alpha(), sigma_of("alpha").c_str(),
-                  p.sigma_s_MPa);
+      std::printf("  sigma_n^b        %.5g MPa%s\n", p.sigma_n_MPa,
+                  sigma_of("sigma_n_MPa").c_str());
+      std::printf("  alpha            %.5g%s  (sigma_s^b %.5g MPa)\n", p.alpha(),
+                  sigma_of("alpha").c_str(), p.sigma_s_MPa);
       std::printf("  mu_b             %.5g%s\n", p.mu_b, sigma_of("mu_b").c_str());
       const auto& s = r.fit.strengths;
       auto err = [&](std::optional<double> t, double v) {
         return t ? " (" + fmt(100 * (v / *t - 1), "%+.2f") + " %)" : std::string();
       };
-      std::printf("  sigma_c          %.4g MPa%s\n", s.sigma_c_MPa, err(targets.sigma_c_MPa, s.sigma_c_MPa).c_str());
-      std::printf("  sigma_f          %.4g MPa%s\n", s.sigma_f_MPa, err(targets.sigma_f_MPa, s.sigma_f_MPa).c_str());
+      std::printf("  sigma_c          %.4g MPa%s\n", s.sigma_c_MPa,
+                  err(targets.sigma_c_MPa, s.sigma_c_MPa).c_str());
+      std::printf("  sigma_f          %.4g MPa%s\n", s.sigma_f_MPa,
+                  err(targets.sigma_f_MPa, s.sigma_f_MPa).c_str());
       std::printf("  ratio            %.4g\n", s.sigma_c_MPa / s.sigma_f_MPa);
     }
-    std::printf("  evaluations      %d forward pairs (start %d, search %d; %d reused from the journal), "
-                "first within tolerance: %d; sensitivity %d more\n",
-                r.evaluations, r.start_evaluations, r.search_evaluations, r.reused, r.evaluations_to_tolerance,
-                r.sensitivity_evaluations);
-    std::printf("  wall time        %.1f s to the fit, %.1f s with the sensitivity\n", r.wall_s, r.total_wall_s);
+    std::printf(
+        "  evaluations      %d forward pairs (start %d, search %d; %d reused from the journal), "
+        "first within tolerance: %d; sensitivity %d more\n",
+        r.evaluations, r.start_evaluations, r.search_evaluations, r.reused,
+        r.evaluations_to_tolerance, r.sensitivity_evaluations);
+    std::printf("  wall time        %.1f s to the fit, %.1f s with the sensitivity\n", r.wall_s,
+                r.total_wall_s);
     if (r.fit.jacobian.size() > 0) {
-      std::printf("  sensitivity      d(relative error)/d(parameter), condition number %s (unit box):\n",
-                  fmt(r.fit.condition_number).c_str());
+      std::printf(
+          "  sensitivity      d(relative error)/d(parameter), condition number %s (unit box):\n",
+          fmt(r.fit.condition_number).c_str());
       for (int i = 0; i < r.fit.jacobian_physical.rows(); ++i) {
         std::printf("    %-8s", r.fit.residual_names[i].c_str());
         for (int k = 0; k < r.fit.jacobian_physical.cols(); ++k)
@@ -482,16 +511,21 @@ void solve(const CalibrateArgs& a, Problem& p, const cal::BatchExecutor& executo
     if (!r.run_overrides.empty()) {
       std::string sets;
       for (const std::string& o : r.run_overrides) sets += " --set " + o;
-      std::printf("  reproduce        icedem run %s%s\n", cal::compression_path(c).c_str(), sets.c_str());
-      std::printf("                   icedem run %s%s\n", cal::bending_path(c).c_str(), sets.c_str());
+      std::printf("  reproduce        icedem run %s%s\n", cal::compression_path(c).c_str(),
+                  sets.c_str());
+      std::printf("                   icedem run %s%s\n", cal::bending_path(c).c_str(),
+                  sets.c_str());
       if (!c.replica_dt_fractions.empty()) {
         std::string l;
         for (double x : c.replica_dt_fractions) l += (l.empty() ? "" : ", ") + cal::round_trip(x);
-        std::printf("                   (each strength is the mean over --set run.dt_fraction=%s)\n", l.c_str());
+        std::printf(
+            "                   (each strength is the mean over --set run.dt_fraction=%s)\n",
+            l.c_str());
       }
     }
     if (validation) {
-      std::printf("forward validation (fresh runs):\n%s", cal::validation_table(*validation, targets).c_str());
+      std::printf("forward validation (fresh runs):\n%s",
+                  cal::validation_table(*validation, targets).c_str());
     }
     if (journal) std::printf("  result           %s\n", journal->path().c_str());
   }
@@ -542,54 +576,71 @@ void add_calibrate_command(CLI::App& app) {
   cmd->add_option("file", a->file, "Calibration file (TOML), e.g. examples/calibrate.toml");
   cmd->add_option("--target", a->target, "Field statistics: bohai-mean or bohai-max")
       ->check(CLI::IsMember({"bohai-mean", "bohai-max"}));
-  cmd->add_option("--sigma-c", a->sigma_c, "Target compressive strength [MPa]")->check(CLI::PositiveNumber);
-  cmd->add_option("--sigma-f", a->sigma_f, "Target flexural strength [MPa]")->check(CLI::PositiveNumber);
+  cmd->add_option("--sigma-c", a->sigma_c, "Target compressive strength [MPa]")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--sigma-f", a->sigma_f, "Target flexural strength [MPa]")
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--ratio", a->ratio, "Target sigma_c / sigma_f")->check(CLI::PositiveNumber);
   cmd->add_flag("--ice", a->ice,
                 "Targets from the generic ice relations (icedem ice) at --temperature, --salinity, "
                 "--strain-rate, --ice-type");
-  cmd->add_option("--temperature", a->temperature, "With --ice: ice temperature [C]")->capture_default_str();
-  cmd->add_option("--salinity", a->salinity, "With --ice: bulk salinity [ppt]")->capture_default_str();
-  cmd->add_option("--strain-rate", a->strain_rate, "With --ice: strain rate [1/s]")->capture_default_str();
-  cmd->add_option("--ice-type", a->ice_type, "With --ice: granular, horizontal-columnar, vertical-columnar")
+  cmd->add_option("--temperature", a->temperature, "With --ice: ice temperature [C]")
+      ->capture_default_str();
+  cmd->add_option("--salinity", a->salinity, "With --ice: bulk salinity [ppt]")
+      ->capture_default_str();
+  cmd->add_option("--strain-rate", a->strain_rate, "With --ice: strain rate [1/s]")
+      ->capture_default_str();
+  cmd->add_option("--ice-type", a->ice_type,
+                  "With --ice: granular, horizontal-columnar, vertical-columnar")
       ->capture_default_str();
   cmd->add_option("--constraint", a->constraint,
-                  "Fix one unknown (docs/model.md 9): alpha=VALUE (default alpha=1, the paper's), mu_b=VALUE, or none");
-  cmd->add_option("--method", a->method, "scaling (default), bobyqa, cobyla, sbplx, neldermead, direct-l, crs2, "
-                                         "isres, esch, multistart, ceres-lm, ceres-surrogate");
+                  "Fix one unknown (docs/model.md 9): alpha=VALUE (default alpha=1, the paper's), "
+                  "mu_b=VALUE, or none");
+  cmd->add_option("--method", a->method,
+                  "scaling (default), bobyqa, cobyla, sbplx, neldermead, direct-l, crs2, "
+                  "isres, esch, multistart, ceres-lm, ceres-surrogate");
   cmd->add_option("--start", a->start, "Start of the optimiser: scaling (default), paper, initial")
       ->check(CLI::IsMember({"scaling", "paper", "initial"}));
   cmd->add_option("--max-evaluations", a->max_evaluations, "Budget of forward pairs (default 20)")
       ->check(CLI::Range(1, 10000));
-  cmd->add_option("--tolerance", a->tolerance, "Relative error to reach on every target (default 0.01)")
+  cmd->add_option("--tolerance", a->tolerance,
+                  "Relative error to reach on every target (default 0.01)")
       ->check(CLI::Range(1e-6, 0.99));
   cmd->add_option("--scatter", a->scatter, "Relative 1-sigma scatter of the targets (default 0.1)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--threads", a->threads, "Points side by side in difference stencils (default 2)")
       ->check(CLI::Range(1, 64));
-  cmd->add_option("--compression", a->compression, "Base compression run file (default examples/compression.toml)");
+  cmd->add_option("--compression", a->compression,
+                  "Base compression run file (default examples/compression.toml)");
   cmd->add_option("--bending", a->bending, "Base bending run file (default examples/bending.toml)");
-  cmd->add_option("--set", a->set, "Override a key of both run files: section.key=value (repeatable)");
+  cmd->add_option("--set", a->set,
+                  "Override a key of both run files: section.key=value (repeatable)");
   add_section_option(cmd, a->section);
   cmd->add_option("--replicas", a->replicas,
-                  "Each point the mean over runs at these time-step fractions (comma list), e.g. 0.75,0.8,0.85")
+                  "Each point the mean over runs at these time-step fractions (comma list), e.g. "
+                  "0.75,0.8,0.85")
       ->delimiter(',');
   a->out_option = cmd->add_option(
       "--out", a->out,
       "Journal and result (HDF5); resumed when it exists; \"\" = none. Default: named after the "
-      "targets and the constraint, e.g. calibration_bohai-mean.h5, calibration_sigma_c3_sigma_f1.2_mu_b0.h5");
-  cmd->add_flag("--restart", a->restart, "Discard the existing journal (at --out, or this problem's default file)");
-  cmd->add_flag("--validate", a->validate, "Forward-validate the fit (fresh runs, [validate] of the file)");
-  cmd->add_flag("--no-sensitivity", a->no_sensitivity, "Skip the Jacobian (saves 2 pairs per free parameter)");
+      "targets and the constraint, e.g. calibration_bohai-mean.h5, "
+      "calibration_sigma_c3_sigma_f1.2_mu_b0.h5");
+  cmd->add_flag("--restart", a->restart,
+                "Discard the existing journal (at --out, or this problem's default file)");
+  cmd->add_flag("--validate", a->validate,
+                "Forward-validate the fit (fresh runs, [validate] of the file)");
+  cmd->add_flag("--no-sensitivity", a->no_sensitivity,
+                "Skip the Jacobian (saves 2 pairs per free parameter)");
   cmd->add_flag("--json", a->json, "Print exactly one JSON object on stdout");
   cmd->add_flag("--quiet", a->quiet, "No progress on stderr");
   cmd->add_flag("--print-config", a->print_config,
                 "Print the resolved calibration file (every key with its value) and exit");
   add_rank_options(cmd, a->ranks);
 #ifdef ICEDEM_HAVE_MPI
-  cmd->footer("Under mpirun the forward runs of every batch (the multistart population, difference "
-              "stencils, the sensitivity) go to the ranks; rank 0 writes the output, the same as a "
-              "threaded run (docs/distributed.md).");
+  cmd->footer(
+      "Under mpirun the forward runs of every batch (the multistart population, difference "
+      "stencils, the sensitivity) go to the ranks; rank 0 writes the output, the same as a "
+      "threaded run (docs/distributed.md).");
 #endif
   cmd->callback([a] { calibrate_command(*a); });
 }

@@ -69,18 +69,23 @@ void load_problem(const InvertArgs& a, Problem& p) {
       const auto eq = a.constraint.find('=');
       const std::string name = a.constraint.substr(0, eq);
       if (name != "alpha" && name != "mu_b")
-        throw Exit(kExitBadInput, "invert: --constraint " + a.constraint + ": expected alpha=VALUE or mu_b=VALUE");
+        throw Exit(kExitBadInput,
+                   "invert: --constraint " + a.constraint + ": expected alpha=VALUE or mu_b=VALUE");
       c.fix = name;
-      c.fix_value = eq == std::string::npos ? (name == "alpha" ? 1.0 : 0.0) : std::stod(a.constraint.substr(eq + 1));
+      c.fix_value = eq == std::string::npos ? (name == "alpha" ? 1.0 : 0.0)
+                                            : std::stod(a.constraint.substr(eq + 1));
     }
     if (c.fix == "none")
-      throw Exit(kExitBadInput, "invert: a pair (sigma_c, sigma_f) fixes two unknowns: give --constraint alpha=V or mu_b=V");
+      throw Exit(kExitBadInput,
+                 "invert: a pair (sigma_c, sigma_f) fixes two unknowns: give --constraint alpha=V "
+                 "or mu_b=V");
     pairs = cal::read_pairs_csv(a.file);
     forward.emplace(cal::make_forward(c));
   } catch (const io::ConfigError& e) {
     throw Exit(kExitBadInput, std::string("invert: ") + e.what());
   } catch (const std::invalid_argument&) {
-    throw Exit(kExitBadInput, "invert: --constraint " + a.constraint + ": the value is not a number");
+    throw Exit(kExitBadInput,
+               "invert: --constraint " + a.constraint + ": the value is not a number");
   }
   // The tabulated parameter is the one the constraint leaves free.
   o.shape = c.fix == "alpha" ? "mu_b" : "alpha";
@@ -89,7 +94,8 @@ void load_problem(const InvertArgs& a, Problem& p) {
   o.lower = range.lower;
   o.upper = range.upper;
   if (!a.range.empty()) {
-    if (a.range.size() != 2) throw Exit(kExitBadInput, "invert: --range takes two numbers, LOWER,UPPER");
+    if (a.range.size() != 2)
+      throw Exit(kExitBadInput, "invert: --range takes two numbers, LOWER,UPPER");
     o.lower = a.range[0], o.upper = a.range[1];
   }
   o.sigma_n_lower = c.sigma_n.lower;
@@ -140,7 +146,8 @@ void solve(const InvertArgs& a, const Problem& p, const cal::BatchExecutor& exec
     if (!f) throw Exit(kExitFailure, "invert: cannot write " + a.out);
   }
   int feasible = 0, within = 0, checked = 0;
-  for (const auto& r : rep.rows) feasible += r.feasible, within += r.within_tolerance, checked += r.checked;
+  for (const auto& r : rep.rows)
+    feasible += r.feasible, within += r.within_tolerance, checked += r.checked;
   if (a.json) {
     io::Json j;
     io::Json table;
@@ -184,15 +191,18 @@ void solve(const InvertArgs& a, const Problem& p, const cal::BatchExecutor& exec
     if (!a.out.empty()) j.add("out", a.out);
     std::printf("%s\n", j.str().c_str());
   } else {
-    std::printf("inverted %zu pairs with %s = %s: %d feasible, %d of %d checked within %s %%; %d forward pairs, %.1f s\n",
-                rep.rows.size(), c.fix.c_str(), fmt(o.fixed_value).c_str(), feasible, within, checked,
-                fmt(100 * o.rel_tolerance, "%.3g").c_str(), rep.evaluations, rep.wall_s);
-    std::printf("  %-10s %8s %8s %7s %8s %10s %8s %9s %9s\n", "id", "sigma_c", "sigma_f", "ratio", "feasible",
-                "sigma_n", o.shape.c_str(), "err_c %", "err_f %");
+    std::printf(
+        "inverted %zu pairs with %s = %s: %d feasible, %d of %d checked within %s %%; %d forward "
+        "pairs, %.1f s\n",
+        rep.rows.size(), c.fix.c_str(), fmt(o.fixed_value).c_str(), feasible, within, checked,
+        fmt(100 * o.rel_tolerance, "%.3g").c_str(), rep.evaluations, rep.wall_s);
+    std::printf("  %-10s %8s %8s %7s %8s %10s %8s %9s %9s\n", "id", "sigma_c", "sigma_f", "ratio",
+                "feasible", "sigma_n", o.shape.c_str(), "err_c %", "err_f %");
     for (const auto& r : rep.rows)
-      std::printf("  %-10s %8.4g %8.4g %7.4g %8s %10.4g %8.4g %9s %9s\n", r.pair.id.c_str(), r.pair.sigma_c_MPa,
-                  r.pair.sigma_f_MPa, r.pair.sigma_c_MPa / r.pair.sigma_f_MPa, r.feasible ? "yes" : "no",
-                  r.point.sigma_n_MPa, o.shape == "mu_b" ? r.point.mu_b : r.point.alpha(),
+      std::printf("  %-10s %8.4g %8.4g %7.4g %8s %10.4g %8.4g %9s %9s\n", r.pair.id.c_str(),
+                  r.pair.sigma_c_MPa, r.pair.sigma_f_MPa, r.pair.sigma_c_MPa / r.pair.sigma_f_MPa,
+                  r.feasible ? "yes" : "no", r.point.sigma_n_MPa,
+                  o.shape == "mu_b" ? r.point.mu_b : r.point.alpha(),
                   r.checked ? fmt(100 * r.err_c, "%+.2f").c_str() : "-",
                   r.checked ? fmt(100 * r.err_f, "%+.2f").c_str() : "-");
     if (!a.out.empty()) std::printf("  fitted           %s\n", a.out.c_str());
@@ -221,19 +231,26 @@ void add_invert_command(CLI::App& app) {
   auto a = std::make_shared<InvertArgs>();
   CLI::App* cmd = app.add_subcommand(
       "invert", "Many (sigma_c, sigma_f) pairs to bond parameters at once, sharing forward runs");
-  cmd->add_option("file", a->file, "CSV with columns sigma_c_MPa, sigma_f_MPa (and id)")->required();
+  cmd->add_option("file", a->file, "CSV with columns sigma_c_MPa, sigma_f_MPa (and id)")
+      ->required();
   cmd->add_option("--out", a->out, "Write the fitted rows to this CSV");
-  cmd->add_option("--calibration", a->calibration,
-                  "Calibration file for scenes, overrides, constraint and bounds (examples/calibrate.toml)");
-  cmd->add_option("--constraint", a->constraint, "alpha=VALUE (default alpha=1: tabulate mu_b) or mu_b=VALUE");
-  cmd->add_option("--range", a->range, "Range of the tabulated parameter, LOWER,UPPER")->delimiter(',');
+  cmd->add_option(
+      "--calibration", a->calibration,
+      "Calibration file for scenes, overrides, constraint and bounds (examples/calibrate.toml)");
+  cmd->add_option("--constraint", a->constraint,
+                  "alpha=VALUE (default alpha=1: tabulate mu_b) or mu_b=VALUE");
+  cmd->add_option("--range", a->range, "Range of the tabulated parameter, LOWER,UPPER")
+      ->delimiter(',');
   cmd->add_option("--table-points", a->table_points, "Forward pairs in the table")
       ->check(CLI::Range(2, 100))
       ->capture_default_str();
-  cmd->add_option("--reference-sigma-n", a->reference_sigma_n, "sigma_n of the table [MPa] (default: from the pairs)")
+  cmd->add_option("--reference-sigma-n", a->reference_sigma_n,
+                  "sigma_n of the table [MPa] (default: from the pairs)")
       ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--check", a->check, "Forward-check all pairs, none, or N spread pairs")->capture_default_str();
-  cmd->add_option("--polish", a->polish, "Newton corrections per checked pair outside the tolerance")
+  cmd->add_option("--check", a->check, "Forward-check all pairs, none, or N spread pairs")
+      ->capture_default_str();
+  cmd->add_option("--polish", a->polish,
+                  "Newton corrections per checked pair outside the tolerance")
       ->check(CLI::Range(0, 20))
       ->capture_default_str();
   cmd->add_option("--tolerance", a->tolerance, "Relative error a check must reach")
@@ -241,17 +258,20 @@ void add_invert_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--compression", a->compression, "Base compression run file");
   cmd->add_option("--bending", a->bending, "Base bending run file");
-  cmd->add_option("--set", a->set, "Override a key of both run files: section.key=value (repeatable)");
+  cmd->add_option("--set", a->set,
+                  "Override a key of both run files: section.key=value (repeatable)");
   add_section_option(cmd, a->section);
   cmd->add_flag("--json", a->json, "Print exactly one JSON object on stdout");
   cmd->add_flag("--quiet", a->quiet, "No progress on stderr");
-  cmd->add_option("--threads", a->threads,
-                  "Forward pairs side by side in a batch: the table, each round of checks (default 1)")
+  cmd->add_option(
+         "--threads", a->threads,
+         "Forward pairs side by side in a batch: the table, each round of checks (default 1)")
       ->check(CLI::Range(1, 64));
   add_rank_options(cmd, a->ranks);
 #ifdef ICEDEM_HAVE_MPI
-  cmd->footer("Under mpirun the forward runs (the table, each round of checks) go to the ranks; rank 0 "
-              "writes the output, the same as a threaded run (docs/distributed.md).");
+  cmd->footer(
+      "Under mpirun the forward runs (the table, each round of checks) go to the ranks; rank 0 "
+      "writes the output, the same as a threaded run (docs/distributed.md).");
 #endif
   cmd->callback([a] { invert_command(*a); });
 }

@@ -4,12 +4,12 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 
 #include "apps/commands.h"
 #include "apps/common.h"
 #include "io/result_file.h"
 #include "parallel/thread_pool.h"
-#include <memory>
 
 namespace app {
 
@@ -47,7 +47,8 @@ std::vector<dem::Result> run_repeats(const io::RunConfig& base, int n, int jobs,
 
 // A scene whose seed draws a new sample: a random packing, or a lattice with imperfections.
 bool seed_varies_sample(const io::RunConfig& c) {
-  const bool random = std::visit([](const auto& s) { return s.lattice == dem::Lattice::Random; }, c.scene);
+  const bool random =
+      std::visit([](const auto& s) { return s.lattice == dem::Lattice::Random; }, c.scene);
   return random || c.material.position_jitter > 0 || c.material.weibull_modulus > 0;
 }
 
@@ -61,16 +62,18 @@ void run_command(RunArgs a) {
     for (const std::string& o : io::section_overrides(a.section)) overrides.push_back(o);
   const io::RunConfig cfg = load_run_config(a.file, overrides);
   if (a.repeat > 1 && !seed_varies_sample(cfg))
-    throw Exit(kExitBadInput,
-               a.file + (ensemble ? ": --realizations " : ": --repeat ") + std::to_string(a.repeat) +
-                   " needs samples that differ by seed: a random packing (lattice = \"random\"), "
-                   "imperfections.position_jitter > 0 or imperfections.weibull_modulus >= 1 (a perfect "
-                   "lattice repeats itself exactly)");
+    throw Exit(
+        kExitBadInput,
+        a.file + (ensemble ? ": --realizations " : ": --repeat ") + std::to_string(a.repeat) +
+            " needs samples that differ by seed: a random packing (lattice = \"random\"), "
+            "imperfections.position_jitter > 0 or imperfections.weibull_modulus >= 1 (a perfect "
+            "lattice repeats itself exactly)");
   std::vector<dem::Result> runs;
   if (a.repeat > 1) {
     runs = run_repeats(cfg, a.repeat, a.jobs, a.quiet);
   } else {
-    runs.push_back(run_forward(cfg, a.quiet ? dem::Hooks{} : stderr_progress("run " + cfg.scene_name)));
+    runs.push_back(
+        run_forward(cfg, a.quiet ? dem::Hooks{} : stderr_progress("run " + cfg.scene_name)));
   }
   const dem::Result& r = runs.front();
   for (const dem::Result& x : runs)
@@ -93,7 +96,8 @@ void run_command(RunArgs a) {
   std::vector<double> values;
   for (const dem::Result& x : runs) values.push_back(x.peak_stress / 1e6);
   for (double v : values) mean += v / values.size();
-  for (double v : values) sd += values.size() > 1 ? (v - mean) * (v - mean) / (values.size() - 1) : 0;
+  for (double v : values)
+    sd += values.size() > 1 ? (v - mean) * (v - mean) / (values.size() - 1) : 0;
   sd = std::sqrt(sd);
 
   if (a.json) {
@@ -138,11 +142,13 @@ void add_run_command(CLI::App& app) {
   cmd->add_flag("--quiet", a->quiet, "No progress on stderr");
   cmd->add_option("--repeat", a->repeat, "Run N seeds (seed, seed+1, ...) and report mean and std")
       ->check(CLI::Range(1, 10000));
-  cmd->add_option("--realizations", a->realizations,
-                  "Run N samples (seeds seed, seed+1, ...) and report their mean as peak_stress_MPa, with "
-                  "peak_stress_sd_MPa and peak_stress_sem_MPa")
+  cmd->add_option(
+         "--realizations", a->realizations,
+         "Run N samples (seeds seed, seed+1, ...) and report their mean as peak_stress_MPa, with "
+         "peak_stress_sd_MPa and peak_stress_sem_MPa")
       ->check(CLI::Range(1, 10000));
-  cmd->add_option("--jobs", a->jobs, "Worker threads for --repeat and --realizations (default: all cores)")
+  cmd->add_option("--jobs", a->jobs,
+                  "Worker threads for --repeat and --realizations (default: all cores)")
       ->check(CLI::Range(0, 1024));
   cmd->callback([a] { run_command(*a); });
 }

@@ -1,14 +1,15 @@
 // `icedem study NAME [--jobs N] [--replicates N] [--csv FILE]`: built-in convergence and
 // sensitivity studies of the two scenes. Each case is the scene's defaults plus overrides, run
 // at several perturbed time-step fractions (docs/model.md 5.4: a perfect lattice fails by a
-// cascade, so single runs scatter by a percent or two); the table gives the mean, the scatter, the change
-// against a reference case, the steps and the wall time per run. Every run's peak load is also
-// read through each section rule (the peak force does not depend on it; --sections-csv FILE),
+// cascade, so single runs scatter by a percent or two); the table gives the mean, the scatter, the
+// change against a reference case, the steps and the wall time per run. Every run's peak load is
+// also read through each section rule (the peak force does not depend on it; --sections-csv FILE),
 // and the particle-size study fits a size law sigma(D) to each scene and rule.
 #include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <fstream>
 #include <map>
 #include <memory>
@@ -16,7 +17,6 @@
 #include <sstream>
 #include <thread>
 #include <variant>
-#include <ctime>
 
 #include "apps/commands.h"
 #include "apps/common.h"
@@ -76,9 +76,10 @@ std::map<std::string, Study> studies() {
     s["quasi-static"] = q;
   }
   {
-    Study g{"Three-point bending geometry (docs/model.md 5.2): stacking, span, tool radius, "
-            "particle size.",
-            {}};
+    Study g{
+        "Three-point bending geometry (docs/model.md 5.2): stacking, span, tool radius, "
+        "particle size.",
+        {}};
     for (std::string st : {"width", "height"})
       g.cases.push_back(c("stacking", st, "bending", {"bending.stacking=" + st}, st == "width"));
     for (double span : {300.0, 400.0, 460.0})
@@ -90,8 +91,8 @@ std::map<std::string, Study> studies() {
                            "bending.support_radius_mm=" + std::to_string(r)},
                           r == 10.0));
     for (double d : {16.0, 12.0, 8.0})
-      g.cases.push_back(c("particle size", "D " + std::to_string(static_cast<int>(d)) + " mm", "bending",
-                          {"bending.diameter_mm=" + std::to_string(d)}, d == 8.0));
+      g.cases.push_back(c("particle size", "D " + std::to_string(static_cast<int>(d)) + " mm",
+                          "bending", {"bending.diameter_mm=" + std::to_string(d)}, d == 8.0));
     s["bending-geometry"] = g;
   }
   {
@@ -116,13 +117,16 @@ std::map<std::string, Study> studies() {
       const std::string sec = scene == "compression" ? "compression." : "bending.";
       const std::string slow = scene == "compression" ? "0.003125" : "0.0015625";
       const std::vector<std::string> ref = {sec + "loading_speed_m_s=" + slow,
-                                            sec + "approach_speed_m_s=" + slow, "run.dt_fraction=0.4"};
+                                            sec + "approach_speed_m_s=" + slow,
+                                            "run.dt_fraction=0.4"};
       a.cases.push_back(c(scene, "reference (slow, dt 0.4)", scene, ref, true));
       a.cases.push_back(c(scene, "defaults", scene, {}));
-      a.cases.push_back(c(scene, "2x loading speed", scene,
-                          {sec + "loading_speed_m_s=" + std::string(scene == "compression" ? "0.025" : "0.0125")}));
+      a.cases.push_back(c(
+          scene, "2x loading speed", scene,
+          {sec + "loading_speed_m_s=" + std::string(scene == "compression" ? "0.025" : "0.0125")}));
       a.cases.push_back(c(scene, "no fast approach", scene,
-                          {sec + "approach_speed_m_s=" + std::string(scene == "compression" ? "0.0125" : "0.00625")}));
+                          {sec + "approach_speed_m_s=" +
+                           std::string(scene == "compression" ? "0.0125" : "0.00625")}));
       a.cases.push_back(c(scene, "dt_fraction 0.4", scene, {"run.dt_fraction=0.4"}));
       a.cases.push_back(c(scene, "stop_fraction 0.8", scene, {"run.stop_fraction=0.8"}));
       a.cases.push_back(c(scene, "local damping 0.9", scene, {"run.local_damping=0.9"}));
@@ -132,8 +136,9 @@ std::map<std::string, Study> studies() {
                           {"material.density_kg_m3=3680", sec + "loading_speed_scaling=none"}));
       // Further knobs: each one default moved towards cheaper or dearer.
       const bool comp = scene == "compression";
-      a.cases.push_back(c(scene, "0.5x loading speed", scene,
-                          {sec + "loading_speed_m_s=" + std::string(comp ? "0.00625" : "0.003125")}));
+      a.cases.push_back(
+          c(scene, "0.5x loading speed", scene,
+            {sec + "loading_speed_m_s=" + std::string(comp ? "0.00625" : "0.003125")}));
       a.cases.push_back(c(scene, "4x loading speed", scene,
                           {sec + "loading_speed_m_s=" + std::string(comp ? "0.05" : "0.025")}));
       a.cases.push_back(c(scene, "approach 0.1 m/s", scene, {sec + "approach_speed_m_s=0.1"}));
@@ -154,8 +159,12 @@ std::map<std::string, Study> studies() {
     // One run per size gives all three section rules (the peak force does not depend on the
     // rule). Compression in the paper's 100 x 75 x 228.6 mm box, bending in its 52 x 60 mm
     // beam: which rule's strength settles as D shrinks (docs/reproduction.md, section 3).
-    Study z{"Particle size: sigma_c and sigma_f against D under each section rule, with a fitted size law.",
-            {}, 1, true};
+    Study z{
+        "Particle size: sigma_c and sigma_f against D under each section rule, with a fitted size "
+        "law.",
+        {},
+        1,
+        true};
     for (double d : {20.0, 14.0, 10.0, 7.0, 5.0})
       z.cases.push_back(c("compression", "D " + number_label(d) + " mm", "compression",
                           {"compression.diameter_mm=" + number_label(d)}, d == 5.0));
@@ -181,7 +190,7 @@ struct CaseResult {
 // What one section rule makes of a case's geometry.
 struct RuleSection {
   std::string rule;
-  double stress_per_force = 0;  // [1/m^2]
+  double stress_per_force = 0;   // [1/m^2]
   double width = 0, height = 0;  // [m]
 };
 
@@ -269,20 +278,25 @@ LineFit fit_line(const std::vector<double>& x, const std::vector<double>& y) {
 // squares in sigma, and sigma = k D^p, fitted in log-log; the change from the coarsest to the
 // finest size says how far the rule's strength is from settled.
 void print_size_laws(const std::vector<StudyCase>& cases, const std::vector<CaseResult>& results) {
-  std::printf("\nSize laws: sigma(D) = sigma_inf (1 + c D) and sigma = k D^p, D in mm (r2 and the largest\n"
-              "relative residual give the fit quality; with 2 sizes every fit is exact):\n\n");
-  std::printf("| scene | section | sizes | coarsest -> finest (MPa) | change | sigma_inf (MPa) | c (1/mm) | r2 | max resid | p | r2 (power) |\n");
+  std::printf(
+      "\nSize laws: sigma(D) = sigma_inf (1 + c D) and sigma = k D^p, D in mm (r2 and the largest\n"
+      "relative residual give the fit quality; with 2 sizes every fit is exact):\n\n");
+  std::printf(
+      "| scene | section | sizes | coarsest -> finest (MPa) | change | sigma_inf (MPa) | c (1/mm) "
+      "| r2 | max resid | p | r2 (power) |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
   std::vector<std::string> groups;
   for (const StudyCase& sc : cases)
-    if (std::find(groups.begin(), groups.end(), sc.group) == groups.end()) groups.push_back(sc.group);
+    if (std::find(groups.begin(), groups.end(), sc.group) == groups.end())
+      groups.push_back(sc.group);
   for (const std::string& g : groups)
     for (const std::string& rule : io::section_rule_names()) {
       std::vector<std::pair<double, double>> pts;  // (D, mean sigma), coarsest first
       for (size_t k = 0; k < cases.size(); ++k)
         if (cases[k].group == g && results[k].sections.count(rule))
           pts.push_back({results[k].diameter_mm, mean(results[k].sections.at(rule))});
-      std::sort(pts.begin(), pts.end(), [](const auto& p, const auto& q) { return p.first > q.first; });
+      std::sort(pts.begin(), pts.end(),
+                [](const auto& p, const auto& q) { return p.first > q.first; });
       if (pts.empty()) continue;
       std::vector<double> d, s, ld, ls;
       for (const auto& [dm, sg] : pts) {
@@ -292,9 +306,12 @@ void print_size_laws(const std::vector<StudyCase>& cases, const std::vector<Case
         ls.push_back(std::log(sg));
       }
       const LineFit lin = fit_line(d, s), pw = fit_line(ld, ls);
-      std::printf("| %s | %s | %zu | %.4f -> %.4f | %+.1f %% | %.4f | %.4g | %.4f | %.2f %% | %.4f | %.4f |\n",
-                  g.c_str(), rule.c_str(), pts.size(), s.front(), s.back(), 100 * (s.back() / s.front() - 1),
-                  lin.a, lin.b / lin.a, lin.r2, 100 * lin.max_rel, pw.b, pw.r2);
+      std::printf(
+          "| %s | %s | %zu | %.4f -> %.4f | %+.1f %% | %.4f | %.4g | %.4f | %.2f %% | %.4f | %.4f "
+          "|\n",
+          g.c_str(), rule.c_str(), pts.size(), s.front(), s.back(),
+          100 * (s.back() / s.front() - 1), lin.a, lin.b / lin.a, lin.r2, 100 * lin.max_rel, pw.b,
+          pw.r2);
     }
 }
 
@@ -306,7 +323,7 @@ struct StudyArgs {
   std::string only_group;
   std::vector<std::string> only_cases;  // labels; empty = all
   std::string section;                  // --section: both scenes' rule for the main table
-  std::vector<std::string> set;  // overrides for every case
+  std::vector<std::string> set;         // overrides for every case
 };
 
 // The cases of `study` that a selects, every configuration checked.
@@ -360,7 +377,8 @@ std::vector<CaseResult> run_cases(const StudyArgs& a, const std::vector<StudyCas
   };
   std::atomic<size_t> done{0};
   std::mutex print;
-  const int workers = std::max(1, a.jobs > 0 ? a.jobs : static_cast<int>(std::thread::hardware_concurrency()));
+  const int workers =
+      std::max(1, a.jobs > 0 ? a.jobs : static_cast<int>(std::thread::hardware_concurrency()));
   std::fprintf(stderr, "study %s: %zu runs on %d threads\n", a.name.c_str(), jobs.size(), workers);
   parallel::for_each_index(jobs.size(), workers, [&](size_t k) {
     const StudyCase& sc = cases[jobs[k].case_index];
@@ -390,10 +408,11 @@ std::vector<CaseResult> run_cases(const StudyArgs& a, const std::vector<StudyCas
     for (const RuleSection& rs : rule_sections(cfg)) {
       cr.sections[rs.rule].push_back(r.peak_force * rs.stress_per_force / 1e6);
       if (!a.sections_csv.empty())
-        sections_csv << sc.group << "," << sc.label << "," << sc.scene << "," << cr.diameter_mm << ","
-                     << jobs[k].replicate << "," << rs.rule << "," << r.peak_force * rs.stress_per_force / 1e6
-                     << "," << r.peak_force << "," << 1e3 * rs.width << "," << 1e3 * rs.height << ","
-                     << r.particles << "," << r.steps << "," << cpu[k] << "\n";
+        sections_csv << sc.group << "," << sc.label << "," << sc.scene << "," << cr.diameter_mm
+                     << "," << jobs[k].replicate << "," << rs.rule << ","
+                     << r.peak_force * rs.stress_per_force / 1e6 << "," << r.peak_force << ","
+                     << 1e3 * rs.width << "," << 1e3 * rs.height << "," << r.particles << ","
+                     << r.steps << "," << cpu[k] << "\n";
     }
     cr.steps.push_back(r.steps);
     cr.wall_s.push_back(r.wall_s);
@@ -417,10 +436,13 @@ void print_results(const StudyArgs& a, const Study& study, const std::vector<Stu
   for (size_t k = 0; k < cases.size(); ++k)
     if (cases[k].reference) reference[cases[k].group] = mean(results[k].values_MPa);
   std::printf("%s\n\n", study.description.c_str());
-  std::printf("| group | case | mean (MPa) | std (MPa) | vs reference | steps | wall per run (s) | CPU per run (s) | failed |\n");
+  std::printf(
+      "| group | case | mean (MPa) | std (MPa) | vs reference | steps | wall per run (s) | CPU per "
+      "run (s) | failed |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|\n");
   std::ostringstream csv;
-  csv << "group,case,scene,mean_MPa,std_MPa,relative_to_reference,steps,wall_s,cpu_s,failed,values_MPa\n";
+  csv << "group,case,scene,mean_MPa,std_MPa,relative_to_reference,steps,wall_s,cpu_s,failed,values_"
+         "MPa\n";
   for (size_t k = 0; k < cases.size(); ++k) {
     const CaseResult& cr = results[k];
     const double m = mean(cr.values_MPa);
@@ -430,32 +452,38 @@ void print_results(const StudyArgs& a, const Study& study, const std::vector<Stu
       std::printf("| %s | %s | - | - | - | - | - | - | %d: %s |\n", cases[k].group.c_str(),
                   cases[k].label.c_str(), cr.failed, cr.message.c_str());
     } else {
-      std::printf("| %s | %s%s | %.4f | %.4f | %+.2f %% | %.0f | %.2f | %.3f | %d |\n", cases[k].group.c_str(),
-                  cases[k].label.c_str(), cases[k].reference ? " (ref)" : "", m, stdev(cr.values_MPa),
-                  100 * (m / ref - 1), mean(steps), mean(cr.wall_s), mean(cr.cpu_s), cr.failed);
+      std::printf("| %s | %s%s | %.4f | %.4f | %+.2f %% | %.0f | %.2f | %.3f | %d |\n",
+                  cases[k].group.c_str(), cases[k].label.c_str(),
+                  cases[k].reference ? " (ref)" : "", m, stdev(cr.values_MPa), 100 * (m / ref - 1),
+                  mean(steps), mean(cr.wall_s), mean(cr.cpu_s), cr.failed);
     }
     csv << cases[k].group << "," << cases[k].label << "," << cases[k].scene << "," << m << ","
-        << stdev(cr.values_MPa) << "," << m / ref - 1 << "," << mean(steps) << "," << mean(cr.wall_s)
-        << "," << mean(cr.cpu_s) << "," << cr.failed << ",";
+        << stdev(cr.values_MPa) << "," << m / ref - 1 << "," << mean(steps) << ","
+        << mean(cr.wall_s) << "," << mean(cr.cpu_s) << "," << cr.failed << ",";
     for (size_t v = 0; v < cr.values_MPa.size(); ++v) csv << (v ? ";" : "") << cr.values_MPa[v];
     csv << "\n";
   }
   bool any_sections = false;
   for (const CaseResult& cr : results) any_sections = any_sections || !cr.sections.empty();
   if (any_sections) {
-    std::printf("\nThe same peak loads through each section rule (the table above uses the configured one):\n\n");
-    std::printf("| group | case | nominal (MPa) | envelope (MPa) | tributary (MPa) |\n|---|---|---|---|---|\n");
+    std::printf(
+        "\nThe same peak loads through each section rule (the table above uses the configured "
+        "one):\n\n");
+    std::printf(
+        "| group | case | nominal (MPa) | envelope (MPa) | tributary (MPa) "
+        "|\n|---|---|---|---|---|\n");
     for (size_t k = 0; k < cases.size(); ++k) {
       const CaseResult& cr = results[k];
       if (cr.sections.empty()) continue;
-      std::printf("| %s | %s | %.4f | %.4f | %.4f |\n", cases[k].group.c_str(), cases[k].label.c_str(),
-                  mean(cr.sections.at("nominal")), mean(cr.sections.at("envelope")),
-                  mean(cr.sections.at("tributary")));
+      std::printf("| %s | %s | %.4f | %.4f | %.4f |\n", cases[k].group.c_str(),
+                  cases[k].label.c_str(), mean(cr.sections.at("nominal")),
+                  mean(cr.sections.at("envelope")), mean(cr.sections.at("tributary")));
     }
   }
   if (study.size_law) print_size_laws(cases, results);
-  std::printf("\n%d replicates per case (time-step fraction x 0.625 ... 1); command: icedem study %s\n",
-              a.replicates, a.name.c_str());
+  std::printf(
+      "\n%d replicates per case (time-step fraction x 0.625 ... 1); command: icedem study %s\n",
+      a.replicates, a.name.c_str());
   if (!a.csv.empty()) {
     std::ofstream out(a.csv);
     out << csv.str();
@@ -485,18 +513,23 @@ void study_command(const StudyArgs& a) {
 
 void add_study_command(CLI::App& app) {
   auto a = std::make_shared<StudyArgs>();
-  CLI::App* cmd = app.add_subcommand(
-      "study", "Built-in convergence and sensitivity studies (quasi-static, bending-geometry, sensitivity, accuracy, "
-               "particle-size)");
+  CLI::App* cmd = app.add_subcommand("study",
+                                     "Built-in convergence and sensitivity studies (quasi-static, "
+                                     "bending-geometry, sensitivity, accuracy, "
+                                     "particle-size)");
   cmd->add_option("name", a->name, "Study name")->required();
-  cmd->add_option("--jobs", a->jobs, "Worker threads (default: all cores)")->check(CLI::Range(0, 1024));
-  cmd->add_option("--replicates", a->replicates, "Perturbed runs per case (default 4; particle-size: 1)")
+  cmd->add_option("--jobs", a->jobs, "Worker threads (default: all cores)")
+      ->check(CLI::Range(0, 1024));
+  cmd->add_option("--replicates", a->replicates,
+                  "Perturbed runs per case (default 4; particle-size: 1)")
       ->check(CLI::Range(1, 64));
   cmd->add_option("--group", a->only_group, "Run only the cases of this group");
-  cmd->add_option("--case", a->only_cases, "Run only the cases with this label, e.g. \"D 20 mm\" (repeatable)");
+  cmd->add_option("--case", a->only_cases,
+                  "Run only the cases with this label, e.g. \"D 20 mm\" (repeatable)");
   cmd->add_option("--csv", a->csv, "Also write the table as CSV");
-  cmd->add_option("--sections-csv", a->sections_csv,
-                  "Also write every run's strength under each section rule as CSV (one row per run and rule)");
+  cmd->add_option(
+      "--sections-csv", a->sections_csv,
+      "Also write every run's strength under each section rule as CSV (one row per run and rule)");
   add_section_option(cmd, a->section);
   cmd->add_option("--set", a->set,
                   "KEY=VALUE applied to every case before its own overrides (repeatable)");

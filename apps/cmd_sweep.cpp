@@ -153,7 +153,8 @@ void summary_lines(const cal::Sweep& s, const SweepArgs& a, const cal::SweepSumm
 }
 
 struct SignalGuard {
-  struct sigaction old_int {}, old_term{};
+  struct sigaction old_int {
+  }, old_term{};
   SignalGuard() {
     g_interrupted = false;
     struct sigaction act {};
@@ -177,7 +178,8 @@ void sweep_on_ranks(const SweepArgs& a) {
   job.options.heartbeat_s = a.heartbeat_s;
   job.options.timeout_s = a.timeout_s;
   cal::Sweep s;
-  std::optional<SignalGuard> signals;  // installed inside the MPI session, as MPI_Init may set its own
+  std::optional<SignalGuard>
+      signals;  // installed inside the MPI session, as MPI_Init may set its own
   const auto work = [&] {
     signals.emplace();
     s = load(a);
@@ -191,7 +193,8 @@ void sweep_on_ranks(const SweepArgs& a) {
     o.executor = cal::farm_executor(farm);
     if (!a.quiet) {
       o.progress = progress_printer(s);
-      std::fprintf(stderr, "sweep: %d MPI ranks (rank 0 schedules and writes %s), %d thread%s per "
+      std::fprintf(stderr,
+                   "sweep: %d MPI ranks (rank 0 schedules and writes %s), %d thread%s per "
                    "worker rank, %d on rank 0\n",
                    ranks, a.out.c_str(), job.options.jobs, job.options.jobs == 1 ? "" : "s",
                    job.options.master_jobs);

@@ -8,11 +8,11 @@
 
 #include "apps/commands.h"
 #include "apps/common.h"
-#include "io/toml_text.h"
 #include "calibrate/calibration_config.h"
 #include "calibrate/journal.h"
 #include "calibrate/validate.h"
 #include "io/json.h"
+#include "io/toml_text.h"
 
 namespace app {
 
@@ -52,11 +52,13 @@ cal::CalibrationConfig load_params(const std::string& path) {
     }
     const auto it = texts.find("result_toml");
     if (it == texts.end())
-      throw Exit(kExitBadInput, "validate: " + path + ": /result has no result_toml (not an icedem calibration)");
+      throw Exit(kExitBadInput,
+                 "validate: " + path + ": /result has no result_toml (not an icedem calibration)");
     const std::string source = path + ":/result/result_toml";
     if (const auto at = io::non_ascii_outside_strings(it->second))
-      throw Exit(kExitBadInput, source + ":" + std::to_string(at->line) + ":" + std::to_string(at->column) +
-                                    ": syntax error: a non-ASCII character outside a string or comment");
+      throw Exit(kExitBadInput,
+                 source + ":" + std::to_string(at->line) + ":" + std::to_string(at->column) +
+                     ": syntax error: a non-ASCII character outside a string or comment");
     toml::table t;
     try {
       t = toml::parse(it->second, source);
@@ -75,9 +77,10 @@ void validate_command(const ValidateArgs& a) {
   try {
     c = load_params(a.file);
     if (!c.has_fitted())
-      throw io::ConfigError(a.file, "fitted",
-                            "no fitted parameters: give [fitted] sigma_n_MPa (> 0), alpha (> 0) and mu_b (>= 0), "
-                            "or a result file of icedem calibrate");
+      throw io::ConfigError(
+          a.file, "fitted",
+          "no fitted parameters: give [fitted] sigma_n_MPa (> 0), alpha (> 0) and mu_b (>= 0), "
+          "or a result file of icedem calibrate");
     if (!a.target.empty()) c.dataset = a.target, c.sigma_c_MPa = c.sigma_f_MPa = c.ratio = 0;
     if (a.sigma_c > 0) c.sigma_c_MPa = a.sigma_c;
     if (a.sigma_f > 0) c.sigma_f_MPa = a.sigma_f;
@@ -104,39 +107,46 @@ void validate_command(const ValidateArgs& a) {
   std::vector<cal::ValidationCase> cases = {{"as fitted (fresh run)", "fit", {}}};
   for (const auto& k : cal::validation_cases(vo, *forward, p)) cases.push_back(k);
   if (!a.quiet)
-    std::fprintf(stderr, "validate: sigma_n %.5g MPa, alpha %.4g, mu_b %.4g: %zu forward pairs\n", p.sigma_n_MPa,
-                 p.alpha(), p.mu_b, cases.size());
+    std::fprintf(stderr, "validate: sigma_n %.5g MPa, alpha %.4g, mu_b %.4g: %zu forward pairs\n",
+                 p.sigma_n_MPa, p.alpha(), p.mu_b, cases.size());
   const cal::ValidationReport rep = cal::run_validation(
       *forward, p, targets, cases, [&](const cal::ValidationRow& row, int done, int total) {
         if (!a.quiet)
-          std::fprintf(stderr, "validate: %d/%d %s: sigma_c %.4g MPa, sigma_f %.4g MPa (%.1f s)\n", done, total,
-                       row.c.label.c_str(), row.compression.peak_stress_MPa, row.bending.peak_stress_MPa,
+          std::fprintf(stderr, "validate: %d/%d %s: sigma_c %.4g MPa, sigma_f %.4g MPa (%.1f s)\n",
+                       done, total, row.c.label.c_str(), row.compression.peak_stress_MPa,
+                       row.bending.peak_stress_MPa,
                        std::max(row.compression.wall_s, row.bending.wall_s));
       });
   const std::vector<std::string> overrides = forward->run_overrides(p);
   if (a.json) {
     io::Json j;
     io::Json params;
-    params.add("sigma_n_MPa", p.sigma_n_MPa).add("sigma_s_MPa", p.sigma_s_MPa).add("alpha", p.alpha()).add("mu_b", p.mu_b);
+    params.add("sigma_n_MPa", p.sigma_n_MPa)
+        .add("sigma_s_MPa", p.sigma_s_MPa)
+        .add("alpha", p.alpha())
+        .add("mu_b", p.mu_b);
     io::Json t;
     if (targets.sigma_c_MPa) t.add("sigma_c_MPa", *targets.sigma_c_MPa);
     if (targets.sigma_f_MPa) t.add("sigma_f_MPa", *targets.sigma_f_MPa);
     if (targets.ratio) t.add("ratio", *targets.ratio);
     j.add("parameters", params).add("targets", t).add("run_overrides", overrides);
-    j.add("compression_config", cal::compression_path(c)).add("bending_config", cal::bending_path(c));
+    j.add("compression_config", cal::compression_path(c))
+        .add("bending_config", cal::bending_path(c));
     j.add("validation", cal::validation_json(rep));
     std::printf("%s\n", j.str().c_str());
   } else {
-    std::printf("forward validation of sigma_n^b %.5g MPa, alpha %.4g, mu_b %.4g (%s)\n", p.sigma_n_MPa, p.alpha(),
-                p.mu_b, a.file.c_str());
+    std::printf("forward validation of sigma_n^b %.5g MPa, alpha %.4g, mu_b %.4g (%s)\n",
+                p.sigma_n_MPa, p.alpha(), p.mu_b, a.file.c_str());
     std::fputs(cal::validation_table(rep, targets).c_str(), stdout);
     std::printf("  wall time %.1f s, %d failed\n", rep.wall_s, rep.failed);
   }
   for (const cal::ValidationRow& row : rep.rows)
-    if (row.compression.status == dem::Status::Diverged || row.bending.status == dem::Status::Diverged)
-      throw Exit(kExitDiverged, "validate: " + row.c.label + ": " +
-                                    (row.compression.status == dem::Status::Diverged ? row.compression.message
-                                                                                      : row.bending.message));
+    if (row.compression.status == dem::Status::Diverged ||
+        row.bending.status == dem::Status::Diverged)
+      throw Exit(kExitDiverged,
+                 "validate: " + row.c.label + ": " +
+                     (row.compression.status == dem::Status::Diverged ? row.compression.message
+                                                                      : row.bending.message));
 }
 
 }  // namespace
@@ -144,22 +154,31 @@ void validate_command(const ValidateArgs& a) {
 void add_validate_command(CLI::App& app) {
   auto a = std::make_shared<ValidateArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "validate", "Forward runs of fitted parameters (a calibrate result .h5, or a .toml with [fitted]) "
-                  "with a table of errors against the targets");
-  cmd->add_option("file", a->file, "RESULT.h5 from icedem calibrate, or PARAMS.toml with [fitted]")->required();
-  a->dt_option = cmd->add_option("--dt-fractions", a->dt_fractions, "Time-step fractions to rerun (comma list)")
+      "validate",
+      "Forward runs of fitted parameters (a calibrate result .h5, or a .toml with [fitted]) "
+      "with a table of errors against the targets");
+  cmd->add_option("file", a->file, "RESULT.h5 from icedem calibrate, or PARAMS.toml with [fitted]")
+      ->required();
+  a->dt_option = cmd->add_option("--dt-fractions", a->dt_fractions,
+                                 "Time-step fractions to rerun (comma list)")
                      ->delimiter(',');
-  cmd->add_option("--speed-factors", a->speed_factors, "Loading speeds times these (comma list)")->delimiter(',');
-  cmd->add_option("--diameter-factors", a->diameter_factors, "Particle diameters times these (comma list)")
+  cmd->add_option("--speed-factors", a->speed_factors, "Loading speeds times these (comma list)")
       ->delimiter(',');
-  cmd->add_option("--seeds", a->seeds, "Seeded runs with position jitter")->check(CLI::Range(0, 100));
+  cmd->add_option("--diameter-factors", a->diameter_factors,
+                  "Particle diameters times these (comma list)")
+      ->delimiter(',');
+  cmd->add_option("--seeds", a->seeds, "Seeded runs with position jitter")
+      ->check(CLI::Range(0, 100));
   cmd->add_option("--jitter", a->jitter, "Position jitter of the seeded runs, fraction of D")
       ->check(CLI::Range(1e-6, 0.1));
   cmd->add_option("--target", a->target, "Compare with bohai-mean or bohai-max instead")
       ->check(CLI::IsMember({"bohai-mean", "bohai-max"}));
-  cmd->add_option("--sigma-c", a->sigma_c, "Compare with this sigma_c [MPa]")->check(CLI::PositiveNumber);
-  cmd->add_option("--sigma-f", a->sigma_f, "Compare with this sigma_f [MPa]")->check(CLI::PositiveNumber);
-  cmd->add_option("--set", a->set, "Override a key of both run files: section.key=value (repeatable)");
+  cmd->add_option("--sigma-c", a->sigma_c, "Compare with this sigma_c [MPa]")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--sigma-f", a->sigma_f, "Compare with this sigma_f [MPa]")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--set", a->set,
+                  "Override a key of both run files: section.key=value (repeatable)");
   add_section_option(cmd, a->section);
   cmd->add_flag("--json", a->json, "Print exactly one JSON object on stdout");
   cmd->add_flag("--quiet", a->quiet, "No progress on stderr");

@@ -11,9 +11,9 @@ namespace app {
 
 // Exit statuses: a contract that scripts rely on.
 constexpr int kExitOk = 0;
-constexpr int kExitFailure = 1;    // internal error
-constexpr int kExitBadInput = 2;   // bad input: the message names file, key, value, range
-constexpr int kExitDiverged = 3;   // a simulation diverged: the message names the step
+constexpr int kExitFailure = 1;   // internal error
+constexpr int kExitBadInput = 2;  // bad input: the message names file, key, value, range
+constexpr int kExitDiverged = 3;  // a simulation diverged: the message names the step
 
 struct Exit : std::runtime_error {
   Exit(int code, const std::string& message) : std::runtime_error(message), code(code) {}

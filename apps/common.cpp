@@ -19,9 +19,10 @@ io::RunConfig load_run_config(const std::string& path, const std::vector<std::st
 
 CLI::Option* add_section_option(CLI::App* cmd, std::string& rule) {
   return cmd
-      ->add_option("--section", rule,
-                   "Section rule of both tests: nominal, envelope or tributary (sets compression.section "
-                   "and bending.section)")
+      ->add_option(
+          "--section", rule,
+          "Section rule of both tests: nominal, envelope or tributary (sets compression.section "
+          "and bending.section)")
       ->check(CLI::IsMember(io::section_rule_names()));
 }
 
@@ -37,7 +38,9 @@ dem::Hooks stderr_progress(const std::string& label) {
   dem::Hooks h;
   h.progress_interval_s = 1.0;
   h.progress = [label](const dem::Progress& p) {
-    std::fprintf(stderr, "%s: step %lld  t %.4g s  displacement %.4g mm  stress %.4g MPa  peak %.4g MPa  broken %d\n",
+    std::fprintf(stderr,
+                 "%s: step %lld  t %.4g s  displacement %.4g mm  stress %.4g MPa  peak %.4g MPa  "
+                 "broken %d\n",
                  label.c_str(), static_cast<long long>(p.step), p.time, p.displacement * 1e3,
                  p.stress / 1e6, p.peak_stress / 1e6, p.broken);
   };
@@ -87,7 +90,8 @@ io::Json result_json(const dem::Result& r) {
       .add("breaks_before_peak", static_cast<long long>(r.breaks_before_peak))
       .add("tension_zone_break_fraction", r.tension_zone_break_fraction)
       .add("breaks_near_platens", bending ? na : static_cast<double>(r.breaks_near_platens))
-      .add("breaks_near_platens_before_peak", bending ? na : static_cast<double>(r.breaks_near_platens_before_peak));
+      .add("breaks_near_platens_before_peak",
+           bending ? na : static_cast<double>(r.breaks_near_platens_before_peak));
   return j;
 }
 
@@ -103,14 +107,15 @@ std::string result_summary(const dem::Result& r) {
                 "  broken bonds    %d tension, %d shear\n"
                 "  steps           %lld at dt %.4g s (%.2f of critical %.4g s), wall %.2f s\n",
                 r.scene.c_str(), dem::to_string(r.status), comp ? "sigma_c" : "sigma_f",
-                r.peak_stress / 1e6, r.peak_force,
-                comp ? "strain at peak " : "deflection peak", comp ? r.strain_at_peak : r.deflection_at_peak * 1e3,
-                comp ? "" : " mm", comp ? "modulus" : "E_flex ", r.modulus / 1e9, r.particles, r.bonds,
+                r.peak_stress / 1e6, r.peak_force, comp ? "strain at peak " : "deflection peak",
+                comp ? r.strain_at_peak : r.deflection_at_peak * 1e3, comp ? "" : " mm",
+                comp ? "modulus" : "E_flex ", r.modulus / 1e9, r.particles, r.bonds,
                 r.broken_tension, r.broken_shear, static_cast<long long>(r.steps), r.dt,
                 r.dt_critical > 0 ? r.dt / r.dt_critical : 0, r.dt_critical, r.wall_s);
   std::string s = buf;
   if (comp)
-    std::snprintf(buf, sizeof buf, "  breaks          %d up to the peak, %d near a platen (%d in all)\n",
+    std::snprintf(buf, sizeof buf,
+                  "  breaks          %d up to the peak, %d near a platen (%d in all)\n",
                   r.breaks_before_peak, r.breaks_near_platens_before_peak, r.breaks_near_platens);
   else
     std::snprintf(buf, sizeof buf,
@@ -120,12 +125,14 @@ std::string result_summary(const dem::Result& r) {
                   r.breaks_before_peak > 0 ? 100 * r.tension_zone_break_fraction : 0.0);
   s += buf;
   if (comp)
-    std::snprintf(buf, sizeof buf, "  tool reaction   across the load at most %.3g of P_max up to the peak\n",
+    std::snprintf(buf, sizeof buf,
+                  "  tool reaction   across the load at most %.3g of P_max up to the peak\n",
                   r.max_horizontal_reaction_fraction);
   else
-    std::snprintf(buf, sizeof buf,
-                  "  tool reaction   along the beam at most %.3g of P_max up to the peak (across %.3g)\n",
-                  r.max_horizontal_reaction_fraction, r.max_transverse_reaction_fraction);
+    std::snprintf(
+        buf, sizeof buf,
+        "  tool reaction   along the beam at most %.3g of P_max up to the peak (across %.3g)\n",
+        r.max_horizontal_reaction_fraction, r.max_transverse_reaction_fraction);
   s += buf;
   if (!r.message.empty()) s += "  note            " + r.message + "\n";
   if (!r.warning.empty()) s += "  WARNING         " + r.warning + "\n";

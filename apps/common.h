@@ -2,10 +2,9 @@
 // progress lines on stderr, and the JSON form of a forward run.
 #pragma once
 
+#include <CLI/CLI.hpp>
 #include <string>
 #include <vector>
-
-#include <CLI/CLI.hpp>
 
 #include "dem/simulate.h"
 #include "io/config.h"

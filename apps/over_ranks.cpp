@@ -14,7 +14,8 @@ namespace app {
 
 void add_rank_options(CLI::App* cmd, RankOptions& o) {
 #ifdef ICEDEM_HAVE_MPI
-  cmd->add_option("--jobs", o.jobs, "Under mpirun: scene runs at once on every worker rank (default 1)")
+  cmd->add_option("--jobs", o.jobs,
+                  "Under mpirun: scene runs at once on every worker rank (default 1)")
       ->check(CLI::Range(1, 1024));
   cmd->add_option("--master-jobs", o.master_jobs,
                   "Under mpirun: scene runs at once on rank 0 besides scheduling (default 1)")
@@ -38,8 +39,9 @@ bool over_ranks(const std::string& command, const std::string& what, const std::
   return parallel::launched_by_mpi();
 #else
   if (parallel::launched_processes() > 1)
-    throw Exit(kExitBadInput, command + ": started by mpirun, but this icedem is built without MPI "
-                                        "(ICEDEM_MPI=OFF): every rank would run the whole " +
+    throw Exit(kExitBadInput, command +
+                                  ": started by mpirun, but this icedem is built without MPI "
+                                  "(ICEDEM_MPI=OFF): every rank would run the whole " +
                                   what + "; run it without mpirun" + hint);
   return false;
 #endif
@@ -151,7 +153,8 @@ void run_over_ranks(const std::string& command, const RankOptions& o, bool quiet
                     const std::function<void(const cal::BatchExecutor&)>& client) {
 #ifdef ICEDEM_HAVE_MPI
   const cal::DemForward* forward = nullptr;
-  const RankJob job{command, "the " + command + " problem", "calibration, base run and pairs files", o};
+  const RankJob job{command, "the " + command + " problem", "calibration, base run and pairs files",
+                    o};
   const auto work = [&] {
     forward = &load();
     // The workers compute with the forward model alone: its resolved base runs (and replicas)

@@ -18,8 +18,8 @@ namespace app {
 // The options a command takes for running over ranks (registered in every build; without MPI
 // they do nothing, since such a build refuses to run under a launcher).
 struct RankOptions {
-  int jobs = 1;              // tasks at once on every worker rank
-  int master_jobs = 1;       // tasks at once on rank 0, besides scheduling
+  int jobs = 1;         // tasks at once on every worker rank
+  int master_jobs = 1;  // tasks at once on rank 0, besides scheduling
   double heartbeat_s = 1.0;
   double timeout_s = 60.0;
 };

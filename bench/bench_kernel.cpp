@@ -13,7 +13,6 @@
 #include <benchmark/benchmark.h>
 
 #include "dem/bond_kernel.h"
-
 #include "dem/critical_step.h"
 #include "dem/random.h"
 #include "dem/scenes/scene.h"
@@ -73,8 +72,12 @@ void run_steps(benchmark::State& state, double broken_fraction) {
   state.counters["lanes"] = sim.lane_width();
 }
 
-void BM_IntactBlock(benchmark::State& state) { run_steps(state, 0.0); }
-void BM_Block30PercentBroken(benchmark::State& state) { run_steps(state, 0.3); }
+void BM_IntactBlock(benchmark::State& state) {
+  run_steps(state, 0.0);
+}
+void BM_Block30PercentBroken(benchmark::State& state) {
+  run_steps(state, 0.3);
+}
 
 template <class Scene>
 void forward_run(benchmark::State& state) {
@@ -84,9 +87,8 @@ void forward_run(benchmark::State& state) {
   state.counters["steps"] = static_cast<double>(r.steps);
   state.counters["peak_MPa"] = r.peak_stress / 1e6;
   state.counters["peak_kN"] = r.peak_force / 1e3;
-  state.counters["particle_steps/s"] =
-      benchmark::Counter(static_cast<double>(r.steps) * r.particles * state.iterations(),
-                         benchmark::Counter::kIsRate);
+  state.counters["particle_steps/s"] = benchmark::Counter(
+      static_cast<double>(r.steps) * r.particles * state.iterations(), benchmark::Counter::kIsRate);
   state.counters["lanes"] = dem::default_lane_width();
 }
 
@@ -97,7 +99,13 @@ void each_lane_width(benchmark::internal::Benchmark* b) {
 
 BENCHMARK(BM_IntactBlock)->Apply(each_lane_width)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Block30PercentBroken)->Apply(each_lane_width)->Unit(benchmark::kMicrosecond);
-BENCHMARK(forward_run<dem::CompressionScene>)->Name("BM_CompressionForwardRun")->Unit(benchmark::kMillisecond)->Iterations(3);
-BENCHMARK(forward_run<dem::BendingScene>)->Name("BM_BendingForwardRun")->Unit(benchmark::kMillisecond)->Iterations(2);
+BENCHMARK(forward_run<dem::CompressionScene>)
+    ->Name("BM_CompressionForwardRun")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
+BENCHMARK(forward_run<dem::BendingScene>)
+    ->Name("BM_BendingForwardRun")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(2);
 
 }  // namespace

@@ -26,11 +26,11 @@ std::string fmt(double v, const char* f) {
   return buf;
 }
 
-
 const std::vector<std::string> kParamNames = {"sigma_n_MPa", "alpha", "mu_b"};
 constexpr std::string_view kDatasets[] = {"", "bohai-mean", "bohai-max"};
 constexpr std::string_view kFix[] = {"alpha", "mu_b", "none"};
-constexpr std::string_view kSectionRules[] = {"nominal", "envelope", "tributary"};  // dem::SectionRule
+constexpr std::string_view kSectionRules[] = {"nominal", "envelope",
+                                              "tributary"};  // dem::SectionRule
 constexpr std::string_view kStarts[] = {"scaling", "paper", "initial"};
 
 using C = CalibrationConfig;
@@ -66,8 +66,10 @@ std::vector<Field<C>> make_fields() {
   static const std::vector<std::string_view> method_names(methods.begin(), methods.end());
   std::vector<Field<C>> f = {
       {"targets", "dataset", &C::dataset, io::kOne, io::kAny,
-       "field statistics to match: \"bohai-mean\" (sigma_c 2.56, sigma_f 1.08 MPa), \"bohai-max\" (5.98, 2.42), "
-       "or \"\" (only the values below)", "", kDatasets},
+       "field statistics to match: \"bohai-mean\" (sigma_c 2.56, sigma_f 1.08 MPa), \"bohai-max\" "
+       "(5.98, 2.42), "
+       "or \"\" (only the values below)",
+       "", kDatasets},
       {"targets", "sigma_c_MPa", &C::sigma_c_MPa, kMPa, kStrength,
        "uniaxial compressive strength to match; 0 = not a target (or the dataset's)"},
       {"targets", "sigma_f_MPa", &C::sigma_f_MPa, kMPa, kStrength,
@@ -86,69 +88,90 @@ std::vector<Field<C>> make_fields() {
        "base run configuration of the compression test, relative to this file; \"\" = "
        "examples/compression.toml of the source tree"},
       {"scenes", "bending", &C::bending, io::kOne, io::kAny,
-       "base run configuration of the bending test, relative to this file; \"\" = examples/bending.toml of the "
+       "base run configuration of the bending test, relative to this file; \"\" = "
+       "examples/bending.toml of the "
        "source tree"},
       {"scenes", "set", &C::set, io::kOne, io::kAny,
-       "overrides applied to both bases, as icedem run --set takes them, e.g. [\"compression.diameter_mm=40\"]"},
+       "overrides applied to both bases, as icedem run --set takes them, e.g. "
+       "[\"compression.diameter_mm=40\"]"},
       {"scenes", "section", &C::section, io::kOne, io::kAny,
-       "section rule of both tests (docs/model.md 5.6), applied to both bases after the overrides, so that "
-       "sigma_c and sigma_f divide by the same kind of section", "", kSectionRules},
+       "section rule of both tests (docs/model.md 5.6), applied to both bases after the overrides, "
+       "so that "
+       "sigma_c and sigma_f divide by the same kind of section",
+       "", kSectionRules},
       {"scenes", "replica_dt_fractions", &C::replica_dt_fractions, io::kOne, io::open_closed(0, 1),
-       "[] = one run per test and point; else every point is the mean over runs at these time-step fractions (a "
+       "[] = one run per test and point; else every point is the mean over runs at these time-step "
+       "fractions (a "
        "perfect lattice's peak jumps with tiny changes), at that many times the cost"},
       {"constraint", "fix", &C::fix, io::kOne, io::kAny,
-       "two targets cannot fix three unknowns (docs/calibration.md): fix \"alpha\" (paper: 1) or \"mu_b\" at the value below, or "
-       "\"none\" ([parameters] fixed flags decide)", "", kFix},
+       "two targets cannot fix three unknowns (docs/calibration.md): fix \"alpha\" (paper: 1) or "
+       "\"mu_b\" at the value below, or "
+       "\"none\" ([parameters] fixed flags decide)",
+       "", kFix},
       {"constraint", "value", &C::fix_value, io::kOne, io::closed(0, 100),
        "value of the fixed parameter (alpha > 0, mu_b >= 0)"},
   };
-  add_parameter<&C::sigma_n>(f, "parameters.sigma_n_MPa", kMPa, kSigmaN,
-                             {"lower bound of the bond tensile strength sigma_n^b", "upper bound, above lower",
-                              "naive start (start = \"initial\"; Table 1: 0.74), in [lower, upper]",
-                              "optimise log(sigma_n^b) (strengths span decades)",
-                              "fix sigma_n^b at value instead of fitting it", "value when fixed"});
-  add_parameter<&C::alpha>(f, "parameters.alpha", io::kOne, kAlpha,
-                           {"lower bound of alpha = sigma_s^b / sigma_n^b", "upper bound, above lower",
-                            "naive start (Table 1: 0.5), in [lower, upper]", "optimise log(alpha)",
-                            "fix alpha at value (constraint.fix = \"alpha\" does this)", "value when fixed"});
-  add_parameter<&C::mu_b>(f, "parameters.mu_b", io::kOne, kMuB,
-                          {"lower bound of the bond friction mu_b (Eq. 3)", "upper bound, above lower",
-                           "naive start (Table 1: 0), in [lower, upper]", "optimise log(mu_b); needs lower > 0",
-                           "fix mu_b at value (constraint.fix = \"mu_b\" does this)", "value when fixed"});
+  add_parameter<&C::sigma_n>(
+      f, "parameters.sigma_n_MPa", kMPa, kSigmaN,
+      {"lower bound of the bond tensile strength sigma_n^b", "upper bound, above lower",
+       "naive start (start = \"initial\"; Table 1: 0.74), in [lower, upper]",
+       "optimise log(sigma_n^b) (strengths span decades)",
+       "fix sigma_n^b at value instead of fitting it", "value when fixed"});
+  add_parameter<&C::alpha>(
+      f, "parameters.alpha", io::kOne, kAlpha,
+      {"lower bound of alpha = sigma_s^b / sigma_n^b", "upper bound, above lower",
+       "naive start (Table 1: 0.5), in [lower, upper]", "optimise log(alpha)",
+       "fix alpha at value (constraint.fix = \"alpha\" does this)", "value when fixed"});
+  add_parameter<&C::mu_b>(
+      f, "parameters.mu_b", io::kOne, kMuB,
+      {"lower bound of the bond friction mu_b (Eq. 3)", "upper bound, above lower",
+       "naive start (Table 1: 0), in [lower, upper]", "optimise log(mu_b); needs lower > 0",
+       "fix mu_b at value (constraint.fix = \"mu_b\" does this)", "value when fixed"});
   const std::vector<Field<C>> rest = {
       {"method", "name", &C::method, io::kOne, io::kAny,
-       "optimiser: \"scaling\" (root find on the scaling law, Eqs. 12-14), an NLopt method or a Ceres one "
-       "(docs/calibration.md compares them)", "", method_names},
+       "optimiser: \"scaling\" (root find on the scaling law, Eqs. 12-14), an NLopt method or a "
+       "Ceres one "
+       "(docs/calibration.md compares them)",
+       "", method_names},
       {"method", "start", &C::start, io::kOne, io::kAny,
-       "start of the optimiser: \"scaling\" (start_evaluations iterations of the scaling method), \"paper\" (Eqs. "
-       "12-14, no run) or \"initial\" ([parameters] initial)", "", kStarts},
+       "start of the optimiser: \"scaling\" (start_evaluations iterations of the scaling method), "
+       "\"paper\" (Eqs. "
+       "12-14, no run) or \"initial\" ([parameters] initial)",
+       "", kStarts},
       {"method", "start_evaluations", &C::start_evaluations, io::kOne, io::closed(1, 100),
        "forward points of the scaling start (start = \"scaling\", method other than scaling)"},
       {"method", "max_evaluations", &C::max_evaluations, io::kOne, io::closed(1, 10000),
-       "budget of forward points (each a compression and a bending run), start included; the sensitivity adds up "
+       "budget of forward points (each a compression and a bending run), start included; the "
+       "sensitivity adds up "
        "to 4"},
       {"method", "rel_tolerance", &C::rel_tolerance, io::kOne, io::open(0, 1),
        "converged when every relative error is below this (a perfect lattice scatters by 1-2 %)"},
       {"method", "fd_step", &C::fd_step, io::kOne, kUnitStep,
-       "central-difference step in the unit box (sensitivity, ceres-lm); must straddle the DEM's jumps"},
+       "central-difference step in the unit box (sensitivity, ceres-lm); must straddle the DEM's "
+       "jumps"},
       {"method", "secant_min_step", &C::secant_min_step, io::kOne, kUnitStep,
        "scaling method: shortest unit-box step whose secant is trusted as a slope"},
       {"method", "threads", &C::threads, io::kOne, io::closed(1, 64),
-       "points run side by side in a difference stencil (each point runs its two tests on two threads)"},
+       "points run side by side in a difference stencil (each point runs its two tests on two "
+       "threads)"},
       {"method", "seed", &C::seed, io::kOne, io::ge(0),
-       "random seed of the stochastic global methods (crs2, isres, esch) and of multistart's Latin hypercube"},
+       "random seed of the stochastic global methods (crs2, isres, esch) and of multistart's Latin "
+       "hypercube"},
       {"method", "initial_step", &C::initial_step, io::kOne, kUnitStep,
        "first step of the NLopt local methods, unit box"},
       {"method", "global_share", &C::global_share, io::kOne, io::open_closed(0, 1),
-       "global methods: share of the budget before the BOBYQA polish (multistart: the population, run as one "
+       "global methods: share of the budget before the BOBYQA polish (multistart: the population, "
+       "run as one "
        "batch)"},
       {"method", "restarts", &C::restarts, io::kOne, io::closed(0, 100),
        "NLopt local methods: restarts from the best point after a natural stop"},
       {"method", "sensitivity", &C::sensitivity, io::kOne, io::kAny,
-       "Jacobian, condition number and parameter sigma at the result, by central differences (2 points per free "
+       "Jacobian, condition number and parameter sigma at the result, by central differences (2 "
+       "points per free "
        "parameter)"},
       {"validate", "dt_fractions", &C::dt_fractions, io::kOne, io::open_closed(0, 1),
-       "forward validation: rerun the fit at these time-step fractions (a perfect lattice's scatter)"},
+       "forward validation: rerun the fit at these time-step fractions (a perfect lattice's "
+       "scatter)"},
       {"validate", "speed_factors", &C::speed_factors, io::kOne, io::open_closed(0, 100),
        "forward validation: rerun with both loading speeds times these"},
       {"validate", "diameter_factors", &C::diameter_factors, io::kOne, io::closed(0.25, 4),
@@ -158,7 +181,8 @@ std::vector<Field<C>> make_fields() {
       {"validate", "position_jitter", &C::position_jitter, io::kOne, io::open_closed(0, 0.1),
        "position jitter of the seeded runs, fraction of D"},
       {"fitted", "sigma_n_MPa", &C::fitted_sigma_n, kMPa, io::off_or(0, kSigmaN),
-       "a fitted parameter set for icedem validate (calibrate writes it into its result); 0 = none"},
+       "a fitted parameter set for icedem validate (calibrate writes it into its result); 0 = "
+       "none"},
       {"fitted", "alpha", &C::fitted_alpha, io::kOne, io::off_or(0, kAlpha),
        "its alpha = sigma_s^b / sigma_n^b; 0 = none"},
       {"fitted", "mu_b", &C::fitted_mu_b, io::kOne, io::off_or(-1, kMuB), "its mu_b; -1 = none"},
@@ -233,8 +257,11 @@ void CalibrationConfig::validate() const {
   const std::string& f = file.empty() ? std::string("calibration") : file;
   io::check_fields(calibration_fields(), *this, f);
   // Cross-field rules: the schema bounds each key alone.
-  auto bad = [&](const std::string& key, const std::string& detail) { throw ConfigError(f, key, detail); };
-  if (fix == "alpha" && !(fix_value > 0)) bad("constraint.value", "alpha = " + fmt(fix_value) + " must be > 0");
+  auto bad = [&](const std::string& key, const std::string& detail) {
+    throw ConfigError(f, key, detail);
+  };
+  if (fix == "alpha" && !(fix_value > 0))
+    bad("constraint.value", "alpha = " + fmt(fix_value) + " must be > 0");
   for (const std::string& n : kParamNames) {
     const ParamEntry& p = entry(*this, n);
     const std::string s = "parameters." + n + ".";
@@ -243,8 +270,10 @@ void CalibrationConfig::validate() const {
     if (strict && !(p.lower > 0)) bad(s + "lower", fmt(p.lower) + " must be > 0");
     if (!(p.upper > p.lower)) bad(s + "upper", fmt(p.upper) + " must be > lower = " + fmt(p.lower));
     if (!(p.initial >= p.lower && p.initial <= p.upper))
-      bad(s + "initial", fmt(p.initial) + " is outside [" + fmt(p.lower) + ", " + fmt(p.upper) + "]");
-    if (p.log && !(p.lower > 0)) bad(s + "log", "log scale needs lower > 0 (lower = " + fmt(p.lower) + ")");
+      bad(s + "initial",
+          fmt(p.initial) + " is outside [" + fmt(p.lower) + ", " + fmt(p.upper) + "]");
+    if (p.log && !(p.lower > 0))
+      bad(s + "log", "log scale needs lower > 0 (lower = " + fmt(p.lower) + ")");
   }
 }
 
@@ -366,15 +395,18 @@ DemForward make_forward(const CalibrationConfig& c) {
 std::string problem_text(const CalibrationConfig& c, const DemForward& forward) {
   const Targets t = make_targets(c);
   std::string s = "[targets]\n";
-  auto opt = [](const std::optional<double>& v) { return v ? round_trip(*v) : std::string("none"); };
+  auto opt = [](const std::optional<double>& v) {
+    return v ? round_trip(*v) : std::string("none");
+  };
   s += "sigma_c_MPa = " + opt(t.sigma_c_MPa) + "\nsigma_f_MPa = " + opt(t.sigma_f_MPa) +
-       "\nratio = " + opt(t.ratio) + "\nweights = " + round_trip(t.w_c) + " " +
-       round_trip(t.w_f) + " " + round_trip(t.w_ratio) + "\n[space]\n";
+       "\nratio = " + opt(t.ratio) + "\nweights = " + round_trip(t.w_c) + " " + round_trip(t.w_f) +
+       " " + round_trip(t.w_ratio) + "\n[space]\n";
   const ParameterSpace space = make_space(c);
   for (const ParamSpec& p : space.specs()) {
-    s += p.name + (p.fixed ? " fixed " + round_trip(p.value)
-                           : " [" + round_trip(p.lower) + ", " + round_trip(p.upper) + "]" +
-                                 (p.log_scale ? " log" : "")) +
+    s += p.name +
+         (p.fixed ? " fixed " + round_trip(p.value)
+                  : " [" + round_trip(p.lower) + ", " + round_trip(p.upper) + "]" +
+                        (p.log_scale ? " log" : "")) +
          "\n";
   }
   return s + forward.resolved_text();
@@ -416,21 +448,30 @@ int shape_index(const ParameterSpace& s) {
 std::string converged_reason(const Targets& t, const Strengths& s, double tol) {
   const double implied = s.sigma_c_MPa / s.sigma_f_MPa;
   std::vector<std::string> names, errors;
-  if (t.sigma_c_MPa) names.push_back("sigma_c"), errors.push_back(fmt(100 * (s.sigma_c_MPa / *t.sigma_c_MPa - 1), "%+.2f") + " %");
-  if (t.sigma_f_MPa) names.push_back("sigma_f"), errors.push_back(fmt(100 * (s.sigma_f_MPa / *t.sigma_f_MPa - 1), "%+.2f") + " %");
-  if (t.ratio) names.push_back("the ratio sigma_c / sigma_f"), errors.push_back(fmt(100 * (implied / *t.ratio - 1), "%+.2f") + " %");
+  if (t.sigma_c_MPa)
+    names.push_back("sigma_c"),
+        errors.push_back(fmt(100 * (s.sigma_c_MPa / *t.sigma_c_MPa - 1), "%+.2f") + " %");
+  if (t.sigma_f_MPa)
+    names.push_back("sigma_f"),
+        errors.push_back(fmt(100 * (s.sigma_f_MPa / *t.sigma_f_MPa - 1), "%+.2f") + " %");
+  if (t.ratio)
+    names.push_back("the ratio sigma_c / sigma_f"),
+        errors.push_back(fmt(100 * (implied / *t.ratio - 1), "%+.2f") + " %");
   auto list = [](const std::vector<std::string>& v) {
     std::string r;
-    for (size_t i = 0; i < v.size(); ++i) r += (i == 0 ? "" : i + 1 == v.size() ? " and " : ", ") + v[i];
+    for (size_t i = 0; i < v.size(); ++i)
+      r += (i == 0 ? "" : i + 1 == v.size() ? " and " : ", ") + v[i];
     return r;
   };
   const bool weighted = t.w_c != 1 || t.w_f != 1 || t.w_ratio != 1;
   std::string r = (names.size() == 1 ? names[0] + " is" : list(names) + " are") + " within " +
-                  fmt(100 * tol, "%.3g") + " % of " + (names.size() == 1 ? "its target" : "their targets") +
+                  fmt(100 * tol, "%.3g") + " % of " +
+                  (names.size() == 1 ? "its target" : "their targets") +
                   (weighted ? " (weighted errors)" : "") + " (" + io::join(errors, ", ") + ")";
   // The ratio two strength targets imply is not a target of its own: their errors add in it.
   if (t.sigma_c_MPa && t.sigma_f_MPa && !t.ratio)
-    r += "; the ratio sigma_c / sigma_f they imply (" + fmt(*t.sigma_c_MPa / *t.sigma_f_MPa, "%.4g") + ") is " +
+    r += "; the ratio sigma_c / sigma_f they imply (" +
+         fmt(*t.sigma_c_MPa / *t.sigma_f_MPa, "%.4g") + ") is " +
          fmt(100 * (implied / (*t.sigma_c_MPa / *t.sigma_f_MPa) - 1), "%+.2f") +
          " % off, not a target (the two errors add in it)";
   return r;
@@ -446,7 +487,8 @@ CalibrationOutcome run_calibration(const CalibrationConfig& c, const DemForward&
   try {
     targets.validate();
   } catch (const std::invalid_argument& e) {
-    throw ConfigError(file, "targets", std::string(e.what()) + " (give --target, --sigma-c, --sigma-f or --ratio)");
+    throw ConfigError(file, "targets",
+                      std::string(e.what()) + " (give --target, --sigma-c, --sigma-f or --ratio)");
   }
   const ParameterSpace space = make_space(c);
   try {
@@ -474,7 +516,8 @@ CalibrationOutcome run_calibration(const CalibrationConfig& c, const DemForward&
                       "scaling cannot solve this problem: " + error);
 
   // Journal rows of an earlier run: every one is a cache hit from now on.
-  const std::vector<Evaluation> previous = journal ? journal->evaluations() : std::vector<Evaluation>{};
+  const std::vector<Evaluation> previous =
+      journal ? journal->evaluations() : std::vector<Evaluation>{};
   std::map<int, double> elapsed_at;  // evaluation index -> seconds into this calibration
   std::mutex elapsed_mutex;
   for (const Evaluation& e : previous) elapsed_at[e.index] = 0.0;  // cost nothing this time
@@ -522,7 +565,8 @@ CalibrationOutcome run_calibration(const CalibrationConfig& c, const DemForward&
       if (const auto b = a.best()) start_unit = b->unit;
       start_done = c.method == "scaling" || sres.converged;
     } else if (log) {
-      log("start: the scaling start does not apply (" + why + "); starting from [parameters] initial");
+      log("start: the scaling start does not apply (" + why +
+          "); starting from [parameters] initial");
     }
   } else if (c.start == "paper") {
     out.first_guess = paper_first_guess(space, targets);
@@ -560,21 +604,26 @@ CalibrationOutcome run_calibration(const CalibrationConfig& c, const DemForward&
     out.search_evaluations = b.runs();
     for (const Evaluation& e : b.history()) {
       seen.push_back(e);
-      if (std::none_of(visited.begin(), visited.end(), [&](const Evaluation& v) { return v.point == e.point; }))
+      if (std::none_of(visited.begin(), visited.end(),
+                       [&](const Evaluation& v) { return v.point == e.point; }))
         visited.push_back(e);
     }
     if (const auto bb = b.best(); bb && (!best || bb->cost < best->cost)) best = bb;
   }
-  std::sort(visited.begin(), visited.end(), [](const auto& x, const auto& y) { return x.index < y.index; });
+  std::sort(visited.begin(), visited.end(),
+            [](const auto& x, const auto& y) { return x.index < y.index; });
   out.evaluations = out.start_evaluations + out.search_evaluations;
-  out.reused = static_cast<int>(std::count_if(visited.begin(), visited.end(), [&](const Evaluation& e) {
-    return std::any_of(previous.begin(), previous.end(), [&](const Evaluation& p) { return p.point == e.point; });
-  }));
+  out.reused =
+      static_cast<int>(std::count_if(visited.begin(), visited.end(), [&](const Evaluation& e) {
+        return std::any_of(previous.begin(), previous.end(),
+                           [&](const Evaluation& p) { return p.point == e.point; });
+      }));
   out.wall_s = seconds();
   for (size_t i = 0; i < visited.size(); ++i)
     if (visited[i].ok && within_tolerance(visited[i].residuals, tol)) {
       out.evaluations_to_tolerance = static_cast<int>(i) + 1;
-      out.wall_to_tolerance = elapsed_at.count(visited[i].index) ? elapsed_at[visited[i].index] : 0.0;
+      out.wall_to_tolerance =
+          elapsed_at.count(visited[i].index) ? elapsed_at[visited[i].index] : 0.0;
       break;
     }
   out.history = visited;
@@ -656,9 +705,11 @@ CalibrationOutcome run_calibration(const CalibrationConfig& c, const DemForward&
         if ((at_upper && du > 0) || (at_lower && du < 0)) {
           out.reachable = false;
           out.status = "unreachable";
-          out.reason = "the ratio error " + fmt(100 * shape, "%+.2f") + " % cannot be removed: " +
-                       space.free_names()[i] + " is at its " + (at_upper ? "upper" : "lower") +
-                       " bound and the slope points outside; the best point is the nearest reachable";
+          out.reason =
+              "the ratio error " + fmt(100 * shape, "%+.2f") +
+              " % cannot be removed: " + space.free_names()[i] + " is at its " +
+              (at_upper ? "upper" : "lower") +
+              " bound and the slope points outside; the best point is the nearest reachable";
         }
       }
     }

@@ -83,7 +83,7 @@ struct CalibrationConfig {
   std::vector<double> speed_factors;     // loading speeds times these
   std::vector<double> diameter_factors;  // particle diameters times these
   int seeds = 0;                         // seeded repeats with position jitter
-  double position_jitter = 0.0005;       // fraction of D, for the seeded repeats (= ValidationOptions')
+  double position_jitter = 0.0005;  // fraction of D, for the seeded repeats (= ValidationOptions')
 
   // [fitted]: a parameter set to validate (written by calibrate into its result); 0 = absent.
   double fitted_sigma_n = 0, fitted_alpha = 0, fitted_mu_b = -1;
@@ -131,12 +131,12 @@ using CalibrationLog = std::function<void(const std::string&)>;
 struct CalibrationOutcome {
   FitResult fit;  // best point, residuals, strengths, sensitivity (Jacobian, sigma)
   bool identifiable = true;
-  bool feasible = false;   // every relative error within rel_tolerance
-  bool reachable = true;   // false: no point in the bounds reaches the targets
+  bool feasible = false;  // every relative error within rel_tolerance
+  bool reachable = true;  // false: no point in the bounds reaches the targets
   // converged | unreachable | discontinuous | max_evaluations | not_converged | failed |
   // not_identifiable
   std::string status;
-  std::string reason;      // a sentence for people
+  std::string reason;             // a sentence for people
   std::optional<ShapeStep> step;  // status discontinuous: the step that straddles the target
   std::string method, start;
   Point first_guess;                  // where the start phase began

@@ -51,7 +51,9 @@ DemForward::Base DemForward::load(const SceneBase& b, const std::string& scene) 
 }
 
 DemForward::DemForward(SceneBase compression, SceneBase bending, std::vector<double> replicas)
-    : compression_(std::move(compression)), bending_(std::move(bending)), replicas_(std::move(replicas)) {
+    : compression_(std::move(compression)),
+      bending_(std::move(bending)),
+      replicas_(std::move(replicas)) {
   c_ = std::make_shared<const Base>(load(compression_, "compression"));
   b_ = std::make_shared<const Base>(load(bending_, "bending"));
 }
@@ -103,12 +105,13 @@ SceneRun DemForward::run_task(const SceneTask& t) const {
   if (t.replica < 0) return run_scene(scene, t.point);
   if (t.replica >= static_cast<int>(replicas_.size())) {
     SceneRun bad;
-    bad.message = "replica " + std::to_string(t.replica) + " of " +
-                  std::to_string(replicas_.size());
+    bad.message =
+        "replica " + std::to_string(t.replica) + " of " + std::to_string(replicas_.size());
     return bad;
   }
-  return run_scene(scene, t.point,
-                   {"run.dt_fraction=" + round_trip(replicas_[static_cast<std::size_t>(t.replica)])});
+  return run_scene(
+      scene, t.point,
+      {"run.dt_fraction=" + round_trip(replicas_[static_cast<std::size_t>(t.replica)])});
 }
 
 SceneRun DemForward::reduce(const std::vector<SceneRun>& runs) const {
@@ -121,7 +124,8 @@ SceneRun DemForward::reduce(const std::vector<SceneRun>& runs) const {
     mean.wall_s += r.wall_s;
     if (r.status != dem::Status::Ok || !r.warning.empty()) {
       SceneRun failed = r;
-      failed.message = "at run.dt_fraction=" + round_trip(replicas_[i]) + ": " + r.message + r.warning;
+      failed.message =
+          "at run.dt_fraction=" + round_trip(replicas_[i]) + ": " + r.message + r.warning;
       return failed;
     }
     mean.peak_stress_MPa += r.peak_stress_MPa / replicas_.size();
@@ -131,8 +135,8 @@ SceneRun DemForward::reduce(const std::vector<SceneRun>& runs) const {
   return mean;
 }
 
-Strengths DemForward::combine(const std::vector<SceneTask>& tasks, const std::vector<SceneRun>& runs,
-                              bool need_c, bool need_f) const {
+Strengths DemForward::combine(const std::vector<SceneTask>& tasks,
+                              const std::vector<SceneRun>& runs, bool need_c, bool need_f) const {
   std::vector<SceneRun> cr, fr;
   for (std::size_t i = 0; i < tasks.size() && i < runs.size(); ++i)
     (tasks[i].compression ? cr : fr).push_back(runs[i]);
@@ -149,7 +153,8 @@ Strengths DemForward::combine(const std::vector<SceneTask>& tasks, const std::ve
     s.ok = false;
     if (!s.message.empty()) s.message += "; ";
     const std::string why = r.message.empty() ? r.warning : r.message;
-    s.message += std::string(name) + ": " + dem::to_string(r.status) + (why.empty() ? "" : ": " + why);
+    s.message +=
+        std::string(name) + ": " + dem::to_string(r.status) + (why.empty() ? "" : ": " + why);
   };
   if (need_c) take(cr, "compression", s.sigma_c_MPa);
   if (need_f) take(fr, "bending", s.sigma_f_MPa);

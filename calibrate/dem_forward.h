@@ -11,11 +11,11 @@
 // copies them. The two scenes of one point run side by side on two threads.
 #pragma once
 
+#include <toml++/toml.h>
+
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <toml++/toml.h>
 
 #include "calibrate/objective.h"
 #include "calibrate/parameters.h"

@@ -1,8 +1,8 @@
 // Where the forward runs of a batch of points go. A calibration's optimiser, its difference
 // stencils and the batch inversion hand whole batches to a BatchExecutor and never care who runs
 // them: by default threads of this process (thread_executor), under an MPI launcher the ranks
-// (calibrate/forward_mpi.h). Every forward run is a pure function of its point, so the strengths are
-// the same bit for bit wherever they ran; only the wall times differ. The types (BatchExecutor,
+// (calibrate/forward_mpi.h). Every forward run is a pure function of its point, so the strengths
+// are the same bit for bit wherever they ran; only the wall times differ. The types (BatchExecutor,
 // PointDone) are in calibrate/objective.h, which the Objective needs.
 #pragma once
 

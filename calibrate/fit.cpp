@@ -90,11 +90,13 @@ void FitOptions::validate() const {
   if (std::find(m.begin(), m.end(), method) == m.end())
     throw std::invalid_argument("method = '" + method + "' is unknown (allowed: " + join(m) + ")");
   if (max_evaluations < 1)
-    throw std::invalid_argument("max_evaluations = " + std::to_string(max_evaluations) + " must be >= 1");
+    throw std::invalid_argument("max_evaluations = " + std::to_string(max_evaluations) +
+                                " must be >= 1");
   if (!(rel_tolerance > 0 && rel_tolerance < 1))
     throw std::invalid_argument("rel_tolerance = " + fmt(rel_tolerance) + " must be in (0, 1)");
   if (!(fd_step > 0 && fd_step <= 0.5))
-    throw std::invalid_argument("fd_step = " + fmt(fd_step) + " must be in (0, 0.5] of the unit box");
+    throw std::invalid_argument("fd_step = " + fmt(fd_step) +
+                                " must be in (0, 0.5] of the unit box");
   if (threads < 1 || threads > 1024)
     throw std::invalid_argument("threads = " + std::to_string(threads) + " must be in [1, 1024]");
   if (!(initial_step > 0 && initial_step <= 0.5))
@@ -105,13 +107,12 @@ void FitOptions::validate() const {
     throw std::invalid_argument("restarts = " + std::to_string(restarts) + " must be in [0, 100]");
   if (!(scatter > 0 && std::isfinite(scatter)))
     throw std::invalid_argument("scatter = " + fmt(scatter) + " must be finite and > 0");
-
 }
 
 const std::vector<std::string>& fit_methods() {
-  static const std::vector<std::string> m = {"bobyqa",   "cobyla",         "sbplx", "neldermead",
-                                             "direct-l", "crs2",           "isres", "esch",
-                                             "multistart", "ceres-lm",     "ceres-surrogate"};
+  static const std::vector<std::string> m = {
+      "bobyqa", "cobyla", "sbplx",      "neldermead", "direct-l",       "crs2",
+      "isres",  "esch",   "multistart", "ceres-lm",   "ceres-surrogate"};
   return m;
 }
 

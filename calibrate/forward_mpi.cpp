@@ -65,17 +65,18 @@ SceneRun decode_run(const std::string& b) {
 }
 
 parallel::Compute scene_compute(const DemForward& forward) {
-  return [&forward](const std::string& task, const std::atomic<bool>&) -> std::optional<std::string> {
-    SceneTask t;
-    try {
-      t = decode_task(task);
-    } catch (const std::exception& e) {
-      SceneRun bad;
-      bad.message = std::string("a malformed task message: ") + e.what();
-      return encode(bad);
-    }
-    return encode(forward.run_task(t));
-  };
+  return
+      [&forward](const std::string& task, const std::atomic<bool>&) -> std::optional<std::string> {
+        SceneTask t;
+        try {
+          t = decode_task(task);
+        } catch (const std::exception& e) {
+          SceneRun bad;
+          bad.message = std::string("a malformed task message: ") + e.what();
+          return encode(bad);
+        }
+        return encode(forward.run_task(t));
+      };
 }
 
 BatchExecutor farm_executor(parallel::Farm& farm, const DemForward& forward) {

@@ -30,9 +30,12 @@ std::vector<std::string> split_csv(const std::string& line) {
   for (size_t i = 0; i < line.size(); ++i) {
     const char c = line[i];
     if (quoted) {
-      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') cell += '"', ++i;
-      else if (c == '"') quoted = false;
-      else cell += c;
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"')
+        cell += '"', ++i;
+      else if (c == '"')
+        quoted = false;
+      else
+        cell += c;
     } else if (c == '"') {
       quoted = true;
     } else if (c == ',') {
@@ -78,10 +81,19 @@ double log_slope(const std::vector<double>& xs, const std::vector<double>& ys, d
 
 std::span<const io::Field<MeasuredPair>> pair_columns() {
   static const std::vector<io::Field<MeasuredPair>> columns = {
-      {"", "id", &MeasuredPair::id, io::kOne, io::kAny, "name of the pair in the output (default: row-<n>)"},
-      {"", "sigma_c_MPa", &MeasuredPair::sigma_c_MPa, {"MPa", "MPa", 0}, io::kIceStrengthMPa,
+      {"", "id", &MeasuredPair::id, io::kOne, io::kAny,
+       "name of the pair in the output (default: row-<n>)"},
+      {"",
+       "sigma_c_MPa",
+       &MeasuredPair::sigma_c_MPa,
+       {"MPa", "MPa", 0},
+       io::kIceStrengthMPa,
        "measured uniaxial compressive strength"},
-      {"", "sigma_f_MPa", &MeasuredPair::sigma_f_MPa, {"MPa", "MPa", 0}, io::kIceStrengthMPa,
+      {"",
+       "sigma_f_MPa",
+       &MeasuredPair::sigma_f_MPa,
+       {"MPa", "MPa", 0},
+       io::kIceStrengthMPa,
        "measured flexural strength"},
   };
   return columns;
@@ -100,7 +112,9 @@ std::vector<MeasuredPair> read_pairs_csv(const std::string& path) {
       break;
     }
   }
-  if (header.empty()) throw io::ConfigError(path, "", "empty file: expected a header with sigma_c_MPa and sigma_f_MPa");
+  if (header.empty())
+    throw io::ConfigError(path, "",
+                          "empty file: expected a header with sigma_c_MPa and sigma_f_MPa");
   int ic = -1, iff = -1, iid = -1;
   for (size_t i = 0; i < header.size(); ++i) {
     const std::string h = trim(header[i]);
@@ -108,8 +122,12 @@ std::vector<MeasuredPair> read_pairs_csv(const std::string& path) {
     if (h == "sigma_f_MPa") iff = static_cast<int>(i);
     if (h == "id") iid = static_cast<int>(i);
   }
-  if (ic < 0) throw io::ConfigError(path, "sigma_c_MPa", "no such column in the header (line " + std::to_string(n) + ")", n);
-  if (iff < 0) throw io::ConfigError(path, "sigma_f_MPa", "no such column in the header (line " + std::to_string(n) + ")", n);
+  if (ic < 0)
+    throw io::ConfigError(path, "sigma_c_MPa",
+                          "no such column in the header (line " + std::to_string(n) + ")", n);
+  if (iff < 0)
+    throw io::ConfigError(path, "sigma_f_MPa",
+                          "no such column in the header (line " + std::to_string(n) + ")", n);
   std::vector<MeasuredPair> out;
   while (std::getline(in, line)) {
     ++n;
@@ -117,17 +135,20 @@ std::vector<MeasuredPair> read_pairs_csv(const std::string& path) {
     const std::vector<std::string> cells = split_csv(line);
     auto number = [&](int i, const char* col) {
       if (i >= static_cast<int>(cells.size()))
-        throw io::ConfigError(path, col, "line " + std::to_string(n) + " has no value in this column", n);
+        throw io::ConfigError(path, col,
+                              "line " + std::to_string(n) + " has no value in this column", n);
       const std::string s = trim(cells[i]);
       double v = 0;
       const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
       if (r.ec != std::errc() || r.ptr != s.data() + s.size())
-        throw io::ConfigError(path, col, "line " + std::to_string(n) + ": \"" + s + "\" is not a number", n);
-      const dem::Range range = io::key_range(pair_columns()[col == std::string("sigma_c_MPa") ? 1 : 2]);
+        throw io::ConfigError(path, col,
+                              "line " + std::to_string(n) + ": \"" + s + "\" is not a number", n);
+      const dem::Range range =
+          io::key_range(pair_columns()[col == std::string("sigma_c_MPa") ? 1 : 2]);
       if (!range.contains(v))
         throw io::ConfigError(path, col,
-                              "line " + std::to_string(n) + ": " + col + " = " + s + " is out of range (allowed: " +
-                                  range.text() + ")",
+                              "line " + std::to_string(n) + ": " + col + " = " + s +
+                                  " is out of range (allowed: " + range.text() + ")",
                               n);
       return v;
     };
@@ -135,7 +156,9 @@ std::vector<MeasuredPair> read_pairs_csv(const std::string& path) {
     p.line = n;
     p.sigma_c_MPa = number(ic, "sigma_c_MPa");
     p.sigma_f_MPa = number(iff, "sigma_f_MPa");
-    p.id = iid >= 0 && iid < static_cast<int>(cells.size()) ? trim(cells[iid]) : "row-" + std::to_string(out.size() + 1);
+    p.id = iid >= 0 && iid < static_cast<int>(cells.size())
+               ? trim(cells[iid])
+               : "row-" + std::to_string(out.size() + 1);
     out.push_back(p);
   }
   if (out.empty()) throw io::ConfigError(path, "", "no data rows after the header");
@@ -143,20 +166,30 @@ std::vector<MeasuredPair> read_pairs_csv(const std::string& path) {
 }
 
 void InvertOptions::validate() const {
-  if (shape != "mu_b" && shape != "alpha") throw std::invalid_argument("shape = '" + shape + "' must be mu_b or alpha");
-  if (shape == "mu_b" && !(fixed_value > 0)) throw std::invalid_argument("alpha = " + fmt(fixed_value) + " must be > 0");
-  if (shape == "alpha" && !(fixed_value >= 0)) throw std::invalid_argument("mu_b = " + fmt(fixed_value) + " must be >= 0");
+  if (shape != "mu_b" && shape != "alpha")
+    throw std::invalid_argument("shape = '" + shape + "' must be mu_b or alpha");
+  if (shape == "mu_b" && !(fixed_value > 0))
+    throw std::invalid_argument("alpha = " + fmt(fixed_value) + " must be > 0");
+  if (shape == "alpha" && !(fixed_value >= 0))
+    throw std::invalid_argument("mu_b = " + fmt(fixed_value) + " must be >= 0");
   if (!(upper > lower) || !(lower >= 0) || (shape == "alpha" && !(lower > 0)))
-    throw std::invalid_argument("table range [" + fmt(lower) + ", " + fmt(upper) + "] must be ordered, " +
-                (shape == "alpha" ? "alpha > 0" : "mu_b >= 0"));
-  if (table_points < 2 || table_points > 100) throw std::invalid_argument("table_points = " + std::to_string(table_points) + " must be in [2, 100]");
-  if (!(reference_sigma_n >= 0)) throw std::invalid_argument("reference_sigma_n must be >= 0 (0 = automatic)");
+    throw std::invalid_argument("table range [" + fmt(lower) + ", " + fmt(upper) +
+                                "] must be ordered, " +
+                                (shape == "alpha" ? "alpha > 0" : "mu_b >= 0"));
+  if (table_points < 2 || table_points > 100)
+    throw std::invalid_argument("table_points = " + std::to_string(table_points) +
+                                " must be in [2, 100]");
+  if (!(reference_sigma_n >= 0))
+    throw std::invalid_argument("reference_sigma_n must be >= 0 (0 = automatic)");
   if (check < -1) throw std::invalid_argument("check must be -1 (all), 0 (none) or a count");
-  if (polish < 0 || polish > 20) throw std::invalid_argument("polish = " + std::to_string(polish) + " must be in [0, 20]");
-  if (!(rel_tolerance > 0 && rel_tolerance < 1)) throw std::invalid_argument("rel_tolerance must be in (0, 1)");
-  if (!(sigma_n_lower > 0 && sigma_n_upper > sigma_n_lower)) throw std::invalid_argument("sigma_n bounds must be ordered and > 0");
-  if (threads < 1 || threads > 1024) throw std::invalid_argument("threads = " + std::to_string(threads) + " must be in [1, 1024]");
-
+  if (polish < 0 || polish > 20)
+    throw std::invalid_argument("polish = " + std::to_string(polish) + " must be in [0, 20]");
+  if (!(rel_tolerance > 0 && rel_tolerance < 1))
+    throw std::invalid_argument("rel_tolerance must be in (0, 1)");
+  if (!(sigma_n_lower > 0 && sigma_n_upper > sigma_n_lower))
+    throw std::invalid_argument("sigma_n bounds must be ordered and > 0");
+  if (threads < 1 || threads > 1024)
+    throw std::invalid_argument("threads = " + std::to_string(threads) + " must be in [1, 1024]");
 }
 
 InvertReport invert(const Forward& forward, const std::vector<MeasuredPair>& pairs,
@@ -221,8 +254,9 @@ InvertReport invert(const Forward& forward, const std::vector<MeasuredPair>& pai
     const Strengths& s = table_runs[i];
     if (log)
       log("invert: table " + o.shape + " " + fmt(t, "%.4g") + ": " +
-          (s.ok ? "sigma_c " + fmt(s.sigma_c_MPa, "%.4g") + ", sigma_f " + fmt(s.sigma_f_MPa, "%.4g") +
-                      " MPa, ratio " + fmt(s.sigma_c_MPa / s.sigma_f_MPa, "%.4g")
+          (s.ok ? "sigma_c " + fmt(s.sigma_c_MPa, "%.4g") + ", sigma_f " +
+                      fmt(s.sigma_f_MPa, "%.4g") + " MPa, ratio " +
+                      fmt(s.sigma_c_MPa / s.sigma_f_MPa, "%.4g")
                 : "failed: " + s.message));
     if (!s.ok || !(s.sigma_c_MPa > 0 && s.sigma_f_MPa > 0)) continue;  // dropped from the table
     tab.t.push_back(t);
@@ -248,8 +282,9 @@ InvertReport invert(const Forward& forward, const std::vector<MeasuredPair>& pai
     if (!failed.empty()) {
       std::string l;
       for (size_t i = 0; i < failed.size(); ++i) l += (i ? ", " : "") + failed[i];
-      failed_note = " (the table's run" + std::string(failed.size() > 1 ? "s" : "") + " at " + o.shape + " = " + l +
-                    " failed; requested range [" + fmt(o.lower, "%.4g") + ", " + fmt(o.upper, "%.4g") + "])";
+      failed_note = " (the table's run" + std::string(failed.size() > 1 ? "s" : "") + " at " +
+                    o.shape + " = " + l + " failed; requested range [" + fmt(o.lower, "%.4g") +
+                    ", " + fmt(o.upper, "%.4g") + "])";
     }
   }
   // Each pair from the table alone.
@@ -279,19 +314,20 @@ InvertReport invert(const Forward& forward, const std::vector<MeasuredPair>& pai
     if (!row.feasible) {
       size_t best = 0;
       for (size_t i = 1; i < tab.t.size(); ++i)
-        if (std::abs(std::log(tab.ratio[i] / R)) < std::abs(std::log(tab.ratio[best] / R))) best = i;
+        if (std::abs(std::log(tab.ratio[i] / R)) < std::abs(std::log(tab.ratio[best] / R)))
+          best = i;
       t = tab.t[best];
       // The range the table really covers: runs that failed (at mu_b = 1 the compression test
       // has no peak) are not in it, so name their t rather than the requested range.
-      row.reason = "ratio " + fmt(R, "%.4g") + " outside the reachable range [" + fmt(r_lo, "%.4g") +
-                   ", " + fmt(r_hi, "%.4g") + "] for " + o.shape + " in [" + fmt(tab.t.front(), "%.4g") +
-                   ", " + fmt(tab.t.back(), "%.4g") + "]" + failed_note +
-                   "; nearest reachable point at " + o.shape + " = " + fmt(t, "%.4g");
+      row.reason = "ratio " + fmt(R, "%.4g") + " outside the reachable range [" +
+                   fmt(r_lo, "%.4g") + ", " + fmt(r_hi, "%.4g") + "] for " + o.shape + " in [" +
+                   fmt(tab.t.front(), "%.4g") + ", " + fmt(tab.t.back(), "%.4g") + "]" +
+                   failed_note + "; nearest reachable point at " + o.shape + " = " + fmt(t, "%.4g");
     }
     // sigma_n balancing both strengths' errors (exact for both when the ratio matches).
     const double cs = interp(tab.t, tab.c_over_sn, t), fs = interp(tab.t, tab.f_over_sn, t);
-    const double sn = std::clamp(std::sqrt(pr.sigma_c_MPa / cs * pr.sigma_f_MPa / fs), o.sigma_n_lower,
-                                 o.sigma_n_upper);
+    const double sn = std::clamp(std::sqrt(pr.sigma_c_MPa / cs * pr.sigma_f_MPa / fs),
+                                 o.sigma_n_lower, o.sigma_n_upper);
     row.point = point_at(sn, t);
     row.checked = check[k];
     state[k] = Polish{t, sn, INFINITY, 0, !check[k]};
@@ -328,11 +364,14 @@ InvertReport invert(const Forward& forward, const std::vector<MeasuredPair>& pai
         st.best_cost = cost;
         row.point = p, row.achieved = s, row.err_c = ec, row.err_f = ef;
       }
-      row.within_tolerance = std::abs(row.err_c) < o.rel_tolerance && std::abs(row.err_f) < o.rel_tolerance;
+      row.within_tolerance =
+          std::abs(row.err_c) < o.rel_tolerance && std::abs(row.err_f) < o.rel_tolerance;
       if (row.within_tolerance || st.step == o.polish) continue;
       // Newton in (log sn, t): the scaling law column and the table's t slopes.
-      const double gc = std::log(s.sigma_c_MPa / pr.sigma_c_MPa), gf = std::log(s.sigma_f_MPa / pr.sigma_f_MPa);
-      const double a = log_slope(tab.t, tab.c_over_sn, st.t), b = log_slope(tab.t, tab.f_over_sn, st.t);
+      const double gc = std::log(s.sigma_c_MPa / pr.sigma_c_MPa),
+                   gf = std::log(s.sigma_f_MPa / pr.sigma_f_MPa);
+      const double a = log_slope(tab.t, tab.c_over_sn, st.t),
+                   b = log_slope(tab.t, tab.f_over_sn, st.t);
       double dt = 0;
       if (row.feasible && std::abs(a - b) > 1e-9) dt = -(gc - gf) / (a - b);
       const double t_new = std::clamp(st.t + dt, tab.t.front(), tab.t.back());
@@ -351,9 +390,10 @@ InvertReport invert(const Forward& forward, const std::vector<MeasuredPair>& pai
       log("invert: " + row.pair.id + " (ratio " + fmt(R, "%.4g") + "): sigma_n " +
           fmt(row.point.sigma_n_MPa, "%.4g") + " MPa, " + o.shape + " " +
           fmt(mu_shape ? row.point.mu_b : row.point.alpha(), "%.4g") +
-          (row.achieved.ok ? ", checked: sigma_c " + fmt(100 * row.err_c, "%+.2f") + " %, sigma_f " +
-                                 fmt(100 * row.err_f, "%+.2f") + " % (" + std::to_string(row.checks) + " runs)"
-                           : ", check failed") +
+          (row.achieved.ok
+               ? ", checked: sigma_c " + fmt(100 * row.err_c, "%+.2f") + " %, sigma_f " +
+                     fmt(100 * row.err_f, "%+.2f") + " % (" + std::to_string(row.checks) + " runs)"
+               : ", check failed") +
           (row.feasible ? "" : " [infeasible]"));
     }
   rep.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -363,18 +403,21 @@ InvertReport invert(const Forward& forward, const std::vector<MeasuredPair>& pai
 std::string fitted_csv(const InvertReport& r) {
   std::string s =
       "id,sigma_c_MPa,sigma_f_MPa,ratio,feasible,sigma_n_MPa,sigma_s_MPa,alpha,mu_b,checked,"
-      "achieved_sigma_c_MPa,achieved_sigma_f_MPa,err_sigma_c,err_sigma_f,within_tolerance,checks,reason\n";
+      "achieved_sigma_c_MPa,achieved_sigma_f_MPa,err_sigma_c,err_sigma_f,within_tolerance,checks,"
+      "reason\n";
   for (const InvertRow& row : r.rows) {
     const bool ach = row.checked && row.achieved.ok;
     s += csv_cell(row.pair.id) + "," + fmt(row.pair.sigma_c_MPa, "%.17g") + "," +
-         fmt(row.pair.sigma_f_MPa, "%.17g") + "," + fmt(row.pair.sigma_c_MPa / row.pair.sigma_f_MPa) + "," +
+         fmt(row.pair.sigma_f_MPa, "%.17g") + "," +
+         fmt(row.pair.sigma_c_MPa / row.pair.sigma_f_MPa) + "," +
          (row.feasible ? "true" : "false") + "," + fmt(row.point.sigma_n_MPa, "%.17g") + "," +
          fmt(row.point.sigma_s_MPa, "%.17g") + "," + fmt(row.point.alpha(), "%.17g") + "," +
          fmt(row.point.mu_b, "%.17g") + "," + (row.checked ? "true" : "false") + "," +
-         (ach ? fmt(row.achieved.sigma_c_MPa) : "") + "," + (ach ? fmt(row.achieved.sigma_f_MPa) : "") + "," +
-         (ach ? fmt(row.err_c) : "") + "," + (ach ? fmt(row.err_f) : "") + "," +
-         (row.checked ? (row.within_tolerance ? "true" : "false") : "") + "," + std::to_string(row.checks) +
-         "," + csv_cell(row.reason) + "\n";
+         (ach ? fmt(row.achieved.sigma_c_MPa) : "") + "," +
+         (ach ? fmt(row.achieved.sigma_f_MPa) : "") + "," + (ach ? fmt(row.err_c) : "") + "," +
+         (ach ? fmt(row.err_f) : "") + "," +
+         (row.checked ? (row.within_tolerance ? "true" : "false") : "") + "," +
+         std::to_string(row.checks) + "," + csv_cell(row.reason) + "\n";
   }
   return s;
 }

@@ -2,12 +2,12 @@
 // forward runs. With one shape parameter t fixed by a constraint (mu_b with alpha fixed, or
 // alpha with mu_b fixed) the scaling law (docs/model.md 9) makes sigma_c / sigma_n^b,
 // sigma_f / sigma_n^b and their ratio functions of t alone, so a 1-D table over t from a few
-// forward pairs at one reference sigma_n^b is a surrogate for every pair: t from the ratio by interpolation, then
-// sigma_n^b by division (balancing the two strengths' errors). Each pair is then forward-checked
-// (all of them, a subset, or none) and, while outside the tolerance, polished by Newton steps
-// whose t slopes come from the table and whose sigma_n^b column is the scaling law; that
-// corrects the loading-rate effects the law ignores. A pair whose ratio lies outside the table's
-// range is infeasible and gets the nearest reachable point (t at the end of the range). The
+// forward pairs at one reference sigma_n^b is a surrogate for every pair: t from the ratio by
+// interpolation, then sigma_n^b by division (balancing the two strengths' errors). Each pair is
+// then forward-checked (all of them, a subset, or none) and, while outside the tolerance, polished
+// by Newton steps whose t slopes come from the table and whose sigma_n^b column is the scaling law;
+// that corrects the loading-rate effects the law ignores. A pair whose ratio lies outside the
+// table's range is infeasible and gets the nearest reachable point (t at the end of the range). The
 // forward runs go out in batches (see invert()).
 #pragma once
 
@@ -36,13 +36,13 @@ std::vector<MeasuredPair> read_pairs_csv(const std::string& path);
 std::span<const io::Field<MeasuredPair>> pair_columns();
 
 struct InvertOptions {
-  std::string shape = "mu_b";  // tabulated: "mu_b" (alpha fixed) | "alpha" (mu_b fixed)
-  double fixed_value = 1.0;    // the other parameter's value
-  double lower = 0.0, upper = 1.0;   // range of the table in t (alpha: > 0, log spaced)
-  int table_points = 6;              // forward pairs in the table
-  double reference_sigma_n = 0;      // [MPa]; 0 = from the pairs, after one probe pair
-  int check = -1;                    // forward checks: -1 every pair, 0 none, n spread pairs
-  int polish = 2;                    // Newton corrections per checked pair outside tolerance
+  std::string shape = "mu_b";       // tabulated: "mu_b" (alpha fixed) | "alpha" (mu_b fixed)
+  double fixed_value = 1.0;         // the other parameter's value
+  double lower = 0.0, upper = 1.0;  // range of the table in t (alpha: > 0, log spaced)
+  int table_points = 6;             // forward pairs in the table
+  double reference_sigma_n = 0;     // [MPa]; 0 = from the pairs, after one probe pair
+  int check = -1;                   // forward checks: -1 every pair, 0 none, n spread pairs
+  int polish = 2;                   // Newton corrections per checked pair outside tolerance
   double rel_tolerance = 0.01;
   double sigma_n_lower = 0.01, sigma_n_upper = 50;  // [MPa] clamp of the result
   int threads = 1;  // forward pairs side by side in a batch (the thread executor's)
@@ -51,8 +51,8 @@ struct InvertOptions {
 };
 
 struct SurrogateTable {
-  double sigma_n_ref = kNaN;  // [MPa]
-  std::vector<double> t;      // ascending
+  double sigma_n_ref = kNaN;                        // [MPa]
+  std::vector<double> t;                            // ascending
   std::vector<double> c_over_sn, f_over_sn, ratio;  // NaN where the run failed
 };
 
@@ -60,10 +60,10 @@ struct InvertRow {
   MeasuredPair pair;
   bool feasible = false;  // the target ratio lies inside the table's range
   std::string reason;
-  Point point;            // the inverted (or nearest reachable) parameters
-  bool checked = false;   // forward-checked
+  Point point;           // the inverted (or nearest reachable) parameters
+  bool checked = false;  // forward-checked
   bool within_tolerance = false;
-  Strengths achieved;     // of the last (best) check
+  Strengths achieved;                 // of the last (best) check
   double err_c = kNaN, err_f = kNaN;  // relative errors of the check
   int checks = 0;                     // forward pairs spent on this pair
 };

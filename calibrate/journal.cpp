@@ -1,11 +1,12 @@
 #include "calibrate/journal.h"
 
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <stdexcept>
-#include <unistd.h>
 
 #include "io/hdf5_file.h"
 
@@ -67,8 +68,8 @@ io::TableSpec JournalFile::spec(const ParameterSpace& space, const Targets& targ
 JournalFile::JournalFile(const std::string& path, const ParameterSpace& space,
                          const Targets& targets, const std::string& fingerprint,
                          std::map<std::string, std::string> texts, bool restart)
-    : table_(io::TableFile::open_or_create(path, spec(space, targets, fingerprint, std::move(texts)),
-                                           restart)),
+    : table_(io::TableFile::open_or_create(
+          path, spec(space, targets, fingerprint, std::move(texts)), restart)),
       free_names_(space.free_names()),
       target_names_(targets.names()) {}
 

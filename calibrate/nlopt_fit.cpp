@@ -232,9 +232,8 @@ std::string run_multistart(Context& c, const FitOptions& options) {
   std::vector<std::size_t> order;
   for (std::size_t i = 0; i < members.size(); ++i)
     if (members[i].ok) order.push_back(i);
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    return members[a].cost < members[b].cost;
-  });
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return members[a].cost < members[b].cost; });
   if (order.empty()) return reason + ": every forward run failed";
   for (std::size_t n = 0; n < order.size(); ++n) {
     const auto best = objective.best();
@@ -251,8 +250,7 @@ std::string run_multistart(Context& c, const FitOptions& options) {
 }  // namespace
 
 bool is_nlopt_method(const std::string& method) {
-  return local_methods().count(method) || global_methods().count(method) ||
-         method == "multistart";
+  return local_methods().count(method) || global_methods().count(method) || method == "multistart";
 }
 
 std::string run_nlopt(Objective& objective, const FitOptions& options) {

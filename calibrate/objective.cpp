@@ -1,7 +1,5 @@
 #include "calibrate/objective.h"
 
-#include "calibrate/executor.h"
-
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -11,6 +9,8 @@
 #include <exception>
 #include <stdexcept>
 #include <thread>
+
+#include "calibrate/executor.h"
 
 namespace cal {
 
@@ -22,12 +22,13 @@ bool positive(double v) {
 
 void Targets::validate() const {
   if (count() == 0) throw std::invalid_argument("targets: none given (sigma_c, sigma_f or ratio)");
-  if (sigma_c_MPa && !positive(*sigma_c_MPa)) throw std::invalid_argument("targets: sigma_c must be > 0");
-  if (sigma_f_MPa && !positive(*sigma_f_MPa)) throw std::invalid_argument("targets: sigma_f must be > 0");
+  if (sigma_c_MPa && !positive(*sigma_c_MPa))
+    throw std::invalid_argument("targets: sigma_c must be > 0");
+  if (sigma_f_MPa && !positive(*sigma_f_MPa))
+    throw std::invalid_argument("targets: sigma_f must be > 0");
   if (ratio && !positive(*ratio)) throw std::invalid_argument("targets: ratio must be > 0");
   if (!positive(w_c) || !positive(w_f) || !positive(w_ratio))
     throw std::invalid_argument("targets: weights must be finite and > 0");
-
 }
 
 int Targets::count() const {

@@ -42,8 +42,8 @@ using PointDone = std::function<void(std::size_t i, const Strengths& s, double w
 // side where the executor runs threads, and returns when every point is done. A forward that
 // throws is a rejected point (ok = false, "forward threw: ..."), never an exception here; an
 // executor that cannot run at all (every MPI worker lost) throws std::runtime_error.
-using BatchExecutor = std::function<void(const std::vector<Point>& points, bool need_c,
-                                         bool need_f, int threads, const PointDone& done)>;
+using BatchExecutor = std::function<void(const std::vector<Point>& points, bool need_c, bool need_f,
+                                         int threads, const PointDone& done)>;
 
 // Measured macro strengths to match. Residuals are weighted relative errors,
 // w (achieved / target - 1), in the order sigma_c, sigma_f, ratio for those present.

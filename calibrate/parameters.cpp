@@ -50,32 +50,33 @@ void ParameterSpace::validate() const {
   for (const ParamSpec& s : specs_) {
     const std::string where = "parameter '" + s.name + "': ";
     if (std::find(known.begin(), known.end(), s.name) == known.end())
-      throw std::invalid_argument(where + "unknown name (allowed: sigma_n_MPa, sigma_s_MPa, alpha, mu_b)");
+      throw std::invalid_argument(where +
+                                  "unknown name (allowed: sigma_n_MPa, sigma_s_MPa, alpha, mu_b)");
     if (!seen.insert(s.name).second) throw std::invalid_argument(where + "listed twice");
     // The physical floor of each name: strengths and alpha positive, friction non-negative.
     const double floor = s.name == "mu_b" ? 0.0 : std::numeric_limits<double>::min();
     if (s.fixed) {
       if (!std::isfinite(s.value) || s.value < floor)
-        throw std::invalid_argument(where + "fixed value = " + fmt(s.value) + " must be finite and " +
-                               (s.name == "mu_b" ? ">= 0" : "> 0"));
+        throw std::invalid_argument(where + "fixed value = " + fmt(s.value) +
+                                    " must be finite and " + (s.name == "mu_b" ? ">= 0" : "> 0"));
       continue;
     }
     if (!std::isfinite(s.lower) || !std::isfinite(s.upper) || !(s.lower < s.upper))
       throw std::invalid_argument(where + "bounds [" + fmt(s.lower) + ", " + fmt(s.upper) +
-                             "] must be finite with lower < upper");
+                                  "] must be finite with lower < upper");
     if (s.lower < floor)
       throw std::invalid_argument(where + "lower = " + fmt(s.lower) + " must be " +
-                             (s.name == "mu_b" ? ">= 0" : "> 0"));
+                                  (s.name == "mu_b" ? ">= 0" : "> 0"));
     if (s.log_scale && !(s.lower > 0))
-      throw std::invalid_argument(where + "log scale needs lower > 0 (lower = " + fmt(s.lower) + ")");
+      throw std::invalid_argument(where + "log scale needs lower > 0 (lower = " + fmt(s.lower) +
+                                  ")");
     if (!(s.initial >= s.lower && s.initial <= s.upper))
-      throw std::invalid_argument(where + "initial = " + fmt(s.initial) + " is outside [" + fmt(s.lower) +
-                             ", " + fmt(s.upper) + "]");
+      throw std::invalid_argument(where + "initial = " + fmt(s.initial) + " is outside [" +
+                                  fmt(s.lower) + ", " + fmt(s.upper) + "]");
   }
   // Either defines sigma_s^b; both at once would be two answers to one question.
   if (seen.count("sigma_s_MPa") && seen.count("alpha"))
     throw std::invalid_argument("parameters 'sigma_s_MPa' and 'alpha' both given: list only one");
-
 }
 
 std::vector<std::string> ParameterSpace::free_names() const {

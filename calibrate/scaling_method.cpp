@@ -57,8 +57,9 @@ Setup make_setup(const ParameterSpace& space, const Targets& targets, std::strin
       s.i_sn = free_index(space, n);
     } else if (n == "mu_b" || n == "alpha") {
       if (s.i_t >= 0)
-        return no("the scaling method solves for one shape parameter; both alpha and mu_b are "
-                  "free (fix one: the constraint)");
+        return no(
+            "the scaling method solves for one shape parameter; both alpha and mu_b are "
+            "free (fix one: the constraint)");
       s.i_t = free_index(space, n);
       s.t_name = n;
     } else {
@@ -94,9 +95,15 @@ Eigen::VectorXd log_residuals(const Setup& s, const Strengths& st) {
   Eigen::VectorXd g(s.eqs.size());
   for (size_t i = 0; i < s.eqs.size(); ++i) {
     switch (s.eqs[i]) {
-      case Eq::C: g(i) = std::log(st.sigma_c_MPa / s.tc); break;
-      case Eq::F: g(i) = std::log(st.sigma_f_MPa / s.tf); break;
-      case Eq::Ratio: g(i) = std::log(st.sigma_c_MPa / st.sigma_f_MPa / s.tr); break;
+      case Eq::C:
+        g(i) = std::log(st.sigma_c_MPa / s.tc);
+        break;
+      case Eq::F:
+        g(i) = std::log(st.sigma_f_MPa / s.tf);
+        break;
+      case Eq::Ratio:
+        g(i) = std::log(st.sigma_c_MPa / st.sigma_f_MPa / s.tr);
+        break;
     }
   }
   return g;
@@ -114,9 +121,15 @@ Eigen::VectorXd paper_mu_column(const Setup& s, double mu) {
   Eigen::VectorXd j(s.eqs.size());
   for (size_t i = 0; i < s.eqs.size(); ++i) {
     switch (s.eqs[i]) {
-      case Eq::C: j(i) = kEq13Slope / (kEq13Slope * mu + kEq13Intercept); break;
-      case Eq::F: j(i) = 0.0; break;  // Eq. 14: sigma_f independent of mu_b
-      case Eq::Ratio: j(i) = kEq12Slope / (kEq12Slope * mu + kEq12Intercept); break;
+      case Eq::C:
+        j(i) = kEq13Slope / (kEq13Slope * mu + kEq13Intercept);
+        break;
+      case Eq::F:
+        j(i) = 0.0;
+        break;  // Eq. 14: sigma_f independent of mu_b
+      case Eq::Ratio:
+        j(i) = kEq12Slope / (kEq12Slope * mu + kEq12Intercept);
+        break;
     }
   }
   return j;
@@ -148,9 +161,12 @@ double shape_limit(const Setup& s, const Targets& t, double tol) {
     return limit;
   }
   switch (s.eqs.front()) {
-    case Eq::C: return edge / t.w_c;
-    case Eq::F: return edge / t.w_f;
-    case Eq::Ratio: return edge / t.w_ratio;
+    case Eq::C:
+      return edge / t.w_c;
+    case Eq::F:
+      return edge / t.w_f;
+    case Eq::Ratio:
+      return edge / t.w_ratio;
   }
   return edge;
 }
@@ -159,9 +175,12 @@ double shape_limit(const Setup& s, const Targets& t, double tol) {
 double shape_value(const Setup& s, const Strengths& st) {
   if (s.eqs.size() == 2) return st.sigma_c_MPa / st.sigma_f_MPa;
   switch (s.eqs.front()) {
-    case Eq::C: return st.sigma_c_MPa;
-    case Eq::F: return st.sigma_f_MPa;
-    case Eq::Ratio: return st.sigma_c_MPa / st.sigma_f_MPa;
+    case Eq::C:
+      return st.sigma_c_MPa;
+    case Eq::F:
+      return st.sigma_f_MPa;
+    case Eq::Ratio:
+      return st.sigma_c_MPa / st.sigma_f_MPa;
   }
   return kNaN;
 }
@@ -180,42 +199,59 @@ ShapeStep make_step(const Setup& s, const Iterate& a, const Iterate& b) {
     st.quantity = "ratio", st.target = s.tc / s.tf;
   } else {
     switch (s.eqs.front()) {
-      case Eq::C: st.quantity = "sigma_c", st.target = s.tc; break;
-      case Eq::F: st.quantity = "sigma_f", st.target = s.tf; break;
-      case Eq::Ratio: st.quantity = "ratio", st.target = s.tr; break;
+      case Eq::C:
+        st.quantity = "sigma_c", st.target = s.tc;
+        break;
+      case Eq::F:
+        st.quantity = "sigma_f", st.target = s.tf;
+        break;
+      case Eq::Ratio:
+        st.quantity = "ratio", st.target = s.tr;
+        break;
     }
   }
   return st;
 }
 
-std::string step_reason(const ParameterSpace& space, const Setup& s, const Targets& t, const ShapeStep& st,
-                        double limit, double bracket_min_width, const std::optional<Evaluation>& best,
-                        double tol) {
+std::string step_reason(const ParameterSpace& space, const Setup& s, const Targets& t,
+                        const ShapeStep& st, double limit, double bracket_min_width,
+                        const std::optional<Evaluation>& best, double tol) {
   std::string fixed;
   for (const ParamSpec& p : space.specs())
-    if (p.fixed && (p.name == "alpha" || p.name == "mu_b")) fixed = " with " + p.name + " = " + fmt(p.value);
+    if (p.fixed && (p.name == "alpha" || p.name == "mu_b"))
+      fixed = " with " + p.name + " = " + fmt(p.value);
   const std::string q = st.quantity == "ratio" ? "the ratio sigma_c / sigma_f" : st.quantity;
   const std::string unit = st.quantity == "ratio" ? "" : " MPa";
-  std::string r = "not reached: " + q + " jumps across its target " + fmt(st.target) + unit + " between " +
-                  s.t_name + " = " + fmt(st.below_t, "%.6g") + " (" + fmt(st.below_value) + unit + ", sigma_n^b " +
-                  fmt(st.below_sigma_n) + " MPa) and " + s.t_name + " = " + fmt(st.above_t, "%.6g") + " (" +
-                  fmt(st.above_value) + unit + ", sigma_n^b " + fmt(st.above_sigma_n) + " MPa)" + fixed +
-                  ", a step of the lattice's failure cascade (the bracket is narrower than " +
-                  fmt(100 * bracket_min_width, "%.3g") + " % of the " + s.t_name +
-                  " range); neither side comes within " + fmt(100 * (std::exp(limit) - 1), "%.3g") +
-                  " % of the target, as " +
-                  (s.eqs.size() == 2 ? "both strengths within " + fmt(100 * tol, "%.3g") + " % would need"
-                                     : "the tolerance needs");
+  std::string r =
+      "not reached: " + q + " jumps across its target " + fmt(st.target) + unit + " between " +
+      s.t_name + " = " + fmt(st.below_t, "%.6g") + " (" + fmt(st.below_value) + unit +
+      ", sigma_n^b " + fmt(st.below_sigma_n) + " MPa) and " + s.t_name + " = " +
+      fmt(st.above_t, "%.6g") + " (" + fmt(st.above_value) + unit + ", sigma_n^b " +
+      fmt(st.above_sigma_n) + " MPa)" + fixed +
+      ", a step of the lattice's failure cascade (the bracket is narrower than " +
+      fmt(100 * bracket_min_width, "%.3g") + " % of the " + s.t_name +
+      " range); neither side comes within " + fmt(100 * (std::exp(limit) - 1), "%.3g") +
+      " % of the target, as " +
+      (s.eqs.size() == 2 ? "both strengths within " + fmt(100 * tol, "%.3g") + " % would need"
+                         : "the tolerance needs");
   if (best && best->ok) {
     const Strengths& b = best->strengths;
-    r += "; the nearest point found (sigma_n^b " + fmt(best->point.sigma_n_MPa) + " MPa, " + s.t_name + " " +
-         fmt(s.t_name == "alpha" ? best->point.alpha() : best->point.mu_b) + ") has";
+    r += "; the nearest point found (sigma_n^b " + fmt(best->point.sigma_n_MPa) + " MPa, " +
+         s.t_name + " " + fmt(s.t_name == "alpha" ? best->point.alpha() : best->point.mu_b) +
+         ") has";
     std::string sep = " ";
-    if (t.sigma_c_MPa) r += sep + "sigma_c " + fmt(100 * (b.sigma_c_MPa / *t.sigma_c_MPa - 1), "%+.2f") + " %", sep = ", ";
-    if (t.sigma_f_MPa) r += sep + "sigma_f " + fmt(100 * (b.sigma_f_MPa / *t.sigma_f_MPa - 1), "%+.2f") + " %", sep = ", ";
-    if (t.ratio) r += sep + "ratio " + fmt(100 * (b.sigma_c_MPa / b.sigma_f_MPa / *t.ratio - 1), "%+.2f") + " %";
+    if (t.sigma_c_MPa)
+      r += sep + "sigma_c " + fmt(100 * (b.sigma_c_MPa / *t.sigma_c_MPa - 1), "%+.2f") + " %",
+          sep = ", ";
+    if (t.sigma_f_MPa)
+      r += sep + "sigma_f " + fmt(100 * (b.sigma_f_MPa / *t.sigma_f_MPa - 1), "%+.2f") + " %",
+          sep = ", ";
+    if (t.ratio)
+      r += sep + "ratio " + fmt(100 * (b.sigma_c_MPa / b.sigma_f_MPa / *t.ratio - 1), "%+.2f") +
+           " %";
   }
-  r += ". Smooth the step with --replicas 0.75,0.8,0.85, try another constraint, or loosen --tolerance";
+  r += ". Smooth the step with --replicas 0.75,0.8,0.85, try another constraint, or loosen "
+       "--tolerance";
   return r;
 }
 
@@ -280,15 +316,15 @@ ScalingResult scaling_solve(Objective& objective, const ScalingOptions& options,
   ScalingResult res;
   const int runs0 = objective.runs();
   objective.set_budget(objective.visited() + options.max_evaluations);
-  const Point guess =
-      options.paper_guess ? paper_first_guess(space, objective.targets())
-                          : space.resolve(space.initial_unit());
+  const Point guess = options.paper_guess ? paper_first_guess(space, objective.targets())
+                                          : space.resolve(space.initial_unit());
   res.first_guess = guess;
 
   // Bounds of the iteration's variables.
   double lsn_lo = 0, lsn_hi = 0, t_lo = 0, t_hi = 0;
   if (s.i_sn >= 0)
-    lsn_lo = std::log(space.free_spec(s.i_sn).lower), lsn_hi = std::log(space.free_spec(s.i_sn).upper);
+    lsn_lo = std::log(space.free_spec(s.i_sn).lower),
+    lsn_hi = std::log(space.free_spec(s.i_sn).upper);
   if (s.i_t >= 0) t_lo = space.free_spec(s.i_t).lower, t_hi = space.free_spec(s.i_t).upper;
 
   auto unit_of = [&](double log_sn, double t) {
@@ -403,7 +439,8 @@ ScalingResult scaling_solve(Objective& objective, const ScalingOptions& options,
       }
       if (s.i_t >= 0 && !have_jt) {
         // No slope in t yet (alpha): a probe step inward, sigma_n balanced meanwhile.
-        const double ut = center.ut + (center.ut + options.probe_step <= 1 ? 1 : -1) * options.probe_step;
+        const double ut =
+            center.ut + (center.ut + options.probe_step <= 1 ? 1 : -1) * options.probe_step;
         dt = space.to_physical(s.i_t, ut) - center.t;
         note = "probe step in " + s.t_name;
       }
@@ -433,8 +470,9 @@ ScalingResult scaling_solve(Objective& objective, const ScalingOptions& options,
             if (std::min(std::abs(sa), std::abs(sb)) > limit) {
               res.reachable = false;
               res.step = make_step(s, *a, *b);
-              return finish("discontinuous", step_reason(space, s, objective.targets(), *res.step, limit,
-                                                           options.bracket_min_width, objective.best(), tol));
+              return finish("discontinuous",
+                            step_reason(space, s, objective.targets(), *res.step, limit,
+                                        options.bracket_min_width, objective.best(), tol));
             }
           }
           const double lo = std::min(a->t, b->t), hi = std::max(a->t, b->t);
@@ -459,11 +497,13 @@ ScalingResult scaling_solve(Objective& objective, const ScalingOptions& options,
       // A ratio beyond reach: t sits at a bound and the step still points outside. The ratio
       // need not be monotone in t (with mu_b = 0 it dips near alpha = 1 and then rises), so
       // the other end of the range is tried before the verdict.
-      const bool at_bound = s.i_t >= 0 && clamped && std::abs(t_new - center.t) < 1e-12 * (1 + std::abs(t_new));
+      const bool at_bound =
+          s.i_t >= 0 && clamped && std::abs(t_new - center.t) < 1e-12 * (1 + std::abs(t_new));
       // (Tried counts failed runs too: a failed end is not tried again.)
       const double other_ut = center.ut > 0.5 ? 0.0 : 1.0;
-      const bool other_end_known = std::any_of(tried_ut.begin(), tried_ut.end(),
-                                               [&](double u) { return std::abs(u - other_ut) < 1e-9; });
+      const bool other_end_known = std::any_of(tried_ut.begin(), tried_ut.end(), [&](double u) {
+        return std::abs(u - other_ut) < 1e-9;
+      });
       if (at_bound && !other_end_known) {
         t_new = space.to_physical(s.i_t, other_ut);
         if (s.i_sn >= 0) {
@@ -481,11 +521,12 @@ ScalingResult scaling_solve(Objective& objective, const ScalingOptions& options,
         const double ratio = center.e.strengths.sigma_c_MPa / center.e.strengths.sigma_f_MPa;
         const double target_ratio = s.eqs.size() == 2 ? s.tc / s.tf : s.tr;
         res.reachable = false;
-        res.reason = "the target " + std::string(s.eqs.size() == 2 ? "ratio sigma_c / sigma_f = " : "") +
-                     fmt(target_ratio) + " is out of reach: at " + s.t_name + " = " + fmt(center.t) +
-                     " (its " + (center.t >= t_hi ? "upper" : "lower") + " bound) the model gives " +
-                     fmt(ratio) + ", still " + (sh < 0 ? "below" : "above") +
-                     " the target; the nearest reachable point has " + s.t_name + " at that bound";
+        res.reason =
+            "the target " + std::string(s.eqs.size() == 2 ? "ratio sigma_c / sigma_f = " : "") +
+            fmt(target_ratio) + " is out of reach: at " + s.t_name + " = " + fmt(center.t) +
+            " (its " + (center.t >= t_hi ? "upper" : "lower") + " bound) the model gives " +
+            fmt(ratio) + ", still " + (sh < 0 ? "below" : "above") +
+            " the target; the nearest reachable point has " + s.t_name + " at that bound";
         if (std::abs(dlsn) < 0.25 * tol || stuck >= 3) return finish("unreachable", "");
       } else {
         stuck = 0;

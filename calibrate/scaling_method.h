@@ -48,8 +48,8 @@ Point paper_first_guess(const ParameterSpace& space, const Targets& targets);
 bool scaling_applicable(const ParameterSpace& space, const Targets& targets, std::string* why);
 
 struct ScalingOptions {
-  int max_evaluations = 20;     // forward points (each a compression and bending pair)
-  double rel_tolerance = 0.01;  // converged when every weighted relative residual is below
+  int max_evaluations = 20;       // forward points (each a compression and bending pair)
+  double rel_tolerance = 0.01;    // converged when every weighted relative residual is below
   double secant_min_step = 0.02;  // shortest unit-box step in t that estimates a slope
   double probe_step = 0.1;        // unit-box step in t when no slope is known (alpha)
   bool paper_guess = true;        // start from Eqs. 12-14; false: from the space's initial
@@ -64,21 +64,21 @@ struct ScalingOptions {
 // A jump of the shape residual across its target (a cascade step), as the iteration saw it:
 // the two closest points on either side.
 struct ShapeStep {
-  std::string parameter;             // mu_b | alpha
-  double below_t = kNaN, above_t = kNaN;            // t of the two bracket ends
-  double below_value = kNaN, above_value = kNaN;    // the shape quantity there (the ratio
-                                                    // sigma_c / sigma_f, or the one strength)
+  std::string parameter;                              // mu_b | alpha
+  double below_t = kNaN, above_t = kNaN;              // t of the two bracket ends
+  double below_value = kNaN, above_value = kNaN;      // the shape quantity there (the ratio
+                                                      // sigma_c / sigma_f, or the one strength)
   double below_sigma_n = kNaN, above_sigma_n = kNaN;  // [MPa]
-  double target = kNaN;                             // the shape quantity's target
-  std::string quantity;                             // "ratio" | "sigma_c" | "sigma_f"
+  double target = kNaN;                               // the shape quantity's target
+  std::string quantity;                               // "ratio" | "sigma_c" | "sigma_f"
 };
 
 struct ScalingResult {
   bool converged = false;
-  bool reachable = true;    // false: the ratio lies beyond what t reaches within its bounds
+  bool reachable = true;  // false: the ratio lies beyond what t reaches within its bounds
   // converged | max_evaluations | unreachable | discontinuous | failed | stalled
   std::string stop_reason;
-  std::string reason;       // a sentence for people (why unreachable, what is nearest)
+  std::string reason;  // a sentence for people (why unreachable, what is nearest)
   Point first_guess;
   std::optional<Evaluation> best;  // the objective's best point
   int runs = 0;                    // forward runs made

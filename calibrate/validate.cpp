@@ -2,10 +2,10 @@
 
 #include <algorithm>
 #include <chrono>
-#include <optional>
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <optional>
 #include <variant>
 
 #include "parallel/thread_pool.h"
@@ -40,7 +40,8 @@ std::vector<ValidationCase> validation_cases(const ValidationOptions& o, const D
   // Speeds in m/s as in the file; the approach speed never below the loading speed.
   for (double x : o.speed_factors) {
     const double lc = cs.loading_speed * x, lb = bs.loading_speed * x;
-    out.push_back({"speed x" + fmt(x), "speed",
+    out.push_back({"speed x" + fmt(x),
+                   "speed",
                    {"compression.loading_speed_m_s=" + round_trip(lc),
                     "compression.approach_speed_m_s=" + round_trip(std::max(lc, cs.approach_speed)),
                     "bending.loading_speed_m_s=" + round_trip(lb),
@@ -54,7 +55,8 @@ std::vector<ValidationCase> validation_cases(const ValidationOptions& o, const D
                    {"compression.diameter_mm=" + round_trip(cs.diameter * 1e3 * x),
                     "bending.diameter_mm=" + round_trip(bs.diameter * 1e3 * x)}});
   for (int s = 1; s <= o.seeds; ++s)
-    out.push_back({"seed " + std::to_string(s) + " jitter " + fmt(o.position_jitter), "seed",
+    out.push_back({"seed " + std::to_string(s) + " jitter " + fmt(o.position_jitter),
+                   "seed",
                    {"imperfections.position_jitter=" + round_trip(o.position_jitter),
                     "imperfections.seed=" + std::to_string(s)}});
   return out;
@@ -108,12 +110,14 @@ ValidationReport run_validation(const DemForward& base, const Point& p, const Ta
   }
   // Per group, and over every scatter-type row (the fit, time-step fractions, seeds: the
   // docs/model.md 5.4 spread of the same physics): mean, spread and worst of the errors.
-  auto summarise = [&](const std::string& name, const std::function<bool(const ValidationRow&)>& in) {
+  auto summarise = [&](const std::string& name,
+                       const std::function<bool(const ValidationRow&)>& in) {
     GroupSummary s;
     s.group = name;
     std::vector<double> ec, ef, er;
     for (const ValidationRow& row : r.rows)
-      if (in(row) && row.ok) ec.push_back(row.err_c), ef.push_back(row.err_f), er.push_back(row.err_ratio);
+      if (in(row) && row.ok)
+        ec.push_back(row.err_c), ef.push_back(row.err_f), er.push_back(row.err_ratio);
     s.n = static_cast<int>(ec.size());
     auto mean = [](const std::vector<double>& v) {
       double m = 0;
@@ -139,7 +143,8 @@ ValidationReport run_validation(const DemForward& base, const Point& p, const Ta
   };
   std::vector<std::string> order;
   for (const ValidationRow& row : r.rows)
-    if (std::find(order.begin(), order.end(), row.c.group) == order.end()) order.push_back(row.c.group);
+    if (std::find(order.begin(), order.end(), row.c.group) == order.end())
+      order.push_back(row.c.group);
   for (const std::string& g : order)
     summarise(g, [&](const ValidationRow& row) { return row.c.group == g; });
   auto scatter_type = [](const ValidationRow& row) {
@@ -197,8 +202,8 @@ io::Json validation_json(const ValidationReport& r) {
 std::string validation_table(const ValidationReport& r, const Targets& t) {
   std::string s;
   char buf[512];
-  std::snprintf(buf, sizeof buf, "  %-34s %10s %8s %10s %8s %7s %8s  %s\n", "run", "sigma_c", "err_c %",
-                "sigma_f", "err_f %", "ratio", "err_r %", "status");
+  std::snprintf(buf, sizeof buf, "  %-34s %10s %8s %10s %8s %7s %8s  %s\n", "run", "sigma_c",
+                "err_c %", "sigma_f", "err_f %", "ratio", "err_r %", "status");
   s += buf;
   if (t.sigma_c_MPa || t.sigma_f_MPa) {
     std::snprintf(buf, sizeof buf, "  %-34s %10s %8s %10s %8s %7s\n", "target",
@@ -222,13 +227,14 @@ std::string validation_table(const ValidationReport& r, const Targets& t) {
     s += buf;
   }
   for (const GroupSummary& g : r.groups) {
-    std::snprintf(buf, sizeof buf,
-                  "  %-34s err_c mean %s %% (sd %s, worst %s), err_f mean %s %% (sd %s, worst %s), n %d\n",
-                  (g.group + " summary").c_str(), pct(g.mean_c).c_str(),
-                  std::isfinite(g.sd_c) ? fmt(100 * g.sd_c, "%.2f").c_str() : "-",
-                  std::isfinite(g.max_abs_c) ? fmt(100 * g.max_abs_c, "%.2f").c_str() : "-",
-                  pct(g.mean_f).c_str(), std::isfinite(g.sd_f) ? fmt(100 * g.sd_f, "%.2f").c_str() : "-",
-                  std::isfinite(g.max_abs_f) ? fmt(100 * g.max_abs_f, "%.2f").c_str() : "-", g.n);
+    std::snprintf(
+        buf, sizeof buf,
+        "  %-34s err_c mean %s %% (sd %s, worst %s), err_f mean %s %% (sd %s, worst %s), n %d\n",
+        (g.group + " summary").c_str(), pct(g.mean_c).c_str(),
+        std::isfinite(g.sd_c) ? fmt(100 * g.sd_c, "%.2f").c_str() : "-",
+        std::isfinite(g.max_abs_c) ? fmt(100 * g.max_abs_c, "%.2f").c_str() : "-",
+        pct(g.mean_f).c_str(), std::isfinite(g.sd_f) ? fmt(100 * g.sd_f, "%.2f").c_str() : "-",
+        std::isfinite(g.max_abs_f) ? fmt(100 * g.max_abs_f, "%.2f").c_str() : "-", g.n);
     s += buf;
   }
   return s;

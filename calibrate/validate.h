@@ -25,7 +25,7 @@ struct ValidationCase {
 
 struct ValidationOptions {
   std::vector<double> dt_fractions = {0.7, 0.75, 0.85};  // run.dt_fraction values
-  std::vector<double> speed_factors;     // loading and approach speeds times these
+  std::vector<double> speed_factors;                     // loading and approach speeds times these
   std::vector<double> diameter_factors;  // both scenes' particle diameters times these
   int seeds = 0;                         // seeded repeats (imperfections.seed = 1..seeds)
   // Their imperfections.position_jitter. Small against the bond failure elongation
@@ -48,9 +48,9 @@ struct ValidationRow {
 
 struct GroupSummary {
   std::string group;
-  int n = 0;                                        // ok rows
+  int n = 0;                                               // ok rows
   double mean_c = kNaN, mean_f = kNaN, mean_ratio = kNaN;  // mean relative error
-  double sd_c = kNaN, sd_f = kNaN;                  // sample standard deviation of the errors
+  double sd_c = kNaN, sd_f = kNaN;  // sample standard deviation of the errors
   double max_abs_c = kNaN, max_abs_f = kNaN;
 };
 

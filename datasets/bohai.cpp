@@ -7,14 +7,14 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <initializer_list>
+#include <sstream>
 #include <string_view>
 #include <utility>
 
 #include "datasets/errors.h"
-#include "io/schema.h"
 #include "datasets/range.h"
+#include "io/schema.h"
 
 #ifndef ICEDEM_DATASETS_DIR
 #error "ICEDEM_DATASETS_DIR must name the datasets/ directory (set by datasets/CMakeLists.txt)"
@@ -57,7 +57,8 @@ class Reader {
                            std::string_view key) const {
     const std::string expected = "a table [" + join(parent, key) + "]";
     const toml::node& node = require(t, parent, key, expected);
-    if (!node.is_table()) fail(join(parent, key), "is " + io::toml_type_name(node), expected, &node);
+    if (!node.is_table())
+      fail(join(parent, key), "is " + io::toml_type_name(node), expected, &node);
     return *node.as_table();
   }
 
@@ -74,7 +75,8 @@ class Reader {
                                    std::string_view key) const {
     const std::string expected = "an array of strings";
     const toml::node& node = require(t, parent, key, expected);
-    if (!node.is_array()) fail(join(parent, key), "is " + io::toml_type_name(node), expected, &node);
+    if (!node.is_array())
+      fail(join(parent, key), "is " + io::toml_type_name(node), expected, &node);
     std::vector<std::string> out;
     for (const toml::node& item : *node.as_array()) {
       if (!item.is_string()) {
@@ -86,11 +88,12 @@ class Reader {
   }
 
   // A number in `range` (io/schema.h's ranges of measured ice).
-  double number(const toml::table& t, std::string_view parent, std::string_view key, const dem::Range& range,
-                const std::string& what) const {
+  double number(const toml::table& t, std::string_view parent, std::string_view key,
+                const dem::Range& range, const std::string& what) const {
     const std::string expected = what + " in " + range.text();
     const toml::node& node = require(t, parent, key, expected);
-    if (!node.is_number()) fail(join(parent, key), "is " + io::toml_type_name(node), expected, &node);
+    if (!node.is_number())
+      fail(join(parent, key), "is " + io::toml_type_name(node), expected, &node);
     const double v = *node.value<double>();
     if (!range.contains(v)) fail(join(parent, key), "is " + format_value(v), expected, &node);
     return v;
@@ -99,7 +102,8 @@ class Reader {
   int positive_integer(const toml::table& t, std::string_view parent, std::string_view key) const {
     const std::string expected = "a positive integer";
     const toml::node& node = require(t, parent, key, expected);
-    if (!node.is_integer()) fail(join(parent, key), "is " + io::toml_type_name(node), expected, &node);
+    if (!node.is_integer())
+      fail(join(parent, key), "is " + io::toml_type_name(node), expected, &node);
     const std::int64_t v = *node.value<std::int64_t>();
     if (v <= 0 || v > 1000000000) {
       fail(join(parent, key), "is " + std::to_string(v), expected, &node);
@@ -112,7 +116,8 @@ class Reader {
     const std::string expected = "an array of three positive numbers [mm]";
     const toml::node& node = require(t, parent, key, expected);
     if (!node.is_array() || node.as_array()->size() != 3) {
-      fail(join(parent, key), "is " + io::toml_type_name(node) + " of the wrong shape", expected, &node);
+      fail(join(parent, key), "is " + io::toml_type_name(node) + " of the wrong shape", expected,
+           &node);
     }
     std::array<double, 3> out{};
     for (size_t i = 0; i < 3; ++i) {
@@ -133,7 +138,8 @@ class Reader {
     for (const auto& [key, node] : t) {
       if (std::find(names.begin(), names.end(), key.str()) != names.end()) continue;
       const auto close = io::suggestions(std::string(key.str()), names);
-      fail(join(parent, key.str()), "is unknown" + (close.empty() ? "" : " (did you mean " + io::join(close, " or ") + "?)"),
+      fail(join(parent, key.str()),
+           "is unknown" + (close.empty() ? "" : " (did you mean " + io::join(close, " or ") + "?)"),
            "one of " + io::join(names, ", "), &node);
     }
   }
@@ -153,7 +159,8 @@ toml::table parse(const std::string& path) {
   std::ostringstream text;
   text << in.rdbuf();
   if (const auto at = io::non_ascii_outside_strings(text.str()))
-    throw DatasetError(path + ": line " + std::to_string(at->line) + ", column " + std::to_string(at->column) +
+    throw DatasetError(path + ": line " + std::to_string(at->line) + ", column " +
+                       std::to_string(at->column) +
                        ": not valid TOML (a non-ASCII character outside a string or comment)");
   try {
     return toml::parse(text.str(), path);
@@ -205,7 +212,8 @@ BohaiDataset load_bohai(const std::string& path) {
   for (const auto& [key, node] : targets) {
     const std::string name(key.str());
     const std::string where = "targets." + name;
-    if (!node.is_table()) r.fail(where, "is " + io::toml_type_name(node), "a table [" + where + "]", &node);
+    if (!node.is_table())
+      r.fail(where, "is " + io::toml_type_name(node), "a table [" + where + "]", &node);
     const toml::table& t = *node.as_table();
     r.no_unknown_keys(t, where, {"statistic", "sigma_c_MPa", "sigma_f_MPa", "ratio"});
 
@@ -216,8 +224,10 @@ BohaiDataset load_bohai(const std::string& path) {
     }
     TargetIce target;
     target.name = name;
-    target.sigma_c_MPa = r.number(t, where, "sigma_c_MPa", io::kIceStrengthMPa, "a positive number");
-    target.sigma_f_MPa = r.number(t, where, "sigma_f_MPa", io::kIceStrengthMPa, "a positive number");
+    target.sigma_c_MPa =
+        r.number(t, where, "sigma_c_MPa", io::kIceStrengthMPa, "a positive number");
+    target.sigma_f_MPa =
+        r.number(t, where, "sigma_f_MPa", io::kIceStrengthMPa, "a positive number");
     target.ratio = r.number(t, where, "ratio", io::kStrengthRatio, "a positive number");
     const double computed = target.sigma_c_MPa / target.sigma_f_MPa;
     if (std::abs(computed - target.ratio) > kRatioTolerance) {

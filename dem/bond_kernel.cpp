@@ -45,9 +45,9 @@ int default_lane_width() {
   if (asked == 0 || std::find(w.begin(), w.end(), asked) == w.end()) {
     std::string allowed;
     for (int v : w) allowed += (allowed.empty() ? "" : ", ") + std::to_string(v);
-    throw std::invalid_argument("environment variable ICEDEM_LANES = \"" + s +
-                                "\": allowed on this CPU: " + allowed +
-                                " (bond lanes: 2 SSE2, 4 AVX2, 8 AVX-512F), or unset for the widest");
+    throw std::invalid_argument(
+        "environment variable ICEDEM_LANES = \"" + s + "\": allowed on this CPU: " + allowed +
+        " (bond lanes: 2 SSE2, 4 AVX2, 8 AVX-512F), or unset for the widest");
   }
   return asked;
 }

@@ -21,15 +21,48 @@ namespace dem {
 // Columns of the structure of arrays, each `stride` values long (a multiple of the widest lanes).
 enum BondColumn : int {
   // constants (read)
-  kColRi, kColRj, kColLength0, kColKn, kColKs, kColKb, kColKt, kColArea, kColEdgeTwist,
-  kColBendToExtension, kColFmax, kColU0, kColUmax, kColKns, kColShearStrength, kColMuB,
-  kColViscN, kColViscS,
+  kColRi,
+  kColRj,
+  kColLength0,
+  kColKn,
+  kColKs,
+  kColKb,
+  kColKt,
+  kColArea,
+  kColEdgeTwist,
+  kColBendToExtension,
+  kColFmax,
+  kColU0,
+  kColUmax,
+  kColKns,
+  kColShearStrength,
+  kColMuB,
+  kColViscN,
+  kColViscS,
   // history (read and written): the normal at the last step, shear force, bending moment,
   // twisting moment, damage history, secant factor
-  kColNx, kColNy, kColNz, kColShearX, kColShearY, kColShearZ, kColBendX, kColBendY, kColBendZ,
-  kColTwist, kColUHist, kColSecant,
+  kColNx,
+  kColNy,
+  kColNz,
+  kColShearX,
+  kColShearY,
+  kColShearZ,
+  kColBendX,
+  kColBendY,
+  kColBendZ,
+  kColTwist,
+  kColUHist,
+  kColSecant,
   // output (written): the force on j, the torques on i and on j
-  kColFx, kColFy, kColFz, kColTix, kColTiy, kColTiz, kColTjx, kColTjy, kColTjz,
+  kColFx,
+  kColFy,
+  kColFz,
+  kColTix,
+  kColTiy,
+  kColTiz,
+  kColTjx,
+  kColTjy,
+  kColTjz,
   kBondColumns
 };
 constexpr int kFirstHistoryColumn = kColNx, kHistoryColumns = kColFx - kColNx;
@@ -40,9 +73,9 @@ constexpr std::int64_t kEventTension = 1, kEventShear = 2, kEventStartsSoftening
 // Raw pointers only: the wider kernels are compiled for other instruction sets and must not
 // instantiate any inline function that baseline code shares (no std::vector, no Eigen).
 struct BondKernelArgs {
-  const Real* x;  // particle positions, 3 per particle
-  const Real* v;  // velocities
-  const Real* w;  // spins
+  const Real* x;   // particle positions, 3 per particle
+  const Real* v;   // velocities
+  const Real* w;   // spins
   const Index* i;  // first and second particle of each bond
   const Index* j;
   Real* columns;  // kBondColumns columns of `stride` values

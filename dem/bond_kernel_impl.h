@@ -11,7 +11,8 @@
 namespace dem {
 
 template <class T, bool Viscous>
-[[gnu::always_inline]] inline void bond_kernel_body(const BondKernelArgs& a, Index begin, Index end) {
+[[gnu::always_inline]] inline void bond_kernel_body(const BondKernelArgs& a, Index begin,
+                                                    Index end) {
   constexpr int W = lane_count<T>;
   using Mask = decltype(T{} < T{});
   Real* const col = a.columns;
@@ -24,26 +25,42 @@ template <class T, bool Viscous>
     for (int l = 0; l < W; ++l) {
       const Index pi = 3 * a.i[k + l], pj = 3 * a.j[k + l];
       for (int c = 0; c < 3; ++c) {
-        gathered[c][l] = a.x[pi + c], gathered[3 + c][l] = a.v[pi + c], gathered[6 + c][l] = a.w[pi + c];
-        gathered[9 + c][l] = a.x[pj + c], gathered[12 + c][l] = a.v[pj + c], gathered[15 + c][l] = a.w[pj + c];
+        gathered[c][l] = a.x[pi + c], gathered[3 + c][l] = a.v[pi + c],
+        gathered[6 + c][l] = a.w[pi + c];
+        gathered[9 + c][l] = a.x[pj + c], gathered[12 + c][l] = a.v[pj + c],
+                     gathered[15 + c][l] = a.w[pj + c];
       }
     }
     const auto gv = [&](int c) {
-      return V3<T>{load_lanes<T>(gathered[c]), load_lanes<T>(gathered[c + 1]), load_lanes<T>(gathered[c + 2])};
+      return V3<T>{load_lanes<T>(gathered[c]), load_lanes<T>(gathered[c + 1]),
+                   load_lanes<T>(gathered[c + 2])};
     };
     const V3<T> xi = gv(0), vi = gv(3), wi = gv(6), xj = gv(9), vj = gv(12), wj = gv(15);
     const struct {
       T length0, kn, ks, kb, kt, area, edge_twist, bend_to_extension, f_max, u0, u_max, kns,
           shear_strength, mu_b;
-    } p{ld(kColLength0), ld(kColKn), ld(kColKs), ld(kColKb), ld(kColKt), ld(kColArea),
-        ld(kColEdgeTwist), ld(kColBendToExtension), ld(kColFmax), ld(kColU0), ld(kColUmax),
-        ld(kColKns), ld(kColShearStrength), ld(kColMuB)};
+    } p{ld(kColLength0),
+        ld(kColKn),
+        ld(kColKs),
+        ld(kColKb),
+        ld(kColKt),
+        ld(kColArea),
+        ld(kColEdgeTwist),
+        ld(kColBendToExtension),
+        ld(kColFmax),
+        ld(kColU0),
+        ld(kColUmax),
+        ld(kColKns),
+        ld(kColShearStrength),
+        ld(kColMuB)};
     const V3<T> normal_before{ld(kColNx), ld(kColNy), ld(kColNz)};
     const PairKinematics<T> g =
         pair_kinematics(xi, xj, vi, vj, wi, wj, ld(kColRi), ld(kColRj), normal_before, a.dt);
     BondHistory<T> h{{ld(kColShearX), ld(kColShearY), ld(kColShearZ)},
                      {ld(kColBendX), ld(kColBendY), ld(kColBendZ)},
-                     ld(kColTwist), ld(kColUHist), ld(kColSecant)};
+                     ld(kColTwist),
+                     ld(kColUHist),
+                     ld(kColSecant)};
     const Mask was_softening = h.u_hist > p.u0;
     BondStep<T> r = bond_law(p, h, g.k);
     if constexpr (Viscous) {  // viscous damping: c = 2 zeta sqrt(m_eff k) on vn and vt

@@ -11,11 +11,17 @@
 namespace dem {
 
 // Between Eigen vectors and V3 lanes (dem/lanes.h).
-inline V3<Real> v3(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
-inline Vec3 vec3(const V3<Real>& v) { return {v.x, v.y, v.z}; }
+inline V3<Real> v3(const Vec3& v) {
+  return {v.x(), v.y(), v.z()};
+}
+inline Vec3 vec3(const V3<Real>& v) {
+  return {v.x, v.y, v.z};
+}
 inline V3<Lanes> v3(const Vec3& a, const Vec3& b) {  // a in lane 0, b in lane 1
   return {Lanes{a.x(), b.x()}, Lanes{a.y(), b.y()}, Lanes{a.z(), b.z()}};
 }
-inline Vec3 lane(const V3<Lanes>& v, int l) { return {v.x[l], v.y[l], v.z[l]}; }
+inline Vec3 lane(const V3<Lanes>& v, int l) {
+  return {v.x[l], v.y[l], v.z[l]};
+}
 
 }  // namespace dem

@@ -58,7 +58,8 @@ template <class T>
   return {a, 2 / (1 + dot(a, a))};
 }
 template <class T>
-[[gnu::always_inline]] inline V3<T> carry_with_frame(V3<T> v, const V3<T>& normal, const FrameRotationT<T>& r) {
+[[gnu::always_inline]] inline V3<T> carry_with_frame(V3<T> v, const V3<T>& normal,
+                                                     const FrameRotationT<T>& r) {
   const V3<T> av = cross(r.a, v);
   v = v + r.c * (av + cross(r.a, av));
   return v - normal * dot(normal, v);
@@ -66,7 +67,8 @@ template <class T>
 
 // Advances the bond one step. P holds the BondParams fields (on T) that the law reads.
 template <class T, class P>
-[[gnu::always_inline]] inline BondStep<T> bond_law(const P& p, BondHistory<T>& s, const PairStepT<T>& k) {
+[[gnu::always_inline]] inline BondStep<T> bond_law(const P& p, BondHistory<T>& s,
+                                                   const PairStepT<T>& k) {
   const V3<T>& n = k.normal;
   const T zero = splat<T>(0);
   // Incremental shear force and moments, carried with the contact frame (docs/model.md 2).

@@ -31,9 +31,9 @@ Block pair_block(const Vec3& n, Real a_i, Real a_j, Real kn, Real ks, Real kb, R
   const Mat3 dr = kt * nn + kb * ip;
   Eigen::Matrix<double, 3, 12> b1 = Eigen::Matrix<double, 3, 12>::Zero();
   b1.block<3, 3>(0, 0) = -Mat3::Identity();
-  b1.block<3, 3>(0, 3) = skew(a_i * n);    // -(theta_i x r_i), r_i = a_i n
+  b1.block<3, 3>(0, 3) = skew(a_i * n);  // -(theta_i x r_i), r_i = a_i n
   b1.block<3, 3>(0, 6) = Mat3::Identity();
-  b1.block<3, 3>(0, 9) = skew(a_j * n);    // theta_j x r_j, r_j = -a_j n
+  b1.block<3, 3>(0, 9) = skew(a_j * n);  // theta_j x r_j, r_j = -a_j n
   Eigen::Matrix<double, 3, 12> b2 = Eigen::Matrix<double, 3, 12>::Zero();
   b2.block<3, 3>(0, 3) = -Mat3::Identity();
   b2.block<3, 3>(0, 9) = Mat3::Identity();
@@ -62,15 +62,16 @@ void for_each_spring(const Model& m, const State& s, PairF&& pair, ToolF&& tool)
     const Real dist = d.norm();
     const Real ri = pp.radius[p.i], rj = pp.radius[p.j];
     pair(p.i, p.j,
-         pair_block(d / dist, 0.5 * (dist + ri - rj), 0.5 * (dist + rj - ri), p.kn, p.ks, p.kb, p.kt));
+         pair_block(d / dist, 0.5 * (dist + ri - rj), 0.5 * (dist + rj - ri), p.kn, p.ks, p.kb,
+                    p.kt));
   }
   for (const Contact& c : s.contacts) {
     const Vec3 d = s.x[c.j] - s.x[c.i];
     const Real dist = d.norm();
     const Real ri = pp.radius[c.i], rj = pp.radius[c.j];
     if (dist >= (c.from_bond ? c.rest : ri + rj)) continue;
-    pair(c.i, c.j, pair_block(d / dist, 0.5 * (dist + ri - rj), 0.5 * (dist + rj - ri), c.kn,
-                              c.ks, 0, 0));
+    pair(c.i, c.j,
+         pair_block(d / dist, 0.5 * (dist + ri - rj), 0.5 * (dist + rj - ri), c.kn, c.ks, 0, 0));
   }
   // Tools count for every sphere that touches them or nearly does (a 1 % of R gap closes
   // within a few steps of loading).
@@ -146,7 +147,8 @@ struct SpringList {
 
 }  // namespace
 
-void stiffness_product(const Model& m, const State& s, const Eigen::VectorXd& x, Eigen::VectorXd& y) {
+void stiffness_product(const Model& m, const State& s, const Eigen::VectorXd& x,
+                       Eigen::VectorXd& y) {
   SpringList(m, s).product(x, y);
 }
 
@@ -200,7 +202,8 @@ CriticalStep critical_step(const Model& m, const State& s) {
     t(a, a) = alpha[a];
     if (a + 1 < k) t(a, a + 1) = t(a + 1, a) = beta[a + 1];
   }
-  const Real lambda = k ? Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(t).eigenvalues().maxCoeff() : 0;
+  const Real lambda =
+      k ? Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(t).eigenvalues().maxCoeff() : 0;
   out.omega_lanczos = std::sqrt(std::max(lambda, 0.0));
   const Real omega =
       std::min(1.005 * out.omega_lanczos, out.omega_gershgorin > 0 ? out.omega_gershgorin : 1e300);

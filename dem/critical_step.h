@@ -27,10 +27,12 @@ CriticalStep critical_step(const Model& m, const State& s);
 // 1 - alpha or 1 + alpha; when force and motion oppose it is amplified by 1 + alpha, which acts
 // as a stiffness 1 + alpha times larger: dt_crit / sqrt(1 + alpha). Viscous damping shortens it
 // to dt_crit (sqrt(1 + z^2) - z), z = 5 zeta (critical_step.cpp: a bound on measured limits).
-Real damped_critical_step(Real dt_crit, Damping damping, Real local_damping, Real viscous_damping = 0);
+Real damped_critical_step(Real dt_crit, Damping damping, Real local_damping,
+                          Real viscous_damping = 0);
 
 // y = K x for the linearised system at the current state (x, y of size 6 N: per particle
 // displacement then rotation). Exposed for tests.
-void stiffness_product(const Model& m, const State& s, const Eigen::VectorXd& x, Eigen::VectorXd& y);
+void stiffness_product(const Model& m, const State& s, const Eigen::VectorXd& x,
+                       Eigen::VectorXd& y);
 
 }  // namespace dem

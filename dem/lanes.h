@@ -33,7 +33,9 @@ template <class T>
 inline constexpr bool is_lanes = !std::is_same_v<T, Real> && sizeof(T) % sizeof(Real) == 0 &&
                                  std::is_same_v<std::remove_cvref_t<decltype(T{}[0])>, Real>;
 template <class T>
-inline constexpr int lane_count = std::is_same_v<T, Real> ? 1 : static_cast<int>(sizeof(T) / sizeof(Real));
+inline constexpr int lane_count = std::is_same_v<T, Real>
+                                      ? 1
+                                      : static_cast<int>(sizeof(T) / sizeof(Real));
 
 template <class T>
 [[gnu::always_inline]] inline T splat(Real v) {
@@ -56,17 +58,21 @@ template <class T>
   std::memcpy(p, &v, sizeof v);
 }
 
-inline Real lane_sqrt(Real a) { return std::sqrt(a); }
+inline Real lane_sqrt(Real a) {
+  return std::sqrt(a);
+}
 template <class T>
-  requires is_lanes<T>
+requires is_lanes<T>
 [[gnu::always_inline]] inline T lane_sqrt(T a) {  // one sqrtpd / vsqrtpd
   T r{};
   for (int l = 0; l < lane_count<T>; ++l) r[l] = __builtin_sqrt(a[l]);
   return r;
 }
-inline Real lane_abs(Real a) { return std::abs(a); }
+inline Real lane_abs(Real a) {
+  return std::abs(a);
+}
 template <class T>
-  requires is_lanes<T>
+requires is_lanes<T>
 [[gnu::always_inline]] inline T lane_abs(T a) {  // clears the sign bit, as std::abs does
   using M = decltype(a < a);
   return (T)((M)a & (M{} + 0x7fffffffffffffffL));
@@ -76,13 +82,34 @@ template <class T>
 struct V3 {
   T x, y, z;
 };
-template <class T> inline V3<T> operator+(const V3<T>& a, const V3<T>& b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
-template <class T> inline V3<T> operator-(const V3<T>& a, const V3<T>& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-template <class T> inline V3<T> operator-(const V3<T>& a) { return {-a.x, -a.y, -a.z}; }
-template <class T, class S> inline V3<T> operator*(const S& s, const V3<T>& a) { return {s * a.x, s * a.y, s * a.z}; }
-template <class T, class S> inline V3<T> operator*(const V3<T>& a, const S& s) { return {a.x * s, a.y * s, a.z * s}; }
-template <class T> inline V3<T> operator/(const V3<T>& a, const T& s) { return {a.x / s, a.y / s, a.z / s}; }
-template <class T> inline T dot(const V3<T>& a, const V3<T>& b) { return (a.x * b.x + a.y * b.y) + a.z * b.z; }
+template <class T>
+inline V3<T> operator+(const V3<T>& a, const V3<T>& b) {
+  return {a.x + b.x, a.y + b.y, a.z + b.z};
+}
+template <class T>
+inline V3<T> operator-(const V3<T>& a, const V3<T>& b) {
+  return {a.x - b.x, a.y - b.y, a.z - b.z};
+}
+template <class T>
+inline V3<T> operator-(const V3<T>& a) {
+  return {-a.x, -a.y, -a.z};
+}
+template <class T, class S>
+inline V3<T> operator*(const S& s, const V3<T>& a) {
+  return {s * a.x, s * a.y, s * a.z};
+}
+template <class T, class S>
+inline V3<T> operator*(const V3<T>& a, const S& s) {
+  return {a.x * s, a.y * s, a.z * s};
+}
+template <class T>
+inline V3<T> operator/(const V3<T>& a, const T& s) {
+  return {a.x / s, a.y / s, a.z / s};
+}
+template <class T>
+inline T dot(const V3<T>& a, const V3<T>& b) {
+  return (a.x * b.x + a.y * b.y) + a.z * b.z;
+}
 template <class T>
 inline V3<T> cross(const V3<T>& a, const V3<T>& b) {
   return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};

@@ -39,7 +39,8 @@ Model build_model(const std::vector<Vec3>& x, const std::vector<Real>& radius, c
   auto strength_factor = [&]() {
     if (mat.weibull_modulus <= 0) return 1.0;
     const Real u = rng.uniform_open();
-    return std::pow(-std::log(u), 1 / mat.weibull_modulus) / std::tgamma(1 + 1 / mat.weibull_modulus);
+    return std::pow(-std::log(u), 1 / mat.weibull_modulus) /
+           std::tgamma(1 + 1 / mat.weibull_modulus);
   };
 
   for (const BondPair& pair : touching_pairs(x, radius, gap_tolerance)) {
@@ -49,12 +50,12 @@ Model build_model(const std::vector<Vec3>& x, const std::vector<Real>& radius, c
     b.i = pair.i;
     b.j = pair.j;
     b.length0 = (x[pair.j] - x[pair.i]).norm();
-    b.area = kPi * r_disk * r_disk;                        // Eq. 2
-    const Real inertia = kPi * std::pow(r_disk, 4) / 4;   // I
-    const Real polar = kPi * std::pow(r_disk, 4) / 2;     // J
-    b.kn = mat.youngs_modulus * b.area / (ra + rb);       // pi D E / 4 for equal spheres
+    b.area = kPi * r_disk * r_disk;                      // Eq. 2
+    const Real inertia = kPi * std::pow(r_disk, 4) / 4;  // I
+    const Real polar = kPi * std::pow(r_disk, 4) / 2;    // J
+    b.kn = mat.youngs_modulus * b.area / (ra + rb);      // pi D E / 4 for equal spheres
     b.ks = mat.ks_over_kn * b.kn;
-    b.kb = b.kn / b.area * inertia;                       // PFC parallel bond
+    b.kb = b.kn / b.area * inertia;  // PFC parallel bond
     b.kt = b.ks / b.area * polar;
     b.edge_bend = r_disk / inertia;
     b.edge_twist = r_disk / polar;

@@ -12,7 +12,7 @@
 
 namespace dem {
 
-struct Particles {  // structure of arrays, one entry per sphere
+struct Particles {                // structure of arrays, one entry per sphere
   std::vector<Real> radius;       // [m]
   std::vector<Real> inv_mass;     // [1/kg]
   std::vector<Real> inv_inertia;  // 1 / (2/5 m R^2) [1/(kg m^2)]
@@ -41,17 +41,17 @@ struct BondParams {
 
 // Tools move rigidly at a prescribed constant velocity.
 struct Plane {
-  Vec3 point;     // a point on the plane at t = 0 [m]
-  Vec3 normal;    // unit, pointing towards the particles
-  Vec3 velocity;  // [m/s]
+  Vec3 point;                 // a point on the plane at t = 0 [m]
+  Vec3 normal;                // unit, pointing towards the particles
+  Vec3 velocity;              // [m/s]
   bool frictionless = false;  // no tangential force (a roller); otherwise Model::mu_wall
 };
 
 struct Cylinder {
-  Vec3 point;     // a point on the axis at t = 0 [m]
-  Vec3 axis;      // unit
-  Real radius;    // [m]
-  Vec3 velocity;  // [m/s]
+  Vec3 point;                 // a point on the axis at t = 0 [m]
+  Vec3 axis;                  // unit
+  Real radius;                // [m]
+  Vec3 velocity;              // [m/s]
   bool frictionless = false;  // no tangential force (a roller); otherwise Model::mu_wall
 };
 
@@ -59,11 +59,13 @@ using Tool = std::variant<Plane, Cylinder>;
 
 // The gap between a sphere's surface and a tool's (< 0 in overlap) with the tool at `origin`
 // (its point plus its displacement), and the unit normal from the tool to the sphere.
-inline Real tool_gap(const Plane& tool, const Vec3& origin, const Vec3& x, Real radius, Vec3& normal) {
+inline Real tool_gap(const Plane& tool, const Vec3& origin, const Vec3& x, Real radius,
+                     Vec3& normal) {
   normal = tool.normal;
   return normal.dot(x - origin) - radius;
 }
-inline Real tool_gap(const Cylinder& tool, const Vec3& origin, const Vec3& x, Real radius, Vec3& normal) {
+inline Real tool_gap(const Cylinder& tool, const Vec3& origin, const Vec3& x, Real radius,
+                     Vec3& normal) {
   Vec3 r = x - origin;
   r -= tool.axis * tool.axis.dot(r);
   const Real dist = r.norm();
@@ -76,9 +78,9 @@ struct Model {
   std::vector<BondParams> bonds;
   std::vector<Tool> tools;
   std::vector<Index> bond_start, bond_partner;  // CSR: bonded partners of each particle
-  Real mu = 0.1;           // particle-particle friction after breakage
-  Real mu_wall = 0.1;      // particle-tool friction
-  Real ks_over_kn = 0.5;   // for contacts (same Kn, Ks as the bonds)
+  Real mu = 0.1;                                // particle-particle friction after breakage
+  Real mu_wall = 0.1;                           // particle-tool friction
+  Real ks_over_kn = 0.5;                        // for contacts (same Kn, Ks as the bonds)
   Real youngs_modulus = 1e9, density = 920;
   Vec3 gravity = Vec3::Zero();  // [m/s^2]
 

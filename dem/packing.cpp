@@ -8,12 +8,14 @@
 namespace dem {
 
 namespace {
-const Real kRowPitch = std::sqrt(3.0) / 2;    // row spacing / D
-const Real kLayerPitch = std::sqrt(2.0 / 3);  // layer spacing / D
+const Real kRowPitch = std::sqrt(3.0) / 2;      // row spacing / D
+const Real kLayerPitch = std::sqrt(2.0 / 3);    // layer spacing / D
 const Real kShiftB = 1 / (2 * std::sqrt(3.0));  // B-layer shift across rows / D
 
 // In-layer offset of layer k: HCP alternates A B A B, FCC cycles A B C.
-int layer_phase(Lattice type, int k) { return type == Lattice::HCP ? k % 2 : k % 3; }
+int layer_phase(Lattice type, int k) {
+  return type == Lattice::HCP ? k % 2 : k % 3;
+}
 }  // namespace
 
 std::vector<Vec3> lattice_positions(Lattice type, Real d, const Counts& n) {
@@ -85,8 +87,9 @@ std::vector<BondPair> touching_pairs(const std::vector<Vec3>& x, const std::vect
       if ((x[j] - x[i]).squaredNorm() <= reach * reach) pairs.push_back({i, j});
     });
   }
-  std::sort(pairs.begin(), pairs.end(),
-            [](const BondPair& a, const BondPair& b) { return a.i != b.i ? a.i < b.i : a.j < b.j; });
+  std::sort(pairs.begin(), pairs.end(), [](const BondPair& a, const BondPair& b) {
+    return a.i != b.i ? a.i < b.i : a.j < b.j;
+  });
   return pairs;
 }
 

@@ -38,5 +38,4 @@ template <class T>
   return g;
 }
 
-
 }  // namespace dem

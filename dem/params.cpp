@@ -70,7 +70,8 @@ constexpr Rule<BendingScene> kBendingRules[] = {
 
 constexpr Rule<RunOptions> kRunRules[] = {
     // Below 1e-3 of the critical step a run takes millions of steps to go nowhere.
-    {ICEDEM_FIELD(RunOptions, dt_fraction), closed(1e-3, 10)},  // above 1 only with allow_overcritical
+    {ICEDEM_FIELD(RunOptions, dt_fraction),
+     closed(1e-3, 10)},  // above 1 only with allow_overcritical
     {ICEDEM_FIELD(RunOptions, local_damping), closed_open(0, 1)},
     {ICEDEM_FIELD(RunOptions, viscous_damping), closed(0, 1)},
     {ICEDEM_FIELD(RunOptions, stop_fraction), open(0, 1)},
@@ -84,10 +85,18 @@ constexpr Rule<RunOptions> kRunRules[] = {
 };
 #undef ICEDEM_FIELD
 
-std::span<const Rule<Material>> rules(const Material*) { return kMaterialRules; }
-std::span<const Rule<CompressionScene>> rules(const CompressionScene*) { return kCompressionRules; }
-std::span<const Rule<BendingScene>> rules(const BendingScene*) { return kBendingRules; }
-std::span<const Rule<RunOptions>> rules(const RunOptions*) { return kRunRules; }
+std::span<const Rule<Material>> rules(const Material*) {
+  return kMaterialRules;
+}
+std::span<const Rule<CompressionScene>> rules(const CompressionScene*) {
+  return kCompressionRules;
+}
+std::span<const Rule<BendingScene>> rules(const BendingScene*) {
+  return kBendingRules;
+}
+std::span<const Rule<RunOptions>> rules(const RunOptions*) {
+  return kRunRules;
+}
 
 // Every rule of s, a field bound taken from the named field's value.
 template <class S>
@@ -106,7 +115,9 @@ void check_rules(const S& s) {
 
 // At most about a million particles: beyond that a run is not what this tool is for.
 void check_count(double n, double diameter) {
-  if (!(n <= 1e6)) throw ParameterError("diameter", diameter, rule("a particle count below 1e6 for the given box"));
+  if (!(n <= 1e6))
+    throw ParameterError("diameter", diameter,
+                         rule("a particle count below 1e6 for the given box"));
 }
 
 std::string value_text(double v) {
@@ -118,7 +129,8 @@ std::string value_text(double v) {
 }  // namespace
 
 ParameterError::ParameterError(std::string f, double v, Range r)
-    : std::invalid_argument(f + " = " + value_text(v) + " is out of range (allowed: " + r.text() + ")"),
+    : std::invalid_argument(f + " = " + value_text(v) + " is out of range (allowed: " + r.text() +
+                            ")"),
       field(std::move(f)),
       value(v),
       range(r) {}
@@ -140,21 +152,25 @@ void Material::validate() const {
 
 void CompressionScene::validate() const {
   check_rules(*this);
-  check_count((a1 / diameter + 1) * (a2 / (0.866 * diameter) + 1) * (height / (0.816 * diameter) + 1), diameter);
+  check_count(
+      (a1 / diameter + 1) * (a2 / (0.866 * diameter) + 1) * (height / (0.816 * diameter) + 1),
+      diameter);
 }
 
 void BendingScene::validate() const {
   check_rules(*this);
-  check_count((length / diameter + 1) * (width / (0.816 * diameter) + 1) * (height / (0.866 * diameter) + 1),
+  check_count((length / diameter + 1) * (width / (0.816 * diameter) + 1) *
+                  (height / (0.866 * diameter) + 1),
               diameter);
 }
 
 void RunOptions::validate() const {
   check_rules(*this);
   if (!allow_overcritical && dt_fraction > 1)
-    throw ParameterError("dt_fraction", dt_fraction,
-                         open_closed(0, 1).because(
-                             "a step above the critical one diverges; set allow_overcritical to force it"));
+    throw ParameterError(
+        "dt_fraction", dt_fraction,
+        open_closed(0, 1).because(
+            "a step above the critical one diverges; set allow_overcritical to force it"));
 }
 
 }  // namespace dem

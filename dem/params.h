@@ -57,10 +57,10 @@ struct Material {
 };
 
 struct CompressionScene {
-  Real diameter = 0.020;    // D [m]
-  Real a1 = 0.100;          // nominal section, row direction [m]
-  Real a2 = 0.075;          // nominal section, across rows [m]
-  Real height = 0.2286;     // H1, loading axis = stacking direction [m]
+  Real diameter = 0.020;  // D [m]
+  Real a1 = 0.100;        // nominal section, row direction [m]
+  Real a2 = 0.075;        // nominal section, across rows [m]
+  Real height = 0.2286;   // H1, loading axis = stacking direction [m]
   // Quasi-static speed: halving it changes the mean sigma_c by < 1 % (docs/reproduction.md).
   Real loading_speed = 0.0125;  // top plate speed once a bond softens [m/s]
   Real approach_speed = 0.05;   // top plate speed before any bond softens [m/s]
@@ -80,13 +80,13 @@ enum class BendingStacking { Width, Height };  // which way the HCP layers stack
 enum class BendingSupports { Fixed, Roller };
 
 struct BendingScene {
-  Real diameter = 0.016;      // D [m]
-  Real width = 0.052;         // b1 [m]
-  Real height = 0.060;        // h1 = b2, vertical [m]
-  Real length = 0.500;        // L1 [m]
-  Real span = 0.400;          // support span S [m]
-  Real support_radius = 0.010;  // support cylinder radius [m]
-  Real nose_radius = 0.010;     // loading cylinder radius [m]
+  Real diameter = 0.016;         // D [m]
+  Real width = 0.052;            // b1 [m]
+  Real height = 0.060;           // h1 = b2, vertical [m]
+  Real length = 0.500;           // L1 [m]
+  Real span = 0.400;             // support span S [m]
+  Real support_radius = 0.010;   // support cylinder radius [m]
+  Real nose_radius = 0.010;      // loading cylinder radius [m]
   Real loading_speed = 0.00625;  // loading cylinder speed once a bond softens [m/s]
   Real approach_speed = 0.05;    // loading cylinder speed before any bond softens [m/s]
   SpeedScaling speed_scaling = SpeedScaling::Material;
@@ -109,20 +109,20 @@ template <class S>
 const Range* range_of(std::string_view field);
 
 struct RunOptions {
-  Real dt_fraction = 0.8;          // time step / critical step [-]
-  bool allow_overcritical = false; // run a step above the critical one (for stability tests)
+  Real dt_fraction = 0.8;           // time step / critical step [-]
+  bool allow_overcritical = false;  // run a step above the critical one (for stability tests)
   Damping damping = Damping::Local;
-  Real local_damping = 0.7;        // Cundall local non-viscous damping coefficient [-]
-  Real viscous_damping = 0.05;     // viscous contact damping, fraction of critical [-]
-  Real stop_fraction = 0.5;        // stop once the load falls below this fraction of the peak
-  Real stop_hold_periods = 0.5;    // ... and stays below it this long, in sample periods [-]
-  Real max_displacement = 0.0;     // tool displacement limit [m]; 0 = scene default
-  bool gravity = false;            // 9.81 m/s^2 downwards
+  Real local_damping = 0.7;      // Cundall local non-viscous damping coefficient [-]
+  Real viscous_damping = 0.05;   // viscous contact damping, fraction of critical [-]
+  Real stop_fraction = 0.5;      // stop once the load falls below this fraction of the peak
+  Real stop_hold_periods = 0.5;  // ... and stays below it this long, in sample periods [-]
+  Real max_displacement = 0.0;   // tool displacement limit [m]; 0 = scene default
+  bool gravity = false;          // 9.81 m/s^2 downwards
   Step max_steps = 20'000'000;
-  Index curve_every = 10;          // record the load curve every n steps
-  Index snapshot_every = 0;        // particle snapshots every n steps; 0 = none
-  Index check_every = 64;          // divergence checks every n steps
-  Real runaway_speed_factor = 1.0; // a particle faster than this x sqrt(E / rho) has diverged
+  Index curve_every = 10;           // record the load curve every n steps
+  Index snapshot_every = 0;         // particle snapshots every n steps; 0 = none
+  Index check_every = 64;           // divergence checks every n steps
+  Real runaway_speed_factor = 1.0;  // a particle faster than this x sqrt(E / rho) has diverged
 
   void validate() const;
 };

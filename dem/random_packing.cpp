@@ -18,8 +18,8 @@ namespace {
 // on the harmonic overlap energy of pairs and faces, the O'Hern et al. (2003, Phys. Rev. E 68,
 // 011306) protocol for jammed packings: below the jamming density the overlaps vanish, above it
 // they stay. Lengths in mean diameters, unit stiffness, masses proportional to volume.
-constexpr Real kRelaxed = 1e-3;     // largest overlap that counts as relaxed [mean diameters]
-constexpr Real kBalanced = 1e-6;    // net force per sphere that counts as balanced [mean diameters]
+constexpr Real kRelaxed = 1e-3;   // largest overlap that counts as relaxed [mean diameters]
+constexpr Real kBalanced = 1e-6;  // net force per sphere that counts as balanced [mean diameters]
 constexpr int kMaxIterations = 20000;
 constexpr int kStall = 1000;
 
@@ -32,8 +32,10 @@ void check(const RandomPackingSpec& s) {
   if (!(s.d_min > 0) || !std::isfinite(s.d_min)) bad("d_min", "must be positive and finite");
   if (!(s.d_max >= s.d_min) || !std::isfinite(s.d_max)) bad("d_max", "must be finite and >= d_min");
   if (s.d_max > s.box.minCoeff()) bad("d_max", "must fit the box's smallest side");
-  if (!(s.solid_fraction > 0 && s.solid_fraction < 0.74)) bad("solid_fraction", "must be in (0, 0.74)");
-  if (!(s.lognormal_sigma > 0 && s.lognormal_sigma <= 2)) bad("lognormal_sigma", "must be in (0, 2]");
+  if (!(s.solid_fraction > 0 && s.solid_fraction < 0.74))
+    bad("solid_fraction", "must be in (0, 0.74)");
+  if (!(s.lognormal_sigma > 0 && s.lognormal_sigma <= 2))
+    bad("lognormal_sigma", "must be in (0, 2]");
 }
 
 Real draw_diameter(const RandomPackingSpec& s, Rng& rng) {
@@ -46,7 +48,8 @@ Real draw_diameter(const RandomPackingSpec& s, Rng& rng) {
       // Median sqrt(d_min d_max); redrawn (Box-Muller) until inside [d_min, d_max].
       const Real median = std::sqrt(s.d_min * s.d_max);
       for (int k = 0; k < 1000; ++k) {
-        const Real g = std::sqrt(-2 * std::log(rng.uniform_open())) * std::cos(2 * kPi * rng.uniform());
+        const Real g =
+            std::sqrt(-2 * std::log(rng.uniform_open())) * std::cos(2 * kPi * rng.uniform());
         const Real d = median * std::exp(s.lognormal_sigma * g);
         if (d >= s.d_min && d <= s.d_max) return d;
       }
@@ -84,7 +87,8 @@ struct PairList {
   void update(const std::vector<Vec3>& x, const std::vector<Real>& r, Real rmax) {
     if (!x_at_build.empty()) {
       Real moved2 = 0;
-      for (size_t i = 0; i < x.size(); ++i) moved2 = std::max(moved2, (x[i] - x_at_build[i]).squaredNorm());
+      for (size_t i = 0; i < x.size(); ++i)
+        moved2 = std::max(moved2, (x[i] - x_at_build[i]).squaredNorm());
       if (moved2 < 0.25 * skin * skin) return;
     }
     x_at_build = x;
@@ -95,8 +99,9 @@ struct PairList {
         const Real reach = r[i] + r[j] + skin;
         if (j > i && (x[j] - x[i]).squaredNorm() < reach * reach) pairs.push_back({i, j});
       });
-    std::sort(pairs.begin(), pairs.end(),
-              [](const BondPair& a, const BondPair& b) { return a.i != b.i ? a.i < b.i : a.j < b.j; });
+    std::sort(pairs.begin(), pairs.end(), [](const BondPair& a, const BondPair& b) {
+      return a.i != b.i ? a.i < b.i : a.j < b.j;
+    });
   }
 };
 
@@ -217,7 +222,8 @@ PackingStats packing_stats(const std::vector<Vec3>& x, const std::vector<Real>& 
   Real solid = 0;
   for (Real r : radius) solid += 4.0 / 3.0 * kPi * r * r * r;
   st.porosity = 1 - solid / box_volume;
-  st.coordination = x.empty() ? 0 : 2.0 * static_cast<Real>(bonds.size()) / static_cast<Real>(x.size());
+  st.coordination =
+      x.empty() ? 0 : 2.0 * static_cast<Real>(bonds.size()) / static_cast<Real>(x.size());
   if (bonds.empty()) return st;
   Eigen::Matrix3d fabric = Eigen::Matrix3d::Zero();
   for (const BondPair& b : bonds) {
@@ -231,8 +237,8 @@ PackingStats packing_stats(const std::vector<Vec3>& x, const std::vector<Real>& 
 }
 
 std::vector<Real> coordination_by_wall_distance(const std::vector<Vec3>& x,
-                                                const std::vector<BondPair>& bonds,
-                                                const Vec3& box, Real bin, int bins) {
+                                                const std::vector<BondPair>& bonds, const Vec3& box,
+                                                Real bin, int bins) {
   std::vector<Real> count(bins, 0), total(bins, 0);
   std::vector<int> z(x.size(), 0);
   for (const BondPair& b : bonds) ++z[b.i], ++z[b.j];

@@ -19,7 +19,7 @@ struct RandomPackingSpec {
   Real d_min = 0.010;              // smallest diameter [m]
   Real d_max = 0.015;              // largest diameter [m] (= d_min: monodisperse)
   SizeDistribution distribution = SizeDistribution::Uniform;
-  Real lognormal_sigma = 0.25;     // sd of ln D (lognormal, clipped to [d_min, d_max]) [-]
+  Real lognormal_sigma = 0.25;  // sd of ln D (lognormal, clipped to [d_min, d_max]) [-]
   // Solid fraction the spheres are drawn for. Dense random packings jam near 0.64 (monodisperse)
   // and a little above it (polydisperse); the wall layers lower what a small box holds.
   Real solid_fraction = 0.60;
@@ -41,8 +41,8 @@ RandomPacking pack_random(const RandomPackingSpec& spec);
 // directions favour an axis.
 struct PackingStats {
   Index particles = 0;
-  Real porosity = 0;            // 1 - sphere volume / box volume [-]
-  Real coordination = 0;        // mean bonds per sphere [-]
+  Real porosity = 0;      // 1 - sphere volume / box volume [-]
+  Real coordination = 0;  // mean bonds per sphere [-]
   // Deviatoric fabric: with F = <n (x) n> over the bonds and a = 15/2 dev(F) (the density of
   // bond directions E(n) = (1 + a : n n) / 4 pi), the scalar sqrt(3/2 a : a). 0 for isotropic
   // directions, and for the HCP and FCC lattices too (their 12 directions have an isotropic
@@ -55,7 +55,7 @@ PackingStats packing_stats(const std::vector<Vec3>& x, const std::vector<Real>& 
 // Mean coordination against the distance of the centre from the nearest box face, in bins of
 // `bin` [m]: entry k covers [k bin, (k + 1) bin). Wall layers show as a dip or a peak near 0.
 std::vector<Real> coordination_by_wall_distance(const std::vector<Vec3>& x,
-                                                const std::vector<BondPair>& bonds,
-                                                const Vec3& box, Real bin, int bins);
+                                                const std::vector<BondPair>& bonds, const Vec3& box,
+                                                Real bin, int bins);
 
 }  // namespace dem

@@ -31,8 +31,16 @@ struct Range {
   // interval. field_name maps a bounding field's name (identity by default).
   std::string text(const std::function<std::string(std::string_view)>& field_name = {}) const;
 
-  constexpr Range in(std::string_view u) const { Range r = *this; r.unit = u; return r; }
-  constexpr Range because(std::string_view n) const { Range r = *this; r.note = n; return r; }
+  constexpr Range in(std::string_view u) const {
+    Range r = *this;
+    r.unit = u;
+    return r;
+  }
+  constexpr Range because(std::string_view n) const {
+    Range r = *this;
+    r.note = n;
+    return r;
+  }
 };
 
 constexpr Range interval(double lo, double hi, bool lo_closed, bool hi_closed) {
@@ -40,12 +48,24 @@ constexpr Range interval(double lo, double hi, bool lo_closed, bool hi_closed) {
   r.lo = lo, r.hi = hi, r.lo_closed = lo_closed, r.hi_closed = hi_closed;
   return r;
 }
-constexpr Range gt(double lo) { return interval(lo, Range::kInf, false, false); }
-constexpr Range ge(double lo) { return interval(lo, Range::kInf, true, false); }
-constexpr Range open(double lo, double hi) { return interval(lo, hi, false, false); }
-constexpr Range closed(double lo, double hi) { return interval(lo, hi, true, true); }
-constexpr Range closed_open(double lo, double hi) { return interval(lo, hi, true, false); }
-constexpr Range open_closed(double lo, double hi) { return interval(lo, hi, false, true); }
+constexpr Range gt(double lo) {
+  return interval(lo, Range::kInf, false, false);
+}
+constexpr Range ge(double lo) {
+  return interval(lo, Range::kInf, true, false);
+}
+constexpr Range open(double lo, double hi) {
+  return interval(lo, hi, false, false);
+}
+constexpr Range closed(double lo, double hi) {
+  return interval(lo, hi, true, true);
+}
+constexpr Range closed_open(double lo, double hi) {
+  return interval(lo, hi, true, false);
+}
+constexpr Range open_closed(double lo, double hi) {
+  return interval(lo, hi, false, true);
+}
 constexpr Range off_or(double off, Range r) {
   r.has_off = true;
   r.off = off;

@@ -23,7 +23,7 @@ enum class BreakMode : std::int8_t { Tension = 0, Shear = 1 };
 
 struct BreakEvent {
   Step step;
-  Real time;      // [s]
+  Real time;  // [s]
   BreakMode mode;
   Index bond;
   Vec3 position;  // bond centre at breakage [m]
@@ -48,21 +48,21 @@ struct Snapshot {
 
 struct Result {
   Status status = Status::Refused;
-  std::string message;        // empty when Ok
-  Step failed_step = -1;      // step at which a divergence was detected
+  std::string message;    // empty when Ok
+  Step failed_step = -1;  // step at which a divergence was detected
   // First step at which the loading tool lost all contact with a sample that had started to
   // soften, before any bond broke, when the peak came after it: the sample slid away on the
   // other tools (a bending beam on frictionless tools can slide along its length) and
   // the peak is a re-contact artefact, not a strength; `warning` says so. -1: not so.
   Step contact_lost_step = -1;
-  std::string warning;        // empty unless the measurement is suspect (see above)
-  std::string scene;          // "compression" or "bending"
+  std::string warning;  // empty unless the measurement is suspect (see above)
+  std::string scene;    // "compression" or "bending"
 
-  Real peak_force = 0;         // P_max [N]
-  Real peak_stress = 0;        // sigma_c (Eq. 10) or sigma_f (Eq. 11) [Pa]
-  Real strain_at_peak = 0;     // compression: displacement / H1 [-]
-  Real deflection_at_peak = 0; // tool displacement at peak [m]
-  Real modulus = 0;            // compression: E from the initial slope [Pa]; bending: P/delta [N/m]
+  Real peak_force = 0;          // P_max [N]
+  Real peak_stress = 0;         // sigma_c (Eq. 10) or sigma_f (Eq. 11) [Pa]
+  Real strain_at_peak = 0;      // compression: displacement / H1 [-]
+  Real deflection_at_peak = 0;  // tool displacement at peak [m]
+  Real modulus = 0;  // compression: E from the initial slope [Pa]; bending: P/delta [N/m]
 
   // Bending: the support span of Eq. 11, the whole number of D nearest the one asked for [m].
   Real span = 0, span_requested = 0;
@@ -100,7 +100,7 @@ struct Result {
 
   Curve curve;
   std::vector<BreakEvent> breaks;
-  std::vector<Real> radius;        // per particle [m], for snapshots
+  std::vector<Real> radius;  // per particle [m], for snapshots
   std::vector<Snapshot> snapshots;
 };
 

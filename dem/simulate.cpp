@@ -19,11 +19,16 @@ namespace dem {
 
 const char* to_string(Status s) {
   switch (s) {
-    case Status::Ok: return "ok";
-    case Status::NoPeak: return "no_peak";
-    case Status::Diverged: return "diverged";
-    case Status::Refused: return "refused";
-    case Status::Cancelled: return "cancelled";
+    case Status::Ok:
+      return "ok";
+    case Status::NoPeak:
+      return "no_peak";
+    case Status::Diverged:
+      return "diverged";
+    case Status::Refused:
+      return "refused";
+    case Status::Cancelled:
+      return "cancelled";
   }
   return "unknown";
 }
@@ -155,12 +160,15 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
   settings.viscous_damping = opt.viscous_damping;
   Simulation run(std::move(model), setup.x, settings);
   const CriticalStep crit = critical_step(run.model(), run.state());
-  r.dt_critical = damped_critical_step(crit.dt, opt.damping, opt.local_damping, opt.viscous_damping);
+  r.dt_critical =
+      damped_critical_step(crit.dt, opt.damping, opt.local_damping, opt.viscous_damping);
   r.dt = opt.dt_fraction * r.dt_critical;
   run.set_dt(r.dt);
 
-  const Real max_disp = opt.max_displacement > 0 ? opt.max_displacement : setup.default_max_displacement;
-  const Real runaway = opt.runaway_speed_factor * std::sqrt(material.youngs_modulus / material.density);
+  const Real max_disp =
+      opt.max_displacement > 0 ? opt.max_displacement : setup.default_max_displacement;
+  const Real runaway =
+      opt.runaway_speed_factor * std::sqrt(material.youngs_modulus / material.density);
   const Index tool = setup.loading_tool;
   Real peak = 0;
   // What was measured up to the last passed divergence check.
@@ -187,15 +195,16 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
     if (s.softening_bonds > 0) run.state().tool_speed_factor = 1;
     const Real disp = run.tool_displacement(tool).norm();
     const Real force = s.tool_force[tool].dot(setup.load_direction);
-    if (r.contact_lost_step < 0 && s.softening_bonds > 0 && s.broken_tension + s.broken_shear == 0 &&
-        force <= 0)
+    if (r.contact_lost_step < 0 && s.softening_bonds > 0 &&
+        s.broken_tension + s.broken_shear == 0 && force <= 0)
       r.contact_lost_step = s.step;
     Vec3 net = Vec3::Zero();
     for (const Vec3& f : s.tool_force) net += f;
     const Vec3 lateral = net - setup.load_direction * net.dot(setup.load_direction);
     const Real along = std::abs(lateral.dot(setup.beam_axis));
     max_along = std::max(max_along, along);
-    max_across = std::max(max_across, (lateral - setup.beam_axis * lateral.dot(setup.beam_axis)).norm());
+    max_across =
+        std::max(max_across, (lateral - setup.beam_axis * lateral.dot(setup.beam_axis)).norm());
     if (step > 0 && force > peak) {
       peak = force;
       r.peak_force = force;
@@ -218,20 +227,23 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
     // and only once the load has stayed down for the hold time: a weak bond that breaks under a
     // tool sets the sample vibrating, and the dip of that vibration recovers within half a period
     // (docs/stability.md section 5: without the hold, a beam at Weibull m = 1 ends at 0.19 MPa on
-    // such a dip, against its true peak of 0.96 MPa). The period is estimated from the secant stiffness at the peak
-    // and the whole sample's mass, 2 pi sqrt(M delta_peak / P_peak), which overestimates the
-    // period of the lowest mode: the hold errs on the long side.
+    // such a dip, against its true peak of 0.96 MPa). The period is estimated from the secant
+    // stiffness at the peak and the whole sample's mass, 2 pi sqrt(M delta_peak / P_peak), which
+    // overestimates the period of the lowest mode: the hold errs on the long side.
     const Index broken = s.broken_tension + s.broken_shear;
     const bool below = broken > 0 && peak > 0 && force < opt.stop_fraction * peak;
-    if (!below) below_since = -1;
-    else if (below_since < 0) below_since = s.time;
+    if (!below)
+      below_since = -1;
+    else if (below_since < 0)
+      below_since = s.time;
     // At the displacement limit a load that is down stays down: the measurement is complete
     // however short the hold so far (a fast, dynamic run can reach the limit within the hold).
     // The hold (a square root) is evaluated only while the load is down.
     const bool at_disp_limit = disp >= max_disp;
     const bool complete =
-        below && (at_disp_limit || s.time - below_since >= opt.stop_hold_periods * 2 * std::numbers::pi *
-                                                             std::sqrt(sample_mass * r.deflection_at_peak / peak));
+        below && (at_disp_limit ||
+                  s.time - below_since >= opt.stop_hold_periods * 2 * std::numbers::pi *
+                                              std::sqrt(sample_mass * r.deflection_at_peak / peak));
     const bool at_limit = at_disp_limit || step >= opt.max_steps;
 
     // A run never ends, healthy, without a final divergence check.
@@ -240,7 +252,8 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
       // kinetic energy beyond all the work put in (a dissipative system cannot gain energy).
       // The peaks since the last check, so that a blow-up between checks is seen too.
       bool finite = std::isfinite(s.peak_kinetic) && std::isfinite(s.peak_speed2);
-      for (size_t i = 0; finite && i < s.x.size(); ++i) finite = std::isfinite(s.x[i].squaredNorm());
+      for (size_t i = 0; finite && i < s.x.size(); ++i)
+        finite = std::isfinite(s.x[i].squaredNorm());
       const Real vmax2 = s.peak_speed2;
       const Real ke = finite ? s.peak_kinetic : 0;
       run.state().peak_kinetic = run.state().peak_speed2 = 0;
@@ -257,18 +270,22 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
       // steps of a contact, a fast tool): allowed for, twice over.
       const Real step_work = std::abs(s.tool_power) * r.dt;
       std::string why;
-      if (!finite) why = "non-finite positions or velocities";
-      else if (vmax2 > runaway * runaway) why = "a particle moves faster than the elastic wave speed";
-      else if (step > 0 && ke > budget && ke > 1e-9) why = "kinetic energy exceeds twice the work input";
+      if (!finite)
+        why = "non-finite positions or velocities";
+      else if (vmax2 > runaway * runaway)
+        why = "a particle moves faster than the elastic wave speed";
+      else if (step > 0 && ke > budget && ke > 1e-9)
+        why = "kinetic energy exceeds twice the work input";
       else if (balance_checked && held > 1.1 * available + 0.05 * work + 2 * step_work + 1e-9)
         why = "the particles hold more energy than the tools put in (" + std::to_string(held) +
               " J against " + std::to_string(available) + " J net of damping)";
       if (!why.empty()) {
         r.status = Status::Diverged;
         r.failed_step = s.step;
-        r.message = "simulation diverged at step " + std::to_string(s.step) + " (t = " +
-                    std::to_string(s.time) + " s): " + why + "; dt = " + std::to_string(r.dt) +
-                    " s is " + std::to_string(opt.dt_fraction) + " of the critical step";
+        r.message = "simulation diverged at step " + std::to_string(s.step) +
+                    " (t = " + std::to_string(s.time) + " s): " + why +
+                    "; dt = " + std::to_string(r.dt) + " s is " + std::to_string(opt.dt_fraction) +
+                    " of the critical step";
         break;
       }
       healthy = {static_cast<Step>(r.curve.time.size()), r.peak_force, r.deflection_at_peak};
@@ -300,7 +317,8 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
   const State& s = run.state();
   if (r.status == Status::Diverged) {
     // Nothing recorded after the last healthy check may reach the output.
-    for (auto* v : {&r.curve.time, &r.curve.displacement, &r.curve.force, &r.curve.stress, &r.curve.strain})
+    for (auto* v :
+         {&r.curve.time, &r.curve.displacement, &r.curve.force, &r.curve.stress, &r.curve.strain})
       v->resize(static_cast<size_t>(healthy.curve_size));
     r.peak_force = healthy.peak_force;
     r.deflection_at_peak = healthy.deflection_at_peak;
@@ -315,10 +333,13 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
   if (r.contact_lost_step >= 0 && (peak_step < r.contact_lost_step || r.status == Status::Diverged))
     r.contact_lost_step = -1;
   if (r.contact_lost_step >= 0)
-    r.warning = "the loading tool lost contact with the sample at step " + std::to_string(r.contact_lost_step) +
-                ", before any bond broke (the sample slid on the other tools): the peak is not a strength";
+    r.warning =
+        "the loading tool lost contact with the sample at step " +
+        std::to_string(r.contact_lost_step) +
+        ", before any bond broke (the sample slid on the other tools): the peak is not a strength";
   r.strain_at_peak = r.deflection_at_peak * setup.strain_per_displacement;
-  r.modulus = initial_slope(r.curve.force, r.curve.displacement, r.peak_force) * setup.modulus_per_stiffness;
+  r.modulus = initial_slope(r.curve.force, r.curve.displacement, r.peak_force) *
+              setup.modulus_per_stiffness;
   r.broken_tension = s.broken_tension;
   r.broken_shear = s.broken_shear;
   r.breaks = run.breaks();
@@ -326,7 +347,8 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
   r.span_requested = setup.span_requested;
   const bool beam = setup.beam_axis.squaredNorm() > 0;
   if (r.peak_force > 0) {
-    r.max_horizontal_reaction_fraction = (beam ? max_along_to_peak : max_across_to_peak) / r.peak_force;
+    r.max_horizontal_reaction_fraction =
+        (beam ? max_along_to_peak : max_across_to_peak) / r.peak_force;
     if (beam) r.max_transverse_reaction_fraction = max_across_to_peak / r.peak_force;
   }
   locate_breaks(setup, peak_step, r);

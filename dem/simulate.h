@@ -22,7 +22,7 @@ struct Progress {
 struct Hooks {
   std::function<void(const Progress&)> progress;  // called about every progress_interval_s
   double progress_interval_s = 1.0;
-  const std::atomic<bool>* cancel = nullptr;      // set to true to stop the run
+  const std::atomic<bool>* cancel = nullptr;  // set to true to stop the run
 };
 
 // The factor on a scene's tool speeds for this material: 1 for SpeedScaling::None; for

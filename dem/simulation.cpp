@@ -47,14 +47,47 @@ void Simulation::collect_intact_bonds() {
     a.j[k] = p.j;
     // Viscous dashpot constants sqrt(m_eff K), m_eff = m_i m_j / (m_i + m_j).
     const Real m_eff = 1 / (pp.inv_mass[p.i] + pp.inv_mass[p.j]);
-    const Real column[kBondColumns] = {
-        pp.radius[p.i], pp.radius[p.j], p.length0, p.kn, p.ks, p.kb, p.kt, p.area, p.edge_twist,
-        p.bend_to_extension, p.f_max, p.u0, p.u_max, p.kns, p.shear_strength, p.mu_b,
-        std::sqrt(m_eff * p.kn), std::sqrt(m_eff * p.ks),
-        s.normal.x(), s.normal.y(), s.normal.z(), s.shear.x(), s.shear.y(), s.shear.z(),
-        s.bend.x(), s.bend.y(), s.bend.z(), s.twist, s.u_hist, s.secant,
-        0, 0, 0, 0, 0, 0, 0, 0, 0};
-    for (int c = 0; c < kBondColumns; ++c) a.columns[static_cast<std::size_t>(c) * a.stride + k] = column[c];
+    const Real column[kBondColumns] = {pp.radius[p.i],
+                                       pp.radius[p.j],
+                                       p.length0,
+                                       p.kn,
+                                       p.ks,
+                                       p.kb,
+                                       p.kt,
+                                       p.area,
+                                       p.edge_twist,
+                                       p.bend_to_extension,
+                                       p.f_max,
+                                       p.u0,
+                                       p.u_max,
+                                       p.kns,
+                                       p.shear_strength,
+                                       p.mu_b,
+                                       std::sqrt(m_eff * p.kn),
+                                       std::sqrt(m_eff * p.ks),
+                                       s.normal.x(),
+                                       s.normal.y(),
+                                       s.normal.z(),
+                                       s.shear.x(),
+                                       s.shear.y(),
+                                       s.shear.z(),
+                                       s.bend.x(),
+                                       s.bend.y(),
+                                       s.bend.z(),
+                                       s.twist,
+                                       s.u_hist,
+                                       s.secant,
+                                       0,
+                                       0,
+                                       0,
+                                       0,
+                                       0,
+                                       0,
+                                       0,
+                                       0,
+                                       0};
+    for (int c = 0; c < kBondColumns; ++c)
+      a.columns[static_cast<std::size_t>(c) * a.stride + k] = column[c];
   }
 }
 
@@ -96,9 +129,10 @@ void Simulation::bond_forces() {
   State& s = state_;
   IntactBonds& a = intact_;
   if (a.count == 0) return;
-  const BondKernelArgs args{s.x.data()->data(), s.v.data()->data(), s.w.data()->data(),
-                            a.i.data(), a.j.data(), a.columns.data(), a.stride, a.events.data(),
-                            settings_.dt, settings_.viscous_damping};
+  const BondKernelArgs args{
+      s.x.data()->data(), s.v.data()->data(),       s.w.data()->data(), a.i.data(),
+      a.j.data(),         a.columns.data(),         a.stride,           a.events.data(),
+      settings_.dt,       settings_.viscous_damping};
   kernel_(args, 0, a.stride);
   const auto col = [&](int c) { return a.columns.data() + static_cast<std::size_t>(c) * a.stride; };
   const Real *nx = col(kColNx), *ny = col(kColNy), *nz = col(kColNz);
@@ -164,13 +198,15 @@ void Simulation::compute_forces() {
   for (Index k = 0; k < nc; k += kLanes) {
     Contact& c0 = s.contacts[k];
     Contact& c1 = s.contacts[std::min(k + 1, nc - 1)];
-    const Real ri0 = pp.radius[c0.i], rj0 = pp.radius[c0.j], ri1 = pp.radius[c1.i], rj1 = pp.radius[c1.j];
+    const Real ri0 = pp.radius[c0.i], rj0 = pp.radius[c0.j], ri1 = pp.radius[c1.i],
+               rj1 = pp.radius[c1.j];
     const PairKinematics<Lanes> g = pair_kinematics(
         v3(s.x[c0.i], s.x[c1.i]), v3(s.x[c0.j], s.x[c1.j]), v3(s.v[c0.i], s.v[c1.i]),
         v3(s.v[c0.j], s.v[c1.j]), v3(s.w[c0.i], s.w[c1.i]), v3(s.w[c0.j], s.w[c1.j]),
         Lanes{ri0, ri1}, Lanes{rj0, rj1}, v3(c0.normal, c1.normal), dt);
     const Lanes overlap =
-        Lanes{c0.from_bond ? c0.rest : ri0 + rj0, c1.from_bond ? c1.rest : ri1 + rj1} - g.k.distance;
+        Lanes{c0.from_bond ? c0.rest : ri0 + rj0, c1.from_bond ? c1.rest : ri1 + rj1} -
+        g.k.distance;
     const Lanes kn{c0.kn, c1.kn}, ks{c0.ks, c1.ks};
     V3<Lanes> shear = v3(c0.shear, c1.shear);
     V3<Lanes> force = frictional_contact(kn, ks, model_.mu, overlap, g.k, shear);
@@ -180,7 +216,8 @@ void Simulation::compute_forces() {
       const V3<Lanes>& n = g.k.normal;
       const Lanes vn = dot(n, g.v_rel);
       const V3<Lanes> vt = g.v_rel - vn * n;
-      const V3<Lanes> f = force + -2 * zeta * (lane_sqrt(m_eff * kn) * vn * n + lane_sqrt(m_eff * ks) * vt);
+      const V3<Lanes> f =
+          force + -2 * zeta * (lane_sqrt(m_eff * kn) * vn * n + lane_sqrt(m_eff * ks) * vt);
       const LaneMask touching = overlap > splat<Lanes>(0);
       force = {touching ? f.x : force.x, touching ? f.y : force.y, touching ? f.z : force.z};
     }
@@ -213,7 +250,8 @@ void Simulation::update_tool_candidates() {
       if (!(d2 <= moved2)) moved2 = d2;  // NaN sticks
     }
     for (size_t t = 0; valid && t < model_.tools.size(); ++t)  // (a NaN fails it too)
-      valid = std::sqrt(moved2) + (s.tool_offset[t] - tool_offset_at_candidates_[t]).norm() < 0.5 * tool_margin_;
+      valid = std::sqrt(moved2) + (s.tool_offset[t] - tool_offset_at_candidates_[t]).norm() <
+              0.5 * tool_margin_;
   }
   if (valid) return;
   tool_candidates_.resize(model_.tools.size());
@@ -270,10 +308,12 @@ void Simulation::compute_tool_forces() {
             const Vec3 n_mid = 0.5 * (normal + c.normal);
             const Vec3 v_rel = s.v[i] - pp.radius[i] * s.w[i].cross(n_mid) - velocity;
             const Vec3 slip = (v_rel - normal * normal.dot(v_rel)) * dt;
-            const PairStepT<Real> k{v3(normal), 0, v3(slip), {0, 0, 0}, v3(c.normal.cross(normal)), 0};
+            const PairStepT<Real> k{v3(normal), 0, v3(slip), {0, 0, 0}, v3(c.normal.cross(normal)),
+                                    0};
             V3<Real> shear = v3(c.shear);
             const Real kn = pp.kn_wall[i], ks = model_.ks_over_kn * kn;
-            const Vec3 force = vec3(frictional_contact(kn, ks, tool.frictionless ? 0 : model_.mu_wall, -gap, k, shear));
+            const Vec3 force = vec3(
+                frictional_contact(kn, ks, tool.frictionless ? 0 : model_.mu_wall, -gap, k, shear));
             c.shear = vec3(shear);
             c.normal = normal;
             s.f[i] += force;
@@ -371,16 +411,16 @@ void Simulation::update_contact_list() {
       c.normal = (s.x[b] - s.x[a]).normalized();
       c.kn = model_.pair_kn(pp.radius[a], pp.radius[b]);
       c.ks = model_.ks_over_kn * c.kn;
-      auto it = std::lower_bound(
-          old_search.begin(), old_search.end(), key(a, b),
-          [&](const Contact& o, std::uint64_t k) { return key(o.i, o.j) < k; });
+      auto it =
+          std::lower_bound(old_search.begin(), old_search.end(), key(a, b),
+                           [&](const Contact& o, std::uint64_t k) { return key(o.i, o.j) < k; });
       if (it != old_search.end() && it->i == a && it->j == b) c = *it;
       next.push_back(c);
     });
   }
   // Deterministic order: from-bond contacts in break order, then searched pairs sorted.
-  auto first_search = std::stable_partition(next.begin(), next.end(),
-                                            [](const Contact& c) { return c.from_bond; });
+  auto first_search =
+      std::stable_partition(next.begin(), next.end(), [](const Contact& c) { return c.from_bond; });
   std::sort(first_search, next.end(),
             [&](const Contact& a, const Contact& b) { return key(a.i, a.j) < key(b.i, b.j); });
   s.contacts = std::move(next);
@@ -400,8 +440,8 @@ Real Simulation::kinetic_energy() const {
   const Particles& pp = model_.particles;
   Real e = 0;
   for (Index i = 0; i < pp.size(); ++i)
-    e += 0.5 * (pp.mass[i] * state_.v[i].squaredNorm() +
-                state_.w[i].squaredNorm() / pp.inv_inertia[i]);
+    e += 0.5 *
+         (pp.mass[i] * state_.v[i].squaredNorm() + state_.w[i].squaredNorm() / pp.inv_inertia[i]);
   return e;
 }
 
@@ -420,7 +460,8 @@ Real Simulation::strain_energy() const {
   }
   const Particles& pp = model_.particles;
   for (const Contact& c : s.contacts) {
-    const Real overlap = (c.from_bond ? c.rest : pp.radius[c.i] + pp.radius[c.j]) - (s.x[c.j] - s.x[c.i]).norm();
+    const Real overlap =
+        (c.from_bond ? c.rest : pp.radius[c.i] + pp.radius[c.j]) - (s.x[c.j] - s.x[c.i]).norm();
     if (overlap > 0) e += 0.5 * c.kn * overlap * overlap + 0.5 * c.shear.squaredNorm() / c.ks;
   }
   // The tools' springs, with the tool stiffness: in an elastic compression they hold a quarter

@@ -14,11 +14,11 @@
 namespace dem {
 
 struct StepSettings {
-  Real dt = 0;                     // [s]
+  Real dt = 0;  // [s]
   Damping damping = Damping::Local;
-  Real local_damping = 0.7;        // Cundall coefficient [-]
-  Real viscous_damping = 0.05;     // fraction of critical, bonds and contacts [-]
-  int lane_width = 0;              // bond kernel lanes 2, 4 or 8 (dem/bond_kernel.h); 0: default
+  Real local_damping = 0.7;     // Cundall coefficient [-]
+  Real viscous_damping = 0.05;  // fraction of critical, bonds and contacts [-]
+  int lane_width = 0;           // bond kernel lanes 2, 4 or 8 (dem/bond_kernel.h); 0: default
 };
 
 class Simulation {
@@ -80,9 +80,9 @@ class Simulation {
     Index stride = 0;  // after it
     Index dead = 0;    // slots of bonds broken since the last rebuild
     std::vector<Index> id, i, j;
-    std::vector<char> alive;            // count
-    std::vector<Real> columns;          // kBondColumns x stride
-    std::vector<std::int64_t> events;   // stride
+    std::vector<char> alive;           // count
+    std::vector<Real> columns;         // kBondColumns x stride
+    std::vector<std::int64_t> events;  // stride
   } intact_;
   // Tool contact candidates: per tool, the particles (ascending) whose gap was below
   // tool_margin_ when the lists were made (or that touched it). A particle off the list cannot

@@ -17,10 +17,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string text = cal::to_toml(c);
   std::string again;
   try {
-    again = cal::to_toml(cal::parse_calibration(toml::parse(text, std::string_view("to_toml")), path));
+    again =
+        cal::to_toml(cal::parse_calibration(toml::parse(text, std::string_view("to_toml")), path));
   } catch (const std::exception& e) {
-    fuzz::violated("cal::to_toml output of an accepted calibration is refused", e.what() + ("\n" + text));
+    fuzz::violated("cal::to_toml output of an accepted calibration is refused",
+                   e.what() + ("\n" + text));
   }
-  if (again != text) fuzz::violated("to_toml(parse(to_toml(c))) != to_toml(c)", text + "\n----\n" + again);
+  if (again != text)
+    fuzz::violated("to_toml(parse(to_toml(c))) != to_toml(c)", text + "\n----\n" + again);
   return 0;
 }

@@ -35,7 +35,8 @@ inline const std::filesystem::path& scratch_dir() {
 }
 
 // Writes the input to `name` in the scratch directory and returns its path.
-inline std::string write_input(const std::uint8_t* data, std::size_t size, const std::string& name) {
+inline std::string write_input(const std::uint8_t* data, std::size_t size,
+                               const std::string& name) {
   const std::filesystem::path p = scratch_dir() / name;
   std::ofstream out(p, std::ios::binary | std::ios::trunc);
   out.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));

@@ -9,7 +9,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     const datasets::BohaiDataset d = datasets::load_bohai(path);
     for (const auto& [name, t] : d.targets)
-      if (!(t.sigma_c_MPa > 0 && t.sigma_f_MPa > 0)) fuzz::violated("a target with a non-positive strength", name);
+      if (!(t.sigma_c_MPa > 0 && t.sigma_f_MPa > 0))
+        fuzz::violated("a target with a non-positive strength", name);
   } catch (const datasets::DatasetError&) {
   }
   return 0;

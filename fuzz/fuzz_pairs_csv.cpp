@@ -3,8 +3,8 @@
 #include <cmath>
 
 #include "calibrate/invert.h"
-#include "io/config.h"
 #include "fuzz/fuzz_common.h"
+#include "io/config.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string path = fuzz::write_input(data, size, "pairs.csv");

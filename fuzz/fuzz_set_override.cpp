@@ -33,8 +33,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     back = io::parse_config(toml::parse(text, std::string_view("to_toml")), "to_toml");
   } catch (const std::exception& e) {
-    fuzz::violated("to_toml output of an accepted configuration is refused", e.what() + ("\n" + text));
+    fuzz::violated("to_toml output of an accepted configuration is refused",
+                   e.what() + ("\n" + text));
   }
-  if (!(back == c)) fuzz::violated("parse_config(to_toml(c)) != c after --set", input + "\n" + text);
+  if (!(back == c))
+    fuzz::violated("parse_config(to_toml(c)) != c after --set", input + "\n" + text);
   return 0;
 }

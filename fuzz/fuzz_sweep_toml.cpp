@@ -1,8 +1,8 @@
 // The sweep TOML reader (cal::load_sweep): reads, expands and validates every run point. The
 // scratch directory holds copies of examples/compression.toml and bending.toml, so inputs that
 // name them as base files resolve as examples/*.toml do. Refusals must be io::ConfigError.
-#include "study/sweep.h"
 #include "fuzz/fuzz_common.h"
+#include "study/sweep.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static const bool bases = [] {

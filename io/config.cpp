@@ -1,7 +1,5 @@
 #include "io/config.h"
 
-#include "io/toml_text.h"
-
 #include <algorithm>
 #include <array>
 #include <cctype>
@@ -22,6 +20,8 @@
 #include <utility>
 #include <variant>
 
+#include "io/toml_text.h"
+
 namespace io {
 
 namespace {
@@ -34,7 +34,8 @@ constexpr std::array<std::string_view, 3> kDampingNames{"local", "viscous", "non
 // In the order of dem::Lattice; the bending scene has no random packing yet.
 constexpr std::array<std::string_view, 3> kPackingNames{"hcp", "fcc", "random"};
 constexpr std::array<std::string_view, 2> kLatticeNames{"hcp", "fcc"};
-constexpr std::array<std::string_view, 3> kSizeDistributionNames{"monodisperse", "uniform", "lognormal"};
+constexpr std::array<std::string_view, 3> kSizeDistributionNames{"monodisperse", "uniform",
+                                                                 "lognormal"};
 constexpr std::array<std::string_view, 2> kSupportsNames{"fixed", "roller"};
 constexpr std::array<std::string_view, 2> kSpeedScalingNames{"material", "none"};
 constexpr std::array<std::string_view, 2> kStackingNames{"width", "height"};
@@ -54,10 +55,9 @@ constexpr std::array<Field<M>, 14> kMaterialFields{{
      "bond tensile strength sigma_n^b (Eqs. 5-7)", "sigma_n"},
     {"material", "sigma_s_MPa", &M::sigma_s, kMPa, kDem,
      "bond shear strength sigma_s^b (Eq. 3; Table 1: 0.5 sigma_n^b)", "sigma_s"},
-    {"material", "mu_b", &M::mu_b, kOne, kDem, "bond friction coefficient (Eq. 3)",
-     "mu_b"},
-    {"material", "mu", &M::mu, kOne, kDem,
-     "friction between particles once their bond has broken", "mu"},
+    {"material", "mu_b", &M::mu_b, kOne, kDem, "bond friction coefficient (Eq. 3)", "mu_b"},
+    {"material", "mu", &M::mu, kOne, kDem, "friction between particles once their bond has broken",
+     "mu"},
     {"material", "mu_wall", &M::mu_wall, kOne, kDem,
      "friction between particles and plates or cylinders", "mu_wall"},
     {"material", "ks_over_kn", &M::ks_over_kn, kOne, kDem,
@@ -78,12 +78,10 @@ constexpr std::array<Field<M>, 14> kMaterialFields{{
 
 using C = dem::CompressionScene;
 constexpr std::array<Field<C>, 11> kCompressionFields{{
-    {"compression", "diameter_mm", &C::diameter, kMm, kDem, "particle diameter D",
-     "diameter"},
+    {"compression", "diameter_mm", &C::diameter, kMm, kDem, "particle diameter D", "diameter"},
     {"compression", "a1_mm", &C::a1, kMm, kDem,
      "nominal section a1 along the rows (Eq. 10: sigma_c = P_max / (a1 a2))", "a1"},
-    {"compression", "a2_mm", &C::a2, kMm, kDem,
-     "nominal section a2 across the rows", "a2"},
+    {"compression", "a2_mm", &C::a2, kMm, kDem, "nominal section a2 across the rows", "a2"},
     {"compression", "height_mm", &C::height, kMm, kDem,
      "sample height H1 along the loading (stacking) axis", "height"},
     {"compression", "loading_speed_m_s", &C::loading_speed, kMs, kDem,
@@ -91,7 +89,8 @@ constexpr std::array<Field<C>, 11> kCompressionFields{{
     {"compression", "approach_speed_m_s", &C::approach_speed, kMs, kDem,
      "top plate speed before any bond softens (the elastic approach; >= loading_speed_m_s)",
      "approach_speed"},
-    {"compression", "loading_speed_scaling", choice<&C::speed_scaling>(kSpeedScalingNames), kOne, kAny,
+    {"compression", "loading_speed_scaling", choice<&C::speed_scaling>(kSpeedScalingNames), kOne,
+     kAny,
      "material: both speeds are for E = 1 GPa, rho = 920 kg/m^3, sigma_n^b = 0.74 MPa and scale by "
      "(sigma_n^b / 0.74 MPa) sqrt(1 GPa 920 kg/m^3 / (E rho)); none: as given",
      "speed_scaling"},
@@ -104,23 +103,25 @@ constexpr std::array<Field<C>, 11> kCompressionFields{{
     {"compression", "size_ratio", &C::size_ratio, kOne, kDem,
      "random packing: D_max / D_min, the mean diameter being diameter_mm (1 = monodisperse)",
      "size_ratio"},
-    {"compression", "size_distribution", choice<&C::size_distribution>(kSizeDistributionNames), kOne,
-     kAny, "random packing: diameters uniform or lognormal between D_min and D_max", "size_distribution"},
+    {"compression", "size_distribution", choice<&C::size_distribution>(kSizeDistributionNames),
+     kOne, kAny, "random packing: diameters uniform or lognormal between D_min and D_max",
+     "size_distribution"},
 }};
 
 using B = dem::BendingScene;
 constexpr std::array<Field<B>, 14> kBendingFields{{
     {"bending", "diameter_mm", &B::diameter, kMm, kDem, "particle diameter D", "diameter"},
-    {"bending", "width_mm", &B::width, kMm, kDem, "beam width b1 (Eq. 11)",
-     "width"},
+    {"bending", "width_mm", &B::width, kMm, kDem, "beam width b1 (Eq. 11)", "width"},
     {"bending", "height_mm", &B::height, kMm, kDem,
      "beam height h1 = b2, vertical, the loading direction (Eq. 11)", "height"},
     {"bending", "length_mm", &B::length, kMm, kDem, "beam length L1", "length"},
     {"bending", "span_mm", &B::span, kMm, kDem,
-     "support span S, below length_mm (Eq. 11: sigma_f = 3/2 P_max S / (b1 h1^2)); used rounded to a "
-     "whole number of D (the result's span_mm)", "span"},
-    {"bending", "support_radius_mm", &B::support_radius, kMm, kDem,
-     "support cylinder radius", "support_radius"},
+     "support span S, below length_mm (Eq. 11: sigma_f = 3/2 P_max S / (b1 h1^2)); used rounded to "
+     "a "
+     "whole number of D (the result's span_mm)",
+     "span"},
+    {"bending", "support_radius_mm", &B::support_radius, kMm, kDem, "support cylinder radius",
+     "support_radius"},
     {"bending", "nose_radius_mm", &B::nose_radius, kMm, kDem, "loading cylinder radius",
      "nose_radius"},
     {"bending", "loading_speed_m_s", &B::loading_speed, kMs, kDem,
@@ -135,7 +136,8 @@ constexpr std::array<Field<B>, 14> kBendingFields{{
     {"bending", "stacking", choice<&B::stacking>(kStackingNames), kOne, kAny,
      "direction in which the lattice layers stack: across the width or up the height", "stacking"},
     {"bending", "section", choice<&B::section>(kSectionNames), kOne, kAny,
-     "b1 x h1 in Eq. 11: nominal, sphere envelope, or tributary (n x spacing); as compression.section",
+     "b1 x h1 in Eq. 11: nominal, sphere envelope, or tributary (n x spacing); as "
+     "compression.section",
      "section"},
     {"bending", "lattice", choice<&B::lattice>(kLatticeNames), kOne, kAny, "particle packing",
      "lattice"},
@@ -170,8 +172,8 @@ constexpr std::array<Field<R>, 14> kRunFields{{
     {"run", "max_steps", &R::max_steps, kOne, kDem, "time-step limit", "max_steps"},
     {"run", "curve_every", &R::curve_every, kOne, kDem, "record the load curve every n steps",
      "curve_every"},
-    {"run", "check_every", &R::check_every, kOne, kDem,
-     "divergence checks every n steps", "check_every"},
+    {"run", "check_every", &R::check_every, kOne, kDem, "divergence checks every n steps",
+     "check_every"},
     {"run", "runaway_speed_factor", &R::runaway_speed_factor, kOne, kDem,
      "a particle faster than this x sqrt(E / rho) has diverged", "runaway_speed_factor"},
     {"output", "snapshot_every", &R::snapshot_every, kOne, kDem,
@@ -256,7 +258,8 @@ void validate(const S& s, const std::array<Field<S>, N>& fields, const toml::tab
     const auto f = std::find_if(fields.begin(), fields.end(),
                                 [&](const Field<S>& g) { return g.dem_name == e.field; });
     if (f == fields.end()) throw ConfigError(file, "", e.what());
-    throw range_error(find(t, f->section, f->key), file, dotted(*f), number_text(to_file(e.value, f->unit)),
+    throw range_error(find(t, f->section, f->key), file, dotted(*f),
+                      number_text(to_file(e.value, f->unit)),
                       range_text(to_file(e.range, f->unit), std::span<const Field<S>>(fields)));
   }
 }
@@ -319,8 +322,8 @@ toml::table read_toml_file(const std::string& path) {
   text << in.rdbuf();
   if (in.bad()) throw ConfigError(path, "", std::string("cannot read: ") + std::strerror(errno));
   if (const auto at = non_ascii_outside_strings(text.str()))
-    throw ConfigError(path, "", "syntax error: a non-ASCII character outside a string or comment", at->line,
-                      at->column);
+    throw ConfigError(path, "", "syntax error: a non-ASCII character outside a string or comment",
+                      at->line, at->column);
 #if TOML_EXCEPTIONS
   try {
     return toml::parse(text.str(), path);
@@ -348,7 +351,8 @@ std::optional<toml::table> parse_value(const std::string& text, const std::strin
   // Values of run files are numbers, booleans and ASCII names: refuse any other byte before
   // toml++ sees it (its 3.3 release reaches undefined behaviour on some, found by fuzz/).
   for (const char ch : text)
-    if (static_cast<unsigned char>(ch) >= 0x80 || (static_cast<unsigned char>(ch) < 0x20 && ch != '\t'))
+    if (static_cast<unsigned char>(ch) >= 0x80 ||
+        (static_cast<unsigned char>(ch) < 0x20 && ch != '\t'))
       return std::nullopt;
 #if TOML_EXCEPTIONS
   try {
@@ -397,8 +401,8 @@ RunConfig parse_config(const toml::table& t, const std::string& file) {
   for (const auto& s : kSections)
     if (const toml::node* n = t.get(s.name); n && !n->is_table())
       throw error_at(n, file, std::string(s.name),
-                     "expected a table [" + std::string(s.name) + "], got " + toml_type_name(*n) + " (" +
-                         value_text(*n) + ")");
+                     "expected a table [" + std::string(s.name) + "], got " + toml_type_name(*n) +
+                         " (" + value_text(*n) + ")");
 
   RunConfig c;
   if (const toml::node* n = t.get("scene")) {
@@ -491,10 +495,12 @@ std::string run_reference() {
   const RunConfig c = default_config("compression");
   const dem::CompressionScene compression;
   const dem::BendingScene bending;
-  std::string out = "\n`scene` = " + toml_quote(kSceneNames[0]) + ": " + names_text(kSceneNames) +
-                    ", the scene that runs; its section is read, the other one checked and ignored.\n";
+  std::string out =
+      "\n`scene` = " + toml_quote(kSceneNames[0]) + ": " + names_text(kSceneNames) +
+      ", the scene that runs; its section is read, the other one checked and ignored.\n";
   for (const auto& s : kSections) {
-    out += "\n### [" + std::string(s.name) + "]\n\n" + std::string(s.doc) + "\n\n" + reference_header();
+    out += "\n### [" + std::string(s.name) + "]\n\n" + std::string(s.doc) + "\n\n" +
+           reference_header();
     out += reference_rows(kMaterialFields, c.material, s.name);
     out += reference_rows(kCompressionFields, compression, s.name);
     out += reference_rows(kBendingFields, bending, s.name);
@@ -548,8 +554,10 @@ void check_table(const std::array<Field<S>, N>& fields, std::vector<std::string>
     const dem::Range r = key_range(f);
     // A range lives once: a member that dem bounds takes dem's range (kDem), the others their own.
     const bool dem_bounds = dem::range_of<S>(f.dem_name) != nullptr;
-    if (dem_bounds && !f.range.from_dem) problems.push_back(key + ": dem bounds " + std::string(f.dem_name) + ": write kDem");
-    if (!dem_bounds && f.range.from_dem) problems.push_back(key + ": kDem, but dem has no range for " + std::string(f.dem_name));
+    if (dem_bounds && !f.range.from_dem)
+      problems.push_back(key + ": dem bounds " + std::string(f.dem_name) + ": write kDem");
+    if (!dem_bounds && f.range.from_dem)
+      problems.push_back(key + ": kDem, but dem has no range for " + std::string(f.dem_name));
     if (!is_section(f.section)) problems.push_back(key + ": section not in kSections");
     std::visit(
         [&](const auto& m) {

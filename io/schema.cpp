@@ -73,7 +73,8 @@ std::string toml_quote(std::string_view s) {
 std::string comment(std::string_view raw) {
   constexpr char kGlue = '\x01';  // a space that does not break
   std::string text(raw);
-  for (size_t p = 0; (p = text.find(" | ", p)) != std::string::npos; p += 3) text[p] = text[p + 2] = kGlue;
+  for (size_t p = 0; (p = text.find(" | ", p)) != std::string::npos; p += 3)
+    text[p] = text[p + 2] = kGlue;
   // A list too long for one line breaks between its choices after all.
   for (size_t b = 0; b < text.size();) {
     const size_t e = std::min(text.find(' ', b), text.size());
@@ -152,7 +153,8 @@ std::pair<std::string_view, std::string_view> split_last(std::string_view k) {
 }
 }  // namespace
 
-std::vector<std::string> suggestions(const std::string& unknown, const std::vector<std::string>& known) {
+std::vector<std::string> suggestions(const std::string& unknown,
+                                     const std::vector<std::string>& known) {
   const auto [sec, leaf] = split_last(unknown);
   std::vector<std::pair<size_t, std::string>> scored;
   for (const auto& k : known) {
@@ -169,7 +171,8 @@ std::vector<std::string> suggestions(const std::string& unknown, const std::vect
     scored.emplace_back(score, k);
   }
   const size_t limit = std::max<size_t>(2, leaf.size() / 3);
-  std::stable_sort(scored.begin(), scored.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::stable_sort(scored.begin(), scored.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
   std::vector<std::string> out;
   for (const auto& [score, name] : scored)
     if (score <= limit && score == scored.front().first && out.size() < 3) out.push_back(name);
@@ -195,7 +198,8 @@ std::string unknown_key_detail(const std::string& name, const std::vector<std::s
   const auto close = suggestions(name, candidates);
   if (!close.empty()) return what + " (did you mean " + join(close, " or ") + "?)";
   if (std::find(sections.begin(), sections.end(), sec) != sections.end())
-    return what + " (known keys in [" + std::string(sec) + "]: " + join(keys_of(std::string(sec)), ", ") + ")";
+    return what + " (known keys in [" + std::string(sec) +
+           "]: " + join(keys_of(std::string(sec)), ", ") + ")";
   std::vector<std::string> tops, top_sections;
   for (const auto& k : known)
     if (k.find('.') == std::string::npos) tops.push_back(k);
@@ -205,7 +209,8 @@ std::string unknown_key_detail(const std::string& name, const std::vector<std::s
          join(top_sections, ", ") + ")";
 }
 
-void reject_unknown_keys(const toml::table& t, const std::string& file, const std::vector<std::string>& known,
+void reject_unknown_keys(const toml::table& t, const std::string& file,
+                         const std::vector<std::string>& known,
                          const std::vector<std::string>& sections) {
   struct Unknown {
     std::string name;
@@ -215,17 +220,19 @@ void reject_unknown_keys(const toml::table& t, const std::string& file, const st
   const auto is = [](const std::vector<std::string>& v, const std::string& x) {
     return std::find(v.begin(), v.end(), x) != v.end();
   };
-  const std::function<void(const toml::table&, const std::string&)> walk = [&](const toml::table& tab,
-                                                                                 const std::string& prefix) {
-    for (const auto& [k, node] : tab) {
-      const std::string name = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
-      if (is(sections, name)) {
-        if (const auto* sub = node.as_table()) walk(*sub, name);
-      } else if (!is(known, name)) {
-        unknown.push_back({name, static_cast<int>(k.source().begin.line), static_cast<int>(k.source().begin.column)});
-      }
-    }
-  };
+  const std::function<void(const toml::table&, const std::string&)> walk =
+      [&](const toml::table& tab, const std::string& prefix) {
+        for (const auto& [k, node] : tab) {
+          const std::string name =
+              prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+          if (is(sections, name)) {
+            if (const auto* sub = node.as_table()) walk(*sub, name);
+          } else if (!is(known, name)) {
+            unknown.push_back({name, static_cast<int>(k.source().begin.line),
+                               static_cast<int>(k.source().begin.column)});
+          }
+        }
+      };
   walk(t, "");
   if (unknown.size() == 1) {
     const auto& u = unknown.front();
@@ -235,10 +242,11 @@ void reject_unknown_keys(const toml::table& t, const std::string& file, const st
     std::vector<std::string> names, details;
     for (const auto& u : unknown) {
       names.push_back(u.name);
-      details.push_back(u.name + (u.line > 0 ? " (line " + std::to_string(u.line) + ")" : "") + ": " +
-                        unknown_key_detail(u.name, known, sections));
+      details.push_back(u.name + (u.line > 0 ? " (line " + std::to_string(u.line) + ")" : "") +
+                        ": " + unknown_key_detail(u.name, known, sections));
     }
-    throw ConfigError(file, join(names, ", "), std::to_string(unknown.size()) + " unknown keys: " + join(details, "; "));
+    throw ConfigError(file, join(names, ", "),
+                      std::to_string(unknown.size()) + " unknown keys: " + join(details, "; "));
   }
 }
 
@@ -248,7 +256,8 @@ ConfigError error_at(const toml::node* n, const std::string& file, const std::st
     const auto& src = n->source();
     if (src.path && *src.path != file) return ConfigError(*src.path, key, detail);
     if (src.begin.line > 0)
-      return ConfigError(file, key, detail, static_cast<int>(src.begin.line), static_cast<int>(src.begin.column));
+      return ConfigError(file, key, detail, static_cast<int>(src.begin.line),
+                         static_cast<int>(src.begin.column));
   }
   return ConfigError(file, key, detail);
 }
@@ -330,7 +339,9 @@ namespace detail {
 namespace {
 ConfigError type_error(const toml::node& n, const std::string& file, const std::string& key,
                        const std::string& expected) {
-  return error_at(&n, file, key, "expected " + expected + ", got " + toml_type_name(n) + " (" + value_text(n) + ")");
+  return error_at(
+      &n, file, key,
+      "expected " + expected + ", got " + toml_type_name(n) + " (" + value_text(n) + ")");
 }
 }  // namespace
 
@@ -342,30 +353,37 @@ double read_number(const toml::node& n, const dem::Range& r, const Unit& u, cons
   else if (const auto* i = n.as_integer())
     y = static_cast<double>(i->get());  // 1 means 1.0
   else
-    throw type_error(n, file, key, u.name.empty() ? std::string("a number") : "a number in " + std::string(u.name));
+    throw type_error(
+        n, file, key,
+        u.name.empty() ? std::string("a number") : "a number in " + std::string(u.name));
   if (!r.contains(y)) throw range_error(&n, file, key, number_text(y), range);
   return y;
 }
 
-std::int64_t read_integer(const toml::node& n, const dem::Range& r, std::int64_t lo, std::int64_t hi,
-                          std::string_view bits, const std::string& file, const std::string& key,
-                          const std::string& range) {
+std::int64_t read_integer(const toml::node& n, const dem::Range& r, std::int64_t lo,
+                          std::int64_t hi, std::string_view bits, const std::string& file,
+                          const std::string& key, const std::string& range) {
   const auto* v = n.as_integer();
   if (!v) throw type_error(n, file, key, "an integer");
   const std::int64_t i = v->get();
-  if (!r.contains(static_cast<double>(i))) throw range_error(&n, file, key, std::to_string(i), range);
+  if (!r.contains(static_cast<double>(i)))
+    throw range_error(&n, file, key, std::to_string(i), range);
   if (i < lo || i > hi)
-    throw range_error(&n, file, key, std::to_string(i), range + ", a " + std::string(bits) + " integer");
+    throw range_error(&n, file, key, std::to_string(i),
+                      range + ", a " + std::string(bits) + " integer");
   return i;
 }
 
-std::string read_string(const toml::node& n, std::span<const std::string_view> names, const std::string& file,
-                        const std::string& key) {
+std::string read_string(const toml::node& n, std::span<const std::string_view> names,
+                        const std::string& file, const std::string& key) {
   const auto* str = n.as_string();
-  if (!str) throw type_error(n, file, key, names.empty() ? "a string" : "a string, one of " + names_text(names));
+  if (!str)
+    throw type_error(n, file, key,
+                     names.empty() ? "a string" : "a string, one of " + names_text(names));
   if (!names.empty() && std::find(names.begin(), names.end(), str->get()) == names.end())
     throw error_at(&n, file, key,
-                   key + " = " + toml_quote(str->get()) + " is not allowed (allowed: " + names_text(names) + ")");
+                   key + " = " + toml_quote(str->get()) +
+                       " is not allowed (allowed: " + names_text(names) + ")");
   return str->get();
 }
 

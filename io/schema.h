@@ -60,7 +60,8 @@ size_t edit_distance(std::string_view a, std::string_view b);
 // The known names closest to `unknown` (at most 3, all at the best distance, which is at most
 // max(2, |unknown| / 3)); a leaf that shortens the known one ("diameter" for "diameter_mm",
 // "max_evals" for "max_evaluations") or sits in another section counts as one edit.
-std::vector<std::string> suggestions(const std::string& unknown, const std::vector<std::string>& known);
+std::vector<std::string> suggestions(const std::string& unknown,
+                                     const std::vector<std::string>& known);
 // Unknown keys, pbrt-style: a key nobody reads is a typo and fails loudly. `known` are the
 // dotted keys of a file kind (top-level keys without a dot), `sections` its tables, dotted
 // where nested ("parameters", "parameters.alpha"), in file order.
@@ -69,7 +70,8 @@ std::string unknown_key_detail(const std::string& name, const std::vector<std::s
                                const std::vector<std::string>& sections);
 // Throws a ConfigError for every key of t that is not known (one: at its line; several: all
 // listed at once). A section given as a value is left to the reader.
-void reject_unknown_keys(const toml::table& t, const std::string& file, const std::vector<std::string>& known,
+void reject_unknown_keys(const toml::table& t, const std::string& file,
+                         const std::vector<std::string>& known,
                          const std::vector<std::string>& sections);
 // Where a node came from: its own source path when it differs from `file` (an override from
 // "--set"), with the line and column only for the file itself.
@@ -168,9 +170,10 @@ constexpr auto path() {
 }
 
 template <class S>
-using Member = std::variant<double S::*, bool S::*, std::int32_t S::*, std::int64_t S::*, std::uint64_t S::*,
-                            Choice<S>, std::string S::*, std::vector<double> S::*,
-                            std::vector<std::string> S::*, Path<S, double>, Path<S, bool>>;
+using Member =
+    std::variant<double S::*, bool S::*, std::int32_t S::*, std::int64_t S::*, std::uint64_t S::*,
+                 Choice<S>, std::string S::*, std::vector<double> S::*,
+                 std::vector<std::string> S::*, Path<S, double>, Path<S, bool>>;
 
 template <class S>
 struct Field {
@@ -180,7 +183,8 @@ struct Field {
   Unit unit;                  // file unit
   KeyRange range;             // allowed values (each element of an array), file unit
   std::string_view doc = {};  // one line, written as the comment above the key
-  std::string_view dem_name = {};  // the member's name, as dem::ParameterError::field reports it ("": none)
+  std::string_view dem_name =
+      {};  // the member's name, as dem::ParameterError::field reports it ("": none)
   std::span<const std::string_view> names = {};  // a string member's allowed values (empty: any)
 };
 
@@ -191,8 +195,9 @@ std::string dotted(const Field<S>& f) {
 }
 
 template <class S>
-constexpr bool kDemStruct = std::is_same_v<S, dem::Material> || std::is_same_v<S, dem::CompressionScene> ||
-                            std::is_same_v<S, dem::BendingScene> || std::is_same_v<S, dem::RunOptions>;
+constexpr bool kDemStruct =
+    std::is_same_v<S, dem::Material> || std::is_same_v<S, dem::CompressionScene> ||
+    std::is_same_v<S, dem::BendingScene> || std::is_same_v<S, dem::RunOptions>;
 
 // The key's range in file units, a bounding field named by its key ("(0, length_mm) mm").
 template <class S>
@@ -231,10 +236,12 @@ std::string allowed_text(const Field<S>& f, Fields<S> fields) {
           return "true | false";
         else if constexpr (std::is_same_v<T, Choice<S>>)
           return names_text(m.names);
-        else if constexpr (std::is_same_v<T, std::string S::*> || std::is_same_v<T, std::vector<std::string> S::*>)
+        else if constexpr (std::is_same_v<T, std::string S::*> ||
+                           std::is_same_v<T, std::vector<std::string> S::*>)
           return f.names.empty() ? "" : names_text(f.names);  // "": any text
         else
-          return (std::is_same_v<T, std::vector<double> S::*> ? "each in " : "") + range_text(key_range(f), fields);
+          return (std::is_same_v<T, std::vector<double> S::*> ? "each in " : "") +
+                 range_text(key_range(f), fields);
       },
       f.member);
 }
@@ -268,11 +275,11 @@ const T& ref(const S& s, Path<S, T> p) {
 // A number (an integer reads as a float), in range; else a ConfigError at n.
 double read_number(const toml::node& n, const dem::Range& r, const Unit& u, const std::string& file,
                    const std::string& key, const std::string& range);
-std::int64_t read_integer(const toml::node& n, const dem::Range& r, std::int64_t lo, std::int64_t hi,
-                          std::string_view bits, const std::string& file, const std::string& key,
-                          const std::string& range);
-std::string read_string(const toml::node& n, std::span<const std::string_view> names, const std::string& file,
-                        const std::string& key);
+std::int64_t read_integer(const toml::node& n, const dem::Range& r, std::int64_t lo,
+                          std::int64_t hi, std::string_view bits, const std::string& file,
+                          const std::string& key, const std::string& range);
+std::string read_string(const toml::node& n, std::span<const std::string_view> names,
+                        const std::string& file, const std::string& key);
 bool read_bool(const toml::node& n, const std::string& file, const std::string& key);
 }  // namespace detail
 
@@ -291,26 +298,32 @@ void read_field(const Field<S>& f, const toml::node& n, S& s, const std::string&
         } else if constexpr (std::is_same_v<T, bool S::*> || std::is_same_v<T, Path<S, bool>>) {
           detail::ref(s, m) = detail::read_bool(n, file, key);
         } else if constexpr (std::is_same_v<T, std::int32_t S::*>) {
-          s.*m = static_cast<std::int32_t>(detail::read_integer(n, r, std::numeric_limits<std::int32_t>::min(),
-                                                                std::numeric_limits<std::int32_t>::max(), "32-bit",
-                                                                file, key, text()));
+          s.*m = static_cast<std::int32_t>(detail::read_integer(
+              n, r, std::numeric_limits<std::int32_t>::min(),
+              std::numeric_limits<std::int32_t>::max(), "32-bit", file, key, text()));
         } else if constexpr (std::is_same_v<T, std::int64_t S::*>) {
           s.*m = detail::read_integer(n, r, std::numeric_limits<std::int64_t>::min(),
-                                      std::numeric_limits<std::int64_t>::max(), "64-bit", file, key, text());
+                                      std::numeric_limits<std::int64_t>::max(), "64-bit", file, key,
+                                      text());
         } else if constexpr (std::is_same_v<T, std::uint64_t S::*>) {
-          s.*m = static_cast<std::uint64_t>(detail::read_integer(
-              n, r, 0, std::numeric_limits<std::int64_t>::max(), "non-negative", file, key, text()));
+          s.*m = static_cast<std::uint64_t>(
+              detail::read_integer(n, r, 0, std::numeric_limits<std::int64_t>::max(),
+                                   "non-negative", file, key, text()));
         } else if constexpr (std::is_same_v<T, Choice<S>>) {
           const std::string v = detail::read_string(n, m.names, file, key);
-          m.set(s, static_cast<int>(std::find(m.names.begin(), m.names.end(), v) - m.names.begin()));
+          m.set(s,
+                static_cast<int>(std::find(m.names.begin(), m.names.end(), v) - m.names.begin()));
         } else if constexpr (std::is_same_v<T, std::string S::*>) {
           s.*m = detail::read_string(n, f.names, file, key);
         } else {
           using E = typename MemberOf<T>::Type;  // a vector (both Path cases are above)
           const toml::array* a = n.as_array();
-          const std::string what = std::is_same_v<E, double> ? "an array of numbers" : "an array of strings";
+          const std::string what =
+              std::is_same_v<E, double> ? "an array of numbers" : "an array of strings";
           if (!a)
-            throw error_at(&n, file, key, "expected " + what + ", got " + toml_type_name(n) + " (" + value_text(n) + ")");
+            throw error_at(
+                &n, file, key,
+                "expected " + what + ", got " + toml_type_name(n) + " (" + value_text(n) + ")");
           E& out = s.*m;
           out.clear();
           for (const toml::node& e : *a) {
@@ -352,14 +365,16 @@ void check_fields(Fields<S> fields, const S& s, const std::string& file,
           } else if constexpr (std::is_same_v<T, std::vector<double> S::*>) {
             for (double x : s.*m)
               if (!r.contains(to_file(x, f.unit))) bad(number_text(to_file(x, f.unit)));
-          } else if constexpr (std::is_same_v<T, std::int32_t S::*> || std::is_same_v<T, std::int64_t S::*> ||
+          } else if constexpr (std::is_same_v<T, std::int32_t S::*> ||
+                               std::is_same_v<T, std::int64_t S::*> ||
                                std::is_same_v<T, std::uint64_t S::*>) {
             if (!r.contains(static_cast<double>(s.*m))) bad(std::to_string(s.*m));
           } else if constexpr (std::is_same_v<T, std::string S::*>) {
-            if (!f.names.empty() && std::find(f.names.begin(), f.names.end(), s.*m) == f.names.end())
+            if (!f.names.empty() &&
+                std::find(f.names.begin(), f.names.end(), s.*m) == f.names.end())
               throw error_at(t ? find(*t, f.section, f.key) : nullptr, file, dotted(f),
-                             dotted(f) + " = " + toml_quote(s.*m) + " is not allowed (allowed: " +
-                                 names_text(f.names) + ")");
+                             dotted(f) + " = " + toml_quote(s.*m) +
+                                 " is not allowed (allowed: " + names_text(f.names) + ")");
           }
         },
         f.member);
@@ -455,9 +470,10 @@ std::string reference_rows(Fields<S> fields, const S& defaults, std::string_view
   std::string out;
   for (const auto& f : fields) {
     if (!section.empty() && f.section != section) continue;
-    out += "| `" + dotted(f) + "` | " + (f.unit.name.empty() ? "-" : std::string(f.unit.name)) + " | " +
-           markdown_cell(allowed_text(f, fields).empty() ? "text" : allowed_text(f, fields)) + " | `" + markdown_cell(write_value(f, defaults)) + "` | " +
-           markdown_cell(f.doc) + " |\n";
+    out +=
+        "| `" + dotted(f) + "` | " + (f.unit.name.empty() ? "-" : std::string(f.unit.name)) +
+        " | " + markdown_cell(allowed_text(f, fields).empty() ? "text" : allowed_text(f, fields)) +
+        " | `" + markdown_cell(write_value(f, defaults)) + "` | " + markdown_cell(f.doc) + " |\n";
   }
   return out;
 }

@@ -52,25 +52,34 @@ inline std::optional<TextPosition> non_ascii_outside_strings(std::string_view te
     switch (in) {
       case In::Code:
         if (static_cast<unsigned char>(c) >= 0x80) return at;
-        if (c == '#') in = In::Comment;
-        else if (starts("\"\"\"")) in = In::MultiBasic, i += 2, at.column += 2;
-        else if (starts("'''")) in = In::MultiLiteral, i += 2, at.column += 2;
-        else if (c == '"') in = In::Basic;
-        else if (c == '\'') in = In::Literal;
+        if (c == '#')
+          in = In::Comment;
+        else if (starts("\"\"\""))
+          in = In::MultiBasic, i += 2, at.column += 2;
+        else if (starts("'''"))
+          in = In::MultiLiteral, i += 2, at.column += 2;
+        else if (c == '"')
+          in = In::Basic;
+        else if (c == '\'')
+          in = In::Literal;
         break;
       case In::Comment:
         if (c == '\n') in = In::Code;
         break;
       case In::Basic:
-        if (c == '\\' && i + 1 < text.size() && text[i + 1] != '\n') ++i, ++at.column;
-        else if (c == '"' || c == '\n') in = In::Code;  // an unterminated string is the parser's error
+        if (c == '\\' && i + 1 < text.size() && text[i + 1] != '\n')
+          ++i, ++at.column;
+        else if (c == '"' || c == '\n')
+          in = In::Code;  // an unterminated string is the parser's error
         break;
       case In::Literal:
         if (c == '\'' || c == '\n') in = In::Code;
         break;
       case In::MultiBasic:
-        if (c == '\\' && i + 1 < text.size()) ++i, ++at.column;
-        else if (starts("\"\"\"")) in = In::Code, i += 2, at.column += 2;
+        if (c == '\\' && i + 1 < text.size())
+          ++i, ++at.column;
+        else if (starts("\"\"\""))
+          in = In::Code, i += 2, at.column += 2;
         break;
       case In::MultiLiteral:
         if (starts("'''")) in = In::Code, i += 2, at.column += 2;

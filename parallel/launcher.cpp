@@ -18,12 +18,12 @@ struct Variable {
 constexpr Variable kVariables[] = {
     {"OMPI_COMM_WORLD_SIZE", true, true, false},  // Open MPI
     {"OMPI_COMM_WORLD_RANK", false, false, true},
-    {"PMIX_RANK", true, false, true},             // PMIx (Open MPI 5, srun --mpi=pmix)
-    {"PMI_RANK", true, false, true},              // PMI-1/2 (MPICH's Hydra, srun --mpi=pmi2)
+    {"PMIX_RANK", true, false, true},  // PMIx (Open MPI 5, srun --mpi=pmix)
+    {"PMI_RANK", true, false, true},   // PMI-1/2 (MPICH's Hydra, srun --mpi=pmi2)
     {"PMI_SIZE", true, true, false},
-    {"MPI_LOCALNRANKS", true, true, false},       // MPICH's Hydra
-    {"MV2_COMM_WORLD_SIZE", true, false, false},  // MVAPICH
-    {"SLURM_STEP_NUM_TASKS", false, true, false}, // srun, with or without MPI
+    {"MPI_LOCALNRANKS", true, true, false},        // MPICH's Hydra
+    {"MV2_COMM_WORLD_SIZE", true, false, false},   // MVAPICH
+    {"SLURM_STEP_NUM_TASKS", false, true, false},  // srun, with or without MPI
 };
 
 }  // namespace

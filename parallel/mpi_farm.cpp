@@ -1,6 +1,5 @@
 #include "parallel/mpi_farm.h"
 
-#include "parallel/mpi_c.h"
 #include <signal.h>
 
 #include <algorithm>
@@ -14,6 +13,7 @@
 #include <thread>
 #include <utility>
 
+#include "parallel/mpi_c.h"
 #include "parallel/thread_pool.h"
 
 namespace parallel {
@@ -84,8 +84,10 @@ struct KillHook {
   KillHook() {
     if (const char* e = std::getenv("ICEDEM_MPI_TEST_KILL")) {
       unsigned long c = 0;
-      if (std::sscanf(e, "%d:%lu", &rank, &c) == 2) count = c;
-      else rank = -1;
+      if (std::sscanf(e, "%d:%lu", &rank, &c) == 2)
+        count = c;
+      else
+        rank = -1;
     }
   }
   void check(int me, std::size_t n) const {
@@ -202,8 +204,8 @@ struct Farm::State {
   FarmOptions o;
   Compute local;
 
-  std::mutex m;  // guards what follows but `workers` (the main thread's alone)
-  std::condition_variable work_cv;      // rank 0's compute threads wait here
+  std::mutex m;                     // guards what follows but `workers` (the main thread's alone)
+  std::condition_variable work_cv;  // rank 0's compute threads wait here
   std::map<std::uint64_t, Task> tasks;  // not yet delivered: queued, on a thread or in flight
   std::deque<std::uint64_t> queue;      // waiting for a compute slot, in hand-out order
   std::vector<Active*> active;
@@ -215,7 +217,10 @@ struct Farm::State {
   std::unique_ptr<Threads> pool;
 
   State(const Session& s, FarmOptions opt, Compute c)
-      : mpi(s), o(std::move(opt)), local(std::move(c)), workers(static_cast<std::size_t>(s.size())) {}
+      : mpi(s),
+        o(std::move(opt)),
+        local(std::move(c)),
+        workers(static_cast<std::size_t>(s.size())) {}
 
   void log(const std::string& line) const {
     if (o.log) o.log(line);

@@ -70,8 +70,8 @@ struct FarmOptions {
 // One task's computation, on every rank: pure and thread-safe. It may return nullopt (nothing
 // to report) only once `cancel` is set, which happens when its batch stops or its rank leaves.
 // On a worker rank an exception ends the rank (exit code 1, its message).
-using Compute =
-    std::function<std::optional<std::string>(const std::string& task, const std::atomic<bool>& cancel)>;
+using Compute = std::function<std::optional<std::string>(const std::string& task,
+                                                         const std::atomic<bool>& cancel)>;
 
 // Thrown by Farm::run when nobody is left to compute (every worker presumed dead and no
 // compute thread on rank 0).

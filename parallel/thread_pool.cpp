@@ -7,8 +7,9 @@
 namespace parallel {
 
 int threads_for(int requested, std::size_t items) {
-  const int wanted = requested > 0 ? requested
-                                   : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int wanted = requested > 0
+                         ? requested
+                         : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   const std::size_t most = std::max<std::size_t>(items, 1);
   return static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(wanted), most));
 }

@@ -116,7 +116,8 @@ std::vector<SweepRow> sweep_rows(const io::TableFile& t) {
   // Tables written before the column existed have no contact_lost_step: nothing is flagged.
   std::vector<double> lost;
   const auto& cols = t.columns();
-  if (std::any_of(cols.begin(), cols.end(), [](const io::Column& c) { return c.name == "contact_lost_step"; }))
+  if (std::any_of(cols.begin(), cols.end(),
+                  [](const io::Column& c) { return c.name == "contact_lost_step"; }))
     lost = t.column_doubles("contact_lost_step");
   std::vector<std::size_t> other_cols;
   for (const std::string& k : others) other_cols.push_back(t.column_index(k));

@@ -92,7 +92,7 @@ struct Analysis {
   // "ok" rows whose loading tool lost contact before any bond broke (contact_lost_step >= 0):
   // their peak is a re-contact artefact, so they are left out of every fit and range below.
   std::size_t contact_lost = 0;
-  std::size_t pairs = 0;                     // points with both scenes ok
+  std::size_t pairs = 0;  // points with both scenes ok
   LinearFit eq12, eq13, eq14;
   std::vector<MuFit> eq13_per_mu;          // sigma_c = k sigma_b at each mu_b
   std::vector<MuFit> eq14_per_mu;          // sigma_f = e sigma_b at each mu_b

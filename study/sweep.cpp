@@ -1,7 +1,5 @@
 #include "study/sweep.h"
 
-#include "io/toml_text.h"
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -12,6 +10,8 @@
 #include <optional>
 #include <set>
 #include <sstream>
+
+#include "io/toml_text.h"
 
 namespace cal {
 namespace {
@@ -126,19 +126,22 @@ struct SweepKey {
 constexpr SweepKey kSweepKeys[] = {
     {"", "sweep", "table", "the sweep's name, description and scenes"},
     {"", "base", "table", "the base run configuration of each scene"},
-    {"", "set", "table of run keys", "overrides applied to every scene, e.g. \"run.dt_fraction\" = 0.8"},
+    {"", "set", "table of run keys",
+     "overrides applied to every scene, e.g. \"run.dt_fraction\" = 0.8"},
     {"", "axes", "table of run keys", "the axes, in file order (the first varies slowest)"},
     {"sweep", "name", "text", "name of the sweep (default: the file's stem)"},
     {"sweep", "description", "text", "for people"},
     {"sweep", "scenes", "\"compression\" | \"bending\", each once", "the scenes every point runs"},
-    {"base", "compression", "a run file or a table", "a run file relative to the sweep file, or a table: an "
-                                                     "optional `file` plus run-file sections overriding it"},
+    {"base", "compression", "a run file or a table",
+     "a run file relative to the sweep file, or a table: an "
+     "optional `file` plus run-file sections overriding it"},
     {"base", "bending", "a run file or a table", "as base.compression, for the bending scene"},
     {"axes.<key>", "from", "number", "first value of a range"},
     {"axes.<key>", "to", "number", "last value of a range (included)"},
     {"axes.<key>", "steps", ">= 1", "number of values, ends included (or `step`)"},
     {"axes.<key>", "step", "> 0", "linear spacing; to - from a whole number of steps (or `steps`)"},
-    {"axes.<key>", "scale", "\"linear\" | \"log\"", "spacing of a `steps` range (log: from, to > 0)"},
+    {"axes.<key>", "scale", "\"linear\" | \"log\"",
+     "spacing of a `steps` range (log: from, to > 0)"},
 };
 
 std::vector<std::string> sweep_keys(std::string_view table) {
@@ -156,7 +159,8 @@ void check_keys(const toml::table& t, const std::string& file, const std::string
     if (std::find(allowed.begin(), allowed.end(), name) == allowed.end()) {
       const auto close = io::suggestions(name, allowed);
       throw error(file, (label.empty() ? "" : label + ".") + name,
-                  "unknown key (" + (close.empty() ? "" : "did you mean " + join(close, " or ") + "? ") +
+                  "unknown key (" +
+                      (close.empty() ? "" : "did you mean " + join(close, " or ") + "? ") +
                       "allowed: " + join(allowed, ", ") + ")",
                   where(k));
     }
@@ -191,8 +195,8 @@ toml::table base_table(const toml::table& root, const std::string& file, const s
       if (const toml::node* f = inl->get("file")) {
         const auto* fs = f->as_string();
         if (!fs)
-          throw error(file, label + ".file", "expected a string (a run file), got " + io::toml_type_name(*f),
-                      where(*f));
+          throw error(file, label + ".file",
+                      "expected a string (a run file), got " + io::toml_type_name(*f), where(*f));
         t = read_run_file(resolve_path(file, fs->get()));
       }
       for (const auto& [k, n] : *inl) {
@@ -285,11 +289,13 @@ std::string sweep_reference() {
   for (const SweepKey& k : kSweepKeys) {
     if (k.table != table) {
       table = k.table;
-      out += "\n### " + (table.empty() ? std::string("top level") : "[" + std::string(table) + "]") +
+      out += "\n### " +
+             (table.empty() ? std::string("top level") : "[" + std::string(table) + "]") +
              "\n\n| key | allowed | meaning |\n|---|---|---|\n";
     }
-    out += "| `" + (table.empty() ? std::string(k.key) : std::string(table) + "." + std::string(k.key)) + "` | " +
-           io::markdown_cell(k.allowed) + " | " + io::markdown_cell(k.doc) + " |\n";
+    out += "| `" +
+           (table.empty() ? std::string(k.key) : std::string(table) + "." + std::string(k.key)) +
+           "` | " + io::markdown_cell(k.allowed) + " | " + io::markdown_cell(k.doc) + " |\n";
   }
   return out;
 }
@@ -321,9 +327,10 @@ std::vector<AxisValue> expand_axis(const toml::node& n, const std::string& file,
       else if (const auto* s = e.as_string())
         values.emplace_back(s->get());
       else
-        throw error(file, key,
-                    "axis values must be numbers, booleans or strings, got " + io::toml_type_name(e),
-                    where(e));
+        throw error(
+            file, key,
+            "axis values must be numbers, booleans or strings, got " + io::toml_type_name(e),
+            where(e));
     }
   } else if (const toml::table* r = n.as_table()) {
     check_keys(*r, file, key, sweep_keys("axes.<key>"));
@@ -337,7 +344,8 @@ std::vector<AxisValue> expand_axis(const toml::node& n, const std::string& file,
       }
       if (const auto* i = v->as_integer()) return static_cast<double>(i->get());
       if (const auto* d = v->as_floating_point()) return d->get();
-      throw error(file, key + "." + name, "expected a number, got " + io::toml_type_name(*v), where(*v));
+      throw error(file, key + "." + name, "expected a number, got " + io::toml_type_name(*v),
+                  where(*v));
     };
     const double from = *number("from", true), to = *number("to", true);
     std::string scale = "linear";
@@ -407,10 +415,10 @@ std::vector<AxisValue> expand_axis(const toml::node& n, const std::string& file,
         values.emplace_back(x);
     }
   } else {
-    throw error(
-        file, key,
-        "expected a list of values or a range {from, to, steps | step, scale}, got " + io::toml_type_name(n),
-        where(n));
+    throw error(file, key,
+                "expected a list of values or a range {from, to, steps | step, scale}, got " +
+                    io::toml_type_name(n),
+                where(n));
   }
   for (std::size_t i = 0; i < values.size(); ++i)
     for (std::size_t j = 0; j < i; ++j)

@@ -21,8 +21,8 @@
 //   sigma_MPa                                sigma_c (compression, Eq. 10) or sigma_f (Eq. 11)
 //   peak_force_N, strain_at_peak, deflection_mm, modulus_GPa
 //   broken_tension, broken_shear, particles, bonds, steps, dt_s, failed_step
-//   contact_lost_step                        the loading tool lost contact before any break (-1: never)
-//   wall_s                                   wall-clock time of the run (not reproducible)
+//   contact_lost_step                        the loading tool lost contact before any break (-1:
+//   never) wall_s                                   wall-clock time of the run (not reproducible)
 #pragma once
 
 #include <atomic>
@@ -33,10 +33,10 @@
 #include <string>
 #include <vector>
 
-#include "study/sweep.h"
 #include "dem/result.h"
 #include "dem/simulate.h"
 #include "io/table_file.h"
+#include "study/sweep.h"
 
 namespace cal {
 

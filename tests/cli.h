@@ -20,7 +20,8 @@ struct Output {
 };
 
 inline std::filesystem::path temp_dir(const std::string& test) {
-  const auto d = std::filesystem::temp_directory_path() / ("icedem_" + test + "_" + std::to_string(::getpid()));
+  const auto d = std::filesystem::temp_directory_path() /
+                 ("icedem_" + test + "_" + std::to_string(::getpid()));
   std::filesystem::create_directories(d);
   return d;
 }
@@ -51,7 +52,8 @@ inline Output icedem(const std::string& args, const std::filesystem::path& dir,
 
 // The number after "key": in a JSON text (the first occurrence after the key `after`); NaN if
 // absent.
-inline double json_number(const std::string& j, const std::string& key, const std::string& after = "") {
+inline double json_number(const std::string& j, const std::string& key,
+                          const std::string& after = "") {
   const size_t from = after.empty() ? 0 : j.find("\"" + after + "\"");
   if (from == std::string::npos) return NAN;
   const size_t k = j.find("\"" + key + "\": ", from);

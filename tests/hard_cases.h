@@ -38,7 +38,7 @@ enum class Expect {
   // At a stability edge: converges sensibly or stops as Diverged naming the step (the issue's
   // own acceptance rule, for cases whose side of the edge a kernel change may move).
   ConvergedOrDiverged,
-  Refused,    // ParameterError / ConfigError naming `refused_key`
+  Refused,  // ParameterError / ConfigError naming `refused_key`
 };
 
 struct Case {
@@ -52,7 +52,9 @@ struct Case {
 };
 
 // gtest prints a failing parameter with this instead of its bytes.
-inline void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
+inline void PrintTo(const Case& c, std::ostream* os) {
+  *os << c.name;
+}
 
 // What a case produced, for the checks and the table.
 struct Outcome {
@@ -65,10 +67,12 @@ struct Outcome {
 };
 
 // base with the overrides in extra; an override of a key already in base replaces it.
-inline std::vector<std::string> with(std::vector<std::string> base, const std::vector<std::string>& extra) {
+inline std::vector<std::string> with(std::vector<std::string> base,
+                                     const std::vector<std::string>& extra) {
   for (const std::string& o : extra) {
     const std::string key = o.substr(0, o.find('='));
-    auto same = std::find_if(base.begin(), base.end(), [&](const std::string& b) { return b.substr(0, b.find('=')) == key; });
+    auto same = std::find_if(base.begin(), base.end(),
+                             [&](const std::string& b) { return b.substr(0, b.find('=')) == key; });
     if (same != base.end())
       *same = o;
     else
@@ -93,7 +97,8 @@ inline Outcome run_case(const Case& c) {
   try {
     io::RunConfig cfg = config_of(c);
     cfg.run.snapshot_every = c.snapshot_every;
-    o.tool_speed = std::visit([](const auto& s) { return std::max(s.loading_speed, s.approach_speed); }, cfg.scene);
+    o.tool_speed = std::visit(
+        [](const auto& s) { return std::max(s.loading_speed, s.approach_speed); }, cfg.scene);
     o.r = dem::simulate(cfg.scene, cfg.material, cfg.run);
   } catch (const io::ConfigError& e) {
     o.refused = true;
@@ -111,7 +116,8 @@ inline Outcome run_case(const Case& c) {
 inline std::string outcome_text(const Outcome& o) {
   if (o.refused) return "refused: " + o.error;
   std::string s = dem::to_string(o.r.status);
-  if (o.r.status == dem::Status::Diverged || o.r.status == dem::Status::NoPeak) s += ": " + o.r.message;
+  if (o.r.status == dem::Status::Diverged || o.r.status == dem::Status::NoPeak)
+    s += ": " + o.r.message;
   return s;
 }
 
@@ -122,21 +128,23 @@ inline bool all_finite(const std::vector<Real>& v) {
 // The physical-sense checks of a converged run (docs/stability.md, section 1).
 inline void expect_sensible(const Case& c, const Outcome& o) {
   const dem::Result& r = o.r;
-  for (const auto* v : {&r.curve.time, &r.curve.displacement, &r.curve.force, &r.curve.stress, &r.curve.strain})
+  for (const auto* v :
+       {&r.curve.time, &r.curve.displacement, &r.curve.force, &r.curve.stress, &r.curve.strain})
     EXPECT_TRUE(all_finite(*v)) << c.name << ": non-finite curve";
-  for (Real x : {r.peak_force, r.peak_stress, r.strain_at_peak, r.deflection_at_peak, r.modulus, r.work_input,
-                 r.kinetic_energy, r.strain_energy, r.dt, r.dt_critical})
+  for (Real x : {r.peak_force, r.peak_stress, r.strain_at_peak, r.deflection_at_peak, r.modulus,
+                 r.work_input, r.kinetic_energy, r.strain_energy, r.dt, r.dt_critical})
     EXPECT_TRUE(std::isfinite(x)) << c.name << ": non-finite result field " << x;
   EXPECT_GT(r.peak_force, 0) << c.name << ": no load on the tool";
   EXPECT_GT(r.steps, 0) << c.name;
   // Energy bounded by the work input: what the tools put in is stored, moving or dissipated.
   EXPECT_GE(r.work_input, 0) << c.name;
   EXPECT_LE(r.kinetic_energy + r.strain_energy, 1.05 * r.work_input + 1e-9)
-      << c.name << ": kinetic " << r.kinetic_energy << " J + strain " << r.strain_energy << " J > work "
-      << r.work_input << " J";
+      << c.name << ": kinetic " << r.kinetic_energy << " J + strain " << r.strain_energy
+      << " J > work " << r.work_input << " J";
   // No particle faster than the tool by orders of magnitude.
   EXPECT_LE(o.max_speed, c.speed_ratio_limit * o.tool_speed + 1e-9)
-      << c.name << ": a particle at " << o.max_speed << " m/s, the tool at " << o.tool_speed << " m/s";
+      << c.name << ": a particle at " << o.max_speed << " m/s, the tool at " << o.tool_speed
+      << " m/s";
   for (const dem::BreakEvent& b : r.breaks)
     EXPECT_TRUE(std::isfinite(b.position.squaredNorm()) && std::isfinite(b.time)) << c.name;
   EXPECT_EQ(static_cast<size_t>(r.broken_tension + r.broken_shear), r.breaks.size()) << c.name;
@@ -151,26 +159,27 @@ inline void print_row(const Case& c, const Outcome& o) {
     std::snprintf(nums, sizeof nums, "| - | - | %.3f |", o.wall_s);
   else
     std::snprintf(nums, sizeof nums, "| %.4g | %lld | %.3f | %d/%d | %.3g |", r.peak_stress / 1e6,
-                  static_cast<long long>(r.steps), r.wall_s, r.broken_tension + r.broken_shear, r.bonds,
-                  o.tool_speed > 0 ? o.max_speed / o.tool_speed : 0.0);
+                  static_cast<long long>(r.steps), r.wall_s, r.broken_tension + r.broken_shear,
+                  r.bonds, o.tool_speed > 0 ? o.max_speed / o.tool_speed : 0.0);
   std::string why = o.refused ? o.error : r.message;
   std::replace(why.begin(), why.end(), '|', '/');
-  std::printf("[hard] | %s | `%s` | %s %s %s |\n", c.name.c_str(), command(c).c_str(), out.c_str(), nums,
-              why.c_str());
+  std::printf("[hard] | %s | `%s` | %s %s %s |\n", c.name.c_str(), command(c).c_str(), out.c_str(),
+              nums, why.c_str());
 }
 
 // Runs a case and checks its pinned outcome.
 inline Outcome check_case(const Case& c) {
   bool bounded = false;
   for (const std::string& s : c.set) bounded = bounded || s.rfind("run.max_steps=", 0) == 0;
-  EXPECT_TRUE(bounded || c.expect == Expect::Refused) << c.name << ": every case must set run.max_steps";
+  EXPECT_TRUE(bounded || c.expect == Expect::Refused)
+      << c.name << ": every case must set run.max_steps";
   const Outcome o = run_case(c);
   print_row(c, o);
   const dem::Result& r = o.r;
   switch (c.expect) {
     case Expect::Refused:
-      EXPECT_TRUE(o.refused) << c.name << ": expected a refusal naming " << c.refused_key << ", got "
-                             << outcome_text(o);
+      EXPECT_TRUE(o.refused) << c.name << ": expected a refusal naming " << c.refused_key
+                             << ", got " << outcome_text(o);
       EXPECT_NE(o.error.find(c.refused_key), std::string::npos) << c.name << ": " << o.error;
       return o;
     case Expect::ConvergedOrDiverged:
@@ -180,7 +189,8 @@ inline Outcome check_case(const Case& c) {
       EXPECT_FALSE(o.refused) << c.name << ": " << o.error;
       EXPECT_EQ(r.status, dem::Status::Diverged) << c.name << ": " << outcome_text(o);
       EXPECT_GT(r.failed_step, 0) << c.name;
-      EXPECT_NE(r.message.find("step " + std::to_string(r.failed_step)), std::string::npos) << r.message;
+      EXPECT_NE(r.message.find("step " + std::to_string(r.failed_step)), std::string::npos)
+          << r.message;
       return o;
     default:
       break;
@@ -192,7 +202,8 @@ inline Outcome check_case(const Case& c) {
   else if (c.expect == Expect::NoPeak)
     EXPECT_EQ(r.status, dem::Status::NoPeak) << c.name << ": " << outcome_text(o);
   else
-    EXPECT_TRUE(r.status == dem::Status::Ok || r.status == dem::Status::NoPeak) << c.name << ": " << outcome_text(o);
+    EXPECT_TRUE(r.status == dem::Status::Ok || r.status == dem::Status::NoPeak)
+        << c.name << ": " << outcome_text(o);
   if (r.status == dem::Status::Ok || r.status == dem::Status::NoPeak) expect_sensible(c, o);
   return o;
 }

@@ -40,8 +40,10 @@ inline pid_t spawn(const Launch& l) {
     // Containers that forbid process_vm_readv break Open MPI's shared-memory single copy;
     // plain copies work everywhere and the tests move small messages.
     ::setenv("OMPI_MCA_btl_vader_single_copy_mechanism", "none", 1);
-    if (!l.kill.empty()) ::setenv("ICEDEM_MPI_TEST_KILL", l.kill.c_str(), 1);
-    else ::unsetenv("ICEDEM_MPI_TEST_KILL");
+    if (!l.kill.empty())
+      ::setenv("ICEDEM_MPI_TEST_KILL", l.kill.c_str(), 1);
+    else
+      ::unsetenv("ICEDEM_MPI_TEST_KILL");
     const int null = ::open("/dev/null", O_WRONLY);
     auto file = [&](const std::string& p) {
       return p.empty() ? null : ::open(p.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
@@ -79,7 +81,8 @@ inline int run(const Launch& l) {
   if (l.kill.empty()) return wait_exit(spawn(l));
   const int rc = wait_exit(spawn(l), std::chrono::seconds(60));
   if (rc != -1000) return rc;
-  std::printf("[flaky] mpirun did not exit within 60 s after rank %s was killed; once more\n", l.kill.c_str());
+  std::printf("[flaky] mpirun did not exit within 60 s after rank %s was killed; once more\n",
+              l.kill.c_str());
   for (size_t k = 0; k + 1 < l.args.size(); ++k)
     if (l.args[k] == "--out") std::remove(l.args[k + 1].c_str());
   return wait_exit(spawn(l), std::chrono::seconds(60));

@@ -154,7 +154,8 @@ TEST_F(BadFile, MisspeltKeyInATarget) {
 
 TEST_F(BadFile, WrongType) {
   expect_error(edited("sigma_f_MPa = 1.08", "sigma_f_MPa = \"1.08\""),
-               {"key 'targets.bohai-mean.sigma_f_MPa'", "is a string", "a positive number in [0.001, 1000] MPa"});
+               {"key 'targets.bohai-mean.sigma_f_MPa'", "is a string",
+                "a positive number in [0.001, 1000] MPa"});
 }
 
 TEST_F(BadFile, MissingKey) {

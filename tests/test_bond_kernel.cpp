@@ -20,7 +20,9 @@ namespace {
 
 using namespace dem;
 
-bool same_bits(Real a, Real b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+bool same_bits(Real a, Real b) {
+  return std::memcmp(&a, &b, sizeof a) == 0;
+}
 
 // Two touching D = 20 mm spheres with the Table 1 material (or a variant).
 BondParams pair_bond(const Material& mat) {
@@ -37,7 +39,8 @@ struct Block {
   std::vector<std::int64_t> events;
   Index stride = 0;
   BondKernelArgs args(Real dt, Real zeta) {
-    return {x.data(), v.data(), w.data(), i.data(), j.data(), columns.data(), stride, events.data(), dt, zeta};
+    return {x.data(),       v.data(), w.data(),      i.data(), j.data(),
+            columns.data(), stride,   events.data(), dt,       zeta};
   }
   Real& at(int c, Index k) { return columns[static_cast<std::size_t>(c) * stride + k]; }
 };
@@ -68,17 +71,50 @@ Block random_block(Index particles, Index bonds, Rng& rng) {
     // The last step's normal: the current one tilted a little.
     Vec3 n(b.x[3 * (first + 1)] - b.x[3 * first], b.x[3 * first + 4] - b.x[3 * first + 1],
            b.x[3 * first + 5] - b.x[3 * first + 2]);
-    n = (n.normalized() + Vec3(rng.symmetric(), rng.symmetric(), rng.symmetric()) * 1e-3).normalized();
+    n = (n.normalized() + Vec3(rng.symmetric(), rng.symmetric(), rng.symmetric()) * 1e-3)
+            .normalized();
     Vec3 shear = Vec3(rng.symmetric(), rng.symmetric(), rng.symmetric()) * p0.f_max;
     shear -= n * n.dot(shear);
     const Vec3 bend = Vec3(rng.symmetric(), rng.symmetric(), rng.symmetric()) * (p0.f_max * r / 4);
-    const Real values[kBondColumns] = {
-        r, r, p0.length0, p0.kn, p0.ks, p0.kb, p0.kt, p0.area, p0.edge_twist, p0.bend_to_extension,
-        p0.f_max, p0.u0, p0.u_max, p0.kns, p0.shear_strength * strength, p0.mu_b,
-        1e-3 * rng.uniform(), 1e-3 * rng.uniform(),
-        n.x(), n.y(), n.z(), shear.x(), shear.y(), shear.z(), bend.x(), bend.y(), bend.z(),
-        rng.symmetric() * p0.f_max * r / 4, u_hist, secant_factor(p0, u_hist),
-        0, 0, 0, 0, 0, 0, 0, 0, 0};
+    const Real values[kBondColumns] = {r,
+                                       r,
+                                       p0.length0,
+                                       p0.kn,
+                                       p0.ks,
+                                       p0.kb,
+                                       p0.kt,
+                                       p0.area,
+                                       p0.edge_twist,
+                                       p0.bend_to_extension,
+                                       p0.f_max,
+                                       p0.u0,
+                                       p0.u_max,
+                                       p0.kns,
+                                       p0.shear_strength * strength,
+                                       p0.mu_b,
+                                       1e-3 * rng.uniform(),
+                                       1e-3 * rng.uniform(),
+                                       n.x(),
+                                       n.y(),
+                                       n.z(),
+                                       shear.x(),
+                                       shear.y(),
+                                       shear.z(),
+                                       bend.x(),
+                                       bend.y(),
+                                       bend.z(),
+                                       rng.symmetric() * p0.f_max * r / 4,
+                                       u_hist,
+                                       secant_factor(p0, u_hist),
+                                       0,
+                                       0,
+                                       0,
+                                       0,
+                                       0,
+                                       0,
+                                       0,
+                                       0,
+                                       0};
     for (int c = 0; c < kBondColumns; ++c) b.at(c, k) = values[c];
   }
   return b;
@@ -92,19 +128,35 @@ struct ScalarBond {
 };
 ScalarBond scalar_bond(Block& b, Index k, Real dt, Real zeta, bool viscous) {
   const auto col = [&](int c) { return b.at(c, k); };
-  const auto v3at = [](const std::vector<Real>& a, Index q) { return V3<Real>{a[3 * q], a[3 * q + 1], a[3 * q + 2]}; };
+  const auto v3at = [](const std::vector<Real>& a, Index q) {
+    return V3<Real>{a[3 * q], a[3 * q + 1], a[3 * q + 2]};
+  };
   const Index i = b.i[k], j = b.j[k];
   const struct {
-    Real length0, kn, ks, kb, kt, area, edge_twist, bend_to_extension, f_max, u0, u_max, kns, shear_strength, mu_b;
-  } p{col(kColLength0), col(kColKn), col(kColKs), col(kColKb), col(kColKt), col(kColArea),
-      col(kColEdgeTwist), col(kColBendToExtension), col(kColFmax), col(kColU0), col(kColUmax),
-      col(kColKns), col(kColShearStrength), col(kColMuB)};
-  const PairKinematics<Real> g = pair_kinematics(v3at(b.x, i), v3at(b.x, j), v3at(b.v, i), v3at(b.v, j),
-                                                 v3at(b.w, i), v3at(b.w, j), col(kColRi), col(kColRj),
-                                                 V3<Real>{col(kColNx), col(kColNy), col(kColNz)}, dt);
+    Real length0, kn, ks, kb, kt, area, edge_twist, bend_to_extension, f_max, u0, u_max, kns,
+        shear_strength, mu_b;
+  } p{col(kColLength0),
+      col(kColKn),
+      col(kColKs),
+      col(kColKb),
+      col(kColKt),
+      col(kColArea),
+      col(kColEdgeTwist),
+      col(kColBendToExtension),
+      col(kColFmax),
+      col(kColU0),
+      col(kColUmax),
+      col(kColKns),
+      col(kColShearStrength),
+      col(kColMuB)};
+  const PairKinematics<Real> g = pair_kinematics(
+      v3at(b.x, i), v3at(b.x, j), v3at(b.v, i), v3at(b.v, j), v3at(b.w, i), v3at(b.w, j),
+      col(kColRi), col(kColRj), V3<Real>{col(kColNx), col(kColNy), col(kColNz)}, dt);
   BondHistory<Real> h{{col(kColShearX), col(kColShearY), col(kColShearZ)},
                       {col(kColBendX), col(kColBendY), col(kColBendZ)},
-                      col(kColTwist), col(kColUHist), col(kColSecant)};
+                      col(kColTwist),
+                      col(kColUHist),
+                      col(kColSecant)};
   const bool was_softening = h.u_hist > p.u0;
   BondStep<Real> r = bond_law(p, h, g.k);
   if (viscous) {
@@ -119,7 +171,8 @@ ScalarBond scalar_bond(Block& b, Index k, Real dt, Real zeta, bool viscous) {
   return {{g.k.normal.x, g.k.normal.y, g.k.normal.z, h.shear.x, h.shear.y, h.shear.z, h.bend.x,
            h.bend.y, h.bend.z, h.twist, h.u_hist, h.secant},
           {r.force.x, r.force.y, r.force.z, ti.x, ti.y, ti.z, tj.x, tj.y, tj.z},
-          (r.tension ? kEventTension : 0) | (r.shear ? kEventShear : 0) | (starts ? kEventStartsSoftening : 0)};
+          (r.tension ? kEventTension : 0) | (r.shear ? kEventShear : 0) |
+              (starts ? kEventStartsSoftening : 0)};
 }
 
 TEST(BondKernel, EveryWidthGivesTheBitsOfTheScalarLaw) {
@@ -150,7 +203,8 @@ TEST(BondKernel, EveryWidthGivesTheBitsOfTheScalarLaw) {
         }
         ++seen[0];
         for (int c = 0; c < 9; ++c)
-          ASSERT_TRUE(same_bits(b.at(kColFx + c, k), s.load[c])) << "width " << width << " bond " << k << " load " << c;
+          ASSERT_TRUE(same_bits(b.at(kColFx + c, k), s.load[c]))
+              << "width " << width << " bond " << k << " load " << c;
       }
     }
     // Every path was taken.
@@ -189,9 +243,10 @@ TEST(BondKernel, ASimulationDoesNotDependOnTheLaneWidth) {
     for (size_t k = 0; k < a.curve.force.size(); ++k)
       ASSERT_TRUE(same_bits(a.curve.force[k], b.curve.force[k])) << widths[w] << " step " << k;
   }
-  std::printf("[measure] D = 40 mm compression at widths 2..%d: %.9f MPa, %lld steps, %d + %d breaks\n",
-              widths.back(), a.peak_stress / 1e6, static_cast<long long>(a.steps), a.broken_tension,
-              a.broken_shear);
+  std::printf(
+      "[measure] D = 40 mm compression at widths 2..%d: %.9f MPa, %lld steps, %d + %d breaks\n",
+      widths.back(), a.peak_stress / 1e6, static_cast<long long>(a.steps), a.broken_tension,
+      a.broken_shear);
 }
 
 TEST(BondKernel, AnUnknownOrUnavailableWidthIsAClearError) {

@@ -280,10 +280,10 @@ TEST(BondLaw, TensileSofteningPathUnloadReloadAndBreak) {
 // Shear failure (Eqs. 3, 4, 8)
 
 struct ShearBreak {
-  Real slip_before;   // shear slip at the last intact step [m]
-  Real slip_break;    // shear slip at the step where it broke [m]
+  Real slip_before;      // shear slip at the last intact step [m]
+  Real slip_break;       // shear slip at the step where it broke [m]
   Real worst_stiffness;  // largest relative defect of |Fs| = lambda Ks slip while intact
-  Real lambda;        // shear reduction factor at the time of the ramp
+  Real lambda;           // shear reduction factor at the time of the ramp
   BondEvent event;
 };
 
@@ -476,7 +476,8 @@ void carry_with_frame(Vec3& v, const Vec3& normal, const FrameRotation& r) {
   v -= normal * normal.dot(v);
 }
 
-BondEvent eigen_reference_bond(const BondParams& p, BondState& s, const PairStep& k, PairLoad& out) {
+BondEvent eigen_reference_bond(const BondParams& p, BondState& s, const PairStep& k,
+                               PairLoad& out) {
   const Vec3& n = k.normal;
   const FrameRotation frame = frame_rotation(n, k.tilt, k.spin);
   Vec3 shear_el = s.shear, bend = s.bend;
@@ -508,7 +509,9 @@ BondEvent eigen_reference_bond(const BondParams& p, BondState& s, const PairStep
   return BondEvent::None;
 }
 
-bool same_bits(Real a, Real b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+bool same_bits(Real a, Real b) {
+  return std::memcmp(&a, &b, sizeof a) == 0;
+}
 bool same_bits(const Vec3& a, const Vec3& b) {
   return same_bits(a.x(), b.x()) && same_bits(a.y(), b.y()) && same_bits(a.z(), b.z());
 }
@@ -522,7 +525,9 @@ TEST(BondLaw, LanesAndScalarAndEigenAgreeBitForBit) {
   Material mat;
   mat.mu_b = 0.3;
   const BondParams p0 = pair_bond(mat);
-  auto vec = [&](Real scale) -> Vec3 { return Vec3(rng.symmetric(), rng.symmetric(), rng.symmetric()) * scale; };
+  auto vec = [&](Real scale) -> Vec3 {
+    return Vec3(rng.symmetric(), rng.symmetric(), rng.symmetric()) * scale;
+  };
   int events[3] = {0, 0, 0};
   for (int trial = 0; trial < 4000; ++trial) {
     BondParams p[2];
@@ -545,18 +550,29 @@ TEST(BondLaw, LanesAndScalarAndEigenAgreeBitForBit) {
       k[l].tilt = vec(1e-3);
       k[l].spin = rng.symmetric() * 1e-3;
     }
-    BondHistory<Lanes> h{v3(s[0].shear, s[1].shear), v3(s[0].bend, s[1].bend), Lanes{s[0].twist, s[1].twist},
-                         Lanes{s[0].u_hist, s[1].u_hist}, Lanes{s[0].secant, s[1].secant}};
+    BondHistory<Lanes> h{v3(s[0].shear, s[1].shear), v3(s[0].bend, s[1].bend),
+                         Lanes{s[0].twist, s[1].twist}, Lanes{s[0].u_hist, s[1].u_hist},
+                         Lanes{s[0].secant, s[1].secant}};
     const struct {
-      Lanes length0, kn, ks, kb, kt, area, edge_twist, bend_to_extension, f_max, u0, u_max, kns, shear_strength, mu_b;
-    } pl{{p[0].length0, p[1].length0}, {p[0].kn, p[1].kn}, {p[0].ks, p[1].ks}, {p[0].kb, p[1].kb},
-         {p[0].kt, p[1].kt}, {p[0].area, p[1].area}, {p[0].edge_twist, p[1].edge_twist},
-         {p[0].bend_to_extension, p[1].bend_to_extension}, {p[0].f_max, p[1].f_max}, {p[0].u0, p[1].u0},
-         {p[0].u_max, p[1].u_max}, {p[0].kns, p[1].kns}, {p[0].shear_strength, p[1].shear_strength},
+      Lanes length0, kn, ks, kb, kt, area, edge_twist, bend_to_extension, f_max, u0, u_max, kns,
+          shear_strength, mu_b;
+    } pl{{p[0].length0, p[1].length0},
+         {p[0].kn, p[1].kn},
+         {p[0].ks, p[1].ks},
+         {p[0].kb, p[1].kb},
+         {p[0].kt, p[1].kt},
+         {p[0].area, p[1].area},
+         {p[0].edge_twist, p[1].edge_twist},
+         {p[0].bend_to_extension, p[1].bend_to_extension},
+         {p[0].f_max, p[1].f_max},
+         {p[0].u0, p[1].u0},
+         {p[0].u_max, p[1].u_max},
+         {p[0].kns, p[1].kns},
+         {p[0].shear_strength, p[1].shear_strength},
          {p[0].mu_b, p[1].mu_b}};
     const PairStepT<Lanes> kl{v3(k[0].normal, k[1].normal), Lanes{k[0].distance, k[1].distance},
-                              v3(k[0].slip, k[1].slip), v3(k[0].rotation, k[1].rotation),
-                              v3(k[0].tilt, k[1].tilt), Lanes{k[0].spin, k[1].spin}};
+                              v3(k[0].slip, k[1].slip),     v3(k[0].rotation, k[1].rotation),
+                              v3(k[0].tilt, k[1].tilt),     Lanes{k[0].spin, k[1].spin}};
     const BondStep<Lanes> r = bond_law(pl, h, kl);
     for (int l = 0; l < 2; ++l) {
       BondState scalar = s[l], reference = s[l];
@@ -574,10 +590,14 @@ TEST(BondLaw, LanesAndScalarAndEigenAgreeBitForBit) {
       lanes.u_hist = h.u_hist[l];
       lanes.secant = h.secant[l];
       ASSERT_TRUE(same_bits(lanes, scalar)) << trial << " lane " << l;
-      const BondEvent el = r.tension[l] ? BondEvent::BrokeTension : r.shear[l] ? BondEvent::BrokeShear : BondEvent::None;
+      const BondEvent el = r.tension[l] ? BondEvent::BrokeTension
+                           : r.shear[l] ? BondEvent::BrokeShear
+                                        : BondEvent::None;
       ASSERT_EQ(el, es) << trial << " lane " << l;
       if (es == BondEvent::None) {
-        ASSERT_TRUE(same_bits(lane(r.force, l), ls.force) && same_bits(lane(r.moment, l), ls.moment)) << trial;
+        ASSERT_TRUE(same_bits(lane(r.force, l), ls.force) &&
+                    same_bits(lane(r.moment, l), ls.moment))
+            << trial;
       }
     }
   }

@@ -21,9 +21,13 @@ const std::vector<std::string> kSmall = {"compression.diameter_mm=40", "bending.
 using cli::Output;
 using cli::read_file;
 
-fs::path temp_dir() { return cli::temp_dir("test_calibrate_cli"); }
+fs::path temp_dir() {
+  return cli::temp_dir("test_calibrate_cli");
+}
 
-Output icedem(const std::string& args) { return cli::icedem(args, temp_dir()); }
+Output icedem(const std::string& args) {
+  return cli::icedem(args, temp_dir());
+}
 
 std::string small_sets() {
   std::string s;
@@ -60,7 +64,8 @@ struct Truth {
 };
 const Truth& truth() {
   static const Truth t = [] {
-    const cal::DemForward f({cal::default_compression_path(), kSmall}, {cal::default_bending_path(), kSmall});
+    const cal::DemForward f({cal::default_compression_path(), kSmall},
+                            {cal::default_bending_path(), kSmall});
     const cal::Strengths s = f({0.5, 0.5, 0.25}, true, true);
     return Truth{s.sigma_c_MPa, s.sigma_f_MPa};
   }();
@@ -76,19 +81,35 @@ std::string num(double v) {
 TEST(CalibrateCli, JsonContractAndRunOverridesReproduceTheFit) {
   const fs::path dir = temp_dir();
   const std::string out = (dir / "fit.h5").string();
-  const Output o = icedem("calibrate --sigma-c " + num(truth().c) + " --sigma-f " + num(truth().f) + small_sets() +
-                          " --json --validate --out " + out + " --restart");
+  const Output o = icedem("calibrate --sigma-c " + num(truth().c) + " --sigma-f " + num(truth().f) +
+                          small_sets() + " --json --validate --out " + out + " --restart");
   ASSERT_EQ(o.code, 0) << o.err << o.out;
   const std::string& j = o.out;
   // Exactly one JSON object on stdout; progress on stderr.
   ASSERT_EQ(j.front(), '{');
   EXPECT_EQ(std::count(j.begin(), j.end(), '\n'), 1);
   EXPECT_NE(o.err.find("calibrate: [scaling] #0"), std::string::npos) << o.err;
-  for (const char* key :
-       {"\"feasible\": true", "\"parameters\": {", "\"sigma_n_MPa\"", "\"alpha\"", "\"mu_b\"", "\"achieved\": {",
-        "\"sigma_c_MPa\"", "\"sigma_f_MPa\"", "\"ratio\"", "\"relative_error\": {", "\"evaluations\"", "\"wall_s\"",
-        "\"run_overrides\"", "\"sensitivity\"", "\"jacobian_physical\"", "\"condition_number\"", "\"uncertainty\"",
-        "\"parameter_sigma\"", "\"identifiability\"", "\"validation\"", "\"constraint\""})
+  for (const char* key : {"\"feasible\": true",
+                          "\"parameters\": {",
+                          "\"sigma_n_MPa\"",
+                          "\"alpha\"",
+                          "\"mu_b\"",
+                          "\"achieved\": {",
+                          "\"sigma_c_MPa\"",
+                          "\"sigma_f_MPa\"",
+                          "\"ratio\"",
+                          "\"relative_error\": {",
+                          "\"evaluations\"",
+                          "\"wall_s\"",
+                          "\"run_overrides\"",
+                          "\"sensitivity\"",
+                          "\"jacobian_physical\"",
+                          "\"condition_number\"",
+                          "\"uncertainty\"",
+                          "\"parameter_sigma\"",
+                          "\"identifiability\"",
+                          "\"validation\"",
+                          "\"constraint\""})
     EXPECT_NE(j.find(key), std::string::npos) << key << " missing in " << j;
   EXPECT_LT(std::abs(json_number(j, "sigma_c", "relative_error")), 0.01);
   EXPECT_LT(std::abs(json_number(j, "sigma_f", "relative_error")), 0.01);
@@ -97,12 +118,16 @@ TEST(CalibrateCli, JsonContractAndRunOverridesReproduceTheFit) {
 
   // `icedem run examples/<scene>.toml --set <run_overrides>` reproduces the fitted runs.
   const std::vector<std::string> overrides = json_strings(j, "run_overrides");
-  ASSERT_EQ(overrides.size(), kSmall.size() + 2 + 3);  // --set, the section rule of both scenes, the point
+  ASSERT_EQ(overrides.size(),
+            kSmall.size() + 2 + 3);  // --set, the section rule of both scenes, the point
   std::string sets;
   for (const std::string& x : overrides) sets += " --set " + x;
-  const double c = json_number(j, "sigma_c_MPa", "achieved"), f = json_number(j, "sigma_f_MPa", "achieved");
-  const Output rc = icedem("run " + std::string(ICEDEM_SOURCE_DIR) + "/examples/compression.toml" + sets + " --json --quiet");
-  const Output rb = icedem("run " + std::string(ICEDEM_SOURCE_DIR) + "/examples/bending.toml" + sets + " --json --quiet");
+  const double c = json_number(j, "sigma_c_MPa", "achieved"),
+               f = json_number(j, "sigma_f_MPa", "achieved");
+  const Output rc = icedem("run " + std::string(ICEDEM_SOURCE_DIR) + "/examples/compression.toml" +
+                           sets + " --json --quiet");
+  const Output rb = icedem("run " + std::string(ICEDEM_SOURCE_DIR) + "/examples/bending.toml" +
+                           sets + " --json --quiet");
   ASSERT_EQ(rc.code, 0) << rc.err;
   ASSERT_EQ(rb.code, 0) << rb.err;
   EXPECT_NEAR(json_number(rc.out, "peak_stress_MPa"), c, 1e-8 * c);
@@ -117,8 +142,8 @@ TEST(CalibrateCli, JsonContractAndRunOverridesReproduceTheFit) {
   EXPECT_NE(vt.out.find("as fitted"), std::string::npos) << vt.out;
 
   // A rerun with the same --out is a resume: nothing runs again.
-  const Output again = icedem("calibrate --sigma-c " + num(truth().c) + " --sigma-f " + num(truth().f) +
-                              small_sets() + " --json --out " + out);
+  const Output again = icedem("calibrate --sigma-c " + num(truth().c) + " --sigma-f " +
+                              num(truth().f) + small_sets() + " --json --out " + out);
   ASSERT_EQ(again.code, 0) << again.err;
   EXPECT_EQ(json_number(again.out, "evaluations"), 0);
   EXPECT_EQ(json_number(again.out, "sensitivity_evaluations"), 0);
@@ -134,8 +159,9 @@ TEST(CalibrateCli, DefaultResultFileIsNamedAfterTheTargets) {
   fs::remove_all(cwd);
   fs::create_directories(cwd);
   auto calibrate = [&](const std::string& args) {
-    const Output o = cli::icedem("calibrate " + args + small_sets() + " --max-evaluations 1 --no-sensitivity --json",
-                                 temp_dir(), cwd);
+    const Output o = cli::icedem(
+        "calibrate " + args + small_sets() + " --max-evaluations 1 --no-sensitivity --json",
+        temp_dir(), cwd);
     EXPECT_TRUE(o.code == 0 || o.code == 4) << args << ": exit " << o.code << "\n" << o.err;
     return o;
   };
@@ -149,7 +175,8 @@ TEST(CalibrateCli, DefaultResultFileIsNamedAfterTheTargets) {
   EXPECT_EQ(json_string(c.out, "out"), "calibration_bohai-mean_mu_b0.2.h5");
   const Output d = calibrate("--ratio 2.5 --sigma-f 1 --constraint alpha=0.5");
   EXPECT_EQ(json_string(d.out, "out"), "calibration_sigma_f1_ratio2.5_alpha0.5.h5");
-  for (const Output* o : {&a, &b, &c, &d}) EXPECT_TRUE(fs::exists(cwd / json_string(o->out, "out")));
+  for (const Output* o : {&a, &b, &c, &d})
+    EXPECT_TRUE(fs::exists(cwd / json_string(o->out, "out")));
 
   const Output other = calibrate(first + " --set run.dt_fraction=0.7");
   const std::string other_out = json_string(other.out, "out");
@@ -160,7 +187,8 @@ TEST(CalibrateCli, DefaultResultFileIsNamedAfterTheTargets) {
   const Output again = calibrate(first);
   EXPECT_EQ(json_string(again.out, "out"), json_string(a.out, "out"));
   EXPECT_EQ(json_number(again.out, "reused_evaluations"), 1);
-  EXPECT_EQ(json_number(calibrate(first + " --set run.dt_fraction=0.7").out, "reused_evaluations"), 1);
+  EXPECT_EQ(json_number(calibrate(first + " --set run.dt_fraction=0.7").out, "reused_evaluations"),
+            1);
 
   const Output named = calibrate(first + " --out mine.h5");
   EXPECT_EQ(json_string(named.out, "out"), "mine.h5");
@@ -176,8 +204,9 @@ TEST(CalibrateCli, SectionOptionSetsTheCalibrationsOneRule) {
 }
 
 TEST(CalibrateCli, UnreachableTargetPrintsItsJsonAndExits4) {
-  const Output o = icedem("calibrate --sigma-c " + num(0.5 * truth().f) + " --sigma-f " + num(truth().f) +
-                          small_sets() + " --json --quiet --no-sensitivity --out \"\"");
+  const Output o =
+      icedem("calibrate --sigma-c " + num(0.5 * truth().f) + " --sigma-f " + num(truth().f) +
+             small_sets() + " --json --quiet --no-sensitivity --out \"\"");
   EXPECT_EQ(o.code, 4) << o.err;
   EXPECT_NE(o.out.find("\"feasible\": false"), std::string::npos) << o.out;
   EXPECT_NE(o.out.find("\"status\": \"unreachable\""), std::string::npos) << o.out;
@@ -229,11 +258,13 @@ TEST(CalibrateCli, BadInputExits2NamingFileAndKey) {
 TEST(InvertCli, WritesOneRowPerPair) {
   const fs::path dir = temp_dir();
   const fs::path pairs = dir / "pairs.csv";
-  std::ofstream(pairs) << "id,sigma_c_MPa,sigma_f_MPa\nok," << num(truth().c) << "," << num(truth().f)
-                       << "\nlow," << num(0.5 * truth().f) << "," << num(truth().f) << "\n";
+  std::ofstream(pairs) << "id,sigma_c_MPa,sigma_f_MPa\nok," << num(truth().c) << ","
+                       << num(truth().f) << "\nlow," << num(0.5 * truth().f) << ","
+                       << num(truth().f) << "\n";
   const fs::path fitted = dir / "fitted.csv";
-  const Output o = icedem("invert " + pairs.string() + " --out " + fitted.string() +
-                          " --table-points 4 --range 0,0.6 --check none --json --quiet" + small_sets());
+  const Output o =
+      icedem("invert " + pairs.string() + " --out " + fitted.string() +
+             " --table-points 4 --range 0,0.6 --check none --json --quiet" + small_sets());
   ASSERT_EQ(o.code, 0) << o.err;
   EXPECT_NE(o.out.find("\"pairs\": 2"), std::string::npos) << o.out;
   EXPECT_NE(o.out.find("\"feasible\": 1"), std::string::npos) << o.out;

@@ -3,6 +3,7 @@
 // known parameters, calibrate back, recover them), an unreachable target, journal resume after
 // an interruption, and malformed calibration files.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <cmath>
@@ -10,7 +11,6 @@
 #include <fstream>
 #include <set>
 #include <thread>
-#include <unistd.h>
 
 #include "calibrate/calibration_config.h"
 #include "calibrate/dem_forward.h"
@@ -44,7 +44,8 @@ cal::DemForward small_forward() {
 }
 
 fs::path temp_dir() {
-  const fs::path d = fs::temp_directory_path() / ("icedem_test_calibrate_dem_" + std::to_string(::getpid()));
+  const fs::path d =
+      fs::temp_directory_path() / ("icedem_test_calibrate_dem_" + std::to_string(::getpid()));
   fs::create_directories(d);
   return d;
 }
@@ -65,8 +66,10 @@ TEST(DemForward, OneSectionRuleReachesBothScenes) {
   const std::string bending_base = text.substr(text.find("# bending base"));
   const std::string compression_base = text.substr(0, text.find("# bending base"));
   // Each base writes its own scene's table as used (the other one with defaults).
-  EXPECT_EQ(toml::parse(compression_base).at_path("compression.section").value_or(std::string()), "envelope");
-  EXPECT_EQ(toml::parse(bending_base).at_path("bending.section").value_or(std::string()), "envelope");
+  EXPECT_EQ(toml::parse(compression_base).at_path("compression.section").value_or(std::string()),
+            "envelope");
+  EXPECT_EQ(toml::parse(bending_base).at_path("bending.section").value_or(std::string()),
+            "envelope");
   c.section = "middle";
   EXPECT_THROW(c.validate(), io::ConfigError);
 }
@@ -110,8 +113,8 @@ TEST(DemForward, RunOverridesReproduceTheRunFromTheExampleFiles) {
 
 TEST(DemForward, ReplicasAverageRunsAtTheListedTimeStepFractions) {
   const cal::DemForward one = small_forward();
-  const cal::DemForward mean({cal::default_compression_path(), kSmall}, {cal::default_bending_path(), kSmall},
-                             {0.75, 0.85});
+  const cal::DemForward mean({cal::default_compression_path(), kSmall},
+                             {cal::default_bending_path(), kSmall}, {0.75, 0.85});
   const cal::Strengths m = mean(kTruth, true, true);
   ASSERT_TRUE(m.ok) << m.message;
   const auto at = [&](const char* scene, double dt) {
@@ -130,8 +133,9 @@ TEST(DemForward, AFailedRunIsARejectedPointWithTheSceneNamed) {
   EXPECT_NE(s.message.find("compression"), std::string::npos) << s.message;
   EXPECT_NE(s.message.find("bending"), std::string::npos) << s.message;
   // A bending file given as the compression base is refused before any run.
-  EXPECT_THROW(cal::DemForward({cal::default_bending_path(), {}}, {cal::default_bending_path(), {}}),
-               io::ConfigError);
+  EXPECT_THROW(
+      cal::DemForward({cal::default_bending_path(), {}}, {cal::default_bending_path(), {}}),
+      io::ConfigError);
 }
 
 // A bending run whose beam slid off the loading cylinder (dem::Result::warning) completed, but
@@ -139,11 +143,13 @@ TEST(DemForward, AFailedRunIsARejectedPointWithTheSceneNamed) {
 // sigma_b = 2 MPa without tool friction (tests/test_hard_cases.cpp, LostToolContactIsFlagged)
 // does it.
 TEST(DemForward, ARunThatLostToolContactIsARejectedPoint) {
-  const std::vector<std::string> b30 = {"bending.diameter_mm=30", "bending.length_mm=250", "bending.span_mm=200",
-                                        "bending.stacking=\"height\"", "material.mu_wall=0",
-                                        "bending.loading_speed_scaling=\"none\"",
-                                        "run.max_steps=100000"};
-  const cal::DemForward f({cal::default_compression_path(), kSmall}, {cal::default_bending_path(), b30});
+  const std::vector<std::string> b30 = {
+      "bending.diameter_mm=30", "bending.length_mm=250",
+      "bending.span_mm=200",    "bending.stacking=\"height\"",
+      "material.mu_wall=0",     "bending.loading_speed_scaling=\"none\"",
+      "run.max_steps=100000"};
+  const cal::DemForward f({cal::default_compression_path(), kSmall},
+                          {cal::default_bending_path(), b30});
   const cal::Strengths s = f(cal::Point{2.0, 2.0, 0.0}, false, true);
   EXPECT_FALSE(s.ok);
   EXPECT_NE(s.message.find("lost contact"), std::string::npos) << s.message;
@@ -163,8 +169,10 @@ TEST(Twin, ScalingRecoversKnownParameters) {
   EXPECT_NEAR(r.fit.point.mu_b, kTruth.mu_b, 0.05);
   EXPECT_DOUBLE_EQ(r.fit.point.alpha(), 1.0);
   for (double e : r.fit.residuals) EXPECT_LT(std::abs(e), c.rel_tolerance);
-  std::printf("[ twin     ] scaling: %d forward pairs, sigma_n %.4g MPa (truth 0.5), mu_b %.4g (truth 0.25)\n",
-              r.evaluations, r.fit.point.sigma_n_MPa, r.fit.point.mu_b);
+  std::printf(
+      "[ twin     ] scaling: %d forward pairs, sigma_n %.4g MPa (truth 0.5), mu_b %.4g (truth "
+      "0.25)\n",
+      r.evaluations, r.fit.point.sigma_n_MPa, r.fit.point.mu_b);
 }
 
 TEST(Twin, OptimiserFromThePhysicsStartRecoversThem) {
@@ -286,7 +294,8 @@ TEST(CalibrationFile, MalformedFilesNameFileAndKey) {
   e = error_of("[targets\n");
   EXPECT_NE(e.find("syntax"), std::string::npos) << e;
   // The example file reads, and to_toml round-trips every key.
-  const cal::CalibrationConfig ex = cal::load_calibration(std::string(ICEDEM_SOURCE_DIR) + "/examples/calibrate.toml");
+  const cal::CalibrationConfig ex =
+      cal::load_calibration(std::string(ICEDEM_SOURCE_DIR) + "/examples/calibrate.toml");
   const fs::path p = dir / "roundtrip.toml";
   write(p, cal::to_toml(ex));
   const cal::CalibrationConfig back = cal::load_calibration(p.string());

@@ -61,9 +61,8 @@ class OverRanks : public TestDir {
   // sensitivity stencil (one batch). The tolerance is out of reach, so the whole budget is
   // spent (exit 4, JSON printed all the same).
   std::vector<std::string> calibrate_args(const std::string& out) const {
-    return with_tiny({"calibrate", "--sigma-c", "1.6", "--sigma-f", "0.7", "--method",
-                      "multistart", "--max-evaluations", "9", "--tolerance", "1e-5", "--json",
-                      "--out", out});
+    return with_tiny({"calibrate", "--sigma-c", "1.6", "--sigma-f", "0.7", "--method", "multistart",
+                      "--max-evaluations", "9", "--tolerance", "1e-5", "--json", "--out", out});
   }
 
   std::string pairs_file() const {
@@ -114,9 +113,13 @@ TEST_F(OverRanks, BadInputExits2OnEveryRank) {
   const std::string log = path("log");
   EXPECT_EQ(run({2, {}, {"invert", path("missing.csv"), "--quiet"}, "", log, ""}), 2) << slurp(log);
   EXPECT_NE(slurp(log).find("missing.csv"), std::string::npos) << slurp(log);
-  EXPECT_EQ(run({2, {}, {"calibrate", "--sigma-c", "1", "--sigma-f", "0.5", "--set",
-                         "material.sigma_x=1", "--out", ""},
-                 "", log, ""}),
+  EXPECT_EQ(run({2,
+                 {},
+                 {"calibrate", "--sigma-c", "1", "--sigma-f", "0.5", "--set", "material.sigma_x=1",
+                  "--out", ""},
+                 "",
+                 log,
+                 ""}),
             2)
       << slurp(log);
   EXPECT_NE(slurp(log).find("material.sigma_x"), std::string::npos) << slurp(log);

@@ -3,13 +3,12 @@
 // paper's Eqs. 13-14 and homogeneous of degree one in sigma_n as docs/model.md 9 says the DEM is.
 #include <gtest/gtest.h>
 
-#include <stdexcept>
-
 #include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <mutex>
+#include <stdexcept>
 
 #include "calibrate/calibration_config.h"
 #include "calibrate/fit.h"
@@ -138,12 +137,12 @@ TEST(ParameterSpace, RejectsBadSpecs) {
   EXPECT_FALSE((e = rejection(ParameterSpace({{"mu_b", 0.0, 0.3, 0.1, true, false, 0}}))).empty());
   EXPECT_NE(e.find("log"), std::string::npos) << e;
   EXPECT_FALSE((e = rejection(ParameterSpace({{"sigma_s_MPa", 0.1, 1, 0.5, false, false, 0},
-                               {"alpha", 0.2, 2, 1, false, false, 0}})
-                   )).empty());
+                                              {"alpha", 0.2, 2, 1, false, false, 0}})))
+                   .empty());
   EXPECT_NE(e.find("both"), std::string::npos) << e;
-  EXPECT_FALSE((e = rejection(ParameterSpace(
-                   {{"mu_b", 0, 0.3, 0.1, false, false, 0}, {"mu_b", 0, 0.3, 0.1, false, false, 0}})
-                   )).empty());
+  EXPECT_FALSE((e = rejection(ParameterSpace({{"mu_b", 0, 0.3, 0.1, false, false, 0},
+                                              {"mu_b", 0, 0.3, 0.1, false, false, 0}})))
+                   .empty());
   EXPECT_FALSE((e = rejection(ParameterSpace({{"alpha", 0, 0, 0, false, true, -1}}))).empty());
 }
 
@@ -474,7 +473,6 @@ TEST(Threads, SameAnswerForAnyWorkerCount) {
   EXPECT_EQ(r[0].evaluations, r[1].evaluations);
 }
 
-
 // The scaling method on a stand-in with a cascade step, shaped like the Bohai maximum on the
 // perfect lattice (docs/calibration.md section 4): sigma_f = 2.5 sigma_n, sigma_c = sigma_n
 // (5 + 5 mu_b) times `jump` above a step at mu_b = 0.082 + 0.03 (sigma_n - 1) (the step moves
@@ -516,8 +514,12 @@ Targets ratio_targets(double ratio) {
 TEST(ScalingStep, ACollapsedBracketAcrossTheTargetIsReportedNotCrossedForever) {
   int calls = 0;
   const StepModel model;
-  Objective obj([&](const Point& p, bool, bool) { ++calls; return model(p); }, default_space(),
-                ratio_targets(2.26));
+  Objective obj(
+      [&](const Point& p, bool, bool) {
+        ++calls;
+        return model(p);
+      },
+      default_space(), ratio_targets(2.26));
   cal::ScalingOptions o;
   o.max_evaluations = 30;
   const cal::ScalingResult r = cal::scaling_solve(obj, o);
@@ -553,7 +555,8 @@ TEST(ScalingStep, ACollapsedBracketAcrossTheTargetIsReportedNotCrossedForever) {
 // step, left open: see docs/calibration.md section 4.)
 TEST(ScalingStep, AStepWhoseUpperSideIsWithinReachIsNotReported) {
   const StepModel model;
-  Objective obj([&](const Point& p, bool, bool) { return model(p); }, default_space(), ratio_targets(2.34));
+  Objective obj([&](const Point& p, bool, bool) { return model(p); }, default_space(),
+                ratio_targets(2.34));
   cal::ScalingOptions o;
   o.max_evaluations = 30;
   const cal::ScalingResult r = cal::scaling_solve(obj, o);
@@ -569,7 +572,8 @@ TEST(ScalingStep, AStepWhoseUpperSideIsWithinReachIsNotReported) {
 TEST(ScalingStep, ASteepRampIsNotAStep) {
   StepModel model;
   model.ramp = 0.004;
-  Objective obj([&](const Point& p, bool, bool) { return model(p); }, default_space(), ratio_targets(2.26));
+  Objective obj([&](const Point& p, bool, bool) { return model(p); }, default_space(),
+                ratio_targets(2.26));
   cal::ScalingOptions o;
   o.max_evaluations = 30;
   const cal::ScalingResult r = cal::scaling_solve(obj, o);
@@ -587,7 +591,9 @@ TEST(Verdict, ConvergedReasonNamesTheTargetsAndTheImpliedRatio) {
   two.sigma_c_MPa = 2.56;
   two.sigma_f_MPa = 1.08;
   const std::string r = cal::converged_reason(two, s, 0.01);
-  EXPECT_NE(r.find("sigma_c and sigma_f are within 1 % of their targets (+0.91 %, -0.99 %)"), std::string::npos) << r;
+  EXPECT_NE(r.find("sigma_c and sigma_f are within 1 % of their targets (+0.91 %, -0.99 %)"),
+            std::string::npos)
+      << r;
   EXPECT_NE(r.find("the ratio sigma_c / sigma_f they imply (2.37) is +1.92 % off, not a target"),
             std::string::npos)
       << r;
@@ -596,12 +602,15 @@ TEST(Verdict, ConvergedReasonNamesTheTargetsAndTheImpliedRatio) {
   Targets three = two;
   three.ratio = 2.56 / 1.08;
   const std::string r3 = cal::converged_reason(three, s, 0.01);
-  EXPECT_NE(r3.find("sigma_c, sigma_f and the ratio sigma_c / sigma_f are within 1 %"), std::string::npos) << r3;
+  EXPECT_NE(r3.find("sigma_c, sigma_f and the ratio sigma_c / sigma_f are within 1 %"),
+            std::string::npos)
+      << r3;
   EXPECT_EQ(r3.find("imply"), std::string::npos) << r3;
   Targets one;
   one.sigma_f_MPa = 1.08;
-  EXPECT_NE(cal::converged_reason(one, s, 0.01).find("sigma_f is within 1 % of its target (-0.99 %)"),
-            std::string::npos);
+  EXPECT_NE(
+      cal::converged_reason(one, s, 0.01).find("sigma_f is within 1 % of its target (-0.99 %)"),
+      std::string::npos);
 }
 
 }  // namespace

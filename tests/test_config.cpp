@@ -373,8 +373,10 @@ TEST(Config, OutOfRangeNamesFileKeyValueAndRange) {
       {"[material]\nsigma_s_MPa = -0.5",
        "material.sigma_s_MPa = -0.5 is out of range (allowed: (0, 10000] MPa)"},
       {"[material]\nE_GPa = 0", "material.E_GPa = 0 is out of range (allowed: [0.001, 1000] GPa)"},
-      {"[material]\nkns_over_kn = 0", "material.kns_over_kn = 0 is out of range (allowed: (0, 1000])"},
-      {"[material]\nkns_over_kn = -1", "material.kns_over_kn = -1 is out of range (allowed: (0, 1000])"},
+      {"[material]\nkns_over_kn = 0",
+       "material.kns_over_kn = 0 is out of range (allowed: (0, 1000])"},
+      {"[material]\nkns_over_kn = -1",
+       "material.kns_over_kn = -1 is out of range (allowed: (0, 1000])"},
       {"[imperfections]\nweibull_modulus = 0.5",
        "imperfections.weibull_modulus = 0.5 is out of range (allowed: 0 (off) or [1, 1000])"},
       {"[imperfections]\nseed = -1", "imperfections.seed = -1 is out of range (allowed: >= 0)"},
@@ -471,7 +473,8 @@ TEST(Config, NonAsciiOutsideStringsIsRefusedBeforeParsing) {
   EXPECT_EQ(at->line, 2);
   EXPECT_EQ(at->column, 10);
   EXPECT_TRUE(io::non_ascii_outside_strings("a = \"x\"\n\xc3\xa9 = 1\n"));
-  const std::string path = (std::filesystem::temp_directory_path() / "icedem_test_non_ascii.toml").string();
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "icedem_test_non_ascii.toml").string();
   std::ofstream(path) << "[material]\nmu_b = 1 \xc2\xb0\n";
   try {
     io::read_toml_file(path);

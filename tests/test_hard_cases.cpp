@@ -44,19 +44,25 @@ std::vector<Case> fast_cases() {
       bending("b30_alpha_50", {"material.sigma_s_MPa=37"}, Expect::Peak),
       bending("b30_mu_b_1", {"material.mu_b=1.0"}, Expect::Peak),
       // Bond strengths 0.01 to 100 MPa at E = 1 GPa: brittle to nearly unbreakable.
-      compression("c40_sigma_0.01MPa", {"material.sigma_n_MPa=0.01", "material.sigma_s_MPa=0.005"}, Expect::Peak),
-      compression("c40_sigma_100MPa", {"material.sigma_n_MPa=100", "material.sigma_s_MPa=50"}, Expect::NoPeak),
+      compression("c40_sigma_0.01MPa", {"material.sigma_n_MPa=0.01", "material.sigma_s_MPa=0.005"},
+                  Expect::Peak),
+      compression("c40_sigma_100MPa", {"material.sigma_n_MPa=100", "material.sigma_s_MPa=50"},
+                  Expect::NoPeak),
       // At the fixed Table 1 speed: scaled to this bond (x 0.0135) the beam needs over 10^6 steps.
-      bending("b30_sigma_0.01MPa", {"material.sigma_n_MPa=0.01", "material.sigma_s_MPa=0.005",
-                                    "bending.loading_speed_scaling=none"}, Expect::Peak),
-      bending("b30_sigma_100MPa", {"material.sigma_n_MPa=100", "material.sigma_s_MPa=50"}, Expect::NoPeak),
+      bending("b30_sigma_0.01MPa",
+              {"material.sigma_n_MPa=0.01", "material.sigma_s_MPa=0.005",
+               "bending.loading_speed_scaling=none"},
+              Expect::Peak),
+      bending("b30_sigma_100MPa", {"material.sigma_n_MPa=100", "material.sigma_s_MPa=50"},
+              Expect::NoPeak),
       // E from 0.05 to 20 GPa: at 0.05 GPa the compression sample needs more than the 2 %
       // displacement limit to fail.
       compression("c40_E_0.05GPa", {"material.E_GPa=0.05"}, Expect::NoPeak),
       compression("c40_E_20GPa", {"material.E_GPa=20"}, Expect::Peak),
       // The beam's failure deflection grows as 1 / E: at 0.05 GPa it is close to the 2 % limit.
       bending("b30_E_0.05GPa", {"material.E_GPa=0.05"}, Expect::Converged),
-      bending("b30_E_20GPa", {"material.E_GPa=20", "bending.loading_speed_scaling=none"}, Expect::Peak),
+      bending("b30_E_20GPa", {"material.E_GPa=20", "bending.loading_speed_scaling=none"},
+              Expect::Peak),
       // Density 100 to 10,000 kg/m^3.
       compression("c40_density_100", {"material.density_kg_m3=100"}, Expect::Peak),
       compression("c40_density_10000", {"material.density_kg_m3=10000"}, Expect::Peak),
@@ -75,49 +81,64 @@ std::vector<Case> fast_cases() {
       // the default local damping (0.7) the stable step is about 1 / sqrt(1.7) = 0.77 of the
       // undamped one: 0.99 of it sits at the edge (converges, or stops naming the step).
       compression("c40_dt_0.05", {"run.dt_fraction=0.05"}, Expect::Peak),
-      compression("c40_dt_0.99_undamped", {"run.dt_fraction=0.99", "run.damping=none"}, Expect::Peak),
+      compression("c40_dt_0.99_undamped", {"run.dt_fraction=0.99", "run.damping=none"},
+                  Expect::Peak),
       compression("c40_dt_0.99_local", {"run.dt_fraction=0.99"}, Expect::ConvergedOrDiverged),
       bending("b30_dt_0.99_local", {"run.dt_fraction=0.99"}, Expect::ConvergedOrDiverged),
-      bending("b30_dt_0.99_viscous", {"run.dt_fraction=0.99", "run.damping=\"viscous\""}, Expect::ConvergedOrDiverged),
+      bending("b30_dt_0.99_viscous", {"run.dt_fraction=0.99", "run.damping=\"viscous\""},
+              Expect::ConvergedOrDiverged),
       // Loading speeds from quasi-static to dynamic (1, 10 and 100 m/s).
-      compression("c40_speed_1m_s", {"compression.loading_speed_m_s=1", "compression.approach_speed_m_s=1"}, Expect::Peak),
-      compression("c40_speed_10m_s", {"compression.loading_speed_m_s=10", "compression.approach_speed_m_s=10"},
+      compression("c40_speed_1m_s",
+                  {"compression.loading_speed_m_s=1", "compression.approach_speed_m_s=1"},
+                  Expect::Peak),
+      compression("c40_speed_10m_s",
+                  {"compression.loading_speed_m_s=10", "compression.approach_speed_m_s=10"},
                   Expect::Peak),
       // The plate crosses the 2 % displacement limit in 4 steps: an impact, no measurement.
-      compression("c40_speed_100m_s", {"compression.loading_speed_m_s=100", "compression.approach_speed_m_s=100"},
+      compression("c40_speed_100m_s",
+                  {"compression.loading_speed_m_s=100", "compression.approach_speed_m_s=100"},
                   Expect::NoPeak),
-      bending("b30_speed_1m_s", {"bending.loading_speed_m_s=1", "bending.approach_speed_m_s=1"}, Expect::Peak),
-      bending("b30_speed_10m_s", {"bending.loading_speed_m_s=10", "bending.approach_speed_m_s=10"}, Expect::Peak),
+      bending("b30_speed_1m_s", {"bending.loading_speed_m_s=1", "bending.approach_speed_m_s=1"},
+              Expect::Peak),
+      bending("b30_speed_10m_s", {"bending.loading_speed_m_s=10", "bending.approach_speed_m_s=10"},
+              Expect::Peak),
       // Degenerate samples: one layer, one row (a column), two particles, one particle; a beam of
       // one layer and a beam of one row.
       compression("c40_one_layer", {"compression.height_mm=1"}, Expect::NoPeak),
       compression("c40_one_column", {"compression.a1_mm=0", "compression.a2_mm=0"}, Expect::Peak),
       compression("c20_two_particles",
-                  {"compression.diameter_mm=20", "compression.a1_mm=0", "compression.a2_mm=0", "compression.height_mm=16.33"},
+                  {"compression.diameter_mm=20", "compression.a1_mm=0", "compression.a2_mm=0",
+                   "compression.height_mm=16.33"},
                   Expect::NoPeak),
       compression("c20_one_particle",
-                  {"compression.diameter_mm=20", "compression.a1_mm=0", "compression.a2_mm=0", "compression.height_mm=1"},
+                  {"compression.diameter_mm=20", "compression.a1_mm=0", "compression.a2_mm=0",
+                   "compression.height_mm=1"},
                   Expect::NoPeak),
       bending("b30_one_layer", {"bending.width_mm=0"}, Expect::Peak),
       // A chain of 9 spheres, the edge case of the energy-balance check (its strict version is
       // the regression test EnergyBalanceCheckDoesNotStopAStableRun).
-      bending("b30_one_row", {"bending.width_mm=0", "bending.height_mm=1"}, Expect::ConvergedOrDiverged),
+      bending("b30_one_row", {"bending.width_mm=0", "bending.height_mm=1"},
+              Expect::ConvergedOrDiverged),
       bending("b30_layers_vertical", {"bending.stacking=\"height\""}, Expect::Peak),
       // Runs that never reach a peak within the displacement or step limit.
       compression("c40_displacement_limit_0.2mm", {"run.max_displacement_mm=0.2"}, Expect::NoPeak),
       compression("c40_step_limit_100", {"run.max_steps=100"}, Expect::NoPeak),
       // Refused before any work, naming the key.
       bending("b30_span_beyond_lattice", {"bending.span_mm=249"}, Expect::Refused, "span"),
-      compression("c40_approach_below_loading", {"compression.approach_speed_m_s=0.001"}, Expect::Refused,
-                  "compression.approach_speed_m_s"),
-      compression("c40_dt_1.2_not_forced", {"run.dt_fraction=1.2"}, Expect::Refused, "run.dt_fraction"),
-      compression("c40_kns_kn_0", {"material.kns_over_kn=0"}, Expect::Refused, "material.kns_over_kn"),
+      compression("c40_approach_below_loading", {"compression.approach_speed_m_s=0.001"},
+                  Expect::Refused, "compression.approach_speed_m_s"),
+      compression("c40_dt_1.2_not_forced", {"run.dt_fraction=1.2"}, Expect::Refused,
+                  "run.dt_fraction"),
+      compression("c40_kns_kn_0", {"material.kns_over_kn=0"}, Expect::Refused,
+                  "material.kns_over_kn"),
   };
 }
 
 class HardCase : public testing::TestWithParam<Case> {};
 
-TEST_P(HardCase, ConvergesOrStopsWithANamedError) { hard::check_case(GetParam()); }
+TEST_P(HardCase, ConvergesOrStopsWithANamedError) {
+  hard::check_case(GetParam());
+}
 
 INSTANTIATE_TEST_SUITE_P(Fast, HardCase, testing::ValuesIn(fast_cases()), hard::param_name);
 
@@ -127,14 +148,16 @@ INSTANTIATE_TEST_SUITE_P(Fast, HardCase, testing::ValuesIn(fast_cases()), hard::
 // Dynamic loading must change the result (a rate effect) and keep it finite.
 TEST(HardCases, LoadingRateChangesTheStrengthButStaysFinite) {
   const hard::Outcome qs = hard::check_case(compression("c40_quasi_static", {}, Expect::Peak));
-  const hard::Outcome fast =
-      hard::check_case(compression("c40_speed_1m_s", {"compression.loading_speed_m_s=1", "compression.approach_speed_m_s=1"},
-                                   Expect::Peak));
-  const hard::Outcome faster =
-      hard::check_case(compression("c40_speed_10m_s", {"compression.loading_speed_m_s=10", "compression.approach_speed_m_s=10"},
-                                   Expect::Peak));
-  std::printf("[measure] rate effect, compression D = 40 mm: %.4g MPa quasi-static, %.4g MPa at 1 m/s, %.4g MPa at 10 m/s\n",
-              qs.r.peak_stress / 1e6, fast.r.peak_stress / 1e6, faster.r.peak_stress / 1e6);
+  const hard::Outcome fast = hard::check_case(compression(
+      "c40_speed_1m_s", {"compression.loading_speed_m_s=1", "compression.approach_speed_m_s=1"},
+      Expect::Peak));
+  const hard::Outcome faster = hard::check_case(compression(
+      "c40_speed_10m_s", {"compression.loading_speed_m_s=10", "compression.approach_speed_m_s=10"},
+      Expect::Peak));
+  std::printf(
+      "[measure] rate effect, compression D = 40 mm: %.4g MPa quasi-static, %.4g MPa at 1 m/s, "
+      "%.4g MPa at 10 m/s\n",
+      qs.r.peak_stress / 1e6, fast.r.peak_stress / 1e6, faster.r.peak_stress / 1e6);
   EXPECT_GT(std::abs(fast.r.peak_stress / qs.r.peak_stress - 1), 0.05);
   EXPECT_GT(faster.r.peak_stress, fast.r.peak_stress);
 }
@@ -146,13 +169,15 @@ TEST(HardCases, LoadingRateChangesTheStrengthButStaysFinite) {
 // case covers a mostly broken lattice and the contact search over loose fragments, not a long
 // crush (docs/stability.md, section 6).
 TEST(HardCases, RubbleStaysFiniteAndBounded) {
-  const hard::Outcome o = hard::check_case(
-      compression("c40_rubble", {"run.stop_fraction=1e-9", "run.max_displacement_mm=30"}, Expect::Converged));
+  const hard::Outcome o = hard::check_case(compression(
+      "c40_rubble", {"run.stop_fraction=1e-9", "run.max_displacement_mm=30"}, Expect::Converged));
   const dem::Result& r = o.r;
-  std::printf("[measure] rubble: %d of %d bonds broken, %lld steps, final plate displacement %.3g mm\n",
-              r.broken_tension + r.broken_shear, r.bonds, static_cast<long long>(r.steps),
-              r.curve.displacement.empty() ? 0.0 : r.curve.displacement.back() * 1e3);
-  EXPECT_GT(2 * (r.broken_tension + r.broken_shear), r.bonds) << "not rubble: most bonds should be broken";
+  std::printf(
+      "[measure] rubble: %d of %d bonds broken, %lld steps, final plate displacement %.3g mm\n",
+      r.broken_tension + r.broken_shear, r.bonds, static_cast<long long>(r.steps),
+      r.curve.displacement.empty() ? 0.0 : r.curve.displacement.back() * 1e3);
+  EXPECT_GT(2 * (r.broken_tension + r.broken_shear), r.bonds)
+      << "not rubble: most bonds should be broken";
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -164,7 +189,8 @@ TEST(HardCases, RubbleStaysFiniteAndBounded) {
 // Strong bonds, which keep the lattice intact and elastic for long, are where a step above the
 // damped limit shows: both beams must run at the default fraction without diverging.
 TEST(HardCaseRegression, DefaultStepIsStableUnderDefaultLocalDamping) {
-  hard::check_case(bending("b30_sigma_100MPa_default_dt", {"material.sigma_n_MPa=100", "material.sigma_s_MPa=50"},
+  hard::check_case(bending("b30_sigma_100MPa_default_dt",
+                           {"material.sigma_n_MPa=100", "material.sigma_s_MPa=50"},
                            Expect::NoPeak));
   hard::check_case(bending("b30_alpha_50_default_dt", {"material.sigma_s_MPa=37"}, Expect::Peak));
 }
@@ -179,20 +205,23 @@ TEST(HardCaseRegression, BlowUpBetweenChecksIsNotReportedAsAMeasurement) {
   // At the Table 1 speed, as measured (scaled to this bond the tool would move at 0.84 m/s).
   const std::vector<std::string> strong = {"material.sigma_n_MPa=100", "material.sigma_s_MPa=50",
                                            "bending.loading_speed_scaling=none"};
-  const hard::Outcome reference =
-      hard::check_case(bending("b30_strong_reference", hard::with(strong, {"run.dt_fraction=0.5"}), Expect::NoPeak));
+  const hard::Outcome reference = hard::check_case(
+      bending("b30_strong_reference", hard::with(strong, {"run.dt_fraction=0.5"}), Expect::NoPeak));
   for (const Case& c :
-       {bending("b30_strong_sparse_checks", hard::with(strong, {"run.check_every=100000"}), Expect::ConvergedOrDiverged),
-        bending("b30_strong_local0.5_dt0.87", hard::with(strong, {"run.local_damping=0.5", "run.dt_fraction=0.87"}),
+       {bending("b30_strong_sparse_checks", hard::with(strong, {"run.check_every=100000"}),
+                Expect::ConvergedOrDiverged),
+        bending("b30_strong_local0.5_dt0.87",
+                hard::with(strong, {"run.local_damping=0.5", "run.dt_fraction=0.87"}),
                 Expect::ConvergedOrDiverged)}) {
     const hard::Outcome o = hard::check_case(c);
     if (o.r.status == dem::Status::Diverged) continue;
     EXPECT_EQ(o.r.status, dem::Status::NoPeak) << c.name << ": " << hard::outcome_text(o);
     EXPECT_NEAR(o.r.peak_stress / reference.r.peak_stress, 1, 0.02) << c.name;
   }
-  hard::check_case(compression("c40_forced_dt_1.5_sparse_checks",
-                               {"run.allow_overcritical=true", "run.dt_fraction=1.5", "run.check_every=100000"},
-                               Expect::Diverged));
+  hard::check_case(
+      compression("c40_forced_dt_1.5_sparse_checks",
+                  {"run.allow_overcritical=true", "run.dt_fraction=1.5", "run.check_every=100000"},
+                  Expect::Diverged));
 }
 
 // Position jitter is applied before the tools are placed, so the tools touch the perturbed sample
@@ -203,7 +232,8 @@ TEST(HardCaseRegression, BlowUpBetweenChecksIsNotReportedAsAMeasurement) {
 TEST(HardCaseRegression, JitteredSampleIsNotPreloadedByTheTools) {
   for (const char* scene : {"compression", "bending"}) {
     const bool c = std::string(scene) == "compression";
-    const Case perfect = c ? compression("c40_perfect", {}, Expect::Peak) : bending("b30_perfect", {}, Expect::Peak);
+    const Case perfect =
+        c ? compression("c40_perfect", {}, Expect::Peak) : bending("b30_perfect", {}, Expect::Peak);
     const hard::Outcome p = hard::check_case(perfect);
     for (const double jitter : {0.0005, 0.005}) {
       Case jittered = perfect;
@@ -211,7 +241,8 @@ TEST(HardCaseRegression, JitteredSampleIsNotPreloadedByTheTools) {
       jittered.set.push_back("imperfections.position_jitter=" + std::to_string(jitter));
       const hard::Outcome j = hard::check_case(jittered);
       ASSERT_FALSE(j.r.breaks.empty()) << scene;
-      EXPECT_GT(j.r.breaks.front().step, 100) << scene << ": bonds break before the tool has loaded the sample";
+      EXPECT_GT(j.r.breaks.front().step, 100)
+          << scene << ": bonds break before the tool has loaded the sample";
       // The 32-sphere sample's cascade scatters by about 10 % (measured: +10.5 % at 0.0005);
       // the paper's D = 20 mm sample by 0.5 % (2.388 against 2.400 MPa).
       if (jitter < 0.001) {
@@ -223,7 +254,8 @@ TEST(HardCaseRegression, JitteredSampleIsNotPreloadedByTheTools) {
 
 // A run stopped by run.max_steps says so, not "displacement limit reached".
 TEST(HardCaseRegression, StepLimitIsNamedInTheMessage) {
-  const hard::Outcome o = hard::check_case(compression("c40_step_limit", {"run.max_steps=100"}, Expect::NoPeak));
+  const hard::Outcome o =
+      hard::check_case(compression("c40_step_limit", {"run.max_steps=100"}, Expect::NoPeak));
   EXPECT_NE(o.r.message.find("step limit"), std::string::npos) << o.r.message;
 }
 
@@ -246,12 +278,14 @@ TEST(HardCaseRegression, ContactGridSizeDoesNotScaleWithTheBoundingBoxVolume) {
 TEST(HardCaseRegression, AbsurdScalesAreRefusedBeforeAnyWork) {
   for (const Case& c :
        {compression("c40_E_1e299GPa", {"material.E_GPa=1e299"}, Expect::Refused, "material.E_GPa"),
-        compression("c40_density_1e-300", {"material.density_kg_m3=1e-300"}, Expect::Refused, "material.density_kg_m3"),
+        compression("c40_density_1e-300", {"material.density_kg_m3=1e-300"}, Expect::Refused,
+                    "material.density_kg_m3"),
         compression("c_diameter_1e-300mm",
                     {"compression.diameter_mm=1e-300", "compression.a1_mm=0", "compression.a2_mm=0",
                      "compression.height_mm=1e-300"},
                     Expect::Refused, "compression.diameter_mm"),
-        compression("c40_dt_1e-300", {"run.dt_fraction=1e-300"}, Expect::Refused, "run.dt_fraction")})
+        compression("c40_dt_1e-300", {"run.dt_fraction=1e-300"}, Expect::Refused,
+                    "run.dt_fraction")})
     hard::check_case(c);
 }
 
@@ -262,10 +296,12 @@ TEST(HardCaseRegression, AbsurdScalesAreRefusedBeforeAnyWork) {
 // modes of a 9-sphere chain is as large as the dissipation itself. That chain is stable at the
 // default step and at 0.6 with a check every step: it must reach its peak.
 TEST(HardCaseRegression, EnergyBalanceCheckDoesNotStopAStableRun) {
-  hard::check_case(bending("b30_one_row", {"bending.width_mm=0", "bending.height_mm=1"}, Expect::Peak));
   hard::check_case(
-      bending("b30_one_row_dt0.6", {"bending.width_mm=0", "bending.height_mm=1", "run.dt_fraction=0.6", "run.check_every=1"},
-              Expect::Peak));
+      bending("b30_one_row", {"bending.width_mm=0", "bending.height_mm=1"}, Expect::Peak));
+  hard::check_case(bending(
+      "b30_one_row_dt0.6",
+      {"bending.width_mm=0", "bending.height_mm=1", "run.dt_fraction=0.6", "run.check_every=1"},
+      Expect::Peak));
 }
 
 // Viscous damping shortens the stable step as local damping does: a dashpot evaluated with the
@@ -275,7 +311,8 @@ TEST(HardCaseRegression, EnergyBalanceCheckDoesNotStopAStableRun) {
 // (docs/model.md 4.1), so every accepted fraction, 0.9 and 0.99 here, must run to a peak.
 TEST(HardCaseRegression, ViscousDampingStepIsStableBelowTheCriticalFraction) {
   for (const char* f : {"0.9", "0.99"}) {
-    const std::vector<std::string> set = {std::string("run.dt_fraction=") + f, "run.damping=\"viscous\""};
+    const std::vector<std::string> set = {std::string("run.dt_fraction=") + f,
+                                          "run.damping=\"viscous\""};
     hard::check_case(compression(std::string("c40_viscous_dt") + f, set, Expect::Peak));
     hard::check_case(bending(std::string("b30_viscous_dt") + f, set, Expect::Peak));
   }
@@ -291,19 +328,24 @@ TEST(HardCaseRegression, ViscousDampingStepIsStableBelowTheCriticalFraction) {
 // strength (alpha = 0.02) the hold must let the beam break more than 20 bonds.
 TEST(HardCaseRegression, LocalFailureUnderAToolDoesNotEndTheMeasurement) {
   const hard::Outcome relaxed = hard::check_case(
-      bending("b30_weibull_1_relaxed_stop", {"imperfections.weibull_modulus=1", "run.stop_fraction=1e-9"}, Expect::Peak));
-  const hard::Outcome o = hard::check_case(bending("b30_weibull_1", {"imperfections.weibull_modulus=1"}, Expect::Peak));
+      bending("b30_weibull_1_relaxed_stop",
+              {"imperfections.weibull_modulus=1", "run.stop_fraction=1e-9"}, Expect::Peak));
+  const hard::Outcome o =
+      hard::check_case(bending("b30_weibull_1", {"imperfections.weibull_modulus=1"}, Expect::Peak));
   EXPECT_NEAR(o.r.peak_stress, relaxed.r.peak_stress, 1e-9 * relaxed.r.peak_stress)
-      << "stopped after " << o.r.steps << " steps with " << o.r.broken_tension + o.r.broken_shear << " of " << o.r.bonds
-      << " bonds broken";
+      << "stopped after " << o.r.steps << " steps with " << o.r.broken_tension + o.r.broken_shear
+      << " of " << o.r.bonds << " bonds broken";
   EXPECT_LT(o.r.steps, relaxed.r.steps) << "the hold must still end the run after the true peak";
   // Without the hold the old rule comes back: the dip ends the run on the contact load.
   const hard::Outcome no_hold = hard::check_case(
-      bending("b30_weibull_1_no_hold", {"imperfections.weibull_modulus=1", "run.stop_hold_periods=0"}, Expect::Peak));
+      bending("b30_weibull_1_no_hold",
+              {"imperfections.weibull_modulus=1", "run.stop_hold_periods=0"}, Expect::Peak));
   EXPECT_LT(no_hold.r.peak_stress, 0.5 * relaxed.r.peak_stress);
   // The same dip with a tiny shear strength (alpha = 0.02).
-  const hard::Outcome alpha = hard::check_case(bending("b30_alpha_0.02_hold", {"material.sigma_s_MPa=0.0148"}, Expect::Peak));
-  EXPECT_GT(alpha.r.broken_tension + alpha.r.broken_shear, 20) << "peak " << alpha.r.peak_stress << " MPa";
+  const hard::Outcome alpha = hard::check_case(
+      bending("b30_alpha_0.02_hold", {"material.sigma_s_MPa=0.0148"}, Expect::Peak));
+  EXPECT_GT(alpha.r.broken_tension + alpha.r.broken_shear, 20)
+      << "peak " << alpha.r.peak_stress << " MPa";
 }
 
 // The loading tool losing contact before any break (dem::Result::contact_lost_step): the beam
@@ -314,8 +356,8 @@ TEST(HardCaseRegression, LocalFailureUnderAToolDoesNotEndTheMeasurement) {
 TEST(HardCaseRegression, LostToolContactIsFlagged) {
   const hard::Outcome slid = hard::check_case(
       bending("b30_sigma_2MPa_frictionless",
-              {"material.sigma_n_MPa=2", "material.sigma_s_MPa=2", "material.mu_wall=0", "bending.stacking=\"height\"",
-               "bending.loading_speed_scaling=\"none\""},
+              {"material.sigma_n_MPa=2", "material.sigma_s_MPa=2", "material.mu_wall=0",
+               "bending.stacking=\"height\"", "bending.loading_speed_scaling=\"none\""},
               Expect::Peak));
   EXPECT_GE(slid.r.contact_lost_step, 0);
   EXPECT_NE(slid.r.warning.find("lost contact"), std::string::npos) << slid.r.warning;

@@ -2,13 +2,13 @@
 // stand-in (pairs made from known parameters come back), an infeasible pair, and a round trip
 // on the real DEM with a small fast scene.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <unistd.h>
 
 #include "calibrate/calibration_config.h"
 #include "calibrate/invert.h"
@@ -29,7 +29,8 @@ cal::Strengths analytic(const cal::Point& p) {
 }
 
 fs::path temp_dir() {
-  const fs::path d = fs::temp_directory_path() / ("icedem_test_invert_" + std::to_string(::getpid()));
+  const fs::path d =
+      fs::temp_directory_path() / ("icedem_test_invert_" + std::to_string(::getpid()));
   fs::create_directories(d);
   return d;
 }
@@ -37,7 +38,8 @@ fs::path temp_dir() {
 TEST(PairsCsv, ReadsAndRejectsWithFileColumnAndLine) {
   const fs::path dir = temp_dir();
   const fs::path p = dir / "pairs.csv";
-  std::ofstream(p) << "# comment\nid,sigma_c_MPa,sigma_f_MPa,note\na,2.56,1.08,\"x, y\"\nb,5.98,2.42,\n";
+  std::ofstream(p)
+      << "# comment\nid,sigma_c_MPa,sigma_f_MPa,note\na,2.56,1.08,\"x, y\"\nb,5.98,2.42,\n";
   const auto pairs = cal::read_pairs_csv(p.string());
   ASSERT_EQ(pairs.size(), 2u);
   EXPECT_EQ(pairs[0].id, "a");
@@ -60,13 +62,17 @@ TEST(PairsCsv, ReadsAndRejectsWithFileColumnAndLine) {
   }
   // The shipped examples read.
   EXPECT_GE(cal::read_pairs_csv(std::string(ICEDEM_SOURCE_DIR) + "/examples/pairs.csv").size(), 4u);
-  EXPECT_EQ(cal::read_pairs_csv(std::string(ICEDEM_SOURCE_DIR) + "/datasets/examples/pairs_synthetic.csv").size(), 12u);
+  EXPECT_EQ(
+      cal::read_pairs_csv(std::string(ICEDEM_SOURCE_DIR) + "/datasets/examples/pairs_synthetic.csv")
+          .size(),
+      12u);
   fs::remove_all(dir);
 }
 
 TEST(Invert, AnalyticRoundTripSharesTheTableAndFlagsTheInfeasible) {
   // Pairs from known parameters (alpha = 1), plus one with a ratio below the model's minimum.
-  const std::vector<cal::Point> truth = {{0.3, 0.3, 0.1}, {0.5, 0.5, 0.3}, {1.2, 1.2, 0.55}, {0.8, 0.8, 0.0}};
+  const std::vector<cal::Point> truth = {
+      {0.3, 0.3, 0.1}, {0.5, 0.5, 0.3}, {1.2, 1.2, 0.55}, {0.8, 0.8, 0.0}};
   std::vector<cal::MeasuredPair> pairs;
   for (size_t i = 0; i < truth.size(); ++i) {
     const cal::Strengths s = analytic(truth[i]);
@@ -90,7 +96,8 @@ TEST(Invert, AnalyticRoundTripSharesTheTableAndFlagsTheInfeasible) {
     EXPECT_TRUE(row.feasible) << row.pair.id << ": " << row.reason;
     EXPECT_TRUE(row.checked);
     EXPECT_TRUE(row.within_tolerance) << row.pair.id << " " << row.err_c << " " << row.err_f;
-    EXPECT_NEAR(row.point.sigma_n_MPa, truth[i].sigma_n_MPa, 0.02 * truth[i].sigma_n_MPa) << row.pair.id;
+    EXPECT_NEAR(row.point.sigma_n_MPa, truth[i].sigma_n_MPa, 0.02 * truth[i].sigma_n_MPa)
+        << row.pair.id;
     EXPECT_NEAR(row.point.mu_b, truth[i].mu_b, 0.02) << row.pair.id;
     EXPECT_DOUBLE_EQ(row.point.alpha(), 1.0);
   }
@@ -113,7 +120,8 @@ TEST(Invert, AnalyticRoundTripSharesTheTableAndFlagsTheInfeasible) {
   for (const auto& row : none.rows) EXPECT_FALSE(row.checked);
   o.check = 2;
   const cal::InvertReport two = cal::invert(f, pairs, o);
-  EXPECT_EQ(std::count_if(two.rows.begin(), two.rows.end(), [](const auto& x) { return x.checked; }), 2);
+  EXPECT_EQ(
+      std::count_if(two.rows.begin(), two.rows.end(), [](const auto& x) { return x.checked; }), 2);
 }
 
 TEST(Invert, MuBFixedTabulatesAlpha) {
@@ -146,7 +154,8 @@ TEST(Invert, RangeMessageNamesTheRangeTheTableCovers) {
   };
   cal::InvertOptions o;  // mu_b in [0, 1], 6 points: 0, 0.2, ..., 1
   o.check = 0;
-  const cal::InvertReport r = cal::invert(f, {{"too-high", 50.0, 1.0, 0}, {"too-low", 0.5, 1.0, 0}}, o);
+  const cal::InvertReport r =
+      cal::invert(f, {{"too-high", 50.0, 1.0, 0}, {"too-low", 0.5, 1.0, 0}}, o);
   ASSERT_EQ(r.table.t.size(), 5u);
   EXPECT_DOUBLE_EQ(r.table.t.back(), 0.8);
   for (const cal::InvertRow& row : r.rows) {
@@ -182,11 +191,12 @@ TEST(Invert, RoundTripOnTheRealDem) {
     const cal::InvertRow& row = r.rows[i];
     EXPECT_TRUE(row.feasible) << row.reason;
     EXPECT_TRUE(row.within_tolerance) << row.pair.id << ": err " << row.err_c << ", " << row.err_f;
-    EXPECT_NEAR(row.point.sigma_n_MPa, truth[i].sigma_n_MPa, 0.08 * truth[i].sigma_n_MPa) << row.pair.id;
+    EXPECT_NEAR(row.point.sigma_n_MPa, truth[i].sigma_n_MPa, 0.08 * truth[i].sigma_n_MPa)
+        << row.pair.id;
     EXPECT_NEAR(row.point.mu_b, truth[i].mu_b, 0.08) << row.pair.id;
   }
-  std::printf("[ invert   ] 2 DEM pairs: %d forward pairs in all (%d for the shared table)\n", r.evaluations,
-              o.table_points + 1);
+  std::printf("[ invert   ] 2 DEM pairs: %d forward pairs in all (%d for the shared table)\n",
+              r.evaluations, o.table_points + 1);
 }
 
 }  // namespace

@@ -33,7 +33,9 @@ namespace {
 using namespace dem;
 using Mat3 = Eigen::Matrix3d;
 
-Real log_uniform(Rng& rng, Real lo, Real hi) { return lo * std::pow(hi / lo, rng.uniform()); }
+Real log_uniform(Rng& rng, Real lo, Real hi) {
+  return lo * std::pow(hi / lo, rng.uniform());
+}
 Vec3 random_vec(Rng& rng, Real scale) {
   return scale * Vec3(rng.symmetric(), rng.symmetric(), rng.symmetric());
 }
@@ -47,7 +49,9 @@ Vec3 random_unit(Rng& rng) {
 Mat3 random_rotation(Rng& rng) {
   return Eigen::AngleAxisd(kPi * rng.uniform(), random_unit(rng)).toRotationMatrix();
 }
-bool finite(const Vec3& v) { return std::isfinite(v.squaredNorm()); }
+bool finite(const Vec3& v) {
+  return std::isfinite(v.squaredNorm());
+}
 
 // A material drawn across the hard-case ranges (log-uniform where the range spans decades).
 Material random_material(Rng& rng) {
@@ -95,9 +99,9 @@ struct WalkScales {
 // laws (see docs/stability.md, CellGrid).
 WalkScales walk_scales(Rng& rng, const BondParams& p, Real r_min) {
   WalkScales w;
-  const Real u_shear = p.shear_strength * p.area / p.ks;                  // slip to the shear limit
-  const Real th_bend = p.u0 / (p.bend_to_extension * p.kb);               // rotation to u0
-  const Real th_twist = p.shear_strength / (p.edge_twist * p.kt);         // twist to the limit
+  const Real u_shear = p.shear_strength * p.area / p.ks;           // slip to the shear limit
+  const Real th_bend = p.u0 / (p.bend_to_extension * p.kb);        // rotation to u0
+  const Real th_twist = p.shear_strength / (p.edge_twist * p.kt);  // twist to the limit
   w.extension = 0.25 * p.u_max * log_uniform(rng, 0.1, 1);
   w.slip = 0.3 * u_shear * log_uniform(rng, 0.03, 1);
   w.bend = 0.2 * th_bend * log_uniform(rng, 0.01, 1);
@@ -180,16 +184,20 @@ TEST(Properties, BondLawInvariantsOnRandomWalks) {
         PairLoad c, cq;
         const Real overlap = p.length0 - k.distance;
         frictional_contact(p.kn, p.ks, pair.material.mu, overlap, k, contact_shear, c);
-        frictional_contact(p.kn, p.ks, pair.material.mu, overlap, rotated(q, k), contact_shear_q, cq);
+        frictional_contact(p.kn, p.ks, pair.material.mu, overlap, rotated(q, k), contact_shear_q,
+                           cq);
         ++count.contact_steps;
         const Real fn = c.force.dot(k.normal);  // > 0 pushes j away from i
         const Real fs = (c.force - k.normal * fn).norm();
-        if (overlap > 0 && fs >= pair.material.mu * fn * (1 - 1e-9) && fn > 0) ++count.contact_sliding;
-        const bool ok = finite(c.force) && fn >= 0 && fs <= pair.material.mu * fn * (1 + 1e-9) + 1e-12 * fn &&
+        if (overlap > 0 && fs >= pair.material.mu * fn * (1 - 1e-9) && fn > 0)
+          ++count.contact_sliding;
+        const bool ok = finite(c.force) && fn >= 0 &&
+                        fs <= pair.material.mu * fn * (1 + 1e-9) + 1e-12 * fn &&
                         (overlap > 0 || c.force.norm() == 0) &&
                         (cq.force - q * c.force).norm() <= 1e-9 * f_scale;
-        EXPECT_TRUE(ok) << where << ": contact force " << c.force.transpose() << " fn " << fn << " fs " << fs
-                        << " overlap " << overlap << " rotated defect " << (cq.force - q * c.force).norm();
+        EXPECT_TRUE(ok) << where << ": contact force " << c.force.transpose() << " fn " << fn
+                        << " fs " << fs << " overlap " << overlap << " rotated defect "
+                        << (cq.force - q * c.force).norm();
         failures += !ok;
         continue;
       }
@@ -234,24 +242,27 @@ TEST(Properties, BondLawInvariantsOnRandomWalks) {
       const Real fn = -load.force.dot(nn);
       const Vec3 m_bend = load.moment - nn * nn.dot(load.moment);
       const Real edge = fn + p.area * p.edge_bend * m_bend.norm();  // sigma_max A [N]
-      EXPECT_LE(edge, p.f_max * (1 + 1e-9)) << where << ": edge stress x A " << edge << " > F_max " << p.f_max;
+      EXPECT_LE(edge, p.f_max * (1 + 1e-9))
+          << where << ": edge stress x A " << edge << " > F_max " << p.f_max;
       // Shear within Mohr-Coulomb (Eqs. 1, 3, 8): tau_max <= lambda sigma_s^b + mu_b sigma_c.
       const Vec3 fs = load.force - nn * nn.dot(load.force);
       const Real twist = nn.dot(load.moment);
       const Real sigma_c = fn < 0 ? -fn / p.area : 0;
       const Real tau_b = shear_reduction(p, s) * p.shear_strength + p.mu_b * sigma_c;
       const Real tau_max = fs.norm() / p.area + std::abs(twist) * p.edge_twist;
-      EXPECT_LE(tau_max, tau_b * (1 + 1e-9)) << where << ": tau_max " << tau_max << " > tau_b " << tau_b;
-      failures += !finite_state || edge > p.f_max * (1 + 1e-9) || tau_max > tau_b * (1 + 1e-9) || e != eq ||
-                  defect_f > 1e-9 * f_scale;
+      EXPECT_LE(tau_max, tau_b * (1 + 1e-9))
+          << where << ": tau_max " << tau_max << " > tau_b " << tau_b;
+      failures += !finite_state || edge > p.f_max * (1 + 1e-9) || tau_max > tau_b * (1 + 1e-9) ||
+                  e != eq || defect_f > 1e-9 * f_scale;
     }
     if (softened) ++count.softened;
     if (!broken) ++count.survived;
   }
-  std::printf("[measure] bond law: %d walks, %d bond steps, %d contact steps (%d sliding); walks: %d "
-              "softened, %d broke in tension, %d in shear, %d survived\n",
-              count.walks, count.steps, count.contact_steps, count.contact_sliding, count.softened,
-              count.tension, count.shear, count.survived);
+  std::printf(
+      "[measure] bond law: %d walks, %d bond steps, %d contact steps (%d sliding); walks: %d "
+      "softened, %d broke in tension, %d in shear, %d survived\n",
+      count.walks, count.steps, count.contact_steps, count.contact_sliding, count.softened,
+      count.tension, count.shear, count.survived);
   // The walks must reach every regime, or the properties above were never tested there.
   EXPECT_GT(count.tension, kWalks / 20);
   EXPECT_GT(count.shear, kWalks / 20);
@@ -296,7 +307,8 @@ TEST(Properties, ContactLawNeverPullsAndStaysWithinCoulomb) {
       ok = ok && fn >= 0 && std::abs(fn - kn * overlap) <= 1e-12 * kn * overlap &&
            fs <= mu * fn * (1 + 1e-12) + 1e-12 * fn;
     }
-    EXPECT_TRUE(ok) << where << ": overlap " << overlap << " fn " << fn << " fs " << fs << " mu " << mu;
+    EXPECT_TRUE(ok) << where << ": overlap " << overlap << " fn " << fn << " fs " << fs << " mu "
+                    << mu;
     failures += !ok;
   }
   std::printf("[measure] contact law: %d cases, %d touching, %d at the Coulomb limit\n", kCases,
@@ -356,33 +368,37 @@ TEST(Properties, PairLoadsAreEqualAndOppositeAndObjective) {
       const Real m_scale = f_scale * 2 * std::max(pair.ri, pair.rj);
       // Equal and opposite, and no net moment about the origin (forces at their lever arms).
       const Real df = (s.f[0] + s.f[1]).norm() / f_scale;
-      const Real dm = (s.t[0] + s.t[1] + x0[0].cross(s.f[0]) + x0[1].cross(s.f[1])).norm() / m_scale;
+      const Real dm =
+          (s.t[0] + s.t[1] + x0[0].cross(s.f[0]) + x0[1].cross(s.f[1])).norm() / m_scale;
       // Objective: the rotated, translated twin feels the rotated loads.
       Real dq = 0;
       for (Index k = 0; k < 2; ++k)
-        dq = std::max({dq, (t.f[k] - q * s.f[k]).norm() / f_scale, (t.t[k] - q * s.t[k]).norm() / m_scale});
+        dq = std::max(
+            {dq, (t.f[k] - q * s.f[k]).norm() / f_scale, (t.t[k] - q * s.t[k]).norm() / m_scale});
       worst_balance = std::max({worst_balance, df, dm});
       worst_objectivity = std::max(worst_objectivity, dq);
-      bool ok = finite(s.f[0]) && finite(s.f[1]) && finite(s.t[0]) && finite(s.t[1]) && df <= 1e-12 &&
-                dm <= 1e-12 && dq <= 1e-6 && s.bonds[0].broken == t.bonds[0].broken;
+      bool ok = finite(s.f[0]) && finite(s.f[1]) && finite(s.t[0]) && finite(s.t[1]) &&
+                df <= 1e-12 && dm <= 1e-12 && dq <= 1e-6 && s.bonds[0].broken == t.bonds[0].broken;
       if (s.bonds[0].broken) {
         // What is left is a contact: it pushes j away from i or does nothing, never pulls.
         ++contact_steps;
         const Vec3 n = (x0[1] - x0[0]).normalized();
         const Real fn = s.f[1].dot(n);
         const Real fs = (s.f[1] - n * fn).norm();
-        ok = ok && fn >= -1e-12 * f_scale && fs <= pair.material.mu * std::max(fn, 0.0) * (1 + 1e-9) + 1e-12 * f_scale;
+        ok = ok && fn >= -1e-12 * f_scale &&
+             fs <= pair.material.mu * std::max(fn, 0.0) * (1 + 1e-9) + 1e-12 * f_scale;
         EXPECT_GE(fn, -1e-12 * f_scale) << where << ": a broken bond pulls";
       }
-      EXPECT_TRUE(ok) << where << ": balance " << df << " " << dm << ", objectivity " << dq << ", broken "
-                      << s.bonds[0].broken << "/" << t.bonds[0].broken;
+      EXPECT_TRUE(ok) << where << ": balance " << df << " " << dm << ", objectivity " << dq
+                      << ", broken " << s.bonds[0].broken << "/" << t.bonds[0].broken;
       failures += !ok;
     }
     broke += sim.state().bonds[0].broken;
   }
-  std::printf("[measure] pair loads: %d walks (%d broke, %d contact steps): worst balance defect %.2e, "
-              "worst objectivity defect %.2e (rotated and translated by up to 0.87 m)\n",
-              kWalks, broke, contact_steps, worst_balance, worst_objectivity);
+  std::printf(
+      "[measure] pair loads: %d walks (%d broke, %d contact steps): worst balance defect %.2e, "
+      "worst objectivity defect %.2e (rotated and translated by up to 0.87 m)\n",
+      kWalks, broke, contact_steps, worst_balance, worst_objectivity);
   EXPECT_GT(broke, kWalks / 10);
   EXPECT_GT(contact_steps, 1000);
 }
@@ -421,10 +437,13 @@ TEST(Properties, ToolContactsNeverPullAndStayWithinCoulomb) {
       s.v[0] = random_vec(rng, 1e-3 * r / dt);
       s.w[0] = random_vec(rng, 1e-3 / dt);
       const Vec3 x0 = s.x[0];
-      const Vec3 origin = std::visit([](const auto& tl) { return tl.point; }, sim.model().tools[0]) +
-                          s.tool_offset[0];
-      Vec3 n = cylinder ? Vec3(x0 - origin - axis_or_normal * axis_or_normal.dot(x0 - origin)).normalized()
-                        : axis_or_normal;
+      const Vec3 origin =
+          std::visit([](const auto& tl) { return tl.point; }, sim.model().tools[0]) +
+          s.tool_offset[0];
+      Vec3 n =
+          cylinder
+              ? Vec3(x0 - origin - axis_or_normal * axis_or_normal.dot(x0 - origin)).normalized()
+              : axis_or_normal;
       sim.step();
       const Vec3 f = sim.state().f[0];
       const Real fn = f.dot(n), fs = (f - n * fn).norm();
@@ -435,12 +454,13 @@ TEST(Properties, ToolContactsNeverPullAndStayWithinCoulomb) {
                 (sim.state().tool_force[0] + f).norm() <= 1e-12 * f_scale;
       if (fn > 0) ++touching;
       if (fn > 0 && fs >= mu * fn * (1 - 1e-9)) ++sliding;
-      EXPECT_TRUE(ok) << where << ": fn " << fn << " fs " << fs << " mu " << mu << (cylinder ? " cylinder" : " plane");
+      EXPECT_TRUE(ok) << where << ": fn " << fn << " fs " << fs << " mu " << mu
+                      << (cylinder ? " cylinder" : " plane");
       failures += !ok;
     }
   }
-  std::printf("[measure] tool contacts: %d cases x 5 steps, %d touching, %d at the Coulomb limit\n", kCases,
-              touching, sliding);
+  std::printf("[measure] tool contacts: %d cases x 5 steps, %d touching, %d at the Coulomb limit\n",
+              kCases, touching, sliding);
   EXPECT_GT(touching, kCases);
   EXPECT_GT(sliding, kCases / 10);
 }

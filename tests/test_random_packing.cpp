@@ -71,7 +71,8 @@ TEST(RandomPacking, PorosityAndCoordinationOfADenseRandomPacking) {
   s.box = Vec3(0.100, 0.075, 0.150);
   const RandomPacking p = pack_random(s);
   const Real margin = s.d_max;
-  const Real interior = sampled_porosity(p, Vec3::Constant(margin), s.box - Vec3::Constant(margin), 100000);
+  const Real interior =
+      sampled_porosity(p, Vec3::Constant(margin), s.box - Vec3::Constant(margin), 100000);
   EXPECT_GT(interior, 0.35);
   EXPECT_LT(interior, 0.41);
   const auto bonds = touching_pairs(p.x, p.radius, kBondTolerance);
@@ -93,7 +94,8 @@ TEST(RandomPacking, FabricAnisotropyOfKnownDirectionSets) {
   EXPECT_NEAR(line.coordination, 4.0 / 3, 1e-12);
   // Bonds along the three axes: F = I / 3, isotropic.
   const std::vector<Vec3> y{Vec3::Zero(), Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(0, 0, 1)};
-  const PackingStats axes = packing_stats(y, std::vector<Real>(4, 0.5), {{0, 1}, {0, 2}, {0, 3}}, 10);
+  const PackingStats axes =
+      packing_stats(y, std::vector<Real>(4, 0.5), {{0, 1}, {0, 2}, {0, 3}}, 10);
   EXPECT_NEAR(axes.fabric_anisotropy, 0, 1e-12);
   EXPECT_NEAR(axes.porosity, 1 - 4 * (4.0 / 3 * kPi * 0.125) / 10, 1e-12);
 }
@@ -125,7 +127,8 @@ TEST(RandomPacking, MonodisperseAndLognormalSizes) {
     log_mean += std::log(2 * r);
   }
   // Median sqrt(d_min d_max), clipped symmetrically in ln D: the mean of ln D stays near it.
-  EXPECT_NEAR(log_mean / static_cast<Real>(p.radius.size()), std::log(std::sqrt(s.d_min * s.d_max)), 0.05);
+  EXPECT_NEAR(log_mean / static_cast<Real>(p.radius.size()), std::log(std::sqrt(s.d_min * s.d_max)),
+              0.05);
 }
 
 TEST(RandomPacking, BondedPackingLeftAloneStaysAtRest) {
@@ -138,7 +141,8 @@ TEST(RandomPacking, BondedPackingLeftAloneStaysAtRest) {
   sim.set_dt(1e-7);
   for (int k = 0; k < 200; ++k) sim.step();
   Real moved = 0;
-  for (size_t i = 0; i < p.x.size(); ++i) moved = std::max(moved, (sim.state().x[i] - p.x[i]).norm());
+  for (size_t i = 0; i < p.x.size(); ++i)
+    moved = std::max(moved, (sim.state().x[i] - p.x[i]).norm());
   EXPECT_LT(moved, 1e-12 * small_box().d_min);
   EXPECT_EQ(sim.state().broken_tension + sim.state().broken_shear, 0);
 }

@@ -66,7 +66,7 @@ TEST(Scenes, Eq10StressIsLoadOverNominalSection) {
   dem::CompressionScene c;
   c.section = dem::SectionRule::Nominal;
   const dem::SceneSetup s = dem::setup_compression(c);
-  const Real P = 18000;  // N
+  const Real P = 18000;                                            // N
   EXPECT_NEAR(P * s.stress_per_force, P / (0.100 * 0.075), 1e-9);  // 2.4 MPa
   EXPECT_NEAR(1e-3 * s.gauge_length * s.strain_per_displacement, 1e-3, 1e-15);
 }
@@ -104,15 +104,17 @@ TEST(Scenes, BendingSectionRules) {
     dem::SectionRule rule;
     Real b1, h1;
   };
-  for (const Expect& e : {Expect{dem::SectionRule::Nominal, 0.052, 0.060},
-                          Expect{dem::SectionRule::Envelope, 4 * layer + D, 4 * row + D / (2 * std::sqrt(3.0)) + D},
-                          Expect{dem::SectionRule::Tributary, 5 * layer, 5 * row}}) {
+  for (const Expect& e :
+       {Expect{dem::SectionRule::Nominal, 0.052, 0.060},
+        Expect{dem::SectionRule::Envelope, 4 * layer + D, 4 * row + D / (2 * std::sqrt(3.0)) + D},
+        Expect{dem::SectionRule::Tributary, 5 * layer, 5 * row}}) {
     b.section = e.rule;
     const dem::SceneSetup s = dem::setup_bending(b);
     EXPECT_EQ(s.section, e.rule);
     EXPECT_NEAR(s.section_width, e.b1, 1e-12) << dem::to_string(e.rule);
     EXPECT_NEAR(s.section_height, e.h1, 1e-12) << dem::to_string(e.rule);
-    EXPECT_NEAR(s.stress_per_force, 1.5 * b.span / (e.b1 * e.h1 * e.h1), 1e-6) << dem::to_string(e.rule);
+    EXPECT_NEAR(s.stress_per_force, 1.5 * b.span / (e.b1 * e.h1 * e.h1), 1e-6)
+        << dem::to_string(e.rule);
   }
 }
 
@@ -150,7 +152,8 @@ TEST(Scenes, BendingBeamSpanAndEq11) {
 // Whether the mirror image about x = c of every centre is a centre (to 1e-6 D).
 bool mirror_symmetric(const std::vector<dem::Vec3>& x, Real c, Real d) {
   const auto key = [d](const dem::Vec3& p) {
-    return std::array<long long, 3>{std::llround(p.x() / (1e-6 * d)), std::llround(p.y() / (1e-6 * d)),
+    return std::array<long long, 3>{std::llround(p.x() / (1e-6 * d)),
+                                    std::llround(p.y() / (1e-6 * d)),
                                     std::llround(p.z() / (1e-6 * d))};
   };
   std::set<std::array<long long, 3>> keys;
@@ -173,14 +176,15 @@ std::vector<dem::Vec3> touched(const dem::SceneSetup& s, const dem::Cylinder& cy
 
 TEST(Scenes, BendingSampleAndToolsAreMirrorSymmetricAboutTheNose) {
   for (const dem::Lattice lattice : {dem::Lattice::HCP, dem::Lattice::FCC})
-    for (const dem::BendingStacking stacking : {dem::BendingStacking::Width, dem::BendingStacking::Height})
+    for (const dem::BendingStacking stacking :
+         {dem::BendingStacking::Width, dem::BendingStacking::Height})
       for (const Real d : {0.016, 0.012, 0.010, 0.008}) {
         dem::BendingScene b;
         b.lattice = lattice;
         b.stacking = stacking;
         b.diameter = d;
-        SCOPED_TRACE(std::to_string(static_cast<int>(lattice)) + " " + std::to_string(static_cast<int>(stacking)) +
-                     " D " + std::to_string(d));
+        SCOPED_TRACE(std::to_string(static_cast<int>(lattice)) + " " +
+                     std::to_string(static_cast<int>(stacking)) + " D " + std::to_string(d));
         const dem::SceneSetup s = dem::setup_bending(b);
         const auto& left = std::get<dem::Cylinder>(s.tools[0]);
         const auto& right = std::get<dem::Cylinder>(s.tools[1]);
@@ -270,7 +274,8 @@ TEST(Scenes, SymmetricBeamIsNotPushedAlongItsLength) {
   // Its 200 mm span is nearest 7 D = 210 mm, which would put the supports under the outermost
   // spheres (7 D between them); 6 D keeps them D/2 inside.
   EXPECT_NEAR(dem::setup_bending(small_beam()).span, 6 * small_beam().diameter, 1e-12);
-  for (const dem::BendingSupports supports : {dem::BendingSupports::Fixed, dem::BendingSupports::Roller}) {
+  for (const dem::BendingSupports supports :
+       {dem::BendingSupports::Fixed, dem::BendingSupports::Roller}) {
     dem::BendingScene b = small_beam();
     b.supports = supports;
     dem::RunOptions o;
@@ -292,7 +297,8 @@ TEST(Scenes, SymmetricBeamIsNotPushedAlongItsLength) {
       // its length by about 1e-6 D. With the tools at the centroid of the full lattice instead,
       // this beam drifted 2.1 mm (0.07 D) before its first break, under a net horizontal tool
       // force of 4.5 % of P_max (14 % on rollers).
-      EXPECT_NEAR(centre_x(snap), centre_x(r.snapshots.front()), 1e-5 * b.diameter) << "step " << snap.step;
+      EXPECT_NEAR(centre_x(snap), centre_x(r.snapshots.front()), 1e-5 * b.diameter)
+          << "step " << snap.step;
       ++checked;
     }
     EXPECT_GT(checked, 10);
@@ -313,13 +319,14 @@ TEST(Scenes, BreakLocationsAreCountedAgainstTheScenesFailureZones) {
   r.curve.time = {0, 2};
   r.curve.displacement = {0, 2 * delta};
   const auto at = [](dem::Step step, Real x, Real z) {
-    return dem::BreakEvent{step, static_cast<Real>(step), dem::BreakMode::Tension, 0, dem::Vec3(x, 0, z)};
+    return dem::BreakEvent{step, static_cast<Real>(step), dem::BreakMode::Tension, 0,
+                           dem::Vec3(x, 0, z)};
   };
-  r.breaks = {at(1, c + 0.9 * h, mid - delta - 1e-4),   // tension zone
-              at(1, c - 0.9 * h, mid - delta + 1e-4),   // above the displaced neutral axis
-              at(1, c + 1.1 * h, z_lo),                  // too far from mid-span
-              at(1, c, z_lo),                            // tension zone
-              at(2, c, z_lo)};                           // after the peak
+  r.breaks = {at(1, c + 0.9 * h, mid - delta - 1e-4),  // tension zone
+              at(1, c - 0.9 * h, mid - delta + 1e-4),  // above the displaced neutral axis
+              at(1, c + 1.1 * h, z_lo),                // too far from mid-span
+              at(1, c, z_lo),                          // tension zone
+              at(2, c, z_lo)};                         // after the peak
   dem::locate_breaks(beam, 1, r);
   EXPECT_EQ(r.breaks_before_peak, 4);
   EXPECT_DOUBLE_EQ(r.tension_zone_break_fraction, 0.5);
@@ -370,7 +377,8 @@ TEST(Scenes, RunsReportTheScaledToolSpeeds) {
   const dem::Result fixed = dem::simulate(c, m, dem::RunOptions{});
   EXPECT_EQ(fixed.loading_speed, c.loading_speed);
   // The approach cap v sqrt(E rho) / sigma_n^b <= 0.065 binds at a fixed speed.
-  EXPECT_NEAR(fixed.approach_speed, 0.065 * m.sigma_n / std::sqrt(m.youngs_modulus * m.density), 1e-12);
+  EXPECT_NEAR(fixed.approach_speed, 0.065 * m.sigma_n / std::sqrt(m.youngs_modulus * m.density),
+              1e-12);
   EXPECT_GT(scaled.steps, fixed.steps);  // the weaker bond now loads more slowly
 }
 

@@ -36,13 +36,16 @@ TEST(Schema, ReferenceIsCurrent) {
   ASSERT_EQ(o.code, 0) << o.err;
   const std::string expected = cli::read_file(out);
   const fs::path checked_in = fs::path(ICEDEM_SOURCE_DIR) / "docs" / "reference.md";
-  if (std::getenv("ICEDEM_UPDATE_EXAMPLES")) std::ofstream(checked_in, std::ios::binary) << expected;
+  if (std::getenv("ICEDEM_UPDATE_EXAMPLES"))
+    std::ofstream(checked_in, std::ios::binary) << expected;
   EXPECT_EQ(cli::read_file(fs::path(ICEDEM_SOURCE_DIR) / "docs" / "reference.md"), expected)
-      << "docs/reference.md is stale: run `icedem reference --out docs/reference.md` (or ICEDEM_UPDATE_EXAMPLES=1)";
+      << "docs/reference.md is stale: run `icedem reference --out docs/reference.md` (or "
+         "ICEDEM_UPDATE_EXAMPLES=1)";
   // Every kind of input file has its section, and ranges appear in file units.
-  for (const char* part : {"## Run configuration", "## Calibration file", "## Sweep file", "## Pairs table",
-                           "`material.E_GPa` | GPa | [0.001, 1000] GPa", "`targets.sigma_c_MPa` | MPa",
-                           "`bending.span_mm` | mm | (0, length_mm) mm"})
+  for (const char* part :
+       {"## Run configuration", "## Calibration file", "## Sweep file", "## Pairs table",
+        "`material.E_GPa` | GPa | [0.001, 1000] GPa", "`targets.sigma_c_MPa` | MPa",
+        "`bending.span_mm` | mm | (0, length_mm) mm"})
     EXPECT_TRUE(has(expected, part)) << part;
 }
 
@@ -57,15 +60,18 @@ TEST(Schema, CalibrationExampleIsCurrent) {
   if (std::getenv("ICEDEM_UPDATE_EXAMPLES"))
     std::ofstream(example, std::ios::binary) << text.substr(0, body + 2) + expected;
   EXPECT_EQ(cli::read_file(example).substr(body + 2), expected)
-      << "examples/calibrate.toml is stale; regenerate it with ICEDEM_UPDATE_EXAMPLES=1 tests/test_schema";
+      << "examples/calibrate.toml is stale; regenerate it with ICEDEM_UPDATE_EXAMPLES=1 "
+         "tests/test_schema";
 }
 
 TEST(Schema, AbsurdTargetInACalibrationFileExits2) {
   const fs::path f = write("absurd.toml", "[targets]\nsigma_c_MPa = 1e300\nsigma_f_MPa = 1.0\n");
   const cli::Output o = cli::icedem("calibrate " + f.string() + " --print-config", dir());
   EXPECT_EQ(o.code, 2) << o.err;
-  EXPECT_TRUE(has(o.err, f.string() + ":2:15: targets.sigma_c_MPa: targets.sigma_c_MPa = 1e+300 is out of range "
-                                      "(allowed: 0 (off) or [0.001, 1000] MPa)"))
+  EXPECT_TRUE(
+      has(o.err, f.string() +
+                     ":2:15: targets.sigma_c_MPa: targets.sigma_c_MPa = 1e+300 is out of range "
+                     "(allowed: 0 (off) or [0.001, 1000] MPa)"))
       << o.err;
 }
 
@@ -79,13 +85,16 @@ TEST(Schema, AbsurdPairExits2NamingFileRowAndRange) {
   const fs::path f = write("pairs.csv", "id,sigma_c_MPa,sigma_f_MPa\nok,2.5,1.0\nbad,1e300,1.0\n");
   const cli::Output o = cli::icedem("invert " + f.string(), dir());
   EXPECT_EQ(o.code, 2) << o.err;
-  EXPECT_TRUE(has(o.err, f.string() + ":3:0: sigma_c_MPa: line 3: sigma_c_MPa = 1e300 is out of range (allowed: "
-                                      "[0.001, 1000] MPa)"))
+  EXPECT_TRUE(
+      has(o.err, f.string() +
+                     ":3:0: sigma_c_MPa: line 3: sigma_c_MPa = 1e300 is out of range (allowed: "
+                     "[0.001, 1000] MPa)"))
       << o.err;
 }
 
 TEST(Schema, TomlQuoteReadsBack) {
-  for (const std::string s : {"plain", "a \"quoted\" word", "back\\slash", "tab\there", "new\nline", "bell\x07"}) {
+  for (const std::string s :
+       {"plain", "a \"quoted\" word", "back\\slash", "tab\there", "new\nline", "bell\x07"}) {
     const toml::table t = toml::parse("v = " + io::toml_quote(s));
     EXPECT_EQ(t["v"].value<std::string>(), s) << io::toml_quote(s);
   }
@@ -95,9 +104,11 @@ TEST(Schema, EditDistanceFoldsCase) {
   EXPECT_EQ(io::edit_distance("E_GPA", "E_GPa"), 0u);
   EXPECT_EQ(io::edit_distance("max_evals", "max_evaluations"), 6u);
   EXPECT_EQ(io::edit_distance("", "abc"), 3u);
-  const std::vector<std::string> known = {"method.max_evaluations", "method.threads", "targets.ratio"};
+  const std::vector<std::string> known = {"method.max_evaluations", "method.threads",
+                                          "targets.ratio"};
   EXPECT_EQ(io::suggestions("method.thread", known), std::vector<std::string>{"method.threads"});
-  EXPECT_EQ(io::suggestions("method.max_evals", known), std::vector<std::string>{"method.max_evaluations"});
+  EXPECT_EQ(io::suggestions("method.max_evals", known),
+            std::vector<std::string>{"method.max_evaluations"});
   EXPECT_TRUE(io::suggestions("nothing.like.it", known).empty());
 }
 

@@ -719,8 +719,9 @@ TEST(Simulation, ToolShearSpringTurnsWithTheNormalOfARollingSphere) {
     worst_magnitude = std::max(worst_magnitude, std::abs(shear.norm() - f0) / f0);
     worst_direction = std::max(worst_direction, (shear - f0 * tangent(phi)).norm() / f0);
   }
-  std::printf("[measure] rolling a quarter turn: spring magnitude defect %.2e, direction defect %.2e\n",
-              worst_magnitude, worst_direction);
+  std::printf(
+      "[measure] rolling a quarter turn: spring magnitude defect %.2e, direction defect %.2e\n",
+      worst_magnitude, worst_direction);
   EXPECT_LT(worst_magnitude, 1e-9);
   EXPECT_LT(worst_direction, 1e-4);
 }
@@ -742,9 +743,10 @@ TEST(Simulation, EnergyBalanceClosesWithTheToolSprings) {
   EXPECT_EQ(r.broken_tension + r.broken_shear, 0);
   ASSERT_GT(r.work_input, 0);
   const Real held = r.kinetic_energy + r.strain_energy;
-  std::printf("[measure] undamped compression: work %.6e J, kinetic %.6e J + strain %.6e J, "
-              "balance error %.2e\n",
-              r.work_input, r.kinetic_energy, r.strain_energy, (held - r.work_input) / r.work_input);
+  std::printf(
+      "[measure] undamped compression: work %.6e J, kinetic %.6e J + strain %.6e J, "
+      "balance error %.2e\n",
+      r.work_input, r.kinetic_energy, r.strain_energy, (held - r.work_input) / r.work_input);
   EXPECT_LT(std::abs(held - r.work_input), 1e-3 * r.work_input);
 }
 

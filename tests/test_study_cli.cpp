@@ -23,16 +23,22 @@ std::vector<std::string> split(const std::string& s, char sep) {
 TEST(StudyCli, AccuracyStudyOnATinyBlock) {
   const auto dir = cli::temp_dir("test_study_cli");
   const auto csv = dir / "accuracy.csv";
-  const cli::Output o = cli::icedem("study accuracy --group compression --replicates 2 --jobs 2"
-                                    " --set compression.diameter_mm=40 --set bending.diameter_mm=30"
-                                    " --csv " + csv.string(), dir);
+  const cli::Output o = cli::icedem(
+      "study accuracy --group compression --replicates 2 --jobs 2"
+      " --set compression.diameter_mm=40 --set bending.diameter_mm=30"
+      " --csv " +
+          csv.string(),
+      dir);
   ASSERT_EQ(o.code, 0) << o.err;
-  EXPECT_NE(o.out.find("| compression | reference (slow, dt 0.4) (ref) |"), std::string::npos) << o.out;
+  EXPECT_NE(o.out.find("| compression | reference (slow, dt 0.4) (ref) |"), std::string::npos)
+      << o.out;
   EXPECT_NE(o.out.find("2 replicates per case"), std::string::npos) << o.out;
 
   const std::vector<std::string> lines = split(cli::read_file(csv), '\n');
   ASSERT_GE(lines.size(), 2u);
-  EXPECT_EQ(lines[0], "group,case,scene,mean_MPa,std_MPa,relative_to_reference,steps,wall_s,cpu_s,failed,values_MPa");
+  EXPECT_EQ(lines[0],
+            "group,case,scene,mean_MPa,std_MPa,relative_to_reference,steps,wall_s,cpu_s,failed,"
+            "values_MPa");
   EXPECT_EQ(lines.size(), 19u) << "a header and the 18 compression cases";
   for (size_t k = 1; k < lines.size(); ++k) {
     // Fields counted from the end: a case label may hold a comma ("reference (slow, dt 0.4)").
@@ -40,13 +46,14 @@ TEST(StudyCli, AccuracyStudyOnATinyBlock) {
     ASSERT_GE(f.size(), 11u) << lines[k];
     const size_t n = f.size();
     EXPECT_EQ(f[0], "compression");
-    EXPECT_EQ(f[n - 9], "compression") << lines[k];  // scene
-    EXPECT_GT(std::stod(f[n - 8]), 0) << lines[k];    // mean strength
-    EXPECT_GT(std::stod(f[n - 5]), 100) << lines[k];  // steps
-    EXPECT_GE(std::stod(f[n - 3]), 0) << lines[k];    // CPU time
-    EXPECT_EQ(f[n - 2], "0") << lines[k];             // no replicate failed
+    EXPECT_EQ(f[n - 9], "compression") << lines[k];          // scene
+    EXPECT_GT(std::stod(f[n - 8]), 0) << lines[k];           // mean strength
+    EXPECT_GT(std::stod(f[n - 5]), 100) << lines[k];         // steps
+    EXPECT_GE(std::stod(f[n - 3]), 0) << lines[k];           // CPU time
+    EXPECT_EQ(f[n - 2], "0") << lines[k];                    // no replicate failed
     EXPECT_EQ(split(f[n - 1], ';').size(), 2u) << lines[k];  // both replicates' values
-    if (lines[k].rfind("compression,reference (slow, dt 0.4),", 0) == 0) EXPECT_EQ(std::stod(f[n - 6]), 0);
+    if (lines[k].rfind("compression,reference (slow, dt 0.4),", 0) == 0)
+      EXPECT_EQ(std::stod(f[n - 6]), 0);
   }
 }
 
@@ -58,18 +65,23 @@ TEST(StudyCli, ParticleSizeStudyOnCoarseSizes) {
   const auto dir = cli::temp_dir("test_study_cli_size");
   const auto csv = dir / "sections.csv";
   const cli::Output o = cli::icedem(
-      "study particle-size --jobs 2 --case \"D 20 mm\" --case \"D 14 mm\" --case \"D 16 mm\" --case \"D 12 mm\""
+      "study particle-size --jobs 2 --case \"D 20 mm\" --case \"D 14 mm\" --case \"D 16 mm\" "
+      "--case \"D 12 mm\""
       " --set compression.height_mm=100 --set compression.a1_mm=60 --set compression.a2_mm=45"
-      " --set bending.length_mm=250 --set bending.span_mm=192 --sections-csv " + csv.string(), dir);
+      " --set bending.length_mm=250 --set bending.span_mm=192 --sections-csv " +
+          csv.string(),
+      dir);
   ASSERT_EQ(o.code, 0) << o.err;
-  for (const char* row : {"| compression | nominal | 2 |", "| compression | tributary | 2 |", "| bending | envelope | 2 |",
-                          "| bending | tributary | 2 |"})
+  for (const char* row : {"| compression | nominal | 2 |", "| compression | tributary | 2 |",
+                          "| bending | envelope | 2 |", "| bending | tributary | 2 |"})
     EXPECT_NE(o.out.find(row), std::string::npos) << row << " in " << o.out;
   EXPECT_NE(o.out.find("1 replicates per case"), std::string::npos) << o.out;
   const std::vector<std::string> lines = split(cli::read_file(csv), '\n');
   ASSERT_EQ(lines.size(), 1u + 4 * 3) << "a header, then 4 runs x 3 rules";
-  EXPECT_EQ(lines[0], "group,case,scene,diameter_mm,replicate,section,sigma_MPa,peak_force_N,section_width_mm,"
-                      "section_height_mm,particles,steps,cpu_s");
+  EXPECT_EQ(
+      lines[0],
+      "group,case,scene,diameter_mm,replicate,section,sigma_MPa,peak_force_N,section_width_mm,"
+      "section_height_mm,particles,steps,cpu_s");
   for (size_t k = 1; k < lines.size(); ++k) {
     const std::vector<std::string> f = split(lines[k], ',');
     ASSERT_EQ(f.size(), 13u) << lines[k];
@@ -84,7 +96,8 @@ TEST(StudyCli, ParticleSizeStudyOnCoarseSizes) {
 TEST(StudyCli, UnknownStudyAndBadOverrideExit2) {
   const auto dir = cli::temp_dir("test_study_cli_bad");
   EXPECT_EQ(cli::icedem("study nonesuch", dir).code, 2);
-  const cli::Output o = cli::icedem("study accuracy --group compression --set compression.diameter_mm=-1", dir);
+  const cli::Output o =
+      cli::icedem("study accuracy --group compression --set compression.diameter_mm=-1", dir);
   EXPECT_EQ(o.code, 2) << o.err;
 }
 

@@ -13,9 +13,9 @@
 #include <fstream>
 #include <thread>
 
+#include "io/table_file.h"
 #include "study/sweep.h"
 #include "study/sweep_runner.h"
-#include "io/table_file.h"
 #include "tests/test_dir.h"
 
 namespace fs = std::filesystem;
@@ -267,8 +267,10 @@ section = "nominal"
 )");
   const cal::Sweep s = cal::load_sweep(file, "envelope");
   ASSERT_EQ(s.runs.size(), 2u);
-  EXPECT_EQ(std::get<dem::CompressionScene>(s.runs[0].config.scene).section, dem::SectionRule::Envelope);
-  EXPECT_EQ(std::get<dem::BendingScene>(s.runs[1].config.scene).section, dem::SectionRule::Envelope);
+  EXPECT_EQ(std::get<dem::CompressionScene>(s.runs[0].config.scene).section,
+            dem::SectionRule::Envelope);
+  EXPECT_EQ(std::get<dem::BendingScene>(s.runs[1].config.scene).section,
+            dem::SectionRule::Envelope);
   EXPECT_NE(s.fingerprint, cal::load_sweep(file).fingerprint);
 }
 

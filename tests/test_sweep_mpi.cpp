@@ -11,9 +11,9 @@
 #include <fstream>
 #include <sstream>
 
+#include "io/table_file.h"
 #include "study/sweep.h"
 #include "study/sweep_runner.h"
-#include "io/table_file.h"
 #include "tests/mpi_launch.h"
 #include "tests/test_dir.h"
 
@@ -112,9 +112,9 @@ TEST_F(SweepMpi, RanksGiveTheThreadedTable) {
 
   // Three ranks, two threads on each worker, none computing on rank 0.
   const std::string three = path("np3.h5");
-  ASSERT_EQ(run({3, {}, {"sweep", file, "--out", three, "--jobs", "2", "--master-jobs", "0"},
-                 "", log}),
-            0)
+  ASSERT_EQ(
+      run({3, {}, {"sweep", file, "--out", three, "--jobs", "2", "--master-jobs", "0"}, "", log}),
+      0)
       << slurp(log);
   expect_same_table(ref, three);
   EXPECT_NE(slurp(log).find("3 MPI ranks"), std::string::npos) << slurp(log);
@@ -154,7 +154,8 @@ TEST_F(SweepMpi, KilledJobResumesToTheSameTable) {
   // rank 0 that computes could finish the table before the worker reaches its 3rd run.
   for (const std::string kill : {"0:3", "1:3"}) {
     const std::string out = path("killed_" + kill.substr(0, 1) + ".h5");
-    const int rc = run({2, {}, {"sweep", file, "--out", out, "--quiet", "--master-jobs", "0"}, kill, log});
+    const int rc =
+        run({2, {}, {"sweep", file, "--out", out, "--quiet", "--master-jobs", "0"}, kill, log});
     EXPECT_NE(rc, 0) << "kill " << kill << ": " << slurp(log);
     const std::size_t rows = table_rows(out);
     EXPECT_GE(rows, kill == "0:3" ? 3u : 1u) << kill;
@@ -183,8 +184,7 @@ TEST_F(SweepMpi, KilledWorkersRunIsReassigned) {
   const std::string out = path("out.h5"), log = path("log");
   const int rc = run({3,
                       {"--enable-recovery", "--mca", "orte_abort_on_non_zero_status", "0"},
-                      {"sweep", file, "--out", out, "--mpi-heartbeat", "0.1", "--mpi-timeout",
-                       "2"},
+                      {"sweep", file, "--out", out, "--mpi-heartbeat", "0.1", "--mpi-timeout", "2"},
                       // Its first run: on an idle machine the others finish the 8 runs before
                       // rank 2 would receive a second one (seen on a clean-clone check).
                       "2:1",

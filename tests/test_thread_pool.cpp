@@ -26,7 +26,8 @@ TEST(ThreadPool, MapIsInIndexOrderWhateverTheThreadCount) {
   for (int threads : {1, 2, 3, 8, 1000}) {
     const std::vector<double> got = parallel::map_indices(n, threads, value);
     ASSERT_EQ(got.size(), n);
-    for (std::size_t i = 0; i < n; ++i) EXPECT_EQ(got[i], expected[i]) << threads << " threads, " << i;
+    for (std::size_t i = 0; i < n; ++i)
+      EXPECT_EQ(got[i], expected[i]) << threads << " threads, " << i;
   }
 }
 
@@ -35,7 +36,8 @@ TEST(ThreadPool, EveryIndexRunsExactlyOnce) {
   for (int threads : {1, 4, 16}) {
     std::vector<std::atomic<int>> calls(n);
     parallel::for_each_index(n, threads, [&](std::size_t i) { ++calls[i]; });
-    for (std::size_t i = 0; i < n; ++i) EXPECT_EQ(calls[i].load(), 1) << threads << " threads, " << i;
+    for (std::size_t i = 0; i < n; ++i)
+      EXPECT_EQ(calls[i].load(), 1) << threads << " threads, " << i;
   }
 }
 

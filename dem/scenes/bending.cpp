@@ -53,7 +53,8 @@ Real make_mirror_symmetric(std::vector<Vec3>& lat, int n_row, Real d) {
   size_t best_kept = 0;
   for (long c = (h_lo + h_hi) / 2 - 1; c <= (h_lo + h_hi + 1) / 2 + 1; ++c) {
     const size_t n = kept(2 * c, nullptr);
-    if (n > best_kept || (n == best_kept && std::abs(2 * c - h_lo - h_hi) < std::abs(best - h_lo - h_hi))) {
+    if (n > best_kept ||
+        (n == best_kept && std::abs(2 * c - h_lo - h_hi) < std::abs(best - h_lo - h_hi))) {
       best = 2 * c;
       best_kept = n;
     }
@@ -74,8 +75,9 @@ SceneSetup setup_bending(const BendingScene& b, const Imperfection& imp) {
   // Lattice axes (row, rows, layers): rows run along the beam (x). Layers stack across the
   // width (y) or vertically (z).
   const bool layers_across_width = b.stacking == BendingStacking::Width;
-  const std::array<Real, 3> box = layers_across_width ? std::array<Real, 3>{b.length, b.height, b.width}
-                                                      : std::array<Real, 3>{b.length, b.width, b.height};
+  const std::array<Real, 3> box = layers_across_width
+                                      ? std::array<Real, 3>{b.length, b.height, b.width}
+                                      : std::array<Real, 3>{b.length, b.width, b.height};
   s.counts = counts_for_box(b.lattice, b.diameter, box);
   std::vector<Vec3> lat = lattice_positions(b.lattice, b.diameter, s.counts);
   // The sample is made mirror-symmetric about the plane of the nose before the jitter, so that
@@ -103,7 +105,9 @@ SceneSetup setup_bending(const BendingScene& b, const Imperfection& imp) {
   const Real half_length = (x_hi - x_lo) / 2;  // x_hi - xc = xc - x_lo
   if (b.span / 2 > half_length + b.diameter / 4)
     throw ParameterError("span", b.span,  // the lattice length, to the micrometre
-                         open_closed(0, std::round((x_hi - x_lo) * 1e6) / 1e6).in("m").because("the lattice length"));
+                         open_closed(0, std::round((x_hi - x_lo) * 1e6) / 1e6)
+                             .in("m")
+                             .because("the lattice length"));
   const Real n_max = std::floor((2 * half_length - b.diameter) / b.diameter + 1e-9);
   const Real n_span = std::max<Real>(1, std::min(n_max, std::round(b.span / b.diameter)));
   s.span_requested = b.span;
@@ -125,8 +129,10 @@ SceneSetup setup_bending(const BendingScene& b, const Imperfection& imp) {
   // Eq. 11's b1 x h1 under the section rule (docs/model.md 5.6).
   const int n_width = layers_across_width ? s.counts[2] : s.counts[1];
   const int n_height = layers_across_width ? s.counts[1] : s.counts[2];
-  const Real pitch_width = b.diameter * (layers_across_width ? std::sqrt(2.0 / 3) : std::sqrt(3.0) / 2);
-  const Real pitch_height = b.diameter * (layers_across_width ? std::sqrt(3.0) / 2 : std::sqrt(2.0 / 3));
+  const Real pitch_width =
+      b.diameter * (layers_across_width ? std::sqrt(2.0 / 3) : std::sqrt(3.0) / 2);
+  const Real pitch_height =
+      b.diameter * (layers_across_width ? std::sqrt(3.0) / 2 : std::sqrt(2.0 / 3));
   const SectionChoices sections{{b.width, b.height},
                                 {hi.y() - lo.y() + b.diameter, hi.z() - lo.z() + b.diameter},
                                 {n_width * pitch_width, n_height * pitch_height}};

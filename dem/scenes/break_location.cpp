@@ -39,7 +39,8 @@ void locate_breaks(const SceneSetup& s, Step peak_step, Result& r) {
       in_zone += e.position.z() < neutral_z && std::abs(e.position.x() - tool0.x()) <= beam_height;
     }
     if (r.breaks_before_peak > 0)
-      r.tension_zone_break_fraction = static_cast<Real>(in_zone) / static_cast<Real>(r.breaks_before_peak);
+      r.tension_zone_break_fraction =
+          static_cast<Real>(in_zone) / static_cast<Real>(r.breaks_before_peak);
   } else {
     // Platens: every plane tool, the loading one displaced against its load direction.
     for (const BreakEvent& e : r.breaks) {

@@ -15,7 +15,8 @@ SceneSetup setup_compression(const CompressionScene& c, const Imperfection& imp)
   // Lattice axes (row, rows, layers) = (x, y, z): layers stack along the loading axis z.
   const bool random = c.lattice == Lattice::Random;
   if (random) {
-    place_random_packing(s, Vec3(c.a1, c.a2, c.height), c.diameter, c.size_ratio, c.size_distribution, imp.seed);
+    place_random_packing(s, Vec3(c.a1, c.a2, c.height), c.diameter, c.size_ratio,
+                         c.size_distribution, imp.seed);
   } else {
     s.counts = counts_for_box(c.lattice, c.diameter, {c.a1, c.a2, c.height});
     s.x = lattice_positions(c.lattice, c.diameter, s.counts);
@@ -33,7 +34,8 @@ SceneSetup setup_compression(const CompressionScene& c, const Imperfection& imp)
   // Plates touch the outermost spheres with zero gap: no seating phase to simulate. A random
   // packing was packed against these planes, so its faces are seated.
   s.tools.push_back(Plane{Vec3(0, 0, surface_lo.z()), Vec3::UnitZ(), Vec3::Zero()});
-  s.tools.push_back(Plane{Vec3(0, 0, surface_hi.z()), -Vec3::UnitZ(), Vec3(0, 0, -c.loading_speed)});
+  s.tools.push_back(
+      Plane{Vec3(0, 0, surface_hi.z()), -Vec3::UnitZ(), Vec3(0, 0, -c.loading_speed)});
   s.loading_tool = 1;
   s.load_direction = Vec3::UnitZ();  // the particles push the top plate up
   // Eq. 10's a1 x a2 under the section rule (docs/model.md 5.6). A zero nominal size (a one-row
@@ -43,7 +45,9 @@ SceneSetup setup_compression(const CompressionScene& c, const Imperfection& imp)
   const SectionChoices sections{
       nominal,
       {surface_hi.x() - surface_lo.x(), surface_hi.y() - surface_lo.y()},
-      random ? nominal : SectionSides{s.counts[0] * c.diameter, s.counts[1] * c.diameter * std::sqrt(3.0) / 2}};
+      random
+          ? nominal
+          : SectionSides{s.counts[0] * c.diameter, s.counts[1] * c.diameter * std::sqrt(3.0) / 2}};
   s.section = c.section;
   s.section_width = sections.pick(c.section).width;
   s.section_height = sections.pick(c.section).height;

@@ -9,32 +9,33 @@
 #include "dem/model.h"
 #include "dem/packing.h"
 #include "dem/params.h"
-#include "dem/result.h"
 #include "dem/random_packing.h"
+#include "dem/result.h"
 
 namespace dem {
 
 struct SceneSetup {
   std::string name;
-  Real diameter = 0;            // [m]
-  Counts counts{};              // lattice counts (row, rows, layers)
-  std::vector<Vec3> x;          // sphere centres [m]
-  std::vector<Real> radius;     // [m]
+  Real diameter = 0;         // [m]
+  Counts counts{};           // lattice counts (row, rows, layers)
+  std::vector<Vec3> x;       // sphere centres [m]
+  std::vector<Real> radius;  // [m]
   std::vector<Tool> tools;
-  Index loading_tool = 0;       // the moving tool; its reaction along load_direction is P
+  Index loading_tool = 0;  // the moving tool; its reaction along load_direction is P
   Vec3 load_direction = Vec3::UnitZ();
-  Vec3 beam_axis = Vec3::Zero();  // bending: along the beam (unit); zero for compression
-  Real stress_per_force = 0;    // sigma = P x this (Eq. 10 or 11) [1/m^2]
-  Real strain_per_displacement = 0;  // compression: 1 / H1 [1/m]; bending: 0
-  Real modulus_per_stiffness = 0;    // modulus = this x dP/d(displacement) [1/m]
-  Real default_max_displacement = 0; // [m]
-  Real loading_speed = 0;            // [m/s]
-  Real approach_speed = 0;           // before the first bond softens [m/s]
+  Vec3 beam_axis = Vec3::Zero();      // bending: along the beam (unit); zero for compression
+  Real stress_per_force = 0;          // sigma = P x this (Eq. 10 or 11) [1/m^2]
+  Real strain_per_displacement = 0;   // compression: 1 / H1 [1/m]; bending: 0
+  Real modulus_per_stiffness = 0;     // modulus = this x dP/d(displacement) [1/m]
+  Real default_max_displacement = 0;  // [m]
+  Real loading_speed = 0;             // [m/s]
+  Real approach_speed = 0;            // before the first bond softens [m/s]
   // Geometry kept for reports. The section is the one stress_per_force divides by: for
   // compression the two sides of the loaded face (a1, a2), for bending b1 and h1.
   SectionRule section = SectionRule::Tributary;
   Real section_width = 0, section_height = 0, span = 0, gauge_length = 0;  // [m]
-  Real span_requested = 0;  // bending: the span asked for; `span` is the nearest whole number of D [m]
+  Real span_requested =
+      0;  // bending: the span asked for; `span` is the nearest whole number of D [m]
   // Bonds join spheres whose gap is below this fraction of their radius sum.
   Real bond_gap = 1e-6;
   Real box_volume = 0;  // the nominal sample box, for the porosity [m^3]

@@ -5,18 +5,24 @@ namespace dem {
 
 const char* to_string(SectionRule rule) {
   switch (rule) {
-    case SectionRule::Nominal: return "nominal";
-    case SectionRule::Envelope: return "envelope";
-    case SectionRule::Tributary: return "tributary";
+    case SectionRule::Nominal:
+      return "nominal";
+    case SectionRule::Envelope:
+      return "envelope";
+    case SectionRule::Tributary:
+      return "tributary";
   }
   return "unknown";
 }
 
 SectionSides SectionChoices::pick(SectionRule rule) const {
   switch (rule) {
-    case SectionRule::Nominal: return nominal;
-    case SectionRule::Envelope: return envelope;
-    case SectionRule::Tributary: return tributary;
+    case SectionRule::Nominal:
+      return nominal;
+    case SectionRule::Envelope:
+      return envelope;
+    case SectionRule::Tributary:
+      return tributary;
   }
   return nominal;
 }
