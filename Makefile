@@ -5,7 +5,7 @@ BUILD ?= build
 JOBS  ?= $(shell nproc)
 PKGS  := cmake make g++ pkg-config libeigen3-dev libnlopt-cxx-dev libceres-dev libhdf5-dev \
          hdf5-tools libtomlplusplus-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev \
-         python3-h5py python3-matplotlib libopenmpi-dev openmpi-bin
+         python3-h5py python3-matplotlib libopenmpi-dev openmpi-bin clang-format
 
 .PHONY: deps configure build run test bench clean fuzz
 

@@ -30,3 +30,14 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64" AND CMAKE_NM)
            COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DARCHIVE=$<TARGET_FILE:icedem_dem>
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/check_wide_kernel_symbols.cmake)
 endif()
+
+# The sources are formatted as .clang-format says (tests/cmake/check_format.cmake); clang-format
+# is one of the packages `make` installs.
+find_program(ICEDEM_CLANG_FORMAT NAMES clang-format clang-format-14)
+if(ICEDEM_CLANG_FORMAT)
+  add_test(NAME clang_format
+           COMMAND ${CMAKE_COMMAND} -DCLANG_FORMAT=${ICEDEM_CLANG_FORMAT} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/check_format.cmake)
+else()
+  message(STATUS "icedem: clang-format not found, the format check is not run")
+endif()

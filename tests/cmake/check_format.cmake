@@ -1,0 +1,26 @@
+# Every C++ source and header of the project is formatted as .clang-format says. Run as:
+# cmake -DCLANG_FORMAT=... -DSOURCE_DIR=... -P this. Fails naming the files clang-format would
+# change; `clang-format -i FILE` fixes one.
+set(files "")
+foreach(dir apps bench calibrate datasets dem fuzz io parallel study tests)
+  file(GLOB_RECURSE found "${SOURCE_DIR}/${dir}/*.cpp" "${SOURCE_DIR}/${dir}/*.h")
+  list(APPEND files ${found})
+endforeach()
+list(LENGTH files count)
+if(count EQUAL 0)
+  message(FATAL_ERROR "no sources found under ${SOURCE_DIR}")
+endif()
+set(unformatted "")
+foreach(f IN LISTS files)
+  execute_process(COMMAND ${CLANG_FORMAT} --style=file --dry-run -Werror ${f}
+                  WORKING_DIRECTORY ${SOURCE_DIR} RESULT_VARIABLE rc OUTPUT_QUIET ERROR_QUIET)
+  if(NOT rc EQUAL 0)
+    file(RELATIVE_PATH rel ${SOURCE_DIR} ${f})
+    list(APPEND unformatted ${rel})
+  endif()
+endforeach()
+if(unformatted)
+  string(REPLACE ";" "\n  " text "${unformatted}")
+  message(FATAL_ERROR "not formatted as .clang-format says (clang-format -i FILE):\n  ${text}")
+endif()
+message(STATUS "${count} files formatted")
