@@ -66,6 +66,7 @@ constexpr Rule<BendingScene> kBendingRules[] = {
     {ICEDEM_FIELD(BendingScene, nose_radius), open(0, 1).in("m")},
     {ICEDEM_FIELD(BendingScene, loading_speed), kSpeed},
     {ICEDEM_FIELD(BendingScene, approach_speed), kApproach},
+    {ICEDEM_FIELD(BendingScene, size_ratio), closed(1, 10)},
 };
 
 constexpr Rule<RunOptions> kRunRules[] = {

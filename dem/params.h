@@ -96,6 +96,9 @@ struct BendingScene {
   SectionRule section = SectionRule::Tributary;
   Lattice lattice = Lattice::HCP;
   BendingSupports supports = BendingSupports::Fixed;
+  // Random packings: diameters between D_min and D_max = size_ratio D_min with mean D.
+  Real size_ratio = 1.5;
+  SizeDistribution size_distribution = SizeDistribution::Uniform;
 
   void validate() const;
 };

@@ -31,9 +31,8 @@ constexpr double kInf = dem::Range::kInf;
 
 constexpr std::array<std::string_view, 2> kBondRadiusNames{"min", "mean"};
 constexpr std::array<std::string_view, 3> kDampingNames{"local", "viscous", "none"};
-// In the order of dem::Lattice; the bending scene has no random packing yet.
+// In the order of dem::Lattice.
 constexpr std::array<std::string_view, 3> kPackingNames{"hcp", "fcc", "random"};
-constexpr std::array<std::string_view, 2> kLatticeNames{"hcp", "fcc"};
 constexpr std::array<std::string_view, 3> kSizeDistributionNames{"monodisperse", "uniform",
                                                                  "lognormal"};
 constexpr std::array<std::string_view, 2> kSupportsNames{"fixed", "roller"};
@@ -109,7 +108,7 @@ constexpr std::array<Field<C>, 11> kCompressionFields{{
 }};
 
 using B = dem::BendingScene;
-constexpr std::array<Field<B>, 14> kBendingFields{{
+constexpr std::array<Field<B>, 16> kBendingFields{{
     {"bending", "diameter_mm", &B::diameter, kMm, kDem, "particle diameter D", "diameter"},
     {"bending", "width_mm", &B::width, kMm, kDem, "beam width b1 (Eq. 11)", "width"},
     {"bending", "height_mm", &B::height, kMm, kDem,
@@ -139,11 +138,18 @@ constexpr std::array<Field<B>, 14> kBendingFields{{
      "b1 x h1 in Eq. 11: nominal, sphere envelope, or tributary (n x spacing); as "
      "compression.section",
      "section"},
-    {"bending", "lattice", choice<&B::lattice>(kLatticeNames), kOne, kAny, "particle packing",
+    {"bending", "lattice", choice<&B::lattice>(kPackingNames), kOne, kAny,
+     "particle packing: a lattice, or a dense random packing seeded by imperfections.seed",
      "lattice"},
     {"bending", "supports", choice<&B::supports>(kSupportsNames), kOne, kAny,
      "support cylinders with the tool friction mu_wall, or rollers without tangential force",
      "supports"},
+    {"bending", "size_ratio", &B::size_ratio, kOne, kDem,
+     "random packing: D_max / D_min, the mean diameter being diameter_mm (1 = monodisperse)",
+     "size_ratio"},
+    {"bending", "size_distribution", choice<&B::size_distribution>(kSizeDistributionNames), kOne,
+     kAny, "random packing: diameters uniform or lognormal between D_min and D_max",
+     "size_distribution"},
 }};
 
 using R = dem::RunOptions;

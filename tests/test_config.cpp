@@ -130,6 +130,14 @@ TEST(Config, ExamplesAreTheWrittenDefaults) {
   c.lattice = dem::Lattice::Random;
   c.diameter = 0.010;
   check_example(kExamples + "compression_random.toml", io::to_toml(random), update);
+  io::RunConfig beam = io::default_config("bending");
+  auto& b = std::get<dem::BendingScene>(beam.scene);
+  b.lattice = dem::Lattice::Random;
+  b.diameter = 0.008;
+  // No fast approach: the nose meets the rough top of a random packing at one sphere, and an
+  // approach at 0.05 m/s breaks it there by impact (docs/model.md 5.5).
+  b.approach_speed = b.loading_speed;
+  check_example(kExamples + "bending_random.toml", io::to_toml(beam), update);
 }
 
 TEST(Config, EveryKnownKeyIsInEachExample) {
@@ -145,7 +153,7 @@ TEST(Config, KnownKeys) {
   const auto keys = io::known_keys();
   EXPECT_EQ(keys.back(), "scene");
   EXPECT_EQ(std::set<std::string>(keys.begin(), keys.end()).size(), keys.size());
-  EXPECT_EQ(keys.size(), 14u + 11u + 14u + 14u + 1u);
+  EXPECT_EQ(keys.size(), 14u + 11u + 16u + 14u + 1u);
   for (const char* k : {"material.sigma_n_MPa", "imperfections.seed", "compression.diameter_mm",
                         "bending.section", "run.damping", "output.snapshot_every", "scene"})
     EXPECT_TRUE(io::is_known_key(k)) << k;

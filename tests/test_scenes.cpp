@@ -62,6 +62,39 @@ TEST(Scenes, RandomCompressionSampleIsSeatedAndAtRest) {
   EXPECT_NE(dem::setup_compression(c, {0, 4}).x[0], s.x[0]);
 }
 
+TEST(Scenes, RandomBeamIsTouchedByItsToolsAndDividesByItsBox) {
+  // A random beam: the nose at the middle of the box, the supports at +- S/2 with S as asked
+  // (no lattice to round to), every tool touching the packing with zero overlap; the tributary
+  // section of a random packing is the box it fills.
+  dem::BendingScene b;
+  b.lattice = dem::Lattice::Random;
+  b.diameter = 0.012;
+  b.width = b.height = 0.048;
+  b.length = 0.200;
+  b.span = 0.150;
+  const dem::SceneSetup s = dem::setup_bending(b, {0, 5});
+  ASSERT_GT(s.x.size(), 50u);
+  ASSERT_EQ(s.tools.size(), 3u);
+  EXPECT_EQ(s.span, b.span);
+  const auto& nose = std::get<dem::Cylinder>(s.tools[2]);
+  EXPECT_DOUBLE_EQ(nose.point.x(), b.length / 2);
+  EXPECT_NEAR(
+      std::get<dem::Cylinder>(s.tools[1]).point.x() - std::get<dem::Cylinder>(s.tools[0]).point.x(),
+      b.span, 1e-12);
+  for (const dem::Tool& tool : s.tools) {
+    const auto& c = std::get<dem::Cylinder>(tool);
+    Real closest = 1e9;
+    for (size_t i = 0; i < s.x.size(); ++i) {
+      const dem::Vec3 d = s.x[i] - c.point;
+      closest = std::min(closest, std::hypot(d.x(), d.z()) - c.radius - s.radius[i]);
+    }
+    EXPECT_NEAR(closest, 0, 1e-12);  // touching, no overlap
+  }
+  EXPECT_NEAR(s.section_width, b.width, 1e-15);
+  EXPECT_NEAR(s.section_height, b.height, 1e-15);
+  EXPECT_EQ(dem::setup_bending(b, {0, 5}).x, s.x);
+}
+
 TEST(Scenes, Eq10StressIsLoadOverNominalSection) {
   dem::CompressionScene c;
   c.section = dem::SectionRule::Nominal;

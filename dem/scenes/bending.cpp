@@ -11,14 +11,15 @@ namespace dem {
 namespace {
 // Height of a horizontal cylinder axis (along y) at x = xc that just touches the lowest
 // (below = true) or highest sphere within reach, with no overlap anywhere.
-Real touching_axis_height(const std::vector<Vec3>& x, Real r, Real rc, Real xc, bool below) {
+Real touching_axis_height(const std::vector<Vec3>& x, const std::vector<Real>& radius, Real rc,
+                          Real xc, bool below) {
   Real best = below ? std::numeric_limits<Real>::max() : std::numeric_limits<Real>::lowest();
-  const Real reach = rc + r;
-  for (const Vec3& p : x) {
-    const Real dx = p.x() - xc;
+  for (size_t i = 0; i < x.size(); ++i) {
+    const Real reach = rc + radius[i];
+    const Real dx = x[i].x() - xc;
     if (std::abs(dx) >= reach) continue;
     const Real dz = std::sqrt(reach * reach - dx * dx);
-    best = below ? std::min(best, p.z() - dz) : std::max(best, p.z() + dz);
+    best = below ? std::min(best, x[i].z() - dz) : std::max(best, x[i].z() + dz);
   }
   return best;
 }
@@ -65,13 +66,16 @@ Real make_mirror_symmetric(std::vector<Vec3>& lat, int n_row, Real d) {
   lat = std::move(symmetric);
   return best * d / 4;
 }
-}  // namespace
 
-SceneSetup setup_bending(const BendingScene& b, const Imperfection& imp) {
-  SceneSetup s;
-  s.name = "bending";
-  s.diameter = b.diameter;
-  const Real r = b.diameter / 2;
+// Where the beam's sample lies along its length: the plane of the nose and the outermost
+// centres [m].
+struct BeamExtent {
+  Real xc, x_lo, x_hi;
+};
+
+// The HCP or FCC beam, made mirror-symmetric about the plane of the nose before the jitter, so
+// that the tools touch it symmetrically and do not push it along its length.
+BeamExtent lattice_beam(const BendingScene& b, const Imperfection& imp, SceneSetup& s) {
   // Lattice axes (row, rows, layers): rows run along the beam (x). Layers stack across the
   // width (y) or vertically (z).
   const bool layers_across_width = b.stacking == BendingStacking::Width;
@@ -80,28 +84,67 @@ SceneSetup setup_bending(const BendingScene& b, const Imperfection& imp) {
                                       : std::array<Real, 3>{b.length, b.width, b.height};
   s.counts = counts_for_box(b.lattice, b.diameter, box);
   std::vector<Vec3> lat = lattice_positions(b.lattice, b.diameter, s.counts);
-  // The sample is made mirror-symmetric about the plane of the nose before the jitter, so that
-  // the tools touch it symmetrically and do not push it along its length.
-  const Real xc = make_mirror_symmetric(lat, s.counts[0], b.diameter);
-  Real x_lo = xc, x_hi = xc;
+  BeamExtent e{make_mirror_symmetric(lat, s.counts[0], b.diameter), 0, 0};
+  e.x_lo = e.x_hi = e.xc;
   for (const Vec3& p : lat) {
-    x_lo = std::min(x_lo, p.x());
-    x_hi = std::max(x_hi, p.x());
+    e.x_lo = std::min(e.x_lo, p.x());
+    e.x_hi = std::max(e.x_hi, p.x());
   }
   s.x.reserve(lat.size());
   for (const Vec3& p : lat)
     s.x.push_back(layers_across_width ? Vec3(p.x(), p.z(), p.y()) : Vec3(p.x(), p.y(), p.z()));
   jitter_positions(s.x, b.diameter, imp);
-  s.radius.assign(s.x.size(), r);
+  s.radius.assign(s.x.size(), b.diameter / 2);
+  return e;
+}
 
-  Vec3 lo = s.x[0], hi = s.x[0];
+// A dense random packing of the beam's box (docs/model.md 5.5), packed against its faces; the
+// nose at the middle of the box. No lattice: no mirror plane to find, no apex to round to.
+BeamExtent random_beam(const BendingScene& b, const Imperfection& imp, SceneSetup& s) {
+  place_random_packing(s, Vec3(b.length, b.width, b.height), b.diameter, b.size_ratio,
+                       b.size_distribution, imp.seed);
+  jitter_positions(s.x, b.diameter, imp);
+  BeamExtent e{b.length / 2, s.x[0].x(), s.x[0].x()};
   for (const Vec3& p : s.x) {
-    lo = lo.cwiseMin(p);
-    hi = hi.cwiseMax(p);
+    e.x_lo = std::min(e.x_lo, p.x());
+    e.x_hi = std::max(e.x_hi, p.x());
   }
+  return e;
+}
+
+// The section sides of each rule (docs/model.md 5.6): a lattice's tributary section is its rows
+// and layers times their spacing, a random packing's the box it fills.
+SectionChoices beam_sections(const BendingScene& b, const SceneSetup& s) {
+  Vec3 lo = s.x[0], hi = s.x[0];
+  for (size_t i = 0; i < s.x.size(); ++i) {
+    lo = lo.cwiseMin(s.x[i] - Vec3::Constant(s.radius[i]));
+    hi = hi.cwiseMax(s.x[i] + Vec3::Constant(s.radius[i]));
+  }
+  const SectionSides nominal{b.width, b.height}, envelope{hi.y() - lo.y(), hi.z() - lo.z()};
+  if (b.lattice == Lattice::Random) return {nominal, envelope, nominal};
+  const bool layers_across_width = b.stacking == BendingStacking::Width;
+  const int n_width = layers_across_width ? s.counts[2] : s.counts[1];
+  const int n_height = layers_across_width ? s.counts[1] : s.counts[2];
+  const Real pitch_width =
+      b.diameter * (layers_across_width ? std::sqrt(2.0 / 3) : std::sqrt(3.0) / 2);
+  const Real pitch_height =
+      b.diameter * (layers_across_width ? std::sqrt(3.0) / 2 : std::sqrt(2.0 / 3));
+  return {nominal, envelope, {n_width * pitch_width, n_height * pitch_height}};
+}
+}  // namespace
+
+SceneSetup setup_bending(const BendingScene& b, const Imperfection& imp) {
+  SceneSetup s;
+  s.name = "bending";
+  s.diameter = b.diameter;
+  const bool random = b.lattice == Lattice::Random;
+  const BeamExtent e = random ? random_beam(b, imp, s) : lattice_beam(b, imp, s);
+  const Real xc = e.xc, x_lo = e.x_lo, x_hi = e.x_hi;
+
   // The supports sit on mirror planes of the lattice too (on a sphere's apex or midway between
   // two): the span is a whole number of diameters, the nearest to the one asked for that keeps
-  // them D/2 inside the outermost centres (not under a lone corner sphere at a row's end).
+  // them D/2 inside the outermost centres (not under a lone corner sphere at a row's end). A
+  // random packing has no such planes: its span is the one asked for.
   const Real half_length = (x_hi - x_lo) / 2;  // x_hi - xc = xc - x_lo
   if (b.span / 2 > half_length + b.diameter / 4)
     throw ParameterError("span", b.span,  // the lattice length, to the micrometre
@@ -111,31 +154,24 @@ SceneSetup setup_bending(const BendingScene& b, const Imperfection& imp) {
   const Real n_max = std::floor((2 * half_length - b.diameter) / b.diameter + 1e-9);
   const Real n_span = std::max<Real>(1, std::min(n_max, std::round(b.span / b.diameter)));
   s.span_requested = b.span;
-  s.span = n_span * b.diameter;
+  s.span = random ? b.span : n_span * b.diameter;
   const Vec3 axis = Vec3::UnitY();
   for (Real side : {-1.0, 1.0}) {
     const Real xs = xc + side * s.span / 2;
-    Cylinder support{Vec3(xs, 0, touching_axis_height(s.x, r, b.support_radius, xs, true)), axis,
-                     b.support_radius, Vec3::Zero()};
+    Cylinder support{Vec3(xs, 0, touching_axis_height(s.x, s.radius, b.support_radius, xs, true)),
+                     axis, b.support_radius, Vec3::Zero()};
     support.frictionless = b.supports == BendingSupports::Roller;
     s.tools.push_back(support);
   }
-  s.tools.push_back(Cylinder{Vec3(xc, 0, touching_axis_height(s.x, r, b.nose_radius, xc, false)),
-                             axis, b.nose_radius, Vec3(0, 0, -b.loading_speed)});
+  s.tools.push_back(
+      Cylinder{Vec3(xc, 0, touching_axis_height(s.x, s.radius, b.nose_radius, xc, false)), axis,
+               b.nose_radius, Vec3(0, 0, -b.loading_speed)});
   s.loading_tool = 2;
   s.load_direction = Vec3::UnitZ();
   s.beam_axis = Vec3::UnitX();
 
   // Eq. 11's b1 x h1 under the section rule (docs/model.md 5.6).
-  const int n_width = layers_across_width ? s.counts[2] : s.counts[1];
-  const int n_height = layers_across_width ? s.counts[1] : s.counts[2];
-  const Real pitch_width =
-      b.diameter * (layers_across_width ? std::sqrt(2.0 / 3) : std::sqrt(3.0) / 2);
-  const Real pitch_height =
-      b.diameter * (layers_across_width ? std::sqrt(3.0) / 2 : std::sqrt(2.0 / 3));
-  const SectionChoices sections{{b.width, b.height},
-                                {hi.y() - lo.y() + b.diameter, hi.z() - lo.z() + b.diameter},
-                                {n_width * pitch_width, n_height * pitch_height}};
+  const SectionChoices sections = beam_sections(b, s);
   s.section = b.section;
   s.section_width = sections.pick(b.section).width;
   s.section_height = sections.pick(b.section).height;
