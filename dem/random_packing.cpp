@@ -148,10 +148,10 @@ bool quench(const Vec3& box, RandomPacking& p, Real mean_d) {
   list.update(p.x, p.radius, rmax);
   Real worst = overlap_forces(box, p.x, p.radius, list, f);
   Real worst_before = worst;
-  for (p.sweeps = 0; p.sweeps < kMaxIterations; ++p.sweeps) {
+  for (p.iterations = 0; p.iterations < kMaxIterations; ++p.iterations) {
     if (worst < kRelaxed * mean_d) return true;
     // Jammed: over the last kStall iterations the largest overlap shrank by under a tenth.
-    if (p.sweeps % kStall == 0 && p.sweeps > 0) {
+    if (p.iterations % kStall == 0 && p.iterations > 0) {
       if (worst > 0.9 * worst_before) return false;
       worst_before = worst;
     }

@@ -30,7 +30,7 @@ struct RandomPacking {
   std::vector<Vec3> x;
   std::vector<Real> radius;
   Real max_overlap = 0;  // largest remaining overlap / mean diameter (pairs and faces) [-]
-  int sweeps = 0;        // FIRE iterations of the last quench
+  int iterations = 0;    // FIRE iterations of the last quench
 };
 
 // Throws std::invalid_argument naming the field for an impossible spec (empty box, d_min > d_max,

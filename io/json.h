@@ -8,6 +8,8 @@
 #include <string_view>
 #include <vector>
 
+#include "io/quote.h"
+
 namespace io {
 
 class Json {
@@ -42,34 +44,7 @@ class Json {
     std::snprintf(buf, sizeof buf, "%.10g", v);
     return buf;
   }
-  static std::string quote(std::string_view s) {
-    std::string out = "\"";
-    for (char c : s) {
-      switch (c) {
-        case '"':
-          out += "\\\"";
-          break;
-        case '\\':
-          out += "\\\\";
-          break;
-        case '\n':
-          out += "\\n";
-          break;
-        case '\t':
-          out += "\\t";
-          break;
-        default:
-          if (static_cast<unsigned char>(c) < 0x20) {
-            char buf[8];
-            std::snprintf(buf, sizeof buf, "\\u%04x", c);
-            out += buf;
-          } else {
-            out += c;
-          }
-      }
-    }
-    return out + "\"";
-  }
+  static std::string quote(std::string_view s) { return quoted(s); }
 
  private:
   std::string body_;

@@ -7,6 +7,8 @@
 #include <sstream>
 #include <utility>
 
+#include "io/quote.h"
+
 namespace io {
 
 ConfigError::ConfigError(std::string f, std::string k, std::string d, int l, int c)
@@ -39,35 +41,7 @@ std::string toml_float(double v) {
 }
 
 std::string toml_quote(std::string_view s) {
-  std::string out = "\"";
-  for (char c : s) {
-    switch (c) {
-      case '"':
-        out += "\\\"";
-        break;
-      case '\\':
-        out += "\\\\";
-        break;
-      case '\n':
-        out += "\\n";
-        break;
-      case '\t':
-        out += "\\t";
-        break;
-      case '\r':
-        out += "\\r";
-        break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) {
-          char buf[8];
-          std::snprintf(buf, sizeof buf, "\\u%04x", static_cast<unsigned>(c));
-          out += buf;
-        } else {
-          out += c;
-        }
-    }
-  }
-  return out + "\"";
+  return quoted(s);
 }
 
 std::string comment(std::string_view raw) {
