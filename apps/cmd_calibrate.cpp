@@ -144,6 +144,7 @@ cal::CalibrationConfig resolve_config(const CalibrateArgs& a) {
   c.file = file.empty() ? "command line" : file + " (with the command line)";
   c.validate();
   c.file = file;
+  cal::resolve_constraint(c);  // "auto" after every scene override is in
   return c;
 }
 

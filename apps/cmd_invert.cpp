@@ -71,6 +71,7 @@ void load_problem(const InvertArgs& a, Problem& p) {
       c.fix_value = eq == std::string::npos ? (name == "alpha" ? 1.0 : 0.0)
                                             : std::stod(a.constraint.substr(eq + 1));
     }
+    cal::resolve_constraint(c);
     if (c.fix == "none")
       throw Exit(kExitBadInput,
                  "invert: a pair (sigma_c, sigma_f) fixes two unknowns: give --constraint alpha=V "

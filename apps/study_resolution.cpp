@@ -44,6 +44,7 @@ cal::CalibrationConfig base_config(const ResolutionArgs& a) {
   c.set.insert(c.set.end(), a.set.begin(), a.set.end());
   if (a.max_evaluations > 0) c.max_evaluations = a.max_evaluations;
   c.sensitivity = false;  // the study compares fits; a Jacobian per size would double its cost
+  cal::resolve_constraint(c);
   return c;
 }
 

@@ -20,7 +20,7 @@ using io::ConfigError;
 
 const std::vector<std::string> kParamNames = {"sigma_n_MPa", "alpha", "mu_b"};
 constexpr std::string_view kDatasets[] = {"", "bohai-mean", "bohai-max"};
-constexpr std::string_view kFix[] = {"alpha", "mu_b", "none"};
+constexpr std::string_view kFix[] = {"auto", "alpha", "mu_b", "none"};
 constexpr std::string_view kSectionRules[] = {"nominal", "envelope",
                                               "tributary"};  // dem::SectionRule
 constexpr std::string_view kStarts[] = {"scaling", "paper", "initial"};
@@ -108,12 +108,12 @@ std::vector<Field<C>> make_fields() {
        "standard errors); > 1 needs scenes whose seed draws the sample (lattice = \"random\" or "
        "imperfections)"},
       {"constraint", "fix", &C::fix, io::kOne, io::kAny,
-       "two targets cannot fix three unknowns (docs/calibration.md): fix \"alpha\" (paper: 1) or "
-       "\"mu_b\" at the value below, or "
-       "\"none\" ([parameters] fixed flags decide)",
+       "two targets cannot fix three unknowns (docs/calibration.md): \"auto\" = alpha = 1 on "
+       "lattices, mu_b = 0 on random packings (what reaches the field ratios on each), or fix "
+       "\"alpha\" or \"mu_b\" at the value below, or \"none\" ([parameters] fixed flags decide)",
        "", kFix},
       {"constraint", "value", &C::fix_value, io::kOne, io::closed(0, 100),
-       "value of the fixed parameter (alpha > 0, mu_b >= 0)"},
+       "value of the fixed parameter (alpha > 0, mu_b >= 0; not read under \"auto\")"},
   };
   add_parameter<&C::sigma_n>(
       f, "parameters.sigma_n_MPa", kMPa, kSigmaN,
@@ -341,7 +341,31 @@ Targets make_targets(const CalibrationConfig& c) {
   return t;
 }
 
+void resolve_constraint(CalibrationConfig& c) {
+  if (c.fix == "auto") resolve_constraint(c, make_forward(c));
+}
+
+void resolve_constraint(CalibrationConfig& c, const DemForward& forward) {
+  if (c.fix != "auto") return;
+  const Point table1{0.74, 0.37, 0.0};  // any valid point: the packing does not depend on it
+  bool random = false;
+  for (const char* scene : {"compression", "bending"})
+    random |= std::visit([](const auto& s) { return s.lattice == dem::Lattice::Random; },
+                         forward.config(scene, table1).scene);
+  resolve_constraint(c, random);
+}
+
+void resolve_constraint(CalibrationConfig& c, bool random_packing) {
+  if (c.fix != "auto") return;
+  c.fix = random_packing ? "mu_b" : "alpha";
+  c.fix_value = random_packing ? 0.0 : 1.0;
+}
+
 ParameterSpace make_space(const CalibrationConfig& c) {
+  CalibrationConfig resolved = c;  // "auto" without scenes (a user's forward): the lattice's
+  resolve_constraint(resolved, false);
+  const std::string& fix = resolved.fix;
+  const double fix_value = resolved.fix_value;
   std::vector<ParamSpec> specs;
   for (const std::string& n : kParamNames) {
     const ParamEntry& p = entry(c, n);
@@ -353,7 +377,7 @@ ParameterSpace make_space(const CalibrationConfig& c) {
     s.log_scale = p.log;
     s.fixed = p.fixed;
     s.value = p.value;
-    if (c.fix == n) s.fixed = true, s.value = c.fix_value;
+    if (fix == n) s.fixed = true, s.value = fix_value;
     specs.push_back(s);
   }
   return ParameterSpace(specs);

@@ -6,8 +6,8 @@
 // physics-aware start, optimiser, sensitivity, feasibility verdict (calibration_run.cpp).
 //
 // Identifiability (docs/model.md 9): two targets cannot fix sigma_n^b, alpha and mu_b together. The
-// [constraint] section fixes one of alpha and mu_b; the default, alpha = 1, is the paper's and
-// the one this model's measurements support for the Bohai targets (docs/calibration.md).
+// [constraint] section fixes one of alpha and mu_b; the default depends on the packing
+// (resolve_constraint): alpha = 1 on the paper's lattices, mu_b = 0 on random packings.
 #pragma once
 
 #include <functional>
@@ -63,8 +63,9 @@ struct CalibrationConfig {
   // (calibrate/ensemble.h).
   int realizations = 1;
 
-  // [constraint]: fix "alpha" or "mu_b" at value, or "none" (then [parameters] decides).
-  std::string fix = "alpha";
+  // [constraint]: fix "alpha" or "mu_b" at value, or "none" (then [parameters] decides);
+  // "auto" is resolved from the scenes by resolve_constraint() before the problem is built.
+  std::string fix = "auto";
   double fix_value = 1.0;
 
   // [parameters.*]. The initial values are the naive start (Table 1).
@@ -132,6 +133,15 @@ std::vector<std::string> calibration_methods();
 // io::ConfigError for an unknown dataset). The space lists sigma_n_MPa, alpha and mu_b, the
 // constraint's parameter fixed.
 Targets make_targets(const CalibrationConfig& c);
+// constraint.fix = "auto" (the default) made concrete for the scenes, once every scene override
+// is in: alpha = 1 when both tests are lattices (the paper's choice, which reaches the Bohai
+// targets there, docs/calibration.md 1), mu_b = 0 when either is a random packing (alpha = 1
+// cannot reach the field ratios there, docs/calibration.md 10). Other values are kept.
+void resolve_constraint(CalibrationConfig& c);
+void resolve_constraint(CalibrationConfig& c, const DemForward& forward);
+void resolve_constraint(CalibrationConfig& c, bool random_packing);
+// The space under the constraint; "auto" unresolved (a forward of the user's, no scenes) is the
+// lattice default, alpha = 1.
 ParameterSpace make_space(const CalibrationConfig& c);
 // Base paths resolved against the calibration file's directory ("" = the examples).
 std::string compression_path(const CalibrationConfig& c);

@@ -245,9 +245,11 @@ std::string constraint_text(const CalibrationConfig& c) {
   return c.fix == "none" ? "none" : c.fix + " = " + shown(c.fix_value);
 }
 
-CalibrationResult calibrate(const CalibrationConfig& c, const DemForward& forward,
+CalibrationResult calibrate(const CalibrationConfig& given, const DemForward& forward,
                             JournalFile* journal, bool validate, const CalibrationLog& log,
                             const BatchExecutor& executor) {
+  CalibrationConfig c = given;
+  resolve_constraint(c, forward);
   CalibrationResult r{c, make_targets(c), {}, {}, journal ? journal->path() : "", {}, {}};
   log_problem(c, r.targets, log);
   r.outcome = run_calibration(c, forward, journal, log, executor);
@@ -259,8 +261,10 @@ CalibrationResult calibrate(const CalibrationConfig& c, const DemForward& forwar
   return r;
 }
 
-CalibrationResult calibrate(const CalibrationConfig& c, const Forward& f, JournalFile* journal,
+CalibrationResult calibrate(const CalibrationConfig& given, const Forward& f, JournalFile* journal,
                             const CalibrationLog& log, const BatchExecutor& executor) {
+  CalibrationConfig c = given;
+  resolve_constraint(c, false);  // a user's forward has no packing: the lattice default
   CalibrationResult r{c, make_targets(c), {}, {}, journal ? journal->path() : "", {}, {}};
   log_problem(c, r.targets, log);
   r.outcome = run_calibration(c, f, journal, log, executor);

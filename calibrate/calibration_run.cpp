@@ -447,9 +447,11 @@ CalibrationOutcome run_calibration(const CalibrationConfig& c, const Forward& f,
   return out;
 }
 
-CalibrationOutcome run_calibration(const CalibrationConfig& c, const DemForward& forward,
+CalibrationOutcome run_calibration(const CalibrationConfig& given, const DemForward& forward,
                                    JournalFile* journal, const CalibrationLog& log,
                                    const BatchExecutor& executor) {
+  CalibrationConfig c = given;
+  resolve_constraint(c, forward);
   CalibrationOutcome out = run_calibration(c, forward.forward(), journal, log, executor);
   if (!out.fit.parameters.empty()) out.run_overrides = forward.run_overrides(out.fit.point);
   return out;

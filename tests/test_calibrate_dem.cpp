@@ -76,6 +76,36 @@ TEST(DemForward, OneSectionRuleReachesBothScenes) {
 
 // scenes.spheres_across sets the resolution of both tests in one place, after scenes.set: D is
 // each section's shorter side over N (compression 100 x 75 mm, bending 52 x 60 mm).
+// constraint.fix = "auto" fixes alpha = 1 on the lattices and mu_b = 0 as soon as one test is a
+// random packing; a constraint given explicitly is kept; the space follows.
+TEST(CalibrationConfig, AutoConstraintFollowsThePacking) {
+  cal::CalibrationConfig lattice = small_config();
+  ASSERT_EQ(lattice.fix, "auto");
+  cal::resolve_constraint(lattice);
+  EXPECT_EQ(lattice.fix, "alpha");
+  EXPECT_EQ(lattice.fix_value, 1.0);
+
+  cal::CalibrationConfig random = small_config();
+  random.set.push_back("bending.lattice=random");
+  cal::resolve_constraint(random);
+  EXPECT_EQ(random.fix, "mu_b");
+  EXPECT_EQ(random.fix_value, 0.0);
+  const cal::ParameterSpace space = cal::make_space(random);
+  EXPECT_EQ(space.free_names(), (std::vector<std::string>{"sigma_n_MPa", "alpha"}));
+
+  cal::CalibrationConfig given = small_config();
+  given.set.push_back("compression.lattice=random");
+  given.fix = "alpha", given.fix_value = 0.8;
+  cal::resolve_constraint(given);
+  EXPECT_EQ(given.fix, "alpha");
+  EXPECT_EQ(given.fix_value, 0.8);
+
+  // Unresolved (a forward of the user's, no packing): the lattice default.
+  cal::CalibrationConfig unresolved;
+  EXPECT_EQ(cal::make_space(unresolved).free_names(),
+            (std::vector<std::string>{"sigma_n_MPa", "mu_b"}));
+}
+
 TEST(DemForward, OneResolutionReachesBothScenes) {
   cal::CalibrationConfig c;
   c.set = {"compression.diameter_mm=30", "bending.diameter_mm=30"};

@@ -47,6 +47,7 @@ cal::CalibrationConfig load_calibration(const py::handle& config, const py::dict
     c.file = s.file.empty() ? "calibration" : s.file;
     c.validate();
     c.file = file;
+    cal::resolve_constraint(c);
     return c;
   } catch (const io::ConfigError& e) {
     throw Failure(kBadInput, prefix + e.what());
