@@ -55,7 +55,7 @@ void run_command(RunArgs a) {
   if (!a.section.empty())
     for (const std::string& o : io::section_overrides(a.section)) overrides.push_back(o);
   const io::RunConfig cfg = load_run_config(a.file, overrides);
-  if (a.repeat > 1 && !cal::seed_varies_sample(cfg))
+  if (a.repeat > 1 && !io::seed_varies_sample(cfg))
     throw Exit(
         kExitBadInput,
         a.file + (ensemble ? ": --realizations " : ": --repeat ") + std::to_string(a.repeat) +

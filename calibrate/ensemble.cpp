@@ -26,12 +26,6 @@ EnsembleStats ensemble_stats(const std::vector<double>& values) {
   return s;
 }
 
-bool seed_varies_sample(const io::RunConfig& c) {
-  const bool random =
-      std::visit([](const auto& s) { return s.lattice == dem::Lattice::Random; }, c.scene);
-  return random || c.material.position_jitter > 0 || c.material.weibull_modulus > 0;
-}
-
 void check_realizations(int realizations, const std::vector<io::RunConfig>& scenes,
                         const std::vector<std::string>& paths) {
   if (realizations < 1)
@@ -39,7 +33,7 @@ void check_realizations(int realizations, const std::vector<io::RunConfig>& scen
                           "is " + std::to_string(realizations) + "; allowed: 1 or more");
   if (realizations == 1) return;
   for (std::size_t i = 0; i < scenes.size(); ++i)
-    if (!seed_varies_sample(scenes[i]))
+    if (!io::seed_varies_sample(scenes[i]))
       throw io::ConfigError(
           i < paths.size() ? paths[i] : "scene", "realizations",
           std::to_string(realizations) +

@@ -27,9 +27,6 @@ struct EnsembleStats {
 };
 EnsembleStats ensemble_stats(const std::vector<double>& values);
 
-// A scene whose seed draws another sample: a random packing, or a lattice with imperfections.
-bool seed_varies_sample(const io::RunConfig& c);
-
 // realizations > 1 needs samples that differ by seed in every scene: else a ConfigError naming
 // the scene file and "realizations". realizations < 1 is one too.
 void check_realizations(int realizations, const std::vector<io::RunConfig>& scenes,

@@ -515,6 +515,12 @@ std::vector<std::string> section_overrides(const std::string& rule) {
   return {"compression.section=" + rule, "bending.section=" + rule};
 }
 
+bool seed_varies_sample(const RunConfig& c) {
+  const bool random =
+      std::visit([](const auto& s) { return s.lattice == dem::Lattice::Random; }, c.scene);
+  return random || c.material.position_jitter > 0 || c.material.weibull_modulus > 0;
+}
+
 std::vector<std::string> resolution_overrides(double n) {
   if (n == 0) return {};
   const std::string v = number_text(n);

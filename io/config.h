@@ -96,6 +96,9 @@ std::vector<std::string> section_rule_names();
 std::vector<std::string> section_overrides(const std::string& rule);
 // compression.spheres_across and bending.spheres_across = n (h / D of both tests); none for 0.
 std::vector<std::string> resolution_overrides(double n);
+// A scene whose seed draws another sample: a random packing, or a lattice with imperfections
+// (what realizations need; a perfect lattice repeats itself exactly).
+bool seed_varies_sample(const RunConfig& c);
 
 namespace detail {
 // Self-check of the descriptor tables against dem's validate(), for tests: every default inside

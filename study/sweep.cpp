@@ -139,6 +139,7 @@ constexpr SweepTable kSweepTables[] = {
 struct SweepHead {
   std::string name, description;
   std::vector<std::string> scenes;
+  std::int64_t realizations = 1;
 };
 constexpr std::string_view kSceneNames[] = {"compression", "bending"};
 const io::Field<SweepHead> kHeadFields[] = {
@@ -147,6 +148,9 @@ const io::Field<SweepHead> kHeadFields[] = {
     {"sweep", "description", &SweepHead::description, io::kOne, io::kAny, "for people"},
     {"sweep", "scenes", &SweepHead::scenes, io::kOne, io::kAny,
      "the scenes every point runs, each once", "", kSceneNames},
+    {"sweep", "realizations", &SweepHead::realizations, io::kOne, dem::closed(1, 1000),
+     "samples per point: a last axis imperfections.seed = seed, seed + 1, ... of the first "
+     "scene's base (random packings or imperfections; each run a row of its own)"},
 };
 
 // An axis written as a range table; its section is the axis ("axes.material.mu_b").
@@ -492,6 +496,7 @@ void read_head(const toml::table& t, const std::string& file, Sweep& s) {
                     where(*sc->as_array()->get(i)));
   s.name = head.name;
   s.scenes = head.scenes;
+  s.realizations = static_cast<int>(head.realizations);
 }
 
 // The run keys of [set] or [axes] (`name`), in file order; none when the table is absent.
@@ -514,6 +519,35 @@ std::size_t read_axes(const std::vector<KeyEntry>& entries, const std::string& f
                   "the product of the axes exceeds " + std::to_string(kMaxRuns) + " runs", e.at);
   }
   return points;
+}
+
+// sweep.realizations > 1: the seed axis, last so that a point's realizations run side by side.
+// Seeds follow the first scene's base seed; the samples must differ by seed in every scene.
+void add_realization_axis(const toml::table& t, const std::string& file,
+                          std::vector<KeyEntry>& axis_entries, std::size_t& points, Sweep& s) {
+  if (s.realizations <= 1) return;
+  const toml::node* n = io::find(t, "sweep", "realizations");
+  const Where at = n ? where(*n) : Where{};
+  for (const Axis& a : s.axes)
+    if (a.key == "imperfections.seed")
+      throw error(file, "sweep.realizations",
+                  "an axis imperfections.seed and realizations both set the seed; give one", at);
+  for (std::size_t k = 0; k < s.base.size(); ++k)
+    if (!io::seed_varies_sample(s.base[k]))
+      throw error(file, "sweep.realizations",
+                  std::to_string(s.realizations) + " realizations need samples that differ by "
+                  "seed, and scene " + s.scenes[k] + " is a perfect lattice (set lattice = "
+                  "\"random\", imperfections.position_jitter or weibull_modulus)", at);
+  Axis seeds{"imperfections.seed", {}};
+  const std::uint64_t first = s.base.front().material.seed;
+  for (int r = 0; r < s.realizations; ++r)
+    seeds.values.push_back(static_cast<std::int64_t>(first + static_cast<std::uint64_t>(r)));
+  s.axes.push_back(std::move(seeds));
+  axis_entries.push_back({"imperfections.seed", nullptr, at});
+  points *= static_cast<std::size_t>(s.realizations);
+  if (points * s.scenes.size() > kMaxRuns)
+    throw error(file, "sweep.realizations",
+                "the axes times the realizations exceed " + std::to_string(kMaxRuns) + " runs", at);
 }
 
 // Base configurations, each validated on its own first so that its errors name its file.
@@ -597,9 +631,10 @@ Sweep parse_sweep(const toml::table& t, const std::string& file, const std::stri
   reject_unknown_sweep_keys(t, file);
   read_head(t, file, s);
   const std::vector<KeyEntry> common = key_table(t, file, "set", "a table of keys", false);
-  const std::vector<KeyEntry> axis_entries = key_table(t, file, "axes", "a table of axes", true);
-  const std::size_t points = read_axes(axis_entries, file, s);
+  std::vector<KeyEntry> axis_entries = key_table(t, file, "axes", "a table of axes", true);
+  std::size_t points = read_axes(axis_entries, file, s);
   const std::vector<toml::table> bases = read_bases(t, file, common, s);
+  add_realization_axis(t, file, axis_entries, points, s);
   expand_runs(bases, axis_entries, points, file, s);
   return s;
 }

@@ -8,7 +8,7 @@
 // the key and the line instead of an hour into a study. Errors are io::ConfigError.
 //
 // File layout (examples/paper_study.toml has every option):
-//   [sweep]  name = "..."  scenes = ["compression", "bending"]
+//   [sweep]  name = "..."  scenes = ["compression", "bending"]  realizations = 1
 //   [base]   compression = "compression.toml"          # a run file, relative to the sweep file
 //   [base.bending]                                     # or a table: an optional `file` plus
 //   file = "bending.toml"                              # run-file sections that override it
@@ -56,6 +56,7 @@ struct Sweep {
   std::string text;  // its text, stored in the output table
   std::string name;
   std::vector<std::string> scenes;  // "compression" | "bending", in file order
+  int realizations = 1;             // sweep.realizations: the last axis is then the seed
   std::vector<io::RunConfig> base;  // per scene: the base configuration before the axes
   std::vector<Axis> axes;           // in file order, the first varying slowest
   std::vector<RunPoint> runs;       // the product, by index

@@ -220,6 +220,42 @@ material.mu_b = { from = 0.0, to = 0.1, steps = 2 }
   }
 }
 
+// sweep.realizations = N: a last axis of N consecutive seeds from the first base's, so a point's
+// samples run side by side; perfect lattices and a seed axis of the user's are refused.
+TEST(SweepExpand, RealizationsAreALastSeedAxis) {
+  const cal::Sweep s = parse(R"(
+[sweep]
+scenes = ["compression", "bending"]
+realizations = 3
+[set]
+"compression.lattice" = "random"
+"bending.lattice" = "random"
+"imperfections.seed" = 5
+[axes]
+"material.mu_b" = [0.0, 0.2]
+)");
+  EXPECT_EQ(s.realizations, 3);
+  ASSERT_EQ(s.axes.size(), 2u);
+  EXPECT_EQ(s.axes[1].key, "imperfections.seed");
+  ASSERT_EQ(s.runs.size(), 12u);
+  for (const cal::RunPoint& r : s.runs) {
+    EXPECT_EQ(r.config.material.seed, 5u + r.choice[1]);
+    EXPECT_DOUBLE_EQ(r.config.material.mu_b, 0.2 * static_cast<double>(r.choice[0]));
+  }
+  EXPECT_EQ(s.runs[2].config.material.seed, 6u);  // the next realization of point 0
+
+  EXPECT_NE(parse_error("[sweep]\nscenes = [\"compression\"]\nrealizations = 2\n")
+                .find("sweep.realizations"),
+            std::string::npos);  // a perfect lattice repeats itself
+  const std::string both = parse_error(
+      "[sweep]\nscenes = [\"compression\"]\nrealizations = 2\n[set]\n"
+      "\"compression.lattice\" = \"random\"\n[axes]\n\"imperfections.seed\" = [1, 2]\n");
+  EXPECT_NE(both.find("give one"), std::string::npos) << both;
+  EXPECT_NE(parse_error("[sweep]\nscenes = [\"compression\"]\nrealizations = 0\n")
+                .find("realizations"),
+            std::string::npos);
+}
+
 TEST(SweepExpand, NoAxesIsOnePointPerScene) {
   const cal::Sweep s = parse("[sweep]\nscenes = [\"bending\"]\n");
   ASSERT_EQ(s.runs.size(), 1u);
