@@ -1,9 +1,7 @@
-// The 8-lane (AVX-512F) bond and contact kernels (dem/bond_kernel.h, dem/contact_kernel.h).
-// This file alone is compiled with -mavx512f -ffp-contract=off (dem/CMakeLists.txt) and runs only
-// where the CPU has it. It instantiates only templates on LanesOf<8>, which no baseline code
-// shares.
+// The 8-lane (AVX-512F) bond kernel (dem/bond_kernel.h). This file alone is compiled with
+// -mavx512f -ffp-contract=off (dem/CMakeLists.txt) and runs only where the CPU has it.
+// It instantiates only templates on LanesOf<8>, which no baseline code shares.
 #include "dem/bond_kernel_impl.h"
-#include "dem/contact_kernel_impl.h"
 
 namespace dem {
 
@@ -12,12 +10,6 @@ void bond_kernel_avx512(const BondKernelArgs& a, Index begin, Index end) {
 }
 void bond_kernel_avx512_viscous(const BondKernelArgs& a, Index begin, Index end) {
   bond_kernel_body<LanesOf<8>, true>(a, begin, end);
-}
-void contact_kernel_avx512(const ContactKernelArgs& a, Index begin, Index end) {
-  contact_kernel_body<LanesOf<8>, false>(a, begin, end);
-}
-void contact_kernel_avx512_viscous(const ContactKernelArgs& a, Index begin, Index end) {
-  contact_kernel_body<LanesOf<8>, true>(a, begin, end);
 }
 
 }  // namespace dem

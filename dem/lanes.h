@@ -11,7 +11,6 @@
 #include <cmath>
 #include <cstring>
 #include <type_traits>
-#include <utility>
 
 #include "dem/scalar.h"
 
@@ -27,6 +26,8 @@ struct LaneVector {
 template <int W>
 using LanesOf = typename LaneVector<W>::type;
 using Lanes = LanesOf<2>;
+using LaneMask = decltype(Lanes{} < Lanes{});  // per lane: all ones or zero (long)
+constexpr int kLanes = 2;
 
 template <class T>
 inline constexpr bool is_lanes = !std::is_same_v<T, Real> && sizeof(T) % sizeof(Real) == 0 &&
@@ -45,15 +46,6 @@ template <class T>
     for (int l = 0; l < lane_count<T>; ++l) r[l] = v;
     return r;
   }
-}
-// The lanes f(0), f(1), ...: one scalar per lane, inserted into the register.
-template <class T, class F, std::size_t... L>
-[[gnu::always_inline]] inline T pack_lanes(F f, std::index_sequence<L...>) {
-  return T{f(static_cast<int>(L))...};
-}
-template <class T, class F>
-[[gnu::always_inline]] inline T pack_lanes(F f) {
-  return pack_lanes<T>(f, std::make_index_sequence<lane_count<T>>{});
 }
 template <class T>
 [[gnu::always_inline]] inline T load_lanes(const Real* p) {  // lane_count<T> consecutive values

@@ -6,7 +6,6 @@
 
 #include "dem/bond_law.h"
 #include "dem/cell_grid.h"
-#include "dem/contact_kernel.h"
 #include "dem/contact_law.h"
 #include "dem/pair_kinematics.h"
 
@@ -37,32 +36,6 @@ Real largest(StepThreads& threads, int tasks, Index n, bool nan_wins, F value) {
 }
 }  // namespace
 
-ContactKernelArgs contact_kernel_args(State& s, const Particles& pp, Real* load, Real dt, Real mu,
-                                      Real zeta) {
-  static_assert(sizeof(Vec3) == 3 * sizeof(Real), "the kernel reads Vec3 as 3 Reals");
-  Contact& c = s.contacts.front();
-  const auto field = [](const auto& f) {
-    return Strided<std::remove_reference_t<decltype(f)>>{&f, sizeof(Contact)};
-  };
-  return {s.x.data()->data(),
-          s.v.data()->data(),
-          s.w.data()->data(),
-          pp.radius.data(),
-          pp.inv_mass.data(),
-          field(c.i),
-          field(c.j),
-          {c.shear.data(), sizeof(Contact)},
-          {c.normal.data(), sizeof(Contact)},
-          field(c.from_bond),
-          field(c.rest),
-          field(c.kn),
-          field(c.ks),
-          load,
-          dt,
-          mu,
-          zeta};
-}
-
 Simulation::Simulation(Model model, const std::vector<Vec3>& x, const StepSettings& settings)
     : model_(std::move(model)),
       state_(initial_state(model_, x)),
@@ -76,7 +49,6 @@ Simulation::Simulation(Model model, const std::vector<Vec3>& x, const StepSettin
   mark_unbonded_neighbours();
   lane_width_ = settings_.lane_width == 0 ? default_lane_width() : settings_.lane_width;
   kernel_ = bond_kernel(lane_width_, settings_.damping == Damping::Viscous);
-  contact_kernel_ = contact_kernel(lane_width_, settings_.damping == Damping::Viscous);
   collect_intact_bonds();
 }
 
@@ -267,14 +239,51 @@ void Simulation::bond_forces() {
     }
 }
 
-// Frictional contacts [begin, end) (broken bonds and pairs found by the search), on the lanes of
-// the bond kernel (contact_kernel, dem/contact_kernel.h): the history updated in place and the
-// loads written to contact_load_.
+// Frictional contacts [begin, end) (broken bonds and pairs found by the search), kLanes (2,
+// SSE2) at a time (an odd last contact takes lane 0 alone): the history updated in place and
+// the loads written to contact_load_.
 void Simulation::contact_forces(Index begin, Index end) {
-  static_assert(sizeof(PairLoad) == 9 * sizeof(Real), "the kernel writes 9 Reals per contact");
-  contact_kernel_(contact_kernel_args(state_, model_.particles, contact_load_.data()->f.data(),
-                                      settings_.dt, model_.mu, settings_.viscous_damping),
-                  begin, end);
+  State& s = state_;
+  const Particles& pp = model_.particles;
+  const Real dt = settings_.dt;
+  const Real zeta = settings_.viscous_damping;
+  const bool viscous = settings_.damping == Damping::Viscous;
+  for (Index k = begin; k < end; k += kLanes) {
+    Contact& c0 = s.contacts[k];
+    Contact& c1 = s.contacts[std::min(k + 1, end - 1)];
+    const Real ri0 = pp.radius[c0.i], rj0 = pp.radius[c0.j], ri1 = pp.radius[c1.i],
+               rj1 = pp.radius[c1.j];
+    const PairKinematics<Lanes> g = pair_kinematics(
+        v3(s.x[c0.i], s.x[c1.i]), v3(s.x[c0.j], s.x[c1.j]), v3(s.v[c0.i], s.v[c1.i]),
+        v3(s.v[c0.j], s.v[c1.j]), v3(s.w[c0.i], s.w[c1.i]), v3(s.w[c0.j], s.w[c1.j]),
+        Lanes{ri0, ri1}, Lanes{rj0, rj1}, v3(c0.normal, c1.normal), dt);
+    const Lanes overlap =
+        Lanes{c0.from_bond ? c0.rest : ri0 + rj0, c1.from_bond ? c1.rest : ri1 + rj1} -
+        g.k.distance;
+    const Lanes kn{c0.kn, c1.kn}, ks{c0.ks, c1.ks};
+    V3<Lanes> shear = v3(c0.shear, c1.shear);
+    V3<Lanes> force = frictional_contact(kn, ks, model_.mu, overlap, g.k, shear);
+    if (viscous) {  // viscous damping as for the bonds, where the pair touches
+      const Lanes m_eff = 1 / (Lanes{pp.inv_mass[c0.i], pp.inv_mass[c1.i]} +
+                               Lanes{pp.inv_mass[c0.j], pp.inv_mass[c1.j]});
+      const V3<Lanes>& n = g.k.normal;
+      const Lanes vn = dot(n, g.v_rel);
+      const V3<Lanes> vt = g.v_rel - vn * n;
+      const V3<Lanes> f =
+          force + -2 * zeta * (lane_sqrt(m_eff * kn) * vn * n + lane_sqrt(m_eff * ks) * vt);
+      const LaneMask touching = overlap > splat<Lanes>(0);
+      force = {touching ? f.x : force.x, touching ? f.y : force.y, touching ? f.z : force.z};
+    }
+    // A contact has no moment: the torques are those of the force at the contact point.
+    const V3<Lanes> arm_torque = -cross(g.k.normal, force);
+    const V3<Lanes> t_j = g.a_j * arm_torque, t_i = g.a_i * arm_torque;
+    for (int l = 0; l < kLanes && k + l < end; ++l) {
+      Contact& c = l == 0 ? c0 : c1;
+      c.normal = lane(g.k.normal, l);
+      c.shear = lane(shear, l);
+      contact_load_[k + l] = {lane(force, l), lane(t_i, l), lane(t_j, l)};
+    }
+  }
 }
 
 void Simulation::update_contact_incidence() {
@@ -341,8 +350,8 @@ void Simulation::compute_forces() {
   const int contact_tasks = nc >= kThreadedContacts ? tasks_ : 1;
   threads_.run(contact_tasks, [&](int t) {
     std::int64_t begin, end;
-    task_range(nc, t, contact_tasks, kMaxLanes, begin, end);
-    if (begin < end) contact_forces(static_cast<Index>(begin), static_cast<Index>(end));
+    task_range(nc, t, contact_tasks, kLanes, begin, end);
+    contact_forces(static_cast<Index>(begin), static_cast<Index>(end));
   });
   threads_.run(tasks_, [&](int t) {
     std::int64_t begin, end;

@@ -6,7 +6,6 @@
 #include <vector>
 
 #include "dem/bond_kernel.h"
-#include "dem/contact_kernel.h"
 #include "dem/model.h"
 #include "dem/params.h"
 #include "dem/result.h"
@@ -20,14 +19,9 @@ struct StepSettings {
   Damping damping = Damping::Local;
   Real local_damping = 0.7;     // Cundall coefficient [-]
   Real viscous_damping = 0.05;  // fraction of critical, bonds and contacts [-]
-  int lane_width = 0;           // bond and contact lanes 2, 4 or 8 (dem/bond_kernel.h); 0: default
+  int lane_width = 0;           // bond kernel lanes 2, 4 or 8 (dem/bond_kernel.h); 0: default
   int threads = 1;              // threads inside each step; 0: automatic (dem/step_threads.h)
 };
-
-// The contact kernel's view (dem/contact_kernel.h) of s.contacts (not empty), with the particles'
-// motion from s and `load` 9 Reals per contact.
-ContactKernelArgs contact_kernel_args(State& s, const Particles& pp, Real* load, Real dt, Real mu,
-                                      Real zeta);
 
 class Simulation {
  public:
@@ -43,7 +37,7 @@ class Simulation {
   const StepSettings& settings() const { return settings_; }
   const std::vector<BreakEvent>& breaks() const { return breaks_; }
   Index loose_particles() const { return loose_count_; }
-  int lane_width() const { return lane_width_; }    // of the bond and contact kernels in use
+  int lane_width() const { return lane_width_; }    // of the bond kernel in use
   int threads_last_step() const { return tasks_; }  // threads of the last step
 
   // Tool position offset at the current time [m].
@@ -136,8 +130,7 @@ class Simulation {
   StepThreads threads_;
   int tasks_ = 1;  // threads of this step
   int lane_width_ = 2;
-  BondKernel kernel_ = nullptr;             // lane_width_, with or without viscous damping
-  ContactKernel contact_kernel_ = nullptr;  // the same
+  BondKernel kernel_ = nullptr;  // lane_width_, with or without viscous damping
 };
 
 }  // namespace dem

@@ -1,8 +1,7 @@
-// The bond and contact kernels (dem/bond_kernel.h, dem/contact_kernel.h) at every lane width
-// this CPU runs (2 SSE2, 4 AVX2, 8 AVX-512F) must give bit for bit what the scalar laws give
-// pair by pair, in every state (bonds elastic, softening, breaking in tension and in shear;
-// contacts apart, sticking and sliding; with and without viscous damping), and a whole
-// simulation must not depend on the width.
+// The bond kernel (dem/bond_kernel.h) at every lane width this CPU runs (2 SSE2, 4 AVX2,
+// 8 AVX-512F) must give bit for bit what the scalar law gives bond by bond, in every state
+// (elastic, softening, breaking in tension and in shear, with and without viscous damping), and
+// a whole simulation must not depend on the width.
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -12,13 +11,10 @@
 
 #include "dem/bond_kernel.h"
 #include "dem/bond_law.h"
-#include "dem/contact_kernel.h"
-#include "dem/contact_law.h"
 #include "dem/model.h"
 #include "dem/pair_kinematics.h"
 #include "dem/random.h"
 #include "dem/simulate.h"
-#include "dem/simulation.h"
 
 namespace {
 
@@ -218,117 +214,6 @@ TEST(BondKernel, EveryWidthGivesTheBitsOfTheScalarLaw) {
   }
 }
 
-// Random contacts, each between a pair of particles of its own: searched pairs and broken
-// bonds (touching at a rest distance), apart or overlapping, with a shear spring below and above
-// the Coulomb limit, and the last normal tilted a little.
-struct ContactBlock {
-  State s;
-  Particles pp;
-};
-ContactBlock random_contacts(Index contacts, Real kn, Real mu, Rng& rng) {
-  ContactBlock b;
-  const auto random_vec = [&] { return Vec3(rng.symmetric(), rng.symmetric(), rng.symmetric()); };
-  for (Index m = 0; m < contacts; ++m) {
-    const Real ri = 0.008 + 0.004 * rng.uniform(), rj = 0.008 + 0.004 * rng.uniform();
-    const Vec3 n = random_vec().normalized();
-    const Real reach = ri + rj;
-    const Real distance = reach * (1 + 0.01 * rng.symmetric());
-    const Vec3 xi = 0.5 * random_vec();
-    b.s.x.insert(b.s.x.end(), {xi, xi + distance * n});
-    for (int q = 0; q < 2; ++q) {
-      b.s.v.push_back(0.01 * random_vec());
-      b.s.w.push_back(1.0 * random_vec());
-    }
-    b.pp.radius.insert(b.pp.radius.end(), {ri, rj});
-    b.pp.inv_mass.insert(b.pp.inv_mass.end(),
-                         {1 / (0.01 + rng.uniform()), 1 / (0.01 + rng.uniform())});
-    Contact c;
-    c.i = 2 * m;
-    c.j = 2 * m + 1;
-    c.from_bond = rng.uniform() < 0.3;
-    c.rest = c.from_bond ? reach * (1 + 0.01 * rng.symmetric()) : 0;
-    c.kn = kn * (0.5 + rng.uniform());
-    c.ks = 0.4 * c.kn;
-    c.normal = (n + 1e-3 * random_vec()).normalized();
-    // Up to twice the Coulomb limit of an overlap of 1 % of the reach.
-    const Vec3 shear = random_vec().normalized() * (2 * rng.uniform() * mu * c.kn * 0.01 * reach);
-    c.shear = shear - c.normal * c.normal.dot(shear);
-    b.s.contacts.push_back(c);
-  }
-  return b;
-}
-
-// The same contact through pair_kinematics and frictional_contact on Real: the new normal and
-// shear spring, then the load (force on j, torques on i and on j). `state` counts the paths:
-// 0 apart, 1 sticking, 2 sliding.
-struct ScalarContact {
-  Real history[6];
-  Real load[9];
-  int state;
-};
-ScalarContact scalar_contact(const ContactBlock& b, const Contact& c, Real dt, Real mu, Real zeta,
-                             bool viscous) {
-  const State& s = b.s;
-  const Real ri = b.pp.radius[c.i], rj = b.pp.radius[c.j];
-  const PairKinematics<Real> g =
-      pair_kinematics(v3(s.x[c.i]), v3(s.x[c.j]), v3(s.v[c.i]), v3(s.v[c.j]), v3(s.w[c.i]),
-                      v3(s.w[c.j]), ri, rj, v3(c.normal), dt);
-  const Real overlap = (c.from_bond ? c.rest : ri + rj) - g.k.distance;
-  V3<Real> shear = v3(c.shear);
-  const V3<Real> trial = carry_with_frame(shear, g.k.normal, frame_rotation(g.k)) - c.ks * g.k.slip;
-  const Real limit = mu * c.kn * overlap;
-  const int state = overlap <= 0 ? 0 : dot(trial, trial) > limit * limit ? 2 : 1;
-  V3<Real> force = frictional_contact(c.kn, c.ks, mu, overlap, g.k, shear);
-  if (viscous && overlap > 0) {
-    const Real m_eff = 1 / (b.pp.inv_mass[c.i] + b.pp.inv_mass[c.j]);
-    const V3<Real>& n = g.k.normal;
-    const Real vn = dot(n, g.v_rel);
-    const V3<Real> vt = g.v_rel - vn * n;
-    force = force + -2 * zeta * (std::sqrt(m_eff * c.kn) * vn * n + std::sqrt(m_eff * c.ks) * vt);
-  }
-  const V3<Real> arm = -cross(g.k.normal, force);
-  const V3<Real> tj = g.a_j * arm, ti = g.a_i * arm;
-  return {{g.k.normal.x, g.k.normal.y, g.k.normal.z, shear.x, shear.y, shear.z},
-          {force.x, force.y, force.z, ti.x, ti.y, ti.z, tj.x, tj.y, tj.z},
-          state};
-}
-
-TEST(ContactKernel, EveryWidthGivesTheBitsOfTheScalarLaw) {
-  const Real dt = 1e-6, zeta = 0.05, mu = 0.4;
-  const Real kn = pair_bond(Material{}).kn;
-  for (bool viscous : {false, true}) {
-    Rng rng(viscous ? 5 : 3);
-    const Index count = 8 * 125 + 3;  // a last group shorter than every width
-    const ContactBlock start = random_contacts(count, kn, mu, rng);
-    for (int width : available_lane_widths()) {
-      ContactBlock b = start;
-      std::vector<Real> load(9 * count, -1);
-      const ContactKernelArgs args = contact_kernel_args(b.s, b.pp, load.data(), dt, mu, zeta);
-      // Two ranges, the first not a multiple of the width.
-      contact_kernel(width, viscous)(args, 0, 5);
-      contact_kernel(width, viscous)(args, 5, count);
-      int seen[3] = {0, 0, 0};
-      for (Index k = 0; k < count; ++k) {
-        const ScalarContact r = scalar_contact(start, start.s.contacts[k], dt, mu, zeta, viscous);
-        ++seen[r.state];
-        const Contact& c = b.s.contacts[k];
-        const Real history[6] = {c.normal.x(), c.normal.y(), c.normal.z(),
-                                 c.shear.x(),  c.shear.y(),  c.shear.z()};
-        for (int q = 0; q < 6; ++q)
-          ASSERT_TRUE(same_bits(history[q], r.history[q]))
-              << "width " << width << " contact " << k << " history " << q;
-        for (int q = 0; q < 9; ++q)
-          ASSERT_TRUE(same_bits(load[9 * k + q], r.load[q]))
-              << "width " << width << " contact " << k << " load " << q;
-      }
-      // Every path was taken.
-      EXPECT_GT(seen[0], 100) << viscous;
-      EXPECT_GT(seen[1], 100) << viscous;
-      EXPECT_GT(seen[2], 100) << viscous;
-    }
-  }
-}
-
 // A small compression test to the end (softening, breaks, contacts), once per width: the same
 // peak, steps, breaks and curve to the last bit.
 TEST(BondKernel, ASimulationDoesNotDependOnTheLaneWidth) {
@@ -378,7 +263,6 @@ TEST(BondKernel, AnUnknownOrUnavailableWidthIsAClearError) {
   }
   unsetenv("ICEDEM_LANES");
   EXPECT_THROW(bond_kernel(3, false), std::invalid_argument);
-  EXPECT_THROW(contact_kernel(3, false), std::invalid_argument);
 }
 
 }  // namespace
