@@ -45,18 +45,22 @@ int default_lane_width() {
   if (asked == 0 || std::find(w.begin(), w.end(), asked) == w.end()) {
     std::string allowed;
     for (int v : w) allowed += (allowed.empty() ? "" : ", ") + std::to_string(v);
-    throw std::invalid_argument(
-        "environment variable ICEDEM_LANES = \"" + s + "\": allowed on this CPU: " + allowed +
-        " (bond lanes: 2 SSE2, 4 AVX2, 8 AVX-512F), or unset for the widest");
+    throw std::invalid_argument("environment variable ICEDEM_LANES = \"" + s +
+                                "\": allowed on this CPU: " + allowed +
+                                " (lanes: 2 SSE2, 4 AVX2, 8 AVX-512F), or unset for the widest");
   }
   return asked;
 }
 
-BondKernel bond_kernel(int width, bool viscous) {
+void require_lane_width(int width, const char* kernel) {
   const std::vector<int> w = available_lane_widths();
   if (std::find(w.begin(), w.end(), width) == w.end())
-    throw std::invalid_argument("bond lane width " + std::to_string(width) +
+    throw std::invalid_argument(std::string(kernel) + " lane width " + std::to_string(width) +
                                 " is not available on this CPU");
+}
+
+BondKernel bond_kernel(int width, bool viscous) {
+  require_lane_width(width, "bond");
 #ifdef ICEDEM_WIDE_LANES
   if (width == 8) return viscous ? bond_kernel_avx512_viscous : bond_kernel_avx512;
   if (width == 4) return viscous ? bond_kernel_avx2_viscous : bond_kernel_avx2;

@@ -91,9 +91,12 @@ using BondKernel = void (*)(const BondKernelArgs&, Index begin, Index end);
 constexpr int kMaxLanes = 8;
 // The lane widths this CPU runs (2, and 4 with AVX2, 8 with AVX-512F), narrowest first.
 std::vector<int> available_lane_widths();
-// The widest available, or the environment's ICEDEM_LANES (2, 4 or 8) if set; an unknown or
-// unavailable value throws std::invalid_argument naming the variable and the allowed values.
+// The widest available, or the environment's ICEDEM_LANES (2, 4 or 8) if set, for the bond and
+// integration kernels alike (dem/integrate_kernel.h); an unknown or unavailable value throws
+// std::invalid_argument naming the variable and the allowed values.
 int default_lane_width();
+// Throws std::invalid_argument naming the kernel if the width is not available.
+void require_lane_width(int width, const char* kernel);
 // The kernel of that width, with or without viscous damping; an unavailable width throws
 // std::invalid_argument.
 BondKernel bond_kernel(int width, bool viscous);

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstring>
 #include <type_traits>
+#include <utility>
 
 #include "dem/scalar.h"
 
@@ -46,6 +47,15 @@ template <class T>
     for (int l = 0; l < lane_count<T>; ++l) r[l] = v;
     return r;
   }
+}
+// The lanes f(0), f(1), ...: one scalar per lane, inserted into the register.
+template <class T, class F, std::size_t... L>
+[[gnu::always_inline]] inline T pack_lanes(F f, std::index_sequence<L...>) {
+  return T{f(static_cast<int>(L))...};
+}
+template <class T, class F>
+[[gnu::always_inline]] inline T pack_lanes(F f) {
+  return pack_lanes<T>(f, std::make_index_sequence<lane_count<T>>{});
 }
 template <class T>
 [[gnu::always_inline]] inline T load_lanes(const Real* p) {  // lane_count<T> consecutive values

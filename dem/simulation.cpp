@@ -49,6 +49,7 @@ Simulation::Simulation(Model model, const std::vector<Vec3>& x, const StepSettin
   mark_unbonded_neighbours();
   lane_width_ = settings_.lane_width == 0 ? default_lane_width() : settings_.lane_width;
   kernel_ = bond_kernel(lane_width_, settings_.damping == Damping::Viscous);
+  integrate_kernel_ = integrate_kernel(lane_width_, settings_.damping == Damping::Local);
   collect_intact_bonds();
 }
 
@@ -453,45 +454,17 @@ void Simulation::compute_tool_forces() {
   }
 }
 
+// The leapfrog step of one block of particles on lanes (integrate_kernel,
+// dem/integrate_kernel.h), its energy sums in particle order.
 void Simulation::integrate_block(Index block) {
   State& s = state_;
   const Particles& pp = model_.particles;
-  const Real dt = settings_.dt;
-  const Index n = pp.size();
-  const bool local = settings_.damping == Damping::Local;
-  const Real alpha = settings_.local_damping;
-  Real kinetic = 0, speed2 = 0, damped = 0;
-  for (Index i = block * kParticleBlock; i < std::min(n, (block + 1) * kParticleBlock); ++i) {
-    Vec3 f = s.f[i], t = s.t[i];
-    Vec3 fd = Vec3::Zero(), td = Vec3::Zero();
-    if (local) {
-      // Cundall local non-viscous damping: each component of the out-of-balance force is
-      // reduced by alpha |F| against the motion. The motion is the velocity at time t,
-      // v(t - dt/2) + dt/2 a (as YADE does): the half-step-old sign lags the fast modes by up
-      // to a quarter period near the critical step and then feeds them instead of damping.
-      const Vec3 v_now = s.v[i] + 0.5 * dt * pp.inv_mass[i] * f;
-      const Vec3 w_now = s.w[i] + 0.5 * dt * pp.inv_inertia[i] * t;
-      for (int a = 0; a < 3; ++a) {
-        fd[a] = alpha * std::abs(f[a]) * ((v_now[a] > 0) - (v_now[a] < 0));
-        td[a] = alpha * std::abs(t[a]) * ((w_now[a] > 0) - (w_now[a] < 0));
-      }
-      f -= fd;
-      t -= td;
-    }
-    const Vec3 v_old = s.v[i], w_old = s.w[i];
-    s.v[i] += dt * pp.inv_mass[i] * f;
-    s.x[i] += dt * s.v[i];
-    s.w[i] += dt * pp.inv_inertia[i] * t;  // spheres: isotropic inertia, no gyroscopic term
-    // The work damping removed in this step, with the velocity the leapfrog actually moves at,
-    // (v(t - dt/2) + v(t + dt/2)) / 2: it then balances the kinetic energy change exactly.
-    // (v(t) from the undamped force overestimated it by alpha^2 |F|^2 dt^2 / 2m, enough in
-    // fast modes to make a stable run look as if it created energy.)
-    damped += 0.5 * dt * (fd.dot(v_old + s.v[i]) + td.dot(w_old + s.w[i]));
-    const Real v2 = s.v[i].squaredNorm(), w2 = s.w[i].squaredNorm();
-    kinetic += pp.mass[i] * v2 + w2 / pp.inv_inertia[i];
-    speed2 = std::max(speed2, v2 + w2 * pp.radius[i] * pp.radius[i]);
-  }
-  block_sums_[block] = {kinetic, speed2, damped};
+  const IntegrateKernelArgs args{s.x.data()->data(),    s.v.data()->data(),     s.w.data()->data(),
+                                 s.f.data()->data(),    s.t.data()->data(),     pp.inv_mass.data(),
+                                 pp.inv_inertia.data(), pp.mass.data(),         pp.radius.data(),
+                                 settings_.dt,          settings_.local_damping};
+  block_sums_[block] = integrate_kernel_(args, block * kParticleBlock,
+                                         std::min(pp.size(), (block + 1) * kParticleBlock));
 }
 
 void Simulation::integrate() {
@@ -505,7 +478,7 @@ void Simulation::integrate() {
     for (std::int64_t b = begin; b < end; ++b) integrate_block(static_cast<Index>(b));
   });
   Real kinetic = 0, speed2 = 0, damped = 0;
-  for (const BlockSums& b : block_sums_) {
+  for (const IntegrateSums& b : block_sums_) {
     kinetic += b.kinetic;
     speed2 = std::max(speed2, b.speed2);
     damped += b.damped;

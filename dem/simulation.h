@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "dem/bond_kernel.h"
+#include "dem/integrate_kernel.h"
 #include "dem/model.h"
 #include "dem/params.h"
 #include "dem/result.h"
@@ -19,8 +20,8 @@ struct StepSettings {
   Damping damping = Damping::Local;
   Real local_damping = 0.7;     // Cundall coefficient [-]
   Real viscous_damping = 0.05;  // fraction of critical, bonds and contacts [-]
-  int lane_width = 0;           // bond kernel lanes 2, 4 or 8 (dem/bond_kernel.h); 0: default
-  int threads = 1;              // threads inside each step; 0: automatic (dem/step_threads.h)
+  int lane_width = 0;  // bond and integration lanes 2, 4 or 8 (dem/bond_kernel.h); 0: default
+  int threads = 1;     // threads inside each step; 0: automatic (dem/step_threads.h)
 };
 
 class Simulation {
@@ -37,7 +38,7 @@ class Simulation {
   const StepSettings& settings() const { return settings_; }
   const std::vector<BreakEvent>& breaks() const { return breaks_; }
   Index loose_particles() const { return loose_count_; }
-  int lane_width() const { return lane_width_; }    // of the bond kernel in use
+  int lane_width() const { return lane_width_; }    // of the bond and integration kernels
   int threads_last_step() const { return tasks_; }  // threads of the last step
 
   // Tool position offset at the current time [m].
@@ -121,16 +122,14 @@ class Simulation {
   // Integration sums its energies over fixed blocks of particles, then the blocks in order, so
   // that the sums do not depend on the thread count.
   static constexpr Index kParticleBlock = 1024;
-  struct BlockSums {
-    Real kinetic = 0, speed2 = 0, damped = 0;
-  };
-  std::vector<BlockSums> block_sums_;
+  std::vector<IntegrateSums> block_sums_;
   std::vector<std::vector<Index>> task_events_;   // per task: bond slots with an event this step
   std::vector<std::vector<Contact>> task_found_;  // per task: pairs found by the contact search
   StepThreads threads_;
   int tasks_ = 1;  // threads of this step
   int lane_width_ = 2;
-  BondKernel kernel_ = nullptr;  // lane_width_, with or without viscous damping
+  BondKernel kernel_ = nullptr;                 // lane_width_, with or without viscous damping
+  IntegrateKernel integrate_kernel_ = nullptr;  // lane_width_, with or without local damping
 };
 
 }  // namespace dem

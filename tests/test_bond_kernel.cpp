@@ -1,7 +1,8 @@
-// The bond kernel (dem/bond_kernel.h) at every lane width this CPU runs (2 SSE2, 4 AVX2,
-// 8 AVX-512F) must give bit for bit what the scalar law gives bond by bond, in every state
-// (elastic, softening, breaking in tension and in shear, with and without viscous damping), and
-// a whole simulation must not depend on the width.
+// The bond and integration kernels (dem/bond_kernel.h, dem/integrate_kernel.h) at every lane
+// width this CPU runs (2 SSE2, 4 AVX2, 8 AVX-512F) must give bit for bit what the scalar code
+// gives pair by pair and particle by particle, in every state (bonds elastic, softening, breaking
+// in tension and in shear, with and without viscous damping; particles with and without local
+// damping, moving either way or at rest), and a whole simulation must not depend on the width.
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -11,6 +12,7 @@
 
 #include "dem/bond_kernel.h"
 #include "dem/bond_law.h"
+#include "dem/integrate_kernel.h"
 #include "dem/model.h"
 #include "dem/pair_kinematics.h"
 #include "dem/random.h"
@@ -214,39 +216,139 @@ TEST(BondKernel, EveryWidthGivesTheBitsOfTheScalarLaw) {
   }
 }
 
-// A small compression test to the end (softening, breaks, contacts), once per width: the same
-// peak, steps, breaks and curve to the last bit.
+// The leapfrog step of one particle with Eigen vectors, as a plain loop writes it: Cundall local
+// damping against the velocity at time t, then v, x and w; the terms of the kinetic energy
+// (twice), the squared speed and the damping work.
+struct ScalarParticle {
+  Vec3 x, v, w;
+  Real kinetic, speed2, damped;
+};
+ScalarParticle scalar_particle(Vec3 x, Vec3 v, Vec3 w, Vec3 f, Vec3 t, Real inv_mass,
+                               Real inv_inertia, Real mass, Real radius, Real dt, Real alpha,
+                               bool local) {
+  Vec3 fd = Vec3::Zero(), td = Vec3::Zero();
+  if (local) {
+    const Vec3 v_now = v + 0.5 * dt * inv_mass * f;
+    const Vec3 w_now = w + 0.5 * dt * inv_inertia * t;
+    for (int a = 0; a < 3; ++a) {
+      fd[a] = alpha * std::abs(f[a]) * ((v_now[a] > 0) - (v_now[a] < 0));
+      td[a] = alpha * std::abs(t[a]) * ((w_now[a] > 0) - (w_now[a] < 0));
+    }
+    f -= fd;
+    t -= td;
+  }
+  const Vec3 v_old = v, w_old = w;
+  v += dt * inv_mass * f;
+  x += dt * v;
+  w += dt * inv_inertia * t;
+  const Real v2 = v.squaredNorm(), w2 = w.squaredNorm();
+  return {x,
+          v,
+          w,
+          mass * v2 + w2 / inv_inertia,
+          v2 + w2 * radius * radius,
+          0.5 * dt * (fd.dot(v_old + v) + td.dot(w_old + w))};
+}
+
+TEST(IntegrateKernel, EveryWidthGivesTheBitsOfTheScalarStep) {
+  const Real dt = 1e-6, alpha = 0.7;
+  const Index n = 8 * 125 + 3;  // a last group shorter than every width
+  Rng rng(13);
+  std::vector<Real> x, v, w, f, t, inv_mass, inv_inertia, mass, radius;
+  for (Index i = 0; i < n; ++i) {
+    const Real r = 0.005 + 0.01 * rng.uniform(), m = 3e3 * r * r * r;
+    radius.push_back(r);
+    mass.push_back(m);
+    inv_mass.push_back(1 / m);
+    inv_inertia.push_back(1 / (0.4 * m * r * r));
+    for (int c = 0; c < 3; ++c) {
+      // Some components at rest and unloaded (no damping direction), and forces large enough
+      // to reverse the velocity within the step, so that every sign of the damping is taken.
+      const bool rest = rng.uniform() < 0.1;
+      x.push_back(rng.symmetric());
+      v.push_back(rest ? 0 : 0.01 * rng.symmetric());
+      w.push_back(rest ? 0 : rng.symmetric());
+      f.push_back(rest ? 0 : 0.02 * m / dt * rng.symmetric());
+      t.push_back(rest ? 0 : 2 / (inv_inertia.back() * dt) * rng.symmetric());
+    }
+  }
+  const auto at = [](const std::vector<Real>& a, Index i) {
+    return Vec3(a[3 * i], a[3 * i + 1], a[3 * i + 2]);
+  };
+  for (bool local : {false, true})
+    for (int width : available_lane_widths()) {
+      std::vector<Real> xk = x, vk = v, wk = w;
+      const IntegrateKernelArgs args{
+          xk.data(),          vk.data(),   wk.data(),     f.data(), t.data(), inv_mass.data(),
+          inv_inertia.data(), mass.data(), radius.data(), dt,       alpha};
+      // Two ranges, the first not a multiple of the width; each sums its own particles.
+      const IntegrateSums first = integrate_kernel(width, local)(args, 0, 5);
+      const IntegrateSums second = integrate_kernel(width, local)(args, 5, n);
+      Real kinetic[2] = {0, 0}, speed2[2] = {0, 0}, damped[2] = {0, 0};
+      for (Index i = 0; i < n; ++i) {
+        const ScalarParticle p =
+            scalar_particle(at(x, i), at(v, i), at(w, i), at(f, i), at(t, i), inv_mass[i],
+                            inv_inertia[i], mass[i], radius[i], dt, alpha, local);
+        for (int c = 0; c < 3; ++c) {
+          ASSERT_TRUE(same_bits(xk[3 * i + c], p.x[c])) << width << " " << local << " x " << i;
+          ASSERT_TRUE(same_bits(vk[3 * i + c], p.v[c])) << width << " " << local << " v " << i;
+          ASSERT_TRUE(same_bits(wk[3 * i + c], p.w[c])) << width << " " << local << " w " << i;
+        }
+        const int range = i < 5 ? 0 : 1;
+        kinetic[range] += p.kinetic;
+        speed2[range] = std::max(speed2[range], p.speed2);
+        damped[range] += p.damped;
+      }
+      int part = 0;
+      for (const IntegrateSums& s : {first, second}) {
+        EXPECT_TRUE(same_bits(s.kinetic, kinetic[part])) << width << " " << local;
+        EXPECT_TRUE(same_bits(s.speed2, speed2[part])) << width << " " << local;
+        EXPECT_TRUE(same_bits(s.damped, damped[part])) << width << " " << local;
+        ++part;
+      }
+      if (local) EXPECT_GT(damped[1], 0);  // damping took work out
+    }
+}
+
+// A small compression test to the end (softening, breaks, contacts), once per width, with local
+// and with viscous damping: the same peak, steps, breaks and curve to the last bit.
 TEST(BondKernel, ASimulationDoesNotDependOnTheLaneWidth) {
   CompressionScene scene;
   scene.diameter = 0.040;
-  RunOptions opt;
-  opt.curve_every = 1;
-  std::vector<Result> results;
   const std::vector<int> widths = available_lane_widths();
-  for (int width : widths) {
-    ASSERT_EQ(setenv("ICEDEM_LANES", std::to_string(width).c_str(), 1), 0);
-    EXPECT_EQ(default_lane_width(), width);
-    results.push_back(simulate(scene, Material{}, opt));
+  for (Damping damping : {Damping::Local, Damping::Viscous}) {
+    RunOptions opt;
+    opt.curve_every = 1;
+    opt.damping = damping;
+    std::vector<Result> results;
+    for (int width : widths) {
+      ASSERT_EQ(setenv("ICEDEM_LANES", std::to_string(width).c_str(), 1), 0);
+      EXPECT_EQ(default_lane_width(), width);
+      results.push_back(simulate(scene, Material{}, opt));
+    }
+    unsetenv("ICEDEM_LANES");
+    EXPECT_EQ(default_lane_width(), widths.back());
+    const Result& a = results.front();
+    const int local = damping == Damping::Local;
+    ASSERT_EQ(a.status, Status::Ok) << a.message;
+    EXPECT_GT(a.broken_tension + a.broken_shear, 10) << local;
+    for (size_t w = 1; w < results.size(); ++w) {
+      const Result& b = results[w];
+      EXPECT_TRUE(same_bits(a.peak_stress, b.peak_stress)) << widths[w] << " " << local;
+      EXPECT_EQ(a.steps, b.steps) << widths[w] << " " << local;
+      EXPECT_EQ(a.broken_tension, b.broken_tension) << widths[w] << " " << local;
+      EXPECT_EQ(a.broken_shear, b.broken_shear) << widths[w] << " " << local;
+      ASSERT_EQ(a.curve.force.size(), b.curve.force.size());
+      for (size_t k = 0; k < a.curve.force.size(); ++k)
+        ASSERT_TRUE(same_bits(a.curve.force[k], b.curve.force[k]))
+            << widths[w] << " " << local << " step " << k;
+    }
+    std::printf(
+        "[measure] D = 40 mm compression, %s damping, at widths 2..%d: %.9f MPa, %lld steps, %d + "
+        "%d breaks\n",
+        local ? "local" : "viscous", widths.back(), a.peak_stress / 1e6,
+        static_cast<long long>(a.steps), a.broken_tension, a.broken_shear);
   }
-  unsetenv("ICEDEM_LANES");
-  EXPECT_EQ(default_lane_width(), widths.back());
-  const Result& a = results.front();
-  ASSERT_EQ(a.status, Status::Ok) << a.message;
-  EXPECT_GT(a.broken_tension + a.broken_shear, 10);
-  for (size_t w = 1; w < results.size(); ++w) {
-    const Result& b = results[w];
-    EXPECT_TRUE(same_bits(a.peak_stress, b.peak_stress)) << widths[w];
-    EXPECT_EQ(a.steps, b.steps) << widths[w];
-    EXPECT_EQ(a.broken_tension, b.broken_tension) << widths[w];
-    EXPECT_EQ(a.broken_shear, b.broken_shear) << widths[w];
-    ASSERT_EQ(a.curve.force.size(), b.curve.force.size());
-    for (size_t k = 0; k < a.curve.force.size(); ++k)
-      ASSERT_TRUE(same_bits(a.curve.force[k], b.curve.force[k])) << widths[w] << " step " << k;
-  }
-  std::printf(
-      "[measure] D = 40 mm compression at widths 2..%d: %.9f MPa, %lld steps, %d + %d breaks\n",
-      widths.back(), a.peak_stress / 1e6, static_cast<long long>(a.steps), a.broken_tension,
-      a.broken_shear);
 }
 
 TEST(BondKernel, AnUnknownOrUnavailableWidthIsAClearError) {
@@ -263,6 +365,7 @@ TEST(BondKernel, AnUnknownOrUnavailableWidthIsAClearError) {
   }
   unsetenv("ICEDEM_LANES");
   EXPECT_THROW(bond_kernel(3, false), std::invalid_argument);
+  EXPECT_THROW(integrate_kernel(3, false), std::invalid_argument);
 }
 
 }  // namespace

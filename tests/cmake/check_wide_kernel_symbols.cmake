@@ -1,7 +1,8 @@
-# The wide bond kernels are compiled for AVX2 / AVX-512F (dem/CMakeLists.txt). If their objects
-# defined any function besides the kernels themselves (an inline function of Eigen or the
-# standard library, emitted as a weak symbol), the linker could pick that AVX copy for baseline
-# code, which would then crash on a CPU without AVX. Run as: cmake -DNM=... -DARCHIVE=... -P this.
+# The wide bond and integration kernels are compiled for AVX2 / AVX-512F (dem/CMakeLists.txt).
+# If their objects defined any function besides the kernels themselves (an inline function of
+# Eigen or the standard library, emitted as a weak symbol), the linker could pick that AVX copy
+# for baseline code, which would then crash on a CPU without AVX. Run as:
+# cmake -DNM=... -DARCHIVE=... -P this.
 execute_process(COMMAND ${NM} -C --defined-only ${ARCHIVE} OUTPUT_VARIABLE out RESULT_VARIABLE rc)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "${NM} ${ARCHIVE} failed")
@@ -16,7 +17,7 @@ foreach(line IN LISTS lines)
     set(kind "${CMAKE_MATCH_1}")
     set(name "${CMAKE_MATCH_2}")
     if(kind MATCHES "^[TtWwVvuUiI]$")
-      if(name MATCHES "^dem::bond_kernel_avx(2|512)(_viscous)?\\(")
+      if(name MATCHES "^dem::(bond_kernel_avx(2|512)(_viscous)?|integrate_kernel_avx(2|512)(_local)?)\\(")
         math(EXPR kernels "${kernels} + 1")
       else()
         message(FATAL_ERROR "${member} defines ${name} (${kind}): only the kernels may be compiled for AVX")
@@ -24,7 +25,7 @@ foreach(line IN LISTS lines)
     endif()
   endif()
 endforeach()
-if(NOT kernels EQUAL 4)
-  message(FATAL_ERROR "expected the 4 wide kernels in ${ARCHIVE}, found ${kernels}")
+if(NOT kernels EQUAL 8)
+  message(FATAL_ERROR "expected the 8 wide kernels in ${ARCHIVE}, found ${kernels}")
 endif()
-message(STATUS "wide kernel objects define only the 4 kernels")
+message(STATUS "wide kernel objects define only the 8 kernels")
