@@ -137,7 +137,13 @@ TEST(Config, ExamplesAreTheWrittenDefaults) {
   // No fast approach: the nose meets the rough top of a random packing at one sphere, and an
   // approach at 0.05 m/s breaks it there by impact (docs/model.md 5.5).
   b.approach_speed = b.loading_speed;
-  check_example(kExamples + "bending_random.toml", io::to_toml(beam), update);
+  // A quarter of the lattice's loading speed: at the paper's, a random beam's sigma_f is 7-11 %
+  // above its value at a quarter of it (docs/performance.md section 5).
+  io::RunConfig beam_slow = beam;
+  auto& bs = std::get<dem::BendingScene>(beam_slow.scene);
+  bs.loading_speed /= 4;
+  bs.approach_speed /= 4;
+  check_example(kExamples + "bending_random.toml", io::to_toml(beam_slow), update);
   // The Bohai field specimens (docs/model.md 8): 100 x 100 x 250 mm prisms and 75 x 75 x 500 mm
   // beams on a 400 mm span, random packings at h / D = 10.
   io::RunConfig prism = random;
