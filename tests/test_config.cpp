@@ -138,7 +138,8 @@ TEST(Config, ExamplesAreTheWrittenDefaults) {
   // approach at 0.05 m/s breaks it there by impact (docs/model.md 5.5).
   b.approach_speed = b.loading_speed;
   // A quarter of the lattice's loading speed: at the paper's, a random beam's sigma_f is 7-11 %
-  // above its value at a quarter of it (docs/performance.md section 5).
+  // above its value at a quarter of it, which is within 0.5 % of an eighth (docs/performance.md
+  // section 5).
   io::RunConfig beam_slow = beam;
   auto& bs = std::get<dem::BendingScene>(beam_slow.scene);
   bs.loading_speed /= 4;
