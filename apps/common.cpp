@@ -53,8 +53,6 @@ io::Json result_json(const dem::Result& r) {
       .add("status", dem::to_string(r.status))
       .add("peak_stress_MPa", r.peak_stress / 1e6)
       .add("peak_force_N", r.peak_force)
-      // The largest load of any step; differs from the peak when run.peak_average_periods > 0.
-      .add("peak_stress_instant_MPa", r.peak_stress_instant / 1e6)
       .add("strain_at_peak", r.strain_at_peak)
       .add("deflection_at_peak_mm", r.deflection_at_peak * 1e3)
       // Compression: Young's modulus from the initial slope; bending: flexural modulus.

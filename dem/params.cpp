@@ -81,7 +81,6 @@ constexpr Rule<RunOptions> kRunRules[] = {
     {ICEDEM_FIELD(RunOptions, viscous_damping), closed(0, 1)},
     {ICEDEM_FIELD(RunOptions, stop_fraction), open(0, 1)},
     {ICEDEM_FIELD(RunOptions, stop_hold_periods), closed(0, 10)},
-    {ICEDEM_FIELD(RunOptions, peak_average_periods), closed(0, 1)},
     {ICEDEM_FIELD(RunOptions, max_displacement), closed_open(0, 10).in("m")},
     {ICEDEM_FIELD(RunOptions, max_steps), ge(1)},
     {ICEDEM_FIELD(RunOptions, curve_every), ge(1)},

@@ -129,9 +129,6 @@ struct RunOptions {
   Real viscous_damping = 0.05;   // viscous contact damping, fraction of critical [-]
   Real stop_fraction = 0.5;      // stop once the load falls below this fraction of the peak
   Real stop_hold_periods = 0.5;  // ... and stays below it this long, in sample periods [-]
-  // The peak is the largest mean load over this many sample periods of the recorded curve
-  // (0 = the largest load of any step) [-].
-  Real peak_average_periods = 0;
   Real max_displacement = 0.0;   // tool displacement limit [m]; 0 = scene default
   bool gravity = false;          // 9.81 m/s^2 downwards
   Step max_steps = 20'000'000;

@@ -60,9 +60,7 @@ struct Result {
   std::string warning;  // empty unless the measurement is suspect (see above)
   std::string scene;    // "compression" or "bending"
 
-  Real peak_force = 0;          // P_max [N] (averaged if RunOptions::peak_average_periods > 0)
-  Real peak_force_instant = 0;  // the largest load of any step [N]
-  Real peak_stress_instant = 0;  // its stress [Pa]
+  Real peak_force = 0;          // P_max [N]
   Real peak_stress = 0;         // sigma_c (Eq. 10) or sigma_f (Eq. 11) [Pa]
   Real strain_at_peak = 0;      // compression: displacement / H1 [-]
   Real deflection_at_peak = 0;  // tool displacement at peak [m]

@@ -331,7 +331,7 @@ std::string divergence_message(const State& s, const std::string& why, Real dt, 
 // What the Result reports once the loop has stopped: energies, strength, modulus, breaks and
 // the reactions up to the peak.
 void finish(const Simulation& run, const SceneSetup& setup, const LoadRecord& load,
-            const Healthy& healthy, Real sample_mass, Real average_periods, Result& r) {
+            const Healthy& healthy, Result& r) {
   const State& s = run.state();
   if (r.status == Status::Diverged) {
     healthy.restore(r);
@@ -339,15 +339,7 @@ void finish(const Simulation& run, const SceneSetup& setup, const LoadRecord& lo
     r.kinetic_energy = run.kinetic_energy();
     r.strain_energy = run.strain_energy();
   }
-  r.peak_force_instant = r.peak_force;
-  if (average_periods > 0 && r.peak_force > 0 && r.status != Status::Diverged) {
-    const Real period =
-        2 * std::numbers::pi * std::sqrt(sample_mass * r.deflection_at_peak / r.peak_force);
-    const Real averaged = averaged_peak(r.curve, average_periods * period);
-    if (averaged > 0) r.peak_force = averaged;
-  }
   r.peak_stress = r.peak_force * setup.stress_per_force;
-  r.peak_stress_instant = r.peak_force_instant * setup.stress_per_force;
   // A loss of contact after the peak (the beam slid once the measurement was made) is harmless.
   if (r.contact_lost_step >= 0 &&
       (load.peak_step < r.contact_lost_step || r.status == Status::Diverged))
@@ -358,11 +350,10 @@ void finish(const Simulation& run, const SceneSetup& setup, const LoadRecord& lo
         std::to_string(r.contact_lost_step) +
         ", before any bond broke (the sample slid on the other tools): the peak is not a strength";
   r.strain_at_peak = r.deflection_at_peak * setup.strain_per_displacement;
-  r.modulus = initial_slope(r.curve.force, r.curve.displacement, r.peak_force_instant) *
+  r.modulus = initial_slope(r.curve.force, r.curve.displacement, r.peak_force) *
               setup.modulus_per_stiffness;
   if (!r.curve.sample_strain.empty())
-    r.sample_modulus = fitted_slope(r.curve.stress, r.curve.sample_strain,
-                                    r.peak_force_instant * setup.stress_per_force);
+    r.sample_modulus = fitted_slope(r.curve.stress, r.curve.sample_strain, r.peak_stress);
   r.broken_tension = s.broken_tension;
   r.broken_shear = s.broken_shear;
   r.breaks = run.breaks();
@@ -381,23 +372,6 @@ void finish(const Simulation& run, const SceneSetup& setup, const LoadRecord& lo
 }
 
 }  // namespace
-
-// The load of a random beam carries the sample's vibration, whose amplitude grows with the
-// loading speed and whose crest the largest single load picks up (docs/performance.md section
-// 5); a window of about one vibration period averages it out and leaves the quasi-static load.
-Real averaged_peak(const Curve& c, Real window) {
-  if (c.time.size() < 2) return 0;
-  const Real sample_dt = c.time[1] - c.time[0];
-  const size_t n = std::max<size_t>(1, static_cast<size_t>(std::lround(window / sample_dt)));
-  if (n > c.force.size()) return 0;
-  Real sum = 0, best = 0;
-  for (size_t k = 0; k < c.force.size(); ++k) {
-    sum += c.force[k];
-    if (k >= n) sum -= c.force[k - n];
-    if (k + 1 >= n) best = std::max(best, sum / static_cast<Real>(n));
-  }
-  return best;
-}
 
 Real tool_speed_factor(const Scene& scene, const Material& m) {
   constexpr Real kE = 1e9, kRho = 920, kSigmaN = 0.74e6;  // Table 1
@@ -490,7 +464,7 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
     }
     run.step();
   }
-  finish(run, setup, load, healthy, sample_mass, opt.peak_average_periods, r);
+  finish(run, setup, load, healthy, r);
   r.wall_s = std::chrono::duration<double>(Clock::now() - start).count();
   return r;
 }

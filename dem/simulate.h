@@ -31,11 +31,6 @@ struct Hooks {
 // were validated as quasi-static (docs/model.md 5.7).
 Real tool_speed_factor(const Scene& scene, const Material& material);
 
-// The largest mean of the curve's load over any run of consecutive samples that spans `window`
-// seconds (at least one sample); 0 for a curve shorter than the window. The peak under
-// RunOptions::peak_average_periods.
-Real averaged_peak(const Curve& curve, Real window);
-
 // Throws ParameterError on invalid parameters (before any work); every other outcome,
 // divergence included, is a Status in the Result.
 Result simulate(const Scene& scene, const Material& material, const RunOptions& options,

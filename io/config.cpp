@@ -165,7 +165,7 @@ constexpr std::array<Field<B>, 17> kBendingFields{{
 }};
 
 using R = dem::RunOptions;
-constexpr std::array<Field<R>, 16> kRunFields{{
+constexpr std::array<Field<R>, 15> kRunFields{{
     {"run", "dt_fraction", &R::dt_fraction, kOne, kDem,
      "time step / critical step 2 / omega_max (above 1 only with allow_overcritical)",
      "dt_fraction"},
@@ -184,11 +184,6 @@ constexpr std::array<Field<R>, 16> kRunFields{{
      "... and stays below it over this many periods 2 pi sqrt(M delta_peak / P_peak) of the "
      "loaded sample (a dip of a vibration after a local break recovers within half a period)",
      "stop_hold_periods"},
-    {"run", "peak_average_periods", &R::peak_average_periods, kOne, kDem,
-     "the peak is the largest mean load over this many periods 2 pi sqrt(M delta_peak / "
-     "P_peak) of the loaded sample, from the curve (0 = the largest load of any step): averages "
-     "out the vibration that rides on the load at the loading speed",
-     "peak_average_periods"},
     {"run", "max_displacement_mm", &R::max_displacement, kMm, kDem,
      "tool displacement limit (0 = scene default)", "max_displacement"},
     {"run", "gravity", &R::gravity, kOne, kAny, "gravity, 9.81 m/s^2 downwards", "gravity"},

@@ -155,7 +155,6 @@ TEST(Params, EveryRealFieldRejectsNaN) {
       {"viscous_damping", &RunOptions::viscous_damping},
       {"stop_fraction", &RunOptions::stop_fraction},
       {"stop_hold_periods", &RunOptions::stop_hold_periods},
-      {"peak_average_periods", &RunOptions::peak_average_periods},
       {"max_displacement", &RunOptions::max_displacement},
       {"runaway_speed_factor", &RunOptions::runaway_speed_factor},
   };

@@ -2,10 +2,8 @@
 // synthetic loads, and small end-to-end runs that peak, stop by the stop rule and repeat.
 #include <gtest/gtest.h>
 
-#include <algorithm>
 #include <array>
 #include <cmath>
-#include <numbers>
 #include <set>
 #include <variant>
 #include <vector>
@@ -523,57 +521,6 @@ TEST(Scenes, FailureModesShearInCompressionTensionInBending) {
   EXPECT_NEAR(c.peak_stress / 1e6, 2.146058520, 5e-10);  // tributary 100 x 86.6 mm
   EXPECT_EQ(b.steps, 6446);
   EXPECT_NEAR(b.peak_stress / 1e6, 1.314216707, 5e-10);
-}
-
-// A ramp a t with a vibration A sin(2 pi t / tau) on it, cut at t_end: averaged over one
-// period, the vibration vanishes and the mean of the ramp over the last window is
-// a (t_end - tau / 2 + dt / 2) for samples dt apart; the largest single sample is near a t_end + A.
-TEST(Scenes, AveragedPeakRemovesAVibrationFromARamp) {
-  const Real a = 1000, amplitude = 50, tau = 2e-3, dt = 1e-5, t_end = 0.1;
-  dem::Curve c;
-  for (int k = 0; k * dt <= t_end + 1e-12; ++k) {
-    c.time.push_back(k * dt);
-    c.force.push_back(a * k * dt + amplitude * std::sin(2 * std::numbers::pi * k * dt / tau));
-  }
-  for (int k = 1; k <= 50; ++k) {  // the drop after the peak
-    c.time.push_back(t_end + k * dt);
-    c.force.push_back(0);
-  }
-  const Real last = c.time[c.time.size() - 51];
-  EXPECT_NEAR(dem::averaged_peak(c, tau), a * (last - tau / 2 + dt / 2), 1e-9 * a * t_end);
-  EXPECT_GT(*std::max_element(c.force.begin(), c.force.end()), a * t_end + 0.5 * amplitude);
-  // Below one sample: the largest sample; beyond the curve: nothing measured.
-  const Real largest = *std::max_element(c.force.begin(), c.force.end());
-  EXPECT_NEAR(dem::averaged_peak(c, 0.1 * dt), largest, 1e-12 * largest);
-  EXPECT_EQ(dem::averaged_peak(c, 2 * t_end), 0);
-}
-
-// run.peak_average_periods = 0 keeps the largest load of any step; above 0 the peak is the
-// averaged one, below the largest load, which the Result keeps, and the rest of the
-// measurement (deflection, steps, breaks) is the same run's.
-TEST(Scenes, AveragedPeakIsTheSameRunsMeanLoad) {
-  dem::BendingScene b;  // a coarse random beam: 209 spheres, about 26,000 steps
-  b.diameter = 0.016;
-  b.length = 0.300;
-  b.span = 0.240;
-  b.lattice = dem::Lattice::Random;
-  b.approach_speed = b.loading_speed;
-  const dem::Material m;
-  dem::RunOptions o;
-  const dem::Result plain = dem::simulate(b, m, o);
-  ASSERT_EQ(plain.status, dem::Status::Ok) << plain.message;
-  EXPECT_EQ(plain.peak_force, plain.peak_force_instant);
-  EXPECT_EQ(plain.peak_stress, plain.peak_stress_instant);
-  o.peak_average_periods = 0.25;
-  const dem::Result averaged = dem::simulate(b, m, o);
-  ASSERT_EQ(averaged.status, dem::Status::Ok) << averaged.message;
-  EXPECT_EQ(averaged.peak_force_instant, plain.peak_force);
-  EXPECT_EQ(averaged.steps, plain.steps);
-  EXPECT_EQ(averaged.deflection_at_peak, plain.deflection_at_peak);
-  EXPECT_LT(averaged.peak_force, plain.peak_force);
-  EXPECT_GT(averaged.peak_force, 0.5 * plain.peak_force);
-  EXPECT_NEAR(averaged.peak_stress / averaged.peak_force, plain.peak_stress / plain.peak_force,
-              1e-12 * plain.peak_stress / plain.peak_force);
 }
 
 }  // namespace
