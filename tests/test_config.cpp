@@ -124,11 +124,15 @@ TEST(Config, ExamplesAreTheWrittenDefaults) {
     const std::string expected = io::to_toml(io::default_config(scene));
     check_example(path, expected, update);
   }
-  // The random-packing example: the compression defaults but for the packing.
+  // The random-packing example: the compression defaults but for the packing, and both speeds at
+  // a quarter of the lattice's: at the paper's, a random packing's sigma_c is 4 % above its value
+  // at an eighth of them, at a quarter 0.4 % (docs/performance.md section 5).
   io::RunConfig random = io::default_config("compression");
   auto& c = std::get<dem::CompressionScene>(random.scene);
   c.lattice = dem::Lattice::Random;
   c.diameter = 0.010;
+  c.loading_speed /= 4;
+  c.approach_speed /= 4;
   check_example(kExamples + "compression_random.toml", io::to_toml(random), update);
   io::RunConfig beam = io::default_config("bending");
   auto& b = std::get<dem::BendingScene>(beam.scene);
@@ -146,7 +150,7 @@ TEST(Config, ExamplesAreTheWrittenDefaults) {
   bs.approach_speed /= 4;
   check_example(kExamples + "bending_random.toml", io::to_toml(beam_slow), update);
   // The Bohai field specimens (docs/model.md 8): 100 x 100 x 250 mm prisms and 75 x 75 x 500 mm
-  // beams on a 400 mm span, random packings at h / D = 10.
+  // beams on a 400 mm span, random packings at h / D = 10, at the random examples' speeds.
   io::RunConfig prism = random;
   auto& p = std::get<dem::CompressionScene>(prism.scene);
   p.a1 = p.a2 = 0.100;
@@ -154,7 +158,7 @@ TEST(Config, ExamplesAreTheWrittenDefaults) {
   p.spheres_across = 10;
   p.resolve_diameter();
   check_example(kExamples + "compression_bohai.toml", io::to_toml(prism), update);
-  io::RunConfig field_beam = beam;
+  io::RunConfig field_beam = beam_slow;
   auto& f = std::get<dem::BendingScene>(field_beam.scene);
   f.width = f.height = 0.075;
   f.span = 0.400;
