@@ -535,9 +535,13 @@ void add_realization_axis(const toml::table& t, const std::string& file,
   for (std::size_t k = 0; k < s.base.size(); ++k)
     if (!io::seed_varies_sample(s.base[k]))
       throw error(file, "sweep.realizations",
-                  std::to_string(s.realizations) + " realizations need samples that differ by "
-                  "seed, and scene " + s.scenes[k] + " is a perfect lattice (set lattice = "
-                  "\"random\", imperfections.position_jitter or weibull_modulus)", at);
+                  std::to_string(s.realizations) +
+                      " realizations need samples that differ by "
+                      "seed, and scene " +
+                      s.scenes[k] +
+                      " is a perfect lattice (set lattice = "
+                      "\"random\", imperfections.position_jitter or weibull_modulus)",
+                  at);
   Axis seeds{"imperfections.seed", {}};
   const std::uint64_t first = s.base.front().material.seed;
   for (int r = 0; r < s.realizations; ++r)

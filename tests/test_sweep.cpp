@@ -251,9 +251,9 @@ realizations = 3
       "[sweep]\nscenes = [\"compression\"]\nrealizations = 2\n[set]\n"
       "\"compression.lattice\" = \"random\"\n[axes]\n\"imperfections.seed\" = [1, 2]\n");
   EXPECT_NE(both.find("give one"), std::string::npos) << both;
-  EXPECT_NE(parse_error("[sweep]\nscenes = [\"compression\"]\nrealizations = 0\n")
-                .find("realizations"),
-            std::string::npos);
+  EXPECT_NE(
+      parse_error("[sweep]\nscenes = [\"compression\"]\nrealizations = 0\n").find("realizations"),
+      std::string::npos);
 }
 
 TEST(SweepExpand, NoAxesIsOnePointPerScene) {
