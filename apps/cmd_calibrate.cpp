@@ -350,8 +350,8 @@ void add_calibrate_command(CLI::App& app) {
                   "With --ice: granular, horizontal-columnar, vertical-columnar")
       ->capture_default_str();
   cmd->add_option("--constraint", a->constraint,
-                  "Fix one unknown (docs/model.md 9): alpha=VALUE (default alpha=1, the paper's), "
-                  "mu_b=VALUE, or none");
+                  "Fix one unknown (docs/model.md 9): alpha=VALUE, mu_b=VALUE, or none (default: "
+                  "alpha=1 on lattices, mu_b=0 on random packings)");
   cmd->add_option("--method", a->method,
                   "scaling (default), bobyqa, cobyla, sbplx, neldermead, direct-l, crs2, "
                   "isres, esch, multistart, ceres-lm, ceres-surrogate");

@@ -180,7 +180,8 @@ void add_invert_command(CLI::App& app) {
       "--calibration", a->calibration,
       "Calibration file for scenes, overrides, constraint and bounds (examples/calibrate.toml)");
   cmd->add_option("--constraint", a->constraint,
-                  "alpha=VALUE (default alpha=1: tabulate mu_b) or mu_b=VALUE");
+                  "alpha=VALUE (tabulate mu_b) or mu_b=VALUE (tabulate alpha); default: alpha=1 on "
+                  "lattices, mu_b=0 on random packings");
   cmd->add_option("--range", a->range, "Range of the tabulated parameter, LOWER,UPPER")
       ->delimiter(',');
   cmd->add_option("--table-points", a->table_points, "Forward pairs in the table")
