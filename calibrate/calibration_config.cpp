@@ -348,11 +348,8 @@ void resolve_constraint(CalibrationConfig& c) {
 void resolve_constraint(CalibrationConfig& c, const DemForward& forward) {
   if (c.fix != "auto") return;
   const Point table1{0.74, 0.37, 0.0};  // any valid point: the packing does not depend on it
-  bool random = false;
-  for (const char* scene : {"compression", "bending"})
-    random |= std::visit([](const auto& s) { return s.lattice == dem::Lattice::Random; },
-                         forward.config(scene, table1).scene);
-  resolve_constraint(c, random);
+  resolve_constraint(c, io::is_random_packing(forward.config("compression", table1)) ||
+                            io::is_random_packing(forward.config("bending", table1)));
 }
 
 void resolve_constraint(CalibrationConfig& c, bool random_packing) {

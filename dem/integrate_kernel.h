@@ -32,8 +32,8 @@ struct IntegrateSums {
   Real kinetic = 0, speed2 = 0, damped = 0;
 };
 
-// Particles [begin, end): any range; the last few that do not fill the lanes are done one at a
-// time with the same operations.
+// Particles [begin, end): any range; the last few that do not fill the lanes are computed with
+// spare lanes repeating the last particle, whose results are dropped.
 using IntegrateKernel = IntegrateSums (*)(const IntegrateKernelArgs&, Index begin, Index end);
 
 // The kernel of a width from available_lane_widths() (dem/bond_kernel.h), with Cundall local

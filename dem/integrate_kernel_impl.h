@@ -21,7 +21,6 @@ template <class T>
 template <class T, bool Local>
 [[gnu::always_inline]] inline void integrate_lanes(const IntegrateKernelArgs& a, Index k, int valid,
                                                    IntegrateSums& sums) {
-  constexpr int W = lane_count<T>;
   const auto q = [&](int l) { return k + (l < valid ? l : valid - 1); };
   const auto scalar = [&](const Real* p) { return pack_lanes<T>([&](int l) { return p[q(l)]; }); };
   const auto vector = [&](const Real* p) {
@@ -68,7 +67,7 @@ template <class T, bool Local>
   const T radius = scalar(a.radius);
   const T kinetic = scalar(a.mass) * v2 + w2 / inv_inertia;
   const T speed2 = v2 + w2 * radius * radius;
-  for (int l = 0; l < W && l < valid; ++l) {
+  for (int l = 0; l < valid; ++l) {
     sums.damped += damped[l];
     sums.kinetic += kinetic[l];
     sums.speed2 = sums.speed2 < speed2[l] ? speed2[l] : sums.speed2;  // as std::max

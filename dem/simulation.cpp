@@ -46,7 +46,7 @@ Simulation::Simulation(Model model, const std::vector<Vec3>& x, const StepSettin
   for (Real r : model_.particles.radius) rmax = std::max(rmax, r);
   skin_ = 0.2 * rmax;
   tool_margin_ = 0.5 * rmax;
-  mark_unbonded_neighbours();
+  mark_unbonded_neighbours(rmax);
   lane_width_ = settings_.lane_width == 0 ? default_lane_width() : settings_.lane_width;
   kernel_ = bond_kernel(lane_width_, settings_.damping == Damping::Viscous);
   integrate_kernel_ = integrate_kernel(lane_width_, settings_.damping == Damping::Local);
@@ -63,11 +63,9 @@ void Simulation::set_threads(int threads) {
 // bond still holds. (Unsearched, they would pass into each other with no force, and the overlap
 // found once one of them lost a bond would release energy that no tool put in.) A lattice has
 // none: its nearest non-bonded neighbours are sqrt(2) D apart.
-void Simulation::mark_unbonded_neighbours() {
+void Simulation::mark_unbonded_neighbours(Real rmax) {
   const Particles& pp = model_.particles;
   const Index n = pp.size();
-  Real rmax = 0;
-  for (Real r : pp.radius) rmax = std::max(rmax, r);
   const CellGrid grid(state_.x, 2 * rmax + skin_);
   for (Index i = 0; i < n; ++i)
     grid.for_each_near(state_.x[i], [&](Index j) {

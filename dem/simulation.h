@@ -59,7 +59,7 @@ class Simulation {
   void contact_forces(Index begin, Index end);  // contacts [begin, end): history and loads
   void gather_loads(Index begin, Index end);    // particles [begin, end): f and t
   void update_contact_incidence();
-  void mark_unbonded_neighbours();
+  void mark_unbonded_neighbours(Real rmax);  // rmax: the largest radius
   void compute_tool_forces();
   void update_tool_candidates();
   void integrate();

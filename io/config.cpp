@@ -515,10 +515,12 @@ std::vector<std::string> section_overrides(const std::string& rule) {
   return {"compression.section=" + rule, "bending.section=" + rule};
 }
 
+bool is_random_packing(const RunConfig& c) {
+  return std::visit([](const auto& s) { return s.lattice == dem::Lattice::Random; }, c.scene);
+}
+
 bool seed_varies_sample(const RunConfig& c) {
-  const bool random =
-      std::visit([](const auto& s) { return s.lattice == dem::Lattice::Random; }, c.scene);
-  return random || c.material.position_jitter > 0 || c.material.weibull_modulus > 0;
+  return is_random_packing(c) || c.material.position_jitter > 0 || c.material.weibull_modulus > 0;
 }
 
 std::vector<std::string> resolution_overrides(double n) {

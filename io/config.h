@@ -96,6 +96,8 @@ std::vector<std::string> section_rule_names();
 std::vector<std::string> section_overrides(const std::string& rule);
 // compression.spheres_across and bending.spheres_across = n (h / D of both tests); none for 0.
 std::vector<std::string> resolution_overrides(double n);
+// The scene's sample is a random packing (lattice = "random"), not HCP or FCC.
+bool is_random_packing(const RunConfig& c);
 // A scene whose seed draws another sample: a random packing, or a lattice with imperfections
 // (what realizations need; a perfect lattice repeats itself exactly).
 bool seed_varies_sample(const RunConfig& c);

@@ -508,15 +508,21 @@ std::vector<KeyEntry> key_table(const toml::table& t, const std::string& file,
   return key_entries(*n->as_table(), file, name, axes);
 }
 
+// More runs than kMaxRuns: bad input at `key` (an axis, or the realizations that multiply them).
+void check_run_count(std::size_t points, const Sweep& s, const std::string& file,
+                     const std::string& key, Where at) {
+  if (points * s.scenes.size() > kMaxRuns)
+    throw error(file, key, "the product of the axes exceeds " + std::to_string(kMaxRuns) + " runs",
+                at);
+}
+
 // The axes, each expanded; the number of parameter points (their product).
 std::size_t read_axes(const std::vector<KeyEntry>& entries, const std::string& file, Sweep& s) {
   std::size_t points = 1;
   for (const KeyEntry& e : entries) {
     s.axes.push_back({e.key, expand_axis(*e.node, file, "axes." + e.key)});
     points *= s.axes.back().values.size();
-    if (points * s.scenes.size() > kMaxRuns)
-      throw error(file, "axes",
-                  "the product of the axes exceeds " + std::to_string(kMaxRuns) + " runs", e.at);
+    check_run_count(points, s, file, "axes", e.at);
   }
   return points;
 }
@@ -549,9 +555,7 @@ void add_realization_axis(const toml::table& t, const std::string& file,
   s.axes.push_back(std::move(seeds));
   axis_entries.push_back({"imperfections.seed", nullptr, at});
   points *= static_cast<std::size_t>(s.realizations);
-  if (points * s.scenes.size() > kMaxRuns)
-    throw error(file, "sweep.realizations",
-                "the axes times the realizations exceed " + std::to_string(kMaxRuns) + " runs", at);
+  check_run_count(points, s, file, "sweep.realizations", at);
 }
 
 // Base configurations, each validated on its own first so that its errors name its file.

@@ -306,7 +306,9 @@ TEST(IntegrateKernel, EveryWidthGivesTheBitsOfTheScalarStep) {
         EXPECT_TRUE(same_bits(s.damped, damped[part])) << width << " " << local;
         ++part;
       }
-      if (local) EXPECT_GT(damped[1], 0);  // damping took work out
+      if (local) {
+        EXPECT_GT(damped[1], 0);  // damping took work out
+      }
     }
 }
 
