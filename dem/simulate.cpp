@@ -415,10 +415,10 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
 
   // The elastic approach to the first damage is rate-independent when quasi-static: it may run
   // faster, and the tools slow to the loading speed once a bond starts to soften.
-  run.state().tool_speed_factor = r.approach_speed / setup.loading_speed;
+  run.set_tool_speed_factor(r.approach_speed / setup.loading_speed);
   for (Step step = 0;; ++step) {
-    const State& s = run.state();
-    if (s.softening_bonds > 0) run.state().tool_speed_factor = 1;
+    const State& s = run.state_without_bond_history();
+    if (s.softening_bonds > 0) run.set_tool_speed_factor(1);
     const Real disp = run.tool_displacement(tool).norm();
     const Real force = s.tool_force[tool].dot(setup.load_direction);
     if (r.contact_lost_step < 0 && s.softening_bonds > 0 &&

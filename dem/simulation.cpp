@@ -80,6 +80,7 @@ void Simulation::mark_unbonded_neighbours(Real rmax) {
 
 void Simulation::collect_intact_bonds() {
   static_assert(sizeof(Vec3) == 3 * sizeof(Real), "the kernel reads Vec3 arrays as 3 Reals each");
+  sync_bond_history();  // the columns are rebuilt from State::bonds
   IntactBonds& a = intact_;
   const Particles& pp = model_.particles;
   a.id.clear();
@@ -163,6 +164,27 @@ Vec3 Simulation::tool_displacement(Index tool) const {
   return state_.tool_offset[tool];
 }
 
+void Simulation::copy_bond_history(Index k) const {
+  const IntactBonds& a = intact_;
+  const auto at = [&](int c) { return a.columns[static_cast<std::size_t>(c) * a.stride + k]; };
+  BondState& bs = state_.bonds[a.id[k]];
+  bs.normal = Vec3(at(kColNx), at(kColNy), at(kColNz));
+  bs.shear = Vec3(at(kColShearX), at(kColShearY), at(kColShearZ));
+  bs.bend = Vec3(at(kColBendX), at(kColBendY), at(kColBendZ));
+  bs.twist = at(kColTwist);
+  bs.u_hist = at(kColUHist);
+  bs.secant = at(kColSecant);
+}
+
+// Copying the history every step was 8-13 % of a step (docs/performance.md section 2); most
+// steps nobody reads it. A broken bond's slot is skipped: break_bond has the last word.
+void Simulation::sync_bond_history() const {
+  if (!bond_history_stale_) return;
+  for (Index k = 0; k < intact_.count; ++k)
+    if (intact_.alive[k]) copy_bond_history(k);
+  bond_history_stale_ = false;
+}
+
 void Simulation::break_bond(Index b, BreakMode mode) {
   const BondParams& p = model_.bonds[b];
   BondState& s = state_.bonds[b];
@@ -191,9 +213,9 @@ void Simulation::break_bond(Index b, BreakMode mode) {
 }
 
 // Bonds (Eqs. 1-8): the kinematics and the law on lanes for all intact bonds (bond_kernel,
-// dem/bond_kernel.h) and the history copied to State::bonds, split by bond blocks over the
-// threads; then, in bond order, the events (softening, breaks). The loads are gathered per
-// particle afterwards (gather_loads).
+// dem/bond_kernel.h), split by bond blocks over the threads; then, in bond order, the events
+// (softening, breaks). The history stays in the columns (copied to State::bonds when read). The
+// loads are gathered per particle afterwards (gather_loads).
 void Simulation::bond_forces() {
   State& s = state_;
   IntactBonds& a = intact_;
@@ -202,11 +224,6 @@ void Simulation::bond_forces() {
       s.x.data()->data(), s.v.data()->data(),       s.w.data()->data(), a.i.data(),
       a.j.data(),         a.columns.data(),         a.stride,           a.events.data(),
       settings_.dt,       settings_.viscous_damping};
-  const auto col = [&](int c) { return a.columns.data() + static_cast<std::size_t>(c) * a.stride; };
-  const Real *nx = col(kColNx), *ny = col(kColNy), *nz = col(kColNz);
-  const Real *sx = col(kColShearX), *sy = col(kColShearY), *sz = col(kColShearZ);
-  const Real *bx = col(kColBendX), *by = col(kColBendY), *bz = col(kColBendZ);
-  const Real *twist = col(kColTwist), *u_hist = col(kColUHist), *secant = col(kColSecant);
   task_events_.resize(tasks_);
   threads_.run(tasks_, [&](int t) {
     std::int64_t begin, end;
@@ -214,23 +231,16 @@ void Simulation::bond_forces() {
     kernel_(args, static_cast<Index>(begin), static_cast<Index>(end));
     std::vector<Index>& events = task_events_[t];
     events.clear();
-    for (Index k = static_cast<Index>(begin); k < std::min<Index>(end, a.count); ++k) {
-      if (!a.alive[k]) continue;
-      BondState& bs = s.bonds[a.id[k]];
-      bs.normal = Vec3(nx[k], ny[k], nz[k]);
-      bs.shear = Vec3(sx[k], sy[k], sz[k]);
-      bs.bend = Vec3(bx[k], by[k], bz[k]);
-      bs.twist = twist[k];
-      bs.u_hist = u_hist[k];
-      bs.secant = secant[k];
-      if (a.events[k]) events.push_back(k);
-    }
+    for (Index k = static_cast<Index>(begin); k < std::min<Index>(end, a.count); ++k)
+      if (a.alive[k] && a.events[k]) events.push_back(k);
   });
+  bond_history_stale_ = true;
   for (const std::vector<Index>& events : task_events_)
     for (const Index k : events) {
       const std::int64_t e = a.events[k];
       if (e & kEventStartsSoftening) ++s.softening_bonds;
       if (e & (kEventTension | kEventShear)) {
+        copy_bond_history(k);  // the contact it leaves takes its normal
         break_bond(a.id[k], e & kEventTension ? BreakMode::Tension : BreakMode::Shear);
         a.alive[k] = 0;  // its load is not applied
         ++a.dead;
@@ -573,7 +583,7 @@ Real Simulation::kinetic_energy() const {
 
 Real Simulation::strain_energy() const {
   Real e = 0;
-  const State& s = state_;
+  const State& s = state();
   for (size_t b = 0; b < model_.bonds.size(); ++b) {
     const BondState& bs = s.bonds[b];
     if (bs.broken) continue;

@@ -33,8 +33,21 @@ class Simulation {
   void set_threads(int threads);  // as StepSettings::threads
 
   const Model& model() const { return model_; }
-  const State& state() const { return state_; }
-  State& state() { return state_; }
+  // The whole state. The bonds' history (State::bonds) lives in the kernel's columns while the
+  // run steps and is copied out on the first call after a step (a reference kept across step()
+  // sees the history of the last call): a call after a step costs a pass over the bonds.
+  const State& state() const {
+    sync_bond_history();
+    return state_;
+  }
+  State& state() {
+    sync_bond_history();
+    return state_;
+  }
+  // Every field but the intact bonds' history, which may lag (their `broken` flags are current):
+  // for the reads of every step, which must not pay the copy.
+  const State& state_without_bond_history() const { return state_; }
+  void set_tool_speed_factor(Real f) { state_.tool_speed_factor = f; }
   const StepSettings& settings() const { return settings_; }
   const std::vector<BreakEvent>& breaks() const { return breaks_; }
   Index loose_particles() const { return loose_count_; }
@@ -65,10 +78,14 @@ class Simulation {
   void integrate();
   void integrate_block(Index block);
   void break_bond(Index b, BreakMode mode);
+  void copy_bond_history(Index slot) const;  // slot k of intact_ to State::bonds
+  void sync_bond_history() const;            // every live slot, when the copy is stale
   void update_contact_list();
 
   Model model_;
-  State state_;
+  // mutable: the bonds' history is copied into it from intact_ when it is read (state()).
+  mutable State state_;
+  mutable bool bond_history_stale_ = false;  // intact_'s history ran ahead of State::bonds
   StepSettings settings_;
   std::vector<BreakEvent> breaks_;
   // Contact search: only particles with a broken bond or a non-bonded neighbour within reach
@@ -85,7 +102,8 @@ class Simulation {
   // repeating the last bond (its extra lanes are computed and dropped); rebuilt after a step in
   // which many bonds broke (no allocation, the capacity stays): a bond that breaks stays in its
   // slot, marked dead (computed and dropped), until a sixteenth of the slots are dead. The
-  // history columns are the working copy; State::bonds is written from them every step.
+  // history columns are the working copy; State::bonds is written from them when it is read
+  // (sync_bond_history), when its bond breaks, and before a rebuild.
   struct IntactBonds {
     Index count = 0;   // slots before the padding
     Index stride = 0;  // after it

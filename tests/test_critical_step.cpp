@@ -293,9 +293,10 @@ RunOutcome run_block(const Counts& counts, Real fraction, int steps,
     for (Index i = 0; i < pp.size(); ++i)
       e += 0.125 * (pp.mass[i] * (v[i] + s.v[i]).squaredNorm() +
                     (w[i] + s.w[i]).squaredNorm() / pp.inv_inertia[i]);
+    const std::vector<BondState>& bonds = sim.state().bonds;  // the history after the step
     for (size_t q = 0; q < b.model.bonds.size(); ++q) {
       const BondParams& p = b.model.bonds[q];
-      const BondState& bs = s.bonds[q];
+      const BondState& bs = bonds[q];
       if (bs.broken) continue;
       const Real ext = (x[p.j] - x[p.i]).norm() - p.length0;
       e += 0.5 * (ext > 0 ? bs.secant : 1) * p.kn * ext * ext +

@@ -105,7 +105,7 @@ EnergySample step_with_energy(Simulation& sim) {
     ke_mod += 0.5 * (m * v0[i].dot(s.v[i]) + in * w0[i].dot(s.w[i]));
     ke_half += 0.5 * (m * s.v[i].squaredNorm() + in * s.w[i].squaredNorm());
   }
-  const Real u = bond_energy(sim.model(), s, x0);
+  const Real u = bond_energy(sim.model(), sim.state(), x0);  // state(): the history after the step
   return {ke_sync + u, ke_mod + u, ke_half};
 }
 
