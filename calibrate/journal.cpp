@@ -56,6 +56,13 @@ io::TableSpec JournalFile::spec(const ParameterSpace& space, const Targets& targ
   s.columns.push_back({"run_ok", Column::Type::Int64, ""});
   s.columns.push_back({"sigma_c_MPa", Column::Type::Float64, "MPa"});
   s.columns.push_back({"sigma_f_MPa", Column::Type::Float64, "MPa"});
+  // An ensemble point's standard errors, so that a resumed calibration judges it by its noise
+  // as the first run did (NaN for a single run).
+  s.columns.push_back({"realizations", Column::Type::Int64, ""});
+  s.columns.push_back({"sigma_c_sem_MPa", Column::Type::Float64, "MPa"});
+  s.columns.push_back({"sigma_f_sem_MPa", Column::Type::Float64, "MPa"});
+  s.columns.push_back({"sigma_c_cv", Column::Type::Float64, ""});
+  s.columns.push_back({"sigma_f_cv", Column::Type::Float64, ""});
   for (const std::string& n : targets.names())
     s.columns.push_back({"r_" + n, Column::Type::Float64, "relative"});
   s.columns.push_back({"cost", Column::Type::Float64, ""});
@@ -98,6 +105,11 @@ void JournalFile::append(const Evaluation& e, double elapsed_s) {
   r.emplace_back(static_cast<std::int64_t>(e.strengths.ok));
   r.emplace_back(e.strengths.sigma_c_MPa);
   r.emplace_back(e.strengths.sigma_f_MPa);
+  r.emplace_back(static_cast<std::int64_t>(e.strengths.realizations));
+  r.emplace_back(e.strengths.sigma_c_sem_MPa);
+  r.emplace_back(e.strengths.sigma_f_sem_MPa);
+  r.emplace_back(e.strengths.sigma_c_cv);
+  r.emplace_back(e.strengths.sigma_f_cv);
   for (std::size_t i = 0; i < target_names_.size(); ++i)
     r.emplace_back(e.ok && i < e.residuals.size() ? e.residuals[i] : kNaN);
   r.emplace_back(e.cost);
@@ -116,6 +128,11 @@ std::vector<Evaluation> JournalFile::evaluations() const {
   const std::size_t i_ok = table_.column_index("ok"), i_run = table_.column_index("run_ok");
   const std::size_t i_c = table_.column_index("sigma_c_MPa");
   const std::size_t i_f = table_.column_index("sigma_f_MPa");
+  const std::size_t i_n = table_.column_index("realizations");
+  const std::size_t i_c_sem = table_.column_index("sigma_c_sem_MPa");
+  const std::size_t i_f_sem = table_.column_index("sigma_f_sem_MPa");
+  const std::size_t i_c_cv = table_.column_index("sigma_c_cv");
+  const std::size_t i_f_cv = table_.column_index("sigma_f_cv");
   const std::size_t i_cost = table_.column_index("cost"), i_wall = table_.column_index("wall_s");
   const std::size_t i_msg = table_.column_index("message");
   std::vector<std::size_t> i_u, i_r;
@@ -133,6 +150,11 @@ std::vector<Evaluation> JournalFile::evaluations() const {
     e.strengths.ok = std::get<std::int64_t>(r[i_run]) != 0;
     e.strengths.sigma_c_MPa = cell_double(r, i_c);
     e.strengths.sigma_f_MPa = cell_double(r, i_f);
+    e.strengths.realizations = static_cast<int>(std::get<std::int64_t>(r[i_n]));
+    e.strengths.sigma_c_sem_MPa = cell_double(r, i_c_sem);
+    e.strengths.sigma_f_sem_MPa = cell_double(r, i_f_sem);
+    e.strengths.sigma_c_cv = cell_double(r, i_c_cv);
+    e.strengths.sigma_f_cv = cell_double(r, i_f_cv);
     e.strengths.message = std::get<std::string>(r[i_msg]);
     if (e.ok)
       for (std::size_t i : i_r) e.residuals.push_back(cell_double(r, i));

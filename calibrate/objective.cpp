@@ -207,6 +207,7 @@ void Objective::preload(const std::vector<Evaluation>& journal) {
   for (Evaluation e : journal) {
     if (cache_.count(key_of(e.point))) continue;
     if (e.unit.size() != static_cast<size_t>(space_.dim())) e.unit = space_.to_unit(e.point);
+    if (e.ok) e.noise = residual_noise(targets_, e.strengths);  // from the journalled sems
     std::promise<Evaluation> ready;
     ready.set_value(e);
     cache_[key_of(e.point)] = Entry{ready.get_future().share(), false};

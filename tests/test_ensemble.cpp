@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -12,6 +13,7 @@
 #include "calibrate/dem_forward.h"
 #include "calibrate/ensemble.h"
 #include "calibrate/fit.h"
+#include "calibrate/journal.h"
 #include "calibrate/objective.h"
 #include "dem/packing_cache.h"
 #include "dem/simulate.h"
@@ -151,6 +153,38 @@ TEST(NoiseAwareStop, ReachedWithinTwiceTheStandardError) {
   EXPECT_NEAR(a.noise[0], 2 * 0.02 * 1.03, 1e-12);  // 2 sem / target
   EXPECT_TRUE(cal::within_tolerance(a, 0.01));
   EXPECT_FALSE(cal::within_tolerance(b, 0.01));
+}
+
+// A resumed calibration judges a journalled ensemble point by its noise, as the first run did:
+// the journal keeps the standard errors and CVs, and the preloaded point carries the same
+// noise (so a point 3 % off with a 2 % sem is still reached at a 1 % tolerance).
+TEST(NoiseAwareStop, AJournalledPointKeepsItsNoise) {
+  namespace fs = std::filesystem;
+  cal::Targets t;
+  t.sigma_c_MPa = 4.0;
+  const cal::ParameterSpace space = sigma_n_only();
+  const fs::path path = fs::temp_directory_path() / "icedem_test_journal_noise.h5";
+  const std::vector<double> u = {space.to_unit({1.03, 1.03, 0}).front()};
+  cal::Objective first(noisy(0.02), space, t);
+  const cal::Evaluation run = first.evaluate(u);
+  {
+    cal::JournalFile j(path.string(), space, t, "noise-test", {}, /*restart=*/true);
+    j.append(run, 0);
+  }
+  const cal::JournalFile j(path.string(), space, t, "noise-test", {}, /*restart=*/false);
+  const std::vector<cal::Evaluation> rows = j.evaluations();
+  ASSERT_EQ(rows.size(), 1u);
+  EXPECT_EQ(rows[0].strengths.realizations, 6);
+  EXPECT_EQ(rows[0].strengths.sigma_c_sem_MPa, run.strengths.sigma_c_sem_MPa);
+  EXPECT_TRUE(std::isnan(rows[0].strengths.sigma_f_sem_MPa));
+  cal::Objective resumed(noisy(0.0), space, t);  // would give no noise if it ran again
+  resumed.preload(rows);
+  const cal::Evaluation e = resumed.evaluate(u);
+  EXPECT_EQ(resumed.runs(), 0);  // the journalled point, not a new run
+  ASSERT_EQ(e.noise.size(), 1u);
+  EXPECT_EQ(e.noise[0], run.noise[0]);
+  EXPECT_TRUE(cal::within_tolerance(e, 0.01));
+  fs::remove(path);
 }
 
 // Noise coarser than 5 % of a target is no calibration: the warning names the strength.
