@@ -249,8 +249,9 @@ class DivergenceCheck {
     const Real work = run.work_to_tool_position();
     const Real available = work - s.damping_work;
     // What is left of the mismatch is of the order of one step of the tools' work (the first
-    // steps of a contact, a fast tool): allowed for, twice over.
-    const Real step_work = std::abs(s.tool_power) * dt_;
+    // steps of a contact, a fast tool) and the springs of their last move: allowed for, twice
+    // over.
+    const Real step_work = std::abs(s.tool_power) * dt_ + run.tool_move_energy();
     if (!finite) return "non-finite positions or velocities";
     if (vmax2 > runaway_ * runaway_) return "a particle moves faster than the elastic wave speed";
     if (step > 0 && ke > budget && ke > 1e-9) return "kinetic energy exceeds twice the work input";

@@ -572,6 +572,18 @@ Real Simulation::work_to_tool_position() const {
   return state_.work_input + 0.5 * state_.tool_power * settings_.dt;
 }
 
+Real Simulation::tool_move_energy() const {
+  Real e = 0;
+  // Only candidates can touch a tool (none before the first step made the lists).
+  for (size_t t = 0; t < tool_candidates_.size(); ++t) {
+    const Vec3 v = std::visit([](const auto& tool) { return tool.velocity; }, model_.tools[t]);
+    const Real move = v.norm() * state_.tool_speed_factor * settings_.dt;
+    for (const Index i : tool_candidates_[t])
+      if (state_.tool_contacts[t][i].active) e += 0.5 * model_.particles.kn_wall[i] * move * move;
+  }
+  return e;
+}
+
 Real Simulation::kinetic_energy() const {
   const Particles& pp = model_.particles;
   Real e = 0;

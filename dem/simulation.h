@@ -62,6 +62,10 @@ class Simulation {
   // present position, so the last half step is added at the last force (trapezoidal in the
   // tool's path).
   Real work_to_tool_position() const;
+  // What that estimate can lag by: the energy 1/2 k (v dt)^2 of one tool move into the tool
+  // contacts active now, whose force is booked only at the next step (all of the work after
+  // the first move into a seated sample) [J].
+  Real tool_move_energy() const;
   Real kinetic_energy() const;  // translational + rotational [J]
   Real strain_energy() const;   // bonds (damaged springs), contacts' and tools' springs [J]
 

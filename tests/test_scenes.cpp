@@ -62,6 +62,23 @@ TEST(Scenes, RandomCompressionSampleIsSeatedAndAtRest) {
   EXPECT_NE(dem::setup_compression(c, {0, 4}).x[0], s.x[0]);
 }
 
+TEST(Scenes, TheFirstMoveIntoASeatedSampleIsNoDivergence) {
+  // Checked at every step: the platens' first move into a random sample seated on them stores
+  // 1/2 k (v dt)^2 in each touching sphere's spring before the next force books it as work,
+  // which the energy balance allows for.
+  dem::CompressionScene c;
+  c.lattice = dem::Lattice::Random;
+  c.diameter = 0.012;
+  c.a1 = c.a2 = 0.048;
+  c.height = 0.072;
+  dem::RunOptions o;
+  o.check_every = 1;
+  o.max_steps = 50;
+  const dem::Result r = dem::simulate(c, dem::Material{}, o);
+  EXPECT_EQ(r.status, dem::Status::NoPeak) << r.message;
+  EXPECT_EQ(r.steps, 50);
+}
+
 TEST(Scenes, RandomBeamIsTouchedByItsToolsAndDividesByItsBox) {
   // A random beam: the nose at the middle of the box, the supports at +- S/2 with S as asked
   // (no lattice to round to), every tool touching the packing with zero overlap; the tributary
