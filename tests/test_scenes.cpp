@@ -35,14 +35,20 @@ TEST(Scenes, CompressionIsThePapers5x5x15Lattice) {
   EXPECT_NEAR(s.gauge_length, 14 * std::sqrt(2.0 / 3) * c.diameter, 1e-12);
 }
 
-TEST(Scenes, RandomCompressionSampleIsSeatedAndAtRest) {
-  // A random packing fills the nominal box, seated on both plates: each plate touches the
-  // outermost sphere with zero gap and no sphere crosses it; bonded at rest, nothing moves.
+// A random prism of 88 spheres, D = 12 mm, 48 x 48 x 72 mm.
+dem::CompressionScene small_random_prism() {
   dem::CompressionScene c;
   c.lattice = dem::Lattice::Random;
   c.diameter = 0.012;
   c.a1 = c.a2 = 0.048;
   c.height = 0.072;
+  return c;
+}
+
+TEST(Scenes, RandomCompressionSampleIsSeatedAndAtRest) {
+  // A random packing fills the nominal box, seated on both plates: each plate touches the
+  // outermost sphere with zero gap and no sphere crosses it; bonded at rest, nothing moves.
+  const dem::CompressionScene c = small_random_prism();
   const dem::SceneSetup s = dem::setup_compression(c, {0, 3});
   ASSERT_GT(s.x.size(), 50u);
   const Real bottom = std::get<dem::Plane>(s.tools[0]).point.z();
@@ -66,11 +72,7 @@ TEST(Scenes, TheFirstMoveIntoASeatedSampleIsNoDivergence) {
   // Checked at every step: the platens' first move into a random sample seated on them stores
   // 1/2 k (v dt)^2 in each touching sphere's spring before the next force books it as work,
   // which the energy balance allows for.
-  dem::CompressionScene c;
-  c.lattice = dem::Lattice::Random;
-  c.diameter = 0.012;
-  c.a1 = c.a2 = 0.048;
-  c.height = 0.072;
+  const dem::CompressionScene c = small_random_prism();
   dem::RunOptions o;
   o.check_every = 1;
   o.max_steps = 50;
