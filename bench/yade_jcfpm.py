@@ -5,11 +5,11 @@
 #   yade -n -j1 -x bench/yade_jcfpm.py --to-peak [--packing run.h5]   crushed to the strength
 # The lattice is icedem's Table 1 sample (HCP, D = 20 mm, 5 x 5 x 15 spheres, the layers stacked
 # along the load), `scale` times as many spheres each way. `--packing` reads the spheres of an
-# icedem result file instead: its /particles/radius_m and the first snapshot's position_m, as
-# `icedem run FILE --set output.snapshot_every=1 --set run.max_steps=1 --out run.h5` writes them
-# (the snapshot of step 0, before any step). Pairs closer than 1.01 (Ra + Rb) are bonded, the
-# tolerance of icedem's random packings (docs/model.md 5.5), and each bond is stress-free at its
-# initial length. The step is YADE's own critical step (PWaveTimeStep x 0.8).
+# icedem result file instead: its /particles/radius_m and the positions of its snapshot of step 0
+# (before any step), as `icedem run FILE --set run.max_steps=64 --set output.snapshot_every=64
+# --out run.h5` writes them. Pairs closer than 1.01 (Ra + Rb) are bonded, the tolerance of
+# icedem's random packings (docs/model.md 5.5), each bond stress-free at its initial length.
+# The step is YADE's own critical step (PWaveTimeStep x 0.8).
 # Timing: `steps` steps after the first (in which JCFpm makes its bonds), the top plate at
 # 0.05 m/s; prints the spheres, bonds, steps, CPU seconds and particle-steps/s.
 # --to-peak: the top plate at icedem's compression speeds (Table 1: 0.05 m/s until the first
@@ -56,8 +56,8 @@ def packing(path):
     import h5py
     with h5py.File(path, 'r') as f:
         snaps = sorted(f['snapshots'])
-        if not snaps:
-            sys.exit('%s has no snapshot: run icedem with --set output.snapshot_every=1' % path)
+        if not snaps or f['snapshots'][snaps[0]].attrs['step'] != 0:
+            sys.exit('%s has no snapshot of step 0: run icedem with output.snapshot_every > 0' % path)
         x = f['snapshots'][snaps[0]]['position_m'][:]
         r = f['particles']['radius_m'][:]
     lo = [min(x[i][a] - r[i] for i in range(len(r))) for a in (0, 1)]
