@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <compare>
+#include <cstdint>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -231,7 +233,32 @@ RandomPacking pack_random(const RandomPackingSpec& spec) {
     p.radius.resize(keep);
   }
   p.max_overlap = largest_overlap(faces, p.x, p.radius) / mean_diameter(p.radius);
+  order_spatially(p, (spec.d_min + spec.d_max) / 2);
   return p;
+}
+
+void order_spatially(RandomPacking& p, Real cell) {
+  struct Cell {
+    std::int64_t z, y, x;
+    auto operator<=>(const Cell&) const = default;
+  };
+  auto cell_of = [&](const Vec3& c) {
+    auto k = [&](int a) { return static_cast<std::int64_t>(std::floor(c[a] / cell)); };
+    return Cell{k(2), k(1), k(0)};
+  };
+  std::vector<Index> order(p.x.size());
+  std::vector<Cell> key(p.x.size());
+  for (size_t i = 0; i < p.x.size(); ++i) {
+    order[i] = static_cast<Index>(i);
+    key[i] = cell_of(p.x[i]);
+  }
+  std::stable_sort(order.begin(), order.end(), [&](Index a, Index b) { return key[a] < key[b]; });
+  RandomPacking sorted = p;
+  for (size_t n = 0; n < order.size(); ++n) {
+    sorted.x[n] = p.x[order[n]];
+    sorted.radius[n] = p.radius[order[n]];
+  }
+  p = std::move(sorted);
 }
 
 PackingStats packing_stats(const std::vector<Vec3>& x, const std::vector<Real>& radius,

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <stdexcept>
 
@@ -110,6 +111,55 @@ TEST(RandomPacking, SameSeedSamePackingOtherSeedAnother) {
   }
   const RandomPacking c = pack_random(small_box(2));
   EXPECT_NE(a.x[0], c.x[0]);
+}
+
+// Median distance between spheres adjacent in memory [m].
+Real median_step(const std::vector<Vec3>& x) {
+  std::vector<Real> d;
+  for (size_t i = 1; i < x.size(); ++i) d.push_back((x[i] - x[i - 1]).norm());
+  std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
+  return d[d.size() / 2];
+}
+
+// The (x, y, z, radius) of every sphere, sorted: equal for two orders of one packing.
+std::vector<std::array<Real, 4>> spheres_sorted(const RandomPacking& p) {
+  std::vector<std::array<Real, 4>> s;
+  for (size_t i = 0; i < p.x.size(); ++i)
+    s.push_back({p.x[i].x(), p.x[i].y(), p.x[i].z(), p.radius[i]});
+  std::sort(s.begin(), s.end());
+  return s;
+}
+
+TEST(RandomPacking, SpheresAreInSpatialOrder) {
+  const RandomPacking& p = small_packing();
+  const Real d = small_box().d_min + small_box().d_max;  // twice the mean diameter
+  // Cells of one mean diameter in (z, y, x) order: the cell of each sphere never goes back.
+  const Real cell = d / 2;
+  auto cell_of = [&](const Vec3& c) {
+    return std::array<Real, 3>{std::floor(c.z() / cell), std::floor(c.y() / cell),
+                               std::floor(c.x() / cell)};
+  };
+  for (size_t i = 1; i < p.x.size(); ++i) EXPECT_LE(cell_of(p.x[i - 1]), cell_of(p.x[i])) << i;
+  // The same spheres in a random order (as drawn) are a box apart; in order, a diameter apart.
+  RandomPacking shuffled = p;
+  Rng rng(3);
+  for (size_t i = p.x.size() - 1; i > 0; --i) {
+    const size_t j = static_cast<size_t>(rng.uniform() * static_cast<Real>(i + 1)) % (i + 1);
+    std::swap(shuffled.x[i], shuffled.x[j]);
+    std::swap(shuffled.radius[i], shuffled.radius[j]);
+  }
+  EXPECT_GT(median_step(shuffled.x), 1.5 * d);
+  EXPECT_LT(median_step(p.x), d / 2 * 1.5);
+  // Ordering the shuffled packing gives back the same spheres, in spatial order.
+  RandomPacking ordered = shuffled;
+  order_spatially(ordered, cell);
+  EXPECT_EQ(spheres_sorted(ordered), spheres_sorted(p));
+  EXPECT_LT(median_step(ordered.x), d / 2 * 1.5);
+  // Ordering an ordered packing keeps it as it is (stable within a cell).
+  RandomPacking again = p;
+  order_spatially(again, cell);
+  EXPECT_EQ(again.x, p.x);
+  EXPECT_EQ(again.radius, p.radius);
 }
 
 TEST(RandomPacking, MonodisperseAndLognormalSizes) {
