@@ -44,8 +44,8 @@ RandomPacking pack_random(const RandomPackingSpec& spec);
 // Reorders the spheres by cubic cells of edge `cell` from the origin: z, then y, then x, and
 // in their present order within a cell (so deterministic). Spheres near in space are then near
 // in memory, and so are the bonds, contacts and incidence lists built from them: a step of a
-// large packing walks memory in order instead of at random (20,000 spheres: 1.4-1.9 times
-// faster than in drawing order, docs/performance.md).
+// large packing walks memory in order instead of at random (20,000-51,000 spheres: 1.4-1.8
+// times faster than in drawing order, docs/performance.md section 3).
 void order_spatially(RandomPacking& p, Real cell);
 
 // What a user needs to judge a packing: how full it is, how connected, and whether its contact
