@@ -176,8 +176,8 @@ void Simulation::copy_bond_history(Index k) const {
   bs.secant = at(kColSecant);
 }
 
-// Copying the history every step was 8-13 % of a step (docs/performance.md section 2); most
-// steps nobody reads it. A broken bond's slot is skipped: break_bond has the last word.
+// Copying the history every step was 5-16 % of a forward run (docs/performance.md section 2);
+// most steps nobody reads it. A broken bond's slot is skipped: break_bond has the last word.
 void Simulation::sync_bond_history() const {
   if (!bond_history_stale_) return;
   for (Index k = 0; k < intact_.count; ++k)
