@@ -51,7 +51,7 @@ dem::Simulation table1_block(double broken_fraction, int lane_width) {
   sim.set_dt(dem::RunOptions{}.dt_fraction *
              dem::damped_critical_step(dem::critical_step(sim.model(), sim.state()).dt,
                                        dem::Damping::Local, 0.7));
-  sim.state().tool_speed_factor = setup.approach_speed / setup.loading_speed;
+  sim.set_tool_speed_factor(setup.approach_speed / setup.loading_speed);
   for (int k = 0; k < kPreloadSteps; ++k) sim.step();
   return sim;
 }
@@ -109,7 +109,7 @@ dem::Simulation large_sample(bool random) {
   sim.set_dt(dem::RunOptions{}.dt_fraction *
              dem::damped_critical_step(dem::critical_step(sim.model(), sim.state()).dt,
                                        dem::Damping::Local, 0.7));
-  sim.state().tool_speed_factor = setup.approach_speed / setup.loading_speed;
+  sim.set_tool_speed_factor(setup.approach_speed / setup.loading_speed);
   for (int k = 0; k < 200; ++k) sim.step();
   return sim;
 }

@@ -253,12 +253,14 @@ void order_spatially(RandomPacking& p, Real cell) {
     key[i] = cell_of(p.x[i]);
   }
   std::stable_sort(order.begin(), order.end(), [&](Index a, Index b) { return key[a] < key[b]; });
-  RandomPacking sorted = p;
+  std::vector<Vec3> x(order.size());
+  std::vector<Real> radius(order.size());
   for (size_t n = 0; n < order.size(); ++n) {
-    sorted.x[n] = p.x[order[n]];
-    sorted.radius[n] = p.radius[order[n]];
+    x[n] = p.x[order[n]];
+    radius[n] = p.radius[order[n]];
   }
-  p = std::move(sorted);
+  p.x = std::move(x);
+  p.radius = std::move(radius);
 }
 
 PackingStats packing_stats(const std::vector<Vec3>& x, const std::vector<Real>& radius,

@@ -233,12 +233,12 @@ class DivergenceCheck {
 
   // Why the run diverged, or "" when it is healthy.
   std::string operator()(Simulation& run, Step step, Real peak) const {
-    const State& s = run.state();
+    const State& s = run.state_without_bond_history();  // strain_energy() reads the history
     bool finite = std::isfinite(s.peak_kinetic) && std::isfinite(s.peak_speed2);
     for (size_t i = 0; finite && i < s.x.size(); ++i) finite = std::isfinite(s.x[i].squaredNorm());
     const Real vmax2 = s.peak_speed2;
     const Real ke = finite ? s.peak_kinetic : 0;
-    run.state().peak_kinetic = run.state().peak_speed2 = 0;
+    run.reset_peak_motion();
     const Real budget = 2 * std::abs(s.work_input) + 1e-12 * peak * diameter_ + 1e-300;
     // Energy balance: what the particles hold (kinetic + elastic) cannot exceed the work of
     // the tools less what local damping removed (friction, softening and breaks only

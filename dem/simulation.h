@@ -48,6 +48,8 @@ class Simulation {
   // for the reads of every step, which must not pay the copy.
   const State& state_without_bond_history() const { return state_; }
   void set_tool_speed_factor(Real f) { state_.tool_speed_factor = f; }
+  // Restarts State::peak_kinetic and peak_speed2, the largest motion since the last check.
+  void reset_peak_motion() { state_.peak_kinetic = state_.peak_speed2 = 0; }
   const StepSettings& settings() const { return settings_; }
   const std::vector<BreakEvent>& breaks() const { return breaks_; }
   Index loose_particles() const { return loose_count_; }
