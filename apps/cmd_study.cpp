@@ -493,10 +493,29 @@ void print_results(const StudyArgs& a, const Study& study, const std::vector<Stu
   }
 }
 
+// The resolution study runs calibrations, not cases: the case-study flags have nothing to act
+// on, and ignoring them silently would leave a user believing they did.
+void refuse_case_flags(const StudyArgs& a) {
+  const auto refuse = [](bool given, const std::string& flag) {
+    if (given)
+      throw Exit(kExitBadInput, "study resolution: " + flag +
+                                    " applies to the case studies only (each calibration runs "
+                                    "its forward runs two at a time); drop it");
+  };
+  refuse(a.jobs != 0, "--jobs");
+  refuse(a.replicates > 0, "--replicates");
+  refuse(!a.only_group.empty(), "--group");
+  refuse(!a.only_cases.empty(), "--case");
+  refuse(!a.sections_csv.empty(), "--sections-csv");
+}
+
 void study_command(const StudyArgs& a) {
   if (a.name == "resolution") {
     ResolutionArgs r = a.resolution;
     r.set.insert(r.set.end(), a.set.begin(), a.set.end());
+    if (!a.section.empty())
+      for (const std::string& o : io::section_overrides(a.section)) r.set.push_back(o);
+    refuse_case_flags(a);
     r.csv = a.csv;
     resolution_study(r);
     return;
@@ -559,6 +578,10 @@ void add_study_command(CLI::App& app) {
   cmd->add_option("--compression", r.compression, "resolution: base compression run file");
   cmd->add_option("--bending", r.bending, "resolution: base bending run file");
   cmd->add_option("--max-evaluations", r.max_evaluations, "resolution: budget of pairs per size")
+      ->check(CLI::Range(1, 1000));
+  cmd->add_option("--realizations", r.realizations,
+                  "resolution: samples per calibration point (random packings; default: the "
+                  "calibration file's)")
       ->check(CLI::Range(1, 1000));
   cmd->add_flag("--quiet", r.quiet, "resolution: no calibration progress on stderr");
   cmd->callback([a] { study_command(*a); });

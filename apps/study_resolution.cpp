@@ -43,12 +43,13 @@ cal::CalibrationConfig base_config(const ResolutionArgs& a) {
   if (!a.bending.empty()) c.bending = std::filesystem::absolute(a.bending).string();
   c.set.insert(c.set.end(), a.set.begin(), a.set.end());
   if (a.max_evaluations > 0) c.max_evaluations = a.max_evaluations;
+  if (a.realizations > 0) c.realizations = a.realizations;
   c.sensitivity = false;  // the study compares fits; a Jacobian per size would double its cost
   cal::resolve_constraint(c);
   return c;
 }
 
-// One calibration per size, smallest h / D first.
+// One calibration per size, in the order given (the first is the transfer check's source).
 std::vector<SizeFit> calibrate_sizes(const ResolutionArgs& a, const cal::CalibrationConfig& base) {
   std::vector<SizeFit> fits;
   for (double n : a.spheres_across) {
@@ -68,13 +69,14 @@ std::vector<SizeFit> calibrate_sizes(const ResolutionArgs& a, const cal::Calibra
   return fits;
 }
 
-// p = p_inf (1 + k D / h), least squares in p: p_inf and k per free parameter.
+// p = p_inf (1 + k D / h), least squares in p: p_inf and k per free parameter (a fixed one
+// has no law: it is the constraint's value at every size).
 void print_laws(const std::vector<SizeFit>& fits) {
   std::printf(
-      "\nSize laws p = p_inf (1 + k D/h) of each parameter (D/h = 1 / spheres across; r2 and the\n"
-      "largest relative residual give the fit quality; with 2 sizes every fit is exact):\n\n"
+      "\nSize laws p = p_inf (1 + k D/h) of each free parameter (D/h = 1 / spheres across; r2 and\n"
+      "the largest relative residual give the fit quality; with 2 sizes every fit is exact):\n\n"
       "| parameter | p_inf | k | r2 | max resid |\n|---|---|---|---|---|\n");
-  for (const char* name : {"sigma_n_MPa", "alpha", "mu_b"}) {
+  for (const std::string& name : fits.front().outcome.fit.free_names) {
     std::vector<double> x, y;
     for (const SizeFit& f : fits)
       if (f.outcome.fit.parameters.count(name)) {
@@ -85,7 +87,7 @@ void print_laws(const std::vector<SizeFit>& fits) {
     double resid = 0;
     for (size_t i = 0; i < x.size(); ++i)
       resid = std::max(resid, std::abs(y[i] - line.intercept - line.slope * x[i]) / y[i]);
-    std::printf("| %s | %.4g | %.4g | %.4f | %.2f %% |\n", name, line.intercept,
+    std::printf("| %s | %.4g | %.4g | %.4f | %.2f %% |\n", name.c_str(), line.intercept,
                 line.slope / line.intercept, line.r2, 100 * resid);
   }
 }

@@ -14,11 +14,12 @@ struct ResolutionArgs {
   std::vector<double> spheres_across = {10, 15, 20};
   std::vector<std::string> set;  // overrides of both run files
   int max_evaluations = 0;       // 0: the calibration file's budget
+  int realizations = 0;          // 0: the calibration file's (scenes.realizations)
   std::string csv;
   bool quiet = false;
 };
 
-// Calibrates at each size, prints the fits, a size law per parameter and the transfer check;
+// Calibrates at each size, prints the fits, a size law per free parameter and the transfer check;
 // throws Exit (kExitBadInput) for bad input.
 void resolution_study(const ResolutionArgs& a);
 

@@ -56,7 +56,8 @@ ValidationReport validate_fit(const CalibrationConfig& c, const DemForward& forw
                               const Targets& targets, const FitResult& fit,
                               const CalibrationLog& log) {
   ValidationOptions vo;
-  vo.dt_fractions = c.dt_fractions;
+  // An ensemble's time-step error is inside its seed-to-seed scatter; fresh seeds judge it.
+  vo.dt_fractions = c.realizations <= 1 ? c.dt_fractions : std::vector<double>{};
   vo.speed_factors = c.speed_factors;
   vo.diameter_factors = c.diameter_factors;
   vo.seeds = c.seeds;
@@ -191,6 +192,8 @@ void report_reproduce(std::string& s, const CalibrationResult& res) {
   const CalibrationConfig& c = res.config;
   std::string sets;
   for (const std::string& o : res.outcome.run_overrides) sets += " --set " + o;
+  // The fitted strengths are ensemble means over the same seeds.
+  if (c.realizations > 1) sets += " --realizations " + std::to_string(c.realizations);
   appendf(s, "  reproduce        icedem run %s%s\n", compression_path(c).c_str(), sets.c_str());
   appendf(s, "                   icedem run %s%s\n", bending_path(c).c_str(), sets.c_str());
   if (!c.replica_dt_fractions.empty()) {
@@ -250,14 +253,21 @@ CalibrationResult calibrate(const CalibrationConfig& given, const DemForward& fo
                             const BatchExecutor& executor) {
   CalibrationConfig c = given;
   resolve_constraint(c, forward);
-  CalibrationResult r{c, make_targets(c), {}, {}, journal ? journal->path() : "", {}, {}};
+  CalibrationResult r{c, make_targets(c), {}, {}, {}, journal ? journal->path() : "", {}, {}};
   log_problem(c, r.targets, log);
   r.outcome = run_calibration(c, forward, journal, log, executor);
   const FitResult& fit = r.outcome.fit;
   if (log && c.realizations > 1) log(packing_cache_text());
   if (const std::string w = noise_warning(fit.strengths, r.targets); log && !w.empty()) log(w);
-  if (validate && fit.strengths.ok && !fit.parameters.empty())
+  if (validate && fit.strengths.ok && !fit.parameters.empty()) {
+    if (c.realizations > 1) {
+      // Seeds seed + N ... seed + 2N - 1: none of the fit's own samples recurs.
+      if (log) log("validating: " + std::to_string(c.realizations) + " fresh seeds");
+      r.fresh_seeds =
+          fresh_seed_check(forward, fit.point, r.targets, c.realizations, c.realizations);
+    }
     r.validation = validate_fit(c, forward, r.targets, fit, log);
+  }
   return r;
 }
 
@@ -265,7 +275,7 @@ CalibrationResult calibrate(const CalibrationConfig& given, const Forward& f, Jo
                             const CalibrationLog& log, const BatchExecutor& executor) {
   CalibrationConfig c = given;
   resolve_constraint(c, false);  // a user's forward has no packing: the lattice default
-  CalibrationResult r{c, make_targets(c), {}, {}, journal ? journal->path() : "", {}, {}};
+  CalibrationResult r{c, make_targets(c), {}, {}, {}, journal ? journal->path() : "", {}, {}};
   log_problem(c, r.targets, log);
   r.outcome = run_calibration(c, f, journal, log, executor);
   return r;
@@ -317,6 +327,7 @@ io::Json result_json(const CalibrationResult& res) {
   if (c.realizations > 1)
     j.add("realizations", c.realizations).add("packings", packing_cache_json());
   if (res.validation) j.add("validation", validation_json(*res.validation));
+  if (res.fresh_seeds) j.add("fresh_seeds", fresh_seed_json(*res.fresh_seeds));
   if (res.posterior) j.add("posterior", posterior_json(*res.posterior));
   if (!res.out.empty()) j.add("out", res.out);
   return j;
@@ -382,6 +393,7 @@ std::string result_report(const CalibrationResult& res) {
   if (r.fit.jacobian.size() > 0) report_sensitivity(s, r.fit);
   appendf(s, "  identifiability  %s\n", r.fit.identifiability.c_str());
   if (!r.run_overrides.empty()) report_reproduce(s, res);
+  if (res.fresh_seeds) s += fresh_seed_text(*res.fresh_seeds);
   if (res.validation)
     s += "forward validation (fresh runs):\n" + validation_table(*res.validation, res.targets);
   if (!res.out.empty()) appendf(s, "  result           %s\n", res.out.c_str());

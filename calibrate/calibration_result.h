@@ -9,6 +9,7 @@
 
 #include "calibrate/calibration_config.h"
 #include "calibrate/calibration_posterior.h"
+#include "calibrate/ensemble.h"
 #include "calibrate/journal.h"
 #include "calibrate/modulus_fit.h"
 #include "calibrate/validate.h"
@@ -21,6 +22,7 @@ struct CalibrationResult {
   Targets targets;           // make_targets(config)
   CalibrationOutcome outcome;
   std::optional<ValidationReport> validation;  // forward validation of the fit, when asked
+  std::optional<FreshSeedCheck> fresh_seeds;   // ... of an ensemble fit: its fresh samples
   std::string out;                             // the journal's path ("" = none)
   std::optional<ModulusFit> modulus;           // targets.modulus_GPa: the particle E fitted first
   std::optional<CalibrationPosterior> posterior;  // --posterior: around the fit, or the ridge
@@ -33,8 +35,10 @@ std::string constraint_text(const CalibrationConfig& c);
 
 // Logs the problem, runs run_calibration() and, with validate and a fit that ran, the forward
 // validation of the fit at the [validate] settings of c (validation_cases() after the fit's own
-// row). Throws io::ConfigError as run_calibration() does. The journal (may be null) is not
-// finished: write_result() does that.
+// row); for an ensemble (realizations > 1) the check `icedem validate` makes instead: the fit
+// on as many fresh seeds, and the [validate] rows without the time-step fractions. Throws
+// io::ConfigError as run_calibration() does. The journal (may be null) is not finished:
+// write_result() does that.
 CalibrationResult calibrate(const CalibrationConfig& c, const DemForward& forward,
                             JournalFile* journal, bool validate, const CalibrationLog& log = {},
                             const BatchExecutor& executor = {});

@@ -178,6 +178,23 @@ TEST(CalibrateCli, RealizationsReportStandardErrorsAndValidateOnFreshSeeds) {
   EXPECT_NE(v.out.find("\"agrees\": "), std::string::npos) << v.out;
   EXPECT_NE(json_number(v.out, "sigma_c_MPa", "fresh_seeds"),
             json_number(o.out, "sigma_c_MPa", "achieved"));
+  // calibrate --validate (resumed: no point runs again) makes the same fresh-seed check, without
+  // the time-step rows, and its reproduce lines run the same ensemble.
+  const std::string again = "calibrate --sigma-c " + num(truth().c) + " --sigma-f " +
+                            num(truth().f) + small_sets() + jitter +
+                            " --realizations 2 --max-evaluations 2 --no-sensitivity --validate"
+                            " --out " +
+                            out;
+  const Output cv = icedem(again + " --json");
+  ASSERT_TRUE(cv.code == 0 || cv.code == 4) << cv.err << cv.out;
+  EXPECT_EQ(json_number(cv.out, "sigma_c_MPa", "fresh_seeds"),
+            json_number(v.out, "sigma_c_MPa", "fresh_seeds"));
+  EXPECT_EQ(json_number(cv.out, "sigma_f_MPa", "fresh_seeds"),
+            json_number(v.out, "sigma_f_MPa", "fresh_seeds"));
+  EXPECT_EQ(cv.out.find("dt_fraction 0."), std::string::npos) << cv.out;
+  const Output ct = icedem(again);
+  EXPECT_NE(ct.out.find("fresh seeds 3.."), std::string::npos) << ct.out;
+  EXPECT_NE(ct.out.find("--realizations 2\n"), std::string::npos) << ct.out;
   // A perfect lattice cannot make an ensemble: bad input naming the key.
   const Output lattice = icedem("calibrate --sigma-c 1 --sigma-f 0.5" + small_sets() +
                                 " --realizations 2 --json --out \"\"");

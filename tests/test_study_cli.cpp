@@ -52,8 +52,9 @@ TEST(StudyCli, AccuracyStudyOnATinyBlock) {
     EXPECT_GE(std::stod(f[n - 3]), 0) << lines[k];           // CPU time
     EXPECT_EQ(f[n - 2], "0") << lines[k];                    // no replicate failed
     EXPECT_EQ(split(f[n - 1], ';').size(), 2u) << lines[k];  // both replicates' values
-    if (lines[k].rfind("compression,reference (slow, dt 0.4),", 0) == 0)
+    if (lines[k].rfind("compression,reference (slow, dt 0.4),", 0) == 0) {
       EXPECT_EQ(std::stod(f[n - 6]), 0);
+    }
   }
 }
 
@@ -95,7 +96,7 @@ TEST(StudyCli, ParticleSizeStudyOnCoarseSizes) {
 
 // The resolution study on two coarse resolutions of small lattice samples (h / D = 2 and 3:
 // D = 20 and 13.3 mm across a 40 mm section), three pairs each: one fit per size in the table
-// and the CSV, a law per parameter, and the first fit run at the other size.
+// and the CSV, a law per free parameter, and the first fit run at the other size.
 TEST(StudyCli, ResolutionStudyCalibratesAtEachSize) {
   const auto dir = cli::temp_dir("test_study_cli_resolution");
   const auto csv = dir / "resolution.csv";
@@ -110,6 +111,7 @@ TEST(StudyCli, ResolutionStudyCalibratesAtEachSize) {
   for (const char* row : {"| 2 | 20.000 | 20.000 |", "| 3 | 13.333 | 13.333 |", "| sigma_n_MPa |",
                           "| mu_b |", "Transfer: the fit at h/D 2"})
     EXPECT_NE(o.out.find(row), std::string::npos) << row << " in " << o.out;
+  EXPECT_EQ(o.out.find("\n| alpha |"), std::string::npos) << "alpha is fixed: no law\n" << o.out;
   const std::vector<std::string> lines = split(cli::read_file(csv), '\n');
   ASSERT_EQ(lines.size(), 3u) << "a header and one row per size";
   EXPECT_EQ(lines[0],
@@ -123,6 +125,11 @@ TEST(StudyCli, ResolutionStudyCalibratesAtEachSize) {
     EXPECT_LE(std::stoi(f[9]), 3) << lines[k];  // within the budget
   }
   EXPECT_EQ(cli::icedem("study resolution --spheres-across 10", dir).code, 2) << "no targets";
+  // A case-study flag has nothing to act on here: refused, named, before anything runs.
+  const cli::Output jobs =
+      cli::icedem("study resolution --spheres-across 2 --sigma-c 2 --sigma-f 1 --jobs 2", dir);
+  EXPECT_EQ(jobs.code, 2);
+  EXPECT_NE(jobs.err.find("--jobs"), std::string::npos) << jobs.err;
 }
 
 TEST(StudyCli, UnknownStudyAndBadOverrideExit2) {
