@@ -80,27 +80,44 @@ int shape_index(const ParameterSpace& s) {
 
 std::string converged_reason(const Targets& t, const Strengths& s, double tol) {
   const double implied = s.sigma_c_MPa / s.sigma_f_MPa;
-  std::vector<std::string> names, errors;
+  std::vector<std::string> names;
+  std::vector<double> errors, weights;  // relative errors and their weights, per target
   if (t.sigma_c_MPa)
-    names.push_back("sigma_c"),
-        errors.push_back(fmt(100 * (s.sigma_c_MPa / *t.sigma_c_MPa - 1), "%+.2f") + " %");
+    names.push_back("sigma_c"), errors.push_back(s.sigma_c_MPa / *t.sigma_c_MPa - 1),
+        weights.push_back(t.w_c);
   if (t.sigma_f_MPa)
-    names.push_back("sigma_f"),
-        errors.push_back(fmt(100 * (s.sigma_f_MPa / *t.sigma_f_MPa - 1), "%+.2f") + " %");
+    names.push_back("sigma_f"), errors.push_back(s.sigma_f_MPa / *t.sigma_f_MPa - 1),
+        weights.push_back(t.w_f);
   if (t.ratio)
-    names.push_back("the ratio sigma_c / sigma_f"),
-        errors.push_back(fmt(100 * (implied / *t.ratio - 1), "%+.2f") + " %");
+    names.push_back("the ratio sigma_c / sigma_f"), errors.push_back(implied / *t.ratio - 1),
+        weights.push_back(t.w_ratio);
   auto list = [](const std::vector<std::string>& v) {
     std::string r;
     for (size_t i = 0; i < v.size(); ++i)
       r += (i == 0 ? "" : i + 1 == v.size() ? " and " : ", ") + v[i];
     return r;
   };
+  auto percents = [](const std::vector<double>& v, const char* format) {
+    std::vector<std::string> out;
+    for (double x : v) out.push_back(fmt(100 * x, format) + " %");
+    return io::join(out, ", ");
+  };
+  // An ensemble reaches a target within max(tol, 2 sem) (calibrate/noise.cpp); when an error
+  // needed that allowance, the sentence says so and gives each target's 2 sem.
+  const std::vector<double> noise = residual_noise(t, s);
+  std::vector<double> two_sem;
+  bool by_noise = false;
+  for (size_t i = 0; i < errors.size() && i < noise.size(); ++i) {
+    two_sem.push_back(weights[i] > 0 ? noise[i] / weights[i] : 0.0);
+    if (std::abs(weights[i] * errors[i]) >= tol && noise[i] > tol) by_noise = true;
+  }
   const bool weighted = t.w_c != 1 || t.w_f != 1 || t.w_ratio != 1;
+  const std::string bound =
+      by_noise ? "max(" + fmt(100 * tol, "%.3g") + " %, 2 sem)" : fmt(100 * tol, "%.3g") + " %";
   std::string r = (names.size() == 1 ? names[0] + " is" : list(names) + " are") + " within " +
-                  fmt(100 * tol, "%.3g") + " % of " +
-                  (names.size() == 1 ? "its target" : "their targets") +
-                  (weighted ? " (weighted errors)" : "") + " (" + io::join(errors, ", ") + ")";
+                  bound + " of " + (names.size() == 1 ? "its target" : "their targets") +
+                  (weighted ? " (weighted errors)" : "") + " (" + percents(errors, "%+.2f") +
+                  (by_noise ? "; 2 sem " + percents(two_sem, "%.2f") : "") + ")";
   // The ratio two strength targets imply is not a target of its own: their errors add in it.
   if (t.sigma_c_MPa && t.sigma_f_MPa && !t.ratio)
     r += "; the ratio sigma_c / sigma_f they imply (" +

@@ -582,7 +582,8 @@ TEST(ScalingStep, ASteepRampIsNotAStep) {
   EXPECT_NE(r.stop_reason, "discontinuous");
 }
 
-// The verdict of a fit says which errors it covers: the targets', not the implied ratio's.
+// The verdict of a fit says which errors it covers: the targets', not the implied ratio's, and
+// for an ensemble whether it needed the noise allowance.
 TEST(Verdict, ConvergedReasonNamesTheTargetsAndTheImpliedRatio) {
   Strengths s;
   s.ok = true;
@@ -612,6 +613,29 @@ TEST(Verdict, ConvergedReasonNamesTheTargetsAndTheImpliedRatio) {
   EXPECT_NE(
       cal::converged_reason(one, s, 0.01).find("sigma_f is within 1 % of its target (-0.99 %)"),
       std::string::npos);
+  // An ensemble point reached within its noise says so, with each target's 2 sem.
+  Strengths e;
+  e.ok = true;
+  e.sigma_c_MPa = 3.0 * 1.0216;
+  e.sigma_f_MPa = 1.3 * (1 - 0.0313);
+  e.sigma_c_sem_MPa = 0.0164 * 3.0;  // 2 sem = 3.28 % of the target
+  e.sigma_f_sem_MPa = 0.0237 * 1.3;  // 4.74 %
+  Targets bohai;
+  bohai.sigma_c_MPa = 3.0;
+  bohai.sigma_f_MPa = 1.3;
+  const std::string re = cal::converged_reason(bohai, e, 0.01);
+  EXPECT_NE(re.find("sigma_c and sigma_f are within max(1 %, 2 sem) of their targets (+2.16 %, "
+                    "-3.13 %; 2 sem 3.28 %, 4.74 %)"),
+            std::string::npos)
+      << re;
+  // Within the tolerance itself, the noise is not mentioned.
+  e.sigma_c_MPa = 3.0 * 1.005;
+  e.sigma_f_MPa = 1.3 * 0.995;
+  EXPECT_NE(cal::converged_reason(bohai, e, 0.01)
+                .find("within 1 % of their targets (+0.50 %, "
+                      "-0.50 %)"),
+            std::string::npos)
+      << cal::converged_reason(bohai, e, 0.01);
 }
 
 // The whole calibration as a library call (cal::calibrate on a stand-in forward, no CLI): the
