@@ -109,7 +109,7 @@ std::vector<Field<C>> make_fields() {
        "imperfections)"},
       {"constraint", "fix", &C::fix, io::kOne, io::kAny,
        "two targets cannot fix three unknowns (docs/calibration.md): \"auto\" = alpha = 1 on "
-       "lattices, mu_b = 0 on random packings (what reaches the field ratios on each), or fix "
+       "lattices, mu_b = 0 on random packings (the wider range of ratios on each), or fix "
        "\"alpha\" or \"mu_b\" at the value below, or \"none\" ([parameters] fixed flags decide)",
        "", kFix},
       {"constraint", "value", &C::fix_value, io::kOne, io::closed(0, 100),
