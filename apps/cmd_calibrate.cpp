@@ -393,7 +393,8 @@ void add_calibrate_command(CLI::App& app) {
   cmd->add_flag("--restart", a->restart,
                 "Discard the existing journal (at --out, or this problem's default file)");
   cmd->add_flag("--validate", a->validate,
-                "Forward-validate the fit (fresh runs, [validate] of the file)");
+                "Forward-validate the fit (fresh runs, [validate] of the file; an ensemble also on "
+                "fresh seeds)");
   cmd->add_flag("--posterior", a->posterior,
                 "Also the posterior over the free parameters given the targets' scatter "
                 "([posterior] of the file; docs/calibration.md 8): samples in the result, JSON "
