@@ -9,6 +9,7 @@
 #include "apps/commands.h"
 #include "apps/common.h"
 #include "calibrate/calibration_config.h"
+#include "calibrate/calibration_result.h"
 #include "calibrate/ensemble.h"
 #include "calibrate/journal.h"
 #include "calibrate/validate.h"
@@ -113,12 +114,7 @@ void apply_flags(const ValidateArgs& a, cal::CalibrationConfig& c) {
 cal::ValidationReport run_cases(const ValidateArgs& a, const cal::CalibrationConfig& c,
                                 const cal::DemForward& forward, const cal::Point& p,
                                 const cal::Targets& targets, bool fresh) {
-  cal::ValidationOptions vo;
-  vo.dt_fractions = c.dt_fractions;
-  vo.speed_factors = c.speed_factors;
-  vo.diameter_factors = c.diameter_factors;
-  vo.seeds = c.seeds;
-  vo.position_jitter = c.position_jitter;
+  const cal::ValidationOptions vo = cal::validation_options(c);
   std::vector<cal::ValidationCase> cases;
   if (!fresh) cases.push_back({"as fitted (fresh run)", "fit", {}});
   for (const auto& k : cal::validation_cases(vo, forward, p)) cases.push_back(k);

@@ -55,13 +55,9 @@ io::Json errors_json(const Targets& t, const Strengths& s) {
 ValidationReport validate_fit(const CalibrationConfig& c, const DemForward& forward,
                               const Targets& targets, const FitResult& fit,
                               const CalibrationLog& log) {
-  ValidationOptions vo;
+  ValidationOptions vo = validation_options(c);
   // An ensemble's time-step error is inside its seed-to-seed scatter; fresh seeds judge it.
-  vo.dt_fractions = c.realizations <= 1 ? c.dt_fractions : std::vector<double>{};
-  vo.speed_factors = c.speed_factors;
-  vo.diameter_factors = c.diameter_factors;
-  vo.seeds = c.seeds;
-  vo.position_jitter = c.position_jitter;
+  if (c.realizations > 1) vo.dt_fractions.clear();
   const auto cases = validation_cases(vo, forward, fit.point);
   if (log) log("validating: " + std::to_string(cases.size()) + " fresh forward pairs");
   return run_validation(
@@ -228,6 +224,16 @@ std::vector<double> row_major(const Eigen::MatrixXd& m) {
 }
 
 }  // namespace
+
+ValidationOptions validation_options(const CalibrationConfig& c) {
+  ValidationOptions vo;
+  vo.dt_fractions = c.dt_fractions;
+  vo.speed_factors = c.speed_factors;
+  vo.diameter_factors = c.diameter_factors;
+  vo.seeds = c.seeds;
+  vo.position_jitter = c.position_jitter;
+  return vo;
+}
 
 std::string targets_text(const CalibrationConfig& c, const Targets& targets) {
   std::string text;

@@ -28,6 +28,9 @@ struct CalibrationResult {
   std::optional<CalibrationPosterior> posterior;  // --posterior: around the fit, or the ridge
 };
 
+// The [validate] settings of c as the options of validation_cases().
+ValidationOptions validation_options(const CalibrationConfig& c);
+
 // The problem in words, for the log and the report: "bohai-mean (sigma_c 2.56 MPa, sigma_f
 // 1.08 MPa)" and "alpha = 1" | "none".
 std::string targets_text(const CalibrationConfig& c, const Targets& t);

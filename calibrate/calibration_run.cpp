@@ -81,16 +81,14 @@ int shape_index(const ParameterSpace& s) {
 std::string converged_reason(const Targets& t, const Strengths& s, double tol) {
   const double implied = s.sigma_c_MPa / s.sigma_f_MPa;
   std::vector<std::string> names;
-  std::vector<double> errors, weights;  // relative errors and their weights, per target
+  std::vector<double> errors;  // relative, per target in the order of t.weights()
   if (t.sigma_c_MPa)
-    names.push_back("sigma_c"), errors.push_back(s.sigma_c_MPa / *t.sigma_c_MPa - 1),
-        weights.push_back(t.w_c);
+    names.push_back("sigma_c"), errors.push_back(s.sigma_c_MPa / *t.sigma_c_MPa - 1);
   if (t.sigma_f_MPa)
-    names.push_back("sigma_f"), errors.push_back(s.sigma_f_MPa / *t.sigma_f_MPa - 1),
-        weights.push_back(t.w_f);
+    names.push_back("sigma_f"), errors.push_back(s.sigma_f_MPa / *t.sigma_f_MPa - 1);
   if (t.ratio)
-    names.push_back("the ratio sigma_c / sigma_f"), errors.push_back(implied / *t.ratio - 1),
-        weights.push_back(t.w_ratio);
+    names.push_back("the ratio sigma_c / sigma_f"), errors.push_back(implied / *t.ratio - 1);
+  const std::vector<double> weights = t.weights();
   auto list = [](const std::vector<std::string>& v) {
     std::string r;
     for (size_t i = 0; i < v.size(); ++i)
