@@ -11,6 +11,7 @@
 
 #include "bindings.h"
 #include "calibrate/calibration_config.h"
+#include "calibrate/calibration_result.h"
 #include "calibrate/invert.h"
 #include "calibrate/journal.h"
 #include "calibrate/validate.h"
@@ -177,16 +178,6 @@ py::dict validation(const cal::ValidationReport& rep) {
   return d;
 }
 
-cal::ValidationOptions validation_options(const cal::CalibrationConfig& c) {
-  cal::ValidationOptions vo;
-  vo.dt_fractions = c.dt_fractions;
-  vo.speed_factors = c.speed_factors;
-  vo.diameter_factors = c.diameter_factors;
-  vo.seeds = c.seeds;
-  vo.position_jitter = c.position_jitter;
-  return vo;
-}
-
 // The calibration file of a result: every key, scene paths absolute, and [fitted].
 std::string fitted_toml(cal::CalibrationConfig c, const cal::Point& p) {
   c.compression = std::filesystem::absolute(cal::compression_path(c)).string();
@@ -347,7 +338,7 @@ py::dict calibrate(const py::object& config, const py::dict& settings, const py:
   }
   py::dict d = outcome_dict(c, targets, r, custom);
   if (validate && !custom && r.fit.strengths.ok && !r.fit.parameters.empty()) {
-    const auto cases = cal::validation_cases(validation_options(c), dem, r.fit.point);
+    const auto cases = cal::validation_cases(cal::validation_options(c), dem, r.fit.point);
     const auto rep = run_interruptible(
         [&] {
           return cal::run_validation(dem, r.fit.point, targets, cases, {},
@@ -527,7 +518,7 @@ py::dict validate(const py::object& fitted, const py::dict& settings, bool fresh
   const cal::Point p = c.fitted_point();
   std::vector<cal::ValidationCase> cases;
   if (fresh_fit) cases.push_back({"as fitted (fresh run)", "fit", {}});
-  for (const auto& k : cal::validation_cases(validation_options(c), dem, p)) cases.push_back(k);
+  for (const auto& k : cal::validation_cases(cal::validation_options(c), dem, p)) cases.push_back(k);
   std::atomic<bool> stop{false};
   const cal::ValidationReport rep =
       run_interruptible([&] { return cal::run_validation(dem, p, targets, cases); }, stop);
