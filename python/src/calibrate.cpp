@@ -518,7 +518,8 @@ py::dict validate(const py::object& fitted, const py::dict& settings, bool fresh
   const cal::Point p = c.fitted_point();
   std::vector<cal::ValidationCase> cases;
   if (fresh_fit) cases.push_back({"as fitted (fresh run)", "fit", {}});
-  for (const auto& k : cal::validation_cases(cal::validation_options(c), dem, p)) cases.push_back(k);
+  for (const auto& k : cal::validation_cases(cal::validation_options(c), dem, p))
+    cases.push_back(k);
   std::atomic<bool> stop{false};
   const cal::ValidationReport rep =
       run_interruptible([&] { return cal::run_validation(dem, p, targets, cases); }, stop);
