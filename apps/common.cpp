@@ -1,5 +1,6 @@
 #include "apps/common.h"
 
+#include <cmath>
 #include <cstdio>
 #include <limits>
 
@@ -98,7 +99,12 @@ io::Json result_json(const dem::Result& r) {
       .add("tension_zone_break_fraction", r.tension_zone_break_fraction)
       .add("breaks_near_platens", bending ? na : static_cast<double>(r.breaks_near_platens))
       .add("breaks_near_platens_before_peak",
-           bending ? na : static_cast<double>(r.breaks_near_platens_before_peak));
+           bending ? na : static_cast<double>(r.breaks_near_platens_before_peak))
+      // Confined compression (docs/model.md 5.8), null without confinement: the side plates' mean
+      // stress and its target at the peak, and the servo's largest error up to it over the target.
+      .add("confining_stress_at_peak_MPa", r.confining_stress_at_peak / 1e6)
+      .add("confining_target_at_peak_MPa", r.confining_target_at_peak / 1e6)
+      .add("servo_error", r.servo_error);
   return j;
 }
 
@@ -147,6 +153,13 @@ std::string result_summary(const dem::Result& r) {
         "  tool reaction   along the beam at most %.3g of P_max up to the peak (across %.3g)\n",
         r.max_horizontal_reaction_fraction, r.max_transverse_reaction_fraction);
   s += buf;
+  if (comp && std::isfinite(r.confining_stress_at_peak)) {
+    std::snprintf(buf, sizeof buf,
+                  "  confinement     %.4g MPa at the peak (target %.4g MPa, servo error %.3g)\n",
+                  r.confining_stress_at_peak / 1e6, r.confining_target_at_peak / 1e6,
+                  r.servo_error);
+    s += buf;
+  }
   if (!r.message.empty()) s += "  note            " + r.message + "\n";
   if (!r.warning.empty()) s += "  WARNING         " + r.warning + "\n";
   return s;

@@ -52,6 +52,9 @@ constexpr Rule<CompressionScene> kCompressionRules[] = {
     {ICEDEM_FIELD(CompressionScene, size_ratio), closed(1, 10)},
     {ICEDEM_FIELD(CompressionScene, spheres_across), off_or(0, closed(2, 200))},
     {ICEDEM_FIELD(CompressionScene, platen_tilt_deg), closed(0, 5)},
+    {ICEDEM_FIELD(CompressionScene, confining_pressure), closed(0, 1e9).in("Pa")},
+    {ICEDEM_FIELD(CompressionScene, confinement_ratio), closed_open(0, 1)},
+    {ICEDEM_FIELD(CompressionScene, servo_relaxation), open_closed(0, 0.9)},
 };
 
 constexpr Range kSpan = [] {

@@ -35,6 +35,12 @@ enum class SectionRule { Nominal, Envelope, Tributary };
 // Tool speeds: as given ("none"), or given at the reference material of Table 1 and scaled to
 // keep the loading-rate number v sqrt(E rho) / sigma_n^b of that case ("material").
 enum class SpeedScaling { Material, None };
+// The lateral stress of a compression prism (docs/model.md 5.8): none (the uniaxial test), a
+// constant confining pressure sigma_2 = sigma_3 = p applied before the axial loading, or a
+// constant ratio sigma_2 / sigma_1 = sigma_3 / sigma_1 = R to the current axial stress (the
+// proportional loading of Richter-Menge's triaxial cell). Four frictionless side plates hold it,
+// each driven by its own servo.
+enum class Confinement { None, Pressure, Ratio };
 
 struct Material {
   Real youngs_modulus = 1.0e9;  // E [Pa]; Kn = E A / (Ra + Rb)  (Table 1: Kn = pi D E / 4)
@@ -77,6 +83,12 @@ struct CompressionScene {
   // Top platen tilted about the a2 (y) axis, moving along -z (P: its z reaction). A random packing
   // is packed against the tilted plane, a lattice meets it at its top (docs/model.md 5.5).
   Real platen_tilt_deg = 0;
+  Confinement confinement = Confinement::None;
+  Real confining_pressure = 0.5e6;  // Confinement::Pressure: sigma_2 = sigma_3 [Pa]
+  Real confinement_ratio = 0.25;    // Confinement::Ratio: sigma_2 / sigma_1 [-]
+  // The servo's relaxation factor alpha: the fraction of a wall's stress error one step corrects
+  // when the wall contacts alone yield (PFC's servo; docs/model.md 5.8) [-].
+  Real servo_relaxation = 0.5;
 
   void resolve_diameter();
   void validate() const;

@@ -90,6 +90,13 @@ struct Result {
   Real section_width = 0, section_height = 0;
   // The tool speeds of this run, after the loading-rate scaling and the approach cap [m/s].
   Real loading_speed = 0, approach_speed = 0;
+  // Confined compression (dem/servo.h, docs/model.md 5.8), NaN without confinement: the mean
+  // stress of the four side plates and the stress they were driven to, at the peak [Pa]; the
+  // servo's error, the largest |plate stress - target| of any plate at any step of the axial
+  // loading up to the peak, over the target at the peak [-].
+  Real confining_stress_at_peak = std::numeric_limits<Real>::quiet_NaN();
+  Real confining_target_at_peak = std::numeric_limits<Real>::quiet_NaN();
+  Real servo_error = std::numeric_limits<Real>::quiet_NaN();
 
   Index particles = 0, bonds = 0;
   // The bonded sample (dem/random_packing.h): porosity in the nominal box, bonds per sphere,

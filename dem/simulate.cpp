@@ -13,6 +13,7 @@
 
 #include "dem/critical_step.h"
 #include "dem/scenes/scene.h"
+#include "dem/servo.h"
 #include "dem/simulation.h"
 #include "dem/strain_gauge.h"
 
@@ -410,6 +411,7 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
   Healthy healthy;
   StopRule stop(opt, sample_mass);
   const DivergenceCheck diverged(setup, material, opt, r.dt);
+  ConfiningServo servo(setup, run.model(), r.dt, r.approach_speed);  // docs/model.md 5.8
   auto next_progress = start + std::chrono::duration<double>(hooks.progress_interval_s);
   r.status = Status::NoPeak;
   r.message = "displacement limit reached before the load fell below the stop fraction";
@@ -463,9 +465,11 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
                         load.peak * setup.stress_per_force, s.broken_tension + s.broken_shear});
       }
     }
+    servo.control(run, force);
     run.step();
   }
   finish(run, setup, load, healthy, r);
+  servo.report(r);
   r.wall_s = std::chrono::duration<double>(Clock::now() - start).count();
   return r;
 }

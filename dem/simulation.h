@@ -48,6 +48,10 @@ class Simulation {
   // for the reads of every step, which must not pay the copy.
   const State& state_without_bond_history() const { return state_; }
   void set_tool_speed_factor(Real f) { state_.tool_speed_factor = f; }
+  // A tool's nominal velocity from now on (the servo of dem/servo.h drives its plates so) [m/s].
+  void set_tool_velocity(Index tool, const Vec3& v) {
+    std::visit([&](auto& t) { t.velocity = v; }, model_.tools[tool]);
+  }
   // Restarts State::peak_kinetic and peak_speed2, the largest motion since the last check.
   void reset_peak_motion() { state_.peak_kinetic = state_.peak_speed2 = 0; }
   const StepSettings& settings() const { return settings_; }

@@ -39,6 +39,8 @@ constexpr std::array<std::string_view, 2> kSupportsNames{"fixed", "roller"};
 constexpr std::array<std::string_view, 2> kSpeedScalingNames{"material", "none"};
 constexpr std::array<std::string_view, 2> kStackingNames{"width", "height"};
 constexpr std::array<std::string_view, 3> kSectionNames{"nominal", "envelope", "tributary"};
+// In the order of dem::Confinement.
+constexpr std::array<std::string_view, 3> kConfinementNames{"none", "pressure", "ratio"};
 // In the order of the dem::Scene alternatives.
 constexpr std::array<std::string_view, 2> kSceneNames{"compression", "bending"};
 static_assert(std::variant_size_v<dem::Scene> == kSceneNames.size());
@@ -76,7 +78,7 @@ constexpr std::array<Field<M>, 14> kMaterialFields{{
 }};
 
 using C = dem::CompressionScene;
-constexpr std::array<Field<C>, 13> kCompressionFields{{
+constexpr std::array<Field<C>, 17> kCompressionFields{{
     {"compression", "diameter_mm", &C::diameter, kMm, kDem, "particle diameter D", "diameter"},
     {"compression", "a1_mm", &C::a1, kMm, kDem,
      "nominal section a1 along the rows (Eq. 10: sigma_c = P_max / (a1 a2))", "a1"},
@@ -113,6 +115,19 @@ constexpr std::array<Field<C>, 13> kCompressionFields{{
      "top platen tilted by this angle [degrees] about the a2 axis (a seating check); a random "
      "packing is packed against the tilted plane, a lattice meets it at its highest spheres",
      "platen_tilt_deg"},
+    {"compression", "confinement", choice<&C::confinement>(kConfinementNames), kOne, kAny,
+     "side stress held by four servo-driven frictionless plates (docs/model.md 5.8): none "
+     "(uniaxial), pressure (sigma_2 = sigma_3 = confining_pressure_MPa, applied first) or ratio "
+     "(sigma_2 / sigma_1 = confinement_ratio throughout)",
+     "confinement"},
+    {"compression", "confining_pressure_MPa", &C::confining_pressure, kMPa, kDem,
+     "confinement = \"pressure\": the side stress sigma_2 = sigma_3", "confining_pressure"},
+    {"compression", "confinement_ratio", &C::confinement_ratio, kOne, kDem,
+     "confinement = \"ratio\": sigma_2 / sigma_1, the side stress over the current axial stress",
+     "confinement_ratio"},
+    {"compression", "servo_relaxation", &C::servo_relaxation, kOne, kDem,
+     "servo gain alpha: a side plate moves at alpha A / (k_n N_c dt) times its stress error",
+     "servo_relaxation"},
 }};
 
 using B = dem::BendingScene;

@@ -51,6 +51,10 @@ void write_summary(hid_t file, const dem::Result& r) {
   h5::write_attr_f64(g, "section_height_m", r.section_height);
   h5::write_attr_f64(g, "loading_speed_m_s", r.loading_speed);
   h5::write_attr_f64(g, "approach_speed_m_s", r.approach_speed);
+  // Confined compression (docs/model.md 5.8); NaN without confinement.
+  h5::write_attr_f64(g, "confining_stress_at_peak_Pa", r.confining_stress_at_peak);
+  h5::write_attr_f64(g, "confining_target_at_peak_Pa", r.confining_target_at_peak);
+  h5::write_attr_f64(g, "servo_error", r.servo_error);
   h5::write_attr_i64(g, "particles", r.particles);
   h5::write_attr_i64(g, "bonds", r.bonds);
   h5::write_attr_i64(g, "broken_tension", r.broken_tension);

@@ -195,7 +195,7 @@ TEST(Config, KnownKeys) {
   const auto keys = io::known_keys();
   EXPECT_EQ(keys.back(), "scene");
   EXPECT_EQ(std::set<std::string>(keys.begin(), keys.end()).size(), keys.size());
-  EXPECT_EQ(keys.size(), 14u + 13u + 17u + 15u + 1u);
+  EXPECT_EQ(keys.size(), 14u + 17u + 17u + 15u + 1u);
   for (const char* k : {"material.sigma_n_MPa", "imperfections.seed", "compression.diameter_mm",
                         "bending.section", "run.damping", "output.snapshot_every", "scene"})
     EXPECT_TRUE(io::is_known_key(k)) << k;

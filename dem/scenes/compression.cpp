@@ -21,6 +21,33 @@ Plane top_platen(const std::vector<Vec3>& x, const std::vector<Real>& radius, Re
     z0 = std::max(z0, x[i].z() + (radius[i] + normal.x() * (xc - x[i].x())) / std::cos(a));
   return Plane{Vec3(xc, 0, z0), normal, Vec3(0, 0, -speed)};
 }
+
+// Confined compression (docs/model.md 5.8): four frictionless side plates touching the
+// outermost spheres (a lubricated cell: no side friction carries axial load), at rest until the
+// servo (dem/servo.h) drives them. Each loads the tributary face it closes: the other side of
+// the section times the tributary height, n layers x their spacing for a lattice (gauge x n / (n
+// - 1)), the plate distance for a random packing.
+void add_side_walls(const CompressionScene& c, const Vec3& surface_lo, const Vec3& surface_hi,
+                    bool random, SceneSetup& s) {
+  s.confinement = c.confinement;
+  s.confining_pressure = c.confining_pressure;
+  s.confinement_ratio = c.confinement_ratio;
+  s.servo_relaxation = c.servo_relaxation;
+  const Real layers = s.counts[2];
+  const Real height = random || layers < 2 ? surface_hi.z() - surface_lo.z()
+                                           : s.gauge_length * layers / (layers - 1);
+  for (int axis = 0; axis < 2; ++axis) {
+    const Real face = (axis == 0 ? s.section_height : s.section_width) * height;
+    for (const Real side : {-1.0, 1.0}) {
+      Vec3 point = Vec3::Zero(), normal = Vec3::Zero();
+      point[axis] = side < 0 ? surface_lo[axis] : surface_hi[axis];
+      normal[axis] = -side;  // towards the particles
+      s.side_walls.push_back(static_cast<Index>(s.tools.size()));
+      s.side_wall_area.push_back(face);
+      s.tools.push_back(Plane{point, normal, Vec3::Zero(), true});
+    }
+  }
+}
 }  // namespace
 
 SceneSetup setup_compression(const CompressionScene& c, const Imperfection& imp) {
@@ -79,6 +106,7 @@ SceneSetup setup_compression(const CompressionScene& c, const Imperfection& imp)
   s.default_max_displacement = 0.02 * s.gauge_length;
   s.loading_speed = c.loading_speed;
   s.approach_speed = c.approach_speed;
+  if (c.confinement != Confinement::None) add_side_walls(c, surface_lo, surface_hi, random, s);
   return s;
 }
 

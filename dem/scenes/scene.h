@@ -40,6 +40,13 @@ struct SceneSetup {
   Real bond_gap = 1e-6;
   Real box_volume = 0;      // the nominal sample box, for the porosity [m^3]
   Vec3 box = Vec3::Zero();  // a random packing's box [0, box], its walls (zero: a lattice) [m]
+  // Confined compression (docs/model.md 5.8): the four side plates (tools; -x, +x, -y, +y), the
+  // face each loads (the tributary section's side times the tributary height) [m^2], and the
+  // scene's confinement rule. Empty without confinement.
+  std::vector<Index> side_walls;
+  std::vector<Real> side_wall_area;
+  Confinement confinement = Confinement::None;
+  Real confining_pressure = 0, confinement_ratio = 0, servo_relaxation = 0;
 };
 
 // A dense random packing of the box [0, box] (dem/random_packing.h) with diameters of mean D

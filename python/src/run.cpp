@@ -78,6 +78,9 @@ py::dict scalars(const dem::Result& r) {
   d["tension_zone_break_fraction"] = r.tension_zone_break_fraction;
   d["breaks_near_platens"] = compression_only(r.breaks_near_platens);
   d["breaks_near_platens_before_peak"] = compression_only(r.breaks_near_platens_before_peak);
+  d["confining_stress_at_peak_MPa"] = r.confining_stress_at_peak / 1e6;
+  d["confining_target_at_peak_MPa"] = r.confining_target_at_peak / 1e6;
+  d["servo_error"] = r.servo_error;
   // In the result file (io/result_file.cpp), not in the JSON.
   d["work_input_J"] = r.work_input;
   d["kinetic_energy_J"] = r.kinetic_energy;
