@@ -121,9 +121,10 @@ constexpr std::array<Field<C>, 17> kCompressionFields{{
      "(sigma_2 / sigma_1 = confinement_ratio throughout)",
      "confinement"},
     {"compression", "confining_pressure_MPa", &C::confining_pressure, kMPa, kDem,
-     "confinement = \"pressure\": the side stress sigma_2 = sigma_3", "confining_pressure"},
+     "with confinement = \"pressure\": the side stress sigma_2 = sigma_3", "confining_pressure"},
     {"compression", "confinement_ratio", &C::confinement_ratio, kOne, kDem,
-     "confinement = \"ratio\": sigma_2 / sigma_1, the side stress over the current axial stress",
+     "with confinement = \"ratio\": sigma_2 / sigma_1, the side stress over the current axial "
+     "stress",
      "confinement_ratio"},
     {"compression", "servo_relaxation", &C::servo_relaxation, kOne, kDem,
      "servo gain alpha: a side plate moves at alpha A / (k_n N_c dt) times its stress error",

@@ -165,6 +165,11 @@ TEST(Config, ExamplesAreTheWrittenDefaults) {
   f.spheres_across = 10;
   f.resolve_diameter();
   check_example(kExamples + "bending_bohai.toml", io::to_toml(field_beam), update);
+  // Confined compression (docs/model.md 5.8): the lattice prism at the smallest confinement
+  // ratio of Richter-Menge's triaxial tests, sigma_2 / sigma_1 = 0.25 (datasets/confined).
+  io::RunConfig confined = io::default_config("compression");
+  std::get<dem::CompressionScene>(confined.scene).confinement = dem::Confinement::Ratio;
+  check_example(kExamples + "confined.toml", io::to_toml(confined), update);
 }
 
 TEST(Config, SpheresAcrossReplacesTheDiameterInBothScenes) {
