@@ -4,8 +4,9 @@
 // G = alpha A / (k_n N_c dt) one step corrects the fraction alpha of the error when the contacts
 // alone yield, and less when the sample behind them yields too, so 0 < alpha < 1 never
 // overshoots. N_c and k_n are the plate's contacts at the start (the spheres of the face it
-// closes), which confinement keeps pressed; the speed is capped so that a large error (the start
-// of a preload) does not drive a plate into the sample faster than the platens ever move.
+// closes), which confinement keeps pressed. During a preload the speed is capped at the platens'
+// approach speed, so that the large error of its start does not drive a plate into the sample by
+// impact; during the axial loading it is not, so that a plate can follow the sample's bursts.
 #include "dem/servo.h"
 
 #include <algorithm>
@@ -86,9 +87,9 @@ void ConfiningServo::set_velocities(Simulation& run, Real axial_force) {
   // The simulation scales every tool velocity by the speed factor of the platens' approach; the
   // plates' speeds are the servo's own.
   const Real unscale = 1 / s.tool_speed_factor;
+  const Real cap = loading_ ? std::numeric_limits<Real>::max() : max_speed_;
   for (size_t k = 0; k < walls_.size(); ++k) {
-    const Real speed =
-        std::clamp(walls_[k].gain * (plate_stress(s, k) - goal), -max_speed_, max_speed_);
+    const Real speed = std::clamp(walls_[k].gain * (plate_stress(s, k) - goal), -cap, cap);
     run.set_tool_velocity(walls_[k].tool, -walls_[k].normal * (speed * unscale));
   }
 }

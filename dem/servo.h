@@ -15,7 +15,7 @@ namespace dem {
 class ConfiningServo {
  public:
   // Inactive (control() and report() do nothing) when the scene has no side plates. dt: the run's
-  // time step [s]; max_speed: the fastest a plate may move [m/s].
+  // time step [s]; max_speed: the fastest a plate may move during a preload [m/s].
   ConfiningServo(const SceneSetup& setup, const Model& model, Real dt, Real max_speed);
 
   bool active() const { return !walls_.empty(); }
