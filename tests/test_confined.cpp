@@ -59,46 +59,48 @@ TEST(Confined, WithoutConfinementTheUniaxialTestBitForBit) {
   EXPECT_TRUE(std::isnan(b.confining_stress_at_peak));
 }
 
-}  // namespace
+// The uniaxial strength of the prism, once for the tests below.
+const dem::Result& uniaxial() {
+  static const dem::Result r = dem::simulate(dem::CompressionScene{}, dem::Material{}, {});
+  return r;
+}
 
-namespace {
-// Least-squares slope of stress against the gauged strain where the stress lies in [lo, hi].
-Real slope_between(const dem::Curve& c, Real lo, Real hi) {
-  Real n = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
-  for (size_t k = 0; k < c.stress.size(); ++k) {
-    if (c.stress[k] < lo || c.stress[k] > hi) continue;
-    const Real x = c.sample_strain[k], y = c.stress[k];
-    n += 1, sx += x, sy += y, sxx += x * x, sxy += x * y;
-  }
-  return (sxy - sx * sy / n) / (sxx - sx * sx / n);
-}
-TEST(Confined, Explore) {
-  dem::Material m;
-  m.mu_wall = 0;
-  dem::RunOptions o;
-  o.snapshot_every = 200;
-  o.curve_every = 1;
-  const dem::CompressionScene c0 = prism(dem::Confinement::None);
-  const dem::SceneSetup s = dem::setup_compression(c0);
-  const dem::StrainGauge gx(s.x, dem::Vec3::UnitX()), gy(s.x, dem::Vec3::UnitY()),
-      gz(s.x, dem::Vec3::UnitZ());
-  const dem::Result u = dem::simulate(c0, m, o);
-  std::printf("uniaxial peak %g\n", u.peak_stress);
-  for (const auto& snap : u.snapshots) {
-    const Real ez = gz.strain(snap.position);
-    std::printf("step %lld ez %g nux %g nuy %g\n", (long long)snap.step, ez,
-                -gx.strain(snap.position) / ez, -gy.strain(snap.position) / ez);
-  }
-  o.snapshot_every = 0;
-  for (Real R : {0.1, 0.25}) {
-    const dem::Result r = dem::simulate(prism(dem::Confinement::Ratio, 0, R), m, o);
-    std::printf("R %g peak %g\n", R, r.peak_stress);
-    for (Real hi : {0.2, 0.3, 0.4, 0.6})
-      std::printf("  band 0.05-%g: E0 %g ER %g ratio %g\n", hi,
-                  slope_between(u.curve, 0.05 * u.peak_stress, hi * u.peak_stress),
-                  slope_between(r.curve, 0.05 * u.peak_stress, hi * u.peak_stress),
-                  slope_between(r.curve, 0.05 * u.peak_stress, hi * u.peak_stress) /
-                      slope_between(u.curve, 0.05 * u.peak_stress, hi * u.peak_stress));
+TEST(Confined, SideStressHoldsItsValueWithinOnePercentBeforeThePeak) {
+  // A pressure (held first with the platen at rest) and a ratio to the axial stress: every side
+  // plate's stress, judged over windows of one contact period, stays within 1 % of its target
+  // from the start of the axial loading to the peak, and the mean at the peak is on target.
+  for (const dem::CompressionScene& c :
+       {prism(dem::Confinement::Pressure, 0.5e6), prism(dem::Confinement::Ratio, 0, 0.1)}) {
+    const dem::Result r = dem::simulate(c, dem::Material{}, {});
+    SCOPED_TRACE(c.confinement == dem::Confinement::Pressure ? "pressure" : "ratio");
+    ASSERT_EQ(r.status, dem::Status::Ok) << r.message;
+    EXPECT_LT(r.servo_error, 0.01);
+    EXPECT_NEAR(r.confining_stress_at_peak, r.confining_target_at_peak,
+                0.01 * r.confining_target_at_peak);
+    const Real target = c.confinement == dem::Confinement::Pressure ? 0.5e6 : 0.1 * r.peak_stress;
+    EXPECT_NEAR(r.confining_target_at_peak, target, 1e-9 * target);
   }
 }
+
+TEST(Confined, StrengthRisesWithConfinementAtLeastAsFastAsTheSideStress) {
+  // The bound the bond and contact laws imply. The state (sigma_1, p, p) is the hydrostatic
+  // pressure p plus the uniaxial state sigma_1 - p; on a uniform lattice the pressure presses
+  // every bond together. Compression eases every break criterion of the bond
+  // law (tension, Eqs. 5-7; the edge stress of bending, Eq. 1; shear, Eq. 3 with mu_b >= 0) and
+  // raises the friction of the broken contacts, so the deviator the sample carries at its peak
+  // cannot fall: sigma_1(p) - p >= sigma_c, a slope d sigma_1 / d p >= 1 (the Tresca limit of a
+  // material without friction). A ratio R gives sigma_1 >= sigma_c / (1 - R) the same way.
+  const Real sigma_c = uniaxial().peak_stress;
+  Real previous = sigma_c;
+  for (const Real p : {0.25e6, 0.5e6}) {
+    const dem::Result r = dem::simulate(prism(dem::Confinement::Pressure, p), dem::Material{}, {});
+    ASSERT_EQ(r.status, dem::Status::Ok) << r.message;
+    EXPECT_GT(r.peak_stress, previous) << "p = " << p;
+    EXPECT_GE(r.peak_stress - r.confining_stress_at_peak, sigma_c) << "p = " << p;
+    previous = r.peak_stress;
+  }
+  const dem::Result q = dem::simulate(prism(dem::Confinement::Ratio, 0, 0.1), dem::Material{}, {});
+  EXPECT_GE(q.peak_stress, sigma_c / (1 - 0.1));
+}
+
 }  // namespace
