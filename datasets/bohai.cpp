@@ -5,10 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <filesystem>
-#include <fstream>
-#include <initializer_list>
-#include <sstream>
 #include <string_view>
 #include <utility>
 
@@ -16,10 +12,6 @@
 #include "datasets/range.h"
 #include "datasets/toml_reader.h"
 #include "io/schema.h"
-
-#ifndef ICEDEM_DATASETS_DIR
-#error "ICEDEM_DATASETS_DIR must name the datasets/ directory (set by datasets/CMakeLists.txt)"
-#endif
 
 namespace datasets {
 
@@ -34,7 +26,7 @@ constexpr double kRatioTolerance = 0.02;
 }  // namespace
 
 std::string default_bohai_path() {
-  return std::string(ICEDEM_DATASETS_DIR) + "/bohai/bohai.toml";
+  return dataset_path("bohai/bohai.toml");
 }
 
 BohaiDataset load_bohai(const std::string& path) {

@@ -6,10 +6,6 @@
 
 #include "datasets/toml_reader.h"
 
-#ifndef ICEDEM_DATASETS_DIR
-#error "ICEDEM_DATASETS_DIR must name the datasets/ directory (set by datasets/CMakeLists.txt)"
-#endif
-
 namespace datasets {
 
 namespace {
@@ -117,7 +113,7 @@ ConfinedStudy study(const Reader& r, const toml::table& t, const std::string& at
 }  // namespace
 
 std::string default_confined_path() {
-  return std::string(ICEDEM_DATASETS_DIR) + "/confined/confined.toml";
+  return dataset_path("confined/confined.toml");
 }
 
 ConfinedDataset load_confined(const std::string& path) {

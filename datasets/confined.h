@@ -54,7 +54,8 @@ std::string default_confined_path();
 
 ConfinedDataset load_confined(const std::string& path = default_confined_path());
 
-// The study with this id (a reference into d); an unknown id is a DatasetError listing the known ones.
+// The study with this id (a reference into d); an unknown id is a DatasetError listing the known
+// ones.
 const ConfinedStudy& find_study(const ConfinedDataset& d, const std::string& id);
 
 // The published strength ratio of a study at a confinement value (exact match): the target a

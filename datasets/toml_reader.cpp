@@ -4,7 +4,15 @@
 #include <fstream>
 #include <sstream>
 
+#ifndef ICEDEM_DATASETS_DIR
+#error "ICEDEM_DATASETS_DIR must name the datasets/ directory (set by datasets/CMakeLists.txt)"
+#endif
+
 namespace datasets {
+
+std::string dataset_path(std::string_view relative) {
+  return std::string(ICEDEM_DATASETS_DIR) + "/" + std::string(relative);
+}
 
 toml::table parse_dataset(const std::string& path, const std::string& what) {
   std::error_code ec;

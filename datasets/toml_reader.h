@@ -20,6 +20,9 @@
 
 namespace datasets {
 
+// The shipped file at `relative` below the source tree's datasets/ (ICEDEM_DATASETS_DIR).
+std::string dataset_path(std::string_view relative);
+
 // Reads and parses a dataset file; a missing file, a non-ASCII character outside a string or a
 // syntax error is a DatasetError naming the file (and line), `what` saying what was expected.
 toml::table parse_dataset(const std::string& path, const std::string& what);
