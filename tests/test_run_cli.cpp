@@ -43,6 +43,25 @@ TEST(RunCli, JsonHasTheContractKeys) {
   EXPECT_EQ(o.out.find("nan"), std::string::npos);
 }
 
+// examples/confined.toml runs a confined prism (docs/model.md 5.8): the JSON reports the side
+// stress reached at the peak, its target R sigma_1 and the servo's error; the unconfined run has
+// them null.
+TEST(RunCli, ConfinedExampleReportsTheSideStressAndTheServoError) {
+  const cli::Output o = cli::icedem(
+      "run " + (kExamples / "confined.toml").string() + kSmall + " --json --quiet", dir());
+  ASSERT_EQ(o.code, 0) << o.err;
+  for (const char* key :
+       {"confining_stress_at_peak_MPa", "confining_target_at_peak_MPa", "servo_error"}) {
+    const size_t at = o.out.find(std::string("\"") + key + "\": ");
+    ASSERT_NE(at, std::string::npos) << key << " in " << o.out;
+    EXPECT_NE(o.out.compare(at + std::string(key).size() + 4, 4, "null"), 0) << key << o.out;
+  }
+  const cli::Output u =
+      cli::icedem("run " + (kExamples / "compression.toml").string() + kSmall + " --json", dir());
+  ASSERT_EQ(u.code, 0) << u.err;
+  EXPECT_NE(u.out.find("\"servo_error\": null"), std::string::npos) << u.out;
+}
+
 // --section puts one rule in both scenes; the JSON names it with the two sides it divided by.
 TEST(RunCli, SectionOptionReachesTheRunAndItsJson) {
   for (const char* scene : {"compression", "bending"}) {
