@@ -3,10 +3,12 @@
 // N_c contact forces by k_n v dt each, its stress by k_n N_c v dt / A: with
 // G = alpha A / (k_n N_c dt) one step corrects the fraction alpha of the error when the contacts
 // alone yield, and less when the sample behind them yields too, so 0 < alpha < 1 never
-// overshoots. N_c and k_n are the plate's contacts at the start (the spheres of the face it
-// closes), which confinement keeps pressed. During a preload the speed is capped at the platens'
-// approach speed, so that the large error of its start does not drive a plate into the sample by
-// impact; during the axial loading it is not, so that a plate can follow the sample's bursts.
+// overshoots. N_c k_n is summed over the plate's contacts of the step, as PFC does: a gain fixed
+// by the contacts at the start overshoots once more spheres touch (a random packing's face, of
+// which few touch exactly at the start, drove its plates unstable so). During a preload, and
+// whenever a plate touches nothing, its speed is capped at the platens' approach speed, so that a
+// large error does not drive it into the sample by impact; otherwise it is not, so that a plate
+// can follow the sample's bursts.
 #include "dem/servo.h"
 
 #include <algorithm>
@@ -17,23 +19,18 @@
 namespace dem {
 
 namespace {
-// A sphere touches a plate at the start when its gap is below this fraction of D.
-constexpr Real kTouching = 1e-6;
 // A confining pressure has settled when every plate's window mean is within this fraction of
 // it ...
 constexpr Real kSettledError = 0.005;
 // ... for as long as an elastic wave takes to cross the section this many times.
 constexpr Real kSettleCrossings = 4;
 
-// N_c k_n of a plate: the summed tool stiffness of the spheres touching it at the start (one
-// sphere's if none touched) [N/m].
-Real face_stiffness(const Plane& plane, const std::vector<Vec3>& x, const Particles& p,
-                    Real diameter) {
+// N_c k_n of a plate: the summed tool stiffness of the spheres touching it now, 0 if none [N/m].
+Real contact_stiffness(const std::vector<ToolContact>& contacts, const Particles& p) {
   Real sum = 0;
-  for (size_t i = 0; i < x.size(); ++i)
-    if (plane.normal.dot(x[i] - plane.point) - p.radius[i] <= kTouching * diameter)
-      sum += p.kn_wall[i];
-  return sum > 0 ? sum : p.kn_wall[0];
+  for (size_t i = 0; i < contacts.size(); ++i)
+    if (contacts[i].active) sum += p.kn_wall[i];
+  return sum;
 }
 
 // In steps: 2 pi sqrt(m / k_n) of the lightest sphere on its plate spring.
@@ -56,10 +53,11 @@ ConfiningServo::ConfiningServo(const SceneSetup& setup, const Model& model, Real
   for (size_t k = 0; k < setup.side_walls.size(); ++k) {
     const Index t = setup.side_walls[k];
     const Plane& plane = std::get<Plane>(model.tools[t]);
-    const Real area = setup.side_wall_area[k];
-    const Real stiffness = face_stiffness(plane, setup.x, model.particles, setup.diameter);
-    walls_.push_back({t, plane.normal, area, setup.servo_relaxation * area / (stiffness * dt)});
+    walls_.push_back({t, plane.normal, setup.side_wall_area[k]});
   }
+  relaxation_ = setup.servo_relaxation;
+  dt_ = dt;
+  particles_ = &model.particles;
   window_sum_.assign(walls_.size(), 0);
   window_ = contact_period_steps(model.particles, dt);
   if (rule_ == Confinement::Pressure && pressure_ > 0) {
@@ -87,9 +85,14 @@ void ConfiningServo::set_velocities(Simulation& run, Real axial_force) {
   // The simulation scales every tool velocity by the speed factor of the platens' approach; the
   // plates' speeds are the servo's own.
   const Real unscale = 1 / s.tool_speed_factor;
-  const Real cap = loading_ ? std::numeric_limits<Real>::max() : max_speed_;
   for (size_t k = 0; k < walls_.size(); ++k) {
-    const Real speed = std::clamp(walls_[k].gain * (plate_stress(s, k) - goal), -cap, cap);
+    const Real stiffness = contact_stiffness(s.tool_contacts[walls_[k].tool], *particles_);
+    const Real cap = loading_ && stiffness > 0 ? std::numeric_limits<Real>::max() : max_speed_;
+    // A plate touching nothing closes in at the cap.
+    const Real gain = stiffness > 0 ? relaxation_ * walls_[k].area / (stiffness * dt_)
+                                    : std::numeric_limits<Real>::max();
+    const Real error = plate_stress(s, k) - goal;
+    const Real speed = error == 0 ? 0 : std::clamp(gain * error, -cap, cap);
     run.set_tool_velocity(walls_[k].tool, -walls_[k].normal * (speed * unscale));
   }
 }

@@ -15,7 +15,8 @@ namespace dem {
 class ConfiningServo {
  public:
   // Inactive (control() and report() do nothing) when the scene has no side plates. dt: the run's
-  // time step [s]; max_speed: the fastest a plate may move during a preload [m/s].
+  // time step [s]; max_speed: the fastest a plate may move during a preload or without a contact
+  // [m/s]. The model must outlive the servo.
   ConfiningServo(const SceneSetup& setup, const Model& model, Real dt, Real max_speed);
 
   bool active() const { return !walls_.empty(); }
@@ -23,7 +24,8 @@ class ConfiningServo {
   bool loading() const { return loading_; }
 
   // Once a step, before Simulation::step(): reads each plate's stress, sets its velocity
-  // v = -n G (sigma - target) (n its normal towards the sample, G its gain), holds the loading
+  // v = -n G (sigma - target) (n its normal towards the sample, G = alpha A / (k_n N_c dt) over
+  // its contacts of the step), holds the loading
   // platen at rest until a confining pressure has settled, and keeps the record up to the peak.
   // axial_force: the loading platen's reaction along the load direction [N].
   void control(Simulation& run, Real axial_force);
@@ -39,7 +41,6 @@ class ConfiningServo {
     Index tool;
     Vec3 normal;  // towards the particles
     Real area;    // [m^2]
-    Real gain;    // G = alpha A / (k_n N_c dt) [m/(s Pa)]
   };
   Real target(Real axial_force) const;
   void set_velocities(Simulation& run, Real axial_force);
@@ -49,6 +50,8 @@ class ConfiningServo {
   std::vector<Wall> walls_;
   Confinement rule_ = Confinement::None;
   Real pressure_ = 0, ratio_ = 0, stress_per_force_ = 0, max_speed_ = 0;
+  Real relaxation_ = 0, dt_ = 0;          // alpha, and the step [s], of the gain
+  const Particles* particles_ = nullptr;  // their tool stiffness k_n
   Index platen_ = 0;
   Vec3 platen_velocity_ = Vec3::Zero();
   bool loading_ = true;
