@@ -25,9 +25,9 @@ class ConfiningServo {
 
   // Once a step, before Simulation::step(): reads each plate's stress, sets its velocity
   // v = -n G (sigma - target) (n its normal towards the sample, G = alpha A / (k_n N_c dt) over
-  // its contacts of the step), holds the loading
-  // platen at rest until a confining pressure has settled, and keeps the record up to the peak.
-  // axial_force: the loading platen's reaction along the load direction [N].
+  // its contacts of the step), holds the loading platen at rest until a confining pressure has
+  // settled, and keeps the record up to the peak. axial_force: the loading platen's reaction
+  // along the load direction [N].
   void control(Simulation& run, Real axial_force);
 
   // The Result's confining stress and target at the peak and the servo's error (dem/result.h).
