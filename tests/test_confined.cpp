@@ -1,7 +1,7 @@
 // Confined compression (docs/model.md 5.8): the side plates and their servo (dem/servo.h). The
 // plates' geometry; without confinement the uniaxial test bit for bit; the servo holding its
-// stress; the strength rising with confinement; and the elastic response under a constant ratio
-// against what linear bonds imply from the uniaxial test (Betti's reciprocity).
+// stress; the strength rising with confinement at least as fast as the bond laws imply; and the
+// bond friction mu_b steepening that rise.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -101,6 +101,22 @@ TEST(Confined, StrengthRisesWithConfinementAtLeastAsFastAsTheSideStress) {
   }
   const dem::Result q = dem::simulate(prism(dem::Confinement::Ratio, 0, 0.1), dem::Material{}, {});
   EXPECT_GE(q.peak_stress, sigma_c / (1 - 0.1));
+}
+
+TEST(Confined, BondFrictionSteepensTheConfinementSlope) {
+  // The bond friction mu_b adds mu_b sigma_n to the bonds' shear strength (Eq. 3): a term that
+  // only a compressed bond feels, so the strength gains more per unit of side stress with it.
+  // This is what makes the confined test the third calibration target (docs/model.md 5.8).
+  auto slope = [](Real mu_b) {
+    dem::Material m;
+    m.mu_b = mu_b;
+    const Real sigma_c = dem::simulate(dem::CompressionScene{}, m, {}).peak_stress;
+    const dem::Result r = dem::simulate(prism(dem::Confinement::Pressure, 0.25e6), m, {});
+    EXPECT_EQ(r.status, dem::Status::Ok) << r.message;
+    return (r.peak_stress - sigma_c) / r.confining_stress_at_peak;
+  };
+  const Real flat = slope(0), steep = slope(0.5);
+  EXPECT_GT(steep, 1.5 * flat) << flat << " " << steep;
 }
 
 }  // namespace
