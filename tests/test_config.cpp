@@ -165,6 +165,11 @@ TEST(Config, ExamplesAreTheWrittenDefaults) {
   f.spheres_across = 10;
   f.resolve_diameter();
   check_example(kExamples + "bending_bohai.toml", io::to_toml(field_beam), update);
+  // Confined compression (docs/model.md 5.8): the lattice prism at the smallest confinement
+  // ratio of Richter-Menge's triaxial tests, sigma_2 / sigma_1 = 0.25 (datasets/confined).
+  io::RunConfig confined = io::default_config("compression");
+  std::get<dem::CompressionScene>(confined.scene).confinement = dem::Confinement::Ratio;
+  check_example(kExamples + "confined.toml", io::to_toml(confined), update);
 }
 
 TEST(Config, SpheresAcrossReplacesTheDiameterInBothScenes) {
@@ -195,7 +200,7 @@ TEST(Config, KnownKeys) {
   const auto keys = io::known_keys();
   EXPECT_EQ(keys.back(), "scene");
   EXPECT_EQ(std::set<std::string>(keys.begin(), keys.end()).size(), keys.size());
-  EXPECT_EQ(keys.size(), 14u + 13u + 17u + 15u + 1u);
+  EXPECT_EQ(keys.size(), 14u + 17u + 17u + 15u + 1u);
   for (const char* k : {"material.sigma_n_MPa", "imperfections.seed", "compression.diameter_mm",
                         "bending.section", "run.damping", "output.snapshot_every", "scene"})
     EXPECT_TRUE(io::is_known_key(k)) << k;
