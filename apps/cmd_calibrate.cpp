@@ -144,7 +144,6 @@ cal::CalibrationConfig resolve_config(const CalibrateArgs& a) {
   c.file = file.empty() ? "command line" : file + " (with the command line)";
   c.validate();
   c.file = file;
-  cal::resolve_constraint(c);  // "auto" after every scene override is in
   return c;
 }
 
@@ -161,6 +160,13 @@ void load_problem(const CalibrateArgs& a, Problem& p) {
   cal::CalibrationConfig& c = p.c;
   try {
     c = resolve_config(a);
+    // The scene files are parsed once, as soon as something needs them: "auto" is resolved on
+    // their packings, after every scene override is in.
+    const auto forward = [&]() -> const cal::DemForward& {
+      if (!p.forward) p.forward.emplace(cal::make_forward(c));
+      return *p.forward;
+    };
+    if (c.fix == "auto") cal::resolve_constraint(c, forward());
     p.targets = cal::make_targets(c);
     try {
       p.targets.validate();
@@ -179,11 +185,13 @@ void load_problem(const CalibrateArgs& a, Problem& p) {
     if (c.modulus_GPa > 0) {
       // Every rank fits the same E (deterministic runs); rank 0 says so.
       const bool speak = !a.quiet && parallel::launched_rank() <= 0;
-      p.modulus = cal::fit_particle_modulus(c, [&](const std::string& line) {
+      p.modulus = cal::fit_particle_modulus(c, forward(), [&](const std::string& line) {
         if (speak) std::fprintf(stderr, "calibrate: %s\n", line.c_str());
       });
+      // The bases again, with the fitted E in c.set where `reproduce` prints it.
+      p.forward.emplace(cal::make_forward(c));
     }
-    p.forward.emplace(cal::make_forward(c));
+    forward();
   } catch (const io::ConfigError& e) {
     throw Exit(kExitBadInput, e.what());
   }
@@ -285,7 +293,9 @@ void solve(const CalibrateArgs& a, Problem& p, const cal::BatchExecutor& executo
 void print_config(const CalibrateArgs& a) {
   // The resolved calibration file (every key, its value and a comment), nothing run.
   try {
-    std::fputs(cal::to_toml(resolve_config(a)).c_str(), stdout);
+    cal::CalibrationConfig c = resolve_config(a);
+    cal::resolve_constraint(c);  // "auto" after every scene override is in
+    std::fputs(cal::to_toml(c).c_str(), stdout);
   } catch (const io::ConfigError& e) {
     throw Exit(kExitBadInput, e.what());
   }

@@ -71,13 +71,17 @@ void load_problem(const InvertArgs& a, Problem& p) {
       c.fix_value = eq == std::string::npos ? (name == "alpha" ? 1.0 : 0.0)
                                             : std::stod(a.constraint.substr(eq + 1));
     }
-    cal::resolve_constraint(c);
+    // The scene files are parsed once: here when "auto" needs their packings, else below.
+    if (c.fix == "auto") {
+      forward.emplace(cal::make_forward(c));
+      cal::resolve_constraint(c, *forward);
+    }
     if (c.fix == "none")
       throw Exit(kExitBadInput,
                  "invert: a pair (sigma_c, sigma_f) fixes two unknowns: give --constraint alpha=V "
                  "or mu_b=V");
     pairs = cal::read_pairs_csv(a.file);
-    forward.emplace(cal::make_forward(c));
+    if (!forward) forward.emplace(cal::make_forward(c));
   } catch (const io::ConfigError& e) {
     throw Exit(kExitBadInput, std::string("invert: ") + e.what());
   } catch (const std::invalid_argument&) {

@@ -26,7 +26,7 @@ struct SizeFit {
   cal::CalibrationOutcome outcome;
 };
 
-double scene_diameter_mm(const cal::DemForward& f, const std::string& scene, const cal::Point& p) {
+double scene_diameter_mm(const cal::DemForward& f, cal::SceneKind scene, const cal::Point& p) {
   return 1e3 * std::visit([](const auto& s) { return s.diameter; }, f.config(scene, p).scene);
 }
 
@@ -62,8 +62,8 @@ std::vector<SizeFit> calibrate_sizes(const ResolutionArgs& a, const cal::Calibra
     cal::CalibrationLog log;
     if (!a.quiet) log = [&](const std::string& s) { std::fprintf(stderr, "  %s\n", s.c_str()); };
     SizeFit f{n, 0, 0, cal::run_calibration(c, forward, nullptr, log)};
-    f.d_c_mm = scene_diameter_mm(forward, "compression", f.outcome.fit.point);
-    f.d_b_mm = scene_diameter_mm(forward, "bending", f.outcome.fit.point);
+    f.d_c_mm = scene_diameter_mm(forward, cal::SceneKind::Compression, f.outcome.fit.point);
+    f.d_b_mm = scene_diameter_mm(forward, cal::SceneKind::Bending, f.outcome.fit.point);
     fits.push_back(std::move(f));
   }
   return fits;

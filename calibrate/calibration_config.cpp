@@ -347,9 +347,8 @@ void resolve_constraint(CalibrationConfig& c) {
 
 void resolve_constraint(CalibrationConfig& c, const DemForward& forward) {
   if (c.fix != "auto") return;
-  const Point table1{0.74, 0.37, 0.0};  // any valid point: the packing does not depend on it
-  resolve_constraint(c, io::is_random_packing(forward.config("compression", table1)) ||
-                            io::is_random_packing(forward.config("bending", table1)));
+  resolve_constraint(c, io::is_random_packing(forward.base_config(SceneKind::Compression)) ||
+                            io::is_random_packing(forward.base_config(SceneKind::Bending)));
 }
 
 void resolve_constraint(CalibrationConfig& c, bool random_packing) {

@@ -1,7 +1,6 @@
 #include "calibrate/dem_forward.h"
 
 #include <algorithm>
-#include <charconv>
 #include <chrono>
 #include <exception>
 #include <filesystem>
@@ -24,67 +23,60 @@ std::string default_bending_path() {
   return (std::filesystem::path(default_examples_dir()) / "bending.toml").string();
 }
 
-std::string round_trip(double v) {
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  std::string s(buf, r.ptr);
-  // A whole number needs ".0" to stay a TOML float (mu_b = 0 reads either way, but be plain).
-  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
-  return s;
-}
-
-std::vector<std::string> point_overrides(const Point& p) {
-  return {"material.sigma_n_MPa=" + round_trip(p.sigma_n_MPa),
-          "material.sigma_s_MPa=" + round_trip(p.sigma_s_MPa),
-          "material.mu_b=" + round_trip(p.mu_b)};
-}
-
-DemForward::Base DemForward::load(const SceneBase& b, const std::string& scene) {
-  Base out{b, io::read_toml_file(b.path), 1};
-  for (const std::string& o : b.overrides) io::apply_override(out.table, o, "--set");
-  // Parse once now, so that bad input is rejected before any run.
-  const io::RunConfig c = io::parse_config(out.table, b.path);
-  if (c.scene_name != scene)
+DemForward::Base DemForward::load(const SceneBase& b, SceneKind scene) {
+  toml::table t = io::read_toml_file(b.path);
+  for (const std::string& o : b.overrides) io::apply_override(t, o, "--set");
+  // Parsed once, now, so that bad input is rejected before any run.
+  Base out{b, io::parse_config(t, b.path)};
+  const std::string name = scene_name(scene);
+  if (out.config.scene_name != name)
     throw io::ConfigError(b.path, "scene",
-                          "is \"" + c.scene_name + "\", but this file is used as the " + scene +
-                              " base (set scene = \"" + scene + "\" or pass the other file)");
-  out.seed = c.material.seed;
+                          "is \"" + out.config.scene_name + "\", but this file is used as the " +
+                              name + " base (set scene = \"" + name + "\" or pass the other file)");
   return out;
 }
 
 DemForward::DemForward(SceneBase compression, SceneBase bending, std::vector<double> replicas,
                        int realizations)
-    : compression_(std::move(compression)),
-      bending_(std::move(bending)),
-      replicas_(std::move(replicas)),
-      realizations_(realizations) {
-  c_ = std::make_shared<const Base>(load(compression_, "compression"));
-  b_ = std::make_shared<const Base>(load(bending_, "bending"));
-  check_realizations(
-      realizations_,
-      {io::parse_config(c_->table, compression_.path), io::parse_config(b_->table, bending_.path)},
-      {compression_.path, bending_.path});
+    : DemForward(std::make_shared<const Base>(load(compression, SceneKind::Compression)),
+                 std::make_shared<const Base>(load(bending, SceneKind::Bending)),
+                 std::move(replicas), realizations) {}
+
+DemForward::DemForward(std::shared_ptr<const Base> c, std::shared_ptr<const Base> b,
+                       std::vector<double> replicas, int realizations)
+    : replicas_(std::move(replicas)),
+      realizations_(realizations),
+      c_(std::move(c)),
+      b_(std::move(b)) {
+  check_realizations(realizations_, {c_->config, b_->config}, {c_->source.path, b_->source.path});
 }
 
-std::uint64_t DemForward::base_seed(const std::string& scene) const {
-  return (scene == "compression" ? c_ : b_)->seed;
+const DemForward::Base& DemForward::base(SceneKind scene) const {
+  return scene == SceneKind::Compression ? *c_ : *b_;
 }
 
-io::RunConfig DemForward::config(const std::string& scene, const Point& p,
-                                 const std::vector<std::string>& extra) const {
-  const Base& base = scene == "compression" ? *c_ : *b_;
-  toml::table t = base.table;  // deep copy: the base is shared between threads
-  for (const std::string& o : point_overrides(p)) io::apply_override(t, o, "calibration point");
-  for (const std::string& o : extra) io::apply_override(t, o, "--set");
-  return io::parse_config(t, base.source.path);
+const io::RunConfig& DemForward::base_config(SceneKind scene) const {
+  return base(scene).config;
 }
 
-SceneRun DemForward::run_scene(const std::string& scene, const Point& p,
-                               const std::vector<std::string>& extra) const {
+std::uint64_t DemForward::base_seed(SceneKind scene) const {
+  return base(scene).config.material.seed;
+}
+
+io::RunConfig DemForward::config(SceneKind scene, const Point& p, const SceneEdit& edit) const {
+  io::RunConfig c = base(scene).config;  // a copy: the base is shared between threads
+  set_point(c.material, p);
+  io::check_config(c, "calibration point");
+  apply(edit, c);
+  io::check_config(c, "--set");
+  return c;
+}
+
+SceneRun DemForward::run_scene(SceneKind scene, const Point& p, const SceneEdit& edit) const {
   SceneRun s;
   const auto start = std::chrono::steady_clock::now();
   try {
-    const io::RunConfig c = config(scene, p, extra);
+    const io::RunConfig c = config(scene, p, edit);
     const dem::Result r = dem::simulate(c.scene, c.material, c.run);
     s.status = r.status;
     s.message = r.message;
@@ -114,7 +106,7 @@ std::vector<SceneTask> DemForward::tasks(const Point& p, bool need_c, bool need_
 }
 
 SceneRun DemForward::run_task(const SceneTask& t) const {
-  const char* scene = t.compression ? "compression" : "bending";
+  const SceneKind scene = t.compression ? SceneKind::Compression : SceneKind::Bending;
   if (t.replica >= static_cast<int>(replicas_.size()) || t.realization >= realizations_) {
     SceneRun bad;
     bad.message = "replica " + std::to_string(t.replica) + " of " +
@@ -122,7 +114,7 @@ SceneRun DemForward::run_task(const SceneTask& t) const {
                   std::to_string(t.realization) + " of " + std::to_string(realizations_);
     return bad;
   }
-  return run_scene(scene, t.point, task_overrides(t, replicas_, base_seed(scene)));
+  return run_scene(scene, t.point, task_edit(t, replicas_, base_seed(scene)));
 }
 
 SceneRun DemForward::reduce(const std::vector<SceneTask>& tasks,
@@ -178,28 +170,28 @@ Strengths DemForward::operator()(const Point& p, bool need_c, bool need_f) const
 std::vector<std::string> DemForward::run_overrides(const Point& p) const {
   // Both bases carry the same overrides when built by a calibration; list each distinct one
   // once, compression's first.
-  std::vector<std::string> out = compression_.overrides;
-  for (const std::string& o : bending_.overrides)
-    if (std::find(out.begin(), out.end(), o) == out.end()) out.push_back(o);
-  for (const std::string& o : point_overrides(p)) out.push_back(o);
-  return out;
+  return merged(merged(c_->source.overrides, b_->source.overrides), point_set_strings(p));
 }
 
-DemForward DemForward::with_overrides(const std::vector<std::string>& extra) const {
-  SceneBase c = compression_, b = bending_;
-  c.overrides.insert(c.overrides.end(), extra.begin(), extra.end());
-  b.overrides.insert(b.overrides.end(), extra.begin(), extra.end());
-  return DemForward(c, b, replicas_, realizations_);
+DemForward DemForward::with_base_edits(const SceneEdit& compression, const SceneEdit& bending,
+                                       int realizations) const {
+  auto edited = [](const Base& from, const SceneEdit& e, SceneKind scene) {
+    Base b = from;
+    apply(e, b.config);
+    io::check_config(b.config, "--set");
+    for (std::string& o : set_strings(e, scene)) b.source.overrides.push_back(std::move(o));
+    return std::make_shared<const Base>(std::move(b));
+  };
+  return DemForward(edited(*c_, compression, SceneKind::Compression),
+                    edited(*b_, bending, SceneKind::Bending), replicas_, realizations);
 }
 
 std::string DemForward::resolved_text() const {
-  // The point is not part of the base: resolve at Table 1 so the text is complete.
-  const io::RunConfig c = io::parse_config(c_->table, compression_.path);
-  const io::RunConfig b = io::parse_config(b_->table, bending_.path);
+  // The point is not part of the base: the text is the base as parsed (Table 1's bonds).
   std::string rep;
   for (double x : replicas_) rep += " " + round_trip(x);
-  return "# compression base\n" + io::to_toml(c) + "\n# bending base\n" + io::to_toml(b) +
-         (rep.empty() ? "" : "\n# replica dt fractions:" + rep + "\n") +
+  return "# compression base\n" + io::to_toml(c_->config) + "\n# bending base\n" +
+         io::to_toml(b_->config) + (rep.empty() ? "" : "\n# replica dt fractions:" + rep + "\n") +
          (realizations_ > 1 ? "\n# realizations: " + std::to_string(realizations_) + "\n" : "");
 }
 

@@ -2,16 +2,15 @@
 // scene) and sigma_f (bending scene), each run from a base run configuration (a TOML file plus
 // --set style overrides), with material.sigma_n_MPa / sigma_s_MPa / mu_b taken from the point.
 //
-// The point enters a run exactly as `icedem run FILE --set material.sigma_n_MPa=...` would put
-// it there: as override strings (shortest round-trip decimals) applied to the base TOML table,
-// then parsed. So run_overrides(p) reproduces a calibration's run bit for bit from the command
-// line, with no unit conversion done twice in different ways.
+// MuJoCo's habit: each base file is read and parsed once, when the forward is built; a point, a
+// time-step replica, a seed or a validation variant is then a typed edit of the parsed
+// configuration (calibrate/run_edit.h), checked as parse_config checks a file. The edits convert
+// as their --set keys do, so run_overrides(p) reproduces a calibration's run bit for bit from the
+// command line.
 //
-// Thread-safe and without globals: the base tables are read once and never modified; each call
-// copies them. The two scenes of one point run side by side on two threads.
+// Thread-safe and without globals: the parsed bases are never modified; each run edits a copy.
+// The two scenes of one point run side by side on two threads.
 #pragma once
-
-#include <toml++/toml.h>
 
 #include <memory>
 #include <string>
@@ -19,6 +18,7 @@
 
 #include "calibrate/objective.h"
 #include "calibrate/parameters.h"
+#include "calibrate/run_edit.h"
 #include "dem/result.h"
 #include "io/config.h"
 
@@ -35,12 +35,6 @@ struct SceneBase {
 std::string default_examples_dir();
 std::string default_compression_path();
 std::string default_bending_path();
-
-// The shortest decimal that reads back as exactly v ("0.74", "0.22734510928347001").
-std::string round_trip(double v);
-
-// "material.sigma_n_MPa=...", "material.sigma_s_MPa=...", "material.mu_b=..." for p.
-std::vector<std::string> point_overrides(const Point& p);
 
 // One scene's outcome at a point, kept for reports (failure mode, wall time).
 struct SceneRun {
@@ -66,9 +60,9 @@ struct SceneTask {
 
 class DemForward {
  public:
-  // Reads both base files and applies their overrides; throws io::ConfigError (file, key) for
-  // bad input. The compression base must have scene = "compression", the bending base
-  // scene = "bending" (else a ConfigError naming the file and key "scene").
+  // Reads and parses both base files once and applies their overrides; throws io::ConfigError
+  // (file, key) for bad input. The compression base must have scene = "compression", the bending
+  // base scene = "bending" (else a ConfigError naming the file and key "scene").
   //
   // replica_dt_fractions: empty, one run per scene and point; else every point runs each scene
   // once per time-step fraction listed and returns the mean strengths (docs/model.md 5.4: a perfect
@@ -93,27 +87,32 @@ class DemForward {
   Strengths combine(const std::vector<SceneTask>& tasks, const std::vector<SceneRun>& runs,
                     bool need_c, bool need_f) const;
 
-  // One scene ("compression" | "bending") at p, with extra overrides after the point's.
-  SceneRun run_scene(const std::string& scene, const Point& p,
-                     const std::vector<std::string>& extra = {}) const;
+  // One scene at p, with a typed edit after the point's.
+  SceneRun run_scene(SceneKind scene, const Point& p, const SceneEdit& edit = {}) const;
 
-  // The resolved configuration of a scene at p (base, base overrides, point overrides, extra).
-  io::RunConfig config(const std::string& scene, const Point& p,
-                       const std::vector<std::string>& extra = {}) const;
+  // The configuration a run of a scene at p takes: the parsed base, the point, then the edit;
+  // checked like a file (an io::ConfigError names "calibration point" or "--set", the key and
+  // the range).
+  io::RunConfig config(SceneKind scene, const Point& p, const SceneEdit& edit = {}) const;
+  // The parsed base of a scene (file + overrides, before any point).
+  const io::RunConfig& base_config(SceneKind scene) const;
 
   // The key=value list that makes `icedem run <base file> --set ...` run p: the base overrides
-  // followed by point_overrides(p). The same list serves both base files (a section a scene
-  // does not use is read and ignored). With replicas, add "run.dt_fraction=<f>" for each.
+  // followed by the point's. The same list serves both base files (a section a scene does not
+  // use is read and ignored). With replicas, add "run.dt_fraction=<f>" for each.
   std::vector<std::string> run_overrides(const Point& p) const;
   const std::vector<double>& replica_dt_fractions() const { return replicas_; }
   int realizations() const { return realizations_; }
-  // The imperfections.seed of a scene's base ("compression" | "bending"): realization 0's.
-  std::uint64_t base_seed(const std::string& scene) const;
+  // The imperfections.seed of a scene's base: realization 0's.
+  std::uint64_t base_seed(SceneKind scene) const;
 
-  const SceneBase& compression() const { return compression_; }
-  const SceneBase& bending() const { return bending_; }
-  // A forward with extra overrides appended to both bases (validation variants).
-  DemForward with_overrides(const std::vector<std::string>& extra) const;
+  const SceneBase& compression() const { return c_->source; }
+  const SceneBase& bending() const { return b_->source; }
+  // A forward whose bases carry a typed edit each (checked as --set values, their --set strings
+  // appended to the bases' overrides) and `realizations` samples per point: fresh seeds, a
+  // fitted particle modulus.
+  DemForward with_base_edits(const SceneEdit& compression, const SceneEdit& bending,
+                             int realizations) const;
 
   // Resolved base configurations (to_toml) of both scenes, for fingerprints and result files.
   std::string resolved_text() const;
@@ -124,16 +123,17 @@ class DemForward {
  private:
   struct Base {
     SceneBase source;
-    toml::table table;  // file + overrides, before the point
-    std::uint64_t seed = 1;
+    io::RunConfig config;  // file + overrides, before the point
   };
-  static Base load(const SceneBase& b, const std::string& scene);
+  static Base load(const SceneBase& b, SceneKind scene);
+  DemForward(std::shared_ptr<const Base> c, std::shared_ptr<const Base> b,
+             std::vector<double> replicas, int realizations);
+  const Base& base(SceneKind scene) const;
 
   // One scene's runs (a single run, or its replicas and realizations in task order) to its
   // SceneRun: the mean over them, the first failure failing it.
   SceneRun reduce(const std::vector<SceneTask>& tasks, const std::vector<SceneRun>& runs) const;
 
-  SceneBase compression_, bending_;
   std::vector<double> replicas_;
   int realizations_ = 1;
   std::shared_ptr<const Base> c_, b_;

@@ -42,15 +42,12 @@ void check_realizations(int realizations, const std::vector<io::RunConfig>& scen
               ">= 1 (a perfect lattice repeats itself exactly)");
 }
 
-std::vector<std::string> task_overrides(const SceneTask& t, const std::vector<double>& replicas,
-                                        std::uint64_t base_seed) {
-  std::vector<std::string> o;
-  if (t.replica >= 0)
-    o.push_back("run.dt_fraction=" + round_trip(replicas[static_cast<std::size_t>(t.replica)]));
-  if (t.realization >= 0)
-    o.push_back("imperfections.seed=" +
-                std::to_string(base_seed + static_cast<std::uint64_t>(t.realization)));
-  return o;
+SceneEdit task_edit(const SceneTask& t, const std::vector<double>& replicas,
+                    std::uint64_t base_seed) {
+  SceneEdit e;
+  if (t.replica >= 0) e.dt_fraction = replicas[static_cast<std::size_t>(t.replica)];
+  if (t.realization >= 0) e.seed = base_seed + static_cast<std::uint64_t>(t.realization);
+  return e;
 }
 
 SceneRun reduce_scene_runs(const std::vector<SceneTask>& tasks, const std::vector<SceneRun>& runs,
@@ -107,12 +104,14 @@ FreshSeedCheck fresh_seed_check(const DemForward& forward, const Point& p, const
   FreshSeedCheck out;
   out.realizations = realizations;
   out.seed_offset = seed_offset;
-  out.first_seed_c = forward.base_seed("compression") + static_cast<std::uint64_t>(seed_offset);
-  out.first_seed_f = forward.base_seed("bending") + static_cast<std::uint64_t>(seed_offset);
-  SceneBase c = forward.compression(), b = forward.bending();
-  c.overrides.push_back("imperfections.seed=" + std::to_string(out.first_seed_c));
-  b.overrides.push_back("imperfections.seed=" + std::to_string(out.first_seed_f));
-  const DemForward fresh(c, b, forward.replica_dt_fractions(), realizations);
+  out.first_seed_c =
+      forward.base_seed(SceneKind::Compression) + static_cast<std::uint64_t>(seed_offset);
+  out.first_seed_f =
+      forward.base_seed(SceneKind::Bending) + static_cast<std::uint64_t>(seed_offset);
+  SceneEdit c, b;
+  c.seed = out.first_seed_c;
+  b.seed = out.first_seed_f;
+  const DemForward fresh = forward.with_base_edits(c, b, realizations);
   out.strengths = fresh(p, true, true);
   // Targets as plain numbers; a ratio with one strength implies the other (as validate does).
   double tc = targets.sigma_c_MPa.value_or(kNaN), tf = targets.sigma_f_MPa.value_or(kNaN);

@@ -32,10 +32,10 @@ EnsembleStats ensemble_stats(const std::vector<double>& values);
 void check_realizations(int realizations, const std::vector<io::RunConfig>& scenes,
                         const std::vector<std::string>& paths);
 
-// The overrides after the point's that make task t's run: its time-step fraction (replica) and
-// its seed (base_seed + realization).
-std::vector<std::string> task_overrides(const SceneTask& t, const std::vector<double>& replicas,
-                                        std::uint64_t base_seed);
+// The edit after the point that makes task t's run: its time-step fraction (replica) and its
+// seed (base_seed + realization).
+SceneEdit task_edit(const SceneTask& t, const std::vector<double>& replicas,
+                    std::uint64_t base_seed);
 
 // One scene's runs (tasks in DemForward::tasks order) to one SceneRun: per realization the mean
 // over the replicas, then the mean over the realizations with its standard error and CV. The

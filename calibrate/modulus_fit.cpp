@@ -44,19 +44,25 @@ std::string modulus_override(double particle_E_GPa) {
 }
 
 ModulusFit fit_particle_modulus(CalibrationConfig& c, const CalibrationLog& log, int max_runs) {
+  return fit_particle_modulus(c, make_forward(c), log, max_runs);
+}
+
+ModulusFit fit_particle_modulus(CalibrationConfig& c, const DemForward& forward,
+                                const CalibrationLog& log, int max_runs) {
   const auto start = std::chrono::steady_clock::now();
   ModulusFit fit;
   fit.target_GPa = c.modulus_GPa;
   const std::string file = c.file.empty() ? "calibration" : c.file;
-  const DemForward forward = make_forward(c);
   // The base's own bond strengths: the first run is `icedem run` of the base as written (the
   // elastic modulus does not depend on them).
-  const dem::Material base = io::load_config(compression_path(c), scene_overrides(c)).material;
+  const dem::Material& base = forward.base_config(SceneKind::Compression).material;
   const Point p{base.sigma_n / 1e6, base.sigma_s / 1e6, base.mu_b};
   double e = base.youngs_modulus / 1e9;
   for (int k = 0; k < max_runs && !fit.converged; ++k) {
     if (k > 0) e = next_modulus(fit.runs, fit.target_GPa);
-    const io::RunConfig rc = forward.config("compression", p, {modulus_override(e)});
+    SceneEdit edit;
+    edit.E_GPa = e;
+    const io::RunConfig rc = forward.config(SceneKind::Compression, p, edit);
     const dem::Result r = dem::simulate(rc.scene, rc.material, rc.run);
     if (r.status != dem::Status::Ok || !(r.sample_modulus > 0))
       throw io::ConfigError(file, "targets.modulus_GPa",

@@ -37,9 +37,12 @@ std::string modulus_override(double particle_E_GPa);
 
 // Fits c's particle E to c.modulus_GPa (> 0) from the base's E: E <- E target / measured, then
 // the secant through the last two runs in log-log, at most max_runs compression runs at the base's
-// own bond strengths; each run is logged. Then replaces any material.E_GPa override of c.set by the
-// fitted one (the forward made from c afterwards runs at it). Throws io::ConfigError when a run
-// does not complete.
+// own bond strengths (each a typed edit of forward, which is make_forward(c)); each run is logged.
+// Then replaces any material.E_GPa override of c.set by the fitted one (the forward made from c
+// afterwards runs at it). Throws io::ConfigError when a run does not complete.
+ModulusFit fit_particle_modulus(CalibrationConfig& c, const DemForward& forward,
+                                const CalibrationLog& log = {}, int max_runs = 6);
+// The same on make_forward(c).
 ModulusFit fit_particle_modulus(CalibrationConfig& c, const CalibrationLog& log = {},
                                 int max_runs = 6);
 

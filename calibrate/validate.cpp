@@ -26,39 +26,52 @@ std::string pct(double v) {
 
 }  // namespace
 
+ValidationCase validation_case(std::string label, std::string group, const SceneEdit& compression,
+                               const SceneEdit& bending) {
+  return {std::move(label), std::move(group),
+          merged(set_strings(compression, SceneKind::Compression),
+                 set_strings(bending, SceneKind::Bending)),
+          compression, bending};
+}
+
 std::vector<ValidationCase> validation_cases(const ValidationOptions& o, const DemForward& base,
                                              const Point& p) {
   std::vector<ValidationCase> out;
-  const io::RunConfig c = base.config("compression", p);
-  const io::RunConfig b = base.config("bending", p);
+  const io::RunConfig c = base.config(SceneKind::Compression, p);
+  const io::RunConfig b = base.config(SceneKind::Bending, p);
   const auto& cs = std::get<dem::CompressionScene>(c.scene);
   const auto& bs = std::get<dem::BendingScene>(b.scene);
   for (double x : o.dt_fractions) {
     if (x == c.run.dt_fraction && x == b.run.dt_fraction) continue;
-    out.push_back({"dt_fraction " + fmt(x), "dt_fraction", {"run.dt_fraction=" + round_trip(x)}});
+    SceneEdit e;
+    e.dt_fraction = x;
+    out.push_back(validation_case("dt_fraction " + fmt(x), "dt_fraction", e, e));
   }
   // Speeds in m/s as in the file; the approach speed never below the loading speed.
   for (double x : o.speed_factors) {
-    const double lc = cs.loading_speed * x, lb = bs.loading_speed * x;
-    out.push_back({"speed x" + fmt(x),
-                   "speed",
-                   {"compression.loading_speed_m_s=" + round_trip(lc),
-                    "compression.approach_speed_m_s=" + round_trip(std::max(lc, cs.approach_speed)),
-                    "bending.loading_speed_m_s=" + round_trip(lb),
-                    "bending.approach_speed_m_s=" + round_trip(std::max(lb, bs.approach_speed))}});
+    SceneEdit ec, eb;
+    ec.loading_speed = cs.loading_speed * x;
+    ec.approach_speed = std::max(*ec.loading_speed, cs.approach_speed);
+    eb.loading_speed = bs.loading_speed * x;
+    eb.approach_speed = std::max(*eb.loading_speed, bs.approach_speed);
+    out.push_back(validation_case("speed x" + fmt(x), "speed", ec, eb));
   }
   // Diameters in mm (the file's unit): 20 mm x 0.8 = 16 mm.
-  for (double x : o.diameter_factors)
-    out.push_back({"diameter x" + fmt(x) + " (" + fmt(cs.diameter * 1e3 * x) + ", " +
-                       fmt(bs.diameter * 1e3 * x) + " mm)",
-                   "diameter",
-                   {"compression.diameter_mm=" + round_trip(cs.diameter * 1e3 * x),
-                    "bending.diameter_mm=" + round_trip(bs.diameter * 1e3 * x)}});
-  for (int s = 1; s <= o.seeds; ++s)
-    out.push_back({"seed " + std::to_string(s) + " jitter " + fmt(o.position_jitter),
-                   "seed",
-                   {"imperfections.position_jitter=" + round_trip(o.position_jitter),
-                    "imperfections.seed=" + std::to_string(s)}});
+  for (double x : o.diameter_factors) {
+    SceneEdit ec, eb;
+    ec.diameter_mm = cs.diameter * 1e3 * x;
+    eb.diameter_mm = bs.diameter * 1e3 * x;
+    out.push_back(validation_case(
+        "diameter x" + fmt(x) + " (" + fmt(*ec.diameter_mm) + ", " + fmt(*eb.diameter_mm) + " mm)",
+        "diameter", ec, eb));
+  }
+  for (int s = 1; s <= o.seeds; ++s) {
+    SceneEdit e;
+    e.position_jitter = o.position_jitter;
+    e.seed = static_cast<std::uint64_t>(s);
+    out.push_back(validation_case("seed " + std::to_string(s) + " jitter " + fmt(o.position_jitter),
+                                  "seed", e, e));
+  }
   return out;
 }
 
@@ -79,7 +92,8 @@ void fill_errors(ValidationRow& row, const Targets& t) {
 
 ValidationRow baseline_row(const Strengths& s, const Targets& targets) {
   ValidationRow row;
-  row.c = {"fit (as calibrated)", "fit", {}};  // a replica mean when the calibration used them
+  row.c = {
+      "fit (as calibrated)", "fit", {}, {}, {}};  // a replica mean when the calibration used them
   row.compression.status = std::isfinite(s.sigma_c_MPa) ? dem::Status::Ok : dem::Status::Refused;
   row.compression.peak_stress_MPa = s.sigma_c_MPa;
   row.bending.status = std::isfinite(s.sigma_f_MPa) ? dem::Status::Ok : dem::Status::Refused;
@@ -101,7 +115,8 @@ ValidationReport run_validation(const DemForward& base, const Point& p, const Ta
     row.c = c;
     parallel::for_each_index(2, 2, [&](std::size_t k) {  // the two scenes side by side
       (k == 0 ? row.compression : row.bending) =
-          base.run_scene(k == 0 ? "compression" : "bending", p, c.overrides);
+          k == 0 ? base.run_scene(SceneKind::Compression, p, c.compression)
+                 : base.run_scene(SceneKind::Bending, p, c.bending);
     });
     fill_errors(row, targets);
     if (!row.ok) ++r.failed;

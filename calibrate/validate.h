@@ -17,12 +17,17 @@
 
 namespace cal {
 
-// One variant: a label and the overrides (icedem run --set form) applied after the point's.
+// One variant: a label, the typed edit of each scene's run after the point, and the same edits
+// as `icedem run --set` strings (for the report; both scenes' in one list).
 struct ValidationCase {
   std::string label;  // e.g. "dt_fraction 0.7"
   std::string group;  // dt_fraction | speed | diameter | seed: rows of a group are summarised
   std::vector<std::string> overrides;
+  SceneEdit compression, bending;
 };
+// A case from its label, group and the edits of both scenes (overrides printed from them).
+ValidationCase validation_case(std::string label, std::string group, const SceneEdit& compression,
+                               const SceneEdit& bending);
 
 struct ValidationOptions {
   std::vector<double> dt_fractions = {0.7, 0.75, 0.85};  // run.dt_fraction values

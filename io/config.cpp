@@ -476,6 +476,27 @@ RunConfig parse_config(const toml::table& t, const std::string& file) {
   return c;
 }
 
+void check_config(const RunConfig& c, const std::string& source) {
+  // The order of parse_config: ranges key by key, then the cross-field rules.
+  check_fields(kMaterialFields, c.material, source);
+  if (const auto* s = std::get_if<dem::CompressionScene>(&c.scene))
+    check_fields(kCompressionFields, *s, source);
+  if (const auto* s = std::get_if<dem::BendingScene>(&c.scene))
+    check_fields(kBendingFields, *s, source);
+  check_fields(kRunFields, c.run, source);
+  const toml::table none;
+  validate(c.material, kMaterialFields, none, source);
+  std::visit(
+      [&](const auto& s) {
+        if constexpr (std::is_same_v<std::decay_t<decltype(s)>, dem::CompressionScene>)
+          validate(s, kCompressionFields, none, source);
+        else
+          validate(s, kBendingFields, none, source);
+      },
+      c.scene);
+  validate(c.run, kRunFields, none, source);
+}
+
 RunConfig as_written(const RunConfig& c) {
   const std::string text = to_toml(c);
 #if TOML_EXCEPTIONS

@@ -62,6 +62,12 @@ void set_value(toml::table& t, const std::string& dotted_key, const toml::node& 
 // Builds and validates a RunConfig; `file` names the input in error messages.
 RunConfig parse_config(const toml::table& t, const std::string& file);
 
+// Checks a configuration edited in code (a calibration point, a seed, a validation variant
+// written into the parsed structs) as parse_config checks a file: every value in its key's range
+// in the file's unit, then dem's validate(). A ConfigError names `source`, the key, the value and
+// the allowed range, as parse_config names an override's source.
+void check_config(const RunConfig& c, const std::string& source);
+
 // read_toml_file + apply_override for each override (source "--set") + parse_config. An error in
 // an overridden value names "--set" instead of the file.
 RunConfig load_config(const std::string& path, const std::vector<std::string>& overrides = {});

@@ -112,9 +112,11 @@ TEST(DemForward, OneResolutionReachesBothScenes) {
   c.spheres_across = 10;
   const cal::DemForward f = cal::make_forward(c);
   const cal::Point p{0.74, 0.37, 0.0};
-  EXPECT_DOUBLE_EQ(std::get<dem::CompressionScene>(f.config("compression", p).scene).diameter,
-                   0.0075);
-  EXPECT_DOUBLE_EQ(std::get<dem::BendingScene>(f.config("bending", p).scene).diameter, 0.0052);
+  EXPECT_DOUBLE_EQ(
+      std::get<dem::CompressionScene>(f.config(cal::SceneKind::Compression, p).scene).diameter,
+      0.0075);
+  EXPECT_DOUBLE_EQ(std::get<dem::BendingScene>(f.config(cal::SceneKind::Bending, p).scene).diameter,
+                   0.0052);
   c.spheres_across = 1;
   EXPECT_THROW(c.validate(), io::ConfigError);
 }
@@ -162,11 +164,14 @@ TEST(DemForward, ReplicasAverageRunsAtTheListedTimeStepFractions) {
                              {cal::default_bending_path(), kSmall}, {0.75, 0.85});
   const cal::Strengths m = mean(kTruth, true, true);
   ASSERT_TRUE(m.ok) << m.message;
-  const auto at = [&](const char* scene, double dt) {
-    return one.run_scene(scene, kTruth, {"run.dt_fraction=" + cal::round_trip(dt)}).peak_stress_MPa;
+  const auto at = [&](cal::SceneKind scene, double dt) {
+    cal::SceneEdit e;
+    e.dt_fraction = dt;
+    return one.run_scene(scene, kTruth, e).peak_stress_MPa;
   };
-  EXPECT_DOUBLE_EQ(m.sigma_c_MPa, at("compression", 0.75) / 2 + at("compression", 0.85) / 2);
-  EXPECT_DOUBLE_EQ(m.sigma_f_MPa, at("bending", 0.75) / 2 + at("bending", 0.85) / 2);
+  const cal::SceneKind c = cal::SceneKind::Compression, b = cal::SceneKind::Bending;
+  EXPECT_DOUBLE_EQ(m.sigma_c_MPa, at(c, 0.75) / 2 + at(c, 0.85) / 2);
+  EXPECT_DOUBLE_EQ(m.sigma_f_MPa, at(b, 0.75) / 2 + at(b, 0.85) / 2);
 }
 
 TEST(DemForward, AFailedRunIsARejectedPointWithTheSceneNamed) {

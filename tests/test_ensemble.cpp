@@ -63,19 +63,20 @@ TEST(Realizations, AreTheMeanAndStandardErrorOfTheSeedsSingleRuns) {
   ASSERT_TRUE(s.ok) << s.message;
   EXPECT_EQ(s.realizations, 3);
   const cal::DemForward single = tiny_forward(1);
-  for (const char* scene : {"compression", "bending"}) {
+  for (const cal::SceneKind scene : cal::kSceneKinds) {
     std::vector<double> v;
     const std::uint64_t seed = single.base_seed(scene);
-    for (std::uint64_t k = 0; k < 3; ++k)
-      v.push_back(
-          single.run_scene(scene, kPoint, {"imperfections.seed=" + std::to_string(seed + k)})
-              .peak_stress_MPa);
+    for (std::uint64_t k = 0; k < 3; ++k) {
+      cal::SceneEdit e;
+      e.seed = seed + k;
+      v.push_back(single.run_scene(scene, kPoint, e).peak_stress_MPa);
+    }
     const cal::EnsembleStats st = cal::ensemble_stats(v);
-    const bool c = std::string(scene) == "compression";
-    EXPECT_EQ(c ? s.sigma_c_MPa : s.sigma_f_MPa, st.mean) << scene;
-    EXPECT_EQ(c ? s.sigma_c_sem_MPa : s.sigma_f_sem_MPa, st.sem) << scene;
-    EXPECT_EQ(c ? s.sigma_c_cv : s.sigma_f_cv, st.cv) << scene;
-    EXPECT_GT(st.sd, 0) << scene;  // the seeds are different samples
+    const bool c = scene == cal::SceneKind::Compression;
+    EXPECT_EQ(c ? s.sigma_c_MPa : s.sigma_f_MPa, st.mean) << cal::scene_name(scene);
+    EXPECT_EQ(c ? s.sigma_c_sem_MPa : s.sigma_f_sem_MPa, st.sem) << cal::scene_name(scene);
+    EXPECT_EQ(c ? s.sigma_c_cv : s.sigma_f_cv, st.cv) << cal::scene_name(scene);
+    EXPECT_GT(st.sd, 0) << cal::scene_name(scene);  // the seeds are different samples
   }
 }
 
@@ -106,8 +107,8 @@ TEST(FreshSeeds, AreSeedsTheFitNeverRan) {
   EXPECT_TRUE(same.agrees);
   const cal::FreshSeedCheck fresh = cal::fresh_seed_check(fit, kPoint, t, 2, 2);
   ASSERT_TRUE(fresh.strengths.ok) << fresh.strengths.message;
-  EXPECT_EQ(fresh.first_seed_c, fit.base_seed("compression") + 2);
-  EXPECT_EQ(fresh.first_seed_f, fit.base_seed("bending") + 2);
+  EXPECT_EQ(fresh.first_seed_c, fit.base_seed(cal::SceneKind::Compression) + 2);
+  EXPECT_EQ(fresh.first_seed_f, fit.base_seed(cal::SceneKind::Bending) + 2);
   EXPECT_NE(fresh.strengths.sigma_c_MPa, own.sigma_c_MPa);
   EXPECT_NE(fresh.strengths.sigma_f_MPa, own.sigma_f_MPa);
   // The allowance is max(3 %, 2 sem / target).
@@ -262,7 +263,7 @@ TEST(PackingCache, BuildsOncePerSeedAndChangesNothing) {
   EXPECT_NE(a.x, c.x);
 
   const cal::DemForward f = tiny_forward(1);
-  const io::RunConfig cfg = f.config("compression", kPoint);
+  const io::RunConfig cfg = f.config(cal::SceneKind::Compression, kPoint);
   dem::clear_packing_cache();
   const dem::Result first = dem::simulate(cfg.scene, cfg.material, cfg.run);
   const dem::Result again = dem::simulate(cfg.scene, cfg.material, cfg.run);

@@ -186,7 +186,7 @@ TEST(ModulusFit, FitsTheParticleModulusInTwoRuns) {
   EXPECT_EQ(c.set[0], "compression.diameter_mm=40");
   EXPECT_EQ(c.set[1], cal::modulus_override(fit.particle_E_GPa));
   // The forward made from the result runs at the fitted E.
-  const io::RunConfig rc = cal::make_forward(c).config("bending", {0.74, 0.37, 0});
+  const io::RunConfig rc = cal::make_forward(c).config(cal::SceneKind::Bending, {0.74, 0.37, 0});
   EXPECT_EQ(rc.material.youngs_modulus, fit.particle_E_GPa * 1e9);
 }
 

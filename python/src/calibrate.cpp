@@ -28,8 +28,15 @@ namespace {
 // The calibration file (path, text, dict or None for the defaults) with settings, a dict of
 // dotted keys ("method.name": "bobyqa"), on top. Bad input: Failure(kBadInput) with the CLI's
 // message, which prefix ("invert: ", "validate: "; calibrate has none) begins.
-cal::CalibrationConfig load_calibration(const py::handle& config, const py::dict& settings,
-                                        const std::string& prefix) {
+// A calibration and its forward model, built while loading when constraint "auto" needs the
+// scenes' packings (each scene file is parsed once).
+struct Loaded {
+  cal::CalibrationConfig c;
+  std::optional<cal::DemForward> forward;
+};
+
+Loaded load_calibration(const py::handle& config, const py::dict& settings,
+                        const std::string& prefix) {
   try {
     Source s = read_source(config);
     std::vector<std::string> extra_set;  // "scenes.set+": appended to the file's, as --set
@@ -48,8 +55,12 @@ cal::CalibrationConfig load_calibration(const py::handle& config, const py::dict
     c.file = s.file.empty() ? "calibration" : s.file;
     c.validate();
     c.file = file;
-    cal::resolve_constraint(c);
-    return c;
+    Loaded out{c, std::nullopt};
+    if (c.fix == "auto") {
+      out.forward.emplace(cal::make_forward(c));
+      cal::resolve_constraint(out.c, *out.forward);
+    }
+    return out;
   } catch (const io::ConfigError& e) {
     throw Failure(kBadInput, prefix + e.what());
   } catch (const datasets::DatasetError& e) {
@@ -57,9 +68,10 @@ cal::CalibrationConfig load_calibration(const py::handle& config, const py::dict
   }
 }
 
-cal::DemForward dem_forward(const cal::CalibrationConfig& c, const std::string& prefix) {
+cal::DemForward dem_forward(const Loaded& l, const std::string& prefix) {
+  if (l.forward) return *l.forward;
   try {
-    return cal::make_forward(c);
+    return cal::make_forward(l.c);
   } catch (const io::ConfigError& e) {
     throw Failure(kBadInput, prefix + e.what());
   }
@@ -286,7 +298,8 @@ auto run_stoppable(F&& work, StopState& state) {
 py::dict calibrate(const py::object& config, const py::dict& settings, const py::object& forward,
                    bool batch, const std::string& out, bool restart, bool validate,
                    const py::object& log) {
-  const cal::CalibrationConfig c = load_calibration(config, settings, "");
+  const Loaded loaded = load_calibration(config, settings, "");
+  const cal::CalibrationConfig& c = loaded.c;
   const cal::Targets targets = cal::make_targets(c);
   try {
     targets.validate();
@@ -296,7 +309,7 @@ py::dict calibrate(const py::object& config, const py::dict& settings, const py:
                   "bohai-mean|bohai-max, --sigma-c/--sigma-f/--ratio or --ice");
   }
   const cal::ParameterSpace space = cal::make_space(c);
-  const cal::DemForward dem = dem_forward(c, "");
+  const cal::DemForward dem = dem_forward(loaded, "");
   const bool custom = !forward.is_none();
 
   StopState state;
@@ -402,7 +415,8 @@ std::vector<cal::MeasuredPair> pairs_of(const py::handle& pairs) {
 py::dict invert(const py::object& pairs, const py::object& config, const py::dict& settings,
                 const py::dict& options, const py::object& forward, bool batch,
                 const py::object& log) {
-  const cal::CalibrationConfig c = load_calibration(config, settings, "invert: ");
+  const Loaded loaded = load_calibration(config, settings, "invert: ");
+  const cal::CalibrationConfig& c = loaded.c;
   if (c.fix == "none")
     throw Failure(kBadInput,
                   "invert: a pair (sigma_c, sigma_f) fixes two unknowns: give --constraint "
@@ -433,7 +447,7 @@ py::dict invert(const py::object& pairs, const py::object& config, const py::dic
     throw Failure(kBadInput, "invert: " + std::string(e.what()));
   }
   const bool custom = !forward.is_none();
-  const cal::DemForward dem = dem_forward(c, "invert: ");
+  const cal::DemForward dem = dem_forward(loaded, "invert: ");
   StopState state;
   const cal::Forward f = custom ? python_forward(forward, state) : dem.forward();
   const cal::BatchExecutor executor =
@@ -508,16 +522,17 @@ py::dict validate(const py::object& fitted, const py::dict& settings, bool fresh
                                    ": /result has no result_toml (not an icedem calibration)");
     source = py::str(texts["result_toml"]);
   }
-  const cal::CalibrationConfig c = load_calibration(source, settings, "validate: ");
+  const Loaded loaded = load_calibration(source, settings, "validate: ");
+  const cal::CalibrationConfig& c = loaded.c;
   if (!c.has_fitted())
     throw Failure(kBadInput,
                   "validate: fitted: no fitted parameters: give [fitted] sigma_n_MPa (> 0), alpha "
                   "(> 0) and mu_b (>= 0), or a result file of icedem calibrate");
   const cal::Targets targets = cal::make_targets(c);
-  const cal::DemForward dem = dem_forward(c, "validate: ");
+  const cal::DemForward dem = dem_forward(loaded, "validate: ");
   const cal::Point p = c.fitted_point();
   std::vector<cal::ValidationCase> cases;
-  if (fresh_fit) cases.push_back({"as fitted (fresh run)", "fit", {}});
+  if (fresh_fit) cases.push_back({"as fitted (fresh run)", "fit", {}, {}, {}});
   for (const auto& k : cal::validation_cases(cal::validation_options(c), dem, p))
     cases.push_back(k);
   std::atomic<bool> stop{false};
@@ -551,7 +566,7 @@ void bind_calibrate(py::module_& m) {
   m.def(
       "calibration_toml",
       [](const py::object& config, const py::dict& settings) {
-        return cal::to_toml(load_calibration(config, settings, ""));
+        return cal::to_toml(load_calibration(config, settings, "").c);
       },
       py::arg("config"), py::arg("settings"), "The resolved calibration file, every key.");
   m.def("calibration_methods", &cal::calibration_methods);
