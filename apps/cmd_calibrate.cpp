@@ -72,6 +72,14 @@ std::string fmt(double v, const char* f = "%.4g") {
   return buf;
 }
 
+// "a (default), b, c": the choices with the default marked, for the help.
+std::string names_with_default(const std::vector<std::string>& names, const std::string& def) {
+  std::string out;
+  for (const std::string& n : names)
+    out += (out.empty() ? "" : ", ") + n + (n == def ? " (default)" : "");
+  return out;
+}
+
 void apply_constraint(cal::CalibrationConfig& c, const std::string& text) {
   if (text.empty()) return;
   const auto eq = text.find('=');
@@ -79,10 +87,10 @@ void apply_constraint(cal::CalibrationConfig& c, const std::string& text) {
   if (name != "alpha" && name != "mu_b" && name != "none")
     throw Exit(kExitBadInput, "calibrate: --constraint " + text +
                                   ": expected alpha=VALUE, mu_b=VALUE or none (e.g. alpha=1)");
-  c.fix = name;
-  if (name == "none") return;
+  c.fix = *cal::parse_fix(name);
+  if (c.fix == cal::Fix::None) return;
   if (eq == std::string::npos) {
-    c.fix_value = name == "alpha" ? 1.0 : 0.0;
+    c.fix_value = c.fix == cal::Fix::Alpha ? 1.0 : 0.0;
     return;
   }
   try {
@@ -126,7 +134,7 @@ cal::CalibrationConfig resolve_config(const CalibrateArgs& a) {
   if (a.modulus > 0) c.modulus_GPa = a.modulus;
   apply_constraint(c, a.constraint);
   if (!a.method.empty()) c.method = a.method;
-  if (!a.start.empty()) c.start = a.start;
+  if (!a.start.empty()) c.start = *cal::parse_start(a.start);  // CLI11 checked the name
   if (a.max_evaluations > 0) c.max_evaluations = a.max_evaluations;
   if (a.tolerance > 0) c.rel_tolerance = a.tolerance;
   if (a.scatter > 0) c.scatter = a.scatter;
@@ -166,7 +174,7 @@ void load_problem(const CalibrateArgs& a, Problem& p) {
       if (!p.forward) p.forward.emplace(cal::make_forward(c));
       return *p.forward;
     };
-    if (c.fix == "auto") cal::resolve_constraint(c, forward());
+    if (c.fix == cal::Fix::Auto) cal::resolve_constraint(c, forward());
     p.targets = cal::make_targets(c);
     try {
       p.targets.validate();
@@ -209,9 +217,9 @@ std::string default_result_stem(const cal::CalibrationConfig& c) {
   if (c.sigma_f_MPa > 0) name += "_sigma_f" + fmt(c.sigma_f_MPa, "%g");
   if (c.ratio > 0) name += "_ratio" + fmt(c.ratio, "%g");
   if (c.modulus_GPa > 0) name += "_modulus" + fmt(c.modulus_GPa, "%g");
-  if (c.fix == "none") return name + "_free";
-  if (c.fix == "alpha" && c.fix_value == 1.0) return name;
-  return name + "_" + c.fix + fmt(c.fix_value, "%g");
+  if (c.fix == cal::Fix::None) return name + "_free";
+  if (c.fix == cal::Fix::Alpha && c.fix_value == 1.0) return name;
+  return name + "_" + cal::to_string(c.fix) + fmt(c.fix_value, "%g");
 }
 
 // Opens the journal: --out, or the default name. A default name that already holds another
@@ -282,12 +290,13 @@ void solve(const CalibrateArgs& a, Problem& p, const cal::BatchExecutor& executo
     }
   }
   if (a.json) std::printf("%s\n", cal::result_json(result).str().c_str());
-  if (r.status == "not_identifiable" && !result.posterior)
+  if (r.status == cal::Verdict::NotIdentifiable && !result.posterior)
     throw Exit(kExitBadInput, "calibrate: " + r.fit.identifiability);
   if (!a.json) std::fputs(cal::result_report(result).c_str(), stdout);
   // A problem with no point fit (constraint none) is answered by its posterior: the ridge.
-  if (!r.feasible && !(result.posterior && r.status == "not_identifiable"))
-    throw Exit(kExitNotReached, "calibrate: targets not reached (" + r.status + "): " + r.reason);
+  if (!r.feasible && !(result.posterior && r.status == cal::Verdict::NotIdentifiable))
+    throw Exit(kExitNotReached,
+               "calibrate: targets not reached (" + cal::to_string(r.status) + "): " + r.reason);
 }
 
 void print_config(const CalibrateArgs& a) {
@@ -362,19 +371,27 @@ void add_calibrate_command(CLI::App& app) {
   cmd->add_option("--constraint", a->constraint,
                   "Fix one unknown (docs/model.md 9): alpha=VALUE, mu_b=VALUE, or none (default: "
                   "alpha=1 on lattices, mu_b=0 on random packings)");
-  cmd->add_option("--method", a->method,
-                  "scaling (default), bobyqa, cobyla, sbplx, neldermead, direct-l, crs2, "
-                  "isres, esch, multistart, ceres-lm, ceres-surrogate");
-  cmd->add_option("--start", a->start, "Start of the optimiser: scaling (default), paper, initial")
-      ->check(CLI::IsMember({"scaling", "paper", "initial"}));
-  cmd->add_option("--max-evaluations", a->max_evaluations, "Budget of forward pairs (default 20)")
+  // The defaults in the help are the calibration file's (cal::CalibrationConfig).
+  const cal::CalibrationConfig d;
+  cmd->add_option("--method", a->method, names_with_default(cal::calibration_methods(), d.method));
+  const std::vector<std::string> starts(cal::kStartNames.begin(), cal::kStartNames.end());
+  cmd->add_option("--start", a->start,
+                  "Start of the optimiser: " + names_with_default(starts, cal::to_string(d.start)))
+      ->check(CLI::IsMember(starts));
+  cmd->add_option("--max-evaluations", a->max_evaluations,
+                  "Budget of forward pairs (default " + std::to_string(d.max_evaluations) + ")")
       ->check(CLI::Range(1, 10000));
   cmd->add_option("--tolerance", a->tolerance,
-                  "Relative error to reach on every target (default 0.01)")
+                  "Relative error to reach on every target (default " +
+                      io::number_text(d.rel_tolerance) + ")")
       ->check(CLI::Range(1e-6, 0.99));
-  cmd->add_option("--scatter", a->scatter, "Relative 1-sigma scatter of the targets (default 0.1)")
+  cmd->add_option(
+         "--scatter", a->scatter,
+         "Relative 1-sigma scatter of the targets (default " + io::number_text(d.scatter) + ")")
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--threads", a->threads, "Points side by side in difference stencils (default 2)")
+  cmd->add_option(
+         "--threads", a->threads,
+         "Points side by side in difference stencils (default " + std::to_string(d.threads) + ")")
       ->check(CLI::Range(1, 64));
   cmd->add_option("--compression", a->compression,
                   "Base compression run file (default examples/compression.toml)");

@@ -67,16 +67,16 @@ void load_problem(const InvertArgs& a, Problem& p) {
       if (name != "alpha" && name != "mu_b")
         throw Exit(kExitBadInput,
                    "invert: --constraint " + a.constraint + ": expected alpha=VALUE or mu_b=VALUE");
-      c.fix = name;
+      c.fix = *cal::parse_fix(name);
       c.fix_value = eq == std::string::npos ? (name == "alpha" ? 1.0 : 0.0)
                                             : std::stod(a.constraint.substr(eq + 1));
     }
     // The scene files are parsed once: here when "auto" needs their packings, else below.
-    if (c.fix == "auto") {
+    if (c.fix == cal::Fix::Auto) {
       forward.emplace(cal::make_forward(c));
       cal::resolve_constraint(c, *forward);
     }
-    if (c.fix == "none")
+    if (c.fix == cal::Fix::None)
       throw Exit(kExitBadInput,
                  "invert: a pair (sigma_c, sigma_f) fixes two unknowns: give --constraint alpha=V "
                  "or mu_b=V");
@@ -89,7 +89,7 @@ void load_problem(const InvertArgs& a, Problem& p) {
                "invert: --constraint " + a.constraint + ": the value is not a number");
   }
   // The tabulated parameter is the one the constraint leaves free.
-  o.shape = c.fix == "alpha" ? "mu_b" : "alpha";
+  o.shape = c.fix == cal::Fix::Alpha ? "mu_b" : "alpha";
   o.fixed_value = c.fix_value;
   const cal::ParamEntry& range = o.shape == "mu_b" ? c.mu_b : c.alpha;
   o.lower = range.lower;

@@ -135,11 +135,11 @@ void print_fits(const ResolutionArgs& a, const std::vector<SizeFit>& fits) {
     std::printf("| %s | %.3f | %.3f | %.4f | %.4f | %.4f | %.4f | %.4f | %s | %d | %.0f |\n",
                 io::number_text(f.across).c_str(), f.d_c_mm, f.d_b_mm, r.point.sigma_n_MPa,
                 r.point.alpha(), r.point.mu_b, r.strengths.sigma_c_MPa, r.strengths.sigma_f_MPa,
-                f.outcome.status.c_str(), f.outcome.evaluations, f.outcome.wall_s);
+                cal::to_string(f.outcome.status).c_str(), f.outcome.evaluations, f.outcome.wall_s);
     csv << f.across << "," << f.d_c_mm << "," << f.d_b_mm << "," << r.point.sigma_n_MPa << ","
         << r.point.alpha() << "," << r.point.mu_b << "," << r.strengths.sigma_c_MPa << ","
-        << r.strengths.sigma_f_MPa << "," << f.outcome.status << "," << f.outcome.evaluations << ","
-        << f.outcome.wall_s << "\n";
+        << r.strengths.sigma_f_MPa << "," << cal::to_string(f.outcome.status) << ","
+        << f.outcome.evaluations << "," << f.outcome.wall_s << "\n";
   }
   if (!a.csv.empty()) {
     std::ofstream out(a.csv);

@@ -20,10 +20,8 @@ using io::ConfigError;
 
 const std::vector<std::string> kParamNames = {"sigma_n_MPa", "alpha", "mu_b"};
 constexpr std::string_view kDatasets[] = {"", "bohai-mean", "bohai-max"};
-constexpr std::string_view kFix[] = {"auto", "alpha", "mu_b", "none"};
 constexpr std::string_view kSectionRules[] = {"nominal", "envelope",
                                               "tributary"};  // dem::SectionRule
-constexpr std::string_view kStarts[] = {"scaling", "paper", "initial"};
 
 using C = CalibrationConfig;
 using io::Field;
@@ -107,11 +105,10 @@ std::vector<Field<C>> make_fields() {
        "ensemble.h): each strength is their mean, a target reached within max(rel_tolerance, 2 "
        "standard errors); > 1 needs scenes whose seed draws the sample (lattice = \"random\" or "
        "imperfections)"},
-      {"constraint", "fix", &C::fix, io::kOne, io::kAny,
+      {"constraint", "fix", io::choice<&C::fix>(kFixNames), io::kOne, io::kAny,
        "two targets cannot fix three unknowns (docs/calibration.md): \"auto\" = alpha = 1 on "
        "lattices, mu_b = 0 on random packings (the wider range of ratios on each), or fix "
-       "\"alpha\" or \"mu_b\" at the value below, or \"none\" ([parameters] fixed flags decide)",
-       "", kFix},
+       "\"alpha\" or \"mu_b\" at the value below, or \"none\" ([parameters] fixed flags decide)"},
       {"constraint", "value", &C::fix_value, io::kOne, io::closed(0, 100),
        "value of the fixed parameter (alpha > 0, mu_b >= 0; not read under \"auto\")"},
   };
@@ -137,11 +134,10 @@ std::vector<Field<C>> make_fields() {
        "Ceres one "
        "(docs/calibration.md compares them)",
        "", method_names},
-      {"method", "start", &C::start, io::kOne, io::kAny,
+      {"method", "start", io::choice<&C::start>(kStartNames), io::kOne, io::kAny,
        "start of the optimiser: \"scaling\" (start_evaluations iterations of the scaling method), "
        "\"paper\" (Eqs. "
-       "12-14, no run) or \"initial\" ([parameters] initial)",
-       "", kStarts},
+       "12-14, no run) or \"initial\" ([parameters] initial)"},
       {"method", "start_evaluations", &C::start_evaluations, io::kOne, io::closed(1, 100),
        "forward points of the scaling start (start = \"scaling\", method other than scaling)"},
       {"method", "max_evaluations", &C::max_evaluations, io::kOne, io::closed(1, 10000),
@@ -255,7 +251,7 @@ void CalibrationConfig::validate() const {
   auto bad = [&](const std::string& key, const std::string& detail) {
     throw ConfigError(f, key, detail);
   };
-  if (fix == "alpha" && !(fix_value > 0))
+  if (fix == Fix::Alpha && !(fix_value > 0))
     bad("constraint.value", "alpha = " + fmt(fix_value) + " must be > 0");
   for (const std::string& n : kParamNames) {
     const ParamEntry& p = entry(*this, n);
@@ -342,25 +338,25 @@ Targets make_targets(const CalibrationConfig& c) {
 }
 
 void resolve_constraint(CalibrationConfig& c) {
-  if (c.fix == "auto") resolve_constraint(c, make_forward(c));
+  if (c.fix == Fix::Auto) resolve_constraint(c, make_forward(c));
 }
 
 void resolve_constraint(CalibrationConfig& c, const DemForward& forward) {
-  if (c.fix != "auto") return;
+  if (c.fix != Fix::Auto) return;
   resolve_constraint(c, io::is_random_packing(forward.base_config(SceneKind::Compression)) ||
                             io::is_random_packing(forward.base_config(SceneKind::Bending)));
 }
 
 void resolve_constraint(CalibrationConfig& c, bool random_packing) {
-  if (c.fix != "auto") return;
-  c.fix = random_packing ? "mu_b" : "alpha";
+  if (c.fix != Fix::Auto) return;
+  c.fix = random_packing ? Fix::MuB : Fix::Alpha;
   c.fix_value = random_packing ? 0.0 : 1.0;
 }
 
 ParameterSpace make_space(const CalibrationConfig& c) {
   CalibrationConfig resolved = c;  // "auto" without scenes (a user's forward): the lattice's
   resolve_constraint(resolved, false);
-  const std::string& fix = resolved.fix;
+  const std::string fix = fixed_parameter(resolved.fix);
   const double fix_value = resolved.fix_value;
   std::vector<ParamSpec> specs;
   for (const std::string& n : kParamNames) {

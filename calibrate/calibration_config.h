@@ -16,9 +16,11 @@
 #include <string>
 #include <vector>
 
+#include "calibrate/choices.h"
 #include "calibrate/dem_forward.h"
 #include "calibrate/fit.h"
 #include "calibrate/journal.h"
+#include "calibrate/method_defaults.h"
 #include "calibrate/objective.h"
 #include "calibrate/parameters.h"
 #include "calibrate/scaling_method.h"
@@ -45,7 +47,7 @@ struct CalibrationConfig {
   // (calibrate/modulus_fit.h); 0 = not a target.
   double modulus_GPa = 0;
   double weight_sigma_c = 1, weight_sigma_f = 1, weight_ratio = 1;
-  double scatter = 0.1;  // relative 1-sigma scatter of each target, for parameter_sigma
+  double scatter = method_defaults::kScatter;  // relative 1-sigma of each target, for sigma
 
   // [scenes]: base run configurations ("" = examples/ of the source tree) and overrides
   // applied to both, in `icedem run --set` form.
@@ -63,9 +65,9 @@ struct CalibrationConfig {
   // (calibrate/ensemble.h).
   int realizations = 1;
 
-  // [constraint]: fix "alpha" or "mu_b" at value, or "none" (then [parameters] decides);
-  // "auto" is resolved from the scenes by resolve_constraint() before the problem is built.
-  std::string fix = "auto";
+  // [constraint]: fix alpha or mu_b at value, or none (then [parameters] decides); Auto is
+  // resolved from the scenes by resolve_constraint() before the problem is built.
+  Fix fix = Fix::Auto;
   double fix_value = 1.0;
 
   // [parameters.*]. The initial values are the naive start (Table 1).
@@ -74,19 +76,20 @@ struct CalibrationConfig {
   ParamEntry mu_b{0.0, 1.0, 0.0, false, false, 0.0};
 
   // [method]
-  std::string method = "scaling";  // scaling | the names of cal::fit_methods()
-  std::string start = "scaling";   // scaling | paper | initial (see run_calibration)
-  int start_evaluations = 2;       // start = "scaling": iterations before the optimiser
-  int max_evaluations = 20;        // forward points (compression + bending pairs), start included
-  double rel_tolerance = 0.01;     // every relative error below this: converged
-  double fd_step = 0.05;           // central-difference step, unit box (above the DEM's jumps)
-  double secant_min_step = 0.02;   // scaling: shortest unit-box step that estimates a slope
-  int threads = 2;                 // points side by side in difference stencils
-  int seed = 1;                    // stochastic global methods
-  double initial_step = 0.15;      // NLopt local methods' first step, unit box
-  double global_share = 0.6;       // global methods: share of the budget before the polish
-  int restarts = 3;                // NLopt local methods: restarts after a natural stop
-  bool sensitivity = true;         // Jacobian by central differences at the result (2k points)
+  std::string method = "scaling";        // scaling | the names of cal::fit_methods()
+  StartRule start = StartRule::Scaling;  // see run_calibration
+  int start_evaluations = 2;             // start = "scaling": iterations before the optimiser
+  // The defaults are calibrate/method_defaults.h's, the solvers' own.
+  int max_evaluations = method_defaults::kMaxEvaluations;  // start included
+  double rel_tolerance = method_defaults::kRelTolerance;
+  double fd_step = method_defaults::kFdStep;
+  double secant_min_step = method_defaults::kSecantMinStep;
+  int threads = method_defaults::kThreads;
+  int seed = method_defaults::kSeed;
+  double initial_step = method_defaults::kInitialStep;
+  double global_share = method_defaults::kGlobalShare;
+  int restarts = method_defaults::kRestarts;
+  bool sensitivity = true;  // Jacobian by central differences at the result (2k points)
 
   // [validate]: forward validation of a fit (`--validate`, `icedem validate`).
   std::vector<double> dt_fractions = {0.7, 0.75, 0.85};
@@ -161,12 +164,11 @@ struct CalibrationOutcome {
   bool identifiable = true;
   bool feasible = false;  // every relative error within rel_tolerance
   bool reachable = true;  // false: no point in the bounds reaches the targets
-  // converged | unreachable | discontinuous | max_evaluations | not_converged | failed |
-  // not_identifiable
-  std::string status;
+  Verdict status = Verdict::Failed;
   std::string reason;             // a sentence for people
   std::optional<ShapeStep> step;  // status discontinuous: the step that straddles the target
-  std::string method, start;
+  std::string method;
+  StartRule start = StartRule::Scaling;
   Point first_guess;                  // where the start phase began
   int start_evaluations = 0;          // forward points run by the start phase
   int search_evaluations = 0;         // by the optimiser (start phase excluded)

@@ -74,8 +74,8 @@ ValidationReport validate_fit(const CalibrationConfig& c, const DemForward& forw
 void log_problem(const CalibrationConfig& c, const Targets& targets, const CalibrationLog& log) {
   if (!log) return;
   log("targets " + targets_text(c, targets) + ", constraint " + constraint_text(c) + ", method " +
-      c.method + (c.method == "scaling" ? "" : " (start: " + c.start + ")") + ", budget " +
-      std::to_string(c.max_evaluations) + " points, tolerance " +
+      c.method + (c.method == "scaling" ? "" : " (start: " + to_string(c.start) + ")") +
+      ", budget " + std::to_string(c.max_evaluations) + " points, tolerance " +
       shown(100 * c.rel_tolerance, "%.3g") + " %");
 }
 
@@ -251,7 +251,7 @@ std::string targets_text(const CalibrationConfig& c, const Targets& targets) {
 }
 
 std::string constraint_text(const CalibrationConfig& c) {
-  return c.fix == "none" ? "none" : c.fix + " = " + shown(c.fix_value);
+  return c.fix == Fix::None ? "none" : to_string(c.fix) + " = " + shown(c.fix_value);
 }
 
 CalibrationResult calibrate(const CalibrationConfig& given, const DemForward& forward,
@@ -292,7 +292,7 @@ io::Json result_json(const CalibrationResult& res) {
   const Targets& targets = res.targets;
   const CalibrationOutcome& r = res.outcome;
   io::Json j;
-  j.add("feasible", r.feasible).add("status", r.status).add("reason", r.reason);
+  j.add("feasible", r.feasible).add("status", to_string(r.status)).add("reason", r.reason);
   j.add("converged", r.fit.converged)
       .add("reachable", r.reachable)
       .add("identifiable", r.identifiable);
@@ -304,11 +304,11 @@ io::Json result_json(const CalibrationResult& res) {
   if (res.modulus) t.add("modulus_GPa", res.modulus->target_GPa);
   j.add("targets", t);
   io::Json k;
-  k.add("fix", c.fix);
-  if (c.fix != "none") k.add("value", c.fix_value);
+  k.add("fix", to_string(c.fix));
+  if (c.fix != Fix::None) k.add("value", c.fix_value);
   j.add("constraint", k);
   j.add("method", c.method)
-      .add("start", c.method == "scaling" ? std::string("paper+scaling") : c.start);
+      .add("start", c.method == "scaling" ? std::string("paper+scaling") : to_string(c.start));
   j.add("free", r.fit.free_names);
   add_fit_json(j, r, targets, res.modulus);
   j.add("evaluations", r.evaluations)
@@ -356,7 +356,7 @@ ResultRecord result_record(const CalibrationResult& res) {
   const CalibrationOutcome& r = res.outcome;
   ResultRecord rec;
   rec.attributes = {{"feasible", r.feasible ? "true" : "false"},
-                    {"status", r.status},
+                    {"status", to_string(r.status)},
                     {"method", res.config.method}};
   rec.texts = {{"result_json", result_json(res).str()},
                {"result_toml", result_toml(res)},
@@ -386,8 +386,8 @@ std::string result_report(const CalibrationResult& res) {
   std::string s;
   appendf(s, "calibration of %s, constraint %s, method %s\n", targets_text(c, res.targets).c_str(),
           constraint_text(c).c_str(), c.method.c_str());
-  appendf(s, "  feasible         %s (%s): %s\n", r.feasible ? "yes" : "NO", r.status.c_str(),
-          r.reason.c_str());
+  appendf(s, "  feasible         %s (%s): %s\n", r.feasible ? "yes" : "NO",
+          to_string(r.status).c_str(), r.reason.c_str());
   if (!r.fit.parameters.empty()) report_fit(s, res);
   appendf(s,
           "  evaluations      %d forward pairs (start %d, search %d; %d reused from the journal), "

@@ -224,14 +224,14 @@ Start start_phase(Session& s, Objective& a, CalibrationOutcome& out) {
   const CalibrationConfig& c = s.c;
   Start st;
   st.unit = s.space.initial_unit();
-  if (c.method == "scaling" || c.start == "scaling") {
+  if (c.method == "scaling" || c.start == StartRule::Scaling) {
     s.set_phase(c.method == "scaling" ? "scaling" : "start");
     ScalingOptions so;
     so.max_evaluations = c.method == "scaling" ? c.max_evaluations
                                                : std::min(c.start_evaluations, c.max_evaluations);
     so.rel_tolerance = c.rel_tolerance;
     so.secant_min_step = c.secant_min_step;
-    so.paper_guess = c.start != "initial";
+    so.paper_guess = c.start != StartRule::Initial;
     std::string why;
     if (scaling_applicable(s.space, s.targets, &why)) {
       st.sres = scaling_solve(a, so);
@@ -242,7 +242,7 @@ Start start_phase(Session& s, Objective& a, CalibrationOutcome& out) {
       s.log("start: the scaling start does not apply (" + why +
             "); starting from [parameters] initial");
     }
-  } else if (c.start == "paper") {
+  } else if (c.start == StartRule::Paper) {
     out.first_guess = paper_first_guess(s.space, s.targets);
     st.unit = s.space.to_unit(out.first_guess);
   } else {
@@ -329,8 +329,8 @@ void take_point(FitResult& r, const Evaluation& e) {
   r.unit = e.unit;
 }
 
-// The result, with its sensitivity (a one-point fit at the best point, a cache hit: fit()'s
-// own Jacobian, condition number and Gauss-Newton uncertainty).
+// The result, with its sensitivity at the best point (a cache hit): Jacobian, condition number
+// and Gauss-Newton uncertainty.
 void result_phase(Session& s, const FitOptions& fo, const Points& pts, CalibrationOutcome& out) {
   const CalibrationConfig& c = s.c;
   const Evaluation& best = *pts.best;
@@ -345,13 +345,9 @@ void result_phase(Session& s, const FitOptions& fo, const Points& pts, Calibrati
   s.set_phase("sensitivity");
   Objective o(s.f, space_starting_at(s.space, best.unit), s.targets, s.on_run);
   s.prepare(o, pts.seen);
-  // ceres-surrogate evaluates its start first and exactly (BOBYQA would move a start closer
-  // than its first step to a bound); with a budget of one point it stops there.
   FitOptions so = fo;
-  so.method = "ceres-surrogate";
-  so.max_evaluations = 1;
   so.sensitivity = c.sensitivity;
-  FitResult r = fit(o, so);
+  FitResult r = sensitivity_at_start(o, so);
   out.sensitivity_evaluations = o.runs();
   r.evaluations = out.evaluations;
   r.method = c.method;
@@ -378,7 +374,7 @@ void bound_verdict(const Session& s, const Evaluation& best, CalibrationOutcome&
   const double du = -shape / slope;  // Newton step on the ratio error
   if ((at_upper && du > 0) || (at_lower && du < 0)) {
     out.reachable = false;
-    out.status = "unreachable";
+    out.status = Verdict::Unreachable;
     out.reason = "the ratio error " + fmt(100 * shape, "%+.2f") +
                  " % cannot be removed: " + s.space.free_names()[i] + " is at its " +
                  (at_upper ? "upper" : "lower") +
@@ -395,22 +391,25 @@ void verdict(const Session& s, const Start& st, const Points& pts, CalibrationOu
   out.fit.converged = best && within_tolerance(*best, tol);
   out.feasible = out.fit.converged;
   if (!best) {
-    out.status = "failed";
+    out.status = Verdict::Failed;
     out.reason = "no forward run succeeded";
     out.reachable = false;
   } else if (out.feasible) {
-    out.status = "converged";
+    out.status = Verdict::Converged;
     out.reason = converged_reason(s.targets, best->strengths, tol);
-  } else if (c.method == "scaling" || (sres.stop_reason == "unreachable")) {
-    out.status = sres.stop_reason == "converged" ? "max_evaluations" : sres.stop_reason;
+  } else if (c.method == "scaling" || sres.stop_reason == Verdict::Unreachable) {
+    out.status =
+        sres.stop_reason == Verdict::Converged ? Verdict::MaxEvaluations : sres.stop_reason;
     out.reachable = sres.reachable;
     out.step = sres.step;
-    out.reason = !sres.reason.empty() ? sres.reason
-                                      : "not converged (" + sres.stop_reason + ") within " +
-                                            std::to_string(c.max_evaluations) + " evaluations";
+    out.reason = !sres.reason.empty()
+                     ? sres.reason
+                     : "not converged (" + to_string(sres.stop_reason) + ") within " +
+                           std::to_string(c.max_evaluations) + " evaluations";
   } else {
-    out.status = pts.search_reason.find("max_evaluations") != std::string::npos ? "max_evaluations"
-                                                                                : "not_converged";
+    out.status = pts.search_reason.find("max_evaluations") != std::string::npos
+                     ? Verdict::MaxEvaluations
+                     : Verdict::NotConverged;
     out.reason = "not converged: " + pts.search_reason;
     bound_verdict(s, *best, out);
   }
@@ -434,7 +433,7 @@ CalibrationOutcome run_calibration(const CalibrationConfig& c, const Forward& f,
   out.fit.free_names = space.free_names();
   out.fit.residual_names = targets.names();
   if (!out.identifiable) {
-    out.status = "not_identifiable";
+    out.status = Verdict::NotIdentifiable;
     out.reason = out.fit.identifiability;
     return out;
   }

@@ -147,7 +147,13 @@ std::string identifiability_report(const ParameterSpace& space, const Targets& t
   return s;
 }
 
-FitResult fit(Objective& objective, const FitOptions& options) {
+namespace {
+
+// What fit() and sensitivity_at_start() share: the checks, the identifiability verdict, the
+// search (budget max_evaluations; it returns the stop reason), then the best point with its
+// sensitivity and the counts of this call.
+template <class Search>
+FitResult fit_with(Objective& objective, const FitOptions& options, Search&& search) {
   try {
     options.validate();
   } catch (const std::invalid_argument& e) {
@@ -174,12 +180,8 @@ FitResult fit(Objective& objective, const FitOptions& options) {
   if (space.dim() == 0) {
     objective.evaluate({});
     r.stop_reason = "no free parameters: one evaluation";
-  } else if (is_nlopt_method(options.method)) {
-    r.stop_reason = run_nlopt(objective, options);
-  } else if (options.method == "ceres-lm") {
-    r.stop_reason = run_ceres_lm(objective, options);
   } else {
-    r.stop_reason = run_ceres_surrogate(objective, options);
+    r.stop_reason = search();
   }
 
   if (const auto best =
@@ -204,6 +206,25 @@ FitResult fit(Objective& objective, const FitOptions& options) {
   r.failures = objective.failures() - failures0;
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return r;
+}
+
+}  // namespace
+
+FitResult fit(Objective& objective, const FitOptions& options) {
+  return fit_with(objective, options, [&] {
+    if (is_nlopt_method(options.method)) return run_nlopt(objective, options);
+    if (options.method == "ceres-lm") return run_ceres_lm(objective, options);
+    return run_ceres_surrogate(objective, options);
+  });
+}
+
+FitResult sensitivity_at_start(Objective& objective, const FitOptions& options) {
+  FitOptions one = options;
+  one.max_evaluations = 1;
+  return fit_with(objective, one, [&] {
+    objective.evaluate(objective.space().initial_unit());
+    return std::string("the start point, no search");
+  });
 }
 
 }  // namespace cal

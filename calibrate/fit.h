@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "calibrate/method_defaults.h"
 #include "calibrate/objective.h"
 #include "calibrate/parameters.h"
 
@@ -20,20 +21,22 @@ struct FitOptions {
   // population as one batch, global_share of the budget, then bobyqa from its best members in
   // turn); ceres-lm (Levenberg-Marquardt on
   // difference Jacobians); ceres-surrogate (LM steps on a fitted linear model, fewer runs).
+  // The defaults are a calibration's (calibrate/method_defaults.h).
   std::string method = "bobyqa";
-  int max_evaluations = 60;      // distinct points visited (forward runs + reused journal points)
-  double rel_tolerance = 0.005;  // converged when every residual |r_i| < this
+  // Distinct points visited (forward runs + reused journal points).
+  int max_evaluations = method_defaults::kMaxEvaluations;
+  double rel_tolerance = method_defaults::kRelTolerance;  // converged: every |r_i| below this
   // Central-difference step in the unit box. A DEM's response jumps at each bond break, so
   // the step must straddle many jumps (Ceres' default 1e-6 relative step sees only plateaus).
-  double fd_step = 0.03;
-  int threads = 2;    // forward runs side by side (difference stencils, sensitivity)
-  unsigned seed = 1;  // stochastic global methods (crs2, isres, esch)
+  double fd_step = method_defaults::kFdStep;
+  int threads = method_defaults::kThreads;  // forward runs side by side (stencils, sensitivity)
+  unsigned seed = method_defaults::kSeed;   // stochastic global methods (crs2, isres, esch)
 
-  double initial_step = 0.15;  // local NLopt methods' first step in the unit box
-  double global_share = 0.6;   // global methods: share of max_evaluations before the polish
-  int restarts = 3;            // local NLopt methods: restarts from the best after a natural stop
-  double scatter = 0.1;        // relative 1-sigma scatter of the targets, for parameter_sigma
-  bool sensitivity = true;     // Jacobian at the best point (up to 2k runs beyond the budget)
+  double initial_step = method_defaults::kInitialStep;  // local NLopt methods' first step
+  double global_share = method_defaults::kGlobalShare;  // global methods: share before polish
+  int restarts = method_defaults::kRestarts;   // local NLopt methods: restarts after a natural stop
+  double scatter = method_defaults::kScatter;  // relative 1-sigma of the targets, for sigma
+  bool sensitivity = true;  // Jacobian at the best point (up to 2k runs beyond the budget)
   bool allow_underdetermined = false;  // run even when the identifiability check fails
 
   void validate() const;  // throws std::invalid_argument saying what is wrong
@@ -85,5 +88,10 @@ struct FitResult {
 // unidentifiable problem returns at once with identifiable = false and no run made (unless
 // allow_underdetermined). Sets the objective's budget to max_evaluations.
 FitResult fit(Objective& objective, const FitOptions& options);
+
+// No search: the start of the objective's space (initial_unit(), a cache hit where the point
+// was run) as the result, with its sensitivity when options.sensitivity (Jacobian, singular
+// values, Gauss-Newton uncertainty; the stencil's runs are beyond any budget). Checks as fit().
+FitResult sensitivity_at_start(Objective& objective, const FitOptions& options);
 
 }  // namespace cal

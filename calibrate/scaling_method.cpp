@@ -338,12 +338,12 @@ class ScalingSolver {
   // One iteration; the result when it ends the solve.
   std::optional<ScalingResult> iterate(int iter);
 
-  ScalingResult finish(const std::string& stop, const std::string& reason) {
+  ScalingResult finish(Verdict stop, const std::string& reason) {
     res_.stop_reason = stop;
     if (!reason.empty()) res_.reason = reason;
     res_.best = objective_.best();
     res_.converged = res_.best && within_tolerance(*res_.best, tol_);
-    if (res_.converged) res_.stop_reason = "converged";
+    if (res_.converged) res_.stop_reason = Verdict::Converged;
     res_.runs = objective_.runs() - runs0_;
     return res_;
   }
@@ -411,8 +411,8 @@ std::optional<ScalingResult> ScalingSolver::iterate(int iter) {
   if (progress_) progress_(e, note_);
   if (cached && objective_.visited() == known && iter > 0 && !done_.empty() &&
       e.point == done_.back().e.point)
-    return finish("stalled", "the iteration proposed the same point twice (noise floor)");
-  if (e.ok && within_tolerance(e, tol_)) return finish("converged", "");
+    return finish(Verdict::Stalled, "the iteration proposed the same point twice (noise floor)");
+  if (e.ok && within_tolerance(e, tol_)) return finish(Verdict::Converged, "");
   if (!e.ok) return retreat(e);
   consecutive_failures_ = 0;
   accept(e);
@@ -430,7 +430,7 @@ std::optional<ScalingResult> ScalingSolver::iterate(int iter) {
 // A failed run: step back halfway towards the last good point.
 std::optional<ScalingResult> ScalingSolver::retreat(const Evaluation& e) {
   if (++consecutive_failures_ > 3 || done_.empty())
-    return finish("failed", "forward runs failed near the iterate: " + e.strengths.message);
+    return finish(Verdict::Failed, "forward runs failed near the iterate: " + e.strengths.message);
   next_lsn_ = 0.5 * (next_lsn_ + center_.log_sn);
   if (s_.i_t >= 0) next_t_ = 0.5 * (next_t_ + center_.t);
   note_ = "retreat after a failed run";
@@ -530,7 +530,7 @@ std::optional<ScalingResult> ScalingSolver::shape_step(const Slope& sl, double& 
       if (std::min(std::abs(sa), std::abs(sb)) > limit) {
         res_.reachable = false;
         res_.step = make_step(s_, *a, *b);
-        return finish("discontinuous",
+        return finish(Verdict::Discontinuous,
                       step_reason(space_, s_, objective_.targets(), *res_.step, limit,
                                   options_.bracket_min_width, objective_.best(), tol_));
       }
@@ -592,7 +592,7 @@ std::optional<ScalingResult> ScalingSolver::advance(double dlsn, double t_new, b
     ++stuck_;
     res_.reachable = false;
     res_.reason = out_of_reach_reason();
-    if (std::abs(dlsn) < 0.25 * tol_ || stuck_ >= 3) return finish("unreachable", "");
+    if (std::abs(dlsn) < 0.25 * tol_ || stuck_ >= 3) return finish(Verdict::Unreachable, "");
   } else {
     stuck_ = 0;
     res_.reachable = true;
@@ -601,7 +601,7 @@ std::optional<ScalingResult> ScalingSolver::advance(double dlsn, double t_new, b
   next_lsn_ = s_.i_sn >= 0 ? std::clamp(center_.log_sn + dlsn, lsn_lo_, lsn_hi_) : center_.log_sn;
   next_t_ = t_new;
   if (!(s_.i_t >= 0) && std::abs(dlsn) < 1e-12)
-    return finish("stalled", "no step left (the remaining residual is not reducible)");
+    return finish(Verdict::Stalled, "no step left (the remaining residual is not reducible)");
   return std::nullopt;
 }
 
@@ -613,9 +613,9 @@ ScalingResult scaling_solve(Objective& objective, const ScalingOptions& options,
   try {
     for (int iter = 0; iter < 4 * options.max_evaluations + 8; ++iter)
       if (auto r = z.iterate(iter)) return *r;
-    return z.finish("stalled", "iteration limit");
+    return z.finish(Verdict::Stalled, "iteration limit");
   } catch (const BudgetExhausted&) {
-    return z.finish("max_evaluations", z.reason());
+    return z.finish(Verdict::MaxEvaluations, z.reason());
   }
 }
 

@@ -27,6 +27,8 @@
 #include <optional>
 #include <string>
 
+#include "calibrate/choices.h"
+#include "calibrate/method_defaults.h"
 #include "calibrate/objective.h"
 #include "calibrate/parameters.h"
 
@@ -48,11 +50,14 @@ Point paper_first_guess(const ParameterSpace& space, const Targets& targets);
 bool scaling_applicable(const ParameterSpace& space, const Targets& targets, std::string* why);
 
 struct ScalingOptions {
-  int max_evaluations = 20;       // forward points (each a compression and bending pair)
-  double rel_tolerance = 0.01;    // converged when every weighted relative residual is below
-  double secant_min_step = 0.02;  // shortest unit-box step in t that estimates a slope
-  double probe_step = 0.1;        // unit-box step in t when no slope is known (alpha)
-  bool paper_guess = true;        // start from Eqs. 12-14; false: from the space's initial
+  // Forward points (each a compression and bending pair); the defaults are a calibration's.
+  int max_evaluations = method_defaults::kMaxEvaluations;
+  // Converged when every weighted relative residual is below this.
+  double rel_tolerance = method_defaults::kRelTolerance;
+  // Shortest unit-box step in t that estimates a slope.
+  double secant_min_step = method_defaults::kSecantMinStep;
+  double probe_step = 0.1;  // unit-box step in t when no slope is known (alpha)
+  bool paper_guess = true;  // start from Eqs. 12-14; false: from the space's initial
   // A bracket on the shape residual narrower than this (unit box of t) whose two ends both
   // miss the target by more than the tolerance allows (the ratio by more than 2 x tol, which
   // sigma_n^b cannot split into two errors below tol) is a step of the lattice's cascade, not
@@ -76,13 +81,13 @@ struct ShapeStep {
 struct ScalingResult {
   bool converged = false;
   bool reachable = true;  // false: the ratio lies beyond what t reaches within its bounds
-  // converged | max_evaluations | unreachable | discontinuous | failed | stalled
-  std::string stop_reason;
+  // Converged, MaxEvaluations, Unreachable, Discontinuous, Failed or Stalled.
+  Verdict stop_reason = Verdict::Failed;
   std::string reason;  // a sentence for people (why unreachable, what is nearest)
   Point first_guess;
   std::optional<Evaluation> best;  // the objective's best point
   int runs = 0;                    // forward runs made
-  std::optional<ShapeStep> step;   // set with stop_reason "discontinuous"
+  std::optional<ShapeStep> step;   // set with stop_reason Discontinuous
 };
 
 // Called after each iteration's evaluation (progress lines).

@@ -80,24 +80,24 @@ TEST(DemForward, OneSectionRuleReachesBothScenes) {
 // random packing; a constraint given explicitly is kept; the space follows.
 TEST(CalibrationConfig, AutoConstraintFollowsThePacking) {
   cal::CalibrationConfig lattice = small_config();
-  ASSERT_EQ(lattice.fix, "auto");
+  ASSERT_EQ(lattice.fix, cal::Fix::Auto);
   cal::resolve_constraint(lattice);
-  EXPECT_EQ(lattice.fix, "alpha");
+  EXPECT_EQ(lattice.fix, cal::Fix::Alpha);
   EXPECT_EQ(lattice.fix_value, 1.0);
 
   cal::CalibrationConfig random = small_config();
   random.set.push_back("bending.lattice=random");
   cal::resolve_constraint(random);
-  EXPECT_EQ(random.fix, "mu_b");
+  EXPECT_EQ(random.fix, cal::Fix::MuB);
   EXPECT_EQ(random.fix_value, 0.0);
   const cal::ParameterSpace space = cal::make_space(random);
   EXPECT_EQ(space.free_names(), (std::vector<std::string>{"sigma_n_MPa", "alpha"}));
 
   cal::CalibrationConfig given = small_config();
   given.set.push_back("compression.lattice=random");
-  given.fix = "alpha", given.fix_value = 0.8;
+  given.fix = cal::Fix::Alpha, given.fix_value = 0.8;
   cal::resolve_constraint(given);
-  EXPECT_EQ(given.fix, "alpha");
+  EXPECT_EQ(given.fix, cal::Fix::Alpha);
   EXPECT_EQ(given.fix_value, 0.8);
 
   // Unresolved (a forward of the user's, no packing): the lattice default.
@@ -211,7 +211,7 @@ TEST(Twin, ScalingRecoversKnownParameters) {
   c.sigma_f_MPa = truth_strengths().sigma_f_MPa;
   c.method = "scaling";
   const cal::CalibrationOutcome r = cal::run_calibration(c, small_forward(), nullptr);
-  ASSERT_TRUE(r.feasible) << r.status << ": " << r.reason;
+  ASSERT_TRUE(r.feasible) << cal::to_string(r.status) << ": " << r.reason;
   EXPECT_LE(r.evaluations, 12);
   // The staircase of a small lattice allows more than one point within 1 %: the recovered
   // parameters are close to the truth, not equal.
@@ -230,10 +230,10 @@ TEST(Twin, OptimiserFromThePhysicsStartRecoversThem) {
   c.sigma_c_MPa = truth_strengths().sigma_c_MPa;
   c.sigma_f_MPa = truth_strengths().sigma_f_MPa;
   c.method = "ceres-surrogate";
-  c.start = "scaling";
+  c.start = cal::StartRule::Scaling;
   c.max_evaluations = 20;
   const cal::CalibrationOutcome r = cal::run_calibration(c, small_forward(), nullptr);
-  ASSERT_TRUE(r.feasible) << r.status << ": " << r.reason;
+  ASSERT_TRUE(r.feasible) << cal::to_string(r.status) << ": " << r.reason;
   EXPECT_EQ(r.start_evaluations, std::min(c.start_evaluations, r.evaluations));
   EXPECT_NEAR(r.fit.point.sigma_n_MPa, kTruth.sigma_n_MPa, 0.05 * kTruth.sigma_n_MPa);
   EXPECT_NEAR(r.fit.point.mu_b, kTruth.mu_b, 0.05);
@@ -250,7 +250,7 @@ TEST(Unreachable, RatioBelowTheModelsMinimumIsReportedWithTheNearestPoint) {
   const cal::CalibrationOutcome r = cal::run_calibration(c, small_forward(), nullptr);
   EXPECT_FALSE(r.feasible);
   EXPECT_FALSE(r.reachable);
-  EXPECT_EQ(r.status, "unreachable") << r.reason;
+  EXPECT_EQ(r.status, cal::Verdict::Unreachable) << r.reason;
   EXPECT_NE(r.reason.find("out of reach"), std::string::npos) << r.reason;
   EXPECT_NE(r.reason.find("lower"), std::string::npos) << r.reason;
   // The nearest reachable point: mu_b at its lower bound, sigma_n splitting the two errors.
@@ -368,9 +368,9 @@ TEST(CalibrationFile, SeedJitterDefaultIsTheSameEverywhere) {
 TEST(Identifiability, ThreeFreeParametersAreRefusedBeforeAnyRun) {
   cal::CalibrationConfig c = small_config();
   c.dataset = "bohai-mean";
-  c.fix = "none";
+  c.fix = cal::Fix::None;
   const cal::CalibrationOutcome r = cal::run_calibration(c, small_forward(), nullptr);
-  EXPECT_EQ(r.status, "not_identifiable");
+  EXPECT_EQ(r.status, cal::Verdict::NotIdentifiable);
   EXPECT_FALSE(r.identifiable);
   EXPECT_EQ(r.evaluations, 0);
   EXPECT_NE(r.reason.find("NOT IDENTIFIABLE"), std::string::npos) << r.reason;

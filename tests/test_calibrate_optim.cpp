@@ -40,6 +40,16 @@ using cal::Point;
 using cal::Strengths;
 using cal::Targets;
 
+// The options these tests were written for: a budget of 60 points, tolerance 0.005 and a
+// difference step of 0.03, tighter than a calibration's defaults.
+FitOptions optim_options() {
+  FitOptions o;
+  o.max_evaluations = 60;
+  o.rel_tolerance = 0.005;
+  o.fd_step = 0.03;
+  return o;
+}
+
 double g(double alpha) {
   return 0.6 + 0.4 * alpha / (0.5 + alpha);
 }
@@ -151,7 +161,7 @@ TEST(FitOptions, ValidateRejectsBadOptions) {
   std::string e;
   EXPECT_TRUE((e = rejection(FitOptions{})).empty()) << e;
   auto bad = [&](auto change) {
-    FitOptions o;
+    FitOptions o = optim_options();
     change(o);
     return !(e = rejection(o)).empty();
   };
@@ -167,7 +177,7 @@ TEST(FitOptions, ValidateRejectsBadOptions) {
   // fit() refuses them before any run.
   Recorder rec;
   Objective obj(rec.forward(), two_free(), truth_targets());
-  FitOptions o;
+  FitOptions o = optim_options();
   o.fd_step = -1;
   EXPECT_THROW(cal::fit(obj, o), std::invalid_argument);
   EXPECT_EQ(rec.calls, 0);
@@ -217,7 +227,7 @@ class EveryMethod : public ::testing::TestWithParam<std::string> {};
 TEST_P(EveryMethod, FindsKnownOptimumWithinBounds) {
   Recorder rec;
   Objective obj(rec.forward(), two_free(), truth_targets());
-  FitOptions o;  // the default budget, 60 runs (global methods: 36 search + 24 polish)
+  FitOptions o = optim_options();  // a budget of 60 runs (global methods: 36 search + 24 polish)
   o.method = GetParam();
   const FitResult r = cal::fit(obj, o);
   expect_optimum(r);
@@ -239,7 +249,7 @@ INSTANTIATE_TEST_SUITE_P(Calibrate, EveryMethod, ::testing::ValuesIn(cal::fit_me
 TEST(Sensitivity, JacobianAndUncertaintyAtTheOptimum) {
   Recorder rec;
   Objective obj(rec.forward(), two_free(), truth_targets());
-  const FitResult r = cal::fit(obj, FitOptions{});
+  const FitResult r = cal::fit(obj, optim_options());
   ASSERT_TRUE(r.converged) << r.stop_reason;
   ASSERT_EQ(r.jacobian.rows(), 2);
   ASSERT_EQ(r.jacobian.cols(), 2);
@@ -263,7 +273,7 @@ TEST(Jumpy, DifferenceStepMustStraddleTheJumps) {
   Recorder rec;
   rec.model = jumpy;
   Objective wide(rec.forward(), two_free(), truth_targets());
-  FitOptions o;
+  FitOptions o = optim_options();
   o.method = "ceres-lm";
   o.max_evaluations = 100;
   const FitResult good = cal::fit(wide, o);
@@ -279,7 +289,7 @@ TEST(Jumpy, DifferenceStepMustStraddleTheJumps) {
   // The derivative-free methods and the surrogate cope with the staircase as it is.
   for (const std::string method : {"bobyqa", "cobyla", "ceres-surrogate"}) {
     Objective dfo(rec.forward(), two_free(), truth_targets());
-    FitOptions b;
+    FitOptions b = optim_options();
     b.method = method;
     expect_optimum(cal::fit(dfo, b), 0.02, 0.02);
   }
@@ -297,7 +307,7 @@ TEST(FailedRuns, AreRejectedAndTheFitStillConverges) {
     Recorder rec;
     rec.model = fails_in_corner;
     Objective obj(rec.forward(), two_free(), truth_targets());
-    FitOptions o;
+    FitOptions o = optim_options();
     o.method = method;
     const FitResult r = cal::fit(obj, o);
     expect_optimum(r);
@@ -322,7 +332,7 @@ TEST(FailedRuns, AreRejectedAndTheFitStillConverges) {
                     {"mu_b", 0.0, 0.3, 0.29, false, false, 0}});
   for (const std::string method : {"ceres-lm", "ceres-surrogate"}) {
     Objective obj(rec.forward(), s, truth_targets());
-    FitOptions o;
+    FitOptions o = optim_options();
     o.method = method;
     const FitResult r = cal::fit(obj, o);
     expect_optimum(r);
@@ -337,7 +347,7 @@ TEST(FailedRuns, EveryPointFailingStopsCleanly) {
     Recorder rec;
     rec.model = [](const Point&) { return Strengths{false, "diverged"}; };
     Objective obj(rec.forward(), two_free(), truth_targets());
-    FitOptions o;
+    FitOptions o = optim_options();
     o.method = method;
     const FitResult r = cal::fit(obj, o);
     EXPECT_FALSE(r.converged);
@@ -351,7 +361,7 @@ TEST(FailedRuns, EveryPointFailingStopsCleanly) {
 // trajectory from the cache and runs nothing; half a journal saves half the runs.
 TEST(Resume, PreloadedJournalIsReused) {
   for (const std::string method : {"bobyqa", "cobyla", "ceres-lm", "ceres-surrogate", "crs2"}) {
-    FitOptions o;
+    FitOptions o = optim_options();
     o.method = method;
     o.max_evaluations = 200;
     std::vector<Evaluation> journal;
@@ -394,14 +404,14 @@ TEST(Identifiability, ThreeUnknownsTwoTargetsIsRefusedBeforeAnyRun) {
 
   Recorder rec;
   Objective obj(rec.forward(), three, truth_targets());
-  const FitResult r = cal::fit(obj, FitOptions{});
+  const FitResult r = cal::fit(obj, optim_options());
   EXPECT_FALSE(r.identifiable);
   EXPECT_FALSE(r.converged);
   EXPECT_EQ(rec.calls, 0);
   EXPECT_EQ(r.evaluations, 0);
 
   // Allowed anyway, the sensitivity shows the rank deficiency: 2 x 3 Jacobian.
-  FitOptions o;
+  FitOptions o = optim_options();
   o.allow_underdetermined = true;
   o.method = "ceres-lm";
   const FitResult u = cal::fit(obj, o);
@@ -432,7 +442,7 @@ TEST(Unreachable, RatioBelowTheModelsMinimum) {
        {"bobyqa", "cobyla", "neldermead", "direct-l", "ceres-lm", "ceres-surrogate"}) {
     Recorder rec;
     Objective obj(rec.forward(), s, t);
-    FitOptions o;
+    FitOptions o = optim_options();
     o.method = method;
     const FitResult r = cal::fit(obj, o);
     EXPECT_FALSE(r.converged) << method;
@@ -448,7 +458,7 @@ TEST(Budget, StopsAtMaxEvaluations) {
   for (const std::string method : {"bobyqa", "direct-l", "ceres-lm", "ceres-surrogate"}) {
     Recorder rec;
     Objective obj(rec.forward(), two_free(), truth_targets());
-    FitOptions o;
+    FitOptions o = optim_options();
     o.method = method;
     o.max_evaluations = 7;
     o.sensitivity = false;
@@ -465,7 +475,7 @@ TEST(Threads, SameAnswerForAnyWorkerCount) {
   for (int i = 0; i < 2; ++i) {
     Recorder rec;
     Objective obj(rec.forward(), two_free(), truth_targets());
-    FitOptions o;
+    FitOptions o = optim_options();
     o.method = "ceres-lm";
     o.threads = i == 0 ? 1 : 4;
     r[i] = cal::fit(obj, o);
@@ -526,7 +536,7 @@ TEST(ScalingStep, ACollapsedBracketAcrossTheTargetIsReportedNotCrossedForever) {
   const cal::ScalingResult r = cal::scaling_solve(obj, o);
   EXPECT_FALSE(r.converged);
   EXPECT_FALSE(r.reachable);
-  EXPECT_EQ(r.stop_reason, "discontinuous") << r.reason;
+  EXPECT_EQ(r.stop_reason, cal::Verdict::Discontinuous) << r.reason;
   EXPECT_LT(r.runs, 20) << "the budget was spent crossing the step";
   ASSERT_TRUE(r.step.has_value());
   EXPECT_EQ(r.step->parameter, "mu_b");
@@ -561,11 +571,11 @@ TEST(ScalingStep, AStepWhoseUpperSideIsWithinReachIsNotReported) {
   cal::ScalingOptions o;
   o.max_evaluations = 30;
   const cal::ScalingResult r = cal::scaling_solve(obj, o);
-  EXPECT_NE(r.stop_reason, "discontinuous") << r.reason;
+  EXPECT_NE(r.stop_reason, cal::Verdict::Discontinuous) << r.reason;
   EXPECT_FALSE(r.step.has_value());
   EXPECT_TRUE(r.reachable);
-  std::printf("[ step     ] within reach: %s after %d points (%s)\n", r.stop_reason.c_str(), r.runs,
-              r.reason.c_str());
+  std::printf("[ step     ] within reach: %s after %d points (%s)\n",
+              cal::to_string(r.stop_reason).c_str(), r.runs, r.reason.c_str());
 }
 
 // A steep but continuous ramp (9 % over mu_b 0.004, four times the collapse width) holds a
@@ -578,8 +588,8 @@ TEST(ScalingStep, ASteepRampIsNotAStep) {
   cal::ScalingOptions o;
   o.max_evaluations = 30;
   const cal::ScalingResult r = cal::scaling_solve(obj, o);
-  EXPECT_TRUE(r.converged) << r.stop_reason << ": " << r.reason;
-  EXPECT_NE(r.stop_reason, "discontinuous");
+  EXPECT_TRUE(r.converged) << cal::to_string(r.stop_reason) << ": " << r.reason;
+  EXPECT_NE(r.stop_reason, cal::Verdict::Discontinuous);
 }
 
 // The verdict of a fit says which errors it covers: the targets', not the implied ratio's, and
@@ -649,8 +659,8 @@ TEST(CalibrationResult, LibraryCallReturnsTheOutcomeAndItsDocuments) {
   Recorder rec;
   const cal::CalibrationResult r = cal::calibrate(c, rec.forward(), nullptr);
   const cal::CalibrationOutcome& o = r.outcome;
-  ASSERT_TRUE(o.feasible) << o.status << ": " << o.reason;
-  EXPECT_EQ(o.status, "converged");
+  ASSERT_TRUE(o.feasible) << cal::to_string(o.status) << ": " << o.reason;
+  EXPECT_EQ(o.status, cal::Verdict::Converged);
   EXPECT_NEAR(o.fit.point.sigma_n_MPa, kSigmaN, 0.01 * kSigmaN);
   EXPECT_NEAR(o.fit.point.mu_b, kMuB, 0.01);
   EXPECT_EQ(o.fit.point.alpha(), 1.0);

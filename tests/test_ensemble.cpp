@@ -210,6 +210,8 @@ TEST(NoiseAwareStop, TheOptimiserDoesNotChaseTheNoise) {
     cal::Objective with_noise(noisy(0.03), sigma_n_only(), t);
     cal::Objective without(noisy(0.0), sigma_n_only(), t);
     cal::FitOptions o;
+    o.max_evaluations = 60;  // the budget and step this test was written for
+    o.fd_step = 0.03;
     o.method = method;
     o.rel_tolerance = 0.001;
     o.sensitivity = false;

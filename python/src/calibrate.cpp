@@ -56,7 +56,7 @@ Loaded load_calibration(const py::handle& config, const py::dict& settings,
     c.validate();
     c.file = file;
     Loaded out{c, std::nullopt};
-    if (c.fix == "auto") {
+    if (c.fix == cal::Fix::Auto) {
       out.forward.emplace(cal::make_forward(c));
       cal::resolve_constraint(out.c, *out.forward);
     }
@@ -204,18 +204,18 @@ py::dict outcome_dict(const cal::CalibrationConfig& c, const cal::Targets& targe
                       const cal::CalibrationOutcome& r, bool custom_forward) {
   py::dict j;
   j["feasible"] = r.feasible;
-  j["status"] = r.status;
+  j["status"] = cal::to_string(r.status);
   j["reason"] = r.reason;
   j["converged"] = r.fit.converged;
   j["reachable"] = r.reachable;
   j["identifiable"] = r.identifiable;
   j["targets"] = targets_dict(c, targets);
   py::dict k;
-  k["fix"] = c.fix;
-  if (c.fix != "none") k["value"] = c.fix_value;
+  k["fix"] = cal::to_string(c.fix);
+  if (c.fix != cal::Fix::None) k["value"] = c.fix_value;
   j["constraint"] = k;
   j["method"] = c.method;
-  j["start"] = c.method == "scaling" ? std::string("paper+scaling") : c.start;
+  j["start"] = c.method == "scaling" ? std::string("paper+scaling") : cal::to_string(c.start);
   j["free"] = r.fit.free_names;
   const bool fitted = !r.fit.parameters.empty();
   j["parameters"] = fitted ? point_dict(r.fit.point) : py::dict();
@@ -363,8 +363,9 @@ py::dict calibrate(const py::object& config, const py::dict& settings, const py:
   if (journal) {
     d["out"] = journal->path();
     cal::ResultRecord rec;
-    rec.attributes = {
-        {"feasible", r.feasible ? "true" : "false"}, {"status", r.status}, {"method", c.method}};
+    rec.attributes = {{"feasible", r.feasible ? "true" : "false"},
+                      {"status", cal::to_string(r.status)},
+                      {"method", c.method}};
     rec.texts = {{"result_toml", d["result_toml"].cast<std::string>()},
                  {"identifiability", r.fit.identifiability}};
     if (!r.fit.parameters.empty()) {
@@ -417,14 +418,14 @@ py::dict invert(const py::object& pairs, const py::object& config, const py::dic
                 const py::object& log) {
   const Loaded loaded = load_calibration(config, settings, "invert: ");
   const cal::CalibrationConfig& c = loaded.c;
-  if (c.fix == "none")
+  if (c.fix == cal::Fix::None)
     throw Failure(kBadInput,
                   "invert: a pair (sigma_c, sigma_f) fixes two unknowns: give --constraint "
                   "alpha=V or mu_b=V");
   const std::vector<cal::MeasuredPair> measured = pairs_of(pairs);
   // The options as `icedem invert` maps its flags (apps/cmd_invert.cpp).
   cal::InvertOptions o;
-  o.shape = c.fix == "alpha" ? "mu_b" : "alpha";
+  o.shape = c.fix == cal::Fix::Alpha ? "mu_b" : "alpha";
   o.fixed_value = c.fix_value;
   const cal::ParamEntry& range = o.shape == "mu_b" ? c.mu_b : c.alpha;
   o.lower = range.lower, o.upper = range.upper;
@@ -463,7 +464,7 @@ py::dict invert(const py::object& pairs, const py::object& config, const py::dic
 
   py::dict table;
   table["parameter"] = o.shape;
-  table["fixed"] = c.fix;
+  table["fixed"] = cal::to_string(c.fix);
   table["fixed_value"] = o.fixed_value;
   table["sigma_n_ref_MPa"] = rep.table.sigma_n_ref;
   table["t"] = py::array(py::cast(rep.table.t));
