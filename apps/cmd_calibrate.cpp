@@ -20,6 +20,7 @@
 #include "calibrate/calibration_config.h"
 #include "calibrate/calibration_result.h"
 #include "calibrate/modulus_fit.h"
+#include "calibrate/report_text.h"
 #include "datasets/errors.h"
 #include "datasets/ice_targets.h"
 #include "io/json.h"
@@ -64,13 +65,6 @@ struct CalibrateArgs {
   bool print_config = false;
   RankOptions ranks;  // under mpirun
 };
-
-std::string fmt(double v, const char* f = "%.4g") {
-  if (!std::isfinite(v)) return "-";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, f, v);
-  return buf;
-}
 
 // "a (default), b, c": the choices with the default marked, for the help.
 std::string names_with_default(const std::vector<std::string>& names, const std::string& def) {
@@ -164,45 +158,41 @@ struct Problem {
   std::optional<cal::ModulusFit> modulus;  // targets.modulus_GPa: the particle E fitted first
 };
 
+// An io::ConfigError from the files is bad input (apps/exit_codes.h).
 void load_problem(const CalibrateArgs& a, Problem& p) {
   cal::CalibrationConfig& c = p.c;
+  c = resolve_config(a);
+  // The scene files are parsed once, as soon as something needs them: "auto" is resolved on
+  // their packings, after every scene override is in.
+  const auto forward = [&]() -> const cal::DemForward& {
+    if (!p.forward) p.forward.emplace(cal::make_forward(c));
+    return *p.forward;
+  };
+  if (c.fix == cal::Fix::Auto) cal::resolve_constraint(c, forward());
+  p.targets = cal::make_targets(c);
   try {
-    c = resolve_config(a);
-    // The scene files are parsed once, as soon as something needs them: "auto" is resolved on
-    // their packings, after every scene override is in.
-    const auto forward = [&]() -> const cal::DemForward& {
-      if (!p.forward) p.forward.emplace(cal::make_forward(c));
-      return *p.forward;
-    };
-    if (c.fix == cal::Fix::Auto) cal::resolve_constraint(c, forward());
-    p.targets = cal::make_targets(c);
-    try {
-      p.targets.validate();
-    } catch (const std::invalid_argument&) {
-      throw Exit(
-          kExitBadInput,
-          "calibrate: no targets: give a file with [targets], --target bohai-mean|bohai-max, "
-          "--sigma-c/--sigma-f/--ratio or --ice");
-    }
-    p.space = cal::make_space(c);
-    try {
-      p.space.validate();
-    } catch (const std::invalid_argument& e) {
-      throw io::ConfigError(c.file.empty() ? "calibration" : c.file, "parameters", e.what());
-    }
-    if (c.modulus_GPa > 0) {
-      // Every rank fits the same E (deterministic runs); rank 0 says so.
-      const bool speak = !a.quiet && parallel::launched_rank() <= 0;
-      p.modulus = cal::fit_particle_modulus(c, forward(), [&](const std::string& line) {
-        if (speak) std::fprintf(stderr, "calibrate: %s\n", line.c_str());
-      });
-      // The bases again, with the fitted E in c.set where `reproduce` prints it.
-      p.forward.emplace(cal::make_forward(c));
-    }
-    forward();
-  } catch (const io::ConfigError& e) {
-    throw Exit(kExitBadInput, e.what());
+    p.targets.validate();
+  } catch (const std::invalid_argument&) {
+    throw Exit(kExitBadInput,
+               "calibrate: no targets: give a file with [targets], --target bohai-mean|bohai-max, "
+               "--sigma-c/--sigma-f/--ratio or --ice");
   }
+  p.space = cal::make_space(c);
+  try {
+    p.space.validate();
+  } catch (const std::invalid_argument& e) {
+    throw io::ConfigError(c.file.empty() ? "calibration" : c.file, "parameters", e.what());
+  }
+  if (c.modulus_GPa > 0) {
+    // Every rank fits the same E (deterministic runs); rank 0 says so.
+    const bool speak = !a.quiet && parallel::launched_rank() <= 0;
+    p.modulus = cal::fit_particle_modulus(c, forward(), [&](const std::string& line) {
+      if (speak) std::fprintf(stderr, "calibrate: %s\n", line.c_str());
+    });
+    // The bases again, with the fitted E in c.set where `reproduce` prints it.
+    p.forward.emplace(cal::make_forward(c));
+  }
+  forward();
 }
 
 // The default result file, named after what it holds, so that calibrations of other targets never
@@ -213,13 +203,13 @@ void load_problem(const CalibrateArgs& a, Problem& p) {
 std::string default_result_stem(const cal::CalibrationConfig& c) {
   std::string name = "calibration";
   if (!c.dataset.empty()) name += "_" + c.dataset;
-  if (c.sigma_c_MPa > 0) name += "_sigma_c" + fmt(c.sigma_c_MPa, "%g");
-  if (c.sigma_f_MPa > 0) name += "_sigma_f" + fmt(c.sigma_f_MPa, "%g");
-  if (c.ratio > 0) name += "_ratio" + fmt(c.ratio, "%g");
-  if (c.modulus_GPa > 0) name += "_modulus" + fmt(c.modulus_GPa, "%g");
+  if (c.sigma_c_MPa > 0) name += "_sigma_c" + cal::shown(c.sigma_c_MPa, "%g");
+  if (c.sigma_f_MPa > 0) name += "_sigma_f" + cal::shown(c.sigma_f_MPa, "%g");
+  if (c.ratio > 0) name += "_ratio" + cal::shown(c.ratio, "%g");
+  if (c.modulus_GPa > 0) name += "_modulus" + cal::shown(c.modulus_GPa, "%g");
   if (c.fix == cal::Fix::None) return name + "_free";
   if (c.fix == cal::Fix::Alpha && c.fix_value == 1.0) return name;
-  return name + "_" + cal::to_string(c.fix) + fmt(c.fix_value, "%g");
+  return name + "_" + cal::to_string(c.fix) + cal::shown(c.fix_value, "%g");
 }
 
 // Opens the journal: --out, or the default name. A default name that already holds another
@@ -267,12 +257,9 @@ void solve(const CalibrateArgs& a, Problem& p, const cal::BatchExecutor& executo
     if (!a.quiet) std::fprintf(stderr, "calibrate: %s\n", line.c_str());
   };
   const std::unique_ptr<cal::JournalFile> journal = open_journal(a, p, log);
-  cal::CalibrationResult result;
-  try {
-    result = cal::calibrate(p.c, *p.forward, journal.get(), a.validate, log, executor);
-  } catch (const io::ConfigError& e) {
-    throw Exit(kExitBadInput, e.what());
-  }
+  // An io::ConfigError is bad input (apps/exit_codes.h).
+  cal::CalibrationResult result =
+      cal::calibrate(p.c, *p.forward, journal.get(), a.validate, log, executor);
   if (p.modulus) {
     cal::add_modulus_verdict(*p.modulus, result.outcome);
     result.modulus = p.modulus;
@@ -300,14 +287,11 @@ void solve(const CalibrateArgs& a, Problem& p, const cal::BatchExecutor& executo
 }
 
 void print_config(const CalibrateArgs& a) {
-  // The resolved calibration file (every key, its value and a comment), nothing run.
-  try {
-    cal::CalibrationConfig c = resolve_config(a);
-    cal::resolve_constraint(c);  // "auto" after every scene override is in
-    std::fputs(cal::to_toml(c).c_str(), stdout);
-  } catch (const io::ConfigError& e) {
-    throw Exit(kExitBadInput, e.what());
-  }
+  // The resolved calibration file (every key, its value and a comment), nothing run; an
+  // io::ConfigError is bad input (apps/exit_codes.h).
+  cal::CalibrationConfig c = resolve_config(a);
+  cal::resolve_constraint(c);  // "auto" after every scene override is in
+  std::fputs(cal::to_toml(c).c_str(), stdout);
 }
 
 void calibrate_command(const CalibrateArgs& a) {

@@ -21,6 +21,7 @@
 #include "apps/commands.h"
 #include "apps/common.h"
 #include "apps/study_resolution.h"
+#include "calibrate/ensemble.h"
 #include "dem/scenes/scene.h"
 #include "parallel/thread_pool.h"
 
@@ -224,12 +225,9 @@ double mean(const std::vector<double>& v) {
   for (double x : v) m += x / v.size();
   return v.empty() ? NAN : m;
 }
+// The sample standard deviation (cal::ensemble_stats); 0 for fewer than two values.
 double stdev(const std::vector<double>& v) {
-  if (v.size() < 2) return 0;
-  const double m = mean(v);
-  double s = 0;
-  for (double x : v) s += (x - m) * (x - m);
-  return std::sqrt(s / (v.size() - 1));
+  return v.size() < 2 ? 0 : cal::ensemble_stats(v).sd;
 }
 
 // `common` (--set) applies to every case first, so that a case's own overrides win: a whole

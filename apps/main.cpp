@@ -3,6 +3,7 @@
 #include <exception>
 
 #include "apps/commands.h"
+#include "apps/exit_codes.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"icedem: calibrate bonded-particle DEM micro-parameters of sea ice"};
@@ -25,12 +26,10 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     app.exit(e);
     return app::kExitBadInput;
-  } catch (const app::Exit& e) {
-    if (e.what()[0]) std::fprintf(stderr, "icedem: %s\n", e.what());
-    return e.code;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "icedem: error: %s\n", e.what());
-    return app::kExitFailure;
+    const app::Exit x = app::exit_of(e);
+    if (x.what()[0]) std::fprintf(stderr, "icedem: %s\n", x.what());
+    return x.code;
   }
   return app::kExitOk;
 }

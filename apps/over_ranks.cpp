@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <exception>
 
+#include "apps/exit_codes.h"
 #include "calibrate/journal.h"
 #include "parallel/launcher.h"
 #ifdef ICEDEM_HAVE_MPI
@@ -58,14 +59,11 @@ template <class Body>
 void say_exits_now(Body&& body) {
   try {
     body();
-  } catch (const Exit& e) {
-    if (e.what()[0]) std::fprintf(stderr, "icedem: %s\n", e.what());
-    std::fflush(stderr);
-    throw Exit(e.code, "");
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "icedem: error: %s\n", e.what());
+    const Exit x = exit_of(e);
+    if (x.what()[0]) std::fprintf(stderr, "icedem: %s\n", x.what());
     std::fflush(stderr);
-    throw Exit(kExitFailure, "");
+    throw Exit(x.code, "");
   }
 }
 
@@ -83,8 +81,9 @@ RankWork load_and_agree(const parallel::Session& mpi, const RankJob& job,
     code = e.code == 0 ? kExitFailure : e.code;
     message = e.what();
   } catch (const std::exception& e) {
-    code = kExitFailure;
-    message = job.command + ": " + e.what();
+    const Exit x = exit_of(e);
+    code = x.code;
+    message = x.code == kExitBadInput ? std::string(x.what()) : job.command + ": " + e.what();
   }
   std::string why;
   const int verdict = parallel::agree(mpi, code, message, code == 0 ? work.fingerprint : "",
@@ -132,9 +131,9 @@ void run_on_ranks(const RankJob& job, const std::function<RankWork()>& load,
       try {
         client(farm, mpi.size());
         return kExitOk;
-      } catch (const Exit& e) {
+      } catch (const std::exception& e) {
         error = std::current_exception();
-        return e.code;
+        return exit_of(e).code;
       } catch (...) {
         error = std::current_exception();
         return kExitFailure;

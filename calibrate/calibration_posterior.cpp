@@ -4,22 +4,19 @@
 #include <cmath>
 #include <cstdio>
 
+#include "calibrate/report_text.h"
+
 namespace cal {
 
 namespace {
 
-std::string fmt(double v, const char* f = "%.4g") {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, f, v);
-  return buf;
-}
-
 std::string describe(const Evaluation& e) {
-  std::string s = "#" + std::to_string(e.index) + " sigma_n " + fmt(e.point.sigma_n_MPa, "%.5g") +
-                  " MPa, alpha " + fmt(e.point.alpha()) + ", mu_b " + fmt(e.point.mu_b);
+  std::string s = "#" + std::to_string(e.index) + " sigma_n " +
+                  formatted(e.point.sigma_n_MPa, "%.5g") + " MPa, alpha " +
+                  formatted(e.point.alpha()) + ", mu_b " + formatted(e.point.mu_b);
   if (!e.ok) return s + " -> rejected: " + e.strengths.message;
-  return s + " -> sigma_c " + fmt(e.strengths.sigma_c_MPa) + ", sigma_f " +
-         fmt(e.strengths.sigma_f_MPa) + " MPa (" + fmt(e.wall_s, "%.1f") + " s)";
+  return s + " -> sigma_c " + formatted(e.strengths.sigma_c_MPa) + ", sigma_f " +
+         formatted(e.strengths.sigma_f_MPa) + " MPa (" + formatted(e.wall_s, "%.1f") + " s)";
 }
 
 // One value per free parameter as {name: value}.
@@ -116,8 +113,9 @@ CalibrationPosterior run_posterior(const CalibrationConfig& c, const DemForward&
   if (log)
     log("posterior: " +
         std::string(centre.empty() ? "over the whole box" : "around the point fit") +
-        ", target scatter " + fmt(100 * p.options.scatter.sigma_c, "%.3g") + " % / " +
-        fmt(100 * p.options.scatter.sigma_f, "%.3g") + " % (" + p.options.scatter.source + ")");
+        ", target scatter " + formatted(100 * p.options.scatter.sigma_c, "%.3g") + " % / " +
+        formatted(100 * p.options.scatter.sigma_f, "%.3g") + " % (" + p.options.scatter.source +
+        ")");
   p.result = sample_posterior(objective, p.options, [&](const std::string& name) {
     phase = name;
     if (journal) journal->set_phase(name);

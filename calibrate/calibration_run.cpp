@@ -8,6 +8,7 @@
 #include <mutex>
 
 #include "calibrate/calibration_config.h"
+#include "calibrate/report_text.h"
 #include "io/config.h"
 
 namespace cal {
@@ -15,12 +16,6 @@ namespace cal {
 namespace {
 
 using io::ConfigError;
-
-std::string fmt(double v, const char* f) {
-  char buf[48];
-  std::snprintf(buf, sizeof buf, f, v);
-  return buf;
-}
 
 // The unit vector's value of free parameter i, and an initial value that maps back to it
 // exactly (so that an optimiser started there hits the cache instead of re-running the
@@ -63,7 +58,7 @@ std::string describe(const Evaluation& e, const std::vector<std::string>& names)
                 e.strengths.sigma_c_MPa / e.strengths.sigma_f_MPa);
   s += buf;
   for (size_t i = 0; i < names.size() && i < e.residuals.size(); ++i)
-    s += " " + names[i] + " " + fmt(100 * e.residuals[i], "%+.2f") + " %";
+    s += " " + names[i] + " " + formatted(100 * e.residuals[i], "%+.2f") + " %";
   std::snprintf(buf, sizeof buf, " (%.1f s)", e.wall_s);
   return s + buf;
 }
@@ -97,7 +92,7 @@ std::string converged_reason(const Targets& t, const Strengths& s, double tol) {
   };
   auto percents = [](const std::vector<double>& v, const char* format) {
     std::vector<std::string> out;
-    for (double x : v) out.push_back(fmt(100 * x, format) + " %");
+    for (double x : v) out.push_back(formatted(100 * x, format) + " %");
     return io::join(out, ", ");
   };
   // An ensemble reaches a target within max(tol, 2 sem) (calibrate/noise.cpp); when an error
@@ -110,8 +105,8 @@ std::string converged_reason(const Targets& t, const Strengths& s, double tol) {
     if (std::abs(weights[i] * errors[i]) >= tol && noise[i] > tol) by_noise = true;
   }
   const bool weighted = t.w_c != 1 || t.w_f != 1 || t.w_ratio != 1;
-  const std::string bound =
-      by_noise ? "max(" + fmt(100 * tol, "%.3g") + " %, 2 sem)" : fmt(100 * tol, "%.3g") + " %";
+  const std::string bound = by_noise ? "max(" + formatted(100 * tol, "%.3g") + " %, 2 sem)"
+                                     : formatted(100 * tol, "%.3g") + " %";
   std::string r = (names.size() == 1 ? names[0] + " is" : list(names) + " are") + " within " +
                   bound + " of " + (names.size() == 1 ? "its target" : "their targets") +
                   (weighted ? " (weighted errors)" : "") + " (" + percents(errors, "%+.2f") +
@@ -119,8 +114,8 @@ std::string converged_reason(const Targets& t, const Strengths& s, double tol) {
   // The ratio two strength targets imply is not a target of its own: their errors add in it.
   if (t.sigma_c_MPa && t.sigma_f_MPa && !t.ratio)
     r += "; the ratio sigma_c / sigma_f they imply (" +
-         fmt(*t.sigma_c_MPa / *t.sigma_f_MPa, "%.4g") + ") is " +
-         fmt(100 * (implied / (*t.sigma_c_MPa / *t.sigma_f_MPa) - 1), "%+.2f") +
+         formatted(*t.sigma_c_MPa / *t.sigma_f_MPa, "%.4g") + ") is " +
+         formatted(100 * (implied / (*t.sigma_c_MPa / *t.sigma_f_MPa) - 1), "%+.2f") +
          " % off, not a target (the two errors add in it)";
   return r;
 }
@@ -375,7 +370,7 @@ void bound_verdict(const Session& s, const Evaluation& best, CalibrationOutcome&
   if ((at_upper && du > 0) || (at_lower && du < 0)) {
     out.reachable = false;
     out.status = Verdict::Unreachable;
-    out.reason = "the ratio error " + fmt(100 * shape, "%+.2f") +
+    out.reason = "the ratio error " + formatted(100 * shape, "%+.2f") +
                  " % cannot be removed: " + s.space.free_names()[i] + " is at its " +
                  (at_upper ? "upper" : "lower") +
                  " bound and the slope points outside; the best point is the nearest reachable";

@@ -10,18 +10,13 @@
 
 #include "calibrate/ceres_fit.h"
 #include "calibrate/nlopt_fit.h"
+#include "calibrate/report_text.h"
 
 namespace cal {
 
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-
-std::string fmt(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
 
 std::string join(const std::vector<std::string>& v) {
   std::string s;
@@ -78,7 +73,8 @@ void add_sensitivity(FitResult& r, Objective& objective, const FitOptions& optio
     }
   }
   r.identifiability += "\nJacobian at the best point: rank " + std::to_string(rank) + " of " +
-                       std::to_string(k) + ", condition number " + fmt(r.condition_number);
+                       std::to_string(k) + ", condition number " +
+                       formatted(r.condition_number, "%.6g");
   if (rank == k && r.condition_number > 1e4)
     r.identifiability += " (nearly rank deficient: some combination is poorly determined)";
 }
@@ -93,20 +89,24 @@ void FitOptions::validate() const {
     throw std::invalid_argument("max_evaluations = " + std::to_string(max_evaluations) +
                                 " must be >= 1");
   if (!(rel_tolerance > 0 && rel_tolerance < 1))
-    throw std::invalid_argument("rel_tolerance = " + fmt(rel_tolerance) + " must be in (0, 1)");
+    throw std::invalid_argument("rel_tolerance = " + formatted(rel_tolerance, "%.6g") +
+                                " must be in (0, 1)");
   if (!(fd_step > 0 && fd_step <= 0.5))
-    throw std::invalid_argument("fd_step = " + fmt(fd_step) +
+    throw std::invalid_argument("fd_step = " + formatted(fd_step, "%.6g") +
                                 " must be in (0, 0.5] of the unit box");
   if (threads < 1 || threads > 1024)
     throw std::invalid_argument("threads = " + std::to_string(threads) + " must be in [1, 1024]");
   if (!(initial_step > 0 && initial_step <= 0.5))
-    throw std::invalid_argument("initial_step = " + fmt(initial_step) + " must be in (0, 0.5]");
+    throw std::invalid_argument("initial_step = " + formatted(initial_step, "%.6g") +
+                                " must be in (0, 0.5]");
   if (!(global_share > 0 && global_share <= 1))
-    throw std::invalid_argument("global_share = " + fmt(global_share) + " must be in (0, 1]");
+    throw std::invalid_argument("global_share = " + formatted(global_share, "%.6g") +
+                                " must be in (0, 1]");
   if (restarts < 0 || restarts > 100)
     throw std::invalid_argument("restarts = " + std::to_string(restarts) + " must be in [0, 100]");
   if (!(scatter > 0 && std::isfinite(scatter)))
-    throw std::invalid_argument("scatter = " + fmt(scatter) + " must be finite and > 0");
+    throw std::invalid_argument("scatter = " + formatted(scatter, "%.6g") +
+                                " must be finite and > 0");
 }
 
 const std::vector<std::string>& fit_methods() {

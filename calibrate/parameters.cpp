@@ -6,15 +6,11 @@
 #include <set>
 #include <stdexcept>
 
+#include "calibrate/report_text.h"
+
 namespace cal {
 
 namespace {
-
-std::string fmt(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
 
 // The value of a named parameter at a full point.
 double value_at(const Point& p, const std::string& name) {
@@ -57,22 +53,24 @@ void ParameterSpace::validate() const {
     const double floor = s.name == "mu_b" ? 0.0 : std::numeric_limits<double>::min();
     if (s.fixed) {
       if (!std::isfinite(s.value) || s.value < floor)
-        throw std::invalid_argument(where + "fixed value = " + fmt(s.value) +
+        throw std::invalid_argument(where + "fixed value = " + formatted(s.value, "%.6g") +
                                     " must be finite and " + (s.name == "mu_b" ? ">= 0" : "> 0"));
       continue;
     }
     if (!std::isfinite(s.lower) || !std::isfinite(s.upper) || !(s.lower < s.upper))
-      throw std::invalid_argument(where + "bounds [" + fmt(s.lower) + ", " + fmt(s.upper) +
+      throw std::invalid_argument(where + "bounds [" + formatted(s.lower, "%.6g") + ", " +
+                                  formatted(s.upper, "%.6g") +
                                   "] must be finite with lower < upper");
     if (s.lower < floor)
-      throw std::invalid_argument(where + "lower = " + fmt(s.lower) + " must be " +
+      throw std::invalid_argument(where + "lower = " + formatted(s.lower, "%.6g") + " must be " +
                                   (s.name == "mu_b" ? ">= 0" : "> 0"));
     if (s.log_scale && !(s.lower > 0))
-      throw std::invalid_argument(where + "log scale needs lower > 0 (lower = " + fmt(s.lower) +
-                                  ")");
+      throw std::invalid_argument(
+          where + "log scale needs lower > 0 (lower = " + formatted(s.lower, "%.6g") + ")");
     if (!(s.initial >= s.lower && s.initial <= s.upper))
-      throw std::invalid_argument(where + "initial = " + fmt(s.initial) + " is outside [" +
-                                  fmt(s.lower) + ", " + fmt(s.upper) + "]");
+      throw std::invalid_argument(where + "initial = " + formatted(s.initial, "%.6g") +
+                                  " is outside [" + formatted(s.lower, "%.6g") + ", " +
+                                  formatted(s.upper, "%.6g") + "]");
   }
   // Either defines sigma_s^b; both at once would be two answers to one question.
   if (seen.count("sigma_s_MPa") && seen.count("alpha"))

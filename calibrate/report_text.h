@@ -8,12 +8,17 @@
 
 namespace cal {
 
-// v in the printf format f; "-" when v is not finite (a missing value in a table).
-inline std::string shown(double v, const char* f = "%.4g") {
-  if (!std::isfinite(v)) return "-";
+// v in the printf format f (one conversion of a double): the one number format of calibrate/'s
+// messages and reports.
+inline std::string formatted(double v, const char* f = "%.4g") {
   char buf[64];
   std::snprintf(buf, sizeof buf, f, v);
   return buf;
+}
+
+// formatted(v, f); "-" when v is not finite (a missing value in a table).
+inline std::string shown(double v, const char* f = "%.4g") {
+  return std::isfinite(v) ? formatted(v, f) : std::string("-");
 }
 
 // printf onto the end of s.

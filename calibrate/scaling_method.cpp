@@ -7,6 +7,8 @@
 #include <stdexcept>
 #include <vector>
 
+#include "calibrate/report_text.h"
+
 namespace cal {
 
 namespace {
@@ -15,12 +17,6 @@ namespace {
 constexpr double kEq12Slope = 6.59, kEq12Intercept = 1.57;   // sigma_c / sigma_f vs mu_b
 constexpr double kEq13Slope = 13.27, kEq13Intercept = 3.19;  // sigma_c / sigma_b vs mu_b
 constexpr double kEq14 = 2.03;                               // sigma_f / sigma_b
-
-std::string fmt(double v, const char* f = "%.4g") {
-  char buf[48];
-  std::snprintf(buf, sizeof buf, f, v);
-  return buf;
-}
 
 int free_index(const ParameterSpace& s, const std::string& name) {
   const auto names = s.free_names();
@@ -219,36 +215,36 @@ std::string step_reason(const ParameterSpace& space, const Setup& s, const Targe
   std::string fixed;
   for (const ParamSpec& p : space.specs())
     if (p.fixed && (p.name == "alpha" || p.name == "mu_b"))
-      fixed = " with " + p.name + " = " + fmt(p.value);
+      fixed = " with " + p.name + " = " + formatted(p.value);
   const std::string q = st.quantity == "ratio" ? "the ratio sigma_c / sigma_f" : st.quantity;
   const std::string unit = st.quantity == "ratio" ? "" : " MPa";
   std::string r =
-      "not reached: " + q + " jumps across its target " + fmt(st.target) + unit + " between " +
-      s.t_name + " = " + fmt(st.below_t, "%.6g") + " (" + fmt(st.below_value) + unit +
-      ", sigma_n^b " + fmt(st.below_sigma_n) + " MPa) and " + s.t_name + " = " +
-      fmt(st.above_t, "%.6g") + " (" + fmt(st.above_value) + unit + ", sigma_n^b " +
-      fmt(st.above_sigma_n) + " MPa)" + fixed +
-      ", a step of the lattice's failure cascade (the bracket is narrower than " +
-      fmt(100 * bracket_min_width, "%.3g") + " % of the " + s.t_name +
-      " range); neither side comes within " + fmt(100 * (std::exp(limit) - 1), "%.3g") +
+      "not reached: " + q + " jumps across its target " + formatted(st.target) + unit +
+      " between " + s.t_name + " = " + formatted(st.below_t, "%.6g") + " (" +
+      formatted(st.below_value) + unit + ", sigma_n^b " + formatted(st.below_sigma_n) +
+      " MPa) and " + s.t_name + " = " + formatted(st.above_t, "%.6g") + " (" +
+      formatted(st.above_value) + unit + ", sigma_n^b " + formatted(st.above_sigma_n) + " MPa)" +
+      fixed + ", a step of the lattice's failure cascade (the bracket is narrower than " +
+      formatted(100 * bracket_min_width, "%.3g") + " % of the " + s.t_name +
+      " range); neither side comes within " + formatted(100 * (std::exp(limit) - 1), "%.3g") +
       " % of the target, as " +
-      (s.eqs.size() == 2 ? "both strengths within " + fmt(100 * tol, "%.3g") + " % would need"
+      (s.eqs.size() == 2 ? "both strengths within " + formatted(100 * tol, "%.3g") + " % would need"
                          : "the tolerance needs");
   if (best && best->ok) {
     const Strengths& b = best->strengths;
-    r += "; the nearest point found (sigma_n^b " + fmt(best->point.sigma_n_MPa) + " MPa, " +
-         s.t_name + " " + fmt(s.t_name == "alpha" ? best->point.alpha() : best->point.mu_b) +
+    r += "; the nearest point found (sigma_n^b " + formatted(best->point.sigma_n_MPa) + " MPa, " +
+         s.t_name + " " + formatted(s.t_name == "alpha" ? best->point.alpha() : best->point.mu_b) +
          ") has";
     std::string sep = " ";
     if (t.sigma_c_MPa)
-      r += sep + "sigma_c " + fmt(100 * (b.sigma_c_MPa / *t.sigma_c_MPa - 1), "%+.2f") + " %",
+      r += sep + "sigma_c " + formatted(100 * (b.sigma_c_MPa / *t.sigma_c_MPa - 1), "%+.2f") + " %",
           sep = ", ";
     if (t.sigma_f_MPa)
-      r += sep + "sigma_f " + fmt(100 * (b.sigma_f_MPa / *t.sigma_f_MPa - 1), "%+.2f") + " %",
+      r += sep + "sigma_f " + formatted(100 * (b.sigma_f_MPa / *t.sigma_f_MPa - 1), "%+.2f") + " %",
           sep = ", ";
     if (t.ratio)
-      r += sep + "ratio " + fmt(100 * (b.sigma_c_MPa / b.sigma_f_MPa / *t.ratio - 1), "%+.2f") +
-           " %";
+      r += sep + "ratio " +
+           formatted(100 * (b.sigma_c_MPa / b.sigma_f_MPa / *t.ratio - 1), "%+.2f") + " %";
   }
   r += ". Smooth the step with --replicas 0.75,0.8,0.85, try another constraint, or loosen "
        "--tolerance";
@@ -540,7 +536,7 @@ std::optional<ScalingResult> ScalingSolver::shape_step(const Slope& sl, double& 
       const double sa = shape_residual(s_, a->g), sb = shape_residual(s_, b->g);
       t_new = a->t - sa * (b->t - a->t) / (sb - sa);  // false position
       if (!(t_new > lo && t_new < hi)) t_new = 0.5 * (lo + hi);
-      note_ = "false position in the bracket [" + fmt(lo) + ", " + fmt(hi) + "]";
+      note_ = "false position in the bracket [" + formatted(lo) + ", " + formatted(hi) + "]";
     }
     clamped = false;
   }
@@ -559,9 +555,9 @@ std::string ScalingSolver::out_of_reach_reason() const {
   const double ratio = center_.e.strengths.sigma_c_MPa / center_.e.strengths.sigma_f_MPa;
   const double target_ratio = s_.eqs.size() == 2 ? s_.tc / s_.tf : s_.tr;
   return "the target " + std::string(s_.eqs.size() == 2 ? "ratio sigma_c / sigma_f = " : "") +
-         fmt(target_ratio) + " is out of reach: at " + s_.t_name + " = " + fmt(center_.t) +
-         " (its " + (center_.t >= t_hi_ ? "upper" : "lower") + " bound) the model gives " +
-         fmt(ratio) + ", still " + (sh < 0 ? "below" : "above") +
+         formatted(target_ratio) + " is out of reach: at " + s_.t_name + " = " +
+         formatted(center_.t) + " (its " + (center_.t >= t_hi_ ? "upper" : "lower") +
+         " bound) the model gives " + formatted(ratio) + ", still " + (sh < 0 ? "below" : "above") +
          " the target; the nearest reachable point has " + s_.t_name + " at that bound";
 }
 

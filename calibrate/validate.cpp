@@ -8,20 +8,15 @@
 #include <optional>
 #include <variant>
 
+#include "calibrate/report_text.h"
 #include "parallel/thread_pool.h"
 
 namespace cal {
 
 namespace {
 
-std::string fmt(double v, const char* f = "%.4g") {
-  char buf[48];
-  std::snprintf(buf, sizeof buf, f, v);
-  return buf;
-}
-
 std::string pct(double v) {
-  return std::isfinite(v) ? fmt(100 * v, "%+.2f") : std::string("-");
+  return std::isfinite(v) ? formatted(100 * v, "%+.2f") : std::string("-");
 }
 
 }  // namespace
@@ -45,7 +40,7 @@ std::vector<ValidationCase> validation_cases(const ValidationOptions& o, const D
     if (x == c.run.dt_fraction && x == b.run.dt_fraction) continue;
     SceneEdit e;
     e.dt_fraction = x;
-    out.push_back(validation_case("dt_fraction " + fmt(x), "dt_fraction", e, e));
+    out.push_back(validation_case("dt_fraction " + formatted(x), "dt_fraction", e, e));
   }
   // Speeds in m/s as in the file; the approach speed never below the loading speed.
   for (double x : o.speed_factors) {
@@ -54,23 +49,23 @@ std::vector<ValidationCase> validation_cases(const ValidationOptions& o, const D
     ec.approach_speed = std::max(*ec.loading_speed, cs.approach_speed);
     eb.loading_speed = bs.loading_speed * x;
     eb.approach_speed = std::max(*eb.loading_speed, bs.approach_speed);
-    out.push_back(validation_case("speed x" + fmt(x), "speed", ec, eb));
+    out.push_back(validation_case("speed x" + formatted(x), "speed", ec, eb));
   }
   // Diameters in mm (the file's unit): 20 mm x 0.8 = 16 mm.
   for (double x : o.diameter_factors) {
     SceneEdit ec, eb;
     ec.diameter_mm = cs.diameter * 1e3 * x;
     eb.diameter_mm = bs.diameter * 1e3 * x;
-    out.push_back(validation_case(
-        "diameter x" + fmt(x) + " (" + fmt(*ec.diameter_mm) + ", " + fmt(*eb.diameter_mm) + " mm)",
-        "diameter", ec, eb));
+    out.push_back(validation_case("diameter x" + formatted(x) + " (" + formatted(*ec.diameter_mm) +
+                                      ", " + formatted(*eb.diameter_mm) + " mm)",
+                                  "diameter", ec, eb));
   }
   for (int s = 1; s <= o.seeds; ++s) {
     SceneEdit e;
     e.position_jitter = o.position_jitter;
     e.seed = static_cast<std::uint64_t>(s);
-    out.push_back(validation_case("seed " + std::to_string(s) + " jitter " + fmt(o.position_jitter),
-                                  "seed", e, e));
+    out.push_back(validation_case(
+        "seed " + std::to_string(s) + " jitter " + formatted(o.position_jitter), "seed", e, e));
   }
   return out;
 }
@@ -139,13 +134,7 @@ ValidationReport run_validation(const DemForward& base, const Point& p, const Ta
       for (double x : v) m += x / v.size();
       return v.empty() ? kNaN : m;
     };
-    auto sd = [&](const std::vector<double>& v) {
-      if (v.size() < 2) return kNaN;
-      const double m = mean(v);
-      double q = 0;
-      for (double x : v) q += (x - m) * (x - m);
-      return std::sqrt(q / (v.size() - 1));
-    };
+    auto sd = [](const std::vector<double>& v) { return ensemble_stats(v).sd; };
     auto worst = [](const std::vector<double>& v) {
       double w = v.empty() ? kNaN : 0.0;
       for (double x : v) w = std::max(w, std::abs(x));
@@ -220,11 +209,12 @@ std::string validation_table(const ValidationReport& r, const Targets& t) {
   s += buf;
   if (t.sigma_c_MPa || t.sigma_f_MPa) {
     std::snprintf(buf, sizeof buf, "  %-34s %10s %8s %10s %8s %7s\n", "target",
-                  t.sigma_c_MPa ? fmt(*t.sigma_c_MPa).c_str() : "-", "",
-                  t.sigma_f_MPa ? fmt(*t.sigma_f_MPa).c_str() : "-", "",
-                  t.sigma_c_MPa && t.sigma_f_MPa ? fmt(*t.sigma_c_MPa / *t.sigma_f_MPa).c_str()
-                  : t.ratio                      ? fmt(*t.ratio).c_str()
-                                                 : "-");
+                  t.sigma_c_MPa ? formatted(*t.sigma_c_MPa).c_str() : "-", "",
+                  t.sigma_f_MPa ? formatted(*t.sigma_f_MPa).c_str() : "-", "",
+                  t.sigma_c_MPa && t.sigma_f_MPa
+                      ? formatted(*t.sigma_c_MPa / *t.sigma_f_MPa).c_str()
+                  : t.ratio ? formatted(*t.ratio).c_str()
+                            : "-");
     s += buf;
   }
   for (const ValidationRow& row : r.rows) {
@@ -235,8 +225,9 @@ std::string validation_table(const ValidationReport& r, const Targets& t) {
     if (row.bending.status != dem::Status::Ok)
       status += std::string("bending ") + dem::to_string(row.bending.status);
     std::snprintf(buf, sizeof buf, "  %-34s %10s %8s %10s %8s %7s %8s  %s\n", row.c.label.c_str(),
-                  fmt(c).c_str(), pct(row.err_c).c_str(), fmt(f).c_str(), pct(row.err_f).c_str(),
-                  row.ok ? fmt(c / f).c_str() : "-", pct(row.err_ratio).c_str(), status.c_str());
+                  formatted(c).c_str(), pct(row.err_c).c_str(), formatted(f).c_str(),
+                  pct(row.err_f).c_str(), row.ok ? formatted(c / f).c_str() : "-",
+                  pct(row.err_ratio).c_str(), status.c_str());
     s += buf;
   }
   for (const GroupSummary& g : r.groups) {
@@ -244,10 +235,11 @@ std::string validation_table(const ValidationReport& r, const Targets& t) {
         buf, sizeof buf,
         "  %-34s err_c mean %s %% (sd %s, worst %s), err_f mean %s %% (sd %s, worst %s), n %d\n",
         (g.group + " summary").c_str(), pct(g.mean_c).c_str(),
-        std::isfinite(g.sd_c) ? fmt(100 * g.sd_c, "%.2f").c_str() : "-",
-        std::isfinite(g.max_abs_c) ? fmt(100 * g.max_abs_c, "%.2f").c_str() : "-",
-        pct(g.mean_f).c_str(), std::isfinite(g.sd_f) ? fmt(100 * g.sd_f, "%.2f").c_str() : "-",
-        std::isfinite(g.max_abs_f) ? fmt(100 * g.max_abs_f, "%.2f").c_str() : "-", g.n);
+        std::isfinite(g.sd_c) ? formatted(100 * g.sd_c, "%.2f").c_str() : "-",
+        std::isfinite(g.max_abs_c) ? formatted(100 * g.max_abs_c, "%.2f").c_str() : "-",
+        pct(g.mean_f).c_str(),
+        std::isfinite(g.sd_f) ? formatted(100 * g.sd_f, "%.2f").c_str() : "-",
+        std::isfinite(g.max_abs_f) ? formatted(100 * g.max_abs_f, "%.2f").c_str() : "-", g.n);
     s += buf;
   }
   return s;
@@ -274,12 +266,13 @@ io::Json validate_result_json(const ValidationResult& r) {
 
 std::string validate_result_text(const ValidationResult& r, const std::string& source) {
   const Point& p = r.point;
-  std::string s = "forward validation of sigma_n^b " + fmt(p.sigma_n_MPa, "%.5g") + " MPa, alpha " +
-                  fmt(p.alpha()) + ", mu_b " + fmt(p.mu_b) + " (" + source + ")\n";
+  std::string s = "forward validation of sigma_n^b " + formatted(p.sigma_n_MPa, "%.5g") +
+                  " MPa, alpha " + formatted(p.alpha()) + ", mu_b " + formatted(p.mu_b) + " (" +
+                  source + ")\n";
   if (r.fresh) s += fresh_seed_text(*r.fresh);
   if (!r.report.rows.empty()) s += validation_table(r.report, r.targets);
-  s += "  wall time " + fmt(r.report.wall_s, "%.1f") + " s, " + std::to_string(r.report.failed) +
-       " failed\n";
+  s += "  wall time " + formatted(r.report.wall_s, "%.1f") + " s, " +
+       std::to_string(r.report.failed) + " failed\n";
   return s;
 }
 
