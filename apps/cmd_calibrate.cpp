@@ -20,6 +20,7 @@
 #include "calibrate/calibration_config.h"
 #include "calibrate/calibration_result.h"
 #include "calibrate/modulus_fit.h"
+#include "calibrate/report_text.h"
 #include "datasets/errors.h"
 #include "datasets/ice_targets.h"
 #include "io/json.h"
@@ -65,11 +66,12 @@ struct CalibrateArgs {
   RankOptions ranks;  // under mpirun
 };
 
-std::string fmt(double v, const char* f = "%.4g") {
-  if (!std::isfinite(v)) return "-";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, f, v);
-  return buf;
+// "a (default), b, c": the choices with the default marked, for the help.
+std::string names_with_default(const std::vector<std::string>& names, const std::string& def) {
+  std::string out;
+  for (const std::string& n : names)
+    out += (out.empty() ? "" : ", ") + n + (n == def ? " (default)" : "");
+  return out;
 }
 
 void apply_constraint(cal::CalibrationConfig& c, const std::string& text) {
@@ -79,10 +81,10 @@ void apply_constraint(cal::CalibrationConfig& c, const std::string& text) {
   if (name != "alpha" && name != "mu_b" && name != "none")
     throw Exit(kExitBadInput, "calibrate: --constraint " + text +
                                   ": expected alpha=VALUE, mu_b=VALUE or none (e.g. alpha=1)");
-  c.fix = name;
-  if (name == "none") return;
+  c.fix = *cal::parse_fix(name);
+  if (c.fix == cal::Fix::None) return;
   if (eq == std::string::npos) {
-    c.fix_value = name == "alpha" ? 1.0 : 0.0;
+    c.fix_value = c.fix == cal::Fix::Alpha ? 1.0 : 0.0;
     return;
   }
   try {
@@ -126,7 +128,7 @@ cal::CalibrationConfig resolve_config(const CalibrateArgs& a) {
   if (a.modulus > 0) c.modulus_GPa = a.modulus;
   apply_constraint(c, a.constraint);
   if (!a.method.empty()) c.method = a.method;
-  if (!a.start.empty()) c.start = a.start;
+  if (!a.start.empty()) c.start = *cal::parse_start(a.start);  // CLI11 checked the name
   if (a.max_evaluations > 0) c.max_evaluations = a.max_evaluations;
   if (a.tolerance > 0) c.rel_tolerance = a.tolerance;
   if (a.scatter > 0) c.scatter = a.scatter;
@@ -144,7 +146,6 @@ cal::CalibrationConfig resolve_config(const CalibrateArgs& a) {
   c.file = file.empty() ? "command line" : file + " (with the command line)";
   c.validate();
   c.file = file;
-  cal::resolve_constraint(c);  // "auto" after every scene override is in
   return c;
 }
 
@@ -157,36 +158,41 @@ struct Problem {
   std::optional<cal::ModulusFit> modulus;  // targets.modulus_GPa: the particle E fitted first
 };
 
+// An io::ConfigError from the files is bad input (apps/exit_codes.h).
 void load_problem(const CalibrateArgs& a, Problem& p) {
   cal::CalibrationConfig& c = p.c;
+  c = resolve_config(a);
+  // The scene files are parsed once, as soon as something needs them: "auto" is resolved on
+  // their packings, after every scene override is in.
+  const auto forward = [&]() -> const cal::DemForward& {
+    if (!p.forward) p.forward.emplace(cal::make_forward(c));
+    return *p.forward;
+  };
+  if (c.fix == cal::Fix::Auto) cal::resolve_constraint(c, forward());
+  p.targets = cal::make_targets(c);
   try {
-    c = resolve_config(a);
-    p.targets = cal::make_targets(c);
-    try {
-      p.targets.validate();
-    } catch (const std::invalid_argument&) {
-      throw Exit(
-          kExitBadInput,
-          "calibrate: no targets: give a file with [targets], --target bohai-mean|bohai-max, "
-          "--sigma-c/--sigma-f/--ratio or --ice");
-    }
-    p.space = cal::make_space(c);
-    try {
-      p.space.validate();
-    } catch (const std::invalid_argument& e) {
-      throw io::ConfigError(c.file.empty() ? "calibration" : c.file, "parameters", e.what());
-    }
-    if (c.modulus_GPa > 0) {
-      // Every rank fits the same E (deterministic runs); rank 0 says so.
-      const bool speak = !a.quiet && parallel::launched_rank() <= 0;
-      p.modulus = cal::fit_particle_modulus(c, [&](const std::string& line) {
-        if (speak) std::fprintf(stderr, "calibrate: %s\n", line.c_str());
-      });
-    }
-    p.forward.emplace(cal::make_forward(c));
-  } catch (const io::ConfigError& e) {
-    throw Exit(kExitBadInput, e.what());
+    p.targets.validate();
+  } catch (const std::invalid_argument&) {
+    throw Exit(kExitBadInput,
+               "calibrate: no targets: give a file with [targets], --target bohai-mean|bohai-max, "
+               "--sigma-c/--sigma-f/--ratio or --ice");
   }
+  p.space = cal::make_space(c);
+  try {
+    p.space.validate();
+  } catch (const std::invalid_argument& e) {
+    throw io::ConfigError(c.file.empty() ? "calibration" : c.file, "parameters", e.what());
+  }
+  if (c.modulus_GPa > 0) {
+    // Every rank fits the same E (deterministic runs); rank 0 says so.
+    const bool speak = !a.quiet && parallel::launched_rank() <= 0;
+    p.modulus = cal::fit_particle_modulus(c, forward(), [&](const std::string& line) {
+      if (speak) std::fprintf(stderr, "calibrate: %s\n", line.c_str());
+    });
+    // The bases again, with the fitted E in c.set where `reproduce` prints it.
+    p.forward.emplace(cal::make_forward(c));
+  }
+  forward();
 }
 
 // The default result file, named after what it holds, so that calibrations of other targets never
@@ -197,13 +203,13 @@ void load_problem(const CalibrateArgs& a, Problem& p) {
 std::string default_result_stem(const cal::CalibrationConfig& c) {
   std::string name = "calibration";
   if (!c.dataset.empty()) name += "_" + c.dataset;
-  if (c.sigma_c_MPa > 0) name += "_sigma_c" + fmt(c.sigma_c_MPa, "%g");
-  if (c.sigma_f_MPa > 0) name += "_sigma_f" + fmt(c.sigma_f_MPa, "%g");
-  if (c.ratio > 0) name += "_ratio" + fmt(c.ratio, "%g");
-  if (c.modulus_GPa > 0) name += "_modulus" + fmt(c.modulus_GPa, "%g");
-  if (c.fix == "none") return name + "_free";
-  if (c.fix == "alpha" && c.fix_value == 1.0) return name;
-  return name + "_" + c.fix + fmt(c.fix_value, "%g");
+  if (c.sigma_c_MPa > 0) name += "_sigma_c" + cal::shown(c.sigma_c_MPa, "%g");
+  if (c.sigma_f_MPa > 0) name += "_sigma_f" + cal::shown(c.sigma_f_MPa, "%g");
+  if (c.ratio > 0) name += "_ratio" + cal::shown(c.ratio, "%g");
+  if (c.modulus_GPa > 0) name += "_modulus" + cal::shown(c.modulus_GPa, "%g");
+  if (c.fix == cal::Fix::None) return name + "_free";
+  if (c.fix == cal::Fix::Alpha && c.fix_value == 1.0) return name;
+  return name + "_" + cal::to_string(c.fix) + cal::shown(c.fix_value, "%g");
 }
 
 // Opens the journal: --out, or the default name. A default name that already holds another
@@ -251,12 +257,9 @@ void solve(const CalibrateArgs& a, Problem& p, const cal::BatchExecutor& executo
     if (!a.quiet) std::fprintf(stderr, "calibrate: %s\n", line.c_str());
   };
   const std::unique_ptr<cal::JournalFile> journal = open_journal(a, p, log);
-  cal::CalibrationResult result;
-  try {
-    result = cal::calibrate(p.c, *p.forward, journal.get(), a.validate, log, executor);
-  } catch (const io::ConfigError& e) {
-    throw Exit(kExitBadInput, e.what());
-  }
+  // An io::ConfigError is bad input (apps/exit_codes.h).
+  cal::CalibrationResult result =
+      cal::calibrate(p.c, *p.forward, journal.get(), a.validate, log, executor);
   if (p.modulus) {
     cal::add_modulus_verdict(*p.modulus, result.outcome);
     result.modulus = p.modulus;
@@ -274,21 +277,21 @@ void solve(const CalibrateArgs& a, Problem& p, const cal::BatchExecutor& executo
     }
   }
   if (a.json) std::printf("%s\n", cal::result_json(result).str().c_str());
-  if (r.status == "not_identifiable" && !result.posterior)
+  if (r.status == cal::Verdict::NotIdentifiable && !result.posterior)
     throw Exit(kExitBadInput, "calibrate: " + r.fit.identifiability);
   if (!a.json) std::fputs(cal::result_report(result).c_str(), stdout);
   // A problem with no point fit (constraint none) is answered by its posterior: the ridge.
-  if (!r.feasible && !(result.posterior && r.status == "not_identifiable"))
-    throw Exit(kExitNotReached, "calibrate: targets not reached (" + r.status + "): " + r.reason);
+  if (!r.feasible && !(result.posterior && r.status == cal::Verdict::NotIdentifiable))
+    throw Exit(kExitNotReached,
+               "calibrate: targets not reached (" + cal::to_string(r.status) + "): " + r.reason);
 }
 
 void print_config(const CalibrateArgs& a) {
-  // The resolved calibration file (every key, its value and a comment), nothing run.
-  try {
-    std::fputs(cal::to_toml(resolve_config(a)).c_str(), stdout);
-  } catch (const io::ConfigError& e) {
-    throw Exit(kExitBadInput, e.what());
-  }
+  // The resolved calibration file (every key, its value and a comment), nothing run; an
+  // io::ConfigError is bad input (apps/exit_codes.h).
+  cal::CalibrationConfig c = resolve_config(a);
+  cal::resolve_constraint(c);  // "auto" after every scene override is in
+  std::fputs(cal::to_toml(c).c_str(), stdout);
 }
 
 void calibrate_command(const CalibrateArgs& a) {
@@ -352,19 +355,27 @@ void add_calibrate_command(CLI::App& app) {
   cmd->add_option("--constraint", a->constraint,
                   "Fix one unknown (docs/model.md 9): alpha=VALUE, mu_b=VALUE, or none (default: "
                   "alpha=1 on lattices, mu_b=0 on random packings)");
-  cmd->add_option("--method", a->method,
-                  "scaling (default), bobyqa, cobyla, sbplx, neldermead, direct-l, crs2, "
-                  "isres, esch, multistart, ceres-lm, ceres-surrogate");
-  cmd->add_option("--start", a->start, "Start of the optimiser: scaling (default), paper, initial")
-      ->check(CLI::IsMember({"scaling", "paper", "initial"}));
-  cmd->add_option("--max-evaluations", a->max_evaluations, "Budget of forward pairs (default 20)")
+  // The defaults in the help are the calibration file's (cal::CalibrationConfig).
+  const cal::CalibrationConfig d;
+  cmd->add_option("--method", a->method, names_with_default(cal::calibration_methods(), d.method));
+  const std::vector<std::string> starts(cal::kStartNames.begin(), cal::kStartNames.end());
+  cmd->add_option("--start", a->start,
+                  "Start of the optimiser: " + names_with_default(starts, cal::to_string(d.start)))
+      ->check(CLI::IsMember(starts));
+  cmd->add_option("--max-evaluations", a->max_evaluations,
+                  "Budget of forward pairs (default " + std::to_string(d.max_evaluations) + ")")
       ->check(CLI::Range(1, 10000));
   cmd->add_option("--tolerance", a->tolerance,
-                  "Relative error to reach on every target (default 0.01)")
+                  "Relative error to reach on every target (default " +
+                      io::number_text(d.rel_tolerance) + ")")
       ->check(CLI::Range(1e-6, 0.99));
-  cmd->add_option("--scatter", a->scatter, "Relative 1-sigma scatter of the targets (default 0.1)")
+  cmd->add_option(
+         "--scatter", a->scatter,
+         "Relative 1-sigma scatter of the targets (default " + io::number_text(d.scatter) + ")")
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--threads", a->threads, "Points side by side in difference stencils (default 2)")
+  cmd->add_option(
+         "--threads", a->threads,
+         "Points side by side in difference stencils (default " + std::to_string(d.threads) + ")")
       ->check(CLI::Range(1, 64));
   cmd->add_option("--compression", a->compression,
                   "Base compression run file (default examples/compression.toml)");

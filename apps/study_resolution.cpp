@@ -26,7 +26,7 @@ struct SizeFit {
   cal::CalibrationOutcome outcome;
 };
 
-double scene_diameter_mm(const cal::DemForward& f, const std::string& scene, const cal::Point& p) {
+double scene_diameter_mm(const cal::DemForward& f, cal::SceneKind scene, const cal::Point& p) {
   return 1e3 * std::visit([](const auto& s) { return s.diameter; }, f.config(scene, p).scene);
 }
 
@@ -62,8 +62,8 @@ std::vector<SizeFit> calibrate_sizes(const ResolutionArgs& a, const cal::Calibra
     cal::CalibrationLog log;
     if (!a.quiet) log = [&](const std::string& s) { std::fprintf(stderr, "  %s\n", s.c_str()); };
     SizeFit f{n, 0, 0, cal::run_calibration(c, forward, nullptr, log)};
-    f.d_c_mm = scene_diameter_mm(forward, "compression", f.outcome.fit.point);
-    f.d_b_mm = scene_diameter_mm(forward, "bending", f.outcome.fit.point);
+    f.d_c_mm = scene_diameter_mm(forward, cal::SceneKind::Compression, f.outcome.fit.point);
+    f.d_b_mm = scene_diameter_mm(forward, cal::SceneKind::Bending, f.outcome.fit.point);
     fits.push_back(std::move(f));
   }
   return fits;
@@ -135,11 +135,11 @@ void print_fits(const ResolutionArgs& a, const std::vector<SizeFit>& fits) {
     std::printf("| %s | %.3f | %.3f | %.4f | %.4f | %.4f | %.4f | %.4f | %s | %d | %.0f |\n",
                 io::number_text(f.across).c_str(), f.d_c_mm, f.d_b_mm, r.point.sigma_n_MPa,
                 r.point.alpha(), r.point.mu_b, r.strengths.sigma_c_MPa, r.strengths.sigma_f_MPa,
-                f.outcome.status.c_str(), f.outcome.evaluations, f.outcome.wall_s);
+                cal::to_string(f.outcome.status).c_str(), f.outcome.evaluations, f.outcome.wall_s);
     csv << f.across << "," << f.d_c_mm << "," << f.d_b_mm << "," << r.point.sigma_n_MPa << ","
         << r.point.alpha() << "," << r.point.mu_b << "," << r.strengths.sigma_c_MPa << ","
-        << r.strengths.sigma_f_MPa << "," << f.outcome.status << "," << f.outcome.evaluations << ","
-        << f.outcome.wall_s << "\n";
+        << r.strengths.sigma_f_MPa << "," << cal::to_string(f.outcome.status) << ","
+        << f.outcome.evaluations << "," << f.outcome.wall_s << "\n";
   }
   if (!a.csv.empty()) {
     std::ofstream out(a.csv);

@@ -8,6 +8,7 @@
 #include <mutex>
 
 #include "calibrate/calibration_config.h"
+#include "calibrate/report_text.h"
 #include "io/config.h"
 
 namespace cal {
@@ -15,12 +16,6 @@ namespace cal {
 namespace {
 
 using io::ConfigError;
-
-std::string fmt(double v, const char* f) {
-  char buf[48];
-  std::snprintf(buf, sizeof buf, f, v);
-  return buf;
-}
 
 // The unit vector's value of free parameter i, and an initial value that maps back to it
 // exactly (so that an optimiser started there hits the cache instead of re-running the
@@ -63,7 +58,7 @@ std::string describe(const Evaluation& e, const std::vector<std::string>& names)
                 e.strengths.sigma_c_MPa / e.strengths.sigma_f_MPa);
   s += buf;
   for (size_t i = 0; i < names.size() && i < e.residuals.size(); ++i)
-    s += " " + names[i] + " " + fmt(100 * e.residuals[i], "%+.2f") + " %";
+    s += " " + names[i] + " " + formatted(100 * e.residuals[i], "%+.2f") + " %";
   std::snprintf(buf, sizeof buf, " (%.1f s)", e.wall_s);
   return s + buf;
 }
@@ -97,7 +92,7 @@ std::string converged_reason(const Targets& t, const Strengths& s, double tol) {
   };
   auto percents = [](const std::vector<double>& v, const char* format) {
     std::vector<std::string> out;
-    for (double x : v) out.push_back(fmt(100 * x, format) + " %");
+    for (double x : v) out.push_back(formatted(100 * x, format) + " %");
     return io::join(out, ", ");
   };
   // An ensemble reaches a target within max(tol, 2 sem) (calibrate/noise.cpp); when an error
@@ -110,8 +105,8 @@ std::string converged_reason(const Targets& t, const Strengths& s, double tol) {
     if (std::abs(weights[i] * errors[i]) >= tol && noise[i] > tol) by_noise = true;
   }
   const bool weighted = t.w_c != 1 || t.w_f != 1 || t.w_ratio != 1;
-  const std::string bound =
-      by_noise ? "max(" + fmt(100 * tol, "%.3g") + " %, 2 sem)" : fmt(100 * tol, "%.3g") + " %";
+  const std::string bound = by_noise ? "max(" + formatted(100 * tol, "%.3g") + " %, 2 sem)"
+                                     : formatted(100 * tol, "%.3g") + " %";
   std::string r = (names.size() == 1 ? names[0] + " is" : list(names) + " are") + " within " +
                   bound + " of " + (names.size() == 1 ? "its target" : "their targets") +
                   (weighted ? " (weighted errors)" : "") + " (" + percents(errors, "%+.2f") +
@@ -119,8 +114,8 @@ std::string converged_reason(const Targets& t, const Strengths& s, double tol) {
   // The ratio two strength targets imply is not a target of its own: their errors add in it.
   if (t.sigma_c_MPa && t.sigma_f_MPa && !t.ratio)
     r += "; the ratio sigma_c / sigma_f they imply (" +
-         fmt(*t.sigma_c_MPa / *t.sigma_f_MPa, "%.4g") + ") is " +
-         fmt(100 * (implied / (*t.sigma_c_MPa / *t.sigma_f_MPa) - 1), "%+.2f") +
+         formatted(*t.sigma_c_MPa / *t.sigma_f_MPa, "%.4g") + ") is " +
+         formatted(100 * (implied / (*t.sigma_c_MPa / *t.sigma_f_MPa) - 1), "%+.2f") +
          " % off, not a target (the two errors add in it)";
   return r;
 }
@@ -224,14 +219,14 @@ Start start_phase(Session& s, Objective& a, CalibrationOutcome& out) {
   const CalibrationConfig& c = s.c;
   Start st;
   st.unit = s.space.initial_unit();
-  if (c.method == "scaling" || c.start == "scaling") {
+  if (c.method == "scaling" || c.start == StartRule::Scaling) {
     s.set_phase(c.method == "scaling" ? "scaling" : "start");
     ScalingOptions so;
     so.max_evaluations = c.method == "scaling" ? c.max_evaluations
                                                : std::min(c.start_evaluations, c.max_evaluations);
     so.rel_tolerance = c.rel_tolerance;
     so.secant_min_step = c.secant_min_step;
-    so.paper_guess = c.start != "initial";
+    so.paper_guess = c.start != StartRule::Initial;
     std::string why;
     if (scaling_applicable(s.space, s.targets, &why)) {
       st.sres = scaling_solve(a, so);
@@ -242,7 +237,7 @@ Start start_phase(Session& s, Objective& a, CalibrationOutcome& out) {
       s.log("start: the scaling start does not apply (" + why +
             "); starting from [parameters] initial");
     }
-  } else if (c.start == "paper") {
+  } else if (c.start == StartRule::Paper) {
     out.first_guess = paper_first_guess(s.space, s.targets);
     st.unit = s.space.to_unit(out.first_guess);
   } else {
@@ -329,8 +324,8 @@ void take_point(FitResult& r, const Evaluation& e) {
   r.unit = e.unit;
 }
 
-// The result, with its sensitivity (a one-point fit at the best point, a cache hit: fit()'s
-// own Jacobian, condition number and Gauss-Newton uncertainty).
+// The result, with its sensitivity at the best point (a cache hit): Jacobian, condition number
+// and Gauss-Newton uncertainty.
 void result_phase(Session& s, const FitOptions& fo, const Points& pts, CalibrationOutcome& out) {
   const CalibrationConfig& c = s.c;
   const Evaluation& best = *pts.best;
@@ -345,13 +340,9 @@ void result_phase(Session& s, const FitOptions& fo, const Points& pts, Calibrati
   s.set_phase("sensitivity");
   Objective o(s.f, space_starting_at(s.space, best.unit), s.targets, s.on_run);
   s.prepare(o, pts.seen);
-  // ceres-surrogate evaluates its start first and exactly (BOBYQA would move a start closer
-  // than its first step to a bound); with a budget of one point it stops there.
   FitOptions so = fo;
-  so.method = "ceres-surrogate";
-  so.max_evaluations = 1;
   so.sensitivity = c.sensitivity;
-  FitResult r = fit(o, so);
+  FitResult r = sensitivity_at_start(o, so);
   out.sensitivity_evaluations = o.runs();
   r.evaluations = out.evaluations;
   r.method = c.method;
@@ -378,8 +369,8 @@ void bound_verdict(const Session& s, const Evaluation& best, CalibrationOutcome&
   const double du = -shape / slope;  // Newton step on the ratio error
   if ((at_upper && du > 0) || (at_lower && du < 0)) {
     out.reachable = false;
-    out.status = "unreachable";
-    out.reason = "the ratio error " + fmt(100 * shape, "%+.2f") +
+    out.status = Verdict::Unreachable;
+    out.reason = "the ratio error " + formatted(100 * shape, "%+.2f") +
                  " % cannot be removed: " + s.space.free_names()[i] + " is at its " +
                  (at_upper ? "upper" : "lower") +
                  " bound and the slope points outside; the best point is the nearest reachable";
@@ -395,22 +386,25 @@ void verdict(const Session& s, const Start& st, const Points& pts, CalibrationOu
   out.fit.converged = best && within_tolerance(*best, tol);
   out.feasible = out.fit.converged;
   if (!best) {
-    out.status = "failed";
+    out.status = Verdict::Failed;
     out.reason = "no forward run succeeded";
     out.reachable = false;
   } else if (out.feasible) {
-    out.status = "converged";
+    out.status = Verdict::Converged;
     out.reason = converged_reason(s.targets, best->strengths, tol);
-  } else if (c.method == "scaling" || (sres.stop_reason == "unreachable")) {
-    out.status = sres.stop_reason == "converged" ? "max_evaluations" : sres.stop_reason;
+  } else if (c.method == "scaling" || sres.stop_reason == Verdict::Unreachable) {
+    out.status =
+        sres.stop_reason == Verdict::Converged ? Verdict::MaxEvaluations : sres.stop_reason;
     out.reachable = sres.reachable;
     out.step = sres.step;
-    out.reason = !sres.reason.empty() ? sres.reason
-                                      : "not converged (" + sres.stop_reason + ") within " +
-                                            std::to_string(c.max_evaluations) + " evaluations";
+    out.reason = !sres.reason.empty()
+                     ? sres.reason
+                     : "not converged (" + to_string(sres.stop_reason) + ") within " +
+                           std::to_string(c.max_evaluations) + " evaluations";
   } else {
-    out.status = pts.search_reason.find("max_evaluations") != std::string::npos ? "max_evaluations"
-                                                                                : "not_converged";
+    out.status = pts.search_reason.find("max_evaluations") != std::string::npos
+                     ? Verdict::MaxEvaluations
+                     : Verdict::NotConverged;
     out.reason = "not converged: " + pts.search_reason;
     bound_verdict(s, *best, out);
   }
@@ -434,7 +428,7 @@ CalibrationOutcome run_calibration(const CalibrationConfig& c, const Forward& f,
   out.fit.free_names = space.free_names();
   out.fit.residual_names = targets.names();
   if (!out.identifiable) {
-    out.status = "not_identifiable";
+    out.status = Verdict::NotIdentifiable;
     out.reason = out.fit.identifiability;
     return out;
   }

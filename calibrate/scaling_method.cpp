@@ -7,6 +7,8 @@
 #include <stdexcept>
 #include <vector>
 
+#include "calibrate/report_text.h"
+
 namespace cal {
 
 namespace {
@@ -15,12 +17,6 @@ namespace {
 constexpr double kEq12Slope = 6.59, kEq12Intercept = 1.57;   // sigma_c / sigma_f vs mu_b
 constexpr double kEq13Slope = 13.27, kEq13Intercept = 3.19;  // sigma_c / sigma_b vs mu_b
 constexpr double kEq14 = 2.03;                               // sigma_f / sigma_b
-
-std::string fmt(double v, const char* f = "%.4g") {
-  char buf[48];
-  std::snprintf(buf, sizeof buf, f, v);
-  return buf;
-}
 
 int free_index(const ParameterSpace& s, const std::string& name) {
   const auto names = s.free_names();
@@ -219,36 +215,36 @@ std::string step_reason(const ParameterSpace& space, const Setup& s, const Targe
   std::string fixed;
   for (const ParamSpec& p : space.specs())
     if (p.fixed && (p.name == "alpha" || p.name == "mu_b"))
-      fixed = " with " + p.name + " = " + fmt(p.value);
+      fixed = " with " + p.name + " = " + formatted(p.value);
   const std::string q = st.quantity == "ratio" ? "the ratio sigma_c / sigma_f" : st.quantity;
   const std::string unit = st.quantity == "ratio" ? "" : " MPa";
   std::string r =
-      "not reached: " + q + " jumps across its target " + fmt(st.target) + unit + " between " +
-      s.t_name + " = " + fmt(st.below_t, "%.6g") + " (" + fmt(st.below_value) + unit +
-      ", sigma_n^b " + fmt(st.below_sigma_n) + " MPa) and " + s.t_name + " = " +
-      fmt(st.above_t, "%.6g") + " (" + fmt(st.above_value) + unit + ", sigma_n^b " +
-      fmt(st.above_sigma_n) + " MPa)" + fixed +
-      ", a step of the lattice's failure cascade (the bracket is narrower than " +
-      fmt(100 * bracket_min_width, "%.3g") + " % of the " + s.t_name +
-      " range); neither side comes within " + fmt(100 * (std::exp(limit) - 1), "%.3g") +
+      "not reached: " + q + " jumps across its target " + formatted(st.target) + unit +
+      " between " + s.t_name + " = " + formatted(st.below_t, "%.6g") + " (" +
+      formatted(st.below_value) + unit + ", sigma_n^b " + formatted(st.below_sigma_n) +
+      " MPa) and " + s.t_name + " = " + formatted(st.above_t, "%.6g") + " (" +
+      formatted(st.above_value) + unit + ", sigma_n^b " + formatted(st.above_sigma_n) + " MPa)" +
+      fixed + ", a step of the lattice's failure cascade (the bracket is narrower than " +
+      formatted(100 * bracket_min_width, "%.3g") + " % of the " + s.t_name +
+      " range); neither side comes within " + formatted(100 * (std::exp(limit) - 1), "%.3g") +
       " % of the target, as " +
-      (s.eqs.size() == 2 ? "both strengths within " + fmt(100 * tol, "%.3g") + " % would need"
+      (s.eqs.size() == 2 ? "both strengths within " + formatted(100 * tol, "%.3g") + " % would need"
                          : "the tolerance needs");
   if (best && best->ok) {
     const Strengths& b = best->strengths;
-    r += "; the nearest point found (sigma_n^b " + fmt(best->point.sigma_n_MPa) + " MPa, " +
-         s.t_name + " " + fmt(s.t_name == "alpha" ? best->point.alpha() : best->point.mu_b) +
+    r += "; the nearest point found (sigma_n^b " + formatted(best->point.sigma_n_MPa) + " MPa, " +
+         s.t_name + " " + formatted(s.t_name == "alpha" ? best->point.alpha() : best->point.mu_b) +
          ") has";
     std::string sep = " ";
     if (t.sigma_c_MPa)
-      r += sep + "sigma_c " + fmt(100 * (b.sigma_c_MPa / *t.sigma_c_MPa - 1), "%+.2f") + " %",
+      r += sep + "sigma_c " + formatted(100 * (b.sigma_c_MPa / *t.sigma_c_MPa - 1), "%+.2f") + " %",
           sep = ", ";
     if (t.sigma_f_MPa)
-      r += sep + "sigma_f " + fmt(100 * (b.sigma_f_MPa / *t.sigma_f_MPa - 1), "%+.2f") + " %",
+      r += sep + "sigma_f " + formatted(100 * (b.sigma_f_MPa / *t.sigma_f_MPa - 1), "%+.2f") + " %",
           sep = ", ";
     if (t.ratio)
-      r += sep + "ratio " + fmt(100 * (b.sigma_c_MPa / b.sigma_f_MPa / *t.ratio - 1), "%+.2f") +
-           " %";
+      r += sep + "ratio " +
+           formatted(100 * (b.sigma_c_MPa / b.sigma_f_MPa / *t.ratio - 1), "%+.2f") + " %";
   }
   r += ". Smooth the step with --replicas 0.75,0.8,0.85, try another constraint, or loosen "
        "--tolerance";
@@ -338,12 +334,12 @@ class ScalingSolver {
   // One iteration; the result when it ends the solve.
   std::optional<ScalingResult> iterate(int iter);
 
-  ScalingResult finish(const std::string& stop, const std::string& reason) {
+  ScalingResult finish(Verdict stop, const std::string& reason) {
     res_.stop_reason = stop;
     if (!reason.empty()) res_.reason = reason;
     res_.best = objective_.best();
     res_.converged = res_.best && within_tolerance(*res_.best, tol_);
-    if (res_.converged) res_.stop_reason = "converged";
+    if (res_.converged) res_.stop_reason = Verdict::Converged;
     res_.runs = objective_.runs() - runs0_;
     return res_;
   }
@@ -411,8 +407,8 @@ std::optional<ScalingResult> ScalingSolver::iterate(int iter) {
   if (progress_) progress_(e, note_);
   if (cached && objective_.visited() == known && iter > 0 && !done_.empty() &&
       e.point == done_.back().e.point)
-    return finish("stalled", "the iteration proposed the same point twice (noise floor)");
-  if (e.ok && within_tolerance(e, tol_)) return finish("converged", "");
+    return finish(Verdict::Stalled, "the iteration proposed the same point twice (noise floor)");
+  if (e.ok && within_tolerance(e, tol_)) return finish(Verdict::Converged, "");
   if (!e.ok) return retreat(e);
   consecutive_failures_ = 0;
   accept(e);
@@ -430,7 +426,7 @@ std::optional<ScalingResult> ScalingSolver::iterate(int iter) {
 // A failed run: step back halfway towards the last good point.
 std::optional<ScalingResult> ScalingSolver::retreat(const Evaluation& e) {
   if (++consecutive_failures_ > 3 || done_.empty())
-    return finish("failed", "forward runs failed near the iterate: " + e.strengths.message);
+    return finish(Verdict::Failed, "forward runs failed near the iterate: " + e.strengths.message);
   next_lsn_ = 0.5 * (next_lsn_ + center_.log_sn);
   if (s_.i_t >= 0) next_t_ = 0.5 * (next_t_ + center_.t);
   note_ = "retreat after a failed run";
@@ -530,7 +526,7 @@ std::optional<ScalingResult> ScalingSolver::shape_step(const Slope& sl, double& 
       if (std::min(std::abs(sa), std::abs(sb)) > limit) {
         res_.reachable = false;
         res_.step = make_step(s_, *a, *b);
-        return finish("discontinuous",
+        return finish(Verdict::Discontinuous,
                       step_reason(space_, s_, objective_.targets(), *res_.step, limit,
                                   options_.bracket_min_width, objective_.best(), tol_));
       }
@@ -540,7 +536,7 @@ std::optional<ScalingResult> ScalingSolver::shape_step(const Slope& sl, double& 
       const double sa = shape_residual(s_, a->g), sb = shape_residual(s_, b->g);
       t_new = a->t - sa * (b->t - a->t) / (sb - sa);  // false position
       if (!(t_new > lo && t_new < hi)) t_new = 0.5 * (lo + hi);
-      note_ = "false position in the bracket [" + fmt(lo) + ", " + fmt(hi) + "]";
+      note_ = "false position in the bracket [" + formatted(lo) + ", " + formatted(hi) + "]";
     }
     clamped = false;
   }
@@ -559,9 +555,9 @@ std::string ScalingSolver::out_of_reach_reason() const {
   const double ratio = center_.e.strengths.sigma_c_MPa / center_.e.strengths.sigma_f_MPa;
   const double target_ratio = s_.eqs.size() == 2 ? s_.tc / s_.tf : s_.tr;
   return "the target " + std::string(s_.eqs.size() == 2 ? "ratio sigma_c / sigma_f = " : "") +
-         fmt(target_ratio) + " is out of reach: at " + s_.t_name + " = " + fmt(center_.t) +
-         " (its " + (center_.t >= t_hi_ ? "upper" : "lower") + " bound) the model gives " +
-         fmt(ratio) + ", still " + (sh < 0 ? "below" : "above") +
+         formatted(target_ratio) + " is out of reach: at " + s_.t_name + " = " +
+         formatted(center_.t) + " (its " + (center_.t >= t_hi_ ? "upper" : "lower") +
+         " bound) the model gives " + formatted(ratio) + ", still " + (sh < 0 ? "below" : "above") +
          " the target; the nearest reachable point has " + s_.t_name + " at that bound";
 }
 
@@ -592,7 +588,7 @@ std::optional<ScalingResult> ScalingSolver::advance(double dlsn, double t_new, b
     ++stuck_;
     res_.reachable = false;
     res_.reason = out_of_reach_reason();
-    if (std::abs(dlsn) < 0.25 * tol_ || stuck_ >= 3) return finish("unreachable", "");
+    if (std::abs(dlsn) < 0.25 * tol_ || stuck_ >= 3) return finish(Verdict::Unreachable, "");
   } else {
     stuck_ = 0;
     res_.reachable = true;
@@ -601,7 +597,7 @@ std::optional<ScalingResult> ScalingSolver::advance(double dlsn, double t_new, b
   next_lsn_ = s_.i_sn >= 0 ? std::clamp(center_.log_sn + dlsn, lsn_lo_, lsn_hi_) : center_.log_sn;
   next_t_ = t_new;
   if (!(s_.i_t >= 0) && std::abs(dlsn) < 1e-12)
-    return finish("stalled", "no step left (the remaining residual is not reducible)");
+    return finish(Verdict::Stalled, "no step left (the remaining residual is not reducible)");
   return std::nullopt;
 }
 
@@ -613,9 +609,9 @@ ScalingResult scaling_solve(Objective& objective, const ScalingOptions& options,
   try {
     for (int iter = 0; iter < 4 * options.max_evaluations + 8; ++iter)
       if (auto r = z.iterate(iter)) return *r;
-    return z.finish("stalled", "iteration limit");
+    return z.finish(Verdict::Stalled, "iteration limit");
   } catch (const BudgetExhausted&) {
-    return z.finish("max_evaluations", z.reason());
+    return z.finish(Verdict::MaxEvaluations, z.reason());
   }
 }
 
