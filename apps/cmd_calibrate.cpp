@@ -23,6 +23,7 @@
 #include "datasets/errors.h"
 #include "datasets/ice_targets.h"
 #include "io/json.h"
+#include "io/output_lock.h"
 #include "io/table_file.h"
 #include "parallel/launcher.h"
 
@@ -229,6 +230,8 @@ std::unique_ptr<cal::JournalFile> open_journal(const CalibrateArgs& a, const Pro
     std::unique_ptr<cal::JournalFile> own;
     try {
       own = open(stem + ".h5", false);
+    } catch (const io::TableDamaged&) {
+      throw;  // a damaged journal of the default name is refused, not sidestepped
     } catch (const io::TableMismatch&) {
       const std::string path = stem + "_" + fingerprint.substr(0, 8) + ".h5";
       log(stem + ".h5 holds another calibration problem; this one is kept in " + path);
@@ -239,6 +242,8 @@ std::unique_ptr<cal::JournalFile> open_journal(const CalibrateArgs& a, const Pro
     return open(stem + ".h5", true);
   } catch (const io::TableMismatch& e) {
     throw Exit(kExitBadInput, std::string("calibrate: --out: ") + e.what());
+  } catch (const io::OutputBusy& e) {
+    throw Exit(kExitBadInput, std::string("calibrate: --out ") + e.what());
   } catch (const std::exception& e) {
     throw Exit(kExitFailure, std::string("calibrate: --out: ") + e.what());
   }

@@ -23,6 +23,7 @@
 #include "apps/commands.h"
 #include "apps/common.h"
 #include "apps/over_ranks.h"
+#include "io/output_lock.h"
 #include "parallel/launcher.h"
 #include "study/sweep.h"
 #include "study/sweep_runner.h"
@@ -126,6 +127,8 @@ cal::SweepSummary run_into_table(const cal::Sweep& s, const SweepArgs& a,
     return cal::run_sweep(s, a.out, o);
   } catch (const io::TableMismatch& e) {
     throw Exit(kExitBadInput, a.out + ": " + e.what());
+  } catch (const io::OutputBusy& e) {
+    throw Exit(kExitBadInput, std::string("sweep: --out ") + e.what());
   } catch (const parallel::NoRanksLeft& e) {
     throw Exit(kExitFailure,
                std::string("sweep: ") + e.what() + "; run the same command again to resume");
@@ -272,7 +275,8 @@ void add_sweep_command(CLI::App& app) {
   cmd->footer(
       "Exit status: 0 the table is complete (runs that failed are rows with their status), 1 "
       "interrupted or the table cannot be written (run the same command again to resume), 2 a bad "
-      "sweep file or an output that belongs to another sweep (see --restart)."
+      "sweep file, an output that belongs to another sweep (see --restart) or one another "
+      "icedem is writing."
 #ifdef ICEDEM_HAVE_MPI
       " Under mpirun rank 0 schedules the runs over the ranks and writes the table "
       "(docs/distributed.md)."

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "calibrate/journal_check.h"
 #include "io/hdf5_file.h"
 
 namespace cal {
@@ -75,10 +76,13 @@ io::TableSpec JournalFile::spec(const ParameterSpace& space, const Targets& targ
 JournalFile::JournalFile(const std::string& path, const ParameterSpace& space,
                          const Targets& targets, const std::string& fingerprint,
                          std::map<std::string, std::string> texts, bool restart)
-    : table_(io::TableFile::open_or_create(
+    : lock_(path, "a calibration journal"),
+      table_(io::TableFile::open_or_create(
           path, spec(space, targets, fingerprint, std::move(texts)), restart)),
       free_names_(space.free_names()),
-      target_names_(targets.names()) {}
+      target_names_(targets.names()) {
+  check_journal_rows(table_, space);
+}
 
 std::size_t JournalFile::rows() const {
   std::lock_guard lock(mutex_);

@@ -6,7 +6,8 @@
 // the same unit-box coordinates: nothing runs twice after a resume). The file belongs to one
 // calibration problem, identified by its fingerprint (a hash of the resolved problem: base
 // run configurations, free parameters and bounds, targets); a file of another problem is
-// refused (io::TableMismatch) unless restart discards it.
+// refused (io::TableMismatch) unless restart discards it. Every row read back is checked
+// (calibrate/journal_check.h) and a damaged file is refused (io::TableDamaged).
 //
 // File layout: root attributes fingerprint, kind = "calibration journal"; root text datasets
 // given by the caller (the resolved problem); /journal/<column>; after finish(), /result with
@@ -20,6 +21,7 @@
 
 #include "calibrate/objective.h"
 #include "calibrate/parameters.h"
+#include "io/output_lock.h"
 #include "io/table_file.h"
 
 namespace cal {
@@ -47,7 +49,9 @@ class JournalFile {
                             std::map<std::string, std::string> texts);
 
   // Resumes path when it holds the same problem, creates it when absent; restart discards an
-  // existing file. Throws io::TableMismatch for a file of another problem.
+  // existing file. Throws io::OutputBusy while another process has the journal open. Throws
+  // io::TableMismatch for a file of another problem, io::TableDamaged (naming the row and the
+  // column) for one that fails its checksums or check_journal_rows.
   JournalFile(const std::string& path, const ParameterSpace& space, const Targets& targets,
               const std::string& fingerprint, std::map<std::string, std::string> texts,
               bool restart);
@@ -71,6 +75,7 @@ class JournalFile {
 
  private:
   mutable std::mutex mutex_;
+  io::OutputLock lock_;  // taken before the file is read, held until the journal is closed
   io::TableFile table_;
   std::vector<std::string> free_names_, target_names_;
   std::string phase_ = "search";

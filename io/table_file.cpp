@@ -1,5 +1,6 @@
 #include "io/table_file.h"
 
+#include <cstring>
 #include <filesystem>
 #include <set>
 
@@ -44,6 +45,9 @@ void validate(const TableSpec& spec) {
     if (!seen.insert(c.name).second)
       throw std::invalid_argument("table column '" + c.name + "' is declared twice");
   }
+  if (spec.texts.count(checksum_dataset(spec.group)))
+    throw std::invalid_argument("table text dataset '" + checksum_dataset(spec.group) +
+                                "' is reserved");
   for (const auto& [name, value] : spec.attributes) {
     require_name(name, "attribute");
     if (name == "fingerprint" || name == "kind")
@@ -105,6 +109,50 @@ void write_column(hid_t group, const Column& c, std::size_t index, const std::ve
   h5::write_attr_str(d, "unit", c.unit);
 }
 
+// FNV-1a 64 over a row's cells: a double or an int64 as its 8 bytes, a string as its length
+// and bytes, so a changed bit, a moved cell or a cut string all change it.
+std::uint64_t row_checksum(const Row& row) {
+  std::uint64_t h = 1469598103934665603ull;
+  auto mix = [&h](const void* data, std::size_t n) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    for (std::size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
+  };
+  for (const Cell& c : row) {
+    const unsigned char tag = static_cast<unsigned char>(c.index());
+    mix(&tag, 1);
+    if (const double* d = std::get_if<double>(&c)) mix(d, sizeof *d);
+    if (const std::int64_t* i = std::get_if<std::int64_t>(&c)) mix(i, sizeof *i);
+    if (const std::string* t = std::get_if<std::string>(&c)) {
+      const std::uint64_t n = t->size();
+      mix(&n, sizeof n);
+      mix(t->data(), t->size());
+    }
+  }
+  return h;
+}
+
+std::int64_t as_stored(std::uint64_t h) {
+  std::int64_t v;
+  std::memcpy(&v, &h, sizeof v);
+  return v;
+}
+
+// The rows against the checksums written beside them. A file without checksums (written before
+// they were kept) is taken as it is: the caller's value checks still apply, and the next write
+// adds them.
+void verify_checksums(hid_t file, const std::string& group, const std::vector<Row>& rows) {
+  const std::string name = checksum_dataset(group);
+  if (!h5::exists(file, name)) return;
+  const std::vector<std::int64_t> sums = h5::read_i64(file, name);
+  if (sums.size() != rows.size())
+    throw TableDamaged("/" + name + " holds " + std::to_string(sums.size()) + " checksums for " +
+                       std::to_string(rows.size()) + " rows (a torn or edited file)");
+  for (std::size_t r = 0; r < rows.size(); ++r)
+    if (sums[r] != as_stored(row_checksum(rows[r])))
+      throw TableDamaged("row " + std::to_string(r) +
+                         " does not match its checksum (a torn or edited file)");
+}
+
 bool file_exists(const std::string& path) {
   std::error_code ec;
   return std::filesystem::exists(path, ec);
@@ -154,15 +202,18 @@ TableFile TableFile::open(const std::string& path, const std::string& group) {
       columns.emplace_back();
       spec.columns.push_back(read_column(g, name, columns.back()));
       if (columns.back().size() != columns.front().size())
-        throw std::runtime_error(
-            "column " + name + " has " + std::to_string(columns.back().size()) + " rows, " +
-            spec.columns.front().name + " has " + std::to_string(columns.front().size()));
+        throw TableDamaged("column " + name + " has " + std::to_string(columns.back().size()) +
+                           " rows, " + spec.columns.front().name + " has " +
+                           std::to_string(columns.front().size()));
     }
     const std::size_t n = columns.empty() ? 0 : columns.front().size();
     t.rows_.assign(n, Row(columns.size()));
     for (std::size_t c = 0; c < columns.size(); ++c)
       for (std::size_t r = 0; r < n; ++r) t.rows_[r][c] = std::move(columns[c][r]);
+    verify_checksums(file, group, t.rows_);
     return t;
+  } catch (const TableDamaged& e) {
+    throw TableDamaged("table file " + path + ": " + e.what());
   } catch (const std::exception& e) {
     throw std::runtime_error("cannot open table file " + path + ": " + e.what());
   }
@@ -176,6 +227,8 @@ TableFile TableFile::open_or_create(const std::string& path, TableSpec spec, boo
   TableFile t = [&] {
     try {
       return open(path, spec.group);
+    } catch (const TableDamaged& e) {
+      throw TableDamaged(e.what() + advice);
     } catch (const std::exception& e) {
       throw TableMismatch(e.what() + advice);
     }
@@ -263,6 +316,10 @@ void TableFile::save() const {
     for (std::size_t c = 0; c < spec_.columns.size(); ++c)
       write_column(g, spec_.columns[c], c, rows_);
     g.close();
+    std::vector<std::int64_t> sums;
+    sums.reserve(rows_.size());
+    for (const Row& r : rows_) sums.push_back(as_stored(row_checksum(r)));
+    h5::write(file, checksum_dataset(spec_.group), sums);
     file.close();
   });
 }

@@ -6,7 +6,9 @@
 // File layout: root attributes `fingerprint`, `kind` and the caller's extra attributes; the
 // caller's extra text datasets at the root; the table group (default /table) holding one 1-D
 // dataset per column in declaration order (float64, int64 or variable-length UTF-8 string),
-// each with a `unit` attribute.
+// each with a `unit` attribute; beside the group, /<group>_row_checksums (int64, one per row:
+// FNV-1a 64 of the row's cells), checked when the file is read, so a torn or edited row is
+// found.
 //
 // Not synchronised: appends from several threads must hold a caller mutex. There is no static
 // state, so distinct tables need no common lock.
@@ -47,12 +49,23 @@ struct TableMismatch : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// An existing file fails its own checksums or bookkeeping: torn or edited after it was written.
+// A TableMismatch, so callers that refuse a foreign table refuse a damaged one too.
+struct TableDamaged : TableMismatch {
+  using TableMismatch::TableMismatch;
+};
+
+// The root dataset holding the row checksums of table group `group`.
+inline std::string checksum_dataset(const std::string& group) {
+  return group + "_row_checksums";
+}
+
 class TableFile {
  public:
   // Writes an empty table, replacing any file at `path`.
   static TableFile create(const std::string& path, TableSpec spec);
   // Reads an existing table; throws std::runtime_error naming the path if it is missing,
-  // unreadable or not a table.
+  // unreadable or not a table, TableDamaged naming the row if a row fails its checksum.
   static TableFile open(const std::string& path, const std::string& group = "table");
   // Resumes the table at `path` if it has the same fingerprint, kind and columns, creates it if
   // absent; throws TableMismatch otherwise. restart = true discards any existing file.

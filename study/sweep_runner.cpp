@@ -8,6 +8,7 @@
 #include <mutex>
 
 #include "dem/simulate.h"
+#include "io/output_lock.h"
 #include "parallel/thread_pool.h"
 
 namespace cal {
@@ -262,6 +263,7 @@ SweepSummary run_sweep(const Sweep& s, const std::string& out, const SweepOption
   const auto start = Clock::now();
   const auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - start).count(); };
 
+  const io::OutputLock one_writer(out, "a sweep table");
   io::TableFile table = io::TableFile::open_or_create(out, sweep_table_spec(s), o.restart);
   std::error_code ec;
   std::filesystem::remove(out + ".sorted", ec);  // left by a crash during the final rewrite

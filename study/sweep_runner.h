@@ -102,8 +102,9 @@ io::Row sweep_row(const Sweep& s, const RunPoint& r, const dem::Result& result);
 // std::nullopt when the run was cancelled through hooks.cancel (not a result).
 std::optional<io::Row> run_sweep_point(const Sweep& s, const RunPoint& r, const dem::Hooks& hooks);
 
-// Runs what the table at `out` lacks. Throws io::TableMismatch for a table of another sweep,
-// std::runtime_error when the table cannot be written.
+// Runs what the table at `out` lacks, holding its io::OutputLock throughout. Throws
+// io::TableMismatch for a table of another sweep, io::OutputBusy while another process writes
+// it, std::runtime_error when the table cannot be written.
 SweepSummary run_sweep(const Sweep& s, const std::string& out, const SweepOptions& options = {});
 
 // Columns whose values legitimately differ between two runs of one sweep.
