@@ -583,6 +583,9 @@ void add_study_command(CLI::App& app) {
                   "resolution: samples per calibration point (random packings; default: the "
                   "calibration file's)")
       ->check(CLI::Range(1, 1000));
+  cmd->add_option("--journals", r.journals,
+                  "resolution: keep each size's calibration journal in PREFIX_hD<N>.h5 (resumed "
+                  "when it exists, so a killed study goes on where it stopped)");
   cmd->add_flag("--quiet", r.quiet, "resolution: no calibration progress on stderr");
   cmd->callback([a] { study_command(*a); });
 }

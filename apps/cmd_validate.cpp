@@ -14,7 +14,6 @@
 #include "calibrate/journal.h"
 #include "calibrate/validate.h"
 #include "io/json.h"
-#include "io/toml_text.h"
 
 namespace app {
 
@@ -61,30 +60,7 @@ bool is_hdf5(const std::string& path) {
 }
 
 cal::CalibrationConfig load_params(const std::string& path) {
-  if (is_hdf5(path)) {
-    std::map<std::string, std::string> texts;
-    try {
-      texts = cal::read_result_texts(path);
-    } catch (const std::exception& e) {
-      throw Exit(kExitBadInput, std::string("validate: ") + e.what());
-    }
-    const auto it = texts.find("result_toml");
-    if (it == texts.end())
-      throw Exit(kExitBadInput,
-                 "validate: " + path + ": /result has no result_toml (not an icedem calibration)");
-    const std::string source = path + ":/result/result_toml";
-    if (const auto at = io::non_ascii_outside_strings(it->second))
-      throw Exit(kExitBadInput,
-                 source + ":" + std::to_string(at->line) + ":" + std::to_string(at->column) +
-                     ": syntax error: a non-ASCII character outside a string or comment");
-    toml::table t;
-    try {
-      t = toml::parse(it->second, source);
-    } catch (const toml::parse_error& e) {
-      throw Exit(kExitBadInput, source + ": syntax error: " + std::string(e.description()));
-    }
-    return cal::parse_calibration(t, source);
-  }
+  if (is_hdf5(path)) return cal::read_result_calibration(path);
   return cal::load_calibration(path);
 }
 

@@ -109,12 +109,16 @@ parallel::FarmOptions farm_options(const RankJob& job) {
 }  // namespace
 #endif
 
-void run_on_ranks(const RankJob& job, const std::function<RankWork()>& load,
-                  const std::function<void(parallel::Farm& farm, int ranks)>& client) {
 #ifdef ICEDEM_HAVE_MPI
-  parallel::Session mpi;
+namespace {
+
+// run_on_ranks inside its Session: the agreement, then rank 0 the master, the others workers.
+void run_ranks_body(parallel::Session& mpi, parallel::StartupWatchdog& startup, const RankJob& job,
+                    const std::function<RankWork()>& load,
+                    const std::function<void(parallel::Farm& farm, int ranks)>& client) {
   say_exits_now([&] {
     const RankWork work = load_and_agree(mpi, job, load);
+    startup.disarm();
     parallel::FarmOptions fo = farm_options(job);
     if (mpi.rank() != 0) {
       std::string m;
@@ -142,6 +146,32 @@ void run_on_ranks(const RankJob& job, const std::function<RankWork()>& load,
     });
     if (error) std::rethrow_exception(error);
   });
+}
+
+}  // namespace
+#endif
+
+void run_on_ranks(const RankJob& job, const std::function<RankWork()>& load,
+                  const std::function<void(parallel::Farm& farm, int ranks)>& client) {
+#ifdef ICEDEM_HAVE_MPI
+  // Start-up (MPI_Init, the agreement) waits on every rank: bounded, so that a rank killed in
+  // it fails the job instead of hanging it.
+  parallel::StartupWatchdog startup(std::max(30.0, 2 * job.options.timeout_s));
+  parallel::Session mpi;
+  const auto leave_if_lost = [&](int code) {
+    if (mpi.lost_ranks() == 0) return;
+    if (mpi.rank() == 0)
+      std::fprintf(stderr, "%s: ranks lost: %d (presumed dead; their runs went to other ranks)\n",
+                   job.command.c_str(), mpi.lost_ranks());
+    mpi.leave(code);  // MPI_Finalize would wait on the dead rank (parallel::Session)
+  };
+  try {
+    run_ranks_body(mpi, startup, job, load, client);
+  } catch (const Exit& e) {
+    leave_if_lost(e.code);
+    throw;
+  }
+  leave_if_lost(kExitOk);
 #else
   (void)job, (void)load, (void)client;
   throw Exit(kExitFailure, "this icedem is built without MPI");

@@ -9,11 +9,14 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <sstream>
 
 #include "apps/commands.h"
 #include "calibrate/calibration_config.h"
+#include "calibrate/journal.h"
 #include "io/config.h"
+#include "io/output_lock.h"
 #include "study/analysis.h"
 
 namespace app {
@@ -49,6 +52,28 @@ cal::CalibrationConfig base_config(const ResolutionArgs& a) {
   return c;
 }
 
+// The journal of one size's calibration (with --journals): the same file layout as `icedem
+// calibrate --out`, so that a killed study resumes each size where it stopped, and a finished
+// size runs nothing again.
+std::unique_ptr<cal::JournalFile> open_size_journal(const ResolutionArgs& a,
+                                                    const cal::CalibrationConfig& c,
+                                                    const cal::DemForward& forward, double n) {
+  if (a.journals.empty()) return nullptr;
+  const std::string path = a.journals + "_hD" + io::number_text(n) + ".h5";
+  const std::string problem = cal::problem_text(c, forward);
+  try {
+    return std::make_unique<cal::JournalFile>(
+        path, cal::make_space(c), cal::make_targets(c), cal::fingerprint_of(problem),
+        std::map<std::string, std::string>{{"problem", problem},
+                                           {"calibration_toml", cal::to_toml(c)}},
+        /*restart=*/false);
+  } catch (const io::TableMismatch& e) {
+    throw Exit(kExitBadInput, std::string("study resolution: --journals: ") + e.what());
+  } catch (const io::OutputBusy& e) {
+    throw Exit(kExitBadInput, std::string("study resolution: --journals ") + e.what());
+  }
+}
+
 // One calibration per size, in the order given (the first is the transfer check's source).
 std::vector<SizeFit> calibrate_sizes(const ResolutionArgs& a, const cal::CalibrationConfig& base) {
   std::vector<SizeFit> fits;
@@ -61,7 +86,8 @@ std::vector<SizeFit> calibrate_sizes(const ResolutionArgs& a, const cal::Calibra
     std::fprintf(stderr, "study resolution: calibrating at %s\n", label.c_str());
     cal::CalibrationLog log;
     if (!a.quiet) log = [&](const std::string& s) { std::fprintf(stderr, "  %s\n", s.c_str()); };
-    SizeFit f{n, 0, 0, cal::run_calibration(c, forward, nullptr, log)};
+    const std::unique_ptr<cal::JournalFile> journal = open_size_journal(a, c, forward, n);
+    SizeFit f{n, 0, 0, cal::run_calibration(c, forward, journal.get(), log)};
     f.d_c_mm = scene_diameter_mm(forward, "compression", f.outcome.fit.point);
     f.d_b_mm = scene_diameter_mm(forward, "bending", f.outcome.fit.point);
     fits.push_back(std::move(f));

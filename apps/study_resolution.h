@@ -16,6 +16,7 @@ struct ResolutionArgs {
   int max_evaluations = 0;       // 0: the calibration file's budget
   int realizations = 0;          // 0: the calibration file's (scenes.realizations)
   std::string csv;
+  std::string journals;  // "" = none; else each size's journal PREFIX_hD<N>.h5, resumed if there
   bool quiet = false;
 };
 

@@ -8,8 +8,11 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "calibrate/calibration_config.h"
 #include "calibrate/journal_check.h"
 #include "io/hdf5_file.h"
+#include "io/schema.h"
+#include "io/toml_text.h"
 
 namespace cal {
 
@@ -233,6 +236,32 @@ std::map<std::string, std::string> read_result_texts(const std::string& path) {
   } catch (const std::exception& e) {
     throw std::runtime_error("cannot read the calibration result " + path + ": " + e.what());
   }
+}
+
+CalibrationConfig read_result_calibration(const std::string& path) {
+  std::map<std::string, std::string> texts;
+  try {
+    texts = read_result_texts(path);
+  } catch (const std::exception& e) {
+    throw io::ConfigError("", "", e.what());  // what() names the path
+  }
+  const auto it = texts.find("result_toml");
+  if (it == texts.end())
+    throw io::ConfigError(path, "", "/result has no result_toml (not an icedem calibration)");
+  const std::string source = path + ":/result/result_toml";
+  if (const auto at = io::non_ascii_outside_strings(it->second))
+    throw io::ConfigError(source, "",
+                          "syntax error: a non-ASCII character outside a string or comment",
+                          at->line, at->column);
+  toml::table t;
+  try {
+    t = toml::parse(it->second, source);
+  } catch (const toml::parse_error& e) {
+    throw io::ConfigError(source, "", "syntax error: " + std::string(e.description()),
+                          static_cast<int>(e.source().begin.line),
+                          static_cast<int>(e.source().begin.column));
+  }
+  return parse_calibration(t, source);
 }
 
 }  // namespace cal

@@ -26,6 +26,8 @@
 
 namespace cal {
 
+struct CalibrationConfig;
+
 // FNV-1a 64-bit hash of text as 16 hex digits: stable across platforms and runs.
 std::string fingerprint_of(const std::string& text);
 
@@ -84,5 +86,10 @@ class JournalFile {
 // Reads /result of a calibration file: its text datasets (result_toml, result_json, ...).
 // Throws std::runtime_error naming the path when it is not a finished calibration file.
 std::map<std::string, std::string> read_result_texts(const std::string& path);
+
+// The calibration a finished calibration file holds (/result/result_toml, with its [fitted]
+// section): what `icedem validate RESULT.h5` reruns. Throws io::ConfigError naming the path (and
+// line and column in result_toml) for anything it cannot read.
+CalibrationConfig read_result_calibration(const std::string& path);
 
 }  // namespace cal

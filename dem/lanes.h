@@ -30,9 +30,15 @@ using Lanes = LanesOf<2>;
 using LaneMask = decltype(Lanes{} < Lanes{});  // per lane: all ones or zero (long)
 constexpr int kLanes = 2;
 
+// A concept, so that the subscript is only tried on a type that is not Real: in a plain `&&`
+// clang instantiates decltype(T{}[0]) for double too, a hard error (the fuzz build, clang 14).
 template <class T>
-inline constexpr bool is_lanes = !std::is_same_v<T, Real> && sizeof(T) % sizeof(Real) == 0 &&
-                                 std::is_same_v<std::remove_cvref_t<decltype(T{}[0])>, Real>;
+concept LaneVectorType =
+    !std::is_same_v<T, Real> && sizeof(T) % sizeof(Real) == 0 && requires(T t) {
+  requires std::is_same_v<std::remove_cvref_t<decltype(t[0])>, Real>;
+};
+template <class T>
+inline constexpr bool is_lanes = LaneVectorType<T>;
 template <class T>
 inline constexpr int lane_count = std::is_same_v<T, Real>
                                       ? 1

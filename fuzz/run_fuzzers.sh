@@ -1,6 +1,7 @@
 #!/bin/sh
 # Runs every built libFuzzer target for a fixed time:  fuzz/run_fuzzers.sh BUILD_DIR SECONDS
-# Corpora grow in BUILD_DIR/corpus/<target>, seeded from examples/, datasets/ and fuzz/seeds/;
+# Corpora grow in BUILD_DIR/corpus/<target>, seeded from examples/, datasets/ and fuzz/seeds/
+# (the HDF5 readers from fuzz/seeds/h5/: small calibration files written by icedem calibrate);
 # inputs that crash land in BUILD_DIR/artifacts/<target>/. Inputs kept in fuzz/regressions/
 # <target>/ (past findings) are replayed first. Exit status 1 if any target found something.
 set -u
@@ -30,7 +31,10 @@ for exe in "$build"/fuzz_*; do
     calibration_toml) seed "$target" $(grep -l '^\[targets\]' "$src"/examples/*.toml 2>/dev/null) ;;
     pairs_csv) seed "$target" "$src"/examples/*.csv "$src"/datasets/*/*.csv ;;
     datasets_toml) seed "$target" "$src"/datasets/*/*.toml ;;
+    result_h5 | journal_h5) seed "$target" "$fuzz"/seeds/h5/*.h5 ;;
   esac
+  # A journal or result file is tens of kB: room for the seeds and for growth.
+  case $target in *_h5) max_len=131072 ;; *) max_len=16384 ;; esac
   if [ -d "$fuzz/regressions/$target" ] && [ -n "$(ls "$fuzz/regressions/$target")" ]; then
     echo "== $name: replaying fuzz/regressions/$target"
     if ! "$exe" "$fuzz/regressions/$target"/* > "$build/artifacts/$target/regressions.log" 2>&1; then
@@ -42,7 +46,7 @@ $name: a kept input of fuzz/regressions/$target fails again, see $build/artifact
   fi
   echo "== $name: ${seconds} s"
   nice "$exe" "$build/corpus/$target" -max_total_time="$seconds" -timeout=25 -rss_limit_mb=2048 \
-    -max_len=16384 -dict="$fuzz/icedem.dict" -print_final_stats=1 \
+    -max_len="$max_len" -dict="$fuzz/icedem.dict" -print_final_stats=1 \
     -artifact_prefix="$build/artifacts/$target/" > "$build/artifacts/$target/fuzz.log" 2>&1
   rc=$?
   runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$build/artifacts/$target/fuzz.log")

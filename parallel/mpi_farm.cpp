@@ -1,6 +1,7 @@
 #include "parallel/mpi_farm.h"
 
 #include <signal.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <condition_variable>
@@ -13,6 +14,7 @@
 #include <thread>
 #include <utility>
 
+#include "parallel/launcher.h"
 #include "parallel/mpi_c.h"
 #include "parallel/thread_pool.h"
 
@@ -29,7 +31,7 @@ constexpr int kTagRequest = 1;    // worker -> rank 0: a thread is idle, send a 
 constexpr int kTagResult = 2;     // worker -> rank 0: task id (uint64) + result bytes
 constexpr int kTagHeartbeat = 3;  // worker -> rank 0: alive
 constexpr int kTagAssign = 10;    // rank 0 -> worker: task id (uint64) + task bytes
-constexpr int kTagStop = 11;      // rank 0 -> worker: exit code (int); no more tasks
+constexpr int kTagStop = 11;      // rank 0 -> worker: exit code, ranks lost (2 ints); no more tasks
 constexpr int kTagPing = 12;      // rank 0 -> worker: alive
 
 // The probed message (MPI_Iprobe's status, passed as its source and tag), received as bytes.
@@ -67,11 +69,12 @@ void send_int(int value, int to, int tag) {
 // Non-blocking, never waited for: a dead rank must not hold up the others. The buffer must
 // outlive the send (it may even outlive MPI_Finalize towards a dead rank): static, one value for
 // every rank.
-void send_stop(int code, int to) {
-  static int stop_code;
-  stop_code = code;
+void send_stop(int code, int lost, int to) {
+  static int stop[2];
+  stop[0] = code;
+  stop[1] = lost;
   MPI_Request req;
-  if (MPI_Isend(&stop_code, 1, MPI_INT, to, kTagStop, MPI_COMM_WORLD, &req) == MPI_SUCCESS)
+  if (MPI_Isend(stop, 2, MPI_INT, to, kTagStop, MPI_COMM_WORLD, &req) == MPI_SUCCESS)
     MPI_Request_free(&req);
 }
 
@@ -124,6 +127,39 @@ Session::Session(int* argc, char*** argv) {
 
 Session::~Session() {
   MPI_Finalize();
+}
+
+void Session::leave(int code) const {
+  std::fflush(stdout);
+  std::fflush(stderr);
+  ::_exit(code);
+}
+
+StartupWatchdog::StartupWatchdog(double limit_s) {
+  thread_ = std::thread([this, limit_s] {
+    std::unique_lock<std::mutex> l(m_);
+    if (cv_.wait_for(l, std::chrono::duration<double>(limit_s), [this] { return !armed_; })) return;
+    std::fprintf(stderr,
+                 "icedem: rank %d: the job did not start within %.0f s (a rank that died while "
+                 "the ranks were starting leaves the others waiting); run the same command "
+                 "again to resume\n",
+                 launched_rank(), limit_s);
+    std::fflush(stderr);
+    ::_exit(1);
+  });
+}
+
+StartupWatchdog::~StartupWatchdog() {
+  disarm();
+}
+
+void StartupWatchdog::disarm() {
+  {
+    std::lock_guard<std::mutex> g(m_);
+    armed_ = false;
+  }
+  cv_.notify_all();
+  if (thread_.joinable()) thread_.join();
 }
 
 int agree(const Session& mpi, int load_code, const std::string& load_message,
@@ -258,6 +294,7 @@ struct Farm::State {
   bool hand_out();
   void check_workers();
   void poll_batches();
+  void roll_call();
 };
 
 // The first copy of a task's result wins; a second one (a worker presumed dead came back) is
@@ -454,6 +491,26 @@ void Farm::State::check_workers() {
   }
 }
 
+// The job's end: every worker still counted alive must be heard within two heartbeats, or it is
+// presumed dead now. A worker killed shortly before the end, not yet silent for timeout_s, would
+// otherwise be waited on by every other rank's MPI_Finalize (Session).
+void Farm::State::roll_call() {
+  const auto start = Clock::now();
+  Backoff backoff;
+  const auto all_heard = [&] {
+    return std::all_of(workers.begin() + 1, workers.end(),
+                       [&](const Worker& w) { return !w.alive || w.last_heard > start; });
+  };
+  while (!all_heard() && seconds_since(start) < 2 * o.heartbeat_s)
+    if (drain())
+      backoff.reset();
+    else
+      backoff.wait();
+  for (std::size_t k = 1; k < workers.size(); ++k)
+    if (workers[k].alive && workers[k].last_heard <= start)
+      presume_dead(k, "silent at the end of the job");
+}
+
 void Farm::State::poll_batches() {
   std::lock_guard<std::mutex> g(m);
   for (Active* a : active)
@@ -479,6 +536,12 @@ Farm::~Farm() {
 std::size_t Farm::reassigned() const {
   std::lock_guard<std::mutex> g(st_->m);
   return st_->reassigned;
+}
+
+int Farm::lost_ranks() const {
+  // workers is the main thread's alone: called once serve() has returned.
+  return static_cast<int>(std::count_if(st_->workers.begin() + 1, st_->workers.end(),
+                                        [](const State::Worker& w) { return !w.alive; }));
 }
 
 void Farm::run(const Batch& batch) {
@@ -531,11 +594,13 @@ void Farm::serve(const std::function<bool()>& finished, const std::function<int(
     else
       backoff.wait();
   }
+  s.roll_call();
   const int c = code();
-  for (int k = 1; k < s.mpi.size(); ++k) send_stop(c, k);
+  const int lost = lost_ranks();
+  for (int k = 1; k < s.mpi.size(); ++k) send_stop(c, lost, k);
 }
 
-int run_master(const Session& mpi, const FarmOptions& o, Compute local,
+int run_master(Session& mpi, const FarmOptions& o, Compute local,
                const std::function<int(Farm&)>& client) {
   Farm farm(mpi, o, std::move(local));
   std::atomic<bool> finished{false};
@@ -552,6 +617,7 @@ int run_master(const Session& mpi, const FarmOptions& o, Compute local,
   });
   farm.serve([&] { return finished.load(); }, [&] { return code; });
   t.join();
+  mpi.set_lost_ranks(farm.lost_ranks());
   if (error) std::rethrow_exception(error);
   return code;
 }
@@ -625,6 +691,7 @@ struct WorkerLink {
   const KillHook kill{};
   std::size_t received = 0;
   int assigned = 0;  // tasks on this rank not yet reported
+  int lost = 0;      // ranks rank 0 lost, as its stop says
   bool awaiting = false;
   Clock::time_point last_sent = Clock::now(), last_master = Clock::now();
 
@@ -656,13 +723,15 @@ struct WorkerLink {
         }
         ++assigned;
         pool.add(id, std::move(task));
+      } else if (st.MPI_TAG == kTagStop) {
+        int stop[2] = {1, 0};
+        MPI_Recv(stop, 2, MPI_INT, 0, kTagStop, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+        code = stop[0];
+        lost = stop[1];
+        return false;
       } else {
         int value = 0;
         MPI_Recv(&value, 1, MPI_INT, 0, st.MPI_TAG, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
-        if (st.MPI_TAG == kTagStop) {
-          code = value;
-          return false;
-        }
       }
     }
   }
@@ -686,8 +755,7 @@ struct WorkerLink {
 
 }  // namespace
 
-int serve_tasks(const Session& mpi, const FarmOptions& o, const Compute& compute,
-                std::string& message) {
+int serve_tasks(Session& mpi, const FarmOptions& o, const Compute& compute, std::string& message) {
   const int jobs = std::max(1, o.jobs);
   WorkerPool pool;
   Threads threads(jobs, [&](int) { pool.compute_loop(compute); });
@@ -719,6 +787,7 @@ int serve_tasks(const Session& mpi, const FarmOptions& o, const Compute& compute
   }
   pool.close();
   threads.join();
+  mpi.set_lost_ranks(link.lost);
   return code;
 }
 

@@ -21,19 +21,31 @@
 
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace parallel {
 
 // MPI_Init_thread (funneled: only the main thread calls MPI) and MPI_Finalize.
+//
+// A job that lost a rank cannot finalize: Open MPI 4.1's MPI_Finalize starts with a PMIx fence
+// over every process of the job, and under --enable-recovery the fence waits for the dead one
+// for ever (the job hangs after its work is done; seen as rank 0 and the surviving workers
+// spinning in ompi_mpi_finalize). So once rank 0 has presumed a worker dead and not heard from
+// it again, it tells every rank with the stop message, and each of them leaves with leave(),
+// which flushes stdio and ends the process with _exit(code), skipping MPI_Finalize (and the
+// library's exit handlers, which would wait on the same fence). Every result is written before:
+// rank 0 has written and closed its output when the client returns.
 class Session {
  public:
   Session(int* argc = nullptr, char*** argv = nullptr);
@@ -43,8 +55,34 @@ class Session {
   int rank() const { return rank_; }
   int size() const { return size_; }
 
+  // Ranks presumed dead at the end (rank 0: its own count; a worker: what the stop said).
+  int lost_ranks() const { return lost_; }
+  void set_lost_ranks(int n) { lost_ = n; }
+  // Without MPI_Finalize, when lost_ranks() > 0: stdout and stderr flushed, then _exit(code).
+  [[noreturn]] void leave(int code) const;
+
  private:
   int rank_ = 0, size_ = 1;
+  int lost_ = 0;
+};
+
+// Ends the process (exit 1, a message naming the rank on stderr) unless disarm() comes within
+// limit_s. A rank that dies while the job starts leaves the others waiting for ever in calls
+// that need every rank (MPI_Init's fence, the agreement's collectives): this turns that hang
+// into a failed job, which the same command resumes.
+class StartupWatchdog {
+ public:
+  explicit StartupWatchdog(double limit_s);
+  ~StartupWatchdog();  // disarms
+  StartupWatchdog(const StartupWatchdog&) = delete;
+  StartupWatchdog& operator=(const StartupWatchdog&) = delete;
+  void disarm();
+
+ private:
+  std::mutex m_;
+  std::condition_variable cv_;
+  bool armed_ = true;
+  std::thread thread_;
 };
 
 // The start-up agreement, collective (every rank calls it once, before any point-to-point
@@ -111,6 +149,7 @@ class Farm {
   void serve(const std::function<bool()>& finished, const std::function<int()>& code);
 
   std::size_t reassigned() const;  // tasks taken back from presumed-dead workers
+  int lost_ranks() const;          // workers presumed dead and not heard from since
 
  private:
   struct State;  // queue, batches, workers, compute threads (parallel/mpi_farm.cpp)
@@ -118,17 +157,18 @@ class Farm {
 };
 
 // Runs client(farm) on a thread of its own while this (the main) thread serves the farm; then
-// stops the workers with client's return value, which run_master returns. An exception of the
-// client is rethrown after the workers are stopped (with code 1).
-int run_master(const Session& mpi, const FarmOptions& o, Compute local,
+// stops the workers with client's return value, which run_master returns, and the number of
+// ranks lost (also set in mpi.set_lost_ranks). An exception of the client is rethrown after the
+// workers are stopped (with code 1).
+int run_master(Session& mpi, const FarmOptions& o, Compute local,
                const std::function<int(Farm&)>& client);
 
 // A worker rank (1..N-1): asks rank 0 for a task whenever one of its o.jobs threads is idle,
 // computes it, sends the result back, says it is alive every heartbeat_s, and returns rank 0's
 // stop code; 1 with `message` when rank 0 was silent for o.timeout_s, a task was malformed or
-// compute threw; 1 when o.stop_workers is set.
-int serve_tasks(const Session& mpi, const FarmOptions& o, const Compute& compute,
-                std::string& message);
+// compute threw; 1 when o.stop_workers is set. The stop also says how many ranks rank 0 lost
+// (mpi.set_lost_ranks).
+int serve_tasks(Session& mpi, const FarmOptions& o, const Compute& compute, std::string& message);
 
 namespace wire {
 

@@ -72,24 +72,10 @@ inline int wait_exit(pid_t pid, std::chrono::seconds limit = std::chrono::second
   return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
 }
 
-// A job with a SIGKILLed rank (l.kill) sometimes never leaves mpirun: Open MPI 4.1's finalize
-// with --enable-recovery can wait on the dead rank after all the work is done (seen about once
-// in ten runs, more often on a loaded machine; the log then ends with the work complete). Such a
-// hang is retried from scratch up to twice (the --out file removed, or the job would resume from
-// it), and said; a job that hangs three times, or fails, fails the test.
+// The job, bounded (wait_exit): a job with a SIGKILLed rank must leave mpirun too (its ranks
+// skip MPI_Finalize, whose fence would wait on the dead one: parallel::Session), so a hang fails.
 inline int run(const Launch& l) {
-  if (l.kill.empty()) return wait_exit(spawn(l));
-  int rc = -1000;
-  for (int attempt = 0; attempt < 3 && rc == -1000; ++attempt) {
-    if (attempt > 0) {
-      std::printf("[flaky] mpirun did not exit within 60 s after rank %s was killed; once more\n",
-                  l.kill.c_str());
-      for (size_t k = 0; k + 1 < l.args.size(); ++k)
-        if (l.args[k] == "--out") std::remove(l.args[k + 1].c_str());
-    }
-    rc = wait_exit(spawn(l), std::chrono::seconds(60));
-  }
-  return rc;
+  return wait_exit(spawn(l));
 }
 
 }  // namespace mpi_test

@@ -147,6 +147,7 @@ TEST_F(OverRanks, KilledWorkersRunsAreReassigned) {
   EXPECT_NE(text.find("rank 2 presumed dead"), std::string::npos) << text;
   EXPECT_NE(text.find("go to other ranks"), std::string::npos) << text;
   EXPECT_NE(text.find("reassigned"), std::string::npos) << text;
+  EXPECT_NE(text.find("invert: ranks lost: 1"), std::string::npos) << text;
   EXPECT_EQ(slurp(path("killed.csv")), slurp(reference_csv));
 }
 

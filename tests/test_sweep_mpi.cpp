@@ -193,5 +193,6 @@ TEST_F(SweepMpi, KilledWorkersRunIsReassigned) {
   EXPECT_EQ(rc, 0) << text;
   EXPECT_NE(text.find("rank 2 presumed dead"), std::string::npos) << text;
   EXPECT_NE(text.find("go to other ranks"), std::string::npos) << text;
+  EXPECT_NE(text.find("sweep: ranks lost: 1"), std::string::npos) << text;
   expect_same_table(ref, out);
 }
