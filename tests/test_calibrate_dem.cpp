@@ -279,23 +279,26 @@ TEST(Journal, ResumeAfterAnInterruptionRepeatsNoEvaluation) {
   }
   // Resumed with the full budget: the journalled two are reused, not rerun.
   c.max_evaluations = 20;
-  cal::JournalFile j(path, space, targets, fp, {{"problem", problem}}, /*restart=*/false);
-  const std::vector<cal::Evaluation> journalled = j.evaluations();
-  ASSERT_EQ(journalled.size(), 2u);
-  const cal::CalibrationOutcome r = cal::run_calibration(c, f, &j);
-  EXPECT_TRUE(r.feasible) << r.reason;
-  EXPECT_EQ(r.reused, 2);
-  const std::vector<cal::Evaluation> all = j.evaluations();
-  EXPECT_EQ(static_cast<int>(all.size()), 2 + r.evaluations);
-  std::set<std::tuple<double, double, double>> distinct;
-  for (const cal::Evaluation& e : all)
-    EXPECT_TRUE(distinct.insert({e.point.sigma_n_MPa, e.point.sigma_s_MPa, e.point.mu_b}).second)
-        << "evaluation #" << e.index << " repeated";
-  // Indices continue from the interrupted run; rows read back bit for bit.
-  EXPECT_EQ(all[2].index, 2);
-  EXPECT_EQ(all[0].point, journalled[0].point);
-  EXPECT_EQ(all[0].unit, journalled[0].unit);
-  // Another problem's journal is refused.
+  {
+    cal::JournalFile j(path, space, targets, fp, {{"problem", problem}}, /*restart=*/false);
+    const std::vector<cal::Evaluation> journalled = j.evaluations();
+    ASSERT_EQ(journalled.size(), 2u);
+    const cal::CalibrationOutcome r = cal::run_calibration(c, f, &j);
+    EXPECT_TRUE(r.feasible) << r.reason;
+    EXPECT_EQ(r.reused, 2);
+    const std::vector<cal::Evaluation> all = j.evaluations();
+    EXPECT_EQ(static_cast<int>(all.size()), 2 + r.evaluations);
+    std::set<std::tuple<double, double, double>> distinct;
+    for (const cal::Evaluation& e : all)
+      EXPECT_TRUE(distinct.insert({e.point.sigma_n_MPa, e.point.sigma_s_MPa, e.point.mu_b}).second)
+          << "evaluation #" << e.index << " repeated";
+    // Indices continue from the interrupted run; rows read back bit for bit.
+    EXPECT_EQ(all[2].index, 2);
+    EXPECT_EQ(all[0].point, journalled[0].point);
+    EXPECT_EQ(all[0].unit, journalled[0].unit);
+  }
+  // Another problem's journal is refused (opened once the first is closed: an open journal is
+  // locked against a second opener).
   cal::CalibrationConfig other = c;
   other.sigma_c_MPa *= 1.1;
   EXPECT_THROW(cal::JournalFile(path, space, cal::make_targets(other),
