@@ -1,7 +1,7 @@
 #!/bin/sh
 # kill_resume.sh ICEDEM TRIALS DIR: a small calibration (lattice, with its sensitivity) and a
 # small sweep, each run once uninterrupted, then TRIALS times SIGKILLed at a random moment
-# (uniform over the uninterrupted run's wall time) and run again with the same command until it ends. Each resumed
+# (0 to 0.3 s after a random number of rows is written) and run again with the same command until it ends. Each resumed
 # journal / table is compared with the uninterrupted one (tests/faults/table_text.sh, cmp: every
 # cell but the wall times) and so is the calibration's result (/result/result_toml).
 # One line per trial, then a summary; exit status 1 if any differs.
@@ -39,16 +39,23 @@ for what in calibrate sweep; do
   [ $what = sweep ] && group=table
   eval "args=\$$what"
   rm -f ref.h5
-  t0=$(date +%s.%N)
   "$icedem" $args ref.h5 > /dev/null 2>&1
-  wall=$(awk -v a="$t0" -v b="$(date +%s.%N)" 'BEGIN { printf "%.2f", b - a }')
+  n=$(h5ls "ref.h5/$group/index" | sed -n 's/.*{\([0-9]*\).*/\1/p')
   text ref.h5 $group > ref.txt
   for i in $(seq 1 "$trials"); do
     rm -f run.h5
-    delay=$(awk -v s="$i$$" -v w="$wall" 'BEGIN { srand(s); printf "%.2f", w * rand() }')
+    # A random moment: once k of the uninterrupted run's n rows are written (k uniform in
+    # [0, n - 1]), plus 0 to 0.3 s.
+    k=$(awk -v s="$i$$" -v n="$n" 'BEGIN { srand(s); printf "%d", n * rand() }')
+    extra=$(awk -v s="$i$$" 'BEGIN { srand(s + 7); printf "%.2f", 0.3 * rand() }')
     "$icedem" $args run.h5 > /dev/null 2>&1 &
     pid=$!
-    sleep "$delay"
+    while kill -0 $pid 2> /dev/null; do
+      have=$(h5ls "run.h5/$group/index" 2> /dev/null | sed -n 's/.*{\([0-9]*\).*/\1/p')
+      [ "${have:-0}" -ge "$k" ] && break
+      sleep 0.02
+    done
+    sleep "$extra"
     killed=no
     kill -KILL $pid 2> /dev/null && killed=yes
     wait $pid 2> /dev/null
@@ -58,7 +65,7 @@ for what in calibrate sweep; do
     same=no
     text run.h5 $group > run.txt 2> /dev/null && cmp -s ref.txt run.txt && same=yes
     [ $same = yes ] || bad=$((bad + 1))
-    echo "$what trial $i: SIGKILL at ${delay} s of ${wall} s: $killed, rows kept ${kept:-0}, resumed exit $rc, identical: $same"
+    echo "$what trial $i: SIGKILL ${extra} s after row $k of $n: $killed, rows kept ${kept:-0}, resumed exit $rc, identical: $same"
   done
 done
 echo "summary: $bad of $((2 * trials)) resumed outputs differ from the uninterrupted ones"
