@@ -62,8 +62,7 @@ OutputLock::OutputLock(const std::string& output, const std::string& what)
   // Who holds it, for the message a second writer gets. The lock is what counts; this text is
   // only information (a holder killed while writing it leaves a stale text behind, not a lock).
   const std::string who = "process " + std::to_string(::getpid()) + " writing " + what + "\n";
-  if (::ftruncate(fd_, 0) == 0 && ::pwrite(fd_, who.data(), who.size(), 0) < 0) {
-  }
+  if (::ftruncate(fd_, 0) == 0) (void)!::pwrite(fd_, who.data(), who.size(), 0);
 }
 
 OutputLock::~OutputLock() {
