@@ -13,6 +13,7 @@
 #include "calibrate/ensemble.h"
 #include "calibrate/journal.h"
 #include "calibrate/validate.h"
+#include "io/file_seal.h"
 #include "io/json.h"
 
 namespace app {
@@ -49,14 +50,20 @@ std::optional<cal::FreshSeedCheck> fresh_check(const ValidateArgs& a,
   return cal::fresh_seed_check(forward, p, targets, c.realizations, offset);
 }
 
+// An HDF5 file: the signature at byte 0, or at the end of icedem's sealed user block
+// (io/file_seal.h).
 bool is_hdf5(const std::string& path) {
   std::FILE* f = std::fopen(path.c_str(), "rb");
   if (!f) return false;
-  unsigned char sig[8] = {};
-  const size_t n = std::fread(sig, 1, 8, f);
-  std::fclose(f);
   static const unsigned char kSig[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
-  return n == 8 && std::equal(sig, sig + 8, kSig);
+  bool found = false;
+  for (const long at : {0L, static_cast<long>(io::kSealBytes)}) {
+    unsigned char sig[8] = {};
+    found = found || (std::fseek(f, at, SEEK_SET) == 0 && std::fread(sig, 1, 8, f) == 8 &&
+                      std::equal(sig, sig + 8, kSig));
+  }
+  std::fclose(f);
+  return found;
 }
 
 cal::CalibrationConfig load_params(const std::string& path) {

@@ -10,6 +10,7 @@
 
 #include "calibrate/calibration_config.h"
 #include "calibrate/journal_check.h"
+#include "io/file_seal.h"
 #include "io/hdf5_file.h"
 #include "io/schema.h"
 #include "io/toml_text.h"
@@ -206,6 +207,7 @@ void JournalFile::finish(const ResultRecord& result) {
       g.close();
       file.close();
     }
+    io::seal_file(tmp);  // /result changed the bytes the table's seal covers
     std::filesystem::rename(tmp, path);
   } catch (const std::exception& e) {
     std::error_code ec;
@@ -218,6 +220,8 @@ std::map<std::string, std::string> read_result_texts(const std::string& path) {
   io::h5::Quiet quiet;
   try {
     if (!std::filesystem::exists(path)) throw std::runtime_error("no such file");
+    std::string why;
+    if (io::check_seal(path, why) == io::Seal::Broken) throw std::runtime_error(why);
     io::h5::Handle file = io::h5::open_file(path);
     if (!io::h5::exists(file, "result"))
       throw std::runtime_error(

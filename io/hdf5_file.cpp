@@ -182,9 +182,11 @@ Handle file_access() {
 }
 }  // namespace
 
-Handle create_file(const std::string& path) {
+Handle create_file(const std::string& path, hsize_t user_block) {
   Handle fapl = file_access();
-  return Handle(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl), H5Fclose,
+  Handle fcpl(H5Pcreate(H5P_FILE_CREATE), H5Pclose, "create file property list");
+  if (user_block) check(H5Pset_userblock(fcpl, user_block), "set the user block");
+  return Handle(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl, fapl), H5Fclose,
                 ("create file " + path).c_str());
 }
 

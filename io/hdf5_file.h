@@ -52,7 +52,9 @@ class Quiet {
   void* data_ = nullptr;
 };
 
-Handle create_file(const std::string& path);  // truncates an existing file
+// Truncates an existing file. user_block: bytes reserved at the start that the library skips
+// (a multiple of 512, or 0), where io/file_seal.h keeps a whole-file checksum.
+Handle create_file(const std::string& path, hsize_t user_block = 0);
 Handle open_file(const std::string& path, bool writable = false);
 // `ordered` tracks link creation order, so members() lists children in the order written.
 Handle create_group(hid_t loc, const std::string& name, bool ordered = false);

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <set>
 
+#include "io/file_seal.h"
 #include "io/hdf5_file.h"
 
 namespace io {
@@ -172,6 +173,8 @@ TableFile TableFile::open(const std::string& path, const std::string& group) {
   h5::Quiet quiet;
   try {
     if (!file_exists(path)) throw std::runtime_error("no such file");
+    std::string why;
+    if (check_seal(path, why) == Seal::Broken) throw TableDamaged(why);
     h5::Handle file = h5::open_file(path);
     if (!h5::has_attr(file, "fingerprint") || !h5::exists(file, group))
       throw std::runtime_error("not a table file (needs a fingerprint attribute and /" + group +
@@ -307,7 +310,7 @@ void TableFile::append_many(const std::vector<Row>& rows) {
 void TableFile::save() const {
   h5::Quiet quiet;
   write_atomically(path_, [&](const std::string& tmp) {
-    h5::Handle file = h5::create_file(tmp);
+    h5::Handle file = h5::create_file(tmp, kSealBytes);
     h5::write_attr_str(file, "fingerprint", spec_.fingerprint);
     h5::write_attr_str(file, "kind", spec_.kind);
     for (const auto& [name, value] : spec_.attributes) h5::write_attr_str(file, name, value);
@@ -321,6 +324,7 @@ void TableFile::save() const {
     for (const Row& r : rows_) sums.push_back(as_stored(row_checksum(r)));
     h5::write(file, checksum_dataset(spec_.group), sums);
     file.close();
+    seal_file(tmp);
   });
 }
 

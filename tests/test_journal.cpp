@@ -1,8 +1,10 @@
 // A calibration journal read back is checked as strictly as a file a user wrote
-// (calibrate/journal_check.h, io/table_file.h): damaged journals of the kinds a long calibration
-// meets (a NaN bond strength, an infinite strength, a negative count, a point outside the bounds,
-// a torn row) are refused with the file, the row and the column; a journal written before rows
-// carried checksums is still read.
+// (calibrate/journal_check.h, io/table_file.h, io/file_seal.h): damaged journals of the kinds a
+// long calibration meets (a NaN bond strength, an infinite strength, a negative count, a point
+// outside the bounds, a torn row, an edited or cut file) are refused with the file, the row and
+// the column; a journal written before rows carried checksums, or before files were sealed, is
+// still read. (Tests that edit the file with the HDF5 library reseal it, so that the row checks
+// behind the seal are reached.)
 #include <gtest/gtest.h>
 #include <hdf5.h>
 
@@ -12,6 +14,7 @@
 #include <string>
 
 #include "calibrate/journal.h"
+#include "io/file_seal.h"
 #include "io/table_file.h"
 
 namespace {
@@ -135,11 +138,35 @@ TEST_F(JournalTest, AFixedParameterOffItsValueIsRefused) {
   expect_names(refusal(), path, "0", "alpha");
 }
 
-TEST_F(JournalTest, ATornRowFailsItsChecksum) {
+TEST_F(JournalTest, AnEditedFileFailsItsSealBeforeHdf5ReadsIt) {
   poke(1, "sigma_f_MPa", 1.2500001);
   const std::string m = refusal();
   EXPECT_NE(m.find(path), std::string::npos) << m;
+  EXPECT_NE(m.find("whole-file checksum"), std::string::npos) << m;
+}
+
+TEST_F(JournalTest, ATornRowFailsItsChecksum) {
+  // The file resealed after the edit (as if the seal had been forged): the row checksum still
+  // finds the changed cell.
+  poke(1, "sigma_f_MPa", 1.2500001);
+  io::seal_file(path);
+  const std::string m = refusal();
+  EXPECT_NE(m.find(path), std::string::npos) << m;
   EXPECT_NE(m.find("row 1 does not match its checksum"), std::string::npos) << m;
+}
+
+TEST_F(JournalTest, ACutFileFailsItsSeal) {
+  fs::resize_file(path, fs::file_size(path) - 100);
+  EXPECT_NE(refusal().find("whole-file checksum"), std::string::npos) << refusal();
+}
+
+// A file written before seals (no user block: the HDF5 signature at byte 0), such as the fuzz
+// seeds, is read as it is.
+TEST(JournalSeal, AnUnsealedFileIsRead) {
+  const std::string seed = std::string(ICEDEM_SOURCE_DIR) + "/fuzz/seeds/h5/lattice.h5";
+  std::string why;
+  ASSERT_EQ(io::check_seal(seed, why), io::Seal::Unsealed);
+  EXPECT_GT(io::TableFile::open(seed, "journal").rows(), 0u);
 }
 
 TEST_F(JournalTest, ALostChecksumIsFound) {
@@ -155,6 +182,7 @@ TEST_F(JournalTest, ALostChecksumIsFound) {
   H5Dclose(d);
   H5Sclose(sp);
   H5Fclose(f);
+  io::seal_file(path);
   EXPECT_NE(refusal().find("1 checksums for 3 rows"), std::string::npos) << refusal();
 }
 
@@ -164,6 +192,7 @@ TEST_F(JournalTest, AJournalWithoutChecksumsIsReadAndGainsThem) {
   const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
   ASSERT_GE(H5Ldelete(f, io::checksum_dataset("journal").c_str(), H5P_DEFAULT), 0);
   H5Fclose(f);
+  io::seal_file(path);
   {
     cal::JournalFile j = reopen();
     ASSERT_EQ(j.evaluations().size(), 3u);
@@ -171,6 +200,7 @@ TEST_F(JournalTest, AJournalWithoutChecksumsIsReadAndGainsThem) {
     j.append(o.evaluate({0.4, 0.4}), 2.0);
   }
   poke(3, "cost", 0.123);
+  io::seal_file(path);
   EXPECT_NE(refusal().find("row 3 does not match its checksum"), std::string::npos);
 }
 
@@ -179,6 +209,7 @@ TEST_F(JournalTest, AJournalWithoutChecksumsIsStillRangeChecked) {
   const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
   ASSERT_GE(H5Ldelete(f, io::checksum_dataset("journal").c_str(), H5P_DEFAULT), 0);
   H5Fclose(f);
+  io::seal_file(path);
   expect_names(refusal(), path, "2", "sigma_n_MPa");
 }
 

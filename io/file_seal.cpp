@@ -1,0 +1,69 @@
+#include "io/file_seal.h"
+
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+#include <stdexcept>
+#include <vector>
+
+namespace io {
+
+namespace {
+
+constexpr char kMagic[] = "icedem seal fnv1a64 ";
+constexpr unsigned char kHdf5Signature[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
+
+std::vector<char> read_all(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot read " + path);
+  return std::vector<char>(std::istreambuf_iterator<char>(in), {});
+}
+
+std::string digest(const std::vector<char>& bytes) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (std::size_t i = kSealBytes; i < bytes.size(); ++i)
+    h = (h ^ static_cast<unsigned char>(bytes[i])) * 1099511628211ull;
+  char buf[24];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+bool hdf5_signature_at(const std::vector<char>& bytes, std::size_t at) {
+  return bytes.size() >= at + 8 && std::memcmp(bytes.data() + at, kHdf5Signature, 8) == 0;
+}
+
+}  // namespace
+
+void seal_file(const std::string& path) {
+  const std::vector<char> bytes = read_all(path);
+  if (!hdf5_signature_at(bytes, kSealBytes))
+    throw std::runtime_error(path + " has no user block of " + std::to_string(kSealBytes) +
+                             " bytes to seal");
+  const std::string seal = kMagic + digest(bytes) + "\n";
+  std::FILE* f = std::fopen(path.c_str(), "r+b");
+  const bool ok = f && std::fwrite(seal.data(), 1, seal.size(), f) == seal.size();
+  if (f && std::fclose(f) != 0) throw std::runtime_error("cannot seal " + path);
+  if (!ok) throw std::runtime_error("cannot seal " + path);
+}
+
+Seal check_seal(const std::string& path, std::string& why) {
+  const std::vector<char> bytes = read_all(path);
+  if (hdf5_signature_at(bytes, 0)) return Seal::Unsealed;
+  const std::size_t n = std::strlen(kMagic);
+  if (bytes.size() < kSealBytes || std::memcmp(bytes.data(), kMagic, n) != 0) {
+    why = "no icedem seal in its first " + std::to_string(kSealBytes) +
+          " bytes and no HDF5 signature at byte 0 (not an icedem table, or damaged)";
+    return Seal::Broken;
+  }
+  const std::string stored(bytes.data() + n, 16), actual = digest(bytes);
+  if (stored != actual) {
+    why = "its whole-file checksum " + actual + " is not the sealed " + stored +
+          " (a torn, truncated or edited file)";
+    return Seal::Broken;
+  }
+  return Seal::Intact;
+}
+
+}  // namespace io
