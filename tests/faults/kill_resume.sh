@@ -46,8 +46,8 @@ for what in calibrate sweep; do
     rm -f run.h5
     # A random moment: once k of the uninterrupted run's n rows are written (k uniform in
     # [0, n - 1]), plus 0 to 0.3 s.
-    k=$(awk -v s="$i$$" -v n="$n" 'BEGIN { srand(s); printf "%d", n * rand() }')
-    extra=$(awk -v s="$i$$" 'BEGIN { srand(s + 7); printf "%.2f", 0.3 * rand() }')
+    k=$(od -An -N2 -tu2 /dev/urandom | awk -v n="$n" '{ printf "%d", n * $1 / 65536 }')
+    extra=$(od -An -N2 -tu2 /dev/urandom | awk '{ printf "%.2f", 0.3 * $1 / 65536 }')
     "$icedem" $args run.h5 > /dev/null 2>&1 &
     pid=$!
     while kill -0 $pid 2> /dev/null; do

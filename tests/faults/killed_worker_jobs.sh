@@ -1,8 +1,8 @@
 #!/bin/sh
 # killed_worker_jobs.sh ICEDEM JOBS DIR [work|startup]: JOBS MPI sweeps (3 ranks, 12 runs of tiny
 # scenes) under `mpirun --enable-recovery --mca orte_abort_on_non_zero_status 0`, each with rank 2
-# SIGKILLed from outside at a random moment: "work", 0 to 3 s after the first row is in the
-# table; "startup", 0 to 0.3 s after mpirun started it (in MPI_Init or the ranks' agreement).
+# SIGKILLed from outside at a random moment: "work", 0 to SPAN s (environment, default 3) after
+# the first row is in the table; "startup", 0 to 0.3 s after mpirun started it (in MPI_Init or the ranks' agreement).
 # "killed: no" when it had already left. Every job's exit status, wall
 # time and table compared (tests/faults/table_text.sh, cmp) with the threaded sweep's. A job
 # still running after 120 s counts as a hang (timeout, status 124). One line per job, then a
@@ -55,13 +55,13 @@ for i in $(seq 1 "$jobs"); do
   done
   span=0.3
   if [ "$mode" = work ]; then
-    span=3.0
+    span=${SPAN:-3.0}
     for t in $(seq 1 600); do
       h5ls "$out/table/index" 2> /dev/null | grep -q "{[1-9]" && break
       sleep 0.05
     done
   fi
-  delay=$(awk -v s="$i$$" -v span="$span" 'BEGIN { srand(s); printf "%.2f", span * rand() }')
+  delay=$(od -An -N2 -tu2 /dev/urandom | awk -v span="$span" '{ printf "%.2f", span * $1 / 65536 }')
   sleep "$delay"
   killed=no
   [ -n "$victim" ] && kill -KILL "$victim" 2> /dev/null && killed=yes
