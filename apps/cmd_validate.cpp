@@ -13,8 +13,8 @@
 #include "calibrate/ensemble.h"
 #include "calibrate/journal.h"
 #include "calibrate/validate.h"
+#include "io/file_seal.h"
 #include "io/json.h"
-#include "io/toml_text.h"
 
 namespace app {
 
@@ -50,41 +50,24 @@ std::optional<cal::FreshSeedCheck> fresh_check(const ValidateArgs& a,
   return cal::fresh_seed_check(forward, p, targets, c.realizations, offset);
 }
 
+// An HDF5 file: the signature at byte 0, or at the end of icedem's sealed user block
+// (io/file_seal.h).
 bool is_hdf5(const std::string& path) {
   std::FILE* f = std::fopen(path.c_str(), "rb");
   if (!f) return false;
-  unsigned char sig[8] = {};
-  const size_t n = std::fread(sig, 1, 8, f);
-  std::fclose(f);
   static const unsigned char kSig[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
-  return n == 8 && std::equal(sig, sig + 8, kSig);
+  bool found = false;
+  for (const long at : {0L, static_cast<long>(io::kSealBytes)}) {
+    unsigned char sig[8] = {};
+    found = found || (std::fseek(f, at, SEEK_SET) == 0 && std::fread(sig, 1, 8, f) == 8 &&
+                      std::equal(sig, sig + 8, kSig));
+  }
+  std::fclose(f);
+  return found;
 }
 
 cal::CalibrationConfig load_params(const std::string& path) {
-  if (is_hdf5(path)) {
-    std::map<std::string, std::string> texts;
-    try {
-      texts = cal::read_result_texts(path);
-    } catch (const std::exception& e) {
-      throw Exit(kExitBadInput, std::string("validate: ") + e.what());
-    }
-    const auto it = texts.find("result_toml");
-    if (it == texts.end())
-      throw Exit(kExitBadInput,
-                 "validate: " + path + ": /result has no result_toml (not an icedem calibration)");
-    const std::string source = path + ":/result/result_toml";
-    if (const auto at = io::non_ascii_outside_strings(it->second))
-      throw Exit(kExitBadInput,
-                 source + ":" + std::to_string(at->line) + ":" + std::to_string(at->column) +
-                     ": syntax error: a non-ASCII character outside a string or comment");
-    toml::table t;
-    try {
-      t = toml::parse(it->second, source);
-    } catch (const toml::parse_error& e) {
-      throw Exit(kExitBadInput, source + ": syntax error: " + std::string(e.description()));
-    }
-    return cal::parse_calibration(t, source);
-  }
+  if (is_hdf5(path)) return cal::read_result_calibration(path);
   return cal::load_calibration(path);
 }
 

@@ -8,7 +8,12 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "calibrate/calibration_config.h"
+#include "calibrate/journal_check.h"
+#include "io/file_seal.h"
 #include "io/hdf5_file.h"
+#include "io/schema.h"
+#include "io/toml_text.h"
 
 namespace cal {
 
@@ -75,10 +80,13 @@ io::TableSpec JournalFile::spec(const ParameterSpace& space, const Targets& targ
 JournalFile::JournalFile(const std::string& path, const ParameterSpace& space,
                          const Targets& targets, const std::string& fingerprint,
                          std::map<std::string, std::string> texts, bool restart)
-    : table_(io::TableFile::open_or_create(
+    : lock_(path, "a calibration journal"),
+      table_(io::TableFile::open_or_create(
           path, spec(space, targets, fingerprint, std::move(texts)), restart)),
       free_names_(space.free_names()),
-      target_names_(targets.names()) {}
+      target_names_(targets.names()) {
+  check_journal_rows(table_, space);
+}
 
 std::size_t JournalFile::rows() const {
   std::lock_guard lock(mutex_);
@@ -199,6 +207,7 @@ void JournalFile::finish(const ResultRecord& result) {
       g.close();
       file.close();
     }
+    io::seal_file(tmp);  // /result changed the bytes the table's seal covers
     std::filesystem::rename(tmp, path);
   } catch (const std::exception& e) {
     std::error_code ec;
@@ -211,6 +220,8 @@ std::map<std::string, std::string> read_result_texts(const std::string& path) {
   io::h5::Quiet quiet;
   try {
     if (!std::filesystem::exists(path)) throw std::runtime_error("no such file");
+    std::string why;
+    if (io::check_seal(path, why) == io::Seal::Broken) throw std::runtime_error(why);
     io::h5::Handle file = io::h5::open_file(path);
     if (!io::h5::exists(file, "result"))
       throw std::runtime_error(
@@ -229,6 +240,32 @@ std::map<std::string, std::string> read_result_texts(const std::string& path) {
   } catch (const std::exception& e) {
     throw std::runtime_error("cannot read the calibration result " + path + ": " + e.what());
   }
+}
+
+CalibrationConfig read_result_calibration(const std::string& path) {
+  std::map<std::string, std::string> texts;
+  try {
+    texts = read_result_texts(path);
+  } catch (const std::exception& e) {
+    throw io::ConfigError("", "", e.what());  // what() names the path
+  }
+  const auto it = texts.find("result_toml");
+  if (it == texts.end())
+    throw io::ConfigError(path, "", "/result has no result_toml (not an icedem calibration)");
+  const std::string source = path + ":/result/result_toml";
+  if (const auto at = io::non_ascii_outside_strings(it->second))
+    throw io::ConfigError(source, "",
+                          "syntax error: a non-ASCII character outside a string or comment",
+                          at->line, at->column);
+  toml::table t;
+  try {
+    t = toml::parse(it->second, source);
+  } catch (const toml::parse_error& e) {
+    throw io::ConfigError(source, "", "syntax error: " + std::string(e.description()),
+                          static_cast<int>(e.source().begin.line),
+                          static_cast<int>(e.source().begin.column));
+  }
+  return parse_calibration(t, source);
 }
 
 }  // namespace cal

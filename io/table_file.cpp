@@ -1,8 +1,10 @@
 #include "io/table_file.h"
 
+#include <cstring>
 #include <filesystem>
 #include <set>
 
+#include "io/file_seal.h"
 #include "io/hdf5_file.h"
 
 namespace io {
@@ -44,6 +46,9 @@ void validate(const TableSpec& spec) {
     if (!seen.insert(c.name).second)
       throw std::invalid_argument("table column '" + c.name + "' is declared twice");
   }
+  if (spec.texts.count(checksum_dataset(spec.group)))
+    throw std::invalid_argument("table text dataset '" + checksum_dataset(spec.group) +
+                                "' is reserved");
   for (const auto& [name, value] : spec.attributes) {
     require_name(name, "attribute");
     if (name == "fingerprint" || name == "kind")
@@ -105,6 +110,50 @@ void write_column(hid_t group, const Column& c, std::size_t index, const std::ve
   h5::write_attr_str(d, "unit", c.unit);
 }
 
+// FNV-1a 64 over a row's cells: a double or an int64 as its 8 bytes, a string as its length
+// and bytes, so a changed bit, a moved cell or a cut string all change it.
+std::uint64_t row_checksum(const Row& row) {
+  std::uint64_t h = 1469598103934665603ull;
+  auto mix = [&h](const void* data, std::size_t n) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    for (std::size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
+  };
+  for (const Cell& c : row) {
+    const unsigned char tag = static_cast<unsigned char>(c.index());
+    mix(&tag, 1);
+    if (const double* d = std::get_if<double>(&c)) mix(d, sizeof *d);
+    if (const std::int64_t* i = std::get_if<std::int64_t>(&c)) mix(i, sizeof *i);
+    if (const std::string* t = std::get_if<std::string>(&c)) {
+      const std::uint64_t n = t->size();
+      mix(&n, sizeof n);
+      mix(t->data(), t->size());
+    }
+  }
+  return h;
+}
+
+std::int64_t as_stored(std::uint64_t h) {
+  std::int64_t v;
+  std::memcpy(&v, &h, sizeof v);
+  return v;
+}
+
+// The rows against the checksums written beside them. A file without checksums (written before
+// they were kept) is taken as it is: the caller's value checks still apply, and the next write
+// adds them.
+void verify_checksums(hid_t file, const std::string& group, const std::vector<Row>& rows) {
+  const std::string name = checksum_dataset(group);
+  if (!h5::exists(file, name)) return;
+  const std::vector<std::int64_t> sums = h5::read_i64(file, name);
+  if (sums.size() != rows.size())
+    throw TableDamaged("/" + name + " holds " + std::to_string(sums.size()) + " checksums for " +
+                       std::to_string(rows.size()) + " rows (a torn or edited file)");
+  for (std::size_t r = 0; r < rows.size(); ++r)
+    if (sums[r] != as_stored(row_checksum(rows[r])))
+      throw TableDamaged("row " + std::to_string(r) +
+                         " does not match its checksum (a torn or edited file)");
+}
+
 bool file_exists(const std::string& path) {
   std::error_code ec;
   return std::filesystem::exists(path, ec);
@@ -124,6 +173,8 @@ TableFile TableFile::open(const std::string& path, const std::string& group) {
   h5::Quiet quiet;
   try {
     if (!file_exists(path)) throw std::runtime_error("no such file");
+    std::string why;
+    if (check_seal(path, why) == Seal::Broken) throw TableDamaged(why);
     h5::Handle file = h5::open_file(path);
     if (!h5::has_attr(file, "fingerprint") || !h5::exists(file, group))
       throw std::runtime_error("not a table file (needs a fingerprint attribute and /" + group +
@@ -154,15 +205,18 @@ TableFile TableFile::open(const std::string& path, const std::string& group) {
       columns.emplace_back();
       spec.columns.push_back(read_column(g, name, columns.back()));
       if (columns.back().size() != columns.front().size())
-        throw std::runtime_error(
-            "column " + name + " has " + std::to_string(columns.back().size()) + " rows, " +
-            spec.columns.front().name + " has " + std::to_string(columns.front().size()));
+        throw TableDamaged("column " + name + " has " + std::to_string(columns.back().size()) +
+                           " rows, " + spec.columns.front().name + " has " +
+                           std::to_string(columns.front().size()));
     }
     const std::size_t n = columns.empty() ? 0 : columns.front().size();
     t.rows_.assign(n, Row(columns.size()));
     for (std::size_t c = 0; c < columns.size(); ++c)
       for (std::size_t r = 0; r < n; ++r) t.rows_[r][c] = std::move(columns[c][r]);
+    verify_checksums(file, group, t.rows_);
     return t;
+  } catch (const TableDamaged& e) {
+    throw TableDamaged("table file " + path + ": " + e.what());
   } catch (const std::exception& e) {
     throw std::runtime_error("cannot open table file " + path + ": " + e.what());
   }
@@ -176,6 +230,8 @@ TableFile TableFile::open_or_create(const std::string& path, TableSpec spec, boo
   TableFile t = [&] {
     try {
       return open(path, spec.group);
+    } catch (const TableDamaged& e) {
+      throw TableDamaged(e.what() + advice);
     } catch (const std::exception& e) {
       throw TableMismatch(e.what() + advice);
     }
@@ -254,7 +310,7 @@ void TableFile::append_many(const std::vector<Row>& rows) {
 void TableFile::save() const {
   h5::Quiet quiet;
   write_atomically(path_, [&](const std::string& tmp) {
-    h5::Handle file = h5::create_file(tmp);
+    h5::Handle file = h5::create_file(tmp, kSealBytes);
     h5::write_attr_str(file, "fingerprint", spec_.fingerprint);
     h5::write_attr_str(file, "kind", spec_.kind);
     for (const auto& [name, value] : spec_.attributes) h5::write_attr_str(file, name, value);
@@ -263,7 +319,12 @@ void TableFile::save() const {
     for (std::size_t c = 0; c < spec_.columns.size(); ++c)
       write_column(g, spec_.columns[c], c, rows_);
     g.close();
+    std::vector<std::int64_t> sums;
+    sums.reserve(rows_.size());
+    for (const Row& r : rows_) sums.push_back(as_stored(row_checksum(r)));
+    h5::write(file, checksum_dataset(spec_.group), sums);
     file.close();
+    seal_file(tmp);
   });
 }
 

@@ -1,0 +1,72 @@
+#!/bin/sh
+# kill_resume.sh ICEDEM TRIALS DIR: a small calibration (lattice, with its sensitivity) and a
+# small sweep, each run once uninterrupted, then TRIALS times SIGKILLed at a random moment
+# (0 to 0.3 s after a random number of rows is written) and run again with the same command until it ends. Each resumed
+# journal / table is compared with the uninterrupted one (tests/faults/table_text.sh, cmp: every
+# cell but the wall times) and so is the calibration's result (/result/result_toml).
+# One line per trial, then a summary; exit status 1 if any differs.
+# Run it at low priority:  nice -n 19 tests/faults/kill_resume.sh build/icedem 10 /tmp/kr
+set -u
+icedem=$(realpath "$1")
+trials=$2
+dir=$3
+here=$(cd "$(dirname "$0")" && pwd)
+mkdir -p "$dir"
+cd "$dir" || exit 1
+cat > s.toml <<'TOML'
+[sweep]
+name = "kill-resume"
+scenes = ["compression", "bending"]
+[base.compression]
+compression = { diameter_mm = 40.0 }
+[base.bending]
+bending = { diameter_mm = 30.0, length_mm = 250.0, span_mm = 200.0 }
+[axes]
+"material.mu_b" = [0.0, 0.1, 0.2]
+"material.sigma_n_MPa" = [0.5, 1.0]
+TOML
+small="--set compression.diameter_mm=40 --set bending.diameter_mm=24 --set bending.length_mm=300
+ --set bending.span_mm=240 --set bending.loading_speed_m_s=0.0125"
+calibrate="calibrate --sigma-c 3.1 --sigma-f 1.25 --threads 1 --quiet $small --out"
+sweep="sweep s.toml --jobs 1 --quiet --out"
+text() {  # the deterministic content of an output
+  "$here/table_text.sh" "$1" "$2"
+  if [ "$2" = journal ]; then h5dump -w 0 -d /result/result_toml "$1" | sed 1d; fi
+}
+bad=0
+for what in calibrate sweep; do
+  group=journal
+  [ $what = sweep ] && group=table
+  eval "args=\$$what"
+  rm -f ref.h5
+  "$icedem" $args ref.h5 > /dev/null 2>&1
+  n=$(h5ls "ref.h5/$group/index" | sed -n 's/.*{\([0-9]*\).*/\1/p')
+  text ref.h5 $group > ref.txt
+  for i in $(seq 1 "$trials"); do
+    rm -f run.h5
+    # A random moment: once k of the uninterrupted run's n rows are written (k uniform in
+    # [0, n - 1]), plus 0 to 0.3 s.
+    k=$(od -An -N2 -tu2 /dev/urandom | awk -v n="$n" '{ printf "%d", n * $1 / 65536 }')
+    extra=$(od -An -N2 -tu2 /dev/urandom | awk '{ printf "%.2f", 0.3 * $1 / 65536 }')
+    "$icedem" $args run.h5 > /dev/null 2>&1 &
+    pid=$!
+    while kill -0 $pid 2> /dev/null; do
+      have=$(h5ls "run.h5/$group/index" 2> /dev/null | sed -n 's/.*{\([0-9]*\).*/\1/p')
+      [ "${have:-0}" -ge "$k" ] && break
+      sleep 0.02
+    done
+    sleep "$extra"
+    killed=no
+    kill -KILL $pid 2> /dev/null && killed=yes
+    wait $pid 2> /dev/null
+    kept=$(h5ls "run.h5/$group/index" 2> /dev/null | sed -n 's/.*{\([0-9]*\).*/\1/p')
+    "$icedem" $args run.h5 > /dev/null 2>&1
+    rc=$?
+    same=no
+    text run.h5 $group > run.txt 2> /dev/null && cmp -s ref.txt run.txt && same=yes
+    [ $same = yes ] || bad=$((bad + 1))
+    echo "$what trial $i: SIGKILL ${extra} s after row $k of $n: $killed, rows kept ${kept:-0}, resumed exit $rc, identical: $same"
+  done
+done
+echo "summary: $bad of $((2 * trials)) resumed outputs differ from the uninterrupted ones"
+[ "$bad" = 0 ]
