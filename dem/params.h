@@ -41,6 +41,11 @@ enum class SpeedScaling { Material, None };
 // proportional loading of Richter-Menge's triaxial cell). Four frictionless side plates hold it,
 // each driven by its own servo.
 enum class Confinement { None, Pressure, Ratio };
+// How the loading tool's speed is set along a run (docs/model.md 5.7, dem/loading_protocol.h):
+// the approach speed until a bond softens, then the loading speed ("two_speed"); or after the
+// same approach the loading speed held down, as needed, to keep the unbalanced force ratio
+// sum |F_i| / P at or below a bound ("balanced").
+enum class LoadingProtocol { TwoSpeed, Balanced };
 
 struct Material {
   Real youngs_modulus = 1.0e9;  // E [Pa]; Kn = E A / (Ra + Rb)  (Table 1: Kn = pi D E / 4)
@@ -71,6 +76,8 @@ struct CompressionScene {
   Real loading_speed = 0.0125;  // top plate speed once a bond softens [m/s]
   Real approach_speed = 0.05;   // top plate speed before any bond softens [m/s]
   SpeedScaling speed_scaling = SpeedScaling::Material;
+  LoadingProtocol loading_protocol = LoadingProtocol::TwoSpeed;
+  Real unbalanced_ratio = 0.01;  // "balanced": the bound on sum |F_i| / P [-]
   // Eq. 10's a1 x a2: the two sides of the loaded face under this rule.
   SectionRule section = SectionRule::Tributary;
   Lattice lattice = Lattice::HCP;
@@ -109,6 +116,8 @@ struct BendingScene {
   Real loading_speed = 0.00625;  // loading cylinder speed once a bond softens [m/s]
   Real approach_speed = 0.05;    // loading cylinder speed before any bond softens [m/s]
   SpeedScaling speed_scaling = SpeedScaling::Material;
+  LoadingProtocol loading_protocol = LoadingProtocol::TwoSpeed;
+  Real unbalanced_ratio = 0.01;  // "balanced": the bound on sum |F_i| / P [-]
   BendingStacking stacking = BendingStacking::Width;
   // Eq. 11's b1 x h1 under this rule; the tributary section is the least biased under
   // refinement (docs/reproduction.md, section 3).

@@ -12,6 +12,7 @@
 #include <variant>
 
 #include "dem/critical_step.h"
+#include "dem/loading_protocol.h"
 #include "dem/scenes/scene.h"
 #include "dem/servo.h"
 #include "dem/simulation.h"
@@ -416,12 +417,13 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
   r.status = Status::NoPeak;
   r.message = "displacement limit reached before the load fell below the stop fraction";
 
-  // The elastic approach to the first damage is rate-independent when quasi-static: it may run
-  // faster, and the tools slow to the loading speed once a bond starts to soften.
-  run.set_tool_speed_factor(r.approach_speed / setup.loading_speed);
+  // docs/model.md 5.7: the elastic approach to the first damage is rate-independent when
+  // quasi-static, so it may run faster; after it the protocol sets the pace.
+  LoadingPacer pacer(setup.loading_protocol, r.approach_speed / setup.loading_speed,
+                     setup.unbalanced_ratio);
+  run.set_tool_speed_factor(pacer.factor(run, 0));
   for (Step step = 0;; ++step) {
     const State& s = run.state_without_bond_history();
-    if (s.softening_bonds > 0) run.set_tool_speed_factor(1);
     const Real disp = run.tool_displacement(tool).norm();
     const Real force = s.tool_force[tool].dot(setup.load_direction);
     if (r.contact_lost_step < 0 && s.softening_bonds > 0 &&
@@ -465,6 +467,9 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
                         load.peak * setup.stress_per_force, s.broken_tension + s.broken_shear});
       }
     }
+    // Set after the check, which books the last move at the factor it was made with, and before
+    // the servo, which reads it.
+    run.set_tool_speed_factor(pacer.factor(run, force));
     servo.control(run, force);
     run.step();
   }

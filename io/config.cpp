@@ -37,6 +37,8 @@ constexpr std::array<std::string_view, 3> kSizeDistributionNames{"monodisperse",
                                                                  "lognormal"};
 constexpr std::array<std::string_view, 2> kSupportsNames{"fixed", "roller"};
 constexpr std::array<std::string_view, 2> kSpeedScalingNames{"material", "none"};
+// In the order of dem::LoadingProtocol.
+constexpr std::array<std::string_view, 2> kLoadingProtocolNames{"two_speed", "balanced"};
 constexpr std::array<std::string_view, 2> kStackingNames{"width", "height"};
 constexpr std::array<std::string_view, 3> kSectionNames{"nominal", "envelope", "tributary"};
 // In the order of dem::Confinement.
@@ -78,7 +80,7 @@ constexpr std::array<Field<M>, 14> kMaterialFields{{
 }};
 
 using C = dem::CompressionScene;
-constexpr std::array<Field<C>, 17> kCompressionFields{{
+constexpr std::array<Field<C>, 19> kCompressionFields{{
     {"compression", "diameter_mm", &C::diameter, kMm, kDem, "particle diameter D", "diameter"},
     {"compression", "a1_mm", &C::a1, kMm, kDem,
      "nominal section a1 along the rows (Eq. 10: sigma_c = P_max / (a1 a2))", "a1"},
@@ -86,7 +88,8 @@ constexpr std::array<Field<C>, 17> kCompressionFields{{
     {"compression", "height_mm", &C::height, kMm, kDem,
      "sample height H1 along the loading (stacking) axis", "height"},
     {"compression", "loading_speed_m_s", &C::loading_speed, kMs, kDem,
-     "top plate speed once a bond has started to soften (quasi-static)", "loading_speed"},
+     "top plate speed once a bond has started to soften (quasi-static; the most, when balanced)",
+     "loading_speed"},
     {"compression", "approach_speed_m_s", &C::approach_speed, kMs, kDem,
      "top plate speed before any bond softens (the elastic approach; >= loading_speed_m_s)",
      "approach_speed"},
@@ -95,6 +98,16 @@ constexpr std::array<Field<C>, 17> kCompressionFields{{
      "material: both speeds are for E = 1 GPa, rho = 920 kg/m^3, sigma_n^b = 0.74 MPa and scale by "
      "(sigma_n^b / 0.74 MPa) sqrt(1 GPa 920 kg/m^3 / (E rho)); none: as given",
      "speed_scaling"},
+    {"compression", "loading_protocol", choice<&C::loading_protocol>(kLoadingProtocolNames), kOne,
+     kAny,
+     "two_speed: approach_speed_m_s until a bond softens, then loading_speed_m_s; balanced: the "
+     "same approach, then loading_speed_m_s lowered, when needed, to keep the unbalanced force "
+     "ratio sum |F_i| / P at most unbalanced_ratio (docs/model.md 5.7)",
+     "loading_protocol"},
+    {"compression", "unbalanced_ratio", &C::unbalanced_ratio, kOne, kDem,
+     "loading_protocol = \"balanced\": the bound on the sum of the particles' out-of-balance "
+     "forces over the load P",
+     "unbalanced_ratio"},
     {"compression", "section", choice<&C::section>(kSectionNames), kOne, kAny,
      "a1 x a2 in Eq. 10: nominal, sphere envelope, or tributary (n x spacing); as bending.section",
      "section"},
@@ -132,7 +145,7 @@ constexpr std::array<Field<C>, 17> kCompressionFields{{
 }};
 
 using B = dem::BendingScene;
-constexpr std::array<Field<B>, 17> kBendingFields{{
+constexpr std::array<Field<B>, 19> kBendingFields{{
     {"bending", "diameter_mm", &B::diameter, kMm, kDem, "particle diameter D", "diameter"},
     {"bending", "width_mm", &B::width, kMm, kDem, "beam width b1 (Eq. 11)", "width"},
     {"bending", "height_mm", &B::height, kMm, kDem,
@@ -148,7 +161,9 @@ constexpr std::array<Field<B>, 17> kBendingFields{{
     {"bending", "nose_radius_mm", &B::nose_radius, kMm, kDem, "loading cylinder radius",
      "nose_radius"},
     {"bending", "loading_speed_m_s", &B::loading_speed, kMs, kDem,
-     "loading cylinder speed once a bond has started to soften (quasi-static)", "loading_speed"},
+     "loading cylinder speed once a bond has started to soften (quasi-static; the most, when "
+     "balanced)",
+     "loading_speed"},
     {"bending", "approach_speed_m_s", &B::approach_speed, kMs, kDem,
      "loading cylinder speed before any bond softens (the elastic approach; >= loading_speed_m_s)",
      "approach_speed"},
@@ -156,6 +171,15 @@ constexpr std::array<Field<B>, 17> kBendingFields{{
      "material: both speeds are for E = 1 GPa, rho = 920 kg/m^3, sigma_n^b = 0.74 MPa and scale by "
      "(sigma_n^b / 0.74 MPa) sqrt(1 GPa 920 kg/m^3 / (E rho)); none: as given",
      "speed_scaling"},
+    {"bending", "loading_protocol", choice<&B::loading_protocol>(kLoadingProtocolNames), kOne, kAny,
+     "two_speed: approach_speed_m_s until a bond softens, then loading_speed_m_s; balanced: the "
+     "same approach, then loading_speed_m_s lowered, when needed, to keep the unbalanced force "
+     "ratio sum |F_i| / P at most unbalanced_ratio (docs/model.md 5.7)",
+     "loading_protocol"},
+    {"bending", "unbalanced_ratio", &B::unbalanced_ratio, kOne, kDem,
+     "loading_protocol = \"balanced\": the bound on the sum of the particles' out-of-balance "
+     "forces over the load P",
+     "unbalanced_ratio"},
     {"bending", "stacking", choice<&B::stacking>(kStackingNames), kOne, kAny,
      "direction in which the lattice layers stack: across the width or up the height", "stacking"},
     {"bending", "section", choice<&B::section>(kSectionNames), kOne, kAny,

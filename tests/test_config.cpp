@@ -124,15 +124,15 @@ TEST(Config, ExamplesAreTheWrittenDefaults) {
     const std::string expected = io::to_toml(io::default_config(scene));
     check_example(path, expected, update);
   }
-  // The random-packing example: the compression defaults but for the packing, and both speeds at
-  // a quarter of the lattice's: at the paper's, a random packing's sigma_c is 4 % above its value
-  // at an eighth of them, at a quarter 0.4 % (docs/performance.md section 5).
+  // The random-packing example: the compression defaults but for the packing and the protocol.
+  // At the paper's speeds under the two-speed protocol a random packing's sigma_c is 4 % above
+  // its value at an eighth of them; the balanced protocol at the paper's speeds is within 1 % of
+  // that in about a third of the steps (docs/model.md 5.7, docs/performance.md section 5).
   io::RunConfig random = io::default_config("compression");
   auto& c = std::get<dem::CompressionScene>(random.scene);
   c.lattice = dem::Lattice::Random;
   c.diameter = 0.010;
-  c.loading_speed /= 4;
-  c.approach_speed /= 4;
+  c.loading_protocol = dem::LoadingProtocol::Balanced;
   check_example(kExamples + "compression_random.toml", io::to_toml(random), update);
   io::RunConfig beam = io::default_config("bending");
   auto& b = std::get<dem::BendingScene>(beam.scene);
@@ -200,7 +200,7 @@ TEST(Config, KnownKeys) {
   const auto keys = io::known_keys();
   EXPECT_EQ(keys.back(), "scene");
   EXPECT_EQ(std::set<std::string>(keys.begin(), keys.end()).size(), keys.size());
-  EXPECT_EQ(keys.size(), 14u + 17u + 17u + 15u + 1u);
+  EXPECT_EQ(keys.size(), 14u + 19u + 19u + 15u + 1u);
   for (const char* k : {"material.sigma_n_MPa", "imperfections.seed", "compression.diameter_mm",
                         "bending.section", "run.damping", "output.snapshot_every", "scene"})
     EXPECT_TRUE(io::is_known_key(k)) << k;

@@ -185,6 +185,8 @@ SceneSetup setup_bending(const BendingScene& b, const Imperfection& imp) {
   s.default_max_displacement = 0.02 * s.span;
   s.loading_speed = b.loading_speed;
   s.approach_speed = b.approach_speed;
+  s.loading_protocol = b.loading_protocol;
+  s.unbalanced_ratio = b.unbalanced_ratio;
   return s;
 }
 

@@ -106,6 +106,8 @@ SceneSetup setup_compression(const CompressionScene& c, const Imperfection& imp)
   s.default_max_displacement = 0.02 * s.gauge_length;
   s.loading_speed = c.loading_speed;
   s.approach_speed = c.approach_speed;
+  s.loading_protocol = c.loading_protocol;
+  s.unbalanced_ratio = c.unbalanced_ratio;
   if (c.confinement != Confinement::None) add_side_walls(c, surface_lo, surface_hi, random, s);
   return s;
 }

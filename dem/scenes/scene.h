@@ -30,6 +30,8 @@ struct SceneSetup {
   Real default_max_displacement = 0;  // [m]
   Real loading_speed = 0;             // [m/s]
   Real approach_speed = 0;            // before the first bond softens [m/s]
+  LoadingProtocol loading_protocol = LoadingProtocol::TwoSpeed;  // docs/model.md 5.7
+  Real unbalanced_ratio = 0;  // "balanced": the bound on sum |F_i| / P [-]
   // Geometry kept for reports. The section is the one stress_per_force divides by: for
   // compression the two sides of the loaded face (a1, a2), for bending b1 and h1.
   SectionRule section = SectionRule::Tributary;
