@@ -125,14 +125,16 @@ TEST(Config, ExamplesAreTheWrittenDefaults) {
     check_example(path, expected, update);
   }
   // The random-packing example: the compression defaults but for the packing and the protocol.
-  // At the paper's speeds under the two-speed protocol a random packing's sigma_c is 4 % above
-  // its value at an eighth of them; the balanced protocol at the paper's speeds is within 1 % of
-  // that in about a third of the steps (docs/model.md 5.7, docs/performance.md section 5).
+  // At the paper's loading speed under the two-speed protocol a random packing's sigma_c is 4 %
+  // above its value at an eighth of it; the balanced protocol with that speed as its top is
+  // within 1 % (docs/model.md 5.7). No fast approach: at 0.05 m/s the modulus, read on the
+  // approach, falls by a quarter.
   io::RunConfig random = io::default_config("compression");
   auto& c = std::get<dem::CompressionScene>(random.scene);
   c.lattice = dem::Lattice::Random;
   c.diameter = 0.010;
   c.loading_protocol = dem::LoadingProtocol::Balanced;
+  c.approach_speed = c.loading_speed;
   check_example(kExamples + "compression_random.toml", io::to_toml(random), update);
   io::RunConfig beam = io::default_config("bending");
   auto& b = std::get<dem::BendingScene>(beam.scene);
