@@ -34,31 +34,28 @@ TEST(LoadingProtocol, BalancedFactorIsTheBoundOverTheRatioAtMostOne) {
   EXPECT_EQ(dem::balanced_speed_factor(std::numeric_limits<Real>::quiet_NaN(), 0.01), 1);
 }
 
-// A random prism, D = 12 mm, 48 x 48 x 96 mm, at Table 1.
-dem::CompressionScene small_random_prism() {
+// A random prism at Table 1, D = 12 mm, 48 x 48 x 96 mm, loaded under `protocol` at the
+// paper's speeds over `slower`.
+dem::Result run_prism(dem::LoadingProtocol protocol, Real slower) {
   dem::CompressionScene c;
   c.lattice = dem::Lattice::Random;
   c.diameter = 0.012;
   c.a1 = c.a2 = 0.048;
   c.height = 0.096;
-  return c;
+  c.loading_speed /= slower;
+  c.approach_speed /= slower;
+  c.loading_protocol = protocol;
+  dem::Material m;
+  m.seed = 2;
+  return dem::simulate(c, m, dem::RunOptions{});
 }
 
 TEST(LoadingProtocol, BalancedMatchesASlowTwoSpeedRunInFewerSteps) {
-  dem::Material m;
-  m.seed = 2;
-  const dem::RunOptions opt;
-  // The reference: the two-speed protocol at an eighth of the paper's speeds.
-  dem::CompressionScene slow = small_random_prism();
-  slow.loading_speed /= 8;
-  slow.approach_speed /= 8;
-  const dem::Result ref = dem::simulate(slow, m, opt);
-  // Balanced at the paper's speeds.
-  dem::CompressionScene fast = small_random_prism();
-  fast.loading_protocol = dem::LoadingProtocol::Balanced;
-  const dem::Result r = dem::simulate(fast, m, opt);
-  // The same two-speed run at the paper's speeds, for the size of the rate effect.
-  const dem::Result plain = dem::simulate(small_random_prism(), m, opt);
+  // The reference: the two-speed protocol at an eighth of the paper's speeds; the balanced
+  // protocol and the two-speed one (for the size of the rate effect) at the paper's speeds.
+  const dem::Result ref = run_prism(dem::LoadingProtocol::TwoSpeed, 8);
+  const dem::Result r = run_prism(dem::LoadingProtocol::Balanced, 1);
+  const dem::Result plain = run_prism(dem::LoadingProtocol::TwoSpeed, 1);
   ASSERT_EQ(ref.status, dem::Status::Ok) << ref.message;
   ASSERT_EQ(r.status, dem::Status::Ok) << r.message;
   ASSERT_EQ(plain.status, dem::Status::Ok) << plain.message;
