@@ -1,6 +1,5 @@
 #include "dem/loading_protocol.h"
 
-#include <algorithm>
 #include <cmath>
 
 #include "dem/simulation.h"
