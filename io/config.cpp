@@ -39,6 +39,14 @@ constexpr std::array<std::string_view, 2> kSupportsNames{"fixed", "roller"};
 constexpr std::array<std::string_view, 2> kSpeedScalingNames{"material", "none"};
 // In the order of dem::LoadingProtocol.
 constexpr std::array<std::string_view, 2> kLoadingProtocolNames{"two_speed", "balanced"};
+// The two scenes' protocol keys say the same.
+constexpr const char* kLoadingProtocolDoc =
+    "two_speed: approach_speed_m_s until a bond softens, then loading_speed_m_s; balanced: the "
+    "same approach, then loading_speed_m_s lowered, when needed, to keep the unbalanced force "
+    "ratio sum |F_i| / P at most unbalanced_ratio (docs/model.md 5.7)";
+constexpr const char* kUnbalancedRatioDoc =
+    "loading_protocol = \"balanced\": the bound on the sum of the particles' out-of-balance "
+    "forces over the load P";
 constexpr std::array<std::string_view, 2> kStackingNames{"width", "height"};
 constexpr std::array<std::string_view, 3> kSectionNames{"nominal", "envelope", "tributary"};
 // In the order of dem::Confinement.
@@ -99,14 +107,8 @@ constexpr std::array<Field<C>, 19> kCompressionFields{{
      "(sigma_n^b / 0.74 MPa) sqrt(1 GPa 920 kg/m^3 / (E rho)); none: as given",
      "speed_scaling"},
     {"compression", "loading_protocol", choice<&C::loading_protocol>(kLoadingProtocolNames), kOne,
-     kAny,
-     "two_speed: approach_speed_m_s until a bond softens, then loading_speed_m_s; balanced: the "
-     "same approach, then loading_speed_m_s lowered, when needed, to keep the unbalanced force "
-     "ratio sum |F_i| / P at most unbalanced_ratio (docs/model.md 5.7)",
-     "loading_protocol"},
-    {"compression", "unbalanced_ratio", &C::unbalanced_ratio, kOne, kDem,
-     "loading_protocol = \"balanced\": the bound on the sum of the particles' out-of-balance "
-     "forces over the load P",
+     kAny, kLoadingProtocolDoc, "loading_protocol"},
+    {"compression", "unbalanced_ratio", &C::unbalanced_ratio, kOne, kDem, kUnbalancedRatioDoc,
      "unbalanced_ratio"},
     {"compression", "section", choice<&C::section>(kSectionNames), kOne, kAny,
      "a1 x a2 in Eq. 10: nominal, sphere envelope, or tributary (n x spacing); as bending.section",
@@ -172,13 +174,8 @@ constexpr std::array<Field<B>, 19> kBendingFields{{
      "(sigma_n^b / 0.74 MPa) sqrt(1 GPa 920 kg/m^3 / (E rho)); none: as given",
      "speed_scaling"},
     {"bending", "loading_protocol", choice<&B::loading_protocol>(kLoadingProtocolNames), kOne, kAny,
-     "two_speed: approach_speed_m_s until a bond softens, then loading_speed_m_s; balanced: the "
-     "same approach, then loading_speed_m_s lowered, when needed, to keep the unbalanced force "
-     "ratio sum |F_i| / P at most unbalanced_ratio (docs/model.md 5.7)",
-     "loading_protocol"},
-    {"bending", "unbalanced_ratio", &B::unbalanced_ratio, kOne, kDem,
-     "loading_protocol = \"balanced\": the bound on the sum of the particles' out-of-balance "
-     "forces over the load P",
+     kLoadingProtocolDoc, "loading_protocol"},
+    {"bending", "unbalanced_ratio", &B::unbalanced_ratio, kOne, kDem, kUnbalancedRatioDoc,
      "unbalanced_ratio"},
     {"bending", "stacking", choice<&B::stacking>(kStackingNames), kOne, kAny,
      "direction in which the lattice layers stack: across the width or up the height", "stacking"},
