@@ -529,6 +529,53 @@ TEST(Simulation, CantileverWithLocalDampingSettlesNearTheDampedCriticalStep) {
 // ---------------------------------------------------------------------------------------------
 // Tensile break and the frictional contact that follows (docs/model.md 2.3)
 
+// The bond of a pair held at extension u (along z) while sphere j slides along x at a steady
+// rate until the bond breaks; returns the break (mode and step) and the tally.
+struct SlideBreak {
+  std::vector<BreakEvent> breaks;
+  Index tension = 0, shear = 0;
+  Real slide_at_break = 0;  // [m]
+};
+SlideBreak slide_until_break(Real extension) {
+  Simulation sim = pair_simulation(Vec3::UnitZ(), 1e-8);
+  const BondParams p = sim.model().bonds[0];
+  const Real du = p.u0 / 200, ds = p.u0 / 500;  // per step; A sigma_s^b / Ks = u0 here
+  Real u = 0, slide = 0;
+  while (u < extension) {  // up to the held extension first, without sliding
+    u = std::min(extension, u + du);
+    place(sim, {Vec3::Zero(), Vec3(0, 0, kD + u)});
+    sim.step();
+  }
+  for (int k = 0; k < 4000 && sim.breaks().empty(); ++k) {  // then sliding along x
+    slide += ds;
+    place(sim, {Vec3::Zero(), Vec3(slide, 0, kD + u)});
+    sim.state().v[1] = Vec3(ds / sim.settings().dt, 0, 0);
+    sim.step();
+  }
+  return {sim.breaks(), sim.state().broken_tension, sim.state().broken_shear, slide};
+}
+
+// The mode tally (docs/model.md 2.2): a bond sheared off undamaged breaks in shear; one softened
+// in tension first (u0 < u < u_max, held) and then sheared off breaks by the shear criterion,
+// and is counted as a tension break, in the tally and in its break record.
+TEST(Simulation, ABondSoftenedInTensionThatFailsInShearCountsAsTension) {
+  const BondParams p = pair_simulation(Vec3::UnitZ(), 1e-8).model().bonds[0];
+  const SlideBreak undamaged = slide_until_break(0);
+  ASSERT_EQ(undamaged.breaks.size(), 1u);
+  EXPECT_EQ(undamaged.breaks[0].mode, BreakMode::Shear);
+  EXPECT_EQ(undamaged.shear, 1);
+  EXPECT_EQ(undamaged.tension, 0);
+  const SlideBreak softened = slide_until_break(0.5 * (p.u0 + p.u_max));
+  ASSERT_EQ(softened.breaks.size(), 1u);
+  // Held below u_max, the tension criterion never fired: the slide broke it, by the shear
+  // criterion, near the slip of the intact bond (its strength and its Ks fall together, 2.1).
+  EXPECT_GT(softened.slide_at_break, 0);
+  EXPECT_NEAR(softened.slide_at_break / undamaged.slide_at_break, 1, 0.2);
+  EXPECT_EQ(softened.breaks[0].mode, BreakMode::Tension);
+  EXPECT_EQ(softened.tension, 1);
+  EXPECT_EQ(softened.shear, 0);
+}
+
 TEST(Simulation, TensileBreakIsRecordedThenOnlyCompressionAndFrictionRemain) {
   const Vec3 n = Vec3::UnitZ();
   Simulation sim = pair_simulation(n, 1e-8);
