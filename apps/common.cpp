@@ -76,6 +76,13 @@ io::Json result_json(const dem::Result& r) {
       // Random packings: bonds per sphere at 0-0.5 D, 0.5-1 D, ... from the nearest wall.
       .add("coordination_by_wall_distance",
            std::vector<double>(r.coordination_by_wall.begin(), r.coordination_by_wall.end()))
+      // Random packings: solid fraction in the box and beyond 2 D from every wall; the packing
+      // bisection's draw fraction, quenches and FIRE iterations (null / 0 for a lattice).
+      .add("solid_fraction", r.solid_fraction)
+      .add("interior_solid_fraction", r.interior_solid_fraction)
+      .add("packing_draw_fraction", r.packing_draw_fraction)
+      .add("packing_trials", r.packing_trials)
+      .add("packing_fire_iterations", r.packing_fire_iterations)
       .add("broken_tension", r.broken_tension)
       .add("broken_shear", r.broken_shear)
       .add("steps", static_cast<long long>(r.steps))

@@ -18,9 +18,15 @@ static_assert(sizeof(RandomPackingSpec) ==
               "RandomPackingSpec changed: add the new field to the packing cache's key");
 using Key = std::tuple<Real, Real, Real, Real, Real, int, Real, Real, std::uint64_t, Real>;
 Key key_of(const RandomPackingSpec& s) {
-  return {s.box.x(),         s.box.y(),        s.box.z(),
-          s.d_min,           s.d_max,          static_cast<int>(s.distribution),
-          s.lognormal_sigma, s.solid_fraction, s.seed,
+  return {s.box.x(),
+          s.box.y(),
+          s.box.z(),
+          s.d_min,
+          s.d_max,
+          static_cast<int>(s.distribution),
+          s.lognormal_sigma,
+          s.fraction_tolerance,
+          s.seed,
           s.top_tilt};
 }
 

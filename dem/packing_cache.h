@@ -1,6 +1,6 @@
 // Random packings built once per spec and seed in a process: a calibration runs the same
 // samples at every point (the bond parameters change, the geometry does not), and the packing
-// (radius expansion with FIRE quenches) is the costly part of a sample's setup. The cache holds
+// (a bisection of FIRE quenches) is the costly part of a sample's setup. The cache holds
 // the packings most recently asked for; concurrent requests for one spec wait for one build.
 // A hit returns exactly the packing a build would (pack_random is deterministic per spec).
 #pragma once

@@ -24,6 +24,12 @@ constexpr Real kRelaxed = 1e-3;   // largest overlap that counts as relaxed [mea
 constexpr Real kBalanced = 1e-6;  // net force per sphere that counts as balanced [mean diameters]
 constexpr int kMaxIterations = 20000;
 constexpr int kStall = 1000;
+// A sphere this close to a loaded face (fraction of its diameter; the bonds' gap tolerance) is on
+// it, and is moved onto it exactly (seat_loaded_faces).
+constexpr Real kOnFace = 0.01;
+// The draws above the bisection's that are tried too (pack_random): kProbes of them, up to kProbe.
+constexpr int kProbes = 4;
+constexpr Real kProbe = 0.01;
 
 void check(const RandomPackingSpec& s) {
   auto bad = [](const std::string& field, const std::string& why) {
@@ -34,8 +40,8 @@ void check(const RandomPackingSpec& s) {
   if (!(s.d_min > 0) || !std::isfinite(s.d_min)) bad("d_min", "must be positive and finite");
   if (!(s.d_max >= s.d_min) || !std::isfinite(s.d_max)) bad("d_max", "must be finite and >= d_min");
   if (s.d_max > s.box.minCoeff()) bad("d_max", "must fit the box's smallest side");
-  if (!(s.solid_fraction > 0 && s.solid_fraction < 0.74))
-    bad("solid_fraction", "must be in (0, 0.74)");
+  if (!(s.fraction_tolerance >= 1e-4 && s.fraction_tolerance <= 0.05))
+    bad("fraction_tolerance", "must be in [1e-4, 0.05]");
   if (!(s.lognormal_sigma > 0 && s.lognormal_sigma <= 2))
     bad("lognormal_sigma", "must be in (0, 2]");
   if (!(std::abs(s.top_tilt) < 0.1)) bad("top_tilt", "must be below 0.1 rad");
@@ -217,24 +223,68 @@ Real largest_overlap(const Faces& box, const std::vector<Vec3>& x, const std::ve
   return overlap_forces(box, x, r, list, f);
 }
 
+// The loaded faces (z = 0 and the top) made flat as a lab sample's ends are faced: every sphere
+// on one (gap or overlap below kOnFace of its diameter) is moved along the face's normal to
+// touch it. The quench leaves them up to 1e-3 mean diameters off, several times the failure
+// stretch of a stiff bond (sigma_n^b / E of D), and a tool would then meet them one at a time.
+void seat_loaded_faces(const Faces& faces, RandomPacking& p) {
+  for (size_t i = 0; i < p.x.size(); ++i) {
+    const Real r = p.radius[i], reach = kOnFace * 2 * r;
+    if (std::abs(p.x[i].z() - r) < reach) p.x[i].z() = r;
+    const Real top = faces.top_overlap(p.x[i], r);
+    if (std::abs(top) < reach) p.x[i] += top * faces.top_normal;
+  }
+}
+
 }  // namespace
 
-RandomPacking pack_random(const RandomPackingSpec& spec) {
+bool quench_draw(const RandomPackingSpec& spec, Real draw_fraction, RandomPacking& p) {
   check(spec);
-  RandomPacking p;
+  p = RandomPacking{};
+  draw_spheres(spec, draw_fraction, p);
   const Faces faces(spec.box, spec.top_tilt);
-  draw_spheres(spec, spec.solid_fraction, p);
-  // A draw above the box's jamming density keeps its overlaps: drop the last-drawn spheres
-  // (scattered at random) worth 1.5 % of the volume and quench on from where it stopped.
-  for (int pass = 0; pass < 40; ++pass) {
-    if (quench(faces, p, mean_diameter(p.radius))) break;
-    const size_t keep = static_cast<size_t>(0.985 * static_cast<Real>(p.x.size()));
-    p.x.resize(keep);
-    p.radius.resize(keep);
-  }
+  const bool relaxed = quench(faces, p, mean_diameter(p.radius));
   p.max_overlap = largest_overlap(faces, p.x, p.radius) / mean_diameter(p.radius);
-  order_spatially(p, (spec.d_min + spec.d_max) / 2);
-  return p;
+  return relaxed;
+}
+
+RandomPacking pack_random(const RandomPackingSpec& spec) {
+  // The densest draw fraction whose quench relaxes, bisected (docs/model.md 5.5): every trial is
+  // a fresh draw quenched from scratch, so the result depends on the seed alone. The bracket's
+  // top lies above any random packing's jamming point (0.64-0.66); its bottom relaxes unless the
+  // box is only a few spheres wide, and then moves down.
+  Real low = 0.50, high = 0.70;
+  RandomPacking best, trial;
+  int trials = 0;
+  long long iterations = 0;
+  auto attempt = [&](Real fraction) {
+    const bool relaxed = quench_draw(spec, fraction, trial);
+    ++trials;
+    iterations += trial.iterations;
+    if (relaxed && fraction > best.protocol.draw_fraction)
+      best = trial, best.protocol.draw_fraction = fraction;
+    return relaxed;
+  };
+  while (!attempt(low)) {
+    if (low < 0.15) throw std::invalid_argument("random packing: box too small to relax a draw");
+    high = low;
+    low -= 0.1;
+  }
+  while (high - low > spec.fraction_tolerance) {
+    const Real mid = (low + high) / 2;
+    (attempt(mid) ? low : high) = mid;
+  }
+  // Near the jamming point a fresh draw relaxes or jams by chance (a band of about 1 / sqrt(N)
+  // in the fraction): the draws up to kProbe above the bisection's are tried too, and the
+  // densest that relaxes is kept.
+  for (int k = 1; k <= kProbes; ++k) attempt(low + k * kProbe / kProbes);
+  seat_loaded_faces(Faces(spec.box, spec.top_tilt), best);
+  best.max_overlap = largest_overlap(Faces(spec.box, spec.top_tilt), best.x, best.radius) /
+                     mean_diameter(best.radius);
+  best.protocol.trials = trials;
+  best.protocol.fire_iterations = iterations;
+  order_spatially(best, (spec.d_min + spec.d_max) / 2);
+  return best;
 }
 
 void order_spatially(RandomPacking& p, Real cell) {
@@ -282,6 +332,19 @@ PackingStats packing_stats(const std::vector<Vec3>& x, const std::vector<Real>& 
   const Eigen::Matrix3d a = 7.5 * (fabric - Eigen::Matrix3d::Identity() / 3);
   st.fabric_anisotropy = std::sqrt(1.5 * (a.array() * a.array()).sum());
   return st;
+}
+
+Real interior_solid_fraction(const std::vector<Vec3>& x, const std::vector<Real>& radius,
+                             const Vec3& box, Real margin) {
+  const Vec3 inner = box - Vec3::Constant(2 * margin);
+  if (inner.minCoeff() <= 0) return std::numeric_limits<Real>::quiet_NaN();
+  Real solid = 0;
+  for (size_t i = 0; i < x.size(); ++i) {
+    const Vec3 c = x[i] - Vec3::Constant(margin);
+    if ((c.array() >= 0).all() && (c.array() < inner.array()).all())
+      solid += 4.0 / 3.0 * kPi * radius[i] * radius[i] * radius[i];
+  }
+  return solid / inner.prod();
 }
 
 std::vector<Real> coordination_by_wall_distance(const std::vector<Vec3>& x,

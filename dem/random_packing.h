@@ -1,8 +1,9 @@
-// Dense random packings of spheres in a box, by radius expansion (docs/model.md, "Random
-// packings"): spheres placed at random at a fraction of their size grow in steps, and after
-// each step their overlaps with each other and with the six faces of the box are relaxed away.
-// The faces are the tools' planes (the platens, the beam's top and bottom), so the packing is
-// seated against them as the standard methods seat theirs. Deterministic per seed.
+// Dense random packings of spheres in a box, each at the box's own jamming point (docs/model.md
+// 5.5): spheres are drawn at full size at random positions up to a solid fraction and their
+// overlaps with each other and with the six faces of the box are quenched away by FIRE; the
+// draw fraction is bisected to the densest whose quench relaxes (O'Hern et al. 2003), each
+// trial quenched from its own fresh draw. The faces are the tools' planes (the platens, the
+// beam's top and bottom), so the packing is seated against them. Deterministic per seed.
 #pragma once
 
 #include <cstdint>
@@ -20,26 +21,41 @@ struct RandomPackingSpec {
   Real d_max = 0.015;              // largest diameter [m] (= d_min: monodisperse)
   SizeDistribution distribution = SizeDistribution::Uniform;
   Real lognormal_sigma = 0.25;  // sd of ln D (lognormal, clipped to [d_min, d_max]) [-]
-  // Solid fraction the spheres are drawn for. Dense random packings jam near 0.64 (monodisperse)
-  // and a little above it (polydisperse); the wall layers lower what a small box holds.
-  Real solid_fraction = 0.60;
+  // The draw fraction is bisected to within this of the densest whose quench relaxes. Dense
+  // random packings jam near 0.64 (monodisperse) and a little above it (polydisperse); the
+  // wall layers lower what a small box holds [-].
+  Real fraction_tolerance = 0.001;
   std::uint64_t seed = 1;
   // The face at z = box.z tilted about the y axis through the middle of x: it is the plane
   // z = box.z + tan(top_tilt) (x - box.x / 2), so that a tilted platen is seated too [rad].
   Real top_tilt = 0;
 };
 
+// The bisection's own figures: the draw fraction of the packing (the densest that relaxed), the
+// quenches tried and the FIRE iterations of all of them.
+struct PackingProtocol {
+  Real draw_fraction = 0;
+  int trials = 0;
+  long long fire_iterations = 0;
+};
+
 struct RandomPacking {
   std::vector<Vec3> x;
   std::vector<Real> radius;
   Real max_overlap = 0;  // largest remaining overlap / mean diameter (pairs and faces) [-]
-  int iterations = 0;    // FIRE iterations of the last quench
+  int iterations = 0;    // FIRE iterations of the quench that made this packing
+  PackingProtocol protocol;
 };
 
 // Its spheres are in spatial order (order_spatially over cells of (d_min + d_max) / 2). Throws
 // std::invalid_argument naming the field for an impossible spec (empty box, d_min > d_max, a box
 // that cannot hold one sphere).
 RandomPacking pack_random(const RandomPackingSpec& spec);
+
+// One trial of the bisection: the spheres drawn for `draw_fraction` (a prefix of one draw order
+// per seed), quenched; true when the overlaps vanished (below 1e-3 mean diameters), false when
+// they stayed (jammed). Unordered; no bisection fields. Tests scan the draw fraction with it.
+bool quench_draw(const RandomPackingSpec& spec, Real draw_fraction, RandomPacking& p);
 
 // Reorders the spheres by cubic cells of edge `cell` from the origin: z, then y, then x, and
 // in their present order within a cell (so deterministic). Spheres near in space are then near
@@ -62,6 +78,12 @@ struct PackingStats {
 };
 PackingStats packing_stats(const std::vector<Vec3>& x, const std::vector<Real>& radius,
                            const std::vector<BondPair>& bonds, Real box_volume);
+
+// Solid fraction of the box [margin, box - margin] (sphere volume of the centres inside it over
+// its volume: unbiased for a packing uniform on the scale of a sphere) [-]. The interior of a
+// sample, away from its wall layers; NaN when the margin leaves no interior.
+Real interior_solid_fraction(const std::vector<Vec3>& x, const std::vector<Real>& radius,
+                             const Vec3& box, Real margin);
 
 // Mean coordination against the distance of the centre from the nearest box face, in bins of
 // `bin` [m]: entry k covers [k bin, (k + 1) bin). Wall layers show as a dip or a peak near 0.

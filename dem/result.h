@@ -98,6 +98,14 @@ struct Result {
   // A random packing's mean bonds per sphere against the distance of its centre from the nearest
   // wall of its box, in bins of D / 2 from the wall to the middle (empty for a lattice).
   std::vector<Real> coordination_by_wall;
+  // A random packing's solid fraction in its box and beyond 2 D from every wall (NaN for a
+  // lattice, or a box with no such interior), and its bisection (dem/random_packing.h): the
+  // draw fraction reached, the quenches tried, the FIRE iterations of all of them.
+  Real solid_fraction = std::numeric_limits<Real>::quiet_NaN();
+  Real interior_solid_fraction = std::numeric_limits<Real>::quiet_NaN();
+  Real packing_draw_fraction = std::numeric_limits<Real>::quiet_NaN();
+  Index packing_trials = 0;
+  long long packing_fire_iterations = 0;
   Index broken_tension = 0, broken_shear = 0;
   Step steps = 0;
   Real dt = 0, dt_critical = 0;  // [s]

@@ -282,6 +282,19 @@ SceneSetup setup_scene(const Scene& scene, const Material& material) {
       scaled_speeds(scene, material));
 }
 
+// What the Result reports of a random packing: its fill, its wall layers, its bisection.
+void report_random_packing(const SceneSetup& setup, const std::vector<BondPair>& pairs, Result& r) {
+  r.coordination_by_wall = coordination_by_wall_distance(
+      setup.x, pairs, setup.box, setup.diameter / 2,
+      static_cast<int>(std::ceil(setup.box.minCoeff() / setup.diameter)));
+  r.solid_fraction = 1 - r.porosity;
+  r.interior_solid_fraction =
+      interior_solid_fraction(setup.x, setup.radius, setup.box, 2 * setup.diameter);
+  r.packing_draw_fraction = setup.packing.draw_fraction;
+  r.packing_trials = setup.packing.trials;
+  r.packing_fire_iterations = setup.packing.fire_iterations;
+}
+
 // The bonded model of the scene, with what the Result reports of the sample and its tools.
 Model build_scene_model(const SceneSetup& setup, const Material& material, const RunOptions& opt,
                         Result& r) {
@@ -301,10 +314,7 @@ Model build_scene_model(const SceneSetup& setup, const Material& material, const
   r.porosity = st.porosity;
   r.coordination = st.coordination;
   r.fabric_anisotropy = st.fabric_anisotropy;
-  if (setup.box.minCoeff() > 0)
-    r.coordination_by_wall = coordination_by_wall_distance(
-        setup.x, pairs, setup.box, setup.diameter / 2,
-        static_cast<int>(std::ceil(setup.box.minCoeff() / setup.diameter)));
+  if (setup.box.minCoeff() > 0) report_random_packing(setup, pairs, r);
   r.radius = setup.radius;
   r.section = to_string(setup.section);
   r.section_width = setup.section_width;

@@ -67,6 +67,21 @@ void write_summary(hid_t file, const dem::Result& r) {
   h5::write_attr_f64(g, "strain_energy_J", r.strain_energy);
 }
 
+// The bonded sample (dem/result.h): fill, connectivity, fabric and, for a random packing, its wall
+// layers and bisection (NaN and 0 for a lattice).
+void write_packing(hid_t file, const dem::Result& r) {
+  h5::Handle g = h5::create_group(file, "packing");
+  h5::write_attr_f64(g, "porosity", r.porosity);
+  h5::write_attr_f64(g, "coordination", r.coordination);
+  h5::write_attr_f64(g, "fabric_anisotropy", r.fabric_anisotropy);
+  h5::write_attr_f64(g, "solid_fraction", r.solid_fraction);
+  h5::write_attr_f64(g, "interior_solid_fraction", r.interior_solid_fraction);
+  h5::write_attr_f64(g, "draw_fraction", r.packing_draw_fraction);
+  h5::write_attr_i64(g, "trials", r.packing_trials);
+  h5::write_attr_i64(g, "fire_iterations", r.packing_fire_iterations);
+  h5::write(g, "coordination_by_wall_distance", r.coordination_by_wall);
+}
+
 void write_curve(hid_t file, const dem::Curve& c) {
   const std::size_t n = c.time.size();
   require_length(c.displacement.size(), n, "curve.displacement");
@@ -144,6 +159,7 @@ void write_result_file(const std::string& path, const dem::Result& r,
     h5::write_attr_i64(file, "format_version", 1);
     h5::write_string(file, "config_toml", resolved_config_toml);
     write_summary(file, r);
+    write_packing(file, r);
     write_curve(file, r.curve);
     write_breaks(file, r.breaks);
     h5::Handle particles = h5::create_group(file, "particles");

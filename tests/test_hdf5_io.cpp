@@ -64,6 +64,14 @@ dem::Result synthetic_result() {
   r.modulus = 1.2e9;
   r.particles = 4;
   r.bonds = 5;
+  r.porosity = 0.37;
+  r.coordination = 2.5;
+  r.solid_fraction = 0.63;
+  r.interior_solid_fraction = 0.645;
+  r.packing_draw_fraction = 0.6305;
+  r.packing_trials = 9;
+  r.packing_fire_iterations = 12345;
+  r.coordination_by_wall = {4.0, 5.5, 6.1};
   r.broken_tension = 2;
   r.broken_shear = 1;
   r.steps = 12000;
@@ -177,6 +185,17 @@ TEST_F(ResultFile, RoundTrip) {
   const std::vector<double> where = io::read_doubles(path, "/breaks/position_m", &dims);
   EXPECT_EQ(dims, (std::vector<hsize_t>{3, 3}));
   EXPECT_DOUBLE_EQ(where[3 * 1 + 2], 0.6);
+
+  // The packing group: fill, bonds per sphere, wall layers and the packing bisection.
+  EXPECT_DOUBLE_EQ(io::read_attribute_double(path, "/packing", "porosity"), 0.37);
+  EXPECT_DOUBLE_EQ(io::read_attribute_double(path, "/packing", "coordination"), 2.5);
+  EXPECT_DOUBLE_EQ(io::read_attribute_double(path, "/packing", "solid_fraction"), 0.63);
+  EXPECT_DOUBLE_EQ(io::read_attribute_double(path, "/packing", "interior_solid_fraction"), 0.645);
+  EXPECT_DOUBLE_EQ(io::read_attribute_double(path, "/packing", "draw_fraction"), 0.6305);
+  EXPECT_EQ(io::read_attribute_int(path, "/packing", "trials"), 9);
+  EXPECT_EQ(io::read_attribute_int(path, "/packing", "fire_iterations"), 12345);
+  EXPECT_EQ(io::read_doubles(path, "/packing/coordination_by_wall_distance"),
+            r.coordination_by_wall);
 
   EXPECT_EQ(io::read_doubles(path, "/particles/radius_m"), r.radius);
   for (int i = 0; i < 2; ++i) {

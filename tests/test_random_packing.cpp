@@ -1,6 +1,7 @@
 // Dense random packings (dem/random_packing.h): sizes as drawn, inside the box, no overlaps, the
 // porosity and coordination of dense random packings, isotropic bond directions, the same
-// packing for the same seed, and a bonded packing that stays at rest.
+// packing for the same seed, a bonded packing that stays at rest, the box's jamming point
+// reached at every size (against a scan of the draw fraction), and loaded faces seated flat.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -62,7 +63,10 @@ TEST(RandomPacking, SizesInsideTheRangeAndSpheresInsideTheBox) {
       EXPECT_LE(p.x[i][a] + p.radius[i], s.box[a] + slack);
     }
   }
-  EXPECT_LT(p.max_overlap, 1e-3);
+  // The quench leaves overlaps below 1e-3 mean diameters; seating the loaded faces moves their
+  // spheres by up to 1 % of their diameter, which may press them up to 0.2 % of D into a
+  // neighbour (bonded, at that length, so stress-free).
+  EXPECT_LT(p.max_overlap, 3e-3);
 }
 
 TEST(RandomPacking, PorosityAndCoordinationOfADenseRandomPacking) {
@@ -197,6 +201,93 @@ TEST(RandomPacking, BondedPackingLeftAloneStaysAtRest) {
   EXPECT_EQ(sim.state().broken_tension + sim.state().broken_shear, 0);
 }
 
+// A box of n0 x n1 x n2 mean diameters (10 mm, sizes 8-12 mm).
+RandomPackingSpec box_of(Real n0, Real n1, Real n2, std::uint64_t seed = 1) {
+  RandomPackingSpec s = small_box(seed);
+  s.box = Vec3(n0, n1, n2) * 0.010;
+  return s;
+}
+
+Real solid_fraction(const RandomPacking& p, const Vec3& box) {
+  Real v = 0;
+  for (Real r : p.radius) v += 4.0 / 3.0 * kPi * r * r * r;
+  return v / box.prod();
+}
+
+// The bisection lands on the densest draw that relaxes, whatever the box's size: against a scan of
+// fresh draws 0.001 apart around it (the slower reference), the densest relaxed draw of the scan
+// is within 0.005 of the packing's solid fraction. Boxes of 8, 15 and 25 D (small across, to
+// keep the test short) jam at different fractions, each found.
+TEST(RandomPacking, EveryBoxIsPackedAtTheDensestDrawThatRelaxes) {
+  for (const Vec3& n : {Vec3(8, 8, 8), Vec3(15, 4, 4), Vec3(25, 4, 4)}) {
+    const RandomPackingSpec s = box_of(n.x(), n.y(), n.z());
+    const RandomPacking p = pack_random(s);
+    const Real phi = solid_fraction(p, s.box);
+    EXPECT_NEAR(phi, p.protocol.draw_fraction, 0.002) << n.x();  // one sphere over the draw
+    EXPECT_GE(p.protocol.trials, 12);
+    EXPECT_GT(p.protocol.fire_iterations, p.iterations);
+    Real densest = 0;
+    RandomPacking trial;
+    for (Real f = p.protocol.draw_fraction - 0.015; f < p.protocol.draw_fraction + 0.02; f += 0.001)
+      if (quench_draw(s, f, trial)) densest = std::max(densest, f);
+    std::printf(
+        "[measure] box %g x %g x %g D: %zu spheres, draw fraction %.4f (%d quenches, %lld "
+        "FIRE iterations), solid fraction %.4f; densest relaxed draw of the scan %.4f\n",
+        n.x(), n.y(), n.z(), p.x.size(), p.protocol.draw_fraction, p.protocol.trials,
+        p.protocol.fire_iterations, phi, densest);
+    EXPECT_NEAR(phi, densest, 0.005) << n.x();
+  }
+}
+
+// The wall layer of a packing at its jamming point: the spheres 0.5-1 D from a face of a
+// 15 x 15 x 4 D box and at least 2 D from the others (away from edges) have >= 5.3 bonds each.
+TEST(RandomPacking, TheWallLayerIsAsConnectedAsAJammedPackingAllows) {
+  const RandomPackingSpec s = box_of(15, 15, 4);
+  const RandomPacking p = pack_random(s);
+  const auto bonds = touching_pairs(p.x, p.radius, kBondTolerance);
+  std::vector<int> z(p.x.size(), 0);
+  for (const BondPair& b : bonds) ++z[b.i], ++z[b.j];
+  const Real d = 0.010;
+  Real sum = 0, count = 0;
+  for (size_t i = 0; i < p.x.size(); ++i) {
+    const Real to_face = std::min(p.x[i].z(), s.box.z() - p.x[i].z());
+    const Real to_sides =
+        std::min({p.x[i].x(), s.box.x() - p.x[i].x(), p.x[i].y(), s.box.y() - p.x[i].y()});
+    if (to_face >= 0.5 * d && to_face < d && to_sides >= 2 * d) sum += z[i], count += 1;
+  }
+  ASSERT_GT(count, 50);
+  const auto by_wall = coordination_by_wall_distance(p.x, bonds, s.box, d / 2, 4);
+  std::printf(
+      "[measure] 15 x 15 x 4 D: wall layer (0.5-1 D, away from edges) %.3f bonds per "
+      "sphere over %g spheres; by wall distance (D / 2 bins) %.2f %.2f %.2f %.2f\n",
+      sum / count, count, by_wall[0], by_wall[1], by_wall[2], by_wall[3]);
+  EXPECT_GE(sum / count, 5.3);
+}
+
+// The loaded faces (z = 0 and the top, tilted or not) are flat: every sphere within the bond gap
+// tolerance of one touches it exactly, so a tool meets them all at once at any stiffness.
+TEST(RandomPacking, SpheresOnTheLoadedFacesTouchThem) {
+  for (Real tilt : {0.0, 0.02}) {
+    RandomPackingSpec s = small_box();
+    s.top_tilt = tilt;
+    const RandomPacking p = pack_random(s);
+    const Vec3 normal(std::sin(tilt), 0, -std::cos(tilt));
+    int bottom = 0, top = 0;
+    for (size_t i = 0; i < p.x.size(); ++i) {
+      const Real r = p.radius[i];
+      const Real gap_bottom = p.x[i].z() - r;
+      const Real gap_top = normal.dot(p.x[i] - Vec3(s.box.x() / 2, 0, s.box.z())) - r;
+      for (Real gap : {gap_bottom, gap_top})
+        if (std::abs(gap) < kBondTolerance * 2 * r) EXPECT_LT(std::abs(gap), 1e-12 * r) << i;
+      bottom += std::abs(gap_bottom) < 1e-12 * r;
+      top += std::abs(gap_top) < 1e-12 * r;
+    }
+    // A face of 6 x 6 D holds a few dozen spheres against it.
+    EXPECT_GT(bottom, 10) << tilt;
+    EXPECT_GT(top, 10) << tilt;
+  }
+}
+
 TEST(RandomPacking, ImpossibleSpecsNameTheirField) {
   RandomPackingSpec s = small_box();
   s.d_max = 0.5 * s.d_min;
@@ -210,7 +301,7 @@ TEST(RandomPacking, ImpossibleSpecsNameTheirField) {
     EXPECT_NE(std::string(e.what()).find("d_max"), std::string::npos) << e.what();
   }
   s = small_box();
-  s.solid_fraction = 0.8;
+  s.fraction_tolerance = 0.8;
   EXPECT_THROW(pack_random(s), std::invalid_argument);
 }
 

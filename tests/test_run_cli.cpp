@@ -86,6 +86,12 @@ TEST(RunCli, RealizationsReportTheEnsembleMeanAndItsErrors) {
   EXPECT_GT(sd, 0);  // different packings, different strengths
   for (const char* key : {"porosity", "coordination", "fabric_anisotropy"})
     EXPECT_NE(o.out.find(std::string("\"") + key + "\":"), std::string::npos) << key;
+  // The packing's fill and its bisection: dense, and reached in a handful of quenches.
+  EXPECT_NEAR(cli::json_number(o.out, "solid_fraction"), 1 - cli::json_number(o.out, "porosity"),
+              1e-12);
+  EXPECT_GT(cli::json_number(o.out, "packing_draw_fraction"), 0.5);
+  EXPECT_GE(cli::json_number(o.out, "packing_trials"), 5);
+  EXPECT_GT(cli::json_number(o.out, "packing_fire_iterations"), 0);
   // The mean is that of the three single runs.
   double sum = 0;
   for (int seed : {1, 2, 3})

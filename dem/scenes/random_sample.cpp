@@ -22,6 +22,7 @@ void place_random_packing(SceneSetup& s, const Vec3& box, Real mean_diameter, Re
   s.radius = p.radius;
   s.bond_gap = kRandomBondGap;
   s.box = box;
+  s.packing = p.protocol;
 }
 
 }  // namespace dem

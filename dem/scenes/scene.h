@@ -40,6 +40,7 @@ struct SceneSetup {
   Real bond_gap = 1e-6;
   Real box_volume = 0;      // the nominal sample box, for the porosity [m^3]
   Vec3 box = Vec3::Zero();  // a random packing's box [0, box], its walls (zero: a lattice) [m]
+  PackingProtocol packing;  // a random packing's bisection (dem/random_packing.h)
 };
 
 // A dense random packing of the box [0, box] (dem/random_packing.h) with diameters of mean D

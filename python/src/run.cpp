@@ -60,6 +60,11 @@ py::dict scalars(const dem::Result& r) {
   py::list by_wall;
   for (double c : r.coordination_by_wall) by_wall.append(c);
   d["coordination_by_wall_distance"] = by_wall;
+  d["solid_fraction"] = r.solid_fraction;
+  d["interior_solid_fraction"] = r.interior_solid_fraction;
+  d["packing_draw_fraction"] = r.packing_draw_fraction;
+  d["packing_trials"] = r.packing_trials;
+  d["packing_fire_iterations"] = r.packing_fire_iterations;
   d["broken_tension"] = r.broken_tension;
   d["broken_shear"] = r.broken_shear;
   d["steps"] = static_cast<long long>(r.steps);
