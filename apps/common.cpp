@@ -85,6 +85,8 @@ io::Json result_json(const dem::Result& r) {
       .add("packing_fire_iterations", r.packing_fire_iterations)
       .add("broken_tension", r.broken_tension)
       .add("broken_shear", r.broken_shear)
+      // Of broken_shear: bonds softened in tension and stretched before the shear criterion.
+      .add("broken_shear_softened", r.broken_shear_softened)
       .add("steps", static_cast<long long>(r.steps))
       .add("dt_s", r.dt)
       .add("dt_critical_s", r.dt_critical)

@@ -107,6 +107,9 @@ struct Result {
   Index packing_trials = 0;
   long long packing_fire_iterations = 0;
   Index broken_tension = 0, broken_shear = 0;
+  // Of broken_shear, the bonds softened in tension and stretched when they failed in shear
+  // (docs/model.md 2.2): tension-driven breaks that the shear criterion finished.
+  Index broken_shear_softened = 0;
   Step steps = 0;
   Real dt = 0, dt_critical = 0;  // [s]
   Real wall_s = 0;               // wall-clock time [s]

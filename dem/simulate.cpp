@@ -367,6 +367,7 @@ void finish(const Simulation& run, const SceneSetup& setup, const LoadRecord& lo
     r.sample_modulus = fitted_slope(r.curve.stress, r.curve.sample_strain, r.peak_stress);
   r.broken_tension = s.broken_tension;
   r.broken_shear = s.broken_shear;
+  r.broken_shear_softened = s.broken_shear_softened;
   r.breaks = run.breaks();
   r.span = setup.span;
   r.span_requested = setup.span_requested;

@@ -46,10 +46,11 @@ struct State {
   std::vector<Vec3> tool_offset;  // displacement of each tool since t = 0 [m]
   Real tool_speed_factor = 1;     // tools move at this times their nominal velocity [-]
   Index broken_tension = 0, broken_shear = 0;
-  Index softening_bonds = 0;  // bonds that have entered tensile softening (or broken)
-  Real work_input = 0;        // work of the tools on the particles, sum of F(t) . v dt [J]
-  Real tool_power = 0;        // power of the tools at the last force evaluation [W]
-  Real damping_work = 0;      // energy removed by local damping [J]
+  Index broken_shear_softened = 0;  // of broken_shear: softened in tension and stretched first
+  Index softening_bonds = 0;        // bonds that have entered tensile softening (or broken)
+  Real work_input = 0;              // work of the tools on the particles, sum of F(t) . v dt [J]
+  Real tool_power = 0;              // power of the tools at the last force evaluation [W]
+  Real damping_work = 0;            // energy removed by local damping [J]
   // Largest kinetic energy [J] and particle speed squared (spin at the surface included)
   // [m^2/s^2] since the last divergence check: a blow-up between checks is still seen.
   Real peak_kinetic = 0, peak_speed2 = 0;

@@ -55,6 +55,7 @@ void write_summary(hid_t file, const dem::Result& r) {
   h5::write_attr_i64(g, "bonds", r.bonds);
   h5::write_attr_i64(g, "broken_tension", r.broken_tension);
   h5::write_attr_i64(g, "broken_shear", r.broken_shear);
+  h5::write_attr_i64(g, "broken_shear_softened", r.broken_shear_softened);
   h5::write_attr_i64(g, "steps", r.steps);
   h5::write_attr_i64(g, "failed_step", r.failed_step);
   h5::write_attr_i64(g, "contact_lost_step", r.contact_lost_step);

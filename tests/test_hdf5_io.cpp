@@ -64,6 +64,7 @@ dem::Result synthetic_result() {
   r.modulus = 1.2e9;
   r.particles = 4;
   r.bonds = 5;
+  r.broken_shear_softened = 1;
   r.porosity = 0.37;
   r.coordination = 2.5;
   r.solid_fraction = 0.63;
@@ -187,6 +188,7 @@ TEST_F(ResultFile, RoundTrip) {
   EXPECT_DOUBLE_EQ(where[3 * 1 + 2], 0.6);
 
   // The packing group: fill, bonds per sphere, wall layers and the packing bisection.
+  EXPECT_EQ(io::read_attribute_int(path, "/summary", "broken_shear_softened"), 1);
   EXPECT_DOUBLE_EQ(io::read_attribute_double(path, "/packing", "porosity"), 0.37);
   EXPECT_DOUBLE_EQ(io::read_attribute_double(path, "/packing", "coordination"), 2.5);
   EXPECT_DOUBLE_EQ(io::read_attribute_double(path, "/packing", "solid_fraction"), 0.63);

@@ -534,6 +534,15 @@ TEST(Scenes, FailureModesShearInCompressionTensionInBending) {
     return static_cast<double>(r.broken_tension) / (r.broken_tension + r.broken_shear);
   };
   EXPECT_GT(tension_share(b), 3 * tension_share(c));
+  // The shear breaks of bonds softened in tension first are a part of the shear breaks.
+  std::printf(
+      "[measure] Table 1 breaks up to the stop: compression %lld tension, %lld shear "
+      "(%lld softened in tension first); bending %lld, %lld (%lld)\n",
+      static_cast<long long>(c.broken_tension), static_cast<long long>(c.broken_shear),
+      static_cast<long long>(c.broken_shear_softened), static_cast<long long>(b.broken_tension),
+      static_cast<long long>(b.broken_shear), static_cast<long long>(b.broken_shear_softened));
+  EXPECT_LE(c.broken_shear_softened, c.broken_shear);
+  EXPECT_LE(b.broken_shear_softened, b.broken_shear);
   // Table 1 to the printed digit (docs/reproduction.md): an optimisation of the kernel that
   // changes any rounding shows here first (docs/performance.md keeps them bit-identical).
   EXPECT_EQ(c.steps, 6401);

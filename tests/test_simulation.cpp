@@ -533,7 +533,7 @@ TEST(Simulation, CantileverWithLocalDampingSettlesNearTheDampedCriticalStep) {
 // rate until the bond breaks; returns the break (mode and step) and the tally.
 struct SlideBreak {
   std::vector<BreakEvent> breaks;
-  Index tension = 0, shear = 0;
+  Index tension = 0, shear = 0, shear_softened = 0;
   Real slide_at_break = 0;  // [m]
 };
 SlideBreak slide_until_break(Real extension) {
@@ -552,18 +552,20 @@ SlideBreak slide_until_break(Real extension) {
     sim.state().v[1] = Vec3(ds / sim.settings().dt, 0, 0);
     sim.step();
   }
-  return {sim.breaks(), sim.state().broken_tension, sim.state().broken_shear, slide};
+  const State& st = sim.state();
+  return {sim.breaks(), st.broken_tension, st.broken_shear, st.broken_shear_softened, slide};
 }
 
 // The mode tally (docs/model.md 2.2): a bond sheared off undamaged breaks in shear; one softened
-// in tension first (u0 < u < u_max, held) and then sheared off breaks by the shear criterion,
-// and is counted as a tension break, in the tally and in its break record.
-TEST(Simulation, ABondSoftenedInTensionThatFailsInShearCountsAsTension) {
+// in tension first (u0 < u < u_max, held) and then sheared off breaks by the shear criterion
+// too, and is counted apart as softened in tension.
+TEST(Simulation, ABondSoftenedInTensionThatFailsInShearIsCountedApart) {
   const BondParams p = pair_simulation(Vec3::UnitZ(), 1e-8).model().bonds[0];
   const SlideBreak undamaged = slide_until_break(0);
   ASSERT_EQ(undamaged.breaks.size(), 1u);
   EXPECT_EQ(undamaged.breaks[0].mode, BreakMode::Shear);
   EXPECT_EQ(undamaged.shear, 1);
+  EXPECT_EQ(undamaged.shear_softened, 0);
   EXPECT_EQ(undamaged.tension, 0);
   const SlideBreak softened = slide_until_break(0.5 * (p.u0 + p.u_max));
   ASSERT_EQ(softened.breaks.size(), 1u);
@@ -571,9 +573,10 @@ TEST(Simulation, ABondSoftenedInTensionThatFailsInShearCountsAsTension) {
   // criterion, near the slip of the intact bond (its strength and its Ks fall together, 2.1).
   EXPECT_GT(softened.slide_at_break, 0);
   EXPECT_NEAR(softened.slide_at_break / undamaged.slide_at_break, 1, 0.2);
-  EXPECT_EQ(softened.breaks[0].mode, BreakMode::Tension);
-  EXPECT_EQ(softened.tension, 1);
-  EXPECT_EQ(softened.shear, 0);
+  EXPECT_EQ(softened.breaks[0].mode, BreakMode::Shear);
+  EXPECT_EQ(softened.shear, 1);
+  EXPECT_EQ(softened.shear_softened, 1);
+  EXPECT_EQ(softened.tension, 0);
 }
 
 TEST(Simulation, TensileBreakIsRecordedThenOnlyCompressionAndFrictionRemain) {

@@ -67,6 +67,7 @@ py::dict scalars(const dem::Result& r) {
   d["packing_fire_iterations"] = r.packing_fire_iterations;
   d["broken_tension"] = r.broken_tension;
   d["broken_shear"] = r.broken_shear;
+  d["broken_shear_softened"] = r.broken_shear_softened;
   d["steps"] = static_cast<long long>(r.steps);
   d["dt_s"] = r.dt;
   d["dt_critical_s"] = r.dt_critical;
