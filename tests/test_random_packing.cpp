@@ -288,6 +288,17 @@ TEST(RandomPacking, SpheresOnTheLoadedFacesTouchThem) {
   }
 }
 
+// The interior solid fraction counts the spheres whose centres lie in [margin, box - margin], over
+// that box's volume; a margin that leaves no interior gives NaN.
+TEST(RandomPacking, InteriorSolidFractionOfKnownCentres) {
+  const std::vector<Vec3> x{Vec3(2, 2, 2), Vec3(0.5, 0.5, 0.5), Vec3(1, 2, 2), Vec3(2.9, 2, 2),
+                            Vec3(3.1, 2, 2)};
+  const std::vector<Real> r(x.size(), 0.5);
+  const Vec3 box(4, 4, 4);
+  EXPECT_NEAR(interior_solid_fraction(x, r, box, 1), 3 * (4.0 / 3 * kPi * 0.125) / 8, 1e-12);
+  EXPECT_TRUE(std::isnan(interior_solid_fraction(x, r, box, 2)));
+}
+
 TEST(RandomPacking, ImpossibleSpecsNameTheirField) {
   RandomPackingSpec s = small_box();
   s.d_max = 0.5 * s.d_min;

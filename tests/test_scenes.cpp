@@ -35,7 +35,7 @@ TEST(Scenes, CompressionIsThePapers5x5x15Lattice) {
   EXPECT_NEAR(s.gauge_length, 14 * std::sqrt(2.0 / 3) * c.diameter, 1e-12);
 }
 
-// A random prism of 88 spheres, D = 12 mm, 48 x 48 x 72 mm.
+// A random prism of 96 spheres (seed 3), D = 12 mm, 48 x 48 x 72 mm.
 dem::CompressionScene small_random_prism() {
   dem::CompressionScene c;
   c.lattice = dem::Lattice::Random;
