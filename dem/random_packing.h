@@ -2,8 +2,9 @@
 // 5.5): spheres are drawn at full size at random positions up to a solid fraction and their
 // overlaps with each other and with the six faces of the box are quenched away by FIRE; the
 // draw fraction is bisected to the densest whose quench relaxes (O'Hern et al. 2003), each
-// trial quenched from its own fresh draw. The faces are the tools' planes (the platens, the
-// beam's top and bottom), so the packing is seated against them. Deterministic per seed.
+// trial quenched from its own fresh draw, and four draws up to 0.01 above it are tried too. The
+// faces are the tools' planes (the platens, the beam's top and bottom), and the spheres on the
+// loaded ones (z) are then moved onto them, so the packing is seated. Deterministic per seed.
 #pragma once
 
 #include <cstdint>
