@@ -42,6 +42,7 @@ struct SceneSetup {
   Real bond_gap = 1e-6;
   Real box_volume = 0;      // the nominal sample box, for the porosity [m^3]
   Vec3 box = Vec3::Zero();  // a random packing's box [0, box], its walls (zero: a lattice) [m]
+  PackingProtocol packing;  // a random packing's bisection (dem/random_packing.h)
   // Confined compression (docs/model.md 5.8): the four side plates (tools; -x, +x, -y, +y), the
   // face each loads (the tributary section's side times the tributary height) [m^2], and the
   // scene's confinement rule. Empty without confinement.
