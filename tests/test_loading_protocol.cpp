@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <vector>
 
@@ -34,9 +35,9 @@ TEST(LoadingProtocol, BalancedFactorIsTheBoundOverTheRatioAtMostOne) {
   EXPECT_EQ(dem::balanced_speed_factor(std::numeric_limits<Real>::quiet_NaN(), 0.01), 1);
 }
 
-// A random prism at Table 1, D = 12 mm, 48 x 48 x 96 mm, loaded under `protocol` at the
-// paper's speeds over `slower`.
-dem::Result run_prism(dem::LoadingProtocol protocol, Real slower) {
+// A random prism at Table 1, D = 12 mm, 48 x 48 x 96 mm, packing `seed`, loaded under
+// `protocol` at the paper's speeds over `slower`.
+dem::Result run_prism(dem::LoadingProtocol protocol, Real slower, std::uint64_t seed) {
   dem::CompressionScene c;
   c.lattice = dem::Lattice::Random;
   c.diameter = 0.012;
@@ -46,25 +47,32 @@ dem::Result run_prism(dem::LoadingProtocol protocol, Real slower) {
   c.approach_speed /= slower;
   c.loading_protocol = protocol;
   dem::Material m;
-  m.seed = 2;
-  return dem::simulate(c, m, dem::RunOptions{});
+  m.seed = seed;
+  const dem::Result r = dem::simulate(c, m, dem::RunOptions{});
+  EXPECT_EQ(r.status, dem::Status::Ok) << r.message;
+  return r;
 }
 
-TEST(LoadingProtocol, BalancedMatchesASlowTwoSpeedRunInFewerSteps) {
-  // The reference: the two-speed protocol at an eighth of the paper's speeds; the balanced
-  // protocol and the two-speed one (for the size of the rate effect) at the paper's speeds.
-  const dem::Result ref = run_prism(dem::LoadingProtocol::TwoSpeed, 8);
-  const dem::Result r = run_prism(dem::LoadingProtocol::Balanced, 1);
-  const dem::Result plain = run_prism(dem::LoadingProtocol::TwoSpeed, 1);
-  ASSERT_EQ(ref.status, dem::Status::Ok) << ref.message;
-  ASSERT_EQ(r.status, dem::Status::Ok) << r.message;
-  ASSERT_EQ(plain.status, dem::Status::Ok) << plain.message;
-  // Measured: the slow reference 0.2504 MPa in 6,589 steps, balanced +0.9 % in 1,654, the fast
-  // two-speed run +2.5 % in 1,136.
-  EXPECT_NEAR(r.peak_stress / ref.peak_stress, 1, 0.015);
-  EXPECT_LT(std::abs(r.peak_stress - ref.peak_stress),
-            0.5 * std::abs(plain.peak_stress - ref.peak_stress));
-  EXPECT_LT(r.steps, ref.steps / 3);
+TEST(LoadingProtocol, BalancedMatchesASlowTwoSpeedEnsembleInFewerSteps) {
+  // Paired seeds 1-6: the reference is the two-speed protocol at an eighth of the paper's
+  // speeds; the balanced protocol and the two-speed one (for the size of the rate effect) run at
+  // the paper's speeds. A single sample's error is within its own scatter (about 1 %), so the
+  // ensemble means are compared. Measured: the reference 0.2420 MPa in 41,015 steps, balanced
+  // +0.39 % in 11,065, the fast two-speed runs +1.42 % in 6,813.
+  Real ref = 0, balanced = 0, plain = 0;
+  dem::Step ref_steps = 0, balanced_steps = 0;
+  for (std::uint64_t seed = 1; seed <= 6; ++seed) {
+    const dem::Result a = run_prism(dem::LoadingProtocol::TwoSpeed, 8, seed);
+    const dem::Result b = run_prism(dem::LoadingProtocol::Balanced, 1, seed);
+    ref += a.peak_stress;
+    balanced += b.peak_stress;
+    plain += run_prism(dem::LoadingProtocol::TwoSpeed, 1, seed).peak_stress;
+    ref_steps += a.steps;
+    balanced_steps += b.steps;
+  }
+  EXPECT_NEAR(balanced / ref, 1, 0.01);
+  EXPECT_LT(std::abs(balanced - ref), 0.5 * std::abs(plain - ref));
+  EXPECT_LT(balanced_steps, ref_steps / 3);
 }
 
 }  // namespace
