@@ -13,18 +13,7 @@ dir=$3
 here=$(cd "$(dirname "$0")" && pwd)
 mkdir -p "$dir"
 cd "$dir" || exit 1
-cat > s.toml <<'TOML'
-[sweep]
-name = "kill-resume"
-scenes = ["compression", "bending"]
-[base.compression]
-compression = { diameter_mm = 40.0 }
-[base.bending]
-bending = { diameter_mm = 30.0, length_mm = 250.0, span_mm = 200.0 }
-[axes]
-"material.mu_b" = [0.0, 0.1, 0.2]
-"material.sigma_n_MPa" = [0.5, 1.0]
-TOML
+cp "$here/small_sweep.toml" s.toml
 small="--set compression.diameter_mm=40 --set bending.diameter_mm=24 --set bending.length_mm=300
  --set bending.span_mm=240 --set bending.loading_speed_m_s=0.0125"
 calibrate="calibrate --sigma-c 3.1 --sigma-f 1.25 --threads 1 --quiet $small --out"

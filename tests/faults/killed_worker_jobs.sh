@@ -15,18 +15,7 @@ dir=$3
 mode=${4:-work}
 here=$(cd "$(dirname "$0")" && pwd)
 mkdir -p "$dir"
-cat > "$dir/s.toml" <<'TOML'
-[sweep]
-name = "killed-worker"
-scenes = ["compression", "bending"]
-[base.compression]
-compression = { diameter_mm = 40.0 }
-[base.bending]
-bending = { diameter_mm = 30.0, length_mm = 250.0, span_mm = 200.0 }
-[axes]
-"material.mu_b" = [0.0, 0.1, 0.2]
-"material.sigma_n_MPa" = [0.5, 1.0]
-TOML
+cp "$here/small_sweep.toml" "$dir/s.toml"
 "$icedem" sweep "$dir/s.toml" --out "$dir/threads.h5" --jobs 2 --restart --quiet > /dev/null ||
   exit 1
 "$here/table_text.sh" "$dir/threads.h5" > "$dir/threads.txt"
