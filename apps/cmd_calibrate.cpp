@@ -194,6 +194,10 @@ void load_problem(const CalibrateArgs& a, Problem& p) {
     p.forward.emplace(cal::make_forward(c));
   }
   forward();
+  // Each run of an ensemble evaluation as it ends (rank 0 only: under mpirun the ranks run them).
+  if (!a.quiet && parallel::launched_rank() <= 0)
+    p.forward->set_run_progress(
+        [](const std::string& line) { std::fprintf(stderr, "calibrate: %s\n", line.c_str()); });
 }
 
 // The default result file, named after what it holds, so that calibrations of other targets never

@@ -138,6 +138,9 @@ void validate_command(const ValidateArgs& a) {
   } catch (const io::ConfigError& e) {
     throw Exit(kExitBadInput, std::string("validate: ") + e.what());
   }
+  if (!a.quiet)
+    forward->set_run_progress(
+        [](const std::string& line) { std::fprintf(stderr, "validate: %s\n", line.c_str()); });
   r.point = c.fitted_point();
   r.fresh = fresh_check(a, c, fit_realizations, *forward, r.point, r.targets);
   r.report = run_cases(a, c, *forward, r.point, r.targets, r.fresh.has_value());

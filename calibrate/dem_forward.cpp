@@ -182,8 +182,14 @@ DemForward DemForward::with_base_edits(const SceneEdit& compression, const Scene
     for (std::string& o : set_strings(e, scene)) b.source.overrides.push_back(std::move(o));
     return std::make_shared<const Base>(std::move(b));
   };
-  return DemForward(edited(*c_, compression, SceneKind::Compression),
-                    edited(*b_, bending, SceneKind::Bending), replicas_, realizations);
+  DemForward out(edited(*c_, compression, SceneKind::Compression),
+                 edited(*b_, bending, SceneKind::Bending), replicas_, realizations);
+  out.progress_ = progress_;
+  return out;
+}
+
+void DemForward::set_run_progress(RunProgress progress) {
+  progress_ = progress ? std::make_shared<const RunProgress>(std::move(progress)) : nullptr;
 }
 
 std::string DemForward::resolved_text() const {

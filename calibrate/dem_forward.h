@@ -12,6 +12,7 @@
 // The two scenes of one point run side by side on two threads.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -120,6 +121,13 @@ class DemForward {
   // As a cal::Forward (shares this object's immutable state).
   Forward forward() const;
 
+  // Where a point of several runs (realizations, replicas) reports each run as it ends: one line
+  // (scene, seed, strength, wall time, the runs done and the point's estimated time left), from
+  // the worker threads one at a time. Unset: silent. Copies and with_base_edits share it.
+  using RunProgress = std::function<void(const std::string& line)>;
+  void set_run_progress(RunProgress progress);
+  const RunProgress* run_progress() const { return progress_.get(); }
+
  private:
   struct Base {
     SceneBase source;
@@ -137,6 +145,7 @@ class DemForward {
   std::vector<double> replicas_;
   int realizations_ = 1;
   std::shared_ptr<const Base> c_, b_;
+  std::shared_ptr<const RunProgress> progress_;
 };
 
 }  // namespace cal

@@ -4,8 +4,10 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <mutex>
 #include <variant>
 
+#include "calibrate/report_text.h"
 #include "dem/packing_cache.h"
 #include "parallel/thread_pool.h"
 
@@ -90,11 +92,51 @@ void take_ensemble(Strengths& s, const SceneRun& r, bool compression) {
   (compression ? s.sigma_c_cv : s.sigma_f_cv) = r.peak_stress_cv;
 }
 
+namespace {
+
+// "run 3 of 12: bending seed 2: 1.243 MPa (61.2 s); about 4.1 min left in this evaluation". The
+// time left is the wall time so far over the runs done, times the runs still to do (the runs of
+// an evaluation cost about the same per scene, and the bending runs go first).
+std::string run_line(const DemForward& forward, const SceneTask& t, const SceneRun& r,
+                     std::size_t done, std::size_t n, double elapsed_s) {
+  const SceneKind scene = t.compression ? SceneKind::Compression : SceneKind::Bending;
+  std::string what = scene_name(scene);
+  if (t.realization >= 0)
+    what += " seed " +
+            std::to_string(forward.base_seed(scene) + static_cast<std::uint64_t>(t.realization));
+  if (t.replica >= 0)
+    what += " dt_fraction " +
+            formatted(forward.replica_dt_fractions()[static_cast<std::size_t>(t.replica)], "%g");
+  const std::string outcome = r.status == dem::Status::Ok && r.warning.empty()
+                                  ? formatted(r.peak_stress_MPa, "%.4g") + " MPa"
+                                  : std::string("failed (") + dem::to_string(r.status) + ")";
+  const double left_s = elapsed_s / static_cast<double>(done) * static_cast<double>(n - done);
+  const std::string left =
+      done == n ? "evaluation done"
+                : (left_s < 90 ? "about " + formatted(left_s, "%.0f") + " s"
+                               : "about " + formatted(left_s / 60, "%.1f") + " min") +
+                      " left in this evaluation";
+  return "  run " + std::to_string(done) + " of " + std::to_string(n) + ": " + what + ": " +
+         outcome + " (" + formatted(r.wall_s, "%.1f") + " s); " + left;
+}
+
+}  // namespace
+
 void run_tasks_side_by_side(const DemForward& forward, const std::vector<SceneTask>& tasks,
                             std::vector<SceneRun>& runs, int threads) {
   const std::size_t n = tasks.size();
+  const DemForward::RunProgress* progress = forward.run_progress();
+  const auto t0 = std::chrono::steady_clock::now();
+  std::mutex m;
+  std::size_t done = 0;
   parallel::for_each_index(n, std::min<int>(threads, static_cast<int>(n)), [&](std::size_t k) {
-    runs[n - 1 - k] = forward.run_task(tasks[n - 1 - k]);
+    const std::size_t i = n - 1 - k;
+    runs[i] = forward.run_task(tasks[i]);
+    if (!progress) return;
+    const std::lock_guard<std::mutex> lock(m);
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    (*progress)(run_line(forward, tasks[i], runs[i], ++done, n, elapsed));
   });
 }
 

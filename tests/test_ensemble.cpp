@@ -4,6 +4,7 @@
 // above the noise, and random packings built once per seed (dem/packing_cache.h).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <string>
@@ -15,6 +16,7 @@
 #include "calibrate/fit.h"
 #include "calibrate/journal.h"
 #include "calibrate/objective.h"
+#include "calibrate/report_text.h"
 #include "dem/packing_cache.h"
 #include "dem/simulate.h"
 
@@ -78,6 +80,47 @@ TEST(Realizations, AreTheMeanAndStandardErrorOfTheSeedsSingleRuns) {
     EXPECT_EQ(c ? s.sigma_c_cv : s.sigma_f_cv, st.cv) << cal::scene_name(scene);
     EXPECT_GT(st.sd, 0) << cal::scene_name(scene);  // the seeds are different samples
   }
+}
+
+// Every run of an ensemble evaluation reports itself as it ends: one line a run, naming its
+// scene, its seed and its strength, counting the runs done, the last one closing the evaluation;
+// a copy of the forward (the calibration's cal::Forward) and a fresh-seed forward report too.
+TEST(Realizations, EachRunReportsItselfAsItEnds) {
+  cal::DemForward f = tiny_forward(2);
+  std::vector<std::string> lines;  // the progress is called one line at a time
+  f.set_run_progress([&](const std::string& line) { lines.push_back(line); });
+  const Strengths s = f.forward()(kPoint, true, true);
+  ASSERT_TRUE(s.ok) << s.message;
+  ASSERT_EQ(lines.size(), 4u);
+  for (std::size_t k = 0; k < 4; ++k)
+    EXPECT_NE(lines[k].find("run " + std::to_string(k + 1) + " of 4: "), std::string::npos)
+        << lines[k];
+  EXPECT_NE(lines.back().find("evaluation done"), std::string::npos) << lines.back();
+  EXPECT_NE(lines.front().find("left in this evaluation"), std::string::npos) << lines.front();
+  const cal::DemForward single = tiny_forward(1);
+  for (const cal::SceneKind scene : cal::kSceneKinds)
+    for (std::uint64_t k = 0; k < 2; ++k) {
+      cal::SceneEdit e;
+      e.seed = single.base_seed(scene) + k;
+      const double sigma = single.run_scene(scene, kPoint, e).peak_stress_MPa;
+      const std::string want = std::string(cal::scene_name(scene)) + " seed " +
+                               std::to_string(*e.seed) + ": " + cal::formatted(sigma, "%.4g") +
+                               " MPa";
+      EXPECT_EQ(std::count_if(lines.begin(), lines.end(),
+                              [&](const std::string& l) { return l.find(want) != l.npos; }),
+                1)
+          << want;
+    }
+  lines.clear();
+  cal::SceneEdit c, b;
+  c.seed = 5;
+  b.seed = 5;
+  ASSERT_TRUE(f.with_base_edits(c, b, 2)(kPoint, true, false).ok);
+  EXPECT_EQ(lines.size(), 2u);
+  // Unset: silent.
+  lines.clear();
+  ASSERT_TRUE(tiny_forward(2)(kPoint, true, false).ok);
+  EXPECT_TRUE(lines.empty());
 }
 
 // A perfect lattice repeats itself: realizations > 1 on it is refused, naming the key.
