@@ -7,6 +7,7 @@
 // The work is calibrate/ (cal::calibrate, calibrate/calibration_result.h); this file maps options
 // and prints. Under mpirun
 // the forward runs go to the ranks (apps/over_ranks.h).
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -75,6 +76,20 @@ std::string names_with_default(const std::vector<std::string>& names, const std:
   return out;
 }
 
+// --method: the schema's method.name. Another name fails as in a file: after the keys the schema
+// checks before method.name, with the schema's message.
+cal::Method method_flag(const std::string& name, const cal::CalibrationConfig& c) {
+  if (const auto m = cal::parse_method(name)) return *m;
+  const auto fields = cal::calibration_fields();
+  const auto at = std::find_if(fields.begin(), fields.end(), [](const auto& f) {
+    return f.section == "method" && f.key == "name";
+  });
+  io::check_fields(fields.first(static_cast<std::size_t>(at - fields.begin())), c, c.file);
+  throw io::ConfigError(c.file, "method.name",
+                        "method.name = " + io::toml_quote(name) +
+                            " is not allowed (allowed: " + io::names_text(cal::kMethodNames) + ")");
+}
+
 void apply_constraint(cal::CalibrationConfig& c, const std::string& text) {
   if (text.empty()) return;
   const auto eq = text.find('=');
@@ -128,7 +143,6 @@ cal::CalibrationConfig resolve_config(const CalibrateArgs& a) {
   if (a.ratio > 0) c.ratio = a.ratio;
   if (a.modulus > 0) c.modulus_GPa = a.modulus;
   apply_constraint(c, a.constraint);
-  if (!a.method.empty()) c.method = a.method;
   if (!a.start.empty()) c.start = *cal::parse_start(a.start);  // CLI11 checked the name
   if (a.max_evaluations > 0) c.max_evaluations = a.max_evaluations;
   if (a.tolerance > 0) c.rel_tolerance = a.tolerance;
@@ -145,6 +159,7 @@ cal::CalibrationConfig resolve_config(const CalibrateArgs& a) {
   if (a.realizations > 0) c.realizations = a.realizations;
   const std::string file = c.file;
   c.file = file.empty() ? "command line" : file + " (with the command line)";
+  if (!a.method.empty()) c.method = method_flag(a.method, c);
   c.validate();
   c.file = file;
   return c;
@@ -366,7 +381,8 @@ void add_calibrate_command(CLI::App& app) {
                   "alpha=1 on lattices, mu_b=0 on random packings)");
   // The defaults in the help are the calibration file's (cal::CalibrationConfig).
   const cal::CalibrationConfig d;
-  cmd->add_option("--method", a->method, names_with_default(cal::calibration_methods(), d.method));
+  cmd->add_option("--method", a->method,
+                  names_with_default(cal::calibration_methods(), cal::to_string(d.method)));
   const std::vector<std::string> starts(cal::kStartNames.begin(), cal::kStartNames.end());
   cmd->add_option("--start", a->start,
                   "Start of the optimiser: " + names_with_default(starts, cal::to_string(d.start)))

@@ -53,8 +53,6 @@ void add_parameter(std::vector<Field<C>>& out, std::string_view section, io::Uni
 }
 
 std::vector<Field<C>> make_fields() {
-  static const std::vector<std::string> methods = calibration_methods();
-  static const std::vector<std::string_view> method_names(methods.begin(), methods.end());
   std::vector<Field<C>> f = {
       {"targets", "dataset", &C::dataset, io::kOne, io::kAny,
        "field statistics to match: \"bohai-mean\" (sigma_c 2.56, sigma_f 1.08 MPa), \"bohai-max\" "
@@ -129,11 +127,10 @@ std::vector<Field<C>> make_fields() {
        "naive start (Table 1: 0), in [lower, upper]", "optimise log(mu_b); needs lower > 0",
        "fix mu_b at value (constraint.fix = \"mu_b\" does this)", "value when fixed"});
   const std::vector<Field<C>> rest = {
-      {"method", "name", &C::method, io::kOne, io::kAny,
+      {"method", "name", io::choice<&C::method>(kMethodNames), io::kOne, io::kAny,
        "optimiser: \"scaling\" (root find on the scaling law, Eqs. 12-14), an NLopt method or a "
        "Ceres one "
-       "(docs/calibration.md compares them)",
-       "", method_names},
+       "(docs/calibration.md compares them)"},
       {"method", "start", io::choice<&C::start>(kStartNames), io::kOne, io::kAny,
        "start of the optimiser: \"scaling\" (start_evaluations iterations of the scaling method), "
        "\"paper\" (Eqs. "
@@ -312,9 +309,7 @@ std::string calibration_reference() {
 }
 
 std::vector<std::string> calibration_methods() {
-  std::vector<std::string> m = {"scaling"};
-  for (const std::string& x : fit_methods()) m.push_back(x);
-  return m;
+  return {kMethodNames.begin(), kMethodNames.end()};
 }
 
 Targets make_targets(const CalibrationConfig& c) {

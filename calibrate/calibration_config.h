@@ -76,7 +76,7 @@ struct CalibrationConfig {
   ParamEntry mu_b{0.0, 1.0, 0.0, false, false, 0.0};
 
   // [method]
-  std::string method = "scaling";        // scaling | the names of cal::fit_methods()
+  Method method = Method::Scaling;       // Scaling, or one of cal::fit_methods()
   StartRule start = StartRule::Scaling;  // see run_calibration
   int start_evaluations = 2;             // start = "scaling": iterations before the optimiser
   // The defaults are calibrate/method_defaults.h's, the solvers' own.
@@ -167,7 +167,7 @@ struct CalibrationOutcome {
   Verdict status = Verdict::Failed;
   std::string reason;             // a sentence for people
   std::optional<ShapeStep> step;  // status discontinuous: the step that straddles the target
-  std::string method;
+  Method method = Method::Scaling;
   StartRule start = StartRule::Scaling;
   Point first_guess;                  // where the start phase began
   int start_evaluations = 0;          // forward points run by the start phase

@@ -74,8 +74,9 @@ ValidationReport validate_fit(const CalibrationConfig& c, const DemForward& forw
 void log_problem(const CalibrationConfig& c, const Targets& targets, const CalibrationLog& log) {
   if (!log) return;
   log("targets " + targets_text(c, targets) + ", constraint " + constraint_text(c) + ", method " +
-      c.method + (c.method == "scaling" ? "" : " (start: " + to_string(c.start) + ")") +
-      ", budget " + std::to_string(c.max_evaluations) + " points, tolerance " +
+      to_string(c.method) +
+      (c.method == Method::Scaling ? "" : " (start: " + to_string(c.start) + ")") + ", budget " +
+      std::to_string(c.max_evaluations) + " points, tolerance " +
       shown(100 * c.rel_tolerance, "%.3g") + " %");
 }
 
@@ -307,8 +308,9 @@ io::Json result_json(const CalibrationResult& res) {
   k.add("fix", to_string(c.fix));
   if (c.fix != Fix::None) k.add("value", c.fix_value);
   j.add("constraint", k);
-  j.add("method", c.method)
-      .add("start", c.method == "scaling" ? std::string("paper+scaling") : to_string(c.start));
+  j.add("method", to_string(c.method))
+      .add("start",
+           c.method == Method::Scaling ? std::string("paper+scaling") : to_string(c.start));
   j.add("free", r.fit.free_names);
   add_fit_json(j, r, targets, res.modulus);
   j.add("evaluations", r.evaluations)
@@ -357,7 +359,7 @@ ResultRecord result_record(const CalibrationResult& res) {
   ResultRecord rec;
   rec.attributes = {{"feasible", r.feasible ? "true" : "false"},
                     {"status", to_string(r.status)},
-                    {"method", res.config.method}};
+                    {"method", to_string(res.config.method)}};
   rec.texts = {{"result_json", result_json(res).str()},
                {"result_toml", result_toml(res)},
                {"identifiability", r.fit.identifiability}};
@@ -385,7 +387,7 @@ std::string result_report(const CalibrationResult& res) {
   const CalibrationOutcome& r = res.outcome;
   std::string s;
   appendf(s, "calibration of %s, constraint %s, method %s\n", targets_text(c, res.targets).c_str(),
-          constraint_text(c).c_str(), c.method.c_str());
+          constraint_text(c).c_str(), to_string(c.method).c_str());
   appendf(s, "  feasible         %s (%s): %s\n", r.feasible ? "yes" : "NO",
           to_string(r.status).c_str(), r.reason.c_str());
   if (!r.fit.parameters.empty()) report_fit(s, res);

@@ -219,11 +219,12 @@ Start start_phase(Session& s, Objective& a, CalibrationOutcome& out) {
   const CalibrationConfig& c = s.c;
   Start st;
   st.unit = s.space.initial_unit();
-  if (c.method == "scaling" || c.start == StartRule::Scaling) {
-    s.set_phase(c.method == "scaling" ? "scaling" : "start");
+  if (c.method == Method::Scaling || c.start == StartRule::Scaling) {
+    s.set_phase(c.method == Method::Scaling ? "scaling" : "start");
     ScalingOptions so;
-    so.max_evaluations = c.method == "scaling" ? c.max_evaluations
-                                               : std::min(c.start_evaluations, c.max_evaluations);
+    so.max_evaluations = c.method == Method::Scaling
+                             ? c.max_evaluations
+                             : std::min(c.start_evaluations, c.max_evaluations);
     so.rel_tolerance = c.rel_tolerance;
     so.secant_min_step = c.secant_min_step;
     so.paper_guess = c.start != StartRule::Initial;
@@ -232,7 +233,7 @@ Start start_phase(Session& s, Objective& a, CalibrationOutcome& out) {
       st.sres = scaling_solve(a, so);
       out.first_guess = st.sres.first_guess;
       if (const auto b = a.best()) st.unit = b->unit;
-      st.done = c.method == "scaling" || st.sres.converged;
+      st.done = c.method == Method::Scaling || st.sres.converged;
     } else if (s.log) {
       s.log("start: the scaling start does not apply (" + why +
             "); starting from [parameters] initial");
@@ -248,7 +249,7 @@ Start start_phase(Session& s, Objective& a, CalibrationOutcome& out) {
 
 FitOptions search_options(const CalibrationConfig& c) {
   FitOptions fo;
-  fo.method = c.method == "scaling" ? "bobyqa" : c.method;
+  fo.method = c.method == Method::Scaling ? Method::Bobyqa : c.method;
   fo.rel_tolerance = c.rel_tolerance;
   fo.fd_step = c.fd_step;
   fo.threads = c.threads;
@@ -392,7 +393,7 @@ void verdict(const Session& s, const Start& st, const Points& pts, CalibrationOu
   } else if (out.feasible) {
     out.status = Verdict::Converged;
     out.reason = converged_reason(s.targets, best->strengths, tol);
-  } else if (c.method == "scaling" || sres.stop_reason == Verdict::Unreachable) {
+  } else if (c.method == Method::Scaling || sres.stop_reason == Verdict::Unreachable) {
     out.status =
         sres.stop_reason == Verdict::Converged ? Verdict::MaxEvaluations : sres.stop_reason;
     out.reachable = sres.reachable;
@@ -433,7 +434,7 @@ CalibrationOutcome run_calibration(const CalibrationConfig& c, const Forward& f,
     return out;
   }
   std::string error;
-  if (c.method == "scaling" && !scaling_applicable(space, targets, &error))
+  if (c.method == Method::Scaling && !scaling_applicable(space, targets, &error))
     throw ConfigError(file_of(c), "method.name", "scaling cannot solve this problem: " + error);
   open_session(s);
 

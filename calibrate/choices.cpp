@@ -20,6 +20,9 @@ std::optional<E> value_of(std::string_view name, const std::array<std::string_vi
 std::string to_string(Fix f) {
   return name_of(f, kFixNames);
 }
+std::string to_string(Method m) {
+  return name_of(m, kMethodNames);
+}
 std::string to_string(StartRule s) {
   return name_of(s, kStartNames);
 }
@@ -29,6 +32,9 @@ std::string to_string(Verdict v) {
 
 std::optional<Fix> parse_fix(std::string_view name) {
   return value_of<Fix>(name, kFixNames);
+}
+std::optional<Method> parse_method(std::string_view name) {
+  return value_of<Method>(name, kMethodNames);
 }
 std::optional<StartRule> parse_start(std::string_view name) {
   return value_of<StartRule>(name, kStartNames);

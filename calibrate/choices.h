@@ -1,7 +1,7 @@
-// The closed sets of a calibration as enums: the constraint, the start of the optimiser and the
-// verdict (the status of a calibration, the stop of the scaling method). They are named only at
-// the edges (the calibration file's Choice rows, command-line flags, JSON and text), as
-// dem::SectionRule is; inside calibrate/ the enums decide.
+// The closed sets of a calibration as enums: the constraint, the method, the start of the
+// optimiser and the verdict (the status of a calibration, the stop of the scaling method). They are
+// named only at the edges (the calibration file's Choice rows, command-line flags, JSON and text),
+// as dem::SectionRule is; inside calibrate/ the enums decide.
 #pragma once
 
 #include <array>
@@ -15,6 +15,27 @@ namespace cal {
 // from the scenes' packings by resolve_constraint().
 enum class Fix { Auto, Alpha, MuB, None };
 inline constexpr std::array<std::string_view, 4> kFixNames{"auto", "alpha", "mu_b", "none"};
+
+// method.name: the scaling method (a root find on the scaling law, Eqs. 12-14) or one of fit()'s
+// optimisers: NLopt local (Bobyqa .. NelderMead), NLopt global then a BOBYQA polish (DirectL ..
+// Esch), our multistart, and the two Ceres ones (docs/calibration.md compares them).
+enum class Method {
+  Scaling,
+  Bobyqa,
+  Cobyla,
+  Sbplx,
+  NelderMead,
+  DirectL,
+  Crs2,
+  Isres,
+  Esch,
+  Multistart,
+  CeresLm,
+  CeresSurrogate
+};
+inline constexpr std::array<std::string_view, 12> kMethodNames{
+    "scaling", "bobyqa", "cobyla", "sbplx",      "neldermead", "direct-l",
+    "crs2",    "isres",  "esch",   "multistart", "ceres-lm",   "ceres-surrogate"};
 
 // method.start: the scaling method's first iterations, Eqs. 12-14 without a run, or the
 // [parameters] initial values.
@@ -39,11 +60,13 @@ inline constexpr std::array<std::string_view, 8> kVerdictNames{
 
 // The names of the files and the JSON.
 std::string to_string(Fix f);
+std::string to_string(Method m);
 std::string to_string(StartRule s);
 std::string to_string(Verdict v);
 
 // The value of a name; nullopt for another.
 std::optional<Fix> parse_fix(std::string_view name);
+std::optional<Method> parse_method(std::string_view name);
 std::optional<StartRule> parse_start(std::string_view name);
 
 // The parameter a constraint fixes ("alpha", "mu_b"; "" for Auto and None).

@@ -82,9 +82,9 @@ void add_sensitivity(FitResult& r, Objective& objective, const FitOptions& optio
 }  // namespace
 
 void FitOptions::validate() const {
-  const auto& m = fit_methods();
-  if (std::find(m.begin(), m.end(), method) == m.end())
-    throw std::invalid_argument("method = '" + method + "' is unknown (allowed: " + join(m) + ")");
+  if (method == Method::Scaling)
+    throw std::invalid_argument("method = '" + to_string(method) +
+                                "' is unknown (allowed: " + join(fit_methods()) + ")");
   if (max_evaluations < 1)
     throw std::invalid_argument("max_evaluations = " + std::to_string(max_evaluations) +
                                 " must be >= 1");
@@ -110,9 +110,7 @@ void FitOptions::validate() const {
 }
 
 const std::vector<std::string>& fit_methods() {
-  static const std::vector<std::string> m = {
-      "bobyqa", "cobyla", "sbplx",      "neldermead", "direct-l",       "crs2",
-      "isres",  "esch",   "multistart", "ceres-lm",   "ceres-surrogate"};
+  static const std::vector<std::string> m(kMethodNames.begin() + 1, kMethodNames.end());
   return m;
 }
 
@@ -212,9 +210,14 @@ FitResult fit_with(Objective& objective, const FitOptions& options, Search&& sea
 
 FitResult fit(Objective& objective, const FitOptions& options) {
   return fit_with(objective, options, [&] {
-    if (is_nlopt_method(options.method)) return run_nlopt(objective, options);
-    if (options.method == "ceres-lm") return run_ceres_lm(objective, options);
-    return run_ceres_surrogate(objective, options);
+    switch (options.method) {
+      case Method::CeresLm:
+        return run_ceres_lm(objective, options);
+      case Method::CeresSurrogate:
+        return run_ceres_surrogate(objective, options);
+      default:  // validate() let through only fit()'s methods: the rest are NLopt's
+        return run_nlopt(objective, options);
+    }
   });
 }
 

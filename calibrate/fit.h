@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "calibrate/choices.h"
 #include "calibrate/method_defaults.h"
 #include "calibrate/objective.h"
 #include "calibrate/parameters.h"
@@ -21,8 +22,9 @@ struct FitOptions {
   // population as one batch, global_share of the budget, then bobyqa from its best members in
   // turn); ceres-lm (Levenberg-Marquardt on
   // difference Jacobians); ceres-surrogate (LM steps on a fitted linear model, fewer runs).
-  // The defaults are a calibration's (calibrate/method_defaults.h).
-  std::string method = "bobyqa";
+  // The defaults are a calibration's (calibrate/method_defaults.h). Method::Scaling is
+  // run_calibration's, not fit()'s.
+  Method method = Method::Bobyqa;
   // Distinct points visited (forward runs + reused journal points).
   int max_evaluations = method_defaults::kMaxEvaluations;
   double rel_tolerance = method_defaults::kRelTolerance;  // converged: every |r_i| below this
@@ -42,7 +44,7 @@ struct FitOptions {
   void validate() const;  // throws std::invalid_argument saying what is wrong
 };
 
-// The method names fit() accepts.
+// The names of the methods fit() accepts (every Method but Scaling), for messages and lists.
 const std::vector<std::string>& fit_methods();
 
 // Can the targets fix the free parameters? Counts independent targets (the ratio adds none
@@ -54,7 +56,8 @@ std::string identifiability_report(const ParameterSpace& space, const Targets& t
 struct FitResult {
   bool converged = false;  // every residual within rel_tolerance at the best point
   bool identifiable = true;
-  std::string method, stop_reason;
+  Method method = Method::Bobyqa;
+  std::string stop_reason;
   std::string identifiability;  // identifiability_report(), plus the numerical rank after the fit
 
   std::vector<std::string> free_names;       // order of the unit box, Jacobian columns, sigma

@@ -2,28 +2,42 @@
 
 #include <algorithm>
 #include <cmath>
-#include <map>
 #include <nlopt.hpp>
+#include <optional>
 #include <random>
+#include <stdexcept>
 
 namespace cal {
 
 namespace {
 
-const std::map<std::string, nlopt::algorithm>& local_methods() {
-  static const std::map<std::string, nlopt::algorithm> m = {{"bobyqa", nlopt::LN_BOBYQA},
-                                                            {"cobyla", nlopt::LN_COBYLA},
-                                                            {"sbplx", nlopt::LN_SBPLX},
-                                                            {"neldermead", nlopt::LN_NELDERMEAD}};
-  return m;
-}
-
-const std::map<std::string, nlopt::algorithm>& global_methods() {
-  static const std::map<std::string, nlopt::algorithm> m = {{"direct-l", nlopt::GN_DIRECT_L},
-                                                            {"crs2", nlopt::GN_CRS2_LM},
-                                                            {"isres", nlopt::GN_ISRES},
-                                                            {"esch", nlopt::GN_ESCH}};
-  return m;
+// The NLopt algorithm of a method: local (Bobyqa .. NelderMead) or global (DirectL .. Esch);
+// nullopt for multistart and the Ceres methods.
+struct Algorithm {
+  nlopt::algorithm id;
+  bool global;
+};
+std::optional<Algorithm> nlopt_algorithm(Method m) {
+  switch (m) {
+    case Method::Bobyqa:
+      return Algorithm{nlopt::LN_BOBYQA, false};
+    case Method::Cobyla:
+      return Algorithm{nlopt::LN_COBYLA, false};
+    case Method::Sbplx:
+      return Algorithm{nlopt::LN_SBPLX, false};
+    case Method::NelderMead:
+      return Algorithm{nlopt::LN_NELDERMEAD, false};
+    case Method::DirectL:
+      return Algorithm{nlopt::GN_DIRECT_L, true};
+    case Method::Crs2:
+      return Algorithm{nlopt::GN_CRS2_LM, true};
+    case Method::Isres:
+      return Algorithm{nlopt::GN_ISRES, true};
+    case Method::Esch:
+      return Algorithm{nlopt::GN_ESCH, true};
+    default:
+      return std::nullopt;
+  }
 }
 
 // State shared by the stages of one run_nlopt call.
@@ -249,10 +263,6 @@ std::string run_multistart(Context& c, const FitOptions& options) {
 
 }  // namespace
 
-bool is_nlopt_method(const std::string& method) {
-  return local_methods().count(method) || global_methods().count(method) || method == "multistart";
-}
-
 std::string run_nlopt(Objective& objective, const FitOptions& options) {
   const int k = objective.space().dim();
   Context c;
@@ -263,27 +273,30 @@ std::string run_nlopt(Objective& objective, const FitOptions& options) {
   for (double w : objective.targets().weights()) nothing += 0.5 * w * w;
   c.floor_penalty = 10 * nothing;
 
-  if (auto it = local_methods().find(options.method); it != local_methods().end())
-    return run_local(it->second, c, objective.space().initial_unit(), options);
-
-  if (options.method == "multistart") return run_multistart(c, options);
+  if (options.method == Method::Multistart) return run_multistart(c, options);
+  const auto algorithm = nlopt_algorithm(options.method);
+  if (!algorithm)
+    throw std::invalid_argument("run_nlopt: " + to_string(options.method) +
+                                " is not an NLopt method");
+  if (!algorithm->global)
+    return run_local(algorithm->id, c, objective.space().initial_unit(), options);
 
   // Global: the search gets a share of the budget, the BOBYQA polish the rest.
-  const nlopt::algorithm global = global_methods().at(options.method);
   const int search =
       std::max(1, static_cast<int>(std::lround(options.global_share * options.max_evaluations)));
   // NLopt's random generator is process-wide: seeding it here makes one fit reproducible.
   nlopt::srand(options.seed);
   const int base = objective.visited();
   objective.set_budget(base + std::min(options.max_evaluations, search));
-  const std::string first = run_stage(global, false, c, objective.space().initial_unit(), options);
+  const std::string first =
+      run_stage(algorithm->id, false, c, objective.space().initial_unit(), options);
   objective.set_budget(base + options.max_evaluations);
   const auto best = objective.best();
   if (first == "converged" || first == "every forward run failed" || !best ||
       objective.remaining() == 0)
-    return options.method + ": " + first;
+    return to_string(options.method) + ": " + first;
   const std::string polish = run_local(nlopt::LN_BOBYQA, c, best->unit, options);
-  return options.method + ": " + first + "; bobyqa polish: " + polish;
+  return to_string(options.method) + ": " + first + "; bobyqa polish: " + polish;
 }
 
 }  // namespace cal

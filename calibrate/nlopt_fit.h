@@ -17,8 +17,6 @@
 
 namespace cal {
 
-bool is_nlopt_method(const std::string& method);
-
 // Runs the method from the space's initial point (global methods: over the whole box) and
 // returns why it stopped ("converged", "max_evaluations", "xtol", "every forward run failed",
 // "nlopt: <error>"; global methods name both stages). The best point is the objective's.

@@ -209,7 +209,7 @@ TEST(Twin, ScalingRecoversKnownParameters) {
   cal::CalibrationConfig c = small_config();
   c.sigma_c_MPa = truth_strengths().sigma_c_MPa;
   c.sigma_f_MPa = truth_strengths().sigma_f_MPa;
-  c.method = "scaling";
+  c.method = cal::Method::Scaling;
   const cal::CalibrationOutcome r = cal::run_calibration(c, small_forward(), nullptr);
   ASSERT_TRUE(r.feasible) << cal::to_string(r.status) << ": " << r.reason;
   EXPECT_LE(r.evaluations, 12);
@@ -229,7 +229,7 @@ TEST(Twin, OptimiserFromThePhysicsStartRecoversThem) {
   cal::CalibrationConfig c = small_config();
   c.sigma_c_MPa = truth_strengths().sigma_c_MPa;
   c.sigma_f_MPa = truth_strengths().sigma_f_MPa;
-  c.method = "ceres-surrogate";
+  c.method = cal::Method::CeresSurrogate;
   c.start = cal::StartRule::Scaling;
   c.max_evaluations = 20;
   const cal::CalibrationOutcome r = cal::run_calibration(c, small_forward(), nullptr);
@@ -246,7 +246,7 @@ TEST(Unreachable, RatioBelowTheModelsMinimumIsReportedWithTheNearestPoint) {
   // The ratio at mu_b = 0 is about 1; half of it is out of reach for any mu_b >= 0.
   c.sigma_c_MPa = 0.5 * truth_strengths().sigma_f_MPa;
   c.sigma_f_MPa = truth_strengths().sigma_f_MPa;
-  c.method = "scaling";
+  c.method = cal::Method::Scaling;
   const cal::CalibrationOutcome r = cal::run_calibration(c, small_forward(), nullptr);
   EXPECT_FALSE(r.feasible);
   EXPECT_FALSE(r.reachable);

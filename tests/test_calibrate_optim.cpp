@@ -33,9 +33,11 @@ std::string rejection(const T& x) {
 using cal::Evaluation;
 using cal::FitOptions;
 using cal::FitResult;
+using cal::Method;
 using cal::Objective;
 using cal::ParameterSpace;
 using cal::ParamSpec;
+using cal::parse_method;
 using cal::Point;
 using cal::Strengths;
 using cal::Targets;
@@ -110,11 +112,11 @@ struct Recorder {
 };
 
 void expect_optimum(const FitResult& r, double tol_sigma_n = 0.01, double tol_mu_b = 0.01) {
-  EXPECT_TRUE(r.converged) << r.method << ": " << r.stop_reason;
-  EXPECT_NEAR(r.parameters.at("sigma_n_MPa"), kSigmaN, tol_sigma_n) << r.method;
-  EXPECT_NEAR(r.parameters.at("mu_b"), kMuB, tol_mu_b) << r.method;
-  EXPECT_NEAR(r.parameters.at("alpha"), kAlpha, 1e-12) << r.method;
-  for (double x : r.residuals) EXPECT_LT(std::abs(x), 0.005) << r.method;
+  EXPECT_TRUE(r.converged) << to_string(r.method) << ": " << r.stop_reason;
+  EXPECT_NEAR(r.parameters.at("sigma_n_MPa"), kSigmaN, tol_sigma_n) << to_string(r.method);
+  EXPECT_NEAR(r.parameters.at("mu_b"), kMuB, tol_mu_b) << to_string(r.method);
+  EXPECT_NEAR(r.parameters.at("alpha"), kAlpha, 1e-12) << to_string(r.method);
+  for (double x : r.residuals) EXPECT_LT(std::abs(x), 0.005) << to_string(r.method);
 }
 
 TEST(ParameterSpace, MapsUnitBoxBothWays) {
@@ -165,8 +167,9 @@ TEST(FitOptions, ValidateRejectsBadOptions) {
     change(o);
     return !(e = rejection(o)).empty();
   };
-  EXPECT_TRUE(bad([](FitOptions& o) { o.method = "newton"; }));
-  EXPECT_NE(e.find("newton"), std::string::npos) << e;
+  // The scaling method is run_calibration's, not fit()'s
+  EXPECT_TRUE(bad([](FitOptions& o) { o.method = Method::Scaling; }));
+  EXPECT_NE(e.find("method = 'scaling' is unknown"), std::string::npos) << e;
   EXPECT_TRUE(bad([](FitOptions& o) { o.max_evaluations = 0; }));
   EXPECT_TRUE(bad([](FitOptions& o) { o.rel_tolerance = 0; }));
   EXPECT_TRUE(bad([](FitOptions& o) { o.fd_step = 0; }));
@@ -228,14 +231,14 @@ TEST_P(EveryMethod, FindsKnownOptimumWithinBounds) {
   Recorder rec;
   Objective obj(rec.forward(), two_free(), truth_targets());
   FitOptions o = optim_options();  // a budget of 60 runs (global methods: 36 search + 24 polish)
-  o.method = GetParam();
+  o.method = *parse_method(GetParam());
   const FitResult r = cal::fit(obj, o);
   expect_optimum(r);
   EXPECT_EQ(rec.outside, 0);
   EXPECT_LE(r.history.size(), static_cast<size_t>(o.max_evaluations + 4));
   EXPECT_EQ(r.evaluations, rec.calls);
   std::printf("[ counts   ] %-10s forward runs %3d (sensitivity included), hits %3d: %s\n",
-              o.method.c_str(), r.evaluations, r.cache_hits, r.stop_reason.c_str());
+              GetParam().c_str(), r.evaluations, r.cache_hits, r.stop_reason.c_str());
 }
 
 INSTANTIATE_TEST_SUITE_P(Calibrate, EveryMethod, ::testing::ValuesIn(cal::fit_methods()),
@@ -274,7 +277,7 @@ TEST(Jumpy, DifferenceStepMustStraddleTheJumps) {
   rec.model = jumpy;
   Objective wide(rec.forward(), two_free(), truth_targets());
   FitOptions o = optim_options();
-  o.method = "ceres-lm";
+  o.method = Method::CeresLm;
   o.max_evaluations = 100;
   const FitResult good = cal::fit(wide, o);
   expect_optimum(good, 0.02, 0.02);
@@ -290,7 +293,7 @@ TEST(Jumpy, DifferenceStepMustStraddleTheJumps) {
   for (const std::string method : {"bobyqa", "cobyla", "ceres-surrogate"}) {
     Objective dfo(rec.forward(), two_free(), truth_targets());
     FitOptions b = optim_options();
-    b.method = method;
+    b.method = *parse_method(method);
     expect_optimum(cal::fit(dfo, b), 0.02, 0.02);
   }
 }
@@ -308,7 +311,7 @@ TEST(FailedRuns, AreRejectedAndTheFitStillConverges) {
     rec.model = fails_in_corner;
     Objective obj(rec.forward(), two_free(), truth_targets());
     FitOptions o = optim_options();
-    o.method = method;
+    o.method = *parse_method(method);
     const FitResult r = cal::fit(obj, o);
     expect_optimum(r);
     EXPECT_GT(r.failures, 0) << method;
@@ -333,7 +336,7 @@ TEST(FailedRuns, AreRejectedAndTheFitStillConverges) {
   for (const std::string method : {"ceres-lm", "ceres-surrogate"}) {
     Objective obj(rec.forward(), s, truth_targets());
     FitOptions o = optim_options();
-    o.method = method;
+    o.method = *parse_method(method);
     const FitResult r = cal::fit(obj, o);
     expect_optimum(r);
     EXPECT_GT(r.failures, 0) << method;
@@ -348,7 +351,7 @@ TEST(FailedRuns, EveryPointFailingStopsCleanly) {
     rec.model = [](const Point&) { return Strengths{false, "diverged"}; };
     Objective obj(rec.forward(), two_free(), truth_targets());
     FitOptions o = optim_options();
-    o.method = method;
+    o.method = *parse_method(method);
     const FitResult r = cal::fit(obj, o);
     EXPECT_FALSE(r.converged);
     EXPECT_LE(r.evaluations, 5) << method << ": " << r.stop_reason;
@@ -362,7 +365,7 @@ TEST(FailedRuns, EveryPointFailingStopsCleanly) {
 TEST(Resume, PreloadedJournalIsReused) {
   for (const std::string method : {"bobyqa", "cobyla", "ceres-lm", "ceres-surrogate", "crs2"}) {
     FitOptions o = optim_options();
-    o.method = method;
+    o.method = *parse_method(method);
     o.max_evaluations = 200;
     std::vector<Evaluation> journal;
     Recorder first;
@@ -413,7 +416,7 @@ TEST(Identifiability, ThreeUnknownsTwoTargetsIsRefusedBeforeAnyRun) {
   // Allowed anyway, the sensitivity shows the rank deficiency: 2 x 3 Jacobian.
   FitOptions o = optim_options();
   o.allow_underdetermined = true;
-  o.method = "ceres-lm";
+  o.method = Method::CeresLm;
   const FitResult u = cal::fit(obj, o);
   EXPECT_TRUE(u.converged) << u.stop_reason;
   EXPECT_TRUE(std::isinf(u.condition_number));
@@ -443,7 +446,7 @@ TEST(Unreachable, RatioBelowTheModelsMinimum) {
     Recorder rec;
     Objective obj(rec.forward(), s, t);
     FitOptions o = optim_options();
-    o.method = method;
+    o.method = *parse_method(method);
     const FitResult r = cal::fit(obj, o);
     EXPECT_FALSE(r.converged) << method;
     EXPECT_NEAR(r.parameters.at("mu_b"), 0.0, 1e-3) << method << ": " << r.stop_reason;
@@ -459,7 +462,7 @@ TEST(Budget, StopsAtMaxEvaluations) {
     Recorder rec;
     Objective obj(rec.forward(), two_free(), truth_targets());
     FitOptions o = optim_options();
-    o.method = method;
+    o.method = *parse_method(method);
     o.max_evaluations = 7;
     o.sensitivity = false;
     const FitResult r = cal::fit(obj, o);
@@ -476,7 +479,7 @@ TEST(Threads, SameAnswerForAnyWorkerCount) {
     Recorder rec;
     Objective obj(rec.forward(), two_free(), truth_targets());
     FitOptions o = optim_options();
-    o.method = "ceres-lm";
+    o.method = Method::CeresLm;
     o.threads = i == 0 ? 1 : 4;
     r[i] = cal::fit(obj, o);
   }

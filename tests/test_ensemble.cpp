@@ -255,7 +255,7 @@ TEST(NoiseAwareStop, TheOptimiserDoesNotChaseTheNoise) {
     cal::FitOptions o;
     o.max_evaluations = 60;  // the budget and step this test was written for
     o.fd_step = 0.03;
-    o.method = method;
+    o.method = *cal::parse_method(method);
     o.rel_tolerance = 0.001;
     o.sensitivity = false;
     const cal::FitResult n = cal::fit(with_noise, o);

@@ -214,8 +214,9 @@ py::dict outcome_dict(const cal::CalibrationConfig& c, const cal::Targets& targe
   k["fix"] = cal::to_string(c.fix);
   if (c.fix != cal::Fix::None) k["value"] = c.fix_value;
   j["constraint"] = k;
-  j["method"] = c.method;
-  j["start"] = c.method == "scaling" ? std::string("paper+scaling") : cal::to_string(c.start);
+  j["method"] = cal::to_string(c.method);
+  j["start"] =
+      c.method == cal::Method::Scaling ? std::string("paper+scaling") : cal::to_string(c.start);
   j["free"] = r.fit.free_names;
   const bool fitted = !r.fit.parameters.empty();
   j["parameters"] = fitted ? point_dict(r.fit.point) : py::dict();
@@ -365,7 +366,7 @@ py::dict calibrate(const py::object& config, const py::dict& settings, const py:
     cal::ResultRecord rec;
     rec.attributes = {{"feasible", r.feasible ? "true" : "false"},
                       {"status", cal::to_string(r.status)},
-                      {"method", c.method}};
+                      {"method", cal::to_string(c.method)}};
     rec.texts = {{"result_toml", d["result_toml"].cast<std::string>()},
                  {"identifiability", r.fit.identifiability}};
     if (!r.fit.parameters.empty()) {
