@@ -1,7 +1,7 @@
 // `icedem study resolution`: the same targets calibrated at several resolutions h / D (spheres
 // across each test's shorter section side, [scenes] spheres_across), so that a user can read
-// off the micro-parameters for the particle size their own model uses (docs/calibration.md,
-// "Particle size"). Per size: the fit, what it reached and its cost; then a size law of each
+// off the micro-parameters for the particle size their own model uses (docs/calibration.md
+// section 9). Per size: the fit, what it reached and its cost; then a size law of each
 // free parameter in D / h, and the transfer check: the first size's fit run at every other size.
 #include "apps/study_resolution.h"
 

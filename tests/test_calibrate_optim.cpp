@@ -487,8 +487,8 @@ TEST(Threads, SameAnswerForAnyWorkerCount) {
   EXPECT_EQ(r[0].evaluations, r[1].evaluations);
 }
 
-// The scaling method on a stand-in with a cascade step, shaped like the Bohai maximum on the
-// perfect lattice (docs/calibration.md section 4): sigma_f = 2.5 sigma_n, sigma_c = sigma_n
+// The scaling method on a stand-in with a cascade step, as a perfect lattice can have near a
+// target (docs/calibration.md section 2): sigma_f = 2.5 sigma_n, sigma_c = sigma_n
 // (5 + 5 mu_b) times `jump` above a step at mu_b = 0.082 + 0.03 (sigma_n - 1) (the step moves
 // with sigma_n, as the real one does), linear across a ramp of width `ramp` (0: a true step).
 struct StepModel {
@@ -566,7 +566,7 @@ TEST(ScalingStep, ACollapsedBracketAcrossTheTargetIsReportedNotCrossedForever) {
 // the 2 % that sigma_n^b can split into two errors below 1 %): the Bohai mean's situation, so
 // the step must not be reported. (On this stand-in the iteration then stalls at 1.9 % - it
 // proposes the same point twice - instead of converging; a known limit of the iteration at a
-// step, left open: see docs/calibration.md section 4.)
+// step, left open: see docs/calibration.md section 2.)
 TEST(ScalingStep, AStepWhoseUpperSideIsWithinReachIsNotReported) {
   const StepModel model;
   Objective obj([&](const Point& p, bool, bool) { return model(p); }, default_space(),
