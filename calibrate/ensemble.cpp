@@ -100,13 +100,10 @@ namespace {
 std::string run_line(const DemForward& forward, const SceneTask& t, const SceneRun& r,
                      std::size_t done, std::size_t n, double elapsed_s) {
   const SceneKind scene = t.compression ? SceneKind::Compression : SceneKind::Bending;
+  const SceneEdit e = task_edit(t, forward.replica_dt_fractions(), forward.base_seed(scene));
   std::string what = scene_name(scene);
-  if (t.realization >= 0)
-    what += " seed " +
-            std::to_string(forward.base_seed(scene) + static_cast<std::uint64_t>(t.realization));
-  if (t.replica >= 0)
-    what += " dt_fraction " +
-            formatted(forward.replica_dt_fractions()[static_cast<std::size_t>(t.replica)], "%g");
+  if (e.seed) what += " seed " + std::to_string(*e.seed);
+  if (e.dt_fraction) what += " dt_fraction " + formatted(*e.dt_fraction, "%g");
   const std::string outcome = r.status == dem::Status::Ok && r.warning.empty()
                                   ? formatted(r.peak_stress_MPa, "%.4g") + " MPa"
                                   : std::string("failed (") + dem::to_string(r.status) + ")";

@@ -129,19 +129,14 @@ ValidationReport run_validation(const DemForward& base, const Point& p, const Ta
       if (in(row) && row.ok)
         ec.push_back(row.err_c), ef.push_back(row.err_f), er.push_back(row.err_ratio);
     s.n = static_cast<int>(ec.size());
-    auto mean = [](const std::vector<double>& v) {
-      double m = 0;
-      for (double x : v) m += x / v.size();
-      return v.empty() ? kNaN : m;
-    };
-    auto sd = [](const std::vector<double>& v) { return ensemble_stats(v).sd; };
     auto worst = [](const std::vector<double>& v) {
       double w = v.empty() ? kNaN : 0.0;
       for (double x : v) w = std::max(w, std::abs(x));
       return w;
     };
-    s.mean_c = mean(ec), s.mean_f = mean(ef), s.mean_ratio = mean(er);
-    s.sd_c = sd(ec), s.sd_f = sd(ef);
+    const EnsembleStats sc = ensemble_stats(ec), sf = ensemble_stats(ef);
+    s.mean_c = sc.mean, s.mean_f = sf.mean, s.mean_ratio = ensemble_stats(er).mean;
+    s.sd_c = sc.sd, s.sd_f = sf.sd;
     s.max_abs_c = worst(ec), s.max_abs_f = worst(ef);
     r.groups.push_back(s);
   };

@@ -7,6 +7,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "dem/cell_grid.h"
 #include "dem/random.h"
@@ -261,8 +262,10 @@ RandomPacking pack_random(const RandomPackingSpec& spec) {
     const bool relaxed = quench_draw(spec, fraction, trial);
     ++trials;
     iterations += trial.iterations;
-    if (relaxed && fraction > best.protocol.draw_fraction)
-      best = trial, best.protocol.draw_fraction = fraction;
+    if (relaxed && fraction > best.protocol.draw_fraction) {
+      std::swap(best, trial);  // quench_draw starts the next trial afresh
+      best.protocol.draw_fraction = fraction;
+    }
     return relaxed;
   };
   while (!attempt(low)) {
@@ -278,9 +281,9 @@ RandomPacking pack_random(const RandomPackingSpec& spec) {
   // in the fraction): the draws up to kProbe above the bisection's are tried too, and the
   // densest that relaxes is kept.
   for (int k = 1; k <= kProbes; ++k) attempt(low + k * kProbe / kProbes);
-  seat_loaded_faces(Faces(spec.box, spec.top_tilt), best);
-  best.max_overlap = largest_overlap(Faces(spec.box, spec.top_tilt), best.x, best.radius) /
-                     mean_diameter(best.radius);
+  const Faces faces(spec.box, spec.top_tilt);
+  seat_loaded_faces(faces, best);
+  best.max_overlap = largest_overlap(faces, best.x, best.radius) / mean_diameter(best.radius);
   best.protocol.trials = trials;
   best.protocol.fire_iterations = iterations;
   order_spatially(best, (spec.d_min + spec.d_max) / 2);

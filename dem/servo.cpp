@@ -26,9 +26,11 @@ constexpr Real kSettledError = 0.005;
 constexpr Real kSettleCrossings = 4;
 
 // N_c k_n of a plate: the summed tool stiffness of the spheres touching it now, 0 if none [N/m].
-Real contact_stiffness(const std::vector<ToolContact>& contacts, const Particles& p) {
+// Only the plate's candidates can touch it, and they are in particle order, as the sum was.
+Real contact_stiffness(const std::vector<Index>& candidates,
+                       const std::vector<ToolContact>& contacts, const Particles& p) {
   Real sum = 0;
-  for (size_t i = 0; i < contacts.size(); ++i)
+  for (const Index i : candidates)
     if (contacts[i].active) sum += p.kn_wall[i];
   return sum;
 }
@@ -86,7 +88,8 @@ void ConfiningServo::set_velocities(Simulation& run, Real axial_force) {
   // plates' speeds are the servo's own.
   const Real unscale = 1 / s.tool_speed_factor;
   for (size_t k = 0; k < walls_.size(); ++k) {
-    const Real stiffness = contact_stiffness(s.tool_contacts[walls_[k].tool], *particles_);
+    const Real stiffness = contact_stiffness(run.tool_candidates(walls_[k].tool),
+                                             s.tool_contacts[walls_[k].tool], *particles_);
     const Real cap = loading_ && stiffness > 0 ? std::numeric_limits<Real>::max() : max_speed_;
     // A plate touching nothing closes in at the cap.
     const Real gain = stiffness > 0 ? relaxation_ * walls_[k].area / (stiffness * dt_)

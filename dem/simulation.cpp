@@ -190,8 +190,9 @@ void Simulation::break_bond(Index b, BreakMode mode) {
   BondState& s = state_.bonds[b];
   // A shear break of a bond softened (u_hist > u0, Fig. 2a) and stretched: tension had taken its
   // shear strength down with its secant (Eq. 8). Counted apart (docs/model.md 2.2).
-  const bool stretched = (state_.x[p.j] - state_.x[p.i]).norm() > p.length0;
-  if (mode == BreakMode::Shear && s.u_hist > p.u0 && stretched) ++state_.broken_shear_softened;
+  if (mode == BreakMode::Shear && s.u_hist > p.u0 &&
+      (state_.x[p.j] - state_.x[p.i]).norm() > p.length0)
+    ++state_.broken_shear_softened;
   s.broken = true;
   s.secant = 0;
   (mode == BreakMode::Tension ? state_.broken_tension : state_.broken_shear)++;

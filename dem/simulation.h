@@ -72,6 +72,12 @@ class Simulation {
   // contacts active now, whose force is booked only at the next step (all of the work after
   // the first move into a seated sample) [J].
   Real tool_move_energy() const;
+  // The particles that can touch tool t this step, ascending (every active contact is among
+  // them); empty before the first step.
+  const std::vector<Index>& tool_candidates(size_t t) const {
+    static const std::vector<Index> none;
+    return t < tool_candidates_.size() ? tool_candidates_[t] : none;
+  }
   Real kinetic_energy() const;  // translational + rotational [J]
   Real strain_energy() const;   // bonds (damaged springs), contacts' and tools' springs [J]
 
