@@ -50,24 +50,8 @@ std::optional<cal::FreshSeedCheck> fresh_check(const ValidateArgs& a,
   return cal::fresh_seed_check(forward, p, targets, c.realizations, offset);
 }
 
-// An HDF5 file: the signature at byte 0, or at the end of icedem's sealed user block
-// (io/file_seal.h).
-bool is_hdf5(const std::string& path) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) return false;
-  static const unsigned char kSig[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
-  bool found = false;
-  for (const long at : {0L, static_cast<long>(io::kSealBytes)}) {
-    unsigned char sig[8] = {};
-    found = found || (std::fseek(f, at, SEEK_SET) == 0 && std::fread(sig, 1, 8, f) == 8 &&
-                      std::equal(sig, sig + 8, kSig));
-  }
-  std::fclose(f);
-  return found;
-}
-
 cal::CalibrationConfig load_params(const std::string& path) {
-  if (is_hdf5(path)) return cal::read_result_calibration(path);
+  if (io::is_hdf5_file(path)) return cal::read_result_calibration(path);
   return cal::load_calibration(path);
 }
 

@@ -22,9 +22,9 @@ std::vector<char> read_all(const std::string& path) {
 }
 
 std::string digest(const std::vector<char>& bytes) {
-  std::uint64_t h = 1469598103934665603ull;
-  for (std::size_t i = kSealBytes; i < bytes.size(); ++i)
-    h = (h ^ static_cast<unsigned char>(bytes[i])) * 1099511628211ull;
+  const std::uint64_t h = bytes.size() > kSealBytes ? fnv1a64(kFnvOffset, bytes.data() + kSealBytes,
+                                                              bytes.size() - kSealBytes)
+                                                    : kFnvOffset;
   char buf[24];
   std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
   return buf;
@@ -64,6 +64,14 @@ Seal check_seal(const std::string& path, std::string& why) {
     return Seal::Broken;
   }
   return Seal::Intact;
+}
+
+bool is_hdf5_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::vector<char> head(kSealBytes + 8);
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<std::size_t>(in.gcount()));
+  return hdf5_signature_at(head, 0) || hdf5_signature_at(head, kSealBytes);
 }
 
 }  // namespace io

@@ -7,9 +7,19 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
 
 namespace io {
+
+// FNV-1a 64: the hash of the file seal and of io::TableFile's row checksums. Continues from h
+// (kFnvOffset to start) over n bytes.
+constexpr std::uint64_t kFnvOffset = 1469598103934665603ull;
+inline std::uint64_t fnv1a64(std::uint64_t h, const void* data, std::size_t n) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  for (std::size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
+  return h;
+}
 
 constexpr std::size_t kSealBytes = 512;  // the user block (HDF5 wants a multiple of 512)
 
@@ -22,5 +32,8 @@ enum class Seal {
   Broken,    // a seal that does not match, or no seal where one belongs; `why` says which
 };
 Seal check_seal(const std::string& path, std::string& why);
+
+// An HDF5 file: the HDF5 signature at byte 0, or at the end of a sealed user block.
+bool is_hdf5_file(const std::string& path);
 
 }  // namespace io

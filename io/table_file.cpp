@@ -113,11 +113,8 @@ void write_column(hid_t group, const Column& c, std::size_t index, const std::ve
 // FNV-1a 64 over a row's cells: a double or an int64 as its 8 bytes, a string as its length
 // and bytes, so a changed bit, a moved cell or a cut string all change it.
 std::uint64_t row_checksum(const Row& row) {
-  std::uint64_t h = 1469598103934665603ull;
-  auto mix = [&h](const void* data, std::size_t n) {
-    const auto* p = static_cast<const unsigned char*>(data);
-    for (std::size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
-  };
+  std::uint64_t h = kFnvOffset;
+  auto mix = [&h](const void* data, std::size_t n) { h = fnv1a64(h, data, n); };
   for (const Cell& c : row) {
     const unsigned char tag = static_cast<unsigned char>(c.index());
     mix(&tag, 1);
