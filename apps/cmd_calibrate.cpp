@@ -2,11 +2,10 @@
 // [--ratio R] [--ice ...] [--constraint alpha=1|mu_b=V|none] [--method M] [--json] [--validate]
 // [--posterior] [--out FILE.h5]`: bond parameters that reproduce target strengths, their
 // sensitivity and uncertainty (with --posterior their posterior,
-// calibrate/calibration_posterior.h), the journal and result in HDF5 (by default a file named
-// after the targets, default_result_stem()), and (with --validate) forward-validated errors.
-// The work is calibrate/ (cal::calibrate, calibrate/calibration_result.h); this file maps options
-// and prints. Under mpirun
-// the forward runs go to the ranks (apps/over_ranks.h).
+// calibrate/workflow/calibration_posterior.h), the journal and result in HDF5 (by default a file
+// named after the targets, default_result_stem()), and (with --validate) forward-validated errors.
+// The work is calibrate/ (cal::calibrate, calibrate/workflow/calibration_result.h); this file maps
+// options and prints. Under mpirun the forward runs go to the ranks (apps/over_ranks.h).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -18,10 +17,10 @@
 #include "apps/commands.h"
 #include "apps/common.h"
 #include "apps/over_ranks.h"
-#include "calibrate/calibration_config.h"
-#include "calibrate/calibration_result.h"
-#include "calibrate/modulus_fit.h"
-#include "calibrate/report_text.h"
+#include "calibrate/problem/report_text.h"
+#include "calibrate/workflow/calibration_config.h"
+#include "calibrate/workflow/calibration_result.h"
+#include "calibrate/workflow/modulus_fit.h"
 #include "datasets/errors.h"
 #include "datasets/ice_targets.h"
 #include "io/json.h"

@@ -1,7 +1,7 @@
 // `icedem invert PAIRS.csv --out FITTED.csv [--constraint alpha=1|mu_b=V] [--check all|none|N]`:
 // many measured (sigma_c, sigma_f) pairs to bond parameters at once, sharing a 1-D table of
-// forward runs (calibrate/invert.h, which also builds the JSON and the text report), each row
-// forward-checked and marked feasible or not. Under mpirun the forward runs go to the ranks
+// forward runs (calibrate/workflow/invert.h, which also builds the JSON and the text report), each
+// row forward-checked and marked feasible or not. Under mpirun the forward runs go to the ranks
 // (apps/over_ranks.h).
 #include <cstdio>
 #include <filesystem>
@@ -11,9 +11,9 @@
 #include "apps/commands.h"
 #include "apps/common.h"
 #include "apps/over_ranks.h"
-#include "calibrate/calibration_config.h"
-#include "calibrate/calibration_posterior.h"
-#include "calibrate/invert.h"
+#include "calibrate/workflow/calibration_config.h"
+#include "calibrate/workflow/calibration_posterior.h"
+#include "calibrate/workflow/invert.h"
 
 namespace app {
 

@@ -6,8 +6,8 @@
 #include <string>
 
 #include "apps/commands.h"
-#include "calibrate/calibration_config.h"
-#include "calibrate/invert.h"
+#include "calibrate/workflow/calibration_config.h"
+#include "calibrate/workflow/invert.h"
 #include "io/config.h"
 #include "study/sweep.h"
 

@@ -8,7 +8,7 @@
 
 #include "apps/commands.h"
 #include "apps/common.h"
-#include "calibrate/ensemble.h"
+#include "calibrate/dem/ensemble.h"
 #include "io/result_file.h"
 #include "parallel/thread_pool.h"
 

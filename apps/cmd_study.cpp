@@ -21,7 +21,7 @@
 #include "apps/commands.h"
 #include "apps/common.h"
 #include "apps/study_resolution.h"
-#include "calibrate/ensemble.h"
+#include "calibrate/dem/ensemble.h"
 #include "dem/scenes/scene.h"
 #include "parallel/thread_pool.h"
 

@@ -2,17 +2,17 @@
 // [--diameter-factors ...] [--seeds N] [--json]`: fresh forward runs of a fitted parameter set
 // (a calibration result, or a calibration file with a [fitted] section), optionally at other
 // time-step fractions, loading speeds or particle sizes, with a table of errors against the
-// targets. The work is calibrate/validate.h.
+// targets. The work is calibrate/dem/validate.h.
 #include <cstdio>
 #include <memory>
 
 #include "apps/commands.h"
 #include "apps/common.h"
-#include "calibrate/calibration_config.h"
-#include "calibrate/calibration_result.h"
-#include "calibrate/ensemble.h"
-#include "calibrate/journal.h"
-#include "calibrate/validate.h"
+#include "calibrate/dem/ensemble.h"
+#include "calibrate/dem/validate.h"
+#include "calibrate/workflow/calibration_config.h"
+#include "calibrate/workflow/calibration_result.h"
+#include "calibrate/workflow/journal.h"
 #include "io/file_seal.h"
 #include "io/json.h"
 

@@ -5,10 +5,10 @@
 #include <exception>
 
 #include "apps/exit_codes.h"
-#include "calibrate/journal.h"
+#include "calibrate/workflow/journal.h"
 #include "parallel/launcher.h"
 #ifdef ICEDEM_HAVE_MPI
-#include "calibrate/forward_mpi.h"
+#include "calibrate/dem/forward_mpi.h"
 #endif
 
 namespace app {

@@ -9,8 +9,8 @@
 #include <string>
 
 #include "apps/commands.h"
-#include "calibrate/dem_forward.h"
-#include "calibrate/objective.h"
+#include "calibrate/dem/dem_forward.h"
+#include "calibrate/problem/objective.h"
 #include "parallel/mpi_farm.h"  // Farm, Compute: declared in every build, defined with MPI
 
 namespace app {

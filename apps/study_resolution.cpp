@@ -13,8 +13,8 @@
 #include <sstream>
 
 #include "apps/commands.h"
-#include "calibrate/calibration_config.h"
-#include "calibrate/journal.h"
+#include "calibrate/workflow/calibration_config.h"
+#include "calibrate/workflow/journal.h"
 #include "io/config.h"
 #include "io/output_lock.h"
 #include "study/analysis.h"

@@ -3,7 +3,7 @@
 // and writes the same text again). Refusals must be io::ConfigError.
 #include <toml++/toml.h>
 
-#include "calibrate/calibration_config.h"
+#include "calibrate/workflow/calibration_config.h"
 #include "fuzz/fuzz_common.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

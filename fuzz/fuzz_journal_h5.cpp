@@ -1,14 +1,15 @@
 // The reader a resumed calibration trusts (cal::JournalFile on an existing file, through
-// io::TableFile::open: the file's seal, its row checksums, then calibrate/journal_check). The
-// problem is the one the file names (its calibration_toml and fingerprint), so the fuzzer reaches
-// the row checks rather than stopping at "another problem". Refusals must be io::TableMismatch (its
-// TableDamaged included) or, for a file HDF5 cannot read or a calibration_toml that is not one,
-// std::runtime_error / io::ConfigError. Accepted rows must hold what journal_check promises:
-// finite positive strengths, a point inside the bounds, at least one realization.
+// io::TableFile::open: the file's seal, its row checksums, then calibrate/workflow/journal_check).
+// The problem is the one the file names (its calibration_toml and fingerprint), so the fuzzer
+// reaches the row checks rather than stopping at "another problem". Refusals must be
+// io::TableMismatch (its TableDamaged included) or, for a file HDF5 cannot read or a
+// calibration_toml that is not one, std::runtime_error / io::ConfigError. Accepted rows must hold
+// what journal_check promises: finite positive strengths, a point inside the bounds, at least one
+// realization.
 #include <cmath>
 
-#include "calibrate/calibration_config.h"
-#include "calibrate/journal.h"
+#include "calibrate/workflow/calibration_config.h"
+#include "calibrate/workflow/journal.h"
 #include "fuzz/fuzz_common.h"
 #include "io/table_file.h"
 #include "io/toml_text.h"

@@ -2,7 +2,7 @@
 // strengths; refusals must be io::ConfigError.
 #include <cmath>
 
-#include "calibrate/invert.h"
+#include "calibrate/workflow/invert.h"
 #include "fuzz/fuzz_common.h"
 #include "io/config.h"
 

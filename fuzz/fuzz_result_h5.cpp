@@ -4,8 +4,8 @@
 // HDF5 library itself is Debian's and not instrumented: a crash inside it is still a finding.
 #include <toml++/toml.h>
 
-#include "calibrate/calibration_config.h"
-#include "calibrate/journal.h"
+#include "calibrate/workflow/calibration_config.h"
+#include "calibrate/workflow/journal.h"
 #include "fuzz/fuzz_common.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

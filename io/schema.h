@@ -1,10 +1,10 @@
 // One schema for every input file: run configurations (io/config.cpp), calibration files
-// (calibrate/calibration_config.cpp), sweep files, pair tables and the Bohai dataset. A file kind
-// is a table of Field rows (section, key, member, file unit, allowed range, doc); reading,
-// range checks, writing back, the documented example files, the key reference (docs/reference.md)
-// and the "unknown key (did you mean ...?)" errors all come from those rows. Ranges are
-// dem::Range data: a dem struct's rows take theirs from dem (kDem), so a range is written once,
-// and io restates it in the file's unit and key names.
+// (calibrate/workflow/calibration_config.cpp), sweep files, pair tables and the Bohai dataset. A
+// file kind is a table of Field rows (section, key, member, file unit, allowed range, doc);
+// reading, range checks, writing back, the documented example files, the key reference
+// (docs/reference.md) and the "unknown key (did you mean ...?)" errors all come from those rows.
+// Ranges are dem::Range data: a dem struct's rows take theirs from dem (kDem), so a range is
+// written once, and io restates it in the file's unit and key names.
 //
 // Also the one set of small text helpers every reader uses: TOML quoting, numbers for people,
 // wrapped comments, the edit distance behind the suggestions.

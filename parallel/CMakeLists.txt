@@ -5,7 +5,7 @@ target_include_directories(icedem_parallel PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(icedem_parallel PUBLIC Threads::Threads)
 # icedem_mpi, with ICEDEM_MPI only: the task farm over MPI ranks (session, start-up agreement,
 # rank 0's scheduler, the worker ranks' loop). It knows nothing of what it runs; the sweep
-# (study/sweep_mpi) and the forward runs of calibrate / invert (calibrate/forward_mpi) put their
+# (study/sweep_mpi) and the forward runs of calibrate / invert (calibrate/dem/forward_mpi) put their
 # tasks on it. Defines ICEDEM_HAVE_MPI for whatever links it.
 if(ICEDEM_MPI)
   add_library(icedem_mpi STATIC mpi_farm.cpp)

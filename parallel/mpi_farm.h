@@ -1,5 +1,5 @@
 // The task farm over MPI ranks that sweeps (study/sweep_mpi.h) and the forward runs of calibrate
-// and invert (calibrate/forward_mpi.h) run on. Tasks and results are opaque byte strings: the
+// and invert (calibrate/dem/forward_mpi.h) run on. Tasks and results are opaque byte strings: the
 // farm knows nothing of what it runs.
 //
 // Rank 0 runs the command on a client thread, which hands batches of tasks to the Farm; the

@@ -31,6 +31,10 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64" AND CMAKE_NM)
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/check_wide_kernel_symbols.cmake)
 endif()
 
+# calibrate/ keeps its tiers: problem < solvers, dem < workflow (tests/cmake/check_tiers.cmake).
+add_test(NAME calibrate_tiers COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+         -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/check_tiers.cmake)
+
 # The sources are formatted as .clang-format says (tests/cmake/check_format.cmake); clang-format
 # is one of the packages `make` installs.
 find_program(ICEDEM_CLANG_FORMAT NAMES clang-format clang-format-14)

@@ -9,9 +9,9 @@
 #include <filesystem>
 #include <regex>
 
-#include "calibrate/calibration_config.h"
-#include "calibrate/calibration_result.h"
-#include "calibrate/dem_forward.h"
+#include "calibrate/dem/dem_forward.h"
+#include "calibrate/workflow/calibration_config.h"
+#include "calibrate/workflow/calibration_result.h"
 #include "tests/cli.h"
 
 namespace {

@@ -12,11 +12,11 @@
 #include <set>
 #include <thread>
 
-#include "calibrate/calibration_config.h"
-#include "calibrate/dem_forward.h"
-#include "calibrate/journal.h"
-#include "calibrate/scaling_method.h"
-#include "calibrate/validate.h"
+#include "calibrate/dem/dem_forward.h"
+#include "calibrate/dem/validate.h"
+#include "calibrate/solvers/scaling_method.h"
+#include "calibrate/workflow/calibration_config.h"
+#include "calibrate/workflow/journal.h"
 #include "dem/simulate.h"
 #include "io/config.h"
 

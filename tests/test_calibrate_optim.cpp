@@ -10,12 +10,12 @@
 #include <mutex>
 #include <stdexcept>
 
-#include "calibrate/calibration_config.h"
-#include "calibrate/calibration_result.h"
-#include "calibrate/fit.h"
-#include "calibrate/objective.h"
-#include "calibrate/parameters.h"
-#include "calibrate/scaling_method.h"
+#include "calibrate/problem/objective.h"
+#include "calibrate/problem/parameters.h"
+#include "calibrate/solvers/fit.h"
+#include "calibrate/solvers/scaling_method.h"
+#include "calibrate/workflow/calibration_config.h"
+#include "calibrate/workflow/calibration_result.h"
 
 namespace {
 

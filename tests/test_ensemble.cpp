@@ -1,7 +1,7 @@
-// Realization ensembles (calibrate/ensemble.h): the ensemble's mean and standard error are those
-// of its seeds' single runs, fresh seeds are other samples than the fit's, the noise-aware stop
-// rule (calibrate/noise.cpp) on a stand-in objective whose noise is known, difference steps kept
-// above the noise, and random packings built once per seed (dem/packing_cache.h).
+// Realization ensembles (calibrate/dem/ensemble.h): the ensemble's mean and standard error are
+// those of its seeds' single runs, fresh seeds are other samples than the fit's, the noise-aware
+// stop rule (calibrate/problem/noise.cpp) on a stand-in objective whose noise is known, difference
+// steps kept above the noise, and random packings built once per seed (dem/packing_cache.h).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -10,13 +10,13 @@
 #include <string>
 #include <vector>
 
-#include "calibrate/calibration_config.h"
-#include "calibrate/dem_forward.h"
-#include "calibrate/ensemble.h"
-#include "calibrate/fit.h"
-#include "calibrate/journal.h"
-#include "calibrate/objective.h"
-#include "calibrate/report_text.h"
+#include "calibrate/dem/dem_forward.h"
+#include "calibrate/dem/ensemble.h"
+#include "calibrate/problem/objective.h"
+#include "calibrate/problem/report_text.h"
+#include "calibrate/solvers/fit.h"
+#include "calibrate/workflow/calibration_config.h"
+#include "calibrate/workflow/journal.h"
 #include "dem/packing_cache.h"
 #include "dem/simulate.h"
 

@@ -1,4 +1,4 @@
-// Batch inversion (calibrate/invert.h): the pairs file reader, a round trip on an analytic
+// Batch inversion (calibrate/workflow/invert.h): the pairs file reader, a round trip on an analytic
 // stand-in (pairs made from known parameters come back), an infeasible pair, and a round trip
 // on the real DEM with a small fast scene.
 #include <gtest/gtest.h>
@@ -10,8 +10,8 @@
 #include <filesystem>
 #include <fstream>
 
-#include "calibrate/calibration_config.h"
-#include "calibrate/invert.h"
+#include "calibrate/workflow/calibration_config.h"
+#include "calibrate/workflow/invert.h"
 
 namespace {
 

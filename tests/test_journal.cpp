@@ -1,8 +1,8 @@
 // A calibration journal read back is checked as strictly as a file a user wrote
-// (calibrate/journal_check.h, io/table_file.h, io/file_seal.h): damaged journals of the kinds a
-// long calibration meets (a NaN bond strength, an infinite strength, a negative count, a point
-// outside the bounds, a torn row, an edited or cut file) are refused with the file, the row and
-// the column; a journal written before rows carried checksums, or before files were sealed, is
+// (calibrate/workflow/journal_check.h, io/table_file.h, io/file_seal.h): damaged journals of the
+// kinds a long calibration meets (a NaN bond strength, an infinite strength, a negative count, a
+// point outside the bounds, a torn row, an edited or cut file) are refused with the file, the row
+// and the column; a journal written before rows carried checksums, or before files were sealed, is
 // still read. (Tests that edit the file with the HDF5 library reseal it, so that the row checks
 // behind the seal are reached.)
 #include <gtest/gtest.h>
@@ -13,7 +13,7 @@
 #include <limits>
 #include <string>
 
-#include "calibrate/journal.h"
+#include "calibrate/workflow/journal.h"
 #include "io/file_seal.h"
 #include "io/table_file.h"
 

@@ -8,8 +8,8 @@
 #include <variant>
 #include <vector>
 
-#include "calibrate/calibration_config.h"
-#include "calibrate/modulus_fit.h"
+#include "calibrate/workflow/calibration_config.h"
+#include "calibrate/workflow/modulus_fit.h"
 #include "dem/critical_step.h"
 #include "dem/scenes/scene.h"
 #include "dem/simulate.h"

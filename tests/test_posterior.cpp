@@ -1,5 +1,5 @@
-// The posterior (calibrate/posterior.h) on a cheap stand-in forward with the structure of the
-// DEM's strengths (both proportional to sigma_n^b, the ratio growing with mu_b and alpha): the
+// The posterior (calibrate/solvers/posterior.h) on a cheap stand-in forward with the structure of
+// the DEM's strengths (both proportional to sigma_n^b, the ratio growing with mu_b and alpha): the
 // quadratic surrogate, the weighted quantiles and draws, a twin experiment with known noise
 // (the 95 % intervals must cover the truth in at least 90 % of 20 repeats), the ridge of three
 // free parameters, and a resume after an interruption that replays the same posterior.
@@ -8,8 +8,8 @@
 #include <cmath>
 #include <random>
 
-#include "calibrate/objective.h"
-#include "calibrate/posterior.h"
+#include "calibrate/problem/objective.h"
+#include "calibrate/solvers/posterior.h"
 
 namespace {
 

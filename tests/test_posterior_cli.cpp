@@ -9,8 +9,8 @@
 #include <filesystem>
 #include <fstream>
 
-#include "calibrate/calibration_config.h"
-#include "calibrate/calibration_posterior.h"
+#include "calibrate/workflow/calibration_config.h"
+#include "calibrate/workflow/calibration_posterior.h"
 #include "io/hdf5_file.h"
 #include "tests/cli.h"
 

@@ -1,4 +1,4 @@
-// Typed edits of the parsed scene files (calibrate/run_edit.h) against the `--set` strings that
+// Typed edits of the parsed scene files (calibrate/dem/run_edit.h) against the `--set` strings that
 // are printed for them: a calibration point, a replica's time step, a realization's seed, every
 // kind of validation variant and a fitted particle modulus each make exactly the configuration
 // that `icedem run <base> --set ...` reads, and the `reproduce` lines of a calibration's report,
@@ -9,12 +9,12 @@
 #include <string>
 #include <vector>
 
-#include "calibrate/calibration_config.h"
-#include "calibrate/calibration_result.h"
-#include "calibrate/dem_forward.h"
-#include "calibrate/ensemble.h"
-#include "calibrate/run_edit.h"
-#include "calibrate/validate.h"
+#include "calibrate/dem/dem_forward.h"
+#include "calibrate/dem/ensemble.h"
+#include "calibrate/dem/run_edit.h"
+#include "calibrate/dem/validate.h"
+#include "calibrate/workflow/calibration_config.h"
+#include "calibrate/workflow/calibration_result.h"
 #include "dem/simulate.h"
 #include "io/config.h"
 

@@ -7,7 +7,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "calibrate/calibration_config.h"
+#include "calibrate/workflow/calibration_config.h"
 #include "io/schema.h"
 #include "tests/cli.h"
 

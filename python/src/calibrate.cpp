@@ -10,11 +10,11 @@
 #include <optional>
 
 #include "bindings.h"
-#include "calibrate/calibration_config.h"
-#include "calibrate/calibration_result.h"
-#include "calibrate/invert.h"
-#include "calibrate/journal.h"
-#include "calibrate/validate.h"
+#include "calibrate/dem/validate.h"
+#include "calibrate/workflow/calibration_config.h"
+#include "calibrate/workflow/calibration_result.h"
+#include "calibrate/workflow/invert.h"
+#include "calibrate/workflow/journal.h"
 #include "config_source.h"
 #include "datasets/errors.h"
 #include "forward.h"

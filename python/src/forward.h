@@ -10,7 +10,7 @@
 #include <mutex>
 #include <stdexcept>
 
-#include "calibrate/objective.h"
+#include "calibrate/problem/objective.h"
 
 namespace pyice {
 
