@@ -3,7 +3,7 @@
 // [--posterior] [--out FILE.h5]`: bond parameters that reproduce target strengths, their
 // sensitivity and uncertainty (with --posterior their posterior,
 // calibrate/workflow/calibration_posterior.h), the journal and result in HDF5 (by default a file
-// named after the targets, default_result_stem()), and (with --validate) forward-validated errors.
+// named after the targets, cal::default_result_stem()), and (with --validate) forward-validated errors.
 // The work is calibrate/ (cal::calibrate, calibrate/workflow/calibration_result.h); this file maps
 // options and prints. Under mpirun the forward runs go to the ranks (apps/over_ranks.h).
 #include <algorithm>
@@ -18,9 +18,7 @@
 #include "apps/common.h"
 #include "apps/over_ranks.h"
 #include "calibrate/problem/report_text.h"
-#include "calibrate/workflow/calibration_config.h"
-#include "calibrate/workflow/calibration_result.h"
-#include "calibrate/workflow/modulus_fit.h"
+#include "calibrate/workflow/calibration_problem.h"
 #include "datasets/errors.h"
 #include "datasets/ice_targets.h"
 #include "io/json.h"
@@ -164,106 +162,26 @@ cal::CalibrationConfig resolve_config(const CalibrateArgs& a) {
   return c;
 }
 
-// The problem as every rank loads it (throws Exit: bad input).
-struct Problem {
-  cal::CalibrationConfig c;
-  std::optional<cal::DemForward> forward;
-  cal::Targets targets;
-  cal::ParameterSpace space;
-  std::optional<cal::ModulusFit> modulus;  // targets.modulus_GPa: the particle E fitted first
-};
-
-// An io::ConfigError from the files is bad input (apps/exit_codes.h).
-void load_problem(const CalibrateArgs& a, Problem& p) {
-  cal::CalibrationConfig& c = p.c;
-  c = resolve_config(a);
-  // The scene files are parsed once, as soon as something needs them: "auto" is resolved on
-  // their packings, after every scene override is in.
-  const auto forward = [&]() -> const cal::DemForward& {
-    if (!p.forward) p.forward.emplace(cal::make_forward(c));
-    return *p.forward;
+// The problem as every rank loads it (cal::load_problem; an io::ConfigError is bad input,
+// apps/exit_codes.h). Each run of an ensemble evaluation is printed as it ends, by rank 0 only:
+// under mpirun the ranks run them.
+cal::Problem load_problem(const CalibrateArgs& a) {
+  const bool speak = !a.quiet && parallel::launched_rank() <= 0;
+  auto say = [speak](const std::string& line) {
+    if (speak) std::fprintf(stderr, "calibrate: %s\n", line.c_str());
   };
-  if (c.fix == cal::Fix::Auto) cal::resolve_constraint(c, forward());
-  p.targets = cal::make_targets(c);
-  try {
-    p.targets.validate();
-  } catch (const std::invalid_argument&) {
-    throw Exit(kExitBadInput,
-               "calibrate: no targets: give a file with [targets], --target bohai-mean|bohai-max, "
-               "--sigma-c/--sigma-f/--ratio or --ice");
-  }
-  p.space = cal::make_space(c);
-  try {
-    p.space.validate();
-  } catch (const std::invalid_argument& e) {
-    throw io::ConfigError(c.file.empty() ? "calibration" : c.file, "parameters", e.what());
-  }
-  if (c.modulus_GPa > 0) {
-    // Every rank fits the same E (deterministic runs); rank 0 says so.
-    const bool speak = !a.quiet && parallel::launched_rank() <= 0;
-    p.modulus = cal::fit_particle_modulus(c, forward(), [&](const std::string& line) {
-      if (speak) std::fprintf(stderr, "calibrate: %s\n", line.c_str());
-    });
-    // The bases again, with the fitted E in c.set where `reproduce` prints it.
-    p.forward.emplace(cal::make_forward(c));
-  }
-  forward();
-  // Each run of an ensemble evaluation as it ends (rank 0 only: under mpirun the ranks run them).
-  if (!a.quiet && parallel::launched_rank() <= 0)
-    p.forward->set_run_progress(
-        [](const std::string& line) { std::fprintf(stderr, "calibrate: %s\n", line.c_str()); });
+  cal::Problem p = cal::load_problem(resolve_config(a), say);
+  if (speak) p.forward->set_run_progress(say);
+  return p;
 }
 
-// The default result file, named after what it holds, so that calibrations of other targets never
-// meet in one file and a repeated one resumes its own: calibration_<targets>[_<constraint>].h5,
-// e.g. calibration_bohai-mean.h5, calibration_sigma_c3_sigma_f1.2_mu_b0.h5. The targets are the
-// dataset and the values given explicitly; the constraint is left out when it is the default,
-// alpha = 1. Without the ".h5": the stem.
-std::string default_result_stem(const cal::CalibrationConfig& c) {
-  std::string name = "calibration";
-  if (!c.dataset.empty()) name += "_" + c.dataset;
-  if (c.sigma_c_MPa > 0) name += "_sigma_c" + cal::shown(c.sigma_c_MPa, "%g");
-  if (c.sigma_f_MPa > 0) name += "_sigma_f" + cal::shown(c.sigma_f_MPa, "%g");
-  if (c.ratio > 0) name += "_ratio" + cal::shown(c.ratio, "%g");
-  if (c.modulus_GPa > 0) name += "_modulus" + cal::shown(c.modulus_GPa, "%g");
-  if (c.fix == cal::Fix::None) return name + "_free";
-  if (c.fix == cal::Fix::Alpha && c.fix_value == 1.0) return name;
-  return name + "_" + cal::to_string(c.fix) + cal::shown(c.fix_value, "%g");
-}
-
-// Opens the journal: --out, or the default name. A default name that already holds another
-// problem (other run settings, bounds or weights for the same targets) is not an error: that
-// problem keeps its file, --restart included, and this one goes to the stem plus its
-// fingerprint, where a repeat finds it again.
-std::unique_ptr<cal::JournalFile> open_journal(const CalibrateArgs& a, const Problem& p,
+// The journal: --out, or the default name (cal::open_journal).
+std::unique_ptr<cal::JournalFile> open_journal(const CalibrateArgs& a, const cal::Problem& p,
                                                const cal::CalibrationLog& log) {
   const bool given = a.out_option && a.out_option->count() > 0;
   if (given && a.out.empty()) return nullptr;
-  const std::string problem = cal::problem_text(p.c, *p.forward);
-  const std::string fingerprint = cal::fingerprint_of(problem);
-  auto open = [&](const std::string& path, bool restart) {
-    return std::make_unique<cal::JournalFile>(
-        path, p.space, p.targets, fingerprint,
-        std::map<std::string, std::string>{{"problem", problem},
-                                           {"calibration_toml", cal::to_toml(p.c)}},
-        restart);
-  };
   try {
-    if (given) return open(a.out, a.restart);
-    const std::string stem = default_result_stem(p.c);
-    std::unique_ptr<cal::JournalFile> own;
-    try {
-      own = open(stem + ".h5", false);
-    } catch (const io::TableDamaged&) {
-      throw;  // a damaged journal of the default name is refused, not sidestepped
-    } catch (const io::TableMismatch&) {
-      const std::string path = stem + "_" + fingerprint.substr(0, 8) + ".h5";
-      log(stem + ".h5 holds another calibration problem; this one is kept in " + path);
-      return open(path, a.restart);
-    }
-    if (!a.restart) return own;
-    own.reset();
-    return open(stem + ".h5", true);
+    return cal::open_journal(p, {a.out, !given, a.restart, ""}, log);
   } catch (const io::TableMismatch& e) {
     throw Exit(kExitBadInput, std::string("calibrate: --out: ") + e.what());
   } catch (const io::OutputBusy& e) {
@@ -273,32 +191,17 @@ std::unique_ptr<cal::JournalFile> open_journal(const CalibrateArgs& a, const Pro
   }
 }
 
-// Everything after loading: journal, calibration (cal::calibrate), result file, output.
+// Everything after loading: journal, calibration and result file (cal::solve), output.
 // executor: where the forward runs go (empty: threads of this process).
-void solve(const CalibrateArgs& a, Problem& p, const cal::BatchExecutor& executor) {
+void solve(const CalibrateArgs& a, const cal::Problem& p, const cal::BatchExecutor& executor) {
   auto log = [&](const std::string& line) {
     if (!a.quiet) std::fprintf(stderr, "calibrate: %s\n", line.c_str());
   };
   const std::unique_ptr<cal::JournalFile> journal = open_journal(a, p, log);
   // An io::ConfigError is bad input (apps/exit_codes.h).
-  cal::CalibrationResult result =
-      cal::calibrate(p.c, *p.forward, journal.get(), a.validate, log, executor);
-  if (p.modulus) {
-    cal::add_modulus_verdict(*p.modulus, result.outcome);
-    result.modulus = p.modulus;
-  }
-  // The posterior around the fit (the ridge over the whole box when there is none).
-  if (a.posterior)
-    result.posterior =
-        cal::run_posterior(p.c, *p.forward, result.outcome, journal.get(), log, executor);
+  const cal::CalibrationResult result =
+      cal::solve(p, journal.get(), {a.validate, a.posterior}, log, executor);
   const cal::CalibrationOutcome& r = result.outcome;
-  if (journal) {
-    try {
-      cal::write_result(*journal, result);
-    } catch (const std::exception& e) {
-      throw Exit(kExitFailure, std::string("calibrate: ") + e.what());
-    }
-  }
   if (a.json) std::printf("%s\n", cal::result_json(result).str().c_str());
   if (r.status == cal::Verdict::NotIdentifiable && !result.posterior)
     throw Exit(kExitBadInput, "calibrate: " + r.fit.identifiability);
@@ -324,20 +227,18 @@ void calibrate_command(const CalibrateArgs& a) {
       if (parallel::launched_rank() == 0) print_config(a);
       return;
     }
-    Problem p;
+    std::optional<cal::Problem> p;
     run_over_ranks(
         "calibrate", a.ranks, a.quiet,
         [&]() -> const cal::DemForward& {
-          load_problem(a, p);
-          return *p.forward;
+          p.emplace(load_problem(a));
+          return *p->forward;
         },
-        [&](const cal::BatchExecutor& executor) { solve(a, p, executor); });
+        [&](const cal::BatchExecutor& executor) { solve(a, *p, executor); });
     return;
   }
   if (a.print_config) return print_config(a);
-  Problem p;
-  load_problem(a, p);
-  solve(a, p, {});
+  solve(a, load_problem(a), {});
 }
 
 }  // namespace

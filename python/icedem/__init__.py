@@ -230,10 +230,13 @@ def calibrate(config: Optional[Config] = None, *, target: Optional[str] = None,
               settings: Optional[Mapping[str, Any]] = None,
               forward: Optional[Union[Forward, BatchForward]] = None, batch: bool = False,
               out: Optional[Union[str, "os.PathLike[str]"]] = None, restart: bool = False,
-              validate: bool = False, log: Optional[Callable[[str], None]] = None,
+              validate: bool = False, posterior: bool = False,
+              realizations: Optional[int] = None, spheres_across: Optional[float] = None,
+              modulus: Optional[float] = None, log: Optional[Callable[[str], None]] = None,
               check: bool = True) -> CalibrationResult:
     """Bond parameters (sigma_n^b, alpha, mu_b) that reproduce target strengths, as
-    ``icedem calibrate``: cal::run_calibration with the same methods, journal and resume.
+    ``icedem calibrate``: the same calls (cal::load_problem, cal::open_journal, cal::solve), so
+    the same methods, journal, resume, result record and errors.
 
     config: a calibration file (``examples/calibrate.toml``), TOML text, a dict of sections, or
         None for the defaults. The keywords go on top of it as the CLI's options do on top of
@@ -254,7 +257,11 @@ def calibrate(config: Optional[Config] = None, *, target: Optional[str] = None,
     out: journal and result file (HDF5), resumed when it holds the same problem (restart
         discards it); None: no file (the CLI's default names a file after the targets).
     validate: forward-validate the fit (fresh DEM runs, the file's [validate]), into
-        ``result.validation``.
+        ``result.validation`` (for an ensemble also ``result.fresh_seeds``), as ``--validate``.
+    posterior: the posterior around the fit, into ``result.posterior``, as ``--posterior``.
+    realizations: random-packing samples per point (``--realizations``); spheres_across: the
+        scenes' resolution h / D (``--spheres-across``); modulus: a target Young's modulus of
+        the ice [GPa], fitted first through the particle E (``--modulus-GPa``).
     log: called with each progress line (the CLI's stderr lines).
     check: raise :class:`NotReached` (exit status 4) when the targets are not reached; with
         check=False the result says so in ``feasible`` and ``status``.
@@ -274,16 +281,18 @@ def calibrate(config: Optional[Config] = None, *, target: Optional[str] = None,
                    ("targets.ratio", ratio), ("method.name", method), ("method.start", start),
                    ("method.max_evaluations", max_evaluations),
                    ("method.rel_tolerance", tolerance), ("targets.scatter", scatter),
-                   ("method.threads", threads), ("method.sensitivity", sensitivity)):
+                   ("method.threads", threads), ("method.sensitivity", sensitivity),
+                   ("targets.modulus_GPa", modulus), ("scenes.realizations", realizations),
+                   ("scenes.spheres_across", spheres_across)):
         if v is not None:
-            s[key] = float(v) if key.startswith("targets.") else v
+            s[key] = float(v) if key.startswith("targets.") or key == "scenes.spheres_across" else v
     if replicas is not None:
         s["scenes.replica_dt_fractions"] = [float(x) for x in replicas]
     _constraint(constraint, s)
     _scene_settings(s, compression, bending, set, section)
     s.update(settings or {})
     r = CalibrationResult(_core.calibrate(config, s, forward, batch, os.fspath(out) if out else "",
-                                          restart, validate, log))
+                                          restart, validate, posterior, log))
     r["history"] = Record(r["history"])
     if check and not r.feasible:
         raise NotReached(f"calibrate: targets not reached ({r.status}): {r.reason}", r)

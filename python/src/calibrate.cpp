@@ -12,6 +12,7 @@
 #include "bindings.h"
 #include "calibrate/dem/validate.h"
 #include "calibrate/workflow/calibration_config.h"
+#include "calibrate/workflow/calibration_problem.h"
 #include "calibrate/workflow/calibration_result.h"
 #include "calibrate/workflow/invert.h"
 #include "calibrate/workflow/journal.h"
@@ -26,17 +27,10 @@ namespace pyice {
 namespace {
 
 // The calibration file (path, text, dict or None for the defaults) with settings, a dict of
-// dotted keys ("method.name": "bobyqa"), on top. Bad input: Failure(kBadInput) with the CLI's
-// message, which prefix ("invert: ", "validate: "; calibrate has none) begins.
-// A calibration and its forward model, built while loading when constraint "auto" needs the
-// scenes' packings (each scene file is parsed once).
-struct Loaded {
-  cal::CalibrationConfig c;
-  std::optional<cal::DemForward> forward;
-};
-
-Loaded load_calibration(const py::handle& config, const py::dict& settings,
-                        const std::string& prefix) {
+// dotted keys ("method.name": "bobyqa"), on top, validated. Bad input: Failure(kBadInput) with
+// the CLI's message, which prefix ("invert: ", "validate: "; calibrate has none) begins.
+cal::CalibrationConfig read_calibration(const py::handle& config, const py::dict& settings,
+                                        const std::string& prefix) {
   try {
     Source s = read_source(config);
     std::vector<std::string> extra_set;  // "scenes.set+": appended to the file's, as --set
@@ -55,15 +49,31 @@ Loaded load_calibration(const py::handle& config, const py::dict& settings,
     c.file = s.file.empty() ? "calibration" : s.file;
     c.validate();
     c.file = file;
-    Loaded out{c, std::nullopt};
-    if (c.fix == cal::Fix::Auto) {
-      out.forward.emplace(cal::make_forward(c));
+    return c;
+  } catch (const io::ConfigError& e) {
+    throw Failure(kBadInput, prefix + e.what());
+  } catch (const datasets::DatasetError& e) {
+    throw Failure(kBadInput, prefix + e.what());
+  }
+}
+
+// A calibration and its forward model, built while loading when constraint "auto" needs the
+// scenes' packings (each scene file is parsed once).
+struct Loaded {
+  cal::CalibrationConfig c;
+  std::optional<cal::DemForward> forward;
+};
+
+Loaded load_calibration(const py::handle& config, const py::dict& settings,
+                        const std::string& prefix) {
+  Loaded out{read_calibration(config, settings, prefix), std::nullopt};
+  try {
+    if (out.c.fix == cal::Fix::Auto) {
+      out.forward.emplace(cal::make_forward(out.c));
       cal::resolve_constraint(out.c, *out.forward);
     }
     return out;
   } catch (const io::ConfigError& e) {
-    throw Failure(kBadInput, prefix + e.what());
-  } catch (const datasets::DatasetError& e) {
     throw Failure(kBadInput, prefix + e.what());
   }
 }
@@ -77,41 +87,12 @@ cal::DemForward dem_forward(const Loaded& l, const std::string& prefix) {
   }
 }
 
-py::array_t<double> matrix(const Eigen::MatrixXd& m) {
-  py::array_t<double> a({static_cast<py::ssize_t>(m.rows()), static_cast<py::ssize_t>(m.cols())});
-  auto v = a.mutable_unchecked<2>();
-  for (int i = 0; i < m.rows(); ++i)
-    for (int k = 0; k < m.cols(); ++k) v(i, k) = m(i, k);
-  return a;
-}
-
-py::dict strengths(const cal::Strengths& s) {
-  py::dict d;
-  d["sigma_c_MPa"] = s.sigma_c_MPa;
-  d["sigma_f_MPa"] = s.sigma_f_MPa;
-  d["ratio"] = s.sigma_c_MPa / s.sigma_f_MPa;
-  return d;
-}
-
 py::dict targets_dict(const cal::CalibrationConfig& c, const cal::Targets& t) {
   py::dict d;
   if (!c.dataset.empty()) d["dataset"] = c.dataset;
   if (t.sigma_c_MPa) d["sigma_c_MPa"] = *t.sigma_c_MPa;
   if (t.sigma_f_MPa) d["sigma_f_MPa"] = *t.sigma_f_MPa;
   if (t.ratio) d["ratio"] = *t.ratio;
-  return d;
-}
-
-// Relative error of each target, and of the ratio two strength targets imply (the CLI's
-// relative_error; the library's outcome has the weighted residuals only).
-py::dict relative_errors(const cal::Targets& t, const cal::Strengths& s) {
-  py::dict d;
-  if (t.sigma_c_MPa) d["sigma_c"] = s.sigma_c_MPa / *t.sigma_c_MPa - 1;
-  if (t.sigma_f_MPa) d["sigma_f"] = s.sigma_f_MPa / *t.sigma_f_MPa - 1;
-  const double tr = t.ratio                            ? *t.ratio
-                    : (t.sigma_c_MPa && t.sigma_f_MPa) ? *t.sigma_c_MPa / *t.sigma_f_MPa
-                                                       : cal::kNaN;
-  if (std::isfinite(tr)) d["ratio"] = s.sigma_c_MPa / s.sigma_f_MPa / tr - 1;
   return d;
 }
 
@@ -190,95 +171,6 @@ py::dict validation(const cal::ValidationReport& rep) {
   return d;
 }
 
-// The calibration file of a result: every key, scene paths absolute, and [fitted].
-std::string fitted_toml(cal::CalibrationConfig c, const cal::Point& p) {
-  c.compression = std::filesystem::absolute(cal::compression_path(c)).string();
-  c.bending = std::filesystem::absolute(cal::bending_path(c)).string();
-  c.fitted_sigma_n = p.sigma_n_MPa;
-  c.fitted_alpha = p.alpha();
-  c.fitted_mu_b = p.mu_b;
-  return cal::to_toml(c);
-}
-
-py::dict outcome_dict(const cal::CalibrationConfig& c, const cal::Targets& targets,
-                      const cal::CalibrationOutcome& r, bool custom_forward) {
-  py::dict j;
-  j["feasible"] = r.feasible;
-  j["status"] = cal::to_string(r.status);
-  j["reason"] = r.reason;
-  j["converged"] = r.fit.converged;
-  j["reachable"] = r.reachable;
-  j["identifiable"] = r.identifiable;
-  j["targets"] = targets_dict(c, targets);
-  py::dict k;
-  k["fix"] = cal::to_string(c.fix);
-  if (c.fix != cal::Fix::None) k["value"] = c.fix_value;
-  j["constraint"] = k;
-  j["method"] = cal::to_string(c.method);
-  j["start"] =
-      c.method == cal::Method::Scaling ? std::string("paper+scaling") : cal::to_string(c.start);
-  j["free"] = r.fit.free_names;
-  const bool fitted = !r.fit.parameters.empty();
-  j["parameters"] = fitted ? point_dict(r.fit.point) : py::dict();
-  j["achieved"] = fitted ? strengths(r.fit.strengths) : py::dict();
-  j["relative_error"] = fitted ? relative_errors(targets, r.fit.strengths) : py::dict();
-  if (fitted && r.step) {
-    const cal::ShapeStep& s = *r.step;
-    py::dict st, below, above;
-    below[py::str(s.parameter)] = s.below_t, below["value"] = s.below_value;
-    below["sigma_n_MPa"] = s.below_sigma_n;
-    above[py::str(s.parameter)] = s.above_t, above["value"] = s.above_value;
-    above["sigma_n_MPa"] = s.above_sigma_n;
-    st["parameter"] = s.parameter, st["quantity"] = s.quantity, st["target"] = s.target;
-    st["below"] = below, st["above"] = above;
-    j["step"] = st;
-  }
-  if (fitted && !r.feasible) {
-    py::dict n;
-    n["parameters"] = point_dict(r.fit.point);
-    n["achieved"] = strengths(r.fit.strengths);
-    j["nearest_reachable"] = n;
-  }
-  j["evaluations"] = r.evaluations;
-  j["start_evaluations"] = r.start_evaluations;
-  j["search_evaluations"] = r.search_evaluations;
-  j["sensitivity_evaluations"] = r.sensitivity_evaluations;
-  j["reused_evaluations"] = r.reused;
-  j["evaluations_to_tolerance"] = r.evaluations_to_tolerance;
-  j["wall_s"] = r.wall_s;
-  j["wall_to_tolerance_s"] = r.wall_to_tolerance;
-  j["total_wall_s"] = r.total_wall_s;
-  j["first_guess"] = point_dict(r.first_guess);
-  if (r.fit.jacobian.size() > 0) {
-    py::dict s;
-    s["free"] = r.fit.free_names;
-    s["residuals"] = r.fit.residual_names;
-    s["jacobian_unit"] = matrix(r.fit.jacobian);
-    s["jacobian_physical"] = matrix(r.fit.jacobian_physical);
-    s["singular_values"] =
-        py::array_t<double>(r.fit.singular_values.size(), r.fit.singular_values.data());
-    s["condition_number"] = r.fit.condition_number;
-    j["sensitivity"] = s;
-    py::dict u, sig;
-    for (size_t i = 0; i < r.fit.free_names.size() && i < r.fit.parameter_sigma.size(); ++i)
-      sig[py::str(r.fit.free_names[i])] = r.fit.parameter_sigma[i];
-    u["scatter"] = c.scatter;
-    u["parameter_sigma"] = sig;
-    j["uncertainty"] = u;
-  }
-  j["identifiability"] = r.fit.identifiability;
-  // `icedem run` overrides reproduce a DEM point; a user's forward has none.
-  j["run_overrides"] = custom_forward ? std::vector<std::string>{} : r.run_overrides;
-  if (!c.replica_dt_fractions.empty()) j["replica_dt_fractions"] = c.replica_dt_fractions;
-  if (!custom_forward) {
-    j["compression_config"] = cal::compression_path(c);
-    j["bending_config"] = cal::bending_path(c);
-  }
-  j["history"] = history(r.history);
-  j["result_toml"] = fitted ? fitted_toml(c, r.fit.point) : std::string();
-  return j;
-}
-
 // Runs work() interruptibly, then raises what the Python forward raised, if it did.
 template <class F>
 auto run_stoppable(F&& work, StopState& state) {
@@ -296,87 +188,80 @@ auto run_stoppable(F&& work, StopState& state) {
   return std::move(*result);
 }
 
-py::dict calibrate(const py::object& config, const py::dict& settings, const py::object& forward,
-                   bool batch, const std::string& out, bool restart, bool validate,
-                   const py::object& log) {
-  const Loaded loaded = load_calibration(config, settings, "");
-  const cal::CalibrationConfig& c = loaded.c;
-  const cal::Targets targets = cal::make_targets(c);
+// The result as `icedem calibrate --json` prints it (the same cal::result_json), plus what only
+// Python gets: every point visited as columns, and the calibration file of the fit. A user's
+// forward has no DEM scenes: no run overrides, no scene files.
+py::dict result_dict(const cal::CalibrationResult& r, bool custom_forward) {
+  py::dict d = py::module_::import("json").attr("loads")(cal::result_json(r).str());
+  if (d.contains("sensitivity")) {
+    // The matrices as NumPy arrays (JSON's null, a value not measured, as NaN).
+    py::dict s = d["sensitivity"];
+    const py::object array = py::module_::import("numpy").attr("array");
+    for (const char* key : {"jacobian_unit", "jacobian_physical", "singular_values"})
+      if (s.contains(key)) s[key] = array(s[key], py::arg("dtype") = "float64");
+  }
+  d["history"] = history(r.outcome.history);
+  d["result_toml"] = r.outcome.fit.parameters.empty() ? std::string() : cal::result_toml(r);
+  if (custom_forward) {
+    d["run_overrides"] = py::list();
+    for (const char* key : {"compression_config", "bending_config"})
+      if (d.contains(key)) PyDict_DelItemString(d.ptr(), key);
+  }
+  return d;
+}
+
+// The journal of `out` ("" = none), as the CLI's --out opens it; its errors as the CLI's.
+std::unique_ptr<cal::JournalFile> journal_of(const cal::Problem& p, const std::string& out,
+                                             bool restart, const py::object& forward) {
+  if (out.empty()) return nullptr;
+  // A user's forward is another problem than the DEM's on the same bases.
+  const std::string tag = forward.is_none() ? "" : "python " + std::string(py::repr(forward));
   try {
-    targets.validate();
-  } catch (const std::invalid_argument&) {
-    throw Failure(kBadInput,
-                  "calibrate: no targets: give a file with [targets], --target "
-                  "bohai-mean|bohai-max, --sigma-c/--sigma-f/--ratio or --ice");
+    return cal::open_journal(p, {out, false, restart, tag});
+  } catch (const io::TableMismatch& e) {
+    throw Failure(kBadInput, std::string("calibrate: --out: ") + e.what());
+  } catch (const io::OutputBusy& e) {
+    throw Failure(kBadInput, std::string("calibrate: --out ") + e.what());
   }
-  const cal::ParameterSpace space = cal::make_space(c);
-  const cal::DemForward dem = dem_forward(loaded, "");
-  const bool custom = !forward.is_none();
+}
 
-  StopState state;
-  cal::BatchExecutor executor;
-  if (custom && batch)
-    executor = python_batch_executor(forward, state);
-  else
-    executor = stoppable_executor(custom ? python_forward(forward, state) : dem.forward(), state);
-
-  std::unique_ptr<cal::JournalFile> journal;
-  if (!out.empty()) {
-    // A user's forward is another problem than the DEM's on the same bases.
-    const std::string problem =
-        cal::problem_text(c, dem) +
-        (custom ? "\nforward = python " + std::string(py::repr(forward)) : std::string());
-    try {
-      journal = std::make_unique<cal::JournalFile>(
-          out, space, targets, cal::fingerprint_of(problem),
-          std::map<std::string, std::string>{{"problem", problem},
-                                             {"calibration_toml", cal::to_toml(c)}},
-          restart);
-    } catch (const io::TableMismatch& e) {
-      throw Failure(kBadInput, std::string("calibrate: --out: ") + e.what());
-    }
-  }
+// cal::load_problem, cal::open_journal and cal::solve: the CLI's calls, with the forward runs on
+// this process's threads (the DEM, or a Python callable) and Ctrl-C stopping them.
+py::dict calibrate(const py::object& config, const py::dict& settings, const py::object& forward,
+                   bool batch, const std::string& out, bool restart, bool validate, bool posterior,
+                   const py::object& log) {
   cal::CalibrationLog line;
   if (!log.is_none())
     line = [&log](const std::string& s) {
       py::gil_scoped_acquire gil;
       log(s);
     };
-
-  cal::CalibrationOutcome r;
+  cal::Problem p;
   try {
-    r = run_stoppable([&] { return cal::run_calibration(c, dem, journal.get(), line, executor); },
-                      state);
+    p = cal::load_problem(read_calibration(config, settings, ""), line);
   } catch (const io::ConfigError& e) {
     throw Failure(kBadInput, e.what());
   }
-  py::dict d = outcome_dict(c, targets, r, custom);
-  if (validate && !custom && r.fit.strengths.ok && !r.fit.parameters.empty()) {
-    const auto cases = cal::validation_cases(cal::validation_options(c), dem, r.fit.point);
-    const auto rep = run_interruptible(
+  const bool custom = !forward.is_none();
+  StopState state;
+  const cal::Forward own = custom ? python_forward(forward, state) : cal::Forward();
+  const cal::BatchExecutor executor =
+      custom && batch ? python_batch_executor(forward, state)
+                      : stoppable_executor(custom ? own : p.forward->forward(), state);
+  const std::unique_ptr<cal::JournalFile> journal = journal_of(p, out, restart, forward);
+  try {
+    const cal::CalibrationResult r = run_stoppable(
         [&] {
-          return cal::run_validation(dem, r.fit.point, targets, cases, {},
-                                     cal::baseline_row(r.fit.strengths, targets));
+          return cal::solve(p, journal.get(), {validate, posterior}, line, executor,
+                            custom ? &own : nullptr);
         },
-        state.stop);
-    d["validation"] = validation(rep);
+        state);
+    py::dict d = result_dict(r, custom);
+    if (journal) d["out"] = journal->path();
+    return d;
+  } catch (const io::ConfigError& e) {
+    throw Failure(kBadInput, e.what());
   }
-  if (journal) {
-    d["out"] = journal->path();
-    cal::ResultRecord rec;
-    rec.attributes = {{"feasible", r.feasible ? "true" : "false"},
-                      {"status", cal::to_string(r.status)},
-                      {"method", cal::to_string(c.method)}};
-    rec.texts = {{"result_toml", d["result_toml"].cast<std::string>()},
-                 {"identifiability", r.fit.identifiability}};
-    if (!r.fit.parameters.empty()) {
-      const cal::Point& p = r.fit.point;
-      rec.arrays["point"] = {{p.sigma_n_MPa, p.sigma_s_MPa, p.mu_b}, {}};
-      rec.arrays["residuals"] = {r.fit.residuals, {}};
-    }
-    journal->finish(rec);
-  }
-  return d;
 }
 
 // ---- invert ----------------------------------------------------------------------------------
@@ -558,8 +443,9 @@ py::dict validate(const py::object& fitted, const py::dict& settings, bool fresh
 
 void bind_calibrate(py::module_& m) {
   m.def("calibrate", &calibrate, py::arg("config"), py::arg("settings"), py::arg("forward"),
-        py::arg("batch"), py::arg("out"), py::arg("restart"), py::arg("validate"), py::arg("log"),
-        "cal::run_calibration (see icedem.calibrate).");
+        py::arg("batch"), py::arg("out"), py::arg("restart"), py::arg("validate"),
+        py::arg("posterior"), py::arg("log"),
+        "cal::load_problem, cal::open_journal and cal::solve (see icedem.calibrate).");
   m.def("invert", &invert, py::arg("pairs"), py::arg("config"), py::arg("settings"),
         py::arg("options"), py::arg("forward"), py::arg("batch"), py::arg("log"),
         "cal::invert (see icedem.invert).");

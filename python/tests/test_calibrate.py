@@ -2,13 +2,14 @@
 scaling law's form: strengths proportional to sigma_n^b, their ratio a function of mu_b), the
 DEM calibration against `icedem calibrate --json`, and the CLI's bad-input messages."""
 
+import json
 import threading
 import time
 
 import pytest
 
 import icedem
-from conftest import SMALL_BOTH, assert_same_as_cli, cli, cli_message
+from conftest import SMALL_BOTH, assert_same_as_cli, cli, cli_message, same_as_json
 
 
 def law(p):
@@ -101,6 +102,35 @@ def test_the_dem_calibration_equals_the_cli_json():
     assert str(e.value) == cli_message(err)
     assert_same_as_cli(e.value.result, out,
                        skip=("wall_s", "total_wall_s", "wall_to_tolerance_s"))
+
+
+def test_a_python_calibration_writes_the_journal_the_cli_resumes(tmp_path):
+    # One problem, one journal: the CLI on the same problem finds every point Python ran and
+    # prints the result Python returned, the posterior included.
+    out = tmp_path / "cal.h5"
+    posterior = {"posterior.design_points": 6, "posterior.iterations": 1}
+    r = icedem.calibrate(sigma_c=3.1, sigma_f=1.25, max_evaluations=3, sensitivity=False,
+                         set=SMALL_BOTH, out=out, posterior=True, settings=posterior,
+                         threads=1, check=False)
+    assert r.posterior["samples"] > 0
+    args = ["--sigma-c", "3.1", "--sigma-f", "1.25", "--max-evaluations", "3",
+            "--no-sensitivity", "--posterior", "--threads", "1"]
+    for s in SMALL_BOTH:
+        args += ["--set", s]
+    calibration = tmp_path / "posterior.toml"
+    calibration.write_text("[posterior]\ndesign_points = 6\niterations = 1\n")
+    code, stdout, err = cli("calibrate", calibration, *args, "--json", "--quiet", "--out", out)
+    assert code in (0, 4), err
+    # A resumed calibration counts the journal's points as reused, not as evaluations made.
+    counts = ("evaluations", "reused_evaluations", "start_evaluations", "search_evaluations",
+              "evaluations_to_tolerance")
+    expected = assert_same_as_cli(r, stdout, skip=("wall_s", "total_wall_s",
+                                                   "wall_to_tolerance_s", "out", "posterior",
+                                                   *counts))
+    assert expected["reused_evaluations"] == r.evaluations and expected["evaluations"] == 0
+    for key in ("free", "mean", "sd", "ci95", "samples", "forward_evaluations"):
+        assert same_as_json(r.posterior[key], expected["posterior"][key]), key
+    assert expected["posterior"]["forward_runs"] == 0  # every posterior run came from Python's
 
 
 def test_bad_calibration_input_raises_with_the_cli_message(tmp_path):

@@ -1,0 +1,104 @@
+#include "calibrate/workflow/calibration_problem.h"
+
+#include <map>
+#include <stdexcept>
+
+#include "calibrate/problem/report_text.h"
+#include "io/schema.h"
+#include "io/table_file.h"
+
+namespace cal {
+
+Problem load_problem(CalibrationConfig c, const CalibrationLog& log) {
+  Problem p;
+  // The scene files are parsed once, as soon as something needs them: "auto" is resolved on
+  // their packings, after every scene override is in.
+  const auto forward = [&]() -> const DemForward& {
+    if (!p.forward) p.forward.emplace(make_forward(p.c));
+    return *p.forward;
+  };
+  p.c = std::move(c);
+  if (p.c.fix == Fix::Auto) resolve_constraint(p.c, forward());
+  p.targets = make_targets(p.c);
+  try {
+    p.targets.validate();
+  } catch (const std::invalid_argument&) {
+    throw io::ConfigError("", "",
+                          "calibrate: no targets: give a file with [targets], --target "
+                          "bohai-mean|bohai-max, --sigma-c/--sigma-f/--ratio or --ice");
+  }
+  p.space = make_space(p.c);
+  try {
+    p.space.validate();
+  } catch (const std::invalid_argument& e) {
+    throw io::ConfigError(p.c.file.empty() ? "calibration" : p.c.file, "parameters", e.what());
+  }
+  if (p.c.modulus_GPa > 0) {
+    p.modulus = fit_particle_modulus(p.c, forward(), log);
+    // The bases again, with the fitted E in c.set where `reproduce` prints it.
+    p.forward.emplace(make_forward(p.c));
+  }
+  forward();
+  return p;
+}
+
+std::string default_result_stem(const CalibrationConfig& c) {
+  std::string name = "calibration";
+  if (!c.dataset.empty()) name += "_" + c.dataset;
+  if (c.sigma_c_MPa > 0) name += "_sigma_c" + shown(c.sigma_c_MPa, "%g");
+  if (c.sigma_f_MPa > 0) name += "_sigma_f" + shown(c.sigma_f_MPa, "%g");
+  if (c.ratio > 0) name += "_ratio" + shown(c.ratio, "%g");
+  if (c.modulus_GPa > 0) name += "_modulus" + shown(c.modulus_GPa, "%g");
+  if (c.fix == Fix::None) return name + "_free";
+  // The default constraint, alpha = 1, is left out of the name.
+  if (c.fix == Fix::Alpha && c.fix_value == 1.0) return name;
+  return name + "_" + to_string(c.fix) + shown(c.fix_value, "%g");
+}
+
+std::unique_ptr<JournalFile> open_journal(const Problem& p, const JournalRequest& r,
+                                          const CalibrationLog& log) {
+  std::string problem = problem_text(p.c, *p.forward);
+  if (!r.forward_tag.empty()) problem += "\nforward = " + r.forward_tag;
+  const std::string fingerprint = fingerprint_of(problem);
+  auto open = [&](const std::string& path, bool restart) {
+    return std::make_unique<JournalFile>(
+        path, p.space, p.targets, fingerprint,
+        std::map<std::string, std::string>{{"problem", problem},
+                                           {"calibration_toml", to_toml(p.c)}},
+        restart);
+  };
+  if (!r.by_default) return open(r.path, r.restart);
+  const std::string stem = default_result_stem(p.c);
+  std::unique_ptr<JournalFile> own;
+  try {
+    own = open(stem + ".h5", false);
+  } catch (const io::TableDamaged&) {
+    throw;  // a damaged journal of the default name is refused, not sidestepped
+  } catch (const io::TableMismatch&) {
+    const std::string path = stem + "_" + fingerprint.substr(0, 8) + ".h5";
+    if (log) log(stem + ".h5 holds another calibration problem; this one is kept in " + path);
+    return open(path, r.restart);
+  }
+  if (!r.restart) return own;
+  own.reset();
+  return open(stem + ".h5", true);
+}
+
+CalibrationResult solve(const Problem& p, JournalFile* journal, const SolveOptions& o,
+                        const CalibrationLog& log, const BatchExecutor& executor,
+                        const Forward* forward) {
+  CalibrationResult result = forward
+                                 ? calibrate(p.c, *forward, journal, log, executor)
+                                 : calibrate(p.c, *p.forward, journal, o.validate, log, executor);
+  if (p.modulus) {
+    add_modulus_verdict(*p.modulus, result.outcome);
+    result.modulus = p.modulus;
+  }
+  // The posterior around the fit (the ridge over the whole box when there is none).
+  if (o.posterior && !forward)
+    result.posterior = run_posterior(p.c, *p.forward, result.outcome, journal, log, executor);
+  if (journal) write_result(*journal, result);
+  return result;
+}
+
+}  // namespace cal
