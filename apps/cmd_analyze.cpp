@@ -14,16 +14,16 @@ namespace app {
 
 namespace {
 
-namespace paper = cal::paper;
+namespace paper = study::paper;
 
 struct AnalyzeArgs {
   std::string file;
   bool json = false;
 };
 
-std::string ratio_array(const std::vector<cal::RatioStats>& v) {
+std::string ratio_array(const std::vector<study::RatioStats>& v) {
   std::vector<io::Json> out;
-  for (const cal::RatioStats& r : v) {
+  for (const study::RatioStats& r : v) {
     io::Json j;
     j.add("mu_b", r.mu_b).add("n", static_cast<long long>(r.n)).add("min", r.min);
     j.add("max", r.max).add("mean", r.mean);
@@ -32,9 +32,9 @@ std::string ratio_array(const std::vector<cal::RatioStats>& v) {
   return io::Json::array(out);
 }
 
-std::string per_mu_array(const std::vector<cal::MuFit>& v) {
+std::string per_mu_array(const std::vector<study::MuFit>& v) {
   std::vector<io::Json> out;
-  for (const cal::MuFit& m : v) {
+  for (const study::MuFit& m : v) {
     io::Json j;
     j.add("mu_b", m.mu_b).add("slope", m.fit.slope).add("r2", m.fit.r2);
     j.add("n", static_cast<long long>(m.fit.n));
@@ -60,11 +60,11 @@ std::string join_values(const std::vector<double>& v) {
   return s;
 }
 
-double mean_of(const cal::RatioStats* r) {
-  return r ? r->mean : cal::kUnset;
+double mean_of(const study::RatioStats* r) {
+  return r ? r->mean : study::kUnset;
 }
 
-void print_json(const cal::Analysis& a, const std::string& file, long long expected) {
+void print_json(const study::Analysis& a, const std::string& file, long long expected) {
   io::Json j, e12, e13, e14;
   e12.add("slope", a.eq12.slope).add("intercept", a.eq12.intercept).add("r2", a.eq12.r2);
   e13.add("slope", a.eq13.slope).add("intercept", a.eq13.intercept).add("r2", a.eq13.r2);
@@ -84,19 +84,19 @@ void print_json(const cal::Analysis& a, const std::string& file, long long expec
   j.raw("eq14_per_mu", per_mu_array(a.eq14_per_mu));
   j.raw("ratio_grid", ratio_array(a.ratio_grid));
   j.raw("ratio_diagonal", ratio_array(a.ratio_diagonal));
-  const cal::RatioStats* mu0 = cal::at_mu(a.ratio_grid, 0.0);
+  const study::RatioStats* mu0 = study::at_mu(a.ratio_grid, 0.0);
   io::Json r0;
-  r0.add("min", mu0 ? mu0->min : cal::kUnset).add("max", mu0 ? mu0->max : cal::kUnset);
+  r0.add("min", mu0 ? mu0->min : study::kUnset).add("max", mu0 ? mu0->max : study::kUnset);
   r0.add("paper_min", paper::kRatioMinMu0).add("paper_max", paper::kRatioMaxMu0);
   j.add("ratio_mu0", r0);
   io::Json d2, d3;
-  d2.add("mean", mean_of(cal::at_mu(a.ratio_diagonal, 0.2)))
+  d2.add("mean", mean_of(study::at_mu(a.ratio_diagonal, 0.2)))
       .add("paper", paper::kDiagonalRatioMu02);
-  d3.add("mean", mean_of(cal::at_mu(a.ratio_diagonal, 0.3)))
+  d3.add("mean", mean_of(study::at_mu(a.ratio_diagonal, 0.3)))
       .add("paper", paper::kDiagonalRatioMu03);
   j.add("diagonal_mu0.2", d2).add("diagonal_mu0.3", d3);
   std::vector<io::Json> sc;
-  for (const cal::ScalingCheck& c : a.scaling) {
+  for (const study::ScalingCheck& c : a.scaling) {
     io::Json s, w;
     w.add("alpha", c.worst.alpha).add("mu_b", c.worst.mu_b).add("others", c.worst.others);
     w.add("sigma_n_MPa", c.worst.sigma_n).add("sigma_over_sigma_n", c.worst.normalised);
@@ -113,7 +113,7 @@ void print_json(const cal::Analysis& a, const std::string& file, long long expec
   std::printf("%s\n", j.str().c_str());
 }
 
-void print_text(const cal::Analysis& a, const std::string& file, const std::string& name,
+void print_text(const study::Analysis& a, const std::string& file, const std::string& name,
                 long long expected) {
   std::printf("analysis of %s (sweep %s): %zu runs", file.c_str(), name.c_str(), a.runs);
   if (expected >= 0 && static_cast<long long>(a.runs) < expected)
@@ -135,10 +135,10 @@ void print_text(const cal::Analysis& a, const std::string& file, const std::stri
               a.eq13.n, "c 13.27 d 3.19");
   std::printf("%-44s e %-6s %8s r2 %-6s n %-4zu %s\n", "Eq. 14  sigma_f = e sigma_b",
               num(a.eq14.slope).c_str(), "", num(a.eq14.r2).c_str(), a.eq14.n, "e 2.03");
-  const auto per_mu = [](const char* label, const std::vector<cal::MuFit>& fits) {
+  const auto per_mu = [](const char* label, const std::vector<study::MuFit>& fits) {
     if (fits.empty()) return;
     std::printf("%s", label);
-    for (const cal::MuFit& m : fits)
+    for (const study::MuFit& m : fits)
       std::printf("  %s: %s (r2 %s)", num(m.mu_b).c_str(), num(m.fit.slope).c_str(),
                   num(m.fit.r2).c_str());
     std::printf("\n");
@@ -147,8 +147,8 @@ void print_text(const cal::Analysis& a, const std::string& file, const std::stri
   per_mu("  sigma_f / sigma_b per mu_b (Fig. 16): ", a.eq14_per_mu);
 
   std::printf("\nsigma_c / sigma_f by mu_b        grid min   grid max   diagonal mean   paper\n");
-  for (const cal::RatioStats& g : a.ratio_grid) {
-    const cal::RatioStats* d = cal::at_mu(a.ratio_diagonal, g.mu_b);
+  for (const study::RatioStats& g : a.ratio_grid) {
+    const study::RatioStats* d = study::at_mu(a.ratio_diagonal, g.mu_b);
     std::string ref = "";
     if (std::fabs(g.mu_b) < 1e-9) ref = "grid 1.2 to 2.1 (Fig. 10c)";
     if (std::fabs(g.mu_b - 0.2) < 1e-9) ref = "diagonal about 2.6";
@@ -159,7 +159,7 @@ void print_text(const cal::Analysis& a, const std::string& file, const std::stri
 
   std::printf("\nscaling law (docs/model.md 9): sigma / sigma_n^b at equal alpha and mu_b\n");
   if (a.scaling.empty()) std::printf("  no runs differ by a common strength factor\n");
-  for (const cal::ScalingCheck& c : a.scaling) {
+  for (const study::ScalingCheck& c : a.scaling) {
     std::printf("  %-11s %3zu groups, spread (max - min) / mean: median %s, max %s\n",
                 c.scene.c_str(), c.groups, percent(c.median_spread).c_str(),
                 percent(c.max_spread).c_str());
@@ -171,19 +171,19 @@ void print_text(const cal::Analysis& a, const std::string& file, const std::stri
 }
 
 void analyze_command(const AnalyzeArgs& args) {
-  std::vector<cal::SweepRow> rows;
+  std::vector<study::SweepRow> rows;
   long long expected = -1;
   std::string name;
   try {
     const io::TableFile t = io::TableFile::open(args.file);
-    rows = cal::sweep_rows(t);
+    rows = study::sweep_rows(t);
     const auto& attrs = t.spec().attributes;
     if (const auto it = attrs.find("runs"); it != attrs.end()) expected = std::stoll(it->second);
     if (const auto it = attrs.find("name"); it != attrs.end()) name = it->second;
   } catch (const std::exception& e) {
     throw Exit(kExitBadInput, std::string("analyze: ") + e.what());
   }
-  const cal::Analysis a = cal::analyze(rows);
+  const study::Analysis a = study::analyze(rows);
   if (args.json)
     print_json(a, args.file, expected);
   else

@@ -38,7 +38,7 @@ std::string reference() {
       "`[set]` and `[axes]` take run-configuration keys, dotted in quotes (\"material.mu_b\") or "
       "nested\n"
       "(`[axes.material]`); an axis is a list of values or a range table.\n";
-  out += cal::sweep_reference();
+  out += study::sweep_reference();
   out += "\n## Pairs table (`icedem invert`; examples/pairs.csv)\n\n";
   out += "CSV with a header row; `#` lines are comments; other columns are carried for people.\n\n";
   out += "| column | unit | allowed | meaning |\n|---|---|---|---|\n";

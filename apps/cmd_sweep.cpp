@@ -68,11 +68,11 @@ std::string duration_text(double s) {
 }
 
 // One line about once every 5 s (every run on a terminal, rewritten in place) and a last one.
-std::function<void(const cal::SweepProgress&)> progress_printer(const cal::Sweep& s) {
+std::function<void(const study::SweepProgress&)> progress_printer(const study::Sweep& s) {
   const bool tty = ::isatty(STDERR_FILENO);
   auto last = std::make_shared<double>(-1e9);
   const std::size_t n_scenes = s.scenes.size();
-  return [tty, last, n_scenes, &s](const cal::SweepProgress& p) {
+  return [tty, last, n_scenes, &s](const study::SweepProgress& p) {
     const bool final = p.done == p.total;
     if (!p.last) {
       std::fprintf(stderr, "sweep %s: %zu runs (%zu points x %zu scenes), %zu already done\n",
@@ -96,23 +96,23 @@ std::function<void(const cal::SweepProgress&)> progress_printer(const cal::Sweep
   };
 }
 
-void dry_run(const cal::Sweep& s) {
+void dry_run(const study::Sweep& s) {
   std::printf("sweep %s: %zu runs = %zu points x %zu scenes (", s.name.c_str(), s.runs.size(),
               s.points(), s.scenes.size());
   for (std::size_t k = 0; k < s.scenes.size(); ++k)
     std::printf("%s%s", k ? ", " : "", s.scenes[k].c_str());
   std::printf(")\n");
-  for (const cal::Axis& a : s.axes) {
+  for (const study::Axis& a : s.axes) {
     std::printf("  %s: %zu values:", a.key.c_str(), a.values.size());
-    for (const cal::AxisValue& v : a.values) std::printf(" %s", cal::to_text(v).c_str());
+    for (const study::AxisValue& v : a.values) std::printf(" %s", study::to_text(v).c_str());
     std::printf("\n");
   }
   std::printf("  fingerprint %s\n", s.fingerprint.c_str());
 }
 
-cal::Sweep load(const SweepArgs& a) {
+study::Sweep load(const SweepArgs& a) {
   try {
-    return cal::load_sweep(a.file, a.section);
+    return study::load_sweep(a.file, a.section);
   } catch (const io::ConfigError& e) {
     throw Exit(kExitBadInput, e.what());
   } catch (const dem::ParameterError& e) {
@@ -121,10 +121,10 @@ cal::Sweep load(const SweepArgs& a) {
 }
 
 // The sweep into a.out; what goes wrong as the Exit it is, on threads or ranks alike.
-cal::SweepSummary run_into_table(const cal::Sweep& s, const SweepArgs& a,
-                                 const cal::SweepOptions& o) {
+study::SweepSummary run_into_table(const study::Sweep& s, const SweepArgs& a,
+                                   const study::SweepOptions& o) {
   try {
-    return cal::run_sweep(s, a.out, o);
+    return study::run_sweep(s, a.out, o);
   } catch (const io::TableMismatch& e) {
     throw Exit(kExitBadInput, a.out + ": " + e.what());
   } catch (const io::OutputBusy& e) {
@@ -137,7 +137,7 @@ cal::SweepSummary run_into_table(const cal::Sweep& s, const SweepArgs& a,
   }
 }
 
-void summary_lines(const cal::Sweep& s, const SweepArgs& a, const cal::SweepSummary& sum,
+void summary_lines(const study::Sweep& s, const SweepArgs& a, const study::SweepSummary& sum,
                    const std::string& extra) {
   const std::size_t in_table = sum.resumed + sum.ran;
   if (sum.cancelled || !sum.complete)
@@ -180,20 +180,20 @@ void sweep_on_ranks(const SweepArgs& a) {
   job.options.master_jobs = a.master_jobs < 0 ? job.options.jobs : a.master_jobs;
   job.options.heartbeat_s = a.heartbeat_s;
   job.options.timeout_s = a.timeout_s;
-  cal::Sweep s;
+  study::Sweep s;
   std::optional<SignalGuard>
       signals;  // installed inside the MPI session, as MPI_Init may set its own
   const auto work = [&] {
     signals.emplace();
     s = load(a);
     if (a.out.empty()) throw Exit(kExitBadInput, "sweep: --out FILE.h5 is required");
-    return RankWork{s.fingerprint, cal::sweep_compute(s)};
+    return RankWork{s.fingerprint, study::sweep_compute(s)};
   };
   run_on_ranks(job, work, [&](parallel::Farm& farm, int ranks) {
-    cal::SweepOptions o;
+    study::SweepOptions o;
     o.restart = a.restart;
     o.cancel = &g_interrupted;
-    o.executor = cal::farm_executor(farm);
+    o.executor = study::farm_executor(farm);
     if (!a.quiet) {
       o.progress = progress_printer(s);
       std::fprintf(stderr,
@@ -202,7 +202,7 @@ void sweep_on_ranks(const SweepArgs& a) {
                    ranks, a.out.c_str(), job.options.jobs, job.options.jobs == 1 ? "" : "s",
                    job.options.master_jobs);
     }
-    const cal::SweepSummary sum = run_into_table(s, a, o);
+    const study::SweepSummary sum = run_into_table(s, a, o);
     std::string extra = ", " + std::to_string(ranks) + (ranks == 1 ? " MPI rank" : " MPI ranks");
     if (const std::size_t n = farm.reassigned())
       extra += ", " + std::to_string(n) + (n == 1 ? " run" : " runs") + " reassigned";
@@ -223,14 +223,14 @@ void sweep_command(const SweepArgs& a) {
 #else
   (void)ranks;
 #endif
-  const cal::Sweep s = load(a);
+  const study::Sweep s = load(a);
   if (a.out.empty()) throw Exit(kExitBadInput, "sweep: --out FILE.h5 is required");
-  cal::SweepOptions o;
+  study::SweepOptions o;
   o.jobs = a.jobs;
   o.restart = a.restart;
   o.cancel = &g_interrupted;
   if (!a.quiet) o.progress = progress_printer(s);
-  cal::SweepSummary sum;
+  study::SweepSummary sum;
   {
     SignalGuard signals;
     sum = run_into_table(s, a, o);

@@ -109,7 +109,7 @@ void print_laws(const std::vector<SizeFit>& fits) {
         x.push_back(1 / f.across);
         y.push_back(f.outcome.fit.parameters.at(name));
       }
-    const cal::LinearFit line = cal::fit_line(x, y);
+    const study::LinearFit line = study::fit_line(x, y);
     double resid = 0;
     for (size_t i = 0; i < x.size(); ++i)
       resid = std::max(resid, std::abs(y[i] - line.intercept - line.slope * x[i]) / y[i]);

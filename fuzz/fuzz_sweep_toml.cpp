@@ -1,4 +1,4 @@
-// The sweep TOML reader (cal::load_sweep): reads, expands and validates every run point. The
+// The sweep TOML reader (study::load_sweep): reads, expands and validates every run point. The
 // scratch directory holds copies of examples/compression.toml and bending.toml, so inputs that
 // name them as base files resolve as examples/*.toml do. Refusals must be io::ConfigError.
 #include "fuzz/fuzz_common.h"
@@ -13,7 +13,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   (void)bases;
   const std::string path = fuzz::write_input(data, size, "sweep.toml");
   try {
-    const cal::Sweep s = cal::load_sweep(path);
+    const study::Sweep s = study::load_sweep(path);
     if (s.scenes.empty() ? !s.runs.empty() : s.runs.size() % s.scenes.size() != 0)
       fuzz::violated("runs are not points x scenes", path);
   } catch (const io::ConfigError&) {

@@ -8,7 +8,7 @@
 #include <stdexcept>
 #include <tuple>
 
-namespace cal {
+namespace study {
 namespace {
 
 double r_squared(const std::vector<double>& x, const std::vector<double>& y, double slope,
@@ -299,4 +299,4 @@ Analysis analyze(const std::vector<SweepRow>& rows) {
   return a;
 }
 
-}  // namespace cal
+}  // namespace study

@@ -23,7 +23,7 @@
 
 #include "io/table_file.h"
 
-namespace cal {
+namespace study {
 
 namespace paper {
 constexpr double kEq12Slope = 6.59, kEq12Intercept = 1.57;
@@ -106,4 +106,4 @@ Analysis analyze(const std::vector<SweepRow>& rows);
 // The stats of the mu_b nearest to mu (within 1e-9), or nullptr.
 const RatioStats* at_mu(const std::vector<RatioStats>& v, double mu);
 
-}  // namespace cal
+}  // namespace study

@@ -14,7 +14,7 @@
 #include "io/schema.h"
 #include "io/toml_text.h"
 
-namespace cal {
+namespace study {
 namespace {
 
 using io::ConfigError;
@@ -663,4 +663,4 @@ Sweep load_sweep(const std::string& path, const std::string& section) {
   return parse_sweep(t, path, text.str());
 }
 
-}  // namespace cal
+}  // namespace study

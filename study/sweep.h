@@ -32,7 +32,7 @@
 
 #include "io/config.h"
 
-namespace cal {
+namespace study {
 
 // One value on an axis, as the sweep file wrote it (an integer stays an integer).
 using AxisValue = std::variant<std::int64_t, double, bool, std::string>;
@@ -83,4 +83,4 @@ std::string sweep_reference();
 // The unit of a configuration key, from its suffix ("sigma_n_MPa" -> "MPa"); "" if none.
 std::string key_unit(const std::string& dotted_key);
 
-}  // namespace cal
+}  // namespace study

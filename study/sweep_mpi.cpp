@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-namespace cal {
+namespace study {
 namespace {
 
 using parallel::wire::put_value;
@@ -95,4 +95,4 @@ SweepExecutor farm_executor(parallel::Farm& farm) {
   };
 }
 
-}  // namespace cal
+}  // namespace study

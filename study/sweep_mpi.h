@@ -1,7 +1,7 @@
 // Sweeps over MPI ranks (`mpirun -np N icedem sweep FILE.toml --out X.h5`), built only with the
 // CMake option ICEDEM_MPI: the sweep's runs as tasks of the task farm (parallel/mpi_farm.h).
 //
-// Rank 0 is the only process that touches the output: it runs cal::run_sweep with an executor
+// Rank 0 is the only process that touches the output: it runs study::run_sweep with an executor
 // (farm_executor) that puts the pending runs on the farm, so opening, resuming, refusing a table
 // of another sweep, writing every finished row through, and the final rewrite in run order are
 // the threaded sweep's own code. A task is a run index, its result the run's row (cells bit for
@@ -16,7 +16,7 @@
 #include "study/sweep.h"
 #include "study/sweep_runner.h"
 
-namespace cal {
+namespace study {
 
 // What every rank computes: run index -> its row. A cancelled run reports nothing; an index that
 // is not a run of `s` throws.
@@ -26,4 +26,4 @@ parallel::Compute sweep_compute(const Sweep& s);
 // it comes back. A stopped sink drops the runs not yet done. farm must outlive it.
 SweepExecutor farm_executor(parallel::Farm& farm);
 
-}  // namespace cal
+}  // namespace study

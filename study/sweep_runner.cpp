@@ -11,7 +11,7 @@
 #include "io/output_lock.h"
 #include "parallel/thread_pool.h"
 
-namespace cal {
+namespace study {
 namespace {
 
 using io::Column;
@@ -328,4 +328,4 @@ SweepSummary run_sweep(const Sweep& s, const std::string& out, const SweepOption
   return sum;
 }
 
-}  // namespace cal
+}  // namespace study

@@ -38,7 +38,7 @@
 #include "io/table_file.h"
 #include "study/sweep.h"
 
-namespace cal {
+namespace study {
 
 inline constexpr const char* kSweepTableKind = "sweep";
 
@@ -110,4 +110,4 @@ SweepSummary run_sweep(const Sweep& s, const std::string& out, const SweepOption
 // Columns whose values legitimately differ between two runs of one sweep.
 const std::vector<std::string>& nondeterministic_columns();
 
-}  // namespace cal
+}  // namespace study

@@ -19,7 +19,7 @@
 #include "tests/test_dir.h"
 
 namespace fs = std::filesystem;
-using cal::AxisValue;
+using study::AxisValue;
 
 namespace {
 
@@ -42,8 +42,8 @@ std::string tiny_sweep(const std::string& mu_values = "[0.0, 0.1, 0.2, 0.3]") {
          "\n\"material.sigma_n_MPa\" = [0.5, 1.0]\n\"material.sigma_s_MPa\" = [0.5, 1.0]\n";
 }
 
-cal::Sweep parse(const std::string& text, const std::string& file = "test.toml") {
-  return cal::parse_sweep(toml::parse(text, std::string_view(file)), file, text);
+study::Sweep parse(const std::string& text, const std::string& file = "test.toml") {
+  return study::parse_sweep(toml::parse(text, std::string_view(file)), file, text);
 }
 
 std::string parse_error(const std::string& text) {
@@ -66,7 +66,7 @@ std::vector<double> doubles(const std::vector<AxisValue>& v) {
 
 std::vector<AxisValue> axis(const std::string& value) {
   const toml::table t = toml::parse("v = " + value);
-  return cal::expand_axis(*t.get("v"), "test.toml", "axes.k");
+  return study::expand_axis(*t.get("v"), "test.toml", "axes.k");
 }
 
 // Every cell of two tables equal bit for bit, except the wall-time columns.
@@ -76,7 +76,7 @@ void expect_same_table(const std::string& a_path, const std::string& b_path) {
   EXPECT_EQ(a.spec().kind, b.spec().kind);
   ASSERT_EQ(a.columns(), b.columns());
   ASSERT_EQ(a.rows(), b.rows());
-  const auto& skip = cal::nondeterministic_columns();
+  const auto& skip = study::nondeterministic_columns();
   for (std::size_t c = 0; c < a.columns().size(); ++c) {
     const std::string& name = a.columns()[c].name;
     if (std::find(skip.begin(), skip.end(), name) != skip.end()) continue;
@@ -193,7 +193,7 @@ TEST(SweepAxis, BadAxesAreRejected) {
 }
 
 TEST(SweepExpand, ProductInFileOrderWithScenesInnermost) {
-  const cal::Sweep s = parse(R"(
+  const study::Sweep s = parse(R"(
 [sweep]
 scenes = ["compression", "bending"]
 [axes]
@@ -206,7 +206,7 @@ material.mu_b = { from = 0.0, to = 0.1, steps = 2 }
   ASSERT_EQ(s.runs.size(), 12u);
   EXPECT_EQ(s.points(), 6u);
   for (std::size_t i = 0; i < s.runs.size(); ++i) {
-    const cal::RunPoint& r = s.runs[i];
+    const study::RunPoint& r = s.runs[i];
     EXPECT_EQ(r.index, i);
     EXPECT_EQ(r.point, i / 2);
     EXPECT_EQ(r.scene, i % 2);
@@ -223,7 +223,7 @@ material.mu_b = { from = 0.0, to = 0.1, steps = 2 }
 // sweep.realizations = N: a last axis of N consecutive seeds from the first base's, so a point's
 // samples run side by side; perfect lattices and a seed axis of the user's are refused.
 TEST(SweepExpand, RealizationsAreALastSeedAxis) {
-  const cal::Sweep s = parse(R"(
+  const study::Sweep s = parse(R"(
 [sweep]
 scenes = ["compression", "bending"]
 realizations = 3
@@ -238,7 +238,7 @@ realizations = 3
   ASSERT_EQ(s.axes.size(), 2u);
   EXPECT_EQ(s.axes[1].key, "imperfections.seed");
   ASSERT_EQ(s.runs.size(), 12u);
-  for (const cal::RunPoint& r : s.runs) {
+  for (const study::RunPoint& r : s.runs) {
     EXPECT_EQ(r.config.material.seed, 5u + r.choice[1]);
     EXPECT_DOUBLE_EQ(r.config.material.mu_b, 0.2 * static_cast<double>(r.choice[0]));
   }
@@ -257,7 +257,7 @@ realizations = 3
 }
 
 TEST(SweepExpand, NoAxesIsOnePointPerScene) {
-  const cal::Sweep s = parse("[sweep]\nscenes = [\"bending\"]\n");
+  const study::Sweep s = parse("[sweep]\nscenes = [\"bending\"]\n");
   ASSERT_EQ(s.runs.size(), 1u);
   EXPECT_EQ(s.runs[0].config.scene_name, "bending");
 }
@@ -276,7 +276,7 @@ bending = { length_mm = 250.0, span_mm = 200.0 }
 [set.imperfections]
 seed = 7
 )");
-  const cal::Sweep s = cal::load_sweep(file);
+  const study::Sweep s = study::load_sweep(file);
   ASSERT_EQ(s.runs.size(), 2u);
   const io::RunConfig& c = s.runs[0].config;
   EXPECT_DOUBLE_EQ(std::get<dem::CompressionScene>(c.scene).diameter, 0.040);
@@ -301,13 +301,13 @@ scenes = ["compression", "bending"]
 [set.compression]
 section = "nominal"
 )");
-  const cal::Sweep s = cal::load_sweep(file, "envelope");
+  const study::Sweep s = study::load_sweep(file, "envelope");
   ASSERT_EQ(s.runs.size(), 2u);
   EXPECT_EQ(std::get<dem::CompressionScene>(s.runs[0].config.scene).section,
             dem::SectionRule::Envelope);
   EXPECT_EQ(std::get<dem::BendingScene>(s.runs[1].config.scene).section,
             dem::SectionRule::Envelope);
-  EXPECT_NE(s.fingerprint, cal::load_sweep(file).fingerprint);
+  EXPECT_NE(s.fingerprint, study::load_sweep(file).fingerprint);
 }
 
 TEST(SweepValidate, BadFilesNameFileAndKey) {
@@ -358,7 +358,7 @@ TEST_F(Sweep, BadBaseFilesAreNamed) {
                                     "[sweep]\nscenes = [\"compression\"]\n[base]\n"
                                     "compression = \"nofile.toml\"\n");
   try {
-    cal::load_sweep(missing);
+    study::load_sweep(missing);
     FAIL() << "no error";
   } catch (const io::ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("nofile.toml: cannot open"), std::string::npos)
@@ -370,7 +370,7 @@ TEST_F(Sweep, BadBaseFilesAreNamed) {
                                 "[sweep]\nscenes = [\"compression\"]\n[base]\n"
                                 "compression = \"bad.toml\"\n");
   try {
-    cal::load_sweep(bad);
+    study::load_sweep(bad);
     FAIL() << "no error";
   } catch (const io::ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("bad.toml:2:"), std::string::npos) << e.what();
@@ -387,7 +387,7 @@ TEST_F(Sweep, CommandRejectsBadFileBeforeAnyRun) {
 
 TEST(SweepFingerprint, FollowsTheRunsNotTheLayout) {
   const std::string a = tiny_sweep();
-  const cal::Sweep s1 = parse(a);
+  const study::Sweep s1 = parse(a);
   EXPECT_EQ(s1.fingerprint.rfind("sweep1-", 0), 0u);
   EXPECT_EQ(parse("# a comment\n" + a + "\n\n").fingerprint, s1.fingerprint);
   EXPECT_NE(parse(tiny_sweep("[0.0, 0.1, 0.2, 0.31]")).fingerprint, s1.fingerprint);
@@ -398,13 +398,13 @@ TEST(SweepFingerprint, FollowsTheRunsNotTheLayout) {
 }
 
 TEST_F(Sweep, ResultsDoNotDependOnJobs) {
-  const cal::Sweep s = parse(tiny_sweep("[0.3]"));
+  const study::Sweep s = parse(tiny_sweep("[0.3]"));
   const std::string one = path("jobs1.h5"), two = path("jobs2.h5");
-  cal::SweepOptions o;
+  study::SweepOptions o;
   o.jobs = 1;
-  const cal::SweepSummary a = cal::run_sweep(s, one, o);
+  const study::SweepSummary a = study::run_sweep(s, one, o);
   o.jobs = 2;
-  const cal::SweepSummary b = cal::run_sweep(s, two, o);
+  const study::SweepSummary b = study::run_sweep(s, two, o);
   EXPECT_TRUE(a.complete);
   EXPECT_TRUE(b.complete);
   EXPECT_EQ(a.ran, s.runs.size());
@@ -429,7 +429,7 @@ TEST_F(Sweep, ResultsDoNotDependOnJobs) {
   EXPECT_EQ(t.columns()[t.column_index("material.sigma_n_MPa")].unit, "MPa");
   EXPECT_EQ(t.spec().texts.at("sweep_toml"), s.text);
   // A second call finds everything done.
-  const cal::SweepSummary again = cal::run_sweep(s, two, o);
+  const study::SweepSummary again = study::run_sweep(s, two, o);
   EXPECT_EQ(again.resumed, s.runs.size());
   EXPECT_EQ(again.ran, 0u);
   expect_same_table(one, two);
@@ -482,9 +482,9 @@ TEST_F(Sweep, MismatchedResumeIsRefusedUnlessRestart) {
 
   // The same file with a changed axis: refused, the table untouched.
   write("s.toml", tiny_sweep("[0.1]"));
-  const cal::Sweep changed = cal::load_sweep(file);
+  const study::Sweep changed = study::load_sweep(file);
   try {
-    cal::run_sweep(changed, out);
+    study::run_sweep(changed, out);
     FAIL() << "a changed sweep resumed";
   } catch (const io::TableMismatch& e) {
     EXPECT_NE(std::string(e.what()).find("--restart"), std::string::npos) << e.what();

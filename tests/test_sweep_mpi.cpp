@@ -32,10 +32,10 @@ class SweepMpi : public TestDir {
     fs::create_directories(shared_);
     const std::string file = (shared_ / "s.toml").string();
     std::ofstream(file) << tiny_sweep();
-    cal::SweepOptions o;
+    study::SweepOptions o;
     o.jobs = 2;
-    const cal::SweepSummary sum =
-        cal::run_sweep(cal::load_sweep(file), (shared_ / "threads.h5").string(), o);
+    const study::SweepSummary sum =
+        study::run_sweep(study::load_sweep(file), (shared_ / "threads.h5").string(), o);
     ASSERT_TRUE(sum.complete);
   }
   static void TearDownTestSuite() { fs::remove_all(shared_); }
@@ -65,7 +65,7 @@ void expect_same_table(const std::string& a_path, const std::string& b_path) {
   EXPECT_EQ(a.spec().texts, b.spec().texts);
   ASSERT_EQ(a.columns(), b.columns());
   ASSERT_EQ(a.rows(), b.rows());
-  const auto& skip = cal::nondeterministic_columns();
+  const auto& skip = study::nondeterministic_columns();
   for (std::size_t c = 0; c < a.columns().size(); ++c) {
     const std::string& name = a.columns()[c].name;
     if (std::find(skip.begin(), skip.end(), name) != skip.end()) continue;
@@ -130,7 +130,7 @@ TEST_F(SweepMpi, RanksGiveTheThreadedTable) {
 TEST_F(SweepMpi, TableOfAnotherSweepIsRefused) {
   const std::string file = write("s.toml", tiny_sweep("[0.0]"));
   const std::string out = path("out.h5"), log = path("log");
-  ASSERT_TRUE(cal::run_sweep(cal::load_sweep(file), out).complete);
+  ASSERT_TRUE(study::run_sweep(study::load_sweep(file), out).complete);
   const std::size_t rows = table_rows(out);
   write("s.toml", tiny_sweep("[0.1]"));
   EXPECT_EQ(run({2, {}, {"sweep", file, "--out", out, "--quiet"}, "", log}), 2);
