@@ -3,9 +3,9 @@
 // [--posterior] [--out FILE.h5]`: bond parameters that reproduce target strengths, their
 // sensitivity and uncertainty (with --posterior their posterior,
 // calibrate/workflow/calibration_posterior.h), the journal and result in HDF5 (by default a file
-// named after the targets, cal::default_result_stem()), and (with --validate) forward-validated errors.
-// The work is calibrate/ (cal::calibrate, calibrate/workflow/calibration_result.h); this file maps
-// options and prints. Under mpirun the forward runs go to the ranks (apps/over_ranks.h).
+// named after the targets, cal::default_result_stem()), and (with --validate) forward-validated
+// errors. The work is calibrate/ (cal::calibrate, calibrate/workflow/calibration_result.h); this
+// file maps options and prints. Under mpirun the forward runs go to the ranks (apps/over_ranks.h).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>

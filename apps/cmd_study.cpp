@@ -1,10 +1,10 @@
-// `icedem study NAME [--jobs N] [--replicates N] [--csv FILE]`: built-in convergence and
-// sensitivity studies of the two scenes. Each case is the scene's defaults plus overrides, run
-// at several perturbed time-step fractions (docs/model.md 5.4: a perfect lattice fails by a
-// cascade, so single runs scatter by a percent or two); the table gives the mean, the scatter, the
-// change against a reference case, the steps and the wall time per run. Every run's peak load is
-// also read through each section rule (the peak force does not depend on it; --sections-csv FILE),
-// and the particle-size study fits a size law sigma(D) to each scene and rule.
+// `icedem study NAME [--jobs N] [--replicates N] [--csv FILE]`: the built-in convergence and
+// sensitivity studies of the two scenes, study/studies/NAME.toml, run by study::run_cases (each
+// case the scene's defaults plus overrides, at several perturbed time-step fractions); the
+// table gives the mean, the scatter, the change against a reference case, the steps and the wall
+// time per run. Every run's peak load is also read through each section rule (the peak force does
+// not depend on it; --sections-csv FILE), and the particle-size study fits a size law sigma(D)
+// to each scene and rule.
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -24,201 +24,16 @@
 #include "calibrate/dem/ensemble.h"
 #include "dem/scenes/scene.h"
 #include "parallel/thread_pool.h"
+#include "study/analysis.h"
+#include "study/case_study.h"
 
 namespace app {
 
 namespace {
 
-struct StudyCase {
-  std::string group;  // cases in a group are compared with the group's reference
-  std::string label;
-  std::string scene;  // "compression" | "bending"
-  std::vector<std::string> overrides;
-  bool reference = false;
-};
-
-struct Study {
-  std::string description;
-  std::vector<StudyCase> cases;
-  int replicates = 4;     // runs per case unless --replicates says otherwise
-  bool size_law = false;  // fit sigma(D) per group (a scene) and section rule
-};
-
-StudyCase c(std::string group, std::string label, std::string scene, std::vector<std::string> o,
-            bool ref = false) {
-  return {std::move(group), std::move(label), std::move(scene), std::move(o), ref};
-}
-
-std::string number_label(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
-
-std::map<std::string, Study> studies() {
-  std::map<std::string, Study> s;
-  {
-    Study q{"Quasi-static convergence: halve the loading speed until the mean moves < 1 %.", {}};
-    for (double v : {0.05, 0.025, 0.0125, 0.00625})
-      q.cases.push_back(c("compression speed", std::to_string(v) + " m/s", "compression",
-                          {"compression.loading_speed_m_s=" + std::to_string(v),
-                           "compression.approach_speed_m_s=" + std::to_string(std::max(v, 0.05))},
-                          v == 0.00625));
-    for (double v : {0.025, 0.0125, 0.00625, 0.003125})
-      q.cases.push_back(c("bending speed", std::to_string(v) + " m/s", "bending",
-                          {"bending.loading_speed_m_s=" + std::to_string(v),
-                           "bending.approach_speed_m_s=" + std::to_string(std::max(v, 0.05))},
-                          v == 0.003125));
-    q.cases.push_back(c("approach compression", "constant 0.0125", "compression",
-                        {"compression.approach_speed_m_s=0.0125"}, true));
-    q.cases.push_back(c("approach compression", "approach 0.05", "compression", {}));
-    q.cases.push_back(c("approach bending", "constant 0.00625", "bending",
-                        {"bending.approach_speed_m_s=0.00625"}, true));
-    q.cases.push_back(c("approach bending", "approach 0.05", "bending", {}));
-    s["quasi-static"] = q;
-  }
-  {
-    Study g{
-        "Three-point bending geometry (docs/model.md 5.2): stacking, span, tool radius, "
-        "particle size.",
-        {}};
-    for (std::string st : {"width", "height"})
-      g.cases.push_back(c("stacking", st, "bending", {"bending.stacking=" + st}, st == "width"));
-    for (double span : {300.0, 400.0, 460.0})
-      g.cases.push_back(c("span", std::to_string(static_cast<int>(span)) + " mm", "bending",
-                          {"bending.span_mm=" + std::to_string(span)}, span == 400.0));
-    for (double r : {5.0, 10.0, 20.0})
-      g.cases.push_back(c("tool radius", std::to_string(static_cast<int>(r)) + " mm", "bending",
-                          {"bending.nose_radius_mm=" + std::to_string(r),
-                           "bending.support_radius_mm=" + std::to_string(r)},
-                          r == 10.0));
-    for (double d : {16.0, 12.0, 8.0})
-      g.cases.push_back(c("particle size", "D " + std::to_string(static_cast<int>(d)) + " mm",
-                          "bending", {"bending.diameter_mm=" + std::to_string(d)}, d == 8.0));
-    s["bending-geometry"] = g;
-  }
-  {
-    Study t{"Sensitivity to damping, time step and bond radius rule (both scenes).", {}};
-    for (std::string scene : {"compression", "bending"}) {
-      t.cases.push_back(c("damping " + scene, "local 0.7", scene, {}, true));
-      t.cases.push_back(c("damping " + scene, "local 0.3", scene, {"run.local_damping=0.3"}));
-      t.cases.push_back(c("damping " + scene, "viscous 0.05", scene, {"run.damping=viscous"}));
-      t.cases.push_back(c("damping " + scene, "viscous 0.2", scene,
-                          {"run.damping=viscous", "run.viscous_damping=0.2"}));
-      for (double f : {0.1, 0.2, 0.4, 0.8})
-        t.cases.push_back(c("dt " + scene, "dt_fraction " + std::to_string(f), scene,
-                            {"run.dt_fraction=" + std::to_string(f)}, f == 0.1));
-      t.cases.push_back(c("bond radius " + scene, "min", scene, {}, true));
-      t.cases.push_back(c("bond radius " + scene, "mean", scene, {"material.bond_radius=mean"}));
-    }
-    s["sensitivity"] = t;
-  }
-  {
-    Study a{"Speed against error: each knob against a converged reference (slow, small step).", {}};
-    for (std::string scene : {"compression", "bending"}) {
-      const std::string sec = scene == "compression" ? "compression." : "bending.";
-      const std::string slow = scene == "compression" ? "0.003125" : "0.0015625";
-      const std::vector<std::string> ref = {sec + "loading_speed_m_s=" + slow,
-                                            sec + "approach_speed_m_s=" + slow,
-                                            "run.dt_fraction=0.4"};
-      a.cases.push_back(c(scene, "reference (slow, dt 0.4)", scene, ref, true));
-      a.cases.push_back(c(scene, "defaults", scene, {}));
-      a.cases.push_back(c(
-          scene, "2x loading speed", scene,
-          {sec + "loading_speed_m_s=" + std::string(scene == "compression" ? "0.025" : "0.0125")}));
-      a.cases.push_back(c(scene, "no fast approach", scene,
-                          {sec + "approach_speed_m_s=" +
-                           std::string(scene == "compression" ? "0.0125" : "0.00625")}));
-      a.cases.push_back(c(scene, "dt_fraction 0.4", scene, {"run.dt_fraction=0.4"}));
-      a.cases.push_back(c(scene, "stop_fraction 0.8", scene, {"run.stop_fraction=0.8"}));
-      a.cases.push_back(c(scene, "local damping 0.9", scene, {"run.local_damping=0.9"}));
-      // Mass scaling at fixed tool speeds: with the speeds scaled to the material, a denser
-      // sample is loaded more slowly and the run is the same dimensionless problem.
-      a.cases.push_back(c(scene, "density x4 (mass scaling)", scene,
-                          {"material.density_kg_m3=3680", sec + "loading_speed_scaling=none"}));
-      // Further knobs: each one default moved towards cheaper or dearer.
-      const bool comp = scene == "compression";
-      a.cases.push_back(
-          c(scene, "0.5x loading speed", scene,
-            {sec + "loading_speed_m_s=" + std::string(comp ? "0.00625" : "0.003125")}));
-      a.cases.push_back(c(scene, "4x loading speed", scene,
-                          {sec + "loading_speed_m_s=" + std::string(comp ? "0.05" : "0.025")}));
-      a.cases.push_back(c(scene, "approach 0.1 m/s", scene, {sec + "approach_speed_m_s=0.1"}));
-      a.cases.push_back(c(scene, "approach 0.2 m/s", scene, {sec + "approach_speed_m_s=0.2"}));
-      a.cases.push_back(c(scene, "dt_fraction 0.9", scene, {"run.dt_fraction=0.9"}));
-      a.cases.push_back(c(scene, "dt_fraction 0.95", scene, {"run.dt_fraction=0.95"}));
-      a.cases.push_back(c(scene, "stop_fraction 0.9", scene, {"run.stop_fraction=0.9"}));
-      a.cases.push_back(c(scene, "local damping 0.5", scene, {"run.local_damping=0.5"}));
-      a.cases.push_back(c(scene, "density x16 (mass scaling)", scene,
-                          {"material.density_kg_m3=14720", sec + "loading_speed_scaling=none"}));
-      // Particle size changes the model, not only its numerics: listed for the cost it saves.
-      a.cases.push_back(c(scene, comp ? "D 25 mm (coarser)" : "D 20 mm (coarser)", scene,
-                          {sec + "diameter_mm=" + std::string(comp ? "25" : "20")}));
-    }
-    s["accuracy"] = a;
-  }
-  {
-    // One run per size gives all three section rules (the peak force does not depend on the
-    // rule). Compression in the paper's 100 x 75 x 228.6 mm box, bending in its 52 x 60 mm
-    // beam: which rule's strength settles as D shrinks (docs/reproduction.md, section 3).
-    Study z{
-        "Particle size: sigma_c and sigma_f against D under each section rule, with a fitted size "
-        "law.",
-        {},
-        1,
-        true};
-    for (double d : {20.0, 14.0, 10.0, 7.0, 5.0})
-      z.cases.push_back(c("compression", "D " + number_label(d) + " mm", "compression",
-                          {"compression.diameter_mm=" + number_label(d)}, d == 5.0));
-    for (double d : {16.0, 12.0, 10.0, 8.0, 6.0})
-      z.cases.push_back(c("bending", "D " + number_label(d) + " mm", "bending",
-                          {"bending.diameter_mm=" + number_label(d)}, d == 6.0));
-    s["particle-size"] = z;
-  }
-  return s;
-}
-
-struct CaseResult {
-  std::vector<double> values_MPa;
-  std::vector<long long> steps;
-  std::vector<double> wall_s;
-  std::vector<double> cpu_s;  // thread CPU time per run: robust on a shared, loaded machine
-  int failed = 0;
-  std::string message;
-  std::map<std::string, std::vector<double>> sections;  // strength under each section rule [MPa]
-  double diameter_mm = 0;
-};
-
-// What one section rule makes of a case's geometry.
-struct RuleSection {
-  std::string rule;
-  double stress_per_force = 0;   // [1/m^2]
-  double width = 0, height = 0;  // [m]
-};
-
-// Each rule's section for a configuration's scene (the particles, not a run, decide it).
-std::vector<RuleSection> rule_sections(const io::RunConfig& cfg) {
-  const dem::Imperfection imp{cfg.material.position_jitter, cfg.material.seed};
-  std::vector<RuleSection> out;
-  for (const std::string& name : io::section_rule_names()) {
-    const auto rule = static_cast<dem::SectionRule>(out.size());
-    const dem::SceneSetup s = std::visit(
-        [&](auto scene) {
-          scene.section = rule;
-          if constexpr (std::is_same_v<decltype(scene), dem::CompressionScene>)
-            return dem::setup_compression(scene, imp);
-          else
-            return dem::setup_bending(scene, imp);
-        },
-        cfg.scene);
-    out.push_back({name, s.stress_per_force, s.section_width, s.section_height});
-  }
-  return out;
-}
-
-double scene_diameter(const io::RunConfig& cfg) {
-  return std::visit([](const auto& s) { return s.diameter; }, cfg.scene);
-}
+using study::CaseResult;
+using study::CaseStudy;
+using study::StudyCase;
 
 double mean(const std::vector<double>& v) {
   double m = 0;
@@ -230,47 +45,13 @@ double stdev(const std::vector<double>& v) {
   return v.size() < 2 ? 0 : cal::ensemble_stats(v).sd;
 }
 
-// `common` (--set) applies to every case first, so that a case's own overrides win: a whole
-// study can be run on a coarser sample (the functional test runs one on a tiny block).
-io::RunConfig case_config(const StudyCase& sc, int replicate, int replicates,
-                          const std::vector<std::string>& common = {}) {
-  toml::table t = toml::parse(io::to_toml(io::default_config(sc.scene)));
-  for (const std::string& o : common) io::apply_override(t, o);
-  for (const std::string& o : sc.overrides) io::apply_override(t, o, "study case " + sc.label);
-  io::RunConfig cfg = io::parse_config(t, "study case " + sc.label);
-  // Perturbation: the time-step fraction scaled by 0.625 ... 1 (docs/model.md 5.4).
-  const double f = replicates > 1 ? 0.625 + 0.375 * replicate / (replicates - 1) : 1.0;
-  cfg.run.dt_fraction *= f;
-  return cfg;
-}
-
-// Least-squares line y = a + b x, with r^2 and the largest |residual| / y.
-struct LineFit {
-  double a = NAN, b = NAN, r2 = NAN, max_rel = NAN;
-};
-LineFit fit_line(const std::vector<double>& x, const std::vector<double>& y) {
-  LineFit f;
-  const size_t n = x.size();
-  if (n < 2) return f;
-  const double mx = mean(x), my = mean(y);
-  double sxx = 0, sxy = 0, syy = 0;
-  for (size_t i = 0; i < n; ++i) {
-    sxx += (x[i] - mx) * (x[i] - mx);
-    sxy += (x[i] - mx) * (y[i] - my);
-    syy += (y[i] - my) * (y[i] - my);
-  }
-  if (sxx == 0) return f;
-  f.b = sxy / sxx;
-  f.a = my - f.b * mx;
-  double ss = 0;
-  f.max_rel = 0;
-  for (size_t i = 0; i < n; ++i) {
-    const double res = y[i] - (f.a + f.b * x[i]);
-    ss += res * res;
-    f.max_rel = std::max(f.max_rel, std::abs(res / y[i]));
-  }
-  f.r2 = syy > 0 ? 1 - ss / syy : 1;
-  return f;
+// The least-squares line (study::fit_line) and its largest |residual| / y.
+double max_relative_residual(const study::LinearFit& f, const std::vector<double>& x,
+                             const std::vector<double>& y) {
+  double m = 0;
+  for (size_t i = 0; i < x.size(); ++i)
+    m = std::max(m, std::abs((y[i] - (f.intercept + f.slope * x[i])) / y[i]));
+  return m;
 }
 
 // Per group (one scene) and section rule: sigma(D) = sigma_inf (1 + c D), fitted by least
@@ -304,13 +85,13 @@ void print_size_laws(const std::vector<StudyCase>& cases, const std::vector<Case
         ld.push_back(std::log(dm));
         ls.push_back(std::log(sg));
       }
-      const LineFit lin = fit_line(d, s), pw = fit_line(ld, ls);
+      const study::LinearFit lin = study::fit_line(d, s), pw = study::fit_line(ld, ls);
       std::printf(
           "| %s | %s | %zu | %.4f -> %.4f | %+.1f %% | %.4f | %.4g | %.4f | %.2f %% | %.4f | %.4f "
           "|\n",
           g.c_str(), rule.c_str(), pts.size(), s.front(), s.back(),
-          100 * (s.back() / s.front() - 1), lin.a, lin.b / lin.a, lin.r2, 100 * lin.max_rel, pw.b,
-          pw.r2);
+          100 * (s.back() / s.front() - 1), lin.intercept, lin.slope / lin.intercept, lin.r2,
+          100 * max_relative_residual(lin, d, s), pw.slope, pw.r2);
     }
 }
 
@@ -327,7 +108,7 @@ struct StudyArgs {
 };
 
 // The cases of `study` that a selects, every configuration checked.
-std::vector<StudyCase> select_cases(const StudyArgs& a, const Study& study) {
+std::vector<StudyCase> select_cases(const StudyArgs& a, const CaseStudy& study) {
   std::vector<StudyCase> cases;
   auto wanted = [&](const StudyCase& sc) {
     return (a.only_group.empty() || sc.group == a.only_group) &&
@@ -342,7 +123,7 @@ std::vector<StudyCase> select_cases(const StudyArgs& a, const Study& study) {
   // with the key named, not an exception in a worker.
   for (const StudyCase& sc : cases) {
     try {
-      const io::RunConfig cfg = case_config(sc, 0, 1, a.set);
+      const io::RunConfig cfg = study::case_config(sc, 0, 1, a.set);
       std::visit([](const auto& scene) { scene.validate(); }, cfg.scene);
       cfg.material.validate();
       cfg.run.validate();
@@ -355,79 +136,29 @@ std::vector<StudyCase> select_cases(const StudyArgs& a, const Study& study) {
   return cases;
 }
 
-// Every case's replicates on a.jobs threads, gathered per case.
+// Every case's replicates on a.jobs threads (study::run_cases), a progress line per run.
 std::vector<CaseResult> run_cases(const StudyArgs& a, const std::vector<StudyCase>& cases) {
-  struct Job {
-    size_t case_index;
-    int replicate;
-  };
-  std::vector<Job> jobs;
-  for (size_t k = 0; k < cases.size(); ++k)
-    for (int r = 0; r < a.replicates; ++r) jobs.push_back({k, r});
-  std::vector<CaseResult> results(cases.size());
-  std::ostringstream sections_csv;
-  sections_csv << "group,case,scene,diameter_mm,replicate,section,sigma_MPa,peak_force_N,"
-                  "section_width_mm,section_height_mm,particles,steps,cpu_s\n";
-  std::vector<dem::Result> runs(jobs.size());
-  std::vector<double> cpu(jobs.size(), 0);
-  auto thread_cpu = [] {
-    timespec ts{};
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-    return ts.tv_sec + 1e-9 * ts.tv_nsec;
-  };
-  std::atomic<size_t> done{0};
-  std::mutex print;
   const int workers =
       std::max(1, a.jobs > 0 ? a.jobs : static_cast<int>(std::thread::hardware_concurrency()));
-  std::fprintf(stderr, "study %s: %zu runs on %d threads\n", a.name.c_str(), jobs.size(), workers);
-  parallel::for_each_index(jobs.size(), workers, [&](size_t k) {
-    const StudyCase& sc = cases[jobs[k].case_index];
-    const io::RunConfig cfg = case_config(sc, jobs[k].replicate, a.replicates, a.set);
-    const double cpu0 = thread_cpu();
-    runs[k] = dem::simulate(cfg.scene, cfg.material, cfg.run);
-    cpu[k] = thread_cpu() - cpu0;
-    const size_t d = ++done;
-    std::lock_guard<std::mutex> lock(print);
-    std::fprintf(stderr, "study %s: %zu/%zu  %s / %s  %.4g MPa  %s\n", a.name.c_str(), d,
-                 jobs.size(), sc.group.c_str(), sc.label.c_str(), runs[k].peak_stress / 1e6,
-                 dem::to_string(runs[k].status));
-  });
-  for (size_t k = 0; k < jobs.size(); ++k) {
-    CaseResult& cr = results[jobs[k].case_index];
-    const dem::Result& r = runs[k];
-    if (r.status != dem::Status::Ok) {
-      ++cr.failed;
-      cr.message = r.message;
-      continue;
-    }
-    cr.values_MPa.push_back(r.peak_stress / 1e6);
-    const StudyCase& sc = cases[jobs[k].case_index];
-    // The same peak load through each section rule.
-    const io::RunConfig cfg = case_config(sc, jobs[k].replicate, a.replicates, a.set);
-    cr.diameter_mm = 1e3 * scene_diameter(cfg);
-    for (const RuleSection& rs : rule_sections(cfg)) {
-      cr.sections[rs.rule].push_back(r.peak_force * rs.stress_per_force / 1e6);
-      if (!a.sections_csv.empty())
-        sections_csv << sc.group << "," << sc.label << "," << sc.scene << "," << cr.diameter_mm
-                     << "," << jobs[k].replicate << "," << rs.rule << ","
-                     << r.peak_force * rs.stress_per_force / 1e6 << "," << r.peak_force << ","
-                     << 1e3 * rs.width << "," << 1e3 * rs.height << "," << r.particles << ","
-                     << r.steps << "," << cpu[k] << "\n";
-    }
-    cr.steps.push_back(r.steps);
-    cr.wall_s.push_back(r.wall_s);
-    cr.cpu_s.push_back(cpu[k]);
-  }
+  std::fprintf(stderr, "study %s: %zu runs on %d threads\n", a.name.c_str(),
+               cases.size() * static_cast<size_t>(a.replicates), workers);
+  study::CaseRuns runs = study::run_cases(
+      cases, a.replicates, a.set, workers,
+      [&](size_t done, size_t total, const StudyCase& sc, const dem::Result& r) {
+        std::fprintf(stderr, "study %s: %zu/%zu  %s / %s  %.4g MPa  %s\n", a.name.c_str(), done,
+                     total, sc.group.c_str(), sc.label.c_str(), r.peak_stress / 1e6,
+                     dem::to_string(r.status));
+      });
   if (!a.sections_csv.empty()) {
     std::ofstream out(a.sections_csv);
-    out << sections_csv.str();
+    out << runs.sections_csv;
     if (!out) throw Exit(kExitFailure, "study: cannot write " + a.sections_csv);
   }
-  return results;
+  return std::move(runs.results);
 }
 
 // The tables on stdout, the CSV to a.csv.
-void print_results(const StudyArgs& a, const Study& study, const std::vector<StudyCase>& cases,
+void print_results(const StudyArgs& a, const CaseStudy& study, const std::vector<StudyCase>& cases,
                    const std::vector<CaseResult>& results) {
   // Reference of each group: its reference case (or its first case).
   std::map<std::string, double> reference;
@@ -518,22 +249,22 @@ void study_command(const StudyArgs& a) {
     resolution_study(r);
     return;
   }
-  const auto all = studies();
-  const auto it = all.find(a.name);
-  if (it == all.end()) {
-    std::string names;
-    for (const auto& [n, s] : all) names += " " + n;
-    names += " resolution";
-    throw Exit(kExitBadInput, "study: unknown study '" + a.name + "' (known:" + names + ")");
+  const std::vector<std::string> names = study::case_study_names();
+  if (std::find(names.begin(), names.end(), a.name) == names.end()) {
+    std::string known;
+    for (const std::string& n : names) known += " " + n;
+    throw Exit(kExitBadInput,
+               "study: unknown study '" + a.name + "' (known:" + known + " resolution)");
   }
+  const CaseStudy chosen = study::builtin_case_study(a.name);
   // The study's own replicate count unless --replicates, and --section as overrides of both
   // scenes after every --set.
   StudyArgs plan = a;
-  if (plan.replicates <= 0) plan.replicates = it->second.replicates;
+  if (plan.replicates <= 0) plan.replicates = chosen.replicates;
   if (!plan.section.empty())
     for (const std::string& o : io::section_overrides(plan.section)) plan.set.push_back(o);
-  const std::vector<StudyCase> cases = select_cases(plan, it->second);
-  print_results(plan, it->second, cases, run_cases(plan, cases));
+  const std::vector<StudyCase> cases = select_cases(plan, chosen);
+  print_results(plan, chosen, cases, run_cases(plan, cases));
 }
 
 }  // namespace
