@@ -52,8 +52,9 @@ void add_parameter(std::vector<Field<C>>& out, std::string_view section, io::Uni
   out.push_back({section, "value", io::path<P, &ParamEntry::value>(), u, r, docs[5]});
 }
 
-std::vector<Field<C>> make_fields() {
-  std::vector<Field<C>> f = {
+// [targets], [scenes] and [constraint]: what is matched, on which scenes, with what fixed.
+std::vector<Field<C>> problem_fields() {
+  return {
       {"targets", "dataset", &C::dataset, io::kOne, io::kAny,
        "field statistics to match: \"bohai-mean\" (sigma_c 2.56, sigma_f 1.08 MPa), \"bohai-max\" "
        "(5.98, 2.42: the largest sigma_c and the largest sigma_f, from different specimens, so it "
@@ -99,8 +100,9 @@ std::vector<Field<C>> make_fields() {
        "fractions (a "
        "perfect lattice's peak jumps with tiny changes), at that many times the cost"},
       {"scenes", "realizations", &C::realizations, io::kOne, io::closed(1, 1000),
-       "samples per test and point, seeds seed, seed + 1, ... of each scene file (calibrate/"
-       "ensemble.h): each strength is their mean, a target reached within max(rel_tolerance, 2 "
+       "samples per test and point, seeds seed, seed + 1, ... of each scene file "
+       "(calibrate/dem/ensemble.h): each strength is their mean, a target reached within "
+       "max(rel_tolerance, 2 "
        "standard errors); > 1 needs scenes whose seed draws the sample (lattice = \"random\" or "
        "imperfections)"},
       {"constraint", "fix", io::choice<&C::fix>(kFixNames), io::kOne, io::kAny,
@@ -110,6 +112,10 @@ std::vector<Field<C>> make_fields() {
       {"constraint", "value", &C::fix_value, io::kOne, io::closed(0, 100),
        "value of the fixed parameter (alpha > 0, mu_b >= 0; not read under \"auto\")"},
   };
+}
+
+// [parameters.<name>]: the bounds and start of each bond parameter.
+void add_parameters(std::vector<Field<C>>& f) {
   add_parameter<&C::sigma_n>(
       f, "parameters.sigma_n_MPa", kMPa, kSigmaN,
       {"lower bound of the bond tensile strength sigma_n^b", "upper bound, above lower",
@@ -126,7 +132,11 @@ std::vector<Field<C>> make_fields() {
       {"lower bound of the bond friction mu_b (Eq. 3)", "upper bound, above lower",
        "naive start (Table 1: 0), in [lower, upper]", "optimise log(mu_b); needs lower > 0",
        "fix mu_b at value (constraint.fix = \"mu_b\" does this)", "value when fixed"});
-  const std::vector<Field<C>> rest = {
+}
+
+// [method]: the search.
+std::vector<Field<C>> method_fields() {
+  return {
       {"method", "name", io::choice<&C::method>(kMethodNames), io::kOne, io::kAny,
        "optimiser: \"scaling\" (root find on the scaling law, Eqs. 12-14), an NLopt method or a "
        "Ceres one "
@@ -166,6 +176,12 @@ std::vector<Field<C>> make_fields() {
        "Jacobian, condition number and parameter sigma at the result, by central differences (2 "
        "points per free "
        "parameter)"},
+  };
+}
+
+// [validate], [posterior] and [fitted]: what is done with a fit.
+std::vector<Field<C>> after_fit_fields() {
+  return {
       {"validate", "dt_fractions", &C::dt_fractions, io::kOne, io::open_closed(0, 1),
        "forward validation: rerun the fit at these time-step fractions (a perfect lattice's "
        "scatter)"},
@@ -204,7 +220,13 @@ std::vector<Field<C>> make_fields() {
        "its alpha = sigma_s^b / sigma_n^b; 0 = none"},
       {"fitted", "mu_b", &C::fitted_mu_b, io::kOne, io::off_or(-1, kMuB), "its mu_b; -1 = none"},
   };
-  f.insert(f.end(), rest.begin(), rest.end());
+}
+
+std::vector<Field<C>> make_fields() {
+  std::vector<Field<C>> f = problem_fields();
+  add_parameters(f);
+  for (auto part : {method_fields(), after_fit_fields()})
+    f.insert(f.end(), part.begin(), part.end());
   return f;
 }
 
