@@ -10,7 +10,9 @@
 
 #include "apps/commands.h"
 #include "apps/common.h"
+#include "apps/journal_option.h"
 #include "apps/over_ranks.h"
+#include "calibrate/problem/executor.h"
 #include "calibrate/workflow/calibration_config.h"
 #include "calibrate/workflow/calibration_posterior.h"
 #include "calibrate/workflow/invert.h"
@@ -39,6 +41,7 @@ struct InvertArgs {
   int threads = 1;       // forward pairs side by side in a batch
   int realizations = 0;  // 0: the calibration file's
   RankOptions ranks;     // under mpirun
+  JournalArgs journal;   // --journal, --restart
 };
 
 // The problem as every rank loads it (throws Exit: bad input).
@@ -133,14 +136,29 @@ void solve(const InvertArgs& a, const Problem& p, const cal::BatchExecutor& exec
   const auto log_line = [&](const std::string& line) {
     if (!a.quiet) std::fprintf(stderr, "%s\n", line.c_str());
   };
+  // With --journal every forward pair (the table, the checks, the posteriors) goes through it.
+  const std::unique_ptr<cal::RunJournal> journal = open_run_journal(
+      a.journal, cal::RunKind::Point, cal::invert_problem(p.c, *p.forward, p.pairs, o, a.posterior),
+      "invert", a.quiet);
+  const cal::BatchExecutor runs =
+      journal ? journal->executor(executor ? executor : cal::thread_executor(p.forward->forward()))
+              : executor;
   try {
-    rep = cal::invert(p.forward->forward(), p.pairs, o, log_line, executor);
+    rep = cal::invert(p.forward->forward(), p.pairs, o, log_line, runs);
   } catch (const std::runtime_error& e) {
     throw Exit(kExitFailure, e.what());
   }
   // A posterior per pair around its inverted point, sharing the forward runs.
   std::vector<cal::CalibrationPosterior> post;
-  if (a.posterior) post = cal::run_pair_posteriors(p.c, *p.forward, rep.rows, log_line, executor);
+  if (a.posterior) post = cal::run_pair_posteriors(p.c, *p.forward, rep.rows, log_line, runs);
+  if (journal) {
+    try {
+      journal->check_written();
+    } catch (const std::runtime_error& e) {
+      throw Exit(kExitFailure, std::string("invert: --journal: ") + e.what());
+    }
+    log_line("invert: " + cal::journal_summary_line(*journal));
+  }
   if (!a.out.empty()) {
     std::ofstream f(a.out, std::ios::binary);
     f << cal::fitted_csv(rep);
@@ -221,6 +239,7 @@ void add_invert_command(CLI::App& app) {
                   "Each forward pair the mean over N samples, seeds seed, seed + 1, ... (random "
                   "packings or imperfections)")
       ->check(CLI::Range(1, 1000));
+  add_journal_options(cmd, a->journal);
   add_rank_options(cmd, a->ranks);
 #ifdef ICEDEM_HAVE_MPI
   cmd->footer(

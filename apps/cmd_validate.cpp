@@ -8,6 +8,7 @@
 
 #include "apps/commands.h"
 #include "apps/common.h"
+#include "apps/journal_option.h"
 #include "calibrate/dem/ensemble.h"
 #include "calibrate/dem/validate.h"
 #include "calibrate/workflow/calibration_config.h"
@@ -34,20 +35,22 @@ struct ValidateArgs {
   CLI::Option* dt_option = nullptr;
   int realizations = 0;        // 0: the calibration's
   long long seed_offset = -1;  // < 0: the calibration's realizations (the first unseen seed)
+  JournalArgs journal;         // --journal, --restart
 };
 
 // With an ensemble (realizations > 1), the fit is checked on fresh seeds: realizations samples
 // from base seed + offset, the default offset the fit's own count, so no seed of the fit recurs.
 std::optional<cal::FreshSeedCheck> fresh_check(const ValidateArgs& a,
-                                               const cal::CalibrationConfig& c,
-                                               int fit_realizations, const cal::DemForward& forward,
-                                               const cal::Point& p, const cal::Targets& targets) {
+                                               const cal::CalibrationConfig& c, long long offset,
+                                               const cal::DemForward& forward, const cal::Point& p,
+                                               const cal::Targets& targets,
+                                               const cal::SceneRunner& runner) {
   if (c.realizations <= 1) return std::nullopt;
-  const long long offset = a.seed_offset >= 0 ? a.seed_offset : fit_realizations;
   if (!a.quiet)
     std::fprintf(stderr, "validate: %d realizations on fresh seeds (offset %lld)\n", c.realizations,
                  offset);
-  return cal::fresh_seed_check(forward, p, targets, c.realizations, offset);
+  return cal::fresh_seed_check(forward, p, targets, c.realizations, offset,
+                               cal::kFreshSeedTolerance, runner);
 }
 
 cal::CalibrationConfig load_params(const std::string& path) {
@@ -80,7 +83,8 @@ void apply_flags(const ValidateArgs& a, cal::CalibrationConfig& c) {
 // The perturbed runs of c's options at p (after the fit's own fresh run without an ensemble).
 cal::ValidationReport run_cases(const ValidateArgs& a, const cal::CalibrationConfig& c,
                                 const cal::DemForward& forward, const cal::Point& p,
-                                const cal::Targets& targets, bool fresh) {
+                                const cal::Targets& targets, bool fresh,
+                                const cal::SceneRunner& runner) {
   const cal::ValidationOptions vo = cal::validation_options(c);
   std::vector<cal::ValidationCase> cases;
   if (!fresh) cases.push_back({"as fitted (fresh run)", "fit", {}, {}, {}});
@@ -89,13 +93,15 @@ cal::ValidationReport run_cases(const ValidateArgs& a, const cal::CalibrationCon
     std::fprintf(stderr, "validate: sigma_n %.5g MPa, alpha %.4g, mu_b %.4g: %zu forward pairs\n",
                  p.sigma_n_MPa, p.alpha(), p.mu_b, cases.size());
   return cal::run_validation(
-      forward, p, targets, cases, [&](const cal::ValidationRow& row, int done, int total) {
+      forward, p, targets, cases,
+      [&](const cal::ValidationRow& row, int done, int total) {
         if (!a.quiet)
           std::fprintf(stderr, "validate: %d/%d %s: sigma_c %.4g MPa, sigma_f %.4g MPa (%.1f s)\n",
                        done, total, row.c.label.c_str(), row.compression.peak_stress_MPa,
                        row.bending.peak_stress_MPa,
                        std::max(row.compression.wall_s, row.bending.wall_s));
-      });
+      },
+      std::nullopt, runner);
 }
 
 void throw_if_diverged(const cal::ValidationReport& rep) {
@@ -126,8 +132,23 @@ void validate_command(const ValidateArgs& a) {
     forward->set_run_progress(
         [](const std::string& line) { std::fprintf(stderr, "validate: %s\n", line.c_str()); });
   r.point = c.fitted_point();
-  r.fresh = fresh_check(a, c, fit_realizations, *forward, r.point, r.targets);
-  r.report = run_cases(a, c, *forward, r.point, r.targets, r.fresh.has_value());
+  // The fresh seeds start where the fit's stopped, unless --seed-offset says otherwise.
+  const long long offset = a.seed_offset >= 0 ? a.seed_offset : fit_realizations;
+  const std::unique_ptr<cal::RunJournal> journal =
+      open_run_journal(a.journal, cal::RunKind::Scene, cal::validate_problem(c, *forward, offset),
+                       "validate", a.quiet);
+  const cal::SceneRunner runner = journal ? journal->runner() : cal::SceneRunner{};
+  r.fresh = fresh_check(a, c, offset, *forward, r.point, r.targets, runner);
+  r.report = run_cases(a, c, *forward, r.point, r.targets, r.fresh.has_value(), runner);
+  if (journal) {
+    try {
+      journal->check_written();
+    } catch (const std::runtime_error& e) {
+      throw Exit(kExitFailure, std::string("validate: --journal: ") + e.what());
+    }
+    if (!a.quiet)
+      std::fprintf(stderr, "validate: %s\n", cal::journal_summary_line(*journal).c_str());
+  }
   r.run_overrides = forward->run_overrides(r.point);
   r.compression_config = cal::compression_path(c);
   r.bending_config = cal::bending_path(c);
@@ -180,6 +201,7 @@ void add_validate_command(CLI::App& app) {
   add_section_option(cmd, a->section);
   cmd->add_flag("--json", a->json, "Print exactly one JSON object on stdout");
   cmd->add_flag("--quiet", a->quiet, "No progress on stderr");
+  add_journal_options(cmd, a->journal);
   cmd->callback([a] { validate_command(*a); });
 }
 

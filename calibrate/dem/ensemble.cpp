@@ -120,7 +120,7 @@ std::string run_line(const DemForward& forward, const SceneTask& t, const SceneR
 }  // namespace
 
 void run_tasks_side_by_side(const DemForward& forward, const std::vector<SceneTask>& tasks,
-                            std::vector<SceneRun>& runs, int threads) {
+                            std::vector<SceneRun>& runs, int threads, const SceneRunner& runner) {
   const std::size_t n = tasks.size();
   const DemForward::RunProgress* progress = forward.run_progress();
   const auto t0 = std::chrono::steady_clock::now();
@@ -128,7 +128,14 @@ void run_tasks_side_by_side(const DemForward& forward, const std::vector<SceneTa
   std::size_t done = 0;
   parallel::for_each_index(n, std::min<int>(threads, static_cast<int>(n)), [&](std::size_t k) {
     const std::size_t i = n - 1 - k;
-    runs[i] = forward.run_task(tasks[i]);
+    if (runner) {
+      const SceneKind scene = tasks[i].compression ? SceneKind::Compression : SceneKind::Bending;
+      runs[i] =
+          runner(forward, scene, tasks[i].point,
+                 task_edit(tasks[i], forward.replica_dt_fractions(), forward.base_seed(scene)));
+    } else {
+      runs[i] = forward.run_task(tasks[i]);
+    }
     if (!progress) return;
     const std::lock_guard<std::mutex> lock(m);
     const double elapsed =
@@ -138,7 +145,8 @@ void run_tasks_side_by_side(const DemForward& forward, const std::vector<SceneTa
 }
 
 FreshSeedCheck fresh_seed_check(const DemForward& forward, const Point& p, const Targets& targets,
-                                int realizations, std::int64_t seed_offset, double tolerance) {
+                                int realizations, std::int64_t seed_offset, double tolerance,
+                                const SceneRunner& runner) {
   const auto t0 = std::chrono::steady_clock::now();
   FreshSeedCheck out;
   out.realizations = realizations;
@@ -151,7 +159,11 @@ FreshSeedCheck fresh_seed_check(const DemForward& forward, const Point& p, const
   c.seed = out.first_seed_c;
   b.seed = out.first_seed_f;
   const DemForward fresh = forward.with_base_edits(c, b, realizations);
-  out.strengths = fresh(p, true, true);
+  // fresh(p, true, true) in its pieces, so that each run can go through runner.
+  const std::vector<SceneTask> tasks = fresh.tasks(p, true, true);
+  std::vector<SceneRun> runs(tasks.size());
+  run_tasks_side_by_side(fresh, tasks, runs, 2, runner);
+  out.strengths = fresh.combine(tasks, runs, true, true);
   // Targets as plain numbers; a ratio with one strength implies the other (as validate does).
   double tc = targets.sigma_c_MPa.value_or(kNaN), tf = targets.sigma_f_MPa.value_or(kNaN);
   const double tr = targets.ratio ? *targets.ratio : tc / tf;

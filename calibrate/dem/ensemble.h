@@ -9,6 +9,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -46,9 +47,17 @@ SceneRun reduce_scene_runs(const std::vector<SceneTask>& tasks, const std::vecto
 // The ensemble fields of a reduced scene run into the strengths (compression: sigma_c's).
 void take_ensemble(Strengths& s, const SceneRun& r, bool compression);
 
-// Runs every task on up to `threads` threads, the last ones (the bending runs) first.
+// One scene run of `forward` at p with an edit after the point's: what forward.run_scene does,
+// or an answer from a journal of finished runs (calibrate/workflow/run_journal.h), so that a
+// killed validation resumes.
+using SceneRunner = std::function<SceneRun(const DemForward& forward, SceneKind scene,
+                                           const Point& p, const SceneEdit& edit)>;
+
+// Runs every task on up to `threads` threads, the last ones (the bending runs) first; each
+// through runner when given (the same run as forward.run_task), else forward.run_task.
 void run_tasks_side_by_side(const DemForward& forward, const std::vector<SceneTask>& tasks,
-                            std::vector<SceneRun>& runs, int threads);
+                            std::vector<SceneRun>& runs, int threads,
+                            const SceneRunner& runner = {});
 
 // The fresh-seed check of a fit: the ensemble of `realizations` samples with seeds from
 // base + seed_offset (seed_offset >= the fit's realizations: seeds the fit never saw), and
@@ -63,9 +72,12 @@ struct FreshSeedCheck {
   bool agrees = false;                        // every error present within its allowance
   double wall_s = 0;
 };
+// The runs go through runner when given (see SceneRunner).
+inline constexpr double kFreshSeedTolerance = 0.03;
 FreshSeedCheck fresh_seed_check(const DemForward& forward, const Point& p, const Targets& targets,
                                 int realizations, std::int64_t seed_offset,
-                                double tolerance = 0.03);
+                                double tolerance = kFreshSeedTolerance,
+                                const SceneRunner& runner = {});
 
 // The strength as engineers quote scatter: "3.012 MPa +- 0.021 (sem), CV 4.1 % over 6 seeds".
 std::string scatter_text(double mean, double sem, double cv, int n);

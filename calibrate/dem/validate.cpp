@@ -99,7 +99,8 @@ ValidationRow baseline_row(const Strengths& s, const Targets& targets) {
 
 ValidationReport run_validation(const DemForward& base, const Point& p, const Targets& targets,
                                 const std::vector<ValidationCase>& cases, const ValidationLog& log,
-                                const std::optional<ValidationRow>& baseline) {
+                                const std::optional<ValidationRow>& baseline,
+                                const SceneRunner& runner) {
   const auto t0 = std::chrono::steady_clock::now();
   ValidationReport r;
   r.point = p;
@@ -109,9 +110,10 @@ ValidationReport run_validation(const DemForward& base, const Point& p, const Ta
     ValidationRow row;
     row.c = c;
     parallel::for_each_index(2, 2, [&](std::size_t k) {  // the two scenes side by side
+      const SceneKind scene = k == 0 ? SceneKind::Compression : SceneKind::Bending;
+      const SceneEdit& edit = k == 0 ? c.compression : c.bending;
       (k == 0 ? row.compression : row.bending) =
-          k == 0 ? base.run_scene(SceneKind::Compression, p, c.compression)
-                 : base.run_scene(SceneKind::Bending, p, c.bending);
+          runner ? runner(base, scene, p, edit) : base.run_scene(scene, p, edit);
     });
     fill_errors(row, targets);
     if (!row.ok) ++r.failed;

@@ -72,11 +72,13 @@ using ValidationLog = std::function<void(const ValidationRow&, int done, int tot
 
 // Runs every case (one compression and one bending run each, side by side). targets may lack
 // a strength; its errors stay NaN. A baseline row (the fit's own runs, group "fit") may be
-// given from the calibration: it is listed first and not rerun.
+// given from the calibration: it is listed first and not rerun. The runs go through runner when
+// given (a journal of finished runs: see SceneRunner), else base.run_scene.
 ValidationReport run_validation(const DemForward& base, const Point& p, const Targets& targets,
                                 const std::vector<ValidationCase>& cases,
                                 const ValidationLog& log = {},
-                                const std::optional<ValidationRow>& baseline = std::nullopt);
+                                const std::optional<ValidationRow>& baseline = std::nullopt,
+                                const SceneRunner& runner = {});
 
 // The baseline row of a calibration's best point (strengths already measured).
 ValidationRow baseline_row(const Strengths& s, const Targets& targets);

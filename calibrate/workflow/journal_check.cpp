@@ -8,17 +8,7 @@ namespace cal {
 
 namespace {
 
-// What a numeric cell may hold.
-enum class Range {
-  Positive,     // finite, > 0 (a strength parameter, alpha)
-  NonNegative,  // finite, >= 0 (mu_b, times)
-  Unit,         // finite, in [0, 1] (unit-box coordinates)
-  Flag,         // 0 or 1
-  Count,        // integer >= 1 (realizations)
-  Index,        // integer >= 0
-  FiniteOrNaN,  // finite, or NaN for "not measured" (strengths, standard errors, cv)
-  Finite,       // finite (residuals and cost of an accepted row)
-};
+using Range = CellRange;
 
 const char* describe(Range r) {
   switch (r) {
@@ -72,10 +62,7 @@ std::string number(double v) {
 
 [[noreturn]] void refuse(const io::TableFile& t, std::size_t row, const std::string& column,
                          const std::string& why) {
-  throw io::TableDamaged("calibration journal " + t.path() + ": row " + std::to_string(row) +
-                         ", column '" + column + "': " + why +
-                         " (the file was edited or damaged after it was written; move it aside "
-                         "and rerun with --restart, or mend the row)");
+  refuse_cell(t, "calibration journal", row, column, why);
 }
 
 double cell(const io::Row& r, std::size_t i) {
@@ -83,11 +70,7 @@ double cell(const io::Row& r, std::size_t i) {
                                               : static_cast<double>(std::get<std::int64_t>(r[i]));
 }
 
-struct Rule {
-  std::string column;
-  Range range;
-  bool only_if_ok = false;  // residuals and cost mean something only for an accepted row
-};
+using Rule = CellRule;
 
 std::vector<Rule> rules(const io::TableFile& t, const ParameterSpace& space) {
   std::vector<Rule> out = {{"index", Range::Index},
@@ -134,26 +117,43 @@ void check_bounds(const io::TableFile& t, std::size_t row, const Point& p,
 
 }  // namespace
 
-void check_journal_rows(const io::TableFile& t, const ParameterSpace& space) {
-  const std::vector<Rule> all = rules(t, space);
+[[noreturn]] void refuse_cell(const io::TableFile& t, const std::string& what, std::size_t row,
+                              const std::string& column, const std::string& why) {
+  throw io::TableDamaged(what + " " + t.path() + ": row " + std::to_string(row) + ", column '" +
+                         column + "': " + why +
+                         " (the file was edited or damaged after it was written; move it aside "
+                         "and rerun with --restart, or mend the row)");
+}
+
+void check_cells(const io::TableFile& t, const std::string& what,
+                 const std::vector<CellRule>& rules, const std::string& ok_column,
+                 const std::function<void(std::size_t row)>& more) {
   std::vector<std::size_t> at;
-  for (const Rule& r : all) at.push_back(t.column_index(r.column));
+  for (const CellRule& r : rules) at.push_back(t.column_index(r.column));
+  const std::size_t i_ok = ok_column.empty() ? 0 : t.column_index(ok_column);
+  for (std::size_t k = 0; k < t.rows(); ++k) {
+    const io::Row& row = t.row(k);
+    const bool ok = !ok_column.empty() && cell(row, i_ok) == 1;
+    for (std::size_t j = 0; j < rules.size(); ++j) {
+      if (rules[j].only_if_ok && !ok) continue;
+      const double v = cell(row, at[j]);
+      if (!allowed(rules[j].range, v))
+        refuse_cell(t, what, k, rules[j].column, number(v) + " is not " + describe(rules[j].range));
+    }
+    if (more) more(k);
+  }
+}
+
+void check_journal_rows(const io::TableFile& t, const ParameterSpace& space) {
   const std::size_t i_ok = t.column_index("ok"), i_run = t.column_index("run_ok");
   const std::size_t i_sn = t.column_index("sigma_n_MPa"), i_ss = t.column_index("sigma_s_MPa");
   const std::size_t i_mu = t.column_index("mu_b");
-  for (std::size_t k = 0; k < t.rows(); ++k) {
+  check_cells(t, "calibration journal", rules(t, space), "ok", [&](std::size_t k) {
     const io::Row& row = t.row(k);
-    const bool ok = cell(row, i_ok) == 1;
-    for (std::size_t j = 0; j < all.size(); ++j) {
-      if (all[j].only_if_ok && !ok) continue;
-      const double v = cell(row, at[j]);
-      if (!allowed(all[j].range, v))
-        refuse(t, k, all[j].column, number(v) + " is not " + describe(all[j].range));
-    }
-    if (ok && cell(row, i_run) != 1)
+    if (cell(row, i_ok) == 1 && cell(row, i_run) != 1)
       refuse(t, k, "ok", "an accepted point (ok = 1) whose runs failed (run_ok = 0)");
     check_bounds(t, k, Point{cell(row, i_sn), cell(row, i_ss), cell(row, i_mu)}, space);
-  }
+  });
 }
 
 }  // namespace cal
