@@ -1,7 +1,10 @@
 // Faults a long job meets, end to end on the built icedem and small scenes:
-// - kill and resume: sweep and calibrate (lattice, ensemble, with --posterior) SIGKILLed once
-//   their output holds a few rows, then run again with the same command, end with the same
-//   table / journal and result, bit for bit (wall times aside), as an uninterrupted run;
+// - kill and resume: sweep and calibrate (lattice, ensemble, with --posterior), invert and
+//   validate (--journal) SIGKILLed once their output or journal holds a few rows, then run again
+//   with the same command, end with the same table / journal and result, bit for bit (wall times
+//   aside), as an uninterrupted run;
+// - a run journal of another problem is refused (exit 2) unless --restart, a damaged one names
+//   the row and column;
 // - two writers: a second command on an output that another one is writing is refused (exit 2)
 //   and leaves it alone; a SIGKILLed holder leaves no lock behind;
 // - a damaged journal is refused by `icedem calibrate` (exit 2) naming the file, row and column.
@@ -163,6 +166,42 @@ class Faults : public ::testing::Test {
     if (!ref.out.empty() && ref.out.front() == '{')
       EXPECT_EQ(deterministic_json(resumed.out), deterministic_json(ref.out));
   }
+
+  // `command --journal FILE` (invert, validate) uninterrupted into ref.h5, then killed after `n`
+  // journal rows and resumed (killed.h5): the printed JSON must agree, the killed run must have
+  // left a partial journal, and the resumed one must say it reused exactly those rows.
+  // out_flag: the command's output file option (e.g. " --out"), compared byte for byte; "" =
+  // none.
+  void expect_journal_resume_is_uninterrupted(const std::string& command, std::size_t n,
+                                              const std::string& out_flag) {
+    const std::string ref_out = out_flag.empty() ? "" : out_flag + " ref.csv";
+    const std::string killed_out = out_flag.empty() ? "" : out_flag + " killed.csv";
+    const Finished ref = run(command + ref_out + " --journal ref.h5", dir, "ref");
+    ASSERT_EQ(ref.code, 0) << ref.err;
+    const std::size_t total = rows(dir / "ref.h5", "runs");
+    ASSERT_GT(total, n + 1) << "too short to be interrupted after " << n;
+    ASSERT_TRUE(kill_after_rows(command + killed_out + " --journal killed.h5", dir,
+                                dir / "killed.h5", "runs", n))
+        << cli::read_file(dir / "killed.err");
+    const std::size_t kept = rows(dir / "killed.h5", "runs");
+    EXPECT_GE(kept, n);
+    ASSERT_LT(kept, total) << "the killed run had finished";
+    const Finished resumed = run(command + killed_out + " --journal killed.h5", dir, "resumed");
+    ASSERT_EQ(resumed.code, 0) << resumed.err;
+    EXPECT_NE(
+        resumed.err.find("journal killed.h5: resuming, " + std::to_string(kept) + " finished runs"),
+        std::string::npos)
+        << resumed.err;
+    EXPECT_NE(resumed.err.find("journal killed.h5: " + std::to_string(kept) + " runs reused, " +
+                               std::to_string(total - kept) + " run (" + std::to_string(total) +
+                               " in the journal)"),
+              std::string::npos)
+        << resumed.err;
+    ASSERT_EQ(resumed.out.front(), '{') << resumed.out;
+    EXPECT_EQ(deterministic_json(resumed.out), deterministic_json(ref.out));
+    if (!out_flag.empty())
+      EXPECT_EQ(cli::read_file(dir / "killed.csv"), cli::read_file(dir / "ref.csv"));
+  }
 };
 
 std::string tiny_sweep() {
@@ -232,6 +271,79 @@ TEST_F(Faults, ResolutionStudyKilledAndResumedGivesTheUninterruptedStudy) {
   const std::size_t laws = ref.out.find("Size laws");
   ASSERT_NE(laws, std::string::npos) << ref.out;
   EXPECT_EQ(resumed.out.substr(resumed.out.find("Size laws")), ref.out.substr(laws));
+}
+
+// invert's forward pairs (the probe, the table, every round of checks) through --journal.
+const std::string kInvert = "invert pairs.csv --range 0,0.6 --threads 1 --json" + kSmall;
+const std::string kPairs = "id,sigma_c_MPa,sigma_f_MPa\na,3.1,1.25\nb,2.8,1.2\nc,3.4,1.3\n";
+
+TEST_F(Faults, InvertKilledAndResumedGivesTheUninterruptedResult) {
+  write("pairs.csv", kPairs);
+  expect_journal_resume_is_uninterrupted(kInvert + " --table-points 4", 4, " --out");
+}
+
+// validate of an ensemble calibration: the fresh-seed ensemble and the seeded variants through
+// --journal.
+TEST_F(Faults, ValidateKilledAndResumedGivesTheUninterruptedResult) {
+  const Finished fit = run(kCalibrate +
+                               " --set imperfections.position_jitter=0.0005 --realizations 2"
+                               " --max-evaluations 2 --no-sensitivity --out fit.h5",
+                           dir, "fit");
+  ASSERT_TRUE(fit.code == 0 || fit.code == 4) << fit.err;
+  const std::string command =
+      "validate fit.h5 --realizations 3 --seeds 2 --dt-fractions 0.7 --json";
+  expect_journal_resume_is_uninterrupted(command, 3, "");
+  // Another validation (other variants) on the same journal is refused.
+  const Finished other =
+      run("validate fit.h5 --realizations 3 --seeds 1 --journal killed.h5", dir, "other");
+  EXPECT_EQ(other.code, 2) << other.err;
+  EXPECT_NE(other.err.find("killed.h5 belongs to another run"), std::string::npos) << other.err;
+}
+
+// A run journal of another problem is refused naming the file, and kept; --restart discards it.
+// A damaged row is refused naming the row and the column; a second writer is refused.
+TEST_F(Faults, MismatchedRunJournalIsRefusedAndRestartDiscardsIt) {
+  write("pairs.csv", kPairs);
+  const std::string command = kInvert + " --table-points 4 --check none --journal j.h5";
+  ASSERT_EQ(run(command, dir, "first").code, 0);
+  const std::size_t first = rows(dir / "j.h5", "runs");
+  ASSERT_EQ(first, 5u);  // the probe and the table
+  const Finished other =
+      run(kInvert + " --check none --table-points 3 --journal j.h5", dir, "other");
+  EXPECT_EQ(other.code, 2) << other.err;
+  EXPECT_NE(other.err.find("invert: --journal: table file j.h5 belongs to another run"),
+            std::string::npos)
+      << other.err;
+  EXPECT_EQ(rows(dir / "j.h5", "runs"), first);
+  const Finished restarted =
+      run(kInvert + " --check none --table-points 3 --journal j.h5 --restart", dir, "restarted");
+  EXPECT_EQ(restarted.code, 0) << restarted.err;
+  EXPECT_NE(restarted.err.find("journal j.h5: new"), std::string::npos) << restarted.err;
+  EXPECT_NE(restarted.err.find("journal j.h5: 0 runs reused, 4 run (4 in the journal)"),
+            std::string::npos)
+      << restarted.err;
+
+  const std::string path = (dir / "j.h5").string();
+  {
+    const io::TableFile old = io::TableFile::open(path, "runs");
+    std::vector<io::Row> rows;
+    for (std::size_t k = 0; k < old.rows(); ++k) rows.push_back(old.row(k));
+    rows.at(1).at(old.column_index("realizations")) = std::int64_t{-5};
+    io::TableFile t = io::TableFile::create(path, old.spec());
+    t.append_many(rows);
+  }
+  const std::string again = kInvert + " --check none --table-points 3 --journal j.h5";
+  const Finished damaged = run(again, dir, "damaged");
+  EXPECT_EQ(damaged.code, 2) << damaged.err;
+  EXPECT_NE(damaged.err.find("invert run journal j.h5: row 1, column 'realizations': -5"),
+            std::string::npos)
+      << damaged.err;
+
+  const io::OutputLock held(path, "an invert run journal");  // another process's
+  const Finished second = run(again + " --restart", dir, "second");
+  EXPECT_EQ(second.code, 2) << second.err;
+  EXPECT_NE(second.err.find("j.h5 is being written by another icedem"), std::string::npos)
+      << second.err;
 }
 
 // A second calibration on a journal another one is writing is refused before it reads or
