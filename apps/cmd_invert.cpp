@@ -2,7 +2,8 @@
 // many measured (sigma_c, sigma_f) pairs to bond parameters at once, sharing a 1-D table of
 // forward runs (calibrate/workflow/invert.h, which also builds the JSON and the text report), each
 // row forward-checked and marked feasible or not. Under mpirun the forward runs go to the ranks
-// (apps/over_ranks.h).
+// (apps/over_ranks.h). With --journal FILE.h5 the forward runs are kept, so a killed inversion
+// resumes (calibrate/workflow/run_journal.h).
 #include <cstdio>
 #include <filesystem>
 #include <fstream>

@@ -1,8 +1,9 @@
 // `icedem validate RESULT.h5|PARAMS.toml [--dt-fractions ...] [--speed-factors ...]
-// [--diameter-factors ...] [--seeds N] [--json]`: fresh forward runs of a fitted parameter set
-// (a calibration result, or a calibration file with a [fitted] section), optionally at other
-// time-step fractions, loading speeds or particle sizes, with a table of errors against the
-// targets. The work is calibrate/dem/validate.h.
+// [--diameter-factors ...] [--seeds N] [--journal FILE.h5] [--json]`: fresh forward runs of a
+// fitted parameter set (a calibration result, or a calibration file with a [fitted] section),
+// optionally at other time-step fractions, loading speeds or particle sizes, with a table of errors
+// against the targets. The work is calibrate/dem/validate.h; --journal keeps the runs, so a killed
+// validation resumes (calibrate/workflow/run_journal.h).
 #include <cstdio>
 #include <memory>
 

@@ -3,6 +3,7 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <stdexcept>
 #include <utility>
 #include <vector>
@@ -72,6 +73,15 @@ double number(const io::Cell& c) {
                                            : static_cast<double>(std::get<std::int64_t>(c));
 }
 
+// A count read back into an int (realizations, broken bonds) must fit one.
+void check_int(const io::TableFile& t, RunKind kind, std::size_t row, const char* column) {
+  const double v = number(t.row(row)[t.column_index(column)]);
+  if (v > static_cast<double>(std::numeric_limits<int>::max()))
+    refuse_cell(t, kind_name(kind), row, column,
+                std::to_string(static_cast<long long>(v)) + " is larger than " +
+                    std::to_string(std::numeric_limits<int>::max()));
+}
+
 // The cells a row of each kind may hold; the checks across cells follow.
 void check_point_rows(const io::TableFile& t) {
   using R = CellRange;
@@ -91,6 +101,7 @@ void check_point_rows(const io::TableFile& t) {
                                        {"wall_s", R::NonNegative}};
   const std::size_t i_ok = t.column_index("ok");
   check_cells(t, kind_name(RunKind::Point), rules, "", [&](std::size_t k) {
+    check_int(t, RunKind::Point, k, "realizations");
     const io::Row& r = t.row(k);
     if (number(r[i_ok]) != 1) return;
     // An accepted run measured every strength it was asked for.
@@ -119,6 +130,8 @@ void check_scene_rows(const io::TableFile& t) {
   const std::size_t i_peak = t.column_index("peak_stress_MPa");
   const std::size_t i_config = t.column_index("config");
   check_cells(t, what, rules, "", [&](std::size_t k) {
+    for (const char* count : {"realizations", "broken_tension", "broken_shear"})
+      check_int(t, RunKind::Scene, k, count);
     const io::Row& r = t.row(k);
     const std::string& scene = std::get<std::string>(r[i_scene]);
     if (scene != scene_name(SceneKind::Compression) && scene != scene_name(SceneKind::Bending))
