@@ -241,15 +241,8 @@ void calibrate_command(const CalibrateArgs& a) {
   solve(a, load_problem(a), {});
 }
 
-}  // namespace
-
-void add_calibrate_command(CLI::App& app) {
-  auto a = std::make_shared<CalibrateArgs>();
-  CLI::App* cmd = app.add_subcommand(
-      "calibrate",
-      "Bond parameters (sigma_n^b, alpha, mu_b) that reproduce target sigma_c and sigma_f, with "
-      "sensitivity and uncertainty; exit 4 when the targets are not reached");
-  cmd->add_option("file", a->file, "Calibration file (TOML), e.g. examples/calibrate.toml");
+// The targets: a dataset, values, a modulus or the generic ice relations.
+void add_target_options(CLI::App* cmd, CalibrateArgs* a) {
   cmd->add_option(
          "--target", a->target,
          "Field statistics: bohai-mean or bohai-max (bohai-max pairs the largest sigma_c with the "
@@ -276,10 +269,13 @@ void add_calibrate_command(CLI::App& app) {
   cmd->add_option("--ice-type", a->ice_type,
                   "With --ice: granular, horizontal-columnar, vertical-columnar")
       ->capture_default_str();
+}
+
+// The constraint and the search; the defaults in the help are the calibration file's.
+void add_method_options(CLI::App* cmd, CalibrateArgs* a) {
   cmd->add_option("--constraint", a->constraint,
                   "Fix one unknown (docs/model.md 9): alpha=VALUE, mu_b=VALUE, or none (default: "
                   "alpha=1 on lattices, mu_b=0 on random packings)");
-  // The defaults in the help are the calibration file's (cal::CalibrationConfig).
   const cal::CalibrationConfig d;
   cmd->add_option("--method", a->method,
                   names_with_default(cal::calibration_methods(), cal::to_string(d.method)));
@@ -302,6 +298,10 @@ void add_calibrate_command(CLI::App& app) {
          "--threads", a->threads,
          "Points side by side in difference stencils (default " + std::to_string(d.threads) + ")")
       ->check(CLI::Range(1, 64));
+}
+
+// The scenes every point runs.
+void add_scene_options(CLI::App* cmd, CalibrateArgs* a) {
   cmd->add_option("--compression", a->compression,
                   "Base compression run file (default examples/compression.toml)");
   cmd->add_option("--bending", a->bending, "Base bending run file (default examples/bending.toml)");
@@ -321,6 +321,10 @@ void add_calibrate_command(CLI::App& app) {
                   "(random packings or imperfections); a target reached within max(tolerance, 2 "
                   "standard errors)")
       ->check(CLI::Range(1, 1000));
+}
+
+// The journal, what is done after the fit, and what is printed.
+void add_output_options(CLI::App* cmd, CalibrateArgs* a) {
   a->out_option = cmd->add_option(
       "--out", a->out,
       "Journal and result (HDF5); resumed when it exists; \"\" = none. Default: named after the "
@@ -341,6 +345,21 @@ void add_calibrate_command(CLI::App& app) {
   cmd->add_flag("--quiet", a->quiet, "No progress on stderr");
   cmd->add_flag("--print-config", a->print_config,
                 "Print the resolved calibration file (every key with its value) and exit");
+}
+
+}  // namespace
+
+void add_calibrate_command(CLI::App& app) {
+  auto a = std::make_shared<CalibrateArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "calibrate",
+      "Bond parameters (sigma_n^b, alpha, mu_b) that reproduce target sigma_c and sigma_f, with "
+      "sensitivity and uncertainty; exit 4 when the targets are not reached");
+  cmd->add_option("file", a->file, "Calibration file (TOML), e.g. examples/calibrate.toml");
+  add_target_options(cmd, a.get());
+  add_method_options(cmd, a.get());
+  add_scene_options(cmd, a.get());
+  add_output_options(cmd, a.get());
   add_rank_options(cmd, a->ranks);
 #ifdef ICEDEM_HAVE_MPI
   cmd->footer(
