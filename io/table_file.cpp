@@ -258,10 +258,7 @@ std::vector<double> TableFile::column_doubles(const std::string& name) const {
     throw std::invalid_argument("table column '" + name + "' holds text, not numbers");
   std::vector<double> v;
   v.reserve(rows_.size());
-  for (const Row& r : rows_)
-    v.push_back(std::holds_alternative<double>(r[c])
-                    ? std::get<double>(r[c])
-                    : static_cast<double>(std::get<std::int64_t>(r[c])));
+  for (const Row& r : rows_) v.push_back(cell_number(r[c]));
   return v;
 }
 

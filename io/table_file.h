@@ -34,6 +34,12 @@ struct Column {
 using Cell = std::variant<double, std::int64_t, std::string>;  // index matches Column::Type
 using Row = std::vector<Cell>;
 
+// A Float64 or Int64 cell as a double; std::bad_variant_access for text.
+inline double cell_number(const Cell& c) {
+  return std::holds_alternative<double>(c) ? std::get<double>(c)
+                                           : static_cast<double>(std::get<std::int64_t>(c));
+}
+
 // Everything that identifies a table file apart from its rows.
 struct TableSpec {
   std::vector<Column> columns;

@@ -23,11 +23,6 @@ using io::Column;
 constexpr const char* kKind = "calibration journal";
 constexpr const char* kGroup = "journal";
 
-double cell_double(const io::Row& r, std::size_t i) {
-  return std::holds_alternative<double>(r[i]) ? std::get<double>(r[i])
-                                              : static_cast<double>(std::get<std::int64_t>(r[i]));
-}
-
 }  // namespace
 
 std::string fingerprint_of(const std::string& text) {
@@ -152,22 +147,22 @@ std::vector<Evaluation> JournalFile::evaluations() const {
     const io::Row& r = table_.row(k);
     Evaluation e;
     e.index = static_cast<int>(std::get<std::int64_t>(r[i_index]));
-    e.point = {cell_double(r, i_sn), cell_double(r, i_ss), cell_double(r, i_mu)};
-    for (std::size_t i : i_u) e.unit.push_back(cell_double(r, i));
+    e.point = {io::cell_number(r[i_sn]), io::cell_number(r[i_ss]), io::cell_number(r[i_mu])};
+    for (std::size_t i : i_u) e.unit.push_back(io::cell_number(r[i]));
     e.ok = std::get<std::int64_t>(r[i_ok]) != 0;
     e.strengths.ok = std::get<std::int64_t>(r[i_run]) != 0;
-    e.strengths.sigma_c_MPa = cell_double(r, i_c);
-    e.strengths.sigma_f_MPa = cell_double(r, i_f);
+    e.strengths.sigma_c_MPa = io::cell_number(r[i_c]);
+    e.strengths.sigma_f_MPa = io::cell_number(r[i_f]);
     e.strengths.realizations = static_cast<int>(std::get<std::int64_t>(r[i_n]));
-    e.strengths.sigma_c_sem_MPa = cell_double(r, i_c_sem);
-    e.strengths.sigma_f_sem_MPa = cell_double(r, i_f_sem);
-    e.strengths.sigma_c_cv = cell_double(r, i_c_cv);
-    e.strengths.sigma_f_cv = cell_double(r, i_f_cv);
+    e.strengths.sigma_c_sem_MPa = io::cell_number(r[i_c_sem]);
+    e.strengths.sigma_f_sem_MPa = io::cell_number(r[i_f_sem]);
+    e.strengths.sigma_c_cv = io::cell_number(r[i_c_cv]);
+    e.strengths.sigma_f_cv = io::cell_number(r[i_f_cv]);
     e.strengths.message = std::get<std::string>(r[i_msg]);
     if (e.ok)
-      for (std::size_t i : i_r) e.residuals.push_back(cell_double(r, i));
-    e.cost = cell_double(r, i_cost);
-    e.wall_s = cell_double(r, i_wall);
+      for (std::size_t i : i_r) e.residuals.push_back(io::cell_number(r[i]));
+    e.cost = io::cell_number(r[i_cost]);
+    e.wall_s = io::cell_number(r[i_wall]);
     out.push_back(std::move(e));
   }
   return out;

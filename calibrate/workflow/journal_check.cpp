@@ -65,11 +65,6 @@ std::string number(double v) {
   refuse_cell(t, "calibration journal", row, column, why);
 }
 
-double cell(const io::Row& r, std::size_t i) {
-  return std::holds_alternative<double>(r[i]) ? std::get<double>(r[i])
-                                              : static_cast<double>(std::get<std::int64_t>(r[i]));
-}
-
 using Rule = CellRule;
 
 std::vector<Rule> rules(const io::TableFile& t, const ParameterSpace& space) {
@@ -133,10 +128,10 @@ void check_cells(const io::TableFile& t, const std::string& what,
   const std::size_t i_ok = ok_column.empty() ? 0 : t.column_index(ok_column);
   for (std::size_t k = 0; k < t.rows(); ++k) {
     const io::Row& row = t.row(k);
-    const bool ok = !ok_column.empty() && cell(row, i_ok) == 1;
+    const bool ok = !ok_column.empty() && io::cell_number(row[i_ok]) == 1;
     for (std::size_t j = 0; j < rules.size(); ++j) {
       if (rules[j].only_if_ok && !ok) continue;
-      const double v = cell(row, at[j]);
+      const double v = io::cell_number(row[at[j]]);
       if (!allowed(rules[j].range, v))
         refuse_cell(t, what, k, rules[j].column, number(v) + " is not " + describe(rules[j].range));
     }
@@ -150,9 +145,12 @@ void check_journal_rows(const io::TableFile& t, const ParameterSpace& space) {
   const std::size_t i_mu = t.column_index("mu_b");
   check_cells(t, "calibration journal", rules(t, space), "ok", [&](std::size_t k) {
     const io::Row& row = t.row(k);
-    if (cell(row, i_ok) == 1 && cell(row, i_run) != 1)
+    if (io::cell_number(row[i_ok]) == 1 && io::cell_number(row[i_run]) != 1)
       refuse(t, k, "ok", "an accepted point (ok = 1) whose runs failed (run_ok = 0)");
-    check_bounds(t, k, Point{cell(row, i_sn), cell(row, i_ss), cell(row, i_mu)}, space);
+    check_bounds(
+        t, k,
+        Point{io::cell_number(row[i_sn]), io::cell_number(row[i_ss]), io::cell_number(row[i_mu])},
+        space);
   });
 }
 

@@ -68,14 +68,9 @@ io::TableSpec spec(RunKind kind, const std::string& problem) {
   return s;
 }
 
-double number(const io::Cell& c) {
-  return std::holds_alternative<double>(c) ? std::get<double>(c)
-                                           : static_cast<double>(std::get<std::int64_t>(c));
-}
-
 // A count read back into an int (realizations, broken bonds) must fit one.
 void check_int(const io::TableFile& t, RunKind kind, std::size_t row, const char* column) {
-  const double v = number(t.row(row)[t.column_index(column)]);
+  const double v = io::cell_number(t.row(row)[t.column_index(column)]);
   if (v > static_cast<double>(std::numeric_limits<int>::max()))
     refuse_cell(t, kind_name(kind), row, column,
                 std::to_string(static_cast<long long>(v)) + " is larger than " +
@@ -103,12 +98,13 @@ void check_point_rows(const io::TableFile& t) {
   check_cells(t, kind_name(RunKind::Point), rules, "", [&](std::size_t k) {
     check_int(t, RunKind::Point, k, "realizations");
     const io::Row& r = t.row(k);
-    if (number(r[i_ok]) != 1) return;
+    if (io::cell_number(r[i_ok]) != 1) return;
     // An accepted run measured every strength it was asked for.
     for (const char* test : {"c", "f"}) {
       const std::string strength = std::string("sigma_") + test + "_MPa";
-      const double v = number(r[t.column_index(strength)]);
-      if (number(r[t.column_index(std::string("need_") + test)]) == 1 && !(v > 0 && v < INFINITY))
+      const double v = io::cell_number(r[t.column_index(strength)]);
+      if (io::cell_number(r[t.column_index(std::string("need_") + test)]) == 1 &&
+          !(v > 0 && v < INFINITY))
         refuse_cell(t, kind_name(RunKind::Point), k, strength,
                     "an accepted run (ok = 1) without this strength > 0");
     }
@@ -136,12 +132,13 @@ void check_scene_rows(const io::TableFile& t) {
     const std::string& scene = std::get<std::string>(r[i_scene]);
     if (scene != scene_name(SceneKind::Compression) && scene != scene_name(SceneKind::Bending))
       refuse_cell(t, what, k, "scene", "'" + scene + "' is not compression or bending");
-    const double status = number(r[i_status]);
+    const double status = io::cell_number(r[i_status]);
     if (status > static_cast<double>(dem::Status::Cancelled))
       refuse_cell(t, what, k, "status",
                   std::to_string(static_cast<long long>(status)) + " is not a run status (0 to " +
                       std::to_string(static_cast<int>(dem::Status::Cancelled)) + ")");
-    if (status == static_cast<double>(dem::Status::Ok) && !std::isfinite(number(r[i_peak])))
+    if (status == static_cast<double>(dem::Status::Ok) &&
+        !std::isfinite(io::cell_number(r[i_peak])))
       refuse_cell(t, what, k, "peak_stress_MPa", "a completed run (status 0) without a peak");
     if (std::get<std::string>(r[i_config]).empty())
       refuse_cell(t, what, k, "config", "an empty run configuration");
@@ -177,7 +174,7 @@ RunJournal::RunJournal(const std::string& path, RunKind kind, const std::string&
 void RunJournal::load() {
   for (std::size_t k = 0; k < table_.rows(); ++k) {
     const io::Row& r = table_.row(k);
-    auto d = [&](const char* name) { return number(r[table_.column_index(name)]); };
+    auto d = [&](const char* name) { return io::cell_number(r[table_.column_index(name)]); };
     auto text = [&](const char* name) {
       return std::get<std::string>(r[table_.column_index(name)]);
     };
