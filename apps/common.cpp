@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "apps/commands.h"
+#include "io/result_fields.h"
 
 namespace app {
 
@@ -49,72 +50,7 @@ dem::Hooks stderr_progress(const std::string& label) {
 }
 
 io::Json result_json(const dem::Result& r) {
-  io::Json j;
-  j.add("scene", r.scene)
-      .add("status", dem::to_string(r.status))
-      .add("peak_stress_MPa", r.peak_stress / 1e6)
-      .add("peak_force_N", r.peak_force)
-      .add("strain_at_peak", r.strain_at_peak)
-      .add("deflection_at_peak_mm", r.deflection_at_peak * 1e3)
-      // Compression: Young's modulus from the initial slope; bending: flexural modulus.
-      .add("modulus_GPa", r.modulus / 1e9)
-      // Compression: the same from the strain gauged inside the sample (no tool springs).
-      .add("sample_modulus_GPa", r.scene == "compression"
-                                     ? r.sample_modulus / 1e9
-                                     : std::numeric_limits<double>::quiet_NaN())
-      // The section Eq. 10 or 11 divides by (compression: the loaded face's two sides).
-      .add("section", r.section)
-      .add("section_width_mm", r.section_width * 1e3)
-      .add("section_height_mm", r.section_height * 1e3)
-      // The tool speeds used, after the loading-rate scaling and the approach cap.
-      .add("loading_speed_m_s", r.loading_speed)
-      .add("approach_speed_m_s", r.approach_speed)
-      .add("particles", r.particles)
-      .add("bonds", r.bonds)
-      .add("porosity", r.porosity)
-      .add("coordination", r.coordination)
-      .add("fabric_anisotropy", r.fabric_anisotropy)
-      // Random packings: bonds per sphere at 0-0.5 D, 0.5-1 D, ... from the nearest wall.
-      .add("coordination_by_wall_distance",
-           std::vector<double>(r.coordination_by_wall.begin(), r.coordination_by_wall.end()))
-      // Random packings: solid fraction in the box and beyond 2 D from every wall; the packing
-      // bisection's draw fraction, quenches and FIRE iterations (null / 0 for a lattice).
-      .add("solid_fraction", r.solid_fraction)
-      .add("interior_solid_fraction", r.interior_solid_fraction)
-      .add("packing_draw_fraction", r.packing_draw_fraction)
-      .add("packing_trials", r.packing_trials)
-      .add("packing_fire_iterations", r.packing_fire_iterations)
-      .add("broken_tension", r.broken_tension)
-      .add("broken_shear", r.broken_shear)
-      // Of broken_shear: bonds softened in tension and stretched before the shear criterion.
-      .add("broken_shear_softened", r.broken_shear_softened)
-      .add("steps", static_cast<long long>(r.steps))
-      .add("dt_s", r.dt)
-      .add("dt_critical_s", r.dt_critical)
-      .add("wall_s", r.wall_s)
-      .add("failed_step", static_cast<long long>(r.failed_step))
-      .add("message", r.message)
-      .add("contact_lost_step", static_cast<long long>(r.contact_lost_step))
-      .add("warning", r.warning);
-  // Geometry actually used and where the sample failed (dem/result.h); null where the key
-  // does not apply to the scene.
-  const bool bending = r.scene == "bending";
-  const double na = std::numeric_limits<double>::quiet_NaN();
-  j.add("span_mm", bending ? r.span * 1e3 : na)
-      .add("span_requested_mm", bending ? r.span_requested * 1e3 : na)
-      .add("max_horizontal_reaction_fraction", r.max_horizontal_reaction_fraction)
-      .add("max_transverse_reaction_fraction", r.max_transverse_reaction_fraction)
-      .add("breaks_before_peak", static_cast<long long>(r.breaks_before_peak))
-      .add("tension_zone_break_fraction", r.tension_zone_break_fraction)
-      .add("breaks_near_platens", bending ? na : static_cast<double>(r.breaks_near_platens))
-      .add("breaks_near_platens_before_peak",
-           bending ? na : static_cast<double>(r.breaks_near_platens_before_peak))
-      // Confined compression (docs/model.md 5.8), null without confinement: the side plates' mean
-      // stress and its target at the peak, and the servo's largest error up to it over the target.
-      .add("confining_stress_at_peak_MPa", r.confining_stress_at_peak / 1e6)
-      .add("confining_target_at_peak_MPa", r.confining_target_at_peak / 1e6)
-      .add("servo_error", r.servo_error);
-  return j;
+  return io::result_fields_json(r);
 }
 
 std::string result_summary(const dem::Result& r) {

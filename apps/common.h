@@ -25,7 +25,7 @@ dem::Result run_forward(const io::RunConfig& c, const dem::Hooks& hooks = {});
 // A progress line on stderr about once a second: "<label> step ... stress ... peak ...".
 dem::Hooks stderr_progress(const std::string& label);
 
-// The contract keys of `icedem run --json` (see README).
+// The contract keys of `icedem run --json`: the JSON fields of io/result_fields.h.
 io::Json result_json(const dem::Result& r);
 
 // One human line per quantity, for stdout.

@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "io/hdf5_file.h"
+#include "io/result_fields.h"
 #include "io/xdmf.h"
 
 namespace io {
@@ -27,64 +28,45 @@ void write_vec3s(hid_t loc, const std::string& name, const std::vector<dem::Vec3
   h5::write(loc, name, flatten(v), {v.size(), 3});
 }
 
-std::string modulus_unit(const std::string& scene) {
-  if (scene == "compression") return "Pa";
-  if (scene == "bending") return "N/m";
-  return "";
+template <class... F>
+struct Overloaded : F... {
+  using F::operator()...;
+};
+
+// The table's fields (io/result_fields.h) that the file keeps in `group`, SI: attributes, and an
+// array as a dataset.
+void write_fields(hid_t loc, FileGroup group, const dem::Result& r) {
+  for (const ResultField& f : result_fields()) {
+    if (f.group != group || !f.carried_by(kResultFile)) continue;
+    const std::string name(f.file_name);
+    std::visit(Overloaded{[&](double x) { h5::write_attr_f64(loc, name, x); },
+                          [&](std::int64_t x) { h5::write_attr_i64(loc, name, x); },
+                          [&](const std::string& x) { h5::write_attr_str(loc, name, x); },
+                          [&](const std::vector<double>& x) { h5::write(loc, name, x); }},
+               f.access.get(r));
+  }
 }
 
-void write_summary(hid_t file, const dem::Result& r) {
-  h5::Handle g = h5::create_group(file, "summary");
-  const char* status = dem::to_string(r.status);
-  h5::write_attr_str(g, "scene", r.scene);
-  h5::write_attr_str(g, "status", status ? status : "unknown");
-  h5::write_attr_str(g, "message", r.message);
-  h5::write_attr_f64(g, "peak_stress_Pa", r.peak_stress);
-  h5::write_attr_f64(g, "peak_force_N", r.peak_force);
-  h5::write_attr_f64(g, "strain_at_peak", r.strain_at_peak);
-  h5::write_attr_f64(g, "deflection_at_peak_m", r.deflection_at_peak);
-  h5::write_attr_f64(g, "modulus", r.modulus);
-  h5::write_attr_str(g, "modulus_unit", modulus_unit(r.scene));
-  h5::write_attr_f64(g, "sample_modulus_Pa", r.sample_modulus);
-  h5::write_attr_str(g, "section", r.section);
-  h5::write_attr_f64(g, "section_width_m", r.section_width);
-  h5::write_attr_f64(g, "section_height_m", r.section_height);
-  h5::write_attr_f64(g, "loading_speed_m_s", r.loading_speed);
-  h5::write_attr_f64(g, "approach_speed_m_s", r.approach_speed);
-  // Confined compression (docs/model.md 5.8); NaN without confinement.
-  h5::write_attr_f64(g, "confining_stress_at_peak_Pa", r.confining_stress_at_peak);
-  h5::write_attr_f64(g, "confining_target_at_peak_Pa", r.confining_target_at_peak);
-  h5::write_attr_f64(g, "servo_error", r.servo_error);
-  h5::write_attr_i64(g, "particles", r.particles);
-  h5::write_attr_i64(g, "bonds", r.bonds);
-  h5::write_attr_i64(g, "broken_tension", r.broken_tension);
-  h5::write_attr_i64(g, "broken_shear", r.broken_shear);
-  h5::write_attr_i64(g, "broken_shear_softened", r.broken_shear_softened);
-  h5::write_attr_i64(g, "steps", r.steps);
-  h5::write_attr_i64(g, "failed_step", r.failed_step);
-  h5::write_attr_i64(g, "contact_lost_step", r.contact_lost_step);
-  h5::write_attr_str(g, "warning", r.warning);
-  h5::write_attr_f64(g, "dt_s", r.dt);
-  h5::write_attr_f64(g, "dt_critical_s", r.dt_critical);
-  h5::write_attr_f64(g, "wall_s", r.wall_s);
-  h5::write_attr_f64(g, "work_input_J", r.work_input);
-  h5::write_attr_f64(g, "kinetic_energy_J", r.kinetic_energy);
-  h5::write_attr_f64(g, "strain_energy_J", r.strain_energy);
-}
-
-// The bonded sample (dem/result.h): fill, connectivity, fabric and, for a random packing, its wall
-// layers and bisection (NaN and 0 for a lattice).
-void write_packing(hid_t file, const dem::Result& r) {
-  h5::Handle g = h5::create_group(file, "packing");
-  h5::write_attr_f64(g, "porosity", r.porosity);
-  h5::write_attr_f64(g, "coordination", r.coordination);
-  h5::write_attr_f64(g, "fabric_anisotropy", r.fabric_anisotropy);
-  h5::write_attr_f64(g, "solid_fraction", r.solid_fraction);
-  h5::write_attr_f64(g, "interior_solid_fraction", r.interior_solid_fraction);
-  h5::write_attr_f64(g, "draw_fraction", r.packing_draw_fraction);
-  h5::write_attr_i64(g, "trials", r.packing_trials);
-  h5::write_attr_i64(g, "fire_iterations", r.packing_fire_iterations);
-  h5::write(g, "coordination_by_wall_distance", r.coordination_by_wall);
+// write_fields read back into r; every field must be there (a derived one is not read).
+void read_fields(hid_t loc, FileGroup group, dem::Result& r) {
+  for (const ResultField& f : result_fields()) {
+    if (f.group != group || !f.carried_by(kResultFile) || !f.access.set) continue;
+    const std::string name(f.file_name);
+    switch (f.access.type) {
+      case FieldType::Float:
+        f.access.set(r, h5::read_attr_f64(loc, name));
+        break;
+      case FieldType::Int:
+        f.access.set(r, h5::read_attr_i64(loc, name));
+        break;
+      case FieldType::Text:
+        f.access.set(r, h5::read_attr_str(loc, name));
+        break;
+      case FieldType::FloatArray:
+        f.access.set(r, h5::read_f64(loc, name));
+        break;
+    }
+  }
 }
 
 void write_curve(hid_t file, const dem::Curve& c) {
@@ -163,8 +145,10 @@ void write_result_file(const std::string& path, const dem::Result& r,
     h5::write_attr_str(file, "kind", "icedem result");
     h5::write_attr_i64(file, "format_version", 1);
     h5::write_string(file, "config_toml", resolved_config_toml);
-    write_summary(file, r);
-    write_packing(file, r);
+    // The bonded sample (fill, connectivity, fabric, a random packing's wall layers and
+    // bisection) apart from the measurement.
+    for (FileGroup g : {FileGroup::Summary, FileGroup::Packing})
+      write_fields(h5::create_group(file, g == FileGroup::Summary ? "summary" : "packing"), g, r);
     write_curve(file, r.curve);
     write_breaks(file, r.breaks);
     h5::Handle particles = h5::create_group(file, "particles");
@@ -192,27 +176,9 @@ ResultFileSummary read_result_summary(const std::string& path) {
     h5::Handle file = h5::open_file(path);
     h5::Handle g = h5::open_group(file, "summary");
     ResultFileSummary s;
-    s.scene = h5::read_attr_str(g, "scene");
-    s.status = h5::read_attr_str(g, "status");
-    s.message = h5::read_attr_str(g, "message");
-    s.peak_stress_Pa = h5::read_attr_f64(g, "peak_stress_Pa");
-    s.peak_force_N = h5::read_attr_f64(g, "peak_force_N");
-    s.strain_at_peak = h5::read_attr_f64(g, "strain_at_peak");
-    s.deflection_at_peak_m = h5::read_attr_f64(g, "deflection_at_peak_m");
-    s.modulus = h5::read_attr_f64(g, "modulus");
+    read_fields(g, FileGroup::Summary, s.result);
+    read_fields(h5::open_group(file, "packing"), FileGroup::Packing, s.result);
     s.modulus_unit = h5::read_attr_str(g, "modulus_unit");
-    s.particles = h5::read_attr_i64(g, "particles");
-    s.bonds = h5::read_attr_i64(g, "bonds");
-    s.broken_tension = h5::read_attr_i64(g, "broken_tension");
-    s.broken_shear = h5::read_attr_i64(g, "broken_shear");
-    s.steps = h5::read_attr_i64(g, "steps");
-    s.failed_step = h5::read_attr_i64(g, "failed_step");
-    s.dt_s = h5::read_attr_f64(g, "dt_s");
-    s.dt_critical_s = h5::read_attr_f64(g, "dt_critical_s");
-    s.wall_s = h5::read_attr_f64(g, "wall_s");
-    s.work_input_J = h5::read_attr_f64(g, "work_input_J");
-    s.kinetic_energy_J = h5::read_attr_f64(g, "kinetic_energy_J");
-    s.strain_energy_J = h5::read_attr_f64(g, "strain_energy_J");
     h5::Handle snaps = h5::open_group(file, "snapshots");
     s.snapshots = static_cast<std::int64_t>(h5::members(snaps).size());
     return s;

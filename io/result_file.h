@@ -3,7 +3,7 @@
 //
 // Layout (SI units; the unit is the dataset name's suffix):
 //   /config_toml                       string, the resolved configuration
-//   /summary                           group; attributes only (see ResultFileSummary)
+//   /summary, /packing                 groups of attributes: io/result_fields.h, in SI
 //   /curve/{time_s, displacement_m, force_N, stress_Pa, strain}        1-D, same length
 //   /breaks/{step int64, time_s, mode int8, bond int32, position_m n x 3}
 //   /particles/radius_m                1-D
@@ -24,19 +24,15 @@ namespace io {
 void write_result_file(const std::string& path, const dem::Result& r,
                        const std::string& resolved_config_toml);
 
-// The /summary attributes, read back.
+// The /summary and /packing attributes, read back.
 struct ResultFileSummary {
-  std::string scene, status, message;
-  double peak_stress_Pa = 0, peak_force_N = 0, strain_at_peak = 0, deflection_at_peak_m = 0;
-  double modulus = 0;  // [Pa] for compression, [N/m] for bending: see modulus_unit
-  std::string modulus_unit;
-  std::int64_t particles = 0, bonds = 0, broken_tension = 0, broken_shear = 0;
-  std::int64_t steps = 0, failed_step = -1;
-  double dt_s = 0, dt_critical_s = 0, wall_s = 0;
-  double work_input_J = 0, kinetic_energy_J = 0, strain_energy_J = 0;
+  // Every field of io/result_fields.h the file keeps; no curve, breaks, radii or snapshots.
+  dem::Result result;
+  std::string modulus_unit;    // of result.modulus: "Pa" (compression) or "N/m" (bending)
   std::int64_t snapshots = 0;  // number of /snapshots/<NNNNNN> groups
 };
 
+// Throws std::runtime_error naming the path when the file lacks a field or is not a result.
 ResultFileSummary read_result_summary(const std::string& path);
 
 // Name of snapshot i inside /snapshots ("000042").

@@ -9,6 +9,7 @@
 
 #include "dem/simulate.h"
 #include "io/output_lock.h"
+#include "io/result_fields.h"
 #include "parallel/thread_pool.h"
 
 namespace cal {
@@ -17,29 +18,29 @@ namespace {
 using io::Column;
 using Type = io::Column::Type;
 
-// The fixed columns after the axis columns, in order.
-const std::vector<Column>& result_columns() {
-  static const std::vector<Column> c = {
-      {"sigma_n_b_MPa", Type::Float64, "MPa"},
-      {"sigma_s_b_MPa", Type::Float64, "MPa"},
-      {"mu_b", Type::Float64, ""},
-      {"status", Type::String, ""},
-      {"message", Type::String, ""},
-      {"sigma_MPa", Type::Float64, "MPa"},  // sigma_c or sigma_f
-      {"peak_force_N", Type::Float64, "N"},
-      {"strain_at_peak", Type::Float64, ""},
-      {"deflection_mm", Type::Float64, "mm"},  // tool displacement at the peak
-      {"modulus_GPa", Type::Float64, "GPa"},   // Young's (compression) or flexural (bending)
-      {"broken_tension", Type::Int64, ""},
-      {"broken_shear", Type::Int64, ""},
-      {"particles", Type::Int64, ""},
-      {"bonds", Type::Int64, ""},
-      {"steps", Type::Int64, ""},
-      {"dt_s", Type::Float64, "s"},
-      {"failed_step", Type::Int64, ""},
-      {"contact_lost_step", Type::Int64, ""},  // dem::Result::contact_lost_step, -1 = never
-      {"wall_s", Type::Float64, "s"},
-  };
+Type column_type(io::FieldType t) {
+  switch (t) {
+    case io::FieldType::Float:
+      return Type::Float64;
+    case io::FieldType::Int:
+      return Type::Int64;
+    case io::FieldType::Text:
+      break;
+    case io::FieldType::FloatArray:
+      throw std::logic_error("a sweep column cannot hold an array");
+  }
+  return Type::String;
+}
+
+// The fixed columns after the axis columns, in order: the bond strengths of the point, then the
+// sweep's fields of io/result_fields.h.
+std::vector<Column> result_columns() {
+  std::vector<Column> c = {{"sigma_n_b_MPa", Type::Float64, "MPa"},
+                           {"sigma_s_b_MPa", Type::Float64, "MPa"},
+                           {"mu_b", Type::Float64, ""}};
+  for (const io::SweepColumn& s : io::sweep_result_columns())
+    c.push_back({std::string(s.name), column_type(s.field->access.type),
+                 std::string(io::unit_name(s.field->unit))});
   return c;
 }
 
@@ -130,22 +131,15 @@ io::Row sweep_row(const Sweep& s, const RunPoint& r, const dem::Result& x) {
   row.emplace_back(m.sigma_n / 1e6);
   row.emplace_back(m.sigma_s / 1e6);
   row.emplace_back(m.mu_b);
-  row.emplace_back(std::string(dem::to_string(x.status)));
-  row.emplace_back(x.message);
-  row.emplace_back(x.peak_stress / 1e6);
-  row.emplace_back(x.peak_force);
-  row.emplace_back(x.strain_at_peak);
-  row.emplace_back(x.deflection_at_peak * 1e3);
-  row.emplace_back(x.modulus / 1e9);
-  row.emplace_back(static_cast<std::int64_t>(x.broken_tension));
-  row.emplace_back(static_cast<std::int64_t>(x.broken_shear));
-  row.emplace_back(static_cast<std::int64_t>(x.particles));
-  row.emplace_back(static_cast<std::int64_t>(x.bonds));
-  row.emplace_back(static_cast<std::int64_t>(x.steps));
-  row.emplace_back(x.dt);
-  row.emplace_back(static_cast<std::int64_t>(x.failed_step));
-  row.emplace_back(static_cast<std::int64_t>(x.contact_lost_step));
-  row.emplace_back(x.wall_s);
+  for (const io::SweepColumn& c : io::sweep_result_columns())
+    std::visit(
+        [&](const auto& v) {
+          if constexpr (std::is_same_v<std::decay_t<decltype(v)>, std::vector<double>>)
+            throw std::logic_error("a sweep column cannot hold an array");
+          else
+            row.emplace_back(v);
+        },
+        io::key_value(*c.field, x).value());
   return row;
 }
 

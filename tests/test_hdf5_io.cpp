@@ -148,27 +148,28 @@ TEST_F(ResultFile, RoundTrip) {
   const std::string path = file("result.h5");
   io::write_result_file(path, r, kConfig);
 
-  const io::ResultFileSummary s = io::read_result_summary(path);
+  const io::ResultFileSummary file = io::read_result_summary(path);
+  const dem::Result& s = file.result;
   EXPECT_EQ(s.scene, "compression");
-  EXPECT_EQ(s.status, dem::to_string(dem::Status::Ok));
+  EXPECT_EQ(s.status, dem::Status::Ok);
   EXPECT_EQ(s.message, "");
-  EXPECT_DOUBLE_EQ(s.peak_stress_Pa, r.peak_stress);
-  EXPECT_DOUBLE_EQ(s.peak_force_N, r.peak_force);
+  EXPECT_DOUBLE_EQ(s.peak_stress, r.peak_stress);
+  EXPECT_DOUBLE_EQ(s.peak_force, r.peak_force);
   EXPECT_DOUBLE_EQ(s.strain_at_peak, r.strain_at_peak);
-  EXPECT_DOUBLE_EQ(s.deflection_at_peak_m, r.deflection_at_peak);
+  EXPECT_DOUBLE_EQ(s.deflection_at_peak, r.deflection_at_peak);
   EXPECT_DOUBLE_EQ(s.modulus, r.modulus);
-  EXPECT_EQ(s.modulus_unit, "Pa");
+  EXPECT_EQ(file.modulus_unit, "Pa");
   EXPECT_EQ(s.particles, 4);
   EXPECT_EQ(s.bonds, 5);
   EXPECT_EQ(s.broken_tension, 2);
   EXPECT_EQ(s.broken_shear, 1);
   EXPECT_EQ(s.steps, 12000);
   EXPECT_EQ(s.failed_step, -1);
-  EXPECT_DOUBLE_EQ(s.dt_s, r.dt);
-  EXPECT_DOUBLE_EQ(s.dt_critical_s, r.dt_critical);
+  EXPECT_DOUBLE_EQ(s.dt, r.dt);
+  EXPECT_DOUBLE_EQ(s.dt_critical, r.dt_critical);
   EXPECT_DOUBLE_EQ(s.wall_s, r.wall_s);
-  EXPECT_DOUBLE_EQ(s.strain_energy_J, r.strain_energy);
-  EXPECT_EQ(s.snapshots, 2);
+  EXPECT_DOUBLE_EQ(s.strain_energy, r.strain_energy);
+  EXPECT_EQ(file.snapshots, 2);
 
   EXPECT_EQ(io::read_string(path, "/config_toml"), kConfig);
   EXPECT_EQ(io::read_doubles(path, "/curve/time_s"), r.curve.time);
@@ -222,7 +223,7 @@ TEST_F(ResultFile, RoundTrip) {
 TEST_F(ResultFile, EmptyResultGivesZeroLengthDatasets) {
   const std::string path = file("empty.h5");
   io::write_result_file(path, dem::Result{}, "");
-  EXPECT_EQ(io::read_result_summary(path).status, dem::to_string(dem::Status::Refused));
+  EXPECT_EQ(io::read_result_summary(path).result.status, dem::Status::Refused);
   EXPECT_EQ(io::read_string(path, "/config_toml"), "");
   for (const char* d :
        {"/curve/time_s", "/curve/displacement_m", "/curve/force_N", "/curve/stress_Pa",
@@ -346,7 +347,7 @@ TEST_F(ResultFile, FailedWriteLeavesNothingBehind) {
   bad.snapshots[1].damage.pop_back();
   EXPECT_THROW(io::write_result_file(path, bad, kConfig), std::runtime_error);
   EXPECT_EQ(listing(), (std::vector<std::string>{"result.h5", "result.xmf"}));
-  EXPECT_DOUBLE_EQ(io::read_result_summary(path).peak_stress_Pa, 2.1e6);
+  EXPECT_DOUBLE_EQ(io::read_result_summary(path).result.peak_stress, 2.1e6);
 }
 
 TEST_F(ResultFile, ReadersNameThePath) {
@@ -382,7 +383,7 @@ TEST_F(ResultFile, ConcurrentWritersToDistinctFiles) {
   for (int w = 0; w < 4; ++w)
     for (int k = 0; k < 3; ++k) {
       const std::string path = file(name(w, k));
-      EXPECT_DOUBLE_EQ(io::read_result_summary(path).peak_stress_Pa, 1e6 * (10 * w + k));
+      EXPECT_DOUBLE_EQ(io::read_result_summary(path).result.peak_stress, 1e6 * (10 * w + k));
       EXPECT_EQ(io::read_doubles(path, "/particles/radius_m").size(), 4u);
     }
   EXPECT_EQ(listing().size(), 4u * 3u * 2u);  // .h5 and .xmf each, no temporaries

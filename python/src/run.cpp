@@ -5,7 +5,6 @@
 #include <pybind11/stl.h>
 
 #include <exception>
-#include <limits>
 #include <mutex>
 
 #include "bindings.h"
@@ -13,6 +12,7 @@
 #include "dem/simulate.h"
 #include "interrupt.h"
 #include "io/config.h"
+#include "io/result_fields.h"
 #include "io/result_file.h"
 
 namespace pyice {
@@ -30,67 +30,20 @@ py::array_t<T> array(const std::vector<T>& v) {
   return py::array_t<T>(static_cast<py::ssize_t>(v.size()), v.data());
 }
 
-// The keys and units of `icedem run --json` (README "run --json"), at full precision; None where
-// the key does not apply to the scene (the CLI's null), NaN where a measurement is undefined.
+// The Python fields of io/result_fields.h: the keys and units of `icedem run --json` and the
+// result file's energies, at full precision; None where the key does not apply to the scene (the
+// CLI's null), NaN where a measurement is undefined.
 py::dict scalars(const dem::Result& r) {
-  const bool bending = r.scene == "bending";
-  const py::object none = py::none();
-  auto bending_only = [&](double v) -> py::object { return bending ? py::float_(v) : none; };
-  auto compression_only = [&](long long v) -> py::object { return bending ? none : py::int_(v); };
-  auto compression_value = [&](double v) -> py::object { return bending ? none : py::float_(v); };
   py::dict d;
-  d["scene"] = r.scene;
-  d["status"] = std::string(dem::to_string(r.status));
-  d["peak_stress_MPa"] = r.peak_stress / 1e6;
-  d["peak_force_N"] = r.peak_force;
-  d["strain_at_peak"] = r.strain_at_peak;
-  d["deflection_at_peak_mm"] = r.deflection_at_peak * 1e3;
-  d["modulus_GPa"] = r.modulus / 1e9;
-  d["sample_modulus_GPa"] = compression_value(r.sample_modulus / 1e9);
-  d["section"] = r.section;
-  d["section_width_mm"] = r.section_width * 1e3;
-  d["section_height_mm"] = r.section_height * 1e3;
-  d["loading_speed_m_s"] = r.loading_speed;
-  d["approach_speed_m_s"] = r.approach_speed;
-  d["particles"] = r.particles;
-  d["bonds"] = r.bonds;
-  d["porosity"] = r.porosity;
-  d["coordination"] = r.coordination;
-  d["fabric_anisotropy"] = r.fabric_anisotropy;
-  py::list by_wall;
-  for (double c : r.coordination_by_wall) by_wall.append(c);
-  d["coordination_by_wall_distance"] = by_wall;
-  d["solid_fraction"] = r.solid_fraction;
-  d["interior_solid_fraction"] = r.interior_solid_fraction;
-  d["packing_draw_fraction"] = r.packing_draw_fraction;
-  d["packing_trials"] = r.packing_trials;
-  d["packing_fire_iterations"] = r.packing_fire_iterations;
-  d["broken_tension"] = r.broken_tension;
-  d["broken_shear"] = r.broken_shear;
-  d["broken_shear_softened"] = r.broken_shear_softened;
-  d["steps"] = static_cast<long long>(r.steps);
-  d["dt_s"] = r.dt;
-  d["dt_critical_s"] = r.dt_critical;
-  d["wall_s"] = r.wall_s;
-  d["failed_step"] = static_cast<long long>(r.failed_step);
-  d["message"] = r.message;
-  d["contact_lost_step"] = static_cast<long long>(r.contact_lost_step);
-  d["warning"] = r.warning;
-  d["span_mm"] = bending_only(r.span * 1e3);
-  d["span_requested_mm"] = bending_only(r.span_requested * 1e3);
-  d["max_horizontal_reaction_fraction"] = r.max_horizontal_reaction_fraction;
-  d["max_transverse_reaction_fraction"] = r.max_transverse_reaction_fraction;
-  d["breaks_before_peak"] = static_cast<long long>(r.breaks_before_peak);
-  d["tension_zone_break_fraction"] = r.tension_zone_break_fraction;
-  d["breaks_near_platens"] = compression_only(r.breaks_near_platens);
-  d["breaks_near_platens_before_peak"] = compression_only(r.breaks_near_platens_before_peak);
-  d["confining_stress_at_peak_MPa"] = r.confining_stress_at_peak / 1e6;
-  d["confining_target_at_peak_MPa"] = r.confining_target_at_peak / 1e6;
-  d["servo_error"] = r.servo_error;
-  // In the result file (io/result_file.cpp), not in the JSON.
-  d["work_input_J"] = r.work_input;
-  d["kinetic_energy_J"] = r.kinetic_energy;
-  d["strain_energy_J"] = r.strain_energy;
+  for (const io::ResultField& f : io::result_fields()) {
+    if (!f.carried_by(io::kPython)) continue;
+    const std::optional<io::FieldValue> v = io::key_value(f, r);
+    const std::string key(f.key);
+    if (!v)
+      d[key.c_str()] = py::none();
+    else
+      std::visit([&](const auto& x) { d[key.c_str()] = py::cast(x); }, *v);
+  }
   return d;
 }
 
