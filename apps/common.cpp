@@ -54,12 +54,16 @@ io::Json result_json(const dem::Result& r) {
 }
 
 std::string result_summary(const dem::Result& r) {
+  // The units of the JSON keys, converted where they are (io/result_fields.h).
+  const auto mpa = [](double v) { return io::to_key_unit(io::KeyUnit::MPa, v); };
+  const auto gpa = [](double v) { return io::to_key_unit(io::KeyUnit::GPa, v); };
+  const auto mm = [](double v) { return io::to_key_unit(io::KeyUnit::Millimetre, v); };
   char buf[1024];
   const bool comp = r.scene == "compression";
   std::string gauged;
   if (comp) {
     std::snprintf(buf, sizeof buf, " from the platen travel, %.4g GPa inside the sample",
-                  r.sample_modulus / 1e9);
+                  gpa(r.sample_modulus));
     gauged = buf;
   }
   std::snprintf(buf, sizeof buf,
@@ -71,9 +75,9 @@ std::string result_summary(const dem::Result& r) {
                 "  broken bonds    %d tension, %d shear\n"
                 "  steps           %lld at dt %.4g s (%.2f of critical %.4g s), wall %.2f s\n",
                 r.scene.c_str(), dem::to_string(r.status), comp ? "sigma_c" : "sigma_f",
-                r.peak_stress / 1e6, r.peak_force, comp ? "strain at peak " : "deflection peak",
-                comp ? r.strain_at_peak : r.deflection_at_peak * 1e3, comp ? "" : " mm",
-                comp ? "modulus" : "E_flex ", r.modulus / 1e9, gauged.c_str(), r.particles, r.bonds,
+                mpa(r.peak_stress), r.peak_force, comp ? "strain at peak " : "deflection peak",
+                comp ? r.strain_at_peak : mm(r.deflection_at_peak), comp ? "" : " mm",
+                comp ? "modulus" : "E_flex ", gpa(r.modulus), gauged.c_str(), r.particles, r.bonds,
                 r.broken_tension, r.broken_shear, static_cast<long long>(r.steps), r.dt,
                 r.dt_critical > 0 ? r.dt / r.dt_critical : 0, r.dt_critical, r.wall_s);
   std::string s = buf;
@@ -85,7 +89,7 @@ std::string result_summary(const dem::Result& r) {
     std::snprintf(buf, sizeof buf,
                   "  span            %.4g mm (asked %.4g mm)\n"
                   "  breaks          %d up to the peak, %.0f %% of them in the tension zone\n",
-                  r.span * 1e3, r.span_requested * 1e3, r.breaks_before_peak,
+                  mm(r.span), mm(r.span_requested), r.breaks_before_peak,
                   r.breaks_before_peak > 0 ? 100 * r.tension_zone_break_fraction : 0.0);
   s += buf;
   if (comp)
@@ -101,8 +105,7 @@ std::string result_summary(const dem::Result& r) {
   if (comp && std::isfinite(r.confining_stress_at_peak)) {
     std::snprintf(buf, sizeof buf,
                   "  confinement     %.4g MPa at the peak (target %.4g MPa, servo error %.3g)\n",
-                  r.confining_stress_at_peak / 1e6, r.confining_target_at_peak / 1e6,
-                  r.servo_error);
+                  mpa(r.confining_stress_at_peak), mpa(r.confining_target_at_peak), r.servo_error);
     s += buf;
   }
   if (!r.message.empty()) s += "  note            " + r.message + "\n";
