@@ -6,6 +6,7 @@
 
 #include "calibrate/ensemble.h"
 #include "calibrate/report_text.h"
+#include "io/schema.h"
 
 namespace cal {
 
@@ -80,48 +81,63 @@ void log_problem(const CalibrationConfig& c, const Targets& targets, const Calib
       shown(100 * c.rel_tolerance, "%.3g") + " %");
 }
 
-// The fit's entries of the result document: parameters, achieved, errors, the step straddling
-// the target, and (not feasible) the nearest reachable point.
-void add_fit_json(io::Json& j, const CalibrationOutcome& r, const Targets& targets,
-                  const std::optional<ModulusFit>& modulus) {
-  if (r.fit.parameters.empty()) {
-    j.raw("parameters", "{}").raw("achieved", "{}").raw("relative_error", "{}");
-    return;
-  }
-  j.add("parameters", params_json(r.fit.point));
-  io::Json achieved = achieved_json(r.fit.strengths),
-           errors = errors_json(targets, r.fit.strengths);
-  if (modulus) {
-    achieved.add("modulus_GPa", modulus->sample_modulus_GPa);
-    errors.add("modulus", modulus->sample_modulus_GPa / modulus->target_GPa - 1);
-  }
-  j.add("achieved", achieved);
-  j.add("relative_error", errors);
-  if (r.step) {
-    // The cascade step that straddles the target (status discontinuous).
-    io::Json st;
-    st.add("parameter", r.step->parameter)
-        .add("quantity", r.step->quantity)
-        .add("target", r.step->target)
-        .add("below", io::Json()
-                          .add(r.step->parameter, r.step->below_t)
-                          .add("value", r.step->below_value)
-                          .add("sigma_n_MPa", r.step->below_sigma_n))
-        .add("above", io::Json()
-                          .add(r.step->parameter, r.step->above_t)
-                          .add("value", r.step->above_value)
-                          .add("sigma_n_MPa", r.step->above_sigma_n));
-    j.add("step", st);
-  }
-  if (!r.feasible) {
-    io::Json n;
-    n.add("parameters", params_json(r.fit.point)).add("achieved", achieved_json(r.fit.strengths));
-    j.add("nearest_reachable", n);
-  }
+bool fitted(const CalibrationResult& r) {
+  return !r.outcome.fit.parameters.empty();
+}
+bool has_jacobian(const CalibrationResult& r) {
+  return r.outcome.fit.jacobian.size() > 0;
 }
 
-// The sensitivity and the uncertainty of the result document (with a Jacobian).
-void add_sensitivity_json(io::Json& j, const FitResult& fit, double scatter) {
+// The achieved strengths, with the sample modulus when it was a target.
+io::Json achieved_doc(const CalibrationResult& res) {
+  io::Json achieved = achieved_json(res.outcome.fit.strengths);
+  if (res.modulus) achieved.add("modulus_GPa", res.modulus->sample_modulus_GPa);
+  return achieved;
+}
+
+io::Json errors_doc(const CalibrationResult& res) {
+  io::Json errors = errors_json(res.targets, res.outcome.fit.strengths);
+  if (res.modulus)
+    errors.add("modulus", res.modulus->sample_modulus_GPa / res.modulus->target_GPa - 1);
+  return errors;
+}
+
+io::Json targets_json(const CalibrationResult& res) {
+  const CalibrationConfig& c = res.config;
+  io::Json t;
+  if (!c.dataset.empty()) t.add("dataset", c.dataset);
+  if (res.targets.sigma_c_MPa) t.add("sigma_c_MPa", *res.targets.sigma_c_MPa);
+  if (res.targets.sigma_f_MPa) t.add("sigma_f_MPa", *res.targets.sigma_f_MPa);
+  if (res.targets.ratio) t.add("ratio", *res.targets.ratio);
+  if (res.modulus) t.add("modulus_GPa", res.modulus->target_GPa);
+  return t;
+}
+
+io::Json constraint_json(const CalibrationConfig& c) {
+  io::Json k;
+  k.add("fix", to_string(c.fix));
+  if (c.fix != Fix::None) k.add("value", c.fix_value);
+  return k;
+}
+
+// The cascade step that straddles the target (status discontinuous).
+io::Json step_json(const ShapeStep& step) {
+  io::Json st;
+  st.add("parameter", step.parameter)
+      .add("quantity", step.quantity)
+      .add("target", step.target)
+      .add("below", io::Json()
+                        .add(step.parameter, step.below_t)
+                        .add("value", step.below_value)
+                        .add("sigma_n_MPa", step.below_sigma_n))
+      .add("above", io::Json()
+                        .add(step.parameter, step.above_t)
+                        .add("value", step.above_value)
+                        .add("sigma_n_MPa", step.above_sigma_n));
+  return st;
+}
+
+io::Json sensitivity_json(const FitResult& fit) {
   io::Json s;
   s.add("free", fit.free_names)
       .add("residuals", fit.residual_names)
@@ -131,15 +147,65 @@ void add_sensitivity_json(io::Json& j, const FitResult& fit, double scatter) {
            std::vector<double>(fit.singular_values.data(),
                                fit.singular_values.data() + fit.singular_values.size()))
       .add("condition_number", fit.condition_number);
-  j.add("sensitivity", s);
+  return s;
+}
+
+io::Json uncertainty_json(const FitResult& fit, double scatter) {
   io::Json u, sig;
   for (size_t i = 0; i < fit.free_names.size() && i < fit.parameter_sigma.size(); ++i)
     sig.add(fit.free_names[i], fit.parameter_sigma[i]);
   u.add("scatter", scatter).add("parameter_sigma", sig);
-  j.add("uncertainty", u);
+  return u;
 }
 
-// The fitted parameters and strengths of the report, each with its 1-sigma or "(fixed)".
+// The JSON form of a section of the result document (an unfitted result's parameters,
+// achieved and relative_error are empty objects).
+std::string section_json(CalibrationSection s, const CalibrationResult& res) {
+  using S = CalibrationSection;
+  const FitResult& fit = res.outcome.fit;
+  const bool empty = !fitted(res);
+  switch (s) {
+    case S::Targets:
+      return targets_json(res).str();
+    case S::Constraint:
+      return constraint_json(res.config).str();
+    case S::Parameters:
+      return empty ? "{}" : params_json(fit.point).str();
+    case S::Achieved:
+      return empty ? "{}" : achieved_doc(res).str();
+    case S::RelativeError:
+      return empty ? "{}" : errors_doc(res).str();
+    case S::Step:
+      return step_json(*res.outcome.step).str();
+    case S::NearestReachable:
+      return io::Json()
+          .add("parameters", params_json(fit.point))
+          .add("achieved", achieved_json(fit.strengths))
+          .str();
+    case S::FirstGuess:
+      return params_json(res.outcome.first_guess).str();
+    case S::ModulusFit:
+      return modulus_json(*res.modulus).str();
+    case S::Sensitivity:
+      return sensitivity_json(fit).str();
+    case S::Uncertainty:
+      return uncertainty_json(fit, res.config.scatter).str();
+    case S::Packings:
+      return packing_cache_json().str();
+    case S::Validation:
+      return validation_json(*res.validation).str();
+    case S::FreshSeeds:
+      return fresh_seed_json(*res.fresh_seeds).str();
+    case S::Posterior:
+      return posterior_json(*res.posterior).str();
+    case S::Value:
+    case S::History:
+    case S::ResultToml:
+      break;
+  }
+  throw std::logic_error("the result JSON has no section for this key");
+}
+
 void report_fit(std::string& s, const CalibrationResult& res) {
   const CalibrationOutcome& r = res.outcome;
   const Targets& targets = res.targets;
@@ -224,6 +290,140 @@ std::vector<double> row_major(const Eigen::MatrixXd& m) {
   return v;
 }
 
+using Res = CalibrationResult;
+using Sec = CalibrationSection;
+constexpr unsigned kEveryFormat = kCalJson | kCalPython | kCalRecord;
+
+// clang-format off
+// One row per top-level key; the JSON's key order is this order.
+const CalibrationField kFields[] = {
+  {.key = "feasible", .type = "bool", .formats = kEveryFormat,
+   .get = [](const Res& r) -> CalibrationValue { return r.outcome.feasible; },
+   .doc = "every relative error within the tolerance"},
+  {.key = "status", .type = "text", .formats = kEveryFormat,
+   .get = [](const Res& r) -> CalibrationValue { return to_string(r.outcome.status); },
+   .doc = "the verdict: \"converged\", or why the search stopped short (\"unreachable\", ...)"},
+  {.key = "reason", .type = "text",
+   .get = [](const Res& r) -> CalibrationValue { return r.outcome.reason; },
+   .doc = "the verdict in a sentence for people"},
+  {.key = "converged", .type = "bool",
+   .get = [](const Res& r) -> CalibrationValue { return r.outcome.fit.converged; },
+   .doc = "the optimiser stopped on its tolerance"},
+  {.key = "reachable", .type = "bool",
+   .get = [](const Res& r) -> CalibrationValue { return r.outcome.reachable; },
+   .doc = "some point in the bounds reaches the targets"},
+  {.key = "identifiable", .type = "bool",
+   .get = [](const Res& r) -> CalibrationValue { return r.outcome.identifiable; },
+   .doc = "the targets can fix every free parameter"},
+  {.key = "targets", .section = Sec::Targets, .type = "object", .unit = "MPa, GPa",
+   .doc = "dataset, sigma_c_MPa, sigma_f_MPa, ratio, modulus_GPa: those given"},
+  {.key = "constraint", .section = Sec::Constraint, .type = "object",
+   .doc = "fix (\"alpha\", \"mu_b\", \"none\") and its value"},
+  {.key = "method", .type = "text", .formats = kEveryFormat,
+   .get = [](const Res& r) -> CalibrationValue { return to_string(r.config.method); },
+   .doc = "the search method"},
+  {.key = "start", .type = "text",
+   .get = [](const Res& r) -> CalibrationValue {
+     return r.config.method == Method::Scaling ? std::string("paper+scaling")
+                                               : to_string(r.config.start);
+   },
+   .doc = "where the search began"},
+  {.key = "free", .type = "list of text",
+   .get = [](const Res& r) -> CalibrationValue { return r.outcome.fit.free_names; },
+   .doc = "the free parameters"},
+  {.key = "parameters", .section = Sec::Parameters, .type = "object", .unit = "MPa",
+   .doc = "the fit: sigma_n_MPa, sigma_s_MPa, alpha, mu_b (empty without a fit)"},
+  {.key = "achieved", .section = Sec::Achieved, .type = "object", .unit = "MPa, GPa",
+   .doc = "its strengths sigma_c_MPa, sigma_f_MPa, their ratio (an ensemble: their standard errors)"},
+  {.key = "relative_error", .section = Sec::RelativeError, .type = "object",
+   .doc = "achieved / target - 1 of each target, and of the ratio two strengths imply"},
+  {.key = "step", .section = Sec::Step, .type = "object",
+   .present = [](const Res& r) { return fitted(r) && r.outcome.step.has_value(); },
+   .when = "status discontinuous", .doc = "the cascade step that straddles the target"},
+  {.key = "nearest_reachable", .section = Sec::NearestReachable, .type = "object",
+   .present = [](const Res& r) { return fitted(r) && !r.outcome.feasible; },
+   .when = "not feasible", .doc = "the best point's parameters and strengths"},
+  {.key = "evaluations", .type = "integer",
+   .get = [](const Res& r) -> CalibrationValue { return static_cast<long long>(r.outcome.evaluations); },
+   .doc = "forward pairs the fit cost (start + search)"},
+  {.key = "start_evaluations", .type = "integer",
+   .get = [](const Res& r) -> CalibrationValue { return static_cast<long long>(r.outcome.start_evaluations); },
+   .doc = "of those, by the start phase"},
+  {.key = "search_evaluations", .type = "integer",
+   .get = [](const Res& r) -> CalibrationValue { return static_cast<long long>(r.outcome.search_evaluations); },
+   .doc = "of those, by the optimiser"},
+  {.key = "sensitivity_evaluations", .type = "integer",
+   .get = [](const Res& r) -> CalibrationValue { return static_cast<long long>(r.outcome.sensitivity_evaluations); },
+   .doc = "forward pairs of the sensitivity stencil"},
+  {.key = "reused_evaluations", .type = "integer",
+   .get = [](const Res& r) -> CalibrationValue { return static_cast<long long>(r.outcome.reused); },
+   .doc = "journal rows reused from an earlier run"},
+  {.key = "evaluations_to_tolerance", .type = "integer",
+   .get = [](const Res& r) -> CalibrationValue { return static_cast<long long>(r.outcome.evaluations_to_tolerance); },
+   .doc = "distinct points until the first within tolerance, -1 if none"},
+  {.key = "wall_s", .type = "number", .unit = "s",
+   .get = [](const Res& r) -> CalibrationValue { return r.outcome.wall_s; },
+   .doc = "wall time of start and search"},
+  {.key = "wall_to_tolerance_s", .type = "number", .unit = "s",
+   .get = [](const Res& r) -> CalibrationValue { return r.outcome.wall_to_tolerance; },
+   .doc = "wall time until the first point within tolerance (null if none)"},
+  {.key = "total_wall_s", .type = "number", .unit = "s",
+   .get = [](const Res& r) -> CalibrationValue { return r.outcome.total_wall_s; },
+   .doc = "wall time with the sensitivity"},
+  {.key = "first_guess", .section = Sec::FirstGuess, .type = "object", .unit = "MPa",
+   .doc = "the point the start phase began from"},
+  {.key = "modulus_fit", .section = Sec::ModulusFit, .type = "object", .formats = kCalJson,
+   .present = [](const Res& r) { return r.modulus.has_value(); }, .when = "a modulus target",
+   .doc = "the particle modulus fitted first"},
+  {.key = "sensitivity", .section = Sec::Sensitivity, .type = "object",
+   .present = has_jacobian, .when = "a Jacobian",
+   .doc = "free, residuals, jacobian_unit, jacobian_physical, singular_values, condition_number"},
+  {.key = "uncertainty", .section = Sec::Uncertainty, .type = "object",
+   .present = has_jacobian, .when = "a Jacobian",
+   .doc = "the targets' scatter and the parameter_sigma it implies"},
+  {.key = "identifiability", .type = "text",
+   .get = [](const Res& r) -> CalibrationValue { return r.outcome.fit.identifiability; },
+   .doc = "the free parameters against the independent targets, in words"},
+  {.key = "run_overrides", .type = "list of text",
+   .get = [](const Res& r) -> CalibrationValue { return r.outcome.run_overrides; },
+   .doc = "the `icedem run --set` keys that reproduce the fit"},
+  {.key = "replica_dt_fractions", .type = "list of numbers",
+   .present = [](const Res& r) { return !r.config.replica_dt_fractions.empty(); },
+   .get = [](const Res& r) -> CalibrationValue { return r.config.replica_dt_fractions; },
+   .when = "replicas", .doc = "each point is the mean over run.dt_fraction = these"},
+  {.key = "compression_config", .type = "text", .dem_only = true,
+   .get = [](const Res& r) -> CalibrationValue { return compression_path(r.config); },
+   .when = "always (Python: not with forward=)", .doc = "the compression run file"},
+  {.key = "bending_config", .type = "text", .dem_only = true,
+   .get = [](const Res& r) -> CalibrationValue { return bending_path(r.config); },
+   .when = "always (Python: not with forward=)", .doc = "the bending run file"},
+  {.key = "realizations", .type = "integer", .formats = kCalJson,
+   .present = [](const Res& r) { return r.config.realizations > 1; },
+   .get = [](const Res& r) -> CalibrationValue { return static_cast<long long>(r.config.realizations); },
+   .when = "an ensemble", .doc = "samples per point"},
+  {.key = "packings", .section = Sec::Packings, .type = "object", .formats = kCalJson,
+   .present = [](const Res& r) { return r.config.realizations > 1; }, .when = "an ensemble",
+   .doc = "the packing cache's use"},
+  {.key = "history", .section = Sec::History, .type = "object", .formats = kCalPython,
+   .doc = "every point visited, as NumPy columns"},
+  {.key = "result_toml", .section = Sec::ResultToml, .type = "text", .formats = kCalPython,
+   .doc = "the calibration file with [fitted] (empty without a fit)"},
+  {.key = "validation", .section = Sec::Validation, .type = "object",
+   .present = [](const Res& r) { return r.validation.has_value(); }, .when = "--validate",
+   .doc = "the fit's forward validation on fresh runs"},
+  {.key = "fresh_seeds", .section = Sec::FreshSeeds, .type = "object", .formats = kCalJson,
+   .present = [](const Res& r) { return r.fresh_seeds.has_value(); },
+   .when = "--validate, an ensemble", .doc = "the fit on as many fresh seeds"},
+  {.key = "posterior", .section = Sec::Posterior, .type = "object", .formats = kCalJson,
+   .present = [](const Res& r) { return r.posterior.has_value(); }, .when = "--posterior",
+   .doc = "the posterior over the free parameters"},
+  {.key = "out", .type = "text",
+   .present = [](const Res& r) { return !r.out.empty(); },
+   .get = [](const Res& r) -> CalibrationValue { return r.out; }, .when = "a journal",
+   .doc = "the journal and result file"},
+};
+// clang-format on
+
 }  // namespace
 
 ValidationOptions validation_options(const CalibrationConfig& c) {
@@ -288,57 +488,51 @@ CalibrationResult calibrate(const CalibrationConfig& given, const Forward& f, Jo
   return r;
 }
 
-io::Json result_json(const CalibrationResult& res) {
-  const CalibrationConfig& c = res.config;
-  const Targets& targets = res.targets;
-  const CalibrationOutcome& r = res.outcome;
-  io::Json j;
-  j.add("feasible", r.feasible).add("status", to_string(r.status)).add("reason", r.reason);
-  j.add("converged", r.fit.converged)
-      .add("reachable", r.reachable)
-      .add("identifiable", r.identifiable);
-  io::Json t;
-  if (!c.dataset.empty()) t.add("dataset", c.dataset);
-  if (targets.sigma_c_MPa) t.add("sigma_c_MPa", *targets.sigma_c_MPa);
-  if (targets.sigma_f_MPa) t.add("sigma_f_MPa", *targets.sigma_f_MPa);
-  if (targets.ratio) t.add("ratio", *targets.ratio);
-  if (res.modulus) t.add("modulus_GPa", res.modulus->target_GPa);
-  j.add("targets", t);
-  io::Json k;
-  k.add("fix", to_string(c.fix));
-  if (c.fix != Fix::None) k.add("value", c.fix_value);
-  j.add("constraint", k);
-  j.add("method", to_string(c.method))
-      .add("start",
-           c.method == Method::Scaling ? std::string("paper+scaling") : to_string(c.start));
-  j.add("free", r.fit.free_names);
-  add_fit_json(j, r, targets, res.modulus);
-  j.add("evaluations", r.evaluations)
-      .add("start_evaluations", r.start_evaluations)
-      .add("search_evaluations", r.search_evaluations)
-      .add("sensitivity_evaluations", r.sensitivity_evaluations)
-      .add("reused_evaluations", r.reused)
-      .add("evaluations_to_tolerance", r.evaluations_to_tolerance)
-      .add("wall_s", r.wall_s)
-      .add("wall_to_tolerance_s", r.wall_to_tolerance)
-      .add("total_wall_s", r.total_wall_s);
-  j.add("first_guess", params_json(r.first_guess));
-  if (res.modulus) j.add("modulus_fit", modulus_json(*res.modulus));
-  if (r.fit.jacobian.size() > 0) add_sensitivity_json(j, r.fit, c.scatter);
-  j.add("identifiability", r.fit.identifiability);
-  j.add("run_overrides", r.run_overrides);
-  if (!c.replica_dt_fractions.empty()) {
-    // Each point is a mean: the runs are run_overrides plus run.dt_fraction=<each of these>.
-    j.add("replica_dt_fractions", c.replica_dt_fractions);
+std::span<const CalibrationField> result_fields() {
+  return kFields;
+}
+
+std::string result_fields_reference() {
+  std::string out = "| key | type | unit | when | in | meaning |\n|---|---|---|---|---|---|\n";
+  const auto cell = [](std::string_view v) {
+    return v.empty() ? std::string("-") : std::string(v);
+  };
+  for (const CalibrationField& f : kFields) {
+    std::string in;
+    for (auto [bit, name] : {std::pair{kCalJson, "json"}, std::pair{kCalPython, "python"},
+                             std::pair{kCalRecord, "/result attribute"}})
+      if (f.carried_by(bit)) in += (in.empty() ? "" : ", ") + std::string(name);
+    out += "| `" + std::string(f.key) + "` | " + std::string(f.type) + " | " + cell(f.unit) +
+           " | " + (f.when.empty() ? std::string("always") : std::string(f.when)) + " | " + in +
+           " | " + io::markdown_cell(std::string(f.doc)) + " |\n";
   }
-  j.add("compression_config", compression_path(c)).add("bending_config", bending_path(c));
-  if (c.realizations > 1)
-    j.add("realizations", c.realizations).add("packings", packing_cache_json());
-  if (res.validation) j.add("validation", validation_json(*res.validation));
-  if (res.fresh_seeds) j.add("fresh_seeds", fresh_seed_json(*res.fresh_seeds));
-  if (res.posterior) j.add("posterior", posterior_json(*res.posterior));
-  if (!res.out.empty()) j.add("out", res.out);
+  return out;
+}
+
+io::Json result_json(const CalibrationResult& res) {
+  io::Json j;
+  for (const CalibrationField& f : result_fields()) {
+    if (!f.carried_by(kCalJson) || !f.there(res)) continue;
+    if (f.section != CalibrationSection::Value) {
+      j.raw(f.key, section_json(f.section, res));
+      continue;
+    }
+    std::visit([&](const auto& v) { j.add(f.key, v); }, f.get(res));
+  }
   return j;
+}
+
+std::map<std::string, std::string> record_attributes(const CalibrationResult& res) {
+  std::map<std::string, std::string> a;
+  for (const CalibrationField& f : result_fields()) {
+    if (!f.carried_by(kCalRecord)) continue;
+    const CalibrationValue v = f.get(res);
+    if (const bool* b = std::get_if<bool>(&v))
+      a[std::string(f.key)] = *b ? "true" : "false";
+    else
+      a[std::string(f.key)] = std::get<std::string>(v);
+  }
+  return a;
 }
 
 std::string result_toml(const CalibrationResult& r) {
@@ -357,9 +551,7 @@ std::string result_toml(const CalibrationResult& r) {
 ResultRecord result_record(const CalibrationResult& res) {
   const CalibrationOutcome& r = res.outcome;
   ResultRecord rec;
-  rec.attributes = {{"feasible", r.feasible ? "true" : "false"},
-                    {"status", to_string(r.status)},
-                    {"method", to_string(res.config.method)}};
+  rec.attributes = record_attributes(res);
   rec.texts = {{"result_json", result_json(res).str()},
                {"result_toml", result_toml(res)},
                {"identifiability", r.fit.identifiability}};

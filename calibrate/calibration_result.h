@@ -4,8 +4,13 @@
 // forward validation of the fit when asked; the CLI parses flags, calls it and prints.
 #pragma once
 
+#include <map>
 #include <optional>
+#include <span>
 #include <string>
+#include <string_view>
+#include <variant>
+#include <vector>
 
 #include "calibrate/calibration_config.h"
 #include "calibrate/calibration_posterior.h"
@@ -28,6 +33,56 @@ struct CalibrationResult {
   std::optional<CalibrationPosterior> posterior;  // --posterior: around the fit, or the ridge
 };
 
+// The output schema of a calibration: the top-level keys of the result document, in its order,
+// each with its type, unit, the formats that carry it, when it is there and its meaning. The JSON
+// (result_json), the /result attributes of the result file (record_attributes) and the Python
+// dict (python/src/calibrate.cpp outcome_dict) walk it; `icedem reference` prints it. A key
+// holding an object (the targets, the sensitivity, ...) names its section, which each format
+// writes in its own form (Python: NumPy arrays for the matrices).
+enum class CalibrationSection {
+  Value,  // a plain value: CalibrationField::get
+  Targets,
+  Constraint,
+  Parameters,
+  Achieved,
+  RelativeError,
+  Step,
+  NearestReachable,
+  FirstGuess,
+  ModulusFit,
+  Sensitivity,
+  Uncertainty,
+  Packings,
+  History,
+  ResultToml,
+  Validation,
+  FreshSeeds,
+  Posterior,
+};
+using CalibrationValue = std::variant<bool, long long, double, std::string,
+                                      std::vector<std::string>, std::vector<double>>;
+// The formats that carry a key (bits).
+enum CalibrationFormat : unsigned { kCalJson = 1, kCalPython = 2, kCalRecord = 4 };
+
+struct CalibrationField {
+  std::string_view key = {};  // JSON and Python key: the CLI contract, never renamed
+  CalibrationSection section = CalibrationSection::Value;
+  std::string_view type = {};  // for the reference: "bool", "number", "object", ...
+  std::string_view unit = {};
+  unsigned formats = kCalJson | kCalPython;
+  bool (*present)(const CalibrationResult&) = nullptr;  // null: always there
+  bool dem_only = false;  // left out of the Python dict of a user's forward model
+  CalibrationValue (*get)(const CalibrationResult&) = nullptr;  // section Value only
+  std::string_view when = {};                                   // for the reference
+  std::string_view doc = {};
+  bool carried_by(CalibrationFormat f) const { return (formats & f) != 0; }
+  bool there(const CalibrationResult& r) const { return !present || present(r); }
+};
+std::span<const CalibrationField> result_fields();
+
+// The output reference (docs/reference.md): a markdown table of the fields.
+std::string result_fields_reference();
+
 // The [validate] settings of c as the options of validation_cases().
 ValidationOptions validation_options(const CalibrationConfig& c);
 
@@ -49,11 +104,12 @@ CalibrationResult calibrate(const CalibrationConfig& c, const DemForward& forwar
 CalibrationResult calibrate(const CalibrationConfig& c, const Forward& f, JournalFile* journal,
                             const CalibrationLog& log = {}, const BatchExecutor& executor = {});
 
-// The result document: verdict, targets, constraint, parameters, achieved strengths, errors,
-// counts and wall times, sensitivity and uncertainty, run_overrides, validation, out.
+// The result document: the JSON fields of result_fields() that apply to r, in its order.
 io::Json result_json(const CalibrationResult& r);
 // The calibration file of the result: every key, scene paths absolute, and [fitted].
 std::string result_toml(const CalibrationResult& r);
+// The kCalRecord fields as the /result attributes: text, a bool as "true" | "false".
+std::map<std::string, std::string> record_attributes(const CalibrationResult& r);
 // /result of the result file: attributes (feasible, status, method), result_json, result_toml,
 // identifiability, and the point, residuals, Jacobians and parameter_sigma as arrays.
 ResultRecord result_record(const CalibrationResult& r);

@@ -200,82 +200,92 @@ std::string fitted_toml(cal::CalibrationConfig c, const cal::Point& p) {
   return cal::to_toml(c);
 }
 
-py::dict outcome_dict(const cal::CalibrationConfig& c, const cal::Targets& targets,
-                      const cal::CalibrationOutcome& r, bool custom_forward) {
-  py::dict j;
-  j["feasible"] = r.feasible;
-  j["status"] = cal::to_string(r.status);
-  j["reason"] = r.reason;
-  j["converged"] = r.fit.converged;
-  j["reachable"] = r.reachable;
-  j["identifiable"] = r.identifiable;
-  j["targets"] = targets_dict(c, targets);
-  py::dict k;
-  k["fix"] = cal::to_string(c.fix);
-  if (c.fix != cal::Fix::None) k["value"] = c.fix_value;
-  j["constraint"] = k;
-  j["method"] = cal::to_string(c.method);
-  j["start"] =
-      c.method == cal::Method::Scaling ? std::string("paper+scaling") : cal::to_string(c.start);
-  j["free"] = r.fit.free_names;
+py::dict step_dict(const cal::ShapeStep& s) {
+  py::dict st, below, above;
+  below[py::str(s.parameter)] = s.below_t, below["value"] = s.below_value;
+  below["sigma_n_MPa"] = s.below_sigma_n;
+  above[py::str(s.parameter)] = s.above_t, above["value"] = s.above_value;
+  above["sigma_n_MPa"] = s.above_sigma_n;
+  st["parameter"] = s.parameter, st["quantity"] = s.quantity, st["target"] = s.target;
+  st["below"] = below, st["above"] = above;
+  return st;
+}
+
+py::dict sensitivity_dict(const cal::FitResult& fit) {
+  py::dict s;
+  s["free"] = fit.free_names;
+  s["residuals"] = fit.residual_names;
+  s["jacobian_unit"] = matrix(fit.jacobian);
+  s["jacobian_physical"] = matrix(fit.jacobian_physical);
+  s["singular_values"] =
+      py::array_t<double>(fit.singular_values.size(), fit.singular_values.data());
+  s["condition_number"] = fit.condition_number;
+  return s;
+}
+
+// The Python form of a section of the result document (cal::result_fields()): NumPy arrays for
+// the matrices, the fit's dicts empty without a fit.
+py::object section_dict(cal::CalibrationSection s, const cal::CalibrationResult& res) {
+  using S = cal::CalibrationSection;
+  const cal::CalibrationConfig& c = res.config;
+  const cal::CalibrationOutcome& r = res.outcome;
   const bool fitted = !r.fit.parameters.empty();
-  j["parameters"] = fitted ? point_dict(r.fit.point) : py::dict();
-  j["achieved"] = fitted ? strengths(r.fit.strengths) : py::dict();
-  j["relative_error"] = fitted ? relative_errors(targets, r.fit.strengths) : py::dict();
-  if (fitted && r.step) {
-    const cal::ShapeStep& s = *r.step;
-    py::dict st, below, above;
-    below[py::str(s.parameter)] = s.below_t, below["value"] = s.below_value;
-    below["sigma_n_MPa"] = s.below_sigma_n;
-    above[py::str(s.parameter)] = s.above_t, above["value"] = s.above_value;
-    above["sigma_n_MPa"] = s.above_sigma_n;
-    st["parameter"] = s.parameter, st["quantity"] = s.quantity, st["target"] = s.target;
-    st["below"] = below, st["above"] = above;
-    j["step"] = st;
+  switch (s) {
+    case S::Targets:
+      return targets_dict(c, res.targets);
+    case S::Constraint: {
+      py::dict k;
+      k["fix"] = cal::to_string(c.fix);
+      if (c.fix != cal::Fix::None) k["value"] = c.fix_value;
+      return k;
+    }
+    case S::Parameters:
+      return fitted ? point_dict(r.fit.point) : py::dict();
+    case S::Achieved:
+      return fitted ? strengths(r.fit.strengths) : py::dict();
+    case S::RelativeError:
+      return fitted ? relative_errors(res.targets, r.fit.strengths) : py::dict();
+    case S::Step:
+      return step_dict(*r.step);
+    case S::NearestReachable: {
+      py::dict n;
+      n["parameters"] = point_dict(r.fit.point);
+      n["achieved"] = strengths(r.fit.strengths);
+      return n;
+    }
+    case S::FirstGuess:
+      return point_dict(r.first_guess);
+    case S::Sensitivity:
+      return sensitivity_dict(r.fit);
+    case S::Uncertainty: {
+      py::dict u, sig;
+      for (size_t i = 0; i < r.fit.free_names.size() && i < r.fit.parameter_sigma.size(); ++i)
+        sig[py::str(r.fit.free_names[i])] = r.fit.parameter_sigma[i];
+      u["scatter"] = c.scatter;
+      u["parameter_sigma"] = sig;
+      return u;
+    }
+    case S::History:
+      return history(r.history);
+    case S::ResultToml:
+      return py::str(fitted ? fitted_toml(c, r.fit.point) : std::string());
+    default:
+      throw std::logic_error("the Python result has no section for this key");
   }
-  if (fitted && !r.feasible) {
-    py::dict n;
-    n["parameters"] = point_dict(r.fit.point);
-    n["achieved"] = strengths(r.fit.strengths);
-    j["nearest_reachable"] = n;
+}
+
+// The Python fields of cal::result_fields(), in its order; the validation and the journal's
+// path come after, from calibrate(), once they exist. A user's forward has no run files.
+py::dict outcome_dict(const cal::CalibrationResult& res, bool custom_forward) {
+  py::dict j;
+  for (const cal::CalibrationField& f : cal::result_fields()) {
+    if (!f.carried_by(cal::kCalPython) || !f.there(res) || (custom_forward && f.dem_only)) continue;
+    const std::string key(f.key);
+    if (f.section == cal::CalibrationSection::Value)
+      std::visit([&](const auto& v) { j[key.c_str()] = py::cast(v); }, f.get(res));
+    else
+      j[key.c_str()] = section_dict(f.section, res);
   }
-  j["evaluations"] = r.evaluations;
-  j["start_evaluations"] = r.start_evaluations;
-  j["search_evaluations"] = r.search_evaluations;
-  j["sensitivity_evaluations"] = r.sensitivity_evaluations;
-  j["reused_evaluations"] = r.reused;
-  j["evaluations_to_tolerance"] = r.evaluations_to_tolerance;
-  j["wall_s"] = r.wall_s;
-  j["wall_to_tolerance_s"] = r.wall_to_tolerance;
-  j["total_wall_s"] = r.total_wall_s;
-  j["first_guess"] = point_dict(r.first_guess);
-  if (r.fit.jacobian.size() > 0) {
-    py::dict s;
-    s["free"] = r.fit.free_names;
-    s["residuals"] = r.fit.residual_names;
-    s["jacobian_unit"] = matrix(r.fit.jacobian);
-    s["jacobian_physical"] = matrix(r.fit.jacobian_physical);
-    s["singular_values"] =
-        py::array_t<double>(r.fit.singular_values.size(), r.fit.singular_values.data());
-    s["condition_number"] = r.fit.condition_number;
-    j["sensitivity"] = s;
-    py::dict u, sig;
-    for (size_t i = 0; i < r.fit.free_names.size() && i < r.fit.parameter_sigma.size(); ++i)
-      sig[py::str(r.fit.free_names[i])] = r.fit.parameter_sigma[i];
-    u["scatter"] = c.scatter;
-    u["parameter_sigma"] = sig;
-    j["uncertainty"] = u;
-  }
-  j["identifiability"] = r.fit.identifiability;
-  // `icedem run` overrides reproduce a DEM point; a user's forward has none.
-  j["run_overrides"] = custom_forward ? std::vector<std::string>{} : r.run_overrides;
-  if (!c.replica_dt_fractions.empty()) j["replica_dt_fractions"] = c.replica_dt_fractions;
-  if (!custom_forward) {
-    j["compression_config"] = cal::compression_path(c);
-    j["bending_config"] = cal::bending_path(c);
-  }
-  j["history"] = history(r.history);
-  j["result_toml"] = fitted ? fitted_toml(c, r.fit.point) : std::string();
   return j;
 }
 
@@ -350,7 +360,11 @@ py::dict calibrate(const py::object& config, const py::dict& settings, const py:
   } catch (const io::ConfigError& e) {
     throw Failure(kBadInput, e.what());
   }
-  py::dict d = outcome_dict(c, targets, r, custom);
+  cal::CalibrationResult res;
+  res.config = c, res.targets = targets, res.outcome = r;
+  // `icedem run` overrides reproduce a DEM point; a user's forward has none.
+  if (custom) res.outcome.run_overrides.clear();
+  py::dict d = outcome_dict(res, custom);
   if (validate && !custom && r.fit.strengths.ok && !r.fit.parameters.empty()) {
     const auto cases = cal::validation_cases(cal::validation_options(c), dem, r.fit.point);
     const auto rep = run_interruptible(
@@ -364,9 +378,7 @@ py::dict calibrate(const py::object& config, const py::dict& settings, const py:
   if (journal) {
     d["out"] = journal->path();
     cal::ResultRecord rec;
-    rec.attributes = {{"feasible", r.feasible ? "true" : "false"},
-                      {"status", cal::to_string(r.status)},
-                      {"method", cal::to_string(c.method)}};
+    rec.attributes = cal::record_attributes(res);
     rec.texts = {{"result_toml", d["result_toml"].cast<std::string>()},
                  {"identifiability", r.fit.identifiability}};
     if (!r.fit.parameters.empty()) {

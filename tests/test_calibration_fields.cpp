@@ -1,0 +1,165 @@
+// The output schema of a calibration (cal::result_fields, calibrate/calibration_result.h)
+// against the CalibrationResult itself: the result JSON's top-level keys are the table's JSON
+// keys that apply, in the table's order; each plain value is the member's; the /result attributes
+// are the members' verdict, status and method. The expected values are written here from the
+// members, not from the table, so a wrong getter, key or condition fails.
+#include <gtest/gtest.h>
+
+#include <string>
+#include <vector>
+
+#include "calibrate/calibration_result.h"
+
+namespace {
+
+// The top-level keys of a JSON object, in order (strings and nesting skipped).
+std::vector<std::string> top_keys(const std::string& j) {
+  std::vector<std::string> keys;
+  int depth = 0;
+  bool expect_key = false;
+  for (std::size_t i = 0; i < j.size(); ++i) {
+    const char c = j[i];
+    if (c == '"') {
+      std::size_t end = i + 1;
+      while (j[end] != '"') end += j[end] == '\\' ? 2 : 1;
+      if (depth == 1 && expect_key) keys.push_back(j.substr(i + 1, end - i - 1));
+      expect_key = false;
+      i = end;
+    } else if (c == '{' || c == '[') {
+      expect_key = c == '{' && ++depth == 1;
+      if (c == '[') ++depth;
+    } else if (c == '}' || c == ']') {
+      --depth;
+    } else if (c == ',' && depth == 1) {
+      expect_key = true;
+    }
+  }
+  return keys;
+}
+
+// A fitted, infeasible result with replicas, a journal and a sensitivity, every plain value its
+// own.
+cal::CalibrationResult distinct_result() {
+  cal::CalibrationResult r;
+  r.config.method = cal::Method::Bobyqa;
+  r.config.start = cal::StartRule::Paper;
+  r.config.replica_dt_fractions = {0.1, 0.05};
+  r.targets.sigma_c_MPa = 3.1, r.targets.sigma_f_MPa = 1.25;
+  cal::CalibrationOutcome& o = r.outcome;
+  o.feasible = false, o.reachable = true, o.identifiable = false;
+  o.status = cal::Verdict::Stalled;
+  o.reason = "stalled near the bound";
+  o.fit.converged = true;
+  o.fit.free_names = {"sigma_n_MPa", "mu_b"};
+  o.fit.residual_names = {"sigma_c", "sigma_f"};
+  o.fit.parameters = {{"sigma_n_MPa", 0.43}, {"mu_b", 0.23}};
+  o.fit.point.sigma_n_MPa = 0.43, o.fit.point.sigma_s_MPa = 0.43, o.fit.point.mu_b = 0.23;
+  o.fit.strengths.sigma_c_MPa = 3.07, o.fit.strengths.sigma_f_MPa = 1.249;
+  o.fit.identifiability = "two of three";
+  o.fit.jacobian = Eigen::MatrixXd::Identity(2, 2);
+  o.fit.jacobian_physical = 2 * Eigen::MatrixXd::Identity(2, 2);
+  o.fit.singular_values = Eigen::VectorXd::Ones(2);
+  o.fit.parameter_sigma = {0.04, 0.07};
+  o.evaluations = 11, o.start_evaluations = 3, o.search_evaluations = 8;
+  o.sensitivity_evaluations = 4, o.reused = 2, o.evaluations_to_tolerance = 9;
+  o.wall_s = 28.5, o.wall_to_tolerance = 20.25, o.total_wall_s = 46.75;
+  o.run_overrides = {"material.sigma_n_MPa=0.43", "material.mu_b=0.23"};
+  r.out = "calibration.h5";
+  return r;
+}
+
+// `"key": value` as io::Json writes the member's value.
+template <class T>
+std::string entry(const std::string& key, const T& v) {
+  const std::string s = io::Json().add(key, v).str();
+  return s.substr(1, s.size() - 2);
+}
+
+TEST(CalibrationFields, JsonKeysAreTheTablesInOrder) {
+  const cal::CalibrationResult r = distinct_result();
+  const std::vector<std::string> want = {"feasible",
+                                         "status",
+                                         "reason",
+                                         "converged",
+                                         "reachable",
+                                         "identifiable",
+                                         "targets",
+                                         "constraint",
+                                         "method",
+                                         "start",
+                                         "free",
+                                         "parameters",
+                                         "achieved",
+                                         "relative_error",
+                                         "nearest_reachable",
+                                         "evaluations",
+                                         "start_evaluations",
+                                         "search_evaluations",
+                                         "sensitivity_evaluations",
+                                         "reused_evaluations",
+                                         "evaluations_to_tolerance",
+                                         "wall_s",
+                                         "wall_to_tolerance_s",
+                                         "total_wall_s",
+                                         "first_guess",
+                                         "sensitivity",
+                                         "uncertainty",
+                                         "identifiability",
+                                         "run_overrides",
+                                         "replica_dt_fractions",
+                                         "compression_config",
+                                         "bending_config",
+                                         "out"};
+  EXPECT_EQ(top_keys(cal::result_json(r).str()), want);
+  // Without a fit: the fit's objects are empty and nothing conditional on it is there.
+  cal::CalibrationResult bare;
+  const std::string j = cal::result_json(bare).str();
+  EXPECT_NE(j.find("\"parameters\": {}, \"achieved\": {}, \"relative_error\": {}"),
+            std::string::npos)
+      << j;
+  for (const char* absent : {"nearest_reachable", "sensitivity", "replica_dt_fractions", "out"})
+    EXPECT_EQ(j.find(std::string("\"") + absent + "\""), std::string::npos) << absent;
+}
+
+TEST(CalibrationFields, PlainValuesAreTheMembers) {
+  const cal::CalibrationResult r = distinct_result();
+  const cal::CalibrationOutcome& o = r.outcome;
+  const std::string j = cal::result_json(r).str();
+  for (const std::string& e : {entry("feasible", false),
+                               entry("status", std::string("stalled")),
+                               entry("reason", o.reason),
+                               entry("converged", true),
+                               entry("reachable", true),
+                               entry("identifiable", false),
+                               entry("method", std::string("bobyqa")),
+                               entry("start", std::string("paper")),
+                               entry("free", o.fit.free_names),
+                               entry("evaluations", 11),
+                               entry("start_evaluations", 3),
+                               entry("search_evaluations", 8),
+                               entry("sensitivity_evaluations", 4),
+                               entry("reused_evaluations", 2),
+                               entry("evaluations_to_tolerance", 9),
+                               entry("wall_s", 28.5),
+                               entry("wall_to_tolerance_s", 20.25),
+                               entry("total_wall_s", 46.75),
+                               entry("identifiability", o.fit.identifiability),
+                               entry("run_overrides", o.run_overrides),
+                               entry("replica_dt_fractions", r.config.replica_dt_fractions),
+                               entry("compression_config", cal::compression_path(r.config)),
+                               entry("bending_config", cal::bending_path(r.config)),
+                               entry("out", r.out)})
+    EXPECT_NE(j.find(e), std::string::npos) << e << "\nin " << j;
+}
+
+TEST(CalibrationFields, RecordAttributesAreTheVerdictStatusAndMethod) {
+  cal::CalibrationResult r = distinct_result();
+  const std::map<std::string, std::string> want = {
+      {"feasible", "false"}, {"status", "stalled"}, {"method", "bobyqa"}};
+  EXPECT_EQ(cal::record_attributes(r), want);
+  EXPECT_EQ(cal::result_record(r).attributes, want);
+  r.outcome.feasible = true;
+  EXPECT_EQ(cal::record_attributes(r).at("feasible"), "true");
+}
+
+}  // namespace
