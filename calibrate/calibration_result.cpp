@@ -3,6 +3,7 @@
 #include <Eigen/Core>
 #include <cmath>
 #include <filesystem>
+#include <type_traits>
 
 #include "calibrate/ensemble.h"
 #include "calibrate/report_text.h"
@@ -292,28 +293,37 @@ std::vector<double> row_major(const Eigen::MatrixXd& m) {
 
 using Res = CalibrationResult;
 using Sec = CalibrationSection;
+
+// A member of the outcome as a plain value (counts widened as the JSON writes them).
+template <auto M>
+CalibrationValue outcome_value(const Res& r) {
+  if constexpr (std::is_same_v<std::remove_cvref_t<decltype(r.outcome.*M)>, int>)
+    return static_cast<long long>(r.outcome.*M);
+  else
+    return r.outcome.*M;
+}
 constexpr unsigned kEveryFormat = kCalJson | kCalPython | kCalRecord;
 
 // clang-format off
 // One row per top-level key; the JSON's key order is this order.
 const CalibrationField kFields[] = {
   {.key = "feasible", .type = "bool", .formats = kEveryFormat,
-   .get = [](const Res& r) -> CalibrationValue { return r.outcome.feasible; },
+   .get = outcome_value<&CalibrationOutcome::feasible>,
    .doc = "every relative error within the tolerance"},
   {.key = "status", .type = "text", .formats = kEveryFormat,
    .get = [](const Res& r) -> CalibrationValue { return to_string(r.outcome.status); },
    .doc = "the verdict: \"converged\", or why the search stopped short (\"unreachable\", ...)"},
   {.key = "reason", .type = "text",
-   .get = [](const Res& r) -> CalibrationValue { return r.outcome.reason; },
+   .get = outcome_value<&CalibrationOutcome::reason>,
    .doc = "the verdict in a sentence for people"},
   {.key = "converged", .type = "bool",
    .get = [](const Res& r) -> CalibrationValue { return r.outcome.fit.converged; },
    .doc = "the optimiser stopped on its tolerance"},
   {.key = "reachable", .type = "bool",
-   .get = [](const Res& r) -> CalibrationValue { return r.outcome.reachable; },
+   .get = outcome_value<&CalibrationOutcome::reachable>,
    .doc = "some point in the bounds reaches the targets"},
   {.key = "identifiable", .type = "bool",
-   .get = [](const Res& r) -> CalibrationValue { return r.outcome.identifiable; },
+   .get = outcome_value<&CalibrationOutcome::identifiable>,
    .doc = "the targets can fix every free parameter"},
   {.key = "targets", .section = Sec::Targets, .type = "object", .unit = "MPa, GPa",
    .doc = "dataset, sigma_c_MPa, sigma_f_MPa, ratio, modulus_GPa: those given"},
@@ -344,31 +354,31 @@ const CalibrationField kFields[] = {
    .present = [](const Res& r) { return fitted(r) && !r.outcome.feasible; },
    .when = "not feasible", .doc = "the best point's parameters and strengths"},
   {.key = "evaluations", .type = "integer",
-   .get = [](const Res& r) -> CalibrationValue { return static_cast<long long>(r.outcome.evaluations); },
+   .get = outcome_value<&CalibrationOutcome::evaluations>,
    .doc = "forward pairs the fit cost (start + search)"},
   {.key = "start_evaluations", .type = "integer",
-   .get = [](const Res& r) -> CalibrationValue { return static_cast<long long>(r.outcome.start_evaluations); },
+   .get = outcome_value<&CalibrationOutcome::start_evaluations>,
    .doc = "of those, by the start phase"},
   {.key = "search_evaluations", .type = "integer",
-   .get = [](const Res& r) -> CalibrationValue { return static_cast<long long>(r.outcome.search_evaluations); },
+   .get = outcome_value<&CalibrationOutcome::search_evaluations>,
    .doc = "of those, by the optimiser"},
   {.key = "sensitivity_evaluations", .type = "integer",
-   .get = [](const Res& r) -> CalibrationValue { return static_cast<long long>(r.outcome.sensitivity_evaluations); },
+   .get = outcome_value<&CalibrationOutcome::sensitivity_evaluations>,
    .doc = "forward pairs of the sensitivity stencil"},
   {.key = "reused_evaluations", .type = "integer",
-   .get = [](const Res& r) -> CalibrationValue { return static_cast<long long>(r.outcome.reused); },
+   .get = outcome_value<&CalibrationOutcome::reused>,
    .doc = "journal rows reused from an earlier run"},
   {.key = "evaluations_to_tolerance", .type = "integer",
-   .get = [](const Res& r) -> CalibrationValue { return static_cast<long long>(r.outcome.evaluations_to_tolerance); },
+   .get = outcome_value<&CalibrationOutcome::evaluations_to_tolerance>,
    .doc = "distinct points until the first within tolerance, -1 if none"},
   {.key = "wall_s", .type = "number", .unit = "s",
-   .get = [](const Res& r) -> CalibrationValue { return r.outcome.wall_s; },
+   .get = outcome_value<&CalibrationOutcome::wall_s>,
    .doc = "wall time of start and search"},
   {.key = "wall_to_tolerance_s", .type = "number", .unit = "s",
-   .get = [](const Res& r) -> CalibrationValue { return r.outcome.wall_to_tolerance; },
+   .get = outcome_value<&CalibrationOutcome::wall_to_tolerance>,
    .doc = "wall time until the first point within tolerance (null if none)"},
   {.key = "total_wall_s", .type = "number", .unit = "s",
-   .get = [](const Res& r) -> CalibrationValue { return r.outcome.total_wall_s; },
+   .get = outcome_value<&CalibrationOutcome::total_wall_s>,
    .doc = "wall time with the sensitivity"},
   {.key = "first_guess", .section = Sec::FirstGuess, .type = "object", .unit = "MPa",
    .doc = "the point the start phase began from"},
@@ -385,7 +395,7 @@ const CalibrationField kFields[] = {
    .get = [](const Res& r) -> CalibrationValue { return r.outcome.fit.identifiability; },
    .doc = "the free parameters against the independent targets, in words"},
   {.key = "run_overrides", .type = "list of text",
-   .get = [](const Res& r) -> CalibrationValue { return r.outcome.run_overrides; },
+   .get = outcome_value<&CalibrationOutcome::run_overrides>,
    .doc = "the `icedem run --set` keys that reproduce the fit"},
   {.key = "replica_dt_fractions", .type = "list of numbers",
    .present = [](const Res& r) { return !r.config.replica_dt_fractions.empty(); },
