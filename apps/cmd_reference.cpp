@@ -7,9 +7,9 @@
 #include <string>
 
 #include "apps/commands.h"
-#include "calibrate/calibration_config.h"
-#include "calibrate/calibration_result.h"
-#include "calibrate/invert.h"
+#include "calibrate/workflow/calibration_config.h"
+#include "calibrate/workflow/calibration_result.h"
+#include "calibrate/workflow/invert.h"
 #include "io/config.h"
 #include "io/result_fields.h"
 #include "study/sweep.h"
@@ -41,7 +41,7 @@ std::string reference() {
       "`[set]` and `[axes]` take run-configuration keys, dotted in quotes (\"material.mu_b\") or "
       "nested\n"
       "(`[axes.material]`); an axis is a list of values or a range table.\n";
-  out += cal::sweep_reference();
+  out += study::sweep_reference();
   out += "\n## Pairs table (`icedem invert`; examples/pairs.csv)\n\n";
   out += "CSV with a header row; `#` lines are comments; other columns are carried for people.\n\n";
   out += "| column | unit | allowed | meaning |\n|---|---|---|---|\n";
@@ -65,9 +65,9 @@ std::string reference() {
       "`icedem.calibrate`)\n\n";
   out +=
       "The top-level keys of the result document, in this order; the file keeps the JSON in\n"
-      "/result/result_json and the keys marked so as attributes of /result. Python holds NumPy "
-      "arrays\n"
-      "where the JSON has lists of lists, and adds `validation` and `out` last.\n\n";
+      "/result/result_json and the keys marked so as attributes of /result. Python's dict is "
+      "the\n"
+      "JSON's, with NumPy arrays for the sensitivity's matrices and its own keys last.\n\n";
   out += cal::result_fields_reference();
   return out;
 }

@@ -12,7 +12,7 @@
 #include "io/result_fields.h"
 #include "parallel/thread_pool.h"
 
-namespace cal {
+namespace study {
 namespace {
 
 using io::Column;
@@ -322,4 +322,4 @@ SweepSummary run_sweep(const Sweep& s, const std::string& out, const SweepOption
   return sum;
 }
 
-}  // namespace cal
+}  // namespace study

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "calibrate/calibration_result.h"
+#include "calibrate/workflow/calibration_result.h"
 
 namespace {
 
