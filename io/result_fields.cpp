@@ -1,5 +1,6 @@
 #include "io/result_fields.h"
 
+#include <iterator>
 #include <stdexcept>
 #include <type_traits>
 
@@ -209,54 +210,18 @@ const ResultField& field_named(std::string_view key) {
   throw std::logic_error("no result field " + std::string(key));
 }
 
-std::string_view type_name(FieldType t) {
-  switch (t) {
-    case FieldType::Float:
-      return "number";
-    case FieldType::Int:
-      return "integer";
-    case FieldType::Text:
-      return "text";
-    case FieldType::FloatArray:
-      return "array of numbers";
-  }
-  return "";
-}
-
-std::string_view scene_name(FieldScene s) {
-  switch (s) {
-    case FieldScene::Any:
-      return "both";
-    case FieldScene::Compression:
-      return "compression";
-    case FieldScene::Bending:
-      return "bending";
-  }
-  return "";
-}
+// Names for the reference, indexed by the enums (in their declaration order).
+constexpr std::string_view kTypeNames[] = {"number", "integer", "text", "array of numbers"};
+constexpr std::string_view kSceneNames[] = {"both", "compression", "bending"};
+constexpr std::string_view kUnitNames[] = {"", "s", "N", "m/s", "J", "mm", "MPa", "GPa"};
+static_assert(std::size(kTypeNames) == static_cast<int>(FieldType::FloatArray) + 1);
+static_assert(std::size(kSceneNames) == static_cast<int>(FieldScene::Bending) + 1);
+static_assert(std::size(kUnitNames) == static_cast<int>(KeyUnit::GPa) + 1);
 
 }  // namespace
 
 std::string_view unit_name(KeyUnit u) {
-  switch (u) {
-    case KeyUnit::None:
-      return "";
-    case KeyUnit::Second:
-      return "s";
-    case KeyUnit::Newton:
-      return "N";
-    case KeyUnit::MetrePerSecond:
-      return "m/s";
-    case KeyUnit::Joule:
-      return "J";
-    case KeyUnit::Millimetre:
-      return "mm";
-    case KeyUnit::MPa:
-      return "MPa";
-    case KeyUnit::GPa:
-      return "GPa";
-  }
-  return "";
+  return kUnitNames[static_cast<int>(u)];
 }
 
 // The one place the outputs convert from SI. Division and multiplication as the writers always
@@ -339,8 +304,9 @@ std::string result_fields_reference() {
     for (auto [bit, name] : {std::pair{kJson, "json"}, std::pair{kPython, "python"}})
       if (f.carried_by(bit)) formats += (formats.empty() ? "" : ", ") + std::string(name);
     out += "| `" + std::string(f.key) + "` | " + (unit.empty() ? "-" : std::string(unit)) + " | " +
-           std::string(type_name(f.access.type)) + " | " + std::string(scene_name(f.scene)) +
-           " | " + (formats.empty() ? "-" : formats) + " | " + file + " | " +
+           std::string(kTypeNames[static_cast<int>(f.access.type)]) + " | " +
+           std::string(kSceneNames[static_cast<int>(f.scene)]) + " | " +
+           (formats.empty() ? "-" : formats) + " | " + file + " | " +
            markdown_cell(std::string(f.doc)) + " |\n";
   }
   out +=
