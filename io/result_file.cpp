@@ -145,8 +145,8 @@ void write_result_file(const std::string& path, const dem::Result& r,
     h5::write_attr_str(file, "kind", "icedem result");
     h5::write_attr_i64(file, "format_version", 1);
     h5::write_string(file, "config_toml", resolved_config_toml);
-    // The bonded sample (fill, connectivity, fabric, a random packing's wall layers and
-    // bisection) apart from the measurement.
+    // /summary holds the measurement, /packing the bonded sample (fill, connectivity, fabric,
+    // a random packing's wall layers and bisection).
     for (FileGroup g : {FileGroup::Summary, FileGroup::Packing})
       write_fields(h5::create_group(file, g == FileGroup::Summary ? "summary" : "packing"), g, r);
     write_curve(file, r.curve);
