@@ -238,6 +238,22 @@ TEST_F(ResultFieldsFile, KeepsEveryFileFieldUnderItsName) {
             8u);
 }
 
+// How many file fields of `read` hold the bits of `written` (NaN included); all of them fail
+// the test otherwise.
+std::size_t compare_file_fields(const dem::Result& written, const dem::Result& read) {
+  std::size_t compared = 0;
+  for (const io::ResultField& f : io::result_fields()) {
+    if (!f.carried_by(io::kResultFile) || !f.access.set) continue;
+    ++compared;
+    const io::FieldValue want = f.access.get(written), got = f.access.get(read);
+    if (const auto* w = std::get_if<double>(&want))
+      EXPECT_TRUE(same_bits(*w, std::get<double>(got))) << f.key;
+    else
+      EXPECT_EQ(want, got) << f.key;
+  }
+  return compared;
+}
+
 // Written and read back, every file field with a reader holds the same bits (NaN included).
 TEST_F(ResultFieldsFile, RoundTripsEveryFieldBitForBit) {
   dem::Result r = distinct_result("compression");
@@ -246,17 +262,7 @@ TEST_F(ResultFieldsFile, RoundTripsEveryFieldBitForBit) {
   io::write_result_file(path, r, "");
   const io::ResultFileSummary s = io::read_result_summary(path);
   EXPECT_EQ(s.modulus_unit, "Pa");
-  std::size_t compared = 0;
-  for (const io::ResultField& f : io::result_fields()) {
-    if (!f.carried_by(io::kResultFile) || !f.access.set) continue;
-    ++compared;
-    const io::FieldValue want = f.access.get(r), got = f.access.get(s.result);
-    if (const auto* w = std::get_if<double>(&want))
-      EXPECT_TRUE(same_bits(*w, std::get<double>(got))) << f.key;
-    else
-      EXPECT_EQ(want, got) << f.key;
-  }
-  EXPECT_EQ(compared, 41u);
+  EXPECT_EQ(compare_file_fields(r, s.result), 41u);
   // The members themselves, not only through the getters.
   EXPECT_EQ(s.result.status, dem::Status::NoPeak);
   EXPECT_TRUE(same_bits(s.result.peak_stress, r.peak_stress));
@@ -266,6 +272,18 @@ TEST_F(ResultFieldsFile, RoundTripsEveryFieldBitForBit) {
   // Not in the file: left at their defaults.
   EXPECT_EQ(s.result.span, 0);
   EXPECT_EQ(s.result.breaks_near_platens, 0);
+}
+
+// The same for a small run of each scene, as `icedem run --out` writes it.
+TEST_F(ResultFieldsFile, RoundTripsASmallRunBitForBit) {
+  for (const std::string name : {"compression", "bending"}) {
+    const dem::Result r = run_example(name);
+    const std::string path = file(name + ".h5");
+    io::write_result_file(path, r, "");
+    const io::ResultFileSummary s = io::read_result_summary(path);
+    EXPECT_EQ(compare_file_fields(r, s.result), 41u) << name;
+    EXPECT_EQ(s.modulus_unit, name == "compression" ? "Pa" : "N/m");
+  }
 }
 
 TEST_F(ResultFieldsFile, ABadStatusIsAnErrorNamingTheFile) {
