@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "apps/commands.h"
+#include "io/result_fields.h"
 
 namespace app {
 
@@ -49,81 +50,20 @@ dem::Hooks stderr_progress(const std::string& label) {
 }
 
 io::Json result_json(const dem::Result& r) {
-  io::Json j;
-  j.add("scene", r.scene)
-      .add("status", dem::to_string(r.status))
-      .add("peak_stress_MPa", r.peak_stress / 1e6)
-      .add("peak_force_N", r.peak_force)
-      .add("strain_at_peak", r.strain_at_peak)
-      .add("deflection_at_peak_mm", r.deflection_at_peak * 1e3)
-      // Compression: Young's modulus from the initial slope; bending: flexural modulus.
-      .add("modulus_GPa", r.modulus / 1e9)
-      // Compression: the same from the strain gauged inside the sample (no tool springs).
-      .add("sample_modulus_GPa", r.scene == "compression"
-                                     ? r.sample_modulus / 1e9
-                                     : std::numeric_limits<double>::quiet_NaN())
-      // The section Eq. 10 or 11 divides by (compression: the loaded face's two sides).
-      .add("section", r.section)
-      .add("section_width_mm", r.section_width * 1e3)
-      .add("section_height_mm", r.section_height * 1e3)
-      // The tool speeds used, after the loading-rate scaling and the approach cap.
-      .add("loading_speed_m_s", r.loading_speed)
-      .add("approach_speed_m_s", r.approach_speed)
-      .add("particles", r.particles)
-      .add("bonds", r.bonds)
-      .add("porosity", r.porosity)
-      .add("coordination", r.coordination)
-      .add("fabric_anisotropy", r.fabric_anisotropy)
-      // Random packings: bonds per sphere at 0-0.5 D, 0.5-1 D, ... from the nearest wall.
-      .add("coordination_by_wall_distance",
-           std::vector<double>(r.coordination_by_wall.begin(), r.coordination_by_wall.end()))
-      // Random packings: solid fraction in the box and beyond 2 D from every wall; the packing
-      // bisection's draw fraction, quenches and FIRE iterations (null / 0 for a lattice).
-      .add("solid_fraction", r.solid_fraction)
-      .add("interior_solid_fraction", r.interior_solid_fraction)
-      .add("packing_draw_fraction", r.packing_draw_fraction)
-      .add("packing_trials", r.packing_trials)
-      .add("packing_fire_iterations", r.packing_fire_iterations)
-      .add("broken_tension", r.broken_tension)
-      .add("broken_shear", r.broken_shear)
-      // Of broken_shear: bonds softened in tension and stretched before the shear criterion.
-      .add("broken_shear_softened", r.broken_shear_softened)
-      .add("steps", static_cast<long long>(r.steps))
-      .add("dt_s", r.dt)
-      .add("dt_critical_s", r.dt_critical)
-      .add("wall_s", r.wall_s)
-      .add("failed_step", static_cast<long long>(r.failed_step))
-      .add("message", r.message)
-      .add("contact_lost_step", static_cast<long long>(r.contact_lost_step))
-      .add("warning", r.warning);
-  // Geometry actually used and where the sample failed (dem/result.h); null where the key
-  // does not apply to the scene.
-  const bool bending = r.scene == "bending";
-  const double na = std::numeric_limits<double>::quiet_NaN();
-  j.add("span_mm", bending ? r.span * 1e3 : na)
-      .add("span_requested_mm", bending ? r.span_requested * 1e3 : na)
-      .add("max_horizontal_reaction_fraction", r.max_horizontal_reaction_fraction)
-      .add("max_transverse_reaction_fraction", r.max_transverse_reaction_fraction)
-      .add("breaks_before_peak", static_cast<long long>(r.breaks_before_peak))
-      .add("tension_zone_break_fraction", r.tension_zone_break_fraction)
-      .add("breaks_near_platens", bending ? na : static_cast<double>(r.breaks_near_platens))
-      .add("breaks_near_platens_before_peak",
-           bending ? na : static_cast<double>(r.breaks_near_platens_before_peak))
-      // Confined compression (docs/model.md 5.8), null without confinement: the side plates' mean
-      // stress and its target at the peak, and the servo's largest error up to it over the target.
-      .add("confining_stress_at_peak_MPa", r.confining_stress_at_peak / 1e6)
-      .add("confining_target_at_peak_MPa", r.confining_target_at_peak / 1e6)
-      .add("servo_error", r.servo_error);
-  return j;
+  return io::result_fields_json(r);
 }
 
 std::string result_summary(const dem::Result& r) {
+  // The units of the JSON keys, converted where they are (io/result_fields.h).
+  const auto mpa = [](double v) { return io::to_key_unit(io::KeyUnit::MPa, v); };
+  const auto gpa = [](double v) { return io::to_key_unit(io::KeyUnit::GPa, v); };
+  const auto mm = [](double v) { return io::to_key_unit(io::KeyUnit::Millimetre, v); };
   char buf[1024];
   const bool comp = r.scene == "compression";
   std::string gauged;
   if (comp) {
     std::snprintf(buf, sizeof buf, " from the platen travel, %.4g GPa inside the sample",
-                  r.sample_modulus / 1e9);
+                  gpa(r.sample_modulus));
     gauged = buf;
   }
   std::snprintf(buf, sizeof buf,
@@ -135,9 +75,9 @@ std::string result_summary(const dem::Result& r) {
                 "  broken bonds    %d tension, %d shear\n"
                 "  steps           %lld at dt %.4g s (%.2f of critical %.4g s), wall %.2f s\n",
                 r.scene.c_str(), dem::to_string(r.status), comp ? "sigma_c" : "sigma_f",
-                r.peak_stress / 1e6, r.peak_force, comp ? "strain at peak " : "deflection peak",
-                comp ? r.strain_at_peak : r.deflection_at_peak * 1e3, comp ? "" : " mm",
-                comp ? "modulus" : "E_flex ", r.modulus / 1e9, gauged.c_str(), r.particles, r.bonds,
+                mpa(r.peak_stress), r.peak_force, comp ? "strain at peak " : "deflection peak",
+                comp ? r.strain_at_peak : mm(r.deflection_at_peak), comp ? "" : " mm",
+                comp ? "modulus" : "E_flex ", gpa(r.modulus), gauged.c_str(), r.particles, r.bonds,
                 r.broken_tension, r.broken_shear, static_cast<long long>(r.steps), r.dt,
                 r.dt_critical > 0 ? r.dt / r.dt_critical : 0, r.dt_critical, r.wall_s);
   std::string s = buf;
@@ -149,7 +89,7 @@ std::string result_summary(const dem::Result& r) {
     std::snprintf(buf, sizeof buf,
                   "  span            %.4g mm (asked %.4g mm)\n"
                   "  breaks          %d up to the peak, %.0f %% of them in the tension zone\n",
-                  r.span * 1e3, r.span_requested * 1e3, r.breaks_before_peak,
+                  mm(r.span), mm(r.span_requested), r.breaks_before_peak,
                   r.breaks_before_peak > 0 ? 100 * r.tension_zone_break_fraction : 0.0);
   s += buf;
   if (comp)
@@ -165,8 +105,7 @@ std::string result_summary(const dem::Result& r) {
   if (comp && std::isfinite(r.confining_stress_at_peak)) {
     std::snprintf(buf, sizeof buf,
                   "  confinement     %.4g MPa at the peak (target %.4g MPa, servo error %.3g)\n",
-                  r.confining_stress_at_peak / 1e6, r.confining_target_at_peak / 1e6,
-                  r.servo_error);
+                  mpa(r.confining_stress_at_peak), mpa(r.confining_target_at_peak), r.servo_error);
     s += buf;
   }
   if (!r.message.empty()) s += "  note            " + r.message + "\n";

@@ -204,8 +204,9 @@ py::dict result_dict(const cal::CalibrationResult& r, bool custom_forward) {
   d["result_toml"] = r.outcome.fit.parameters.empty() ? std::string() : cal::result_toml(r);
   if (custom_forward) {
     d["run_overrides"] = py::list();
-    for (const char* key : {"compression_config", "bending_config"})
-      if (d.contains(key)) PyDict_DelItemString(d.ptr(), key);
+    for (const cal::CalibrationField& f : cal::result_fields())
+      if (f.dem_only && d.contains(std::string(f.key)))
+        PyDict_DelItemString(d.ptr(), std::string(f.key).c_str());
   }
   return d;
 }
