@@ -394,6 +394,59 @@ Real tool_speed_factor(const Scene& scene, const Material& m) {
   return m.sigma_n / kSigmaN * std::sqrt(kE * kRho / (m.youngs_modulus * m.density));
 }
 
+namespace {
+
+// What may end a run at a check step.
+struct RunEnd {
+  bool complete = false;  // the stop rule is met
+  bool at_limit = false;  // the displacement or the step limit is reached
+  bool at_step_limit = false;
+};
+
+// The check made every run.check_every steps and whenever the run could end. A run never ends,
+// healthy, without it: a diverged run ends with its step named; a healthy one is marked, then
+// ends when complete, at a limit or cancelled. True when the run ends (r says how).
+bool ends_at_check(Simulation& run, Step step, const RunEnd& end, const DivergenceCheck& diverged,
+                   Real peak, const RunOptions& opt, const Hooks& hooks, Healthy& healthy,
+                   Result& r) {
+  const State& s = run.state_without_bond_history();
+  if (const std::string why = diverged(run, step, peak); !why.empty()) {
+    r.status = Status::Diverged;
+    r.failed_step = s.step;
+    r.message = divergence_message(s, why, r.dt, opt.dt_fraction);
+    return true;
+  }
+  healthy.mark(r);
+  if (end.complete) {
+    r.status = Status::Ok;
+    r.message.clear();
+    return true;
+  }
+  if (end.at_limit) {
+    if (end.at_step_limit)
+      r.message = "step limit reached (run.max_steps = " + std::to_string(opt.max_steps) +
+                  ") before the load fell below the stop fraction";
+    return true;
+  }
+  if (hooks.cancel && hooks.cancel->load(std::memory_order_relaxed)) {
+    r.status = Status::Cancelled;
+    r.message = "cancelled";
+    return true;
+  }
+  return false;
+}
+
+StepSettings step_settings(const RunOptions& opt) {
+  StepSettings settings;
+  settings.damping = opt.damping;
+  settings.local_damping = opt.local_damping;
+  settings.viscous_damping = opt.viscous_damping;
+  settings.threads = opt.threads;
+  return settings;
+}
+
+}  // namespace
+
 Result simulate(const Scene& scene, const Material& material, const RunOptions& opt,
                 const Hooks& hooks) {
   const auto start = Clock::now();
@@ -402,12 +455,7 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
   std::visit([](const auto& s) { s.validate(); }, scene);
   const SceneSetup setup = setup_scene(scene, material);
   Result r;
-  StepSettings settings;
-  settings.damping = opt.damping;
-  settings.local_damping = opt.local_damping;
-  settings.viscous_damping = opt.viscous_damping;
-  settings.threads = opt.threads;
-  Simulation run(build_scene_model(setup, material, opt, r), setup.x, settings);
+  Simulation run(build_scene_model(setup, material, opt, r), setup.x, step_settings(opt));
   set_time_step(run, opt, r);
 
   const Real max_disp =
@@ -449,29 +497,8 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
     const bool at_limit = at_disp_limit || step >= opt.max_steps;
     // A run never ends, healthy, without a final divergence check.
     if (complete || at_limit || step % opt.check_every == 0) {
-      if (const std::string why = diverged(run, step, load.peak); !why.empty()) {
-        r.status = Status::Diverged;
-        r.failed_step = s.step;
-        r.message = divergence_message(s, why, r.dt, opt.dt_fraction);
-        break;
-      }
-      healthy.mark(r);
-      if (complete) {
-        r.status = Status::Ok;
-        r.message.clear();
-        break;
-      }
-      if (at_limit) {
-        if (disp < max_disp)
-          r.message = "step limit reached (run.max_steps = " + std::to_string(opt.max_steps) +
-                      ") before the load fell below the stop fraction";
-        break;
-      }
-      if (hooks.cancel && hooks.cancel->load(std::memory_order_relaxed)) {
-        r.status = Status::Cancelled;
-        r.message = "cancelled";
-        break;
-      }
+      const RunEnd end{complete, at_limit, at_limit && disp < max_disp};
+      if (ends_at_check(run, step, end, diverged, load.peak, opt, hooks, healthy, r)) break;
       if (hooks.progress && Clock::now() >= next_progress) {
         next_progress = Clock::now() + std::chrono::duration<double>(hooks.progress_interval_s);
         hooks.progress({s.step, s.time, disp, force * setup.stress_per_force,
