@@ -154,6 +154,50 @@ struct LawCounts {
       contact_sliding = 0;
 };
 
+// One step of a broken bond's contact (docs/model.md 2.3): compression only, Coulomb-capped
+// shear, objective under a rotation q of the whole walk. True when it holds.
+bool contact_step_holds(const RandomPair& pair, const PairStep& k, const Mat3& q, Real f_scale,
+                        Vec3& contact_shear, Vec3& contact_shear_q, LawCounts& count,
+                        const std::string& where) {
+  const BondParams& p = pair.model.bonds.at(0);
+  PairLoad c, cq;
+  const Real overlap = p.length0 - k.distance;
+  frictional_contact(p.kn, p.ks, pair.material.mu, overlap, k, contact_shear, c);
+  frictional_contact(p.kn, p.ks, pair.material.mu, overlap, rotated(q, k), contact_shear_q, cq);
+  ++count.contact_steps;
+  const Real fn = c.force.dot(k.normal);  // > 0 pushes j away from i
+  const Real fs = (c.force - k.normal * fn).norm();
+  if (overlap > 0 && fs >= pair.material.mu * fn * (1 - 1e-9) && fn > 0) ++count.contact_sliding;
+  const bool ok =
+      finite(c.force) && fn >= 0 && fs <= pair.material.mu * fn * (1 + 1e-9) + 1e-12 * fn &&
+      (overlap > 0 || c.force.norm() == 0) && (cq.force - q * c.force).norm() <= 1e-9 * f_scale;
+  EXPECT_TRUE(ok) << where << ": contact force " << c.force.transpose() << " fn " << fn << " fs "
+                  << fs << " overlap " << overlap << " rotated defect "
+                  << (cq.force - q * c.force).norm();
+  return ok;
+}
+
+// An intact bond's loads inside its failure envelope: the Eq. 1 edge stress (tension positive)
+// within the softening envelope, i.e. <= sigma_n^b, and the shear within Mohr-Coulomb (Eqs. 1,
+// 3, 8): tau_max <= lambda sigma_s^b + mu_b sigma_c.
+bool inside_failure_envelope(const BondParams& p, const BondState& s, const PairStep& k,
+                             const PairLoad& load, const std::string& where) {
+  const Vec3& nn = k.normal;
+  const Real fn = -load.force.dot(nn);
+  const Vec3 m_bend = load.moment - nn * nn.dot(load.moment);
+  const Real edge = fn + p.area * p.edge_bend * m_bend.norm();  // sigma_max A [N]
+  EXPECT_LE(edge, p.f_max * (1 + 1e-9))
+      << where << ": edge stress x A " << edge << " > F_max " << p.f_max;
+  const Vec3 fs = load.force - nn * nn.dot(load.force);
+  const Real twist = nn.dot(load.moment);
+  const Real sigma_c = fn < 0 ? -fn / p.area : 0;
+  const Real tau_b = shear_reduction(p, s) * p.shear_strength + p.mu_b * sigma_c;
+  const Real tau_max = fs.norm() / p.area + std::abs(twist) * p.edge_twist;
+  EXPECT_LE(tau_max, tau_b * (1 + 1e-9))
+      << where << ": tau_max " << tau_max << " > tau_b " << tau_b;
+  return edge <= p.f_max * (1 + 1e-9) && tau_max <= tau_b * (1 + 1e-9);
+}
+
 // ---------------------------------------------------------------------------------------------
 // The pure laws on random walks
 
@@ -180,25 +224,8 @@ TEST(Properties, BondLawInvariantsOnRandomWalks) {
       const std::string where = "walk " + std::to_string(walk) + " step " + std::to_string(step);
       const Real f_scale = p.f_max + p.kn * std::abs(distance - p.length0);
       if (broken) {
-        // The broken bond's contact (docs/model.md 2.3): compression only, Coulomb-capped shear.
-        PairLoad c, cq;
-        const Real overlap = p.length0 - k.distance;
-        frictional_contact(p.kn, p.ks, pair.material.mu, overlap, k, contact_shear, c);
-        frictional_contact(p.kn, p.ks, pair.material.mu, overlap, rotated(q, k), contact_shear_q,
-                           cq);
-        ++count.contact_steps;
-        const Real fn = c.force.dot(k.normal);  // > 0 pushes j away from i
-        const Real fs = (c.force - k.normal * fn).norm();
-        if (overlap > 0 && fs >= pair.material.mu * fn * (1 - 1e-9) && fn > 0)
-          ++count.contact_sliding;
-        const bool ok = finite(c.force) && fn >= 0 &&
-                        fs <= pair.material.mu * fn * (1 + 1e-9) + 1e-12 * fn &&
-                        (overlap > 0 || c.force.norm() == 0) &&
-                        (cq.force - q * c.force).norm() <= 1e-9 * f_scale;
-        EXPECT_TRUE(ok) << where << ": contact force " << c.force.transpose() << " fn " << fn
-                        << " fs " << fs << " overlap " << overlap << " rotated defect "
-                        << (cq.force - q * c.force).norm();
-        failures += !ok;
+        failures +=
+            !contact_step_holds(pair, k, q, f_scale, contact_shear, contact_shear_q, count, where);
         continue;
       }
       const BondState before = s;
@@ -237,23 +264,8 @@ TEST(Properties, BondLawInvariantsOnRandomWalks) {
         failures += !finite_state;
         continue;
       }
-      // Eq. 1 edge stress (tension positive) within the softening envelope, i.e. <= sigma_n^b.
-      const Vec3& nn = k.normal;
-      const Real fn = -load.force.dot(nn);
-      const Vec3 m_bend = load.moment - nn * nn.dot(load.moment);
-      const Real edge = fn + p.area * p.edge_bend * m_bend.norm();  // sigma_max A [N]
-      EXPECT_LE(edge, p.f_max * (1 + 1e-9))
-          << where << ": edge stress x A " << edge << " > F_max " << p.f_max;
-      // Shear within Mohr-Coulomb (Eqs. 1, 3, 8): tau_max <= lambda sigma_s^b + mu_b sigma_c.
-      const Vec3 fs = load.force - nn * nn.dot(load.force);
-      const Real twist = nn.dot(load.moment);
-      const Real sigma_c = fn < 0 ? -fn / p.area : 0;
-      const Real tau_b = shear_reduction(p, s) * p.shear_strength + p.mu_b * sigma_c;
-      const Real tau_max = fs.norm() / p.area + std::abs(twist) * p.edge_twist;
-      EXPECT_LE(tau_max, tau_b * (1 + 1e-9))
-          << where << ": tau_max " << tau_max << " > tau_b " << tau_b;
-      failures += !finite_state || edge > p.f_max * (1 + 1e-9) || tau_max > tau_b * (1 + 1e-9) ||
-                  e != eq || defect_f > 1e-9 * f_scale;
+      const bool inside = inside_failure_envelope(p, s, k, load, where);
+      failures += !finite_state || !inside || e != eq || defect_f > 1e-9 * f_scale;
     }
     if (softened) ++count.softened;
     if (!broken) ++count.survived;
