@@ -29,7 +29,8 @@ Case bending(std::string name, std::vector<std::string> extra, Expect e, std::st
   return Case{std::move(name), "bending", hard::with(kB30, extra), e, std::move(key)};
 }
 
-std::vector<Case> fast_cases() {
+// The material at its edges: strength ratios, bond strengths, E, density, stiffness ratios.
+std::vector<Case> material_cases() {
   return {
       // Table 1 on the small lattices: the references for the rows below.
       compression("c40_table1", {}, Expect::Peak),
@@ -77,6 +78,13 @@ std::vector<Case> fast_cases() {
       bending("b30_ks_kn_1", {"material.ks_over_kn=1"}, Expect::Peak),
       bending("b30_kns_kn_0.05", {"material.kns_over_kn=0.05"}, Expect::Peak),
       bending("b30_kns_kn_10", {"material.kns_over_kn=10"}, Expect::Peak),
+  };
+}
+
+// The numerics and the samples at their edges: time step, speed, degenerate samples, no peak,
+// refused input.
+std::vector<Case> numerics_cases() {
+  return {
       // Time-step fraction 0.05 to 0.99. Undamped, 0.99 of the critical step is stable. With
       // the default local damping (0.7) the stable step is about 1 / sqrt(1.7) = 0.77 of the
       // undamped one: 0.99 of it sits at the edge (converges, or stops naming the step).
@@ -132,6 +140,12 @@ std::vector<Case> fast_cases() {
       compression("c40_kns_kn_0", {"material.kns_over_kn=0"}, Expect::Refused,
                   "material.kns_over_kn"),
   };
+}
+
+std::vector<Case> fast_cases() {
+  std::vector<Case> all = material_cases();
+  for (Case& c : numerics_cases()) all.push_back(std::move(c));
+  return all;
 }
 
 class HardCase : public testing::TestWithParam<Case> {};

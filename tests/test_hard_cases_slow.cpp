@@ -23,7 +23,8 @@ Case bending(std::string name, std::vector<std::string> extra, Expect e, std::st
   return Case{std::move(name), "bending", hard::with(kBound, extra), e, std::move(key)};
 }
 
-std::vector<Case> slow_cases() {
+// The material at its edges, on the paper-size samples.
+std::vector<Case> material_cases() {
   return {
       compression("c20_table1", {}, Expect::Peak),
       bending("b16_table1", {}, Expect::Peak),
@@ -74,6 +75,12 @@ std::vector<Case> slow_cases() {
                    "material.sigma_s_MPa=5000", "material.mu_b=1", "material.ks_over_kn=1",
                    "material.kns_over_kn=10"},
                   Expect::Converged),
+  };
+}
+
+// The numerics and the samples at their edges, on the paper-size samples.
+std::vector<Case> numerics_cases() {
+  return {
       // Time-step fraction 0.05 to 0.99, each damping.
       compression("c20_dt_0.05", {"run.dt_fraction=0.05"}, Expect::Peak),
       compression("c20_dt_0.3", {"run.dt_fraction=0.3"}, Expect::Peak),
@@ -123,6 +130,12 @@ std::vector<Case> slow_cases() {
                    "material.sigma_n_MPa=0.1", "material.sigma_s_MPa=0.05"},
                   Expect::Converged),
   };
+}
+
+std::vector<Case> slow_cases() {
+  std::vector<Case> all = material_cases();
+  for (Case& c : numerics_cases()) all.push_back(std::move(c));
+  return all;
 }
 
 class HardCaseSlow : public testing::TestWithParam<Case> {};
