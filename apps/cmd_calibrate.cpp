@@ -1,5 +1,6 @@
 // `icedem calibrate [FILE.toml] [--target bohai-mean|bohai-max] [--sigma-c MPa] [--sigma-f MPa]
-// [--ratio R] [--ice ...] [--constraint alpha=1|mu_b=V|none] [--method M] [--json] [--validate]
+// [--ratio R] [--sigma-confined MPa [--confined FILE]] [--ice ...] [--constraint
+// alpha=1|mu_b=V|none] [--method M] [--json] [--validate]
 // [--posterior] [--out FILE.h5]`: bond parameters that reproduce target strengths, their
 // sensitivity and uncertainty (with --posterior their posterior,
 // calibrate/workflow/calibration_posterior.h), the journal and result in HDF5 (by default a file
@@ -39,7 +40,8 @@ struct CalibrateArgs {
   std::string section;
   std::string target;
   double sigma_c = 0, sigma_f = 0, ratio = 0;
-  double modulus = 0;  // --modulus-GPa
+  double sigma_confined = 0;  // --sigma-confined
+  double modulus = 0;         // --modulus-GPa
   bool ice = false;
   double temperature = -5, salinity = 4, strain_rate = 1e-3;
   std::string ice_type = "granular";
@@ -48,7 +50,7 @@ struct CalibrateArgs {
   int max_evaluations = 0;
   double tolerance = 0, scatter = 0;
   int threads = 0;
-  std::string compression, bending;
+  std::string compression, bending, confined;
   std::vector<std::string> set;
   std::vector<double> replicas;
   double spheres_across = -1;  // -1: the file's
@@ -115,7 +117,7 @@ cal::CalibrationConfig resolve_config(const CalibrateArgs& a) {
   // Command-line targets replace the file's: a dataset name resets explicit values.
   if (!a.target.empty()) {
     c.dataset = a.target;
-    c.sigma_c_MPa = c.sigma_f_MPa = c.ratio = 0;
+    c.sigma_c_MPa = c.sigma_f_MPa = c.ratio = c.sigma_confined_MPa = 0;
   }
   if (a.ice) {
     datasets::IceDescription d;
@@ -138,6 +140,7 @@ cal::CalibrationConfig resolve_config(const CalibrateArgs& a) {
   if (a.sigma_c > 0) c.sigma_c_MPa = a.sigma_c;
   if (a.sigma_f > 0) c.sigma_f_MPa = a.sigma_f;
   if (a.ratio > 0) c.ratio = a.ratio;
+  if (a.sigma_confined > 0) c.sigma_confined_MPa = a.sigma_confined;
   if (a.modulus > 0) c.modulus_GPa = a.modulus;
   apply_constraint(c, a.constraint);
   if (!a.start.empty()) c.start = *cal::parse_start(a.start);  // CLI11 checked the name
@@ -149,6 +152,15 @@ cal::CalibrationConfig resolve_config(const CalibrateArgs& a) {
   // Scene files from the command line are relative to the working directory.
   if (!a.compression.empty()) c.compression = std::filesystem::absolute(a.compression).string();
   if (!a.bending.empty()) c.bending = std::filesystem::absolute(a.bending).string();
+  if (!a.confined.empty()) {
+    // The confined scene is read only for its target: a file without one would go unchecked.
+    if (!(c.sigma_confined_MPa > 0))
+      throw Exit(kExitBadInput, "calibrate: --confined " + a.confined +
+                                    ": no confined target to run it for (give --sigma-confined)");
+    if (!std::filesystem::is_regular_file(a.confined))
+      throw Exit(kExitBadInput, "calibrate: --confined " + a.confined + ": no such file");
+    c.confined = std::filesystem::absolute(a.confined).string();
+  }
   c.set.insert(c.set.end(), a.set.begin(), a.set.end());
   if (!a.section.empty()) c.section = a.section;
   if (!a.replicas.empty()) c.replica_dt_fractions = a.replicas;
@@ -217,6 +229,7 @@ void print_config(const CalibrateArgs& a) {
   // io::ConfigError is bad input (apps/exit_codes.h).
   cal::CalibrationConfig c = resolve_config(a);
   cal::resolve_constraint(c);  // "auto" after every scene override is in
+  cal::resolve_method(c);
   std::fputs(cal::to_toml(c).c_str(), stdout);
 }
 
@@ -253,6 +266,13 @@ void add_target_options(CLI::App* cmd, CalibrateArgs* a) {
   cmd->add_option("--sigma-f", a->sigma_f, "Target flexural strength [MPa]")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--ratio", a->ratio, "Target sigma_c / sigma_f")->check(CLI::PositiveNumber);
+  cmd->add_option("--sigma-confined", a->sigma_confined,
+                  "Target axial strength of the confined prism (--confined) [MPa]: with --sigma-c "
+                  "and --sigma-f it fixes sigma_n^b, alpha and mu_b together (constraint none, "
+                  "method " +
+                      std::string(cal::method_defaults::kThreeTargetMethod) +
+                      " unless another is given)")
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--modulus-GPa", a->modulus,
                   "Target compression modulus [GPa], gauged inside the sample: the particle E is "
                   "fitted to it first, then the strengths at that E")
@@ -305,6 +325,9 @@ void add_scene_options(CLI::App* cmd, CalibrateArgs* a) {
   cmd->add_option("--compression", a->compression,
                   "Base compression run file (default examples/compression.toml)");
   cmd->add_option("--bending", a->bending, "Base bending run file (default examples/bending.toml)");
+  cmd->add_option("--confined", a->confined,
+                  "Base confined compression run file, for --sigma-confined (default "
+                  "examples/confined.toml)");
   cmd->add_option("--set", a->set,
                   "Override a key of both run files: section.key=value (repeatable)");
   add_section_option(cmd, a->section);

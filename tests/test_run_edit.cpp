@@ -74,7 +74,8 @@ void expect_same_configs(const cal::CalibrationConfig& c) {
         << k.label;
   }
   // A replica's time step with a realization's seed, and a fitted particle modulus.
-  cal::SceneEdit task = cal::task_edit({kPoint, true, 1, 2}, {0.75, 0.85}, 7);
+  cal::SceneEdit task =
+      cal::task_edit({kPoint, cal::SceneKind::Compression, 1, 2}, {0.75, 0.85}, 7);
   EXPECT_EQ(*task.dt_fraction, 0.85);
   EXPECT_EQ(*task.seed, 9u);
   task.E_GPa = 3.123456789;

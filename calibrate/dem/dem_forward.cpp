@@ -5,6 +5,8 @@
 #include <exception>
 #include <filesystem>
 #include <sstream>
+#include <stdexcept>
+#include <variant>
 
 #include "calibrate/dem/ensemble.h"
 #include "dem/simulate.h"
@@ -22,17 +24,28 @@ std::string default_compression_path() {
 std::string default_bending_path() {
   return (std::filesystem::path(default_examples_dir()) / "bending.toml").string();
 }
+std::string default_confined_path() {
+  return (std::filesystem::path(default_examples_dir()) / "confined.toml").string();
+}
 
 DemForward::Base DemForward::load(const SceneBase& b, SceneKind scene) {
   toml::table t = io::read_toml_file(b.path);
   for (const std::string& o : b.overrides) io::apply_override(t, o, "--set");
   // Parsed once, now, so that bad input is rejected before any run.
   Base out{b, io::parse_config(t, b.path)};
-  const std::string name = scene_name(scene);
+  const std::string name = scene_section(scene);
+  const std::string role = scene == SceneKind::Confined
+                               ? std::string("confined base (--confined, scenes.confined)")
+                               : std::string(scene_name(scene)) + " base";
   if (out.config.scene_name != name)
     throw io::ConfigError(b.path, "scene",
                           "is \"" + out.config.scene_name + "\", but this file is used as the " +
-                              name + " base (set scene = \"" + name + "\" or pass the other file)");
+                              role + " (set scene = \"" + name + "\" or pass the other file)");
+  const auto* prism = std::get_if<dem::CompressionScene>(&out.config.scene);
+  if (scene == SceneKind::Confined && prism && prism->confinement == dem::Confinement::None)
+    throw io::ConfigError(b.path, "compression.confinement",
+                          "is \"none\", but this file is used as the " + role +
+                              ": set \"ratio\" or \"pressure\" (docs/model.md 5.8)");
   return out;
 }
 
@@ -51,7 +64,21 @@ DemForward::DemForward(std::shared_ptr<const Base> c, std::shared_ptr<const Base
   check_realizations(realizations_, {c_->config, b_->config}, {c_->source.path, b_->source.path});
 }
 
+DemForward DemForward::with_confined(const SceneBase& confined) const {
+  if (realizations_ > 1)
+    throw io::ConfigError(confined.path, "realizations",
+                          "a confined target takes single runs (realizations = 1), not " +
+                              std::to_string(realizations_));
+  DemForward out = *this;
+  out.k_ = std::make_shared<const Base>(load(confined, SceneKind::Confined));
+  return out;
+}
+
 const DemForward::Base& DemForward::base(SceneKind scene) const {
+  if (scene == SceneKind::Confined) {
+    if (!k_) throw std::logic_error("DemForward: no confined base (with_confined)");
+    return *k_;
+  }
   return scene == SceneKind::Compression ? *c_ : *b_;
 }
 
@@ -95,19 +122,21 @@ SceneRun DemForward::run_scene(SceneKind scene, const Point& p, const SceneEdit&
 
 std::vector<SceneTask> DemForward::tasks(const Point& p, bool need_c, bool need_f) const {
   std::vector<SceneTask> out;
-  for (const bool compression : {true, false}) {
-    if (!(compression ? need_c : need_f)) continue;
+  const bool need[] = {need_c, need_f, k_ != nullptr};
+  for (const SceneKind scene : {SceneKind::Compression, SceneKind::Bending, SceneKind::Confined}) {
+    if (!need[static_cast<int>(scene)]) continue;
     const int reps = std::max<int>(1, static_cast<int>(replicas_.size()));
     for (int r = 0; r < reps; ++r)
       for (int k = 0; k < std::max(1, realizations_); ++k)
-        out.push_back({p, compression, replicas_.empty() ? -1 : r, realizations_ > 1 ? k : -1});
+        out.push_back({p, scene, replicas_.empty() ? -1 : r, realizations_ > 1 ? k : -1});
   }
   return out;
 }
 
 SceneRun DemForward::run_task(const SceneTask& t) const {
-  const SceneKind scene = t.compression ? SceneKind::Compression : SceneKind::Bending;
-  if (t.replica >= static_cast<int>(replicas_.size()) || t.realization >= realizations_) {
+  const SceneKind scene = t.scene;
+  if ((scene == SceneKind::Confined && !k_) || t.replica >= static_cast<int>(replicas_.size()) ||
+      t.realization >= realizations_) {
     SceneRun bad;
     bad.message = "replica " + std::to_string(t.replica) + " of " +
                   std::to_string(replicas_.size()) + ", realization " +
@@ -125,22 +154,23 @@ SceneRun DemForward::reduce(const std::vector<SceneTask>& tasks,
 
 Strengths DemForward::combine(const std::vector<SceneTask>& tasks,
                               const std::vector<SceneRun>& runs, bool need_c, bool need_f) const {
-  std::vector<SceneRun> cr, fr;
-  std::vector<SceneTask> ct, ft;
+  std::vector<SceneRun> scene_runs[3];  // per SceneKind
+  std::vector<SceneTask> scene_tasks[3];
   for (std::size_t i = 0; i < tasks.size() && i < runs.size(); ++i) {
-    (tasks[i].compression ? cr : fr).push_back(runs[i]);
-    (tasks[i].compression ? ct : ft).push_back(tasks[i]);
+    scene_runs[static_cast<int>(tasks[i].scene)].push_back(runs[i]);
+    scene_tasks[static_cast<int>(tasks[i].scene)].push_back(tasks[i]);
   }
   Strengths s;
   s.ok = true;
-  auto take = [&](const std::vector<SceneTask>& scene_tasks,
-                  const std::vector<SceneRun>& scene_runs, const char* name, double& out) {
-    const SceneRun r = reduce(scene_tasks, scene_runs);
+  auto take = [&](SceneKind scene, double& out) {
+    const int k = static_cast<int>(scene);
+    const char* name = scene_name(scene);
+    const SceneRun r = reduce(scene_tasks[k], scene_runs[k]);
     // A run that completed but whose peak is not a strength (the sample slid off the loading
     // tool and was loaded again) is a rejected point like a failed one, never a fit.
     if (r.status == dem::Status::Ok && r.warning.empty()) {
       out = r.peak_stress_MPa;
-      take_ensemble(s, r, &out == &s.sigma_c_MPa);
+      if (scene != SceneKind::Confined) take_ensemble(s, r, scene == SceneKind::Compression);
       return;
     }
     s.ok = false;
@@ -149,8 +179,9 @@ Strengths DemForward::combine(const std::vector<SceneTask>& tasks,
     s.message +=
         std::string(name) + ": " + dem::to_string(r.status) + (why.empty() ? "" : ": " + why);
   };
-  if (need_c) take(ct, cr, "compression", s.sigma_c_MPa);
-  if (need_f) take(ft, fr, "bending", s.sigma_f_MPa);
+  if (need_c) take(SceneKind::Compression, s.sigma_c_MPa);
+  if (need_f) take(SceneKind::Bending, s.sigma_f_MPa);
+  if (k_) take(SceneKind::Confined, s.sigma_confined_MPa);
   return s;
 }
 
@@ -185,6 +216,14 @@ DemForward DemForward::with_base_edits(const SceneEdit& compression, const Scene
   DemForward out(edited(*c_, compression, SceneKind::Compression),
                  edited(*b_, bending, SceneKind::Bending), replicas_, realizations);
   out.progress_ = progress_;
+  if (k_) {
+    // The confined prism is a compression sample: it takes the compression edit.
+    if (realizations > 1)
+      throw io::ConfigError(k_->source.path, "realizations",
+                            "a confined target takes single runs (realizations = 1), not " +
+                                std::to_string(realizations));
+    out.k_ = edited(*k_, compression, SceneKind::Confined);
+  }
   return out;
 }
 
@@ -197,7 +236,9 @@ std::string DemForward::resolved_text() const {
   std::string rep;
   for (double x : replicas_) rep += " " + round_trip(x);
   return "# compression base\n" + io::to_toml(c_->config) + "\n# bending base\n" +
-         io::to_toml(b_->config) + (rep.empty() ? "" : "\n# replica dt fractions:" + rep + "\n") +
+         io::to_toml(b_->config) +
+         (k_ ? "\n# confined base\n" + io::to_toml(k_->config) : std::string()) +
+         (rep.empty() ? "" : "\n# replica dt fractions:" + rep + "\n") +
          (realizations_ > 1 ? "\n# realizations: " + std::to_string(realizations_) + "\n" : "");
 }
 

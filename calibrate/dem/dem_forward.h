@@ -1,5 +1,6 @@
 // The real forward model of a calibration: a bond-parameter Point -> sigma_c (compression
-// scene) and sigma_f (bending scene), each run from a base run configuration (a TOML file plus
+// scene), sigma_f (bending scene) and, when built with_confined(), the confined prism's axial
+// strength, each run from a base run configuration (a TOML file plus
 // --set style overrides), with material.sigma_n_MPa / sigma_s_MPa / mu_b taken from the point.
 //
 // MuJoCo's habit: each base file is read and parsed once, when the forward is built; a point, a
@@ -36,6 +37,7 @@ struct SceneBase {
 std::string default_examples_dir();
 std::string default_compression_path();
 std::string default_bending_path();
+std::string default_confined_path();
 
 // One scene's outcome at a point, kept for reports (failure mode, wall time).
 struct SceneRun {
@@ -54,9 +56,9 @@ struct SceneRun {
 // One scene run of a forward evaluation: the unit that goes to a thread or an MPI rank.
 struct SceneTask {
   Point point;
-  bool compression = true;  // else bending
-  int replica = -1;         // index into replica_dt_fractions(); -1 = no replicas
-  int realization = -1;     // seed = base seed + realization; -1 = the base's own seed
+  SceneKind scene = SceneKind::Compression;
+  int replica = -1;      // index into replica_dt_fractions(); -1 = no replicas
+  int realization = -1;  // seed = base seed + realization; -1 = the base's own seed
 };
 
 class DemForward {
@@ -74,6 +76,13 @@ class DemForward {
   // The same seeds at every point: the differences between points are not seed noise.
   DemForward(SceneBase compression, SceneBase bending,
              std::vector<double> replica_dt_fractions = {}, int realizations = 1);
+  // The same forward with a confined compression base (scene = "compression" with a
+  // confinement other than "none", docs/model.md 5.8; else a ConfigError naming the file and
+  // key): every point then runs it too, whatever need_c / need_f, for sigma_confined. Only a
+  // sigma_confined target builds one, so a two-target forward runs what it ran before. Single
+  // runs only: realizations > 1 is a ConfigError naming "realizations".
+  DemForward with_confined(const SceneBase& confined) const;
+  bool has_confined() const { return k_ != nullptr; }
 
   // sigma_c and/or sigma_f at p (means over the replicas). A run whose status is not Ok, or
   // that throws (invalid parameters), is a failed point: ok = false with a message naming the
@@ -82,7 +91,7 @@ class DemForward {
 
   // The same evaluation in pieces, for executors that spread scene runs over processes:
   // operator() == combine(tasks(...), run_task of each), bit for bit. Tasks come compression
-  // first, replicas in order.
+  // first, then bending, then confined; replicas in order.
   std::vector<SceneTask> tasks(const Point& p, bool need_c, bool need_f) const;
   SceneRun run_task(const SceneTask& t) const;
   Strengths combine(const std::vector<SceneTask>& tasks, const std::vector<SceneRun>& runs,
@@ -109,6 +118,7 @@ class DemForward {
 
   const SceneBase& compression() const { return c_->source; }
   const SceneBase& bending() const { return b_->source; }
+  const SceneBase* confined() const { return k_ ? &k_->source : nullptr; }
   // A forward whose bases carry a typed edit each (checked as --set values, their --set strings
   // appended to the bases' overrides) and `realizations` samples per point: fresh seeds, a
   // fitted particle modulus.
@@ -145,6 +155,7 @@ class DemForward {
   std::vector<double> replicas_;
   int realizations_ = 1;
   std::shared_ptr<const Base> c_, b_;
+  std::shared_ptr<const Base> k_;  // the confined base; null: not run
   std::shared_ptr<const RunProgress> progress_;
 };
 

@@ -99,7 +99,7 @@ namespace {
 // an evaluation cost about the same per scene, and the bending runs go first).
 std::string run_line(const DemForward& forward, const SceneTask& t, const SceneRun& r,
                      std::size_t done, std::size_t n, double elapsed_s) {
-  const SceneKind scene = t.compression ? SceneKind::Compression : SceneKind::Bending;
+  const SceneKind scene = t.scene;
   const SceneEdit e = task_edit(t, forward.replica_dt_fractions(), forward.base_seed(scene));
   std::string what = scene_name(scene);
   if (e.seed) what += " seed " + std::to_string(*e.seed);
@@ -129,7 +129,7 @@ void run_tasks_side_by_side(const DemForward& forward, const std::vector<SceneTa
   parallel::for_each_index(n, std::min<int>(threads, static_cast<int>(n)), [&](std::size_t k) {
     const std::size_t i = n - 1 - k;
     if (runner) {
-      const SceneKind scene = tasks[i].compression ? SceneKind::Compression : SceneKind::Bending;
+      const SceneKind scene = tasks[i].scene;
       runs[i] =
           runner(forward, scene, tasks[i].point,
                  task_edit(tasks[i], forward.replica_dt_fractions(), forward.base_seed(scene)));

@@ -18,7 +18,9 @@ std::string encode(const SceneTask& t) {
   parallel::wire::put_value(b, t.point.sigma_n_MPa);
   parallel::wire::put_value(b, t.point.sigma_s_MPa);
   parallel::wire::put_value(b, t.point.mu_b);
-  parallel::wire::put_value(b, static_cast<std::uint8_t>(t.compression));
+  // 1 compression, 0 bending (the wire of the two-scene tasks), 2 confined.
+  const int scene = t.scene == SceneKind::Compression ? 1 : t.scene == SceneKind::Bending ? 0 : 2;
+  parallel::wire::put_value(b, static_cast<std::uint8_t>(scene));
   parallel::wire::put_value(b, static_cast<std::int32_t>(t.replica));
   parallel::wire::put_value(b, static_cast<std::int32_t>(t.realization));
   return b;
@@ -30,7 +32,12 @@ SceneTask decode_task(const std::string& b) {
   t.point.sigma_n_MPa = r.value<double>();
   t.point.sigma_s_MPa = r.value<double>();
   t.point.mu_b = r.value<double>();
-  t.compression = r.value<std::uint8_t>() != 0;
+  const auto scene = r.value<std::uint8_t>();
+  if (scene > 2)
+    throw std::runtime_error("scene task: scene " + std::to_string(scene) + " of 0..2");
+  t.scene = scene == 1   ? SceneKind::Compression
+            : scene == 0 ? SceneKind::Bending
+                         : SceneKind::Confined;
   t.replica = r.value<std::int32_t>();
   t.realization = r.value<std::int32_t>();
   r.end();
@@ -99,13 +106,14 @@ BatchExecutor farm_executor(parallel::Farm& farm, const DemForward& forward) {
         batch.tasks.push_back(encode(tasks[i][j]));
       }
     }
-    // The point's strengths exactly as forward(p) makes them; its time as if its two scenes
-    // had run side by side (as the threaded forward runs them).
+    // The point's strengths exactly as forward(p) makes them; its time as if its scenes had
+    // run side by side (as the threaded forward runs them).
     auto finish = [&](std::size_t i) {
-      double wc = 0, wf = 0;
+      double wall[3] = {0, 0, 0};  // per SceneKind
       for (std::size_t j = 0; j < tasks[i].size(); ++j)
-        (tasks[i][j].compression ? wc : wf) += runs[i][j].wall_s;
-      done(i, forward.combine(tasks[i], runs[i], need_c, need_f), std::max(wc, wf));
+        wall[static_cast<int>(tasks[i][j].scene)] += runs[i][j].wall_s;
+      done(i, forward.combine(tasks[i], runs[i], need_c, need_f),
+           std::max({wall[0], wall[1], wall[2]}));
     };
     for (std::size_t i = 0; i < n; ++i)
       if (left[i] == 0) finish(i);

@@ -7,7 +7,19 @@
 namespace cal {
 
 const char* scene_name(SceneKind s) {
-  return s == SceneKind::Compression ? "compression" : "bending";
+  switch (s) {
+    case SceneKind::Compression:
+      return "compression";
+    case SceneKind::Bending:
+      return "bending";
+    case SceneKind::Confined:
+      return "confined";
+  }
+  return "?";
+}
+
+const char* scene_section(SceneKind s) {
+  return s == SceneKind::Bending ? "bending" : "compression";
 }
 
 std::string round_trip(double v) {
@@ -48,7 +60,7 @@ void apply(const SceneEdit& e, io::RunConfig& c) {
 
 std::vector<std::string> set_strings(const SceneEdit& e, SceneKind scene) {
   std::vector<std::string> o;
-  const std::string s = scene_name(scene);
+  const std::string s = scene_section(scene);
   if (e.dt_fraction) o.push_back("run.dt_fraction=" + round_trip(*e.dt_fraction));
   if (e.E_GPa) o.push_back("material.E_GPa=" + round_trip(*e.E_GPa));
   if (e.position_jitter)

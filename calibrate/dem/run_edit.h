@@ -18,11 +18,14 @@
 
 namespace cal {
 
-// The two tests of a calibration.
-enum class SceneKind { Compression, Bending };
+// The tests of a calibration: the two every calibration runs, and the confined compression prism
+// (a compression scene with servo side walls, docs/model.md 5.8) of a sigma_confined target.
+enum class SceneKind { Compression, Bending, Confined };
 inline constexpr SceneKind kSceneKinds[] = {SceneKind::Compression, SceneKind::Bending};
-// "compression" | "bending": the scene's name in files and messages.
+// "compression" | "bending" | "confined": the scene's name in messages.
 const char* scene_name(SceneKind s);
+// The scene key and table of the scene's run file: "compression" for the confined prism.
+const char* scene_section(SceneKind s);
 
 // The shortest decimal that reads back as exactly v ("0.74", "0.22734510928347001").
 std::string round_trip(double v);

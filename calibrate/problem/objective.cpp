@@ -27,12 +27,15 @@ void Targets::validate() const {
   if (sigma_f_MPa && !positive(*sigma_f_MPa))
     throw std::invalid_argument("targets: sigma_f must be > 0");
   if (ratio && !positive(*ratio)) throw std::invalid_argument("targets: ratio must be > 0");
-  if (!positive(w_c) || !positive(w_f) || !positive(w_ratio))
+  if (sigma_confined_MPa && !positive(*sigma_confined_MPa))
+    throw std::invalid_argument("targets: sigma_confined must be > 0");
+  if (!positive(w_c) || !positive(w_f) || !positive(w_ratio) || !positive(w_confined))
     throw std::invalid_argument("targets: weights must be finite and > 0");
 }
 
 int Targets::count() const {
-  return int(sigma_c_MPa.has_value()) + int(sigma_f_MPa.has_value()) + int(ratio.has_value());
+  return int(sigma_c_MPa.has_value()) + int(sigma_f_MPa.has_value()) + int(ratio.has_value()) +
+         int(sigma_confined_MPa.has_value());
 }
 
 std::vector<std::string> Targets::names() const {
@@ -40,6 +43,7 @@ std::vector<std::string> Targets::names() const {
   if (sigma_c_MPa) n.push_back("sigma_c");
   if (sigma_f_MPa) n.push_back("sigma_f");
   if (ratio) n.push_back("ratio");
+  if (sigma_confined_MPa) n.push_back("sigma_confined");
   return n;
 }
 
@@ -48,6 +52,7 @@ std::vector<double> Targets::weights() const {
   if (sigma_c_MPa) w.push_back(w_c);
   if (sigma_f_MPa) w.push_back(w_f);
   if (ratio) w.push_back(w_ratio);
+  if (sigma_confined_MPa) w.push_back(w_confined);
   return w;
 }
 
@@ -63,6 +68,8 @@ std::vector<double> residuals(const Targets& t, const Strengths& s) {
     const bool both = positive(s.sigma_c_MPa) && positive(s.sigma_f_MPa);
     r.push_back(both ? rel(s.sigma_c_MPa / s.sigma_f_MPa, *t.ratio, t.w_ratio) : kNaN);
   }
+  if (t.sigma_confined_MPa)
+    r.push_back(rel(s.sigma_confined_MPa, *t.sigma_confined_MPa, t.w_confined));
   return r;
 }
 

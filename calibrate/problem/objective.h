@@ -28,6 +28,9 @@ struct Strengths {
   std::string message;
   double sigma_c_MPa = kNaN;  // uniaxial compressive strength, Eq. 10 [MPa]
   double sigma_f_MPa = kNaN;  // flexural strength, Eq. 11 [MPa]
+  // Axial strength of the confined prism (docs/model.md 5.8): run only by a forward that has the
+  // confined scene (a sigma_confined target), NaN otherwise.
+  double sigma_confined_MPa = kNaN;
   // An ensemble of realizations (calibrate/dem/ensemble.h): the strengths above are its means;
   // the standard error of each mean and the seed-to-seed coefficient of variation (sd / mean).
   // NaN for a single run.
@@ -52,18 +55,22 @@ using BatchExecutor = std::function<void(const std::vector<Point>& points, bool 
                                          int threads, const PointDone& done)>;
 
 // Measured macro strengths to match. Residuals are weighted relative errors,
-// w (achieved / target - 1), in the order sigma_c, sigma_f, ratio for those present.
+// w (achieved / target - 1), in the order sigma_c, sigma_f, ratio, sigma_confined for those
+// present (the confined one last, so that the others keep their places).
 struct Targets {
   std::optional<double> sigma_c_MPa, sigma_f_MPa;
-  std::optional<double> ratio;  // sigma_c / sigma_f [-]
-  double w_c = 1, w_f = 1, w_ratio = 1;
+  std::optional<double> ratio;               // sigma_c / sigma_f [-]
+  std::optional<double> sigma_confined_MPa;  // axial strength of the confined prism [MPa]
+  double w_c = 1, w_f = 1, w_ratio = 1, w_confined = 1;
 
   // At least one; targets and weights finite, > 0. Throws std::invalid_argument.
   void validate() const;
   int count() const;
   bool need_c() const { return sigma_c_MPa || ratio; }
   bool need_f() const { return sigma_f_MPa || ratio; }
-  std::vector<std::string> names() const;  // "sigma_c", "sigma_f", "ratio"
+  // The confined test is not a flag of Forward: a forward runs it when built with its scene.
+  bool need_confined() const { return sigma_confined_MPa.has_value(); }
+  std::vector<std::string> names() const;  // "sigma_c", "sigma_f", "ratio", "sigma_confined"
   std::vector<double> weights() const;
 };
 

@@ -24,11 +24,11 @@ std::string join(const std::vector<std::string>& v) {
   return s;
 }
 
-// sigma_c and sigma_f are independent; the ratio is c / f, so it adds information only when
-// at most one of them is a target.
+// sigma_c, sigma_f and sigma_confined are independent; the ratio is c / f, so it adds
+// information only when at most one of them is a target.
 int independent_targets(const Targets& t) {
   const int n = int(t.sigma_c_MPa.has_value()) + int(t.sigma_f_MPa.has_value());
-  return n + (t.ratio && n < 2 ? 1 : 0);
+  return n + (t.ratio && n < 2 ? 1 : 0) + int(t.sigma_confined_MPa.has_value());
 }
 
 // Numerical rank with a relative threshold: a DEM Jacobian is never exactly singular.
@@ -117,7 +117,9 @@ const std::vector<std::string>& fit_methods() {
 bool identifiable(const ParameterSpace& space, const Targets& targets) {
   if (space.dim() > independent_targets(targets)) return false;
   // docs/model.md 9: the ratio does not depend on sigma_n^b, so a ratio alone cannot fix it.
-  if (space.is_free("sigma_n_MPa") && !targets.sigma_c_MPa && !targets.sigma_f_MPa) return false;
+  if (space.is_free("sigma_n_MPa") && !targets.sigma_c_MPa && !targets.sigma_f_MPa &&
+      !targets.sigma_confined_MPa)
+    return false;
   return true;
 }
 
@@ -127,13 +129,15 @@ std::string identifiability_report(const ParameterSpace& space, const Targets& t
                   "; independent targets (" + std::to_string(m) + "): " + join(targets.names());
   if (targets.ratio && m < targets.count())
     s += "\nthe ratio target is sigma_c / sigma_f: it weighs their balance but adds no information";
-  const bool ratio_only = !targets.sigma_c_MPa && !targets.sigma_f_MPa;
+  const bool ratio_only =
+      !targets.sigma_c_MPa && !targets.sigma_f_MPa && !targets.sigma_confined_MPa;
   if (k > m) {
     s += "\nNOT IDENTIFIABLE: " + std::to_string(k) + " unknowns, " + std::to_string(m) +
          " independent targets, so a " + std::to_string(k - m) +
          "-dimensional family of parameter sets matches the data equally well. With stiffness "
          "fixed, sigma_c / sigma_n^b and sigma_f / sigma_n^b depend only on (alpha, mu_b) "
-         "(docs/model.md 9): fix alpha (the paper fixes alpha = 1) or mu_b, or add a target.";
+         "(docs/model.md 9): fix alpha (the paper fixes alpha = 1) or mu_b, or add a target "
+         "(the confined prism's strength, --sigma-confined, is the third).";
   } else if (space.is_free("sigma_n_MPa") && ratio_only) {
     s += "\nNOT IDENTIFIABLE: the ratio sigma_c / sigma_f does not depend on sigma_n^b "
          "(docs/model.md 9); fix sigma_n_MPa or add a strength target.";

@@ -62,6 +62,11 @@ Setup make_setup(const ParameterSpace& space, const Targets& targets, std::strin
       return no("the scaling method needs alpha, not sigma_s_MPa, as the free shear parameter");
     }
   }
+  // Eqs. 12-14 relate sigma_c and sigma_f alone: the method would drop a third target.
+  if (targets.sigma_confined_MPa)
+    return no(
+        "the scaling method matches sigma_c and sigma_f only; a sigma_confined target needs "
+        "an optimiser (e.g. method bobyqa)");
   if (const auto pair = strength_pair(targets)) {
     s.eqs = {Eq::C, Eq::F};
     s.tc = pair->sigma_c_MPa;

@@ -66,6 +66,9 @@ std::vector<Field<C>> problem_fields() {
        "flexural strength to match; 0 = not a target (or the dataset's)"},
       {"targets", "ratio", &C::ratio, io::kOne, io::off_or(0, io::kStrengthRatio),
        "sigma_c / sigma_f to match; 0 = not a target (implied when both strengths are targets)"},
+      {"targets", "sigma_confined_MPa", &C::sigma_confined_MPa, kMPa, kStrength,
+       "axial strength of the confined prism (scenes.confined) to match; 0 = not a target. With "
+       "sigma_c and sigma_f it fixes sigma_n^b, alpha and mu_b together (constraint none)"},
       {"targets", "modulus_GPa", &C::modulus_GPa, kGPa, io::off_or(0, io::kIceModulusGPa),
        "compression modulus to match, gauged inside the sample, by fitting the particle E "
        "(material.E_GPa) before the strengths; 0 = not a target"},
@@ -75,6 +78,8 @@ std::vector<Field<C>> problem_fields() {
        "weight of the sigma_f relative error"},
       {"targets", "weight_ratio", &C::weight_ratio, io::kOne, io::open_closed(0, 1000),
        "weight of the ratio relative error"},
+      {"targets", "weight_sigma_confined", &C::weight_sigma_confined, io::kOne,
+       io::open_closed(0, 1000), "weight of the sigma_confined relative error"},
       {"targets", "scatter", &C::scatter, io::kOne, io::open_closed(0, 10),
        "relative 1-sigma scatter of each target, for the parameters' uncertainty"},
       {"scenes", "compression", &C::compression, io::kOne, io::kAny,
@@ -84,6 +89,10 @@ std::vector<Field<C>> problem_fields() {
        "base run configuration of the bending test, relative to this file; \"\" = "
        "examples/bending.toml of the "
        "source tree"},
+      {"scenes", "confined", &C::confined, io::kOne, io::kAny,
+       "base run configuration of the confined compression test (servo side walls, docs/model.md "
+       "5.8), run only for a sigma_confined target, relative to this file; \"\" = "
+       "examples/confined.toml of the source tree"},
       {"scenes", "set", &C::set, io::kOne, io::kAny,
        "overrides applied to both bases, as icedem run --set takes them, e.g. "
        "[\"compression.diameter_mm=40\"]"},
@@ -108,7 +117,8 @@ std::vector<Field<C>> problem_fields() {
       {"constraint", "fix", io::choice<&C::fix>(kFixNames), io::kOne, io::kAny,
        "two targets cannot fix three unknowns (docs/calibration.md): \"auto\" = alpha = 1 on "
        "lattices, mu_b = 0 on random packings (the wider range of ratios on each), or fix "
-       "\"alpha\" or \"mu_b\" at the value below, or \"none\" ([parameters] fixed flags decide)"},
+       "\"alpha\" or \"mu_b\" at the value below, or \"none\" ([parameters] fixed flags decide); "
+       "with a sigma_confined target \"auto\" = \"none\" (three tests fix three unknowns)"},
       {"constraint", "value", &C::fix_value, io::kOne, io::closed(0, 100),
        "value of the fixed parameter (alpha > 0, mu_b >= 0; not read under \"auto\")"},
   };
@@ -348,9 +358,11 @@ Targets make_targets(const CalibrationConfig& c) {
   if (c.sigma_c_MPa > 0) t.sigma_c_MPa = c.sigma_c_MPa;
   if (c.sigma_f_MPa > 0) t.sigma_f_MPa = c.sigma_f_MPa;
   if (c.ratio > 0) t.ratio = c.ratio;
+  if (c.sigma_confined_MPa > 0) t.sigma_confined_MPa = c.sigma_confined_MPa;
   t.w_c = c.weight_sigma_c;
   t.w_f = c.weight_sigma_f;
   t.w_ratio = c.weight_ratio;
+  t.w_confined = c.weight_sigma_confined;
   return t;
 }
 
@@ -364,8 +376,17 @@ void resolve_constraint(CalibrationConfig& c, const DemForward& forward) {
                             io::is_random_packing(forward.base_config(SceneKind::Bending)));
 }
 
+void resolve_method(CalibrationConfig& c) {
+  if (c.method == Method::Scaling && c.sigma_confined_MPa > 0 && c.fix == Fix::None)
+    c.method = *parse_method(method_defaults::kThreeTargetMethod);
+}
+
 void resolve_constraint(CalibrationConfig& c, bool random_packing) {
   if (c.fix != Fix::Auto) return;
+  if (c.sigma_confined_MPa > 0) {  // the third test fixes the third unknown: nothing to assume
+    c.fix = Fix::None;
+    return;
+  }
   c.fix = random_packing ? Fix::MuB : Fix::Alpha;
   c.fix_value = random_packing ? 0.0 : 1.0;
 }
@@ -408,6 +429,9 @@ std::string compression_path(const CalibrationConfig& c) {
 std::string bending_path(const CalibrationConfig& c) {
   return resolve_scene_path(c, c.bending, default_bending_path());
 }
+std::string confined_path(const CalibrationConfig& c) {
+  return resolve_scene_path(c, c.confined, default_confined_path());
+}
 
 std::vector<std::string> scene_overrides(const CalibrationConfig& c) {
   std::vector<std::string> o = c.set;
@@ -418,8 +442,11 @@ std::vector<std::string> scene_overrides(const CalibrationConfig& c) {
 
 DemForward make_forward(const CalibrationConfig& c) {
   const std::vector<std::string> o = scene_overrides(c);
-  return DemForward({compression_path(c), o}, {bending_path(c), o}, c.replica_dt_fractions,
-                    c.realizations);
+  DemForward f({compression_path(c), o}, {bending_path(c), o}, c.replica_dt_fractions,
+               c.realizations);
+  // The confined prism runs only for its target: a two-target forward is the two scenes alone.
+  if (c.sigma_confined_MPa > 0) return f.with_confined({confined_path(c), o});
+  return f;
 }
 
 std::string problem_text(const CalibrationConfig& c, const DemForward& forward) {
@@ -430,7 +457,12 @@ std::string problem_text(const CalibrationConfig& c, const DemForward& forward) 
   };
   s += "sigma_c_MPa = " + opt(t.sigma_c_MPa) + "\nsigma_f_MPa = " + opt(t.sigma_f_MPa) +
        "\nratio = " + opt(t.ratio) + "\nweights = " + round_trip(t.w_c) + " " + round_trip(t.w_f) +
-       " " + round_trip(t.w_ratio) + "\n[space]\n";
+       " " + round_trip(t.w_ratio) + "\n";
+  // Only a problem with the third target says so: a two-target fingerprint stays as it was.
+  if (t.sigma_confined_MPa)
+    s += "sigma_confined_MPa = " + round_trip(*t.sigma_confined_MPa) +
+         "\nweight_sigma_confined = " + round_trip(t.w_confined) + "\n";
+  s += "[space]\n";
   const ParameterSpace space = make_space(c);
   for (const ParamSpec& p : space.specs()) {
     s += p.name +

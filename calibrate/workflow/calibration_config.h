@@ -47,11 +47,14 @@ struct CalibrationConfig {
   // (calibrate/workflow/modulus_fit.h); 0 = not a target.
   double modulus_GPa = 0;
   double weight_sigma_c = 1, weight_sigma_f = 1, weight_ratio = 1;
+  // The confined prism's axial strength (scenes.confined, docs/model.md 5.8); 0 = not a target.
+  double sigma_confined_MPa = 0, weight_sigma_confined = 1;
   double scatter = method_defaults::kScatter;  // relative 1-sigma of each target, for sigma
 
   // [scenes]: base run configurations ("" = examples/ of the source tree) and overrides
   // applied to both, in `icedem run --set` form.
   std::string compression, bending;
+  std::string confined;  // the confined prism, loaded only for a sigma_confined target
   std::vector<std::string> set;
   // The section rule of both tests, applied after `set`: one rule for sigma_c and sigma_f.
   std::string section = "tributary";
@@ -139,16 +142,22 @@ Targets make_targets(const CalibrationConfig& c);
 // constraint.fix = "auto" (the default) made concrete for the scenes, once every scene override
 // is in: alpha = 1 when both tests are lattices (the paper's choice, which reaches the Bohai
 // targets there, docs/calibration.md 1), mu_b = 0 when either is a random packing (alpha = 1
-// cannot reach the field ratios there, docs/calibration.md 10). Other values are kept.
+// cannot reach the field ratios there, docs/calibration.md 10), none with a sigma_confined target
+// (three tests fix the three unknowns). Other values are kept.
 void resolve_constraint(CalibrationConfig& c);
 void resolve_constraint(CalibrationConfig& c, const DemForward& forward);
 void resolve_constraint(CalibrationConfig& c, bool random_packing);
+// method.name = "scaling" (the default) made concrete for three targets with constraint none:
+// the scaling method is a 1-D root find in one shape parameter, so such a problem takes
+// method_defaults::kThreeTargetMethod. Other methods and problems are kept.
+void resolve_method(CalibrationConfig& c);
 // The space under the constraint; "auto" unresolved (a forward of the user's, no scenes) is the
 // lattice default, alpha = 1.
 ParameterSpace make_space(const CalibrationConfig& c);
 // Base paths resolved against the calibration file's directory ("" = the examples).
 std::string compression_path(const CalibrationConfig& c);
 std::string bending_path(const CalibrationConfig& c);
+std::string confined_path(const CalibrationConfig& c);
 // The overrides both bases get: `set`, then the section rule of both scenes.
 std::vector<std::string> scene_overrides(const CalibrationConfig& c);
 DemForward make_forward(const CalibrationConfig& c);

@@ -19,6 +19,7 @@ Problem load_problem(CalibrationConfig c, const CalibrationLog& log) {
   };
   p.c = std::move(c);
   if (p.c.fix == Fix::Auto) resolve_constraint(p.c, forward());
+  resolve_method(p.c);
   p.targets = make_targets(p.c);
   try {
     p.targets.validate();
@@ -48,6 +49,7 @@ std::string default_result_stem(const CalibrationConfig& c) {
   if (c.sigma_c_MPa > 0) name += "_sigma_c" + shown(c.sigma_c_MPa, "%g");
   if (c.sigma_f_MPa > 0) name += "_sigma_f" + shown(c.sigma_f_MPa, "%g");
   if (c.ratio > 0) name += "_ratio" + shown(c.ratio, "%g");
+  if (c.sigma_confined_MPa > 0) name += "_sigma_confined" + shown(c.sigma_confined_MPa, "%g");
   if (c.modulus_GPa > 0) name += "_modulus" + shown(c.modulus_GPa, "%g");
   if (c.fix == Fix::None) return name + "_free";
   // The default constraint, alpha = 1, is left out of the name.

@@ -37,6 +37,8 @@ io::Json achieved_json(const Strengths& s) {
   j.add("sigma_c_MPa", s.sigma_c_MPa)
       .add("sigma_f_MPa", s.sigma_f_MPa)
       .add("ratio", s.sigma_c_MPa / s.sigma_f_MPa);
+  // Run only for a sigma_confined target: a two-target document keeps its keys.
+  if (std::isfinite(s.sigma_confined_MPa)) j.add("sigma_confined_MPa", s.sigma_confined_MPa);
   add_ensemble_keys(j, s);  // the ensemble's standard errors and scatter (realizations > 1)
   return j;
 }
@@ -50,6 +52,8 @@ io::Json errors_json(const Targets& t, const Strengths& s) {
                     : (t.sigma_c_MPa && t.sigma_f_MPa) ? *t.sigma_c_MPa / *t.sigma_f_MPa
                                                        : kNaN;
   if (std::isfinite(tr)) j.add("ratio", s.sigma_c_MPa / s.sigma_f_MPa / tr - 1);
+  if (t.sigma_confined_MPa)
+    j.add("sigma_confined", s.sigma_confined_MPa / *t.sigma_confined_MPa - 1);
   return j;
 }
 
@@ -110,6 +114,7 @@ io::Json targets_json(const CalibrationResult& res) {
   if (res.targets.sigma_c_MPa) t.add("sigma_c_MPa", *res.targets.sigma_c_MPa);
   if (res.targets.sigma_f_MPa) t.add("sigma_f_MPa", *res.targets.sigma_f_MPa);
   if (res.targets.ratio) t.add("ratio", *res.targets.ratio);
+  if (res.targets.sigma_confined_MPa) t.add("sigma_confined_MPa", *res.targets.sigma_confined_MPa);
   if (res.modulus) t.add("modulus_GPa", res.modulus->target_GPa);
   return t;
 }
@@ -236,6 +241,9 @@ void report_fit(std::string& s, const CalibrationResult& res) {
   appendf(s, "  sigma_f          %.4g MPa%s\n", st.sigma_f_MPa,
           err(targets.sigma_f_MPa, st.sigma_f_MPa).c_str());
   appendf(s, "  ratio            %.4g\n", st.sigma_c_MPa / st.sigma_f_MPa);
+  if (targets.sigma_confined_MPa)
+    appendf(s, "  sigma_confined   %.4g MPa%s\n", st.sigma_confined_MPa,
+            err(targets.sigma_confined_MPa, st.sigma_confined_MPa).c_str());
   if (st.realizations > 1) s += ensemble_lines(st);
 }
 
@@ -327,7 +335,7 @@ const CalibrationField kFields[] = {
    .get = outcome_value<&CalibrationOutcome::identifiable>,
    .doc = "the targets can fix every free parameter"},
   {.key = "targets", .section = Sec::Targets, .type = "object", .unit = "MPa, GPa",
-   .doc = "dataset, sigma_c_MPa, sigma_f_MPa, ratio, modulus_GPa: those given"},
+   .doc = "dataset, sigma_c_MPa, sigma_f_MPa, ratio, sigma_confined_MPa, modulus_GPa: those given"},
   {.key = "constraint", .section = Sec::Constraint, .type = "object",
    .doc = "fix (\"alpha\", \"mu_b\", \"none\") and its value"},
   {.key = "method", .type = "text", .formats = kEveryFormat,
@@ -345,7 +353,7 @@ const CalibrationField kFields[] = {
   {.key = "parameters", .section = Sec::Parameters, .type = "object", .unit = "MPa",
    .doc = "the fit: sigma_n_MPa, sigma_s_MPa, alpha, mu_b (empty without a fit)"},
   {.key = "achieved", .section = Sec::Achieved, .type = "object", .unit = "MPa, GPa",
-   .doc = "its strengths sigma_c_MPa, sigma_f_MPa, their ratio (an ensemble: their standard errors)"},
+   .doc = "its strengths sigma_c_MPa, sigma_f_MPa, their ratio, sigma_confined_MPa for that target (an ensemble: their standard errors)"},
   {.key = "relative_error", .section = Sec::RelativeError, .type = "object",
    .doc = "achieved / target - 1 of each target, and of the ratio two strengths imply"},
   {.key = "step", .section = Sec::Step, .type = "object",

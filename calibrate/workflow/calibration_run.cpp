@@ -57,6 +57,8 @@ std::string describe(const Evaluation& e, const std::vector<std::string>& names)
                 e.strengths.sigma_c_MPa, e.strengths.sigma_f_MPa,
                 e.strengths.sigma_c_MPa / e.strengths.sigma_f_MPa);
   s += buf;
+  if (std::isfinite(e.strengths.sigma_confined_MPa))
+    s += " sigma_confined " + formatted(e.strengths.sigma_confined_MPa, "%.4g") + " MPa;";
   for (size_t i = 0; i < names.size() && i < e.residuals.size(); ++i)
     s += " " + names[i] + " " + formatted(100 * e.residuals[i], "%+.2f") + " %";
   std::snprintf(buf, sizeof buf, " (%.1f s)", e.wall_s);
@@ -83,6 +85,9 @@ std::string converged_reason(const Targets& t, const Strengths& s, double tol) {
     names.push_back("sigma_f"), errors.push_back(s.sigma_f_MPa / *t.sigma_f_MPa - 1);
   if (t.ratio)
     names.push_back("the ratio sigma_c / sigma_f"), errors.push_back(implied / *t.ratio - 1);
+  if (t.sigma_confined_MPa)
+    names.push_back("sigma_confined"),
+        errors.push_back(s.sigma_confined_MPa / *t.sigma_confined_MPa - 1);
   const std::vector<double> weights = t.weights();
   auto list = [](const std::vector<std::string>& v) {
     std::string r;
@@ -104,7 +109,7 @@ std::string converged_reason(const Targets& t, const Strengths& s, double tol) {
     two_sem.push_back(weights[i] > 0 ? noise[i] / weights[i] : 0.0);
     if (std::abs(weights[i] * errors[i]) >= tol && noise[i] > tol) by_noise = true;
   }
-  const bool weighted = t.w_c != 1 || t.w_f != 1 || t.w_ratio != 1;
+  const bool weighted = t.w_c != 1 || t.w_f != 1 || t.w_ratio != 1 || t.w_confined != 1;
   const std::string bound = by_noise ? "max(" + formatted(100 * tol, "%.3g") + " %, 2 sem)"
                                      : formatted(100 * tol, "%.3g") + " %";
   std::string r = (names.size() == 1 ? names[0] + " is" : list(names) + " are") + " within " +
@@ -360,7 +365,9 @@ void result_phase(Session& s, const FitOptions& fo, const Points& pts, Calibrati
 // reach (status unreachable).
 void bound_verdict(const Session& s, const Evaluation& best, CalibrationOutcome& out) {
   const int i = shape_index(s.space);
-  if (i < 0 || best.residuals.size() < 2 || !s.targets.sigma_c_MPa || !s.targets.sigma_f_MPa)
+  // The ratio's Newton step needs one shape parameter against sigma_c and sigma_f alone.
+  if (i < 0 || best.residuals.size() < 2 || !s.targets.sigma_c_MPa || !s.targets.sigma_f_MPa ||
+      s.targets.sigma_confined_MPa)
     return;
   const double u = best.unit.at(i);
   const double shape = best.residuals[0] - best.residuals[1];  // ~ ratio error
@@ -462,6 +469,7 @@ CalibrationOutcome run_calibration(const CalibrationConfig& given, const DemForw
                                    const BatchExecutor& executor) {
   CalibrationConfig c = given;
   resolve_constraint(c, forward);
+  resolve_method(c);
   CalibrationOutcome out = run_calibration(c, forward.forward(), journal, log, executor);
   if (!out.fit.parameters.empty()) out.run_overrides = forward.run_overrides(out.fit.point);
   return out;

@@ -63,6 +63,9 @@ io::TableSpec JournalFile::spec(const ParameterSpace& space, const Targets& targ
   s.columns.push_back({"sigma_f_sem_MPa", Column::Type::Float64, "MPa"});
   s.columns.push_back({"sigma_c_cv", Column::Type::Float64, ""});
   s.columns.push_back({"sigma_f_cv", Column::Type::Float64, ""});
+  // Only a problem with the confined target has its column: a two-target journal keeps its layout.
+  if (targets.sigma_confined_MPa)
+    s.columns.push_back({"sigma_confined_MPa", Column::Type::Float64, "MPa"});
   for (const std::string& n : targets.names())
     s.columns.push_back({"r_" + n, Column::Type::Float64, "relative"});
   s.columns.push_back({"cost", Column::Type::Float64, ""});
@@ -79,7 +82,8 @@ JournalFile::JournalFile(const std::string& path, const ParameterSpace& space,
       table_(io::TableFile::open_or_create(
           path, spec(space, targets, fingerprint, std::move(texts)), restart)),
       free_names_(space.free_names()),
-      target_names_(targets.names()) {
+      target_names_(targets.names()),
+      confined_(targets.sigma_confined_MPa.has_value()) {
   check_journal_rows(table_, space);
 }
 
@@ -113,6 +117,7 @@ void JournalFile::append(const Evaluation& e, double elapsed_s) {
   r.emplace_back(e.strengths.sigma_f_sem_MPa);
   r.emplace_back(e.strengths.sigma_c_cv);
   r.emplace_back(e.strengths.sigma_f_cv);
+  if (confined_) r.emplace_back(e.strengths.sigma_confined_MPa);
   for (std::size_t i = 0; i < target_names_.size(); ++i)
     r.emplace_back(e.ok && i < e.residuals.size() ? e.residuals[i] : kNaN);
   r.emplace_back(e.cost);
@@ -138,6 +143,7 @@ std::vector<Evaluation> JournalFile::evaluations() const {
   const std::size_t i_f_cv = table_.column_index("sigma_f_cv");
   const std::size_t i_cost = table_.column_index("cost"), i_wall = table_.column_index("wall_s");
   const std::size_t i_msg = table_.column_index("message");
+  const std::size_t i_k = confined_ ? table_.column_index("sigma_confined_MPa") : 0;
   std::vector<std::size_t> i_u, i_r;
   for (const std::string& n : free_names_) i_u.push_back(table_.column_index("u_" + n));
   for (const std::string& n : target_names_) i_r.push_back(table_.column_index("r_" + n));
@@ -158,6 +164,7 @@ std::vector<Evaluation> JournalFile::evaluations() const {
     e.strengths.sigma_f_sem_MPa = io::cell_number(r[i_f_sem]);
     e.strengths.sigma_c_cv = io::cell_number(r[i_c_cv]);
     e.strengths.sigma_f_cv = io::cell_number(r[i_f_cv]);
+    if (confined_) e.strengths.sigma_confined_MPa = io::cell_number(r[i_k]);
     e.strengths.message = std::get<std::string>(r[i_msg]);
     if (e.ok)
       for (std::size_t i : i_r) e.residuals.push_back(io::cell_number(r[i]));

@@ -80,6 +80,7 @@ class JournalFile {
   io::OutputLock lock_;  // taken before the file is read, held until the journal is closed
   io::TableFile table_;
   std::vector<std::string> free_names_, target_names_;
+  bool confined_ = false;  // the sigma_confined_MPa column (a sigma_confined target)
   std::string phase_ = "search";
 };
 
