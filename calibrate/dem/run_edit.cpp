@@ -7,15 +7,8 @@
 namespace cal {
 
 const char* scene_name(SceneKind s) {
-  switch (s) {
-    case SceneKind::Compression:
-      return "compression";
-    case SceneKind::Bending:
-      return "bending";
-    case SceneKind::Confined:
-      return "confined";
-  }
-  return "?";
+  constexpr const char* kNames[] = {"compression", "bending", "confined"};  // SceneKind order
+  return kNames[static_cast<int>(s)];
 }
 
 const char* scene_section(SceneKind s) {
