@@ -328,8 +328,10 @@ void add_scene_options(CLI::App* cmd, CalibrateArgs* a) {
   cmd->add_option("--confined", a->confined,
                   "Base confined compression run file, for --sigma-confined (default "
                   "examples/confined.toml)");
-  cmd->add_option("--set", a->set,
-                  "Override a key of both run files: section.key=value (repeatable)");
+  cmd->add_option(
+      "--set", a->set,
+      "Override a key of the run files (both tests, and the confined one): section.key=value "
+      "(repeatable)");
   add_section_option(cmd, a->section);
   cmd->add_option("--replicas", a->replicas,
                   "Each point the mean over runs at these time-step fractions (comma list), e.g. "
