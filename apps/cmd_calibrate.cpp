@@ -16,6 +16,7 @@
 
 #include "apps/commands.h"
 #include "apps/common.h"
+#include "apps/exit_codes.h"
 #include "apps/over_ranks.h"
 #include "calibrate/problem/report_text.h"
 #include "calibrate/workflow/calibration_problem.h"
@@ -180,15 +181,9 @@ std::unique_ptr<cal::JournalFile> open_journal(const CalibrateArgs& a, const cal
                                                const cal::CalibrationLog& log) {
   const bool given = a.out_option && a.out_option->count() > 0;
   if (given && a.out.empty()) return nullptr;
-  try {
+  return opened_output("calibrate: --out", [&] {
     return cal::open_journal(p, {a.out, !given, a.restart, ""}, log);
-  } catch (const io::TableMismatch& e) {
-    throw Exit(kExitBadInput, std::string("calibrate: --out: ") + e.what());
-  } catch (const io::OutputBusy& e) {
-    throw Exit(kExitBadInput, std::string("calibrate: --out ") + e.what());
-  } catch (const std::exception& e) {
-    throw Exit(kExitFailure, std::string("calibrate: --out: ") + e.what());
-  }
+  });
 }
 
 // Everything after loading: journal, calibration and result file (cal::solve), output.

@@ -3,6 +3,7 @@
 #include <cstdio>
 
 #include "apps/commands.h"
+#include "apps/exit_codes.h"
 #include "io/output_lock.h"
 #include "io/table_file.h"
 
@@ -21,18 +22,12 @@ std::unique_ptr<cal::RunJournal> open_run_journal(const JournalArgs& a, cal::Run
                                                   const std::string& problem,
                                                   const std::string& command, bool quiet) {
   if (a.path.empty()) return nullptr;
-  try {
+  return opened_output(command + ": --journal", [&] {
     auto j = std::make_unique<cal::RunJournal>(a.path, kind, problem, a.restart);
     if (!quiet)
       std::fprintf(stderr, "%s: %s\n", command.c_str(), cal::journal_opened_line(*j).c_str());
     return j;
-  } catch (const io::TableMismatch& e) {
-    throw Exit(kExitBadInput, command + ": --journal: " + e.what());
-  } catch (const io::OutputBusy& e) {
-    throw Exit(kExitBadInput, command + ": --journal " + e.what());
-  } catch (const std::exception& e) {
-    throw Exit(kExitFailure, command + ": --journal: " + e.what());
-  }
+  });
 }
 
 }  // namespace app

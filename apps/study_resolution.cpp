@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "apps/commands.h"
+#include "apps/exit_codes.h"
 #include "calibrate/workflow/calibration_config.h"
 #include "calibrate/workflow/journal.h"
 #include "io/config.h"
@@ -61,17 +62,13 @@ std::unique_ptr<cal::JournalFile> open_size_journal(const ResolutionArgs& a,
   if (a.journals.empty()) return nullptr;
   const std::string path = a.journals + "_hD" + io::number_text(n) + ".h5";
   const std::string problem = cal::problem_text(c, forward);
-  try {
+  return opened_output("study resolution: --journals", [&] {
     return std::make_unique<cal::JournalFile>(
         path, cal::make_space(c), cal::make_targets(c), cal::fingerprint_of(problem),
         std::map<std::string, std::string>{{"problem", problem},
                                            {"calibration_toml", cal::to_toml(c)}},
         /*restart=*/false);
-  } catch (const io::TableMismatch& e) {
-    throw Exit(kExitBadInput, std::string("study resolution: --journals: ") + e.what());
-  } catch (const io::OutputBusy& e) {
-    throw Exit(kExitBadInput, std::string("study resolution: --journals ") + e.what());
-  }
+  });
 }
 
 // One calibration per size, in the order given (the first is the transfer check's source).
