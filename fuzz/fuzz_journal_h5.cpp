@@ -29,9 +29,10 @@ void check_accepted(const cal::JournalFile& j, const cal::ParameterSpace& space)
       fuzz::violated("an accepted journal row holds an infinite strength", std::to_string(e.index));
     for (const cal::ParamSpec& s : space.specs())
       if (!s.fixed) {
-        const double v = cal::ParameterSpace::named(p).at(s.name);
+        const double v = cal::value_of(p, s.param);
         if (v < s.lower * (1 - 1e-6) || v > s.upper * (1 + 1e-6))
-          fuzz::violated("an accepted journal row lies outside the bounds", s.name);
+          fuzz::violated("an accepted journal row lies outside the bounds",
+                         cal::to_string(s.param));
       }
   }
 }

@@ -92,9 +92,9 @@ Targets truth_targets() {
 
 // sigma_n (log scale) and mu_b free, alpha fixed at 1 as the paper does; the start is far off.
 ParameterSpace two_free() {
-  return ParameterSpace({{"sigma_n_MPa", 0.1, 2.0, 0.3, true, false, 0},
-                         {"alpha", 0, 0, 0, false, true, kAlpha},
-                         {"mu_b", 0.0, 0.3, 0.25, false, false, 0}});
+  return ParameterSpace({{cal::Param::SigmaN, 0.1, 2.0, 0.3, true, false, 0},
+                         {cal::Param::Alpha, 0, 0, 0, false, true, kAlpha},
+                         {cal::Param::MuB, 0.0, 0.3, 0.25, false, false, 0}});
 }
 
 // A Forward that records every point it is asked for, and checks the bounds.
@@ -135,28 +135,36 @@ TEST(ParameterSpace, MapsUnitBoxBothWays) {
   EXPECT_EQ(p.mu_b, 0.0);
   EXPECT_NEAR(s.dphysical_du(0, 0.5), p.sigma_n_MPa * std::log(20.0), 1e-12);
   // Names not listed take Table 1: alpha = 0.5, mu_b = 0.
-  const Point q = ParameterSpace({{"sigma_n_MPa", 0.1, 2.0, 0.74, false, false, 0}}).resolve({0.0});
+  const Point q =
+      ParameterSpace({{cal::Param::SigmaN, 0.1, 2.0, 0.74, false, false, 0}}).resolve({0.0});
   EXPECT_NEAR(q.sigma_s_MPa, 0.05, 1e-12);
   EXPECT_EQ(q.mu_b, 0.0);
 }
 
 TEST(ParameterSpace, RejectsBadSpecs) {
   std::string e;
-  EXPECT_FALSE((e = rejection(ParameterSpace({{"sigma_x", 0, 1, 0.5, false, false, 0}}))).empty());
-  EXPECT_NE(e.find("unknown"), std::string::npos) << e;
-  EXPECT_FALSE((e = rejection(ParameterSpace({{"mu_b", 0.3, 0.1, 0.2, false, false, 0}}))).empty());
-  EXPECT_FALSE((e = rejection(ParameterSpace({{"mu_b", 0.0, 0.3, 0.5, false, false, 0}}))).empty());
+  // A parameter is named only where it is read: an unknown name has no Param.
+  EXPECT_FALSE(cal::parse_param("sigma_x").has_value());
+  for (const cal::Param q :
+       {cal::Param::SigmaN, cal::Param::SigmaS, cal::Param::Alpha, cal::Param::MuB})
+    EXPECT_EQ(cal::parse_param(cal::to_string(q)), q);
+  EXPECT_FALSE(
+      (e = rejection(ParameterSpace({{cal::Param::MuB, 0.3, 0.1, 0.2, false, false, 0}}))).empty());
+  EXPECT_FALSE(
+      (e = rejection(ParameterSpace({{cal::Param::MuB, 0.0, 0.3, 0.5, false, false, 0}}))).empty());
   EXPECT_NE(e.find("initial"), std::string::npos) << e;
-  EXPECT_FALSE((e = rejection(ParameterSpace({{"mu_b", 0.0, 0.3, 0.1, true, false, 0}}))).empty());
+  EXPECT_FALSE(
+      (e = rejection(ParameterSpace({{cal::Param::MuB, 0.0, 0.3, 0.1, true, false, 0}}))).empty());
   EXPECT_NE(e.find("log"), std::string::npos) << e;
-  EXPECT_FALSE((e = rejection(ParameterSpace({{"sigma_s_MPa", 0.1, 1, 0.5, false, false, 0},
-                                              {"alpha", 0.2, 2, 1, false, false, 0}})))
+  EXPECT_FALSE((e = rejection(ParameterSpace({{cal::Param::SigmaS, 0.1, 1, 0.5, false, false, 0},
+                                              {cal::Param::Alpha, 0.2, 2, 1, false, false, 0}})))
                    .empty());
   EXPECT_NE(e.find("both"), std::string::npos) << e;
-  EXPECT_FALSE((e = rejection(ParameterSpace({{"mu_b", 0, 0.3, 0.1, false, false, 0},
-                                              {"mu_b", 0, 0.3, 0.1, false, false, 0}})))
+  EXPECT_FALSE((e = rejection(ParameterSpace({{cal::Param::MuB, 0, 0.3, 0.1, false, false, 0},
+                                              {cal::Param::MuB, 0, 0.3, 0.1, false, false, 0}})))
                    .empty());
-  EXPECT_FALSE((e = rejection(ParameterSpace({{"alpha", 0, 0, 0, false, true, -1}}))).empty());
+  EXPECT_FALSE(
+      (e = rejection(ParameterSpace({{cal::Param::Alpha, 0, 0, 0, false, true, -1}}))).empty());
 }
 
 TEST(FitOptions, ValidateRejectsBadOptions) {
@@ -330,9 +338,9 @@ TEST(FailedRuns, AreRejectedAndTheFitStillConverges) {
       return Strengths{false, "diverged"};
     return analytic(p);
   };
-  ParameterSpace s({{"sigma_n_MPa", 0.1, 2.0, 0.3, true, false, 0},
-                    {"alpha", 0, 0, 0, false, true, kAlpha},
-                    {"mu_b", 0.0, 0.3, 0.29, false, false, 0}});
+  ParameterSpace s({{cal::Param::SigmaN, 0.1, 2.0, 0.3, true, false, 0},
+                    {cal::Param::Alpha, 0, 0, 0, false, true, kAlpha},
+                    {cal::Param::MuB, 0.0, 0.3, 0.29, false, false, 0}});
   for (const std::string method : {"ceres-lm", "ceres-surrogate"}) {
     Objective obj(rec.forward(), s, truth_targets());
     FitOptions o = optim_options();
@@ -396,9 +404,9 @@ TEST(Resume, PreloadedJournalIsReused) {
 }
 
 TEST(Identifiability, ThreeUnknownsTwoTargetsIsRefusedBeforeAnyRun) {
-  const ParameterSpace three({{"sigma_n_MPa", 0.1, 2.0, 0.5, true, false, 0},
-                              {"alpha", 0.2, 2.0, 1.0, true, false, 0},
-                              {"mu_b", 0.0, 0.3, 0.1, false, false, 0}});
+  const ParameterSpace three({{cal::Param::SigmaN, 0.1, 2.0, 0.5, true, false, 0},
+                              {cal::Param::Alpha, 0.2, 2.0, 1.0, true, false, 0},
+                              {cal::Param::MuB, 0.0, 0.3, 0.1, false, false, 0}});
   ASSERT_TRUE(rejection(three).empty());
   EXPECT_FALSE(cal::identifiable(three, truth_targets()));
   const std::string report = cal::identifiability_report(three, truth_targets());
@@ -425,10 +433,10 @@ TEST(Identifiability, ThreeUnknownsTwoTargetsIsRefusedBeforeAnyRun) {
   // The ratio alone cannot fix sigma_n (docs/model.md 9); two strengths and alpha = 1 can.
   Targets ratio_only;
   ratio_only.ratio = 2.0;
-  EXPECT_FALSE(cal::identifiable(ParameterSpace({{"sigma_n_MPa", 0.1, 2.0, 0.5, true, false, 0}}),
-                                 ratio_only));
-  EXPECT_TRUE(
-      cal::identifiable(ParameterSpace({{"mu_b", 0.0, 0.3, 0.1, false, false, 0}}), ratio_only));
+  EXPECT_FALSE(cal::identifiable(
+      ParameterSpace({{cal::Param::SigmaN, 0.1, 2.0, 0.5, true, false, 0}}), ratio_only));
+  EXPECT_TRUE(cal::identifiable(ParameterSpace({{cal::Param::MuB, 0.0, 0.3, 0.1, false, false, 0}}),
+                                ratio_only));
   EXPECT_TRUE(cal::identifiable(two_free(), truth_targets()));
 }
 
@@ -438,9 +446,9 @@ TEST(Unreachable, RatioBelowTheModelsMinimum) {
   const double min_ratio = 3.2 * g(1.0) / (2.0 * h(1.0));
   Targets t;
   t.ratio = 0.8 * min_ratio;
-  const ParameterSpace s({{"sigma_n_MPa", 0, 0, 0, false, true, 0.74},
-                          {"alpha", 0, 0, 0, false, true, 1.0},
-                          {"mu_b", 0.0, 0.3, 0.2, false, false, 0}});
+  const ParameterSpace s({{cal::Param::SigmaN, 0, 0, 0, false, true, 0.74},
+                          {cal::Param::Alpha, 0, 0, 0, false, true, 1.0},
+                          {cal::Param::MuB, 0.0, 0.3, 0.2, false, false, 0}});
   for (const std::string method :
        {"bobyqa", "cobyla", "neldermead", "direct-l", "ceres-lm", "ceres-surrogate"}) {
     Recorder rec;
@@ -510,9 +518,9 @@ struct StepModel {
 
 // The space of the default constraint: sigma_n^b free (log), alpha = 1, mu_b in [0, 1].
 ParameterSpace default_space() {
-  return ParameterSpace({{"sigma_n_MPa", 0.05, 5.0, 0.74, true, false, 0},
-                         {"alpha", 0, 0, 0, false, true, 1.0},
-                         {"mu_b", 0.0, 1.0, 0.0, false, false, 0}});
+  return ParameterSpace({{cal::Param::SigmaN, 0.05, 5.0, 0.74, true, false, 0},
+                         {cal::Param::Alpha, 0, 0, 0, false, true, 1.0},
+                         {cal::Param::MuB, 0.0, 1.0, 0.0, false, false, 0}});
 }
 
 Targets ratio_targets(double ratio) {
@@ -542,7 +550,7 @@ TEST(ScalingStep, ACollapsedBracketAcrossTheTargetIsReportedNotCrossedForever) {
   EXPECT_EQ(r.stop_reason, cal::Verdict::Discontinuous) << r.reason;
   EXPECT_LT(r.runs, 20) << "the budget was spent crossing the step";
   ASSERT_TRUE(r.step.has_value());
-  EXPECT_EQ(r.step->parameter, "mu_b");
+  EXPECT_EQ(r.step->parameter, cal::Param::MuB);
   EXPECT_EQ(r.step->quantity, "ratio");
   EXPECT_NEAR(r.step->target, 2.26, 1e-12);
   EXPECT_LT(r.step->below_value, 2.26);

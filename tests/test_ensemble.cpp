@@ -176,9 +176,9 @@ cal::Forward noisy(double sem) {
 }
 
 cal::ParameterSpace sigma_n_only() {
-  return cal::ParameterSpace({{"sigma_n_MPa", 0.1, 2.0, 0.3, true, false, 0},
-                              {"alpha", 0, 0, 0, false, true, 1.0},
-                              {"mu_b", 0, 0, 0, false, true, 0.0}});
+  return cal::ParameterSpace({{cal::Param::SigmaN, 0.1, 2.0, 0.3, true, false, 0},
+                              {cal::Param::Alpha, 0, 0, 0, false, true, 1.0},
+                              {cal::Param::MuB, 0, 0, 0, false, true, 0.0}});
 }
 
 // A target counts as reached within max(tolerance, 2 sem): a point 3 % off with a 2 % standard

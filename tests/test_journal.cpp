@@ -22,9 +22,9 @@ namespace {
 namespace fs = std::filesystem;
 
 cal::ParameterSpace space() {
-  return cal::ParameterSpace({{"sigma_n_MPa", 0.2, 2.0, 0.5, true, false, 0},
-                              {"alpha", 0, 0, 0, false, true, 0.5},
-                              {"mu_b", 0.0, 0.6, 0.3, false, false, 0}});
+  return cal::ParameterSpace({{cal::Param::SigmaN, 0.2, 2.0, 0.5, true, false, 0},
+                              {cal::Param::Alpha, 0, 0, 0, false, true, 0.5},
+                              {cal::Param::MuB, 0.0, 0.6, 0.3, false, false, 0}});
 }
 
 cal::Targets targets() {

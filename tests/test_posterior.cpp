@@ -25,9 +25,9 @@ cal::Strengths stand_in(const cal::Point& p, bool, bool) {
 
 // sigma_n^b in [0.05, 5] MPa (log), mu_b in [0, 1]; alpha fixed at 1 unless free.
 cal::ParameterSpace space(bool alpha_free) {
-  cal::ParamSpec sn{"sigma_n_MPa", 0.05, 5.0, 0.74, true};
-  cal::ParamSpec alpha{"alpha", 0.25, 4.0, 1.0, true, !alpha_free, 1.0};
-  cal::ParamSpec mu{"mu_b", 0.0, 1.0, 0.2};
+  cal::ParamSpec sn{cal::Param::SigmaN, 0.05, 5.0, 0.74, true};
+  cal::ParamSpec alpha{cal::Param::Alpha, 0.25, 4.0, 1.0, true, !alpha_free, 1.0};
+  cal::ParamSpec mu{cal::Param::MuB, 0.0, 1.0, 0.2};
   return cal::ParameterSpace({sn, alpha, mu});
 }
 

@@ -17,6 +17,9 @@ std::optional<E> value_of(std::string_view name, const std::array<std::string_vi
 }
 }  // namespace
 
+std::string to_string(Param p) {
+  return name_of(p, kParamNames);
+}
 std::string to_string(Fix f) {
   return name_of(f, kFixNames);
 }
@@ -30,6 +33,9 @@ std::string to_string(Verdict v) {
   return name_of(v, kVerdictNames);
 }
 
+std::optional<Param> parse_param(std::string_view name) {
+  return value_of<Param>(name, kParamNames);
+}
 std::optional<Fix> parse_fix(std::string_view name) {
   return value_of<Fix>(name, kFixNames);
 }
@@ -40,8 +46,10 @@ std::optional<StartRule> parse_start(std::string_view name) {
   return value_of<StartRule>(name, kStartNames);
 }
 
-std::string fixed_parameter(Fix f) {
-  return f == Fix::Alpha || f == Fix::MuB ? to_string(f) : std::string();
+std::optional<Param> fixed_parameter(Fix f) {
+  if (f == Fix::Alpha) return Param::Alpha;
+  if (f == Fix::MuB) return Param::MuB;
+  return std::nullopt;
 }
 
 }  // namespace cal

@@ -1,8 +1,10 @@
 #include "calibrate/problem/parameters.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <set>
 #include <stdexcept>
 
@@ -10,28 +12,31 @@
 
 namespace cal {
 
-namespace {
-
-// The value of a named parameter at a full point.
-double value_at(const Point& p, const std::string& name) {
-  if (name == "sigma_n_MPa") return p.sigma_n_MPa;
-  if (name == "sigma_s_MPa") return p.sigma_s_MPa;
-  if (name == "alpha") return p.alpha();
-  return p.mu_b;
+double value_of(const Point& p, Param q) {
+  switch (q) {
+    case Param::SigmaN:
+      return p.sigma_n_MPa;
+    case Param::SigmaS:
+      return p.sigma_s_MPa;
+    case Param::Alpha:
+      return p.alpha();
+    case Param::MuB:
+      return p.mu_b;
+  }
+  return kNaN;
 }
 
-}  // namespace
-
-const std::vector<std::string>& known_parameters() {
-  static const std::vector<std::string> names = {"sigma_n_MPa", "sigma_s_MPa", "alpha", "mu_b"};
-  return names;
-}
-
-double reference_value(const std::string& name) {
-  if (name == "sigma_n_MPa") return 0.74;
-  if (name == "sigma_s_MPa") return 0.37;
-  if (name == "alpha") return 0.5;
-  if (name == "mu_b") return 0.0;
+double reference_value(Param q) {
+  switch (q) {
+    case Param::SigmaN:
+      return 0.74;
+    case Param::SigmaS:
+      return 0.37;
+    case Param::Alpha:
+      return 0.5;
+    case Param::MuB:
+      return 0.0;
+  }
   return kNaN;
 }
 
@@ -41,20 +46,17 @@ ParameterSpace::ParameterSpace(std::vector<ParamSpec> specs) : specs_(std::move(
 }
 
 void ParameterSpace::validate() const {
-  const auto& known = known_parameters();
-  std::set<std::string> seen;
+  std::set<Param> seen;
   for (const ParamSpec& s : specs_) {
-    const std::string where = "parameter '" + s.name + "': ";
-    if (std::find(known.begin(), known.end(), s.name) == known.end())
-      throw std::invalid_argument(where +
-                                  "unknown name (allowed: sigma_n_MPa, sigma_s_MPa, alpha, mu_b)");
-    if (!seen.insert(s.name).second) throw std::invalid_argument(where + "listed twice");
-    // The physical floor of each name: strengths and alpha positive, friction non-negative.
-    const double floor = s.name == "mu_b" ? 0.0 : std::numeric_limits<double>::min();
+    const std::string where = "parameter '" + to_string(s.param) + "': ";
+    if (!seen.insert(s.param).second) throw std::invalid_argument(where + "listed twice");
+    // The physical floor of each parameter: strengths and alpha positive, friction non-negative.
+    const bool friction = s.param == Param::MuB;
+    const double floor = friction ? 0.0 : std::numeric_limits<double>::min();
     if (s.fixed) {
       if (!std::isfinite(s.value) || s.value < floor)
         throw std::invalid_argument(where + "fixed value = " + formatted(s.value, "%.6g") +
-                                    " must be finite and " + (s.name == "mu_b" ? ">= 0" : "> 0"));
+                                    " must be finite and " + (friction ? ">= 0" : "> 0"));
       continue;
     }
     if (!std::isfinite(s.lower) || !std::isfinite(s.upper) || !(s.lower < s.upper))
@@ -63,7 +65,7 @@ void ParameterSpace::validate() const {
                                   "] must be finite with lower < upper");
     if (s.lower < floor)
       throw std::invalid_argument(where + "lower = " + formatted(s.lower, "%.6g") + " must be " +
-                                  (s.name == "mu_b" ? ">= 0" : "> 0"));
+                                  (friction ? ">= 0" : "> 0"));
     if (s.log_scale && !(s.lower > 0))
       throw std::invalid_argument(
           where + "log scale needs lower > 0 (lower = " + formatted(s.lower, "%.6g") + ")");
@@ -73,20 +75,30 @@ void ParameterSpace::validate() const {
                                   formatted(s.upper, "%.6g") + "]");
   }
   // Either defines sigma_s^b; both at once would be two answers to one question.
-  if (seen.count("sigma_s_MPa") && seen.count("alpha"))
+  if (seen.count(Param::SigmaS) && seen.count(Param::Alpha))
     throw std::invalid_argument("parameters 'sigma_s_MPa' and 'alpha' both given: list only one");
+}
+
+std::vector<Param> ParameterSpace::free_params() const {
+  std::vector<Param> params;
+  for (int i : free_) params.push_back(specs_[i].param);
+  return params;
 }
 
 std::vector<std::string> ParameterSpace::free_names() const {
   std::vector<std::string> names;
-  for (int i : free_) names.push_back(specs_[i].name);
+  for (int i : free_) names.push_back(to_string(specs_[i].param));
   return names;
 }
 
-bool ParameterSpace::is_free(const std::string& name) const {
-  for (int i : free_)
-    if (specs_[i].name == name) return true;
-  return false;
+bool ParameterSpace::is_free(Param q) const {
+  return free_index(q) >= 0;
+}
+
+int ParameterSpace::free_index(Param q) const {
+  for (int i = 0; i < dim(); ++i)
+    if (free_spec(i).param == q) return i;
+  return -1;
 }
 
 double ParameterSpace::to_physical(int i, double u) const {
@@ -123,33 +135,31 @@ std::vector<double> ParameterSpace::clamp(std::vector<double> u) const {
 
 std::vector<double> ParameterSpace::to_unit(const Point& p) const {
   std::vector<double> u(free_.size());
-  for (int i = 0; i < dim(); ++i) u[i] = to_unit(i, value_at(p, free_spec(i).name));
+  for (int i = 0; i < dim(); ++i) u[i] = to_unit(i, value_of(p, free_spec(i).param));
   return u;
 }
 
 Point ParameterSpace::resolve(const std::vector<double>& u) const {
-  std::map<std::string, double> v;
+  std::array<std::optional<double>, kParamNames.size()> v;  // by Param
   int k = 0;
   for (const ParamSpec& s : specs_) {
-    v[s.name] = s.fixed ? s.value : to_physical(k, u.at(k));
+    v[static_cast<std::size_t>(s.param)] = s.fixed ? s.value : to_physical(k, u.at(k));
     if (!s.fixed) ++k;
   }
-  auto get = [&](const char* name) {
-    auto it = v.find(name);
-    return it != v.end() ? it->second : reference_value(name);
-  };
+  auto get = [&](Param q) { return v[static_cast<std::size_t>(q)].value_or(reference_value(q)); };
   Point p;
-  p.sigma_n_MPa = get("sigma_n_MPa");
-  p.sigma_s_MPa = v.count("sigma_s_MPa") ? v["sigma_s_MPa"] : get("alpha") * p.sigma_n_MPa;
-  p.mu_b = get("mu_b");
+  p.sigma_n_MPa = get(Param::SigmaN);
+  const auto& sigma_s = v[static_cast<std::size_t>(Param::SigmaS)];
+  p.sigma_s_MPa = sigma_s ? *sigma_s : get(Param::Alpha) * p.sigma_n_MPa;
+  p.mu_b = get(Param::MuB);
   return p;
 }
 
 std::map<std::string, double> ParameterSpace::named(const Point& p) {
-  return {{"sigma_n_MPa", p.sigma_n_MPa},
-          {"sigma_s_MPa", p.sigma_s_MPa},
-          {"alpha", p.alpha()},
-          {"mu_b", p.mu_b}};
+  std::map<std::string, double> m;
+  for (std::size_t i = 0; i < kParamNames.size(); ++i)
+    m[std::string(kParamNames[i])] = value_of(p, static_cast<Param>(i));
+  return m;
 }
 
 }  // namespace cal

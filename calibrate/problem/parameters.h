@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "calibrate/problem/choices.h"
+
 namespace cal {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -23,15 +25,15 @@ struct Point {
   bool operator==(const Point&) const = default;
 };
 
-// The names a ParamSpec may carry: sigma_n_MPa, sigma_s_MPa, alpha, mu_b.
-const std::vector<std::string>& known_parameters();
+// The value of parameter q at a full point.
+double value_of(const Point& p, Param q);
 
-// Value a name takes when the space does not list it (Table 1, docs/model.md 6):
+// Value a parameter takes when the space does not list it (Table 1, docs/model.md 6):
 // sigma_n^b = 0.74 MPa, alpha = 0.5, mu_b = 0. A missing sigma_s follows sigma_n through alpha.
-double reference_value(const std::string& name);
+double reference_value(Param q);
 
 struct ParamSpec {
-  std::string name;
+  Param param = Param::SigmaN;
   double lower = 0, upper = 1;  // bounds of a free parameter, in its own unit
   double initial = 0.5;         // start of a free parameter, inside [lower, upper]
   bool log_scale = false;       // unit box maps to log(value); needs lower > 0
@@ -44,15 +46,17 @@ class ParameterSpace {
   ParameterSpace() = default;
   explicit ParameterSpace(std::vector<ParamSpec> specs);
 
-  // Names known and unique, bounds ordered and finite, initial inside, log needs lower > 0,
+  // Parameters unique, bounds ordered and finite, initial inside, log needs lower > 0,
   // sigma_s_MPa and alpha not both given (either defines the shear strength).
   void validate() const;  // throws std::invalid_argument saying what is wrong
 
   const std::vector<ParamSpec>& specs() const { return specs_; }
   int dim() const { return static_cast<int>(free_.size()); }  // k, free parameters
   const ParamSpec& free_spec(int i) const { return specs_[free_[i]]; }
-  std::vector<std::string> free_names() const;
-  bool is_free(const std::string& name) const;
+  std::vector<Param> free_params() const;
+  std::vector<std::string> free_names() const;  // for output: the unit box's columns
+  bool is_free(Param q) const;
+  int free_index(Param q) const;  // its coordinate in the unit box; -1 when fixed or absent
 
   // Free parameter i: unit coordinate <-> physical value, and d value / d u (chain rule for
   // Jacobians in physical units). Unit coordinates are clamped into [0, 1].

@@ -117,7 +117,7 @@ const std::vector<std::string>& fit_methods() {
 bool identifiable(const ParameterSpace& space, const Targets& targets) {
   if (space.dim() > independent_targets(targets)) return false;
   // docs/model.md 9: the ratio does not depend on sigma_n^b, so a ratio alone cannot fix it.
-  if (space.is_free("sigma_n_MPa") && !targets.sigma_c_MPa && !targets.sigma_f_MPa) return false;
+  if (space.is_free(Param::SigmaN) && !targets.sigma_c_MPa && !targets.sigma_f_MPa) return false;
   return true;
 }
 
@@ -134,7 +134,7 @@ std::string identifiability_report(const ParameterSpace& space, const Targets& t
          "-dimensional family of parameter sets matches the data equally well. With stiffness "
          "fixed, sigma_c / sigma_n^b and sigma_f / sigma_n^b depend only on (alpha, mu_b) "
          "(docs/model.md 9): fix alpha (the paper fixes alpha = 1) or mu_b, or add a target.";
-  } else if (space.is_free("sigma_n_MPa") && ratio_only) {
+  } else if (space.is_free(Param::SigmaN) && ratio_only) {
     s += "\nNOT IDENTIFIABLE: the ratio sigma_c / sigma_f does not depend on sigma_n^b "
          "(docs/model.md 9); fix sigma_n_MPa or add a strength target.";
   } else {

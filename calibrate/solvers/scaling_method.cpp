@@ -18,25 +18,12 @@ constexpr double kEq12Slope = 6.59, kEq12Intercept = 1.57;   // sigma_c / sigma_
 constexpr double kEq13Slope = 13.27, kEq13Intercept = 3.19;  // sigma_c / sigma_b vs mu_b
 constexpr double kEq14 = 2.03;                               // sigma_f / sigma_b
 
-int free_index(const ParameterSpace& s, const std::string& name) {
-  const auto names = s.free_names();
-  const auto it = std::find(names.begin(), names.end(), name);
-  return it == names.end() ? -1 : static_cast<int>(it - names.begin());
-}
-
-double value_of(const Point& p, const std::string& name) {
-  if (name == "sigma_n_MPa") return p.sigma_n_MPa;
-  if (name == "alpha") return p.alpha();
-  if (name == "mu_b") return p.mu_b;
-  return p.sigma_s_MPa;
-}
-
 // The equations the iteration solves, in log form: log(achieved / target).
 enum class Eq { C, F, Ratio };
 
 struct Setup {
   int i_sn = -1, i_t = -1;  // indices into the unit vector; -1 = fixed
-  std::string t_name;       // mu_b | alpha | ""
+  Param t = Param::MuB;     // the shape parameter t (MuB or Alpha) when i_t >= 0
   std::vector<Eq> eqs;
   double tc = kNaN, tf = kNaN, tr = kNaN;  // targets [MPa], [-]
 };
@@ -48,16 +35,16 @@ Setup make_setup(const ParameterSpace& space, const Targets& targets, std::strin
     s.eqs.clear();
     return s;
   };
-  for (const std::string& n : space.free_names()) {
-    if (n == "sigma_n_MPa") {
-      s.i_sn = free_index(space, n);
-    } else if (n == "mu_b" || n == "alpha") {
+  for (const Param q : space.free_params()) {
+    if (q == Param::SigmaN) {
+      s.i_sn = space.free_index(q);
+    } else if (q == Param::MuB || q == Param::Alpha) {
       if (s.i_t >= 0)
         return no(
             "the scaling method solves for one shape parameter; both alpha and mu_b are "
             "free (fix one: the constraint)");
-      s.i_t = free_index(space, n);
-      s.t_name = n;
+      s.i_t = space.free_index(q);
+      s.t = q;
     } else {
       return no("the scaling method needs alpha, not sigma_s_MPa, as the free shear parameter");
     }
@@ -187,7 +174,7 @@ ShapeStep make_step(const Setup& s, const Iterate& a, const Iterate& b) {
   const Iterate& lo = a_below ? a : b;
   const Iterate& hi = a_below ? b : a;
   ShapeStep st;
-  st.parameter = s.t_name;
+  st.parameter = s.t;
   st.below_t = lo.t, st.above_t = hi.t;
   st.below_value = shape_value(s, lo.e.strengths), st.above_value = shape_value(s, hi.e.strengths);
   st.below_sigma_n = lo.e.point.sigma_n_MPa, st.above_sigma_n = hi.e.point.sigma_n_MPa;
@@ -214,18 +201,19 @@ std::string step_reason(const ParameterSpace& space, const Setup& s, const Targe
                         const std::optional<Evaluation>& best, double tol) {
   std::string fixed;
   for (const ParamSpec& p : space.specs())
-    if (p.fixed && (p.name == "alpha" || p.name == "mu_b"))
-      fixed = " with " + p.name + " = " + formatted(p.value);
+    if (p.fixed && (p.param == Param::Alpha || p.param == Param::MuB))
+      fixed = " with " + to_string(p.param) + " = " + formatted(p.value);
+  const std::string t_name = to_string(s.t);
   const std::string q = st.quantity == "ratio" ? "the ratio sigma_c / sigma_f" : st.quantity;
   const std::string unit = st.quantity == "ratio" ? "" : " MPa";
   std::string r =
       "not reached: " + q + " jumps across its target " + formatted(st.target) + unit +
-      " between " + s.t_name + " = " + formatted(st.below_t, "%.6g") + " (" +
+      " between " + t_name + " = " + formatted(st.below_t, "%.6g") + " (" +
       formatted(st.below_value) + unit + ", sigma_n^b " + formatted(st.below_sigma_n) +
-      " MPa) and " + s.t_name + " = " + formatted(st.above_t, "%.6g") + " (" +
+      " MPa) and " + t_name + " = " + formatted(st.above_t, "%.6g") + " (" +
       formatted(st.above_value) + unit + ", sigma_n^b " + formatted(st.above_sigma_n) + " MPa)" +
       fixed + ", a step of the lattice's failure cascade (the bracket is narrower than " +
-      formatted(100 * bracket_min_width, "%.3g") + " % of the " + s.t_name +
+      formatted(100 * bracket_min_width, "%.3g") + " % of the " + t_name +
       " range); neither side comes within " + formatted(100 * (std::exp(limit) - 1), "%.3g") +
       " % of the target, as " +
       (s.eqs.size() == 2 ? "both strengths within " + formatted(100 * tol, "%.3g") + " % would need"
@@ -233,8 +221,7 @@ std::string step_reason(const ParameterSpace& space, const Setup& s, const Targe
   if (best && best->ok) {
     const Strengths& b = best->strengths;
     r += "; the nearest point found (sigma_n^b " + formatted(best->point.sigma_n_MPa) + " MPa, " +
-         s.t_name + " " + formatted(s.t_name == "alpha" ? best->point.alpha() : best->point.mu_b) +
-         ") has";
+         t_name + " " + formatted(value_of(best->point, s.t)) + ") has";
     std::string sep = " ";
     if (t.sigma_c_MPa)
       r += sep + "sigma_c " + formatted(100 * (b.sigma_c_MPa / *t.sigma_c_MPa - 1), "%+.2f") + " %",
@@ -262,7 +249,7 @@ std::optional<StrengthPair> strength_pair(const Targets& t) {
 
 Point paper_first_guess(const ParameterSpace& space, const Targets& targets) {
   Point p = space.resolve(space.initial_unit());
-  const int i_mu = free_index(space, "mu_b"), i_sn = free_index(space, "sigma_n_MPa");
+  const int i_mu = space.free_index(Param::MuB), i_sn = space.free_index(Param::SigmaN);
   const auto pair = strength_pair(targets);
   const std::optional<double> ratio =
       pair ? std::optional<double>(pair->sigma_c_MPa / pair->sigma_f_MPa) : targets.ratio;
@@ -327,7 +314,7 @@ class ScalingSolver {
       lsn_hi_ = std::log(space_.free_spec(s_.i_sn).upper);
     if (s_.i_t >= 0) t_lo_ = space_.free_spec(s_.i_t).lower, t_hi_ = space_.free_spec(s_.i_t).upper;
     next_lsn_ = std::log(guess.sigma_n_MPa);
-    next_t_ = s_.i_t >= 0 ? value_of(guess, s_.t_name) : kNaN;
+    next_t_ = s_.i_t >= 0 ? value_of(guess, s_.t) : kNaN;
     note_ = options.paper_guess ? "first guess: Eqs. 12-14" : "first guess: initial";
   }
 
@@ -391,7 +378,7 @@ Iterate ScalingSolver::make_iterate(const Evaluation& e) const {
   it.e = e;
   it.log_sn = std::log(e.point.sigma_n_MPa);
   if (s_.i_t >= 0) {
-    it.t = value_of(e.point, s_.t_name);
+    it.t = value_of(e.point, s_.t);
     it.ut = space_.to_unit(s_.i_t, it.t);
   }
   if (e.ok) it.g = log_residuals(s_, e.strengths);
@@ -403,7 +390,7 @@ std::optional<ScalingResult> ScalingSolver::iterate(int iter) {
   const int known = objective_.visited();
   const bool cached = objective_.lookup(u).has_value();
   const Evaluation e = objective_.evaluate(u);
-  if (s_.i_t >= 0) tried_ut_.push_back(space_.to_unit(s_.i_t, value_of(e.point, s_.t_name)));
+  if (s_.i_t >= 0) tried_ut_.push_back(space_.to_unit(s_.i_t, value_of(e.point, s_.t)));
   if (progress_) progress_(e, note_);
   if (cached && objective_.visited() == known && iter > 0 && !done_.empty() &&
       e.point == done_.back().e.point)
@@ -461,7 +448,7 @@ ScalingSolver::Slope ScalingSolver::slope_in_t() {
     sl.jt = (dg - scaled) / (center_.t - partner->t);
     sl.known = true;
     note_ = "secant";
-  } else if (s_.t_name == "mu_b") {
+  } else if (s_.t == Param::MuB) {
     sl.jt = paper_mu_column(s_, center_.t);
     sl.known = true;
     note_ = "slope from Eqs. 12-13";
@@ -495,7 +482,7 @@ void ScalingSolver::newton_step(const Slope& sl, double& dlsn, double& dt) {
     const double ut =
         center_.ut + (center_.ut + options_.probe_step <= 1 ? 1 : -1) * options_.probe_step;
     dt = space_.to_physical(s_.i_t, ut) - center_.t;
-    note_ = "probe step in " + s_.t_name;
+    note_ = "probe step in " + to_string(s_.t);
   }
 }
 
@@ -555,10 +542,10 @@ std::string ScalingSolver::out_of_reach_reason() const {
   const double ratio = center_.e.strengths.sigma_c_MPa / center_.e.strengths.sigma_f_MPa;
   const double target_ratio = s_.eqs.size() == 2 ? s_.tc / s_.tf : s_.tr;
   return "the target " + std::string(s_.eqs.size() == 2 ? "ratio sigma_c / sigma_f = " : "") +
-         formatted(target_ratio) + " is out of reach: at " + s_.t_name + " = " +
+         formatted(target_ratio) + " is out of reach: at " + to_string(s_.t) + " = " +
          formatted(center_.t) + " (its " + (center_.t >= t_hi_ ? "upper" : "lower") +
          " bound) the model gives " + formatted(ratio) + ", still " + (sh < 0 ? "below" : "above") +
-         " the target; the nearest reachable point has " + s_.t_name + " at that bound";
+         " the target; the nearest reachable point has " + to_string(s_.t) + " at that bound";
 }
 
 // The next point; at a bound of t, the other end of the range first, then the verdict that the
@@ -581,7 +568,7 @@ std::optional<ScalingResult> ScalingSolver::advance(double dlsn, double t_new, b
     }
     next_lsn_ = s_.i_sn >= 0 ? std::clamp(center_.log_sn + dlsn, lsn_lo_, lsn_hi_) : center_.log_sn;
     next_t_ = t_new;
-    note_ = "the other end of the " + s_.t_name + " range (no bracket at this one)";
+    note_ = "the other end of the " + to_string(s_.t) + " range (no bracket at this one)";
     return std::nullopt;
   }
   if (at_bound) {

@@ -69,7 +69,7 @@ struct ScalingOptions {
 // A jump of the shape residual across its target (a cascade step), as the iteration saw it:
 // the two closest points on either side.
 struct ShapeStep {
-  std::string parameter;                              // mu_b | alpha
+  Param parameter = Param::MuB;                       // MuB | Alpha
   double below_t = kNaN, above_t = kNaN;              // t of the two bracket ends
   double below_value = kNaN, above_value = kNaN;      // the shape quantity there (the ratio
                                                       // sigma_c / sigma_f, or the one strength)

@@ -18,7 +18,8 @@ namespace {
 
 using io::ConfigError;
 
-const std::vector<std::string> kParamNames = {"sigma_n_MPa", "alpha", "mu_b"};
+// The parameters a calibration file lists, [parameters.<name>] (sigma_s^b is alpha sigma_n^b).
+constexpr Param kFileParams[] = {Param::SigmaN, Param::Alpha, Param::MuB};
 constexpr std::string_view kDatasets[] = {"", "bohai-mean", "bohai-max"};
 constexpr std::string_view kSectionRules[] = {"nominal", "envelope",
                                               "tributary"};  // dem::SectionRule
@@ -221,9 +222,9 @@ std::vector<std::string> sections() {
   return s;
 }
 
-const ParamEntry& entry(const CalibrationConfig& c, const std::string& name) {
-  if (name == "sigma_n_MPa") return c.sigma_n;
-  if (name == "alpha") return c.alpha;
+const ParamEntry& entry(const CalibrationConfig& c, Param q) {
+  if (q == Param::SigmaN) return c.sigma_n;
+  if (q == Param::Alpha) return c.alpha;
   return c.mu_b;
 }
 
@@ -250,10 +251,10 @@ void CalibrationConfig::validate() const {
   };
   if (fix == Fix::Alpha && !(fix_value > 0))
     bad("constraint.value", "alpha = " + fmt(fix_value) + " must be > 0");
-  for (const std::string& n : kParamNames) {
+  for (const Param n : kFileParams) {
     const ParamEntry& p = entry(*this, n);
-    const std::string s = "parameters." + n + ".";
-    const bool strict = n != "mu_b";  // strengths and alpha are > 0, friction >= 0
+    const std::string s = "parameters." + to_string(n) + ".";
+    const bool strict = n != Param::MuB;  // strengths and alpha are > 0, friction >= 0
     if (p.fixed) continue;
     if (strict && !(p.lower > 0)) bad(s + "lower", fmt(p.lower) + " must be > 0");
     if (!(p.upper > p.lower)) bad(s + "upper", fmt(p.upper) + " must be > lower = " + fmt(p.lower));
@@ -351,13 +352,13 @@ void resolve_constraint(CalibrationConfig& c, bool random_packing) {
 ParameterSpace make_space(const CalibrationConfig& c) {
   CalibrationConfig resolved = c;  // "auto" without scenes (a user's forward): the lattice's
   resolve_constraint(resolved, false);
-  const std::string fix = fixed_parameter(resolved.fix);
+  const std::optional<Param> fix = fixed_parameter(resolved.fix);
   const double fix_value = resolved.fix_value;
   std::vector<ParamSpec> specs;
-  for (const std::string& n : kParamNames) {
+  for (const Param n : kFileParams) {
     const ParamEntry& p = entry(c, n);
     ParamSpec s;
-    s.name = n;
+    s.param = n;
     s.lower = p.lower;
     s.upper = p.upper;
     s.initial = p.initial;
@@ -411,7 +412,7 @@ std::string problem_text(const CalibrationConfig& c, const DemForward& forward) 
        " " + round_trip(t.w_ratio) + "\n[space]\n";
   const ParameterSpace space = make_space(c);
   for (const ParamSpec& p : space.specs()) {
-    s += p.name +
+    s += to_string(p.param) +
          (p.fixed ? " fixed " + round_trip(p.value)
                   : " [" + round_trip(p.lower) + ", " + round_trip(p.upper) + "]" +
                         (p.log_scale ? " log" : "")) +

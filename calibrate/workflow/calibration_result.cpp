@@ -100,15 +100,15 @@ void add_fit_json(io::Json& j, const CalibrationOutcome& r, const Targets& targe
   if (r.step) {
     // The cascade step that straddles the target (status discontinuous).
     io::Json st;
-    st.add("parameter", r.step->parameter)
+    st.add("parameter", to_string(r.step->parameter))
         .add("quantity", r.step->quantity)
         .add("target", r.step->target)
         .add("below", io::Json()
-                          .add(r.step->parameter, r.step->below_t)
+                          .add(to_string(r.step->parameter), r.step->below_t)
                           .add("value", r.step->below_value)
                           .add("sigma_n_MPa", r.step->below_sigma_n))
         .add("above", io::Json()
-                          .add(r.step->parameter, r.step->above_t)
+                          .add(to_string(r.step->parameter), r.step->above_t)
                           .add("value", r.step->above_value)
                           .add("sigma_n_MPa", r.step->above_sigma_n));
     j.add("step", st);
@@ -145,17 +145,18 @@ void report_fit(std::string& s, const CalibrationResult& res) {
   const Targets& targets = res.targets;
   const ParameterSpace space = make_space(res.config);
   const Point& p = r.fit.point;
-  auto sigma_of = [&](const std::string& name) {
-    for (size_t i = 0; i < r.fit.free_names.size() && i < r.fit.parameter_sigma.size(); ++i)
-      if (r.fit.free_names[i] == name)
-        return "  (1-sigma " + shown(r.fit.parameter_sigma[i]) + " at " +
-               shown(100 * res.config.scatter, "%.3g") + " % target scatter)";
-    return std::string(space.is_free(name) ? "" : "  (fixed)");
+  auto sigma_of = [&](Param q) {
+    // The space's unit box is the fit's (fit.free_names, parameter_sigma).
+    const int i = space.free_index(q);
+    if (i >= 0 && i < static_cast<int>(r.fit.parameter_sigma.size()))
+      return "  (1-sigma " + shown(r.fit.parameter_sigma[i]) + " at " +
+             shown(100 * res.config.scatter, "%.3g") + " % target scatter)";
+    return std::string(i >= 0 ? "" : "  (fixed)");
   };
-  appendf(s, "  sigma_n^b        %.5g MPa%s\n", p.sigma_n_MPa, sigma_of("sigma_n_MPa").c_str());
+  appendf(s, "  sigma_n^b        %.5g MPa%s\n", p.sigma_n_MPa, sigma_of(Param::SigmaN).c_str());
   appendf(s, "  alpha            %.5g%s  (sigma_s^b %.5g MPa)\n", p.alpha(),
-          sigma_of("alpha").c_str(), p.sigma_s_MPa);
-  appendf(s, "  mu_b             %.5g%s\n", p.mu_b, sigma_of("mu_b").c_str());
+          sigma_of(Param::Alpha).c_str(), p.sigma_s_MPa);
+  appendf(s, "  mu_b             %.5g%s\n", p.mu_b, sigma_of(Param::MuB).c_str());
   if (const std::optional<ModulusFit>& m = res.modulus)
     appendf(s, "  E (particle)     %.5g GPa: modulus %.4g GPa (%+.2f %%), %d compression runs\n",
             m->particle_E_GPa, m->sample_modulus_GPa,

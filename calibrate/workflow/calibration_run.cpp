@@ -65,9 +65,9 @@ std::string describe(const Evaluation& e, const std::vector<std::string>& names)
 
 // The free shape parameter (mu_b or alpha) of a space, -1 if none.
 int shape_index(const ParameterSpace& s) {
-  const auto n = s.free_names();
-  for (size_t i = 0; i < n.size(); ++i)
-    if (n[i] == "mu_b" || n[i] == "alpha") return static_cast<int>(i);
+  const std::vector<Param> free = s.free_params();
+  for (size_t i = 0; i < free.size(); ++i)
+    if (free[i] == Param::MuB || free[i] == Param::Alpha) return static_cast<int>(i);
   return -1;
 }
 

@@ -117,15 +117,12 @@ std::vector<Rule> rules(const io::TableFile& t, const ParameterSpace& space) {
 // value (relative slack 1e-9 for the round trip through the unit box).
 void check_bounds(const io::TableFile& t, std::size_t row, const Point& p,
                   const ParameterSpace& space) {
-  const std::map<std::string, double> v = ParameterSpace::named(p);
   for (const ParamSpec& s : space.specs()) {
-    const auto it = v.find(s.name);
-    if (it == v.end()) continue;
-    const double x = it->second;
+    const double x = value_of(p, s.param);
     const double lo = s.fixed ? s.value : s.lower, hi = s.fixed ? s.value : s.upper;
     const double slack = 1e-9 * std::max(std::abs(lo), std::abs(hi));
     if (!(x >= lo - slack && x <= hi + slack))
-      refuse(t, row, s.name,
+      refuse(t, row, to_string(s.param),
              number(x) + " lies outside the problem's " +
                  (s.fixed ? "fixed value " + number(lo)
                           : "bounds [" + number(lo) + ", " + number(hi) + "]"));

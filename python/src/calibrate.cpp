@@ -225,11 +225,12 @@ py::dict outcome_dict(const cal::CalibrationConfig& c, const cal::Targets& targe
   if (fitted && r.step) {
     const cal::ShapeStep& s = *r.step;
     py::dict st, below, above;
-    below[py::str(s.parameter)] = s.below_t, below["value"] = s.below_value;
+    below[py::str(cal::to_string(s.parameter))] = s.below_t, below["value"] = s.below_value;
     below["sigma_n_MPa"] = s.below_sigma_n;
-    above[py::str(s.parameter)] = s.above_t, above["value"] = s.above_value;
+    above[py::str(cal::to_string(s.parameter))] = s.above_t, above["value"] = s.above_value;
     above["sigma_n_MPa"] = s.above_sigma_n;
-    st["parameter"] = s.parameter, st["quantity"] = s.quantity, st["target"] = s.target;
+    st["parameter"] = cal::to_string(s.parameter), st["quantity"] = s.quantity,
+    st["target"] = s.target;
     st["below"] = below, st["above"] = above;
     j["step"] = st;
   }
