@@ -477,6 +477,7 @@ TEST(Budget, StopsAtMaxEvaluations) {
     EXPECT_FALSE(r.converged) << method;
     EXPECT_LE(r.evaluations, 7) << method;
     EXPECT_NE(r.stop_reason.find("max_evaluations"), std::string::npos) << r.stop_reason;
+    EXPECT_EQ(r.stop, cal::FitStop::MaxEvaluations) << method << ": " << r.stop_reason;
   }
 }
 

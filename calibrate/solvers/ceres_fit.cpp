@@ -117,7 +117,7 @@ Eigen::VectorXd as_vector(const std::vector<double>& v) {
 
 }  // namespace
 
-std::string run_ceres_lm(Objective& objective, const FitOptions& options) {
+Stop run_ceres_lm(Objective& objective, const FitOptions& options) {
   const int k = objective.space().dim();
   std::vector<double> u = objective.space().initial_unit();
 
@@ -142,13 +142,14 @@ std::string run_ceres_lm(Objective& objective, const FitOptions& options) {
   so.minimizer_progress_to_stdout = false;
   so.callbacks.push_back(&stop);
   std::string error;
-  if (!so.IsValid(&error)) return "ceres: invalid options: " + error;
+  if (!so.IsValid(&error)) return {FitStop::Other, "ceres: invalid options: " + error};
 
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
-  if (done(objective, options.rel_tolerance)) return "converged";
-  if (objective.remaining() == 0) return "max_evaluations";
-  return "ceres: " + summary.message;
+  if (done(objective, options.rel_tolerance)) return Stop(FitStop::Converged);
+  if (objective.remaining() == 0) return Stop(FitStop::MaxEvaluations);
+  return {summary.termination_type == ceres::CONVERGENCE ? FitStop::Stalled : FitStop::Other,
+          "ceres: " + summary.message};
 }
 
 namespace {
@@ -240,7 +241,7 @@ void surrogate_step(Objective& objective, Evaluation& center, double& radius,
 // not a fresh difference stencil, so an iteration costs one forward run instead of 2k + 1.
 // The fit draws on a neighbourhood at least fd_step wide, so it sees the trend through the
 // DEM's jumps rather than the jumps.
-std::string run_ceres_surrogate(Objective& objective, const FitOptions& options) {
+Stop run_ceres_surrogate(Objective& objective, const FitOptions& options) {
   const int k = objective.space().dim();
   const double tol = options.rel_tolerance;
   // Below this the model's points would be closer than the jumps it must see through.
@@ -248,7 +249,8 @@ std::string run_ceres_surrogate(Objective& objective, const FitOptions& options)
   double radius = options.initial_step;  // trust region half-width (max norm), unit box
   try {
     Evaluation center = objective.evaluate(objective.space().initial_unit());
-    if (!center.ok) return "surrogate: the start point failed: " + center.strengths.message;
+    if (!center.ok)
+      return {FitStop::Other, "surrogate: the start point failed: " + center.strengths.message};
     // First design: the centre and one step along each axis (inward at an upper bound).
     std::vector<std::vector<double>> design;
     for (int j = 0; j < k; ++j) {
@@ -261,8 +263,9 @@ std::string run_ceres_surrogate(Objective& objective, const FitOptions& options)
     // Every pass runs at most one point or halves the radius; the budget ends it, and this
     // guard would end a loop on cached points.
     for (int pass = 0; pass < 10 * options.max_evaluations; ++pass) {
-      if (done(objective, tol)) return "converged";
-      if (radius < min_radius) return "surrogate: trust region below the jump scale";
+      if (done(objective, tol)) return Stop(FitStop::Converged);
+      if (radius < min_radius)
+        return {FitStop::Stalled, "surrogate: trust region below the jump scale"};
       // Fit J to the ok points within the model neighbourhood: r_i - r_c = J d_i, the centre
       // interpolated exactly; if they are not poised, add one along the thinnest direction.
       const Neighbourhood n =
@@ -274,9 +277,9 @@ std::string run_ceres_surrogate(Objective& objective, const FitOptions& options)
       const Eigen::MatrixXd J = n.D.colPivHouseholderQr().solve(n.Y).transpose();  // m x k
       surrogate_step(objective, center, radius, J);
     }
-    return "surrogate: no progress";
+    return {FitStop::Stalled, "surrogate: no progress"};
   } catch (const BudgetExhausted&) {
-    return done(objective, tol) ? "converged" : "max_evaluations";
+    return Stop(done(objective, tol) ? FitStop::Converged : FitStop::MaxEvaluations);
   }
 }
 

@@ -15,11 +15,11 @@ namespace cal {
 
 // Runs "ceres-lm" from the space's initial point and returns why it stopped ("converged",
 // "max_evaluations", or "ceres: <summary message>"). The best point is the objective's.
-std::string run_ceres_lm(Objective& objective, const FitOptions& options);
+Stop run_ceres_lm(Objective& objective, const FitOptions& options);
 
 // Runs "ceres-surrogate": a trust region on a linear model of the residuals fitted to the
 // evaluations so far (one forward run per iteration, plus one now and then to keep the
 // model's points spread), each step found by Ceres' LM on the model. Returns why it stopped.
-std::string run_ceres_surrogate(Objective& objective, const FitOptions& options);
+Stop run_ceres_surrogate(Objective& objective, const FitOptions& options);
 
 }  // namespace cal

@@ -109,6 +109,10 @@ void FitOptions::validate() const {
                                 " must be finite and > 0");
 }
 
+std::string to_string(FitStop s) {
+  return std::string(kFitStopNames.at(static_cast<std::size_t>(s)));
+}
+
 const std::vector<std::string>& fit_methods() {
   static const std::vector<std::string> m(kMethodNames.begin() + 1, kMethodNames.end());
   return m;
@@ -148,7 +152,7 @@ std::string identifiability_report(const ParameterSpace& space, const Targets& t
 namespace {
 
 // What fit() and sensitivity_at_start() share: the checks, the identifiability verdict, the
-// search (budget max_evaluations; it returns the stop reason), then the best point with its
+// search (budget max_evaluations; it returns its Stop), then the best point with its
 // sensitivity and the counts of this call.
 template <class Search>
 FitResult fit_with(Objective& objective, const FitOptions& options, Search&& search) {
@@ -168,8 +172,9 @@ FitResult fit_with(Objective& objective, const FitOptions& options, Search&& sea
   r.residual_names = objective.targets().names();
   r.identifiable = identifiable(space, objective.targets());
   r.identifiability = identifiability_report(space, objective.targets());
+  auto stopped = [&r](const Stop& s) { r.stop = s.kind, r.stop_reason = s.text; };
   if (!r.identifiable && !options.allow_underdetermined) {
-    r.stop_reason = "not identifiable (no run made); see identifiability";
+    stopped({FitStop::NotIdentifiable, "not identifiable (no run made); see identifiability"});
     return r;
   }
 
@@ -177,9 +182,9 @@ FitResult fit_with(Objective& objective, const FitOptions& options, Search&& sea
   objective.set_budget(objective.visited() + options.max_evaluations);
   if (space.dim() == 0) {
     objective.evaluate({});
-    r.stop_reason = "no free parameters: one evaluation";
+    stopped({FitStop::NoFreeParameters, "no free parameters: one evaluation"});
   } else {
-    r.stop_reason = search();
+    stopped(search());
   }
 
   if (const auto best =
@@ -226,7 +231,7 @@ FitResult sensitivity_at_start(Objective& objective, const FitOptions& options) 
   one.max_evaluations = 1;
   return fit_with(objective, one, [&] {
     objective.evaluate(objective.space().initial_unit());
-    return std::string("the start point, no search");
+    return Stop(FitStop::StartOnly, "the start point, no search");
   });
 }
 

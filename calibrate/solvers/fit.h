@@ -5,8 +5,10 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <map>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "calibrate/problem/choices.h"
@@ -53,11 +55,39 @@ const std::vector<std::string>& fit_methods();
 bool identifiable(const ParameterSpace& space, const Targets& targets);
 std::string identifiability_report(const ParameterSpace& space, const Targets& targets);
 
+// Why a search ended. The verdict (calibration status, restarts) reads this; the words, with the
+// stages of a composite method and the library's own code, are kept apart for people.
+enum class FitStop {
+  Converged,         // every residual within tolerance
+  MaxEvaluations,    // the budget of distinct points spent
+  AllFailed,         // every forward run failed
+  Forced,            // NLopt's forced stop, none of ours
+  Stalled,           // the method ended on its own: step or change below its tolerance, no progress
+  Other,             // another end the library reported (an error, a result code)
+  NotIdentifiable,   // no run made
+  NoFreeParameters,  // one evaluation
+  StartOnly          // sensitivity_at_start(): the start point, no search
+};
+inline constexpr std::array<std::string_view, 9> kFitStopNames{
+    "converged", "max_evaluations",  "every forward run failed", "forced stop", "stalled",
+    "other",     "not identifiable", "no free parameters",       "start only"};
+std::string to_string(FitStop s);
+
+// A stop and its words (e.g. "direct-l: max_evaluations; bobyqa polish: xtol").
+struct Stop {
+  FitStop kind = FitStop::Other;
+  std::string text;
+  Stop() = default;
+  explicit Stop(FitStop k) : kind(k), text(to_string(k)) {}
+  Stop(FitStop k, std::string t) : kind(k), text(std::move(t)) {}
+};
+
 struct FitResult {
   bool converged = false;  // every residual within rel_tolerance at the best point
   bool identifiable = true;
   Method method = Method::Bobyqa;
-  std::string stop_reason;
+  FitStop stop = FitStop::Other;
+  std::string stop_reason;      // the stop in words, for the text
   std::string identifiability;  // identifiability_report(), plus the numerical rank after the fit
 
   std::vector<std::string> free_names;       // order of the unit box, Jacobian columns, sigma

@@ -48,7 +48,7 @@ struct Context {
   int all_fail_after = 0;    // stop when this many calls all failed
   int calls = 0, failed = 0;
   double worst_ok = 0;
-  std::string reason;  // set just before a forced stop
+  std::optional<Stop> reason;  // set just before a forced stop
 
   // Worse than every accepted point yet finite and of their order, so that model-based
   // methods (BOBYQA's quadratic) are not wrecked by a huge value. The floor is ten times the
@@ -61,14 +61,14 @@ bool evaluate(Context& c, const double* x, unsigned n, Evaluation& e) {
   try {
     e = c.objective->evaluate(std::vector<double>(x, x + n));
   } catch (const BudgetExhausted&) {
-    c.reason = "max_evaluations";
+    c.reason = Stop(FitStop::MaxEvaluations);
     throw nlopt::forced_stop();
   }
   ++c.calls;
   if (!e.ok) {
     ++c.failed;
     if (c.failed == c.calls && c.calls >= c.all_fail_after) {
-      c.reason = "every forward run failed";
+      c.reason = Stop(FitStop::AllFailed);
       throw nlopt::forced_stop();
     }
     return false;
@@ -76,7 +76,7 @@ bool evaluate(Context& c, const double* x, unsigned n, Evaluation& e) {
   c.worst_ok = std::max(c.worst_ok, e.cost);
   // The exact criterion (every |r_i| < tol); the stopval set below is only sufficient.
   if (within_tolerance(e, c.tol)) {
-    c.reason = "converged";
+    c.reason = Stop(FitStop::Converged);
     throw nlopt::forced_stop();
   }
   return true;
@@ -112,26 +112,26 @@ void cobyla_constraints(unsigned m, double* result, unsigned n, const double* x,
   }
 }
 
-std::string describe(nlopt::result r) {
+Stop describe(nlopt::result r) {
   switch (r) {
     case nlopt::STOPVAL_REACHED:
-      return "converged";
+      return Stop(FitStop::Converged);
     case nlopt::FTOL_REACHED:
-      return "ftol";
+      return {FitStop::Stalled, "ftol"};
     case nlopt::XTOL_REACHED:
-      return "xtol";
+      return {FitStop::Stalled, "xtol"};
     case nlopt::MAXEVAL_REACHED:
-      return "max_evaluations";
+      return Stop(FitStop::MaxEvaluations);
     case nlopt::MAXTIME_REACHED:
-      return "max_time";
+      return {FitStop::Other, "max_time"};
     default:
-      return "nlopt result " + std::to_string(static_cast<int>(r));
+      return {FitStop::Other, "nlopt result " + std::to_string(static_cast<int>(r))};
   }
 }
 
 // One NLopt run from x (updated in place) under the objective's current budget.
-std::string run_stage(nlopt::algorithm algorithm, bool local, Context& c, std::vector<double> x,
-                      const FitOptions& options) {
+Stop run_stage(nlopt::algorithm algorithm, bool local, Context& c, std::vector<double> x,
+               const FitOptions& options) {
   std::vector<double> step(x.size(), options.initial_step);
   const bool minimax = algorithm == nlopt::LN_COBYLA;
   if (minimax) {
@@ -144,7 +144,7 @@ std::string run_stage(nlopt::algorithm algorithm, bool local, Context& c, std::v
             *std::max_element(e.residuals.begin(), e.residuals.end(),
                               [](double a, double b) { return std::abs(a) < std::abs(b); }));
     } catch (const nlopt::forced_stop&) {
-      return c.reason;
+      return c.reason.value_or(Stop(FitStop::Forced));
     }
     x.push_back(t);
     step.push_back(std::max(0.5 * t, options.rel_tolerance));
@@ -177,27 +177,26 @@ std::string run_stage(nlopt::algorithm algorithm, bool local, Context& c, std::v
   try {
     return describe(opt.optimize(x, f));
   } catch (const nlopt::forced_stop&) {
-    return c.reason.empty() ? "forced stop" : c.reason;
+    return c.reason.value_or(Stop(FitStop::Forced));
   } catch (const BudgetExhausted&) {
-    return "max_evaluations";
+    return Stop(FitStop::MaxEvaluations);
   } catch (const std::exception& e) {
-    return std::string("nlopt: ") + e.what();
+    return {FitStop::Other, std::string("nlopt: ") + e.what()};
   }
 }
 
-// A stop that NLopt chose itself (step or change below its tolerance), not ours.
-bool natural_stop(const std::string& reason) {
-  return reason != "converged" && reason != "max_evaluations" &&
-         reason != "every forward run failed" && reason != "forced stop";
+// A stop that NLopt chose itself (step or change below its tolerance, another result), not ours.
+bool natural_stop(FitStop s) {
+  return s == FitStop::Stalled || s == FitStop::Other;
 }
 
 // A local method from x, restarted from the best point with a full initial step after a
 // natural stop: on a staircase response a model-based method's trust region shrinks onto a
 // plateau and it stops believing it converged. Restarts end when one brings no progress.
-std::string run_local(nlopt::algorithm algorithm, Context& c, std::vector<double> x,
-                      const FitOptions& options) {
-  std::string reason = run_stage(algorithm, true, c, std::move(x), options);
-  for (int i = 0; i < options.restarts && natural_stop(reason); ++i) {
+Stop run_local(nlopt::algorithm algorithm, Context& c, std::vector<double> x,
+               const FitOptions& options) {
+  Stop reason = run_stage(algorithm, true, c, std::move(x), options);
+  for (int i = 0; i < options.restarts && natural_stop(reason.kind); ++i) {
     const auto before = c.objective->best();
     if (!before || c.objective->remaining() == 0) break;
     reason = run_stage(algorithm, true, c, before->unit, options);
@@ -227,7 +226,7 @@ std::vector<std::vector<double>> latin_hypercube(int n, int k, unsigned seed) {
 // over the box (global_share of the budget in all) run as ONE batch, the population the
 // executor can spread over threads or MPI ranks; then BOBYQA (with its restarts) from the best
 // member, then from the next best, while the budget lasts and the tolerance is not met.
-std::string run_multistart(Context& c, const FitOptions& options) {
+Stop run_multistart(Context& c, const FitOptions& options) {
   Objective& objective = *c.objective;
   const int k = objective.space().dim();
   const int population =
@@ -239,7 +238,7 @@ std::string run_multistart(Context& c, const FitOptions& options) {
   try {
     members = objective.evaluate_batch(design, options.threads);
   } catch (const BudgetExhausted&) {
-    return "multistart: max_evaluations in the population";
+    return {FitStop::MaxEvaluations, "multistart: max_evaluations in the population"};
   }
   std::string reason = "multistart: population of " + std::to_string(population);
   // Starts by cost, the failed members last (never a start); ties keep the design order.
@@ -248,22 +247,24 @@ std::string run_multistart(Context& c, const FitOptions& options) {
     if (members[i].ok) order.push_back(i);
   std::stable_sort(order.begin(), order.end(),
                    [&](std::size_t a, std::size_t b) { return members[a].cost < members[b].cost; });
-  if (order.empty()) return reason + ": every forward run failed";
+  if (order.empty()) return {FitStop::AllFailed, reason + ": every forward run failed"};
+  FitStop last = FitStop::Stalled;
   for (std::size_t n = 0; n < order.size(); ++n) {
     const auto best = objective.best();
-    if (best && within_tolerance(*best, c.tol)) return reason + "; converged";
-    if (objective.remaining() == 0) return reason + "; max_evaluations";
-    const std::string local = run_local(nlopt::LN_BOBYQA, c, members[order[n]].unit, options);
-    reason += "; bobyqa from member " + std::to_string(order[n]) + ": " + local;
-    if (local == "converged" || local == "max_evaluations" || local == "every forward run failed")
-      return reason;
+    if (best && within_tolerance(*best, c.tol)) return {FitStop::Converged, reason + "; converged"};
+    if (objective.remaining() == 0) return {FitStop::MaxEvaluations, reason + "; max_evaluations"};
+    const Stop local = run_local(nlopt::LN_BOBYQA, c, members[order[n]].unit, options);
+    reason += "; bobyqa from member " + std::to_string(order[n]) + ": " + local.text;
+    last = local.kind;
+    if (last == FitStop::Converged || last == FitStop::MaxEvaluations || last == FitStop::AllFailed)
+      return {last, reason};
   }
-  return reason;
+  return {last, reason};
 }
 
 }  // namespace
 
-std::string run_nlopt(Objective& objective, const FitOptions& options) {
+Stop run_nlopt(Objective& objective, const FitOptions& options) {
   const int k = objective.space().dim();
   Context c;
   c.objective = &objective;
@@ -288,15 +289,19 @@ std::string run_nlopt(Objective& objective, const FitOptions& options) {
   nlopt::srand(options.seed);
   const int base = objective.visited();
   objective.set_budget(base + std::min(options.max_evaluations, search));
-  const std::string first =
-      run_stage(algorithm->id, false, c, objective.space().initial_unit(), options);
+  const Stop first = run_stage(algorithm->id, false, c, objective.space().initial_unit(), options);
   objective.set_budget(base + options.max_evaluations);
   const auto best = objective.best();
-  if (first == "converged" || first == "every forward run failed" || !best ||
+  const std::string name = to_string(options.method) + ": ";
+  if (first.kind == FitStop::Converged || first.kind == FitStop::AllFailed || !best ||
       objective.remaining() == 0)
-    return to_string(options.method) + ": " + first;
-  const std::string polish = run_local(nlopt::LN_BOBYQA, c, best->unit, options);
-  return to_string(options.method) + ": " + first + "; bobyqa polish: " + polish;
+    return {first.kind, name + first.text};
+  const Stop polish = run_local(nlopt::LN_BOBYQA, c, best->unit, options);
+  // A global method has no convergence test of its own: it ends on its share of the budget, and
+  // the fit was then bounded by the budget whatever the polish did, unless the polish converged.
+  const bool budget = first.kind == FitStop::MaxEvaluations && polish.kind != FitStop::Converged;
+  return {budget ? FitStop::MaxEvaluations : polish.kind,
+          name + first.text + "; bobyqa polish: " + polish.text};
 }
 
 }  // namespace cal

@@ -18,8 +18,8 @@
 namespace cal {
 
 // Runs the method from the space's initial point (global methods: over the whole box) and
-// returns why it stopped ("converged", "max_evaluations", "xtol", "every forward run failed",
-// "nlopt: <error>"; global methods name both stages). The best point is the objective's.
-std::string run_nlopt(Objective& objective, const FitOptions& options);
+// returns why it stopped (its words: "converged", "max_evaluations", "xtol", "every forward run
+// failed", "nlopt: <error>"; global methods name both stages). The best point is the objective's.
+Stop run_nlopt(Objective& objective, const FitOptions& options);
 
 }  // namespace cal

@@ -267,7 +267,7 @@ FitOptions search_options(const CalibrationConfig& c) {
 struct Points {
   std::vector<Evaluation> seen, visited;
   std::optional<Evaluation> best;
-  std::string search_reason;  // the optimiser's stop reason ("" = it did not run)
+  Stop search;  // the optimiser's stop (no text: it did not run)
 };
 
 // Search phase: the optimiser from the start point, sharing the cache.
@@ -279,7 +279,7 @@ void search_phase(Session& s, const Start& st, int visited_so_far, const FitOpti
   FitOptions o = fo;
   o.max_evaluations = std::max(1, s.c.max_evaluations - visited_so_far);
   const FitResult r = fit(b, o);
-  pts.search_reason = r.stop_reason;
+  pts.search = Stop(r.stop, r.stop_reason);
   out.search_evaluations = b.runs();
   for (const Evaluation& e : b.history()) {
     pts.seen.push_back(e);
@@ -403,10 +403,9 @@ void verdict(const Session& s, const Start& st, const Points& pts, CalibrationOu
                      : "not converged (" + to_string(sres.stop_reason) + ") within " +
                            std::to_string(c.max_evaluations) + " evaluations";
   } else {
-    out.status = pts.search_reason.find("max_evaluations") != std::string::npos
-                     ? Verdict::MaxEvaluations
-                     : Verdict::NotConverged;
-    out.reason = "not converged: " + pts.search_reason;
+    out.status = pts.search.kind == FitStop::MaxEvaluations ? Verdict::MaxEvaluations
+                                                            : Verdict::NotConverged;
+    out.reason = "not converged: " + pts.search.text;
     bound_verdict(s, *best, out);
   }
 }
