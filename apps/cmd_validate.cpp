@@ -83,7 +83,7 @@ cal::ValidationReport run_cases(const ValidateArgs& a, const cal::CalibrationCon
                                 const cal::Targets& targets, bool fresh) {
   const cal::ValidationOptions vo = cal::validation_options(c);
   std::vector<cal::ValidationCase> cases;
-  if (!fresh) cases.push_back({"as fitted (fresh run)", "fit", {}, {}, {}});
+  if (!fresh) cases.push_back({"as fitted (fresh run)", cal::CaseGroup::Fit, {}, {}, {}});
   for (const auto& k : cal::validation_cases(vo, forward, p)) cases.push_back(k);
   if (!a.quiet)
     std::fprintf(stderr, "validate: sigma_n %.5g MPa, alpha %.4g, mu_b %.4g: %zu forward pairs\n",

@@ -21,9 +21,13 @@ std::string pct(double v) {
 
 }  // namespace
 
-ValidationCase validation_case(std::string label, std::string group, const SceneEdit& compression,
+std::string to_string(CaseGroup g) {
+  return std::string(kCaseGroupNames.at(static_cast<std::size_t>(g)));
+}
+
+ValidationCase validation_case(std::string label, CaseGroup group, const SceneEdit& compression,
                                const SceneEdit& bending) {
-  return {std::move(label), std::move(group),
+  return {std::move(label), group,
           merged(set_strings(compression, SceneKind::Compression),
                  set_strings(bending, SceneKind::Bending)),
           compression, bending};
@@ -40,7 +44,7 @@ std::vector<ValidationCase> validation_cases(const ValidationOptions& o, const D
     if (x == c.run.dt_fraction && x == b.run.dt_fraction) continue;
     SceneEdit e;
     e.dt_fraction = x;
-    out.push_back(validation_case("dt_fraction " + formatted(x), "dt_fraction", e, e));
+    out.push_back(validation_case("dt_fraction " + formatted(x), CaseGroup::DtFraction, e, e));
   }
   // Speeds in m/s as in the file; the approach speed never below the loading speed.
   for (double x : o.speed_factors) {
@@ -49,7 +53,7 @@ std::vector<ValidationCase> validation_cases(const ValidationOptions& o, const D
     ec.approach_speed = std::max(*ec.loading_speed, cs.approach_speed);
     eb.loading_speed = bs.loading_speed * x;
     eb.approach_speed = std::max(*eb.loading_speed, bs.approach_speed);
-    out.push_back(validation_case("speed x" + formatted(x), "speed", ec, eb));
+    out.push_back(validation_case("speed x" + formatted(x), CaseGroup::Speed, ec, eb));
   }
   // Diameters in mm (the file's unit): 20 mm x 0.8 = 16 mm.
   for (double x : o.diameter_factors) {
@@ -58,14 +62,15 @@ std::vector<ValidationCase> validation_cases(const ValidationOptions& o, const D
     eb.diameter_mm = bs.diameter * 1e3 * x;
     out.push_back(validation_case("diameter x" + formatted(x) + " (" + formatted(*ec.diameter_mm) +
                                       ", " + formatted(*eb.diameter_mm) + " mm)",
-                                  "diameter", ec, eb));
+                                  CaseGroup::Diameter, ec, eb));
   }
   for (int s = 1; s <= o.seeds; ++s) {
     SceneEdit e;
     e.position_jitter = o.position_jitter;
     e.seed = static_cast<std::uint64_t>(s);
-    out.push_back(validation_case(
-        "seed " + std::to_string(s) + " jitter " + formatted(o.position_jitter), "seed", e, e));
+    out.push_back(
+        validation_case("seed " + std::to_string(s) + " jitter " + formatted(o.position_jitter),
+                        CaseGroup::Seed, e, e));
   }
   return out;
 }
@@ -87,8 +92,11 @@ void fill_errors(ValidationRow& row, const Targets& t) {
 
 ValidationRow baseline_row(const Strengths& s, const Targets& targets) {
   ValidationRow row;
-  row.c = {
-      "fit (as calibrated)", "fit", {}, {}, {}};  // a replica mean when the calibration used them
+  row.c = {"fit (as calibrated)",
+           CaseGroup::Fit,
+           {},
+           {},
+           {}};  // a replica mean when the calibration used them
   row.compression.status = std::isfinite(s.sigma_c_MPa) ? dem::Status::Ok : dem::Status::Refused;
   row.compression.peak_stress_MPa = s.sigma_c_MPa;
   row.bending.status = std::isfinite(s.sigma_f_MPa) ? dem::Status::Ok : dem::Status::Refused;
@@ -140,14 +148,15 @@ ValidationReport run_validation(const DemForward& base, const Point& p, const Ta
     s.max_abs_c = worst(ec), s.max_abs_f = worst(ef);
     r.groups.push_back(s);
   };
-  std::vector<std::string> order;
+  std::vector<CaseGroup> order;
   for (const ValidationRow& row : r.rows)
     if (std::find(order.begin(), order.end(), row.c.group) == order.end())
       order.push_back(row.c.group);
-  for (const std::string& g : order)
-    summarise(g, [&](const ValidationRow& row) { return row.c.group == g; });
+  for (const CaseGroup g : order)
+    summarise(to_string(g), [&](const ValidationRow& row) { return row.c.group == g; });
   auto scatter_type = [](const ValidationRow& row) {
-    return row.c.group == "fit" || row.c.group == "dt_fraction" || row.c.group == "seed";
+    const CaseGroup g = row.c.group;
+    return g == CaseGroup::Fit || g == CaseGroup::DtFraction || g == CaseGroup::Seed;
   };
   int n_scatter = 0;
   for (const ValidationRow& row : r.rows) n_scatter += scatter_type(row);
@@ -162,7 +171,7 @@ io::Json validation_json(const ValidationReport& r) {
     const ValidationRow& row = r.rows[i];
     io::Json j;
     j.add("label", row.c.label)
-        .add("group", row.c.group)
+        .add("group", to_string(row.c.group))
         .add("overrides", row.c.overrides)
         .add("ok", row.ok)
         .add("sigma_c_MPa", row.compression.peak_stress_MPa)

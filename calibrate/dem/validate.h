@@ -5,9 +5,11 @@
 // perturbed runs: the error a user can expect from the fit, not the optimiser's best point.
 #pragma once
 
+#include <array>
 #include <functional>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "calibrate/dem/dem_forward.h"
@@ -17,16 +19,23 @@
 
 namespace cal {
 
+// What a case varies: nothing (the fit's own runs) or one setting. Rows of a group are
+// summarised together; the name is the JSON's and the table's.
+enum class CaseGroup { Fit, DtFraction, Speed, Diameter, Seed };
+inline constexpr std::array<std::string_view, 5> kCaseGroupNames{"fit", "dt_fraction", "speed",
+                                                                 "diameter", "seed"};
+std::string to_string(CaseGroup g);
+
 // One variant: a label, the typed edit of each scene's run after the point, and the same edits
 // as `icedem run --set` strings (for the report; both scenes' in one list).
 struct ValidationCase {
   std::string label;  // e.g. "dt_fraction 0.7"
-  std::string group;  // dt_fraction | speed | diameter | seed: rows of a group are summarised
+  CaseGroup group = CaseGroup::Fit;
   std::vector<std::string> overrides;
   SceneEdit compression, bending;
 };
 // A case from its label, group and the edits of both scenes (overrides printed from them).
-ValidationCase validation_case(std::string label, std::string group, const SceneEdit& compression,
+ValidationCase validation_case(std::string label, CaseGroup group, const SceneEdit& compression,
                                const SceneEdit& bending);
 
 struct ValidationOptions {
@@ -53,8 +62,8 @@ struct ValidationRow {
 };
 
 struct GroupSummary {
-  std::string group;
-  int n = 0;                                               // ok rows
+  std::string group;  // a CaseGroup's name, or "scatter" (the scatter-type rows together)
+  int n = 0;          // ok rows
   double mean_c = kNaN, mean_f = kNaN, mean_ratio = kNaN;  // mean relative error
   double sd_c = kNaN, sd_f = kNaN;  // sample standard deviation of the errors
   double max_abs_c = kNaN, max_abs_f = kNaN;

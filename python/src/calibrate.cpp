@@ -161,7 +161,7 @@ py::dict validation(const cal::ValidationReport& rep) {
   for (const cal::ValidationRow& r : rep.rows) {
     py::dict d;
     d["label"] = r.c.label;
-    d["group"] = r.c.group;
+    d["group"] = cal::to_string(r.c.group);
     d["overrides"] = r.c.overrides;
     d["compression"] = scene_run(r.compression);
     d["bending"] = scene_run(r.bending);
@@ -535,7 +535,7 @@ py::dict validate(const py::object& fitted, const py::dict& settings, bool fresh
   const cal::DemForward dem = dem_forward(loaded, "validate: ");
   const cal::Point p = c.fitted_point();
   std::vector<cal::ValidationCase> cases;
-  if (fresh_fit) cases.push_back({"as fitted (fresh run)", "fit", {}, {}, {}});
+  if (fresh_fit) cases.push_back({"as fitted (fresh run)", cal::CaseGroup::Fit, {}, {}, {}});
   for (const auto& k : cal::validation_cases(cal::validation_options(c), dem, p))
     cases.push_back(k);
   std::atomic<bool> stop{false};
