@@ -552,7 +552,7 @@ TEST(ScalingStep, ACollapsedBracketAcrossTheTargetIsReportedNotCrossedForever) {
   EXPECT_LT(r.runs, 20) << "the budget was spent crossing the step";
   ASSERT_TRUE(r.step.has_value());
   EXPECT_EQ(r.step->parameter, cal::Param::MuB);
-  EXPECT_EQ(r.step->quantity, "ratio");
+  EXPECT_EQ(r.step->quantity, cal::ShapeQuantity::Ratio);
   EXPECT_NEAR(r.step->target, 2.26, 1e-12);
   EXPECT_LT(r.step->below_value, 2.26);
   EXPECT_GT(r.step->above_value, 2.26);

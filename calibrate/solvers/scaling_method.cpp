@@ -179,17 +179,17 @@ ShapeStep make_step(const Setup& s, const Iterate& a, const Iterate& b) {
   st.below_value = shape_value(s, lo.e.strengths), st.above_value = shape_value(s, hi.e.strengths);
   st.below_sigma_n = lo.e.point.sigma_n_MPa, st.above_sigma_n = hi.e.point.sigma_n_MPa;
   if (s.eqs.size() == 2) {
-    st.quantity = "ratio", st.target = s.tc / s.tf;
+    st.quantity = ShapeQuantity::Ratio, st.target = s.tc / s.tf;
   } else {
     switch (s.eqs.front()) {
       case Eq::C:
-        st.quantity = "sigma_c", st.target = s.tc;
+        st.quantity = ShapeQuantity::SigmaC, st.target = s.tc;
         break;
       case Eq::F:
-        st.quantity = "sigma_f", st.target = s.tf;
+        st.quantity = ShapeQuantity::SigmaF, st.target = s.tf;
         break;
       case Eq::Ratio:
-        st.quantity = "ratio", st.target = s.tr;
+        st.quantity = ShapeQuantity::Ratio, st.target = s.tr;
         break;
     }
   }
@@ -204,8 +204,9 @@ std::string step_reason(const ParameterSpace& space, const Setup& s, const Targe
     if (p.fixed && (p.param == Param::Alpha || p.param == Param::MuB))
       fixed = " with " + to_string(p.param) + " = " + formatted(p.value);
   const std::string t_name = to_string(s.t);
-  const std::string q = st.quantity == "ratio" ? "the ratio sigma_c / sigma_f" : st.quantity;
-  const std::string unit = st.quantity == "ratio" ? "" : " MPa";
+  const bool ratio = st.quantity == ShapeQuantity::Ratio;
+  const std::string q = ratio ? "the ratio sigma_c / sigma_f" : to_string(st.quantity);
+  const std::string unit = ratio ? "" : " MPa";
   std::string r =
       "not reached: " + q + " jumps across its target " + formatted(st.target) + unit +
       " between " + t_name + " = " + formatted(st.below_t, "%.6g") + " (" +
@@ -239,6 +240,10 @@ std::string step_reason(const ParameterSpace& space, const Setup& s, const Targe
 }
 
 }  // namespace
+
+std::string to_string(ShapeQuantity q) {
+  return std::string(kShapeQuantityNames.at(static_cast<std::size_t>(q)));
+}
 
 std::optional<StrengthPair> strength_pair(const Targets& t) {
   if (t.sigma_c_MPa && t.sigma_f_MPa) return StrengthPair{*t.sigma_c_MPa, *t.sigma_f_MPa};

@@ -23,9 +23,11 @@
 // This model's own relations differ (docs/calibration.md); the iteration corrects the guess.
 #pragma once
 
+#include <array>
 #include <functional>
 #include <optional>
 #include <string>
+#include <string_view>
 
 #include "calibrate/problem/choices.h"
 #include "calibrate/problem/method_defaults.h"
@@ -66,6 +68,12 @@ struct ScalingOptions {
   double bracket_min_width = 1e-3;
 };
 
+// The quantity the shape parameter t moves: the ratio sigma_c / sigma_f with both strengths as
+// targets, else the one target. The name is the JSON's.
+enum class ShapeQuantity { Ratio, SigmaC, SigmaF };
+inline constexpr std::array<std::string_view, 3> kShapeQuantityNames{"ratio", "sigma_c", "sigma_f"};
+std::string to_string(ShapeQuantity q);
+
 // A jump of the shape residual across its target (a cascade step), as the iteration saw it:
 // the two closest points on either side.
 struct ShapeStep {
@@ -75,7 +83,7 @@ struct ShapeStep {
                                                       // sigma_c / sigma_f, or the one strength)
   double below_sigma_n = kNaN, above_sigma_n = kNaN;  // [MPa]
   double target = kNaN;                               // the shape quantity's target
-  std::string quantity;                               // "ratio" | "sigma_c" | "sigma_f"
+  ShapeQuantity quantity = ShapeQuantity::Ratio;
 };
 
 struct ScalingResult {

@@ -101,7 +101,7 @@ void add_fit_json(io::Json& j, const CalibrationOutcome& r, const Targets& targe
     // The cascade step that straddles the target (status discontinuous).
     io::Json st;
     st.add("parameter", to_string(r.step->parameter))
-        .add("quantity", r.step->quantity)
+        .add("quantity", to_string(r.step->quantity))
         .add("target", r.step->target)
         .add("below", io::Json()
                           .add(to_string(r.step->parameter), r.step->below_t)

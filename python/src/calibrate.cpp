@@ -229,7 +229,7 @@ py::dict outcome_dict(const cal::CalibrationConfig& c, const cal::Targets& targe
     below["sigma_n_MPa"] = s.below_sigma_n;
     above[py::str(cal::to_string(s.parameter))] = s.above_t, above["value"] = s.above_value;
     above["sigma_n_MPa"] = s.above_sigma_n;
-    st["parameter"] = cal::to_string(s.parameter), st["quantity"] = s.quantity,
+    st["parameter"] = cal::to_string(s.parameter), st["quantity"] = cal::to_string(s.quantity),
     st["target"] = s.target;
     st["below"] = below, st["above"] = above;
     j["step"] = st;
