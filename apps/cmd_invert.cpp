@@ -89,9 +89,9 @@ void load_problem(const InvertArgs& a, Problem& p) {
                "invert: --constraint " + a.constraint + ": the value is not a number");
   }
   // The tabulated parameter is the one the constraint leaves free.
-  o.shape = c.fix == cal::Fix::Alpha ? "mu_b" : "alpha";
+  o.shape = c.fix == cal::Fix::Alpha ? cal::Param::MuB : cal::Param::Alpha;
   o.fixed_value = c.fix_value;
-  const cal::ParamEntry& range = o.shape == "mu_b" ? c.mu_b : c.alpha;
+  const cal::ParamEntry& range = o.shape == cal::Param::MuB ? c.mu_b : c.alpha;
   o.lower = range.lower;
   o.upper = range.upper;
   if (!a.range.empty()) {

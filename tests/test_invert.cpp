@@ -129,7 +129,7 @@ TEST(Invert, MuBFixedTabulatesAlpha) {
   const cal::Strengths s = analytic(truth);
   const cal::Forward f = [](const cal::Point& p, bool, bool) { return analytic(p); };
   cal::InvertOptions o;
-  o.shape = "alpha";
+  o.shape = cal::Param::Alpha;
   o.fixed_value = 0.2;
   o.lower = 0.2, o.upper = 5;
   o.table_points = 9;

@@ -167,16 +167,16 @@ std::vector<MeasuredPair> read_pairs_csv(const std::string& path) {
 }
 
 void InvertOptions::validate() const {
-  if (shape != "mu_b" && shape != "alpha")
-    throw std::invalid_argument("shape = '" + shape + "' must be mu_b or alpha");
-  if (shape == "mu_b" && !(fixed_value > 0))
+  if (shape != Param::MuB && shape != Param::Alpha)
+    throw std::invalid_argument("shape = '" + to_string(shape) + "' must be mu_b or alpha");
+  if (shape == Param::MuB && !(fixed_value > 0))
     throw std::invalid_argument("alpha = " + fmt(fixed_value) + " must be > 0");
-  if (shape == "alpha" && !(fixed_value >= 0))
+  if (shape == Param::Alpha && !(fixed_value >= 0))
     throw std::invalid_argument("mu_b = " + fmt(fixed_value) + " must be >= 0");
-  if (!(upper > lower) || !(lower >= 0) || (shape == "alpha" && !(lower > 0)))
+  if (!(upper > lower) || !(lower >= 0) || (shape == Param::Alpha && !(lower > 0)))
     throw std::invalid_argument("table range [" + fmt(lower) + ", " + fmt(upper) +
                                 "] must be ordered, " +
-                                (shape == "alpha" ? "alpha > 0" : "mu_b >= 0"));
+                                (shape == Param::Alpha ? "alpha > 0" : "mu_b >= 0"));
   if (table_points < 2 || table_points > 100)
     throw std::invalid_argument("table_points = " + std::to_string(table_points) +
                                 " must be in [2, 100]");
@@ -198,7 +198,7 @@ namespace {
 // The inversion's points and forward runs: t is the tabulated parameter, the other one fixed.
 struct Inversion {
   Inversion(const InvertOptions& o, BatchExecutor exec, InvertReport& rep)
-      : o(o), exec(std::move(exec)), rep(rep), mu_shape(o.shape == "mu_b") {}
+      : o(o), exec(std::move(exec)), rep(rep), mu_shape(o.shape == Param::MuB) {}
   const InvertOptions& o;
   BatchExecutor exec;
   InvertReport& rep;
@@ -244,8 +244,8 @@ double reference_sigma_n(Inversion& v, const std::vector<MeasuredPair>& pairs,
     else
       sn_ref = sn_probe;
     if (log)
-      log("invert: probe at sigma_n " + fmt(sn_probe, "%.4g") + " MPa, " + o.shape + " " +
-          fmt(t_mid, "%.4g") + ": sigma_f / sigma_n = " +
+      log("invert: probe at sigma_n " + fmt(sn_probe, "%.4g") + " MPa, " + to_string(o.shape) +
+          " " + fmt(t_mid, "%.4g") + ": sigma_f / sigma_n = " +
           (s.ok ? fmt(s.sigma_f_MPa / sn_probe, "%.4g") : "failed (" + s.message + ")") +
           "; reference sigma_n " + fmt(sn_ref, "%.4g") + " MPa");
   }
@@ -265,7 +265,7 @@ void build_table(Inversion& v, const std::vector<double>& grid, double sn_ref,
     const double t = grid[i];
     const Strengths& s = table_runs[i];
     if (log)
-      log("invert: table " + o.shape + " " + fmt(t, "%.4g") + ": " +
+      log("invert: table " + to_string(o.shape) + " " + fmt(t, "%.4g") + ": " +
           (s.ok ? "sigma_c " + fmt(s.sigma_c_MPa, "%.4g") + ", sigma_f " +
                       fmt(s.sigma_f_MPa, "%.4g") + " MPa, ratio " +
                       fmt(s.sigma_c_MPa / s.sigma_f_MPa, "%.4g")
@@ -299,9 +299,9 @@ std::string failed_note(const InvertOptions& o, const std::vector<double>& grid,
   if (failed.empty()) return "";
   std::string l;
   for (size_t i = 0; i < failed.size(); ++i) l += (i ? ", " : "") + failed[i];
-  return " (the table's run" + std::string(failed.size() > 1 ? "s" : "") + " at " + o.shape +
-         " = " + l + " failed; requested range [" + fmt(o.lower, "%.4g") + ", " +
-         fmt(o.upper, "%.4g") + "])";
+  return " (the table's run" + std::string(failed.size() > 1 ? "s" : "") + " at " +
+         to_string(o.shape) + " = " + l + " failed; requested range [" + fmt(o.lower, "%.4g") +
+         ", " + fmt(o.upper, "%.4g") + "])";
 }
 
 // A pair from the table alone: t from the ratio (or the nearest reachable t), then sigma_n; the
@@ -333,9 +333,9 @@ InvertRow row_from_table(const Inversion& v, const MeasuredPair& pr, const std::
     // The range the table really covers: runs that failed (at mu_b = 1 the compression test
     // has no peak) are not in it, so name their t rather than the requested range.
     row.reason = "ratio " + fmt(R, "%.4g") + " outside the reachable range [" + fmt(r_lo, "%.4g") +
-                 ", " + fmt(r_hi, "%.4g") + "] for " + o.shape + " in [" +
+                 ", " + fmt(r_hi, "%.4g") + "] for " + to_string(o.shape) + " in [" +
                  fmt(tab.t.front(), "%.4g") + ", " + fmt(tab.t.back(), "%.4g") + "]" + note +
-                 "; nearest reachable point at " + o.shape + " = " + fmt(t, "%.4g");
+                 "; nearest reachable point at " + to_string(o.shape) + " = " + fmt(t, "%.4g");
   }
   // sigma_n balancing both strengths' errors (exact for both when the ratio matches).
   const double cs = interp(tab.t, tab.c_over_sn, t), fs = interp(tab.t, tab.f_over_sn, t);
@@ -407,12 +407,12 @@ void run_checks(Inversion& v, const std::vector<MeasuredPair>& pairs, std::vecto
 }
 
 void log_checks(const InvertReport& rep, const InvertOptions& o, const InvertLog& log) {
-  const bool mu_shape = o.shape == "mu_b";
+  const bool mu_shape = o.shape == Param::MuB;
   for (const InvertRow& row : rep.rows) {
     if (!row.checked) continue;
     const double R = row.pair.sigma_c_MPa / row.pair.sigma_f_MPa;
     log("invert: " + row.pair.id + " (ratio " + fmt(R, "%.4g") + "): sigma_n " +
-        fmt(row.point.sigma_n_MPa, "%.4g") + " MPa, " + o.shape + " " +
+        fmt(row.point.sigma_n_MPa, "%.4g") + " MPa, " + to_string(o.shape) + " " +
         fmt(mu_shape ? row.point.mu_b : row.point.alpha(), "%.4g") +
         (row.achieved.ok
              ? ", checked: sigma_c " + fmt(100 * row.err_c, "%+.2f") + " %, sigma_f " +
@@ -503,7 +503,7 @@ std::vector<io::Json> rows_json(const InvertReport& rep, const std::vector<io::J
 
 // The parameter the constraint fixes: the one not tabulated.
 std::string fixed_name(const InvertOptions& o) {
-  return o.shape == "mu_b" ? "alpha" : "mu_b";
+  return to_string(o.shape == Param::MuB ? Param::Alpha : Param::MuB);
 }
 
 }  // namespace
@@ -519,7 +519,7 @@ io::Json invert_json(const InvertReport& rep, const InvertOptions& o, const std:
                      const std::vector<io::Json>& row_posteriors) {
   io::Json j;
   io::Json table;
-  table.add("parameter", o.shape)
+  table.add("parameter", to_string(o.shape))
       .add("fixed", fixed_name(o))
       .add("fixed_value", o.fixed_value)
       .add("sigma_n_ref_MPa", rep.table.sigma_n_ref)
@@ -550,12 +550,11 @@ std::string invert_report(const InvertReport& rep, const InvertOptions& o, const
           n.within_tolerance, n.checked, shown(100 * o.rel_tolerance, "%.3g").c_str(),
           rep.evaluations, rep.wall_s);
   appendf(s, "  %-10s %8s %8s %7s %8s %10s %8s %9s %9s\n", "id", "sigma_c", "sigma_f", "ratio",
-          "feasible", "sigma_n", o.shape.c_str(), "err_c %", "err_f %");
+          "feasible", "sigma_n", to_string(o.shape).c_str(), "err_c %", "err_f %");
   for (const auto& r : rep.rows)
     appendf(s, "  %-10s %8.4g %8.4g %7.4g %8s %10.4g %8.4g %9s %9s\n", r.pair.id.c_str(),
             r.pair.sigma_c_MPa, r.pair.sigma_f_MPa, r.pair.sigma_c_MPa / r.pair.sigma_f_MPa,
-            r.feasible ? "yes" : "no", r.point.sigma_n_MPa,
-            o.shape == "mu_b" ? r.point.mu_b : r.point.alpha(),
+            r.feasible ? "yes" : "no", r.point.sigma_n_MPa, value_of(r.point, o.shape),
             r.checked ? shown(100 * r.err_c, "%+.2f").c_str() : "-",
             r.checked ? shown(100 * r.err_f, "%+.2f").c_str() : "-");
   if (!out.empty()) appendf(s, "  fitted           %s\n", out.c_str());

@@ -37,7 +37,7 @@ std::vector<MeasuredPair> read_pairs_csv(const std::string& path);
 std::span<const io::Field<MeasuredPair>> pair_columns();
 
 struct InvertOptions {
-  std::string shape = "mu_b";       // tabulated: "mu_b" (alpha fixed) | "alpha" (mu_b fixed)
+  Param shape = Param::MuB;         // tabulated: MuB (alpha fixed) | Alpha (mu_b fixed)
   double fixed_value = 1.0;         // the other parameter's value
   double lower = 0.0, upper = 1.0;  // range of the table in t (alpha: > 0, log spaced)
   int table_points = 6;             // forward pairs in the table

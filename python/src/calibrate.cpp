@@ -427,9 +427,9 @@ py::dict invert(const py::object& pairs, const py::object& config, const py::dic
   const std::vector<cal::MeasuredPair> measured = pairs_of(pairs);
   // The options as `icedem invert` maps its flags (apps/cmd_invert.cpp).
   cal::InvertOptions o;
-  o.shape = c.fix == cal::Fix::Alpha ? "mu_b" : "alpha";
+  o.shape = c.fix == cal::Fix::Alpha ? cal::Param::MuB : cal::Param::Alpha;
   o.fixed_value = c.fix_value;
-  const cal::ParamEntry& range = o.shape == "mu_b" ? c.mu_b : c.alpha;
+  const cal::ParamEntry& range = o.shape == cal::Param::MuB ? c.mu_b : c.alpha;
   o.lower = range.lower, o.upper = range.upper;
   o.sigma_n_lower = c.sigma_n.lower, o.sigma_n_upper = c.sigma_n.upper;
   if (options.contains("range")) {
@@ -465,7 +465,7 @@ py::dict invert(const py::object& pairs, const py::object& config, const py::dic
       run_stoppable([&] { return cal::invert(f, measured, o, line, executor); }, state);
 
   py::dict table;
-  table["parameter"] = o.shape;
+  table["parameter"] = cal::to_string(o.shape);
   table["fixed"] = cal::to_string(c.fix);
   table["fixed_value"] = o.fixed_value;
   table["sigma_n_ref_MPa"] = rep.table.sigma_n_ref;
