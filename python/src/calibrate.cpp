@@ -300,17 +300,9 @@ std::vector<cal::MeasuredPair> pairs_of(const py::handle& pairs) {
   return out;
 }
 
-py::dict invert(const py::object& pairs, const py::object& config, const py::dict& settings,
-                const py::dict& options, const py::object& forward, bool batch,
-                const py::object& log) {
-  const Loaded loaded = load_calibration(config, settings, "invert: ");
-  const cal::CalibrationConfig& c = loaded.c;
-  if (c.fix == cal::Fix::None)
-    throw Failure(kBadInput,
-                  "invert: a pair (sigma_c, sigma_f) fixes two unknowns: give --constraint "
-                  "alpha=V or mu_b=V");
-  const std::vector<cal::MeasuredPair> measured = pairs_of(pairs);
-  // The options as `icedem invert` maps its flags (apps/cmd_invert.cpp).
+// The options as `icedem invert` maps its flags (apps/cmd_invert.cpp): the tabulated parameter
+// and its range from the constraint and the file, then the call's options on top.
+cal::InvertOptions invert_options(const cal::CalibrationConfig& c, const py::dict& options) {
   cal::InvertOptions o;
   o.shape = c.fix == cal::Fix::Alpha ? cal::Param::MuB : cal::Param::Alpha;
   o.fixed_value = c.fix_value;
@@ -334,21 +326,12 @@ py::dict invert(const py::object& pairs, const py::object& config, const py::dic
   } catch (const std::invalid_argument& e) {
     throw Failure(kBadInput, "invert: " + std::string(e.what()));
   }
-  const bool custom = !forward.is_none();
-  const cal::DemForward dem = dem_forward(loaded, "invert: ");
-  StopState state;
-  const cal::Forward f = custom ? python_forward(forward, state) : dem.forward();
-  const cal::BatchExecutor executor =
-      custom && batch ? python_batch_executor(forward, state) : stoppable_executor(f, state);
-  cal::InvertLog line;
-  if (!log.is_none())
-    line = [&log](const std::string& s) {
-      py::gil_scoped_acquire gil;
-      log(s);
-    };
-  const cal::InvertReport rep =
-      run_stoppable([&] { return cal::invert(f, measured, o, line, executor); }, state);
+  return o;
+}
 
+// The inversion as Python gets it: the table, a row per pair, the counts and the CSV.
+py::dict invert_dict(const cal::CalibrationConfig& c, const cal::InvertOptions& o,
+                     const cal::InvertReport& rep) {
   py::dict table;
   table["parameter"] = cal::to_string(o.shape);
   table["fixed"] = cal::to_string(c.fix);
@@ -390,6 +373,34 @@ py::dict invert(const py::object& pairs, const py::object& config, const py::dic
   d["rows"] = rows;
   d["csv"] = cal::fitted_csv(rep);
   return d;
+}
+
+py::dict invert(const py::object& pairs, const py::object& config, const py::dict& settings,
+                const py::dict& options, const py::object& forward, bool batch,
+                const py::object& log) {
+  const Loaded loaded = load_calibration(config, settings, "invert: ");
+  const cal::CalibrationConfig& c = loaded.c;
+  if (c.fix == cal::Fix::None)
+    throw Failure(kBadInput,
+                  "invert: a pair (sigma_c, sigma_f) fixes two unknowns: give --constraint "
+                  "alpha=V or mu_b=V");
+  const std::vector<cal::MeasuredPair> measured = pairs_of(pairs);
+  const cal::InvertOptions o = invert_options(c, options);
+  const bool custom = !forward.is_none();
+  const cal::DemForward dem = dem_forward(loaded, "invert: ");
+  StopState state;
+  const cal::Forward f = custom ? python_forward(forward, state) : dem.forward();
+  const cal::BatchExecutor executor =
+      custom && batch ? python_batch_executor(forward, state) : stoppable_executor(f, state);
+  cal::InvertLog line;
+  if (!log.is_none())
+    line = [&log](const std::string& s) {
+      py::gil_scoped_acquire gil;
+      log(s);
+    };
+  const cal::InvertReport rep =
+      run_stoppable([&] { return cal::invert(f, measured, o, line, executor); }, state);
+  return invert_dict(c, o, rep);
 }
 
 // ---- validate --------------------------------------------------------------------------------
