@@ -86,13 +86,10 @@ void run_command(RunArgs a) {
     }
   }
 
-  double mean = 0, sd = 0;
   std::vector<double> values;
   for (const dem::Result& x : runs) values.push_back(x.peak_stress / 1e6);
-  for (double v : values) mean += v / values.size();
-  for (double v : values)
-    sd += values.size() > 1 ? (v - mean) * (v - mean) / (values.size() - 1) : 0;
-  sd = std::sqrt(sd);
+  const cal::EnsembleStats stats = cal::ensemble_stats(values);
+  const double mean = stats.mean, sd = values.size() > 1 ? stats.sd : 0;
 
   if (a.json) {
     // An ensemble's strength is its mean; the other keys are the first realization's.
@@ -101,9 +98,9 @@ void run_command(RunArgs a) {
     io::Json j = result_json(shown);
     if (ensemble) {
       j.add("peak_stress_sd_MPa", sd)
-          .add("peak_stress_sem_MPa", sd / std::sqrt(static_cast<double>(values.size())))
+          .add("peak_stress_sem_MPa", stats.sem)
           .add("realizations", a.realizations)
-          .add("peak_stress_cv", sd / mean)
+          .add("peak_stress_cv", stats.cv)
           .add("field_cv", std::vector<double>{cal::kFieldScatterCvLow, cal::kFieldScatterCvHigh});
     }
     if (a.repeat > 1) {
@@ -119,9 +116,8 @@ void run_command(RunArgs a) {
       std::printf(
           "  %s %d seeds: mean %.4g MPa, std %.3g MPa, sem %.3g MPa, seed-to-seed CV %.2g %% "
           "(field tests of sea ice: %.0f-%.0f %%)\n",
-          ensemble ? "realizations   " : "repeats        ", a.repeat, mean, sd,
-          sd / std::sqrt(static_cast<double>(values.size())), 100 * sd / mean,
-          100 * cal::kFieldScatterCvLow, 100 * cal::kFieldScatterCvHigh);
+          ensemble ? "realizations   " : "repeats        ", a.repeat, mean, sd, stats.sem,
+          100 * stats.cv, 100 * cal::kFieldScatterCvLow, 100 * cal::kFieldScatterCvHigh);
     if (!a.out.empty()) std::printf("  result          %s\n", a.out.c_str());
   }
   if (r.status != dem::Status::Ok)
