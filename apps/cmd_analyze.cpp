@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "apps/commands.h"
+#include "calibrate/problem/report_text.h"
 #include "io/json.h"
 #include "io/table_file.h"
 #include "study/analysis.h"
@@ -44,10 +45,7 @@ std::string per_mu_array(const std::vector<study::MuFit>& v) {
 }
 
 std::string num(double v, const char* fmt = "%.3g") {
-  if (!std::isfinite(v)) return "n/a";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, fmt, v);
-  return buf;
+  return cal::shown(v, fmt, "n/a");
 }
 
 std::string percent(double v) {

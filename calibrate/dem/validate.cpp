@@ -16,7 +16,7 @@ namespace cal {
 namespace {
 
 std::string pct(double v) {
-  return std::isfinite(v) ? formatted(100 * v, "%+.2f") : std::string("-");
+  return shown(100 * v, "%+.2f");
 }
 
 }  // namespace

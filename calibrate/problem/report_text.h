@@ -16,9 +16,9 @@ inline std::string formatted(double v, const char* f = "%.4g") {
   return buf;
 }
 
-// formatted(v, f); "-" when v is not finite (a missing value in a table).
-inline std::string shown(double v, const char* f = "%.4g") {
-  return std::isfinite(v) ? formatted(v, f) : std::string("-");
+// formatted(v, f); `missing` when v is not finite (a value not measured: "-" in a table).
+inline std::string shown(double v, const char* f = "%.4g", const char* missing = "-") {
+  return std::isfinite(v) ? formatted(v, f) : std::string(missing);
 }
 
 // printf onto the end of s.

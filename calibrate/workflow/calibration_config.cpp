@@ -250,9 +250,6 @@ const ParamEntry& entry(const CalibrationConfig& c, Param q) {
   return c.mu_b;
 }
 
-std::string fmt(double v) {
-  return io::number_text(v);
-}
 }  // namespace
 
 std::span<const io::Field<CalibrationConfig>> calibration_fields() {
@@ -272,19 +269,20 @@ void CalibrationConfig::validate() const {
     throw ConfigError(f, key, detail);
   };
   if (fix == Fix::Alpha && !(fix_value > 0))
-    bad("constraint.value", "alpha = " + fmt(fix_value) + " must be > 0");
+    bad("constraint.value", "alpha = " + io::number_text(fix_value) + " must be > 0");
   for (const Param n : kFileParams) {
     const ParamEntry& p = entry(*this, n);
     const std::string s = "parameters." + to_string(n) + ".";
     const bool strict = n != Param::MuB;  // strengths and alpha are > 0, friction >= 0
     if (p.fixed) continue;
-    if (strict && !(p.lower > 0)) bad(s + "lower", fmt(p.lower) + " must be > 0");
-    if (!(p.upper > p.lower)) bad(s + "upper", fmt(p.upper) + " must be > lower = " + fmt(p.lower));
+    if (strict && !(p.lower > 0)) bad(s + "lower", io::number_text(p.lower) + " must be > 0");
+    if (!(p.upper > p.lower))
+      bad(s + "upper", io::number_text(p.upper) + " must be > lower = " + io::number_text(p.lower));
     if (!(p.initial >= p.lower && p.initial <= p.upper))
-      bad(s + "initial",
-          fmt(p.initial) + " is outside [" + fmt(p.lower) + ", " + fmt(p.upper) + "]");
+      bad(s + "initial", io::number_text(p.initial) + " is outside [" + io::number_text(p.lower) +
+                             ", " + io::number_text(p.upper) + "]");
     if (p.log && !(p.lower > 0))
-      bad(s + "log", "log scale needs lower > 0 (lower = " + fmt(p.lower) + ")");
+      bad(s + "log", "log scale needs lower > 0 (lower = " + io::number_text(p.lower) + ")");
   }
 }
 

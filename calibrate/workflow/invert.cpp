@@ -17,11 +17,9 @@ namespace cal {
 
 namespace {
 
+// A CSV or report cell: empty when the value was not measured.
 std::string fmt(double v, const char* f = "%.6g") {
-  if (!std::isfinite(v)) return "";
-  char buf[48];
-  std::snprintf(buf, sizeof buf, f, v);
-  return buf;
+  return shown(v, f, "");
 }
 
 std::vector<std::string> split_csv(const std::string& line) {
