@@ -18,7 +18,8 @@ namespace {
 
 using io::ConfigError;
 
-const std::vector<std::string> kParamNames = {"sigma_n_MPa", "alpha", "mu_b"};
+// The parameters a calibration file lists, [parameters.<name>] (sigma_s^b is alpha sigma_n^b).
+constexpr Param kFileParams[] = {Param::SigmaN, Param::Alpha, Param::MuB};
 constexpr std::string_view kDatasets[] = {"", "bohai-mean", "bohai-max"};
 constexpr std::string_view kSectionRules[] = {"nominal", "envelope",
                                               "tributary"};  // dem::SectionRule
@@ -253,15 +254,12 @@ std::vector<std::string> sections() {
   return s;
 }
 
-const ParamEntry& entry(const CalibrationConfig& c, const std::string& name) {
-  if (name == "sigma_n_MPa") return c.sigma_n;
-  if (name == "alpha") return c.alpha;
+const ParamEntry& entry(const CalibrationConfig& c, Param q) {
+  if (q == Param::SigmaN) return c.sigma_n;
+  if (q == Param::Alpha) return c.alpha;
   return c.mu_b;
 }
 
-std::string fmt(double v) {
-  return io::number_text(v);
-}
 }  // namespace
 
 std::span<const io::Field<CalibrationConfig>> calibration_fields() {
@@ -281,19 +279,20 @@ void CalibrationConfig::validate() const {
     throw ConfigError(f, key, detail);
   };
   if (fix == Fix::Alpha && !(fix_value > 0))
-    bad("constraint.value", "alpha = " + fmt(fix_value) + " must be > 0");
-  for (const std::string& n : kParamNames) {
+    bad("constraint.value", "alpha = " + io::number_text(fix_value) + " must be > 0");
+  for (const Param n : kFileParams) {
     const ParamEntry& p = entry(*this, n);
-    const std::string s = "parameters." + n + ".";
-    const bool strict = n != "mu_b";  // strengths and alpha are > 0, friction >= 0
+    const std::string s = "parameters." + to_string(n) + ".";
+    const bool strict = n != Param::MuB;  // strengths and alpha are > 0, friction >= 0
     if (p.fixed) continue;
-    if (strict && !(p.lower > 0)) bad(s + "lower", fmt(p.lower) + " must be > 0");
-    if (!(p.upper > p.lower)) bad(s + "upper", fmt(p.upper) + " must be > lower = " + fmt(p.lower));
+    if (strict && !(p.lower > 0)) bad(s + "lower", io::number_text(p.lower) + " must be > 0");
+    if (!(p.upper > p.lower))
+      bad(s + "upper", io::number_text(p.upper) + " must be > lower = " + io::number_text(p.lower));
     if (!(p.initial >= p.lower && p.initial <= p.upper))
-      bad(s + "initial",
-          fmt(p.initial) + " is outside [" + fmt(p.lower) + ", " + fmt(p.upper) + "]");
+      bad(s + "initial", io::number_text(p.initial) + " is outside [" + io::number_text(p.lower) +
+                             ", " + io::number_text(p.upper) + "]");
     if (p.log && !(p.lower > 0))
-      bad(s + "log", "log scale needs lower > 0 (lower = " + fmt(p.lower) + ")");
+      bad(s + "log", "log scale needs lower > 0 (lower = " + io::number_text(p.lower) + ")");
   }
 }
 
@@ -394,13 +393,13 @@ void resolve_constraint(CalibrationConfig& c, bool random_packing) {
 ParameterSpace make_space(const CalibrationConfig& c) {
   CalibrationConfig resolved = c;  // "auto" without scenes (a user's forward): the lattice's
   resolve_constraint(resolved, false);
-  const std::string fix = fixed_parameter(resolved.fix);
+  const std::optional<Param> fix = fixed_parameter(resolved.fix);
   const double fix_value = resolved.fix_value;
   std::vector<ParamSpec> specs;
-  for (const std::string& n : kParamNames) {
+  for (const Param n : kFileParams) {
     const ParamEntry& p = entry(c, n);
     ParamSpec s;
-    s.name = n;
+    s.param = n;
     s.lower = p.lower;
     s.upper = p.upper;
     s.initial = p.initial;
@@ -465,7 +464,7 @@ std::string problem_text(const CalibrationConfig& c, const DemForward& forward) 
   s += "[space]\n";
   const ParameterSpace space = make_space(c);
   for (const ParamSpec& p : space.specs()) {
-    s += p.name +
+    s += to_string(p.param) +
          (p.fixed ? " fixed " + round_trip(p.value)
                   : " [" + round_trip(p.lower) + ", " + round_trip(p.upper) + "]" +
                         (p.log_scale ? " log" : "")) +

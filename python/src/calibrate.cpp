@@ -142,7 +142,7 @@ py::dict validation(const cal::ValidationReport& rep) {
   for (const cal::ValidationRow& r : rep.rows) {
     py::dict d;
     d["label"] = r.c.label;
-    d["group"] = r.c.group;
+    d["group"] = cal::to_string(r.c.group);
     d["overrides"] = r.c.overrides;
     d["compression"] = scene_run(r.compression);
     d["bending"] = scene_run(r.bending);
@@ -300,21 +300,13 @@ std::vector<cal::MeasuredPair> pairs_of(const py::handle& pairs) {
   return out;
 }
 
-py::dict invert(const py::object& pairs, const py::object& config, const py::dict& settings,
-                const py::dict& options, const py::object& forward, bool batch,
-                const py::object& log) {
-  const Loaded loaded = load_calibration(config, settings, "invert: ");
-  const cal::CalibrationConfig& c = loaded.c;
-  if (c.fix == cal::Fix::None)
-    throw Failure(kBadInput,
-                  "invert: a pair (sigma_c, sigma_f) fixes two unknowns: give --constraint "
-                  "alpha=V or mu_b=V");
-  const std::vector<cal::MeasuredPair> measured = pairs_of(pairs);
-  // The options as `icedem invert` maps its flags (apps/cmd_invert.cpp).
+// The options as `icedem invert` maps its flags (apps/cmd_invert.cpp): the tabulated parameter
+// and its range from the constraint and the file, then the call's options on top.
+cal::InvertOptions invert_options(const cal::CalibrationConfig& c, const py::dict& options) {
   cal::InvertOptions o;
-  o.shape = c.fix == cal::Fix::Alpha ? "mu_b" : "alpha";
+  o.shape = c.fix == cal::Fix::Alpha ? cal::Param::MuB : cal::Param::Alpha;
   o.fixed_value = c.fix_value;
-  const cal::ParamEntry& range = o.shape == "mu_b" ? c.mu_b : c.alpha;
+  const cal::ParamEntry& range = o.shape == cal::Param::MuB ? c.mu_b : c.alpha;
   o.lower = range.lower, o.upper = range.upper;
   o.sigma_n_lower = c.sigma_n.lower, o.sigma_n_upper = c.sigma_n.upper;
   if (options.contains("range")) {
@@ -334,23 +326,14 @@ py::dict invert(const py::object& pairs, const py::object& config, const py::dic
   } catch (const std::invalid_argument& e) {
     throw Failure(kBadInput, "invert: " + std::string(e.what()));
   }
-  const bool custom = !forward.is_none();
-  const cal::DemForward dem = dem_forward(loaded, "invert: ");
-  StopState state;
-  const cal::Forward f = custom ? python_forward(forward, state) : dem.forward();
-  const cal::BatchExecutor executor =
-      custom && batch ? python_batch_executor(forward, state) : stoppable_executor(f, state);
-  cal::InvertLog line;
-  if (!log.is_none())
-    line = [&log](const std::string& s) {
-      py::gil_scoped_acquire gil;
-      log(s);
-    };
-  const cal::InvertReport rep =
-      run_stoppable([&] { return cal::invert(f, measured, o, line, executor); }, state);
+  return o;
+}
 
+// The inversion as Python gets it: the table, a row per pair, the counts and the CSV.
+py::dict invert_dict(const cal::CalibrationConfig& c, const cal::InvertOptions& o,
+                     const cal::InvertReport& rep) {
   py::dict table;
-  table["parameter"] = o.shape;
+  table["parameter"] = cal::to_string(o.shape);
   table["fixed"] = cal::to_string(c.fix);
   table["fixed_value"] = o.fixed_value;
   table["sigma_n_ref_MPa"] = rep.table.sigma_n_ref;
@@ -392,6 +375,34 @@ py::dict invert(const py::object& pairs, const py::object& config, const py::dic
   return d;
 }
 
+py::dict invert(const py::object& pairs, const py::object& config, const py::dict& settings,
+                const py::dict& options, const py::object& forward, bool batch,
+                const py::object& log) {
+  const Loaded loaded = load_calibration(config, settings, "invert: ");
+  const cal::CalibrationConfig& c = loaded.c;
+  if (c.fix == cal::Fix::None)
+    throw Failure(kBadInput,
+                  "invert: a pair (sigma_c, sigma_f) fixes two unknowns: give --constraint "
+                  "alpha=V or mu_b=V");
+  const std::vector<cal::MeasuredPair> measured = pairs_of(pairs);
+  const cal::InvertOptions o = invert_options(c, options);
+  const bool custom = !forward.is_none();
+  const cal::DemForward dem = dem_forward(loaded, "invert: ");
+  StopState state;
+  const cal::Forward f = custom ? python_forward(forward, state) : dem.forward();
+  const cal::BatchExecutor executor =
+      custom && batch ? python_batch_executor(forward, state) : stoppable_executor(f, state);
+  cal::InvertLog line;
+  if (!log.is_none())
+    line = [&log](const std::string& s) {
+      py::gil_scoped_acquire gil;
+      log(s);
+    };
+  const cal::InvertReport rep =
+      run_stoppable([&] { return cal::invert(f, measured, o, line, executor); }, state);
+  return invert_dict(c, o, rep);
+}
+
 // ---- validate --------------------------------------------------------------------------------
 
 py::dict validate(const py::object& fitted, const py::dict& settings, bool fresh_fit) {
@@ -420,7 +431,7 @@ py::dict validate(const py::object& fitted, const py::dict& settings, bool fresh
   const cal::DemForward dem = dem_forward(loaded, "validate: ");
   const cal::Point p = c.fitted_point();
   std::vector<cal::ValidationCase> cases;
-  if (fresh_fit) cases.push_back({"as fitted (fresh run)", "fit", {}, {}, {}});
+  if (fresh_fit) cases.push_back({"as fitted (fresh run)", cal::CaseGroup::Fit, {}, {}, {}});
   for (const auto& k : cal::validation_cases(cal::validation_options(c), dem, p))
     cases.push_back(k);
   std::atomic<bool> stop{false};
