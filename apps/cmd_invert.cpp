@@ -60,6 +60,10 @@ void load_problem(const InvertArgs& a, Problem& p) {
   cal::InvertOptions& o = p.o;
   try {
     if (!a.calibration.empty()) c = cal::load_calibration(a.calibration);
+    if (c.sigma_confined_MPa > 0)
+      throw Exit(kExitBadInput, "invert: " + a.calibration +
+                                    ": targets.sigma_confined_MPa: invert fits (sigma_c, sigma_f) "
+                                    "pairs; a confined target is calibrate's");
     if (!a.compression.empty()) c.compression = std::filesystem::absolute(a.compression).string();
     if (!a.bending.empty()) c.bending = std::filesystem::absolute(a.bending).string();
     c.set.insert(c.set.end(), a.set.begin(), a.set.end());

@@ -2,13 +2,15 @@
 // third target beside sigma_c and sigma_f, on small fast scenes (compression and confined prism at
 // D = 40 mm, 32 particles; a 300 mm beam at D = 24 mm). A twin experiment (forward-run a known
 // sigma_n^b, alpha, mu_b, calibrate back with nothing fixed), the two-target problem left as it
-// was (same strengths, journal columns and fingerprint text), and the command line refusing a
-// bad --sigma-confined or --confined by name.
+// was (same strengths, journal columns and fingerprint text), the command line refusing a bad
+// --sigma-confined or --confined by name, and what models two strengths only (the scaling method,
+// the posterior, invert) refusing a third.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 
 #include "calibrate/dem/dem_forward.h"
 #include "calibrate/workflow/calibration_config.h"
@@ -143,6 +145,21 @@ TEST(ConfinedTarget, BadFlagsAreRefusedByName) {
   const cli::Output o = icedem(base + " --confined " + prism);  // no confined target
   EXPECT_EQ(o.code, 2) << o.err;
   EXPECT_NE(o.err.find("--confined"), std::string::npos) << o.err;
+}
+
+// What models sigma_c and sigma_f alone refuses a confined target instead of dropping it: the
+// posterior's surrogate, and invert's (sigma_c, sigma_f) pairs.
+TEST(ConfinedTarget, PosteriorAndInvertRefuseAThirdTarget) {
+  const cli::Output post =
+      icedem("calibrate --sigma-c 1 --sigma-f 0.5 --sigma-confined 2 --posterior --out '' --quiet");
+  EXPECT_EQ(post.code, 2) << post.err;
+  EXPECT_NE(post.err.find("--posterior"), std::string::npos) << post.err;
+  const fs::path file = cli::temp_dir("test_calibrate_confined") / "confined_target.toml";
+  std::ofstream(file) << "[targets]\nsigma_confined_MPa = 2.0\n";
+  const cli::Output inv = icedem("invert " + std::string(ICEDEM_SOURCE_DIR) +
+                                 "/examples/pairs.csv --quiet --calibration " + file.string());
+  EXPECT_EQ(inv.code, 2) << inv.err;
+  EXPECT_NE(inv.err.find("targets.sigma_confined_MPa"), std::string::npos) << inv.err;
 }
 
 }  // namespace
