@@ -18,9 +18,10 @@ inline constexpr int kRestarts = 3;      // NLopt local methods: restarts after 
 inline constexpr double kScatter = 0.1;  // relative 1-sigma scatter of each target
 
 // The method of three targets (sigma_c, sigma_f, sigma_confined) with nothing fixed when the file
-// names the default, scaling: Eqs. 12-14 are a root find in one shape parameter, and BOBYQA
-// reached the three-target twin of tests/test_calibrate_confined.cpp in fewer forward runs than
-// ceres-lm (docs/calibration.md 1).
+// names the default, scaling (Eqs. 12-14 are a root find in one shape parameter). BOBYQA reached
+// the twin of tests/test_calibrate_confined.cpp in 24 forward points, ceres-lm in 41;
+// ceres-surrogate in 14, but it stopped short on 5 of 6 such twins where BOBYQA reached 3
+// (docs/calibration.md 1).
 inline constexpr const char* kThreeTargetMethod = "bobyqa";
 
 }  // namespace cal::method_defaults
