@@ -50,21 +50,36 @@ icedem_fuzzer(fuzz_scene_toml fuzz_core)
 icedem_fuzzer(fuzz_set_override fuzz_core)
 icedem_fuzzer(fuzz_datasets_toml fuzz_core)
 
-# The calibration readers (calibration/target TOML, pairs CSV) live in calibrate/, the sweep
-# reader in study/; calibrate/ links NLopt and Ceres, so these are built only when those are
-# found, and when the folder has the reader. The MPI paths (*_mpi.cpp) are left out.
+# The thread pool, which the sweep runner and the calibration's executor run on.
+add_library(fuzz_parallel STATIC ${ICEDEM_ROOT}/parallel/thread_pool.cpp)
+target_include_directories(fuzz_parallel PUBLIC ${ICEDEM_ROOT})
+target_link_libraries(fuzz_parallel PUBLIC Threads::Threads)
+
+# The sweep reader lives in study/, which needs only the core (study/CMakeLists.txt); its case
+# studies read their data files from ICEDEM_STUDIES_DIR. The MPI sweep (*_mpi.cpp) is left out.
+file(GLOB STUDY_SOURCES CONFIGURE_DEPENDS ${ICEDEM_ROOT}/study/*.cpp)
+list(FILTER STUDY_SOURCES EXCLUDE REGEX "_mpi\\.cpp$")
+add_library(fuzz_study STATIC ${STUDY_SOURCES})
+target_compile_definitions(fuzz_study PRIVATE ICEDEM_STUDIES_DIR="${ICEDEM_ROOT}/study/studies")
+target_link_libraries(fuzz_study PUBLIC fuzz_core fuzz_parallel)
+if(EXISTS ${ICEDEM_ROOT}/study/sweep.h)
+  icedem_fuzzer(fuzz_sweep_toml fuzz_study)
+endif()
+
+# The calibration readers (calibration/target TOML, pairs CSV, the journals, the result) live in
+# calibrate/'s tiers (calibrate/CMakeLists.txt), which link NLopt and Ceres: these are built only
+# when those are found, and when the tier has the reader. The MPI paths (*_mpi.cpp) are left out.
 find_package(NLopt QUIET)
 find_package(Ceres QUIET)
 if(NLopt_FOUND AND Ceres_FOUND)
-  file(GLOB CALIBRATE_SOURCES CONFIGURE_DEPENDS ${ICEDEM_ROOT}/calibrate/*.cpp
-       ${ICEDEM_ROOT}/study/*.cpp)
+  set(CALIBRATE_SOURCES)
+  foreach(tier problem solvers dem workflow)
+    file(GLOB tier_sources CONFIGURE_DEPENDS ${ICEDEM_ROOT}/calibrate/${tier}/*.cpp)
+    list(APPEND CALIBRATE_SOURCES ${tier_sources})
+  endforeach()
   list(FILTER CALIBRATE_SOURCES EXCLUDE REGEX "_mpi\\.cpp$")
-  list(APPEND CALIBRATE_SOURCES ${ICEDEM_ROOT}/parallel/thread_pool.cpp)
   add_library(fuzz_calibrate STATIC ${CALIBRATE_SOURCES})
-  target_link_libraries(fuzz_calibrate PUBLIC fuzz_core NLopt::nlopt Ceres::ceres)
-  if(EXISTS ${ICEDEM_ROOT}/study/sweep.h)
-    icedem_fuzzer(fuzz_sweep_toml fuzz_calibrate)
-  endif()
+  target_link_libraries(fuzz_calibrate PUBLIC fuzz_core fuzz_parallel NLopt::nlopt Ceres::ceres)
   if(EXISTS ${ICEDEM_ROOT}/calibrate/workflow/calibration_config.h)
     icedem_fuzzer(fuzz_calibration_toml fuzz_calibrate)
   endif()
@@ -75,6 +90,10 @@ if(NLopt_FOUND AND Ceres_FOUND)
   if(EXISTS ${ICEDEM_ROOT}/calibrate/workflow/journal_check.h)
     icedem_fuzzer(fuzz_result_h5 fuzz_calibrate)
     icedem_fuzzer(fuzz_journal_h5 fuzz_calibrate)
+  endif()
+  # The run journal a resumed `icedem invert --journal` or `validate --journal` reads.
+  if(EXISTS ${ICEDEM_ROOT}/calibrate/workflow/run_journal.h)
+    icedem_fuzzer(fuzz_run_journal_h5 fuzz_calibrate)
   endif()
 else()
   message(WARNING "NLopt or Ceres not found: the calibrate/ readers are not fuzzed")

@@ -1,7 +1,8 @@
 #!/bin/sh
 # Runs every built libFuzzer target for a fixed time:  fuzz/run_fuzzers.sh BUILD_DIR SECONDS
 # Corpora grow in BUILD_DIR/corpus/<target>, seeded from examples/, datasets/ and fuzz/seeds/
-# (the HDF5 readers from fuzz/seeds/h5/: small calibration files written by icedem calibrate);
+# (the calibration HDF5 readers from fuzz/seeds/h5/: small calibration files written by icedem
+# calibrate; the run journal's from fuzz/seeds/run_journal_h5/: journals of invert and validate);
 # inputs that crash land in BUILD_DIR/artifacts/<target>/. Inputs kept in fuzz/regressions/
 # <target>/ (past findings) are replayed first. Exit status 1 if any target found something.
 set -u
@@ -32,6 +33,7 @@ for exe in "$build"/fuzz_*; do
     pairs_csv) seed "$target" "$src"/examples/*.csv "$src"/datasets/*/*.csv ;;
     datasets_toml) seed "$target" "$src"/datasets/*/*.toml ;;
     result_h5 | journal_h5) seed "$target" "$fuzz"/seeds/h5/*.h5 ;;
+    run_journal_h5) seed "$target" ;;
   esac
   # A journal or result file is tens of kB: room for the seeds and for growth.
   case $target in *_h5) max_len=131072 ;; *) max_len=16384 ;; esac

@@ -32,6 +32,9 @@ template <class... F>
 struct Overloaded : F... {
   using F::operator()...;
 };
+// Clang before 17 deduces no aggregate's template arguments without a guide (the fuzz build).
+template <class... F>
+Overloaded(F...) -> Overloaded<F...>;
 
 // The table's fields (io/result_fields.h) that the file keeps in `group`, SI: attributes, and an
 // array as a dataset.
