@@ -3,7 +3,7 @@
 // bit for bit, in the batch's order; a scene run is answered from its resolved configuration; a
 // journal of another problem, a damaged row (out of range, an accepted run without its strength,
 // a count too large, an unknown status) and a second writer are refused naming the file, the row
-// and the column.
+// and the column; the fuzz seeds (fuzz/seeds/run_journal_h5) resume as the journals they are.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -209,6 +209,26 @@ TEST_F(RunJournal, ASceneRunIsAnsweredByItsResolvedConfiguration) {
   edit(0, "scene", std::string("shear"));
   EXPECT_NE(refusal(cal::RunKind::Scene, "v").find("column 'scene': 'shear' is not compression"),
             std::string::npos);
+}
+
+// The seeds of fuzz_run_journal_h5 (journals `icedem invert --journal` and `validate --journal`
+// wrote) resume as journals of the problem they hold, every row kept: the fuzzer starts from
+// files the reader accepts, of both kinds.
+TEST_F(RunJournal, TheFuzzSeedsResume) {
+  int points = 0, scenes = 0;
+  for (const auto& e :
+       fs::directory_iterator(fs::path(ICEDEM_SOURCE_DIR) / "fuzz/seeds/run_journal_h5")) {
+    fs::copy_file(e.path(), path, fs::copy_options::overwrite_existing);
+    const io::TableFile raw = io::TableFile::open(path, "runs");
+    const bool point = raw.spec().kind == "invert run journal";
+    const cal::RunJournal j(path, point ? cal::RunKind::Point : cal::RunKind::Scene,
+                            raw.spec().texts.at("problem"), false);
+    EXPECT_GT(raw.rows(), 0u) << e.path();
+    EXPECT_EQ(j.resumed(), raw.rows()) << e.path();
+    ++(point ? points : scenes);
+  }
+  EXPECT_GT(points, 0);
+  EXPECT_GT(scenes, 0);
 }
 
 }  // namespace
