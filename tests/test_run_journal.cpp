@@ -2,8 +2,9 @@
 // journal's executor runs only the points the journal lacks and hands back the stored strengths
 // bit for bit, in the batch's order; a scene run is answered from its resolved configuration; a
 // journal of another problem, a damaged row (out of range, an accepted run without its strength,
-// a count too large, an unknown status) and a second writer are refused naming the file, the row
-// and the column; the fuzz seeds (fuzz/seeds/run_journal_h5) resume as the journals they are.
+// a count too large, an unknown status, the largest int64) and a second writer are refused naming
+// the file, the row and the column; the fuzz seeds (fuzz/seeds/run_journal_h5) resume as the
+// journals they are.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -159,6 +160,12 @@ TEST_F(RunJournal, DamagedPointRowsAreRefusedNamingRowAndColumn) {
       refusal(cal::RunKind::Point, "p").find(where + "'realizations': 1099511627776 is larger"),
       std::string::npos)
       << refusal(cal::RunKind::Point, "p");
+  // The largest int64, whose double (2^63) fits no long long: the message holds the file's value.
+  edit(1, "realizations", std::numeric_limits<std::int64_t>::max());
+  EXPECT_NE(refusal(cal::RunKind::Point, "p")
+                .find(where + "'realizations': 9223372036854775807 is larger"),
+            std::string::npos)
+      << refusal(cal::RunKind::Point, "p");
   edit(1, "realizations", std::int64_t{1});
   edit(1, "need_c", std::int64_t{2});
   EXPECT_NE(refusal(cal::RunKind::Point, "p").find(where + "'need_c': 2 is not 0 or 1"),
@@ -203,6 +210,11 @@ TEST_F(RunJournal, ASceneRunIsAnsweredByItsResolvedConfiguration) {
   EXPECT_NE(refusal(cal::RunKind::Scene, "v")
                 .find("validate run journal " + path +
                       ": row 0, column 'status': 9 is not a run status (0 to 4)"),
+            std::string::npos)
+      << refusal(cal::RunKind::Scene, "v");
+  edit(0, "status", std::numeric_limits<std::int64_t>::max());
+  EXPECT_NE(refusal(cal::RunKind::Scene, "v")
+                .find("column 'status': 9223372036854775807 is not a run status"),
             std::string::npos)
       << refusal(cal::RunKind::Scene, "v");
   edit(0, "status", std::int64_t{0});

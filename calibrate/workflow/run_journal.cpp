@@ -68,13 +68,19 @@ io::TableSpec spec(RunKind kind, const std::string& problem) {
   return s;
 }
 
+// An Int64 cell as the file holds it: its double (io::cell_number) may not convert back, as
+// 2^63 - 1 rounds to 2^63, beyond any long long.
+std::int64_t int_cell(const io::Row& r, std::size_t column) {
+  return std::get<std::int64_t>(r[column]);
+}
+
 // A count read back into an int (realizations, broken bonds) must fit one.
 void check_int(const io::TableFile& t, RunKind kind, std::size_t row, const char* column) {
-  const double v = io::cell_number(t.row(row)[t.column_index(column)]);
-  if (v > static_cast<double>(std::numeric_limits<int>::max()))
-    refuse_cell(t, kind_name(kind), row, column,
-                std::to_string(static_cast<long long>(v)) + " is larger than " +
-                    std::to_string(std::numeric_limits<int>::max()));
+  const std::int64_t v = int_cell(t.row(row), t.column_index(column));
+  if (v > std::numeric_limits<int>::max())
+    refuse_cell(
+        t, kind_name(kind), row, column,
+        std::to_string(v) + " is larger than " + std::to_string(std::numeric_limits<int>::max()));
 }
 
 // The cells a row of each kind may hold; the checks across cells follow.
@@ -132,12 +138,12 @@ void check_scene_rows(const io::TableFile& t) {
     const std::string& scene = std::get<std::string>(r[i_scene]);
     if (scene != scene_name(SceneKind::Compression) && scene != scene_name(SceneKind::Bending))
       refuse_cell(t, what, k, "scene", "'" + scene + "' is not compression or bending");
-    const double status = io::cell_number(r[i_status]);
-    if (status > static_cast<double>(dem::Status::Cancelled))
+    const std::int64_t status = int_cell(r, i_status);
+    if (status > static_cast<std::int64_t>(dem::Status::Cancelled))
       refuse_cell(t, what, k, "status",
-                  std::to_string(static_cast<long long>(status)) + " is not a run status (0 to " +
+                  std::to_string(status) + " is not a run status (0 to " +
                       std::to_string(static_cast<int>(dem::Status::Cancelled)) + ")");
-    if (status == static_cast<double>(dem::Status::Ok) &&
+    if (status == static_cast<std::int64_t>(dem::Status::Ok) &&
         !std::isfinite(io::cell_number(r[i_peak])))
       refuse_cell(t, what, k, "peak_stress_MPa", "a completed run (status 0) without a peak");
     if (std::get<std::string>(r[i_config]).empty())
