@@ -5,12 +5,14 @@
 // io::TableMismatch (its TableDamaged included) or, for a file HDF5 cannot read or a
 // calibration_toml that is not one, std::runtime_error / io::ConfigError. Accepted rows must hold
 // what journal_check promises: finite positive strengths, a point inside the bounds, at least one
-// realization.
+// realization. Half of the mutations of a readable journal edit one cell behind the seal and the
+// row checksums (fuzz/table_mutator.h), so that the row checks are reached.
 #include <cmath>
 
 #include "calibrate/workflow/calibration_config.h"
 #include "calibrate/workflow/journal.h"
 #include "fuzz/fuzz_common.h"
+#include "fuzz/table_mutator.h"
 #include "io/table_file.h"
 #include "io/toml_text.h"
 
@@ -37,6 +39,11 @@ void check_accepted(const cal::JournalFile& j, const cal::ParameterSpace& space)
 }
 
 }  // namespace
+
+extern "C" std::size_t LLVMFuzzerCustomMutator(std::uint8_t* data, std::size_t size,
+                                               std::size_t max_size, unsigned int seed) {
+  return fuzz::mutate_table(data, size, max_size, seed, "journal");
+}
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string path = fuzz::write_input(data, size, "journal.h5");

@@ -10,19 +10,16 @@
 // Nearly every byte-level mutation of a sealed file breaks its seal, so the rows behind it would
 // hardly be reached: half of the mutations of a readable journal instead change one cell to a
 // value at or beyond the edge of its range and write the file again through io::TableFile, row
-// checksums and seal included (LLVMFuzzerCustomMutator below).
+// checksums and seal included (fuzz/table_mutator.h).
 #include <bit>
 #include <cmath>
 #include <cstdint>
-#include <cstring>
-#include <fstream>
-#include <iterator>
 #include <limits>
 #include <optional>
-#include <random>
 
 #include "calibrate/workflow/run_journal.h"
 #include "fuzz/fuzz_common.h"
+#include "fuzz/table_mutator.h"
 #include "io/table_file.h"
 
 namespace {
@@ -125,79 +122,11 @@ void check_points_answered(cal::RunJournal& j, const io::TableFile& t) {
     fuzz::violated("the journal did not answer every row it holds", std::to_string(j.reused()));
 }
 
-using Rng = std::minstd_rand;
-
-// A number at or beyond the edge of some column's range, or the cell's own with one bit flipped.
-double edge_double(double v, Rng& rng) {
-  const double edges[] = {std::nan(""), INFINITY, -INFINITY, -1.0,         -0.0,
-                          0.0,          1.0,      5e-324,    2147483648.0, 1e300};
-  const std::size_t pick = rng() % (std::size(edges) + 1);
-  if (pick < std::size(edges)) return edges[pick];
-  return std::bit_cast<double>(std::bit_cast<std::uint64_t>(v) ^ (std::uint64_t{1} << rng() % 64));
-}
-
-std::int64_t edge_int(std::int64_t v, Rng& rng) {
-  constexpr std::int64_t kInt = std::numeric_limits<int>::max();
-  const std::int64_t edges[] = {-1,
-                                0,
-                                1,
-                                2,
-                                4,
-                                5,
-                                kInt,
-                                kInt + 1,
-                                std::numeric_limits<std::int64_t>::min(),
-                                std::numeric_limits<std::int64_t>::max()};
-  const std::size_t pick = rng() % (std::size(edges) + 1);
-  return pick < std::size(edges) ? edges[pick] : v ^ (std::int64_t{1} << rng() % 63);
-}
-
-std::string edge_text(const std::string& v, Rng& rng) {
-  const std::string edges[] = {"", "compression", "bending", "shear", "\xc3\xa9", v + "x"};
-  const std::size_t pick = rng() % (std::size(edges) + 1);
-  return pick < std::size(edges) ? edges[pick] : v.substr(0, rng() % (v.size() + 1));
-}
-
-io::Cell edge_cell(const io::Cell& c, Rng& rng) {
-  if (const double* d = std::get_if<double>(&c)) return edge_double(*d, rng);
-  if (const std::int64_t* i = std::get_if<std::int64_t>(&c)) return edge_int(*i, rng);
-  return edge_text(std::get<std::string>(c), rng);
-}
-
-// The input with one cell changed, written again whole (checksums, seal); nullopt when the input
-// is not a readable journal with rows.
-std::optional<std::string> with_an_edited_cell(const std::uint8_t* data, std::size_t size,
-                                               Rng& rng) {
-  const std::string path = fuzz::write_input(data, size, "mutate.h5");
-  try {
-    const io::TableFile old = io::TableFile::open(path, "runs");
-    if (old.rows() == 0) return std::nullopt;
-    std::vector<io::Row> rows;
-    for (std::size_t k = 0; k < old.rows(); ++k) rows.push_back(old.row(k));
-    io::Cell& cell = rows[rng() % rows.size()][rng() % old.columns().size()];
-    cell = edge_cell(cell, rng);
-    io::TableFile::create(path, old.spec()).append_many(rows);
-  } catch (const std::exception&) {
-    return std::nullopt;
-  }
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
-
 }  // namespace
-
-extern "C" std::size_t LLVMFuzzerMutate(std::uint8_t* data, std::size_t size, std::size_t max_size);
 
 extern "C" std::size_t LLVMFuzzerCustomMutator(std::uint8_t* data, std::size_t size,
                                                std::size_t max_size, unsigned int seed) {
-  Rng rng(seed);
-  if (rng() % 2 == 0)
-    if (const auto edited = with_an_edited_cell(data, size, rng);
-        edited && edited->size() <= max_size) {
-      std::memcpy(data, edited->data(), edited->size());
-      return edited->size();
-    }
-  return LLVMFuzzerMutate(data, size, max_size);
+  return fuzz::mutate_table(data, size, max_size, seed, "runs");
 }
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

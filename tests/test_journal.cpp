@@ -124,6 +124,15 @@ TEST_F(JournalTest, ANegativeRealizationCountIsRefused) {
   expect_names(refusal(), path, "0", "realizations");
 }
 
+// A count an int cannot hold (the calibration reads realizations into one): 2^63 - 1 would
+// otherwise come back as -1.
+TEST_F(JournalTest, ARealizationCountBeyondAnIntIsRefused) {
+  rewrite_cell(0, "realizations", std::numeric_limits<std::int64_t>::max());
+  expect_names(refusal(), path, "0", "realizations");
+  EXPECT_NE(refusal().find("is not an integer >= 1 and <= 2147483647"), std::string::npos)
+      << refusal();
+}
+
 TEST_F(JournalTest, APointOutsideTheBoundsIsRefused) {
   // mu_b = 0.9 against bounds [0, 0.6]; its unit coordinate stays inside [0, 1].
   rewrite_cell(1, "mu_b", 0.9);

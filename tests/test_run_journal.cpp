@@ -157,13 +157,14 @@ TEST_F(RunJournal, DamagedPointRowsAreRefusedNamingRowAndColumn) {
   edit(1, "sigma_f_MPa", 1.0);
   edit(1, "realizations", std::int64_t{1} << 40);
   EXPECT_NE(
-      refusal(cal::RunKind::Point, "p").find(where + "'realizations': 1099511627776 is larger"),
+      refusal(cal::RunKind::Point, "p")
+          .find(where + "'realizations': 1099511627776 is not an integer >= 1 and <= 2147483647"),
       std::string::npos)
       << refusal(cal::RunKind::Point, "p");
-  // The largest int64, whose double (2^63) fits no long long: the message holds the file's value.
+  // The largest int64, which an int cannot hold either.
   edit(1, "realizations", std::numeric_limits<std::int64_t>::max());
   EXPECT_NE(refusal(cal::RunKind::Point, "p")
-                .find(where + "'realizations': 9223372036854775807 is larger"),
+                .find(where + "'realizations': 9.2233720368547758e+18 is not an integer >= 1"),
             std::string::npos)
       << refusal(cal::RunKind::Point, "p");
   edit(1, "realizations", std::int64_t{1});

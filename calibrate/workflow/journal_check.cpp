@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <limits>
 
 namespace cal {
 
@@ -21,7 +22,7 @@ const char* describe(Range r) {
     case Range::Flag:
       return "0 or 1";
     case Range::Count:
-      return "an integer >= 1";
+      return "an integer >= 1 and <= 2147483647";
     case Range::Index:
       return "an integer >= 0";
     case Range::FiniteOrNaN:
@@ -42,8 +43,8 @@ bool allowed(Range r, double v) {
       return std::isfinite(v) && v >= 0 && v <= 1;
     case Range::Flag:
       return v == 0 || v == 1;
-    case Range::Count:
-      return v >= 1;
+    case Range::Count:  // read back into an int
+      return v >= 1 && v <= std::numeric_limits<int>::max();
     case Range::Index:
       return v >= 0;
     case Range::FiniteOrNaN:

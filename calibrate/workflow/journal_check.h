@@ -22,7 +22,7 @@ enum class CellRange {
   NonNegative,  // finite, >= 0 (mu_b, times, counts of broken bonds)
   Unit,         // finite, in [0, 1] (unit-box coordinates)
   Flag,         // 0 or 1
-  Count,        // integer >= 1 (realizations)
+  Count,        // integer >= 1 that fits an int (realizations)
   Index,        // integer >= 0
   FiniteOrNaN,  // finite, or NaN for "not measured" (strengths, standard errors, cv)
   Finite,       // finite (residuals and cost of an accepted row)

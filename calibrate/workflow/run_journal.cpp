@@ -74,7 +74,8 @@ std::int64_t int_cell(const io::Row& r, std::size_t column) {
   return std::get<std::int64_t>(r[column]);
 }
 
-// A count read back into an int (realizations, broken bonds) must fit one.
+// A count of broken bonds is read back into an int: it must fit one (realizations are a
+// CellRange::Count, which does).
 void check_int(const io::TableFile& t, RunKind kind, std::size_t row, const char* column) {
   const std::int64_t v = int_cell(t.row(row), t.column_index(column));
   if (v > std::numeric_limits<int>::max())
@@ -102,7 +103,6 @@ void check_point_rows(const io::TableFile& t) {
                                        {"wall_s", R::NonNegative}};
   const std::size_t i_ok = t.column_index("ok");
   check_cells(t, kind_name(RunKind::Point), rules, "", [&](std::size_t k) {
-    check_int(t, RunKind::Point, k, "realizations");
     const io::Row& r = t.row(k);
     if (io::cell_number(r[i_ok]) != 1) return;
     // An accepted run measured every strength it was asked for.
@@ -132,7 +132,7 @@ void check_scene_rows(const io::TableFile& t) {
   const std::size_t i_peak = t.column_index("peak_stress_MPa");
   const std::size_t i_config = t.column_index("config");
   check_cells(t, what, rules, "", [&](std::size_t k) {
-    for (const char* count : {"realizations", "broken_tension", "broken_shear"})
+    for (const char* count : {"broken_tension", "broken_shear"})
       check_int(t, RunKind::Scene, k, count);
     const io::Row& r = t.row(k);
     const std::string& scene = std::get<std::string>(r[i_scene]);
