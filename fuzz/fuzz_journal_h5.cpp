@@ -40,10 +40,7 @@ void check_accepted(const cal::JournalFile& j, const cal::ParameterSpace& space)
 
 }  // namespace
 
-extern "C" std::size_t LLVMFuzzerCustomMutator(std::uint8_t* data, std::size_t size,
-                                               std::size_t max_size, unsigned int seed) {
-  return fuzz::mutate_table(data, size, max_size, seed, "journal");
-}
+ICEDEM_FUZZ_TABLE_MUTATOR("journal")
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string path = fuzz::write_input(data, size, "journal.h5");

@@ -124,10 +124,7 @@ void check_points_answered(cal::RunJournal& j, const io::TableFile& t) {
 
 }  // namespace
 
-extern "C" std::size_t LLVMFuzzerCustomMutator(std::uint8_t* data, std::size_t size,
-                                               std::size_t max_size, unsigned int seed) {
-  return fuzz::mutate_table(data, size, max_size, seed, "runs");
-}
+ICEDEM_FUZZ_TABLE_MUTATOR("runs")
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string path = fuzz::write_input(data, size, "run_journal.h5");

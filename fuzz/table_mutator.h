@@ -3,8 +3,8 @@
 // mutations of a readable table change one cell to a value at or beyond the edge of some
 // column's range (NaN, +-inf, -1, 0, 2^31, the int64 extremes, an empty or unknown text, a
 // flipped bit) and write the file again through io::TableFile, row checksums and seal included;
-// the others, and those of an unreadable input, are libFuzzer's own. A target uses it from its
-// LLVMFuzzerCustomMutator.
+// the others, and those of an unreadable input, are libFuzzer's own. A target takes it as its
+// LLVMFuzzerCustomMutator with ICEDEM_FUZZ_TABLE_MUTATOR("group").
 #pragma once
 
 #include <bit>
@@ -103,3 +103,10 @@ inline std::size_t mutate_table(std::uint8_t* data, std::size_t size, std::size_
 }
 
 }  // namespace fuzz
+
+// The target's LLVMFuzzerCustomMutator: mutate_table on the table group `group`.
+#define ICEDEM_FUZZ_TABLE_MUTATOR(group)                                                    \
+  extern "C" std::size_t LLVMFuzzerCustomMutator(std::uint8_t* data, std::size_t size,      \
+                                                 std::size_t max_size, unsigned int seed) { \
+    return fuzz::mutate_table(data, size, max_size, seed, group);                           \
+  }
