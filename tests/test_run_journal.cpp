@@ -2,8 +2,9 @@
 // journal's executor runs only the points the journal lacks and hands back the stored strengths
 // bit for bit, in the batch's order; a scene run is answered from its resolved configuration; a
 // journal of another problem, a damaged row (out of range, an accepted run without its strength,
-// a count too large, an unknown status) and a second writer are refused naming the file, the row
-// and the column.
+// a count too large, an unknown status, the largest int64) and a second writer are refused naming
+// the file, the row and the column; the fuzz seeds (fuzz/seeds/run_journal_h5) resume as the
+// journals they are.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -156,8 +157,15 @@ TEST_F(RunJournal, DamagedPointRowsAreRefusedNamingRowAndColumn) {
   edit(1, "sigma_f_MPa", 1.0);
   edit(1, "realizations", std::int64_t{1} << 40);
   EXPECT_NE(
-      refusal(cal::RunKind::Point, "p").find(where + "'realizations': 1099511627776 is larger"),
+      refusal(cal::RunKind::Point, "p")
+          .find(where + "'realizations': 1099511627776 is not an integer >= 1 and <= 2147483647"),
       std::string::npos)
+      << refusal(cal::RunKind::Point, "p");
+  // The largest int64, which an int cannot hold either.
+  edit(1, "realizations", std::numeric_limits<std::int64_t>::max());
+  EXPECT_NE(refusal(cal::RunKind::Point, "p")
+                .find(where + "'realizations': 9.2233720368547758e+18 is not an integer >= 1"),
+            std::string::npos)
       << refusal(cal::RunKind::Point, "p");
   edit(1, "realizations", std::int64_t{1});
   edit(1, "need_c", std::int64_t{2});
@@ -205,10 +213,35 @@ TEST_F(RunJournal, ASceneRunIsAnsweredByItsResolvedConfiguration) {
                       ": row 0, column 'status': 9 is not a run status (0 to 4)"),
             std::string::npos)
       << refusal(cal::RunKind::Scene, "v");
+  edit(0, "status", std::numeric_limits<std::int64_t>::max());
+  EXPECT_NE(refusal(cal::RunKind::Scene, "v")
+                .find("column 'status': 9223372036854775807 is not a run status"),
+            std::string::npos)
+      << refusal(cal::RunKind::Scene, "v");
   edit(0, "status", std::int64_t{0});
   edit(0, "scene", std::string("shear"));
   EXPECT_NE(refusal(cal::RunKind::Scene, "v").find("column 'scene': 'shear' is not compression"),
             std::string::npos);
+}
+
+// The seeds of fuzz_run_journal_h5 (journals `icedem invert --journal` and `validate --journal`
+// wrote) resume as journals of the problem they hold, every row kept: the fuzzer starts from
+// files the reader accepts, of both kinds.
+TEST_F(RunJournal, TheFuzzSeedsResume) {
+  int points = 0, scenes = 0;
+  for (const auto& e :
+       fs::directory_iterator(fs::path(ICEDEM_SOURCE_DIR) / "fuzz/seeds/run_journal_h5")) {
+    fs::copy_file(e.path(), path, fs::copy_options::overwrite_existing);
+    const io::TableFile raw = io::TableFile::open(path, "runs");
+    const bool point = raw.spec().kind == "invert run journal";
+    const cal::RunJournal j(path, point ? cal::RunKind::Point : cal::RunKind::Scene,
+                            raw.spec().texts.at("problem"), false);
+    EXPECT_GT(raw.rows(), 0u) << e.path();
+    EXPECT_EQ(j.resumed(), raw.rows()) << e.path();
+    ++(point ? points : scenes);
+  }
+  EXPECT_GT(points, 0);
+  EXPECT_GT(scenes, 0);
 }
 
 }  // namespace
