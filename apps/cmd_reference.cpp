@@ -69,6 +69,8 @@ std::string reference() {
       "the\n"
       "JSON's, with NumPy arrays for the sensitivity's matrices and its own keys last.\n\n";
   out += cal::result_fields_reference();
+  out += "\nThe /result group of the result file (the journal's file) holds besides:\n\n";
+  out += cal::result_arrays_reference();
   return out;
 }
 

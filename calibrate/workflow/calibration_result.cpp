@@ -560,24 +560,72 @@ std::string result_toml(const CalibrationResult& r) {
          to_toml(c);
 }
 
+namespace {
+
+// One array of /result: its name, when it is there, its values (row major) with their shape, and
+// what it holds. The posterior's arrays are the posterior's own (add_posterior_arrays).
+struct ResultArray {
+  std::string_view name;
+  bool (*present)(const CalibrationResult&);
+  ResultRecord::Array (*get)(const CalibrationResult&);
+  std::string_view doc;
+};
+
+ResultRecord::Array matrix_array(const Eigen::MatrixXd& m) {
+  return {row_major(m),
+          {static_cast<unsigned long long>(m.rows()), static_cast<unsigned long long>(m.cols())}};
+}
+
+const ResultArray kArrays[] = {
+    {"point", fitted,
+     [](const Res& r) -> ResultRecord::Array {
+       const Point& p = r.outcome.fit.point;
+       return {{p.sigma_n_MPa, p.sigma_s_MPa, p.mu_b}, {}};
+     },
+     "the fit: sigma_n^b, sigma_s^b [MPa], mu_b"},
+    {"residuals", fitted,
+     [](const Res& r) -> ResultRecord::Array {
+       return {r.outcome.fit.residuals, {}};
+     },
+     "its weighted relative residuals, in the order of sensitivity.residuals"},
+    {"jacobian_unit", has_jacobian,
+     [](const Res& r) { return matrix_array(r.outcome.fit.jacobian); },
+     "d residual / d unit coordinate (rows: residuals, columns: free parameters)"},
+    {"jacobian_physical", has_jacobian,
+     [](const Res& r) { return matrix_array(r.outcome.fit.jacobian_physical); },
+     "d residual / d parameter in its own unit"},
+    {"parameter_sigma", has_jacobian,
+     [](const Res& r) -> ResultRecord::Array {
+       return {r.outcome.fit.parameter_sigma, {}};
+     },
+     "the Gauss-Newton 1-sigma of each free parameter at the targets' scatter"},
+};
+
+}  // namespace
+
+std::string result_arrays_reference() {
+  std::string out = "| array | when | holds |\n|---|---|---|\n";
+  out +=
+      "| `/result` attributes, `result_json`, `result_toml`, `identifiability` | always | the "
+      "keys marked above, the document, the calibration file with [fitted], the report |\n";
+  for (const ResultArray& a : kArrays)
+    out += "| `" + std::string(a.name) + "` | " + (a.present == fitted ? "a fit" : "a Jacobian") +
+           " | " + io::markdown_cell(std::string(a.doc)) + " |\n";
+  out +=
+      "| `posterior_samples`, `posterior_unit`, `posterior_weights`, `predictive_points`, "
+      "`predictive_strengths` | --posterior | the posterior's draws and predictive check "
+      "(docs/calibration.md 8) |\n";
+  return out;
+}
+
 ResultRecord result_record(const CalibrationResult& res) {
-  const CalibrationOutcome& r = res.outcome;
   ResultRecord rec;
   rec.attributes = record_attributes(res);
   rec.texts = {{"result_json", result_json(res).str()},
                {"result_toml", result_toml(res)},
-               {"identifiability", r.fit.identifiability}};
-  if (!r.fit.parameters.empty()) {
-    const Point& p = r.fit.point;
-    rec.arrays["point"] = {{p.sigma_n_MPa, p.sigma_s_MPa, p.mu_b}, {}};
-    rec.arrays["residuals"] = {r.fit.residuals, {}};
-  }
-  if (r.fit.jacobian.size() > 0) {
-    const unsigned long long m = r.fit.jacobian.rows(), k = r.fit.jacobian.cols();
-    rec.arrays["jacobian_unit"] = {row_major(r.fit.jacobian), {m, k}};
-    rec.arrays["jacobian_physical"] = {row_major(r.fit.jacobian_physical), {m, k}};
-    rec.arrays["parameter_sigma"] = {r.fit.parameter_sigma, {}};
-  }
+               {"identifiability", res.outcome.fit.identifiability}};
+  for (const ResultArray& a : kArrays)
+    if (a.present(res)) rec.arrays[std::string(a.name)] = a.get(res);
   if (res.posterior) add_posterior_arrays(*res.posterior, rec);
   return rec;
 }

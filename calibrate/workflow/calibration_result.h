@@ -82,6 +82,8 @@ std::span<const CalibrationField> result_fields();
 
 // The output reference (docs/reference.md): a markdown table of the fields.
 std::string result_fields_reference();
+// ... and the arrays and texts of /result in the result file.
+std::string result_arrays_reference();
 
 // The [validate] settings of c as the options of validation_cases().
 ValidationOptions validation_options(const CalibrationConfig& c);
