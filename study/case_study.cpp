@@ -149,9 +149,21 @@ double scene_diameter(const io::RunConfig& cfg) {
   return std::visit([](const auto& s) { return s.diameter; }, cfg.scene);
 }
 
+// A case's geometry: its diameter and each section rule's reading of it. The replicates of a case
+// differ by their time-step fraction alone, so one setup serves them all.
+struct CaseGeometry {
+  double diameter_mm = 0;
+  std::vector<RuleSection> sections;
+};
+
+CaseGeometry case_geometry(const StudyCase& sc, const std::vector<std::string>& common) {
+  const io::RunConfig cfg = case_config(sc, 0, 1, common);
+  return {1e3 * scene_diameter(cfg), rule_sections(cfg)};
+}
+
 // Adds one finished run to its case: the strength, the same peak load through each section rule
 // (and its CSV rows), the steps and times.
-void gather(CaseResult& cr, const StudyCase& sc, int replicate, const io::RunConfig& cfg,
+void gather(CaseResult& cr, const StudyCase& sc, int replicate, const CaseGeometry& geometry,
             const dem::Result& r, double cpu_s, std::ostringstream& csv) {
   if (r.status != dem::Status::Ok) {
     ++cr.failed;
@@ -159,8 +171,8 @@ void gather(CaseResult& cr, const StudyCase& sc, int replicate, const io::RunCon
     return;
   }
   cr.values_MPa.push_back(r.peak_stress / 1e6);
-  cr.diameter_mm = 1e3 * scene_diameter(cfg);
-  for (const RuleSection& rs : rule_sections(cfg)) {
+  cr.diameter_mm = geometry.diameter_mm;
+  for (const RuleSection& rs : geometry.sections) {
     cr.sections[rs.rule].push_back(r.peak_force * rs.stress_per_force / 1e6);
     csv << sc.group << "," << sc.label << "," << sc.scene << "," << cr.diameter_mm << ","
         << replicate << "," << rs.rule << "," << r.peak_force * rs.stress_per_force / 1e6 << ","
@@ -203,10 +215,11 @@ CaseRuns run_cases(const std::vector<StudyCase>& cases, int replicates,
   std::ostringstream csv;
   csv << "group,case,scene,diameter_mm,replicate,section,sigma_MPa,peak_force_N,"
          "section_width_mm,section_height_mm,particles,steps,cpu_s\n";
+  std::vector<CaseGeometry> geometry;
+  for (const StudyCase& sc : cases) geometry.push_back(case_geometry(sc, common));
   for (size_t k = 0; k < jobs.size(); ++k) {
-    const StudyCase& sc = cases[jobs[k].case_index];
-    gather(out.results[jobs[k].case_index], sc, jobs[k].replicate,
-           case_config(sc, jobs[k].replicate, replicates, common), runs[k], cpu[k], csv);
+    const size_t c = jobs[k].case_index;
+    gather(out.results[c], cases[c], jobs[k].replicate, geometry[c], runs[k], cpu[k], csv);
   }
   out.sections_csv = csv.str();
   return out;
