@@ -95,6 +95,11 @@ CalibrationResult solve(const Problem& p, JournalFile* journal, const SolveOptio
         p.c.file.empty() ? "calibration" : p.c.file, "targets.sigma_confined_MPa",
         "--posterior models sigma_c and sigma_f only; calibrate a confined target "
         "without it");
+  // ... and its design and predictive check run the DEM scenes themselves.
+  if (o.posterior && forward)
+    throw io::ConfigError("", "",
+                          "calibrate: the posterior needs icedem's DEM forward model, not a "
+                          "forward of your own");
   CalibrationResult result = forward
                                  ? calibrate(p.c, *forward, journal, log, executor)
                                  : calibrate(p.c, *p.forward, journal, o.validate, log, executor);
@@ -103,7 +108,7 @@ CalibrationResult solve(const Problem& p, JournalFile* journal, const SolveOptio
     result.modulus = p.modulus;
   }
   // The posterior around the fit (the ridge over the whole box when there is none).
-  if (o.posterior && !forward)
+  if (o.posterior)
     result.posterior = run_posterior(p.c, *p.forward, result.outcome, journal, log, executor);
   if (journal) write_result(*journal, result);
   return result;

@@ -56,8 +56,8 @@ struct SolveOptions {
 
 // The calibration (cal::calibrate), the modulus verdict, the posterior when asked, and the
 // result record written to the journal (may be null). forward: a user's forward model in place
-// of the DEM (no validation, no posterior); executor: where the forward runs go (empty: threads
-// of this process). Throws io::ConfigError as calibrate() does.
+// of the DEM (no validation; a posterior asked for is refused); executor: where the forward
+// runs go (empty: threads of this process). Throws io::ConfigError as calibrate() does.
 CalibrationResult solve(const Problem& p, JournalFile* journal, const SolveOptions& o,
                         const CalibrationLog& log = {}, const BatchExecutor& executor = {},
                         const Forward* forward = nullptr);

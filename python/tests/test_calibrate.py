@@ -72,6 +72,11 @@ def test_the_journal_resumes_a_python_calibration(tmp_path):
     assert again.parameters == first.parameters
 
 
+def test_a_posterior_needs_the_dem_forward():
+    with pytest.raises(icedem.BadInput, match="posterior needs icedem's DEM forward"):
+        icedem.calibrate(**TARGETS, forward=law, posterior=True)
+
+
 def test_an_exception_in_the_forward_function_is_raised():
     def broken(p):
         raise ZeroDivisionError("model failed")
