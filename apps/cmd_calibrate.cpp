@@ -21,6 +21,7 @@
 #include "apps/over_ranks.h"
 #include "calibrate/problem/report_text.h"
 #include "calibrate/workflow/calibration_problem.h"
+#include "calibrate/workflow/response_table_file.h"
 #include "datasets/errors.h"
 #include "datasets/ice_targets.h"
 #include "io/json.h"
@@ -65,6 +66,7 @@ struct CalibrateArgs {
   bool json = false;
   bool quiet = false;
   bool print_config = false;
+  std::string table;  // --table: start at this response table's answer
   RankOptions ranks;  // under mpirun
 };
 
@@ -185,6 +187,8 @@ cal::Problem load_problem(const CalibrateArgs& a) {
   };
   cal::Problem p = cal::load_problem(resolve_config(a), say);
   if (speak) p.forward->set_run_progress(say);
+  // An io::ConfigError is bad input (apps/exit_codes.h): another kind, damage, other scenes.
+  if (!a.table.empty()) cal::start_from_table(p, cal::read_response_table(a.table), a.table);
   return p;
 }
 
@@ -341,6 +345,10 @@ void add_scene_options(CLI::App* cmd, CalibrateArgs* a) {
                   "(random packings or imperfections); a target reached within max(tolerance, 2 "
                   "standard errors)")
       ->check(CLI::Range(1, 1000));
+  cmd->add_option("--table", a->table,
+                  "Start at this response table's answer for the targets (icedem table on the same "
+                  "scenes and constraint): the scaling method's first guess and slopes, the other "
+                  "methods' start");
 }
 
 // The journal, what is done after the fit, and what is printed.

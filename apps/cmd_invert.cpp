@@ -7,16 +7,20 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <memory>
 
 #include "apps/commands.h"
 #include "apps/common.h"
 #include "apps/journal_option.h"
 #include "apps/over_ranks.h"
+#include "apps/table_options.h"
 #include "calibrate/problem/executor.h"
+#include "calibrate/problem/report_text.h"
 #include "calibrate/workflow/calibration_config.h"
 #include "calibrate/workflow/calibration_posterior.h"
 #include "calibrate/workflow/invert.h"
+#include "calibrate/workflow/response_table_file.h"
 
 namespace app {
 
@@ -24,25 +28,18 @@ namespace {
 
 struct InvertArgs {
   std::string file;
-  std::string section;
   std::string out;
-  std::string calibration;  // optional calibration file: scenes, set, constraint, bounds
-  std::string constraint;
-  std::vector<double> range;
-  int table_points = 6;
-  double reference_sigma_n = 0;
+  TableArgs table;         // the scenes, the constraint and the table's grid (apps/table_options.h)
+  std::string table_file;  // --table: a stored response table in place of the table's runs
   std::string check = "all";
   int polish = 2;
   double tolerance = 0.01;
-  std::string compression, bending;
-  std::vector<std::string> set;
   bool json = false;
   bool posterior = false;
   bool quiet = false;
-  int threads = 1;       // forward pairs side by side in a batch
-  int realizations = 0;  // 0: the calibration file's
-  RankOptions ranks;     // under mpirun
-  JournalArgs journal;   // --journal, --restart
+  int threads = 1;      // forward pairs side by side in a batch
+  RankOptions ranks;    // under mpirun
+  JournalArgs journal;  // --journal, --restart
 };
 
 // The problem as every rank loads it (throws Exit: bad input).
@@ -51,87 +48,102 @@ struct Problem {
   std::vector<cal::MeasuredPair> pairs;
   std::optional<cal::DemForward> forward;
   cal::InvertOptions o;
+  std::optional<cal::ResponseTable> table;  // --table
 };
 
-void load_problem(const InvertArgs& a, Problem& p) {
-  cal::CalibrationConfig& c = p.c;
-  std::vector<cal::MeasuredPair>& pairs = p.pairs;
-  std::optional<cal::DemForward>& forward = p.forward;
-  cal::InvertOptions& o = p.o;
+int parse_check(const std::string& check) {
+  if (check == "all") return -1;
+  if (check == "none") return 0;
   try {
-    if (!a.calibration.empty()) c = cal::load_calibration(a.calibration);
-    if (c.sigma_confined_MPa > 0)
-      throw Exit(kExitBadInput, "invert: " + a.calibration +
-                                    ": targets.sigma_confined_MPa: invert fits (sigma_c, sigma_f) "
-                                    "pairs; a confined target is calibrate's");
-    if (!a.compression.empty()) c.compression = std::filesystem::absolute(a.compression).string();
-    if (!a.bending.empty()) c.bending = std::filesystem::absolute(a.bending).string();
-    c.set.insert(c.set.end(), a.set.begin(), a.set.end());
-    if (!a.section.empty()) c.section = a.section;
-    if (a.realizations > 0) c.realizations = a.realizations;
-    if (!a.constraint.empty()) {
-      const auto eq = a.constraint.find('=');
-      const std::string name = a.constraint.substr(0, eq);
-      if (name != "alpha" && name != "mu_b")
-        throw Exit(kExitBadInput,
-                   "invert: --constraint " + a.constraint + ": expected alpha=VALUE or mu_b=VALUE");
-      c.fix = *cal::parse_fix(name);
-      c.fix_value = eq == std::string::npos ? (name == "alpha" ? 1.0 : 0.0)
-                                            : std::stod(a.constraint.substr(eq + 1));
-    }
-    // The scene files are parsed once: here when "auto" needs their packings, else below.
-    if (c.fix == cal::Fix::Auto) {
-      forward.emplace(cal::make_forward(c));
-      cal::resolve_constraint(c, *forward);
-    }
-    if (c.fix == cal::Fix::None)
-      throw Exit(kExitBadInput,
-                 "invert: a pair (sigma_c, sigma_f) fixes two unknowns: give --constraint alpha=V "
-                 "or mu_b=V");
-    pairs = cal::read_pairs_csv(a.file);
-    if (!forward) forward.emplace(cal::make_forward(c));
+    size_t used = 0;
+    const int n = std::stoi(check, &used);
+    if (used != check.size() || n < 0) throw std::invalid_argument("");
+    return n;
+  } catch (const std::exception&) {
+    throw Exit(kExitBadInput, "invert: --check " + check + ": expected all, none or a count");
+  }
+}
+
+// --table: the stored table, on these scenes; its grid and constraint are the inversion's.
+void load_table(const InvertArgs& a, Problem& p) {
+  const TableArgs& t = a.table;
+  if (!t.range.empty() || t.points != 6 || t.reference_sigma_n > 0)
+    throw Exit(kExitBadInput, "invert: --table " + a.table_file +
+                                  ": the table fixes the grid; drop --range, --table-points and "
+                                  "--reference-sigma-n");
+  try {
+    p.table = cal::read_response_table(a.table_file);
+    cal::check_table_scenes(*p.table, a.table_file, *p.forward);
+  } catch (const io::ConfigError& e) {
+    throw Exit(kExitBadInput, std::string("invert: --table: ") + e.what());
+  }
+  const cal::TableGrid& g = p.table->grid;
+  if (!t.constraint.empty() && (g.shape != p.o.shape || g.fixed_value != p.o.fixed_value))
+    throw Exit(kExitBadInput, "invert: --table " + a.table_file + ": the table tabulates " +
+                                  cal::to_string(g.shape) + " with " + cal::to_string(g.fixed()) +
+                                  " = " + cal::shown(g.fixed_value, "%.17g") +
+                                  ", not --constraint " + t.constraint);
+  p.o.shape = g.shape, p.o.fixed_value = g.fixed_value;
+  p.o.lower = g.lower, p.o.upper = g.upper, p.o.table_points = g.points;
+  p.o.reference_sigma_n = p.table->sigma_n_ref;
+  p.c.fix = g.shape == cal::Param::MuB ? cal::Fix::Alpha : cal::Fix::MuB;
+  p.c.fix_value = g.fixed_value;
+}
+
+void load_problem(const InvertArgs& a, Problem& p) {
+  TableSetup s;
+  load_table_setup(a.table, "invert", s);
+  p.c = std::move(s.c);
+  p.forward.emplace(std::move(*s.forward));
+  try {
+    p.pairs = cal::read_pairs_csv(a.file);
   } catch (const io::ConfigError& e) {
     throw Exit(kExitBadInput, std::string("invert: ") + e.what());
-  } catch (const std::invalid_argument&) {
-    throw Exit(kExitBadInput,
-               "invert: --constraint " + a.constraint + ": the value is not a number");
   }
-  // The tabulated parameter is the one the constraint leaves free.
-  o.shape = c.fix == cal::Fix::Alpha ? cal::Param::MuB : cal::Param::Alpha;
-  o.fixed_value = c.fix_value;
-  const cal::ParamEntry& range = o.shape == cal::Param::MuB ? c.mu_b : c.alpha;
-  o.lower = range.lower;
-  o.upper = range.upper;
-  if (!a.range.empty()) {
-    if (a.range.size() != 2)
-      throw Exit(kExitBadInput, "invert: --range takes two numbers, LOWER,UPPER");
-    o.lower = a.range[0], o.upper = a.range[1];
-  }
-  o.sigma_n_lower = c.sigma_n.lower;
-  o.sigma_n_upper = c.sigma_n.upper;
-  o.table_points = a.table_points;
-  o.reference_sigma_n = a.reference_sigma_n;
+  cal::InvertOptions& o = p.o;
+  o.shape = s.grid.shape, o.fixed_value = s.grid.fixed_value;
+  o.lower = s.grid.lower, o.upper = s.grid.upper, o.table_points = s.grid.points;
+  o.sigma_n_lower = p.c.sigma_n.lower;
+  o.sigma_n_upper = p.c.sigma_n.upper;
+  o.reference_sigma_n = a.table.reference_sigma_n;
   o.polish = a.polish;
   o.rel_tolerance = a.tolerance;
-  if (a.check == "all") {
-    o.check = -1;
-  } else if (a.check == "none") {
-    o.check = 0;
-  } else {
-    try {
-      size_t used = 0;
-      o.check = std::stoi(a.check, &used);
-      if (used != a.check.size() || o.check < 0) throw std::invalid_argument("");
-    } catch (const std::exception&) {
-      throw Exit(kExitBadInput, "invert: --check " + a.check + ": expected all, none or a count");
-    }
-  }
+  o.check = parse_check(a.check);
   o.threads = a.threads;
+  if (!a.table_file.empty()) load_table(a, p);
   try {
     o.validate();
   } catch (const std::invalid_argument& e) {
     throw Exit(kExitBadInput, "invert: " + std::string(e.what()));
   }
+}
+
+// With a table and an ensemble, the checks run at fresh seeds (seeds the table never saw, as
+// `icedem validate` does: calibrate/dem/ensemble.h); else the forward itself. Under mpirun the
+// ranks hold the table's forward: the checks keep its seeds there.
+std::optional<cal::DemForward> fresh_forward(const Problem& p, const cal::BatchExecutor& executor,
+                                             const std::function<void(const std::string&)>& log) {
+  if (!p.table || p.table->realizations < 2) return std::nullopt;
+  if (executor) {
+    log("invert: under mpirun the checks run at the table's seeds");
+    return std::nullopt;
+  }
+  cal::SceneEdit c, b;
+  c.seed = p.forward->base_seed(cal::SceneKind::Compression) + p.table->realizations;
+  b.seed = p.forward->base_seed(cal::SceneKind::Bending) + p.table->realizations;
+  log("invert: the checks run at fresh seeds " + std::to_string(*c.seed) + ", " +
+      std::to_string(*b.seed) + " and on (" + std::to_string(p.forward->realizations()) +
+      " realizations)");
+  return p.forward->with_base_edits(c, b, p.forward->realizations());
+}
+
+// The journal's problem: invert's, plus the table and the checks' seeds when there is a table.
+std::string journal_problem(const InvertArgs& a, const Problem& p, bool fresh) {
+  std::string s = cal::invert_problem(p.c, *p.forward, p.pairs, p.o, a.posterior);
+  if (p.table)
+    s += "# table\nfingerprint " + p.table->fingerprint + "\nchecks at fresh seeds " +
+         (fresh ? "true" : "false") + "\n" + cal::response_table_json(*p.table).str() + "\n";
+  return s;
 }
 
 // The inversion and its output. executor: where the forward runs go (empty: threads).
@@ -141,21 +153,22 @@ void solve(const InvertArgs& a, const Problem& p, const cal::BatchExecutor& exec
   const auto log_line = [&](const std::string& line) {
     if (!a.quiet) std::fprintf(stderr, "%s\n", line.c_str());
   };
+  const std::optional<cal::DemForward> fresh = fresh_forward(p, executor, log_line);
+  const cal::DemForward& forward = fresh ? *fresh : *p.forward;
   // With --journal every forward pair (the table, the checks, the posteriors) goes through it.
   const std::unique_ptr<cal::RunJournal> journal = open_run_journal(
-      a.journal, cal::RunKind::Point, cal::invert_problem(p.c, *p.forward, p.pairs, o, a.posterior),
-      "invert", a.quiet);
+      a.journal, cal::RunKind::Point, journal_problem(a, p, fresh.has_value()), "invert", a.quiet);
   const cal::BatchExecutor runs =
-      journal ? journal->executor(executor ? executor : cal::thread_executor(p.forward->forward()))
+      journal ? journal->executor(executor ? executor : cal::thread_executor(forward.forward()))
               : executor;
   try {
-    rep = cal::invert(p.forward->forward(), p.pairs, o, log_line, runs);
+    rep = cal::invert(forward.forward(), p.pairs, o, log_line, runs, p.table ? &*p.table : nullptr);
   } catch (const std::runtime_error& e) {
     throw Exit(kExitFailure, e.what());
   }
   // A posterior per pair around its inverted point, sharing the forward runs.
   std::vector<cal::CalibrationPosterior> post;
-  if (a.posterior) post = cal::run_pair_posteriors(p.c, *p.forward, rep.rows, log_line, runs);
+  if (a.posterior) post = cal::run_pair_posteriors(p.c, forward, rep.rows, log_line, runs);
   if (journal) {
     try {
       journal->check_written();
@@ -203,20 +216,13 @@ void add_invert_command(CLI::App& app) {
   cmd->add_option("file", a->file, "CSV with columns sigma_c_MPa, sigma_f_MPa (and id)")
       ->required();
   cmd->add_option("--out", a->out, "Write the fitted rows to this CSV");
-  cmd->add_option(
-      "--calibration", a->calibration,
-      "Calibration file for scenes, overrides, constraint and bounds (examples/calibrate.toml)");
-  cmd->add_option("--constraint", a->constraint,
-                  "alpha=VALUE (tabulate mu_b) or mu_b=VALUE (tabulate alpha); default: alpha=1 on "
-                  "lattices, mu_b=0 on random packings");
-  cmd->add_option("--range", a->range, "Range of the tabulated parameter, LOWER,UPPER")
-      ->delimiter(',');
-  cmd->add_option("--table-points", a->table_points, "Forward pairs in the table")
+  add_table_options(cmd, a->table);
+  cmd->add_option("--table-points", a->table.points, "Forward pairs in the table")
       ->check(CLI::Range(2, 100))
       ->capture_default_str();
-  cmd->add_option("--reference-sigma-n", a->reference_sigma_n,
-                  "sigma_n of the table [MPa] (default: from the pairs)")
-      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--table", a->table_file,
+                  "Answer from this response table (icedem table) instead of building one: no "
+                  "table runs; with an ensemble the checks run at fresh seeds");
   cmd->add_option("--check", a->check, "Forward-check all pairs, none, or N spread pairs")
       ->capture_default_str();
   cmd->add_option("--polish", a->polish,
@@ -226,11 +232,6 @@ void add_invert_command(CLI::App& app) {
   cmd->add_option("--tolerance", a->tolerance, "Relative error a check must reach")
       ->check(CLI::Range(1e-6, 0.99))
       ->capture_default_str();
-  cmd->add_option("--compression", a->compression, "Base compression run file");
-  cmd->add_option("--bending", a->bending, "Base bending run file");
-  cmd->add_option("--set", a->set,
-                  "Override a key of both run files: section.key=value (repeatable)");
-  add_section_option(cmd, a->section);
   cmd->add_flag("--json", a->json, "Print exactly one JSON object on stdout");
   cmd->add_flag("--posterior", a->posterior,
                 "Also a posterior per pair (each row's JSON \"posterior\"), the pairs sharing "
@@ -240,10 +241,6 @@ void add_invert_command(CLI::App& app) {
          "--threads", a->threads,
          "Forward pairs side by side in a batch: the table, each round of checks (default 1)")
       ->check(CLI::Range(1, 64));
-  cmd->add_option("--realizations", a->realizations,
-                  "Each forward pair the mean over N samples, seeds seed, seed + 1, ... (random "
-                  "packings or imperfections)")
-      ->check(CLI::Range(1, 1000));
   add_journal_options(cmd, a->journal);
   add_rank_options(cmd, a->ranks);
 #ifdef ICEDEM_HAVE_MPI

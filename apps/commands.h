@@ -27,6 +27,7 @@ void add_analyze_command(CLI::App& app);
 void add_study_command(CLI::App& app);
 void add_calibrate_command(CLI::App& app);
 void add_invert_command(CLI::App& app);
+void add_table_command(CLI::App& app);
 void add_validate_command(CLI::App& app);
 void add_reference_command(CLI::App& app);
 

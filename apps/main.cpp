@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   app::add_ice_command(app);
   app::add_calibrate_command(app);
   app::add_invert_command(app);
+  app::add_table_command(app);
   app::add_validate_command(app);
   app::add_reference_command(app);
   try {

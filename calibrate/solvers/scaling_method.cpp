@@ -123,6 +123,25 @@ Eigen::VectorXd paper_mu_column(const Setup& s, double mu) {
   return j;
 }
 
+// d g / dt from a response table's slopes of log sigma_c and log sigma_f.
+Eigen::VectorXd table_column(const Setup& s, const std::array<double, 2>& slopes) {
+  Eigen::VectorXd j(s.eqs.size());
+  for (size_t i = 0; i < s.eqs.size(); ++i) {
+    switch (s.eqs[i]) {
+      case Eq::C:
+        j(i) = slopes[0];
+        break;
+      case Eq::F:
+        j(i) = slopes[1];
+        break;
+      case Eq::Ratio:
+        j(i) = slopes[0] - slopes[1];
+        break;
+    }
+  }
+  return j;
+}
+
 // The residual that sigma_n cannot remove: the log ratio error (or the one equation when
 // sigma_n is fixed). Its sign change brackets the root in t.
 double shape_residual(const Setup& s, const Eigen::VectorXd& g) {
@@ -315,8 +334,9 @@ class ScalingSolver {
     if (s_.eqs.empty()) throw std::invalid_argument("method scaling: " + why);
     runs0_ = objective.runs();
     objective.set_budget(objective.visited() + options.max_evaluations);
-    const Point guess = options.paper_guess ? paper_first_guess(space_, objective.targets())
-                                            : space_.resolve(space_.initial_unit());
+    const Point guess = options.first_guess   ? *options.first_guess
+                        : options.paper_guess ? paper_first_guess(space_, objective.targets())
+                                              : space_.resolve(space_.initial_unit());
     res_.first_guess = guess;
     // Bounds of the iteration's variables.
     if (s_.i_sn >= 0)
@@ -325,7 +345,9 @@ class ScalingSolver {
     if (s_.i_t >= 0) t_lo_ = space_.free_spec(s_.i_t).lower, t_hi_ = space_.free_spec(s_.i_t).upper;
     next_lsn_ = std::log(guess.sigma_n_MPa);
     next_t_ = s_.i_t >= 0 ? value_of(guess, s_.t) : kNaN;
-    note_ = options.paper_guess ? "first guess: Eqs. 12-14" : "first guess: initial";
+    note_ = options.first_guess   ? "first guess: the response table"
+            : options.paper_guess ? "first guess: Eqs. 12-14"
+                                  : "first guess: initial";
   }
 
   // One iteration; the result when it ends the solve.
@@ -458,6 +480,10 @@ ScalingSolver::Slope ScalingSolver::slope_in_t() {
     sl.jt = (dg - scaled) / (center_.t - partner->t);
     sl.known = true;
     note_ = "secant";
+  } else if (options_.prior_log_slopes) {
+    sl.jt = table_column(s_, options_.prior_log_slopes(center_.t));
+    sl.known = true;
+    note_ = "slope from the response table";
   } else if (s_.t == Param::MuB) {
     sl.jt = paper_mu_column(s_, center_.t);
     sl.known = true;

@@ -66,6 +66,11 @@ struct ScalingOptions {
   // a root: the iteration stops there (stop_reason "discontinuous") instead of crossing it
   // until the budget is spent.
   double bracket_min_width = 1e-3;
+  // A start from a response table (`--table`, calibrate/workflow/response_table.h): the first
+  // guess in place of Eqs. 12-14 or the initial values, and the table's slopes of log sigma_c and
+  // log sigma_f in t, used until a secant exists (in place of Eqs. 12-13 or the probe step).
+  std::optional<Point> first_guess;
+  std::function<std::array<double, 2>(double t)> prior_log_slopes;
 };
 
 // The quantity the shape parameter t moves: the ratio sigma_c / sigma_f with both strengths as

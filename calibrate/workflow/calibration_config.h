@@ -11,6 +11,7 @@
 #pragma once
 
 #include <functional>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -27,6 +28,8 @@
 #include "io/schema.h"
 
 namespace cal {
+
+struct ResponseTable;
 
 // One free-parameter entry, [parameters.<name>].
 struct ParamEntry {
@@ -109,6 +112,11 @@ struct CalibrationConfig {
   double posterior_design_width = 0.15;
   int posterior_iterations = 3, posterior_batch = 6, posterior_predictive = 8;
   int posterior_samples = 20000;
+
+  // `--table`: a response table (calibrate/workflow/response_table.h, checked against the scenes
+  // and the constraint by start_from_table) whose answer for the targets is the start of the
+  // scaling method and of the other methods' start rules. Not a file key: null = none.
+  std::shared_ptr<const ResponseTable> table_start;
 
   // [fitted]: a parameter set to validate (written by calibrate into its result); 0 = absent.
   double fitted_sigma_n = 0, fitted_alpha = 0, fitted_mu_b = -1;

@@ -4,6 +4,8 @@
 #include <stdexcept>
 
 #include "calibrate/problem/report_text.h"
+#include "calibrate/workflow/response_table.h"
+#include "calibrate/workflow/response_table_file.h"
 #include "io/schema.h"
 #include "io/table_file.h"
 
@@ -41,6 +43,25 @@ Problem load_problem(CalibrationConfig c, const CalibrationLog& log) {
   }
   forward();
   return p;
+}
+
+void start_from_table(Problem& p, const ResponseTable& table, const std::string& path) {
+  check_table_scenes(table, path, *p.forward);
+  const TableGrid& g = table.grid;
+  const Fix fixed = g.shape == Param::MuB ? Fix::Alpha : Fix::MuB;
+  if (p.c.fix != fixed || p.c.fix_value != g.fixed_value)
+    throw io::ConfigError(path, "parameter",
+                          "the table tabulates " + to_string(g.shape) + " with " +
+                              to_string(g.fixed()) + " = " + shown(g.fixed_value, "%.17g") +
+                              ", the calibration's constraint is " + to_string(p.c.fix) +
+                              (p.c.fix == Fix::None ? "" : " = " + shown(p.c.fix_value, "%.17g")) +
+                              " (give --constraint " + to_string(g.fixed()) + "=" +
+                              shown(g.fixed_value, "%.17g") + ", or build a table for it)");
+  if (!strength_pair(p.targets))
+    throw io::ConfigError(path, "",
+                          "a table answers a (sigma_c, sigma_f) pair: give both "
+                          "strengths as targets, or one of them and the ratio");
+  p.c.table_start = std::make_shared<const ResponseTable>(table);
 }
 
 std::string default_result_stem(const CalibrationConfig& c) {

@@ -30,6 +30,12 @@ struct Problem {
 // carries the remedy in the CLI's words.
 Problem load_problem(CalibrationConfig c, const CalibrationLog& log = {});
 
+// `--table`: the calibration starts at the table's answer for the targets (CalibrationConfig::
+// table_start). Throws io::ConfigError naming path when the table was built on other scenes
+// (check_table_scenes), tabulates another constraint than p's, or the targets are no
+// (sigma_c, sigma_f) pair the table can answer.
+void start_from_table(Problem& p, const ResponseTable& table, const std::string& path);
+
 // The default result file, named after what it holds, so that calibrations of other targets never
 // meet in one file and a repeated one resumes its own: calibration_<targets>[_<constraint>],
 // e.g. calibration_bohai-mean, calibration_sigma_c3_sigma_f1.2_mu_b0 (the stem, without ".h5").

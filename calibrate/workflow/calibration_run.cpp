@@ -9,6 +9,7 @@
 
 #include "calibrate/problem/report_text.h"
 #include "calibrate/workflow/calibration_config.h"
+#include "calibrate/workflow/response_table.h"
 #include "io/config.h"
 
 namespace cal {
@@ -218,13 +219,32 @@ struct Start {
   std::vector<double> unit;
 };
 
+// The response table's answer for the targets (c.table_start), clamped into the bounds.
+std::optional<Point> table_guess(const Session& s) {
+  const CalibrationConfig& c = s.c;
+  const std::optional<StrengthPair> pair = strength_pair(s.targets);
+  if (!c.table_start || !pair) return std::nullopt;
+  const TableAnswer a = table_answer(*c.table_start, pair->sigma_c_MPa, pair->sigma_f_MPa,
+                                     c.sigma_n.lower, c.sigma_n.upper);
+  if (s.log)
+    s.log("start: the response table answers sigma_n^b " + formatted(a.sigma_n_MPa, "%.5g") +
+          " MPa, " + to_string(c.table_start->grid.shape) + " " + formatted(a.t, "%.4g") +
+          (a.feasible ? "" : " (the target ratio is outside the table: its nearest point)"));
+  return s.space.resolve(s.space.to_unit(a.point));
+}
+
 // The start phase: the scaling method (start_evaluations iterations, or all of the method), the
-// paper's Eqs. 12-14 or the [parameters] initial values.
+// paper's Eqs. 12-14 or the [parameters] initial values; a response table's answer in place of
+// the first guess of each.
 Start start_phase(Session& s, Objective& a, CalibrationOutcome& out) {
   const CalibrationConfig& c = s.c;
   Start st;
   st.unit = s.space.initial_unit();
-  if (c.method == Method::Scaling || c.start == StartRule::Scaling) {
+  const std::optional<Point> from_table = table_guess(s);
+  if (from_table && c.method != Method::Scaling && c.start != StartRule::Scaling) {
+    out.first_guess = *from_table;
+    st.unit = s.space.to_unit(*from_table);
+  } else if (c.method == Method::Scaling || c.start == StartRule::Scaling) {
     s.set_phase(c.method == Method::Scaling ? "scaling" : "start");
     ScalingOptions so;
     so.max_evaluations = c.method == Method::Scaling
@@ -233,6 +253,11 @@ Start start_phase(Session& s, Objective& a, CalibrationOutcome& out) {
     so.rel_tolerance = c.rel_tolerance;
     so.secant_min_step = c.secant_min_step;
     so.paper_guess = c.start != StartRule::Initial;
+    if (from_table) {
+      so.first_guess = from_table;
+      const std::shared_ptr<const ResponseTable> table = c.table_start;
+      so.prior_log_slopes = [table](double t) { return table_log_slopes(*table, t); };
+    }
     std::string why;
     if (scaling_applicable(s.space, s.targets, &why)) {
       st.sres = scaling_solve(a, so);

@@ -60,22 +60,6 @@ std::string csv_cell(const std::string& s) {
   return q + "\"";
 }
 
-// Piecewise-linear interpolation of y at x in the ascending table xs.
-double interp(const std::vector<double>& xs, const std::vector<double>& ys, double x) {
-  if (x <= xs.front()) return ys.front();
-  if (x >= xs.back()) return ys.back();
-  const size_t i = std::upper_bound(xs.begin(), xs.end(), x) - xs.begin() - 1;
-  const double w = (x - xs[i]) / (xs[i + 1] - xs[i]);
-  return ys[i] + w * (ys[i + 1] - ys[i]);
-}
-
-// Slope of log y over the table segment holding x.
-double log_slope(const std::vector<double>& xs, const std::vector<double>& ys, double x) {
-  size_t i = std::upper_bound(xs.begin(), xs.end(), x) - xs.begin();
-  i = std::clamp<size_t>(i, 1, xs.size() - 1) - 1;
-  return (std::log(ys[i + 1]) - std::log(ys[i])) / (xs[i + 1] - xs[i]);
-}
-
 }  // namespace
 
 std::span<const io::Field<MeasuredPair>> pair_columns() {
@@ -165,19 +149,7 @@ std::vector<MeasuredPair> read_pairs_csv(const std::string& path) {
 }
 
 void InvertOptions::validate() const {
-  if (shape != Param::MuB && shape != Param::Alpha)
-    throw std::invalid_argument("shape = '" + to_string(shape) + "' must be mu_b or alpha");
-  if (shape == Param::MuB && !(fixed_value > 0))
-    throw std::invalid_argument("alpha = " + fmt(fixed_value) + " must be > 0");
-  if (shape == Param::Alpha && !(fixed_value >= 0))
-    throw std::invalid_argument("mu_b = " + fmt(fixed_value) + " must be >= 0");
-  if (!(upper > lower) || !(lower >= 0) || (shape == Param::Alpha && !(lower > 0)))
-    throw std::invalid_argument("table range [" + fmt(lower) + ", " + fmt(upper) +
-                                "] must be ordered, " +
-                                (shape == Param::Alpha ? "alpha > 0" : "mu_b >= 0"));
-  if (table_points < 2 || table_points > 100)
-    throw std::invalid_argument("table_points = " + std::to_string(table_points) +
-                                " must be in [2, 100]");
+  grid().validate();
   if (!(reference_sigma_n >= 0))
     throw std::invalid_argument("reference_sigma_n must be >= 0 (0 = automatic)");
   if (check < -1) throw std::invalid_argument("check must be -1 (all), 0 (none) or a count");
@@ -191,39 +163,27 @@ void InvertOptions::validate() const {
     throw std::invalid_argument("threads = " + std::to_string(threads) + " must be in [1, 1024]");
 }
 
+TableGrid InvertOptions::grid() const {
+  return TableGrid{shape, fixed_value, lower, upper, table_points};
+}
+
 namespace {
 
 // The inversion's points and forward runs: t is the tabulated parameter, the other one fixed.
 struct Inversion {
   Inversion(const InvertOptions& o, BatchExecutor exec, InvertReport& rep)
-      : o(o), exec(std::move(exec)), rep(rep), mu_shape(o.shape == Param::MuB) {}
+      : o(o), exec(std::move(exec)), rep(rep) {}
   const InvertOptions& o;
   BatchExecutor exec;
   InvertReport& rep;
-  bool mu_shape;
 
-  Point point_at(double sn, double t) const {
-    const double alpha = mu_shape ? o.fixed_value : t;
-    const double mu = mu_shape ? t : o.fixed_value;
-    return Point{sn, alpha * sn, mu};
-  }
+  Point point_at(double sn, double t) const { return rep.table.grid.point_at(sn, t); }
   // Every forward pair of the inversion goes through here, a batch at a time.
   std::vector<Strengths> run_batch(const std::vector<Point>& points) {
     rep.evaluations += static_cast<int>(points.size());
     return run_points(exec, points, true, true, o.threads);
   }
 };
-
-// The grid in t: linear for mu_b, logarithmic for alpha.
-std::vector<double> table_grid(const InvertOptions& o, bool mu_shape) {
-  std::vector<double> grid;
-  for (int i = 0; i < o.table_points; ++i) {
-    const double w = static_cast<double>(i) / (o.table_points - 1);
-    grid.push_back(mu_shape ? o.lower + w * (o.upper - o.lower)
-                            : o.lower * std::pow(o.upper / o.lower, w));
-  }
-  return grid;
-}
 
 // Reference sigma_n: the pairs' typical sigma_f over this model's sigma_f / sigma_n (one probe
 // pair in mid-range), so that the table sits at the loading rates the pairs will see.
@@ -236,7 +196,7 @@ double reference_sigma_n(Inversion& v, const std::vector<MeasuredPair>& pairs,
   if (!(sn_ref > 0)) {
     const double t_mid = grid[grid.size() / 2];
     const double sn_probe = std::exp(log_tf) / 2.03;  // Eq. 14 as the first guess
-    const Strengths s = v.run_batch({v.point_at(sn_probe, t_mid)}).front();
+    const Strengths s = v.run_batch({o.grid().point_at(sn_probe, t_mid)}).front();
     if (s.ok && s.sigma_f_MPa > 0)
       sn_ref = std::exp(log_tf) / (s.sigma_f_MPa / sn_probe);
     else
@@ -250,33 +210,6 @@ double reference_sigma_n(Inversion& v, const std::vector<MeasuredPair>& pairs,
   return std::clamp(sn_ref, o.sigma_n_lower, o.sigma_n_upper);
 }
 
-// The table: its points are independent, one batch. Failed runs are dropped from it.
-void build_table(Inversion& v, const std::vector<double>& grid, double sn_ref,
-                 const InvertLog& log) {
-  const InvertOptions& o = v.o;
-  SurrogateTable& tab = v.rep.table;
-  tab.sigma_n_ref = sn_ref;
-  std::vector<Point> table_points;
-  for (double t : grid) table_points.push_back(v.point_at(sn_ref, t));
-  const std::vector<Strengths> table_runs = v.run_batch(table_points);
-  for (size_t i = 0; i < grid.size(); ++i) {
-    const double t = grid[i];
-    const Strengths& s = table_runs[i];
-    if (log)
-      log("invert: table " + to_string(o.shape) + " " + fmt(t, "%.4g") + ": " +
-          (s.ok ? "sigma_c " + fmt(s.sigma_c_MPa, "%.4g") + ", sigma_f " +
-                      fmt(s.sigma_f_MPa, "%.4g") + " MPa, ratio " +
-                      fmt(s.sigma_c_MPa / s.sigma_f_MPa, "%.4g")
-                : "failed: " + s.message));
-    if (!s.ok || !(s.sigma_c_MPa > 0 && s.sigma_f_MPa > 0)) continue;  // dropped from the table
-    tab.t.push_back(t);
-    tab.c_over_sn.push_back(s.sigma_c_MPa / sn_ref);
-    tab.f_over_sn.push_back(s.sigma_f_MPa / sn_ref);
-    tab.ratio.push_back(s.sigma_c_MPa / s.sigma_f_MPa);
-  }
-  if (tab.t.size() < 2) throw std::runtime_error("invert: fewer than two table runs succeeded");
-}
-
 // Which pairs are checked: all, none, or n spread over the file.
 std::vector<bool> checked_pairs(const InvertOptions& o, size_t n_pairs) {
   std::vector<bool> check(n_pairs, o.check != 0);
@@ -288,58 +221,28 @@ std::vector<bool> checked_pairs(const InvertOptions& o, size_t n_pairs) {
   return check;
 }
 
-// The table points whose runs failed, as a note for the infeasible rows ("" = none).
-std::string failed_note(const InvertOptions& o, const std::vector<double>& grid,
-                        const SurrogateTable& tab) {
-  std::vector<std::string> failed;
-  for (double t : grid)
-    if (std::find(tab.t.begin(), tab.t.end(), t) == tab.t.end()) failed.push_back(fmt(t, "%.4g"));
-  if (failed.empty()) return "";
-  std::string l;
-  for (size_t i = 0; i < failed.size(); ++i) l += (i ? ", " : "") + failed[i];
-  return " (the table's run" + std::string(failed.size() > 1 ? "s" : "") + " at " +
-         to_string(o.shape) + " = " + l + " failed; requested range [" + fmt(o.lower, "%.4g") +
-         ", " + fmt(o.upper, "%.4g") + "])";
-}
-
 // A pair from the table alone: t from the ratio (or the nearest reachable t), then sigma_n; the
 // row's point is at (sn, t).
 InvertRow row_from_table(const Inversion& v, const MeasuredPair& pr, const std::string& note,
                          double& t, double& sn) {
   const InvertOptions& o = v.o;
-  const SurrogateTable& tab = v.rep.table;
+  const ResponseTable& tab = v.rep.table;
+  const std::string shape = to_string(tab.grid.shape);
   InvertRow row;
   row.pair = pr;
-  const double R = pr.sigma_c_MPa / pr.sigma_f_MPa;
-  // t from the ratio: the first table segment that brackets it.
-  t = kNaN;
-  for (size_t i = 0; i + 1 < tab.t.size(); ++i) {
-    const double a = tab.ratio[i] - R, b = tab.ratio[i + 1] - R;
-    if (a * b <= 0) {
-      t = a == b ? tab.t[i] : tab.t[i] + (tab.t[i + 1] - tab.t[i]) * a / (a - b);
-      break;
-    }
-  }
-  row.feasible = std::isfinite(t);
-  if (!row.feasible) {
-    const double r_lo = *std::min_element(tab.ratio.begin(), tab.ratio.end());
-    const double r_hi = *std::max_element(tab.ratio.begin(), tab.ratio.end());
-    size_t best = 0;
-    for (size_t i = 1; i < tab.t.size(); ++i)
-      if (std::abs(std::log(tab.ratio[i] / R)) < std::abs(std::log(tab.ratio[best] / R))) best = i;
-    t = tab.t[best];
-    // The range the table really covers: runs that failed (at mu_b = 1 the compression test
-    // has no peak) are not in it, so name their t rather than the requested range.
-    row.reason = "ratio " + fmt(R, "%.4g") + " outside the reachable range [" + fmt(r_lo, "%.4g") +
-                 ", " + fmt(r_hi, "%.4g") + "] for " + to_string(o.shape) + " in [" +
+  const TableAnswer a =
+      table_answer(tab, pr.sigma_c_MPa, pr.sigma_f_MPa, o.sigma_n_lower, o.sigma_n_upper);
+  row.feasible = a.feasible;
+  t = a.t, sn = a.sigma_n_MPa;
+  // The range the table really covers: runs that failed (at mu_b = 1 the compression test
+  // has no peak) are not in it, so name their t rather than the requested range.
+  if (!row.feasible)
+    row.reason = "ratio " + fmt(pr.sigma_c_MPa / pr.sigma_f_MPa, "%.4g") +
+                 " outside the reachable range [" + fmt(a.ratio_lower, "%.4g") + ", " +
+                 fmt(a.ratio_upper, "%.4g") + "] for " + shape + " in [" +
                  fmt(tab.t.front(), "%.4g") + ", " + fmt(tab.t.back(), "%.4g") + "]" + note +
-                 "; nearest reachable point at " + to_string(o.shape) + " = " + fmt(t, "%.4g");
-  }
-  // sigma_n balancing both strengths' errors (exact for both when the ratio matches).
-  const double cs = interp(tab.t, tab.c_over_sn, t), fs = interp(tab.t, tab.f_over_sn, t);
-  sn = std::clamp(std::sqrt(pr.sigma_c_MPa / cs * pr.sigma_f_MPa / fs), o.sigma_n_lower,
-                  o.sigma_n_upper);
-  row.point = v.point_at(sn, t);
+                 "; nearest reachable point at " + shape + " = " + fmt(t, "%.4g");
+  row.point = a.point;
   return row;
 }
 
@@ -354,7 +257,7 @@ struct Polish {  // a checked pair's Newton iteration between its checks
 void take_check(const Inversion& v, const MeasuredPair& pr, const Point& p, const Strengths& s,
                 InvertRow& row, Polish& st) {
   const InvertOptions& o = v.o;
-  const SurrogateTable& tab = v.rep.table;
+  const ResponseTable& tab = v.rep.table;
   ++row.checks;
   st.done = true;  // unless a Newton step follows
   if (!s.ok) {
@@ -375,7 +278,7 @@ void take_check(const Inversion& v, const MeasuredPair& pr, const Point& p, cons
   // Newton in (log sn, t): the scaling law column and the table's t slopes.
   const double gc = std::log(s.sigma_c_MPa / pr.sigma_c_MPa),
                gf = std::log(s.sigma_f_MPa / pr.sigma_f_MPa);
-  const double a = log_slope(tab.t, tab.c_over_sn, st.t), b = log_slope(tab.t, tab.f_over_sn, st.t);
+  const auto [a, b] = table_log_slopes(tab, st.t);
   double dt = 0;
   if (row.feasible && std::abs(a - b) > 1e-9) dt = -(gc - gf) / (a - b);
   const double t_new = std::clamp(st.t + dt, tab.t.front(), tab.t.back());
@@ -423,19 +326,42 @@ void log_checks(const InvertReport& rep, const InvertOptions& o, const InvertLog
 }  // namespace
 
 InvertReport invert(const Forward& forward, const std::vector<MeasuredPair>& pairs,
-                    const InvertOptions& o, const InvertLog& log, const BatchExecutor& executor) {
+                    const InvertOptions& o, const InvertLog& log, const BatchExecutor& executor,
+                    const ResponseTable* table) {
   try {
     o.validate();
+    if (table && (table->grid.shape != o.shape || table->grid.fixed_value != o.fixed_value ||
+                  table->grid.lower != o.lower || table->grid.upper != o.upper ||
+                  table->grid.points != o.table_points))
+      throw std::invalid_argument(
+          "the table tabulates " + to_string(table->grid.shape) + " with " +
+          to_string(table->grid.fixed()) + " = " + fmt(table->grid.fixed_value) + " over [" +
+          fmt(table->grid.lower) + ", " + fmt(table->grid.upper) + "] (" +
+          std::to_string(table->grid.points) + " points), not the options' grid");
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument("invert: " + std::string(e.what()));
   }
   const auto t0 = std::chrono::steady_clock::now();
   InvertReport rep;
-  Inversion v{o, executor ? executor : thread_executor(forward), rep};
-  const std::vector<double> grid = table_grid(o, v.mu_shape);
-  build_table(v, grid, reference_sigma_n(v, pairs, grid, log), log);
+  const BatchExecutor runs = executor ? executor : thread_executor(forward);
+  Inversion v{o, runs, rep};
+  if (table) {
+    rep.table = *table;
+  } else {
+    const std::vector<double> grid = o.grid().values();
+    const double sn_ref = reference_sigma_n(v, pairs, grid, log);
+    const TableLog table_log = [&](const std::string& line) {
+      if (log) log("invert: " + line);
+    };
+    try {
+      rep.table = build_response_table(v.exec, o.grid(), sn_ref, o.threads, table_log);
+    } catch (const std::runtime_error& e) {
+      throw std::runtime_error("invert: " + std::string(e.what()));
+    }
+    rep.evaluations += o.table_points;
+  }
   const std::vector<bool> check = checked_pairs(o, pairs.size());
-  const std::string note = failed_note(o, grid, rep.table);
+  const std::string note = failed_points_note(rep.table);
   std::vector<Polish> state(pairs.size());
   for (size_t k = 0; k < pairs.size(); ++k) {
     double t = kNaN, sn = kNaN;
@@ -513,18 +439,10 @@ InvertCounts InvertReport::counts() const {
   return n;
 }
 
-io::Json invert_json(const InvertReport& rep, const InvertOptions& o, const std::string& out,
-                     const std::vector<io::Json>& row_posteriors) {
+io::Json invert_json(const InvertReport& rep, const InvertOptions& /*o: the table holds its grid*/,
+                     const std::string& out, const std::vector<io::Json>& row_posteriors) {
   io::Json j;
-  io::Json table;
-  table.add("parameter", to_string(o.shape))
-      .add("fixed", fixed_name(o))
-      .add("fixed_value", o.fixed_value)
-      .add("sigma_n_ref_MPa", rep.table.sigma_n_ref)
-      .add("t", rep.table.t)
-      .add("sigma_c_over_sigma_n", rep.table.c_over_sn)
-      .add("sigma_f_over_sigma_n", rep.table.f_over_sn)
-      .add("ratio", rep.table.ratio);
+  const io::Json table = response_table_json(rep.table);
   const InvertCounts n = rep.counts();
   j.add("pairs", static_cast<int>(rep.rows.size()))
       .add("feasible", n.feasible)

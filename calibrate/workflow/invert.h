@@ -18,6 +18,7 @@
 
 #include "calibrate/problem/objective.h"
 #include "calibrate/problem/parameters.h"
+#include "calibrate/workflow/response_table.h"
 #include "io/json.h"
 #include "io/schema.h"
 
@@ -48,13 +49,8 @@ struct InvertOptions {
   double sigma_n_lower = 0.01, sigma_n_upper = 50;  // [MPa] clamp of the result
   int threads = 1;  // forward pairs side by side in a batch (the thread executor's)
 
-  void validate() const;  // throws std::invalid_argument saying what is wrong
-};
-
-struct SurrogateTable {
-  double sigma_n_ref = kNaN;                        // [MPa]
-  std::vector<double> t;                            // ascending
-  std::vector<double> c_over_sn, f_over_sn, ratio;  // NaN where the run failed
+  void validate() const;   // throws std::invalid_argument saying what is wrong
+  TableGrid grid() const;  // the table's grid: shape, fixed_value, lower, upper, table_points
 };
 
 struct InvertRow {
@@ -74,7 +70,7 @@ struct InvertCounts {
 };
 
 struct InvertReport {
-  SurrogateTable table;
+  ResponseTable table;  // built by the inversion, or the stored one it answered from
   std::vector<InvertRow> rows;
   int evaluations = 0;  // forward pairs in all: probe + table + checks
   double wall_s = 0;
@@ -88,9 +84,13 @@ using InvertLog = std::function<void(const std::string&)>;
 // second of those still polishing, ...); each pair's chain of checks is the same as one after
 // the other, so the report does not depend on the executor (threads or MPI ranks, empty =
 // thread_executor(forward) with options.threads) or on the order runs finish in.
+//
+// table: a stored response table (`icedem invert --table`, calibrate/workflow/response_table.h)
+// answers in place of the probe and the table's runs (its grid and constraint must be the
+// options'); the forward then runs the checks alone (`icedem invert` gives it fresh seeds).
 InvertReport invert(const Forward& forward, const std::vector<MeasuredPair>& pairs,
                     const InvertOptions& options, const InvertLog& log = {},
-                    const BatchExecutor& executor = {});
+                    const BatchExecutor& executor = {}, const ResponseTable* table = nullptr);
 
 // The output CSV: id, targets, feasible, parameters, check results, reason.
 std::string fitted_csv(const InvertReport& r);
