@@ -12,21 +12,13 @@
 
 #include "calibrate/workflow/calibration_config.h"
 #include "calibrate/workflow/invert.h"
+#include "tests/analytic_strengths.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 
-// Homogeneous of degree one in sigma_n (docs/model.md 9) with a small rate effect, so that the
-// polish has something to correct: sigma_c = sn^0.97 (3.2 + 13 mu_b), sigma_f = 2 sn^0.97.
-cal::Strengths analytic(const cal::Point& p) {
-  cal::Strengths s;
-  s.ok = true;
-  const double k = std::pow(p.sigma_n_MPa, 0.97);
-  s.sigma_c_MPa = k * (3.2 + 13 * p.mu_b) * (0.6 + 0.4 * p.alpha() / (0.5 + p.alpha()));
-  s.sigma_f_MPa = 2.0 * k * (0.8 + 0.2 * std::exp(-p.alpha()));
-  return s;
-}
+using testing_forward::analytic;
 
 fs::path temp_dir() {
   const fs::path d =

@@ -20,22 +20,14 @@
 #include "calibrate/workflow/response_table_file.h"
 #include "io/file_seal.h"
 #include "io/hdf5_file.h"
+#include "tests/analytic_strengths.h"
 #include "tests/cli.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 
-// The analytic stand-in of test_invert.cpp: homogeneous of degree 0.97 in sigma_n (a small rate
-// effect for the checks to correct), the ratio rising with mu_b.
-cal::Strengths analytic(const cal::Point& p) {
-  cal::Strengths s;
-  s.ok = true;
-  const double k = std::pow(p.sigma_n_MPa, 0.97);
-  s.sigma_c_MPa = k * (3.2 + 13 * p.mu_b) * (0.6 + 0.4 * p.alpha() / (0.5 + p.alpha()));
-  s.sigma_f_MPa = 2.0 * k * (0.8 + 0.2 * std::exp(-p.alpha()));
-  return s;
-}
+using testing_forward::analytic;
 
 const cal::Forward kAnalytic = [](const cal::Point& p, bool, bool) { return analytic(p); };
 
