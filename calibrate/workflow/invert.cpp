@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <mutex>
 #include <sstream>
 #include <stdexcept>
 
@@ -171,17 +172,33 @@ namespace {
 
 // The inversion's points and forward runs: t is the tabulated parameter, the other one fixed.
 struct Inversion {
-  Inversion(const InvertOptions& o, BatchExecutor exec, InvertReport& rep)
-      : o(o), exec(std::move(exec)), rep(rep) {}
+  Inversion(const InvertOptions& o, BatchExecutor exec, InvertReport& rep, const InvertLog& log)
+      : o(o), exec(std::move(exec)), rep(rep), log(log) {}
   const InvertOptions& o;
   BatchExecutor exec;
   InvertReport& rep;
+  const InvertLog& log;
 
   Point point_at(double sn, double t) const { return rep.table.grid.point_at(sn, t); }
-  // Every forward pair of the inversion goes through here, a batch at a time.
+  // Every forward pair of the inversion goes through here, a batch at a time; each pair of a
+  // batch of several is logged as it ends, so that a long batch is never silent.
   std::vector<Strengths> run_batch(const std::vector<Point>& points) {
     rep.evaluations += static_cast<int>(points.size());
-    return run_points(exec, points, true, true, o.threads);
+    std::vector<Strengths> out(points.size());
+    std::mutex m;
+    int done = 0;
+    exec(points, true, true, o.threads, [&](std::size_t i, const Strengths& s, double wall_s) {
+      std::lock_guard lock(m);
+      out.at(i) = s;
+      if (log && points.size() > 1)
+        log("invert: forward pair " + std::to_string(++done) + " of " +
+            std::to_string(points.size()) + " in this round: " +
+            (s.ok ? "sigma_c " + fmt(s.sigma_c_MPa, "%.4g") + ", sigma_f " +
+                        fmt(s.sigma_f_MPa, "%.4g") + " MPa"
+                  : "failed") +
+            " (" + fmt(wall_s, "%.1f") + " s)");
+    });
+    return out;
   }
 };
 
@@ -344,7 +361,7 @@ InvertReport invert(const Forward& forward, const std::vector<MeasuredPair>& pai
   const auto t0 = std::chrono::steady_clock::now();
   InvertReport rep;
   const BatchExecutor runs = executor ? executor : thread_executor(forward);
-  Inversion v{o, runs, rep};
+  Inversion v{o, runs, rep, log};
   if (table) {
     rep.table = *table;
   } else {
