@@ -21,6 +21,7 @@
 #include "calibrate/workflow/calibration_posterior.h"
 #include "calibrate/workflow/invert.h"
 #include "calibrate/workflow/response_table_file.h"
+#include "parallel/launcher.h"
 
 namespace app {
 
@@ -95,6 +96,10 @@ void load_problem(const InvertArgs& a, Problem& p) {
   load_table_setup(a.table, "invert", s);
   p.c = std::move(s.c);
   p.forward.emplace(std::move(*s.forward));
+  // Each run of an ensemble pair is printed as it ends, by rank 0 only (as calibrate does).
+  if (!a.quiet && parallel::launched_rank() <= 0)
+    p.forward->set_run_progress(
+        [](const std::string& line) { std::fprintf(stderr, "invert: %s\n", line.c_str()); });
   try {
     p.pairs = cal::read_pairs_csv(a.file);
   } catch (const io::ConfigError& e) {

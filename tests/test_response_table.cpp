@@ -284,4 +284,33 @@ TEST(TableCli, BuildsAnswersWithoutRunsAndRefusesOtherScenes) {
   EXPECT_NE(junk.err.find("junk.h5"), std::string::npos) << junk.err;
 }
 
+// An ensemble table: invert's checks from it run at seeds the table never saw (the table's
+// realizations on), each run printed with its seed. The tiny random prism of test_ensemble.cpp.
+TEST(TableCli, EnsembleChecksRunAtFreshSeeds) {
+  const fs::path d = dir();
+  const std::string tiny =
+      " --set compression.lattice=random --set compression.diameter_mm=12 --set "
+      "compression.a1_mm=48 --set compression.a2_mm=48 --set compression.height_mm=72 --set "
+      "bending.diameter_mm=24 --set bending.length_mm=300 --set bending.span_mm=240 --set "
+      "bending.loading_speed_m_s=0.0125 --set imperfections.position_jitter=0.0005 "
+      "--constraint mu_b=0 --realizations 2";
+  const std::string out = (d / "ensemble.h5").string();
+  const cli::Output t =
+      cli::icedem("table" + tiny + " --range 0.5,2 --points 3 --json --out " + out, d);
+  ASSERT_EQ(t.code, 0) << t.err;
+  EXPECT_EQ(cli::json_number(t.out, "realizations"), 2);
+  EXPECT_NE(t.err.find("compression seed 2"), std::string::npos) << t.err;
+  EXPECT_EQ(t.err.find("compression seed 3"), std::string::npos) << t.err;
+  const fs::path pairs = d / "pairs_ensemble.csv";
+  std::ofstream(pairs) << "id,sigma_c_MPa,sigma_f_MPa\na,0.5,2.0\n";
+  const cli::Output inv =
+      cli::icedem("invert " + pairs.string() + tiny + " --table " + out + " --polish 0 --json", d);
+  ASSERT_EQ(inv.code, 0) << inv.err;
+  EXPECT_EQ(cli::json_number(inv.out, "evaluations"), 1);
+  EXPECT_NE(inv.err.find("fresh seeds 3, 3"), std::string::npos) << inv.err;
+  EXPECT_NE(inv.err.find("compression seed 3"), std::string::npos) << inv.err;
+  EXPECT_NE(inv.err.find("bending seed 4"), std::string::npos) << inv.err;
+  EXPECT_EQ(inv.err.find("compression seed 1:"), std::string::npos) << inv.err;
+}
+
 }  // namespace
