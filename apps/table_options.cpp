@@ -40,7 +40,8 @@ void apply_flags(const TableArgs& a, const std::string& command, cal::Calibratio
   if (!a.calibration.empty()) c = cal::load_calibration(a.calibration);
   if (c.sigma_confined_MPa > 0)
     throw Exit(kExitBadInput, command + ": " + a.calibration +
-                                  ": targets.sigma_confined_MPa: invert fits (sigma_c, sigma_f) "
+                                  ": targets.sigma_confined_MPa: " + command +
+                                  " fits (sigma_c, sigma_f) "
                                   "pairs; a confined target is calibrate's");
   if (!a.compression.empty()) c.compression = std::filesystem::absolute(a.compression).string();
   if (!a.bending.empty()) c.bending = std::filesystem::absolute(a.bending).string();
