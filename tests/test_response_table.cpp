@@ -199,6 +199,31 @@ TEST(InvertFromTable, AStoredTableGivesTheRowsOfInvertBuildingItsOwn) {
                   .point);
 }
 
+// The other methods start at the table's answer too: --start paper and initial take it in place
+// of Eqs. 12-14 or the [parameters] initial values, and their first forward pair is there.
+TEST(CalibrateFromTable, TheOtherMethodsStartAtTheTablesAnswer) {
+  const cal::ResponseTable table = analytic_table();
+  const cal::Strengths target = analytic(cal::Point{0.5, 0.5, 0.3});
+  const cal::TableAnswer a =
+      cal::table_answer(table, target.sigma_c_MPa, target.sigma_f_MPa, 0.05, 5.0);
+  for (const cal::StartRule start : {cal::StartRule::Paper, cal::StartRule::Initial}) {
+    cal::CalibrationConfig c;
+    c.fix = cal::Fix::Alpha;
+    c.fix_value = 1.0;
+    c.sensitivity = false;
+    c.sigma_c_MPa = target.sigma_c_MPa;
+    c.sigma_f_MPa = target.sigma_f_MPa;
+    c.method = cal::Method::Bobyqa;
+    c.start = start;
+    c.max_evaluations = 3;
+    c.table_start = std::make_shared<const cal::ResponseTable>(table);
+    const cal::CalibrationOutcome r = cal::run_calibration(c, kAnalytic, nullptr);
+    ASSERT_FALSE(r.history.empty());
+    EXPECT_NEAR(r.history.front().point.sigma_n_MPa, a.sigma_n_MPa, 1e-12) << to_string(start);
+    EXPECT_NEAR(r.history.front().point.mu_b, a.t, 1e-12) << to_string(start);
+  }
+}
+
 // The small lattice of test_calibrate_dem.cpp, as --set overrides of both example files.
 const std::vector<std::string> kSmall = {"compression.diameter_mm=40", "bending.diameter_mm=24",
                                          "bending.length_mm=300", "bending.span_mm=240",
