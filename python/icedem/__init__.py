@@ -233,7 +233,8 @@ def calibrate(config: Optional[Config] = None, *, target: Optional[str] = None,
               validate: bool = False, posterior: bool = False,
               realizations: Optional[int] = None, spheres_across: Optional[float] = None,
               modulus: Optional[float] = None, log: Optional[Callable[[str], None]] = None,
-              check: bool = True) -> CalibrationResult:
+              check: bool = True,
+              table: Optional[Union[str, "os.PathLike[str]"]] = None) -> CalibrationResult:
     """Bond parameters (sigma_n^b, alpha, mu_b) that reproduce target strengths, as
     ``icedem calibrate``: the same calls (cal::load_problem, cal::open_journal, cal::solve), so
     the same methods, journal, resume, result record and errors.
@@ -263,6 +264,8 @@ def calibrate(config: Optional[Config] = None, *, target: Optional[str] = None,
         scenes' resolution h / D (``--spheres-across``); modulus: a target Young's modulus of
         the ice [GPa], fitted first through the particle E (``--modulus-GPa``).
     log: called with each progress line (the CLI's stderr lines).
+    table: a response table of ``icedem table`` on the same scenes and constraint: the
+        calibration starts at its answer for the targets (``--table``).
     check: raise :class:`NotReached` (exit status 4) when the targets are not reached; with
         check=False the result says so in ``feasible`` and ``status``.
 
@@ -292,7 +295,8 @@ def calibrate(config: Optional[Config] = None, *, target: Optional[str] = None,
     _scene_settings(s, compression, bending, set, section)
     s.update(settings or {})
     r = CalibrationResult(_core.calibrate(config, s, forward, batch, os.fspath(out) if out else "",
-                                          restart, validate, posterior, log))
+                                          restart, validate, posterior,
+                                          os.fspath(table) if table else "", log))
     r["history"] = Record(r["history"])
     if check and not r.feasible:
         raise NotReached(f"calibrate: targets not reached ({r.status}): {r.reason}", r)

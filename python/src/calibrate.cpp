@@ -16,6 +16,7 @@
 #include "calibrate/workflow/calibration_result.h"
 #include "calibrate/workflow/invert.h"
 #include "calibrate/workflow/journal.h"
+#include "calibrate/workflow/response_table_file.h"
 #include "config_source.h"
 #include "datasets/errors.h"
 #include "forward.h"
@@ -227,7 +228,7 @@ std::unique_ptr<cal::JournalFile> journal_of(const cal::Problem& p, const std::s
 // this process's threads (the DEM, or a Python callable) and Ctrl-C stopping them.
 py::dict calibrate(const py::object& config, const py::dict& settings, const py::object& forward,
                    bool batch, const std::string& out, bool restart, bool validate, bool posterior,
-                   const py::object& log) {
+                   const std::string& table, const py::object& log) {
   cal::CalibrationLog line;
   if (!log.is_none())
     line = [&log](const std::string& s) {
@@ -237,6 +238,8 @@ py::dict calibrate(const py::object& config, const py::dict& settings, const py:
   cal::Problem p;
   try {
     p = cal::load_problem(read_calibration(config, settings, ""), line);
+    // `--table`: the scaling method (and the others' start) at the table's answer.
+    if (!table.empty()) cal::start_from_table(p, cal::read_response_table(table), table);
   } catch (const io::ConfigError& e) {
     throw Failure(kBadInput, e.what());
   }
@@ -453,7 +456,7 @@ py::dict validate(const py::object& fitted, const py::dict& settings, bool fresh
 void bind_calibrate(py::module_& m) {
   m.def("calibrate", &calibrate, py::arg("config"), py::arg("settings"), py::arg("forward"),
         py::arg("batch"), py::arg("out"), py::arg("restart"), py::arg("validate"),
-        py::arg("posterior"), py::arg("log"),
+        py::arg("posterior"), py::arg("table"), py::arg("log"),
         "cal::load_problem, cal::open_journal and cal::solve (see icedem.calibrate).");
   m.def("invert", &invert, py::arg("pairs"), py::arg("config"), py::arg("settings"),
         py::arg("options"), py::arg("forward"), py::arg("batch"), py::arg("log"),

@@ -154,6 +154,17 @@ def test_bad_calibration_input_raises_with_the_cli_message(tmp_path):
         icedem.calibrate(target="bohai-mean", method="newton", forward=law)
 
 
+def test_a_table_that_is_no_table_raises_with_the_cli_message(tmp_path):
+    junk = tmp_path / "junk.h5"
+    junk.write_text("not hdf5")
+    code, _, err = cli("calibrate", "--sigma-c", "3", "--sigma-f", "1.2", "--table", junk,
+                       "--quiet", "--out", "")
+    assert code == 2
+    with pytest.raises(icedem.BadInput) as e:
+        icedem.calibrate(sigma_c=3, sigma_f=1.2, table=junk)
+    assert str(e.value) == cli_message(err) and "junk.h5" in str(e.value)
+
+
 def test_invert_with_a_python_forward_recovers_each_pair():
     truth = [(1.0, 0.2), (1.6, 0.5), (0.8, 0.8)]
     pairs = [(*law({"sigma_n_MPa": sn, "mu_b": mu}), f"p{i}") for i, (sn, mu) in enumerate(truth)]
