@@ -293,6 +293,14 @@ TEST(TableCli, BuildsAnswersWithoutRunsAndRefusesOtherScenes) {
       "invert " + pairs.string() + scenes + " --table " + out + " --check none --json", d);
   ASSERT_EQ(inv.code, 0) << inv.err;
   EXPECT_EQ(cli::json_number(inv.out, "evaluations"), 0);
+  // calibrate --table: the JSON says where it started.
+  const cli::Output cal =
+      cli::icedem("calibrate --sigma-c 3.0 --sigma-f 1.2" + scenes + " --table " + out +
+                      " --max-evaluations 2 --no-sensitivity --out '' --json",
+                  d);
+  EXPECT_TRUE(cal.code == 0 || cal.code == 4) << cal.err;
+  EXPECT_NE(cal.out.find("\"start_table\": true"), std::string::npos) << cal.out;
+  EXPECT_NE(cal.err.find("start: the response table answers"), std::string::npos) << cal.err;
   // Other scenes (another bending speed): bad input naming the table and its fingerprint.
   const cli::Output other =
       cli::icedem("invert " + pairs.string() + scenes +

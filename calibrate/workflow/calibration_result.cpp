@@ -348,6 +348,9 @@ const CalibrationField kFields[] = {
                                                : to_string(r.config.start);
    },
    .doc = "where the search began"},
+  {.key = "start_table", .type = "bool",
+   .get = [](const Res& r) -> CalibrationValue { return r.config.table_start != nullptr; },
+   .doc = "the start was a response table's answer for the targets (--table)"},
   {.key = "free", .type = "list of text",
    .get = [](const Res& r) -> CalibrationValue { return r.outcome.fit.free_names; },
    .doc = "the free parameters"},
