@@ -6,58 +6,30 @@
 // not depend on it; --sections-csv FILE), and the particle-size study fits a size law sigma(D)
 // to each scene and rule.
 #include <algorithm>
-#include <atomic>
-#include <cmath>
 #include <cstdio>
-#include <ctime>
 #include <fstream>
-#include <map>
 #include <memory>
-#include <mutex>
 #include <sstream>
 #include <thread>
-#include <variant>
 
 #include "apps/commands.h"
 #include "apps/common.h"
 #include "apps/study_resolution.h"
-#include "calibrate/dem/ensemble.h"
-#include "dem/scenes/scene.h"
-#include "parallel/thread_pool.h"
-#include "study/analysis.h"
+#include "study/case_report.h"
 #include "study/case_study.h"
 
 namespace app {
 
 namespace {
 
+using study::CaseReport;
 using study::CaseResult;
-using study::CaseStudy;
+using study::CaseRow;
 using study::StudyCase;
 
-double mean(const std::vector<double>& v) {
-  double m = 0;
-  for (double x : v) m += x / v.size();
-  return v.empty() ? NAN : m;
-}
-// The sample standard deviation (cal::ensemble_stats); 0 for fewer than two values.
-double stdev(const std::vector<double>& v) {
-  return v.size() < 2 ? 0 : cal::ensemble_stats(v).sd;
-}
-
-// The least-squares line (study::fit_line) and its largest |residual| / y.
-double max_relative_residual(const study::LinearFit& f, const std::vector<double>& x,
-                             const std::vector<double>& y) {
-  double m = 0;
-  for (size_t i = 0; i < x.size(); ++i)
-    m = std::max(m, std::abs((y[i] - (f.intercept + f.slope * x[i])) / y[i]));
-  return m;
-}
-
-// Per group (one scene) and section rule: sigma(D) = sigma_inf (1 + c D), fitted by least
-// squares in sigma, and sigma = k D^p, fitted in log-log; the change from the coarsest to the
-// finest size says how far the rule's strength is from settled.
-void print_size_laws(const std::vector<StudyCase>& cases, const std::vector<CaseResult>& results) {
+// The size laws (study::SizeLaw): the change from the coarsest to the finest size says how far
+// the rule's strength is from settled.
+void print_size_laws(const CaseReport& r) {
   std::printf(
       "\nSize laws: sigma(D) = sigma_inf (1 + c D) and sigma = k D^p, D in mm (r2 and the largest\n"
       "relative residual give the fit quality; with 2 sizes every fit is exact):\n\n");
@@ -65,34 +37,13 @@ void print_size_laws(const std::vector<StudyCase>& cases, const std::vector<Case
       "| scene | section | sizes | coarsest -> finest (MPa) | change | sigma_inf (MPa) | c (1/mm) "
       "| r2 | max resid | p | r2 (power) |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
-  std::vector<std::string> groups;
-  for (const StudyCase& sc : cases)
-    if (std::find(groups.begin(), groups.end(), sc.group) == groups.end())
-      groups.push_back(sc.group);
-  for (const std::string& g : groups)
-    for (const std::string& rule : io::section_rule_names()) {
-      std::vector<std::pair<double, double>> pts;  // (D, mean sigma), coarsest first
-      for (size_t k = 0; k < cases.size(); ++k)
-        if (cases[k].group == g && results[k].sections.count(rule))
-          pts.push_back({results[k].diameter_mm, mean(results[k].sections.at(rule))});
-      std::sort(pts.begin(), pts.end(),
-                [](const auto& p, const auto& q) { return p.first > q.first; });
-      if (pts.empty()) continue;
-      std::vector<double> d, s, ld, ls;
-      for (const auto& [dm, sg] : pts) {
-        d.push_back(dm);
-        s.push_back(sg);
-        ld.push_back(std::log(dm));
-        ls.push_back(std::log(sg));
-      }
-      const study::LinearFit lin = study::fit_line(d, s), pw = study::fit_line(ld, ls);
-      std::printf(
-          "| %s | %s | %zu | %.4f -> %.4f | %+.1f %% | %.4f | %.4g | %.4f | %.2f %% | %.4f | %.4f "
-          "|\n",
-          g.c_str(), rule.c_str(), pts.size(), s.front(), s.back(),
-          100 * (s.back() / s.front() - 1), lin.intercept, lin.slope / lin.intercept, lin.r2,
-          100 * max_relative_residual(lin, d, s), pw.slope, pw.r2);
-    }
+  for (const study::SizeLaw& l : r.size_laws)
+    std::printf(
+        "| %s | %s | %zu | %.4f -> %.4f | %+.1f %% | %.4f | %.4g | %.4f | %.2f %% | %.4f | %.4f "
+        "|\n",
+        l.group.c_str(), l.rule.c_str(), l.sizes, l.coarsest_MPa, l.finest_MPa,
+        100 * (l.finest_MPa / l.coarsest_MPa - 1), l.sigma_inf_MPa, l.c_per_mm, l.r2,
+        100 * l.max_relative_residual, l.p, l.r2_power);
 }
 
 struct StudyArgs {
@@ -104,37 +55,9 @@ struct StudyArgs {
   std::vector<std::string> only_cases;  // labels; empty = all
   std::string section;                  // --section: both scenes' rule for the main table
   std::vector<std::string> set;         // overrides for every case
+  bool json = false;                    // the tables as one JSON object (study::case_report_json)
   ResolutionArgs resolution;            // study resolution: calibrations, not forward cases
 };
-
-// The cases of `study` that a selects, every configuration checked.
-std::vector<StudyCase> select_cases(const StudyArgs& a, const CaseStudy& study) {
-  std::vector<StudyCase> cases;
-  auto wanted = [&](const StudyCase& sc) {
-    return (a.only_group.empty() || sc.group == a.only_group) &&
-           (a.only_cases.empty() ||
-            std::find(a.only_cases.begin(), a.only_cases.end(), sc.label) != a.only_cases.end());
-  };
-  for (const StudyCase& sc : study.cases)
-    if (wanted(sc)) cases.push_back(sc);
-  if (cases.empty()) throw Exit(kExitBadInput, "study: no case matches --group / --case");
-
-  // Every case's configuration is checked here, in the main thread: a bad --set is exit 2
-  // with the key named, not an exception in a worker.
-  for (const StudyCase& sc : cases) {
-    try {
-      const io::RunConfig cfg = study::case_config(sc, 0, 1, a.set);
-      std::visit([](const auto& scene) { scene.validate(); }, cfg.scene);
-      cfg.material.validate();
-      cfg.run.validate();
-    } catch (const io::ConfigError& e) {
-      throw Exit(kExitBadInput, std::string("study: ") + e.what());
-    } catch (const dem::ParameterError& e) {
-      throw Exit(kExitBadInput, "study case " + sc.label + ": " + e.what());
-    }
-  }
-  return cases;
-}
 
 // Every case's replicates on a.jobs threads (study::run_cases), a progress line per run.
 std::vector<CaseResult> run_cases(const StudyArgs& a, const std::vector<StudyCase>& cases) {
@@ -157,45 +80,41 @@ std::vector<CaseResult> run_cases(const StudyArgs& a, const std::vector<StudyCas
   return std::move(runs.results);
 }
 
-// The tables on stdout, the CSV to a.csv.
-void print_results(const StudyArgs& a, const CaseStudy& study, const std::vector<StudyCase>& cases,
-                   const std::vector<CaseResult>& results) {
-  // Reference of each group: its reference case (or its first case).
-  std::map<std::string, double> reference;
-  for (size_t k = 0; k < cases.size(); ++k)
-    if (!reference.count(cases[k].group)) reference[cases[k].group] = mean(results[k].values_MPa);
-  for (size_t k = 0; k < cases.size(); ++k)
-    if (cases[k].reference) reference[cases[k].group] = mean(results[k].values_MPa);
-  std::printf("%s\n\n", study.description.c_str());
+// The case table as CSV (--csv).
+std::string csv_text(const CaseReport& r) {
+  std::ostringstream csv;
+  csv << "group,case,scene,mean_MPa,std_MPa,relative_to_reference,steps,wall_s,cpu_s,failed,values_"
+         "MPa\n";
+  for (const CaseRow& row : r.rows) {
+    const StudyCase& sc = row.study_case;
+    csv << sc.group << "," << sc.label << "," << sc.scene << "," << row.mean_MPa << ","
+        << row.std_MPa << "," << row.relative << "," << row.steps << "," << row.wall_s << ","
+        << row.cpu_s << "," << row.failed << ",";
+    for (size_t v = 0; v < row.values_MPa.size(); ++v) csv << (v ? ";" : "") << row.values_MPa[v];
+    csv << "\n";
+  }
+  return csv.str();
+}
+
+// The markdown tables on stdout.
+void print_tables(const CaseReport& r) {
+  std::printf("%s\n\n", r.description.c_str());
   std::printf(
       "| group | case | mean (MPa) | std (MPa) | vs reference | steps | wall per run (s) | CPU per "
       "run (s) | failed |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|\n");
-  std::ostringstream csv;
-  csv << "group,case,scene,mean_MPa,std_MPa,relative_to_reference,steps,wall_s,cpu_s,failed,values_"
-         "MPa\n";
-  for (size_t k = 0; k < cases.size(); ++k) {
-    const CaseResult& cr = results[k];
-    const double m = mean(cr.values_MPa);
-    const double ref = reference[cases[k].group];
-    std::vector<double> steps(cr.steps.begin(), cr.steps.end());
-    if (cr.values_MPa.empty()) {  // every replicate failed: say why, print no number
-      std::printf("| %s | %s | - | - | - | - | - | - | %d: %s |\n", cases[k].group.c_str(),
-                  cases[k].label.c_str(), cr.failed, cr.message.c_str());
-    } else {
+  for (const CaseRow& row : r.rows) {
+    const StudyCase& sc = row.study_case;
+    if (row.values_MPa.empty())  // every replicate failed: say why, print no number
+      std::printf("| %s | %s | - | - | - | - | - | - | %d: %s |\n", sc.group.c_str(),
+                  sc.label.c_str(), row.failed, row.message.c_str());
+    else
       std::printf("| %s | %s%s | %.4f | %.4f | %+.2f %% | %.0f | %.2f | %.3f | %d |\n",
-                  cases[k].group.c_str(), cases[k].label.c_str(),
-                  cases[k].reference ? " (ref)" : "", m, stdev(cr.values_MPa), 100 * (m / ref - 1),
-                  mean(steps), mean(cr.wall_s), mean(cr.cpu_s), cr.failed);
-    }
-    csv << cases[k].group << "," << cases[k].label << "," << cases[k].scene << "," << m << ","
-        << stdev(cr.values_MPa) << "," << m / ref - 1 << "," << mean(steps) << ","
-        << mean(cr.wall_s) << "," << mean(cr.cpu_s) << "," << cr.failed << ",";
-    for (size_t v = 0; v < cr.values_MPa.size(); ++v) csv << (v ? ";" : "") << cr.values_MPa[v];
-    csv << "\n";
+                  sc.group.c_str(), sc.label.c_str(), sc.reference ? " (ref)" : "", row.mean_MPa,
+                  row.std_MPa, 100 * row.relative, row.steps, row.wall_s, row.cpu_s, row.failed);
   }
   bool any_sections = false;
-  for (const CaseResult& cr : results) any_sections = any_sections || !cr.sections.empty();
+  for (const CaseRow& row : r.rows) any_sections = any_sections || !row.section_means.empty();
   if (any_sections) {
     std::printf(
         "\nThe same peak loads through each section rule (the table above uses the configured "
@@ -203,21 +122,28 @@ void print_results(const StudyArgs& a, const CaseStudy& study, const std::vector
     std::printf(
         "| group | case | nominal (MPa) | envelope (MPa) | tributary (MPa) "
         "|\n|---|---|---|---|---|\n");
-    for (size_t k = 0; k < cases.size(); ++k) {
-      const CaseResult& cr = results[k];
-      if (cr.sections.empty()) continue;
-      std::printf("| %s | %s | %.4f | %.4f | %.4f |\n", cases[k].group.c_str(),
-                  cases[k].label.c_str(), mean(cr.sections.at("nominal")),
-                  mean(cr.sections.at("envelope")), mean(cr.sections.at("tributary")));
+    for (const CaseRow& row : r.rows) {
+      if (row.section_means.empty()) continue;
+      std::printf("| %s | %s | %.4f | %.4f | %.4f |\n", row.study_case.group.c_str(),
+                  row.study_case.label.c_str(), row.section_means.at("nominal"),
+                  row.section_means.at("envelope"), row.section_means.at("tributary"));
     }
   }
-  if (study.size_law) print_size_laws(cases, results);
+  if (r.size_law) print_size_laws(r);
   std::printf(
       "\n%d replicates per case (time-step fraction x 0.625 ... 1); command: icedem study %s\n",
-      a.replicates, a.name.c_str());
+      r.replicates, r.name.c_str());
+}
+
+// The tables on stdout (or the JSON object with --json), the CSV to a.csv.
+void print_results(const StudyArgs& a, const CaseReport& r) {
+  if (a.json)
+    std::printf("%s\n", study::case_report_json(r).str().c_str());
+  else
+    print_tables(r);
   if (!a.csv.empty()) {
     std::ofstream out(a.csv);
-    out << csv.str();
+    out << csv_text(r);
     if (!out) throw Exit(kExitFailure, "study: cannot write " + a.csv);
   }
 }
@@ -236,6 +162,7 @@ void refuse_case_flags(const StudyArgs& a) {
   refuse(!a.only_group.empty(), "--group");
   refuse(!a.only_cases.empty(), "--case");
   refuse(!a.sections_csv.empty(), "--sections-csv");
+  refuse(a.json, "--json");
 }
 
 void study_command(const StudyArgs& a) {
@@ -249,22 +176,16 @@ void study_command(const StudyArgs& a) {
     resolution_study(r);
     return;
   }
-  const std::vector<std::string> names = study::case_study_names();
-  if (std::find(names.begin(), names.end(), a.name) == names.end()) {
-    std::string known;
-    for (const std::string& n : names) known += " " + n;
-    throw Exit(kExitBadInput,
-               "study: unknown study '" + a.name + "' (known:" + known + " resolution)");
-  }
-  const CaseStudy chosen = study::builtin_case_study(a.name);
+  const study::CaseStudy chosen = study::find_case_study(a.name);
   // The study's own replicate count unless --replicates, and --section as overrides of both
   // scenes after every --set.
   StudyArgs plan = a;
   if (plan.replicates <= 0) plan.replicates = chosen.replicates;
   if (!plan.section.empty())
     for (const std::string& o : io::section_overrides(plan.section)) plan.set.push_back(o);
-  const std::vector<StudyCase> cases = select_cases(plan, chosen);
-  print_results(plan, chosen, cases, run_cases(plan, cases));
+  const std::vector<StudyCase> cases =
+      study::select_cases(chosen, plan.only_group, plan.only_cases, plan.set);
+  print_results(plan, study::case_report(chosen, cases, run_cases(plan, cases), plan.replicates));
 }
 
 }  // namespace
@@ -289,6 +210,9 @@ void add_study_command(CLI::App& app) {
       "--sections-csv", a->sections_csv,
       "Also write every run's strength under each section rule as CSV (one row per run and rule)");
   add_section_option(cmd, a->section);
+  cmd->add_flag("--json", a->json,
+                "Print the tables as one JSON object on stdout (case studies; keys of "
+                "study/case_report.h)");
   cmd->add_option("--set", a->set,
                   "KEY=VALUE applied to every case before its own overrides (repeatable)");
   ResolutionArgs& r = a->resolution;

@@ -42,6 +42,7 @@ struct SweepArgs {
   bool restart = false;
   bool quiet = false;
   bool dry_run = false;
+  bool json = false;         // the summary as one JSON object (study::sweep_summary_json)
   int master_jobs = -1;      // MPI: compute threads on rank 0 (-1: --jobs)
   double heartbeat_s = 1.0;  // MPI
   double timeout_s = 60.0;   // MPI
@@ -110,25 +111,16 @@ void dry_run(const study::Sweep& s) {
   std::printf("  fingerprint %s\n", s.fingerprint.c_str());
 }
 
-study::Sweep load(const SweepArgs& a) {
-  try {
-    return study::load_sweep(a.file, a.section);
-  } catch (const io::ConfigError& e) {
-    throw Exit(kExitBadInput, e.what());
-  } catch (const dem::ParameterError& e) {
-    throw Exit(kExitBadInput, a.file + ": " + e.what());
-  }
-}
-
-// The sweep into a.out; what goes wrong as the Exit it is, on threads or ranks alike.
+// The sweep into a.out; a failure to write the table as the Exit it is, on threads or ranks
+// alike (bad input, a table of another sweep or a busy output, is io::is_bad_input's).
 study::SweepSummary run_into_table(const study::Sweep& s, const SweepArgs& a,
                                    const study::SweepOptions& o) {
   try {
-    return study::run_sweep(s, a.out, o);
-  } catch (const io::TableMismatch& e) {
-    throw Exit(kExitBadInput, a.out + ": " + e.what());
-  } catch (const io::OutputBusy& e) {
-    throw Exit(kExitBadInput, std::string("sweep: --out ") + e.what());
+    return study::run_sweep_table(s, a.out, o);
+  } catch (const io::TableMismatch&) {
+    throw;
+  } catch (const io::OutputBusy&) {
+    throw;
   } catch (const parallel::NoRanksLeft& e) {
     throw Exit(kExitFailure,
                std::string("sweep: ") + e.what() + "; run the same command again to resume");
@@ -149,6 +141,10 @@ void summary_lines(const study::Sweep& s, const SweepArgs& a, const study::Sweep
   if (sum.failures.size() > 20)
     std::fprintf(stderr, "sweep: ... and %zu more failed runs (status column of %s)\n",
                  sum.failures.size() - 20, a.out.c_str());
+  if (a.json) {
+    std::printf("%s\n", study::sweep_summary_json(s, sum, a.out).str().c_str());
+    return;
+  }
   std::printf("sweep %s: %zu runs in %s (%zu resumed, %zu run now, %zu failed), wall %s%s\n",
               s.name.c_str(), sum.total, a.out.c_str(), sum.resumed, sum.ran, sum.failed,
               duration_text(sum.wall_s).c_str(), extra.c_str());
@@ -185,7 +181,7 @@ void sweep_on_ranks(const SweepArgs& a) {
       signals;  // installed inside the MPI session, as MPI_Init may set its own
   const auto work = [&] {
     signals.emplace();
-    s = load(a);
+    s = study::load_sweep(a.file, a.section);
     if (a.out.empty()) throw Exit(kExitBadInput, "sweep: --out FILE.h5 is required");
     return RankWork{s.fingerprint, study::sweep_compute(s)};
   };
@@ -215,7 +211,7 @@ void sweep_command(const SweepArgs& a) {
   const bool ranks = over_ranks("sweep", "sweep", " (--jobs N threads)");
   if (a.dry_run) {
     // Nothing to run: rank 0 prints, the others need not even start MPI.
-    if (parallel::launched_rank() == 0) dry_run(load(a));
+    if (parallel::launched_rank() == 0) dry_run(study::load_sweep(a.file, a.section));
     return;
   }
 #ifdef ICEDEM_HAVE_MPI
@@ -223,7 +219,7 @@ void sweep_command(const SweepArgs& a) {
 #else
   (void)ranks;
 #endif
-  const study::Sweep s = load(a);
+  const study::Sweep s = study::load_sweep(a.file, a.section);
   if (a.out.empty()) throw Exit(kExitBadInput, "sweep: --out FILE.h5 is required");
   study::SweepOptions o;
   o.jobs = a.jobs;
@@ -272,6 +268,8 @@ void add_sweep_command(CLI::App& app) {
   cmd->add_flag("--restart", a->restart, "Discard an existing output instead of resuming it");
   cmd->add_flag("--quiet", a->quiet, "No progress on stderr");
   cmd->add_flag("--dry-run", a->dry_run, "Validate and list the axes, run nothing");
+  cmd->add_flag("--json", a->json,
+                "Print the summary as one JSON object on stdout (keys of study/sweep_runner.h)");
   cmd->footer(
       "Exit status: 0 the table is complete (runs that failed are rows with their status), 1 "
       "interrupted or the table cannot be written (run the same command again to resume), 2 a bad "

@@ -12,8 +12,6 @@ namespace app {
 io::RunConfig load_run_config(const std::string& path, const std::vector<std::string>& overrides) {
   try {
     return io::load_config(path, overrides);
-  } catch (const io::ConfigError& e) {
-    throw Exit(kExitBadInput, e.what());
   } catch (const dem::ParameterError& e) {
     throw Exit(kExitBadInput, path + ": " + e.what());
   }
@@ -26,14 +24,6 @@ CLI::Option* add_section_option(CLI::App* cmd, std::string& rule) {
           "Section rule of both tests: nominal, envelope or tributary (sets compression.section "
           "and bending.section)")
       ->check(CLI::IsMember(io::section_rule_names()));
-}
-
-dem::Result run_forward(const io::RunConfig& c, const dem::Hooks& hooks) {
-  try {
-    return dem::simulate(c.scene, c.material, c.run, hooks);
-  } catch (const dem::ParameterError& e) {
-    throw Exit(kExitBadInput, e.what());
-  }
 }
 
 dem::Hooks stderr_progress(const std::string& label) {

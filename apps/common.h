@@ -12,15 +12,12 @@
 
 namespace app {
 
-// load_config, with a ConfigError or dem::ParameterError turned into app::Exit(kExitBadInput).
+// load_config; a dem::ParameterError names the file (an io::ConfigError already does).
 io::RunConfig load_run_config(const std::string& path, const std::vector<std::string>& overrides);
 
 // `--section RULE`: the section rule of both tests (compression.section and bending.section,
 // docs/model.md 5.6); "" when not given.
 CLI::Option* add_section_option(CLI::App* cmd, std::string& rule);
-
-// Runs simulate(), translating a ParameterError into Exit(kExitBadInput).
-dem::Result run_forward(const io::RunConfig& c, const dem::Hooks& hooks = {});
 
 // A progress line on stderr about once a second: "<label> step ... stress ... peak ...".
 dem::Hooks stderr_progress(const std::string& label);

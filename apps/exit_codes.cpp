@@ -2,15 +2,13 @@
 
 #include <string>
 
-#include "dem/params.h"
-#include "io/schema.h"
+#include "io/errors.h"
 
 namespace app {
 
 Exit exit_of(const std::exception& e) {
   if (const auto* x = dynamic_cast<const Exit*>(&e)) return *x;
-  if (dynamic_cast<const io::ConfigError*>(&e) || dynamic_cast<const dem::ParameterError*>(&e))
-    return Exit(kExitBadInput, e.what());
+  if (io::is_bad_input(e)) return Exit(kExitBadInput, e.what());
   return Exit(kExitFailure, std::string("error: ") + e.what());
 }
 

@@ -11,9 +11,9 @@
 
 namespace app {
 
-// An Exit as thrown; bad input (io::ConfigError, dem::ParameterError: the message names the
-// file or field, the key and the allowed range) kExitBadInput with its message; anything else
-// kExitFailure with "error: <message>".
+// An Exit as thrown; bad input (io::is_bad_input: the message names the file or field, the key
+// and the allowed range) kExitBadInput with its message; anything else kExitFailure with
+// "error: <message>".
 Exit exit_of(const std::exception& e);
 
 // open() of an output file (a journal, a table), its failure as the Exit it is: a file of another

@@ -188,7 +188,7 @@ void gather(CaseResult& cr, const StudyCase& sc, int replicate, const CaseGeomet
 
 CaseRuns run_cases(const std::vector<StudyCase>& cases, int replicates,
                    const std::vector<std::string>& common, int threads,
-                   const CaseProgress& progress) {
+                   const CaseProgress& progress, const std::atomic<bool>* cancel) {
   struct Job {
     size_t case_index;
     int replicate;
@@ -204,7 +204,9 @@ CaseRuns run_cases(const std::vector<StudyCase>& cases, int replicates,
     const StudyCase& sc = cases[jobs[k].case_index];
     const io::RunConfig cfg = case_config(sc, jobs[k].replicate, replicates, common);
     const double cpu0 = thread_cpu_s();
-    runs[k] = dem::simulate(cfg.scene, cfg.material, cfg.run);
+    dem::Hooks hooks;
+    hooks.cancel = cancel;
+    runs[k] = dem::simulate(cfg.scene, cfg.material, cfg.run, hooks);
     cpu[k] = thread_cpu_s() - cpu0;
     const size_t d = ++done;
     std::lock_guard<std::mutex> lock(print);

@@ -6,6 +6,7 @@
 // lattice fails by a cascade, so single runs scatter by a percent or two).
 #pragma once
 
+#include <atomic>
 #include <functional>
 #include <map>
 #include <string>
@@ -77,9 +78,10 @@ struct CaseRuns {
 };
 
 // Every case's replicates on `threads` threads, gathered per case. The results do not depend
-// on the thread count (each run is a pure function of its configuration).
+// on the thread count (each run is a pure function of its configuration). Setting *cancel stops
+// the runs in flight (dem::Hooks::cancel); the results are then incomplete.
 CaseRuns run_cases(const std::vector<StudyCase>& cases, int replicates,
                    const std::vector<std::string>& common, int threads,
-                   const CaseProgress& progress = {});
+                   const CaseProgress& progress = {}, const std::atomic<bool>* cancel = nullptr);
 
 }  // namespace study

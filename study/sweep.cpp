@@ -660,7 +660,11 @@ Sweep load_sweep(const std::string& path, const std::string& section) {
   std::ifstream in(path, std::ios::binary);
   std::ostringstream text;
   text << in.rdbuf();
-  return parse_sweep(t, path, text.str());
+  try {
+    return parse_sweep(t, path, text.str());
+  } catch (const dem::ParameterError& e) {
+    throw io::ConfigError(path, "", e.what());  // a range the schema does not check
+  }
 }
 
 }  // namespace study

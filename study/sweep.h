@@ -65,7 +65,8 @@ struct Sweep {
   std::size_t points() const { return scenes.empty() ? 0 : runs.size() / scenes.size(); }
 };
 
-// Reads, expands and validates a sweep file; throws io::ConfigError. A non-empty section rule
+// Reads, expands and validates a sweep file; throws io::ConfigError (a dem::ParameterError as
+// one naming the file). A non-empty section rule
 // is added to [set] for both scenes (compression.section and bending.section), replacing the
 // file's own.
 Sweep load_sweep(const std::string& path, const std::string& section = "");

@@ -322,4 +322,31 @@ SweepSummary run_sweep(const Sweep& s, const std::string& out, const SweepOption
   return sum;
 }
 
+SweepSummary run_sweep_table(const Sweep& s, const std::string& out, const SweepOptions& options) {
+  try {
+    return run_sweep(s, out, options);
+  } catch (const io::TableMismatch& e) {
+    throw io::TableMismatch(out + ": " + e.what());
+  } catch (const io::OutputBusy& e) {
+    throw io::OutputBusy(std::string("sweep: --out ") + e.what());
+  }
+}
+
+io::Json sweep_summary_json(const Sweep& s, const SweepSummary& sum, const std::string& out) {
+  io::Json j;
+  j.add("sweep", s.name)
+      .add("runs", static_cast<long long>(sum.total))
+      .add("points", static_cast<long long>(s.points()))
+      .add("scenes", s.scenes)
+      .add("resumed", static_cast<long long>(sum.resumed))
+      .add("ran", static_cast<long long>(sum.ran))
+      .add("failed", static_cast<long long>(sum.failed))
+      .add("complete", sum.complete)
+      .add("wall_s", sum.wall_s)
+      .add("out", out)
+      .add("fingerprint", s.fingerprint)
+      .add("failures", sum.failures);
+  return j;
+}
+
 }  // namespace study

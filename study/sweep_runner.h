@@ -35,6 +35,7 @@
 
 #include "dem/result.h"
 #include "dem/simulate.h"
+#include "io/json.h"
 #include "io/table_file.h"
 #include "study/sweep.h"
 
@@ -106,6 +107,15 @@ std::optional<io::Row> run_sweep_point(const Sweep& s, const RunPoint& r, const 
 // io::TableMismatch for a table of another sweep, io::OutputBusy while another process writes
 // it, std::runtime_error when the table cannot be written.
 SweepSummary run_sweep(const Sweep& s, const std::string& out, const SweepOptions& options = {});
+
+// run_sweep with the messages of `icedem sweep`, for the CLI and icedem.sweep alike: a table of
+// another sweep is an io::TableMismatch "<out>: ...", an output another process writes an
+// io::OutputBusy "sweep: --out ...".
+SweepSummary run_sweep_table(const Sweep& s, const std::string& out, const SweepOptions& options);
+
+// The summary of `icedem sweep --json`: sweep (its name), runs, points, scenes, resumed, ran,
+// failed, complete, wall_s, out, fingerprint, failures (one line per failed run).
+io::Json sweep_summary_json(const Sweep& s, const SweepSummary& sum, const std::string& out);
 
 // Columns whose values legitimately differ between two runs of one sweep.
 const std::vector<std::string>& nondeterministic_columns();
