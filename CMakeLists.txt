@@ -70,7 +70,7 @@ if(ICEDEM_PYTHON)
   # The libraries the module links go into a shared object: position-independent code, without
   # semantic interposition so that calls inside them compile as they do for the (PIE) icedem
   # executable.
-  foreach(lib icedem_dem icedem_io icedem_datasets icedem_parallel icedem_calibrate)
+  foreach(lib icedem_dem icedem_io icedem_datasets icedem_parallel icedem_calibrate icedem_study)
     set_target_properties(${lib} PROPERTIES POSITION_INDEPENDENT_CODE ON)
     target_compile_options(${lib} PRIVATE -fno-semantic-interposition)
   endforeach()

@@ -9,9 +9,9 @@ message(STATUS "icedem: Python module for ${Python3_EXECUTABLE} (Python ${Python
 set(ICEDEM_PYTHON_DIR ${PROJECT_BINARY_DIR}/python/icedem)
 pybind11_add_module(icedem_python_core MODULE
   src/module.cpp src/config_source.cpp src/run.cpp src/forward.cpp src/calibrate.cpp
-  src/datasets.cpp)
+  src/datasets.cpp src/study.cpp)
 target_include_directories(icedem_python_core PRIVATE ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(icedem_python_core PRIVATE icedem_calibrate icedem_parallel icedem_io
+target_link_libraries(icedem_python_core PRIVATE icedem_study icedem_calibrate icedem_parallel icedem_io
                       icedem_datasets icedem_dem)
 target_compile_definitions(icedem_python_core PRIVATE ICEDEM_VERSION="${PROJECT_VERSION}")
 set_target_properties(icedem_python_core PROPERTIES OUTPUT_NAME _core

@@ -9,6 +9,8 @@ The functions mirror the ``icedem`` subcommands and take the same inputs:
 >>> r.curve.stress_Pa                      # the load curve, NumPy arrays (SI)
 >>> c = icedem.calibrate(target="bohai-mean")
 >>> c.parameters["sigma_n_MPa"]
+>>> icedem.sweep("examples/paper_study.toml", out="study.h5")   # resumable, as `icedem sweep`
+>>> icedem.study("quasi-static", replicates=2)                   # as `icedem study NAME --json`
 
 Configurations are a path, TOML text or a dict of sections; overrides are a dict of dotted keys
 (``{"run.dt_fraction": 0.7}``) or ``--set`` strings. Failures raise :class:`BadInput` (the CLI's
@@ -44,7 +46,7 @@ __all__ = [
     "BadInput", "CalibrationResult", "Diverged", "Error", "IcedemWarning", "InvertResult",
     "NotReached", "Record", "RunResult", "ValidationResult", "bohai", "calibrate",
     "calibration_methods", "calibration_toml", "ice", "invert", "resolved_config", "run",
-    "synthetic_pairs", "target", "validate",
+    "study", "study_names", "sweep", "synthetic_pairs", "target", "validate",
 ]
 
 Config = Union[str, "os.PathLike[str]", Mapping[str, Any]]
@@ -147,8 +149,10 @@ def _path(p: Optional[Union[str, "os.PathLike[str]"]]) -> Optional[str]:
 
 def run(config: Config, overrides: Overrides = None, *, section: Optional[str] = None,
         progress: Optional[Callable[[Dict[str, Any]], None]] = None,
-        progress_interval_s: float = 1.0) -> RunResult:
-    """One forward run of a scene, as ``icedem run CONFIG --set KEY=VALUE ...``.
+        progress_interval_s: float = 1.0, repeat: int = 1, realizations: int = 1,
+        threads: int = 0) -> RunResult:
+    """One forward run of a scene, as ``icedem run CONFIG --set KEY=VALUE ...``, or an ensemble
+    of seeds, as ``--repeat N`` and ``--realizations N`` (the same library calls, the same keys).
 
     config: a run file (``"examples/compression.toml"``), TOML text or a dict of sections.
     overrides: ``{"material.mu_b": 0.3, "run.dt_fraction": 0.7}`` or ``["material.mu_b=0.3"]``,
@@ -157,7 +161,16 @@ def run(config: Config, overrides: Overrides = None, *, section: Optional[str] =
         ``--section``.
     progress: called about every progress_interval_s seconds with a dict (step, time_s,
         displacement_mm, stress_MPa, peak_stress_MPa, broken); an exception it raises stops
-        the run and is raised here.
+        the run and is raised here. For an ensemble it is called once per finished run with
+        done, n, seed, peak_stress_MPa and status.
+    repeat: N runs with the seeds seed, seed + 1, ... (``--repeat``): the keys gain ``repeat``
+        (n, mean_MPa, std_MPa, values_MPa); the other keys are the first run's.
+    realizations: N samples as repeat (``--realizations``), their mean reported as
+        peak_stress_MPa, with peak_stress_sd_MPa, peak_stress_sem_MPa, peak_stress_cv,
+        realizations and field_cv. Both need samples that differ by seed (a random packing,
+        position jitter or a Weibull modulus); give one of the two.
+    threads: worker threads of an ensemble (``--jobs``; 0: all cores). The results do not depend
+        on it. ``curve``, ``breaks`` and :meth:`RunResult.save` are the first run's.
 
     Returns a :class:`RunResult`. Raises :class:`BadInput` (exit status 2: a key, type or range
     is wrong; the message is the CLI's) and :class:`Diverged` (3: the message names the step,
@@ -166,7 +179,8 @@ def run(config: Config, overrides: Overrides = None, *, section: Optional[str] =
     does on stderr. The GIL is released while the kernel runs; Ctrl-C stops it
     (KeyboardInterrupt).
     """
-    native = _core.run(config, overrides, section or "", progress, progress_interval_s)
+    native = _core.run(config, overrides, section or "", progress, progress_interval_s, repeat,
+                       realizations, threads)
     r = RunResult(native)
     if r.status == "diverged":
         raise Diverged(r.message, r)
@@ -402,6 +416,61 @@ def validate(fitted: Union[Config, CalibrationResult], *, target: Optional[str] 
     r = ValidationResult(_core.validate(fitted, s, True))
     if "diverged" in r:
         raise Diverged(r["diverged"], r)
+    return r
+
+
+def sweep(file: Union[str, "os.PathLike[str]"], *, out: Union[str, "os.PathLike[str]"],
+          restart: bool = False, threads: int = 0, section: Optional[str] = None,
+          progress: Optional[Callable[[Dict[str, Any]], None]] = None) -> Record:
+    """The product of a sweep file's axes run into a crash-safe HDF5 table, as ``icedem sweep
+    FILE --out OUT`` (study::load_sweep, study::run_sweep_table): the same table, cell for cell
+    but the wall time, and the keys of ``icedem sweep --json``: sweep, runs, points, scenes,
+    resumed, ran, failed, complete, wall_s, out, fingerprint, failures (one line per failed run;
+    a failed run is a row with its status, not an exception).
+
+    out: the table; one of the same sweep is resumed (its runs are not run again), one of
+        another sweep is refused with :class:`BadInput` unless restart (``--restart``) discards
+        it. threads: worker threads (``--jobs``; 0: all cores). section: both scenes' section
+        rule (``--section``). progress: called before the first run and after each with a dict
+        (total, done, resumed, failed, running, elapsed_s, eta_s, status); an exception it raises
+        stops the sweep (the finished runs stay in the table) and is raised here.
+
+    Raises :class:`BadInput` with the CLI's message for a bad sweep file or output. Ctrl-C stops
+    it; the table keeps every finished run and a second call resumes it.
+    """
+    return Record(_core.sweep(os.fspath(file), os.fspath(out), restart, threads, section or "",
+                              progress))
+
+
+def study_names() -> List[str]:
+    """The built-in case studies :func:`study` runs (study/studies/NAME.toml)."""
+    return list(_core.study_names())
+
+
+def study(name: str, *, replicates: Optional[int] = None, group: Optional[str] = None,
+          cases: Optional[Sequence[str]] = None, set: Overrides = None,
+          section: Optional[str] = None, threads: int = 0,
+          progress: Optional[Callable[[Dict[str, Any]], None]] = None) -> Record:
+    """A built-in convergence or sensitivity study, as ``icedem study NAME --json``
+    (study::select_cases, run_cases, case_report): the keys study, description, replicates,
+    cases (one dict per case: group, label, scene, reference, mean_MPa, std_MPa,
+    relative_to_reference, steps, wall_s, cpu_s, failed, message, values_MPa, sections),
+    size_laws (particle-size), and sections_csv (the text of ``--sections-csv``).
+
+    replicates: runs per case (``--replicates``, 1 to 64; default the study's). group, cases:
+        only this group, only these labels (``--group``, ``--case``). set: overrides of every
+        case before its own (``--set``), section: both scenes' section rule (``--section``),
+        threads (``--jobs``; 0: all cores; the results do not depend on it). progress: called
+        after each run with done, total, group, label, peak_stress_MPa, status.
+    The resolution study runs calibrations: use :func:`calibrate` with spheres_across, or the
+    CLI. Raises :class:`BadInput` with the CLI's message for an unknown study, a selection that
+    matches no case or a bad override.
+    """
+    if replicates is not None and not 1 <= replicates <= 64:
+        raise BadInput(f"study: --replicates {replicates}: allowed: 1 to 64")
+    r = Record(_core.study(name, replicates or 0, group or "", list(cases or []), set,
+                           section or "", threads, progress))
+    r["cases"] = [Record(c) for c in r["cases"]]
     return r
 
 

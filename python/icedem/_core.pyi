@@ -23,6 +23,9 @@ def run(
     section: str = "",
     progress: Optional[Callable[[Dict[str, Any]], None]] = None,
     progress_interval_s: float = 1.0,
+    repeat: int = 1,
+    realizations: int = 1,
+    threads: int = 0,
 ) -> NativeRun: ...
 def resolved_config(config: Any, overrides: Any = None, section: str = "") -> str: ...
 def calibrate(
@@ -33,6 +36,7 @@ def calibrate(
     out: str,
     restart: bool,
     validate: bool,
+    posterior: bool,
     log: Optional[Callable[[str], None]],
 ) -> Dict[str, Any]: ...
 def invert(
@@ -58,3 +62,22 @@ def ice(
 ) -> Dict[str, Any]: ...
 def bohai() -> Dict[str, Any]: ...
 def synthetic_pairs_csv() -> str: ...
+def sweep(
+    file: str,
+    out: str,
+    restart: bool = False,
+    threads: int = 0,
+    section: str = "",
+    progress: Optional[Callable[[Dict[str, Any]], None]] = None,
+) -> Dict[str, Any]: ...
+def study(
+    name: str,
+    replicates: int = 0,
+    group: str = "",
+    cases: Sequence[str] = (),
+    set: Any = None,
+    section: str = "",
+    threads: int = 0,
+    progress: Optional[Callable[[Dict[str, Any]], None]] = None,
+) -> Dict[str, Any]: ...
+def study_names() -> List[str]: ...

@@ -234,12 +234,8 @@ py::dict calibrate(const py::object& config, const py::dict& settings, const py:
       py::gil_scoped_acquire gil;
       log(s);
     };
-  cal::Problem p;
-  try {
-    p = cal::load_problem(read_calibration(config, settings, ""), line);
-  } catch (const io::ConfigError& e) {
-    throw Failure(kBadInput, e.what());
-  }
+  // An io::ConfigError is bad input with its message as it is (module.cpp), as the CLI's.
+  cal::Problem p = cal::load_problem(read_calibration(config, settings, ""), line);
   const bool custom = !forward.is_none();
   StopState state;
   const cal::Forward own = custom ? python_forward(forward, state) : cal::Forward();
@@ -247,19 +243,15 @@ py::dict calibrate(const py::object& config, const py::dict& settings, const py:
       custom && batch ? python_batch_executor(forward, state)
                       : stoppable_executor(custom ? own : p.forward->forward(), state);
   const std::unique_ptr<cal::JournalFile> journal = journal_of(p, out, restart, forward);
-  try {
-    const cal::CalibrationResult r = run_stoppable(
-        [&] {
-          return cal::solve(p, journal.get(), {validate, posterior}, line, executor,
-                            custom ? &own : nullptr);
-        },
-        state);
-    py::dict d = result_dict(r, custom);
-    if (journal) d["out"] = journal->path();
-    return d;
-  } catch (const io::ConfigError& e) {
-    throw Failure(kBadInput, e.what());
-  }
+  const cal::CalibrationResult r = run_stoppable(
+      [&] {
+        return cal::solve(p, journal.get(), {validate, posterior}, line, executor,
+                          custom ? &own : nullptr);
+      },
+      state);
+  py::dict d = result_dict(r, custom);
+  if (journal) d["out"] = journal->path();
+  return d;
 }
 
 // ---- invert ----------------------------------------------------------------------------------

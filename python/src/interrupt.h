@@ -9,7 +9,9 @@
 
 #include <atomic>
 #include <chrono>
+#include <exception>
 #include <future>
+#include <mutex>
 #include <utility>
 
 namespace pyice {
@@ -24,6 +26,29 @@ constexpr int kBadInput = 2, kDiverged = 3, kNotReached = 4;
 struct Failure : std::runtime_error {
   Failure(int code, const std::string& message) : std::runtime_error(message), code(code) {}
   int code;
+};
+
+// A Python callable that raises stops the work; its exception is raised by the caller after the
+// work has returned. Thread-safe: the hooks call it from worker threads.
+struct CallbackGuard {
+  std::atomic<bool> stop{false};
+  std::exception_ptr error;
+  std::mutex mutex;
+
+  template <class F>
+  void call(F&& f) {
+    py::gil_scoped_acquire gil;
+    try {
+      f();
+    } catch (...) {
+      std::lock_guard lock(mutex);
+      if (!error) error = std::current_exception();
+      stop = true;
+    }
+  }
+  void rethrow() const {
+    if (error) std::rethrow_exception(error);
+  }
 };
 
 template <class F>

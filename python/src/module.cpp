@@ -5,6 +5,7 @@
 
 #include "bindings.h"
 #include "interrupt.h"
+#include "io/errors.h"
 
 namespace py = pybind11;
 
@@ -20,9 +21,15 @@ PYBIND11_MODULE(_core, m) {
                                                       : "NotReached";
       const py::object cls = py::module_::import("icedem.errors").attr(name);
       PyErr_SetString(cls.ptr(), e.what());
+    } catch (const std::exception& e) {
+      // The library's bad input as the CLI's exit status 2, with its message as it is.
+      if (!io::is_bad_input(e)) throw;
+      const py::object cls = py::module_::import("icedem.errors").attr("BadInput");
+      PyErr_SetString(cls.ptr(), e.what());
     }
   });
   pyice::bind_run(m);
   pyice::bind_calibrate(m);
   pyice::bind_datasets(m);
+  pyice::bind_study(m);
 }

@@ -8,6 +8,7 @@
 #include <mutex>
 
 #include "bindings.h"
+#include "calibrate/dem/run_ensemble.h"
 #include "config_source.h"
 #include "dem/simulate.h"
 #include "interrupt.h"
@@ -19,10 +20,13 @@ namespace pyice {
 
 namespace {
 
-// A finished run with the configuration that made it (for save()).
+// A finished run with the configuration that made it (for save()). For an ensemble, result is
+// the first run's (what `icedem run --out` writes), shown the result whose fields the CLI's JSON
+// prints and ensemble_json the keys the ensemble adds (cal::add_ensemble_keys).
 struct NativeRun {
-  dem::Result result;
+  dem::Result result, shown;
   std::string config_toml;
+  std::string ensemble_json = "{}";
 };
 
 template <class T>
@@ -84,39 +88,74 @@ py::dict breaks(const std::vector<dem::BreakEvent>& b) {
 
 // The configuration of `icedem run FILE --set ...`: the file (or text, or dict), the overrides in
 // order, the section rule of both scenes last. Bad input is Failure(kBadInput) with the message
-// of apps/common.cpp load_run_config.
+// of apps/common.cpp load_run_config (an io::ConfigError is bad input as it is, module.cpp).
+// `file` is set to the name messages give the configuration.
 io::RunConfig load_run(const py::handle& config, const py::handle& overrides,
-                       const std::string& section) {
-  std::string file = "config";
+                       const std::string& section, std::string* file = nullptr) {
+  Source s = read_source(config);
+  if (s.file.empty()) throw io::ConfigError("", "", "run needs a configuration");
+  if (file) *file = s.file;
+  std::vector<std::string> sets = override_strings(overrides);
+  if (!section.empty())
+    for (const std::string& o : io::section_overrides(section)) sets.push_back(o);
+  for (const std::string& o : sets) io::apply_override(s.table, o, "--set");
   try {
-    Source s = read_source(config);
-    if (s.file.empty()) throw io::ConfigError("", "", "run needs a configuration");
-    file = s.file;
-    std::vector<std::string> sets = override_strings(overrides);
-    if (!section.empty())
-      for (const std::string& o : io::section_overrides(section)) sets.push_back(o);
-    for (const std::string& o : sets) io::apply_override(s.table, o, "--set");
     return io::parse_config(s.table, s.file);
-  } catch (const io::ConfigError& e) {
-    throw Failure(kBadInput, e.what());
   } catch (const dem::ParameterError& e) {
-    throw Failure(kBadInput, file + ": " + e.what());
+    throw Failure(kBadInput, s.file + ": " + e.what());
   }
 }
 
+// `icedem run --repeat N` / `--realizations N` (cal::run_seeds): progress is called once per
+// finished run with done, n, seed, peak_stress_MPa and status.
+NativeRun run_ensemble(const io::RunConfig& cfg, const cal::RunEnsembleOptions& e,
+                       const py::object& progress) {
+  CallbackGuard guard;
+  cal::SeedDone done;
+  if (!progress.is_none())
+    done = [&](int d, int n, std::uint64_t seed, const dem::Result& r) {
+      guard.call([&] {
+        py::dict p;
+        p["done"] = d;
+        p["n"] = n;
+        p["seed"] = seed;
+        p["peak_stress_MPa"] = r.peak_stress / 1e6;
+        p["status"] = dem::to_string(r.status);
+        progress(p);
+      });
+    };
+  const std::vector<dem::Result> runs = run_interruptible(
+      [&] { return cal::run_seeds(cfg, e.runs(), e.jobs, done, &guard.stop); }, guard.stop);
+  guard.rethrow();
+  NativeRun out;
+  out.config_toml = io::to_toml(cfg);
+  if (const dem::Result* x = cal::first_diverged(runs)) {
+    out.result = out.shown = *x;  // as the CLI: the diverged run's report, nothing else
+    return out;
+  }
+  out.result = runs.front();
+  out.shown = cal::shown_result(runs, e);
+  io::Json keys;
+  cal::add_ensemble_keys(keys, runs, e);
+  out.ensemble_json = keys.str();
+  return out;
+}
+
 NativeRun run(const py::object& config, const py::object& overrides, const std::string& section,
-              const py::object& progress, double progress_interval_s) {
-  const io::RunConfig cfg = load_run(config, overrides, section);
-  std::atomic<bool> stop{false};
-  std::exception_ptr callback_error;
-  std::mutex error_mutex;
+              const py::object& progress, double progress_interval_s, int repeat, int realizations,
+              int threads) {
+  std::string file;
+  const io::RunConfig cfg = load_run(config, overrides, section, &file);
+  const cal::RunEnsembleOptions e{repeat, realizations, threads};
+  cal::check_ensemble(e, cfg, file);
+  if (e.runs() > 1) return run_ensemble(cfg, e, progress);
+  CallbackGuard guard;
   dem::Hooks hooks;
-  hooks.cancel = &stop;
+  hooks.cancel = &guard.stop;
   hooks.progress_interval_s = progress_interval_s;
   if (!progress.is_none()) {
     hooks.progress = [&](const dem::Progress& p) {
-      py::gil_scoped_acquire gil;
-      try {
+      guard.call([&] {
         py::dict d;
         d["step"] = static_cast<long long>(p.step);
         d["time_s"] = p.time;
@@ -125,26 +164,15 @@ NativeRun run(const py::object& config, const py::object& overrides, const std::
         d["peak_stress_MPa"] = p.peak_stress / 1e6;
         d["broken"] = p.broken;
         progress(d);
-      } catch (...) {
-        // A callback that raises stops the run; its exception is raised by run().
-        std::lock_guard lock(error_mutex);
-        callback_error = std::current_exception();
-        stop = true;
-      }
+      });
     };
   }
   NativeRun out;
   out.config_toml = io::to_toml(cfg);
   out.result = run_interruptible(
-      [&] {
-        try {
-          return dem::simulate(cfg.scene, cfg.material, cfg.run, hooks);
-        } catch (const dem::ParameterError& e) {
-          throw Failure(kBadInput, e.what());
-        }
-      },
-      stop);
-  if (callback_error) std::rethrow_exception(callback_error);
+      [&] { return dem::simulate(cfg.scene, cfg.material, cfg.run, hooks); }, guard.stop);
+  guard.rethrow();
+  out.shown = out.result;
   return out;
 }
 
@@ -153,8 +181,13 @@ NativeRun run(const py::object& config, const py::object& overrides, const std::
 void bind_run(py::module_& m) {
   py::class_<NativeRun>(m, "NativeRun", "A finished forward run (icedem.RunResult holds one).")
       .def(
-          "scalars", [](const NativeRun& r) { return scalars(r.result); },
-          "The keys of `icedem run --json`, at full precision.")
+          "scalars",
+          [](const NativeRun& r) {
+            py::dict d = scalars(r.shown);
+            d.attr("update")(py::module_::import("json").attr("loads")(r.ensemble_json));
+            return d;
+          },
+          "The keys of `icedem run --json` (with --repeat or --realizations), at full precision.")
       .def(
           "curve", [](const NativeRun& r) { return curve(r.result.curve); },
           "The load curve as NumPy arrays (SI units, as in the result file's /curve).")
@@ -171,7 +204,9 @@ void bind_run(py::module_& m) {
           py::arg("path"), "Writes the result file of `icedem run --out PATH` (HDF5 and .xmf).");
   m.def("run", &run, py::arg("config"), py::arg("overrides") = py::none(), py::arg("section") = "",
         py::arg("progress") = py::none(), py::arg("progress_interval_s") = 1.0,
-        "One forward run; raises icedem.BadInput for bad input (see icedem.run).");
+        py::arg("repeat") = 1, py::arg("realizations") = 1, py::arg("threads") = 0,
+        "One forward run, or an ensemble of seeds (cal::run_seeds); raises icedem.BadInput for "
+        "bad input (see icedem.run).");
   m.def(
       "resolved_config",
       [](const py::object& config, const py::object& overrides, const std::string& section) {

@@ -1,0 +1,113 @@
+// icedem._core.sweep and study: `icedem sweep` and `icedem study NAME` through the same library
+// calls (study::load_sweep and study::run_sweep_table; study::find_case_study, select_cases,
+// run_cases and case_report), returning the summaries their --json prints.
+#include <pybind11/functional.h>
+#include <pybind11/stl.h>
+
+#include <algorithm>
+#include <thread>
+
+#include "bindings.h"
+#include "config_source.h"
+#include "interrupt.h"
+#include "io/config.h"
+#include "study/case_report.h"
+#include "study/sweep.h"
+#include "study/sweep_runner.h"
+
+namespace pyice {
+
+namespace {
+
+py::object json_value(const io::Json& j) {
+  return py::module_::import("json").attr("loads")(j.str());
+}
+
+py::dict sweep_progress(const study::SweepProgress& p) {
+  py::dict d;
+  d["total"] = p.total;
+  d["done"] = p.done;
+  d["resumed"] = p.resumed;
+  d["failed"] = p.failed;
+  d["running"] = p.running;
+  d["elapsed_s"] = p.elapsed_s;
+  d["eta_s"] = p.eta_s;
+  d["status"] = p.last ? py::cast(p.last_status) : py::none();
+  return d;
+}
+
+py::object sweep(const std::string& file, const std::string& out, bool restart, int threads,
+                 const std::string& section, const py::object& progress) {
+  const study::Sweep s = study::load_sweep(file, section);
+  if (out.empty()) throw Failure(kBadInput, "sweep: --out FILE.h5 is required");
+  CallbackGuard guard;
+  study::SweepOptions o;
+  o.jobs = threads;
+  o.restart = restart;
+  o.cancel = &guard.stop;
+  if (!progress.is_none())
+    o.progress = [&](const study::SweepProgress& p) {
+      guard.call([&] { progress(sweep_progress(p)); });
+    };
+  const study::SweepSummary sum =
+      run_interruptible([&] { return study::run_sweep_table(s, out, o); }, guard.stop);
+  guard.rethrow();
+  return json_value(study::sweep_summary_json(s, sum, out));
+}
+
+py::object case_study(const std::string& name, int replicates, const std::string& group,
+                      const std::vector<std::string>& labels, const py::object& set,
+                      const std::string& section, int threads, const py::object& progress) {
+  if (name == "resolution")
+    throw Failure(
+        kBadInput,
+        "study resolution: runs calibrations, not cases; from Python call "
+        "icedem.calibrate(spheres_across=...) per size, or run `icedem study resolution`");
+  const study::CaseStudy chosen = study::find_case_study(name);
+  // As the CLI: the study's own replicate count unless given, --section after every --set.
+  const int reps = replicates > 0 ? replicates : chosen.replicates;
+  std::vector<std::string> common = override_strings(set);
+  if (!section.empty())
+    for (const std::string& o : io::section_overrides(section)) common.push_back(o);
+  const std::vector<study::StudyCase> cases = study::select_cases(chosen, group, labels, common);
+  const int workers =
+      std::max(1, threads > 0 ? threads : static_cast<int>(std::thread::hardware_concurrency()));
+  CallbackGuard guard;
+  study::CaseProgress done;
+  if (!progress.is_none())
+    done = [&](size_t d, size_t total, const study::StudyCase& sc, const dem::Result& r) {
+      guard.call([&] {
+        py::dict p;
+        p["done"] = d;
+        p["total"] = total;
+        p["group"] = sc.group;
+        p["label"] = sc.label;
+        p["peak_stress_MPa"] = r.peak_stress / 1e6;
+        p["status"] = dem::to_string(r.status);
+        progress(p);
+      });
+    };
+  const study::CaseRuns runs = run_interruptible(
+      [&] { return study::run_cases(cases, reps, common, workers, done, &guard.stop); },
+      guard.stop);
+  guard.rethrow();
+  py::object d =
+      json_value(study::case_report_json(study::case_report(chosen, cases, runs.results, reps)));
+  d["sections_csv"] = runs.sections_csv;
+  return d;
+}
+
+}  // namespace
+
+void bind_study(py::module_& m) {
+  m.def("sweep", &sweep, py::arg("file"), py::arg("out"), py::arg("restart") = false,
+        py::arg("threads") = 0, py::arg("section") = "", py::arg("progress") = py::none(),
+        "A sweep file's runs into its resumable HDF5 table, as `icedem sweep` (see icedem.sweep).");
+  m.def("study", &case_study, py::arg("name"), py::arg("replicates") = 0, py::arg("group") = "",
+        py::arg("cases") = std::vector<std::string>{}, py::arg("set") = py::none(),
+        py::arg("section") = "", py::arg("threads") = 0, py::arg("progress") = py::none(),
+        "A built-in case study, as `icedem study NAME` (see icedem.study).");
+  m.def("study_names", &study::case_study_names, "The built-in case studies.");
+}
+
+}  // namespace pyice
