@@ -23,7 +23,7 @@
 #include "apps/commands.h"
 #include "apps/common.h"
 #include "apps/over_ranks.h"
-#include "io/output_lock.h"
+#include "io/errors.h"
 #include "parallel/launcher.h"
 #include "study/sweep.h"
 #include "study/sweep_runner.h"
@@ -117,14 +117,11 @@ study::SweepSummary run_into_table(const study::Sweep& s, const SweepArgs& a,
                                    const study::SweepOptions& o) {
   try {
     return study::run_sweep_table(s, a.out, o);
-  } catch (const io::TableMismatch&) {
-    throw;
-  } catch (const io::OutputBusy&) {
-    throw;
   } catch (const parallel::NoRanksLeft& e) {
     throw Exit(kExitFailure,
                std::string("sweep: ") + e.what() + "; run the same command again to resume");
   } catch (const std::exception& e) {
+    if (io::is_bad_input(e)) throw;
     throw Exit(kExitFailure, std::string("sweep: ") + e.what());
   }
 }
