@@ -193,7 +193,7 @@ std::unique_ptr<cal::JournalFile> open_journal(const CalibrateArgs& a, const cal
                                                const cal::CalibrationLog& log) {
   const bool given = a.out_option && a.out_option->count() > 0;
   if (given && a.out.empty()) return nullptr;
-  return opened_output("calibrate: --out", [&] {
+  return io::opened_output("calibrate: --out", [&] {
     return cal::open_journal(p, {a.out, !given, a.restart, ""}, log);
   });
 }

@@ -162,7 +162,6 @@ void refuse_case_flags(const StudyArgs& a) {
   refuse(!a.only_group.empty(), "--group");
   refuse(!a.only_cases.empty(), "--case");
   refuse(!a.sections_csv.empty(), "--sections-csv");
-  refuse(a.json, "--json");
 }
 
 void study_command(const StudyArgs& a) {
@@ -173,6 +172,7 @@ void study_command(const StudyArgs& a) {
       for (const std::string& o : io::section_overrides(a.section)) r.set.push_back(o);
     refuse_case_flags(a);
     r.csv = a.csv;
+    r.json = a.json;
     resolution_study(r);
     return;
   }
@@ -211,8 +211,8 @@ void add_study_command(CLI::App& app) {
       "Also write every run's strength under each section rule as CSV (one row per run and rule)");
   add_section_option(cmd, a->section);
   cmd->add_flag("--json", a->json,
-                "Print the tables as one JSON object on stdout (case studies; keys of "
-                "study/case_report.h)");
+                "Print the tables as one JSON object on stdout (keys of study/case_report.h; "
+                "resolution: study/resolution.h)");
   cmd->add_option("--set", a->set,
                   "KEY=VALUE applied to every case before its own overrides (repeatable)");
   ResolutionArgs& r = a->resolution;

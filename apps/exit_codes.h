@@ -6,33 +6,14 @@
 #include <string>
 
 #include "apps/commands.h"
-#include "io/output_lock.h"
-#include "io/table_file.h"
+#include "io/errors.h"
 
 namespace app {
 
 // An Exit as thrown; bad input (io::is_bad_input: the message names the file or field, the key
-// and the allowed range) kExitBadInput with its message; anything else kExitFailure with
-// "error: <message>".
+// and the allowed range) kExitBadInput with its message; an io::OutputError kExitFailure with
+// its message; anything else kExitFailure with "error: <message>". Outputs are opened through
+// io::opened_output (io/errors.h).
 Exit exit_of(const std::exception& e);
-
-// open() of an output file (a journal, a table), its failure as the Exit it is: a file of another
-// problem or a damaged one (io::TableMismatch), or one another icedem is writing
-// (io::OutputBusy), is bad input; anything else a failure. `where` begins the message, e.g.
-// "calibrate: --out".
-template <class Open>
-auto opened_output(const std::string& where, Open&& open) -> decltype(open()) {
-  try {
-    return open();
-  } catch (const io::TableMismatch& e) {
-    throw Exit(kExitBadInput, where + ": " + e.what());
-  } catch (const io::OutputBusy& e) {
-    throw Exit(kExitBadInput, where + " " + e.what());
-  } catch (const Exit&) {
-    throw;
-  } catch (const std::exception& e) {
-    throw Exit(kExitFailure, where + ": " + e.what());
-  }
-}
 
 }  // namespace app

@@ -22,7 +22,7 @@ std::unique_ptr<cal::RunJournal> open_run_journal(const JournalArgs& a, cal::Run
                                                   const std::string& problem,
                                                   const std::string& command, bool quiet) {
   if (a.path.empty()) return nullptr;
-  return opened_output(command + ": --journal", [&] {
+  return io::opened_output(command + ": --journal", [&] {
     auto j = std::make_unique<cal::RunJournal>(a.path, kind, problem, a.restart);
     if (!quiet)
       std::fprintf(stderr, "%s: %s\n", command.c_str(), cal::journal_opened_line(*j).c_str());

@@ -166,8 +166,8 @@ void run_on_ranks(const RankJob& job, const std::function<RankWork()>& load,
   };
   try {
     run_ranks_body(mpi, startup, job, load, client);
-  } catch (const Exit& e) {
-    leave_if_lost(e.code);
+  } catch (const std::exception& e) {
+    leave_if_lost(exit_of(e).code);
     throw;
   }
   leave_if_lost(kExitOk);

@@ -450,22 +450,51 @@ def study_names() -> List[str]:
 def study(name: str, *, replicates: Optional[int] = None, group: Optional[str] = None,
           cases: Optional[Sequence[str]] = None, set: Overrides = None,
           section: Optional[str] = None, threads: int = 0,
-          progress: Optional[Callable[[Dict[str, Any]], None]] = None) -> Record:
-    """A built-in convergence or sensitivity study, as ``icedem study NAME --json``
-    (study::select_cases, run_cases, case_report): the keys study, description, replicates,
-    cases (one dict per case: group, label, scene, reference, mean_MPa, std_MPa,
-    relative_to_reference, steps, wall_s, cpu_s, failed, message, values_MPa, sections),
-    size_laws (particle-size), and sections_csv (the text of ``--sections-csv``).
+          progress: Optional[Callable[[Dict[str, Any]], None]] = None,
+          spheres_across: Optional[Sequence[float]] = None,
+          calibration: Optional[Union[str, "os.PathLike[str]"]] = None,
+          target: Optional[str] = None, sigma_c: Optional[float] = None,
+          sigma_f: Optional[float] = None,
+          compression: Optional[Union[str, "os.PathLike[str]"]] = None,
+          bending: Optional[Union[str, "os.PathLike[str]"]] = None,
+          max_evaluations: Optional[int] = None, realizations: Optional[int] = None,
+          journals: Optional[str] = None, log: Optional[Callable[[str], None]] = None) -> Record:
+    """A built-in study, as ``icedem study NAME --json``, through the same library calls.
 
-    replicates: runs per case (``--replicates``, 1 to 64; default the study's). group, cases:
-        only this group, only these labels (``--group``, ``--case``). set: overrides of every
-        case before its own (``--set``), section: both scenes' section rule (``--section``),
-        threads (``--jobs``; 0: all cores; the results do not depend on it). progress: called
-        after each run with done, total, group, label, peak_stress_MPa, status.
-    The resolution study runs calibrations: use :func:`calibrate` with spheres_across, or the
-    CLI. Raises :class:`BadInput` with the CLI's message for an unknown study, a selection that
-    matches no case or a bad override.
+    The case studies (:func:`study_names`: study::select_cases, run_cases, case_report) return
+    study, description, replicates, cases (one Record per case: group, label, scene, reference,
+    mean_MPa, std_MPa, relative_to_reference, steps, wall_s, cpu_s, failed, message,
+    values_MPa, sections), size_laws (particle-size) and sections_csv (the text of
+    ``--sections-csv``). replicates: runs per case (``--replicates``, 1 to 64; default the
+    study's). group, cases: only this group, only these labels (``--group``, ``--case``).
+    threads: ``--jobs`` (0: all cores; the results do not depend on it). progress: called after
+    each run with done, total, group, label, peak_stress_MPa, status.
+
+    ``"resolution"`` (study::run_resolution) calibrates the same targets at each h / D of
+    spheres_across (default 10, 15, 20) and returns spheres_across, fits, laws, transfer (gaps
+    as fractions) and csv (the text of ``--csv``). calibration, target, sigma_c, sigma_f,
+    compression, bending, max_evaluations, realizations and journals are its flags; log is
+    called with each progress line. Ctrl-C is seen when it ends (journals keep each size).
+
+    set: overrides of every case or both run files (``--set``), section: both scenes' section
+    rule (``--section``). Raises :class:`BadInput` with the CLI's message for an unknown study,
+    a selection that matches no case, a bad override or (resolution) no targets.
     """
+    if name == "resolution":
+        for flag, v in (("replicates", replicates), ("group", group), ("cases", cases),
+                        ("threads", threads or None), ("progress", progress)):
+            if v is not None:
+                raise BadInput(f"study resolution: {flag} applies to the case studies only "
+                               "(each calibration runs its forward runs two at a time); drop it")
+        options = {"spheres_across": None if spheres_across is None
+                   else [float(x) for x in spheres_across],
+                   "calibration": calibration and os.fspath(calibration),
+                   "target": target, "sigma_c": sigma_c, "sigma_f": sigma_f,
+                   "compression": compression and os.fspath(compression),
+                   "bending": bending and os.fspath(bending), "max_evaluations": max_evaluations,
+                   "realizations": realizations, "journals": journals, "set": set,
+                   "section": section}
+        return Record(_core.resolution(options, log))
     if replicates is not None and not 1 <= replicates <= 64:
         raise BadInput(f"study: --replicates {replicates}: allowed: 1 to 64")
     r = Record(_core.study(name, replicates or 0, group or "", list(cases or []), set,

@@ -20,7 +20,7 @@
 #include "datasets/errors.h"
 #include "forward.h"
 #include "interrupt.h"
-#include "io/table_file.h"
+#include "io/errors.h"
 
 namespace pyice {
 
@@ -214,13 +214,9 @@ std::unique_ptr<cal::JournalFile> journal_of(const cal::Problem& p, const std::s
   if (out.empty()) return nullptr;
   // A user's forward is another problem than the DEM's on the same bases.
   const std::string tag = forward.is_none() ? "" : "python " + std::string(py::repr(forward));
-  try {
+  return io::opened_output("calibrate: --out", [&] {
     return cal::open_journal(p, {out, false, restart, tag});
-  } catch (const io::TableMismatch& e) {
-    throw Failure(kBadInput, std::string("calibrate: --out: ") + e.what());
-  } catch (const io::OutputBusy& e) {
-    throw Failure(kBadInput, std::string("calibrate: --out ") + e.what());
-  }
+  });
 }
 
 // cal::load_problem, cal::open_journal and cal::solve: the CLI's calls, with the forward runs on

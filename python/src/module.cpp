@@ -22,9 +22,11 @@ PYBIND11_MODULE(_core, m) {
       const py::object cls = py::module_::import("icedem.errors").attr(name);
       PyErr_SetString(cls.ptr(), e.what());
     } catch (const std::exception& e) {
-      // The library's bad input as the CLI's exit status 2, with its message as it is.
-      if (!io::is_bad_input(e)) throw;
-      const py::object cls = py::module_::import("icedem.errors").attr("BadInput");
+      // The library's bad input (the CLI's exit status 2) and its complete failures (1), with
+      // their messages as they are (io/errors.h).
+      const bool bad = io::is_bad_input(e);
+      if (!bad && !dynamic_cast<const io::OutputError*>(&e)) throw;
+      const py::object cls = py::module_::import("icedem.errors").attr(bad ? "BadInput" : "Error");
       PyErr_SetString(cls.ptr(), e.what());
     }
   });

@@ -1,17 +1,20 @@
-// icedem._core.sweep and study: `icedem sweep` and `icedem study NAME` through the same library
-// calls (study::load_sweep and study::run_sweep_table; study::find_case_study, select_cases,
-// run_cases and case_report), returning the summaries their --json prints.
+// icedem._core.sweep, study and resolution: `icedem sweep` and `icedem study NAME` through the
+// same library calls (study::load_sweep and study::run_sweep_table; study::find_case_study,
+// select_cases, run_cases and case_report; study::run_resolution), returning what their --json
+// prints.
 #include <pybind11/functional.h>
 #include <pybind11/stl.h>
 
 #include <algorithm>
 #include <thread>
+#include <type_traits>
 
 #include "bindings.h"
 #include "config_source.h"
 #include "interrupt.h"
 #include "io/config.h"
 #include "study/case_report.h"
+#include "study/resolution.h"
 #include "study/sweep.h"
 #include "study/sweep_runner.h"
 
@@ -97,6 +100,49 @@ py::object case_study(const std::string& name, int replicates, const std::string
   return d;
 }
 
+// `icedem study resolution` (study::run_resolution); options are the CLI's flags by their Python
+// names (spheres_across, calibration, target, sigma_c, sigma_f, compression, bending, set,
+// max_evaluations, realizations, journals).
+py::object resolution(const py::dict& options, const py::object& log) {
+  study::ResolutionOptions o;
+  const auto get = [&](const char* key, auto& field) {
+    if (options.contains(key) && !options[key].is_none())
+      field = options[key].cast<std::decay_t<decltype(field)>>();
+  };
+  get("spheres_across", o.spheres_across);
+  get("calibration", o.calibration);
+  get("target", o.target);
+  get("sigma_c", o.sigma_c);
+  get("sigma_f", o.sigma_f);
+  get("compression", o.compression);
+  get("bending", o.bending);
+  get("max_evaluations", o.max_evaluations);
+  get("realizations", o.realizations);
+  get("journals", o.journals);
+  if (options.contains("set")) o.set = override_strings(options["set"]);
+  if (options.contains("section") && !options["section"].is_none())
+    for (const std::string& s : io::section_overrides(options["section"].cast<std::string>()))
+      o.set.push_back(s);
+  if (!log.is_none()) {
+    o.log = [&log](const std::string& line) {
+      py::gil_scoped_acquire gil;
+      log(line);
+    };
+    o.on_size = [&log](const std::string& label) {
+      py::gil_scoped_acquire gil;
+      log("calibrating at " + label);
+    };
+  }
+  study::ResolutionReport r;
+  {
+    py::gil_scoped_release release;
+    r = study::run_resolution(o);
+  }
+  py::object d = json_value(study::resolution_json(r));
+  d["csv"] = study::resolution_csv(r);
+  return d;
+}
+
 }  // namespace
 
 void bind_study(py::module_& m) {
@@ -107,6 +153,8 @@ void bind_study(py::module_& m) {
         py::arg("cases") = std::vector<std::string>{}, py::arg("set") = py::none(),
         py::arg("section") = "", py::arg("threads") = 0, py::arg("progress") = py::none(),
         "A built-in case study, as `icedem study NAME` (see icedem.study).");
+  m.def("resolution", &resolution, py::arg("options"), py::arg("log") = py::none(),
+        "The resolution study, as `icedem study resolution --json` (see icedem.study).");
   m.def("study_names", &study::case_study_names, "The built-in case studies.");
 }
 

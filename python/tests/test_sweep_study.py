@@ -156,3 +156,38 @@ def test_study_errors_are_the_cli_messages(name, kwargs, args):
         icedem.study(name, **kwargs)
     assert str(e.value) == cli_message(err)
     assert name in icedem.study_names() or name == "nope"
+
+
+# The resolution study on two coarse resolutions of small lattice samples (h / D = 2 and 3),
+# three pairs each, as tests/test_study_cli.cpp runs it.
+RESOLUTION_SETS = ["compression.a1_mm=40", "compression.a2_mm=40", "compression.height_mm=80",
+                   "bending.width_mm=40", "bending.height_mm=40", "bending.length_mm=200",
+                   "bending.span_mm=160"]
+
+
+def test_the_resolution_study_is_the_cli_calibration_at_each_size():
+    sets = [a for s in RESOLUTION_SETS for a in ("--set", s)]
+    code, out, err = cli("study", "resolution", "--spheres-across", "2,3", "--sigma-c", 2.0,
+                         "--sigma-f", 1.0, "--max-evaluations", 3, "--quiet", *sets, "--json")
+    assert code == 0, err
+    expected = json.loads(out)
+    lines = []
+    r = icedem.study("resolution", spheres_across=[2, 3], sigma_c=2.0, sigma_f=1.0,
+                     max_evaluations=3, set=RESOLUTION_SETS, log=lines.append)
+    assert_same_keys(r, expected, skip=("fits",))
+    assert [f["spheres_across"] for f in r.fits] == [2, 3]
+    for got, want in zip(r.fits, expected["fits"]):
+        assert_same_keys(got, want, skip=TIMES)
+    assert [law["parameter"] for law in r.laws] == ["sigma_n_MPa", "mu_b"]  # alpha is fixed
+    # The transfer's predicted gap is the sigma_n^b ratio of the two fits.
+    ratio = r.fits[0]["sigma_n_MPa"] / r.fits[1]["sigma_n_MPa"] - 1
+    assert r.transfer[0]["predicted_gap"] == pytest.approx(ratio, rel=1e-12)
+    assert "calibrating at h/D 2" in lines and r.csv.count("\n") == 3
+
+
+def test_the_resolution_study_without_targets_is_the_cli_error():
+    code, _, err = cli("study", "resolution", "--spheres-across", 10)
+    assert code == 2
+    with pytest.raises(icedem.BadInput) as e:
+        icedem.study("resolution", spheres_across=[10])
+    assert str(e.value) == cli_message(err)
