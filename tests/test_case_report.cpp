@@ -2,7 +2,7 @@
 // mean and sample standard deviation of a case's replicates, the change against the group's
 // reference case (not its first case), the section means, and the size laws through two sizes
 // (sigma(D) = sigma_inf (1 + c D) and sigma = k D^p pass through both points exactly); the JSON
-// keys; and the bad-input classification of io::is_bad_input.
+// keys; and the bad-input classification of io::is_bad_input and io::opened_output's messages.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -86,12 +86,38 @@ TEST(CaseReport, SelectionRefusesWhatMatchesNothingOrIsOutOfRange) {
 
 TEST(BadInput, TheLibraryErrorsOfBadInputAndNothingElse) {
   EXPECT_TRUE(io::is_bad_input(io::ConfigError("f.toml", "k", "bad")));
-  EXPECT_TRUE(
-      io::is_bad_input(dem::ParameterError("material.mu_b", -1, dem::Range{0, 10, true, true})));
+  dem::Range allowed;
+  allowed.lo = 0;
+  allowed.hi = 10;
+  EXPECT_TRUE(io::is_bad_input(dem::ParameterError("material.mu_b", -1, allowed)));
   EXPECT_TRUE(io::is_bad_input(io::TableMismatch("another problem")));
   EXPECT_TRUE(io::is_bad_input(io::TableDamaged("torn")));
   EXPECT_TRUE(io::is_bad_input(io::OutputBusy("busy")));
   EXPECT_FALSE(io::is_bad_input(std::runtime_error("disk full")));
+  EXPECT_FALSE(io::is_bad_input(io::OutputError("calibrate: --out: disk full")));
+}
+
+TEST(BadInput, AnOpenedOutputNamesWhereItFailed) {
+  const auto fail = [](auto error) { return [error]() -> int { throw error; }; };
+  try {
+    io::opened_output("calibrate: --out", fail(io::TableMismatch("of another problem")));
+    FAIL() << "no throw";
+  } catch (const io::TableMismatch& e) {
+    EXPECT_STREQ(e.what(), "calibrate: --out: of another problem");
+  }
+  try {
+    io::opened_output("sweep: --out", fail(io::OutputBusy("x.h5 is being written")));
+    FAIL() << "no throw";
+  } catch (const io::OutputBusy& e) {
+    EXPECT_STREQ(e.what(), "sweep: --out x.h5 is being written");
+  }
+  try {
+    io::opened_output("validate: --journal", fail(std::runtime_error("disk full")));
+    FAIL() << "no throw";
+  } catch (const io::OutputError& e) {
+    EXPECT_STREQ(e.what(), "validate: --journal: disk full");
+  }
+  EXPECT_EQ(io::opened_output("x", [] { return 7; }), 7);
 }
 
 }  // namespace
