@@ -10,8 +10,6 @@ import pytest
 import icedem
 from conftest import EXAMPLES, cli, cli_message, same_as_json
 
-h5py = pytest.importorskip("h5py")
-
 # Two points on the 40 mm sample: 32 particles, a fraction of a second per run.
 SWEEP = """
 [sweep]
@@ -41,6 +39,7 @@ def sweep_file(tmp_path, axis="[0.1, 0.3]", name="sweep.toml"):
 def table(path):
     """The sweep table's columns as arrays, by name (the row order is the run order), and its
     text datasets (the sweep file, the resolved base configurations)."""
+    h5py = pytest.importorskip("h5py")
     with h5py.File(path, "r") as f:
         columns = {k: v[()] for k, v in f["table"].items()}
         texts = {k: v[()] for k, v in f.items()
