@@ -20,7 +20,7 @@
 #include "datasets/errors.h"
 #include "forward.h"
 #include "interrupt.h"
-#include "io/table_file.h"
+#include "io/errors.h"
 
 namespace pyice {
 
@@ -214,13 +214,9 @@ std::unique_ptr<cal::JournalFile> journal_of(const cal::Problem& p, const std::s
   if (out.empty()) return nullptr;
   // A user's forward is another problem than the DEM's on the same bases.
   const std::string tag = forward.is_none() ? "" : "python " + std::string(py::repr(forward));
-  try {
+  return io::opened_output("calibrate: --out", [&] {
     return cal::open_journal(p, {out, false, restart, tag});
-  } catch (const io::TableMismatch& e) {
-    throw Failure(kBadInput, std::string("calibrate: --out: ") + e.what());
-  } catch (const io::OutputBusy& e) {
-    throw Failure(kBadInput, std::string("calibrate: --out ") + e.what());
-  }
+  });
 }
 
 // cal::load_problem, cal::open_journal and cal::solve: the CLI's calls, with the forward runs on
@@ -234,12 +230,8 @@ py::dict calibrate(const py::object& config, const py::dict& settings, const py:
       py::gil_scoped_acquire gil;
       log(s);
     };
-  cal::Problem p;
-  try {
-    p = cal::load_problem(read_calibration(config, settings, ""), line);
-  } catch (const io::ConfigError& e) {
-    throw Failure(kBadInput, e.what());
-  }
+  // An io::ConfigError is bad input with its message as it is (module.cpp), as the CLI's.
+  cal::Problem p = cal::load_problem(read_calibration(config, settings, ""), line);
   const bool custom = !forward.is_none();
   StopState state;
   const cal::Forward own = custom ? python_forward(forward, state) : cal::Forward();
@@ -247,19 +239,15 @@ py::dict calibrate(const py::object& config, const py::dict& settings, const py:
       custom && batch ? python_batch_executor(forward, state)
                       : stoppable_executor(custom ? own : p.forward->forward(), state);
   const std::unique_ptr<cal::JournalFile> journal = journal_of(p, out, restart, forward);
-  try {
-    const cal::CalibrationResult r = run_stoppable(
-        [&] {
-          return cal::solve(p, journal.get(), {validate, posterior}, line, executor,
-                            custom ? &own : nullptr);
-        },
-        state);
-    py::dict d = result_dict(r, custom);
-    if (journal) d["out"] = journal->path();
-    return d;
-  } catch (const io::ConfigError& e) {
-    throw Failure(kBadInput, e.what());
-  }
+  const cal::CalibrationResult r = run_stoppable(
+      [&] {
+        return cal::solve(p, journal.get(), {validate, posterior}, line, executor,
+                          custom ? &own : nullptr);
+      },
+      state);
+  py::dict d = result_dict(r, custom);
+  if (journal) d["out"] = journal->path();
+  return d;
 }
 
 // ---- invert ----------------------------------------------------------------------------------
