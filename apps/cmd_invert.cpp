@@ -3,7 +3,10 @@
 // forward runs (calibrate/workflow/invert.h, which also builds the JSON and the text report), each
 // row forward-checked and marked feasible or not. Under mpirun the forward runs go to the ranks
 // (apps/over_ranks.h). With --journal FILE.h5 the forward runs are kept, so a killed inversion
-// resumes (calibrate/workflow/run_journal.h).
+// resumes (calibrate/workflow/run_journal.h). Rows with a sigma_confined_MPa cell are calibrated
+// with three targets, nothing fixed (calibrate/workflow/invert_confined.h), through the same
+// executor and journal; the confined prism then runs at every point of the inversion.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -17,6 +20,7 @@
 #include "calibrate/workflow/calibration_config.h"
 #include "calibrate/workflow/calibration_posterior.h"
 #include "calibrate/workflow/invert.h"
+#include "calibrate/workflow/invert_confined.h"
 
 namespace app {
 
@@ -34,7 +38,7 @@ struct InvertArgs {
   std::string check = "all";
   int polish = 2;
   double tolerance = 0.01;
-  std::string compression, bending;
+  std::string compression, bending, confined;
   std::vector<std::string> set;
   bool json = false;
   bool posterior = false;
@@ -62,10 +66,15 @@ void load_problem(const InvertArgs& a, Problem& p) {
     if (!a.calibration.empty()) c = cal::load_calibration(a.calibration);
     if (c.sigma_confined_MPa > 0)
       throw Exit(kExitBadInput, "invert: " + a.calibration +
-                                    ": targets.sigma_confined_MPa: invert fits (sigma_c, sigma_f) "
-                                    "pairs; a confined target is calibrate's");
+                                    ": targets.sigma_confined_MPa: invert takes its targets from "
+                                    "the pairs table (its sigma_confined_MPa column)");
     if (!a.compression.empty()) c.compression = std::filesystem::absolute(a.compression).string();
     if (!a.bending.empty()) c.bending = std::filesystem::absolute(a.bending).string();
+    if (!a.confined.empty()) {
+      if (!std::filesystem::is_regular_file(a.confined))
+        throw Exit(kExitBadInput, "invert: --confined " + a.confined + ": no such file");
+      c.confined = std::filesystem::absolute(a.confined).string();
+    }
     c.set.insert(c.set.end(), a.set.begin(), a.set.end());
     if (!a.section.empty()) c.section = a.section;
     if (a.realizations > 0) c.realizations = a.realizations;
@@ -79,17 +88,33 @@ void load_problem(const InvertArgs& a, Problem& p) {
       c.fix_value = eq == std::string::npos ? (name == "alpha" ? 1.0 : 0.0)
                                             : std::stod(a.constraint.substr(eq + 1));
     }
+    pairs = cal::read_pairs_csv(a.file);
+    // A row with a confined strength runs the confined prism: then every point runs it.
+    const bool confined = cal::any_confined(pairs);
+    if (!confined && !a.confined.empty())
+      throw Exit(kExitBadInput, "invert: --confined " + a.confined +
+                                    ": no row has a sigma_confined_MPa to run it for");
+    if (confined && a.posterior)
+      throw Exit(kExitBadInput,
+                 "invert: --posterior: rows with sigma_confined_MPa have three free parameters; "
+                 "the pairs' posteriors share one space of two (run icedem calibrate --posterior "
+                 "with three targets for such a row)");
+    auto make = [&] {
+      cal::DemForward f = cal::make_forward(c);
+      return confined ? f.with_confined({cal::confined_path(c), cal::scene_overrides(c)}) : f;
+    };
     // The scene files are parsed once: here when "auto" needs their packings, else below.
     if (c.fix == cal::Fix::Auto) {
-      forward.emplace(cal::make_forward(c));
+      forward.emplace(make());
       cal::resolve_constraint(c, *forward);
     }
-    if (c.fix == cal::Fix::None)
+    if (c.fix == cal::Fix::None &&
+        std::any_of(pairs.begin(), pairs.end(),
+                    [](const cal::MeasuredPair& m) { return !m.confined(); }))
       throw Exit(kExitBadInput,
                  "invert: a pair (sigma_c, sigma_f) fixes two unknowns: give --constraint alpha=V "
-                 "or mu_b=V");
-    pairs = cal::read_pairs_csv(a.file);
-    if (!forward) forward.emplace(cal::make_forward(c));
+                 "or mu_b=V (or a sigma_confined_MPa for each row)");
+    if (!forward) forward.emplace(make());
   } catch (const io::ConfigError& e) {
     throw Exit(kExitBadInput, std::string("invert: ") + e.what());
   } catch (const std::invalid_argument&) {
@@ -144,12 +169,14 @@ void solve(const InvertArgs& a, const Problem& p, const cal::BatchExecutor& exec
   // With --journal every forward pair (the table, the checks, the posteriors) goes through it.
   const std::unique_ptr<cal::RunJournal> journal = open_run_journal(
       a.journal, cal::RunKind::Point, cal::invert_problem(p.c, *p.forward, p.pairs, o, a.posterior),
-      "invert", a.quiet);
+      "invert", a.quiet, p.forward->has_confined());
   const cal::BatchExecutor runs =
       journal ? journal->executor(executor ? executor : cal::thread_executor(p.forward->forward()))
               : executor;
   try {
-    rep = cal::invert(p.forward->forward(), p.pairs, o, log_line, runs);
+    rep = cal::invert_rows(p.c, *p.forward, p.pairs, o, log_line, runs);
+  } catch (const io::ConfigError& e) {
+    throw Exit(kExitBadInput, std::string("invert: ") + e.what());
   } catch (const std::runtime_error& e) {
     throw Exit(kExitFailure, e.what());
   }
@@ -200,7 +227,8 @@ void add_invert_command(CLI::App& app) {
   auto a = std::make_shared<InvertArgs>();
   CLI::App* cmd = app.add_subcommand(
       "invert", "Many (sigma_c, sigma_f) pairs to bond parameters at once, sharing forward runs");
-  cmd->add_option("file", a->file, "CSV with columns sigma_c_MPa, sigma_f_MPa (and id)")
+  cmd->add_option("file", a->file,
+                  "CSV with columns sigma_c_MPa, sigma_f_MPa (and id, sigma_confined_MPa)")
       ->required();
   cmd->add_option("--out", a->out, "Write the fitted rows to this CSV");
   cmd->add_option(
@@ -228,6 +256,9 @@ void add_invert_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--compression", a->compression, "Base compression run file");
   cmd->add_option("--bending", a->bending, "Base bending run file");
+  cmd->add_option("--confined", a->confined,
+                  "Base confined compression run file, for rows with sigma_confined_MPa (default "
+                  "examples/confined.toml)");
   cmd->add_option("--set", a->set,
                   "Override a key of both run files: section.key=value (repeatable)");
   add_section_option(cmd, a->section);

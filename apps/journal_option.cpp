@@ -20,10 +20,11 @@ void add_journal_options(CLI::App* cmd, JournalArgs& a) {
 
 std::unique_ptr<cal::RunJournal> open_run_journal(const JournalArgs& a, cal::RunKind kind,
                                                   const std::string& problem,
-                                                  const std::string& command, bool quiet) {
+                                                  const std::string& command, bool quiet,
+                                                  bool confined) {
   if (a.path.empty()) return nullptr;
   return io::opened_output(command + ": --journal", [&] {
-    auto j = std::make_unique<cal::RunJournal>(a.path, kind, problem, a.restart);
+    auto j = std::make_unique<cal::RunJournal>(a.path, kind, problem, a.restart, confined);
     if (!quiet)
       std::fprintf(stderr, "%s: %s\n", command.c_str(), cal::journal_opened_line(*j).c_str());
     return j;

@@ -24,6 +24,7 @@ void add_journal_options(CLI::App* cmd, JournalArgs& a);
 // Exit(kExitBadInput) naming the file; a file that cannot be written: Exit(kExitFailure).
 std::unique_ptr<cal::RunJournal> open_run_journal(const JournalArgs& a, cal::RunKind kind,
                                                   const std::string& problem,
-                                                  const std::string& command, bool quiet);
+                                                  const std::string& command, bool quiet,
+                                                  bool confined = false);
 
 }  // namespace app

@@ -3,8 +3,8 @@
 // D = 40 mm, 32 particles; a 300 mm beam at D = 24 mm). A twin experiment (forward-run a known
 // sigma_n^b, alpha, mu_b, calibrate back with nothing fixed), the two-target problem left as it
 // was (same strengths, journal columns and fingerprint text), the command line refusing a bad
-// --sigma-confined or --confined by name, and what models two strengths only (the scaling method,
-// the posterior, invert) refusing a third.
+// --sigma-confined or --confined by name, and what models two strengths only (the scaling method)
+// refusing a third.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -16,16 +16,14 @@
 #include "calibrate/workflow/calibration_config.h"
 #include "calibrate/workflow/journal.h"
 #include "tests/cli.h"
+#include "tests/small_scenes.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 
-// The small scene, as --set overrides of the example files (compression.* reaches the confined
-// prism too: it is a compression scene).
-const std::vector<std::string> kSmall = {"compression.diameter_mm=40", "bending.diameter_mm=24",
-                                         "bending.length_mm=300", "bending.span_mm=240",
-                                         "bending.loading_speed_m_s=0.0125"};
+// The small scene (compression.* reaches the confined prism too: it is a compression scene).
+const std::vector<std::string>& kSmall = small_scenes::kLattice;
 
 // The twin's truth: inside the default bounds, away from alpha = 1 and mu_b = 0 (the two
 // constraints), so that neither could have found it.
@@ -80,7 +78,9 @@ TEST(ConfinedTarget, TwoTargetJournalAndFingerprintAreUnchanged) {
     if (std::none_of(spec.columns.begin(), spec.columns.end(),
                      [&](const io::Column& old) { return old.name == col.name; }))
       added.push_back(col.name);
-  EXPECT_EQ(added, (std::vector<std::string>{"u_alpha", "sigma_confined_MPa", "r_sigma_confined"}));
+  EXPECT_EQ(added,
+            (std::vector<std::string>{"u_alpha", "sigma_confined_MPa", "sigma_confined_sem_MPa",
+                                      "sigma_confined_cv", "r_sigma_confined"}));
   EXPECT_NE(cal::problem_text(c, cal::make_forward(c)).find("# confined base"), std::string::npos);
 }
 
@@ -147,13 +147,10 @@ TEST(ConfinedTarget, BadFlagsAreRefusedByName) {
   EXPECT_NE(o.err.find("--confined"), std::string::npos) << o.err;
 }
 
-// What models sigma_c and sigma_f alone refuses a confined target instead of dropping it: the
-// posterior's surrogate, and invert's (sigma_c, sigma_f) pairs.
-TEST(ConfinedTarget, PosteriorAndInvertRefuseAThirdTarget) {
-  const cli::Output post =
-      icedem("calibrate --sigma-c 1 --sigma-f 0.5 --sigma-confined 2 --posterior --out '' --quiet");
-  EXPECT_EQ(post.code, 2) << post.err;
-  EXPECT_NE(post.err.find("--posterior"), std::string::npos) << post.err;
+// invert takes its targets from the pairs table (a sigma_confined_MPa column, see
+// tests/test_three_targets.cpp): a confined target in its calibration file is refused by name
+// rather than dropped.
+TEST(ConfinedTarget, InvertRefusesAConfinedTargetInItsCalibrationFile) {
   const fs::path file = cli::temp_dir("test_calibrate_confined") / "confined_target.toml";
   std::ofstream(file) << "[targets]\nsigma_confined_MPa = 2.0\n";
   const cli::Output inv = icedem("invert " + std::string(ICEDEM_SOURCE_DIR) +

@@ -19,24 +19,16 @@
 #include "calibrate/workflow/journal.h"
 #include "dem/packing_cache.h"
 #include "dem/simulate.h"
+#include "tests/small_scenes.h"
 
 namespace {
 
 using cal::Point;
 using cal::Strengths;
 
-// A tiny random compression sample (48 x 48 x 72 mm at D = 12 mm) and the small lattice beam of
-// the calibration tests with a position jitter, so that both scenes draw their sample by seed.
-const std::vector<std::string> kTiny = {"compression.lattice=\"random\"",
-                                        "compression.diameter_mm=12",
-                                        "compression.a1_mm=48",
-                                        "compression.a2_mm=48",
-                                        "compression.height_mm=72",
-                                        "bending.diameter_mm=24",
-                                        "bending.length_mm=300",
-                                        "bending.span_mm=240",
-                                        "bending.loading_speed_m_s=0.0125",
-                                        "imperfections.position_jitter=0.0005"};
+// A tiny random compression sample and the small lattice beam with a position jitter, so that
+// both scenes draw their sample by seed.
+const std::vector<std::string>& kTiny = small_scenes::kTinyRandom;
 
 const Point kPoint{0.5, 0.5, 0.1};
 

@@ -59,7 +59,7 @@ TEST(Surrogate, ReproducesAQuadraticExactly) {
       data.push_back(e);
     }
   const cal::Surrogate s(data, 2);
-  const Eigen::Vector2d y = s.predict({0.3, 0.7});
+  const cal::Surrogate::Outputs y = s.predict({0.3, 0.7});
   EXPECT_NEAR(y(0), 1 + 0.3 - 1.4 + 0.5 * 0.21 + 0.09, 1e-10);
   EXPECT_NEAR(y(1), -0.49, 1e-10);
   EXPECT_LT(s.rms().maxCoeff(), 1e-10);

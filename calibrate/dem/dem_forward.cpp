@@ -65,12 +65,10 @@ DemForward::DemForward(std::shared_ptr<const Base> c, std::shared_ptr<const Base
 }
 
 DemForward DemForward::with_confined(const SceneBase& confined) const {
-  if (realizations_ > 1)
-    throw io::ConfigError(confined.path, "realizations",
-                          "a confined target takes single runs (realizations = 1), not " +
-                              std::to_string(realizations_));
   DemForward out = *this;
   out.k_ = std::make_shared<const Base>(load(confined, SceneKind::Confined));
+  // Its realizations are samples of their own seeds, as the other two scenes' are.
+  check_realizations(realizations_, {out.k_->config}, {confined.path});
   return out;
 }
 
@@ -170,7 +168,7 @@ Strengths DemForward::combine(const std::vector<SceneTask>& tasks,
     // tool and was loaded again) is a rejected point like a failed one, never a fit.
     if (r.status == dem::Status::Ok && r.warning.empty()) {
       out = r.peak_stress_MPa;
-      if (scene != SceneKind::Confined) take_ensemble(s, r, scene == SceneKind::Compression);
+      take_ensemble(s, r, scene);
       return;
     }
     s.ok = false;
@@ -218,11 +216,8 @@ DemForward DemForward::with_base_edits(const SceneEdit& compression, const Scene
   out.progress_ = progress_;
   if (k_) {
     // The confined prism is a compression sample: it takes the compression edit.
-    if (realizations > 1)
-      throw io::ConfigError(k_->source.path, "realizations",
-                            "a confined target takes single runs (realizations = 1), not " +
-                                std::to_string(realizations));
     out.k_ = edited(*k_, compression, SceneKind::Confined);
+    check_realizations(realizations, {out.k_->config}, {out.k_->source.path});
   }
   return out;
 }

@@ -79,8 +79,9 @@ class DemForward {
   // The same forward with a confined compression base (scene = "compression" with a
   // confinement other than "none", docs/model.md 5.8; else a ConfigError naming the file and
   // key): every point then runs it too, whatever need_c / need_f, for sigma_confined. Only a
-  // sigma_confined target builds one, so a two-target forward runs what it ran before. Single
-  // runs only: realizations > 1 is a ConfigError naming "realizations".
+  // sigma_confined target builds one, so a two-target forward runs what it ran before. With
+  // realizations > 1 it runs as many seeds as the others (their mean and standard error), and
+  // its file must then draw its sample by seed (else a ConfigError naming "realizations").
   DemForward with_confined(const SceneBase& confined) const;
   bool has_confined() const { return k_ != nullptr; }
 

@@ -86,10 +86,12 @@ SceneRun reduce_scene_runs(const std::vector<SceneTask>& tasks, const std::vecto
   return out;
 }
 
-void take_ensemble(Strengths& s, const SceneRun& r, bool compression) {
+void take_ensemble(Strengths& s, const SceneRun& r, SceneKind scene) {
   s.realizations = std::max(s.realizations, r.realizations);
-  (compression ? s.sigma_c_sem_MPa : s.sigma_f_sem_MPa) = r.peak_stress_sem_MPa;
-  (compression ? s.sigma_c_cv : s.sigma_f_cv) = r.peak_stress_cv;
+  double* sem[] = {&s.sigma_c_sem_MPa, &s.sigma_f_sem_MPa, &s.sigma_confined_sem_MPa};
+  double* cv[] = {&s.sigma_c_cv, &s.sigma_f_cv, &s.sigma_confined_cv};
+  *sem[static_cast<int>(scene)] = r.peak_stress_sem_MPa;
+  *cv[static_cast<int>(scene)] = r.peak_stress_cv;
 }
 
 namespace {
@@ -206,6 +208,9 @@ void add_ensemble_keys(io::Json& j, const Strengths& s) {
       .add("sigma_f_cv", s.sigma_f_cv)
       .add("realizations", s.realizations)
       .add("field_cv", std::vector<double>{kFieldScatterCvLow, kFieldScatterCvHigh});
+  if (std::isfinite(s.sigma_confined_MPa))
+    j.add("sigma_confined_sem_MPa", s.sigma_confined_sem_MPa)
+        .add("sigma_confined_cv", s.sigma_confined_cv);
 }
 
 std::string ensemble_lines(const Strengths& s) {
@@ -215,12 +220,22 @@ std::string ensemble_lines(const Strengths& s) {
   return "  ensemble sigma_c " +
          scatter_text(s.sigma_c_MPa, s.sigma_c_sem_MPa, s.sigma_c_cv, s.realizations) +
          "\n  ensemble sigma_f " +
-         scatter_text(s.sigma_f_MPa, s.sigma_f_sem_MPa, s.sigma_f_cv, s.realizations) + "\n" + buf;
+         scatter_text(s.sigma_f_MPa, s.sigma_f_sem_MPa, s.sigma_f_cv, s.realizations) + "\n" +
+         (std::isfinite(s.sigma_confined_MPa)
+              ? "  ensemble sigma_confined " +
+                    scatter_text(s.sigma_confined_MPa, s.sigma_confined_sem_MPa,
+                                 s.sigma_confined_cv, s.realizations) +
+                    "\n"
+              : std::string()) +
+         buf;
 }
 
 io::Json fresh_seed_json(const FreshSeedCheck& f) {
   io::Json a;
   a.add("sigma_c_MPa", f.strengths.sigma_c_MPa).add("sigma_f_MPa", f.strengths.sigma_f_MPa);
+  // The confined prism ran too (a three-target fit): shown, not judged (agrees covers two).
+  if (std::isfinite(f.strengths.sigma_confined_MPa))
+    a.add("sigma_confined_MPa", f.strengths.sigma_confined_MPa);
   add_ensemble_keys(a, f.strengths);
   io::Json j;
   j.add("realizations", f.realizations)
@@ -273,6 +288,7 @@ std::string noise_warning(const Strengths& s, const Targets& t) {
   };
   check("sigma_c", s.sigma_c_sem_MPa, t.sigma_c_MPa);
   check("sigma_f", s.sigma_f_sem_MPa, t.sigma_f_MPa);
+  check("sigma_confined", s.sigma_confined_sem_MPa, t.sigma_confined_MPa);
   if (out.empty()) return out;
   return "warning: the ensemble cannot resolve its targets (" + out +
          "): a target counts as reached within 2 sem, so use more realizations or larger "

@@ -44,8 +44,9 @@ SceneEdit task_edit(const SceneTask& t, const std::vector<double>& replicas,
 SceneRun reduce_scene_runs(const std::vector<SceneTask>& tasks, const std::vector<SceneRun>& runs,
                            const std::vector<double>& replicas);
 
-// The ensemble fields of a reduced scene run into the strengths (compression: sigma_c's).
-void take_ensemble(Strengths& s, const SceneRun& r, bool compression);
+// The ensemble fields of a reduced scene run into the strengths: the standard error and CV of
+// that scene's strength (compression: sigma_c's, bending: sigma_f's, confined: sigma_confined's).
+void take_ensemble(Strengths& s, const SceneRun& r, SceneKind scene);
 
 // One scene run of `forward` at p with an edit after the point's: what forward.run_scene does,
 // or an answer from a journal of finished runs (calibrate/workflow/run_journal.h), so that a
@@ -84,7 +85,8 @@ std::string scatter_text(double mean, double sem, double cv, int n);
 
 // The ensemble keys beside a strength object: sigma_c_sem_MPa, sigma_f_sem_MPa (standard errors
 // of the means), sigma_c_cv, sigma_f_cv (seed-to-seed coefficients of variation), realizations
-// and field_cv (the 15-30 % range of sea ice, for comparison). Nothing for a single run.
+// and field_cv (the 15-30 % range of sea ice, for comparison); sigma_confined_sem_MPa and
+// sigma_confined_cv when the confined prism ran. Nothing for a single run.
 void add_ensemble_keys(io::Json& j, const Strengths& s);
 
 // The fresh-seed check as JSON: realizations, seed_offset, first seeds, the strengths with

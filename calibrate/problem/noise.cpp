@@ -22,7 +22,8 @@ std::vector<double> residual_noise(const Targets& t, const Strengths& s) {
     const double q = s.sigma_c_MPa / s.sigma_f_MPa / *t.ratio;
     n.push_back(two_sem(std::hypot(rc, rf), t.w_ratio * (std::isfinite(q) ? q : 0)));
   }
-  if (t.sigma_confined_MPa) n.push_back(0.0);  // single runs only (no confined ensembles)
+  if (t.sigma_confined_MPa)
+    n.push_back(two_sem(s.sigma_confined_sem_MPa, t.w_confined / *t.sigma_confined_MPa));
   return n;
 }
 

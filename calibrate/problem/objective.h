@@ -37,6 +37,7 @@ struct Strengths {
   int realizations = 1;
   double sigma_c_sem_MPa = kNaN, sigma_f_sem_MPa = kNaN;
   double sigma_c_cv = kNaN, sigma_f_cv = kNaN;
+  double sigma_confined_sem_MPa = kNaN, sigma_confined_cv = kNaN;  // the confined prism's
 };
 
 // The forward model: must be deterministic and thread-safe (batches call it side by side).

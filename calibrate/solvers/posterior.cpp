@@ -43,7 +43,7 @@ std::vector<double> normalise(const std::vector<double>& logw) {
 
 double log_likelihood(const Surrogate& s, const Targets& t, const TargetScatter& scatter,
                       const ModelScatter& model, const std::vector<double>& u) {
-  const Eigen::Vector2d y = s.predict(u);
+  const Surrogate::Outputs y = s.predict(u);
   const std::vector<double> sd = likelihood_sd(t, scatter, model, s.variance(u));
   double ll = 0;
   int i = 0;
@@ -54,6 +54,7 @@ double log_likelihood(const Surrogate& s, const Targets& t, const TargetScatter&
   if (t.sigma_c_MPa) add(y(0) - std::log(*t.sigma_c_MPa));
   if (t.sigma_f_MPa) add(y(1) - std::log(*t.sigma_f_MPa));
   if (t.ratio) add(y(0) - y(1) - std::log(*t.ratio));
+  if (t.sigma_confined_MPa) add(y(2) - std::log(*t.sigma_confined_MPa));
   return ll;
 }
 
@@ -81,7 +82,7 @@ ModelScatter no_model_scatter(const Evaluation&) {
 
 void PosteriorOptions::validate() const {
   auto fail = [](const std::string& what) { throw std::invalid_argument("posterior: " + what); };
-  for (double s : {scatter.sigma_c, scatter.sigma_f, scatter.ratio})
+  for (double s : {scatter.sigma_c, scatter.sigma_f, scatter.ratio, scatter.sigma_confined})
     if (!(s > 0 && std::isfinite(s))) fail("target scatter must be finite and > 0");
   if (!(model_scatter >= 0 && std::isfinite(model_scatter)))
     fail("model_scatter must be finite and >= 0");
@@ -130,7 +131,7 @@ Surrogate::Surrogate(const std::vector<Evaluation>& data, int k) {
     throw std::runtime_error("surrogate: " + std::to_string(n) +
                              " successful forward points, a quadratic in " + std::to_string(k) +
                              " parameters needs " + std::to_string(p));
-  Eigen::MatrixXd X(n, p), Y(n, 2);
+  Eigen::MatrixXd X(n, p), Y(n, kOutputs);
   x_.resize(n, k);
   // A strength the targets do not need was not run (NaN): its output stays 0.
   auto log_or_0 = [](double v) { return std::isfinite(v) && v > 0 ? std::log(v) : 0.0; };
@@ -139,38 +140,45 @@ Surrogate::Surrogate(const std::vector<Evaluation>& data, int k) {
     for (int i = 0; i < k; ++i) x_(r, i) = ok[r]->unit[i];
     Y(r, 0) = log_or_0(ok[r]->strengths.sigma_c_MPa);
     Y(r, 1) = log_or_0(ok[r]->strengths.sigma_f_MPa);
+    Y(r, 2) = log_or_0(ok[r]->strengths.sigma_confined_MPa);
   }
   coef_ = X.colPivHouseholderQr().solve(Y);
   const Eigen::MatrixXd res = Y - X * coef_;
-  alpha_.resize(n, 2);
-  chol_.assign(2, Eigen::MatrixXd());
-  for (int o = 0; o < 2; ++o) {
-    rms_(o) = std::sqrt(res.col(o).squaredNorm() / std::max(n - p, 1));
-    signal_(o) = std::max(rms_(o), 1e-6);
-    double best = kInf;
-    for (double length : kLengths)
-      for (double noise : kNoises) {
-        Eigen::MatrixXd K(n, n);
-        for (int a = 0; a < n; ++a)
-          for (int b = 0; b < n; ++b) {
-            double d2 = (x_.row(a) - x_.row(b)).squaredNorm();
-            K(a, b) = signal_(o) * signal_(o) * std::exp(-0.5 * d2 / (length * length)) +
-                      (a == b ? noise * noise : 0.0);
-          }
-        const Eigen::LLT<Eigen::MatrixXd> llt(K);
-        if (llt.info() != Eigen::Success) continue;
-        const Eigen::VectorXd al = llt.solve(res.col(o));
-        const Eigen::MatrixXd L = llt.matrixL();
-        const double nll = 0.5 * res.col(o).dot(al) + L.diagonal().array().log().sum();
-        if (nll < best) {
-          best = nll;
-          length_(o) = length;
-          noise_(o) = noise;
-          alpha_.col(o) = al;
-          chol_[o] = L;
+  alpha_ = Eigen::MatrixXd::Zero(n, kOutputs);
+  chol_.assign(kOutputs, Eigen::MatrixXd::Identity(n, n));
+  for (int o = 0; o < kOutputs; ++o) fit_process(res, o, p);
+}
+
+// The Gaussian process of output o on the quadratic's residuals: length and noise chosen on a
+// grid by marginal likelihood. An output that was not run (all zeros) keeps no process.
+void Surrogate::fit_process(const Eigen::MatrixXd& res, int o, int p) {
+  const int n = static_cast<int>(res.rows());
+  rms_(o) = std::sqrt(res.col(o).squaredNorm() / std::max(n - p, 1));
+  signal_(o) = std::max(rms_(o), 1e-6);
+  if (o == 2 && res.col(o).isZero(0)) return;
+  double best = kInf;
+  for (double length : kLengths)
+    for (double noise : kNoises) {
+      Eigen::MatrixXd K(n, n);
+      for (int a = 0; a < n; ++a)
+        for (int b = 0; b < n; ++b) {
+          double d2 = (x_.row(a) - x_.row(b)).squaredNorm();
+          K(a, b) = signal_(o) * signal_(o) * std::exp(-0.5 * d2 / (length * length)) +
+                    (a == b ? noise * noise : 0.0);
         }
+      const Eigen::LLT<Eigen::MatrixXd> llt(K);
+      if (llt.info() != Eigen::Success) continue;
+      const Eigen::VectorXd al = llt.solve(res.col(o));
+      const Eigen::MatrixXd L = llt.matrixL();
+      const double nll = 0.5 * res.col(o).dot(al) + L.diagonal().array().log().sum();
+      if (nll < best) {
+        best = nll;
+        length_(o) = length;
+        noise_(o) = noise;
+        alpha_.col(o) = al;
+        chol_[o] = L;
       }
-  }
+    }
 }
 
 Eigen::VectorXd Surrogate::kernel_row(const std::vector<double>& u, int o) const {
@@ -180,15 +188,15 @@ Eigen::VectorXd Surrogate::kernel_row(const std::vector<double>& u, int o) const
   return kr;
 }
 
-Eigen::Vector2d Surrogate::predict(const std::vector<double>& u) const {
-  Eigen::Vector2d y = coef_.transpose() * basis(u);
-  for (int o = 0; o < 2; ++o) y(o) += kernel_row(u, o).dot(alpha_.col(o));
+Surrogate::Outputs Surrogate::predict(const std::vector<double>& u) const {
+  Outputs y = coef_.transpose() * basis(u);
+  for (int o = 0; o < kOutputs; ++o) y(o) += kernel_row(u, o).dot(alpha_.col(o));
   return y;
 }
 
-Eigen::Vector2d Surrogate::variance(const std::vector<double>& u) const {
-  Eigen::Vector2d v;
-  for (int o = 0; o < 2; ++o) {
+Surrogate::Outputs Surrogate::variance(const std::vector<double>& u) const {
+  Outputs v;
+  for (int o = 0; o < kOutputs; ++o) {
     const Eigen::VectorXd w = chol_[o].triangularView<Eigen::Lower>().solve(kernel_row(u, o));
     v(o) = std::max(signal_(o) * signal_(o) - w.squaredNorm(), 0.0) + noise_(o) * noise_(o);
   }
@@ -199,12 +207,14 @@ Eigen::Vector2d Surrogate::variance(const std::vector<double>& u) const {
 // Sampling
 
 std::vector<double> likelihood_sd(const Targets& t, const TargetScatter& s, const ModelScatter& m,
-                                  const Eigen::Vector2d& v) {
+                                  const Surrogate::Outputs& v) {
   std::vector<double> sd;
   auto q = [](double a, double b, double var) { return std::sqrt(a * a + b * b + var); };
   if (t.sigma_c_MPa) sd.push_back(q(s.sigma_c / t.w_c, m.sigma_c, v(0)));
   if (t.sigma_f_MPa) sd.push_back(q(s.sigma_f / t.w_f, m.sigma_f, v(1)));
   if (t.ratio) sd.push_back(q(s.ratio / t.w_ratio, std::hypot(m.sigma_c, m.sigma_f), v(0) + v(1)));
+  if (t.sigma_confined_MPa)
+    sd.push_back(q(s.sigma_confined / t.w_confined, m.sigma_confined, v(2)));
   return sd;
 }
 
@@ -320,7 +330,7 @@ std::vector<double> mean_unit(const PosteriorSamples& p) {
 }
 
 ModelScatter model_scatter(const std::vector<Evaluation>& data, const PosteriorOptions& o) {
-  double c2 = 0, f2 = 0;
+  double c2 = 0, f2 = 0, k2 = 0;
   int n = 0;
   if (o.model_scatter_of)
     for (const Evaluation& e : data) {
@@ -328,10 +338,12 @@ ModelScatter model_scatter(const std::vector<Evaluation>& data, const PosteriorO
       const ModelScatter m = o.model_scatter_of(e);
       c2 += m.sigma_c * m.sigma_c;
       f2 += m.sigma_f * m.sigma_f;
+      k2 += m.sigma_confined * m.sigma_confined;
       ++n;
     }
   const double base = o.model_scatter * o.model_scatter;
-  return {std::sqrt(base + (n ? c2 / n : 0)), std::sqrt(base + (n ? f2 / n : 0))};
+  return {std::sqrt(base + (n ? c2 / n : 0)), std::sqrt(base + (n ? f2 / n : 0)),
+          std::sqrt(base + (n ? k2 / n : 0))};
 }
 
 Quantiles quantiles(std::vector<double> v) {
@@ -493,24 +505,29 @@ std::vector<Evaluation> Sampler::run_predictive(
 // surrogate's rms error in log strength at them.
 void summarise_predictive(PredictiveCheck& pc, const std::vector<Evaluation>& pred, size_t& next,
                           size_t n, const Surrogate& surrogate) {
-  std::vector<double> c, fl;
-  double ec = 0, ef = 0;
+  std::vector<double> c, fl, kc;
+  double ec = 0, ef = 0, ek = 0;
   for (size_t m = 0; m < n; ++m) {
     const Evaluation& e = pred[next++];
     pc.runs.push_back(e);
     if (!e.ok) continue;
     c.push_back(e.strengths.sigma_c_MPa);
     fl.push_back(e.strengths.sigma_f_MPa);
-    const Eigen::Vector2d y = surrogate.predict(e.unit);
+    const Surrogate::Outputs y = surrogate.predict(e.unit);
     ec += std::pow(y(0) - std::log(e.strengths.sigma_c_MPa), 2);
     ef += std::pow(y(1) - std::log(e.strengths.sigma_f_MPa), 2);
+    if (!std::isfinite(e.strengths.sigma_confined_MPa)) continue;
+    kc.push_back(e.strengths.sigma_confined_MPa);
+    ek += std::pow(y(2) - std::log(e.strengths.sigma_confined_MPa), 2);
   }
   pc.sigma_c = quantiles(c);
   pc.sigma_f = quantiles(fl);
+  pc.sigma_confined = quantiles(kc);
   if (!c.empty()) {
     pc.surrogate_error_c = std::sqrt(ec / c.size());
     pc.surrogate_error_f = std::sqrt(ef / c.size());
   }
+  if (!kc.empty()) pc.surrogate_error_confined = std::sqrt(ek / kc.size());
 }
 
 }  // namespace

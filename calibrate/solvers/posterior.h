@@ -1,7 +1,8 @@
 // The posterior over the free bond parameters given the targets (docs/calibration.md 8): how far
 // to trust a fit. Method: iterative Bayesian filtering on a surrogate. Forward runs in batches
 // (a design around the point fit, then batches drawn from the current posterior) train a
-// quadratic response surface of log sigma_c and log sigma_f in the unit box; importance
+// quadratic response surface of log sigma_c, log sigma_f and (with a confined target) log
+// sigma_confined in the unit box; importance
 // sampling on that surface (a cheap function, tens of thousands of samples) gives weighted
 // samples of the posterior; a last batch of forward runs at posterior draws is the predictive
 // check. Every forward run goes through the Objective (its cache and journal), and every batch
@@ -30,7 +31,7 @@ namespace cal {
 // The model's own scatter at one evaluated point: the relative 1-sigma of its strengths (the
 // standard error of the mean over packing realizations when the forward averages several).
 struct ModelScatter {
-  double sigma_c = 0, sigma_f = 0;
+  double sigma_c = 0, sigma_f = 0, sigma_confined = 0;
 };
 // How an evaluation's model scatter is read. The default knows no realizations: zero.
 using ModelScatterOf = std::function<ModelScatter(const Evaluation&)>;
@@ -40,6 +41,7 @@ ModelScatter no_model_scatter(const Evaluation&);
 struct TargetScatter {
   double sigma_c = 0.1, sigma_f = 0.1, ratio = 0.1;
   std::string source = "given";
+  double sigma_confined = 0.1;  // the confined target's (docs/model.md 5.8)
 };
 
 struct PosteriorOptions {
@@ -61,7 +63,9 @@ struct PosteriorOptions {
   void validate() const;
 };
 
-// log sigma_c and log sigma_f in the unit coordinates: a full quadratic (least squares) plus a
+// log sigma_c, log sigma_f and log sigma_confined (the outputs, in that order; a strength the
+// targets do not need was not run and its output is 0) in the unit coordinates: a full
+// quadratic (least squares) plus a
 // Gaussian process on its residuals (squared-exponential kernel, isotropic length and noise
 // chosen per output by marginal likelihood on a grid), so that the steps of a perfect lattice's
 // cascade are followed near the forward points and the surface's own uncertainty is known
@@ -73,23 +77,26 @@ class Surrogate {
   // (1 + k + k(k+1)/2); throws std::runtime_error.
   Surrogate(const std::vector<Evaluation>& data, int k);
   static int terms(int k) { return 1 + k + k * (k + 1) / 2; }
-  // (log sigma_c, log sigma_f) at u, and the variance of each (the process's, noise included).
-  Eigen::Vector2d predict(const std::vector<double>& u) const;
-  Eigen::Vector2d variance(const std::vector<double>& u) const;
-  const Eigen::Vector2d& rms() const { return rms_; }      // sd of the quadratic's residuals
-  const Eigen::Vector2d& noise() const { return noise_; }  // the process's noise sd
-  const Eigen::Vector2d& length() const { return length_; }
+  static constexpr int kOutputs = 3;
+  using Outputs = Eigen::Matrix<double, kOutputs, 1>;
+  // The outputs at u, and the variance of each (the process's, noise included).
+  Outputs predict(const std::vector<double>& u) const;
+  Outputs variance(const std::vector<double>& u) const;
+  const Outputs& rms() const { return rms_; }      // sd of the quadratic's residuals
+  const Outputs& noise() const { return noise_; }  // the process's noise sd
+  const Outputs& length() const { return length_; }
   int points() const { return static_cast<int>(x_.rows()); }
 
  private:
   static Eigen::VectorXd basis(const std::vector<double>& u);
   Eigen::VectorXd kernel_row(const std::vector<double>& u, int o) const;
-  Eigen::MatrixXd coef_;               // terms x 2
+  void fit_process(const Eigen::MatrixXd& residuals, int o, int p);
+  Eigen::MatrixXd coef_;               // terms x kOutputs
   Eigen::MatrixXd x_;                  // n x k training points
-  Eigen::MatrixXd alpha_;              // n x 2: K^-1 residuals
+  Eigen::MatrixXd alpha_;              // n x kOutputs: K^-1 residuals
   std::vector<Eigen::MatrixXd> chol_;  // per output: lower Cholesky factor of K
-  Eigen::Vector2d rms_ = Eigen::Vector2d::Zero(), noise_ = Eigen::Vector2d::Zero();
-  Eigen::Vector2d length_ = Eigen::Vector2d::Ones(), signal_ = Eigen::Vector2d::Zero();
+  Outputs rms_ = Outputs::Zero(), noise_ = Outputs::Zero();
+  Outputs length_ = Outputs::Ones(), signal_ = Outputs::Zero();
 };
 
 // Weighted samples and their summary, in physical units (sigma_n_MPa, alpha, mu_b as free).
@@ -103,9 +110,9 @@ struct PosteriorSamples {
 };
 
 // The log-likelihood's standard deviations per target (targets.names() order), given the
-// surrogate's variance (log sigma_c, log sigma_f) at the point.
+// surrogate's variance (of its outputs) at the point.
 std::vector<double> likelihood_sd(const Targets& t, const TargetScatter& s, const ModelScatter& m,
-                                  const Eigen::Vector2d& surrogate_variance);
+                                  const Surrogate::Outputs& surrogate_variance);
 
 // Importance sampling of the posterior on a surrogate: uniform draws, then three rounds of a
 // defensive mixture (20 % uniform, 80 % a Gaussian of the last round's weighted moments, twice
@@ -125,8 +132,9 @@ struct Quantiles {
 struct PredictiveCheck {
   std::vector<Evaluation> runs;  // the forward runs at the draws, ok or not
   Quantiles sigma_c, sigma_f;    // over the ok runs [MPa]
+  Quantiles sigma_confined;      // over the ok runs that ran the confined prism [MPa]
   // The surrogate's error at the draws: rms of (surrogate - forward) in log strength.
-  double surrogate_error_c = kNaN, surrogate_error_f = kNaN;
+  double surrogate_error_c = kNaN, surrogate_error_f = kNaN, surrogate_error_confined = kNaN;
 };
 
 struct PosteriorResult {

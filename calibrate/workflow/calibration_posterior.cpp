@@ -1,5 +1,7 @@
 #include "calibrate/workflow/calibration_posterior.h"
 
+#include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -15,8 +17,12 @@ std::string describe(const Evaluation& e) {
                   formatted(e.point.sigma_n_MPa, "%.5g") + " MPa, alpha " +
                   formatted(e.point.alpha()) + ", mu_b " + formatted(e.point.mu_b);
   if (!e.ok) return s + " -> rejected: " + e.strengths.message;
+  const std::string confined = std::isfinite(e.strengths.sigma_confined_MPa)
+                                   ? ", sigma_confined " + formatted(e.strengths.sigma_confined_MPa)
+                                   : std::string();
   return s + " -> sigma_c " + formatted(e.strengths.sigma_c_MPa) + ", sigma_f " +
-         formatted(e.strengths.sigma_f_MPa) + " MPa (" + formatted(e.wall_s, "%.1f") + " s)";
+         formatted(e.strengths.sigma_f_MPa) + confined + " MPa (" + formatted(e.wall_s, "%.1f") +
+         " s)";
 }
 
 // One value per free parameter as {name: value}.
@@ -57,6 +63,7 @@ ModelScatter realization_scatter(const Evaluation& e) {
   };
   m.sigma_c = relative(s.sigma_c_sem_MPa, s.sigma_c_MPa);
   m.sigma_f = relative(s.sigma_f_sem_MPa, s.sigma_f_MPa);
+  m.sigma_confined = relative(s.sigma_confined_sem_MPa, s.sigma_confined_MPa);
   return m;
 }
 
@@ -66,10 +73,12 @@ PosteriorOptions posterior_options(const CalibrationConfig& c, const std::vector
   o.scatter.sigma_c = c.posterior_scatter_c > 0 ? c.posterior_scatter_c : c.scatter;
   o.scatter.sigma_f = c.posterior_scatter_f > 0 ? c.posterior_scatter_f : c.scatter;
   o.scatter.ratio = c.scatter;
+  o.scatter.sigma_confined = c.scatter;  // the confined target has no scatter key of its own
   o.scatter.source =
       own ? "posterior.scatter_sigma_c / scatter_sigma_f (given)"
           : "targets.scatter (given" +
                 std::string(c.scatter == 0.1 ? "; the default, an assumption)" : ")");
+  if (own && c.sigma_confined_MPa > 0) o.scatter.source += "; sigma_confined: targets.scatter";
   o.model_scatter = c.posterior_model_scatter;
   o.model_scatter_of = realization_scatter;
   if (!centre.empty()) o.centre = centre;
@@ -187,22 +196,62 @@ io::Json correlation_json(const CalibrationPosterior& p) {
   return corr;
 }
 
+// The posterior's principal axes in the unit box (the weighted covariance of the unit samples):
+// {"sd": the sd along each axis, largest first, "axis": the largest one's components per free
+// parameter}. A ridge is one axis far longer than the others; a third target shrinks it.
+io::Json principal_json(const CalibrationPosterior& p) {
+  const PosteriorSamples& s = p.result.samples;
+  const int k = static_cast<int>(p.free.size());
+  Eigen::VectorXd mean = Eigen::VectorXd::Zero(k);
+  Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(k, k);
+  for (size_t n = 0; n < s.unit.size(); ++n)
+    for (int i = 0; i < k; ++i) mean(i) += s.weights[n] * s.unit[n][i];
+  for (size_t n = 0; n < s.unit.size(); ++n)
+    for (int i = 0; i < k; ++i)
+      for (int j = 0; j < k; ++j)
+        cov(i, j) += s.weights[n] * (s.unit[n][i] - mean(i)) * (s.unit[n][j] - mean(j));
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(cov);
+  std::vector<double> sd;
+  for (int i = k - 1; i >= 0; --i) sd.push_back(std::sqrt(std::max(eig.eigenvalues()(i), 0.0)));
+  std::vector<double> axis;
+  if (k > 0) {
+    const Eigen::VectorXd a = eig.eigenvectors().col(k - 1);
+    Eigen::Index top = 0;
+    a.cwiseAbs().maxCoeff(&top);
+    const double sign = a(top) < 0 ? -1 : 1;  // its largest component positive
+    for (int i = 0; i < k; ++i) axis.push_back(sign * a(i));
+  }
+  io::Json j;
+  j.add("sd", sd).add("axis", per_name(p.free, axis));
+  return j;
+}
+
 // The three scatters of the likelihood (measurement, model, surrogate) and their sum.
 io::Json scatter_json(const CalibrationPosterior& p) {
   const PosteriorResult& r = p.result;
   const TargetScatter& t = p.options.scatter;
   io::Json sc, meas, model, sur;
-  meas.add("sigma_c", t.sigma_c).add("sigma_f", t.sigma_f).add("source", t.source);
-  model.add("sigma_c", r.model.sigma_c)
-      .add("sigma_f", r.model.sigma_f)
-      .add("source", p.options.model_scatter > 0
-                         ? std::string("posterior.model_scatter (given)")
-                         : std::string("realizations' standard error (0: one realization)"));
-  // The quadratic's residual sd (the process's signal), the process's noise and length.
-  sur.add("residual_sd", std::vector<double>{r.surrogate.rms()(0), r.surrogate.rms()(1)})
-      .add("noise_sd", std::vector<double>{r.surrogate.noise()(0), r.surrogate.noise()(1)})
-      .add("length", std::vector<double>{r.surrogate.length()(0), r.surrogate.length()(1)})
-      .add("outputs", std::vector<std::string>{"log sigma_c", "log sigma_f"});
+  const bool confined = p.targets.sigma_confined_MPa.has_value();
+  meas.add("sigma_c", t.sigma_c).add("sigma_f", t.sigma_f);
+  if (confined) meas.add("sigma_confined", t.sigma_confined);
+  meas.add("source", t.source);
+  model.add("sigma_c", r.model.sigma_c).add("sigma_f", r.model.sigma_f);
+  if (confined) model.add("sigma_confined", r.model.sigma_confined);
+  model.add("source", p.options.model_scatter > 0
+                          ? std::string("posterior.model_scatter (given)")
+                          : std::string("realizations' standard error (0: one realization)"));
+  // The quadratic's residual sd (the process's signal), the process's noise and length, per
+  // output: log sigma_c, log sigma_f and, with a confined target, log sigma_confined.
+  const int outputs = confined ? 3 : 2;
+  auto first = [&](const Surrogate::Outputs& v) {
+    return std::vector<double>(v.data(), v.data() + outputs);
+  };
+  std::vector<std::string> names = {"log sigma_c", "log sigma_f", "log sigma_confined"};
+  names.resize(static_cast<std::size_t>(outputs));
+  sur.add("residual_sd", first(r.surrogate.rms()))
+      .add("noise_sd", first(r.surrogate.noise()))
+      .add("length", first(r.surrogate.length()))
+      .add("outputs", names);
   sc.add("measurement", meas).add("model", model).add("surrogate", sur);
   sc.add("likelihood_sd", r.sd).add("likelihood_targets", p.targets.names());
   return sc;
@@ -245,6 +294,13 @@ io::Json predictive_json(const CalibrationPosterior& p) {
     err.add("sigma_f", pc.sigma_f.q50 / *p.targets.sigma_f_MPa - 1);
   }
   sur.add("sigma_c", pc.surrogate_error_c).add("sigma_f", pc.surrogate_error_f);
+  if (p.targets.sigma_confined_MPa) {
+    pr.add("sigma_confined_MPa", quantiles_json(pc.sigma_confined));
+    tg.add("sigma_confined_MPa",
+           band(*p.targets.sigma_confined_MPa, p.options.scatter.sigma_confined));
+    err.add("sigma_confined", pc.sigma_confined.q50 / *p.targets.sigma_confined_MPa - 1);
+    sur.add("sigma_confined", pc.surrogate_error_confined);
+  }
   pr.add("target", tg).add("median_relative_error", err).add("surrogate_error", sur);
   return pr;
 }
@@ -256,8 +312,13 @@ io::Json posterior_json(const CalibrationPosterior& p) {
   const PosteriorSamples& s = r.samples;
   io::Json j;
   j.add("method",
-        "iterative Bayesian filtering on a surrogate: quadratic plus Gaussian process in log "
-        "sigma_c and log sigma_f, importance sampling, forward batches drawn from the posterior");
+        p.targets.sigma_confined_MPa
+            ? "iterative Bayesian filtering on a surrogate: quadratic plus Gaussian process in log "
+              "sigma_c, log sigma_f and log sigma_confined, importance sampling, forward batches "
+              "drawn from the posterior"
+            : "iterative Bayesian filtering on a surrogate: quadratic plus Gaussian process in log "
+              "sigma_c and log sigma_f, importance sampling, forward batches drawn from the "
+              "posterior");
   j.add("meaning",
         "uncertainty of the parameters of one ice given its measured strengths (measurement "
         "scatter, model scatter, surrogate error); how much ice varies between conditions is not "
@@ -266,6 +327,7 @@ io::Json posterior_json(const CalibrationPosterior& p) {
   j.add("mean", per_name(p.free, s.mean)).add("sd", per_name(p.free, s.sd));
   j.add("median", per_name(p.free, s.q50));
   j.add("ci95", ci95_json(p)).add("correlation", correlation_json(p));
+  j.add("unit_principal", principal_json(p));
   j.add("effective_sample_size", s.ess).add("samples", static_cast<int>(s.weights.size()));
   j.add("forward_evaluations", r.evaluations)
       .add("forward_runs", r.runs)
@@ -289,15 +351,18 @@ void add_posterior_arrays(const CalibrationPosterior& p, ResultRecord& rec) {
   rec.arrays["posterior_samples"] = {rows(s.physical), {n, k}};
   rec.arrays["posterior_unit"] = {rows(s.unit), {n, k}};
   rec.arrays["posterior_weights"] = {s.weights, {}};
+  // Columns sigma_c, sigma_f and, with a confined target, sigma_confined [MPa].
+  const bool confined = p.targets.sigma_confined_MPa.has_value();
   std::vector<std::vector<double>> pts, str;
   for (const Evaluation& e : p.result.predictive.runs) {
     pts.push_back({e.point.sigma_n_MPa, e.point.sigma_s_MPa, e.point.mu_b});
     str.push_back({e.ok ? e.strengths.sigma_c_MPa : kNaN, e.ok ? e.strengths.sigma_f_MPa : kNaN});
+    if (confined) str.back().push_back(e.ok ? e.strengths.sigma_confined_MPa : kNaN);
   }
   const unsigned long long m = pts.size();
   if (m > 0) {
     rec.arrays["predictive_points"] = {rows(pts), {m, 3}};
-    rec.arrays["predictive_strengths"] = {rows(str), {m, 2}};
+    rec.arrays["predictive_strengths"] = {rows(str), {m, confined ? 3ull : 2ull}};
   }
   std::string names;
   for (const std::string& f : p.free) names += (names.empty() ? "" : " ") + f;

@@ -89,13 +89,7 @@ std::unique_ptr<JournalFile> open_journal(const Problem& p, const JournalRequest
 CalibrationResult solve(const Problem& p, JournalFile* journal, const SolveOptions& o,
                         const CalibrationLog& log, const BatchExecutor& executor,
                         const Forward* forward) {
-  // The posterior's surrogate models log sigma_c and log sigma_f: it would drop a third target.
-  if (o.posterior && p.targets.sigma_confined_MPa)
-    throw io::ConfigError(
-        p.c.file.empty() ? "calibration" : p.c.file, "targets.sigma_confined_MPa",
-        "--posterior models sigma_c and sigma_f only; calibrate a confined target "
-        "without it");
-  // ... and its design and predictive check run the DEM scenes themselves.
+  // The posterior's design and predictive check run the DEM scenes themselves.
   if (o.posterior && forward)
     throw io::ConfigError("", "",
                           "calibrate: the posterior needs icedem's DEM forward model, not a "

@@ -291,6 +291,10 @@ void report_posterior(std::string& s, const CalibrationPosterior& p) {
           shown(pc.sigma_c.q50).c_str(), shown(pc.sigma_c.q025).c_str(),
           shown(pc.sigma_c.q975).c_str(), shown(pc.sigma_f.q50).c_str(),
           shown(pc.sigma_f.q025).c_str(), shown(pc.sigma_f.q975).c_str());
+  if (p.targets.sigma_confined_MPa)
+    appendf(s, "               sigma_confined median %s [%s, %s] MPa\n",
+            shown(pc.sigma_confined.q50).c_str(), shown(pc.sigma_confined.q025).c_str(),
+            shown(pc.sigma_confined.q975).c_str());
 }
 
 std::vector<double> row_major(const Eigen::MatrixXd& m) {

@@ -94,6 +94,13 @@ std::span<const io::Field<MeasuredPair>> pair_columns() {
        {"MPa", "MPa", 0},
        io::kIceStrengthMPa,
        "measured flexural strength"},
+      {"",
+       "sigma_confined_MPa",
+       &MeasuredPair::sigma_confined_MPa,
+       {"MPa", "MPa", 0},
+       io::kIceStrengthMPa,
+       "measured axial strength of the confined prism (optional; an empty cell = none): a row "
+       "with it is calibrated with three targets, nothing fixed"},
   };
   return columns;
 }
@@ -114,11 +121,12 @@ std::vector<MeasuredPair> read_pairs_csv(const std::string& path) {
   if (header.empty())
     throw io::ConfigError(path, "",
                           "empty file: expected a header with sigma_c_MPa and sigma_f_MPa");
-  int ic = -1, iff = -1, iid = -1;
+  int ic = -1, iff = -1, iid = -1, ik = -1;
   for (size_t i = 0; i < header.size(); ++i) {
     const std::string h = trim(header[i]);
     if (h == "sigma_c_MPa") ic = static_cast<int>(i);
     if (h == "sigma_f_MPa") iff = static_cast<int>(i);
+    if (h == "sigma_confined_MPa") ik = static_cast<int>(i);
     if (h == "id") iid = static_cast<int>(i);
   }
   if (ic < 0)
@@ -142,8 +150,10 @@ std::vector<MeasuredPair> read_pairs_csv(const std::string& path) {
       if (r.ec != std::errc() || r.ptr != s.data() + s.size())
         throw io::ConfigError(path, col,
                               "line " + std::to_string(n) + ": \"" + s + "\" is not a number", n);
-      const dem::Range range =
-          io::key_range(pair_columns()[col == std::string("sigma_c_MPa") ? 1 : 2]);
+      const std::string name = col;
+      const dem::Range range = io::key_range(pair_columns()[name == "sigma_c_MPa"   ? 1
+                                                            : name == "sigma_f_MPa" ? 2
+                                                                                    : 3]);
       if (!range.contains(v))
         throw io::ConfigError(path, col,
                               "line " + std::to_string(n) + ": " + col + " = " + s +
@@ -155,6 +165,9 @@ std::vector<MeasuredPair> read_pairs_csv(const std::string& path) {
     p.line = n;
     p.sigma_c_MPa = number(ic, "sigma_c_MPa");
     p.sigma_f_MPa = number(iff, "sigma_f_MPa");
+    // Optional per row: an empty (or missing trailing) cell is no confined target.
+    if (ik >= 0 && ik < static_cast<int>(cells.size()) && !trim(cells[ik]).empty())
+      p.sigma_confined_MPa = number(ik, "sigma_confined_MPa");
     p.id = iid >= 0 && iid < static_cast<int>(cells.size())
                ? trim(cells[iid])
                : "row-" + std::to_string(out.size() + 1);
@@ -450,11 +463,35 @@ InvertReport invert(const Forward& forward, const std::vector<MeasuredPair>& pai
   return rep;
 }
 
+namespace {
+
+bool any_three_targets(const InvertReport& r) {
+  return std::any_of(r.rows.begin(), r.rows.end(),
+                     [](const InvertRow& row) { return row.three_targets; });
+}
+
+// The confined columns' cells of a row (after its reason): empty for a table row.
+std::string confined_cells(const InvertRow& row) {
+  const bool ach = row.three_targets && row.achieved.ok;
+  return "," + (row.three_targets ? fmt(row.pair.sigma_confined_MPa, "%.17g") : "") + "," +
+         (ach ? fmt(row.achieved.sigma_confined_MPa) : "") + "," +
+         (ach ? fmt(row.err_confined) : "") + "," + (row.three_targets ? "true" : "false");
+}
+
+}  // namespace
+
 std::string fitted_csv(const InvertReport& r) {
+  // The confined columns only when a row gives a confined strength: a table of pairs alone
+  // keeps its layout.
+  const bool confined = any_three_targets(r);
   std::string s =
       "id,sigma_c_MPa,sigma_f_MPa,ratio,feasible,sigma_n_MPa,sigma_s_MPa,alpha,mu_b,checked,"
       "achieved_sigma_c_MPa,achieved_sigma_f_MPa,err_sigma_c,err_sigma_f,within_tolerance,checks,"
-      "reason\n";
+      "reason" +
+      std::string(confined ? ",sigma_confined_MPa,achieved_sigma_confined_MPa,err_sigma_confined,"
+                             "three_targets"
+                           : "") +
+      "\n";
   for (const InvertRow& row : r.rows) {
     const bool ach = row.checked && row.achieved.ok;
     s += csv_cell(row.pair.id) + "," + fmt(row.pair.sigma_c_MPa, "%.17g") + "," +
@@ -467,7 +504,8 @@ std::string fitted_csv(const InvertReport& r) {
          (ach ? fmt(row.achieved.sigma_f_MPa) : "") + "," + (ach ? fmt(row.err_c) : "") + "," +
          (ach ? fmt(row.err_f) : "") + "," +
          (row.checked ? (row.within_tolerance ? "true" : "false") : "") + "," +
-         std::to_string(row.checks) + "," + csv_cell(row.reason) + "\n";
+         std::to_string(row.checks) + "," + csv_cell(row.reason) +
+         (confined ? confined_cells(row) : std::string()) + "\n";
   }
   return s;
 }
@@ -493,6 +531,11 @@ std::vector<io::Json> rows_json(const InvertReport& rep, const std::vector<io::J
         .add("err_sigma_f", r.err_f)
         .add("checks", r.checks)
         .add("reason", r.reason);
+    if (r.three_targets)
+      row.add("three_targets", true)
+          .add("sigma_confined_MPa", r.pair.sigma_confined_MPa)
+          .add("achieved_sigma_confined_MPa", r.achieved.sigma_confined_MPa)
+          .add("err_sigma_confined", r.err_confined);
     if (i < posteriors.size()) row.add("posterior", posteriors[i]);
     rows.push_back(row);
   }
@@ -555,6 +598,13 @@ std::string invert_report(const InvertReport& rep, const InvertOptions& o, const
             r.feasible ? "yes" : "no", r.point.sigma_n_MPa, value_of(r.point, o.shape),
             r.checked ? shown(100 * r.err_c, "%+.2f").c_str() : "-",
             r.checked ? shown(100 * r.err_f, "%+.2f").c_str() : "-");
+  for (const auto& r : rep.rows)
+    if (r.three_targets)
+      appendf(s,
+              "  %-10s three targets (sigma_confined %.4g MPa, nothing fixed): alpha %.4g, "
+              "mu_b %.4g, err_confined %s %%\n",
+              r.pair.id.c_str(), r.pair.sigma_confined_MPa, r.point.alpha(), r.point.mu_b,
+              shown(100 * r.err_confined, "%+.2f").c_str());
   if (!out.empty()) appendf(s, "  fitted           %s\n", out.c_str());
   return s;
 }

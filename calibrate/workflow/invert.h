@@ -11,6 +11,7 @@
 // forward runs go out in batches (see invert()).
 #pragma once
 
+#include <cmath>
 #include <functional>
 #include <span>
 #include <string>
@@ -26,12 +27,17 @@ namespace cal {
 struct MeasuredPair {
   std::string id;
   double sigma_c_MPa = kNaN, sigma_f_MPa = kNaN;
+  // The confined prism's axial strength (docs/model.md 5.8), NaN when the row gives none: a row
+  // with it is calibrated with three targets, nothing fixed (calibrate/workflow/invert_confined.h).
+  double sigma_confined_MPa = kNaN;
   int line = 0;  // in the CSV file
+  bool confined() const { return std::isfinite(sigma_confined_MPa); }
 };
 
-// A CSV with a header naming at least sigma_c_MPa and sigma_f_MPa (and optionally id; other
-// columns are ignored). Throws io::ConfigError naming the file, the column and the line.
-// Every value must lie in its column's range (pair_columns(): the calibration targets' ranges).
+// A CSV with a header naming at least sigma_c_MPa and sigma_f_MPa (and optionally id and
+// sigma_confined_MPa, whose cells may be empty; other columns are ignored). Throws
+// io::ConfigError naming the file, the column and the line. Every value must lie in its
+// column's range (pair_columns(): the calibration targets' ranges).
 std::vector<MeasuredPair> read_pairs_csv(const std::string& path);
 // The columns the pairs table is read by (section ""), for the reference and the checks.
 std::span<const io::Field<MeasuredPair>> pair_columns();
@@ -59,6 +65,10 @@ struct SurrogateTable {
 
 struct InvertRow {
   MeasuredPair pair;
+  // A row with a confined strength: calibrated with three targets (feasible = every target
+  // within the tolerance, checks = the calibration's forward points).
+  bool three_targets = false;
+  double err_confined = kNaN;
   bool feasible = false;  // the target ratio lies inside the table's range
   std::string reason;
   Point point;           // the inverted (or nearest reachable) parameters

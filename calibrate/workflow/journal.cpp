@@ -64,8 +64,11 @@ io::TableSpec JournalFile::spec(const ParameterSpace& space, const Targets& targ
   s.columns.push_back({"sigma_c_cv", Column::Type::Float64, ""});
   s.columns.push_back({"sigma_f_cv", Column::Type::Float64, ""});
   // Only a problem with the confined target has its column: a two-target journal keeps its layout.
-  if (targets.sigma_confined_MPa)
+  if (targets.sigma_confined_MPa) {
     s.columns.push_back({"sigma_confined_MPa", Column::Type::Float64, "MPa"});
+    s.columns.push_back({"sigma_confined_sem_MPa", Column::Type::Float64, "MPa"});
+    s.columns.push_back({"sigma_confined_cv", Column::Type::Float64, ""});
+  }
   for (const std::string& n : targets.names())
     s.columns.push_back({"r_" + n, Column::Type::Float64, "relative"});
   s.columns.push_back({"cost", Column::Type::Float64, ""});
@@ -117,7 +120,11 @@ void JournalFile::append(const Evaluation& e, double elapsed_s) {
   r.emplace_back(e.strengths.sigma_f_sem_MPa);
   r.emplace_back(e.strengths.sigma_c_cv);
   r.emplace_back(e.strengths.sigma_f_cv);
-  if (confined_) r.emplace_back(e.strengths.sigma_confined_MPa);
+  if (confined_) {
+    r.emplace_back(e.strengths.sigma_confined_MPa);
+    r.emplace_back(e.strengths.sigma_confined_sem_MPa);
+    r.emplace_back(e.strengths.sigma_confined_cv);
+  }
   for (std::size_t i = 0; i < target_names_.size(); ++i)
     r.emplace_back(e.ok && i < e.residuals.size() ? e.residuals[i] : kNaN);
   r.emplace_back(e.cost);
@@ -144,6 +151,8 @@ std::vector<Evaluation> JournalFile::evaluations() const {
   const std::size_t i_cost = table_.column_index("cost"), i_wall = table_.column_index("wall_s");
   const std::size_t i_msg = table_.column_index("message");
   const std::size_t i_k = confined_ ? table_.column_index("sigma_confined_MPa") : 0;
+  const std::size_t i_k_sem = confined_ ? table_.column_index("sigma_confined_sem_MPa") : 0;
+  const std::size_t i_k_cv = confined_ ? table_.column_index("sigma_confined_cv") : 0;
   std::vector<std::size_t> i_u, i_r;
   for (const std::string& n : free_names_) i_u.push_back(table_.column_index("u_" + n));
   for (const std::string& n : target_names_) i_r.push_back(table_.column_index("r_" + n));
@@ -164,7 +173,11 @@ std::vector<Evaluation> JournalFile::evaluations() const {
     e.strengths.sigma_f_sem_MPa = io::cell_number(r[i_f_sem]);
     e.strengths.sigma_c_cv = io::cell_number(r[i_c_cv]);
     e.strengths.sigma_f_cv = io::cell_number(r[i_f_cv]);
-    if (confined_) e.strengths.sigma_confined_MPa = io::cell_number(r[i_k]);
+    if (confined_) {
+      e.strengths.sigma_confined_MPa = io::cell_number(r[i_k]);
+      e.strengths.sigma_confined_sem_MPa = io::cell_number(r[i_k_sem]);
+      e.strengths.sigma_confined_cv = io::cell_number(r[i_k_cv]);
+    }
     e.strengths.message = std::get<std::string>(r[i_msg]);
     if (e.ok)
       for (std::size_t i : i_r) e.residuals.push_back(io::cell_number(r[i]));

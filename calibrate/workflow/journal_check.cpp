@@ -88,7 +88,9 @@ std::vector<Rule> rules(const io::TableFile& t, const ParameterSpace& space) {
                            {"elapsed_s", Range::NonNegative}};
   for (const std::string& n : space.free_names()) out.push_back({"u_" + n, Range::Unit});
   for (const io::Column& c : t.columns())
-    if (c.name == "sigma_confined_MPa") out.push_back({c.name, Range::FiniteOrNaN});
+    if (c.name == "sigma_confined_MPa" || c.name == "sigma_confined_sem_MPa" ||
+        c.name == "sigma_confined_cv")
+      out.push_back({c.name, Range::FiniteOrNaN});
   for (const io::Column& c : t.columns())
     if (c.name.rfind("r_", 0) == 0) out.push_back({c.name, Range::Finite, true});
   return out;

@@ -23,22 +23,30 @@ const char* kind_name(RunKind k) {
   return k == RunKind::Point ? "invert run journal" : "validate run journal";
 }
 
-std::vector<Column> point_columns() {
-  return {{"sigma_n_MPa", Column::Type::Float64, "MPa"},
-          {"sigma_s_MPa", Column::Type::Float64, "MPa"},
-          {"mu_b", Column::Type::Float64, ""},
-          {"need_c", Column::Type::Int64, ""},
-          {"need_f", Column::Type::Int64, ""},
-          {"ok", Column::Type::Int64, ""},
-          {"sigma_c_MPa", Column::Type::Float64, "MPa"},
-          {"sigma_f_MPa", Column::Type::Float64, "MPa"},
-          {"realizations", Column::Type::Int64, ""},
-          {"sigma_c_sem_MPa", Column::Type::Float64, "MPa"},
-          {"sigma_f_sem_MPa", Column::Type::Float64, "MPa"},
-          {"sigma_c_cv", Column::Type::Float64, ""},
-          {"sigma_f_cv", Column::Type::Float64, ""},
-          {"wall_s", Column::Type::Float64, "s"},
-          {"message", Column::Type::String, ""}};
+// With the confined scene (invert rows with a confined strength) its strength, standard error and
+// CV follow sigma_f_cv; a journal without it keeps its layout.
+std::vector<Column> point_columns(bool confined) {
+  std::vector<Column> c = {{"sigma_n_MPa", Column::Type::Float64, "MPa"},
+                           {"sigma_s_MPa", Column::Type::Float64, "MPa"},
+                           {"mu_b", Column::Type::Float64, ""},
+                           {"need_c", Column::Type::Int64, ""},
+                           {"need_f", Column::Type::Int64, ""},
+                           {"ok", Column::Type::Int64, ""},
+                           {"sigma_c_MPa", Column::Type::Float64, "MPa"},
+                           {"sigma_f_MPa", Column::Type::Float64, "MPa"},
+                           {"realizations", Column::Type::Int64, ""},
+                           {"sigma_c_sem_MPa", Column::Type::Float64, "MPa"},
+                           {"sigma_f_sem_MPa", Column::Type::Float64, "MPa"},
+                           {"sigma_c_cv", Column::Type::Float64, ""},
+                           {"sigma_f_cv", Column::Type::Float64, ""}};
+  if (confined)
+    for (const Column& k : {Column{"sigma_confined_MPa", Column::Type::Float64, "MPa"},
+                            Column{"sigma_confined_sem_MPa", Column::Type::Float64, "MPa"},
+                            Column{"sigma_confined_cv", Column::Type::Float64, ""}})
+      c.push_back(k);
+  c.push_back({"wall_s", Column::Type::Float64, "s"});
+  c.push_back({"message", Column::Type::String, ""});
+  return c;
 }
 
 // The scene run's resolved configuration (`config`) is the key, and `icedem run` input for a
@@ -58,13 +66,13 @@ std::vector<Column> scene_columns() {
           {"config", Column::Type::String, ""}};
 }
 
-io::TableSpec spec(RunKind kind, const std::string& problem) {
+io::TableSpec spec(RunKind kind, const std::string& problem, bool confined) {
   io::TableSpec s;
   s.kind = kind_name(kind);
   s.group = kGroup;
   s.fingerprint = fingerprint_of(problem);
   s.texts = {{"problem", problem}};
-  s.columns = kind == RunKind::Point ? point_columns() : scene_columns();
+  s.columns = kind == RunKind::Point ? point_columns(confined) : scene_columns();
   return s;
 }
 
@@ -85,22 +93,25 @@ void check_int(const io::TableFile& t, RunKind kind, std::size_t row, const char
 }
 
 // The cells a row of each kind may hold; the checks across cells follow.
-void check_point_rows(const io::TableFile& t) {
+void check_point_rows(const io::TableFile& t, bool confined) {
   using R = CellRange;
-  const std::vector<CellRule> rules = {{"sigma_n_MPa", R::Positive},
-                                       {"sigma_s_MPa", R::Positive},
-                                       {"mu_b", R::NonNegative},
-                                       {"need_c", R::Flag},
-                                       {"need_f", R::Flag},
-                                       {"ok", R::Flag},
-                                       {"sigma_c_MPa", R::FiniteOrNaN},
-                                       {"sigma_f_MPa", R::FiniteOrNaN},
-                                       {"realizations", R::Count},
-                                       {"sigma_c_sem_MPa", R::FiniteOrNaN},
-                                       {"sigma_f_sem_MPa", R::FiniteOrNaN},
-                                       {"sigma_c_cv", R::FiniteOrNaN},
-                                       {"sigma_f_cv", R::FiniteOrNaN},
-                                       {"wall_s", R::NonNegative}};
+  std::vector<CellRule> rules = {{"sigma_n_MPa", R::Positive},
+                                 {"sigma_s_MPa", R::Positive},
+                                 {"mu_b", R::NonNegative},
+                                 {"need_c", R::Flag},
+                                 {"need_f", R::Flag},
+                                 {"ok", R::Flag},
+                                 {"sigma_c_MPa", R::FiniteOrNaN},
+                                 {"sigma_f_MPa", R::FiniteOrNaN},
+                                 {"realizations", R::Count},
+                                 {"sigma_c_sem_MPa", R::FiniteOrNaN},
+                                 {"sigma_f_sem_MPa", R::FiniteOrNaN},
+                                 {"sigma_c_cv", R::FiniteOrNaN},
+                                 {"sigma_f_cv", R::FiniteOrNaN},
+                                 {"wall_s", R::NonNegative}};
+  if (confined)
+    for (const char* k : {"sigma_confined_MPa", "sigma_confined_sem_MPa", "sigma_confined_cv"})
+      rules.push_back({k, R::FiniteOrNaN});
   const std::size_t i_ok = t.column_index("ok");
   check_cells(t, kind_name(RunKind::Point), rules, "", [&](std::size_t k) {
     const io::Row& r = t.row(k);
@@ -165,12 +176,13 @@ std::optional<Key> key_of(const Point& p, bool need_c, bool need_f) {
 }  // namespace
 
 RunJournal::RunJournal(const std::string& path, RunKind kind, const std::string& problem,
-                       bool restart)
+                       bool restart, bool confined)
     : kind_(kind),
+      confined_(kind == RunKind::Point && confined),
       lock_(path, std::string(kind == RunKind::Point ? "an " : "a ") + kind_name(kind)),
-      table_(io::TableFile::open_or_create(path, spec(kind, problem), restart)) {
+      table_(io::TableFile::open_or_create(path, spec(kind, problem, confined_), restart)) {
   if (kind_ == RunKind::Point)
-    check_point_rows(table_);
+    check_point_rows(table_, confined_);
   else
     check_scene_rows(table_);
   resumed_ = table_.rows();
@@ -193,6 +205,11 @@ void RunJournal::load() {
       s.realizations = static_cast<int>(d("realizations"));
       s.sigma_c_sem_MPa = d("sigma_c_sem_MPa"), s.sigma_f_sem_MPa = d("sigma_f_sem_MPa");
       s.sigma_c_cv = d("sigma_c_cv"), s.sigma_f_cv = d("sigma_f_cv");
+      if (confined_) {
+        s.sigma_confined_MPa = d("sigma_confined_MPa");
+        s.sigma_confined_sem_MPa = d("sigma_confined_sem_MPa");
+        s.sigma_confined_cv = d("sigma_confined_cv");
+      }
       run.wall_s = d("wall_s");
       const Point p{d("sigma_n_MPa"), d("sigma_s_MPa"), d("mu_b")};
       points_.emplace(*key_of(p, d("need_c") == 1, d("need_f") == 1), std::move(run));
@@ -255,6 +272,11 @@ void RunJournal::append_point(const PointKey& key, const Point& p, const Strengt
   r.emplace_back(s.sigma_f_sem_MPa);
   r.emplace_back(s.sigma_c_cv);
   r.emplace_back(s.sigma_f_cv);
+  if (confined_) {
+    r.emplace_back(s.sigma_confined_MPa);
+    r.emplace_back(s.sigma_confined_sem_MPa);
+    r.emplace_back(s.sigma_confined_cv);
+  }
   r.emplace_back(wall_s);
   r.emplace_back(s.message);
   std::lock_guard lock(mutex_);
@@ -347,7 +369,8 @@ std::string invert_problem(const CalibrationConfig& c, const DemForward& forward
        round_trip(o.sigma_n_upper) + "\nposterior " + (posterior ? "true" : "false") +
        "\n# pairs\n";
   for (const MeasuredPair& p : pairs)
-    s += p.id + "," + round_trip(p.sigma_c_MPa) + "," + round_trip(p.sigma_f_MPa) + "\n";
+    s += p.id + "," + round_trip(p.sigma_c_MPa) + "," + round_trip(p.sigma_f_MPa) +
+         (p.confined() ? "," + round_trip(p.sigma_confined_MPa) : std::string()) + "\n";
   return s;
 }
 

@@ -48,8 +48,11 @@ class RunJournal {
   // Resumes the journal at path when it holds the same problem (fingerprint_of(problem)),
   // creates it when absent; restart discards an existing file. The rows read back are checked
   // as strictly as a user's input. Throws io::OutputBusy, io::TableMismatch, io::TableDamaged
-  // (all naming the file), std::runtime_error when the file cannot be written.
-  RunJournal(const std::string& path, RunKind kind, const std::string& problem, bool restart);
+  // (all naming the file), std::runtime_error when the file cannot be written. confined: a
+  // journal of points whose forward runs the confined prism too (invert rows with a confined
+  // strength) keeps its strength, standard error and CV in three more columns.
+  RunJournal(const std::string& path, RunKind kind, const std::string& problem, bool restart,
+             bool confined = false);
   RunJournal(const RunJournal&) = delete;
   RunJournal& operator=(const RunJournal&) = delete;
 
@@ -86,6 +89,7 @@ class RunJournal {
                      const SceneEdit& edit);
 
   RunKind kind_;
+  bool confined_ = false;
   io::OutputLock lock_;  // taken before the file is read, held until the journal is closed
   io::TableFile table_;
   std::size_t resumed_ = 0;

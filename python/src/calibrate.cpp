@@ -370,6 +370,14 @@ py::dict invert(const py::object& pairs, const py::object& config, const py::dic
                   "invert: a pair (sigma_c, sigma_f) fixes two unknowns: give --constraint "
                   "alpha=V or mu_b=V");
   const std::vector<cal::MeasuredPair> measured = pairs_of(pairs);
+  // Rows with a confined strength are three-target calibrations (`icedem invert`), which this
+  // binding does not run: refused rather than inverted by their pair alone.
+  for (const cal::MeasuredPair& p : measured)
+    if (p.confined())
+      throw Failure(kBadInput, "invert: " + p.id +
+                                   ": sigma_confined_MPa: rows with a confined strength are "
+                                   "calibrated with three targets by the icedem command (icedem "
+                                   "invert); this function inverts (sigma_c, sigma_f) pairs");
   const cal::InvertOptions o = invert_options(c, options);
   const bool custom = !forward.is_none();
   const cal::DemForward dem = dem_forward(loaded, "invert: ");
