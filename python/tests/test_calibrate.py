@@ -193,6 +193,14 @@ def test_invert_bad_input():
         icedem.invert([(1, -1)], forward=law)
 
 
+def test_invert_refuses_rows_with_a_confined_strength(tmp_path):
+    # Such a row is a three-target calibration (`icedem invert`), not a pair to invert alone.
+    table = tmp_path / "pairs.csv"
+    table.write_text("id,sigma_c_MPa,sigma_f_MPa,sigma_confined_MPa\na,2.5,1.0,4.0\nb,2.5,1.0,\n")
+    with pytest.raises(icedem.BadInput, match="sigma_confined_MPa"):
+        icedem.invert(str(table), forward=law)
+
+
 def test_ctrl_c_stops_a_calibration_with_a_python_forward():
     import _thread
 
