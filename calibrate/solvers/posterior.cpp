@@ -150,12 +150,15 @@ Surrogate::Surrogate(const std::vector<Evaluation>& data, int k) {
 }
 
 // The Gaussian process of output o on the quadratic's residuals: length and noise chosen on a
-// grid by marginal likelihood. An output that was not run (all zeros) keeps no process.
+// grid by marginal likelihood. The confined output of a problem without the confined prism (all
+// zeros) keeps no process: its grid search would cost as much as the others' for nothing. (The
+// two others are fitted whatever they hold, as they always were.)
 void Surrogate::fit_process(const Eigen::MatrixXd& res, int o, int p) {
+  constexpr int kConfined = 2;
   const int n = static_cast<int>(res.rows());
   rms_(o) = std::sqrt(res.col(o).squaredNorm() / std::max(n - p, 1));
   signal_(o) = std::max(rms_(o), 1e-6);
-  if (o == 2 && res.col(o).isZero(0)) return;
+  if (o == kConfined && res.col(o).isZero(0)) return;
   double best = kInf;
   for (double length : kLengths)
     for (double noise : kNoises) {
