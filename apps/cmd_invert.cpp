@@ -94,11 +94,6 @@ void load_problem(const InvertArgs& a, Problem& p) {
     if (!confined && !a.confined.empty())
       throw Exit(kExitBadInput, "invert: --confined " + a.confined +
                                     ": no row has a sigma_confined_MPa to run it for");
-    if (confined && a.posterior)
-      throw Exit(kExitBadInput,
-                 "invert: --posterior: rows with sigma_confined_MPa have three free parameters; "
-                 "the pairs' posteriors share one space of two (run icedem calibrate --posterior "
-                 "with three targets for such a row)");
     auto make = [&] {
       cal::DemForward f = cal::make_forward(c);
       return confined ? f.with_confined({cal::confined_path(c), cal::scene_overrides(c)}) : f;
@@ -180,9 +175,10 @@ void solve(const InvertArgs& a, const Problem& p, const cal::BatchExecutor& exec
   } catch (const std::runtime_error& e) {
     throw Exit(kExitFailure, e.what());
   }
-  // A posterior per pair around its inverted point, sharing the forward runs.
+  // A posterior per row around its inverted point: the table rows sharing their forward runs, a
+  // three-target row with its own (calibrate/workflow/invert_confined.h).
   std::vector<cal::CalibrationPosterior> post;
-  if (a.posterior) post = cal::run_pair_posteriors(p.c, *p.forward, rep.rows, log_line, runs);
+  if (a.posterior) post = cal::row_posteriors(p.c, *p.forward, rep.rows, log_line, runs);
   if (journal) {
     try {
       journal->check_written();

@@ -207,8 +207,8 @@ TEST(ThreeTargetInvert, AConfinedRowIsCalibratedWithThreeTargetsBesideATableRow)
 
 // The command line: a table with a confined row and a plain one runs (exit 0, the confined row's
 // JSON keys), and the same command with its journal again reuses every forward run (the
-// confined strengths kept in the journal's columns) and prints the same rows; --posterior
-// refuses such rows by name (exit 2).
+// confined strengths kept in the journal's columns) and prints the same rows; with --posterior
+// the three-target row's posterior has three free parameters and the plain row's two.
 TEST(ThreeTargetInvert, TheCommandRunsAndResumesFromItsJournal) {
   namespace fs = std::filesystem;
   const fs::path dir = cli::temp_dir("test_three_targets");
@@ -233,9 +233,18 @@ TEST(ThreeTargetInvert, TheCommandRunsAndResumesFromItsJournal) {
   EXPECT_NE(again.err.find(", 0 run ("), std::string::npos) << again.err;
   auto rows = [](const std::string& json) { return json.substr(json.find("\"rows\"")); };
   EXPECT_EQ(rows(again.out), rows(first.out));
+  // With --posterior each row has its own: the three-target row's over three free parameters.
+  std::ofstream(dir / "budget.toml") << "[method]\nmax_evaluations = 40\n[posterior]\n"
+                                        "iterations = 1\nbatch = 4\npredictive = 2\n"
+                                        "samples = 2000\n";
   const cli::Output post = cli::icedem(cmd + " --posterior", dir, dir);
-  EXPECT_EQ(post.code, 2) << post.err;
-  EXPECT_NE(post.err.find("sigma_confined_MPa"), std::string::npos) << post.err;
+  ASSERT_EQ(post.code, 0) << post.err;
+  const std::string three = post.out.substr(0, post.out.find("\"id\": \"two\""));
+  const std::string two = post.out.substr(post.out.find("\"id\": \"two\""));
+  EXPECT_NE(three.find("\"free\": [\"sigma_n_MPa\", \"alpha\", \"mu_b\"]"), std::string::npos)
+      << three;
+  EXPECT_NE(three.find("\"log sigma_confined\""), std::string::npos) << three;
+  EXPECT_NE(two.find("\"free\": [\"sigma_n_MPa\", \"mu_b\"]"), std::string::npos) << two;
 }
 
 }  // namespace

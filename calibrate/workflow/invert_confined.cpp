@@ -67,6 +67,39 @@ InvertRow confined_row(const CalibrationConfig& c, const DemForward& forward,
 
 }  // namespace
 
+std::vector<CalibrationPosterior> row_posteriors(const CalibrationConfig& c,
+                                                 const DemForward& forward,
+                                                 const std::vector<InvertRow>& rows,
+                                                 const CalibrationLog& log,
+                                                 const BatchExecutor& executor) {
+  std::vector<InvertRow> table_rows;
+  for (const InvertRow& r : rows)
+    if (!r.three_targets) table_rows.push_back(r);
+  const std::vector<CalibrationPosterior> shared =
+      run_pair_posteriors(c, forward, table_rows, log, executor);
+  std::vector<CalibrationPosterior> out;
+  std::size_t next = 0;
+  for (const InvertRow& r : rows) {
+    if (!r.three_targets) {
+      out.push_back(shared.at(next++));
+      continue;
+    }
+    // Around the row's fit, as `icedem calibrate --posterior` is around its own.
+    const CalibrationConfig rc = confined_row_config(c, r.pair, c.threads);
+    CalibrationOutcome fit;
+    if (r.achieved.ok) {
+      fit.fit.point = r.point;
+      fit.fit.strengths = r.achieved;
+      fit.fit.parameters = ParameterSpace::named(r.point);
+    }
+    const CalibrationLog row_log = [&](const std::string& line) {
+      if (log) log(r.pair.id + ": " + line);
+    };
+    out.push_back(run_posterior(rc, forward, fit, nullptr, row_log, executor));
+  }
+  return out;
+}
+
 InvertReport invert_rows(const CalibrationConfig& c, const DemForward& forward,
                          const std::vector<MeasuredPair>& pairs, const InvertOptions& o,
                          const InvertLog& log, const BatchExecutor& executor) {

@@ -10,6 +10,7 @@
 
 #include "calibrate/dem/dem_forward.h"
 #include "calibrate/workflow/calibration_config.h"
+#include "calibrate/workflow/calibration_posterior.h"
 #include "calibrate/workflow/invert.h"
 
 namespace cal {
@@ -27,6 +28,16 @@ CalibrationConfig confined_row_config(const CalibrationConfig& c, const Measured
 InvertReport invert_rows(const CalibrationConfig& c, const DemForward& forward,
                          const std::vector<MeasuredPair>& pairs, const InvertOptions& o,
                          const InvertLog& log = {}, const BatchExecutor& executor = {});
+
+// The posteriors of `invert --posterior`, one per row in rows order: the table rows share their
+// forward runs (run_pair_posteriors, two free parameters under c's constraint), each three-target
+// row has its own around its fit (run_posterior with its three targets, nothing fixed). Every
+// forward run goes through executor. Empty when rows is.
+std::vector<CalibrationPosterior> row_posteriors(const CalibrationConfig& c,
+                                                 const DemForward& forward,
+                                                 const std::vector<InvertRow>& rows,
+                                                 const CalibrationLog& log = {},
+                                                 const BatchExecutor& executor = {});
 
 // Whether any pair gives a confined strength.
 bool any_confined(const std::vector<MeasuredPair>& pairs);
