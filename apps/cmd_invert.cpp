@@ -3,7 +3,11 @@
 // forward runs (calibrate/workflow/invert.h, which also builds the JSON and the text report), each
 // row forward-checked and marked feasible or not. Under mpirun the forward runs go to the ranks
 // (apps/over_ranks.h). With --journal FILE.h5 the forward runs are kept, so a killed inversion
-// resumes (calibrate/workflow/run_journal.h).
+// resumes (calibrate/workflow/run_journal.h). Rows with a sigma_confined_MPa cell are calibrated
+// with three targets, nothing fixed (calibrate/workflow/invert_confined.h), through the same
+// executor and journal; the confined prism then runs at every point of the inversion. With
+// --table a stored response table (icedem table) answers in place of the table's runs.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -20,6 +24,7 @@
 #include "calibrate/workflow/calibration_config.h"
 #include "calibrate/workflow/calibration_posterior.h"
 #include "calibrate/workflow/invert.h"
+#include "calibrate/workflow/invert_confined.h"
 #include "calibrate/workflow/response_table_file.h"
 #include "parallel/launcher.h"
 
@@ -32,6 +37,7 @@ struct InvertArgs {
   std::string out;
   TableArgs table;         // the scenes, the constraint and the table's grid (apps/table_options.h)
   std::string table_file;  // --table: a stored response table in place of the table's runs
+  std::string confined;    // --confined: the confined prism, for rows with sigma_confined_MPa
   std::string check = "all";
   int polish = 2;
   double tolerance = 0.01;
@@ -92,19 +98,38 @@ void load_table(const InvertArgs& a, Problem& p) {
 }
 
 void load_problem(const InvertArgs& a, Problem& p) {
+  try {
+    p.pairs = cal::read_pairs_csv(a.file);
+  } catch (const io::ConfigError& e) {
+    throw Exit(kExitBadInput, std::string("invert: ") + e.what());
+  }
+  // A row with a confined strength runs the confined prism: then every point runs it.
+  const bool confined = cal::any_confined(p.pairs);
+  if (!confined && !a.confined.empty())
+    throw Exit(kExitBadInput, "invert: --confined " + a.confined +
+                                  ": no row has a sigma_confined_MPa to run it for");
+  if (!a.confined.empty() && !std::filesystem::is_regular_file(a.confined))
+    throw Exit(kExitBadInput, "invert: --confined " + a.confined + ": no such file");
+  TableRules rules;
+  rules.confined_target =
+      "invert takes its targets from the pairs table (its sigma_confined_MPa column)";
+  rules.make = [&](cal::CalibrationConfig& c) {
+    if (!a.confined.empty()) c.confined = std::filesystem::absolute(a.confined).string();
+    cal::DemForward f = cal::make_forward(c);
+    return confined ? f.with_confined({cal::confined_path(c), cal::scene_overrides(c)}) : f;
+  };
+  // Constraint none: only when every row fixes the three parameters itself.
+  rules.free_hint = " (or a sigma_confined_MPa for each row)";
+  rules.free_allowed = std::all_of(p.pairs.begin(), p.pairs.end(),
+                                   [](const cal::MeasuredPair& m) { return m.confined(); });
   TableSetup s;
-  load_table_setup(a.table, "invert", s);
+  load_table_setup(a.table, "invert", rules, s);
   p.c = std::move(s.c);
   p.forward.emplace(std::move(*s.forward));
   // Each run of an ensemble pair is printed as it ends, by rank 0 only (as calibrate does).
   if (!a.quiet && parallel::launched_rank() <= 0)
     p.forward->set_run_progress(
         [](const std::string& line) { std::fprintf(stderr, "invert: %s\n", line.c_str()); });
-  try {
-    p.pairs = cal::read_pairs_csv(a.file);
-  } catch (const io::ConfigError& e) {
-    throw Exit(kExitBadInput, std::string("invert: ") + e.what());
-  }
   cal::InvertOptions& o = p.o;
   o.shape = s.grid.shape, o.fixed_value = s.grid.fixed_value;
   o.lower = s.grid.lower, o.upper = s.grid.upper, o.table_points = s.grid.points;
@@ -161,19 +186,23 @@ void solve(const InvertArgs& a, const Problem& p, const cal::BatchExecutor& exec
   const std::optional<cal::DemForward> fresh = fresh_forward(p, executor, log_line);
   const cal::DemForward& forward = fresh ? *fresh : *p.forward;
   // With --journal every forward pair (the table, the checks, the posteriors) goes through it.
-  const std::unique_ptr<cal::RunJournal> journal = open_run_journal(
-      a.journal, cal::RunKind::Point, journal_problem(a, p, fresh.has_value()), "invert", a.quiet);
+  const std::unique_ptr<cal::RunJournal> journal =
+      open_run_journal(a.journal, cal::RunKind::Point, journal_problem(a, p, fresh.has_value()),
+                       "invert", a.quiet, p.forward->has_confined());
   const cal::BatchExecutor runs =
       journal ? journal->executor(executor ? executor : cal::thread_executor(forward.forward()))
               : executor;
   try {
-    rep = cal::invert(forward.forward(), p.pairs, o, log_line, runs, p.table ? &*p.table : nullptr);
+    rep = cal::invert_rows(p.c, forward, p.pairs, o, log_line, runs, p.table ? &*p.table : nullptr);
+  } catch (const io::ConfigError& e) {
+    throw Exit(kExitBadInput, std::string("invert: ") + e.what());
   } catch (const std::runtime_error& e) {
     throw Exit(kExitFailure, e.what());
   }
-  // A posterior per pair around its inverted point, sharing the forward runs.
+  // A posterior per row around its inverted point: the table rows sharing their forward runs, a
+  // three-target row with its own (calibrate/workflow/invert_confined.h).
   std::vector<cal::CalibrationPosterior> post;
-  if (a.posterior) post = cal::run_pair_posteriors(p.c, forward, rep.rows, log_line, runs);
+  if (a.posterior) post = cal::row_posteriors(p.c, forward, rep.rows, log_line, runs);
   if (journal) {
     try {
       journal->check_written();
@@ -218,7 +247,8 @@ void add_invert_command(CLI::App& app) {
   auto a = std::make_shared<InvertArgs>();
   CLI::App* cmd = app.add_subcommand(
       "invert", "Many (sigma_c, sigma_f) pairs to bond parameters at once, sharing forward runs");
-  cmd->add_option("file", a->file, "CSV with columns sigma_c_MPa, sigma_f_MPa (and id)")
+  cmd->add_option("file", a->file,
+                  "CSV with columns sigma_c_MPa, sigma_f_MPa (and id, sigma_confined_MPa)")
       ->required();
   cmd->add_option("--out", a->out, "Write the fitted rows to this CSV");
   add_table_options(cmd, a->table);
@@ -228,6 +258,9 @@ void add_invert_command(CLI::App& app) {
   cmd->add_option("--table", a->table_file,
                   "Answer from this response table (icedem table) instead of building one: no "
                   "table runs; with an ensemble the checks run at fresh seeds");
+  cmd->add_option("--confined", a->confined,
+                  "Base confined compression run file, for rows with sigma_confined_MPa (default "
+                  "examples/confined.toml)");
   cmd->add_option("--check", a->check, "Forward-check all pairs, none, or N spread pairs")
       ->capture_default_str();
   cmd->add_option("--polish", a->polish,

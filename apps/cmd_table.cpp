@@ -47,7 +47,7 @@ std::map<std::string, std::string> option_attributes(const TableCommandArgs& a, 
 
 void table_command(const TableCommandArgs& a) {
   TableSetup s;
-  load_table_setup(a.table, "table", s);
+  load_table_setup(a.table, "table", {}, s);
   const auto log = [&](const std::string& line) {
     if (!a.quiet) std::fprintf(stderr, "table: %s\n", line.c_str());
   };

@@ -36,13 +36,12 @@ void add_table_options(CLI::App* cmd, TableArgs& a) {
 namespace {
 
 // The calibration with the flags on top, the constraint from --constraint.
-void apply_flags(const TableArgs& a, const std::string& command, cal::CalibrationConfig& c) {
+void apply_flags(const TableArgs& a, const std::string& command, const TableRules& rules,
+                 cal::CalibrationConfig& c) {
   if (!a.calibration.empty()) c = cal::load_calibration(a.calibration);
   if (c.sigma_confined_MPa > 0)
     throw Exit(kExitBadInput, command + ": " + a.calibration +
-                                  ": targets.sigma_confined_MPa: " + command +
-                                  " fits (sigma_c, sigma_f) "
-                                  "pairs; a confined target is calibrate's");
+                                  ": targets.sigma_confined_MPa: " + rules.confined_target);
   if (!a.compression.empty()) c.compression = std::filesystem::absolute(a.compression).string();
   if (!a.bending.empty()) c.bending = std::filesystem::absolute(a.bending).string();
   c.set.insert(c.set.end(), a.set.begin(), a.set.end());
@@ -61,20 +60,24 @@ void apply_flags(const TableArgs& a, const std::string& command, cal::Calibratio
 
 }  // namespace
 
-void load_table_setup(const TableArgs& a, const std::string& command, TableSetup& s) {
+void load_table_setup(const TableArgs& a, const std::string& command, const TableRules& rules,
+                      TableSetup& s) {
   cal::CalibrationConfig& c = s.c;
+  const auto make = [&] { return rules.make ? rules.make(c) : cal::make_forward(c); };
   try {
-    apply_flags(a, command, c);
+    apply_flags(a, command, rules, c);
     // The scene files are parsed once: here when "auto" needs their packings, else below.
     if (c.fix == cal::Fix::Auto) {
-      s.forward.emplace(cal::make_forward(c));
+      s.forward.emplace(make());
       cal::resolve_constraint(c, *s.forward);
     }
-    if (c.fix == cal::Fix::None)
-      throw Exit(kExitBadInput, command +
-                                    ": a pair (sigma_c, sigma_f) fixes two unknowns: give "
-                                    "--constraint alpha=V or mu_b=V");
-    if (!s.forward) s.forward.emplace(cal::make_forward(c));
+    if (c.fix == cal::Fix::None && !rules.free_allowed)
+      throw Exit(kExitBadInput,
+                 command +
+                     ": a pair (sigma_c, sigma_f) fixes two unknowns: give --constraint "
+                     "alpha=V or mu_b=V" +
+                     rules.free_hint);
+    if (!s.forward) s.forward.emplace(make());
   } catch (const io::ConfigError& e) {
     throw Exit(kExitBadInput, command + ": " + e.what());
   } catch (const std::invalid_argument&) {

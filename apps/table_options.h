@@ -5,6 +5,7 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -31,6 +32,19 @@ struct TableArgs {
 // --section, --realizations (the grid's point count is each command's own flag).
 void add_table_options(CLI::App* cmd, TableArgs& a);
 
+// What differs between the commands: how the forward is made from the calibration (empty:
+// cal::make_forward; invert adds the confined prism for rows that have a confined strength),
+// whether constraint none is accepted (invert: every row fixes all three parameters), and the
+// refusal of a calibration file's sigma_confined target.
+struct TableRules {
+  std::function<cal::DemForward(cal::CalibrationConfig& c)> make;
+  bool free_allowed = false;
+  std::string free_hint;  // what else would fix the parameters, for the refusal of none
+  std::string confined_target =
+      "a response table is of (sigma_c, sigma_f); a confined target "
+      "is calibrate's";
+};
+
 // The calibration with the flags on top, its constraint resolved and its scenes parsed once
 // (forward), and the grid the constraint and the flags give. command: the message prefix.
 // Throws Exit(kExitBadInput) naming the file, key or flag.
@@ -39,6 +53,7 @@ struct TableSetup {
   std::optional<cal::DemForward> forward;
   cal::TableGrid grid;
 };
-void load_table_setup(const TableArgs& a, const std::string& command, TableSetup& s);
+void load_table_setup(const TableArgs& a, const std::string& command, const TableRules& rules,
+                      TableSetup& s);
 
 }  // namespace app

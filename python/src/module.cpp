@@ -5,6 +5,7 @@
 
 #include "bindings.h"
 #include "interrupt.h"
+#include "io/errors.h"
 
 namespace py = pybind11;
 
@@ -20,9 +21,17 @@ PYBIND11_MODULE(_core, m) {
                                                       : "NotReached";
       const py::object cls = py::module_::import("icedem.errors").attr(name);
       PyErr_SetString(cls.ptr(), e.what());
+    } catch (const std::exception& e) {
+      // The library's bad input (the CLI's exit status 2) and its complete failures (1), with
+      // their messages as they are (io/errors.h).
+      const bool bad = io::is_bad_input(e);
+      if (!bad && !dynamic_cast<const io::OutputError*>(&e)) throw;
+      const py::object cls = py::module_::import("icedem.errors").attr(bad ? "BadInput" : "Error");
+      PyErr_SetString(cls.ptr(), e.what());
     }
   });
   pyice::bind_run(m);
   pyice::bind_calibrate(m);
   pyice::bind_datasets(m);
+  pyice::bind_study(m);
 }
