@@ -1,6 +1,8 @@
 #include "dem/loading_protocol.h"
 
+#include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include "dem/simulation.h"
 
@@ -20,14 +22,29 @@ Real balanced_speed_factor(Real ratio, Real bound) {
   return ratio > bound ? bound / ratio : 1;
 }
 
-Real LoadingPacer::factor(const Simulation& run, Real load) {
+Real paced_speed(Real rate_per_period, Real load, Real displacement, Real mass) {
+  if (!(load > 0) || !(displacement > 0) || !(mass > 0)) return 0;
+  // delta / T with T = 2 pi sqrt(M delta / P), the period of the sample's mass on the secant
+  // stiffness P / delta (as the stop rule's hold, dem/simulate.cpp).
+  return rate_per_period / (2 * std::numbers::pi) * std::sqrt(load * displacement / mass);
+}
+
+Real LoadingPacer::approach_factor(Real load, Real displacement) const {
+  const Real top = set_.approach_speed / set_.loading_speed;
+  if (set_.protocol != LoadingProtocol::Paced) return top;
+  // The seating: at the loading speed until the load has built up enough to time it.
+  const Real v = paced_speed(set_.rate_per_period, load, displacement, set_.sample_mass);
+  return std::clamp(v / set_.loading_speed, Real(1), top);
+}
+
+Real LoadingPacer::factor(const Simulation& run, Real load, Real displacement) {
   const State& s = run.state_without_bond_history();
-  // The elastic approach is the same in both: no servo before the load has built up (R of a
-  // first contact, P near 0, means nothing).
-  if (s.softening_bonds == 0) return approach_factor_;
-  if (protocol_ == LoadingProtocol::TwoSpeed) return 1;
+  // The elastic approach: no servo before the load has built up (R of a first contact, P near
+  // 0, means nothing).
+  if (s.softening_bonds == 0) return approach_factor(load, displacement);
+  if (set_.protocol == LoadingProtocol::TwoSpeed) return 1;
   if (s.step % kEvery == 0)
-    factor_ = balanced_speed_factor(unbalanced_force_ratio(s.f, load), bound_);
+    factor_ = balanced_speed_factor(unbalanced_force_ratio(s.f, load), set_.unbalanced_ratio);
   return factor_;
 }
 

@@ -6,6 +6,11 @@
 // section of the sample can be from the load P measured at the tool, so R is the relative error
 // of P as a reading of the sample's own resistance. It is the servo-controlled loading rate of
 // quasi-static DEM tests (Cundall and Strack 1979; the "unbalanced force" of PFC and YADE).
+// "paced": the approach at a speed that lets the load grow by a fixed fraction f of itself per
+// period T = 2 pi sqrt(M delta / P) of the loaded sample, v = f delta / T, kept between the
+// loading and the approach speeds; then the balanced loading. A constant speed loads the start
+// fastest against the sample's own time (an impact at first contact) and the part near the
+// peak slowest; a constant f keeps the inertial part of P the same small fraction throughout.
 #pragma once
 
 #include <vector>
@@ -25,20 +30,33 @@ Real unbalanced_force_ratio(const std::vector<Vec3>& force, Real load);
 // ratio [-].
 Real balanced_speed_factor(Real ratio, Real bound);
 
+// The paced approach's speed f delta / T = f / (2 pi) sqrt(P delta / M) for the load P [N] at
+// the tool displacement delta [m] of a sample of mass M [kg]; 0 while P or delta is not
+// positive (no stiffness to time) [m/s].
+Real paced_speed(Real rate_per_period, Real load, Real displacement, Real mass);
+
+// What the pacer is told at construction: the scene's speeds and bounds.
+struct PacerSettings {
+  LoadingProtocol protocol = LoadingProtocol::TwoSpeed;
+  Real loading_speed = 0, approach_speed = 0;  // [m/s]
+  Real unbalanced_ratio = 0;                   // R* of "balanced" and "paced" [-]
+  Real rate_per_period = 0;                    // f of "paced" [-]
+  Real sample_mass = 0;                        // M of "paced" [kg]
+};
+
 class LoadingPacer {
  public:
-  // approach_factor: approach speed / loading speed; bound: R* of "balanced" [-].
-  LoadingPacer(LoadingProtocol protocol, Real approach_factor, Real bound)
-      : protocol_(protocol), approach_factor_(approach_factor), bound_(bound) {}
+  explicit LoadingPacer(const PacerSettings& settings) : set_(settings) {}
 
-  // The tool speed factor for the next step of `run`, whose loading tool carries `load` [N].
-  Real factor(const Simulation& run, Real load);
+  // The tool speed factor for the next step of `run`, whose loading tool carries `load` [N] at
+  // the displacement `displacement` [m].
+  Real factor(const Simulation& run, Real load, Real displacement);
 
  private:
   // R is evaluated every this many steps (a pass over the particles); the factor holds between.
   static constexpr Step kEvery = 8;
-  LoadingProtocol protocol_;
-  Real approach_factor_, bound_;
+  Real approach_factor(Real load, Real displacement) const;
+  PacerSettings set_;
   Real factor_ = 1;
 };
 

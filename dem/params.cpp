@@ -42,6 +42,7 @@ constexpr Range kApproach = [] {
 }();
 // Above 1 the out-of-balance forces may exceed the load itself: nothing is quasi-static there.
 constexpr Range kUnbalanced = open_closed(0, 1);
+constexpr Range kRatePerPeriod = open_closed(0, 10);
 constexpr Range kDiameter = closed_open(1e-4, 1).in("m");
 
 constexpr Rule<CompressionScene> kCompressionRules[] = {
@@ -52,6 +53,7 @@ constexpr Rule<CompressionScene> kCompressionRules[] = {
     {ICEDEM_FIELD(CompressionScene, loading_speed), kSpeed},
     {ICEDEM_FIELD(CompressionScene, approach_speed), kApproach},
     {ICEDEM_FIELD(CompressionScene, unbalanced_ratio), kUnbalanced},
+    {ICEDEM_FIELD(CompressionScene, rate_per_period), kRatePerPeriod},
     {ICEDEM_FIELD(CompressionScene, size_ratio), closed(1, 10)},
     {ICEDEM_FIELD(CompressionScene, spheres_across), off_or(0, closed(2, 200))},
     {ICEDEM_FIELD(CompressionScene, platen_tilt_deg), closed(0, 5)},
@@ -76,6 +78,7 @@ constexpr Rule<BendingScene> kBendingRules[] = {
     {ICEDEM_FIELD(BendingScene, loading_speed), kSpeed},
     {ICEDEM_FIELD(BendingScene, approach_speed), kApproach},
     {ICEDEM_FIELD(BendingScene, unbalanced_ratio), kUnbalanced},
+    {ICEDEM_FIELD(BendingScene, rate_per_period), kRatePerPeriod},
     {ICEDEM_FIELD(BendingScene, size_ratio), closed(1, 10)},
     {ICEDEM_FIELD(BendingScene, spheres_across), off_or(0, closed(2, 200))},
 };

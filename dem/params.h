@@ -44,8 +44,9 @@ enum class Confinement { None, Pressure, Ratio };
 // How the loading tool's speed is set along a run (docs/model.md 5.7, dem/loading_protocol.h):
 // the approach speed until a bond softens, then the loading speed ("two_speed"); or after the
 // same approach the loading speed held down, as needed, to keep the unbalanced force ratio
-// sum |F_i| / P at or below a bound ("balanced").
-enum class LoadingProtocol { TwoSpeed, Balanced };
+// sum |F_i| / P at or below a bound ("balanced"); or an approach paced by the loaded sample's
+// own period, then the balanced loading ("paced").
+enum class LoadingProtocol { TwoSpeed, Balanced, Paced };
 
 struct Material {
   Real youngs_modulus = 1.0e9;  // E [Pa]; Kn = E A / (Ra + Rb)  (Table 1: Kn = pi D E / 4)
@@ -78,6 +79,7 @@ struct CompressionScene {
   SpeedScaling speed_scaling = SpeedScaling::Material;
   LoadingProtocol loading_protocol = LoadingProtocol::TwoSpeed;
   Real unbalanced_ratio = 0.01;  // "balanced": the bound on sum |F_i| / P [-]
+  Real rate_per_period = 1;      // "paced": the approach's load growth per period [-]
   // Eq. 10's a1 x a2: the two sides of the loaded face under this rule.
   SectionRule section = SectionRule::Tributary;
   Lattice lattice = Lattice::HCP;
@@ -118,6 +120,7 @@ struct BendingScene {
   SpeedScaling speed_scaling = SpeedScaling::Material;
   LoadingProtocol loading_protocol = LoadingProtocol::TwoSpeed;
   Real unbalanced_ratio = 0.01;  // "balanced": the bound on sum |F_i| / P [-]
+  Real rate_per_period = 1;      // "paced": the approach's load growth per period [-]
   BendingStacking stacking = BendingStacking::Width;
   // Eq. 11's b1 x h1 under this rule; the tributary section is the least biased under
   // refinement (docs/reproduction.md, section 3).

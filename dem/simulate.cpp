@@ -478,9 +478,9 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
 
   // docs/model.md 5.7: the elastic approach to the first damage is rate-independent when
   // quasi-static, so it may run faster; after it the protocol sets the pace.
-  LoadingPacer pacer(setup.loading_protocol, r.approach_speed / setup.loading_speed,
-                     setup.unbalanced_ratio);
-  run.set_tool_speed_factor(pacer.factor(run, 0));
+  LoadingPacer pacer({setup.loading_protocol, r.loading_speed, r.approach_speed,
+                      setup.unbalanced_ratio, setup.rate_per_period, sample_mass});
+  run.set_tool_speed_factor(pacer.factor(run, 0, 0));
   for (Step step = 0;; ++step) {
     const State& s = run.state_without_bond_history();
     const Real disp = run.tool_displacement(tool).norm();
@@ -507,7 +507,7 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
     }
     // Set after the check, which books the last move at the factor it was made with, and before
     // the servo, which reads it.
-    run.set_tool_speed_factor(pacer.factor(run, force));
+    run.set_tool_speed_factor(pacer.factor(run, force, disp));
     servo.control(run, force);
     run.step();
   }

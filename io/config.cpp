@@ -38,15 +38,21 @@ constexpr std::array<std::string_view, 3> kSizeDistributionNames{"monodisperse",
 constexpr std::array<std::string_view, 2> kSupportsNames{"fixed", "roller"};
 constexpr std::array<std::string_view, 2> kSpeedScalingNames{"material", "none"};
 // In the order of dem::LoadingProtocol.
-constexpr std::array<std::string_view, 2> kLoadingProtocolNames{"two_speed", "balanced"};
+constexpr std::array<std::string_view, 3> kLoadingProtocolNames{"two_speed", "balanced", "paced"};
 // The two scenes' protocol keys say the same.
 constexpr const char* kLoadingProtocolDoc =
     "two_speed: approach_speed_m_s until a bond softens, then loading_speed_m_s; balanced: the "
     "same approach, then loading_speed_m_s lowered, when needed, to keep the unbalanced force "
-    "ratio sum |F_i| / P at most unbalanced_ratio (docs/model.md 5.7)";
+    "ratio sum |F_i| / P at most unbalanced_ratio; paced: an approach at rate_per_period / (2 pi) "
+    "sqrt(P delta / M) within [loading_speed_m_s, approach_speed_m_s], then as balanced "
+    "(docs/model.md 5.7)";
 constexpr const char* kUnbalancedRatioDoc =
-    "loading_protocol = \"balanced\": the bound on the sum of the particles' out-of-balance "
+    "loading_protocol = \"balanced\" or \"paced\": the bound on the sum of the particles' "
+    "out-of-balance "
     "forces over the load P";
+constexpr const char* kRatePerPeriodDoc =
+    "loading_protocol = \"paced\": the approach's growth of the load per period 2 pi sqrt(M "
+    "delta / P) of the loaded sample (M its mass, delta the tool's displacement)";
 constexpr std::array<std::string_view, 2> kStackingNames{"width", "height"};
 constexpr std::array<std::string_view, 3> kSectionNames{"nominal", "envelope", "tributary"};
 // In the order of dem::Confinement.
@@ -88,7 +94,7 @@ constexpr std::array<Field<M>, 14> kMaterialFields{{
 }};
 
 using C = dem::CompressionScene;
-constexpr std::array<Field<C>, 19> kCompressionFields{{
+constexpr std::array<Field<C>, 20> kCompressionFields{{
     {"compression", "diameter_mm", &C::diameter, kMm, kDem, "particle diameter D", "diameter"},
     {"compression", "a1_mm", &C::a1, kMm, kDem,
      "nominal section a1 along the rows (Eq. 10: sigma_c = P_max / (a1 a2))", "a1"},
@@ -110,6 +116,8 @@ constexpr std::array<Field<C>, 19> kCompressionFields{{
      kAny, kLoadingProtocolDoc, "loading_protocol"},
     {"compression", "unbalanced_ratio", &C::unbalanced_ratio, kOne, kDem, kUnbalancedRatioDoc,
      "unbalanced_ratio"},
+    {"compression", "rate_per_period", &C::rate_per_period, kOne, kDem, kRatePerPeriodDoc,
+     "rate_per_period"},
     {"compression", "section", choice<&C::section>(kSectionNames), kOne, kAny,
      "a1 x a2 in Eq. 10: nominal, sphere envelope, or tributary (n x spacing); as bending.section",
      "section"},
@@ -147,7 +155,7 @@ constexpr std::array<Field<C>, 19> kCompressionFields{{
 }};
 
 using B = dem::BendingScene;
-constexpr std::array<Field<B>, 19> kBendingFields{{
+constexpr std::array<Field<B>, 20> kBendingFields{{
     {"bending", "diameter_mm", &B::diameter, kMm, kDem, "particle diameter D", "diameter"},
     {"bending", "width_mm", &B::width, kMm, kDem, "beam width b1 (Eq. 11)", "width"},
     {"bending", "height_mm", &B::height, kMm, kDem,
@@ -177,6 +185,8 @@ constexpr std::array<Field<B>, 19> kBendingFields{{
      kLoadingProtocolDoc, "loading_protocol"},
     {"bending", "unbalanced_ratio", &B::unbalanced_ratio, kOne, kDem, kUnbalancedRatioDoc,
      "unbalanced_ratio"},
+    {"bending", "rate_per_period", &B::rate_per_period, kOne, kDem, kRatePerPeriodDoc,
+     "rate_per_period"},
     {"bending", "stacking", choice<&B::stacking>(kStackingNames), kOne, kAny,
      "direction in which the lattice layers stack: across the width or up the height", "stacking"},
     {"bending", "section", choice<&B::section>(kSectionNames), kOne, kAny,

@@ -124,17 +124,20 @@ TEST(Config, ExamplesAreTheWrittenDefaults) {
     const std::string expected = io::to_toml(io::default_config(scene));
     check_example(path, expected, update);
   }
-  // The random-packing example: the compression defaults but for the packing and the protocol.
-  // At the paper's loading speed under the two-speed protocol a random packing's sigma_c is 4 %
-  // above its value at an eighth of it; the balanced protocol with that speed as its top is
-  // within 1 % (docs/model.md 5.7). No fast approach: at 0.05 m/s the modulus, read on the
-  // approach, falls by a quarter.
+  // The random-packing example: the compression defaults but for the packing, the protocol and
+  // the stop. At the paper's loading speed under the two-speed protocol a random packing's
+  // sigma_c is 4 % above its value at an eighth of it; the balanced loading with that speed as
+  // its top is within 1 %. The paced approach at f = 2 up to the paper's approach speed keeps
+  // the modulus, which a constant 0.05 m/s lowers by a quarter, and the run stops once the load
+  // is down to 0.7 of the peak: 3.1 times fewer steps than the two-speed protocol at an eighth
+  // of the paper's speeds for the same strength within 1 % (docs/model.md 5.7).
   io::RunConfig random = io::default_config("compression");
   auto& c = std::get<dem::CompressionScene>(random.scene);
   c.lattice = dem::Lattice::Random;
   c.diameter = 0.010;
-  c.loading_protocol = dem::LoadingProtocol::Balanced;
-  c.approach_speed = c.loading_speed;
+  c.loading_protocol = dem::LoadingProtocol::Paced;
+  c.rate_per_period = 2;
+  random.run.stop_fraction = 0.7;
   check_example(kExamples + "compression_random.toml", io::to_toml(random), update);
   io::RunConfig beam = io::default_config("bending");
   auto& b = std::get<dem::BendingScene>(beam.scene);
@@ -153,8 +156,13 @@ TEST(Config, ExamplesAreTheWrittenDefaults) {
   check_example(kExamples + "bending_random.toml", io::to_toml(beam_slow), update);
   // The Bohai field specimens (docs/model.md 8): 100 x 100 x 250 mm prisms and 75 x 75 x 500 mm
   // beams on a 400 mm span, random packings at h / D = 10, at the random examples' speeds.
+  // The balanced protocol without a fast approach, as measured for these prisms.
   io::RunConfig prism = random;
+  prism.run.stop_fraction = dem::RunOptions{}.stop_fraction;
   auto& p = std::get<dem::CompressionScene>(prism.scene);
+  p.loading_protocol = dem::LoadingProtocol::Balanced;
+  p.rate_per_period = dem::CompressionScene{}.rate_per_period;
+  p.approach_speed = p.loading_speed;
   p.a1 = p.a2 = 0.100;
   p.height = 0.250;
   p.spheres_across = 10;
@@ -202,7 +210,7 @@ TEST(Config, KnownKeys) {
   const auto keys = io::known_keys();
   EXPECT_EQ(keys.back(), "scene");
   EXPECT_EQ(std::set<std::string>(keys.begin(), keys.end()).size(), keys.size());
-  EXPECT_EQ(keys.size(), 14u + 19u + 19u + 15u + 1u);
+  EXPECT_EQ(keys.size(), 14u + 20u + 20u + 15u + 1u);
   for (const char* k : {"material.sigma_n_MPa", "imperfections.seed", "compression.diameter_mm",
                         "bending.section", "run.damping", "output.snapshot_every", "scene"})
     EXPECT_TRUE(io::is_known_key(k)) << k;

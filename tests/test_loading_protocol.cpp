@@ -1,11 +1,13 @@
 // The loading protocols of dem/loading_protocol.h (docs/model.md 5.7): the unbalanced force
-// ratio and the balanced speed factor against their closed forms, and a random sample whose
-// strength under the balanced protocol matches a slow two-speed reference in fewer steps.
+// ratio, the balanced speed factor and the paced approach's speed against their closed forms,
+// and a random sample whose strength under the balanced and the paced protocols matches a slow
+// two-speed reference in fewer steps.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <numbers>
 #include <vector>
 
 #include "dem/loading_protocol.h"
@@ -35,6 +37,32 @@ TEST(LoadingProtocol, BalancedFactorIsTheBoundOverTheRatioAtMostOne) {
   EXPECT_EQ(dem::balanced_speed_factor(std::numeric_limits<Real>::quiet_NaN(), 0.01), 1);
 }
 
+TEST(LoadingProtocol, PacedSpeedIsTheRateTimesTheDisplacementOverThePeriod) {
+  // f / (2 pi) sqrt(P delta / M): f = pi, P = 8 N, delta = 2 m, M = 1 kg gives 2 m/s.
+  EXPECT_DOUBLE_EQ(dem::paced_speed(std::numbers::pi, 8, 2, 1), 2);
+  // Nothing to time before the tool carries a load or has moved.
+  EXPECT_EQ(dem::paced_speed(1, 0, 2, 1), 0);
+  EXPECT_EQ(dem::paced_speed(1, -3, 2, 1), 0);
+  EXPECT_EQ(dem::paced_speed(1, 8, 0, 1), 0);
+  EXPECT_EQ(dem::paced_speed(1, 8, 2, 0), 0);
+}
+
+TEST(LoadingProtocol, PacedApproachGrowsALinearSampleByEToTheRatePerPeriod) {
+  // A mass M on a spring K (P = K delta) driven at the paced speed: d delta / dt = f delta / T
+  // with T = 2 pi sqrt(M / K), so delta, and the load with it, grows by exp(f) in one period,
+  // whatever K and M.
+  const Real f = 0.7, k = 3e5, mass = 0.9;
+  const Real period = 2 * std::numbers::pi * std::sqrt(mass / k);
+  const int n = 100000;
+  const Real dt = period / n;
+  Real delta = 1e-6;
+  for (int i = 0; i < n; ++i) {  // midpoint rule
+    const Real half = delta + 0.5 * dt * dem::paced_speed(f, k * delta, delta, mass);
+    delta += dt * dem::paced_speed(f, k * half, half, mass);
+  }
+  EXPECT_NEAR(delta / 1e-6, std::exp(f), 1e-6);
+}
+
 // A random prism at Table 1, D = 12 mm, 48 x 48 x 96 mm, packing `seed`, loaded under
 // `protocol` at the paper's speeds over `slower`.
 dem::Result run_prism(dem::LoadingProtocol protocol, Real slower, std::uint64_t seed) {
@@ -53,26 +81,41 @@ dem::Result run_prism(dem::LoadingProtocol protocol, Real slower, std::uint64_t 
   return r;
 }
 
-TEST(LoadingProtocol, BalancedMatchesASlowTwoSpeedEnsembleInFewerSteps) {
+TEST(LoadingProtocol, BalancedAndPacedMatchASlowTwoSpeedEnsembleInFewerSteps) {
   // Paired seeds 1-6: the reference is the two-speed protocol at an eighth of the paper's
-  // speeds; the balanced protocol and the two-speed one (for the size of the rate effect) run at
-  // the paper's speeds. A single sample's error is within its own scatter (about 1 %), so the
-  // ensemble means are compared. Measured: the reference 0.2420 MPa in 41,015 steps, balanced
-  // +0.39 % in 11,065, the fast two-speed runs +1.42 % in 6,813.
-  Real ref = 0, balanced = 0, plain = 0;
-  dem::Step ref_steps = 0, balanced_steps = 0;
+  // speeds; the balanced and the paced protocols and the two-speed one (for the size of the rate
+  // effect) run at the paper's speeds. A single sample's error is within its own scatter (about
+  // 1 %), so the ensemble means are compared. Measured: the reference 0.2420 MPa in 6,835 steps,
+  // balanced +0.39 % in 1,844, paced (f = 1) +0.57 % in 2,079, the fast two-speed runs +1.42 %.
+  Real ref = 0, balanced = 0, paced = 0, plain = 0;
+  Real ref_modulus = 0, balanced_modulus = 0, paced_modulus = 0;
+  dem::Step ref_steps = 0, balanced_steps = 0, paced_steps = 0;
   for (std::uint64_t seed = 1; seed <= 6; ++seed) {
     const dem::Result a = run_prism(dem::LoadingProtocol::TwoSpeed, 8, seed);
     const dem::Result b = run_prism(dem::LoadingProtocol::Balanced, 1, seed);
+    const dem::Result p = run_prism(dem::LoadingProtocol::Paced, 1, seed);
     ref += a.peak_stress;
     balanced += b.peak_stress;
+    paced += p.peak_stress;
     plain += run_prism(dem::LoadingProtocol::TwoSpeed, 1, seed).peak_stress;
+    ref_modulus += a.sample_modulus;
+    balanced_modulus += b.sample_modulus;
+    paced_modulus += p.sample_modulus;
     ref_steps += a.steps;
     balanced_steps += b.steps;
+    paced_steps += p.steps;
   }
   EXPECT_NEAR(balanced / ref, 1, 0.01);
   EXPECT_LT(std::abs(balanced - ref), 0.5 * std::abs(plain - ref));
   EXPECT_LT(balanced_steps, ref_steps / 3);
+  EXPECT_NEAR(paced / ref, 1, 0.01);
+  EXPECT_LT(std::abs(paced - ref), 0.5 * std::abs(plain - ref));
+  EXPECT_LT(paced_steps, ref_steps / 3);
+  // The modulus is read on the approach (10-40 % of the peak): at a constant 0.05 m/s it reads
+  // far low (measured 0.212 GPa against 0.384), the paced approach to the same top speed keeps
+  // it (0.393).
+  EXPECT_NEAR(paced_modulus / ref_modulus, 1, 0.05);
+  EXPECT_LT(balanced_modulus, 0.75 * ref_modulus);
 }
 
 }  // namespace

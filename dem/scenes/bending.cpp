@@ -187,6 +187,7 @@ SceneSetup setup_bending(const BendingScene& b, const Imperfection& imp) {
   s.approach_speed = b.approach_speed;
   s.loading_protocol = b.loading_protocol;
   s.unbalanced_ratio = b.unbalanced_ratio;
+  s.rate_per_period = b.rate_per_period;
   return s;
 }
 

@@ -108,6 +108,7 @@ SceneSetup setup_compression(const CompressionScene& c, const Imperfection& imp)
   s.approach_speed = c.approach_speed;
   s.loading_protocol = c.loading_protocol;
   s.unbalanced_ratio = c.unbalanced_ratio;
+  s.rate_per_period = c.rate_per_period;
   if (c.confinement != Confinement::None) add_side_walls(c, surface_lo, surface_hi, random, s);
   return s;
 }

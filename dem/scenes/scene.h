@@ -32,6 +32,7 @@ struct SceneSetup {
   Real approach_speed = 0;            // before the first bond softens [m/s]
   LoadingProtocol loading_protocol = LoadingProtocol::TwoSpeed;  // docs/model.md 5.7
   Real unbalanced_ratio = 0;  // "balanced": the bound on sum |F_i| / P [-]
+  Real rate_per_period = 0;   // "paced": the approach's load growth per period [-]
   // Geometry kept for reports. The section is the one stress_per_force divides by: for
   // compression the two sides of the loaded face (a1, a2), for bending b1 and h1.
   SectionRule section = SectionRule::Tributary;
