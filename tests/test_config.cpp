@@ -156,13 +156,8 @@ TEST(Config, ExamplesAreTheWrittenDefaults) {
   check_example(kExamples + "bending_random.toml", io::to_toml(beam_slow), update);
   // The Bohai field specimens (docs/model.md 8): 100 x 100 x 250 mm prisms and 75 x 75 x 500 mm
   // beams on a 400 mm span, random packings at h / D = 10, at the random examples' speeds.
-  // The balanced protocol without a fast approach, as measured for these prisms.
   io::RunConfig prism = random;
-  prism.run.stop_fraction = dem::RunOptions{}.stop_fraction;
   auto& p = std::get<dem::CompressionScene>(prism.scene);
-  p.loading_protocol = dem::LoadingProtocol::Balanced;
-  p.rate_per_period = dem::CompressionScene{}.rate_per_period;
-  p.approach_speed = p.loading_speed;
   p.a1 = p.a2 = 0.100;
   p.height = 0.250;
   p.spheres_across = 10;
