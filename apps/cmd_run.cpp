@@ -36,7 +36,10 @@ std::vector<dem::Result> run_repeats(const io::RunConfig& base, int n, int jobs,
   parallel::for_each_index(count, parallel::threads_for(jobs, count), [&](std::size_t k) {
     io::RunConfig c = base;
     c.material.seed = base.material.seed + static_cast<std::uint64_t>(k);
-    out[k] = dem::simulate(c.scene, c.material, c.run);
+    dem::Hooks hooks;  // the packing's trials only: the runs' steps would interleave
+    if (!quiet)
+      hooks.packing = stderr_packing_progress("run: seed " + std::to_string(c.material.seed));
+    out[k] = dem::simulate(c.scene, c.material, c.run, hooks);
     const int d = ++done;
     if (!quiet)
       std::fprintf(stderr, "run: repeat %d/%d done (seed %llu: %.4g MPa, %s)\n", d, n,

@@ -50,7 +50,7 @@ Cache& cache() {
 
 }  // namespace
 
-RandomPacking pack_random_cached(const RandomPackingSpec& spec) {
+RandomPacking pack_random_cached(const RandomPackingSpec& spec, const PackingHook& hook) {
   Cache& c = cache();
   const Key key = key_of(spec);
   std::shared_ptr<Entry> entry;
@@ -84,7 +84,7 @@ RandomPacking pack_random_cached(const RandomPackingSpec& spec) {
   const auto t0 = std::chrono::steady_clock::now();
   std::shared_ptr<const RandomPacking> built;
   try {
-    built = std::make_shared<const RandomPacking>(pack_random(spec));
+    built = std::make_shared<const RandomPacking>(pack_random(spec, hook));
   } catch (...) {
     // Bad specs throw for every caller: drop the entry so the next call throws too.
     std::lock_guard lock(c.mutex);

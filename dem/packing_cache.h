@@ -9,8 +9,9 @@
 
 namespace dem {
 
-// pack_random(spec), built at most once while it stays among the cached packings.
-RandomPacking pack_random_cached(const RandomPackingSpec& spec);
+// pack_random(spec), built at most once while it stays among the cached packings. `hook` hears
+// the trials of a build made by this call (none on a hit, nor while another call builds it).
+RandomPacking pack_random_cached(const RandomPackingSpec& spec, const PackingHook& hook = {});
 
 struct PackingCacheStats {
   long long builds = 0, hits = 0;

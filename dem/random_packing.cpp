@@ -1,9 +1,11 @@
 #include "dem/random_packing.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <compare>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -158,9 +160,12 @@ Real overlap_forces(const Faces& faces, const std::vector<Vec3>& x, const std::v
   return worst;
 }
 
+// Called with the iterations so far every kStall iterations of a quench that goes on (or empty).
+using QuenchTick = std::function<void(int)>;
+
 // FIRE to an energy minimum: true when the overlaps vanish there (below kRelaxed mean
 // diameters), false when they stay (jammed) or the iterations run out.
-bool quench(const Faces& box, RandomPacking& p, Real mean_d) {
+bool quench(const Faces& box, RandomPacking& p, Real mean_d, const QuenchTick& tick) {
   const Index n = static_cast<Index>(p.x.size());
   const Real rmax = *std::max_element(p.radius.begin(), p.radius.end());
   std::vector<Vec3> v(n, Vec3::Zero()), f(n);
@@ -181,6 +186,7 @@ bool quench(const Faces& box, RandomPacking& p, Real mean_d) {
     if (p.iterations % kStall == 0 && p.iterations > 0) {
       if (worst > 0.9 * worst_before) return false;
       worst_before = worst;
+      if (tick) tick(p.iterations);
     }
     Real power = 0, vv = 0, ff = 0, fmax2 = 0;
     for (Index i = 0; i < n; ++i) {
@@ -237,55 +243,87 @@ void seat_loaded_faces(const Faces& faces, RandomPacking& p) {
   }
 }
 
-}  // namespace
-
-bool quench_draw(const RandomPackingSpec& spec, Real draw_fraction, RandomPacking& p) {
+// quench_draw, with `tick` called as its quench goes on.
+bool quench_draw_ticking(const RandomPackingSpec& spec, Real draw_fraction, RandomPacking& p,
+                         const QuenchTick& tick) {
   check(spec);
   p = RandomPacking{};
   draw_spheres(spec, draw_fraction, p);
   const Faces faces(spec.box, spec.top_tilt);
-  const bool relaxed = quench(faces, p, mean_diameter(p.radius));
+  const bool relaxed = quench(faces, p, mean_diameter(p.radius), tick);
   p.max_overlap = largest_overlap(faces, p.x, p.radius) / mean_diameter(p.radius);
   return relaxed;
 }
 
-RandomPacking pack_random(const RandomPackingSpec& spec) {
-  // The densest draw fraction whose quench relaxes, bisected (docs/model.md 5.5): every trial is
-  // a fresh draw quenched from scratch, so the result depends on the seed alone. The bracket's
+// The bisection's trials (pack_random): every one a fresh draw quenched from scratch, so the
+// result depends on the seed alone; the densest that relaxes is kept. Each is reported to the
+// hook as its quench goes on and as it ends; the hook only observes.
+struct Trials {
+  const RandomPackingSpec& spec;
+  const PackingHook& hook;
+  RandomPacking best, trial;
+  int count = 0;
+  long long iterations = 0;
+
+  bool attempt(Real fraction, bool last = false) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const int number = ++count;
+    auto report = [&](int fire_iterations, TrialState state) {
+      if (!hook) return;
+      const std::chrono::duration<double> elapsed = std::chrono::steady_clock::now() - t0;
+      hook({.trial = number,
+            .draw_fraction = fraction,
+            .fire_iterations = fire_iterations,
+            .state = state,
+            .densest_relaxed = best.protocol.draw_fraction,
+            .last = last,
+            .trial_s = elapsed.count()});
+    };
+    const bool relaxed = quench_draw_ticking(spec, fraction, trial, [&](int fire_iterations) {
+      report(fire_iterations, TrialState::Quenching);
+    });
+    const int fire_iterations = trial.iterations;
+    iterations += fire_iterations;
+    if (relaxed && fraction > best.protocol.draw_fraction) {
+      std::swap(best, trial);  // quench_draw_ticking starts the next trial afresh
+      best.protocol.draw_fraction = fraction;
+    }
+    report(fire_iterations, relaxed ? TrialState::Relaxed : TrialState::Jammed);
+    return relaxed;
+  }
+};
+
+}  // namespace
+
+bool quench_draw(const RandomPackingSpec& spec, Real draw_fraction, RandomPacking& p) {
+  return quench_draw_ticking(spec, draw_fraction, p, {});
+}
+
+RandomPacking pack_random(const RandomPackingSpec& spec, const PackingHook& hook) {
+  // The densest draw fraction whose quench relaxes, bisected (docs/model.md 5.5). The bracket's
   // top lies above any random packing's jamming point (0.64-0.66); its bottom relaxes unless the
   // box is only a few spheres wide, and then moves down.
   Real low = 0.50, high = 0.70;
-  RandomPacking best, trial;
-  int trials = 0;
-  long long iterations = 0;
-  auto attempt = [&](Real fraction) {
-    const bool relaxed = quench_draw(spec, fraction, trial);
-    ++trials;
-    iterations += trial.iterations;
-    if (relaxed && fraction > best.protocol.draw_fraction) {
-      std::swap(best, trial);  // quench_draw starts the next trial afresh
-      best.protocol.draw_fraction = fraction;
-    }
-    return relaxed;
-  };
-  while (!attempt(low)) {
+  Trials t{spec, hook};
+  while (!t.attempt(low)) {
     if (low < 0.15) throw std::invalid_argument("random packing: box too small to relax a draw");
     high = low;
     low -= 0.1;
   }
   while (high - low > spec.fraction_tolerance) {
     const Real mid = (low + high) / 2;
-    (attempt(mid) ? low : high) = mid;
+    (t.attempt(mid) ? low : high) = mid;
   }
   // Near the jamming point a fresh draw relaxes or jams by chance (a band of about 1 / sqrt(N)
   // in the fraction): the draws up to kProbe above the bisection's are tried too, and the
   // densest that relaxes is kept.
-  for (int k = 1; k <= kProbes; ++k) attempt(low + k * kProbe / kProbes);
+  for (int k = 1; k <= kProbes; ++k) t.attempt(low + k * kProbe / kProbes, k == kProbes);
+  RandomPacking best = std::move(t.best);
   const Faces faces(spec.box, spec.top_tilt);
   seat_loaded_faces(faces, best);
   best.max_overlap = largest_overlap(faces, best.x, best.radius) / mean_diameter(best.radius);
-  best.protocol.trials = trials;
-  best.protocol.fire_iterations = iterations;
+  best.protocol.trials = t.count;
+  best.protocol.fire_iterations = t.iterations;
   order_spatially(best, (spec.d_min + spec.d_max) / 2);
   return best;
 }

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "dem/packing.h"
+#include "dem/packing_progress.h"
 #include "dem/params.h"
 #include "dem/types.h"
 
@@ -50,8 +51,9 @@ struct RandomPacking {
 
 // Its spheres are in spatial order (order_spatially over cells of (d_min + d_max) / 2). Throws
 // std::invalid_argument naming the field for an impossible spec (empty box, d_min > d_max, a box
-// that cannot hold one sphere).
-RandomPacking pack_random(const RandomPackingSpec& spec);
+// that cannot hold one sphere). `hook`, when set, is told of every trial of the bisection
+// (dem/packing_progress.h); the packing does not depend on it.
+RandomPacking pack_random(const RandomPackingSpec& spec, const PackingHook& hook = {});
 
 // One trial of the bisection: the spheres drawn for `draw_fraction` (a prefix of one draw order
 // per seed), quenched; true when the overlaps vanished (below 1e-3 mean diameters), false when

@@ -272,14 +272,14 @@ class DivergenceCheck {
 // The scene's particles, bonds and tools for this material (docs/model.md 5.4). With the speeds
 // scaled, the run is the same dimensionless problem at every bond strength, stiffness and
 // density (docs/model.md 5.7).
-SceneSetup setup_scene(const Scene& scene, const Material& material) {
+SceneSetup setup_scene(const Scene& scene, const Material& material, const PackingHook& packing) {
   const Imperfection imperfection{material.position_jitter, material.seed};
   return std::visit(
       [&](const auto& s) {
         if constexpr (std::is_same_v<std::decay_t<decltype(s)>, CompressionScene>)
-          return setup_compression(s, imperfection);
+          return setup_compression(s, imperfection, packing);
         else
-          return setup_bending(s, imperfection);
+          return setup_bending(s, imperfection, packing);
       },
       scaled_speeds(scene, material));
 }
@@ -453,7 +453,7 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
   material.validate();
   opt.validate();
   std::visit([](const auto& s) { s.validate(); }, scene);
-  const SceneSetup setup = setup_scene(scene, material);
+  const SceneSetup setup = setup_scene(scene, material, hooks.packing);
   Result r;
   Simulation run(build_scene_model(setup, material, opt, r), setup.x, step_settings(opt));
   set_time_step(run, opt, r);

@@ -5,6 +5,7 @@
 #include <atomic>
 #include <functional>
 
+#include "dem/packing_progress.h"
 #include "dem/params.h"
 #include "dem/result.h"
 
@@ -22,6 +23,7 @@ struct Progress {
 struct Hooks {
   std::function<void(const Progress&)> progress;  // called about every progress_interval_s
   double progress_interval_s = 1.0;
+  PackingHook packing;  // a random packing's trials, as its bisection runs (setup, before step 0)
   const std::atomic<bool>* cancel = nullptr;  // set to true to stop the run
 };
 

@@ -8,6 +8,7 @@
 #include <array>
 #include <cmath>
 #include <stdexcept>
+#include <vector>
 
 #include "dem/cell_grid.h"
 #include "dem/model.h"
@@ -297,6 +298,50 @@ TEST(RandomPacking, InteriorSolidFractionOfKnownCentres) {
   const Vec3 box(4, 4, 4);
   EXPECT_NEAR(interior_solid_fraction(x, r, box, 1), 3 * (4.0 / 3 * kPi * 0.125) / 8, 1e-12);
   EXPECT_TRUE(std::isnan(interior_solid_fraction(x, r, box, 2)));
+}
+
+// The packing's hook (dem/packing_progress.h) hears every trial in the order tried, its quench
+// as it goes on and its end; the last trial's densest relaxed draw is the packing's, the ends'
+// iterations add up to the protocol's, and the packing is the same as without the hook.
+TEST(RandomPacking, TheHookHearsEveryTrialAndLeavesThePackingAlone) {
+  std::vector<PackingTrial> heard;
+  const RandomPacking p =
+      pack_random(small_box(), [&](const PackingTrial& t) { heard.push_back(t); });
+  const RandomPacking& alone = small_packing();
+  ASSERT_EQ(p.x.size(), alone.x.size());
+  for (size_t i = 0; i < p.x.size(); ++i) {
+    EXPECT_EQ(p.x[i], alone.x[i]);
+    EXPECT_EQ(p.radius[i], alone.radius[i]);
+  }
+  std::vector<PackingTrial> ends;
+  int quenching = 0;
+  long long iterations = 0;
+  for (size_t k = 0; k < heard.size(); ++k) {
+    const PackingTrial& t = heard[k];
+    if (t.state == TrialState::Quenching) {
+      ++quenching;
+      EXPECT_EQ(t.fire_iterations % 1000, 0);  // reported at every 1,000th iteration
+      ASSERT_LT(k + 1, heard.size());          // and its trial goes on: its end comes later
+      EXPECT_EQ(heard[k + 1].trial, t.trial);
+      EXPECT_GT(heard[k + 1].fire_iterations, t.fire_iterations);
+      continue;
+    }
+    ends.push_back(t);
+    EXPECT_EQ(t.trial, static_cast<int>(ends.size()));  // 1, 2, ...: one end per trial
+    EXPECT_EQ(t.last, t.trial == p.protocol.trials);
+    if (t.state == TrialState::Relaxed) {
+      EXPECT_GE(t.densest_relaxed, t.draw_fraction);
+    }
+    if (ends.size() > 1) {
+      EXPECT_GE(t.densest_relaxed, ends[ends.size() - 2].densest_relaxed);
+    }
+    iterations += t.fire_iterations;
+  }
+  EXPECT_GT(quenching, 0);  // some quench near the jamming point runs past 1,000 iterations
+  ASSERT_EQ(static_cast<int>(ends.size()), p.protocol.trials);
+  EXPECT_TRUE(ends.back().last);
+  EXPECT_EQ(ends.back().densest_relaxed, p.protocol.draw_fraction);
+  EXPECT_EQ(iterations, p.protocol.fire_iterations);
 }
 
 TEST(RandomPacking, ImpossibleSpecsNameTheirField) {

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 
 #include "tests/cli.h"
@@ -123,6 +124,26 @@ TEST(RunCli, RealizationsReportTheEnsembleMeanAndItsErrors) {
       "run " + (kExamples / "compression.toml").string() + kSmall + " --realizations 2", dir());
   EXPECT_EQ(lattice.code, 2);
   EXPECT_NE(lattice.err.find("random"), std::string::npos) << lattice.err;
+}
+
+// A random sample's packing prints its trials on stderr (apps/common.h): the first, and the last
+// with the draw fraction the JSON reports; --quiet prints none.
+TEST(RunCli, RandomPackingTrialsOnStderr) {
+  const std::string tiny =
+      " --set compression.lattice=\"random\" --set compression.diameter_mm=12"
+      " --set compression.a1_mm=48 --set compression.a2_mm=48 --set compression.height_mm=72"
+      " --set run.max_steps=200";
+  const std::string base = "run " + (kExamples / "compression.toml").string() + tiny + " --json";
+  const cli::Output o = cli::icedem(base, dir());
+  ASSERT_EQ(o.code, 0) << o.err;
+  EXPECT_NE(o.err.find("run compression: packing trial 1: draw 0.5000, relaxed in "),
+            std::string::npos)
+      << o.err;
+  char packed[64];
+  std::snprintf(packed, sizeof packed, "; packed at draw %.4f\n",
+                cli::json_number(o.out, "packing_draw_fraction"));
+  EXPECT_NE(o.err.find(packed), std::string::npos) << packed << " in " << o.err;
+  EXPECT_EQ(cli::icedem(base + " --quiet", dir()).err.find("packing"), std::string::npos);
 }
 
 TEST(RunCli, OutWritesHdf5AndXdmf) {

@@ -100,9 +100,10 @@ BeamExtent lattice_beam(const BendingScene& b, const Imperfection& imp, SceneSet
 
 // A dense random packing of the beam's box (docs/model.md 5.5), packed against its faces; the
 // nose at the middle of the box. No lattice: no mirror plane to find, no apex to round to.
-BeamExtent random_beam(const BendingScene& b, const Imperfection& imp, SceneSetup& s) {
+BeamExtent random_beam(const BendingScene& b, const Imperfection& imp, const PackingHook& packing,
+                       SceneSetup& s) {
   place_random_packing(s, Vec3(b.length, b.width, b.height), b.diameter, b.size_ratio,
-                       b.size_distribution, imp.seed);
+                       b.size_distribution, imp.seed, 0, packing);
   jitter_positions(s.x, b.diameter, imp);
   BeamExtent e{b.length / 2, s.x[0].x(), s.x[0].x()};
   for (const Vec3& p : s.x) {
@@ -133,12 +134,13 @@ SectionChoices beam_sections(const BendingScene& b, const SceneSetup& s) {
 }
 }  // namespace
 
-SceneSetup setup_bending(const BendingScene& b, const Imperfection& imp) {
+SceneSetup setup_bending(const BendingScene& b, const Imperfection& imp,
+                         const PackingHook& packing) {
   SceneSetup s;
   s.name = "bending";
   s.diameter = b.diameter;
   const bool random = b.lattice == Lattice::Random;
-  const BeamExtent e = random ? random_beam(b, imp, s) : lattice_beam(b, imp, s);
+  const BeamExtent e = random ? random_beam(b, imp, packing, s) : lattice_beam(b, imp, s);
   const Real xc = e.xc, x_lo = e.x_lo, x_hi = e.x_hi;
 
   // The supports sit on mirror planes of the lattice too (on a sphere's apex or midway between

@@ -50,7 +50,8 @@ void add_side_walls(const CompressionScene& c, const Vec3& surface_lo, const Vec
 }
 }  // namespace
 
-SceneSetup setup_compression(const CompressionScene& c, const Imperfection& imp) {
+SceneSetup setup_compression(const CompressionScene& c, const Imperfection& imp,
+                             const PackingHook& packing) {
   SceneSetup s;
   s.name = "compression";
   s.diameter = c.diameter;
@@ -60,7 +61,7 @@ SceneSetup setup_compression(const CompressionScene& c, const Imperfection& imp)
   if (random) {
     // Packed against the platens as they stand: a tilted top platen is seated too.
     place_random_packing(s, Vec3(c.a1, c.a2, c.height), c.diameter, c.size_ratio,
-                         c.size_distribution, imp.seed, c.platen_tilt_deg * kPi / 180);
+                         c.size_distribution, imp.seed, c.platen_tilt_deg * kPi / 180, packing);
   } else {
     s.counts = counts_for_box(c.lattice, c.diameter, {c.a1, c.a2, c.height});
     s.x = lattice_positions(c.lattice, c.diameter, s.counts);

@@ -9,7 +9,8 @@ namespace dem {
 constexpr Real kRandomBondGap = 0.01;
 
 void place_random_packing(SceneSetup& s, const Vec3& box, Real mean_diameter, Real size_ratio,
-                          SizeDistribution distribution, std::uint64_t seed, Real top_tilt) {
+                          SizeDistribution distribution, std::uint64_t seed, Real top_tilt,
+                          const PackingHook& hook) {
   RandomPackingSpec spec;
   spec.box = box;
   spec.d_min = 2 * mean_diameter / (1 + size_ratio);  // uniform: mean (d_min + d_max) / 2 = D
@@ -17,7 +18,7 @@ void place_random_packing(SceneSetup& s, const Vec3& box, Real mean_diameter, Re
   spec.distribution = size_ratio > 1 ? distribution : SizeDistribution::Monodisperse;
   spec.seed = seed;
   spec.top_tilt = top_tilt;
-  const RandomPacking p = pack_random_cached(spec);  // built once per spec and seed
+  const RandomPacking p = pack_random_cached(spec, hook);  // built once per spec and seed
   s.x = p.x;
   s.radius = p.radius;
   s.bond_gap = kRandomBondGap;

@@ -54,9 +54,11 @@ struct SceneSetup {
 
 // A dense random packing of the box [0, box] (dem/random_packing.h) with diameters of mean D
 // between D_min and size_ratio D_min, into s.x, s.radius and s.bond_gap.
-// top_tilt: the top face tilted about the y axis (RandomPackingSpec::top_tilt) [rad].
+// top_tilt: the top face tilted about the y axis (RandomPackingSpec::top_tilt) [rad]; hook: told
+// of the packing's trials (dem/packing_progress.h).
 void place_random_packing(SceneSetup& s, const Vec3& box, Real mean_diameter, Real size_ratio,
-                          SizeDistribution distribution, std::uint64_t seed, Real top_tilt = 0);
+                          SizeDistribution distribution, std::uint64_t seed, Real top_tilt = 0,
+                          const PackingHook& hook = {});
 
 const char* to_string(SectionRule rule);
 
@@ -80,8 +82,11 @@ struct Imperfection {
 };
 void jitter_positions(std::vector<Vec3>& x, Real diameter, const Imperfection& imp);
 
-SceneSetup setup_compression(const CompressionScene& c, const Imperfection& imp = {});
-SceneSetup setup_bending(const BendingScene& b, const Imperfection& imp = {});
+// `packing`: told of a random packing's trials (dem/packing_progress.h); unused by a lattice.
+SceneSetup setup_compression(const CompressionScene& c, const Imperfection& imp = {},
+                             const PackingHook& packing = {});
+SceneSetup setup_bending(const BendingScene& b, const Imperfection& imp = {},
+                         const PackingHook& packing = {});
 
 // Fills the Result's break-location fields (result.h) from its breaks and load curve; a break
 // at or before peak_step counts as before the peak.
