@@ -27,6 +27,9 @@ constexpr Real kRelaxed = 1e-3;   // largest overlap that counts as relaxed [mea
 constexpr Real kBalanced = 1e-6;  // net force per sphere that counts as balanced [mean diameters]
 constexpr int kMaxIterations = 20000;
 constexpr int kStall = 1000;
+// A quench that goes on is reported every kTick iterations (pack_random's hook): a trial of a
+// large box (37,000 spheres) runs for minutes on a loaded machine.
+constexpr int kTick = 100;
 // A sphere this close to a loaded face (fraction of its diameter; the bonds' gap tolerance) is on
 // it, and is moved onto it exactly (seat_loaded_faces).
 constexpr Real kOnFace = 0.01;
@@ -160,7 +163,7 @@ Real overlap_forces(const Faces& faces, const std::vector<Vec3>& x, const std::v
   return worst;
 }
 
-// Called with the iterations so far every kStall iterations of a quench that goes on (or empty).
+// Called with the iterations so far every kTick iterations of a quench that goes on (or empty).
 using QuenchTick = std::function<void(int)>;
 
 // FIRE to an energy minimum: true when the overlaps vanish there (below kRelaxed mean
@@ -186,8 +189,8 @@ bool quench(const Faces& box, RandomPacking& p, Real mean_d, const QuenchTick& t
     if (p.iterations % kStall == 0 && p.iterations > 0) {
       if (worst > 0.9 * worst_before) return false;
       worst_before = worst;
-      if (tick) tick(p.iterations);
     }
+    if (tick && p.iterations % kTick == 0 && p.iterations > 0) tick(p.iterations);
     Real power = 0, vv = 0, ff = 0, fmax2 = 0;
     for (Index i = 0; i < n; ++i) {
       power += f[i].dot(v[i]);
