@@ -12,7 +12,7 @@
 namespace dem {
 
 enum class TrialState {
-  Quenching,  // the quench is still running (a report every 100 FIRE iterations)
+  Quenching,  // the quench is still running (a report every 10 FIRE iterations)
   Relaxed,    // its overlaps vanished: the draw is below the box's jamming point
   Jammed,     // its overlaps stayed: at or above the jamming point
 };

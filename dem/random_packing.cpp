@@ -29,7 +29,7 @@ constexpr int kMaxIterations = 20000;
 constexpr int kStall = 1000;
 // A quench that goes on is reported every kTick iterations (pack_random's hook): a trial of a
 // large box (37,000 spheres) runs for minutes on a loaded machine.
-constexpr int kTick = 100;
+constexpr int kTick = 10;
 // A sphere this close to a loaded face (fraction of its diameter; the bonds' gap tolerance) is on
 // it, and is moved onto it exactly (seat_loaded_faces).
 constexpr Real kOnFace = 0.01;

@@ -320,8 +320,8 @@ TEST(RandomPacking, TheHookHearsEveryTrialAndLeavesThePackingAlone) {
     const PackingTrial& t = heard[k];
     if (t.state == TrialState::Quenching) {
       ++quenching;
-      EXPECT_EQ(t.fire_iterations % 100, 0);  // reported at every 100th iteration
-      ASSERT_LT(k + 1, heard.size());         // and its trial goes on: its end comes later
+      EXPECT_EQ(t.fire_iterations % 10, 0);  // reported at every 10th iteration
+      ASSERT_LT(k + 1, heard.size());        // and its trial goes on: its end comes later
       EXPECT_EQ(heard[k + 1].trial, t.trial);
       EXPECT_GT(heard[k + 1].fire_iterations, t.fire_iterations);
       continue;
@@ -337,7 +337,7 @@ TEST(RandomPacking, TheHookHearsEveryTrialAndLeavesThePackingAlone) {
     }
     iterations += t.fire_iterations;
   }
-  EXPECT_GT(quenching, 0);  // some quench runs past 100 iterations
+  EXPECT_GT(quenching, 0);  // some quench runs past 10 iterations
   ASSERT_EQ(static_cast<int>(ends.size()), p.protocol.trials);
   EXPECT_TRUE(ends.back().last);
   EXPECT_EQ(ends.back().densest_relaxed, p.protocol.draw_fraction);
