@@ -67,7 +67,7 @@ std::string packing_line(const std::string& label, const dem::PackingTrial& t) {
       line += "jammed after " + its;
       break;
   }
-  if (t.last) {
+  if (t.last && t.state != dem::TrialState::Quenching) {
     char tail[64];
     std::snprintf(tail, sizeof tail, "; packed at draw %.4f", t.densest_relaxed);
     line += tail;

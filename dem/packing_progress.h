@@ -23,8 +23,8 @@ struct PackingTrial {
   int fire_iterations = 0;  // of this trial's quench, so far
   TrialState state = TrialState::Quenching;
   Real densest_relaxed = 0;  // the densest draw that relaxed so far (0: none yet) [-]
-  bool last = false;         // the final trial: densest_relaxed is the packing's draw fraction
-  double trial_s = 0;        // wall time of this trial so far [s]
+  bool last = false;   // the final trial; at its end densest_relaxed is the packing's draw fraction
+  double trial_s = 0;  // wall time of this trial so far [s]
 };
 
 using PackingHook = std::function<void(const PackingTrial&)>;

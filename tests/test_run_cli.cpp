@@ -143,6 +143,7 @@ TEST(RunCli, RandomPackingTrialsOnStderr) {
   std::snprintf(packed, sizeof packed, "; packed at draw %.4f\n",
                 cli::json_number(o.out, "packing_draw_fraction"));
   EXPECT_NE(o.err.find(packed), std::string::npos) << packed << " in " << o.err;
+  EXPECT_EQ(o.err.find("so far; packed"), std::string::npos) << o.err;  // only at the end
   EXPECT_EQ(cli::icedem(base + " --quiet", dir()).err.find("packing"), std::string::npos);
 }
 
