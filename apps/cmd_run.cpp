@@ -38,11 +38,18 @@ void run_command(const RunArgs& a) {
   std::vector<dem::Result> runs;
   if (e.runs() > 1) {
     runs = cal::run_seeds(
-        cfg, e.runs(), e.jobs, [&](int d, int n, std::uint64_t seed, const dem::Result& r) {
+        cfg, e.runs(), e.jobs,
+        [&](int d, int n, std::uint64_t seed, const dem::Result& r) {
           if (!a.quiet)
             std::fprintf(stderr, "run: repeat %d/%d done (seed %llu: %.4g MPa, %s)\n", d, n,
                          static_cast<unsigned long long>(seed), r.peak_stress / 1e6,
                          dem::to_string(r.status));
+        },
+        nullptr,
+        [&](std::uint64_t seed) {
+          // The packing's trials only: the runs' steps would interleave.
+          return a.quiet ? dem::PackingHook{}
+                         : stderr_packing_progress("run: seed " + std::to_string(seed));
         });
   } else {
     // A dem::ParameterError is bad input (app::exit_of).

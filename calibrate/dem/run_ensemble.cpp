@@ -21,15 +21,17 @@ void check_ensemble(const RunEnsembleOptions& o, const io::RunConfig& cfg,
 }
 
 std::vector<dem::Result> run_seeds(const io::RunConfig& cfg, int n, int jobs, const SeedDone& done,
-                                   const std::atomic<bool>* cancel) {
+                                   const std::atomic<bool>* cancel,
+                                   const SeedPackingHook& packing) {
   std::vector<dem::Result> out(n);
   std::atomic<int> finished{0};
-  dem::Hooks hooks;
-  hooks.cancel = cancel;
   const auto count = static_cast<std::size_t>(n);
   parallel::for_each_index(count, parallel::threads_for(jobs, count), [&](std::size_t k) {
     io::RunConfig c = cfg;
     c.material.seed = cfg.material.seed + static_cast<std::uint64_t>(k);
+    dem::Hooks hooks;
+    hooks.cancel = cancel;
+    if (packing) hooks.packing = packing(c.material.seed);
     out[k] = dem::simulate(c.scene, c.material, c.run, hooks);
     const int d = ++finished;
     if (done) done(d, n, c.material.seed, out[k]);

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "dem/packing_progress.h"
 #include "dem/result.h"
 #include "io/config.h"
 #include "io/json.h"
@@ -32,11 +33,15 @@ void check_ensemble(const RunEnsembleOptions& o, const io::RunConfig& cfg, const
 // Called after each finished run: done of n, the run's seed and its result.
 using SeedDone = std::function<void(int done, int n, std::uint64_t seed, const dem::Result& r)>;
 
+// The packing hook of the run with this seed (dem/packing_progress.h), or an empty one.
+using SeedPackingHook = std::function<dem::PackingHook(std::uint64_t seed)>;
+
 // n runs of cfg with seeds cfg.material.seed + k, on `jobs` threads (0: all cores), in seed order.
 // The results do not depend on the thread count (each run is a pure function of its seed).
 std::vector<dem::Result> run_seeds(const io::RunConfig& cfg, int n, int jobs,
                                    const SeedDone& done = {},
-                                   const std::atomic<bool>* cancel = nullptr);
+                                   const std::atomic<bool>* cancel = nullptr,
+                                   const SeedPackingHook& packing = {});
 
 // The first run that diverged, or nullptr.
 const dem::Result* first_diverged(const std::vector<dem::Result>& runs);
