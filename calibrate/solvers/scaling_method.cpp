@@ -379,6 +379,8 @@ class ScalingSolver {
   std::optional<ScalingResult> shape_step(const Slope& sl, double& dlsn, double& dt, double& t_new,
                                           bool& clamped);
   std::optional<ScalingResult> advance(double dlsn, double t_new, bool clamped);
+  std::optional<Eigen::VectorXd> reached_box() const;
+  double boxed_sn_step(const Eigen::VectorXd& predicted, double dlsn) const;
   std::string out_of_reach_reason() const;
 
   Objective& objective_;
@@ -457,8 +459,15 @@ void ScalingSolver::accept(const Evaluation& e) {
   Iterate cur = make_iterate(e);
   done_.push_back(cur);
   center_ = cur;
+  // Far worse in what sigma_n cannot mend: with sigma_n free the scaling law removes any common
+  // error of the strengths in one step, so only the shape residual tells points apart.
+  auto badness = [&](const Iterate& d) {
+    return s_.i_sn >= 0 && s_.i_t >= 0 && s_.eqs.size() == 2
+               ? shape_residual(s_, d.g) * shape_residual(s_, d.g)
+               : d.e.cost;
+  };
   for (const Iterate& d : done_)
-    if (d.e.cost < 0.25 * center_.e.cost) center_ = d;
+    if (badness(d) < 0.25 * badness(center_)) center_ = d;
 }
 
 // The t column of the Jacobian in (log sn, t).
@@ -563,14 +572,50 @@ std::optional<ScalingResult> ScalingSolver::shape_step(const Slope& sl, double& 
     }
     clamped = false;
   }
+  // A ratio error sigma_n can split into errors the stop rule accepts: sigma_n alone (the
+  // scaling law is exact), no step in t that the ratio's noise could make worse.
+  if (const auto box = reached_box(); box && s_.i_sn >= 0) {
+    if (std::abs(shape_residual(s_, center_.g)) < (*box)(0) + (*box)(1)) {
+      t_new = center_.t;
+      note_ = "sigma_n^b alone (the ratio is within the noise)";
+    }
+  }
   dt = t_new - center_.t;
   // sigma_n for the step actually taken: least squares with dt fixed.
   if (s_.i_sn >= 0) {
     const Eigen::VectorXd js = sn_column(s_);
     const Eigen::VectorXd rhs = sl.known ? Eigen::VectorXd(center_.g + sl.jt * dt) : center_.g;
-    dlsn = -js.dot(rhs) / js.squaredNorm();
+    dlsn = boxed_sn_step(rhs, -js.dot(rhs) / js.squaredNorm());
   }
   return std::nullopt;
+}
+
+// The log residuals' half-widths that the stop rule accepts at the centre, max(tol, 2 sem) of
+// each strength (calibrate/problem/noise.cpp), shrunk by a margin for the next point's own
+// noise; nullopt for exact evaluations (lattices: the least-squares balance is then the box's
+// centre already) and for targets other than sigma_c and sigma_f.
+std::optional<Eigen::VectorXd> ScalingSolver::reached_box() const {
+  const Targets& t = objective_.targets();
+  const std::vector<double>& noise = center_.e.noise;
+  if (s_.eqs != std::vector<Eq>{Eq::C, Eq::F} || t.ratio || noise.size() != 2) return std::nullopt;
+  if (!(noise[0] > tol_ || noise[1] > tol_)) return std::nullopt;
+  constexpr double kMargin = 0.75;
+  const std::array<double, 2> w{t.w_c, t.w_f};
+  Eigen::VectorXd b(2);
+  for (int i = 0; i < 2; ++i) b(i) = std::log1p(kMargin * std::max(tol_, noise[i]) / w[i]);
+  return b;
+}
+
+// sigma_n from the predicted log residuals: the least-squares balance splits the errors
+// evenly, but with a noisy sigma_c (2 sem 5-8 % of a random prism's mean at 4 seeds) and an
+// exact sigma_f the stop rule gives sigma_c far more room: the centre of the interval of log
+// sigma_n steps that puts every predicted residual inside its box, when there is one.
+double ScalingSolver::boxed_sn_step(const Eigen::VectorXd& predicted, double dlsn) const {
+  const auto box = reached_box();
+  if (!box) return dlsn;
+  const double lo = std::max(-predicted(0) - (*box)(0), -predicted(1) - (*box)(1));
+  const double hi = std::min(-predicted(0) + (*box)(0), -predicted(1) + (*box)(1));
+  return lo <= hi ? 0.5 * (lo + hi) : dlsn;
 }
 
 std::string ScalingSolver::out_of_reach_reason() const {
