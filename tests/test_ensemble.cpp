@@ -1,7 +1,8 @@
 // Realization ensembles (calibrate/dem/ensemble.h): the ensemble's mean and standard error are
 // those of its seeds' single runs, fresh seeds are other samples than the fit's, the noise-aware
 // stop rule (calibrate/problem/noise.cpp) on a stand-in objective whose noise is known, difference
-// steps kept above the noise, and random packings built once per seed (dem/packing_cache.h).
+// steps kept above the noise, random packings built once per seed (dem/packing_cache.h), and the
+// default (scaling) method's evaluations to a reachable target on the tiny random ensemble.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -15,6 +16,7 @@
 #include "calibrate/problem/objective.h"
 #include "calibrate/problem/report_text.h"
 #include "calibrate/solvers/fit.h"
+#include "calibrate/solvers/scaling_method.h"
 #include "calibrate/workflow/calibration_config.h"
 #include "calibrate/workflow/journal.h"
 #include "dem/packing_cache.h"
@@ -314,3 +316,45 @@ TEST(PackingCache, BuildsOncePerSeedAndChangesNothing) {
 }
 
 }  // namespace
+
+namespace {
+
+// The default method on the tiny random ensemble, mu_b = 0, alpha free, 4 realizations (the
+// seeds common to every point), from Eqs. 12-14 and alpha's initial 0.5.
+cal::CalibrationOutcome tiny_calibration(double sigma_c, double sigma_f) {
+  cal::CalibrationConfig c;
+  c.set = kTiny;
+  c.realizations = 4;
+  c.fix = cal::Fix::MuB;
+  c.fix_value = 0.0;
+  c.sensitivity = false;
+  c.sigma_c_MPa = sigma_c;
+  c.sigma_f_MPa = sigma_f;
+  return cal::run_calibration(c, cal::make_forward(c), nullptr);
+}
+
+}  // namespace
+
+// The stop rule accepts each strength within max(tol, 2 sem) (calibrate/problem/noise.cpp): the
+// prism's 2 sem is 5-8 % of sigma_c at 4 seeds, the beam's below 0.4 % of sigma_f, so sigma_n^b is
+// set to put sigma_f within 1 % and leave sigma_c the noise's room. Ratios 0.2 and 0.22 lie
+// beside the start (alpha 0.6-0.7): at most 4 ensemble evaluations. Ratios 0.25 and 0.3 lie past
+// a plateau of the ratio (0.228-0.236 for alpha 0.79-1.26) on which the secant in alpha sees
+// almost no slope and oversteps: reached, in at most 7 (docs/validation.md 17).
+TEST(EnsembleCalibration, TheDefaultMethodReachesReachableTargetsInFewEvaluations) {
+  struct Case {
+    double c, f;
+    int max_evaluations;
+  };
+  for (const Case k :
+       {Case{0.3, 1.5, 4}, Case{0.4, 1.8, 4}, Case{0.5, 2.0, 7}, Case{0.6, 2.0, 7}}) {
+    const cal::CalibrationOutcome o = tiny_calibration(k.c, k.f);
+    EXPECT_EQ(o.method, cal::Method::Scaling);
+    EXPECT_EQ(o.status, cal::Verdict::Converged) << k.c << ", " << k.f << ": " << o.reason;
+    EXPECT_LE(o.evaluations, k.max_evaluations) << k.c << ", " << k.f;
+    ASSERT_FALSE(o.history.empty());
+    for (const cal::Evaluation& e : o.history) EXPECT_EQ(e.strengths.realizations, 4);
+    std::printf("[ ensemble ] sigma_c %.2f, sigma_f %.2f MPa: %d ensemble evaluations\n", k.c, k.f,
+                o.evaluations);
+  }
+}
