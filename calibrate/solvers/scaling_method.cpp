@@ -572,11 +572,12 @@ std::optional<ScalingResult> ScalingSolver::shape_step(const Slope& sl, double& 
     }
     clamped = false;
   }
-  // A ratio error sigma_n can split into errors the stop rule accepts: sigma_n alone (the
-  // scaling law is exact), no step in t that the ratio's noise could make worse.
+  // A ratio error that sigma_n can split into errors the stop rule accepts: sigma_n alone (the
+  // scaling law is exact); a step in t would chase the ratio's noise.
   if (const auto box = reached_box(); box && s_.i_sn >= 0) {
     if (std::abs(shape_residual(s_, center_.g)) < (*box)(0) + (*box)(1)) {
       t_new = center_.t;
+      clamped = false;  // staying put is not a bound's verdict
       note_ = "sigma_n^b alone (the ratio is within the noise)";
     }
   }
