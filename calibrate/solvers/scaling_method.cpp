@@ -318,6 +318,11 @@ bool scaling_applicable(const ParameterSpace& space, const Targets& targets, std
 
 namespace {
 
+// An ensemble's mean: some residual carries a standard error.
+bool noisy(const Evaluation& e) {
+  return std::any_of(e.noise.begin(), e.noise.end(), [](double n) { return n > 0; });
+}
+
 // The scaling iteration's state: the iterates so far, the centre of the next step, and where to
 // go next. Each iteration evaluates the next point and proposes the one after it.
 class ScalingSolver {
@@ -460,11 +465,12 @@ void ScalingSolver::accept(const Evaluation& e) {
   done_.push_back(cur);
   center_ = cur;
   // Far worse in what sigma_n cannot mend: with sigma_n free the scaling law removes any common
-  // error of the strengths in one step, so only the shape residual tells points apart.
+  // error of the strengths in one step, so on ensembles only the shape residual tells points
+  // apart (a noisy sigma_c makes the cost a poor judge). Exact evaluations (lattices) keep the
+  // cost, whose paths docs/validation.md 17 records.
+  const bool by_shape = s_.i_sn >= 0 && s_.i_t >= 0 && s_.eqs.size() == 2 && noisy(e);
   auto badness = [&](const Iterate& d) {
-    return s_.i_sn >= 0 && s_.i_t >= 0 && s_.eqs.size() == 2
-               ? shape_residual(s_, d.g) * shape_residual(s_, d.g)
-               : d.e.cost;
+    return by_shape ? shape_residual(s_, d.g) * shape_residual(s_, d.g) : d.e.cost;
   };
   for (const Iterate& d : done_)
     if (badness(d) < 0.25 * badness(center_)) center_ = d;
