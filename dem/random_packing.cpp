@@ -282,9 +282,12 @@ struct Trials {
             .last = last,
             .trial_s = elapsed.count()});
     };
-    const bool relaxed = quench_draw_ticking(spec, fraction, trial, [&](int fire_iterations) {
+    // No hook, no tick: the quench then tests an empty function only.
+    const QuenchTick tick = hook ? QuenchTick([&](int fire_iterations) {
       report(fire_iterations, TrialState::Quenching);
-    });
+    })
+                                 : QuenchTick{};
+    const bool relaxed = quench_draw_ticking(spec, fraction, trial, tick);
     const int fire_iterations = trial.iterations;
     iterations += fire_iterations;
     if (relaxed && fraction > best.protocol.draw_fraction) {

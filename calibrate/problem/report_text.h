@@ -21,6 +21,11 @@ inline std::string shown(double v, const char* f = "%.4g", const char* missing =
   return std::isfinite(v) ? formatted(v, f) : std::string(missing);
 }
 
+// A CSV or report cell at six digits: empty when the value was not measured.
+inline std::string cell(double v, const char* f = "%.6g") {
+  return shown(v, f, "");
+}
+
 // printf onto the end of s.
 [[gnu::format(printf, 2, 3)]] inline void appendf(std::string& s, const char* f, ...) {
   va_list args, copy;

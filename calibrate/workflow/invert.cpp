@@ -18,11 +18,6 @@ namespace cal {
 
 namespace {
 
-// A CSV or report cell: empty when the value was not measured.
-std::string fmt(double v, const char* f = "%.6g") {
-  return shown(v, f, "");
-}
-
 std::vector<std::string> split_csv(const std::string& line) {
   std::vector<std::string> out;
   std::string cell;
@@ -206,10 +201,10 @@ struct Inversion {
       if (log && points.size() > 1)
         log("invert: forward pair " + std::to_string(++done) + " of " +
             std::to_string(points.size()) + " in this round: " +
-            (s.ok ? "sigma_c " + fmt(s.sigma_c_MPa, "%.4g") + ", sigma_f " +
-                        fmt(s.sigma_f_MPa, "%.4g") + " MPa"
+            (s.ok ? "sigma_c " + cell(s.sigma_c_MPa, "%.4g") + ", sigma_f " +
+                        cell(s.sigma_f_MPa, "%.4g") + " MPa"
                   : "failed") +
-            " (" + fmt(wall_s, "%.1f") + " s)");
+            " (" + cell(wall_s, "%.1f") + " s)");
     });
     return out;
   }
@@ -232,10 +227,10 @@ double reference_sigma_n(Inversion& v, const std::vector<MeasuredPair>& pairs,
     else
       sn_ref = sn_probe;
     if (log)
-      log("invert: probe at sigma_n " + fmt(sn_probe, "%.4g") + " MPa, " + to_string(o.shape) +
-          " " + fmt(t_mid, "%.4g") + ": sigma_f / sigma_n = " +
-          (s.ok ? fmt(s.sigma_f_MPa / sn_probe, "%.4g") : "failed (" + s.message + ")") +
-          "; reference sigma_n " + fmt(sn_ref, "%.4g") + " MPa");
+      log("invert: probe at sigma_n " + cell(sn_probe, "%.4g") + " MPa, " + to_string(o.shape) +
+          " " + cell(t_mid, "%.4g") + ": sigma_f / sigma_n = " +
+          (s.ok ? cell(s.sigma_f_MPa / sn_probe, "%.4g") : "failed (" + s.message + ")") +
+          "; reference sigma_n " + cell(sn_ref, "%.4g") + " MPa");
   }
   return std::clamp(sn_ref, o.sigma_n_lower, o.sigma_n_upper);
 }
@@ -267,11 +262,11 @@ InvertRow row_from_table(const Inversion& v, const MeasuredPair& pr, const std::
   // The range the table really covers: runs that failed (at mu_b = 1 the compression test
   // has no peak) are not in it, so name their t rather than the requested range.
   if (!row.feasible)
-    row.reason = "ratio " + fmt(pr.sigma_c_MPa / pr.sigma_f_MPa, "%.4g") +
-                 " outside the reachable range [" + fmt(a.ratio_lower, "%.4g") + ", " +
-                 fmt(a.ratio_upper, "%.4g") + "] for " + shape + " in [" +
-                 fmt(tab.t.front(), "%.4g") + ", " + fmt(tab.t.back(), "%.4g") + "]" + note +
-                 "; nearest reachable point at " + shape + " = " + fmt(t, "%.4g");
+    row.reason = "ratio " + cell(pr.sigma_c_MPa / pr.sigma_f_MPa, "%.4g") +
+                 " outside the reachable range [" + cell(a.ratio_lower, "%.4g") + ", " +
+                 cell(a.ratio_upper, "%.4g") + "] for " + shape + " in [" +
+                 cell(tab.t.front(), "%.4g") + ", " + cell(tab.t.back(), "%.4g") + "]" + note +
+                 "; nearest reachable point at " + shape + " = " + cell(t, "%.4g");
   row.point = a.point;
   return row;
 }
@@ -342,12 +337,12 @@ void log_checks(const InvertReport& rep, const InvertOptions& o, const InvertLog
   for (const InvertRow& row : rep.rows) {
     if (!row.checked) continue;
     const double R = row.pair.sigma_c_MPa / row.pair.sigma_f_MPa;
-    log("invert: " + row.pair.id + " (ratio " + fmt(R, "%.4g") + "): sigma_n " +
-        fmt(row.point.sigma_n_MPa, "%.4g") + " MPa, " + to_string(o.shape) + " " +
-        fmt(mu_shape ? row.point.mu_b : row.point.alpha(), "%.4g") +
+    log("invert: " + row.pair.id + " (ratio " + cell(R, "%.4g") + "): sigma_n " +
+        cell(row.point.sigma_n_MPa, "%.4g") + " MPa, " + to_string(o.shape) + " " +
+        cell(mu_shape ? row.point.mu_b : row.point.alpha(), "%.4g") +
         (row.achieved.ok
-             ? ", checked: sigma_c " + fmt(100 * row.err_c, "%+.2f") + " %, sigma_f " +
-                   fmt(100 * row.err_f, "%+.2f") + " % (" + std::to_string(row.checks) + " runs)"
+             ? ", checked: sigma_c " + cell(100 * row.err_c, "%+.2f") + " %, sigma_f " +
+                   cell(100 * row.err_f, "%+.2f") + " % (" + std::to_string(row.checks) + " runs)"
              : ", check failed") +
         (row.feasible ? "" : " [infeasible]"));
   }
@@ -365,8 +360,8 @@ InvertReport invert(const Forward& forward, const std::vector<MeasuredPair>& pai
                   table->grid.points != o.table_points))
       throw std::invalid_argument(
           "the table tabulates " + to_string(table->grid.shape) + " with " +
-          to_string(table->grid.fixed()) + " = " + fmt(table->grid.fixed_value) + " over [" +
-          fmt(table->grid.lower) + ", " + fmt(table->grid.upper) + "] (" +
+          to_string(table->grid.fixed()) + " = " + cell(table->grid.fixed_value) + " over [" +
+          cell(table->grid.lower) + ", " + cell(table->grid.upper) + "] (" +
           std::to_string(table->grid.points) + " points), not the options' grid");
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument("invert: " + std::string(e.what()));
@@ -416,9 +411,9 @@ bool any_three_targets(const InvertReport& r) {
 // The confined columns' cells of a row (after its reason): empty for a table row.
 std::string confined_cells(const InvertRow& row) {
   const bool ach = row.three_targets && row.achieved.ok;
-  return "," + (row.three_targets ? fmt(row.pair.sigma_confined_MPa, "%.17g") : "") + "," +
-         (ach ? fmt(row.achieved.sigma_confined_MPa) : "") + "," +
-         (ach ? fmt(row.err_confined) : "") + "," + (row.three_targets ? "true" : "false");
+  return "," + (row.three_targets ? cell(row.pair.sigma_confined_MPa, "%.17g") : "") + "," +
+         (ach ? cell(row.achieved.sigma_confined_MPa) : "") + "," +
+         (ach ? cell(row.err_confined) : "") + "," + (row.three_targets ? "true" : "false");
 }
 
 }  // namespace
@@ -437,15 +432,15 @@ std::string fitted_csv(const InvertReport& r) {
       "\n";
   for (const InvertRow& row : r.rows) {
     const bool ach = row.checked && row.achieved.ok;
-    s += csv_cell(row.pair.id) + "," + fmt(row.pair.sigma_c_MPa, "%.17g") + "," +
-         fmt(row.pair.sigma_f_MPa, "%.17g") + "," +
-         fmt(row.pair.sigma_c_MPa / row.pair.sigma_f_MPa) + "," +
-         (row.feasible ? "true" : "false") + "," + fmt(row.point.sigma_n_MPa, "%.17g") + "," +
-         fmt(row.point.sigma_s_MPa, "%.17g") + "," + fmt(row.point.alpha(), "%.17g") + "," +
-         fmt(row.point.mu_b, "%.17g") + "," + (row.checked ? "true" : "false") + "," +
-         (ach ? fmt(row.achieved.sigma_c_MPa) : "") + "," +
-         (ach ? fmt(row.achieved.sigma_f_MPa) : "") + "," + (ach ? fmt(row.err_c) : "") + "," +
-         (ach ? fmt(row.err_f) : "") + "," +
+    s += csv_cell(row.pair.id) + "," + cell(row.pair.sigma_c_MPa, "%.17g") + "," +
+         cell(row.pair.sigma_f_MPa, "%.17g") + "," +
+         cell(row.pair.sigma_c_MPa / row.pair.sigma_f_MPa) + "," +
+         (row.feasible ? "true" : "false") + "," + cell(row.point.sigma_n_MPa, "%.17g") + "," +
+         cell(row.point.sigma_s_MPa, "%.17g") + "," + cell(row.point.alpha(), "%.17g") + "," +
+         cell(row.point.mu_b, "%.17g") + "," + (row.checked ? "true" : "false") + "," +
+         (ach ? cell(row.achieved.sigma_c_MPa) : "") + "," +
+         (ach ? cell(row.achieved.sigma_f_MPa) : "") + "," + (ach ? cell(row.err_c) : "") + "," +
+         (ach ? cell(row.err_f) : "") + "," +
          (row.checked ? (row.within_tolerance ? "true" : "false") : "") + "," +
          std::to_string(row.checks) + "," + csv_cell(row.reason) +
          (confined ? confined_cells(row) : std::string()) + "\n";

@@ -11,10 +11,6 @@ namespace cal {
 
 namespace {
 
-std::string fmt(double v, const char* f = "%.6g") {
-  return shown(v, f, "");
-}
-
 // Piecewise-linear interpolation of y at x in the ascending table xs.
 double interp(const std::vector<double>& xs, const std::vector<double>& ys, double x) {
   if (x <= xs.front()) return ys.front();
@@ -33,10 +29,11 @@ double log_slope(const std::vector<double>& xs, const std::vector<double>& ys, d
 
 // The progress line of one table point.
 std::string point_line(const TableGrid& g, double t, const Strengths& s, double wall_s) {
-  return "table " + to_string(g.shape) + " " + fmt(t, "%.4g") + ": " +
-         (s.ok ? "sigma_c " + fmt(s.sigma_c_MPa, "%.4g") + ", sigma_f " +
-                     fmt(s.sigma_f_MPa, "%.4g") + " MPa, ratio " +
-                     fmt(s.sigma_c_MPa / s.sigma_f_MPa, "%.4g") + " (" + fmt(wall_s, "%.1f") + " s)"
+  return "table " + to_string(g.shape) + " " + cell(t, "%.4g") + ": " +
+         (s.ok ? "sigma_c " + cell(s.sigma_c_MPa, "%.4g") + ", sigma_f " +
+                     cell(s.sigma_f_MPa, "%.4g") + " MPa, ratio " +
+                     cell(s.sigma_c_MPa / s.sigma_f_MPa, "%.4g") + " (" + cell(wall_s, "%.1f") +
+                     " s)"
                : "failed: " + s.message);
 }
 
@@ -46,11 +43,11 @@ void TableGrid::validate() const {
   if (shape != Param::MuB && shape != Param::Alpha)
     throw std::invalid_argument("shape = '" + to_string(shape) + "' must be mu_b or alpha");
   if (shape == Param::MuB && !(fixed_value > 0))
-    throw std::invalid_argument("alpha = " + fmt(fixed_value) + " must be > 0");
+    throw std::invalid_argument("alpha = " + cell(fixed_value) + " must be > 0");
   if (shape == Param::Alpha && !(fixed_value >= 0))
-    throw std::invalid_argument("mu_b = " + fmt(fixed_value) + " must be >= 0");
+    throw std::invalid_argument("mu_b = " + cell(fixed_value) + " must be >= 0");
   if (!(upper > lower) || !(lower >= 0) || (shape == Param::Alpha && !(lower > 0)))
-    throw std::invalid_argument("table range [" + fmt(lower) + ", " + fmt(upper) +
+    throw std::invalid_argument("table range [" + cell(lower) + ", " + cell(upper) +
                                 "] must be ordered, " +
                                 (shape == Param::Alpha ? "alpha > 0" : "mu_b >= 0"));
   if (points < 2 || points > 100)
@@ -141,14 +138,14 @@ std::array<double, 2> table_log_slopes(const ResponseTable& tab, double t) {
 std::string failed_points_note(const ResponseTable& tab) {
   std::vector<std::string> failed;
   for (double t : tab.grid.values())
-    if (std::find(tab.t.begin(), tab.t.end(), t) == tab.t.end()) failed.push_back(fmt(t, "%.4g"));
+    if (std::find(tab.t.begin(), tab.t.end(), t) == tab.t.end()) failed.push_back(cell(t, "%.4g"));
   if (failed.empty()) return "";
   std::string l;
   for (size_t i = 0; i < failed.size(); ++i) l += (i ? ", " : "") + failed[i];
   const TableGrid& g = tab.grid;
   return " (the table's run" + std::string(failed.size() > 1 ? "s" : "") + " at " +
-         to_string(g.shape) + " = " + l + " failed; requested range [" + fmt(g.lower, "%.4g") +
-         ", " + fmt(g.upper, "%.4g") + "])";
+         to_string(g.shape) + " = " + l + " failed; requested range [" + cell(g.lower, "%.4g") +
+         ", " + cell(g.upper, "%.4g") + "])";
 }
 
 io::Json response_table_json(const ResponseTable& tab) {
@@ -179,15 +176,16 @@ std::string response_table_text(const ResponseTable& tab) {
   appendf(s,
           "response table of %s in [%s, %s] (%zu of %d points) with %s = %s at sigma_n^b %s MPa, "
           "%d realization%s\n",
-          to_string(g.shape).c_str(), fmt(g.lower, "%.4g").c_str(), fmt(g.upper, "%.4g").c_str(),
-          tab.t.size(), g.points, to_string(g.fixed()).c_str(), fmt(g.fixed_value).c_str(),
-          fmt(tab.sigma_n_ref, "%.4g").c_str(), tab.realizations, tab.realizations == 1 ? "" : "s");
+          to_string(g.shape).c_str(), cell(g.lower, "%.4g").c_str(), cell(g.upper, "%.4g").c_str(),
+          tab.t.size(), g.points, to_string(g.fixed()).c_str(), cell(g.fixed_value).c_str(),
+          cell(tab.sigma_n_ref, "%.4g").c_str(), tab.realizations,
+          tab.realizations == 1 ? "" : "s");
   appendf(s, "  %8s %12s %10s %12s %10s %8s\n", to_string(g.shape).c_str(), "sigma_c/sn", "sem",
           "sigma_f/sn", "sem", "ratio");
   for (size_t i = 0; i < tab.t.size(); ++i)
     appendf(s, "  %8.4g %12.5g %10s %12.5g %10s %8.4g\n", tab.t[i], tab.c_over_sn[i],
-            fmt(tab.c_over_sn_sem[i], "%.2g").c_str(), tab.f_over_sn[i],
-            fmt(tab.f_over_sn_sem[i], "%.2g").c_str(), tab.ratio[i]);
+            cell(tab.c_over_sn_sem[i], "%.2g").c_str(), tab.f_over_sn[i],
+            cell(tab.f_over_sn_sem[i], "%.2g").c_str(), tab.ratio[i]);
   return s;
 }
 

@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <optional>
 
+#include "calibrate/problem/choices.h"
 #include "calibrate/problem/report_text.h"
 #include "calibrate/workflow/journal.h"
 #include "io/file_seal.h"
@@ -101,8 +103,8 @@ struct Reader {
 
 Param param_named(const Reader& r, const std::string& key) {
   const std::string v = r.str(key);
-  if (v == "mu_b") return Param::MuB;
-  if (v == "alpha") return Param::Alpha;
+  const std::optional<Param> p = parse_param(v);
+  if (p == Param::MuB || p == Param::Alpha) return *p;
   r.fail(key, "\"" + v + "\" is neither mu_b nor alpha");
 }
 
