@@ -185,7 +185,8 @@ cal::Problem load_problem(const CalibrateArgs& a) {
   auto say = [speak](const std::string& line) {
     if (speak) std::fprintf(stderr, "calibrate: %s\n", line.c_str());
   };
-  cal::Problem p = cal::load_problem(resolve_config(a), say);
+  cal::Problem p =
+      cal::load_problem(resolve_config(a), say, stderr_scene_packing("calibrate", a.quiet));
   if (speak) p.forward->set_run_progress(say);
   // An io::ConfigError is bad input (apps/exit_codes.h): another kind, damage, other scenes.
   if (!a.table.empty()) cal::start_from_table(p, cal::read_response_table(a.table), a.table);

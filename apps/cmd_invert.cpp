@@ -126,6 +126,7 @@ void load_problem(const InvertArgs& a, Problem& p) {
   load_table_setup(a.table, "invert", rules, s);
   p.c = std::move(s.c);
   p.forward.emplace(std::move(*s.forward));
+  p.forward->set_packing_progress(stderr_scene_packing("invert", a.quiet));
   // Each run of an ensemble pair is printed as it ends, by rank 0 only (as calibrate does).
   if (!a.quiet && parallel::launched_rank() <= 0)
     p.forward->set_run_progress(

@@ -71,6 +71,11 @@ std::vector<CaseResult> run_cases(const StudyArgs& a, const std::vector<StudyCas
         std::fprintf(stderr, "study %s: %zu/%zu  %s / %s  %.4g MPa  %s\n", a.name.c_str(), done,
                      total, sc.group.c_str(), sc.label.c_str(), r.peak_stress / 1e6,
                      dem::to_string(r.status));
+      },
+      nullptr,
+      [&](const StudyCase& sc, int, std::uint64_t seed) {
+        return stderr_packing_progress("study " + a.name + ": " + sc.group + " / " + sc.label +
+                                       " seed " + std::to_string(seed));
       });
   if (!a.sections_csv.empty()) {
     std::ofstream out(a.sections_csv);

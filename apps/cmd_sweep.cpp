@@ -97,6 +97,19 @@ std::function<void(const study::SweepProgress&)> progress_printer(const study::S
   };
 }
 
+// A random sample's packing trials (apps/common.h): "sweep: run 12 compression seed 3: packing
+// trial ..."; a worker rank under mpirun says "sweep: rank N: run ...". quiet: none.
+study::RunPacking packing_printer(const study::Sweep& s, bool quiet) {
+  if (quiet) return {};
+  const int rank = parallel::launched_rank();
+  const std::string prefix = rank > 0 ? "sweep: rank " + std::to_string(rank) : "sweep";
+  return [prefix, &s](const study::RunPoint& r) {
+    return stderr_packing_progress(prefix + ": run " + std::to_string(r.index) + " " +
+                                   s.scenes[r.scene] + " seed " +
+                                   std::to_string(r.config.material.seed));
+  };
+}
+
 void dry_run(const study::Sweep& s) {
   std::printf("sweep %s: %zu runs = %zu points x %zu scenes (", s.name.c_str(), s.runs.size(),
               s.points(), s.scenes.size());
@@ -180,7 +193,7 @@ void sweep_on_ranks(const SweepArgs& a) {
     signals.emplace();
     s = study::load_sweep(a.file, a.section);
     if (a.out.empty()) throw Exit(kExitBadInput, "sweep: --out FILE.h5 is required");
-    return RankWork{s.fingerprint, study::sweep_compute(s)};
+    return RankWork{s.fingerprint, study::sweep_compute(s, packing_printer(s, a.quiet))};
   };
   run_on_ranks(job, work, [&](parallel::Farm& farm, int ranks) {
     study::SweepOptions o;
@@ -223,6 +236,7 @@ void sweep_command(const SweepArgs& a) {
   o.restart = a.restart;
   o.cancel = &g_interrupted;
   if (!a.quiet) o.progress = progress_printer(s);
+  o.packing = packing_printer(s, a.quiet);
   study::SweepSummary sum;
   {
     SignalGuard signals;

@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "apps/commands.h"
+#include "apps/common.h"
 #include "apps/table_options.h"
 #include "calibrate/problem/executor.h"
 #include "calibrate/problem/report_text.h"
@@ -53,6 +54,7 @@ void table_command(const TableCommandArgs& a) {
   };
   // Each run of an ensemble point is printed as it ends; each forward pair too.
   if (!a.quiet) s.forward->set_run_progress(log);
+  s.forward->set_packing_progress(stderr_scene_packing("table", a.quiet));
   const double sn_ref =
       a.table.reference_sigma_n > 0 ? a.table.reference_sigma_n : s.c.sigma_n.initial;
   log("the " + std::to_string(s.grid.points) + " points of " + cal::to_string(s.grid.shape) +

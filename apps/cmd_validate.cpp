@@ -129,6 +129,7 @@ void validate_command(const ValidateArgs& a) {
   } catch (const io::ConfigError& e) {
     throw Exit(kExitBadInput, std::string("validate: ") + e.what());
   }
+  forward->set_packing_progress(stderr_scene_packing("validate", a.quiet));
   if (!a.quiet)
     forward->set_run_progress(
         [](const std::string& line) { std::fprintf(stderr, "validate: %s\n", line.c_str()); });

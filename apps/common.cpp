@@ -1,13 +1,12 @@
 #include "apps/common.h"
 
-#include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <limits>
-#include <memory>
 
 #include "apps/commands.h"
+#include "calibrate/dem/packing_lines.h"
 #include "io/result_fields.h"
+#include "parallel/launcher.h"
 
 namespace app {
 
@@ -28,61 +27,19 @@ CLI::Option* add_section_option(CLI::App* cmd, std::string& rule) {
       ->check(CLI::IsMember(io::section_rule_names()));
 }
 
-namespace {
-
-// 1386 as "1,386".
-std::string grouped(long long n) {
-  std::string digits = std::to_string(n < 0 ? -n : n), out;
-  for (size_t k = 0; k < digits.size(); ++k) {
-    if (k > 0 && (digits.size() - k) % 3 == 0) out += ',';
-    out += digits[k];
-  }
-  return n < 0 ? "-" + out : out;
-}
-
-std::string packing_line(const std::string& label, const dem::PackingTrial& t) {
-  char head[128];
-  std::snprintf(head, sizeof head, "%s: packing trial %d: draw %.4f, ", label.c_str(), t.trial,
-                t.draw_fraction);
-  const std::string its = grouped(t.fire_iterations) + " FIRE iterations";
-  std::string line = head;
-  switch (t.state) {
-    case dem::TrialState::Quenching:
-      line += "quenching, " + its + " so far";
-      break;
-    case dem::TrialState::Relaxed:
-      line += "relaxed in " + its;
-      break;
-    case dem::TrialState::Jammed:
-      line += "jammed after " + its;
-      break;
-  }
-  if (t.last && t.state != dem::TrialState::Quenching) {
-    char tail[64];
-    std::snprintf(tail, sizeof tail, "; packed at draw %.4f", t.densest_relaxed);
-    line += tail;
-  }
-  return line;
-}
-
-}  // namespace
-
 dem::PackingHook stderr_packing_progress(const std::string& label, double interval_s) {
-  using Clock = std::chrono::steady_clock;
-  struct Lines {
-    Clock::time_point last = Clock::now();
-    bool any = false;
-  };
-  auto lines = std::make_shared<Lines>();
-  return [label, interval_s, lines](const dem::PackingTrial& t) {
-    const auto now = Clock::now();
-    const bool due = std::chrono::duration<double>(now - lines->last).count() >= interval_s;
-    const bool ended = t.state != dem::TrialState::Quenching;
-    if (!(due || (ended && (t.last || !lines->any || t.trial_s >= interval_s)))) return;
-    std::fprintf(stderr, "%s\n", packing_line(label, t).c_str());
-    lines->last = now;
-    lines->any = true;
-  };
+  return cal::packing_lines(
+      label, [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); },
+      interval_s);
+}
+
+cal::DemForward::PackingProgress stderr_scene_packing(const std::string& command, bool quiet) {
+  if (quiet) return {};
+  const int rank = parallel::launched_rank();
+  const std::string prefix = command + (rank > 0 ? ": rank " + std::to_string(rank) : "") + ": ";
+  return cal::scene_packing_lines([prefix](const std::string& line) {
+    std::fprintf(stderr, "%s%s\n", prefix.c_str(), line.c_str());
+  });
 }
 
 dem::Hooks stderr_progress(const std::string& label) {

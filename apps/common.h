@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "calibrate/dem/dem_forward.h"
+#include "calibrate/dem/packing_lines.h"
 #include "dem/simulate.h"
 #include "io/config.h"
 #include "io/json.h"
@@ -23,11 +25,15 @@ CLI::Option* add_section_option(CLI::App* cmd, std::string& rule);
 // before it the random packing's trials (stderr_packing_progress).
 dem::Hooks stderr_progress(const std::string& label);
 
-// The random packing's trials on stderr (dem/packing_progress.h), "<label>: packing trial 3:
-// draw 0.6125, relaxed in 1,386 FIRE iterations": the first and the last trial, every trial
-// that took interval_s or more, any other once interval_s has passed since the last line, and a
-// quench still going on once interval_s has passed since the last line.
-dem::PackingHook stderr_packing_progress(const std::string& label, double interval_s = 10);
+// The random packing's trials on stderr (calibrate/dem/packing_lines.h), "<label>: packing trial
+// 3: draw 0.6125, relaxed in 1,386 FIRE iterations", rate-limited to a line per interval_s.
+dem::PackingHook stderr_packing_progress(const std::string& label,
+                                         double interval_s = cal::kPackingLineInterval_s);
+
+// The forward model's packing trials on stderr (cal::scene_packing_lines): "<command>: compression
+// seed 3: packing trial 2: draw 0.6125, relaxed in 1,386 FIRE iterations", a worker rank under
+// mpirun saying "<command>: rank N: ..." (its runs' packings are its own). quiet: none (empty).
+cal::DemForward::PackingProgress stderr_scene_packing(const std::string& command, bool quiet);
 
 // The contract keys of `icedem run --json`: the JSON fields of io/result_fields.h.
 io::Json result_json(const dem::Result& r);

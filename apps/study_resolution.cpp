@@ -59,7 +59,10 @@ void resolution_study(const ResolutionArgs& a) {
   o.on_size = [](const std::string& label) {
     std::fprintf(stderr, "study resolution: calibrating at %s\n", label.c_str());
   };
-  if (!a.quiet) o.log = [](const std::string& s) { std::fprintf(stderr, "  %s\n", s.c_str()); };
+  if (!a.quiet) {
+    o.log = [](const std::string& s) { std::fprintf(stderr, "  %s\n", s.c_str()); };
+    o.packing = cal::scene_packing_lines(o.log);
+  }
   const study::ResolutionReport r = study::run_resolution(o);
   if (!a.csv.empty()) {
     std::ofstream out(a.csv);

@@ -188,7 +188,8 @@ void gather(CaseResult& cr, const StudyCase& sc, int replicate, const CaseGeomet
 
 CaseRuns run_cases(const std::vector<StudyCase>& cases, int replicates,
                    const std::vector<std::string>& common, int threads,
-                   const CaseProgress& progress, const std::atomic<bool>* cancel) {
+                   const CaseProgress& progress, const std::atomic<bool>* cancel,
+                   const CasePacking& packing) {
   struct Job {
     size_t case_index;
     int replicate;
@@ -206,6 +207,7 @@ CaseRuns run_cases(const std::vector<StudyCase>& cases, int replicates,
     const double cpu0 = thread_cpu_s();
     dem::Hooks hooks;
     hooks.cancel = cancel;
+    if (packing) hooks.packing = packing(sc, jobs[k].replicate, cfg.material.seed);
     runs[k] = dem::simulate(cfg.scene, cfg.material, cfg.run, hooks);
     cpu[k] = thread_cpu_s() - cpu0;
     const size_t d = ++done;

@@ -7,11 +7,13 @@
 #pragma once
 
 #include <atomic>
+#include <cstdint>
 #include <functional>
 #include <map>
 #include <string>
 #include <vector>
 
+#include "dem/packing_progress.h"
 #include "dem/result.h"
 #include "io/config.h"
 
@@ -72,6 +74,10 @@ struct CaseResult {
 using CaseProgress =
     std::function<void(size_t done, size_t total, const StudyCase& sc, const dem::Result& r)>;
 
+// The packing hook of a run (dem/packing_progress.h): its case, its replicate and its seed.
+using CasePacking =
+    std::function<dem::PackingHook(const StudyCase& sc, int replicate, std::uint64_t seed)>;
+
 struct CaseRuns {
   std::vector<CaseResult> results;  // one per case, in order
   std::string sections_csv;         // every run's strength under each rule, a row per rule
@@ -79,9 +85,11 @@ struct CaseRuns {
 
 // Every case's replicates on `threads` threads, gathered per case. The results do not depend
 // on the thread count (each run is a pure function of its configuration). Setting *cancel stops
-// the runs in flight (dem::Hooks::cancel); the results are then incomplete.
+// the runs in flight (dem::Hooks::cancel); the results are then incomplete. A random sample's
+// packing reports its trials through packing (observing only).
 CaseRuns run_cases(const std::vector<StudyCase>& cases, int replicates,
                    const std::vector<std::string>& common, int threads,
-                   const CaseProgress& progress = {}, const std::atomic<bool>* cancel = nullptr);
+                   const CaseProgress& progress = {}, const std::atomic<bool>* cancel = nullptr,
+                   const CasePacking& packing = {});
 
 }  // namespace study

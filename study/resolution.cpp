@@ -63,7 +63,8 @@ std::vector<SizeFit> calibrate_sizes(const ResolutionOptions& a,
     cal::CalibrationConfig c = base;
     c.spheres_across = n;
     c.validate();
-    const cal::DemForward forward = cal::make_forward(c);
+    cal::DemForward forward = cal::make_forward(c);
+    forward.set_packing_progress(a.packing);
     if (a.on_size) a.on_size("h/D " + io::number_text(n));
     const std::unique_ptr<cal::JournalFile> journal = open_size_journal(a, c, forward, n);
     SizeFit f{n, 0, 0, cal::run_calibration(c, forward, journal.get(), a.log)};
@@ -97,7 +98,8 @@ std::vector<ParameterLaw> parameter_laws(const std::vector<SizeFit>& fits) {
 // The first size's fit run at every other size (the strengths scale with sigma_n^b at fixed
 // alpha and mu_b, docs/model.md 5.7, so the gap is the sigma_n^b ratio where they agree).
 std::vector<TransferRow> transfer(const std::vector<SizeFit>& fits,
-                                  const cal::CalibrationConfig& base) {
+                                  const cal::CalibrationConfig& base,
+                                  const cal::DemForward::PackingProgress& packing) {
   std::vector<TransferRow> rows;
   if (fits.size() < 2) return rows;
   const cal::Targets t = cal::make_targets(base);
@@ -108,8 +110,10 @@ std::vector<TransferRow> transfer(const std::vector<SizeFit>& fits,
   for (size_t k = 1; k < fits.size(); ++k) {
     cal::CalibrationConfig c = base;
     c.spheres_across = fits[k].across;
-    const cal::Strengths s = cal::make_forward(c)(p0, t.sigma_c_MPa.has_value() || t.ratio,
-                                                  t.sigma_f_MPa.has_value() || t.ratio);
+    cal::DemForward forward = cal::make_forward(c);
+    forward.set_packing_progress(packing);
+    const cal::Strengths s =
+        forward(p0, t.sigma_c_MPa.has_value() || t.ratio, t.sigma_f_MPa.has_value() || t.ratio);
     rows.push_back({fits[k].across, s.sigma_c_MPa, gap(s.sigma_c_MPa, t.sigma_c_MPa), s.sigma_f_MPa,
                     gap(s.sigma_f_MPa, t.sigma_f_MPa),
                     p0.sigma_n_MPa / fits[k].outcome.fit.point.sigma_n_MPa - 1});
@@ -146,7 +150,7 @@ ResolutionReport run_resolution(const ResolutionOptions& o) {
   r.spheres_across = o.spheres_across;
   r.fits = named([&] { return calibrate_sizes(o, base); });
   r.laws = parameter_laws(r.fits);
-  r.transfer = transfer(r.fits, base);
+  r.transfer = transfer(r.fits, base, o.packing);
   return r;
 }
 

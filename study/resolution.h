@@ -27,6 +27,7 @@ struct ResolutionOptions {
   std::string journals;  // "" = none; else each size's journal PREFIX_hD<N>.h5, resumed if there
   std::function<void(const std::string& label)> on_size;  // a size's calibration starts
   cal::CalibrationLog log;                                // its progress lines
+  cal::DemForward::PackingProgress packing;  // its packings' trials (cal::scene_packing_lines)
 };
 
 struct SizeFit {

@@ -57,20 +57,21 @@ std::int64_t task_index(const std::string& task) {
 
 }  // namespace
 
-parallel::Compute sweep_compute(const Sweep& s) {
-  return
-      [&s](const std::string& task, const std::atomic<bool>& cancel) -> std::optional<std::string> {
-        const std::int64_t index = task_index(task);
-        if (index < 0 || static_cast<std::size_t>(index) >= s.runs.size())
-          throw std::runtime_error("rank 0 assigned run " + std::to_string(index) +
-                                   ", not a run of this sweep");
-        dem::Hooks hooks;
-        hooks.cancel = &cancel;
-        const std::optional<io::Row> row =
-            run_sweep_point(s, s.runs[static_cast<std::size_t>(index)], hooks);
-        if (!row) return std::nullopt;  // cancelled
-        return encode(index, *row);
-      };
+parallel::Compute sweep_compute(const Sweep& s, RunPacking packing) {
+  return [&s, packing](const std::string& task,
+                       const std::atomic<bool>& cancel) -> std::optional<std::string> {
+    const std::int64_t index = task_index(task);
+    if (index < 0 || static_cast<std::size_t>(index) >= s.runs.size())
+      throw std::runtime_error("rank 0 assigned run " + std::to_string(index) +
+                               ", not a run of this sweep");
+    dem::Hooks hooks;
+    hooks.cancel = &cancel;
+    const RunPoint& r = s.runs[static_cast<std::size_t>(index)];
+    if (packing) hooks.packing = packing(r);
+    const std::optional<io::Row> row = run_sweep_point(s, r, hooks);
+    if (!row) return std::nullopt;  // cancelled
+    return encode(index, *row);
+  };
 }
 
 SweepExecutor farm_executor(parallel::Farm& farm) {

@@ -19,8 +19,8 @@
 namespace study {
 
 // What every rank computes: run index -> its row. A cancelled run reports nothing; an index that
-// is not a run of `s` throws.
-parallel::Compute sweep_compute(const Sweep& s);
+// is not a run of `s` throws. A random sample's packing reports its trials through packing.
+parallel::Compute sweep_compute(const Sweep& s, RunPacking packing = {});
 
 // Rank 0's executor: the pending runs on the farm (in that order), each row to sink.finished as
 // it comes back. A stopped sink drops the runs not yet done. farm must outlive it.

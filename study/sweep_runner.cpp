@@ -204,6 +204,7 @@ void run_on_threads(const Sweep& s, const std::vector<const RunPoint*>& pending,
       if (o.cancel && o.cancel->load()) stop = true;
     };
     const RunPoint& r = *pending[j];
+    if (o.packing) hooks.packing = o.packing(r);
     sink.running(+1);
     const std::optional<io::Row> row = run_sweep_point(s, r, hooks);
     sink.running(-1);

@@ -73,6 +73,9 @@ struct SweepSink {
 using SweepExecutor =
     std::function<void(const Sweep&, const std::vector<const RunPoint*>& pending, SweepSink& sink)>;
 
+// The packing hook of a run (dem/packing_progress.h), or an empty one.
+using RunPacking = std::function<dem::PackingHook(const RunPoint& r)>;
+
 struct SweepOptions {
   int jobs = 0;          // worker threads (of the default executor); 0 = all cores
   bool restart = false;  // discard an existing output instead of resuming it
@@ -82,6 +85,8 @@ struct SweepOptions {
   const std::atomic<bool>* cancel = nullptr;
   // Where the runs execute; empty = `jobs` threads in this process.
   SweepExecutor executor;
+  // A random sample's packing trials, on the default executor (observing only).
+  RunPacking packing;
 };
 
 struct SweepSummary {

@@ -102,7 +102,7 @@ SceneRun DemForward::run_scene(SceneKind scene, const Point& p, const SceneEdit&
   const auto start = std::chrono::steady_clock::now();
   try {
     const io::RunConfig c = config(scene, p, edit);
-    const dem::Result r = dem::simulate(c.scene, c.material, c.run);
+    const dem::Result r = dem::simulate(c.scene, c.material, c.run, run_hooks(scene, c));
     s.status = r.status;
     s.message = r.message;
     s.warning = r.warning;
@@ -214,6 +214,7 @@ DemForward DemForward::with_base_edits(const SceneEdit& compression, const Scene
   DemForward out(edited(*c_, compression, SceneKind::Compression),
                  edited(*b_, bending, SceneKind::Bending), replicas_, realizations);
   out.progress_ = progress_;
+  out.packing_ = packing_;
   if (k_) {
     // The confined prism is a compression sample: it takes the compression edit.
     out.k_ = edited(*k_, compression, SceneKind::Confined);
@@ -224,6 +225,23 @@ DemForward DemForward::with_base_edits(const SceneEdit& compression, const Scene
 
 void DemForward::set_run_progress(RunProgress progress) {
   progress_ = progress ? std::make_shared<const RunProgress>(std::move(progress)) : nullptr;
+}
+
+void DemForward::set_packing_progress(PackingProgress progress) {
+  packing_ = progress ? std::make_shared<const PackingProgress>(std::move(progress)) : nullptr;
+}
+
+dem::Hooks DemForward::run_hooks(SceneKind scene, const io::RunConfig& c) const {
+  dem::Hooks h;
+  if (packing_) h.packing = (*packing_)(scene, c.material.seed);
+  return h;
+}
+
+DemForward::PackingProgress scene_packing_lines(LineSink say) {
+  if (!say) return {};
+  return [say = std::move(say)](SceneKind scene, std::uint64_t seed) {
+    return packing_lines(std::string(scene_name(scene)) + " seed " + std::to_string(seed), say);
+  };
 }
 
 std::string DemForward::resolved_text() const {

@@ -18,10 +18,12 @@
 #include <string>
 #include <vector>
 
+#include "calibrate/dem/packing_lines.h"
 #include "calibrate/dem/run_edit.h"
 #include "calibrate/problem/objective.h"
 #include "calibrate/problem/parameters.h"
 #include "dem/result.h"
+#include "dem/simulate.h"
 #include "io/config.h"
 
 namespace cal {
@@ -139,6 +141,16 @@ class DemForward {
   void set_run_progress(RunProgress progress);
   const RunProgress* run_progress() const { return progress_.get(); }
 
+  // Where a run's random packing reports its trials as its bisection goes (minutes for a large
+  // box, in the first evaluation that needs the sample): the hook for a run of this scene and
+  // seed (e.g. scene_packing_lines). Unset: silent. Copies and with_base_edits share it. A
+  // packing the cache already holds (dem/packing_cache.h) reports nothing. Observing only: the
+  // runs are the same bit for bit with it or without.
+  using PackingProgress = std::function<dem::PackingHook(SceneKind scene, std::uint64_t seed)>;
+  void set_packing_progress(PackingProgress progress);
+  // The hooks of a run of `scene` configured as c (this->config(...)): its packing's.
+  dem::Hooks run_hooks(SceneKind scene, const io::RunConfig& c) const;
+
  private:
   struct Base {
     SceneBase source;
@@ -158,6 +170,11 @@ class DemForward {
   std::shared_ptr<const Base> c_, b_;
   std::shared_ptr<const Base> k_;  // the confined base; null: not run
   std::shared_ptr<const RunProgress> progress_;
+  std::shared_ptr<const PackingProgress> packing_;
 };
+
+// Packing lines (calibrate/dem/packing_lines.h) to `say`, each run's labelled with its scene and
+// seed: "compression seed 3: packing trial 2: draw 0.6125, relaxed in 1,386 FIRE iterations".
+DemForward::PackingProgress scene_packing_lines(LineSink say);
 
 }  // namespace cal

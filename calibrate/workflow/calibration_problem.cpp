@@ -11,12 +11,17 @@
 
 namespace cal {
 
-Problem load_problem(CalibrationConfig c, const CalibrationLog& log) {
+Problem load_problem(CalibrationConfig c, const CalibrationLog& log,
+                     const DemForward::PackingProgress& packing) {
   Problem p;
+  const auto make = [&] {
+    p.forward.emplace(make_forward(p.c));
+    p.forward->set_packing_progress(packing);
+  };
   // The scene files are parsed once, as soon as something needs them: "auto" is resolved on
   // their packings, after every scene override is in.
   const auto forward = [&]() -> const DemForward& {
-    if (!p.forward) p.forward.emplace(make_forward(p.c));
+    if (!p.forward) make();
     return *p.forward;
   };
   p.c = std::move(c);
@@ -39,7 +44,7 @@ Problem load_problem(CalibrationConfig c, const CalibrationLog& log) {
   if (p.c.modulus_GPa > 0) {
     p.modulus = fit_particle_modulus(p.c, forward(), log);
     // The bases again, with the fitted E in c.set where `reproduce` prints it.
-    p.forward.emplace(make_forward(p.c));
+    make();
   }
   forward();
   return p;

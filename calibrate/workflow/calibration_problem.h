@@ -27,8 +27,10 @@ struct Problem {
 // Resolves the constraint on the scenes' packings, checks the targets and the parameter space,
 // fits the particle E first when the targets hold a modulus (logging through log), and parses
 // the scene files once. Throws io::ConfigError (bad input) naming what is wrong; "no targets"
-// carries the remedy in the CLI's words.
-Problem load_problem(CalibrationConfig c, const CalibrationLog& log = {});
+// carries the remedy in the CLI's words. packing: the forward's packing progress
+// (DemForward::set_packing_progress), given here because the modulus fit already packs.
+Problem load_problem(CalibrationConfig c, const CalibrationLog& log = {},
+                     const DemForward::PackingProgress& packing = {});
 
 // `--table`: the calibration starts at the table's answer for the targets (CalibrationConfig::
 // table_start). Throws io::ConfigError naming path when the table was built on other scenes

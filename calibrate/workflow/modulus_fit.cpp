@@ -63,7 +63,8 @@ ModulusFit fit_particle_modulus(CalibrationConfig& c, const DemForward& forward,
     SceneEdit edit;
     edit.E_GPa = e;
     const io::RunConfig rc = forward.config(SceneKind::Compression, p, edit);
-    const dem::Result r = dem::simulate(rc.scene, rc.material, rc.run);
+    const dem::Result r =
+        dem::simulate(rc.scene, rc.material, rc.run, forward.run_hooks(SceneKind::Compression, rc));
     if (r.status != dem::Status::Ok || !(r.sample_modulus > 0))
       throw io::ConfigError(file, "targets.modulus_GPa",
                             "the compression run at material.E_GPa = " + round_trip(e) +
