@@ -13,6 +13,7 @@
 #include "calibrate/workflow/calibration_config.h"
 #include "calibrate/workflow/calibration_result.h"
 #include "tests/cli.h"
+#include "tests/small_scenes.h"
 
 namespace {
 
@@ -201,6 +202,31 @@ TEST(CalibrateCli, RealizationsReportStandardErrorsAndValidateOnFreshSeeds) {
   EXPECT_EQ(lattice.code, 2);
   EXPECT_NE(lattice.err.find("realizations"), std::string::npos) << lattice.err;
   fs::remove_all(dir);
+}
+
+// A random sample's packing prints its trials on stderr while the first evaluation builds it,
+// labelled with the scene and the seed (apps/common.h): its first trial and its last, with the
+// draw kept; the lattice beam packs nothing; --quiet prints none.
+TEST(CalibrateCli, RandomPackingTrialsOnStderrWithTheirSceneAndSeed) {
+  std::string tiny;
+  for (const std::string& o : small_scenes::kTinyRandom) tiny += " --set " + o;
+  const std::string args = "calibrate --sigma-c 3 --sigma-f 1" + tiny +
+                           " --realizations 2 --max-evaluations 1 --no-sensitivity --out \"\"";
+  const Output o = icedem(args);
+  ASSERT_TRUE(o.code == 0 || o.code == 4) << o.err << o.out;
+  for (const char* seed : {"1", "2"}) {
+    const std::string head =
+        std::string("\ncalibrate: compression seed ") + seed + ": packing trial ";
+    EXPECT_NE(o.err.find(head + "1: draw 0.5000, relaxed in "), std::string::npos) << o.err;
+    const size_t from = o.err.rfind(head);
+    ASSERT_NE(from, std::string::npos) << o.err;
+    const std::string last = o.err.substr(from + 1, o.err.find('\n', from + 1) - from - 1);
+    EXPECT_NE(last.find("; packed at draw 0."), std::string::npos) << last;
+  }
+  EXPECT_EQ(o.err.find("bending seed 1: packing"), std::string::npos) << o.err;
+  const Output quiet = icedem(args + " --quiet");
+  ASSERT_TRUE(quiet.code == 0 || quiet.code == 4) << quiet.err;
+  EXPECT_EQ(quiet.err.find("packing trial"), std::string::npos) << quiet.err;
 }
 
 // Without --out the result file is named after the targets and the constraint: a calibration of

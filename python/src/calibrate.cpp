@@ -232,7 +232,8 @@ py::dict calibrate(const py::object& config, const py::dict& settings, const py:
       log(s);
     };
   // An io::ConfigError is bad input with its message as it is (module.cpp), as the CLI's.
-  cal::Problem p = cal::load_problem(read_calibration(config, settings, ""), line);
+  cal::Problem p = cal::load_problem(read_calibration(config, settings, ""), line,
+                                     cal::scene_packing_lines(line));
   // `--table`: the scaling method (and the others' start) at the table's answer.
   if (!table.empty()) cal::start_from_table(p, cal::read_response_table(table), table);
   const bool custom = !forward.is_none();
@@ -383,17 +384,18 @@ py::dict invert(const py::object& pairs, const py::object& config, const py::dic
                                    "invert); this function inverts (sigma_c, sigma_f) pairs");
   const cal::InvertOptions o = invert_options(c, options);
   const bool custom = !forward.is_none();
-  const cal::DemForward dem = dem_forward(loaded, "invert: ");
-  StopState state;
-  const cal::Forward f = custom ? python_forward(forward, state) : dem.forward();
-  const cal::BatchExecutor executor =
-      custom && batch ? python_batch_executor(forward, state) : stoppable_executor(f, state);
   cal::InvertLog line;
   if (!log.is_none())
     line = [&log](const std::string& s) {
       py::gil_scoped_acquire gil;
       log(s);
     };
+  cal::DemForward dem = dem_forward(loaded, "invert: ");
+  dem.set_packing_progress(cal::scene_packing_lines(line));
+  StopState state;
+  const cal::Forward f = custom ? python_forward(forward, state) : dem.forward();
+  const cal::BatchExecutor executor =
+      custom && batch ? python_batch_executor(forward, state) : stoppable_executor(f, state);
   const cal::InvertReport rep =
       run_stoppable([&] { return cal::invert(f, measured, o, line, executor); }, state);
   return invert_dict(c, o, rep);

@@ -15,6 +15,7 @@
 #include "io/config.h"
 #include "io/result_fields.h"
 #include "io/result_file.h"
+#include "packing_progress.h"
 
 namespace pyice {
 
@@ -124,8 +125,13 @@ NativeRun run_ensemble(const io::RunConfig& cfg, const cal::RunEnsembleOptions& 
         progress(p);
       });
     };
+  const cal::SeedPackingHook packing = [&](std::uint64_t seed) {
+    return packing_progress(guard, progress, "run: seed " + std::to_string(seed),
+                            [seed](py::dict& d) { d["seed"] = seed; });
+  };
   const std::vector<dem::Result> runs = run_interruptible(
-      [&] { return cal::run_seeds(cfg, e.runs(), e.jobs, done, &guard.stop); }, guard.stop);
+      [&] { return cal::run_seeds(cfg, e.runs(), e.jobs, done, &guard.stop, packing); },
+      guard.stop);
   guard.rethrow();
   NativeRun out;
   out.config_toml = io::to_toml(cfg);
@@ -167,6 +173,7 @@ NativeRun run(const py::object& config, const py::object& overrides, const std::
       });
     };
   }
+  hooks.packing = packing_progress(guard, progress, "run " + cfg.scene_name);
   NativeRun out;
   out.config_toml = io::to_toml(cfg);
   out.result = run_interruptible(

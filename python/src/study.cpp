@@ -13,7 +13,9 @@
 #include "config_source.h"
 #include "interrupt.h"
 #include "io/config.h"
+#include "packing_progress.h"
 #include "study/case_report.h"
+#include "study/case_study.h"
 #include "study/resolution.h"
 #include "study/sweep.h"
 #include "study/sweep_runner.h"
@@ -52,6 +54,17 @@ py::object sweep(const std::string& file, const std::string& out, bool restart, 
     o.progress = [&](const study::SweepProgress& p) {
       guard.call([&] { progress(sweep_progress(p)); });
     };
+  o.packing = [&](const study::RunPoint& r) {
+    const std::uint64_t seed = r.config.material.seed;
+    return packing_progress(guard, progress,
+                            "sweep: run " + std::to_string(r.index) + " " + s.scenes[r.scene] +
+                                " seed " + std::to_string(seed),
+                            [&r, &s, seed](py::dict& d) {
+                              d["run"] = r.index;
+                              d["scene"] = s.scenes[r.scene];
+                              d["seed"] = seed;
+                            });
+  };
   const study::SweepSummary sum =
       run_interruptible([&] { return study::run_sweep_table(s, out, o); }, guard.stop);
   guard.rethrow();
@@ -90,8 +103,18 @@ py::object case_study(const std::string& name, int replicates, const std::string
         progress(p);
       });
     };
+  const study::CasePacking packing = [&](const study::StudyCase& sc, int, std::uint64_t seed) {
+    return packing_progress(
+        guard, progress,
+        "study " + name + ": " + sc.group + " / " + sc.label + " seed " + std::to_string(seed),
+        [&sc, seed](py::dict& d) {
+          d["group"] = sc.group;
+          d["label"] = sc.label;
+          d["seed"] = seed;
+        });
+  };
   const study::CaseRuns runs = run_interruptible(
-      [&] { return study::run_cases(cases, reps, common, workers, done, &guard.stop); },
+      [&] { return study::run_cases(cases, reps, common, workers, done, &guard.stop, packing); },
       guard.stop);
   guard.rethrow();
   py::object d =
@@ -128,6 +151,7 @@ py::object resolution(const py::dict& options, const py::object& log) {
       py::gil_scoped_acquire gil;
       log(line);
     };
+    o.packing = cal::scene_packing_lines(o.log);
     o.on_size = [&log](const std::string& label) {
       py::gil_scoped_acquire gil;
       log("calibrating at " + label);
