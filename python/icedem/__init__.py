@@ -162,7 +162,11 @@ def run(config: Config, overrides: Overrides = None, *, section: Optional[str] =
     progress: called about every progress_interval_s seconds with a dict (step, time_s,
         displacement_mm, stress_MPa, peak_stress_MPa, broken); an exception it raises stops
         the run and is raised here. For an ensemble it is called once per finished run with
-        done, n, seed, peak_stress_MPa and status.
+        done, n, seed, peak_stress_MPa and status. A random packing's trials come before the
+        steps as dicts of their own (packing_trial, draw_fraction, fire_iterations, state
+        relaxed/jammed/quenching, densest_relaxed, last, trial_s, line: the CLI's stderr line;
+        seed in an ensemble), rate-limited as the CLI's lines: the first and the last trial, and
+        at most one every 10 s between. A packing this process already built reports nothing.
     repeat: N runs with the seeds seed, seed + 1, ... (``--repeat``): the keys gain ``repeat``
         (n, mean_MPa, std_MPa, values_MPa); the other keys are the first run's.
     realizations: N samples as repeat (``--realizations``), their mean reported as
@@ -277,7 +281,9 @@ def calibrate(config: Optional[Config] = None, *, target: Optional[str] = None,
     realizations: random-packing samples per point (``--realizations``); spheres_across: the
         scenes' resolution h / D (``--spheres-across``); modulus: a target Young's modulus of
         the ice [GPa], fitted first through the particle E (``--modulus-GPa``).
-    log: called with each progress line (the CLI's stderr lines).
+    log: called with each progress line (the CLI's stderr lines), the random packings' trials
+        among them ("compression seed 3: packing trial 2: draw 0.6125, relaxed in 1,386 FIRE
+        iterations", rate-limited as on the CLI's stderr).
     table: a response table of ``icedem table`` on the same scenes and constraint: the
         calibration starts at its answer for the targets (``--table``).
     check: raise :class:`NotReached` (exit status 4) when the targets are not reached; with
@@ -349,7 +355,8 @@ def invert(pairs: Union[str, "os.PathLike[str]", Iterable[Any]], *,
     calibration: a calibration file, text or dict for the scenes, overrides, constraint and
         bounds. constraint: ``"alpha=1"`` (the default: mu_b is tabulated) or ``"mu_b=V"``.
     check: ``"all"``, ``"none"`` or a number of spread pairs to forward-check.
-    forward, batch: your own forward model, as in :func:`calibrate`.
+    forward, batch: your own forward model, as in :func:`calibrate`. log: called with each
+    progress line, the random packings' trials among them (as in :func:`calibrate`).
     The other keywords are the CLI's flags. Raises :class:`BadInput` for bad input.
     """
     s: Dict[str, Any] = {}
@@ -437,7 +444,9 @@ def sweep(file: Union[str, "os.PathLike[str]"], *, out: Union[str, "os.PathLike[
         it. threads: worker threads (``--jobs``; 0: all cores). section: both scenes' section
         rule (``--section``). progress: called before the first run and after each with a dict
         (total, done, resumed, failed, running, elapsed_s, eta_s, status); an exception it raises
-        stops the sweep (the finished runs stay in the table) and is raised here.
+        stops the sweep (the finished runs stay in the table) and is raised here. A random
+        packing's trials come as dicts with packing_trial (see :func:`run`), run, scene and
+        seed.
 
     Raises :class:`BadInput` with the CLI's message for a bad sweep file or output. Ctrl-C stops
     it; the table keeps every finished run and a second call resumes it.
@@ -472,13 +481,14 @@ def study(name: str, *, replicates: Optional[int] = None, group: Optional[str] =
     ``--sections-csv``). replicates: runs per case (``--replicates``, 1 to 64; default the
     study's). group, cases: only this group, only these labels (``--group``, ``--case``).
     threads: ``--jobs`` (0: all cores; the results do not depend on it). progress: called after
-    each run with done, total, group, label, peak_stress_MPa, status.
+    each run with done, total, group, label, peak_stress_MPa, status, and with a random
+    packing's trials as dicts with packing_trial (see :func:`run`), group, label and seed.
 
     ``"resolution"`` (study::run_resolution) calibrates the same targets at each h / D of
     spheres_across (default 10, 15, 20) and returns spheres_across, fits, laws, transfer (gaps
     as fractions) and csv (the text of ``--csv``). calibration, target, sigma_c, sigma_f,
     compression, bending, max_evaluations, realizations and journals are its flags; log is
-    called with each progress line. Ctrl-C is seen when it ends (journals keep each size).
+    called with each progress line (the packings' trials among them). Ctrl-C is seen when it ends (journals keep each size).
 
     set: overrides of every case or both run files (``--set``), section: both scenes' section
     rule (``--section``). Raises :class:`BadInput` with the CLI's message for an unknown study,

@@ -109,6 +109,24 @@ def test_the_dem_calibration_equals_the_cli_json():
                        skip=("wall_s", "total_wall_s", "wall_to_tolerance_s"))
 
 
+def test_the_log_hears_each_random_packing_with_its_scene_and_seed():
+    # The tiny random sample of tests/small_scenes.h on seeds 31 and 32, which no other test packs
+    # (a packing the module already holds reports nothing).
+    tiny = ['compression.lattice="random"', "compression.diameter_mm=12", "compression.a1_mm=48",
+            "compression.a2_mm=48", "compression.height_mm=72", "bending.diameter_mm=24",
+            "bending.length_mm=300", "bending.span_mm=240", "bending.loading_speed_m_s=0.0125",
+            "imperfections.position_jitter=0.0005", "imperfections.seed=31"]
+    lines = []
+    with pytest.raises(icedem.NotReached):
+        icedem.calibrate(sigma_c=3, sigma_f=1, set=tiny, realizations=2, max_evaluations=1,
+                         sensitivity=False, log=lines.append)
+    for seed in (31, 32):
+        mine = [l for l in lines if l.startswith(f"compression seed {seed}: packing trial ")]
+        assert mine[0].startswith(f"compression seed {seed}: packing trial 1: draw 0.5000, "), mine
+        assert "; packed at draw 0." in mine[-1], mine
+    assert not [l for l in lines if "bending seed" in l and "packing" in l]
+
+
 def test_a_python_calibration_writes_the_journal_the_cli_resumes(tmp_path):
     # One problem, one journal: the CLI on the same problem finds every point Python ran and
     # prints the result Python returned, the posterior included.

@@ -147,3 +147,25 @@ def test_a_progress_callback_sees_the_run_and_its_exception_stops_it():
 
     with pytest.raises(RuntimeError, match="enough"):
         icedem.run(COMPRESSION, SMALL, progress=stop, progress_interval_s=0.0)
+
+
+# A tiny random sample (as tests/small_scenes.h), on a seed no other test packs: the module keeps
+# the packings it built, and a packing it already holds reports nothing.
+TINY_RANDOM = {"compression.lattice": "random", "compression.diameter_mm": 12,
+               "compression.a1_mm": 48, "compression.a2_mm": 48, "compression.height_mm": 72,
+               "run.max_steps": 200, "imperfections.seed": 23}
+
+
+def test_a_random_packing_reports_its_trials_to_the_progress_callback():
+    seen = []
+    with pytest.warns(icedem.IcedemWarning):  # 200 steps: no peak, as intended
+        r = icedem.run(COMPRESSION, TINY_RANDOM, progress=seen.append, progress_interval_s=0.0)
+    trials = [p for p in seen if "packing_trial" in p]
+    # The first and the last trial (rate-limited as the CLI's stderr lines), before any step.
+    assert [t["packing_trial"] for t in trials] == [1, r.packing_trials]
+    assert seen.index(trials[-1]) < min(k for k, p in enumerate(seen) if "step" in p)
+    first, last = trials
+    assert first["state"] == "relaxed" and first["draw_fraction"] == 0.5
+    assert first["line"].startswith("run compression: packing trial 1: draw 0.5000, relaxed in ")
+    assert last["last"] and last["densest_relaxed"] == r.packing_draw_fraction
+    assert last["line"].endswith(f"; packed at draw {r.packing_draw_fraction:.4f}")
