@@ -345,15 +345,22 @@ def invert(pairs: Union[str, "os.PathLike[str]", Iterable[Any]], *,
            bending: Optional[Union[str, "os.PathLike[str]"]] = None, set: Overrides = None,
            section: Optional[str] = None, threads: int = 1,
            forward: Optional[Union[Forward, BatchForward]] = None, batch: bool = False,
-           log: Optional[Callable[[str], None]] = None) -> InvertResult:
+           log: Optional[Callable[[str], None]] = None,
+           confined: Optional[Union[str, "os.PathLike[str]"]] = None) -> InvertResult:
     """Many measured (sigma_c, sigma_f) pairs to bond parameters at once, sharing forward runs,
-    as ``icedem invert`` (cal::invert).
+    as ``icedem invert`` (cal::invert_rows).
 
-    pairs: a CSV path (columns sigma_c_MPa, sigma_f_MPa, optionally id), a sequence of
-        (sigma_c_MPa, sigma_f_MPa[, id]) tuples or of dicts with those keys, an n x 2 NumPy
-        array, or a pandas DataFrame with those columns.
+    pairs: a CSV path (columns sigma_c_MPa, sigma_f_MPa, optionally id and sigma_confined_MPa),
+        a sequence of (sigma_c_MPa, sigma_f_MPa[, id]) tuples or of dicts with those keys, an
+        n x 2 NumPy array, or a pandas DataFrame with those columns. A row with a
+        sigma_confined_MPa (not None or NaN) is calibrated with three targets, nothing fixed,
+        on the confined prism of ``confined`` (``--confined``; default the calibration's
+        scenes.confined, else examples/confined.toml); its row gains three_targets,
+        sigma_confined_MPa, achieved_sigma_confined_MPa and err_sigma_confined. Such rows need
+        the DEM forward (not ``forward``).
     calibration: a calibration file, text or dict for the scenes, overrides, constraint and
-        bounds. constraint: ``"alpha=1"`` (the default: mu_b is tabulated) or ``"mu_b=V"``.
+        bounds. constraint: ``"alpha=1"`` (the default: mu_b is tabulated) or ``"mu_b=V"``;
+        ``"none"`` only when every row has a sigma_confined_MPa.
     check: ``"all"``, ``"none"`` or a number of spread pairs to forward-check.
     forward, batch: your own forward model, as in :func:`calibrate`. log: called with each
     progress line, the random packings' trials among them (as in :func:`calibrate`).
@@ -362,10 +369,9 @@ def invert(pairs: Union[str, "os.PathLike[str]", Iterable[Any]], *,
     s: Dict[str, Any] = {}
     if constraint is not None:
         _constraint(constraint, s)
-        if s["constraint.fix"] == "none":
-            raise BadInput("invert: a pair (sigma_c, sigma_f) fixes two unknowns: give "
-                           "--constraint alpha=V or mu_b=V")
     _scene_settings(s, compression, bending, set, section)
+    if confined is not None:
+        s["scenes.confined"] = _path(confined)
     if check == "all":
         n = -1
     elif check == "none":

@@ -5,6 +5,8 @@
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -15,6 +17,7 @@
 #include "calibrate/workflow/calibration_problem.h"
 #include "calibrate/workflow/calibration_result.h"
 #include "calibrate/workflow/invert.h"
+#include "calibrate/workflow/invert_confined.h"
 #include "calibrate/workflow/journal.h"
 #include "calibrate/workflow/response_table_file.h"
 #include "config_source.h"
@@ -275,6 +278,9 @@ std::vector<cal::MeasuredPair> pairs_of(const py::handle& pairs) {
       p.sigma_c_MPa = d["sigma_c_MPa"].cast<double>();
       p.sigma_f_MPa = d["sigma_f_MPa"].cast<double>();
       p.id = d.contains("id") ? std::string(py::str(d["id"])) : std::to_string(line);
+      // As the CSV's optional column: absent, None or NaN (an empty cell) for a plain pair.
+      if (d.contains("sigma_confined_MPa") && !d["sigma_confined_MPa"].is_none())
+        p.sigma_confined_MPa = d["sigma_confined_MPa"].cast<double>();
     } else {
       const auto t = py::reinterpret_borrow<py::sequence>(x);
       p.sigma_c_MPa = t[0].cast<double>();
@@ -284,6 +290,8 @@ std::vector<cal::MeasuredPair> pairs_of(const py::handle& pairs) {
     if (!(p.sigma_c_MPa > 0) || !(p.sigma_f_MPa > 0))
       throw Failure(kBadInput,
                     "invert: pair " + p.id + ": sigma_c_MPa and sigma_f_MPa must be > 0");
+    if (std::isinf(p.sigma_confined_MPa) || p.sigma_confined_MPa <= 0)
+      throw Failure(kBadInput, "invert: pair " + p.id + ": sigma_confined_MPa must be > 0");
     out.push_back(p);
   }
   return out;
@@ -349,6 +357,12 @@ py::dict invert_dict(const cal::CalibrationConfig& c, const cal::InvertOptions& 
     row["err_sigma_f"] = r.err_f;
     row["checks"] = r.checks;
     row["reason"] = r.reason;
+    if (r.three_targets) {  // the keys of `icedem invert --json` (cal::invert_json)
+      row["three_targets"] = true;
+      row["sigma_confined_MPa"] = r.pair.sigma_confined_MPa;
+      row["achieved_sigma_confined_MPa"] = r.achieved.sigma_confined_MPa;
+      row["err_sigma_confined"] = r.err_confined;
+    }
     rows.append(row);
   }
   py::dict d;
@@ -364,40 +378,54 @@ py::dict invert_dict(const cal::CalibrationConfig& c, const cal::InvertOptions& 
   return d;
 }
 
+// The DEM forward of an inversion: the scenes, and the confined prism when a row has a confined
+// strength (scenes.confined, as `icedem invert --confined`).
+cal::DemForward invert_forward(const Loaded& loaded, bool confined) {
+  const cal::DemForward dem = dem_forward(loaded, "invert: ");
+  if (!confined) return dem;
+  try {
+    return dem.with_confined({cal::confined_path(loaded.c), cal::scene_overrides(loaded.c)});
+  } catch (const io::ConfigError& e) {
+    throw Failure(kBadInput, std::string("invert: ") + e.what());
+  }
+}
+
+// cal::invert_rows, as `icedem invert` calls it: rows with a confined strength are three-target
+// calibrations of their own (calibrate/workflow/invert_confined.h), the others go the table.
 py::dict invert(const py::object& pairs, const py::object& config, const py::dict& settings,
                 const py::dict& options, const py::object& forward, bool batch,
                 const py::object& log) {
   const Loaded loaded = load_calibration(config, settings, "invert: ");
   const cal::CalibrationConfig& c = loaded.c;
-  if (c.fix == cal::Fix::None)
+  const std::vector<cal::MeasuredPair> measured = pairs_of(pairs);
+  const bool confined = cal::any_confined(measured);
+  // Constraint none: only when every row fixes the three parameters itself (as the CLI).
+  const bool all_confined = std::all_of(measured.begin(), measured.end(),
+                                        [](const cal::MeasuredPair& m) { return m.confined(); });
+  if (c.fix == cal::Fix::None && !(all_confined && !measured.empty()))
     throw Failure(kBadInput,
                   "invert: a pair (sigma_c, sigma_f) fixes two unknowns: give --constraint "
-                  "alpha=V or mu_b=V");
-  const std::vector<cal::MeasuredPair> measured = pairs_of(pairs);
-  // Rows with a confined strength are three-target calibrations (`icedem invert`), which this
-  // binding does not run: refused rather than inverted by their pair alone.
-  for (const cal::MeasuredPair& p : measured)
-    if (p.confined())
-      throw Failure(kBadInput, "invert: " + p.id +
-                                   ": sigma_confined_MPa: rows with a confined strength are "
-                                   "calibrated with three targets by the icedem command (icedem "
-                                   "invert); this function inverts (sigma_c, sigma_f) pairs");
-  const cal::InvertOptions o = invert_options(c, options);
+                  "alpha=V or mu_b=V (or a sigma_confined_MPa for each row)");
   const bool custom = !forward.is_none();
+  if (custom && confined)
+    throw Failure(kBadInput,
+                  "invert: rows with sigma_confined_MPa run the confined prism: they need "
+                  "icedem's DEM forward model, not a forward of your own");
+  const cal::InvertOptions o = invert_options(c, options);
   cal::InvertLog line;
   if (!log.is_none())
     line = [&log](const std::string& s) {
       py::gil_scoped_acquire gil;
       log(s);
     };
-  cal::DemForward dem = dem_forward(loaded, "invert: ");
+  cal::DemForward dem = invert_forward(loaded, confined);
   dem.set_packing_progress(cal::scene_packing_lines(line));
   StopState state;
   const cal::Forward f = custom ? python_forward(forward, state) : dem.forward();
   const cal::BatchExecutor executor =
       custom && batch ? python_batch_executor(forward, state) : stoppable_executor(f, state);
   const cal::InvertReport rep =
-      run_stoppable([&] { return cal::invert(f, measured, o, line, executor); }, state);
+      run_stoppable([&] { return cal::invert_rows(c, dem, measured, o, line, executor); }, state);
   return invert_dict(c, o, rep);
 }
 

@@ -222,12 +222,41 @@ def test_invert_bad_input():
         icedem.invert([(1, -1)], forward=law)
 
 
-def test_invert_refuses_rows_with_a_confined_strength(tmp_path):
-    # Such a row is a three-target calibration (`icedem invert`), not a pair to invert alone.
+def test_invert_calibrates_a_confined_row_with_three_targets_as_the_cli_does(tmp_path):
+    # A row with a confined strength is a three-target calibration of its own (cal::invert_rows,
+    # as `icedem invert`), a plain row goes the table: every row the CLI's JSON to the last
+    # digit, from the CSV and from dicts alike. The small lattice and a budget of 8 evaluations
+    # keep it a few seconds (the row need not reach its targets to be the same).
+    budget = tmp_path / "budget.toml"
+    budget.write_text("[method]\nmax_evaluations = 8\nsensitivity = false\n")
     table = tmp_path / "pairs.csv"
-    table.write_text("id,sigma_c_MPa,sigma_f_MPa,sigma_confined_MPa\na,2.5,1.0,4.0\nb,2.5,1.0,\n")
+    table.write_text("id,sigma_c_MPa,sigma_f_MPa,sigma_confined_MPa\n"
+                     "three,1.8,0.8,3.5\ntwo,1.6,0.7,\n")
+    flags = ["--constraint", "alpha=1", "--range", "0,0.6", "--table-points", "4",
+             "--calibration", budget]
+    for s in SMALL_BOTH:
+        flags += ["--set", s]
+    code, out, err = cli("invert", table, *flags, "--json", "--quiet")
+    assert code == 0, err
+    expected = json.loads(out)
+    options = dict(calibration=str(budget), constraint="alpha=1", range=(0, 0.6), table_points=4,
+                   set=SMALL_BOTH)
+    rows = [{"id": "three", "sigma_c_MPa": 1.8, "sigma_f_MPa": 0.8, "sigma_confined_MPa": 3.5},
+            {"id": "two", "sigma_c_MPa": 1.6, "sigma_f_MPa": 0.7, "sigma_confined_MPa": None}]
+    for pairs in (str(table), rows):
+        r = icedem.invert(pairs, **options)
+        assert r.rows[0]["three_targets"] and "three_targets" not in r.rows[1]
+        assert r.evaluations == expected["evaluations"]
+        for got, want in zip(r.rows, expected["rows"]):
+            for key, v in want.items():
+                assert same_as_json(got[key], v), (key, got[key], v)
+    # A forward of your own has no confined prism: refused, naming the column.
     with pytest.raises(icedem.BadInput, match="sigma_confined_MPa"):
         icedem.invert(str(table), forward=law)
+    # Constraint none: only when every row gives its confined strength, as the CLI says.
+    with pytest.raises(icedem.BadInput, match="fixes two unknowns"):
+        icedem.invert(str(table), constraint="none", **{k: v for k, v in options.items()
+                                                        if k != "constraint"})
 
 
 def test_ctrl_c_stops_a_calibration_with_a_python_forward():
