@@ -73,7 +73,7 @@ std::vector<CaseResult> run_cases(const StudyArgs& a, const std::vector<StudyCas
                      dem::to_string(r.status));
       },
       nullptr,
-      [&](const StudyCase& sc, int, std::uint64_t seed) {
+      [&](const StudyCase& sc, std::uint64_t seed) {
         return stderr_packing_progress("study " + a.name + ": " + sc.group + " / " + sc.label +
                                        " seed " + std::to_string(seed));
       });

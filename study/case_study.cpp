@@ -207,7 +207,7 @@ CaseRuns run_cases(const std::vector<StudyCase>& cases, int replicates,
     const double cpu0 = thread_cpu_s();
     dem::Hooks hooks;
     hooks.cancel = cancel;
-    if (packing) hooks.packing = packing(sc, jobs[k].replicate, cfg.material.seed);
+    if (packing) hooks.packing = packing(sc, cfg.material.seed);
     runs[k] = dem::simulate(cfg.scene, cfg.material, cfg.run, hooks);
     cpu[k] = thread_cpu_s() - cpu0;
     const size_t d = ++done;

@@ -74,9 +74,8 @@ struct CaseResult {
 using CaseProgress =
     std::function<void(size_t done, size_t total, const StudyCase& sc, const dem::Result& r)>;
 
-// The packing hook of a run (dem/packing_progress.h): its case, its replicate and its seed.
-using CasePacking =
-    std::function<dem::PackingHook(const StudyCase& sc, int replicate, std::uint64_t seed)>;
+// The packing hook of a run (dem/packing_progress.h): its case and its seed.
+using CasePacking = std::function<dem::PackingHook(const StudyCase& sc, std::uint64_t seed)>;
 
 struct CaseRuns {
   std::vector<CaseResult> results;  // one per case, in order

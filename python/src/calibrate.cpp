@@ -399,6 +399,10 @@ py::dict invert(const py::object& pairs, const py::object& config, const py::dic
   const cal::CalibrationConfig& c = loaded.c;
   const std::vector<cal::MeasuredPair> measured = pairs_of(pairs);
   const bool confined = cal::any_confined(measured);
+  if (!confined && settings.contains("scenes.confined"))
+    throw Failure(kBadInput, "invert: --confined " +
+                                 std::string(py::str(settings["scenes.confined"])) +
+                                 ": no row has a sigma_confined_MPa to run it for");
   // Constraint none: only when every row fixes the three parameters itself (as the CLI).
   const bool all_confined = std::all_of(measured.begin(), measured.end(),
                                         [](const cal::MeasuredPair& m) { return m.confined(); });

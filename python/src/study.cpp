@@ -103,7 +103,7 @@ py::object case_study(const std::string& name, int replicates, const std::string
         progress(p);
       });
     };
-  const study::CasePacking packing = [&](const study::StudyCase& sc, int, std::uint64_t seed) {
+  const study::CasePacking packing = [&](const study::StudyCase& sc, std::uint64_t seed) {
     return packing_progress(
         guard, progress,
         "study " + name + ": " + sc.group + " / " + sc.label + " seed " + std::to_string(seed),

@@ -9,7 +9,7 @@ import time
 import pytest
 
 import icedem
-from conftest import SMALL_BOTH, assert_same_as_cli, cli, cli_message, same_as_json
+from conftest import EXAMPLES, SMALL_BOTH, assert_same_as_cli, cli, cli_message, same_as_json
 
 
 def law(p):
@@ -17,6 +17,8 @@ def law(p):
     then either strength fixes sigma_n."""
     return 3.0 * p["sigma_n_MPa"] * (1.0 + p["mu_b"]), 1.5 * p["sigma_n_MPa"]
 
+
+EXAMPLES_CONFINED = EXAMPLES / "confined.toml"
 
 # Targets of the known answer sigma_n = 1.2 MPa, mu_b = 0.35 (alpha fixed at 1).
 SIGMA_N, MU_B = 1.2, 0.35
@@ -253,6 +255,9 @@ def test_invert_calibrates_a_confined_row_with_three_targets_as_the_cli_does(tmp
     # A forward of your own has no confined prism: refused, naming the column.
     with pytest.raises(icedem.BadInput, match="sigma_confined_MPa"):
         icedem.invert(str(table), forward=law)
+    # The prism's file with no row to run it for, as --confined: refused.
+    with pytest.raises(icedem.BadInput, match="no row has a sigma_confined_MPa"):
+        icedem.invert([(1.6, 0.7)], confined=EXAMPLES_CONFINED)
     # Constraint none: only when every row gives its confined strength, as the CLI says.
     with pytest.raises(icedem.BadInput, match="fixes two unknowns"):
         icedem.invert(str(table), constraint="none", **{k: v for k, v in options.items()
