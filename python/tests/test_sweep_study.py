@@ -190,3 +190,40 @@ def test_the_resolution_study_without_targets_is_the_cli_error():
     with pytest.raises(icedem.BadInput) as e:
         icedem.study("resolution", spheres_across=[10])
     assert str(e.value) == cli_message(err)
+
+
+RANDOM_SWEEP = """
+[sweep]
+name = "random"
+scenes = ["compression"]
+
+[base]
+compression = "{base}"
+
+[set]
+"compression.lattice" = "random"
+"compression.diameter_mm" = 12.0
+"compression.a1_mm" = 48.0
+"compression.a2_mm" = 48.0
+"compression.height_mm" = 72.0
+"run.max_steps" = 200
+
+[axes]
+"imperfections.seed" = [71, 72]
+"""
+
+
+def test_a_sweeps_random_packings_report_their_trials_with_run_scene_and_seed(tmp_path):
+    # The tiny random sample of tests/small_scenes.h on seeds no other test packs (a packing the
+    # module already holds reports nothing), 200 steps a run: its packing is the work here.
+    path = tmp_path / "random.toml"
+    path.write_text(RANDOM_SWEEP.format(base=EXAMPLES / "compression.toml"))
+    seen = []
+    icedem.sweep(path, out=tmp_path / "random.h5", threads=1, progress=seen.append)
+    trials = [p for p in seen if "packing_trial" in p]
+    for run, seed in ((0, 71), (1, 72)):
+        mine = [t for t in trials if t["run"] == run]
+        assert [t["seed"] for t in mine] == [seed, seed] and mine[-1]["last"], mine
+        assert mine[0]["line"].startswith(f"sweep: run {run} compression seed {seed}: packing "
+                                          "trial 1: draw 0.5000, relaxed in "), mine
+        assert mine[0]["scene"] == "compression"
