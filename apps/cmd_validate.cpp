@@ -96,11 +96,14 @@ cal::ValidationReport run_cases(const ValidateArgs& a, const cal::CalibrationCon
   return cal::run_validation(
       forward, p, targets, cases,
       [&](const cal::ValidationRow& row, int done, int total) {
-        if (!a.quiet)
-          std::fprintf(stderr, "validate: %d/%d %s: sigma_c %.4g MPa, sigma_f %.4g MPa (%.1f s)\n",
-                       done, total, row.c.label.c_str(), row.compression.peak_stress_MPa,
-                       row.bending.peak_stress_MPa,
-                       std::max(row.compression.wall_s, row.bending.wall_s));
+        if (a.quiet) return;
+        char k[64] = "";
+        if (row.confined)
+          std::snprintf(k, sizeof k, ", sigma_confined %.4g MPa", row.confined->peak_stress_MPa);
+        std::fprintf(stderr, "validate: %d/%d %s: sigma_c %.4g MPa, sigma_f %.4g MPa%s (%.1f s)\n",
+                     done, total, row.c.label.c_str(), row.compression.peak_stress_MPa,
+                     row.bending.peak_stress_MPa, k,
+                     std::max(row.compression.wall_s, row.bending.wall_s));
       },
       std::nullopt, runner);
 }

@@ -8,11 +8,14 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include "calibrate/dem/dem_forward.h"
 #include "calibrate/dem/ensemble.h"
+#include "calibrate/dem/validate.h"
 #include "calibrate/workflow/calibration_config.h"
 #include "calibrate/workflow/calibration_posterior.h"
 #include "calibrate/workflow/invert.h"
@@ -245,6 +248,121 @@ TEST(ThreeTargetInvert, TheCommandRunsAndResumesFromItsJournal) {
       << three;
   EXPECT_NE(three.find("\"log sigma_confined\""), std::string::npos) << three;
   EXPECT_NE(two.find("\"free\": [\"sigma_n_MPa\", \"mu_b\"]"), std::string::npos) << two;
+}
+
+// The fresh-seed check of a three-target fit judges the confined prism as it judges the other
+// two: at the fit's own seeds with its strengths as targets it agrees with error 0 and the
+// allowance max(3 %, 2 sem / target); a confined target 10 sems away alone makes it disagree.
+// The JSON gives the error and the allowance under relative_error and allowed.
+TEST(ThreeTargetFreshSeeds, JudgeTheConfinedStrength) {
+  const cal::DemForward fit = cal::make_forward(three_target_config(kTinyRandom, 2));
+  const cal::Strengths own = fit(kPoint, true, true);
+  ASSERT_TRUE(own.ok) << own.message;
+  ASSERT_GT(own.sigma_confined_sem_MPa, 0);
+  cal::Targets t;
+  t.sigma_c_MPa = own.sigma_c_MPa, t.sigma_f_MPa = own.sigma_f_MPa;
+  t.sigma_confined_MPa = own.sigma_confined_MPa;
+  const cal::FreshSeedCheck same = cal::fresh_seed_check(fit, kPoint, t, 2, 0);
+  EXPECT_EQ(same.strengths.sigma_confined_MPa, own.sigma_confined_MPa);
+  EXPECT_EQ(same.err_confined, 0);
+  EXPECT_DOUBLE_EQ(same.allowed_confined,
+                   std::max(0.03, 2 * own.sigma_confined_sem_MPa / own.sigma_confined_MPa));
+  EXPECT_TRUE(same.agrees);
+  const std::string j = cal::fresh_seed_json(same).str();
+  const std::string err = j.substr(j.find("\"relative_error\""));
+  const std::string allowed = j.substr(j.find("\"allowed\""));
+  EXPECT_EQ(cli::json_number(err, "sigma_confined"), 0) << j;
+  EXPECT_DOUBLE_EQ(cli::json_number(allowed, "sigma_confined"), same.allowed_confined) << j;
+  EXPECT_NE(cal::fresh_seed_text(same).find("sigma_confined"), std::string::npos);
+
+  const double off = std::max(0.3, 20 * own.sigma_confined_sem_MPa / own.sigma_confined_MPa);
+  t.sigma_confined_MPa = own.sigma_confined_MPa / (1 + off);
+  const cal::FreshSeedCheck wrong = cal::fresh_seed_check(fit, kPoint, t, 2, 0);
+  EXPECT_EQ(wrong.err_c, 0);
+  EXPECT_EQ(wrong.err_f, 0);
+  EXPECT_NEAR(wrong.err_confined, off, 1e-12);
+  EXPECT_FALSE(wrong.agrees);
+}
+
+// The forward validation of a three-target fit runs the confined prism in every case, with the
+// case's compression edit: the same run as the forward's own at that edit, its error against
+// the target, and its summary; a two-target forward's rows have no confined run and its JSON no
+// confined key.
+TEST(ThreeTargetValidation, RunsAndJudgesTheConfinedPrismInEveryCase) {
+  const cal::DemForward forward = cal::make_forward(three_target_config(kSmall, 1));
+  const cal::Strengths truth = forward(kPoint, true, true);
+  ASSERT_TRUE(truth.ok) << truth.message;
+  cal::Targets t;
+  t.sigma_c_MPa = truth.sigma_c_MPa, t.sigma_f_MPa = truth.sigma_f_MPa;
+  t.sigma_confined_MPa = truth.sigma_confined_MPa * 1.1;
+  cal::ValidationOptions o;
+  o.dt_fractions = {0.7};
+  const std::vector<cal::ValidationCase> cases = cal::validation_cases(o, forward, kPoint);
+  ASSERT_EQ(cases.size(), 1u);
+  const cal::ValidationReport r =
+      cal::run_validation(forward, kPoint, t, cases, {}, cal::baseline_row(truth, t));
+  ASSERT_EQ(r.rows.size(), 2u);
+  const cal::ValidationRow& fit = r.rows[0];
+  ASSERT_TRUE(fit.confined.has_value());
+  EXPECT_EQ(fit.err_confined, truth.sigma_confined_MPa / *t.sigma_confined_MPa - 1);
+  const cal::ValidationRow& row = r.rows[1];
+  ASSERT_TRUE(row.ok);
+  ASSERT_TRUE(row.confined.has_value());
+  const cal::SceneRun k = forward.run_scene(cal::SceneKind::Confined, kPoint, cases[0].compression);
+  EXPECT_EQ(row.confined->peak_stress_MPa, k.peak_stress_MPa);
+  EXPECT_NE(k.peak_stress_MPa, truth.sigma_confined_MPa);  // the edit reached the prism
+  EXPECT_DOUBLE_EQ(row.err_confined, k.peak_stress_MPa / *t.sigma_confined_MPa - 1);
+  ASSERT_FALSE(r.groups.empty());
+  EXPECT_DOUBLE_EQ(r.groups[0].mean_confined, fit.err_confined);  // the fit's own group
+  const std::string j = cal::validation_json(r).str();
+  EXPECT_NE(j.find("\"err_sigma_confined\""), std::string::npos) << j;
+  EXPECT_NE(j.find("\"mean_err_sigma_confined\""), std::string::npos) << j;
+  EXPECT_NE(cal::validation_table(r, t).find("err_k %"), std::string::npos);
+
+  cal::CalibrationConfig plain_config;
+  plain_config.set = kSmall;
+  const cal::DemForward plain = cal::make_forward(plain_config);
+  cal::Targets t2 = t;
+  t2.sigma_confined_MPa.reset();
+  const cal::ValidationReport r2 = cal::run_validation(plain, kPoint, t2, cases);
+  ASSERT_EQ(r2.rows.size(), 1u);
+  EXPECT_FALSE(r2.rows[0].confined.has_value());
+  EXPECT_EQ(r2.rows[0].compression.peak_stress_MPa, row.compression.peak_stress_MPa);
+  EXPECT_EQ(cal::validation_json(r2).str().find("confined"), std::string::npos);
+}
+
+// `icedem validate` of a parameter file with a sigma_confined target: the target in the JSON,
+// every row with the confined prism's error (0 for the fresh run of the point the targets came
+// from, the lattice being deterministic), and the text table with its columns.
+TEST(ThreeTargetValidation, TheCommandJudgesTheConfinedTarget) {
+  namespace fs = std::filesystem;
+  const fs::path dir = cli::temp_dir("test_three_targets_validate");
+  const cal::Strengths truth =
+      cal::make_forward(three_target_config(kSmall, 1))(kPoint, true, true);
+  ASSERT_TRUE(truth.ok) << truth.message;
+  std::ostringstream toml;
+  toml << std::setprecision(17) << "[targets]\ndataset = \"\"\nsigma_c_MPa = " << truth.sigma_c_MPa
+       << "\nsigma_f_MPa = " << truth.sigma_f_MPa
+       << "\nsigma_confined_MPa = " << truth.sigma_confined_MPa
+       << "\n[fitted]\nsigma_n_MPa = " << kPoint.sigma_n_MPa << "\nalpha = " << kPoint.alpha()
+       << "\nmu_b = " << kPoint.mu_b << "\n";
+  std::ofstream(dir / "params.toml") << toml.str();
+  std::string sets;
+  for (const std::string& s : kSmall) sets += " --set " + s;
+  const cli::Output o =
+      cli::icedem("validate params.toml --dt-fractions 0.7 --json" + sets, dir, dir);
+  ASSERT_EQ(o.code, 0) << o.err;
+  EXPECT_DOUBLE_EQ(cli::json_number(o.out, "sigma_confined_MPa", "targets"),
+                   truth.sigma_confined_MPa);
+  EXPECT_EQ(cli::json_number(o.out, "err_sigma_confined", "rows"), 0) << o.out;
+  EXPECT_TRUE(std::isfinite(cli::json_number(o.out, "err_sigma_confined", "dt_fraction 0.7")))
+      << o.out;
+  EXPECT_NE(o.err.find("sigma_confined"), std::string::npos) << o.err;
+  const cli::Output text =
+      cli::icedem("validate params.toml --dt-fractions 0.7 --quiet" + sets, dir, dir);
+  ASSERT_EQ(text.code, 0) << text.err;
+  EXPECT_NE(text.out.find("sigma_k"), std::string::npos) << text.out;
+  fs::remove_all(dir);
 }
 
 }  // namespace

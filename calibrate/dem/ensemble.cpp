@@ -172,20 +172,19 @@ FreshSeedCheck fresh_seed_check(const DemForward& forward, const Point& p, const
   if (std::isnan(tc) && std::isfinite(tr)) tc = tr * tf;
   if (std::isnan(tf) && std::isfinite(tr)) tf = tc / tr;
   const Strengths& s = out.strengths;
-  auto allowance = [&](double sem, double target) {
-    return std::isfinite(sem) ? std::max(tolerance, 2 * sem / target) : tolerance;
-  };
   out.agrees = s.ok;
-  if (s.ok && std::isfinite(tc)) {
-    out.err_c = s.sigma_c_MPa / tc - 1;
-    out.allowed_c = allowance(s.sigma_c_sem_MPa, tc);
-    out.agrees = out.agrees && std::abs(out.err_c) <= out.allowed_c;
-  }
-  if (s.ok && std::isfinite(tf)) {
-    out.err_f = s.sigma_f_MPa / tf - 1;
-    out.allowed_f = allowance(s.sigma_f_sem_MPa, tf);
-    out.agrees = out.agrees && std::abs(out.err_f) <= out.allowed_f;
-  }
+  // Each strength with a target: its error, its allowance max(tolerance, 2 sem / target), and
+  // whether it is within; a target whose strength did not run cannot agree.
+  auto judge = [&](double value, double sem, double target, double& err, double& allowed) {
+    if (!s.ok || std::isnan(target)) return;
+    err = value / target - 1;
+    allowed = std::isfinite(sem) ? std::max(tolerance, 2 * sem / target) : tolerance;
+    out.agrees = out.agrees && std::abs(err) <= allowed;
+  };
+  judge(s.sigma_c_MPa, s.sigma_c_sem_MPa, tc, out.err_c, out.allowed_c);
+  judge(s.sigma_f_MPa, s.sigma_f_sem_MPa, tf, out.err_f, out.allowed_f);
+  judge(s.sigma_confined_MPa, s.sigma_confined_sem_MPa, targets.sigma_confined_MPa.value_or(kNaN),
+        out.err_confined, out.allowed_confined);
   out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }
@@ -233,10 +232,16 @@ std::string ensemble_lines(const Strengths& s) {
 io::Json fresh_seed_json(const FreshSeedCheck& f) {
   io::Json a;
   a.add("sigma_c_MPa", f.strengths.sigma_c_MPa).add("sigma_f_MPa", f.strengths.sigma_f_MPa);
-  // The confined prism ran too (a three-target fit): shown, not judged (agrees covers two).
+  // The confined prism ran too (a three-target fit).
   if (std::isfinite(f.strengths.sigma_confined_MPa))
     a.add("sigma_confined_MPa", f.strengths.sigma_confined_MPa);
   add_ensemble_keys(a, f.strengths);
+  io::Json err, allowed;
+  err.add("sigma_c", f.err_c).add("sigma_f", f.err_f);
+  allowed.add("sigma_c", f.allowed_c).add("sigma_f", f.allowed_f);
+  // Judged like the other two, under the key the calibration's relative_error gives it.
+  if (std::isfinite(f.allowed_confined))
+    err.add("sigma_confined", f.err_confined), allowed.add("sigma_confined", f.allowed_confined);
   io::Json j;
   j.add("realizations", f.realizations)
       .add("seed_offset", static_cast<long long>(f.seed_offset))
@@ -244,8 +249,8 @@ io::Json fresh_seed_json(const FreshSeedCheck& f) {
       .add("first_seed_bending", static_cast<long long>(f.first_seed_f))
       .add("ok", f.strengths.ok)
       .add("achieved", a)
-      .add("relative_error", io::Json().add("sigma_c", f.err_c).add("sigma_f", f.err_f))
-      .add("allowed", io::Json().add("sigma_c", f.allowed_c).add("sigma_f", f.allowed_f))
+      .add("relative_error", err)
+      .add("allowed", allowed)
       .add("agrees", f.agrees)
       .add("wall_s", f.wall_s);
   if (!f.strengths.ok) j.add("message", f.strengths.message);
@@ -260,21 +265,27 @@ std::string fresh_seed_text(const FreshSeedCheck& f) {
     return buf;
   }
   auto pct = [](double v) { return std::isfinite(v) ? 100 * v : kNaN; };
-  std::snprintf(
-      buf, sizeof buf,
-      "fresh seeds %llu.. (compression), %llu.. (bending), %d realizations:\n"
-      "  sigma_c  %s; error %+.2f %% (allowed %.2f %%)\n"
-      "  sigma_f  %s; error %+.2f %% (allowed %.2f %%)\n"
-      "  (field tests of sea ice scatter with a CV of %.0f-%.0f %%)\n"
-      "  agrees   %s\n",
-      static_cast<unsigned long long>(f.first_seed_c),
-      static_cast<unsigned long long>(f.first_seed_f), f.realizations,
-      scatter_text(s.sigma_c_MPa, s.sigma_c_sem_MPa, s.sigma_c_cv, s.realizations).c_str(),
-      pct(f.err_c), pct(f.allowed_c),
-      scatter_text(s.sigma_f_MPa, s.sigma_f_sem_MPa, s.sigma_f_cv, s.realizations).c_str(),
-      pct(f.err_f), pct(f.allowed_f), 100 * kFieldScatterCvLow, 100 * kFieldScatterCvHigh,
-      f.agrees ? "yes (within max(3 %, 2 sem))" : "NO");
-  return buf;
+  auto line = [&](const char* name, double mean, double sem, double cv, double err,
+                  double allowed) {
+    std::snprintf(buf, sizeof buf, "  %-8s %s; error %+.2f %% (allowed %.2f %%)\n", name,
+                  scatter_text(mean, sem, cv, s.realizations).c_str(), pct(err), pct(allowed));
+    return std::string(buf);
+  };
+  std::snprintf(buf, sizeof buf,
+                "fresh seeds %llu.. (compression), %llu.. (bending), %d realizations:\n",
+                static_cast<unsigned long long>(f.first_seed_c),
+                static_cast<unsigned long long>(f.first_seed_f), f.realizations);
+  std::string out = buf;
+  out += line("sigma_c", s.sigma_c_MPa, s.sigma_c_sem_MPa, s.sigma_c_cv, f.err_c, f.allowed_c);
+  out += line("sigma_f", s.sigma_f_MPa, s.sigma_f_sem_MPa, s.sigma_f_cv, f.err_f, f.allowed_f);
+  if (std::isfinite(f.allowed_confined))  // the confined prism on the compression seeds
+    out += line("sigma_confined", s.sigma_confined_MPa, s.sigma_confined_sem_MPa,
+                s.sigma_confined_cv, f.err_confined, f.allowed_confined);
+  std::snprintf(buf, sizeof buf,
+                "  (field tests of sea ice scatter with a CV of %.0f-%.0f %%)\n  agrees   %s\n",
+                100 * kFieldScatterCvLow, 100 * kFieldScatterCvHigh,
+                f.agrees ? "yes (within max(3 %, 2 sem))" : "NO");
+  return out + buf;
 }
 
 std::string noise_warning(const Strengths& s, const Targets& t) {

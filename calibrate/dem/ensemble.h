@@ -62,15 +62,17 @@ void run_tasks_side_by_side(const DemForward& forward, const std::vector<SceneTa
 
 // The fresh-seed check of a fit: the ensemble of `realizations` samples with seeds from
 // base + seed_offset (seed_offset >= the fit's realizations: seeds the fit never saw), and
-// whether each mean agrees with its target within max(tolerance, 2 sem).
+// whether each mean agrees with its target within max(tolerance, 2 sem). With a sigma_confined
+// target the confined prism (a compression sample: the compression seeds) is judged the same way.
 struct FreshSeedCheck {
   int realizations = 0;
   std::int64_t seed_offset = 0;
   std::uint64_t first_seed_c = 0, first_seed_f = 0;
-  Strengths strengths;                        // the fresh ensemble's means, sem and cv
-  double err_c = kNaN, err_f = kNaN;          // relative errors against the targets
-  double allowed_c = kNaN, allowed_f = kNaN;  // max(tolerance, 2 sem / target)
-  bool agrees = false;                        // every error present within its allowance
+  Strengths strengths;                                  // the fresh ensemble's means, sem and cv
+  double err_c = kNaN, err_f = kNaN;                    // relative errors against the targets
+  double allowed_c = kNaN, allowed_f = kNaN;            // max(tolerance, 2 sem / target)
+  double err_confined = kNaN, allowed_confined = kNaN;  // the same, with a sigma_confined target
+  bool agrees = false;  // every error present within its allowance (a target not run: false)
   double wall_s = 0;
 };
 // The runs go through runner when given (see SceneRunner).
@@ -90,7 +92,8 @@ std::string scatter_text(double mean, double sem, double cv, int n);
 void add_ensemble_keys(io::Json& j, const Strengths& s);
 
 // The fresh-seed check as JSON: realizations, seed_offset, first seeds, the strengths with
-// their ensemble keys, errors, allowances and agrees.
+// their ensemble keys, errors and allowances (relative_error and allowed: sigma_c, sigma_f and,
+// with a sigma_confined target, sigma_confined) and agrees.
 io::Json fresh_seed_json(const FreshSeedCheck& f);
 
 // People's lines of an ensemble's strengths: each mean with its sem and CV, and the field range.

@@ -19,6 +19,22 @@ std::string pct(double v) {
   return shown(100 * v, "%+.2f");
 }
 
+// The confined columns of a table row: strength and error, or blanks.
+std::string confined_cells(const std::string& strength, const std::string& err) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, " %10s %8s", strength.c_str(), err.c_str());
+  return buf;
+}
+
+// One error's summary line part: "err_c mean +0.12 % (sd 0.30, worst 0.51)".
+std::string summary_cell(const char* name, double mean, double sd, double worst) {
+  auto shown_pct = [](double v) {
+    return std::isfinite(v) ? formatted(100 * v, "%.2f") : std::string("-");
+  };
+  return std::string(name) + " mean " + pct(mean) + " % (sd " + shown_pct(sd) + ", worst " +
+         shown_pct(worst) + ")";
+}
+
 }  // namespace
 
 std::string to_string(CaseGroup g) {
@@ -87,7 +103,10 @@ void fill_errors(ValidationRow& row, const Targets& t) {
   if (okc && std::isfinite(tc)) row.err_c = c / tc - 1;
   if (okf && std::isfinite(tf)) row.err_f = f / tf - 1;
   if (okc && okf && std::isfinite(tr)) row.err_ratio = c / f / tr - 1;
-  row.ok = okc && okf;
+  const bool okk = !row.confined || row.confined->status == dem::Status::Ok;
+  if (row.confined && okk && t.sigma_confined_MPa)
+    row.err_confined = row.confined->peak_stress_MPa / *t.sigma_confined_MPa - 1;
+  row.ok = okc && okf && okk;
 }
 
 ValidationRow baseline_row(const Strengths& s, const Targets& targets) {
@@ -101,9 +120,66 @@ ValidationRow baseline_row(const Strengths& s, const Targets& targets) {
   row.compression.peak_stress_MPa = s.sigma_c_MPa;
   row.bending.status = std::isfinite(s.sigma_f_MPa) ? dem::Status::Ok : dem::Status::Refused;
   row.bending.peak_stress_MPa = s.sigma_f_MPa;
+  if (targets.sigma_confined_MPa) {
+    row.confined.emplace();
+    row.confined->status =
+        std::isfinite(s.sigma_confined_MPa) ? dem::Status::Ok : dem::Status::Refused;
+    row.confined->peak_stress_MPa = s.sigma_confined_MPa;
+  }
   fill_errors(row, targets);
   return row;
 }
+
+namespace {
+
+// One case's runs: the scenes side by side; the confined prism (when base has it) takes the
+// compression edit, as the fresh seeds' base edits do (DemForward::with_base_edits).
+ValidationRow run_case(const DemForward& base, const Point& p, const ValidationCase& c,
+                       const SceneRunner& runner) {
+  ValidationRow row;
+  row.c = c;
+  if (base.has_confined()) row.confined.emplace();
+  const std::size_t scenes = row.confined ? 3 : 2;
+  parallel::for_each_index(scenes, 2, [&](std::size_t k) {
+    const SceneKind scene = k == 0   ? SceneKind::Compression
+                            : k == 1 ? SceneKind::Bending
+                                     : SceneKind::Confined;
+    const SceneEdit& edit = k == 1 ? c.bending : c.compression;
+    SceneRun& out = k == 0 ? row.compression : k == 1 ? row.bending : *row.confined;
+    out = runner ? runner(base, scene, p, edit) : base.run_scene(scene, p, edit);
+  });
+  return row;
+}
+
+// The mean, spread and worst of the errors of the ok rows that `in` selects.
+GroupSummary summarise(const std::vector<ValidationRow>& rows, const std::string& name,
+                       const std::function<bool(const ValidationRow&)>& in) {
+  GroupSummary s;
+  s.group = name;
+  std::vector<double> ec, ef, er, ek;
+  for (const ValidationRow& row : rows)
+    if (in(row) && row.ok) {
+      ec.push_back(row.err_c), ef.push_back(row.err_f), er.push_back(row.err_ratio);
+      if (row.confined) ek.push_back(row.err_confined);
+    }
+  s.n = static_cast<int>(ec.size());
+  auto worst = [](const std::vector<double>& v) {
+    double w = v.empty() ? kNaN : 0.0;
+    for (double x : v) w = std::max(w, std::abs(x));
+    return w;
+  };
+  const EnsembleStats sc = ensemble_stats(ec), sf = ensemble_stats(ef);
+  s.mean_c = sc.mean, s.mean_f = sf.mean, s.mean_ratio = ensemble_stats(er).mean;
+  s.sd_c = sc.sd, s.sd_f = sf.sd;
+  s.max_abs_c = worst(ec), s.max_abs_f = worst(ef);
+  if (!ek.empty()) {
+    const EnsembleStats sk = ensemble_stats(ek);
+    s.mean_confined = sk.mean, s.sd_confined = sk.sd, s.max_abs_confined = worst(ek);
+  }
+  return s;
+}
+
+}  // namespace
 
 ValidationReport run_validation(const DemForward& base, const Point& p, const Targets& targets,
                                 const std::vector<ValidationCase>& cases, const ValidationLog& log,
@@ -115,54 +191,29 @@ ValidationReport run_validation(const DemForward& base, const Point& p, const Ta
   int done = 0;
   if (baseline) r.rows.push_back(*baseline);
   for (const ValidationCase& c : cases) {
-    ValidationRow row;
-    row.c = c;
-    parallel::for_each_index(2, 2, [&](std::size_t k) {  // the two scenes side by side
-      const SceneKind scene = k == 0 ? SceneKind::Compression : SceneKind::Bending;
-      const SceneEdit& edit = k == 0 ? c.compression : c.bending;
-      (k == 0 ? row.compression : row.bending) =
-          runner ? runner(base, scene, p, edit) : base.run_scene(scene, p, edit);
-    });
+    ValidationRow row = run_case(base, p, c, runner);
     fill_errors(row, targets);
     if (!row.ok) ++r.failed;
     r.rows.push_back(row);
     if (log) log(row, ++done, static_cast<int>(cases.size()));
   }
   // Per group, and over every scatter-type row (the fit, time-step fractions, seeds: the
-  // docs/model.md 5.4 spread of the same physics): mean, spread and worst of the errors.
-  auto summarise = [&](const std::string& name,
-                       const std::function<bool(const ValidationRow&)>& in) {
-    GroupSummary s;
-    s.group = name;
-    std::vector<double> ec, ef, er;
-    for (const ValidationRow& row : r.rows)
-      if (in(row) && row.ok)
-        ec.push_back(row.err_c), ef.push_back(row.err_f), er.push_back(row.err_ratio);
-    s.n = static_cast<int>(ec.size());
-    auto worst = [](const std::vector<double>& v) {
-      double w = v.empty() ? kNaN : 0.0;
-      for (double x : v) w = std::max(w, std::abs(x));
-      return w;
-    };
-    const EnsembleStats sc = ensemble_stats(ec), sf = ensemble_stats(ef);
-    s.mean_c = sc.mean, s.mean_f = sf.mean, s.mean_ratio = ensemble_stats(er).mean;
-    s.sd_c = sc.sd, s.sd_f = sf.sd;
-    s.max_abs_c = worst(ec), s.max_abs_f = worst(ef);
-    r.groups.push_back(s);
-  };
+  // docs/model.md 5.4 spread of the same physics).
   std::vector<CaseGroup> order;
   for (const ValidationRow& row : r.rows)
     if (std::find(order.begin(), order.end(), row.c.group) == order.end())
       order.push_back(row.c.group);
   for (const CaseGroup g : order)
-    summarise(to_string(g), [&](const ValidationRow& row) { return row.c.group == g; });
+    r.groups.push_back(summarise(r.rows, to_string(g),
+                                 [&](const ValidationRow& row) { return row.c.group == g; }));
   auto scatter_type = [](const ValidationRow& row) {
     const CaseGroup g = row.c.group;
     return g == CaseGroup::Fit || g == CaseGroup::DtFraction || g == CaseGroup::Seed;
   };
   int n_scatter = 0;
   for (const ValidationRow& row : r.rows) n_scatter += scatter_type(row);
-  if (n_scatter > 1 && order.size() > 1) summarise("scatter", scatter_type);
+  if (n_scatter > 1 && order.size() > 1)
+    r.groups.push_back(summarise(r.rows, "scatter", scatter_type));
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }
@@ -185,6 +236,11 @@ io::Json validation_json(const ValidationReport& r) {
         .add("compression_status", dem::to_string(row.compression.status))
         .add("bending_status", dem::to_string(row.bending.status))
         .add("wall_s", std::max(row.compression.wall_s, row.bending.wall_s));
+    if (row.confined)
+      j.add("sigma_confined_MPa", row.confined->peak_stress_MPa)
+          .add("err_sigma_confined", row.err_confined)
+          .add("confined_status", dem::to_string(row.confined->status))
+          .add("confined_wall_s", row.confined->wall_s);
     rows.push_back(j);
   }
   std::vector<io::Json> groups;
@@ -200,6 +256,10 @@ io::Json validation_json(const ValidationReport& r) {
         .add("sd_err_sigma_f", g.sd_f)
         .add("max_abs_err_sigma_c", g.max_abs_c)
         .add("max_abs_err_sigma_f", g.max_abs_f);
+    if (std::isfinite(g.mean_confined))
+      j.add("mean_err_sigma_confined", g.mean_confined)
+          .add("sd_err_sigma_confined", g.sd_confined)
+          .add("max_abs_err_sigma_confined", g.max_abs_confined);
     groups.push_back(j);
   }
   io::Json out;
@@ -208,20 +268,28 @@ io::Json validation_json(const ValidationReport& r) {
 }
 
 std::string validation_table(const ValidationReport& r, const Targets& t) {
+  // The confined prism's columns, when any row ran it (a three-target fit).
+  const bool k = std::any_of(r.rows.begin(), r.rows.end(),
+                             [](const ValidationRow& row) { return row.confined.has_value(); });
   std::string s;
   char buf[512];
-  std::snprintf(buf, sizeof buf, "  %-34s %10s %8s %10s %8s %7s %8s  %s\n", "run", "sigma_c",
-                "err_c %", "sigma_f", "err_f %", "ratio", "err_r %", "status");
-  s += buf;
-  if (t.sigma_c_MPa || t.sigma_f_MPa) {
-    std::snprintf(buf, sizeof buf, "  %-34s %10s %8s %10s %8s %7s\n", "target",
+  std::snprintf(buf, sizeof buf, "  %-34s %10s %8s %10s %8s %7s %8s", "run", "sigma_c", "err_c %",
+                "sigma_f", "err_f %", "ratio", "err_r %");
+  s += std::string(buf) + (k ? confined_cells("sigma_k", "err_k %") : "") + "  status\n";
+  if (t.sigma_c_MPa || t.sigma_f_MPa || t.sigma_confined_MPa) {
+    std::snprintf(buf, sizeof buf, "  %-34s %10s %8s %10s %8s %7s %8s", "target",
                   t.sigma_c_MPa ? formatted(*t.sigma_c_MPa).c_str() : "-", "",
                   t.sigma_f_MPa ? formatted(*t.sigma_f_MPa).c_str() : "-", "",
                   t.sigma_c_MPa && t.sigma_f_MPa
                       ? formatted(*t.sigma_c_MPa / *t.sigma_f_MPa).c_str()
                   : t.ratio ? formatted(*t.ratio).c_str()
-                            : "-");
-    s += buf;
+                            : "-",
+                  "");
+    s += std::string(buf) +
+         (k ? confined_cells(t.sigma_confined_MPa ? formatted(*t.sigma_confined_MPa) : "-", "")
+            : "");
+    while (s.back() == ' ') s.pop_back();
+    s += "\n";
   }
   for (const ValidationRow& row : r.rows) {
     const double c = row.compression.peak_stress_MPa, f = row.bending.peak_stress_MPa;
@@ -229,24 +297,29 @@ std::string validation_table(const ValidationReport& r, const Targets& t) {
     if (row.compression.status != dem::Status::Ok)
       status += std::string("compression ") + dem::to_string(row.compression.status) + " ";
     if (row.bending.status != dem::Status::Ok)
-      status += std::string("bending ") + dem::to_string(row.bending.status);
-    std::snprintf(buf, sizeof buf, "  %-34s %10s %8s %10s %8s %7s %8s  %s\n", row.c.label.c_str(),
+      status += std::string("bending ") + dem::to_string(row.bending.status) + " ";
+    if (row.confined && row.confined->status != dem::Status::Ok)
+      status += std::string("confined ") + dem::to_string(row.confined->status);
+    while (!status.empty() && status.back() == ' ') status.pop_back();
+    std::snprintf(buf, sizeof buf, "  %-34s %10s %8s %10s %8s %7s %8s", row.c.label.c_str(),
                   formatted(c).c_str(), pct(row.err_c).c_str(), formatted(f).c_str(),
                   pct(row.err_f).c_str(), row.ok ? formatted(c / f).c_str() : "-",
-                  pct(row.err_ratio).c_str(), status.c_str());
+                  pct(row.err_ratio).c_str());
     s += buf;
+    if (k)
+      s += row.confined
+               ? confined_cells(formatted(row.confined->peak_stress_MPa), pct(row.err_confined))
+               : confined_cells("-", "-");
+    s += "  " + status + "\n";
   }
   for (const GroupSummary& g : r.groups) {
-    std::snprintf(
-        buf, sizeof buf,
-        "  %-34s err_c mean %s %% (sd %s, worst %s), err_f mean %s %% (sd %s, worst %s), n %d\n",
-        (g.group + " summary").c_str(), pct(g.mean_c).c_str(),
-        std::isfinite(g.sd_c) ? formatted(100 * g.sd_c, "%.2f").c_str() : "-",
-        std::isfinite(g.max_abs_c) ? formatted(100 * g.max_abs_c, "%.2f").c_str() : "-",
-        pct(g.mean_f).c_str(),
-        std::isfinite(g.sd_f) ? formatted(100 * g.sd_f, "%.2f").c_str() : "-",
-        std::isfinite(g.max_abs_f) ? formatted(100 * g.max_abs_f, "%.2f").c_str() : "-", g.n);
-    s += buf;
+    std::snprintf(buf, sizeof buf, "  %-34s ", (g.group + " summary").c_str());
+    s += buf + summary_cell("err_c", g.mean_c, g.sd_c, g.max_abs_c) + ", " +
+         summary_cell("err_f", g.mean_f, g.sd_f, g.max_abs_f) +
+         (std::isfinite(g.mean_confined)
+              ? ", " + summary_cell("err_k", g.mean_confined, g.sd_confined, g.max_abs_confined)
+              : std::string()) +
+         ", n " + std::to_string(g.n) + "\n";
   }
   return s;
 }
@@ -262,6 +335,7 @@ io::Json validate_result_json(const ValidationResult& r) {
   if (r.targets.sigma_c_MPa) t.add("sigma_c_MPa", *r.targets.sigma_c_MPa);
   if (r.targets.sigma_f_MPa) t.add("sigma_f_MPa", *r.targets.sigma_f_MPa);
   if (r.targets.ratio) t.add("ratio", *r.targets.ratio);
+  if (r.targets.sigma_confined_MPa) t.add("sigma_confined_MPa", *r.targets.sigma_confined_MPa);
   io::Json j;
   j.add("parameters", params).add("targets", t).add("run_overrides", r.run_overrides);
   j.add("compression_config", r.compression_config).add("bending_config", r.bending_config);

@@ -1,4 +1,5 @@
-// Forward validation of a fitted parameter set: fresh runs of both tests at the fitted point,
+// Forward validation of a fitted parameter set: fresh runs of both tests (and, for a three-target
+// fit, the confined prism) at the fitted point,
 // perturbed the ways docs/model.md 5.4 says a perfect lattice must be judged (time-step fractions,
 // seeded imperfections) and the ways a user may ask about transfer (other particle sizes,
 // loading speeds), with each run's error against the targets and the mean and spread over the
@@ -57,8 +58,12 @@ std::vector<ValidationCase> validation_cases(const ValidationOptions& o, const D
 struct ValidationRow {
   ValidationCase c;
   SceneRun compression, bending;
+  // The confined prism, when the forward has it (a sigma_confined target); it takes the
+  // compression edit (it is a compression sample).
+  std::optional<SceneRun> confined;
   double err_c = kNaN, err_f = kNaN, err_ratio = kNaN;  // relative errors against the targets
-  bool ok = false;                                      // both runs Ok
+  double err_confined = kNaN;
+  bool ok = false;  // every run Ok
 };
 
 struct GroupSummary {
@@ -67,6 +72,8 @@ struct GroupSummary {
   double mean_c = kNaN, mean_f = kNaN, mean_ratio = kNaN;  // mean relative error
   double sd_c = kNaN, sd_f = kNaN;  // sample standard deviation of the errors
   double max_abs_c = kNaN, max_abs_f = kNaN;
+  // The confined prism's errors (NaN without it).
+  double mean_confined = kNaN, sd_confined = kNaN, max_abs_confined = kNaN;
 };
 
 struct ValidationReport {
@@ -79,7 +86,8 @@ struct ValidationReport {
 
 using ValidationLog = std::function<void(const ValidationRow&, int done, int total)>;
 
-// Runs every case (one compression and one bending run each, side by side). targets may lack
+// Runs every case (one compression and one bending run each, and the confined prism when base
+// has it, side by side on two threads). targets may lack
 // a strength; its errors stay NaN. A baseline row (the fit's own runs, group "fit") may be
 // given from the calibration: it is listed first and not rerun. The runs go through runner when
 // given (a journal of finished runs: see SceneRunner), else base.run_scene.
@@ -95,7 +103,9 @@ ValidationRow baseline_row(const Strengths& s, const Targets& targets);
 // Errors of strengths against targets: relative (achieved / target - 1), NaN where missing.
 void fill_errors(ValidationRow& row, const Targets& targets);
 
-// The report as JSON: rows (label, group, overrides, strengths, errors, status) and groups.
+// The report as JSON: rows (label, group, overrides, strengths, errors, status) and groups; with
+// the confined prism, rows add sigma_confined_MPa, err_sigma_confined and confined_status, and
+// groups mean_, sd_ and max_abs_err_sigma_confined.
 io::Json validation_json(const ValidationReport& r);
 
 // A fixed-width table for people.

@@ -72,7 +72,9 @@ ValidationReport validate_fit(const CalibrationConfig& c, const DemForward& forw
         if (log)
           log("validate " + std::to_string(done) + "/" + std::to_string(total) + " " + row.c.label +
               ": sigma_c " + shown(100 * row.err_c, "%+.2f") + " %, sigma_f " +
-              shown(100 * row.err_f, "%+.2f") + " %");
+              shown(100 * row.err_f, "%+.2f") + " %" +
+              (row.confined ? ", sigma_confined " + shown(100 * row.err_confined, "%+.2f") + " %"
+                            : std::string()));
       },
       baseline_row(fit.strengths, targets));
 }
