@@ -1,9 +1,9 @@
 // `icedem validate RESULT.h5|PARAMS.toml [--dt-fractions ...] [--speed-factors ...]
-// [--diameter-factors ...] [--seeds N] [--journal FILE.h5] [--json]`: fresh forward runs of a
-// fitted parameter set (a calibration result, or a calibration file with a [fitted] section),
-// optionally at other time-step fractions, loading speeds or particle sizes, with a table of errors
-// against the targets. The work is calibrate/dem/validate.h; --journal keeps the runs, so a killed
-// validation resumes (calibrate/workflow/run_journal.h).
+// [--diameter-factors ...] [--seeds N] [--sigma-confined MPa] [--journal FILE.h5] [--json]`: fresh
+// forward runs of a fitted parameter set (a calibration result, or a calibration file with a
+// [fitted] section), optionally at other time-step fractions, loading speeds or particle sizes,
+// with a table of errors against the targets. The work is calibrate/dem/validate.h; --journal keeps
+// the runs, so a killed validation resumes (calibrate/workflow/run_journal.h).
 #include <cstdio>
 #include <memory>
 
@@ -30,6 +30,7 @@ struct ValidateArgs {
   double jitter = 0;
   std::string target;
   double sigma_c = 0, sigma_f = 0;
+  double sigma_confined = 0;  // --sigma-confined: the confined prism runs in every row
   std::vector<std::string> set;
   bool json = false;
   bool quiet = false;
@@ -69,6 +70,7 @@ void apply_flags(const ValidateArgs& a, cal::CalibrationConfig& c) {
   if (!a.target.empty()) c.dataset = a.target, c.sigma_c_MPa = c.sigma_f_MPa = c.ratio = 0;
   if (a.sigma_c > 0) c.sigma_c_MPa = a.sigma_c;
   if (a.sigma_f > 0) c.sigma_f_MPa = a.sigma_f;
+  if (a.sigma_confined > 0) c.sigma_confined_MPa = a.sigma_confined;
   if (a.dt_option->count() > 0) c.dt_fractions = a.dt_fractions;
   if (!a.speed_factors.empty()) c.speed_factors = a.speed_factors;
   if (!a.diameter_factors.empty()) c.diameter_factors = a.diameter_factors;
@@ -199,6 +201,10 @@ void add_validate_command(CLI::App& app) {
   cmd->add_option("--sigma-c", a->sigma_c, "Compare with this sigma_c [MPa]")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--sigma-f", a->sigma_f, "Compare with this sigma_f [MPa]")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--sigma-confined", a->sigma_confined,
+                  "Compare with this confined strength [MPa] (runs the confined prism of the "
+                  "calibration's scenes.confined in every row)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--set", a->set,
                   "Override a key of both run files: section.key=value (repeatable)");

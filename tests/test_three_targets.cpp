@@ -333,24 +333,28 @@ TEST(ThreeTargetValidation, RunsAndJudgesTheConfinedPrismInEveryCase) {
 
 // `icedem validate` of a parameter file with a sigma_confined target: the target in the JSON,
 // every row with the confined prism's error (0 for the fresh run of the point the targets came
-// from, the lattice being deterministic), and the text table with its columns.
+// from, the lattice being deterministic), and the progress lines with its strength. The same
+// target given by --sigma-confined to a file without it: the text table with its columns.
 TEST(ThreeTargetValidation, TheCommandJudgesTheConfinedTarget) {
   namespace fs = std::filesystem;
   const fs::path dir = cli::temp_dir("test_three_targets_validate");
   const cal::Strengths truth =
       cal::make_forward(three_target_config(kSmall, 1))(kPoint, true, true);
   ASSERT_TRUE(truth.ok) << truth.message;
-  std::ostringstream toml;
-  toml << std::setprecision(17) << "[targets]\ndataset = \"\"\nsigma_c_MPa = " << truth.sigma_c_MPa
-       << "\nsigma_f_MPa = " << truth.sigma_f_MPa
-       << "\nsigma_confined_MPa = " << truth.sigma_confined_MPa
-       << "\n[fitted]\nsigma_n_MPa = " << kPoint.sigma_n_MPa << "\nalpha = " << kPoint.alpha()
-       << "\nmu_b = " << kPoint.mu_b << "\n";
-  std::ofstream(dir / "params.toml") << toml.str();
+  std::ostringstream fitted, confined;
+  fitted << std::setprecision(17)
+         << "[targets]\ndataset = \"\"\nsigma_c_MPa = " << truth.sigma_c_MPa
+         << "\nsigma_f_MPa = " << truth.sigma_f_MPa << "\n";
+  confined << std::setprecision(17) << truth.sigma_confined_MPa;
+  const std::string point = "[fitted]\nsigma_n_MPa = 0.5\nalpha = 0.7\nmu_b = 0.3\n";
+  std::ofstream(dir / "three.toml")
+      << fitted.str() << "sigma_confined_MPa = " << confined.str() << "\n"
+      << point;
+  std::ofstream(dir / "two.toml") << fitted.str() << point;
   std::string sets;
   for (const std::string& s : kSmall) sets += " --set " + s;
   const cli::Output o =
-      cli::icedem("validate params.toml --dt-fractions 0.7 --json" + sets, dir, dir);
+      cli::icedem("validate three.toml --dt-fractions 0.7 --json" + sets, dir, dir);
   ASSERT_EQ(o.code, 0) << o.err;
   EXPECT_DOUBLE_EQ(cli::json_number(o.out, "sigma_confined_MPa", "targets"),
                    truth.sigma_confined_MPa);
@@ -358,10 +362,15 @@ TEST(ThreeTargetValidation, TheCommandJudgesTheConfinedTarget) {
   EXPECT_TRUE(std::isfinite(cli::json_number(o.out, "err_sigma_confined", "dt_fraction 0.7")))
       << o.out;
   EXPECT_NE(o.err.find("sigma_confined"), std::string::npos) << o.err;
-  const cli::Output text =
-      cli::icedem("validate params.toml --dt-fractions 0.7 --quiet" + sets, dir, dir);
+  const cli::Output text = cli::icedem(
+      "validate two.toml --sigma-confined " + confined.str() + " --dt-fractions 0.7 --quiet" + sets,
+      dir, dir);
   ASSERT_EQ(text.code, 0) << text.err;
   EXPECT_NE(text.out.find("sigma_k"), std::string::npos) << text.out;
+  const cli::Output plain =
+      cli::icedem("validate two.toml --dt-fractions 0.7 --quiet" + sets, dir, dir);
+  ASSERT_EQ(plain.code, 0) << plain.err;
+  EXPECT_EQ(plain.out.find("sigma_k"), std::string::npos) << plain.out;
   fs::remove_all(dir);
 }
 
