@@ -5,6 +5,7 @@
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
+#include <cmath>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -150,6 +151,10 @@ py::dict validation(const cal::ValidationReport& rep) {
     d["err_sigma_c"] = r.err_c;
     d["err_sigma_f"] = r.err_f;
     d["err_ratio"] = r.err_ratio;
+    if (r.confined) {  // a three-target fit: the confined prism ran too
+      d["confined"] = scene_run(*r.confined);
+      d["err_sigma_confined"] = r.err_confined;
+    }
     d["ok"] = r.ok;
     rows.append(d);
   }
@@ -161,6 +166,10 @@ py::dict validation(const cal::ValidationReport& rep) {
     d["mean_err_ratio"] = g.mean_ratio;
     d["sd_err_sigma_c"] = g.sd_c, d["sd_err_sigma_f"] = g.sd_f;
     d["max_abs_err_sigma_c"] = g.max_abs_c, d["max_abs_err_sigma_f"] = g.max_abs_f;
+    if (std::isfinite(g.mean_confined)) {
+      d["mean_err_sigma_confined"] = g.mean_confined, d["sd_err_sigma_confined"] = g.sd_confined;
+      d["max_abs_err_sigma_confined"] = g.max_abs_confined;
+    }
     groups.append(d);
   }
   py::dict d;

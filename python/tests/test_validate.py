@@ -28,3 +28,14 @@ def test_the_fresh_fit_row_is_the_run_of_its_overrides():
 def test_validate_without_fitted_parameters_is_bad_input():
     with pytest.raises(icedem.BadInput, match="no fitted parameters"):
         icedem.validate({"targets": {"dataset": "bohai-mean"}})
+
+
+def test_a_confined_target_runs_and_judges_the_confined_prism():
+    three = {**FITTED, "targets": {"dataset": "bohai-mean", "sigma_confined_MPa": 4.0}}
+    v = icedem.validate(three, dt_fractions=[])
+    row = v.rows[0]
+    k = icedem.run(EXAMPLES / "confined.toml", v.run_overrides)
+    assert row["confined"]["peak_stress_MPa"] == k.peak_stress_MPa
+    assert row["err_sigma_confined"] == pytest.approx(k.peak_stress_MPa / 4.0 - 1)
+    assert "mean_err_sigma_confined" in v.groups[0]
+    assert "confined" not in icedem.validate(FITTED, dt_fractions=[]).rows[0]
