@@ -677,6 +677,10 @@ TEST(CalibrationResult, LibraryCallReturnsTheOutcomeAndItsDocuments) {
   EXPECT_NEAR(o.fit.point.mu_b, kMuB, 0.01);
   EXPECT_EQ(o.fit.point.alpha(), 1.0);
   EXPECT_EQ(o.evaluations, rec.calls.load() - o.sensitivity_evaluations);
+  // sigma_n^b and mu_b free, alpha fixed: the sigma_n^b column is the scaling law's, and only
+  // mu_b is differenced (2 points, not 4).
+  EXPECT_EQ(o.fit.stencil, cal::SensitivityStencil::ScalingLaw);
+  EXPECT_EQ(o.sensitivity_evaluations, 2);
   EXPECT_TRUE(o.run_overrides.empty());  // a stand-in has no run files
 
   const std::string j = cal::result_json(r).str();
@@ -699,6 +703,7 @@ TEST(CalibrationResult, LibraryCallReturnsTheOutcomeAndItsDocuments) {
   has("\"sensitivity\": {\"free\": [\"sigma_n_MPa\", \"mu_b\"]");
   has("\"uncertainty\": {\"scatter\": 0.1, \"parameter_sigma\": {\"sigma_n_MPa\": " +
       Json::number(o.fit.parameter_sigma.at(0)));
+  has("\"sensitivity_stencil\": \"scaling_law\"");
   has("\"run_overrides\": []");
   EXPECT_EQ(j.find("\"nearest_reachable\""), std::string::npos);
   EXPECT_EQ(j.find("\"validation\""), std::string::npos);
@@ -719,6 +724,8 @@ TEST(CalibrationResult, LibraryCallReturnsTheOutcomeAndItsDocuments) {
             std::string::npos)
       << report;
   EXPECT_NE(report.find("  alpha            1  (fixed)"), std::string::npos) << report;
+  EXPECT_NE(report.find("the d/dsigma_n_MPa column is the scaling law's"), std::string::npos)
+      << report;
 }
 
 }  // namespace

@@ -60,6 +60,7 @@ cal::CalibrationResult distinct_result() {
   o.fit.jacobian_physical = 2 * Eigen::MatrixXd::Identity(2, 2);
   o.fit.singular_values = Eigen::VectorXd::Ones(2);
   o.fit.parameter_sigma = {0.04, 0.07};
+  o.fit.stencil = cal::SensitivityStencil::ScalingLaw;
   o.evaluations = 11, o.start_evaluations = 3, o.search_evaluations = 8;
   o.sensitivity_evaluations = 4, o.reused = 2, o.evaluations_to_tolerance = 9;
   o.wall_s = 28.5, o.wall_to_tolerance = 20.25, o.total_wall_s = 46.75;
@@ -104,6 +105,7 @@ TEST(CalibrationFields, JsonKeysAreTheTablesInOrder) {
                                          "total_wall_s",
                                          "first_guess",
                                          "sensitivity",
+                                         "sensitivity_stencil",
                                          "uncertainty",
                                          "identifiability",
                                          "run_overrides",
@@ -145,6 +147,7 @@ TEST(CalibrationFields, PlainValuesAreTheMembers) {
                                entry("wall_s", 28.5),
                                entry("wall_to_tolerance_s", 20.25),
                                entry("total_wall_s", 46.75),
+                               entry("sensitivity_stencil", std::string("scaling_law")),
                                entry("identifiability", o.fit.identifiability),
                                entry("run_overrides", o.run_overrides),
                                entry("replica_dt_fractions", r.config.replica_dt_fractions),

@@ -39,7 +39,7 @@ bool within_tolerance(const Evaluation& e, double tol) {
 bool step_below_noise(const Stencil& s, double span) {
   const std::vector<double>& noise = s.center.noise;
   if (noise.empty() || s.jacobian.size() == 0) return false;
-  for (int j = 0; j < s.jacobian.cols(); ++j) {
+  for (const int j : s.columns) {
     bool resolved = false;
     for (int i = 0; i < s.jacobian.rows() && i < static_cast<int>(noise.size()); ++i)
       resolved = resolved || std::abs(s.jacobian(i, j) * span) > noise[static_cast<std::size_t>(i)];

@@ -272,16 +272,16 @@ std::optional<Evaluation> Objective::best() const {
 
 namespace {
 
-Stencil difference_at(Objective& objective, const std::vector<double>& u_in, double h,
-                      int threads) {
+Stencil difference_at(Objective& objective, const std::vector<double>& u_in, double h, int threads,
+                      const std::vector<int>& columns) {
   const std::vector<double> u = objective.space().clamp(u_in);
   h = std::clamp(h, 1e-12, 0.5);  // the shifted stencil needs 2h <= 1
   const int k = static_cast<int>(u.size());
-  // Stencil: the centre, then lo_j and hi_j per column, shifted inside the box at a bound
-  // so that the span stays 2h (h <= 0.5).
+  // Stencil: the centre, then lo_j and hi_j per listed column, shifted inside the box at a
+  // bound so that the span stays 2h (h <= 0.5).
   std::vector<std::vector<double>> points{u};
   std::vector<double> lo(k), hi(k);
-  for (int j = 0; j < k; ++j) {
+  for (const int j : columns) {
     lo[j] = std::clamp(u[j] - h, 0.0, 1.0 - 2 * h);
     hi[j] = lo[j] + 2 * h;
     if (u[j] - h >= 0 && u[j] + h <= 1) lo[j] = u[j] - h, hi[j] = u[j] + h;
@@ -293,15 +293,17 @@ Stencil difference_at(Objective& objective, const std::vector<double>& u_in, dou
   const std::vector<Evaluation> e = objective.evaluate_batch(points, threads);
   Stencil s;
   s.center = e[0];
+  s.columns = columns;
   if (!s.center.ok) return s;
   const int m = static_cast<int>(s.center.residuals.size());
   s.jacobian.setZero(m, k);
   auto r = [&](const Evaluation& x) {
     return Eigen::Map<const Eigen::VectorXd>(x.residuals.data(), m);
   };
-  for (int j = 0; j < k; ++j) {
-    const Evaluation& a = e[1 + 2 * j];
-    const Evaluation& b = e[2 + 2 * j];
+  for (std::size_t c = 0; c < columns.size(); ++c) {
+    const int j = columns[c];
+    const Evaluation& a = e[1 + 2 * c];
+    const Evaluation& b = e[2 + 2 * c];
     if (a.ok && b.ok) {
       s.jacobian.col(j) = (r(b) - r(a)) / (hi[j] - lo[j]);
     } else if (a.ok || b.ok) {
@@ -321,16 +323,23 @@ Stencil difference_at(Objective& objective, const std::vector<double>& u_in, dou
 }  // namespace
 
 Stencil central_difference(Objective& objective, const std::vector<double>& u, double h,
-                           int threads) {
+                           int threads, const std::vector<int>& columns) {
   // An ensemble's difference is kept above its noise: a column whose change across the stencil
   // is within the centre's noise (2 sem) on every residual is measured again at twice the step,
   // up to twice (calibrate/problem/noise.cpp). Exact strengths never widen.
-  Stencil s = difference_at(objective, u, h, threads);
+  Stencil s = difference_at(objective, u, h, threads, columns);
   for (int widen = 0; widen < 2 && s.ok && step_below_noise(s, 2 * h) && 2 * h <= 0.25; ++widen) {
     h *= 2;
-    s = difference_at(objective, u, h, threads);
+    s = difference_at(objective, u, h, threads, columns);
   }
   return s;
+}
+
+Stencil central_difference(Objective& objective, const std::vector<double>& u, double h,
+                           int threads) {
+  std::vector<int> every(u.size());
+  for (std::size_t j = 0; j < every.size(); ++j) every[j] = static_cast<int>(j);
+  return central_difference(objective, u, h, threads, every);
 }
 
 }  // namespace cal

@@ -192,12 +192,17 @@ struct Stencil {
   bool ok = false;
   Evaluation center;
   Eigen::MatrixXd jacobian;  // m x k, d r_i / d u_j
+  std::vector<int> columns;  // the columns differenced; the others are zero (the caller's)
 };
 Stencil central_difference(Objective& objective, const std::vector<double>& u, double h,
                            int threads);
+// The same on the listed columns only: 2 points per listed column (none: the centre alone).
+Stencil central_difference(Objective& objective, const std::vector<double>& u, double h,
+                           int threads, const std::vector<int>& columns);
 
-// Some column of s changes by no more than the centre's noise (2 sem) on every residual across
-// span (the stencil's width in the unit box): that difference measured noise, not a slope.
+// Some differenced column of s changes by no more than the centre's noise (2 sem) on every
+// residual across span (the stencil's width in the unit box): that difference measured noise,
+// not a slope.
 bool step_below_noise(const Stencil& s, double span);
 
 }  // namespace cal

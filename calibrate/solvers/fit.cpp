@@ -41,11 +41,13 @@ int rank_of(const Eigen::VectorXd& sv) {
 void add_sensitivity(FitResult& r, Objective& objective, const FitOptions& options) {
   const ParameterSpace& space = objective.space();
   const int k = space.dim();
-  const Stencil s = central_difference(objective, r.unit, options.fd_step, options.threads);
+  const Stencil s =
+      sensitivity_stencil(objective, options.stencil, r.unit, options.fd_step, options.threads);
   if (!s.ok) {
     r.identifiability += "\nsensitivity: a difference stencil point failed; no Jacobian";
     return;
   }
+  r.stencil = options.stencil;
   const int m = static_cast<int>(s.jacobian.rows());
   r.jacobian = s.jacobian;
   r.jacobian_physical = s.jacobian;
@@ -167,6 +169,11 @@ FitResult fit_with(Objective& objective, const FitOptions& options, Search&& sea
   }
   objective.space().validate();
   objective.targets().validate();
+  if (options.sensitivity && options.stencil == SensitivityStencil::ScalingLaw &&
+      choose_stencil(objective.space(), objective.targets()) != SensitivityStencil::ScalingLaw)
+    throw std::invalid_argument(
+        "fit options: stencil = 'scaling_law' needs sigma_n_MPa free with at most one of alpha, "
+        "mu_b, no sigma_s_MPa and no sigma_confined target");
   const auto start = std::chrono::steady_clock::now();
   const ParameterSpace& space = objective.space();
 

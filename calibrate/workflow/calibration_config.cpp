@@ -160,8 +160,7 @@ std::vector<Field<C>> method_fields() {
        "forward points of the scaling start (start = \"scaling\", method other than scaling)"},
       {"method", "max_evaluations", &C::max_evaluations, io::kOne, io::closed(1, 10000),
        "budget of forward points (each a compression and a bending run), start included; the "
-       "sensitivity adds up "
-       "to 4"},
+       "sensitivity adds up to 4 (2 where the scaling law gives the sigma_n^b column)"},
       {"method", "rel_tolerance", &C::rel_tolerance, io::kOne, io::open(0, 1),
        "converged when every relative error is below this (a perfect lattice scatters by 1-2 %)"},
       {"method", "fd_step", &C::fd_step, io::kOne, kUnitStep,
@@ -185,8 +184,8 @@ std::vector<Field<C>> method_fields() {
        "NLopt local methods: restarts from the best point after a natural stop"},
       {"method", "sensitivity", &C::sensitivity, io::kOne, io::kAny,
        "Jacobian, condition number and parameter sigma at the result, by central differences (2 "
-       "points per free "
-       "parameter)"},
+       "points per free parameter; with sigma_n_MPa and one shape parameter free, the sigma_n^b "
+       "column from the scaling law, docs/model.md 9)"},
   };
 }
 

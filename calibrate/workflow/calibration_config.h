@@ -95,7 +95,7 @@ struct CalibrationConfig {
   double initial_step = method_defaults::kInitialStep;
   double global_share = method_defaults::kGlobalShare;
   int restarts = method_defaults::kRestarts;
-  bool sensitivity = true;  // Jacobian by central differences at the result (2k points)
+  bool sensitivity = true;  // Jacobian at the result (calibrate/solvers/sensitivity.h)
 
   // [validate]: forward validation of a fit (`--validate`, `icedem validate`).
   std::vector<double> dt_fractions = {0.7, 0.75, 0.85};
@@ -214,7 +214,9 @@ std::string converged_reason(const Targets& t, const Strengths& s, double tol);
 CalibrationOutcome run_calibration(const CalibrationConfig& c, const DemForward& forward,
                                    JournalFile* journal, const CalibrationLog& log = {},
                                    const BatchExecutor& executor = {});
-// The same on any forward model f (the scenes of c unused): run_overrides stays empty.
+// The same on any forward model f (the scenes of c unused): run_overrides stays empty. f is taken
+// to honour the scaling law as the DEM does (docs/model.md 9): the scaling method and the
+// sensitivity's sigma_n^b column (choose_stencil) rely on it.
 CalibrationOutcome run_calibration(const CalibrationConfig& c, const Forward& f,
                                    JournalFile* journal, const CalibrationLog& log = {},
                                    const BatchExecutor& executor = {});

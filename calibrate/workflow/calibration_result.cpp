@@ -258,6 +258,9 @@ void report_sensitivity(std::string& s, const FitResult& fit) {
       appendf(s, "  d/d%s %+.4g", fit.free_names[k].c_str(), fit.jacobian_physical(i, k));
     s += "\n";
   }
+  if (fit.stencil == SensitivityStencil::ScalingLaw)
+    s += "    the d/dsigma_n_MPa column is the scaling law's (strengths proportional to sigma_n^b, "
+         "docs/model.md 9), not a difference\n";
 }
 
 // The `icedem run` commands that reproduce the fitted runs.
@@ -405,6 +408,12 @@ const CalibrationField kFields[] = {
   {.key = "sensitivity", .section = Sec::Sensitivity, .type = "object",
    .present = has_jacobian, .when = "a Jacobian",
    .doc = "free, residuals, jacobian_unit, jacobian_physical, singular_values, condition_number"},
+  {.key = "sensitivity_stencil", .type = "text", .present = has_jacobian,
+   .get = [](const Res& r) -> CalibrationValue { return to_string(r.outcome.fit.stencil); },
+   .when = "a Jacobian",
+   .doc = "how the Jacobian was measured: \"central\" (2 points per free parameter) or "
+          "\"scaling_law\" (the sigma_n^b column from the scaling law, docs/model.md 9; the shape "
+          "parameter by central differences)"},
   {.key = "uncertainty", .section = Sec::Uncertainty, .type = "object",
    .present = has_jacobian, .when = "a Jacobian",
    .doc = "the targets' scatter and the parameter_sigma it implies"},

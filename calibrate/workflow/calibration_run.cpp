@@ -373,6 +373,9 @@ void result_phase(Session& s, const FitOptions& fo, const Points& pts, Calibrati
   s.prepare(o, pts.seen);
   FitOptions so = fo;
   so.sensitivity = c.sensitivity;
+  // The DEM honours the scaling law (docs/model.md 9, 5.7), as the scaling method assumes: where
+  // it fixes the sigma_n^b column, only the shape parameter is differenced.
+  so.stencil = choose_stencil(s.space, s.targets);
   FitResult r = sensitivity_at_start(o, so);
   out.sensitivity_evaluations = o.runs();
   r.evaluations = out.evaluations;
