@@ -63,6 +63,7 @@ struct CalibrateArgs {
   bool validate = false;
   bool posterior = false;
   bool no_sensitivity = false;
+  std::string sensitivity_stencil;  // --sensitivity-stencil
   bool json = false;
   bool quiet = false;
   bool print_config = false;
@@ -152,6 +153,8 @@ cal::CalibrationConfig resolve_config(const CalibrateArgs& a) {
   if (a.scatter > 0) c.scatter = a.scatter;
   if (a.threads > 0) c.threads = a.threads;
   if (a.no_sensitivity) c.sensitivity = false;
+  if (!a.sensitivity_stencil.empty())  // CLI11 checked the name
+    c.sensitivity_stencil = *cal::parse_sensitivity_stencil(a.sensitivity_stencil);
   // Scene files from the command line are relative to the working directory.
   if (!a.compression.empty()) c.compression = std::filesystem::absolute(a.compression).string();
   if (!a.bending.empty()) c.bending = std::filesystem::absolute(a.bending).string();
@@ -302,6 +305,13 @@ void add_method_options(CLI::App* cmd, CalibrateArgs* a) {
   cmd->add_option("--start", a->start,
                   "Start of the optimiser: " + names_with_default(starts, cal::to_string(d.start)))
       ->check(CLI::IsMember(starts));
+  const std::vector<std::string> stencils(cal::kSensitivityStencilNames.begin(),
+                                          cal::kSensitivityStencilNames.end());
+  cmd->add_option("--sensitivity-stencil", a->sensitivity_stencil,
+                  "How the Jacobian is measured (auto: the sigma_n^b column from the scaling law "
+                  "where it applies, 2 pairs fewer; central: every column by differences): " +
+                      names_with_default(stencils, cal::to_string(d.sensitivity_stencil)))
+      ->check(CLI::IsMember(stencils));
   cmd->add_option("--max-evaluations", a->max_evaluations,
                   "Budget of forward pairs (default " + std::to_string(d.max_evaluations) + ")")
       ->check(CLI::Range(1, 10000));

@@ -9,11 +9,14 @@
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
+#include <string>
+#include <string_view>
 
 #include "calibrate/problem/objective.h"
 #include "calibrate/solvers/fit.h"
 #include "calibrate/solvers/sensitivity.h"
 #include "calibrate/workflow/calibration_config.h"
+#include "io/config.h"
 #include "small_scenes.h"
 
 namespace {
@@ -141,6 +144,33 @@ TEST(ScalingLawStencil, FitReportsItAndRefusesItWhereTheLawDoesNotFix) {
   o.allow_underdetermined = true;
   EXPECT_THROW(cal::sensitivity_at_start(three_obj, o), std::invalid_argument);
   EXPECT_EQ(three_obj.runs(), 0);
+  // Auto takes the central stencil there: the start and 2 points per free parameter.
+  o.stencil = SensitivityStencil::Auto;
+  const cal::FitResult a = cal::sensitivity_at_start(three_obj, o);
+  EXPECT_EQ(a.stencil, SensitivityStencil::Central);
+  EXPECT_EQ(a.evaluations, 7);
+}
+
+TEST(ScalingLawStencil, ACalibrationAsksForItByName) {
+  for (const std::string_view name : cal::kSensitivityStencilNames)
+    EXPECT_EQ(cal::to_string(*cal::parse_sensitivity_stencil(name)), name);
+  EXPECT_FALSE(cal::parse_sensitivity_stencil("law").has_value());
+  // Three free parameters and a confined target: "scaling_law" is refused before any run, with
+  // the key named.
+  cal::CalibrationConfig c;
+  c.sigma_c_MPa = 3.0, c.sigma_f_MPa = 1.3, c.sigma_confined_MPa = 5.0;
+  c.fix = cal::Fix::None;
+  c.method = cal::Method::Bobyqa;
+  c.sensitivity_stencil = SensitivityStencil::ScalingLaw;
+  Counted model;
+  try {
+    cal::run_calibration(c, model.forward(), nullptr);
+    ADD_FAILURE() << "scaling_law accepted with three free parameters";
+  } catch (const io::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("method.sensitivity_stencil"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(model.calls.load(), 0);
 }
 
 TEST(ChooseStencil, TheLawWhereItFixesTheSigmaNColumn) {

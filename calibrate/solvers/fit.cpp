@@ -41,13 +41,16 @@ int rank_of(const Eigen::VectorXd& sv) {
 void add_sensitivity(FitResult& r, Objective& objective, const FitOptions& options) {
   const ParameterSpace& space = objective.space();
   const int k = space.dim();
+  const SensitivityStencil stencil = options.stencil == SensitivityStencil::Auto
+                                         ? choose_stencil(space, objective.targets())
+                                         : options.stencil;
   const Stencil s =
-      sensitivity_stencil(objective, options.stencil, r.unit, options.fd_step, options.threads);
+      sensitivity_stencil(objective, stencil, r.unit, options.fd_step, options.threads);
   if (!s.ok) {
     r.identifiability += "\nsensitivity: a difference stencil point failed; no Jacobian";
     return;
   }
-  r.stencil = options.stencil;
+  r.stencil = stencil;
   const int m = static_cast<int>(s.jacobian.rows());
   r.jacobian = s.jacobian;
   r.jacobian_physical = s.jacobian;

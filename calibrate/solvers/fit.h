@@ -42,8 +42,9 @@ struct FitOptions {
   int restarts = method_defaults::kRestarts;   // local NLopt methods: restarts after a natural stop
   double scatter = method_defaults::kScatter;  // relative 1-sigma of the targets, for sigma
   bool sensitivity = true;  // Jacobian at the best point (up to 2k runs beyond the budget)
-  // How the sensitivity is measured: ScalingLaw needs choose_stencil() to allow it (the law's
-  // sigma_n^b column holds only for a forward that honours the law: the DEM, docs/model.md 9).
+  // How the sensitivity is measured: ScalingLaw needs choose_stencil() to allow it, Auto takes
+  // it where it does (the law's sigma_n^b column holds only for a forward that honours the law:
+  // the DEM, docs/model.md 9).
   SensitivityStencil stencil = SensitivityStencil::Central;
   bool allow_underdetermined = false;  // run even when the identifiability check fails
 
@@ -108,8 +109,8 @@ struct FitResult {
   int failures = 0;  // forward runs that failed (rejected points)
   double wall_s = 0;
 
-  // The stencil of the sensitivity below (ScalingLaw: its sigma_n^b column is the law's,
-  // calibrate/solvers/sensitivity.h).
+  // The stencil of the sensitivity below, Central or ScalingLaw (its sigma_n^b column is the
+  // law's, calibrate/solvers/sensitivity.h).
   SensitivityStencil stencil = SensitivityStencil::Central;
 
   // Sensitivity at the best point by central differences (fd_step), cached points reused.

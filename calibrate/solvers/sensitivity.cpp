@@ -8,6 +8,12 @@ std::string to_string(SensitivityStencil s) {
   return std::string(kSensitivityStencilNames.at(static_cast<std::size_t>(s)));
 }
 
+std::optional<SensitivityStencil> parse_sensitivity_stencil(std::string_view name) {
+  for (std::size_t i = 0; i < kSensitivityStencilNames.size(); ++i)
+    if (kSensitivityStencilNames[i] == name) return static_cast<SensitivityStencil>(i);
+  return std::nullopt;
+}
+
 SensitivityStencil choose_stencil(const ParameterSpace& space, const Targets& targets) {
   if (!space.is_free(Param::SigmaN) || targets.sigma_confined_MPa)
     return SensitivityStencil::Central;
@@ -53,8 +59,9 @@ Eigen::VectorXd scaling_law_column(const ParameterSpace& space, const Targets& t
 
 Stencil sensitivity_stencil(Objective& objective, SensitivityStencil stencil,
                             const std::vector<double>& u, double h, int threads) {
-  if (stencil == SensitivityStencil::Central) return central_difference(objective, u, h, threads);
   const ParameterSpace& space = objective.space();
+  if (stencil == SensitivityStencil::Auto) stencil = choose_stencil(space, objective.targets());
+  if (stencil == SensitivityStencil::Central) return central_difference(objective, u, h, threads);
   const int i_sn = space.free_index(Param::SigmaN);
   std::vector<int> differenced;
   for (int j = 0; j < space.dim(); ++j)

@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -16,10 +17,14 @@
 namespace cal {
 
 // Central: 2 points per free parameter. ScalingLaw: the sigma_n^b column from the law, central
-// differences (2 points each) in the rest. The name is the JSON's (sensitivity_stencil).
-enum class SensitivityStencil { Central, ScalingLaw };
-inline constexpr std::array<std::string_view, 2> kSensitivityStencilNames{"central", "scaling_law"};
+// differences (2 points each) in the rest. Auto: ScalingLaw where choose_stencil() allows it,
+// else Central (a request only: a Jacobian is measured by one of the other two). The name is
+// method.sensitivity_stencil's and the JSON's (sensitivity_stencil).
+enum class SensitivityStencil { Auto, Central, ScalingLaw };
+inline constexpr std::array<std::string_view, 3> kSensitivityStencilNames{"auto", "central",
+                                                                          "scaling_law"};
 std::string to_string(SensitivityStencil s);
+std::optional<SensitivityStencil> parse_sensitivity_stencil(std::string_view name);
 
 // ScalingLaw where the law fixes the sigma_n^b column: sigma_n_MPa free with at most one of
 // alpha, mu_b beside it, the shear strength tied to sigma_n^b through alpha (no sigma_s_MPa in
@@ -34,7 +39,8 @@ Eigen::VectorXd scaling_law_column(const ParameterSpace& space, const Targets& t
                                    const std::vector<double>& u, const std::vector<double>& r);
 
 // The Jacobian at u by the given stencil (Central: central_difference; ScalingLaw: the law's
-// sigma_n^b column, central differences in the other columns, as central_difference's).
+// sigma_n^b column, central differences in the other columns, as central_difference's; Auto:
+// choose_stencil's).
 Stencil sensitivity_stencil(Objective& objective, SensitivityStencil stencil,
                             const std::vector<double>& u, double h, int threads);
 

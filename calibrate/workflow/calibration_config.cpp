@@ -186,6 +186,11 @@ std::vector<Field<C>> method_fields() {
        "Jacobian, condition number and parameter sigma at the result, by central differences (2 "
        "points per free parameter; with sigma_n_MPa and one shape parameter free, the sigma_n^b "
        "column from the scaling law, docs/model.md 9)"},
+      {"method", "sensitivity_stencil",
+       io::choice<&C::sensitivity_stencil>(kSensitivityStencilNames), io::kOne, io::kAny,
+       "\"auto\" = \"scaling_law\" where it applies (sigma_n_MPa and at most one of alpha, mu_b "
+       "free, no sigma_confined target: the sigma_n^b column from the scaling law, 2 points "
+       "fewer), else \"central\" (every column by central differences)"},
   };
 }
 

@@ -96,6 +96,7 @@ struct CalibrationConfig {
   double global_share = method_defaults::kGlobalShare;
   int restarts = method_defaults::kRestarts;
   bool sensitivity = true;  // Jacobian at the result (calibrate/solvers/sensitivity.h)
+  SensitivityStencil sensitivity_stencil = SensitivityStencil::Auto;
 
   // [validate]: forward validation of a fit (`--validate`, `icedem validate`).
   std::vector<double> dt_fractions = {0.7, 0.75, 0.85};

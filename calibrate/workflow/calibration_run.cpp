@@ -374,8 +374,8 @@ void result_phase(Session& s, const FitOptions& fo, const Points& pts, Calibrati
   FitOptions so = fo;
   so.sensitivity = c.sensitivity;
   // The DEM honours the scaling law (docs/model.md 9, 5.7), as the scaling method assumes: where
-  // it fixes the sigma_n^b column, only the shape parameter is differenced.
-  so.stencil = choose_stencil(s.space, s.targets);
+  // it fixes the sigma_n^b column, auto differences only the shape parameter.
+  so.stencil = c.sensitivity_stencil;
   FitResult r = sensitivity_at_start(o, so);
   out.sensitivity_evaluations = o.runs();
   r.evaluations = out.evaluations;
@@ -470,6 +470,11 @@ CalibrationOutcome run_calibration(const CalibrationConfig& c, const Forward& f,
   std::string error;
   if (c.method == Method::Scaling && !scaling_applicable(space, targets, &error))
     throw ConfigError(file_of(c), "method.name", "scaling cannot solve this problem: " + error);
+  if (c.sensitivity && c.sensitivity_stencil == SensitivityStencil::ScalingLaw &&
+      choose_stencil(space, targets) != SensitivityStencil::ScalingLaw)
+    throw ConfigError(file_of(c), "method.sensitivity_stencil",
+                      "\"scaling_law\" needs sigma_n_MPa free with at most one of alpha, mu_b "
+                      "and no sigma_confined target (allowed here: \"auto\", \"central\")");
   open_session(s);
 
   Objective a(f, space, targets, s.on_run);
