@@ -234,7 +234,7 @@ TEST(ScalingLawColumn, AgreesWithTheCentralDifferenceOnTheSmallLattice) {
       const double ratio = central.jacobian(i, 0) / (law.jacobian(i, 0) * std::sinh(x) / x);
       std::printf(
           "[ lattice  ] sigma_n %.2f MPa, mu_b %.2f: %s d r / du central %.5g, law %.5g "
-          "(ratio %.4f)\n",
+          "(central / the law's central difference %.4f)\n",
           p.sigma_n_MPa, p.mu_b, i == 0 ? "sigma_c" : "sigma_f", central.jacobian(i, 0),
           law.jacobian(i, 0), ratio);
       EXPECT_NEAR(ratio, 1.0, 0.03) << i;
