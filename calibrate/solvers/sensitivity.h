@@ -29,8 +29,8 @@ std::optional<SensitivityStencil> parse_sensitivity_stencil(std::string_view nam
 // ScalingLaw where the law fixes the sigma_n^b column: sigma_n_MPa free with at most one of
 // alpha, mu_b beside it, the shear strength tied to sigma_n^b through alpha (no sigma_s_MPa in
 // the space, free or fixed: a fixed sigma_s^b would change alpha with sigma_n^b), and targets
-// among sigma_c, sigma_f and their ratio (no sigma_confined: its confinement does not scale).
-// Central otherwise.
+// among sigma_c, sigma_f and their ratio (no sigma_confined: a confining pressure given in MPa
+// does not scale with sigma_n^b). Central otherwise.
 SensitivityStencil choose_stencil(const ParameterSpace& space, const Targets& targets);
 
 // d r / d u of the sigma_n^b coordinate under the law, at unit point u with residuals r (in the
