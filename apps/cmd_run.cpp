@@ -8,6 +8,7 @@
 #include "calibrate/dem/ensemble.h"
 #include "calibrate/dem/run_ensemble.h"
 #include "io/result_file.h"
+#include "io/result_text.h"
 
 namespace app {
 
@@ -85,7 +86,7 @@ void run_command(const RunArgs& a) {
     if (!a.out.empty()) j.add("out", a.out);
     std::printf("%s\n", j.str().c_str());
   } else {
-    std::fputs(result_summary(r).c_str(), stdout);
+    std::fputs(io::result_text(r).c_str(), stdout);
     if (e.runs() > 1)
       std::printf(
           "  %s %d seeds: mean %.4g MPa, std %.3g MPa, sem %.3g MPa, seed-to-seed CV %.2g %% "

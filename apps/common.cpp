@@ -1,7 +1,6 @@
 #include "apps/common.h"
 
 #include <chrono>
-#include <cmath>
 #include <cstdio>
 #include <limits>
 #include <memory>
@@ -101,66 +100,6 @@ dem::Hooks stderr_progress(const std::string& label) {
 
 io::Json result_json(const dem::Result& r) {
   return io::result_fields_json(r);
-}
-
-std::string result_summary(const dem::Result& r) {
-  // The units of the JSON keys, converted where they are (io/result_fields.h).
-  const auto mpa = [](double v) { return io::to_key_unit(io::KeyUnit::MPa, v); };
-  const auto gpa = [](double v) { return io::to_key_unit(io::KeyUnit::GPa, v); };
-  const auto mm = [](double v) { return io::to_key_unit(io::KeyUnit::Millimetre, v); };
-  char buf[1024];
-  const bool comp = r.scene == "compression";
-  std::string gauged;
-  if (comp) {
-    std::snprintf(buf, sizeof buf, " from the platen travel, %.4g GPa inside the sample",
-                  gpa(r.sample_modulus));
-    gauged = buf;
-  }
-  std::snprintf(buf, sizeof buf,
-                "%s: %s\n"
-                "  %s          %.4g MPa (P_max %.4g N)\n"
-                "  %s %.4g%s\n"
-                "  %s         %.4g GPa%s\n"
-                "  particles       %d, bonds %d\n"
-                "  broken bonds    %d tension, %d shear\n"
-                "  steps           %lld at dt %.4g s (%.2f of critical %.4g s), wall %.2f s\n",
-                r.scene.c_str(), dem::to_string(r.status), comp ? "sigma_c" : "sigma_f",
-                mpa(r.peak_stress), r.peak_force, comp ? "strain at peak " : "deflection peak",
-                comp ? r.strain_at_peak : mm(r.deflection_at_peak), comp ? "" : " mm",
-                comp ? "modulus" : "E_flex ", gpa(r.modulus), gauged.c_str(), r.particles, r.bonds,
-                r.broken_tension, r.broken_shear, static_cast<long long>(r.steps), r.dt,
-                r.dt_critical > 0 ? r.dt / r.dt_critical : 0, r.dt_critical, r.wall_s);
-  std::string s = buf;
-  if (comp)
-    std::snprintf(buf, sizeof buf,
-                  "  breaks          %d up to the peak, %d near a platen (%d in all)\n",
-                  r.breaks_before_peak, r.breaks_near_platens_before_peak, r.breaks_near_platens);
-  else
-    std::snprintf(buf, sizeof buf,
-                  "  span            %.4g mm (asked %.4g mm)\n"
-                  "  breaks          %d up to the peak, %.0f %% of them in the tension zone\n",
-                  mm(r.span), mm(r.span_requested), r.breaks_before_peak,
-                  r.breaks_before_peak > 0 ? 100 * r.tension_zone_break_fraction : 0.0);
-  s += buf;
-  if (comp)
-    std::snprintf(buf, sizeof buf,
-                  "  tool reaction   across the load at most %.3g of P_max up to the peak\n",
-                  r.max_horizontal_reaction_fraction);
-  else
-    std::snprintf(
-        buf, sizeof buf,
-        "  tool reaction   along the beam at most %.3g of P_max up to the peak (across %.3g)\n",
-        r.max_horizontal_reaction_fraction, r.max_transverse_reaction_fraction);
-  s += buf;
-  if (comp && std::isfinite(r.confining_stress_at_peak)) {
-    std::snprintf(buf, sizeof buf,
-                  "  confinement     %.4g MPa at the peak (target %.4g MPa, servo error %.3g)\n",
-                  mpa(r.confining_stress_at_peak), mpa(r.confining_target_at_peak), r.servo_error);
-    s += buf;
-  }
-  if (!r.message.empty()) s += "  note            " + r.message + "\n";
-  if (!r.warning.empty()) s += "  WARNING         " + r.warning + "\n";
-  return s;
 }
 
 }  // namespace app

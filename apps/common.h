@@ -32,7 +32,4 @@ dem::PackingHook stderr_packing_progress(const std::string& label, double interv
 // The contract keys of `icedem run --json`: the JSON fields of io/result_fields.h.
 io::Json result_json(const dem::Result& r);
 
-// One human line per quantity, for stdout.
-std::string result_summary(const dem::Result& r);
-
 }  // namespace app

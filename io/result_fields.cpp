@@ -1,6 +1,7 @@
 #include "io/result_fields.h"
 
 #include <iterator>
+#include <limits>
 #include <stdexcept>
 #include <type_traits>
 
@@ -55,35 +56,49 @@ FieldValue modulus_unit(const R& r) {
   return std::string();
 }
 
+// The time step over the critical one, for the summary (run.dt_fraction as it came out).
+FieldValue dt_over_critical(const R& r) {
+  return r.dt_critical > 0 ? r.dt / r.dt_critical : std::numeric_limits<double>::quiet_NaN();
+}
+
 constexpr unsigned kEdges = kJson | kPython;  // the formats that carry the key's unit
 constexpr unsigned kAll = kJson | kPython | kResultFile;
 using enum KeyUnit;
 using enum FileGroup;
 constexpr FieldScene kCompression = FieldScene::Compression, kBending = FieldScene::Bending;
+using L = SummaryLine;
 
 // clang-format off
 // One row per field; the JSON's key order is this order. Docs are one line (docs/reference.md).
 const ResultField kFields[] = {
   {.key = "scene", .group = Summary, .file_name = "scene", .access = member<&R::scene>(),
-   .doc = "the scene run: \"compression\" or \"bending\""},
+   .doc = "the scene run: \"compression\" or \"bending\"",
+   .text = {.line = L::Title, .label = "scene"}},
   {.key = "status", .group = Summary, .file_name = "status", .access = member<&R::status>(),
-   .doc = "\"ok\" (peak passed and load fell), \"no_peak\", \"diverged\", \"refused\" or \"cancelled\""},
+   .doc = "\"ok\" (peak passed and load fell), \"no_peak\", \"diverged\", \"refused\" or \"cancelled\"",
+   .text = {.line = L::Title, .label = "status"}},
   {.key = "peak_stress_MPa", .unit = MPa, .group = Summary, .file_name = "peak_stress_Pa",
-   .access = member<&R::peak_stress>(), .doc = "sigma_c (Eq. 10) or sigma_f (Eq. 11)"},
+   .access = member<&R::peak_stress>(), .doc = "sigma_c (Eq. 10) or sigma_f (Eq. 11)",
+   .text = {.line = L::Strength, .label = "sigma_c", .bending_label = "sigma_f"}},
   {.key = "peak_force_N", .unit = Newton, .group = Summary, .file_name = "peak_force_N",
-   .access = member<&R::peak_force>(), .doc = "P_max, the largest reaction on the moving tool"},
+   .access = member<&R::peak_force>(), .doc = "P_max, the largest reaction on the moving tool",
+   .text = {.line = L::Strength, .label = "P_max"}},
   {.key = "strain_at_peak", .group = Summary, .file_name = "strain_at_peak",
-   .access = member<&R::strain_at_peak>(), .doc = "compression: platen displacement / H1 at the peak"},
+   .access = member<&R::strain_at_peak>(), .doc = "compression: platen displacement / H1 at the peak",
+   .text = {.line = L::Deformation, .label = "strain at peak", .scene = kCompression}},
   {.key = "deflection_at_peak_mm", .unit = Millimetre, .group = Summary,
    .file_name = "deflection_at_peak_m", .access = member<&R::deflection_at_peak>(),
-   .doc = "tool displacement at the peak"},
+   .doc = "tool displacement at the peak",
+   .text = {.line = L::Deformation, .label = "peak deflection", .scene = kBending}},
   {.key = "modulus_GPa", .unit = GPa, .group = Summary, .file_name = "modulus",
    .access = member<&R::modulus>(),
    .doc = "compression: Young's modulus from the initial slope; bending: P / delta in GN/m "
-          "(the file: Pa or N/m, see modulus_unit)"},
+          "(the file: Pa or N/m, see modulus_unit)",
+   .text = {.line = L::Modulus, .label = "modulus", .bending_label = "E_flex"}},
   {.key = "sample_modulus_GPa", .unit = GPa, .scene = kCompression, .group = Summary,
    .file_name = "sample_modulus_Pa", .access = member<&R::sample_modulus>(),
-   .doc = "the same against the strain gauged inside the sample (no tool springs)"},
+   .doc = "the same against the strain gauged inside the sample (no tool springs)",
+   .text = {.line = L::Modulus, .label = "inside the sample"}},
   {.key = "section", .group = Summary, .file_name = "section", .access = member<&R::section>(),
    .doc = "section rule the stress divides by: \"nominal\", \"envelope\" or \"tributary\""},
   {.key = "section_width_mm", .unit = Millimetre, .group = Summary, .file_name = "section_width_m",
@@ -98,9 +113,11 @@ const ResultField kFields[] = {
    .file_name = "approach_speed_m_s", .access = member<&R::approach_speed>(),
    .doc = "tool speed before contact, after the approach cap"},
   {.key = "particles", .group = Summary, .file_name = "particles", .access = member<&R::particles>(),
-   .doc = "spheres in the sample"},
+   .doc = "spheres in the sample",
+   .text = {.line = L::Sample, .label = "particles"}},
   {.key = "bonds", .group = Summary, .file_name = "bonds", .access = member<&R::bonds>(),
-   .doc = "parallel bonds at the start"},
+   .doc = "parallel bonds at the start",
+   .text = {.line = L::Sample, .label = "bonds"}},
   {.key = "porosity", .group = Packing, .file_name = "porosity", .access = member<&R::porosity>(),
    .doc = "void fraction of the nominal box"},
   {.key = "coordination", .group = Packing, .file_name = "coordination",
@@ -125,57 +142,79 @@ const ResultField kFields[] = {
    .access = member<&R::packing_fire_iterations>(),
    .doc = "random packing: FIRE iterations of all quenches (0 for a lattice)"},
   {.key = "broken_tension", .group = Summary, .file_name = "broken_tension",
-   .access = member<&R::broken_tension>(), .doc = "bonds broken in tension"},
+   .access = member<&R::broken_tension>(), .doc = "bonds broken in tension",
+   .text = {.line = L::Broken, .label = "broken tension"}},
   {.key = "broken_shear", .group = Summary, .file_name = "broken_shear",
-   .access = member<&R::broken_shear>(), .doc = "bonds broken in shear"},
+   .access = member<&R::broken_shear>(), .doc = "bonds broken in shear",
+   .text = {.line = L::Broken, .label = "shear"}},
   {.key = "broken_shear_softened", .group = Summary, .file_name = "broken_shear_softened",
    .access = member<&R::broken_shear_softened>(),
    .doc = "of broken_shear: bonds softened and stretched in tension when shear broke them"},
   {.key = "steps", .group = Summary, .file_name = "steps", .access = member<&R::steps>(),
-   .doc = "time steps run"},
+   .doc = "time steps run",
+   .text = {.line = L::Steps, .label = "steps"}},
   {.key = "dt_s", .unit = Second, .group = Summary, .file_name = "dt_s", .access = member<&R::dt>(),
-   .doc = "time step"},
+   .doc = "time step",
+   .text = {.line = L::Steps, .label = "dt"}},
   {.key = "dt_critical_s", .unit = Second, .group = Summary, .file_name = "dt_critical_s",
-   .access = member<&R::dt_critical>(), .doc = "damped critical time step (Eq. 8)"},
+   .access = member<&R::dt_critical>(), .doc = "damped critical time step (Eq. 8)",
+   .text = {.line = L::Steps, .label = "critical"}},
+  {.key = "dt_over_critical", .formats = 0, .access = {FieldType::Float, &dt_over_critical, nullptr},
+   .doc = "dt_s / dt_critical_s (the summary only)",
+   .text = {.line = L::Steps, .label = "dt / critical", .format = "%.2f"}},
   {.key = "wall_s", .unit = Second, .group = Summary, .file_name = "wall_s",
-   .access = member<&R::wall_s>(), .doc = "wall-clock time of the run (not reproducible)"},
+   .access = member<&R::wall_s>(), .doc = "wall-clock time of the run (not reproducible)",
+   .text = {.line = L::Steps, .label = "wall", .format = "%.2f"}},
   {.key = "failed_step", .group = Summary, .file_name = "failed_step",
    .access = member<&R::failed_step>(), .doc = "step at which a divergence was found, -1 if none"},
   {.key = "message", .group = Summary, .file_name = "message", .access = member<&R::message>(),
-   .doc = "why the run is not \"ok\" (empty when it is)"},
+   .doc = "why the run is not \"ok\" (empty when it is)",
+   .text = {.line = L::Note, .label = "note"}},
   {.key = "contact_lost_step", .group = Summary, .file_name = "contact_lost_step",
    .access = member<&R::contact_lost_step>(),
    .doc = "step at which the loading tool lost a softening sample before any break, -1 if never"},
   {.key = "warning", .group = Summary, .file_name = "warning", .access = member<&R::warning>(),
-   .doc = "why the measurement is suspect (empty unless it is)"},
+   .doc = "why the measurement is suspect (empty unless it is)",
+   .text = {.line = L::Warning, .label = "WARNING"}},
   {.key = "span_mm", .unit = Millimetre, .scene = kBending, .formats = kEdges,
-   .access = member<&R::span>(), .doc = "support span of Eq. 11: the whole number of D nearest the one asked"},
+   .access = member<&R::span>(), .doc = "support span of Eq. 11: the whole number of D nearest the one asked",
+   .text = {.line = L::Span, .label = "span"}},
   {.key = "span_requested_mm", .unit = Millimetre, .scene = kBending, .formats = kEdges,
-   .access = member<&R::span_requested>(), .doc = "support span asked for"},
+   .access = member<&R::span_requested>(), .doc = "support span asked for",
+   .text = {.line = L::Span, .label = "asked"}},
   {.key = "max_horizontal_reaction_fraction", .formats = kEdges,
    .access = member<&R::max_horizontal_reaction_fraction>(),
-   .doc = "largest net tool force across the load up to the peak, over P_max (bending: along the beam)"},
+   .doc = "largest net tool force across the load up to the peak, over P_max (bending: along the beam)",
+   .text = {.line = L::Reaction, .label = "reaction across", .bending_label = "reaction along", .format = "%.3g of P_max"}},
   {.key = "max_transverse_reaction_fraction", .formats = kEdges,
    .access = member<&R::max_transverse_reaction_fraction>(),
-   .doc = "bending: the same across the beam's width (null for compression)"},
+   .doc = "bending: the same across the beam's width (null for compression)",
+   .text = {.line = L::Reaction, .label = "across", .format = "%.3g of P_max"}},
   {.key = "breaks_before_peak", .formats = kEdges, .access = member<&R::breaks_before_peak>(),
-   .doc = "bonds broken at or before the peak's step"},
+   .doc = "bonds broken at or before the peak's step",
+   .text = {.line = L::Breaks, .label = "breaks to peak"}},
   {.key = "tension_zone_break_fraction", .formats = kEdges,
    .access = member<&R::tension_zone_break_fraction>(),
-   .doc = "bending: fraction of those in the tension half within one height of mid-span (null if none)"},
+   .doc = "bending: fraction of those in the tension half within one height of mid-span (null if none)",
+   .text = {.line = L::Breaks, .label = "in the tension zone", .format = "%.2f of them"}},
   {.key = "breaks_near_platens", .scene = kCompression, .formats = kEdges,
-   .access = member<&R::breaks_near_platens>(), .doc = "bonds broken within one D of a platen"},
+   .access = member<&R::breaks_near_platens>(), .doc = "bonds broken within one D of a platen",
+   .text = {.line = L::Breaks, .label = "near a platen"}},
   {.key = "breaks_near_platens_before_peak", .scene = kCompression, .formats = kEdges,
-   .access = member<&R::breaks_near_platens_before_peak>(), .doc = "of those, up to the peak"},
+   .access = member<&R::breaks_near_platens_before_peak>(), .doc = "of those, up to the peak",
+   .text = {.line = L::Breaks, .label = "of those to peak"}},
   {.key = "confining_stress_at_peak_MPa", .unit = MPa, .group = Summary,
    .file_name = "confining_stress_at_peak_Pa", .access = member<&R::confining_stress_at_peak>(),
-   .doc = "confined compression: mean stress of the side plates at the peak (null without)"},
+   .doc = "confined compression: mean stress of the side plates at the peak (null without)",
+   .text = {.line = L::Confinement, .label = "confinement"}},
   {.key = "confining_target_at_peak_MPa", .unit = MPa, .group = Summary,
    .file_name = "confining_target_at_peak_Pa", .access = member<&R::confining_target_at_peak>(),
-   .doc = "confined compression: the stress they were driven to there (null without)"},
+   .doc = "confined compression: the stress they were driven to there (null without)",
+   .text = {.line = L::Confinement, .label = "target"}},
   {.key = "servo_error", .group = Summary, .file_name = "servo_error",
    .access = member<&R::servo_error>(),
-   .doc = "confined compression: largest plate stress error up to the peak, over the target (null without)"},
+   .doc = "confined compression: largest plate stress error up to the peak, over the target (null without)",
+   .text = {.line = L::Confinement, .label = "servo error", .format = "%.3g"}},
   {.key = "work_input_J", .unit = Joule, .formats = kPython | kResultFile, .group = Summary,
    .file_name = "work_input_J", .access = member<&R::work_input>(), .doc = "work of the tools"},
   {.key = "kinetic_energy_J", .unit = Joule, .formats = kPython | kResultFile, .group = Summary,
@@ -303,6 +342,7 @@ std::string result_fields_reference() {
     std::string formats;
     for (auto [bit, name] : {std::pair{kJson, "json"}, std::pair{kPython, "python"}})
       if (f.carried_by(bit)) formats += (formats.empty() ? "" : ", ") + std::string(name);
+    if (f.text.in_summary()) formats += (formats.empty() ? "" : ", ") + std::string("summary");
     out += "| `" + std::string(f.key) + "` | " + (unit.empty() ? "-" : std::string(unit)) + " | " +
            std::string(kTypeNames[static_cast<int>(f.access.type)]) + " | " +
            std::string(kSceneNames[static_cast<int>(f.scene)]) + " | " +

@@ -3,8 +3,9 @@
 // The writer of each format walks this table: the JSON of `icedem run --json`
 // (result_fields_json), the /summary and /packing attributes of the result file
 // (io/result_file.cpp, which reads them back), the sweep table's result columns
-// (sweep_result_columns) and the Python RunResult's scalars (python/src/run.cpp); `icedem
-// reference` prints it into docs/reference.md. So a key, its unit factor and its doc live here.
+// (sweep_result_columns), the Python RunResult's scalars (python/src/run.cpp) and the summary
+// `icedem run` prints on stdout (io/result_text.h); `icedem reference` prints it into
+// docs/reference.md. So a key, its unit factor and its doc live here.
 //
 // Values are SI inside (dem/result.h). A key names the unit its value is written in by the JSON,
 // the Python dict and the sweep table (peak_stress_MPa); the result file keeps SI and says so in
@@ -51,6 +52,35 @@ struct FieldAccess {
   void (*set)(dem::Result&, const FieldValue&) = nullptr;
 };
 
+// The line of the stdout summary a field is on; the summary writes its lines in this order, each
+// line's fields in table order. None: not in the summary, which stays short (a user reads it).
+enum class SummaryLine {
+  None,
+  Title,  // "compression: ok": the values alone
+  Strength,
+  Deformation,
+  Modulus,
+  Sample,
+  Broken,
+  Steps,
+  Span,
+  Breaks,
+  Reaction,
+  Confinement,
+  Note,
+  Warning,
+};
+
+// How the summary shows a field: "label value unit" heading its line, ", label value unit" after.
+struct FieldText {
+  SummaryLine line = SummaryLine::None;
+  std::string_view label = {};
+  std::string_view bending_label = {};  // the words in a bending run, when they differ
+  FieldScene scene = FieldScene::Any;   // the scene whose summary shows it
+  const char* format = "%.4g";          // a number's printf format (in the key's unit)
+  bool in_summary() const { return line != SummaryLine::None; }
+};
+
 struct ResultField {
   std::string_view key = {};  // JSON and Python key: the CLI contract, never renamed
   KeyUnit unit = KeyUnit::None;
@@ -60,6 +90,7 @@ struct ResultField {
   std::string_view file_name = {};  // its name in the result file (SI), "" when not there
   FieldAccess access;
   std::string_view doc = {};
+  FieldText text = {};
   bool carried_by(FieldFormat f) const { return (formats & f) != 0; }
 };
 

@@ -7,6 +7,7 @@
 
 #include "calibrate/dem/ensemble.h"
 #include "calibrate/problem/report_text.h"
+#include "calibrate/workflow/calibration_text.h"
 #include "io/schema.h"
 
 namespace cal {
@@ -40,20 +41,6 @@ io::Json achieved_json(const Strengths& s) {
   // Run only for a sigma_confined target: a two-target document keeps its keys.
   if (std::isfinite(s.sigma_confined_MPa)) j.add("sigma_confined_MPa", s.sigma_confined_MPa);
   add_ensemble_keys(j, s);  // the ensemble's standard errors and scatter (realizations > 1)
-  return j;
-}
-
-// Relative errors per target, and of the ratio the two strength targets imply.
-io::Json errors_json(const Targets& t, const Strengths& s) {
-  io::Json j;
-  if (t.sigma_c_MPa) j.add("sigma_c", s.sigma_c_MPa / *t.sigma_c_MPa - 1);
-  if (t.sigma_f_MPa) j.add("sigma_f", s.sigma_f_MPa / *t.sigma_f_MPa - 1);
-  const double tr = t.ratio                            ? *t.ratio
-                    : (t.sigma_c_MPa && t.sigma_f_MPa) ? *t.sigma_c_MPa / *t.sigma_f_MPa
-                                                       : kNaN;
-  if (std::isfinite(tr)) j.add("ratio", s.sigma_c_MPa / s.sigma_f_MPa / tr - 1);
-  if (t.sigma_confined_MPa)
-    j.add("sigma_confined", s.sigma_confined_MPa / *t.sigma_confined_MPa - 1);
   return j;
 }
 
@@ -101,9 +88,8 @@ io::Json achieved_doc(const CalibrationResult& res) {
 }
 
 io::Json errors_doc(const CalibrationResult& res) {
-  io::Json errors = errors_json(res.targets, res.outcome.fit.strengths);
-  if (res.modulus)
-    errors.add("modulus", res.modulus->sample_modulus_GPa / res.modulus->target_GPa - 1);
+  io::Json errors;
+  for (const auto& [key, value] : relative_errors(res)) errors.add(key, value);
   return errors;
 }
 
@@ -212,91 +198,6 @@ std::string section_json(CalibrationSection s, const CalibrationResult& res) {
   throw std::logic_error("the result JSON has no section for this key");
 }
 
-void report_fit(std::string& s, const CalibrationResult& res) {
-  const CalibrationOutcome& r = res.outcome;
-  const Targets& targets = res.targets;
-  const ParameterSpace space = make_space(res.config);
-  const Point& p = r.fit.point;
-  auto sigma_of = [&](Param q) {
-    // The space's unit box is the fit's (fit.free_names, parameter_sigma).
-    const int i = space.free_index(q);
-    if (i >= 0 && i < static_cast<int>(r.fit.parameter_sigma.size()))
-      return "  (1-sigma " + shown(r.fit.parameter_sigma[i]) + " at " +
-             shown(100 * res.config.scatter, "%.3g") + " % target scatter)";
-    return std::string(i >= 0 ? "" : "  (fixed)");
-  };
-  appendf(s, "  sigma_n^b        %.5g MPa%s\n", p.sigma_n_MPa, sigma_of(Param::SigmaN).c_str());
-  appendf(s, "  alpha            %.5g%s  (sigma_s^b %.5g MPa)\n", p.alpha(),
-          sigma_of(Param::Alpha).c_str(), p.sigma_s_MPa);
-  appendf(s, "  mu_b             %.5g%s\n", p.mu_b, sigma_of(Param::MuB).c_str());
-  if (const std::optional<ModulusFit>& m = res.modulus)
-    appendf(s, "  E (particle)     %.5g GPa: modulus %.4g GPa (%+.2f %%), %d compression runs\n",
-            m->particle_E_GPa, m->sample_modulus_GPa,
-            100 * (m->sample_modulus_GPa / m->target_GPa - 1), static_cast<int>(m->runs.size()));
-  const auto& st = r.fit.strengths;
-  auto err = [&](std::optional<double> t, double v) {
-    return t ? " (" + shown(100 * (v / *t - 1), "%+.2f") + " %)" : std::string();
-  };
-  appendf(s, "  sigma_c          %.4g MPa%s\n", st.sigma_c_MPa,
-          err(targets.sigma_c_MPa, st.sigma_c_MPa).c_str());
-  appendf(s, "  sigma_f          %.4g MPa%s\n", st.sigma_f_MPa,
-          err(targets.sigma_f_MPa, st.sigma_f_MPa).c_str());
-  appendf(s, "  ratio            %.4g\n", st.sigma_c_MPa / st.sigma_f_MPa);
-  if (targets.sigma_confined_MPa)
-    appendf(s, "  sigma_confined   %.4g MPa%s\n", st.sigma_confined_MPa,
-            err(targets.sigma_confined_MPa, st.sigma_confined_MPa).c_str());
-  if (st.realizations > 1) s += ensemble_lines(st);
-}
-
-// The Jacobian of the report, one row per residual.
-void report_sensitivity(std::string& s, const FitResult& fit) {
-  appendf(s, "  sensitivity      d(relative error)/d(parameter), condition number %s (unit box):\n",
-          shown(fit.condition_number).c_str());
-  for (int i = 0; i < fit.jacobian_physical.rows(); ++i) {
-    appendf(s, "    %-8s", fit.residual_names[i].c_str());
-    for (int k = 0; k < fit.jacobian_physical.cols(); ++k)
-      appendf(s, "  d/d%s %+.4g", fit.free_names[k].c_str(), fit.jacobian_physical(i, k));
-    s += "\n";
-  }
-}
-
-// The `icedem run` commands that reproduce the fitted runs.
-void report_reproduce(std::string& s, const CalibrationResult& res) {
-  const CalibrationConfig& c = res.config;
-  std::string sets;
-  for (const std::string& o : res.outcome.run_overrides) sets += " --set " + o;
-  // The fitted strengths are ensemble means over the same seeds.
-  if (c.realizations > 1) sets += " --realizations " + std::to_string(c.realizations);
-  appendf(s, "  reproduce        icedem run %s%s\n", compression_path(c).c_str(), sets.c_str());
-  appendf(s, "                   icedem run %s%s\n", bending_path(c).c_str(), sets.c_str());
-  if (!c.replica_dt_fractions.empty()) {
-    std::string l;
-    for (double x : c.replica_dt_fractions) l += (l.empty() ? "" : ", ") + round_trip(x);
-    appendf(s, "                   (each strength is the mean over --set run.dt_fraction=%s)\n",
-            l.c_str());
-  }
-}
-
-// The posterior in words.
-void report_posterior(std::string& s, const CalibrationPosterior& p) {
-  const PosteriorSamples& ps = p.result.samples;
-  appendf(s, "posterior (target scatter %s / %s, %s; %d forward pairs, %d run now, ESS %.0f)\n",
-          shown(p.options.scatter.sigma_c).c_str(), shown(p.options.scatter.sigma_f).c_str(),
-          p.options.scatter.source.c_str(), p.result.evaluations, p.result.runs, ps.ess);
-  for (size_t i = 0; i < p.free.size(); ++i)
-    appendf(s, "  %-12s mean %.4g, sd %.3g, 95 %% interval [%.4g, %.4g]\n", p.free[i].c_str(),
-            ps.mean[i], ps.sd[i], ps.q025[i], ps.q975[i]);
-  const PredictiveCheck& pc = p.result.predictive;
-  appendf(s, "  predictive   sigma_c median %s [%s, %s] MPa, sigma_f median %s [%s, %s] MPa\n",
-          shown(pc.sigma_c.q50).c_str(), shown(pc.sigma_c.q025).c_str(),
-          shown(pc.sigma_c.q975).c_str(), shown(pc.sigma_f.q50).c_str(),
-          shown(pc.sigma_f.q025).c_str(), shown(pc.sigma_f.q975).c_str());
-  if (p.targets.sigma_confined_MPa)
-    appendf(s, "               sigma_confined median %s [%s, %s] MPa\n",
-            shown(pc.sigma_confined.q50).c_str(), shown(pc.sigma_confined.q025).c_str(),
-            shown(pc.sigma_confined.q975).c_str());
-}
-
 std::vector<double> row_major(const Eigen::MatrixXd& m) {
   std::vector<double> v;
   for (int i = 0; i < m.rows(); ++i)
@@ -323,101 +224,135 @@ constexpr unsigned kEveryFormat = kCalJson | kCalPython | kCalRecord;
 const CalibrationField kFields[] = {
   {.key = "feasible", .type = "bool", .formats = kEveryFormat,
    .get = outcome_value<&CalibrationOutcome::feasible>,
-   .doc = "every relative error within the tolerance"},
+   .doc = "every relative error within the tolerance",
+   .text = {.label = "feasible"}},
   {.key = "status", .type = "text", .formats = kEveryFormat,
    .get = [](const Res& r) -> CalibrationValue { return to_string(r.outcome.status); },
-   .doc = "the verdict: \"converged\", or why the search stopped short (\"unreachable\", ...)"},
+   .doc = "the verdict: \"converged\", or why the search stopped short (\"unreachable\", ...)",
+   .text = {.label = "status", .joins = true}},
   {.key = "reason", .type = "text",
    .get = outcome_value<&CalibrationOutcome::reason>,
-   .doc = "the verdict in a sentence for people"},
+   .doc = "the verdict in a sentence for people",
+   .text = {.label = "reason"}},
   {.key = "converged", .type = "bool",
    .get = [](const Res& r) -> CalibrationValue { return r.outcome.fit.converged; },
-   .doc = "the optimiser stopped on its tolerance"},
+   .doc = "the optimiser stopped on its tolerance",
+   .text = {.label = "converged"}},
   {.key = "reachable", .type = "bool",
    .get = outcome_value<&CalibrationOutcome::reachable>,
-   .doc = "some point in the bounds reaches the targets"},
+   .doc = "some point in the bounds reaches the targets",
+   .text = {.label = "reachable", .joins = true}},
   {.key = "identifiable", .type = "bool",
    .get = outcome_value<&CalibrationOutcome::identifiable>,
-   .doc = "the targets can fix every free parameter"},
+   .doc = "the targets can fix every free parameter",
+   .text = {.label = "identifiable", .joins = true}},
   {.key = "targets", .section = Sec::Targets, .type = "object", .unit = "MPa, GPa",
-   .doc = "dataset, sigma_c_MPa, sigma_f_MPa, ratio, sigma_confined_MPa, modulus_GPa: those given"},
+   .doc = "dataset, sigma_c_MPa, sigma_f_MPa, ratio, sigma_confined_MPa, modulus_GPa: those given",
+   .text = {.label = "calibration of", .title = true, .value = text::targets}},
   {.key = "constraint", .section = Sec::Constraint, .type = "object",
-   .doc = "fix (\"alpha\", \"mu_b\", \"none\") and its value"},
+   .doc = "fix (\"alpha\", \"mu_b\", \"none\") and its value",
+   .text = {.label = "constraint", .title = true, .value = text::constraint}},
   {.key = "method", .type = "text", .formats = kEveryFormat,
    .get = [](const Res& r) -> CalibrationValue { return to_string(r.config.method); },
-   .doc = "the search method"},
+   .doc = "the search method",
+   .text = {.label = "method", .title = true}},
   {.key = "start", .type = "text",
    .get = [](const Res& r) -> CalibrationValue {
      return r.config.method == Method::Scaling ? std::string("paper+scaling")
                                                : to_string(r.config.start);
    },
-   .doc = "where the search began"},
+   .doc = "where the search began",
+   .text = {.label = "start"}},
   {.key = "start_table", .type = "bool",
    .get = [](const Res& r) -> CalibrationValue { return r.config.table_start != nullptr; },
-   .doc = "the start was a response table's answer for the targets (--table)"},
+   .doc = "the start was a response table's answer for the targets (--table)",
+   .text = {.label = "from a table", .joins = true}},
   {.key = "free", .type = "list of text",
    .get = [](const Res& r) -> CalibrationValue { return r.outcome.fit.free_names; },
-   .doc = "the free parameters"},
+   .doc = "the free parameters",
+   .text = {.label = "free"}},
   {.key = "parameters", .section = Sec::Parameters, .type = "object", .unit = "MPa",
-   .doc = "the fit: sigma_n_MPa, sigma_s_MPa, alpha, mu_b (empty without a fit)"},
+   .doc = "the fit: sigma_n_MPa, sigma_s_MPa, alpha, mu_b (empty without a fit)",
+   .text = {.label = "parameters", .lines = text::parameters}},
   {.key = "achieved", .section = Sec::Achieved, .type = "object", .unit = "MPa, GPa",
-   .doc = "its strengths sigma_c_MPa, sigma_f_MPa, their ratio, sigma_confined_MPa for that target (an ensemble: their standard errors)"},
+   .doc = "its strengths sigma_c_MPa, sigma_f_MPa, their ratio, sigma_confined_MPa for that target (an ensemble: their standard errors)",
+   .text = {.label = "achieved", .lines = text::achieved}},
   {.key = "relative_error", .section = Sec::RelativeError, .type = "object",
-   .doc = "achieved / target - 1 of each target, and of the ratio two strengths imply"},
+   .doc = "achieved / target - 1 of each target, and of the ratio two strengths imply",
+   .text = {.label = "relative error", .value = text::relative_error}},
   {.key = "step", .section = Sec::Step, .type = "object",
    .present = [](const Res& r) { return fitted(r) && r.outcome.step.has_value(); },
-   .when = "status discontinuous", .doc = "the cascade step that straddles the target"},
+   .when = "status discontinuous", .doc = "the cascade step that straddles the target",
+   .text = {.label = "step", .value = text::step}},
+  // Not in the text: it is the fit's own parameters and strengths, shown above it.
   {.key = "nearest_reachable", .section = Sec::NearestReachable, .type = "object",
    .present = [](const Res& r) { return fitted(r) && !r.outcome.feasible; },
    .when = "not feasible", .doc = "the best point's parameters and strengths"},
   {.key = "evaluations", .type = "integer",
    .get = outcome_value<&CalibrationOutcome::evaluations>,
-   .doc = "forward pairs the fit cost (start + search)"},
+   .doc = "forward pairs the fit cost (start + search)",
+   .text = {.label = "evaluations"}},
   {.key = "start_evaluations", .type = "integer",
    .get = outcome_value<&CalibrationOutcome::start_evaluations>,
-   .doc = "of those, by the start phase"},
+   .doc = "of those, by the start phase",
+   .text = {.label = "start", .joins = true}},
   {.key = "search_evaluations", .type = "integer",
    .get = outcome_value<&CalibrationOutcome::search_evaluations>,
-   .doc = "of those, by the optimiser"},
+   .doc = "of those, by the optimiser",
+   .text = {.label = "search", .joins = true}},
   {.key = "sensitivity_evaluations", .type = "integer",
    .get = outcome_value<&CalibrationOutcome::sensitivity_evaluations>,
-   .doc = "forward pairs of the sensitivity stencil"},
+   .doc = "forward pairs of the sensitivity stencil",
+   .text = {.label = "sensitivity", .joins = true}},
   {.key = "reused_evaluations", .type = "integer",
    .get = outcome_value<&CalibrationOutcome::reused>,
-   .doc = "journal rows reused from an earlier run"},
+   .doc = "journal rows reused from an earlier run",
+   .text = {.label = "reused", .joins = true}},
   {.key = "evaluations_to_tolerance", .type = "integer",
    .get = outcome_value<&CalibrationOutcome::evaluations_to_tolerance>,
-   .doc = "distinct points until the first within tolerance, -1 if none"},
+   .doc = "distinct points until the first within tolerance, -1 if none",
+   .text = {.label = "first within tolerance", .joins = true}},
   {.key = "wall_s", .type = "number", .unit = "s",
    .get = outcome_value<&CalibrationOutcome::wall_s>,
-   .doc = "wall time of start and search"},
+   .doc = "wall time of start and search",
+   .text = {.label = "wall time", .format = "%.1f"}},
   {.key = "wall_to_tolerance_s", .type = "number", .unit = "s",
    .get = outcome_value<&CalibrationOutcome::wall_to_tolerance>,
-   .doc = "wall time until the first point within tolerance (null if none)"},
+   .doc = "wall time until the first point within tolerance (null if none)",
+   .text = {.label = "to tolerance", .joins = true, .format = "%.1f"}},
   {.key = "total_wall_s", .type = "number", .unit = "s",
    .get = outcome_value<&CalibrationOutcome::total_wall_s>,
-   .doc = "wall time with the sensitivity"},
+   .doc = "wall time with the sensitivity",
+   .text = {.label = "with the sensitivity", .joins = true, .format = "%.1f"}},
   {.key = "first_guess", .section = Sec::FirstGuess, .type = "object", .unit = "MPa",
-   .doc = "the point the start phase began from"},
+   .doc = "the point the start phase began from",
+   .text = {.label = "first guess", .value = text::first_guess}},
   {.key = "modulus_fit", .section = Sec::ModulusFit, .type = "object",
    .present = [](const Res& r) { return r.modulus.has_value(); }, .when = "a modulus target",
-   .doc = "the particle modulus fitted first"},
+   .doc = "the particle modulus fitted first",
+   .text = {.label = "modulus fit", .lines = text::modulus_fit}},
   {.key = "sensitivity", .section = Sec::Sensitivity, .type = "object",
    .present = has_jacobian, .when = "a Jacobian",
-   .doc = "free, residuals, jacobian_unit, jacobian_physical, singular_values, condition_number"},
+   .doc = "free, residuals, jacobian_unit, jacobian_physical, singular_values, condition_number",
+   .text = {.label = "sensitivity", .lines = text::sensitivity}},
   {.key = "uncertainty", .section = Sec::Uncertainty, .type = "object",
    .present = has_jacobian, .when = "a Jacobian",
-   .doc = "the targets' scatter and the parameter_sigma it implies"},
+   .doc = "the targets' scatter and the parameter_sigma it implies",
+   .text = {.label = "uncertainty", .value = text::uncertainty}},
   {.key = "identifiability", .type = "text",
    .get = [](const Res& r) -> CalibrationValue { return r.outcome.fit.identifiability; },
-   .doc = "the free parameters against the independent targets, in words"},
+   .doc = "the free parameters against the independent targets, in words",
+   .text = {.label = "identifiability"}},
   {.key = "run_overrides", .type = "list of text",
    .get = outcome_value<&CalibrationOutcome::run_overrides>,
-   .doc = "the `icedem run --set` keys that reproduce the fit"},
+   .doc = "the `icedem run --set` keys that reproduce the fit",
+   .text = {.label = "reproduce", .lines = text::reproduce}},
   {.key = "replica_dt_fractions", .type = "list of numbers",
    .present = [](const Res& r) { return !r.config.replica_dt_fractions.empty(); },
    .get = [](const Res& r) -> CalibrationValue { return r.config.replica_dt_fractions; },
-   .when = "replicas", .doc = "each point is the mean over run.dt_fraction = these"},
+   .when = "replicas", .doc = "each point is the mean over run.dt_fraction = these",
+   .text = {.label = "mean over dt_fraction", .format = "%.6g"}},
+  // These two are not in the text: they are in the reproduce lines.
   {.key = "compression_config", .type = "text", .dem_only = true,
    .get = [](const Res& r) -> CalibrationValue { return compression_path(r.config); },
    .when = "always (Python: not with forward=)", .doc = "the compression run file"},
@@ -427,23 +362,30 @@ const CalibrationField kFields[] = {
   {.key = "realizations", .type = "integer",
    .present = [](const Res& r) { return r.config.realizations > 1; },
    .get = [](const Res& r) -> CalibrationValue { return static_cast<long long>(r.config.realizations); },
-   .when = "an ensemble", .doc = "samples per point"},
+   .when = "an ensemble", .doc = "samples per point",
+   .text = {.label = "realizations"}},
   {.key = "packings", .section = Sec::Packings, .type = "object",
    .present = [](const Res& r) { return r.config.realizations > 1; }, .when = "an ensemble",
-   .doc = "the packing cache's use"},
+   .doc = "the packing cache's use",
+   .text = {.label = "packings", .lines = text::packings}},
   {.key = "validation", .section = Sec::Validation, .type = "object",
    .present = [](const Res& r) { return r.validation.has_value(); }, .when = "--validate",
-   .doc = "the fit's forward validation on fresh runs"},
+   .doc = "the fit's forward validation on fresh runs",
+   .text = {.label = "validation", .lines = text::validation}},
   {.key = "fresh_seeds", .section = Sec::FreshSeeds, .type = "object",
    .present = [](const Res& r) { return r.fresh_seeds.has_value(); },
-   .when = "--validate, an ensemble", .doc = "the fit on as many fresh seeds"},
+   .when = "--validate, an ensemble", .doc = "the fit on as many fresh seeds",
+   .text = {.label = "fresh seeds", .lines = text::fresh_seeds}},
   {.key = "posterior", .section = Sec::Posterior, .type = "object",
    .present = [](const Res& r) { return r.posterior.has_value(); }, .when = "--posterior",
-   .doc = "the posterior over the free parameters"},
+   .doc = "the posterior over the free parameters",
+   .text = {.label = "posterior", .lines = text::posterior}},
   {.key = "out", .type = "text",
    .present = [](const Res& r) { return !r.out.empty(); },
    .get = [](const Res& r) -> CalibrationValue { return r.out; }, .when = "a journal",
-   .doc = "the journal and result file"},
+   .doc = "the journal and result file",
+   .text = {.label = "result"}},
+  // These two are not in the text (nor in the JSON): Python's.
   {.key = "history", .section = Sec::History, .type = "object", .formats = kCalPython,
    .doc = "every point visited, as NumPy columns"},
   {.key = "result_toml", .section = Sec::ResultToml, .type = "text", .formats = kCalPython,
@@ -649,31 +591,21 @@ void write_result(JournalFile& journal, const CalibrationResult& r) {
   journal.finish(result_record(r));
 }
 
-std::string result_report(const CalibrationResult& res) {
-  const CalibrationConfig& c = res.config;
-  const CalibrationOutcome& r = res.outcome;
-  std::string s;
-  appendf(s, "calibration of %s, constraint %s, method %s\n", targets_text(c, res.targets).c_str(),
-          constraint_text(c).c_str(), to_string(c.method).c_str());
-  appendf(s, "  feasible         %s (%s): %s\n", r.feasible ? "yes" : "NO",
-          to_string(r.status).c_str(), r.reason.c_str());
-  if (!r.fit.parameters.empty()) report_fit(s, res);
-  appendf(s,
-          "  evaluations      %d forward pairs (start %d, search %d; %d reused from the journal), "
-          "first within tolerance: %d; sensitivity %d more\n",
-          r.evaluations, r.start_evaluations, r.search_evaluations, r.reused,
-          r.evaluations_to_tolerance, r.sensitivity_evaluations);
-  appendf(s, "  wall time        %.1f s to the fit, %.1f s with the sensitivity\n", r.wall_s,
-          r.total_wall_s);
-  if (r.fit.jacobian.size() > 0) report_sensitivity(s, r.fit);
-  appendf(s, "  identifiability  %s\n", r.fit.identifiability.c_str());
-  if (!r.run_overrides.empty()) report_reproduce(s, res);
-  if (res.fresh_seeds) s += fresh_seed_text(*res.fresh_seeds);
-  if (res.validation)
-    s += "forward validation (fresh runs):\n" + validation_table(*res.validation, res.targets);
-  if (!res.out.empty()) appendf(s, "  result           %s\n", res.out.c_str());
-  if (res.posterior) report_posterior(s, *res.posterior);
-  return s;
+std::vector<std::pair<std::string, double>> relative_errors(const CalibrationResult& res) {
+  const Targets& t = res.targets;
+  const Strengths& s = res.outcome.fit.strengths;
+  std::vector<std::pair<std::string, double>> e;
+  if (t.sigma_c_MPa) e.emplace_back("sigma_c", s.sigma_c_MPa / *t.sigma_c_MPa - 1);
+  if (t.sigma_f_MPa) e.emplace_back("sigma_f", s.sigma_f_MPa / *t.sigma_f_MPa - 1);
+  const double tr = t.ratio                            ? *t.ratio
+                    : (t.sigma_c_MPa && t.sigma_f_MPa) ? *t.sigma_c_MPa / *t.sigma_f_MPa
+                                                       : kNaN;
+  if (std::isfinite(tr)) e.emplace_back("ratio", s.sigma_c_MPa / s.sigma_f_MPa / tr - 1);
+  if (t.sigma_confined_MPa)
+    e.emplace_back("sigma_confined", s.sigma_confined_MPa / *t.sigma_confined_MPa - 1);
+  if (res.modulus)
+    e.emplace_back("modulus", res.modulus->sample_modulus_GPa / res.modulus->target_GPa - 1);
+  return e;
 }
 
 }  // namespace cal

@@ -9,6 +9,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <variant>
 #include <vector>
 
@@ -19,6 +20,10 @@
 #include "calibrate/workflow/journal.h"
 #include "calibrate/workflow/modulus_fit.h"
 #include "io/json.h"
+
+namespace io {
+class TextLines;
+}
 
 namespace cal {
 
@@ -61,6 +66,19 @@ enum class CalibrationSection {
 };
 using CalibrationValue = std::variant<bool, long long, double, std::string,
                                       std::vector<std::string>, std::vector<double>>;
+// How the text report (result_report, calibration_text.cpp) shows a key, in table order: "label
+// value unit", the value a bool as yes / no, a number in `format`, a list joined by ", " (a
+// value it lacks, NaN or empty, leaves the key out); an object's words come from `value` (one
+// line) or `lines` (its own lines). label "": not in the report (the row says where it shows).
+struct CalibrationText {
+  std::string_view label = {};
+  bool title = false;  // on the heading "calibration of ..., constraint ..., method ..."
+  bool joins = false;  // on the line above: ", label value"
+  const char* format = "%.4g";
+  std::string (*value)(const CalibrationResult&) = nullptr;
+  void (*lines)(io::TextLines&, const CalibrationResult&) = nullptr;
+};
+
 // The formats that carry a key (bits).
 enum CalibrationFormat : unsigned { kCalJson = 1, kCalPython = 2, kCalRecord = 4 };
 
@@ -75,6 +93,7 @@ struct CalibrationField {
   CalibrationValue (*get)(const CalibrationResult&) = nullptr;  // section Value only
   std::string_view when = {};                                   // for the reference
   std::string_view doc = {};
+  CalibrationText text = {};
   bool carried_by(CalibrationFormat f) const { return (formats & f) != 0; }
   bool there(const CalibrationResult& r) const { return !present || present(r); }
 };
@@ -117,7 +136,12 @@ std::map<std::string, std::string> record_attributes(const CalibrationResult& r)
 ResultRecord result_record(const CalibrationResult& r);
 // Finishes the journal with result_record(r).
 void write_result(JournalFile& journal, const CalibrationResult& r);
-// The text report (`icedem calibrate` without --json).
+// The text report (`icedem calibrate` without --json): the text of result_fields(), in their
+// order (calibrate/workflow/calibration_text.cpp).
 std::string result_report(const CalibrationResult& r);
+
+// achieved / target - 1 of each target, and of the ratio two strength targets imply: the keys
+// and values of relative_error, in its order.
+std::vector<std::pair<std::string, double>> relative_errors(const CalibrationResult& r);
 
 }  // namespace cal
