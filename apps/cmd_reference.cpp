@@ -58,7 +58,9 @@ std::string reference() {
       "result\n"
       "file keeps SI under the name shown. null (Python None) in the scene a key does not "
       "belong to,\n"
-      "and where a measurement is undefined (Python NaN).\n\n";
+      "and where a measurement is undefined (Python NaN). The keys marked \"summary\" are the "
+      "lines\n"
+      "`icedem run` prints on stdout, when they have a value.\n\n";
   out += io::result_fields_reference();
   out +=
       "\n## Calibration result (`icedem calibrate --json`, /result of the result file, Python "
@@ -67,7 +69,9 @@ std::string reference() {
       "The top-level keys of the result document, in this order; the file keeps the JSON in\n"
       "/result/result_json and the keys marked so as attributes of /result. Python's dict is "
       "the\n"
-      "JSON's, with NumPy arrays for the sensitivity's matrices and its own keys last.\n\n";
+      "JSON's, with NumPy arrays for the sensitivity's matrices and its own keys last. The keys "
+      "marked\n"
+      "\"report\" are in the text `icedem calibrate` prints, when they have a value.\n\n";
   out += cal::result_fields_reference();
   out += "\nThe /result group of the result file (the journal's file) holds besides:\n\n";
   out += cal::result_arrays_reference();

@@ -715,10 +715,11 @@ TEST(CalibrationResult, LibraryCallReturnsTheOutcomeAndItsDocuments) {
 
   const std::string report = cal::result_report(r);
   EXPECT_EQ(report.rfind("calibration of (sigma_c ", 0), 0u) << report;
-  EXPECT_NE(report.find("  feasible         yes (converged): " + o.reason + "\n"),
+  EXPECT_NE(report.find("  feasible         yes, status converged\n  reason           " + o.reason +
+                        "\n"),
             std::string::npos)
       << report;
-  EXPECT_NE(report.find("  alpha            1  (fixed)"), std::string::npos) << report;
+  EXPECT_NE(report.find("  alpha            1 (fixed)"), std::string::npos) << report;
 }
 
 }  // namespace

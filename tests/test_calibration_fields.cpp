@@ -1,14 +1,17 @@
 // The output schema of a calibration (cal::result_fields, calibrate/calibration_result.h)
 // against the CalibrationResult itself: the result JSON's top-level keys are the table's JSON
 // keys that apply, in the table's order; each plain value is the member's; the /result attributes
-// are the members' verdict, status and method. The expected values are written here from the
+// are the members' verdict, status and method; the text report shows every key the table gives
+// words, with its value. The expected values are written here from the
 // members, not from the table, so a wrong getter, key or condition fails.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
 #include "calibrate/workflow/calibration_result.h"
+#include "calibrate/workflow/calibration_text.h"
 
 namespace {
 
@@ -162,6 +165,78 @@ TEST(CalibrationFields, RecordAttributesAreTheVerdictStatusAndMethod) {
   EXPECT_EQ(cal::result_record(r).attributes, want);
   r.outcome.feasible = true;
   EXPECT_EQ(cal::record_attributes(r).at("feasible"), "true");
+}
+
+// "label value" heading a line of the report, or ", label value" after another.
+bool shows(const std::string& text, std::string_view label, const std::string& value) {
+  std::string head = "  " + std::string(label);
+  head.resize(std::max<std::size_t>(head.size() + 2, 2 + io::TextLines::kLabelWidth), ' ');
+  return text.find("\n" + head + value) != std::string::npos ||
+         text.find(", " + std::string(label) + " " + value) != std::string::npos;
+}
+
+// The table drives the report: each key with words and a value is in it, an object's lines as its
+// row writes them; the keys left out are the few that show elsewhere.
+TEST(CalibrationText, EveryKeyWithAValueIsInTheReport) {
+  const cal::CalibrationResult r = distinct_result();
+  const std::string report = cal::result_report(r);
+  const std::string title = report.substr(0, report.find('\n'));
+  int shown = 0;
+  std::vector<std::string> unlabelled;
+  for (const cal::CalibrationField& f : cal::result_fields()) {
+    if (f.text.label.empty()) {
+      unlabelled.emplace_back(f.key);
+      continue;
+    }
+    if (!f.there(r)) continue;
+    if (f.text.lines) {
+      io::TextLines own;
+      f.text.lines(own, r);
+      if (own.str().empty()) continue;
+      EXPECT_NE(report.find(own.str()), std::string::npos) << f.key << " in\n" << report;
+      ++shown;
+      continue;
+    }
+    const std::string v = cal::field_text(f, r);
+    if (v.empty()) continue;
+    ++shown;
+    if (f.text.title)
+      EXPECT_NE(title.find(std::string(f.text.label) + " " + v), std::string::npos) << f.key;
+    else
+      EXPECT_TRUE(shows(report, f.text.label, v)) << f.key << " in\n" << report;
+  }
+  EXPECT_GE(shown, 30);
+  const std::vector<std::string> elsewhere = {"nearest_reachable", "compression_config",
+                                              "bending_config", "history", "result_toml"};
+  EXPECT_EQ(unlabelled, elsewhere);
+}
+
+TEST(CalibrationText, PlainValuesReadAsAUserReadsThem) {
+  const std::string report = cal::result_report(distinct_result());
+  EXPECT_EQ(report.rfind("calibration of (sigma_c 3.1 MPa, sigma_f 1.25 MPa), constraint ", 0), 0u)
+      << report;
+  for (const char* line : {
+           "\n  feasible         no, status stalled\n",
+           "\n  reason           stalled near the bound\n",
+           "\n  converged        yes, reachable yes, identifiable no\n",
+           "\n  free             sigma_n_MPa, mu_b\n",
+           "\n  relative error   sigma_c -0.97 %, sigma_f -0.08 %, ratio -0.89 %\n",
+           "\n  evaluations      11, start 3, search 8, sensitivity 4, reused 2, first within "
+           "tolerance 9\n",
+           "\n  wall time        28.5 s, to tolerance 20.2 s, with the sensitivity 46.8 s\n",
+           "\n  uncertainty      1-sigma sigma_n_MPa 0.04, mu_b 0.07 at 10 % target scatter\n",
+           "\n  mean over dt_fraction  0.1, 0.05\n",
+           "\n  result           calibration.h5\n",
+       })
+    EXPECT_NE(report.find(line), std::string::npos) << line << "in\n" << report;
+}
+
+TEST(CalibrationText, AResultWithoutAFitHasNoFitLines) {
+  const std::string report = cal::result_report(cal::CalibrationResult{});
+  for (const char* absent :
+       {"sigma_n^b", "relative error", "\n  sensitivity ", "reproduce", "result "})
+    EXPECT_EQ(report.find(absent), std::string::npos) << absent << " in\n" << report;
+  EXPECT_NE(report.find("\n  evaluations      0, start 0"), std::string::npos) << report;
 }
 
 }  // namespace

@@ -471,6 +471,7 @@ std::string result_fields_reference() {
     for (auto [bit, name] : {std::pair{kCalJson, "json"}, std::pair{kCalPython, "python"},
                              std::pair{kCalRecord, "/result attribute"}})
       if (f.carried_by(bit)) in += (in.empty() ? "" : ", ") + std::string(name);
+    if (!f.text.label.empty()) in += (in.empty() ? "" : ", ") + std::string("report");
     out += "| `" + std::string(f.key) + "` | " + std::string(f.type) + " | " + cell(f.unit) +
            " | " + (f.when.empty() ? std::string("always") : std::string(f.when)) + " | " + in +
            " | " + io::markdown_cell(std::string(f.doc)) + " |\n";

@@ -104,6 +104,7 @@ std::string step(const CalibrationResult& r) {
 
 std::string first_guess(const CalibrationResult& r) {
   const Point& p = r.outcome.first_guess;
+  if (!std::isfinite(p.sigma_n_MPa)) return "";  // no start phase ran
   return "sigma_n^b " + mpa(p.sigma_n_MPa, "%.5g") + ", alpha " + shown(p.alpha(), "%.5g") +
          ", mu_b " + shown(p.mu_b, "%.5g");
 }
