@@ -207,7 +207,8 @@ TEST(CalibrationText, EveryKeyWithAValueIsInTheReport) {
   }
   EXPECT_GE(shown, 30);
   const std::vector<std::string> elsewhere = {"nearest_reachable", "compression_config",
-                                              "bending_config", "history", "result_toml"};
+                                              "bending_config",    "history",
+                                              "result_toml",       "report"};
   EXPECT_EQ(unlabelled, elsewhere);
 }
 

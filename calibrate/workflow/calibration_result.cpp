@@ -385,11 +385,13 @@ const CalibrationField kFields[] = {
    .get = [](const Res& r) -> CalibrationValue { return r.out; }, .when = "a journal",
    .doc = "the journal and result file",
    .text = {.label = "result"}},
-  // These two are not in the text (nor in the JSON): Python's.
+  // These three are not in the text (nor in the JSON): Python's.
   {.key = "history", .section = Sec::History, .type = "object", .formats = kCalPython,
    .doc = "every point visited, as NumPy columns"},
   {.key = "result_toml", .section = Sec::ResultToml, .type = "text", .formats = kCalPython,
    .doc = "the calibration file with [fitted] (empty without a fit)"},
+  {.key = "report", .type = "text", .formats = kCalPython,
+   .doc = "the text `icedem calibrate` prints (result_report)"},
 };
 // clang-format on
 

@@ -105,6 +105,11 @@ class RunResult(Record):
         result file)."""
         return self._native.config_toml
 
+    @property
+    def summary(self) -> str:
+        """The text ``icedem run`` prints on stdout (of the first run of an ensemble)."""
+        return self._native.summary
+
     def save(self, path: Union[str, "os.PathLike[str]"]) -> None:
         """Writes the result file of ``icedem run --out PATH`` (HDF5, with a .xmf beside it)."""
         self._native.save(os.fspath(path))
@@ -113,8 +118,9 @@ class RunResult(Record):
 class CalibrationResult(Record):
     """A calibration: the keys of ``icedem calibrate --json`` (feasible, status, reason,
     parameters, achieved, relative_error, evaluations, sensitivity as NumPy arrays, ...), plus
-    ``history`` (every point visited, as arrays) and ``result_toml`` (the problem with
-    ``[fitted]``, what :func:`validate` takes)."""
+    ``history`` (every point visited, as arrays), ``result_toml`` (the problem with
+    ``[fitted]``, what :func:`validate` takes) and ``report`` (the text ``icedem calibrate``
+    prints)."""
 
     feasible: bool
     status: str
@@ -124,6 +130,7 @@ class CalibrationResult(Record):
     relative_error: Dict[str, float]
     history: Record
     result_toml: str
+    report: str
 
 
 class InvertResult(Record):

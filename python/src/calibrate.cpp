@@ -190,8 +190,8 @@ auto run_stoppable(F&& work, StopState& state) {
 }
 
 // The result as `icedem calibrate --json` prints it (the same cal::result_json), plus what only
-// Python gets: every point visited as columns, and the calibration file of the fit. A user's
-// forward has no DEM scenes: no scene files (its run_overrides are empty already).
+// Python gets: every point visited as columns, the calibration file of the fit and the text report.
+// A user's forward has no DEM scenes: no scene files (its run_overrides are empty already).
 py::dict result_dict(const cal::CalibrationResult& r, bool custom_forward) {
   py::dict d = py::module_::import("json").attr("loads")(cal::result_json(r).str());
   if (d.contains("sensitivity")) {
@@ -203,6 +203,7 @@ py::dict result_dict(const cal::CalibrationResult& r, bool custom_forward) {
   }
   d["history"] = history(r.outcome.history);
   d["result_toml"] = r.outcome.fit.parameters.empty() ? std::string() : cal::result_toml(r);
+  d["report"] = cal::result_report(r);
   if (custom_forward)
     for (const cal::CalibrationField& f : cal::result_fields())
       if (f.dem_only) d.attr("pop")(std::string(f.key), py::none());

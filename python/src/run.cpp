@@ -15,6 +15,7 @@
 #include "io/config.h"
 #include "io/result_fields.h"
 #include "io/result_file.h"
+#include "io/result_text.h"
 
 namespace pyice {
 
@@ -195,6 +196,9 @@ void bind_run(py::module_& m) {
           "breaks", [](const NativeRun& r) { return breaks(r.result.breaks); },
           "The bond breaks as NumPy arrays (as in the result file's /breaks).")
       .def_property_readonly("config_toml", [](const NativeRun& r) { return r.config_toml; })
+      .def_property_readonly(
+          "summary", [](const NativeRun& r) { return io::result_text(r.result); },
+          "The summary `icedem run` prints (io/result_text.h).")
       .def(
           "save",
           [](const NativeRun& r, const std::string& path) {

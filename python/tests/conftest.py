@@ -4,6 +4,7 @@ the digit-for-digit comparison of a Python result with the CLI's JSON."""
 import json
 import math
 import os
+import re
 import subprocess
 from pathlib import Path
 
@@ -48,6 +49,12 @@ def same_as_json(value, expected):
     if isinstance(expected, int) and isinstance(value, int) and not isinstance(value, bool):
         return value == expected
     return float(value) == expected
+
+
+def without_wall(text):
+    """A text report (`icedem run`, `icedem calibrate`) without its wall times, which are not
+    reproducible."""
+    return re.sub(r"(wall|wall time|to tolerance|with the sensitivity) +[0-9.]+ s", "", text)
 
 
 def assert_same_as_cli(result, cli_stdout, skip=("wall_s",)):

@@ -9,7 +9,7 @@ import time
 import pytest
 
 import icedem
-from conftest import SMALL_BOTH, assert_same_as_cli, cli, cli_message, same_as_json
+from conftest import SMALL_BOTH, assert_same_as_cli, cli, cli_message, same_as_json, without_wall
 
 
 def law(p):
@@ -107,6 +107,11 @@ def test_the_dem_calibration_equals_the_cli_json():
     assert str(e.value) == cli_message(err)
     assert_same_as_cli(e.value.result, out,
                        skip=("wall_s", "total_wall_s", "wall_to_tolerance_s"))
+    # The text report is the CLI's, wall times aside.
+    code, text, err = cli("calibrate", *args, "--quiet", "--out", "")
+    assert code == 4, err
+    assert e.value.result.report.startswith("calibration of bohai-mean (sigma_c ")
+    assert without_wall(e.value.result.report) == without_wall(text)
 
 
 def test_a_python_calibration_writes_the_journal_the_cli_resumes(tmp_path):

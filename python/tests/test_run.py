@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import icedem
-from conftest import EXAMPLES, SMALL, assert_same_as_cli, cli, cli_message
+from conftest import EXAMPLES, SMALL, assert_same_as_cli, cli, cli_message, without_wall
 
 COMPRESSION = EXAMPLES / "compression.toml"
 BENDING = EXAMPLES / "bending.toml"
@@ -31,6 +31,14 @@ def test_compression_example_equals_the_cli_json():
     expected = assert_same_as_cli(r, out)
     assert repr(r.peak_stress_MPa) == out.split('"peak_stress_MPa": ')[1].split(",")[0]
     assert r.status == "ok" and expected["scene"] == "compression"
+
+
+def test_the_summary_is_the_cli_text():
+    code, out, err = cli("run", BENDING, *sets(SMALL_BEAM), "--quiet")
+    assert code == 0, err
+    r = icedem.run(BENDING, SMALL_BEAM)
+    assert r.summary.startswith("bending: ok\n  sigma_f ")
+    assert without_wall(r.summary) == without_wall(out)
 
 
 def test_bending_with_overrides_equals_the_cli_json():
