@@ -7,6 +7,7 @@
 #include <string>
 
 #include "apps/commands.h"
+#include "calibrate/dem/run_ensemble_fields.h"
 #include "calibrate/workflow/calibration_config.h"
 #include "calibrate/workflow/calibration_result.h"
 #include "calibrate/workflow/invert.h"
@@ -62,6 +63,11 @@ std::string reference() {
       "lines\n"
       "`icedem run` prints on stdout, when they have a value.\n\n";
   out += io::result_fields_reference();
+  out +=
+      "\nThe keys `--repeat N` and `--realizations N` add after them (`repeat.n` is the key `n` of "
+      "the\n"
+      "object `repeat`); the summary prints them on one line.\n\n";
+  out += cal::ensemble_fields_reference();
   out +=
       "\n## Calibration result (`icedem calibrate --json`, /result of the result file, Python "
       "`icedem.calibrate`)\n\n";

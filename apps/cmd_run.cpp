@@ -7,6 +7,7 @@
 #include "apps/common.h"
 #include "calibrate/dem/ensemble.h"
 #include "calibrate/dem/run_ensemble.h"
+#include "calibrate/dem/run_ensemble_fields.h"
 #include "io/result_file.h"
 #include "io/result_text.h"
 
@@ -74,11 +75,6 @@ void run_command(const RunArgs& a) {
     }
   }
 
-  const std::vector<double> values = cal::peak_values_MPa(runs);
-  const cal::EnsembleStats stats = cal::ensemble_stats(values);
-  const double mean = stats.mean, sd = values.size() > 1 ? stats.sd : 0;
-  const bool ensemble = e.ensemble();
-
   if (a.json) {
     // An ensemble's strength is its mean; the other keys are the first realization's.
     io::Json j = result_json(cal::shown_result(runs, e));
@@ -87,13 +83,8 @@ void run_command(const RunArgs& a) {
     std::printf("%s\n", j.str().c_str());
   } else {
     std::fputs(io::result_text(r).c_str(), stdout);
-    if (e.runs() > 1)
-      std::printf(
-          "  %s %d seeds: mean %.4g MPa, std %.3g MPa, sem %.3g MPa, seed-to-seed CV %.2g %% "
-          "(field tests of sea ice: %.0f-%.0f %%)\n",
-          ensemble ? "realizations   " : "repeats        ", e.runs(), mean, sd, stats.sem,
-          100 * stats.cv, 100 * cal::kFieldScatterCvLow, 100 * cal::kFieldScatterCvHigh);
-    if (!a.out.empty()) std::printf("  result          %s\n", a.out.c_str());
+    std::fputs(cal::ensemble_text(cal::ensemble_runs(runs, e)).c_str(), stdout);
+    if (!a.out.empty()) std::printf("  result           %s\n", a.out.c_str());
   }
   if (r.status != dem::Status::Ok)
     std::fprintf(stderr, "run: warning: %s: %s\n", dem::to_string(r.status), r.message.c_str());

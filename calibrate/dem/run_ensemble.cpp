@@ -57,26 +57,4 @@ dem::Result shown_result(const std::vector<dem::Result>& runs, const RunEnsemble
   return shown;
 }
 
-void add_ensemble_keys(io::Json& j, const std::vector<dem::Result>& runs,
-                       const RunEnsembleOptions& o) {
-  const std::vector<double> values = peak_values_MPa(runs);
-  const EnsembleStats stats = ensemble_stats(values);
-  const double sd = values.size() > 1 ? stats.sd : 0;
-  if (o.ensemble()) {
-    j.add("peak_stress_sd_MPa", sd)
-        .add("peak_stress_sem_MPa", stats.sem)
-        .add("realizations", o.realizations)
-        .add("peak_stress_cv", stats.cv)
-        .add("field_cv", std::vector<double>{kFieldScatterCvLow, kFieldScatterCvHigh});
-  }
-  if (runs.size() > 1) {
-    io::Json rep;
-    rep.add("n", static_cast<int>(runs.size()))
-        .add("mean_MPa", stats.mean)
-        .add("std_MPa", sd)
-        .add("values_MPa", values);
-    j.add("repeat", rep);
-  }
-}
-
 }  // namespace cal

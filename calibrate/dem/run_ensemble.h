@@ -53,9 +53,9 @@ std::vector<double> peak_values_MPa(const std::vector<dem::Result>& runs);
 // its peak stress for realizations.
 dem::Result shown_result(const std::vector<dem::Result>& runs, const RunEnsembleOptions& o);
 
-// The keys an ensemble adds after the result fields: for realizations peak_stress_sd_MPa,
-// peak_stress_sem_MPa, realizations, peak_stress_cv, field_cv; for more than one run "repeat"
-// {n, mean_MPa, std_MPa, values_MPa}. Nothing for one run.
+// The keys an ensemble adds after the result fields (run_ensemble_fields.h): for realizations
+// peak_stress_sd_MPa, peak_stress_sem_MPa, realizations, peak_stress_cv, field_cv; for more than
+// one run "repeat" {n, mean_MPa, std_MPa, values_MPa}. Nothing for one run.
 void add_ensemble_keys(io::Json& j, const std::vector<dem::Result>& runs,
                        const RunEnsembleOptions& o);
 
