@@ -351,7 +351,7 @@ const CalibrationField kFields[] = {
    .present = [](const Res& r) { return !r.config.replica_dt_fractions.empty(); },
    .get = [](const Res& r) -> CalibrationValue { return r.config.replica_dt_fractions; },
    .when = "replicas", .doc = "each point is the mean over run.dt_fraction = these",
-   .text = {.label = "mean over dt_fraction", .format = "%.6g"}},
+   .text = {.label = "mean over dt_fraction", .format = nullptr}},
   // These two are not in the text: they are in the reproduce lines.
   {.key = "compression_config", .type = "text", .dem_only = true,
    .get = [](const Res& r) -> CalibrationValue { return compression_path(r.config); },

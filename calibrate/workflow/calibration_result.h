@@ -74,7 +74,7 @@ struct CalibrationText {
   std::string_view label = {};
   bool title = false;  // on the heading "calibration of ..., constraint ..., method ..."
   bool joins = false;  // on the line above: ", label value"
-  const char* format = "%.4g";
+  const char* format = "%.4g";  // null: the shortest text that reads back as the same double
   std::string (*value)(const CalibrationResult&) = nullptr;
   void (*lines)(io::TextLines&, const CalibrationResult&) = nullptr;
 };

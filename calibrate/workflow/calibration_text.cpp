@@ -12,6 +12,11 @@ bool fitted(const CalibrationResult& r) {
   return !r.outcome.fit.parameters.empty();
 }
 
+// A number in the printf format f, or (f null) the shortest text that reads back as v.
+std::string number(double v, const char* f) {
+  return f ? formatted(v, f) : io::Json::number(v);
+}
+
 std::string mpa(double v, const char* f = "%.4g") {
   return shown(v, f) + " MPa";
 }
@@ -26,14 +31,14 @@ std::string value_text(const CalibrationValue& v, const CalibrationText& t) {
         else if constexpr (std::is_same_v<T, long long>)
           return std::to_string(x);
         else if constexpr (std::is_same_v<T, double>)
-          return std::isfinite(x) ? formatted(x, t.format) : "";
+          return std::isfinite(x) ? number(x, t.format) : "";
         else if constexpr (std::is_same_v<T, std::string>)
           return x;
         else {
           std::string s;
           for (const auto& e : x) {
             if constexpr (std::is_same_v<std::decay_t<decltype(e)>, double>)
-              s += (s.empty() ? "" : ", ") + formatted(e, t.format);
+              s += (s.empty() ? "" : ", ") + number(e, t.format);
             else
               s += (s.empty() ? "" : ", ") + e;
           }

@@ -107,7 +107,8 @@ class RunResult(Record):
 
     @property
     def summary(self) -> str:
-        """The text ``icedem run`` prints on stdout (of the first run of an ensemble)."""
+        """The text ``icedem run`` prints on stdout (an ensemble: its first run, then the
+        ensemble's line)."""
         return self._native.summary
 
     def save(self, path: Union[str, "os.PathLike[str]"]) -> None:

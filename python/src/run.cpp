@@ -9,6 +9,7 @@
 
 #include "bindings.h"
 #include "calibrate/dem/run_ensemble.h"
+#include "calibrate/dem/run_ensemble_fields.h"
 #include "config_source.h"
 #include "dem/simulate.h"
 #include "interrupt.h"
@@ -28,6 +29,7 @@ struct NativeRun {
   dem::Result result, shown;
   std::string config_toml;
   std::string ensemble_json = "{}";
+  std::string ensemble_text;  // the CLI's summary line of the ensemble (run_ensemble_fields.h)
 };
 
 template <class T>
@@ -139,6 +141,7 @@ NativeRun run_ensemble(const io::RunConfig& cfg, const cal::RunEnsembleOptions& 
   io::Json keys;
   cal::add_ensemble_keys(keys, runs, e);
   out.ensemble_json = keys.str();
+  out.ensemble_text = cal::ensemble_text(cal::ensemble_runs(runs, e));
   return out;
 }
 
@@ -197,8 +200,8 @@ void bind_run(py::module_& m) {
           "The bond breaks as NumPy arrays (as in the result file's /breaks).")
       .def_property_readonly("config_toml", [](const NativeRun& r) { return r.config_toml; })
       .def_property_readonly(
-          "summary", [](const NativeRun& r) { return io::result_text(r.result); },
-          "The summary `icedem run` prints (io/result_text.h).")
+          "summary", [](const NativeRun& r) { return io::result_text(r.result) + r.ensemble_text; },
+          "The summary `icedem run` prints (io/result_text.h, run_ensemble_fields.h).")
       .def(
           "save",
           [](const NativeRun& r, const std::string& path) {

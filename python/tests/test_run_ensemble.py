@@ -9,7 +9,7 @@ import statistics
 import pytest
 
 import icedem
-from conftest import EXAMPLES, assert_same_as_cli, cli, cli_message
+from conftest import EXAMPLES, assert_same_as_cli, cli, cli_message, without_wall
 
 COMPRESSION = EXAMPLES / "compression.toml"
 # A 40 mm sample whose seeds differ (position jitter): 32 particles, a fraction of a second each.
@@ -44,6 +44,14 @@ def test_repeat_equals_the_cli_json_and_keeps_the_first_run_as_the_strength():
     assert r.peak_stress_MPa == r.repeat["values_MPa"][0]
     single = icedem.run(COMPRESSION, JITTERED)
     assert single.peak_stress_MPa == r.peak_stress_MPa and "repeat" not in single
+
+
+def test_an_ensembles_summary_is_the_cli_text():
+    code, out, err = cli("run", COMPRESSION, *SETS, "--realizations", 3, "--quiet")
+    assert code == 0, err
+    r = icedem.run(COMPRESSION, JITTERED, realizations=3)
+    assert "\n  seeds            3, mean " in r.summary
+    assert without_wall(r.summary) == without_wall(out)
 
 
 def test_threads_do_not_change_an_ensemble():
