@@ -5,7 +5,6 @@
 
 #include "apps/commands.h"
 #include "apps/common.h"
-#include "calibrate/dem/ensemble.h"
 #include "calibrate/dem/run_ensemble.h"
 #include "calibrate/dem/run_ensemble_fields.h"
 #include "io/result_file.h"

@@ -72,8 +72,8 @@ using CalibrationValue = std::variant<bool, long long, double, std::string,
 // line) or `lines` (its own lines). label "": not in the report (the row says where it shows).
 struct CalibrationText {
   std::string_view label = {};
-  bool title = false;  // on the heading "calibration of ..., constraint ..., method ..."
-  bool joins = false;  // on the line above: ", label value"
+  bool title = false;           // on the heading "calibration of ..., constraint ..., method ..."
+  bool joins = false;           // on the line above: ", label value"
   const char* format = "%.4g";  // null: the shortest text that reads back as the same double
   std::string (*value)(const CalibrationResult&) = nullptr;
   void (*lines)(io::TextLines&, const CalibrationResult&) = nullptr;
