@@ -82,7 +82,7 @@ bool shows(const std::string& text, std::string_view label, const std::string& v
 // both scenes, and none without one.
 TEST(ResultText, EverySummaryFieldWithAValueIsThere) {
   for (const char* scene : {"compression", "bending"}) {
-    dem::Result r = distinct_run(scene);
+    const dem::Result r = distinct_run(scene);
     const std::string text = io::result_text(r);
     int shown = 0;
     for (const io::ResultField& f : io::result_fields()) {
@@ -91,6 +91,12 @@ TEST(ResultText, EverySummaryFieldWithAValueIsThere) {
         EXPECT_EQ(v, "") << f.key;
         continue;
       }
+      // distinct_run gives every field a value: only another scene's are without one.
+      const auto other = [&](io::FieldScene fs) {
+        return fs != io::FieldScene::Any &&
+               (fs == io::FieldScene::Compression) != (r.scene == "compression");
+      };
+      EXPECT_EQ(v.empty(), other(f.scene) || other(f.text.scene)) << f.key << " in " << scene;
       if (v.empty()) continue;
       ++shown;
       if (f.text.line == io::SummaryLine::Title)
