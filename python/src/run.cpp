@@ -17,6 +17,7 @@
 #include "io/result_fields.h"
 #include "io/result_file.h"
 #include "io/result_text.h"
+#include "packing_progress.h"
 
 namespace pyice {
 
@@ -127,8 +128,13 @@ NativeRun run_ensemble(const io::RunConfig& cfg, const cal::RunEnsembleOptions& 
         progress(p);
       });
     };
+  const cal::SeedPackingHook packing = [&](std::uint64_t seed) {
+    return packing_progress(guard, progress, "run: seed " + std::to_string(seed),
+                            [seed](py::dict& d) { d["seed"] = seed; });
+  };
   const std::vector<dem::Result> runs = run_interruptible(
-      [&] { return cal::run_seeds(cfg, e.runs(), e.jobs, done, &guard.stop); }, guard.stop);
+      [&] { return cal::run_seeds(cfg, e.runs(), e.jobs, done, &guard.stop, packing); },
+      guard.stop);
   guard.rethrow();
   NativeRun out;
   out.config_toml = io::to_toml(cfg);
@@ -171,6 +177,7 @@ NativeRun run(const py::object& config, const py::object& overrides, const std::
       });
     };
   }
+  hooks.packing = packing_progress(guard, progress, "run " + cfg.scene_name);
   NativeRun out;
   out.config_toml = io::to_toml(cfg);
   out.result = run_interruptible(
