@@ -38,7 +38,4 @@ cal::DemForward::PackingProgress stderr_scene_packing(const std::string& command
 // The contract keys of `icedem run --json`: the JSON fields of io/result_fields.h.
 io::Json result_json(const dem::Result& r);
 
-// One human line per quantity, for stdout.
-std::string result_summary(const dem::Result& r);
-
 }  // namespace app
