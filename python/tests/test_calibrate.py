@@ -9,7 +9,7 @@ import time
 import pytest
 
 import icedem
-from conftest import SMALL_BOTH, assert_same_as_cli, cli, cli_message, same_as_json
+from conftest import EXAMPLES, SMALL_BOTH, assert_same_as_cli, cli, cli_message, same_as_json
 
 
 def law(p):
@@ -17,6 +17,8 @@ def law(p):
     then either strength fixes sigma_n."""
     return 3.0 * p["sigma_n_MPa"] * (1.0 + p["mu_b"]), 1.5 * p["sigma_n_MPa"]
 
+
+EXAMPLES_CONFINED = EXAMPLES / "confined.toml"
 
 # Targets of the known answer sigma_n = 1.2 MPa, mu_b = 0.35 (alpha fixed at 1).
 SIGMA_N, MU_B = 1.2, 0.35
@@ -107,6 +109,24 @@ def test_the_dem_calibration_equals_the_cli_json():
     assert str(e.value) == cli_message(err)
     assert_same_as_cli(e.value.result, out,
                        skip=("wall_s", "total_wall_s", "wall_to_tolerance_s"))
+
+
+def test_the_log_hears_each_random_packing_with_its_scene_and_seed():
+    # The tiny random sample of tests/small_scenes.h on seeds 31 and 32, which no other test packs
+    # (a packing the module already holds reports nothing).
+    tiny = ['compression.lattice="random"', "compression.diameter_mm=12", "compression.a1_mm=48",
+            "compression.a2_mm=48", "compression.height_mm=72", "bending.diameter_mm=24",
+            "bending.length_mm=300", "bending.span_mm=240", "bending.loading_speed_m_s=0.0125",
+            "imperfections.position_jitter=0.0005", "imperfections.seed=31"]
+    lines = []
+    with pytest.raises(icedem.NotReached):
+        icedem.calibrate(sigma_c=3, sigma_f=1, set=tiny, realizations=2, max_evaluations=1,
+                         sensitivity=False, log=lines.append)
+    for seed in (31, 32):
+        mine = [l for l in lines if l.startswith(f"compression seed {seed}: packing trial ")]
+        assert mine[0].startswith(f"compression seed {seed}: packing trial 1: draw 0.5000, "), mine
+        assert "; packed at draw 0." in mine[-1], mine
+    assert not [l for l in lines if "bending seed" in l and "packing" in l]
 
 
 def test_a_python_calibration_writes_the_journal_the_cli_resumes(tmp_path):
@@ -204,12 +224,44 @@ def test_invert_bad_input():
         icedem.invert([(1, -1)], forward=law)
 
 
-def test_invert_refuses_rows_with_a_confined_strength(tmp_path):
-    # Such a row is a three-target calibration (`icedem invert`), not a pair to invert alone.
+def test_invert_calibrates_a_confined_row_with_three_targets_as_the_cli_does(tmp_path):
+    # A row with a confined strength is a three-target calibration of its own (cal::invert_rows,
+    # as `icedem invert`), a plain row goes the table: every row the CLI's JSON to the last
+    # digit, from the CSV and from dicts alike. The small lattice and a budget of 8 evaluations
+    # keep it a few seconds (the row need not reach its targets to be the same).
+    budget = tmp_path / "budget.toml"
+    budget.write_text("[method]\nmax_evaluations = 8\nsensitivity = false\n")
     table = tmp_path / "pairs.csv"
-    table.write_text("id,sigma_c_MPa,sigma_f_MPa,sigma_confined_MPa\na,2.5,1.0,4.0\nb,2.5,1.0,\n")
+    table.write_text("id,sigma_c_MPa,sigma_f_MPa,sigma_confined_MPa\n"
+                     "three,1.8,0.8,3.5\ntwo,1.6,0.7,\n")
+    flags = ["--constraint", "alpha=1", "--range", "0,0.6", "--table-points", "4",
+             "--calibration", budget]
+    for s in SMALL_BOTH:
+        flags += ["--set", s]
+    code, out, err = cli("invert", table, *flags, "--json", "--quiet")
+    assert code == 0, err
+    expected = json.loads(out)
+    options = dict(calibration=str(budget), constraint="alpha=1", range=(0, 0.6), table_points=4,
+                   set=SMALL_BOTH)
+    rows = [{"id": "three", "sigma_c_MPa": 1.8, "sigma_f_MPa": 0.8, "sigma_confined_MPa": 3.5},
+            {"id": "two", "sigma_c_MPa": 1.6, "sigma_f_MPa": 0.7, "sigma_confined_MPa": None}]
+    for pairs in (str(table), rows):
+        r = icedem.invert(pairs, **options)
+        assert r.rows[0]["three_targets"] and "three_targets" not in r.rows[1]
+        assert r.evaluations == expected["evaluations"]
+        for got, want in zip(r.rows, expected["rows"]):
+            for key, v in want.items():
+                assert same_as_json(got[key], v), (key, got[key], v)
+    # A forward of your own has no confined prism: refused, naming the column.
     with pytest.raises(icedem.BadInput, match="sigma_confined_MPa"):
         icedem.invert(str(table), forward=law)
+    # The prism's file with no row to run it for, as --confined: refused.
+    with pytest.raises(icedem.BadInput, match="no row has a sigma_confined_MPa"):
+        icedem.invert([(1.6, 0.7)], confined=EXAMPLES_CONFINED)
+    # Constraint none: only when every row gives its confined strength, as the CLI says.
+    with pytest.raises(icedem.BadInput, match="fixes two unknowns"):
+        icedem.invert(str(table), constraint="none", **{k: v for k, v in options.items()
+                                                        if k != "constraint"})
 
 
 def test_ctrl_c_stops_a_calibration_with_a_python_forward():
