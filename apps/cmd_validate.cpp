@@ -51,8 +51,9 @@ std::optional<cal::FreshSeedCheck> fresh_check(const ValidateArgs& a,
   if (!a.quiet)
     std::fprintf(stderr, "validate: %d realizations on fresh seeds (offset %lld)\n", c.realizations,
                  offset);
+  const cal::FitSems fit{c.fitted_sem_c, c.fitted_sem_f, c.fitted_sem_confined};
   return cal::fresh_seed_check(forward, p, targets, c.realizations, offset,
-                               cal::kFreshSeedTolerance, runner);
+                               cal::kFreshSeedTolerance, runner, fit);
 }
 
 cal::CalibrationConfig load_params(const std::string& path) {

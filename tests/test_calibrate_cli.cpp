@@ -158,7 +158,7 @@ TEST(CalibrateCli, JsonContractAndRunOverridesReproduceTheFit) {
 
 // --realizations N: every point the mean over N seeds, achieved with its standard errors and
 // CVs beside it; validate of the result runs the fit's parameters on seeds the fit never ran and
-// says whether they agree within max(3 %, 2 sem).
+// says whether they agree within max(3 %, 2 sem), the fit's sem and the fresh one in quadrature.
 TEST(CalibrateCli, RealizationsReportStandardErrorsAndValidateOnFreshSeeds) {
   const fs::path dir = temp_dir();
   const std::string out = (dir / "ensemble.h5").string();
@@ -179,6 +179,11 @@ TEST(CalibrateCli, RealizationsReportStandardErrorsAndValidateOnFreshSeeds) {
   EXPECT_NE(v.out.find("\"agrees\": "), std::string::npos) << v.out;
   EXPECT_NE(json_number(v.out, "sigma_c_MPa", "fresh_seeds"),
             json_number(o.out, "sigma_c_MPa", "achieved"));
+  // The result file carries the fit's standard errors to validate's allowance ([fitted]).
+  EXPECT_EQ(json_number(v.out, "sigma_c", "fit_sem_MPa"),
+            json_number(o.out, "sigma_c_sem_MPa", "achieved"));
+  EXPECT_EQ(json_number(v.out, "sigma_f", "fit_sem_MPa"),
+            json_number(o.out, "sigma_f_sem_MPa", "achieved"));
   // calibrate --validate (resumed: no point runs again) makes the same fresh-seed check, without
   // the time-step rows, and its reproduce lines run the same ensemble.
   const std::string again = "calibrate --sigma-c " + num(truth().c) + " --sigma-f " +
@@ -192,6 +197,8 @@ TEST(CalibrateCli, RealizationsReportStandardErrorsAndValidateOnFreshSeeds) {
             json_number(v.out, "sigma_c_MPa", "fresh_seeds"));
   EXPECT_EQ(json_number(cv.out, "sigma_f_MPa", "fresh_seeds"),
             json_number(v.out, "sigma_f_MPa", "fresh_seeds"));
+  EXPECT_EQ(json_number(cv.out, "sigma_f", "fit_sem_MPa"),
+            json_number(v.out, "sigma_f", "fit_sem_MPa"));
   EXPECT_EQ(cv.out.find("dt_fraction 0."), std::string::npos) << cv.out;
   const Output ct = icedem(again);
   EXPECT_NE(ct.out.find("fresh seeds 3.."), std::string::npos) << ct.out;

@@ -155,6 +155,35 @@ TEST(FreshSeeds, AreSeedsTheFitNeverRan) {
             std::abs(fresh.err_c) <= fresh.allowed_c && std::abs(fresh.err_f) <= fresh.allowed_f);
 }
 
+// The fit's own means carry its sampling error: a fresh mean may differ from the target by the
+// two standard errors in quadrature, so the allowance is max(3 %, 2 hypot(sem, sem_fit) / target).
+TEST(FreshSeeds, AllowForTheFitsOwnStandardError) {
+  EXPECT_DOUBLE_EQ(cal::fresh_seed_allowance(0.03, 0.04, 1.0, 0.03), 0.1);
+  EXPECT_DOUBLE_EQ(cal::fresh_seed_allowance(0.03, 0.0, 2.0, 0.01), 0.03);
+  EXPECT_DOUBLE_EQ(cal::fresh_seed_allowance(0.001, 0.001, 1.0, 0.03), 0.03);    // the tolerance
+  EXPECT_DOUBLE_EQ(cal::fresh_seed_allowance(cal::kNaN, 0.5, 1.0, 0.03), 0.03);  // one run
+  const cal::DemForward fit = tiny_forward(2);
+  const Strengths own = fit(kPoint, true, true);
+  ASSERT_TRUE(own.ok) << own.message;
+  cal::Targets t;
+  t.sigma_c_MPa = own.sigma_c_MPa;
+  t.sigma_f_MPa = own.sigma_f_MPa;
+  const cal::FitSems sems = cal::fit_sems(own);
+  EXPECT_EQ(sems.sigma_c, own.sigma_c_sem_MPa);
+  EXPECT_EQ(sems.sigma_f, own.sigma_f_sem_MPa);
+  EXPECT_EQ(sems.sigma_confined, 0);  // the confined prism did not run
+  const cal::FreshSeedCheck alone = cal::fresh_seed_check(fit, kPoint, t, 2, 2);
+  const cal::FreshSeedCheck both =
+      cal::fresh_seed_check(fit, kPoint, t, 2, 2, cal::kFreshSeedTolerance, {}, sems);
+  EXPECT_EQ(both.err_c, alone.err_c);  // the same fresh runs
+  EXPECT_DOUBLE_EQ(
+      both.allowed_c,
+      std::max(0.03, 2 * std::hypot(both.strengths.sigma_c_sem_MPa, own.sigma_c_sem_MPa) /
+                         own.sigma_c_MPa));
+  EXPECT_GE(both.allowed_f, alone.allowed_f);
+  EXPECT_NE(cal::fresh_seed_json(both).str().find("\"fit_sem_MPa\""), std::string::npos);
+}
+
 // A stand-in ensemble: sigma_c = 4 sigma_n^b exactly, reported with a known standard error of
 // `sem` (relative), sigma_f = 1.5 sigma_n^b exact.
 cal::Forward noisy(double sem) {

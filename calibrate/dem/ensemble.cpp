@@ -148,11 +148,12 @@ void run_tasks_side_by_side(const DemForward& forward, const std::vector<SceneTa
 
 FreshSeedCheck fresh_seed_check(const DemForward& forward, const Point& p, const Targets& targets,
                                 int realizations, std::int64_t seed_offset, double tolerance,
-                                const SceneRunner& runner) {
+                                const SceneRunner& runner, const FitSems& fit) {
   const auto t0 = std::chrono::steady_clock::now();
   FreshSeedCheck out;
   out.realizations = realizations;
   out.seed_offset = seed_offset;
+  out.fit = fit;
   out.first_seed_c =
       forward.base_seed(SceneKind::Compression) + static_cast<std::uint64_t>(seed_offset);
   out.first_seed_f =
@@ -173,20 +174,32 @@ FreshSeedCheck fresh_seed_check(const DemForward& forward, const Point& p, const
   if (std::isnan(tf) && std::isfinite(tr)) tf = tc / tr;
   const Strengths& s = out.strengths;
   out.agrees = s.ok;
-  // Each strength with a target: its error, its allowance max(tolerance, 2 sem / target), and
-  // whether it is within; a target whose strength did not run cannot agree.
-  auto judge = [&](double value, double sem, double target, double& err, double& allowed) {
+  // Each strength with a target: its error, its allowance, and whether it is within; a target
+  // whose strength did not run cannot agree.
+  auto judge = [&](double value, double sem, double sem_fit, double target, double& err,
+                   double& allowed) {
     if (!s.ok || std::isnan(target)) return;
     err = value / target - 1;
-    allowed = std::isfinite(sem) ? std::max(tolerance, 2 * sem / target) : tolerance;
+    allowed = fresh_seed_allowance(sem, sem_fit, target, tolerance);
     out.agrees = out.agrees && std::abs(err) <= allowed;
   };
-  judge(s.sigma_c_MPa, s.sigma_c_sem_MPa, tc, out.err_c, out.allowed_c);
-  judge(s.sigma_f_MPa, s.sigma_f_sem_MPa, tf, out.err_f, out.allowed_f);
-  judge(s.sigma_confined_MPa, s.sigma_confined_sem_MPa, targets.sigma_confined_MPa.value_or(kNaN),
-        out.err_confined, out.allowed_confined);
+  judge(s.sigma_c_MPa, s.sigma_c_sem_MPa, fit.sigma_c, tc, out.err_c, out.allowed_c);
+  judge(s.sigma_f_MPa, s.sigma_f_sem_MPa, fit.sigma_f, tf, out.err_f, out.allowed_f);
+  judge(s.sigma_confined_MPa, s.sigma_confined_sem_MPa, fit.sigma_confined,
+        targets.sigma_confined_MPa.value_or(kNaN), out.err_confined, out.allowed_confined);
   out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
+}
+
+FitSems fit_sems(const Strengths& s) {
+  auto sem = [&](double v) { return s.realizations > 1 && std::isfinite(v) ? v : 0.0; };
+  return {sem(s.sigma_c_sem_MPa), sem(s.sigma_f_sem_MPa), sem(s.sigma_confined_sem_MPa)};
+}
+
+double fresh_seed_allowance(double sem, double sem_fit, double target, double tolerance) {
+  if (!std::isfinite(sem)) return tolerance;
+  const double fit = std::isfinite(sem_fit) ? sem_fit : 0;
+  return std::max(tolerance, 2 * std::hypot(sem, fit) / target);
 }
 
 std::string scatter_text(double mean, double sem, double cv, int n) {
@@ -229,6 +242,16 @@ std::string ensemble_lines(const Strengths& s) {
          buf;
 }
 
+namespace {
+// The fit's sems that entered the allowances (0: not known).
+io::Json fit_sem_json(const FitSems& f) {
+  io::Json j;
+  j.add("sigma_c", f.sigma_c).add("sigma_f", f.sigma_f);
+  if (f.sigma_confined > 0) j.add("sigma_confined", f.sigma_confined);
+  return j;
+}
+}  // namespace
+
 io::Json fresh_seed_json(const FreshSeedCheck& f) {
   io::Json a;
   a.add("sigma_c_MPa", f.strengths.sigma_c_MPa).add("sigma_f_MPa", f.strengths.sigma_f_MPa);
@@ -251,6 +274,7 @@ io::Json fresh_seed_json(const FreshSeedCheck& f) {
       .add("achieved", a)
       .add("relative_error", err)
       .add("allowed", allowed)
+      .add("fit_sem_MPa", fit_sem_json(f.fit))
       .add("agrees", f.agrees)
       .add("wall_s", f.wall_s);
   if (!f.strengths.ok) j.add("message", f.strengths.message);
@@ -285,7 +309,10 @@ std::string fresh_seed_text(const FreshSeedCheck& f) {
                 "  (field tests of sea ice scatter with a CV of %.0f-%.0f %%)\n  agrees   %s\n",
                 100 * kFieldScatterCvLow, 100 * kFieldScatterCvHigh,
                 f.agrees ? "yes (within max(3 %, 2 sem))" : "NO");
-  return out + buf;
+  out += buf;
+  if (f.fit.sigma_c > 0 || f.fit.sigma_f > 0)
+    out += "  (sem: the fresh seeds' and the fit's own, in quadrature)\n";
+  return out;
 }
 
 std::string noise_warning(const Strengths& s, const Targets& t) {

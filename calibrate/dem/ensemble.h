@@ -60,10 +60,19 @@ void run_tasks_side_by_side(const DemForward& forward, const std::vector<SceneTa
                             std::vector<SceneRun>& runs, int threads,
                             const SceneRunner& runner = {});
 
+// The standard errors of the fit's own ensemble means [MPa]; 0 where not known (a single run, a
+// parameter file without them). The fit matched its own means to the targets, not the model's
+// means: those sit within about the fit's sem of the targets, so a fresh mean differs from its
+// target by the fit's sampling error and its own, and the two add in quadrature.
+struct FitSems {
+  double sigma_c = 0, sigma_f = 0, sigma_confined = 0;
+};
+
 // The fresh-seed check of a fit: the ensemble of `realizations` samples with seeds from
 // base + seed_offset (seed_offset >= the fit's realizations: seeds the fit never saw), and
-// whether each mean agrees with its target within max(tolerance, 2 sem). With a sigma_confined
-// target the confined prism (a compression sample: the compression seeds) is judged the same way.
+// whether each mean agrees with its target within max(tolerance, 2 sqrt(sem^2 + sem_fit^2) /
+// target), sem the fresh ensemble's and sem_fit the fit's. With a sigma_confined target the
+// confined prism (a compression sample: the compression seeds) is judged the same way.
 struct FreshSeedCheck {
   int realizations = 0;
   std::int64_t seed_offset = 0;
@@ -71,6 +80,7 @@ struct FreshSeedCheck {
   Strengths strengths;                                  // the fresh ensemble's means, sem and cv
   double err_c = kNaN, err_f = kNaN;                    // relative errors against the targets
   double allowed_c = kNaN, allowed_f = kNaN;            // max(tolerance, 2 sem / target)
+  FitSems fit;                                          // the fit's sems in the allowances
   double err_confined = kNaN, allowed_confined = kNaN;  // the same, with a sigma_confined target
   bool agrees = false;  // every error present within its allowance (a target not run: false)
   double wall_s = 0;
@@ -80,7 +90,15 @@ inline constexpr double kFreshSeedTolerance = 0.03;
 FreshSeedCheck fresh_seed_check(const DemForward& forward, const Point& p, const Targets& targets,
                                 int realizations, std::int64_t seed_offset,
                                 double tolerance = kFreshSeedTolerance,
-                                const SceneRunner& runner = {});
+                                const SceneRunner& runner = {}, const FitSems& fit = {});
+
+// The sems of an ensemble's means as the fresh-seed check takes them: 0 for a single run or a
+// strength that did not run.
+FitSems fit_sems(const Strengths& s);
+
+// The allowance of one fresh mean: max(tolerance, 2 sqrt(sem^2 + sem_fit^2) / target); the
+// tolerance alone when sem is not finite (a single run) [-].
+double fresh_seed_allowance(double sem, double sem_fit, double target, double tolerance);
 
 // The strength as engineers quote scatter: "3.012 MPa +- 0.021 (sem), CV 4.1 % over 6 seeds".
 std::string scatter_text(double mean, double sem, double cv, int n);

@@ -36,6 +36,7 @@ dem::Range mpa(const dem::Range& si) {
   return io::to_file(si, io::kMPa);
 }
 const dem::Range kSigmaN = mpa(*dem::range_of<dem::Material>("sigma_n"));
+constexpr dem::Range kFitSem = io::closed(0, 1e3).in("MPa");  // a standard error of a strength
 const dem::Range kMuB = *dem::range_of<dem::Material>("mu_b");
 constexpr dem::Range kAlpha = io::open_closed(0, 100);
 constexpr dem::Range kStrength = io::off_or(0, io::kIceStrengthMPa);
@@ -230,6 +231,14 @@ std::vector<Field<C>> after_fit_fields() {
       {"fitted", "alpha", &C::fitted_alpha, io::kOne, io::off_or(0, kAlpha),
        "its alpha = sigma_s^b / sigma_n^b; 0 = none"},
       {"fitted", "mu_b", &C::fitted_mu_b, io::kOne, io::off_or(-1, kMuB), "its mu_b; -1 = none"},
+      {"fitted", "sigma_c_sem_MPa", &C::fitted_sem_c, kMPa, kFitSem,
+       "the standard error of the fit's own ensemble mean of sigma_c (calibrate writes it for "
+       "realizations > 1); icedem validate adds it in quadrature to the fresh seeds' sem in the "
+       "allowance; 0 = not known"},
+      {"fitted", "sigma_f_sem_MPa", &C::fitted_sem_f, kMPa, kFitSem,
+       "the same for sigma_f; 0 = not known"},
+      {"fitted", "sigma_confined_sem_MPa", &C::fitted_sem_confined, kMPa, kFitSem,
+       "the same for sigma_confined; 0 = not known"},
   };
 }
 

@@ -120,6 +120,8 @@ struct CalibrationConfig {
 
   // [fitted]: a parameter set to validate (written by calibrate into its result); 0 = absent.
   double fitted_sigma_n = 0, fitted_alpha = 0, fitted_mu_b = -1;
+  // The standard errors of the fit's ensemble means [MPa] (realizations > 1); 0 = not known.
+  double fitted_sem_c = 0, fitted_sem_f = 0, fitted_sem_confined = 0;
   bool has_fitted() const { return fitted_sigma_n > 0 && fitted_alpha > 0 && fitted_mu_b >= 0; }
   Point fitted_point() const;
 

@@ -500,7 +500,8 @@ CalibrationResult calibrate(const CalibrationConfig& given, const DemForward& fo
       // Seeds seed + N ... seed + 2N - 1: none of the fit's own samples recurs.
       if (log) log("validating: " + std::to_string(c.realizations) + " fresh seeds");
       r.fresh_seeds =
-          fresh_seed_check(forward, fit.point, r.targets, c.realizations, c.realizations);
+          fresh_seed_check(forward, fit.point, r.targets, c.realizations, c.realizations,
+                           kFreshSeedTolerance, {}, fit_sems(fit.strengths));
     }
     r.validation = validate_fit(c, forward, r.targets, fit, log);
   }
@@ -572,6 +573,9 @@ std::string result_toml(const CalibrationResult& r) {
   c.fitted_sigma_n = p.sigma_n_MPa;
   c.fitted_alpha = p.alpha();
   c.fitted_mu_b = p.mu_b;
+  const FitSems sem = fit_sems(r.outcome.fit.strengths);
+  c.fitted_sem_c = sem.sigma_c, c.fitted_sem_f = sem.sigma_f;
+  c.fitted_sem_confined = sem.sigma_confined;
   return "# Written by icedem calibrate: the problem, and the fitted parameters in [fitted].\n"
          "# icedem validate reads it (from the result file or saved as a .toml).\n\n" +
          to_toml(c);
