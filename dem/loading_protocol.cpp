@@ -29,19 +29,33 @@ Real paced_speed(Real rate_per_period, Real load, Real displacement, Real mass) 
   return rate_per_period / (2 * std::numbers::pi) * std::sqrt(load * displacement / mass);
 }
 
+Real approach_taper(Real utilization, Real from, Real to) {
+  if (utilization >= to) return 0;
+  if (utilization <= from) return 1;
+  return (to - utilization) / (to - from);
+}
+
 Real LoadingPacer::approach_factor(Real load, Real displacement) const {
   const Real top = set_.approach_speed / set_.loading_speed;
-  if (set_.protocol != LoadingProtocol::Paced) return top;
-  // The seating: at the loading speed until the load has built up enough to time it.
-  const Real v = paced_speed(set_.rate_per_period, load, displacement, set_.sample_mass);
-  return std::clamp(v / set_.loading_speed, Real(1), top);
+  Real f = top;
+  if (set_.protocol == LoadingProtocol::Paced) {
+    // The seating: at the loading speed until the load has built up enough to time it.
+    const Real v = paced_speed(set_.rate_per_period, load, displacement, set_.sample_mass);
+    f = std::clamp(v / set_.loading_speed, Real(1), top);
+  }
+  return 1 + (f - 1) * taper_;
 }
 
 Real LoadingPacer::factor(const Simulation& run, Real load, Real displacement) {
   const State& s = run.state_without_bond_history();
   // The elastic approach: no servo before the load has built up (R of a first contact, P near
   // 0, means nothing).
-  if (s.softening_bonds == 0) return approach_factor(load, displacement);
+  if (s.softening_bonds == 0) {
+    // No taper (u_b = 1) needs no pass over the bonds: the approach ends at u = 1 anyway.
+    if (set_.taper_to < 1 && s.step % kEvery == 0)
+      taper_ = approach_taper(run.bond_utilization(), set_.taper_from, set_.taper_to);
+    return approach_factor(load, displacement);
+  }
   if (set_.protocol == LoadingProtocol::TwoSpeed) return 1;
   if (s.step % kEvery == 0)
     factor_ = balanced_speed_factor(unbalanced_force_ratio(s.f, load), set_.unbalanced_ratio);

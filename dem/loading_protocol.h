@@ -11,6 +11,10 @@
 // loading and the approach speeds; then the balanced loading. A constant speed loads the start
 // fastest against the sample's own time (an impact at first contact) and the part near the
 // peak slowest; a constant f keeps the inertial part of P the same small fraction throughout.
+// All three may taper the approach: its excess over the loading speed falls linearly from all
+// of it to none as the bond utilization u (Simulation::bond_utilization, 1 at the first
+// softening) grows from u_a to u_b, so that the tool reaches the first damage at the loading
+// speed, slowed down smoothly (an abrupt change rings), instead of at the approach's.
 #pragma once
 
 #include <vector>
@@ -35,6 +39,11 @@ Real balanced_speed_factor(Real ratio, Real bound);
 // positive (no stiffness to time) [m/s].
 Real paced_speed(Real rate_per_period, Real load, Real displacement, Real mass);
 
+// The taper's share of the approach's excess speed at the bond utilization u: 1 up to u_a
+// (`from`), 0 from u_b (`to`) on, (u_b - u) / (u_b - u_a) between; a step at u_b when
+// u_a = u_b [-].
+Real approach_taper(Real utilization, Real from, Real to);
+
 // What the pacer is told at construction: the scene's speeds and bounds.
 struct PacerSettings {
   LoadingProtocol protocol = LoadingProtocol::TwoSpeed;
@@ -42,6 +51,7 @@ struct PacerSettings {
   Real unbalanced_ratio = 0;                   // R* of "balanced" and "paced" [-]
   Real rate_per_period = 0;                    // f of "paced" [-]
   Real sample_mass = 0;                        // M of "paced" [kg]
+  Real taper_from = 1, taper_to = 1;           // u_a, u_b of the taper; 1, 1: none [-]
 };
 
 class LoadingPacer {
@@ -53,11 +63,13 @@ class LoadingPacer {
   Real factor(const Simulation& run, Real load, Real displacement);
 
  private:
-  // R is evaluated every this many steps (a pass over the particles); the factor holds between.
+  // R and the bond utilization are evaluated every this many steps (a pass over the particles
+  // or the bonds); the factor and the taper hold between.
   static constexpr Step kEvery = 8;
   Real approach_factor(Real load, Real displacement) const;
   PacerSettings set_;
   Real factor_ = 1;
+  Real taper_ = 1;  // approach_taper() at the last evaluation
 };
 
 }  // namespace dem

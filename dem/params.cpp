@@ -43,6 +43,13 @@ constexpr Range kApproach = [] {
 // Above 1 the out-of-balance forces may exceed the load itself: nothing is quasi-static there.
 constexpr Range kUnbalanced = open_closed(0, 1);
 constexpr Range kRatePerPeriod = open_closed(0, 10);
+// Bond utilizations: 1 is the first softening, where the approach ends anyway.
+constexpr Range kTaperTo = open_closed(0, 1);
+constexpr Range kTaperFrom = [] {
+  Range r = open_closed(0, 0);
+  r.hi_field = "taper_to_utilization";
+  return r;
+}();
 constexpr Range kDiameter = closed_open(1e-4, 1).in("m");
 
 constexpr Rule<CompressionScene> kCompressionRules[] = {
@@ -54,6 +61,9 @@ constexpr Rule<CompressionScene> kCompressionRules[] = {
     {ICEDEM_FIELD(CompressionScene, approach_speed), kApproach},
     {ICEDEM_FIELD(CompressionScene, unbalanced_ratio), kUnbalanced},
     {ICEDEM_FIELD(CompressionScene, rate_per_period), kRatePerPeriod},
+    // taper_to first: taper_from is bounded by it, so a bad taper_to is named as itself.
+    {ICEDEM_FIELD(CompressionScene, taper_to_utilization), kTaperTo},
+    {ICEDEM_FIELD(CompressionScene, taper_from_utilization), kTaperFrom},
     {ICEDEM_FIELD(CompressionScene, size_ratio), closed(1, 10)},
     {ICEDEM_FIELD(CompressionScene, spheres_across), off_or(0, closed(2, 200))},
     {ICEDEM_FIELD(CompressionScene, platen_tilt_deg), closed(0, 5)},
@@ -79,6 +89,9 @@ constexpr Rule<BendingScene> kBendingRules[] = {
     {ICEDEM_FIELD(BendingScene, approach_speed), kApproach},
     {ICEDEM_FIELD(BendingScene, unbalanced_ratio), kUnbalanced},
     {ICEDEM_FIELD(BendingScene, rate_per_period), kRatePerPeriod},
+    // taper_to first: taper_from is bounded by it, so a bad taper_to is named as itself.
+    {ICEDEM_FIELD(BendingScene, taper_to_utilization), kTaperTo},
+    {ICEDEM_FIELD(BendingScene, taper_from_utilization), kTaperFrom},
     {ICEDEM_FIELD(BendingScene, size_ratio), closed(1, 10)},
     {ICEDEM_FIELD(BendingScene, spheres_across), off_or(0, closed(2, 200))},
 };

@@ -80,6 +80,10 @@ struct CompressionScene {
   LoadingProtocol loading_protocol = LoadingProtocol::TwoSpeed;
   Real unbalanced_ratio = 0.01;  // "balanced": the bound on sum |F_i| / P [-]
   Real rate_per_period = 1;      // "paced": the approach's load growth per period [-]
+  // The approach's taper (docs/model.md 5.7): its speed falls from the approach's to the
+  // loading speed as the bond utilization grows from the first to the second; 1 and 1: none.
+  Real taper_from_utilization = 1;  // [-]
+  Real taper_to_utilization = 1;    // [-]
   // Eq. 10's a1 x a2: the two sides of the loaded face under this rule.
   SectionRule section = SectionRule::Tributary;
   Lattice lattice = Lattice::HCP;
@@ -121,6 +125,10 @@ struct BendingScene {
   LoadingProtocol loading_protocol = LoadingProtocol::TwoSpeed;
   Real unbalanced_ratio = 0.01;  // "balanced": the bound on sum |F_i| / P [-]
   Real rate_per_period = 1;      // "paced": the approach's load growth per period [-]
+  // The approach's taper (docs/model.md 5.7): its speed falls from the approach's to the
+  // loading speed as the bond utilization grows from the first to the second; 1 and 1: none.
+  Real taper_from_utilization = 1;  // [-]
+  Real taper_to_utilization = 1;    // [-]
   BendingStacking stacking = BendingStacking::Width;
   // Eq. 11's b1 x h1 under this rule; the tributary section is the least biased under
   // refinement (docs/reproduction.md, section 3).

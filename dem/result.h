@@ -58,7 +58,11 @@ struct Result {
   // the peak is a re-contact artefact, not a strength; `warning` says so. -1: not so.
   Step contact_lost_step = -1;
   std::string warning;  // empty unless the measurement is suspect (see above)
-  std::string scene;    // "compression" or "bending"
+  // The first softening of a bond, which ends the approach (docs/model.md 5.7): its step (-1:
+  // no bond softened) and the loading tool's speed over that step [m/s].
+  Step softening_step = -1;
+  Real softening_speed = 0;
+  std::string scene;  // "compression" or "bending"
 
   Real peak_force = 0;          // P_max [N]
   Real peak_stress = 0;         // sigma_c (Eq. 10) or sigma_f (Eq. 11) [Pa]

@@ -479,12 +479,15 @@ Result simulate(const Scene& scene, const Material& material, const RunOptions& 
   // docs/model.md 5.7: the elastic approach to the first damage is rate-independent when
   // quasi-static, so it may run faster; after it the protocol sets the pace.
   LoadingPacer pacer({setup.loading_protocol, r.loading_speed, r.approach_speed,
-                      setup.unbalanced_ratio, setup.rate_per_period, sample_mass});
+                      setup.unbalanced_ratio, setup.rate_per_period, sample_mass,
+                      setup.taper_from_utilization, setup.taper_to_utilization});
   run.set_tool_speed_factor(pacer.factor(run, 0, 0));
   for (Step step = 0;; ++step) {
     const State& s = run.state_without_bond_history();
     const Real disp = run.tool_displacement(tool).norm();
     const Real force = s.tool_force[tool].dot(setup.load_direction);
+    if (r.softening_step < 0 && s.softening_bonds > 0)
+      r.softening_step = s.step, r.softening_speed = r.loading_speed * s.tool_speed_factor;
     if (r.contact_lost_step < 0 && s.softening_bonds > 0 &&
         s.broken_tension + s.broken_shear == 0 && force <= 0)
       r.contact_lost_step = s.step;

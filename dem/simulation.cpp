@@ -185,6 +185,17 @@ void Simulation::sync_bond_history() const {
   bond_history_stale_ = false;
 }
 
+// Read from the kernel's columns (no copy of the history); a maximum, whatever the order.
+Real Simulation::bond_utilization() const {
+  const IntactBonds& a = intact_;
+  const Real* u_hist = a.columns.data() + static_cast<std::size_t>(kColUHist) * a.stride;
+  const Real* u0 = a.columns.data() + static_cast<std::size_t>(kColU0) * a.stride;
+  Real u = 0;
+  for (Index k = 0; k < a.count; ++k)
+    if (a.alive[k]) u = std::max(u, u_hist[k] / u0[k]);
+  return u;
+}
+
 void Simulation::break_bond(Index b, BreakMode mode) {
   const BondParams& p = model_.bonds[b];
   BondState& s = state_.bonds[b];

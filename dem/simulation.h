@@ -78,6 +78,10 @@ class Simulation {
     static const std::vector<Index> none;
     return t < tool_candidates_.size() ? tool_candidates_[t] : none;
   }
+  // The bond utilization: the largest, over the intact bonds, of the history extension over
+  // the elastic limit, u_hist / u0 = the largest edge stress so far over sigma_n^b (Eq. 1); it
+  // reaches 1 when the first bond starts to soften. 0 without intact bonds [-].
+  Real bond_utilization() const;
   Real kinetic_energy() const;  // translational + rotational [J]
   Real strain_energy() const;   // bonds (damaged springs), contacts' and tools' springs [J]
 

@@ -53,6 +53,13 @@ constexpr const char* kUnbalancedRatioDoc =
 constexpr const char* kRatePerPeriodDoc =
     "loading_protocol = \"paced\": the approach's growth of the load per period 2 pi sqrt(M "
     "delta / P) of the loaded sample (M its mass, delta the tool's displacement)";
+constexpr const char* kTaperFromDoc =
+    "the approach's taper: the bond utilization (the largest edge stress so far over sigma_n^b "
+    "of any intact bond; 1 at the first softening) at which the approach speed starts to fall "
+    "towards the loading speed (<= taper_to_utilization; 1: no taper)";
+constexpr const char* kTaperToDoc =
+    "the approach's taper: the bond utilization at which the speed has fallen, linearly in the "
+    "utilization, to the loading speed (1: no taper; the approach ends at the first softening)";
 constexpr std::array<std::string_view, 2> kStackingNames{"width", "height"};
 constexpr std::array<std::string_view, 3> kSectionNames{"nominal", "envelope", "tributary"};
 // In the order of dem::Confinement.
@@ -94,7 +101,7 @@ constexpr std::array<Field<M>, 14> kMaterialFields{{
 }};
 
 using C = dem::CompressionScene;
-constexpr std::array<Field<C>, 20> kCompressionFields{{
+constexpr std::array<Field<C>, 22> kCompressionFields{{
     {"compression", "diameter_mm", &C::diameter, kMm, kDem, "particle diameter D", "diameter"},
     {"compression", "a1_mm", &C::a1, kMm, kDem,
      "nominal section a1 along the rows (Eq. 10: sigma_c = P_max / (a1 a2))", "a1"},
@@ -118,6 +125,10 @@ constexpr std::array<Field<C>, 20> kCompressionFields{{
      "unbalanced_ratio"},
     {"compression", "rate_per_period", &C::rate_per_period, kOne, kDem, kRatePerPeriodDoc,
      "rate_per_period"},
+    {"compression", "taper_from_utilization", &C::taper_from_utilization, kOne, kDem, kTaperFromDoc,
+     "taper_from_utilization"},
+    {"compression", "taper_to_utilization", &C::taper_to_utilization, kOne, kDem, kTaperToDoc,
+     "taper_to_utilization"},
     {"compression", "section", choice<&C::section>(kSectionNames), kOne, kAny,
      "a1 x a2 in Eq. 10: nominal, sphere envelope, or tributary (n x spacing); as bending.section",
      "section"},
@@ -155,7 +166,7 @@ constexpr std::array<Field<C>, 20> kCompressionFields{{
 }};
 
 using B = dem::BendingScene;
-constexpr std::array<Field<B>, 20> kBendingFields{{
+constexpr std::array<Field<B>, 22> kBendingFields{{
     {"bending", "diameter_mm", &B::diameter, kMm, kDem, "particle diameter D", "diameter"},
     {"bending", "width_mm", &B::width, kMm, kDem, "beam width b1 (Eq. 11)", "width"},
     {"bending", "height_mm", &B::height, kMm, kDem,
@@ -187,6 +198,10 @@ constexpr std::array<Field<B>, 20> kBendingFields{{
      "unbalanced_ratio"},
     {"bending", "rate_per_period", &B::rate_per_period, kOne, kDem, kRatePerPeriodDoc,
      "rate_per_period"},
+    {"bending", "taper_from_utilization", &B::taper_from_utilization, kOne, kDem, kTaperFromDoc,
+     "taper_from_utilization"},
+    {"bending", "taper_to_utilization", &B::taper_to_utilization, kOne, kDem, kTaperToDoc,
+     "taper_to_utilization"},
     {"bending", "stacking", choice<&B::stacking>(kStackingNames), kOne, kAny,
      "direction in which the lattice layers stack: across the width or up the height", "stacking"},
     {"bending", "section", choice<&B::section>(kSectionNames), kOne, kAny,

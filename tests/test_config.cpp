@@ -205,7 +205,7 @@ TEST(Config, KnownKeys) {
   const auto keys = io::known_keys();
   EXPECT_EQ(keys.back(), "scene");
   EXPECT_EQ(std::set<std::string>(keys.begin(), keys.end()).size(), keys.size());
-  EXPECT_EQ(keys.size(), 14u + 20u + 20u + 15u + 1u);
+  EXPECT_EQ(keys.size(), 14u + 22u + 22u + 15u + 1u);
   for (const char* k : {"material.sigma_n_MPa", "imperfections.seed", "compression.diameter_mm",
                         "bending.section", "run.damping", "output.snapshot_every", "scene"})
     EXPECT_TRUE(io::is_known_key(k)) << k;
@@ -453,6 +453,11 @@ TEST(Config, OutOfRangeNamesFileKeyValueAndRange) {
       {"[bending]\nspan_mm = 600",
        "bending.span_mm = 600 is out of range (allowed: (0, length_mm) mm)"},
       {"[run]\ndt_fraction = 1.2", "run.dt_fraction = 1.2 is out of range (allowed: (0, 1]"},
+      {"[bending]\ntaper_from_utilization = 0.9\ntaper_to_utilization = 0.8",
+       "bending.taper_from_utilization = 0.9 is out of range (allowed: (0, "
+       "taper_to_utilization]"},
+      {"[compression]\ntaper_to_utilization = 1.5",
+       "compression.taper_to_utilization = 1.5 is out of range (allowed: (0, 1])"},
       {"[compression]\ndiameter_mm = 0.5", "compression.diameter_mm = 0.5 is out of range"},
   };
   for (const auto& c : cases) {

@@ -1,9 +1,11 @@
 // The loading protocols of dem/loading_protocol.h (docs/model.md 5.7): the unbalanced force
-// ratio, the balanced speed factor and the paced approach's speed against their closed forms,
-// and a random sample whose strength under the balanced and the paced protocols matches a slow
-// two-speed reference in fewer steps.
+// ratio, the balanced speed factor, the paced approach's speed and the approach's taper against
+// their closed forms; a small beam whose tapered approach ends before its first bond softens,
+// with the same bits on one and two threads; and a random sample whose strength under the balanced
+// and the paced protocols matches a slow two-speed reference in fewer steps.
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -61,6 +63,66 @@ TEST(LoadingProtocol, PacedApproachGrowsALinearSampleByEToTheRatePerPeriod) {
     delta += dt * dem::paced_speed(f, k * half, half, mass);
   }
   EXPECT_NEAR(delta / 1e-6, std::exp(f), 1e-6);
+}
+
+TEST(LoadingProtocol, ApproachTaperIsLinearInTheUtilizationBetweenItsBounds) {
+  // All of the approach's excess speed up to u_a, none from u_b on, (u_b - u) / (u_b - u_a)
+  // between.
+  EXPECT_EQ(dem::approach_taper(0, 0.5, 0.9), 1);
+  EXPECT_EQ(dem::approach_taper(0.5, 0.5, 0.9), 1);
+  EXPECT_DOUBLE_EQ(dem::approach_taper(0.6, 0.5, 0.9), 0.75);
+  EXPECT_DOUBLE_EQ(dem::approach_taper(0.7, 0.5, 0.9), 0.5);
+  EXPECT_DOUBLE_EQ(dem::approach_taper(0.8, 0.5, 0.9), 0.25);
+  EXPECT_EQ(dem::approach_taper(0.9, 0.5, 0.9), 0);
+  EXPECT_EQ(dem::approach_taper(0.95, 0.5, 0.9), 0);
+  // Equal bounds: a step at u_b; 1 and 1 (no taper) keep the whole approach below the first
+  // softening.
+  EXPECT_EQ(dem::approach_taper(0.79, 0.8, 0.8), 1);
+  EXPECT_EQ(dem::approach_taper(0.8, 0.8, 0.8), 0);
+  EXPECT_EQ(dem::approach_taper(0.999, 1, 1), 1);
+}
+
+// The small lattice beam of the calibration tests (D = 24 mm, 300 mm long, a 240 mm span) with a
+// position jitter, at a loading speed of 0.0125 m/s and the paper's approach speed, 0.05 m/s.
+dem::Result run_small_beam(Real taper_from, Real taper_to, int threads = 1) {
+  dem::BendingScene b;
+  b.diameter = 0.024;
+  b.length = 0.300;
+  b.span = 0.240;
+  b.loading_speed = 0.0125;
+  b.taper_from_utilization = taper_from;
+  b.taper_to_utilization = taper_to;
+  dem::Material m;
+  m.position_jitter = 0.0005;
+  dem::RunOptions o;
+  o.threads = threads;
+  const dem::Result r = dem::simulate(b, m, o);
+  EXPECT_EQ(r.status, dem::Status::Ok) << r.message;
+  return r;
+}
+
+TEST(LoadingProtocol, TaperedApproachMeetsTheFirstSofteningAtTheLoadingSpeed) {
+  // Without a taper the first bond softens while the nose still moves at the approach speed;
+  // tapered between utilizations 0.5 and 0.9 the approach has ended before it (the speed is the
+  // loading speed exactly), in more steps than the untapered approach and fewer than a run at
+  // the loading speed throughout.
+  const dem::Result fast = run_small_beam(1, 1), tapered = run_small_beam(0.5, 0.9);
+  ASSERT_GT(fast.softening_step, 0);
+  ASSERT_GT(tapered.softening_step, 0);
+  EXPECT_DOUBLE_EQ(fast.softening_speed, fast.approach_speed);
+  EXPECT_EQ(tapered.softening_speed, tapered.loading_speed);
+  EXPECT_GT(tapered.approach_speed, 2 * tapered.loading_speed);
+  EXPECT_GT(tapered.softening_step, fast.softening_step);
+  // The approach over at a utilization of 0.01: nearly all of it at the loading speed.
+  const dem::Result slow = run_small_beam(0.01, 0.01);
+  EXPECT_EQ(slow.softening_speed, slow.loading_speed);
+  EXPECT_LT(tapered.softening_step, slow.softening_step);
+  // The same bits on two threads: the utilization is a maximum, whatever the order.
+  const dem::Result two = run_small_beam(0.5, 0.9, 2);
+  EXPECT_EQ(two.steps, tapered.steps);
+  EXPECT_EQ(two.softening_step, tapered.softening_step);
+  EXPECT_EQ(std::bit_cast<std::uint64_t>(two.peak_stress),
+            std::bit_cast<std::uint64_t>(tapered.peak_stress));
 }
 
 // A random prism at Table 1, D = 12 mm, 48 x 48 x 96 mm, packing `seed`, loaded under

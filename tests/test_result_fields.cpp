@@ -65,6 +65,8 @@ io::Json expected_json(const dem::Result& r) {
       .add("message", r.message)
       .add("contact_lost_step", static_cast<long long>(r.contact_lost_step))
       .add("warning", r.warning)
+      .add("softening_step", static_cast<long long>(r.softening_step))
+      .add("softening_speed_m_s", r.softening_speed)
       .add("span_mm", bend ? r.span * 1e3 : kNaN)
       .add("span_requested_mm", bend ? r.span_requested * 1e3 : kNaN)
       .add("max_horizontal_reaction_fraction", r.max_horizontal_reaction_fraction)
@@ -95,7 +97,7 @@ dem::Result distinct_result(const std::string& scene) {
   r.message = "no peak by the step limit";
   r.warning = "suspect";
   r.section = "envelope";
-  r.failed_step = count(), r.contact_lost_step = count();
+  r.failed_step = count(), r.contact_lost_step = count(), r.softening_step = count();
   for (double* v : {&r.peak_force,
                     &r.peak_stress,
                     &r.strain_at_peak,
@@ -111,6 +113,7 @@ dem::Result distinct_result(const std::string& scene) {
                     &r.section_height,
                     &r.loading_speed,
                     &r.approach_speed,
+                    &r.softening_speed,
                     &r.confining_stress_at_peak,
                     &r.confining_target_at_peak,
                     &r.servo_error,

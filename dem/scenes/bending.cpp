@@ -190,6 +190,8 @@ SceneSetup setup_bending(const BendingScene& b, const Imperfection& imp,
   s.loading_protocol = b.loading_protocol;
   s.unbalanced_ratio = b.unbalanced_ratio;
   s.rate_per_period = b.rate_per_period;
+  s.taper_from_utilization = b.taper_from_utilization;
+  s.taper_to_utilization = b.taper_to_utilization;
   return s;
 }
 

@@ -110,6 +110,8 @@ SceneSetup setup_compression(const CompressionScene& c, const Imperfection& imp,
   s.loading_protocol = c.loading_protocol;
   s.unbalanced_ratio = c.unbalanced_ratio;
   s.rate_per_period = c.rate_per_period;
+  s.taper_from_utilization = c.taper_from_utilization;
+  s.taper_to_utilization = c.taper_to_utilization;
   if (c.confinement != Confinement::None) add_side_walls(c, surface_lo, surface_hi, random, s);
   return s;
 }

@@ -33,6 +33,7 @@ struct SceneSetup {
   LoadingProtocol loading_protocol = LoadingProtocol::TwoSpeed;  // docs/model.md 5.7
   Real unbalanced_ratio = 0;  // "balanced": the bound on sum |F_i| / P [-]
   Real rate_per_period = 0;   // "paced": the approach's load growth per period [-]
+  Real taper_from_utilization = 1, taper_to_utilization = 1;  // the approach's taper [-]
   // Geometry kept for reports. The section is the one stress_per_force divides by: for
   // compression the two sides of the loaded face (a1, a2), for bending b1 and h1.
   SectionRule section = SectionRule::Tributary;
