@@ -43,6 +43,8 @@ Real LoadingPacer::approach_factor(Real load, Real displacement) const {
     const Real v = paced_speed(set_.rate_per_period, load, displacement, set_.sample_mass);
     f = std::clamp(v / set_.loading_speed, Real(1), top);
   }
+  // No taper: the approach's own factor, to the bit (1 + (f - 1) need not round to f).
+  if (set_.taper_to >= 1) return f;
   return 1 + (f - 1) * taper_;
 }
 
