@@ -146,14 +146,21 @@ TEST(Config, ExamplesAreTheWrittenDefaults) {
   // No fast approach: the nose meets the rough top of a random packing at one sphere, and an
   // approach at 0.05 m/s breaks it there by impact (docs/model.md 5.5).
   b.approach_speed = b.loading_speed;
-  // A quarter of the lattice's loading speed: at the paper's, a random beam's sigma_f is 7-11 %
-  // above its value at a quarter of it, which is within 0.5 % of an eighth (docs/performance.md
-  // section 5).
+  // The random example: the balanced protocol with the lattice's loading speed as its top, the
+  // nose slowed whenever the out-of-balance forces exceed 0.005 of the load: within 0.3 % of a
+  // beam at an eighth of that speed, in 5 times fewer steps (docs/model.md 5.7).
+  io::RunConfig beam_balanced = beam;
+  auto& bb = std::get<dem::BendingScene>(beam_balanced.scene);
+  bb.loading_protocol = dem::LoadingProtocol::Balanced;
+  bb.unbalanced_ratio = 0.005;
+  check_example(kExamples + "bending_random.toml", io::to_toml(beam_balanced), update);
+  // At a constant speed a random beam needs a quarter of the lattice's: at the paper's its
+  // sigma_f is 7-11 % above its value at a quarter of it, which is within 0.5 % of an eighth
+  // (docs/performance.md section 5).
   io::RunConfig beam_slow = beam;
   auto& bs = std::get<dem::BendingScene>(beam_slow.scene);
   bs.loading_speed /= 4;
   bs.approach_speed /= 4;
-  check_example(kExamples + "bending_random.toml", io::to_toml(beam_slow), update);
   // The Bohai field specimens (docs/model.md 8): 100 x 100 x 250 mm prisms and 75 x 75 x 500 mm
   // beams on a 400 mm span, random packings at h / D = 10, at the random examples' speeds.
   io::RunConfig prism = random;
