@@ -129,15 +129,21 @@ TEST(Realizations, NeedSamplesThatDifferBySeed) {
   }
 }
 
+// Targets that an ensemble's own means meet exactly.
+cal::Targets targets_of(const Strengths& s) {
+  cal::Targets t;
+  t.sigma_c_MPa = s.sigma_c_MPa;
+  t.sigma_f_MPa = s.sigma_f_MPa;
+  return t;
+}
+
 // Validation on fresh seeds starts after the fit's seeds: other samples, other strengths; at
 // offset 0 it is the fit's own ensemble again, bit for bit.
 TEST(FreshSeeds, AreSeedsTheFitNeverRan) {
   const cal::DemForward fit = tiny_forward(2);
   const Strengths own = fit(kPoint, true, true);
   ASSERT_TRUE(own.ok) << own.message;
-  cal::Targets t;
-  t.sigma_c_MPa = own.sigma_c_MPa;
-  t.sigma_f_MPa = own.sigma_f_MPa;
+  const cal::Targets t = targets_of(own);
   const cal::FreshSeedCheck same = cal::fresh_seed_check(fit, kPoint, t, 2, 0);
   EXPECT_EQ(same.strengths.sigma_c_MPa, own.sigma_c_MPa);
   EXPECT_EQ(same.strengths.sigma_f_MPa, own.sigma_f_MPa);
@@ -165,9 +171,7 @@ TEST(FreshSeeds, AllowForTheFitsOwnStandardError) {
   const cal::DemForward fit = tiny_forward(2);
   const Strengths own = fit(kPoint, true, true);
   ASSERT_TRUE(own.ok) << own.message;
-  cal::Targets t;
-  t.sigma_c_MPa = own.sigma_c_MPa;
-  t.sigma_f_MPa = own.sigma_f_MPa;
+  const cal::Targets t = targets_of(own);
   const cal::FitSems sems = cal::fit_sems(own);
   EXPECT_EQ(sems.sigma_c, own.sigma_c_sem_MPa);
   EXPECT_EQ(sems.sigma_f, own.sigma_f_sem_MPa);
