@@ -286,10 +286,13 @@ std::span<const ResultField> result_fields() {
   return kFields;
 }
 
+bool shown_in(FieldScene s, const dem::Result& r) {
+  return s == FieldScene::Any || (s == FieldScene::Compression && r.scene == "compression") ||
+         (s == FieldScene::Bending && r.scene == "bending");
+}
+
 std::optional<FieldValue> key_value(const ResultField& f, const dem::Result& r) {
-  if ((f.scene == FieldScene::Compression && r.scene != "compression") ||
-      (f.scene == FieldScene::Bending && r.scene != "bending"))
-    return std::nullopt;
+  if (!shown_in(f.scene, r)) return std::nullopt;
   FieldValue v = f.access.get(r);
   if (auto* x = std::get_if<double>(&v)) *x = to_key_unit(f.unit, *x);
   return v;

@@ -97,6 +97,9 @@ struct ResultField {
 // Every field, in the order of the JSON object (and the Python dict).
 std::span<const ResultField> result_fields();
 
+// Whether a field of scene s belongs to the run r (Any: every run).
+bool shown_in(FieldScene s, const dem::Result& r);
+
 // The field's value in its key's unit; nullopt in a scene it does not belong to.
 std::optional<FieldValue> key_value(const ResultField& f, const dem::Result& r);
 

@@ -9,11 +9,6 @@
 namespace io {
 namespace {
 
-bool in_scene(FieldScene s, const dem::Result& r) {
-  return s == FieldScene::Any || (s == FieldScene::Compression && r.scene == "compression") ||
-         (s == FieldScene::Bending && r.scene == "bending");
-}
-
 std::string number(const char* format, double v) {
   char buf[96];
   std::snprintf(buf, sizeof buf, format, v);
@@ -44,11 +39,11 @@ std::string value_text(const FieldText& t, const FieldValue& v) {
 
 std::string_view summary_label(const ResultField& f, const dem::Result& r) {
   const FieldText& t = f.text;
-  return r.scene == "bending" && !t.bending_label.empty() ? t.bending_label : t.label;
+  return shown_in(FieldScene::Bending, r) && !t.bending_label.empty() ? t.bending_label : t.label;
 }
 
 std::string summary_value(const ResultField& f, const dem::Result& r) {
-  if (!f.text.in_summary() || !in_scene(f.text.scene, r)) return "";
+  if (!f.text.in_summary() || !shown_in(f.text.scene, r)) return "";
   const std::optional<FieldValue> v = key_value(f, r);
   if (!v) return "";
   const std::string text = value_text(f.text, *v);

@@ -119,6 +119,14 @@ std::string run_line(const DemForward& forward, const SceneTask& t, const SceneR
          outcome + " (" + formatted(r.wall_s, "%.1f") + " s); " + left;
 }
 
+// The fit's sems that entered the allowances (0: not known).
+io::Json fit_sem_json(const FitSems& f) {
+  io::Json j;
+  j.add("sigma_c", f.sigma_c).add("sigma_f", f.sigma_f);
+  if (f.sigma_confined > 0) j.add("sigma_confined", f.sigma_confined);
+  return j;
+}
+
 }  // namespace
 
 void run_tasks_side_by_side(const DemForward& forward, const std::vector<SceneTask>& tasks,
@@ -241,16 +249,6 @@ std::string ensemble_lines(const Strengths& s) {
               : std::string()) +
          buf;
 }
-
-namespace {
-// The fit's sems that entered the allowances (0: not known).
-io::Json fit_sem_json(const FitSems& f) {
-  io::Json j;
-  j.add("sigma_c", f.sigma_c).add("sigma_f", f.sigma_f);
-  if (f.sigma_confined > 0) j.add("sigma_confined", f.sigma_confined);
-  return j;
-}
-}  // namespace
 
 io::Json fresh_seed_json(const FreshSeedCheck& f) {
   io::Json a;
