@@ -310,7 +310,7 @@ RandomPacking pack_random(const RandomPackingSpec& spec, const PackingHook& hook
   // top lies above any random packing's jamming point (0.64-0.66); its bottom relaxes unless the
   // box is only a few spheres wide, and then moves down.
   Real low = 0.50, high = 0.70;
-  Trials t{spec, hook};
+  Trials t{spec, hook, {}, {}};
   while (!t.attempt(low)) {
     if (low < 0.15) throw std::invalid_argument("random packing: box too small to relax a draw");
     high = low;

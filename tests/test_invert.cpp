@@ -98,6 +98,7 @@ TEST(Invert, AnalyticRoundTripSharesTheTableAndFlagsTheInfeasible) {
   EXPECT_NE(bad.reason.find("outside the reachable range"), std::string::npos) << bad.reason;
   EXPECT_EQ(bad.point.mu_b, 0.0);  // the nearest reachable point
   EXPECT_TRUE(bad.checked);
+  EXPECT_EQ(bad.checks, 1);  // not polished: its point is already the nearest reachable one
   // The CSV carries every row with its verdict.
   const std::string csv = cal::fitted_csv(r);
   EXPECT_NE(csv.find("id,sigma_c_MPa,sigma_f_MPa,ratio,feasible"), std::string::npos);
@@ -189,6 +190,118 @@ TEST(Invert, RoundTripOnTheRealDem) {
   }
   std::printf("[ invert   ] 2 DEM pairs: %d forward pairs in all (%d for the shared table)\n",
               r.evaluations, o.table_points + 1);
+}
+
+// A ratio curve that is not monotone (the random packings' below alpha of about 0.6): every root
+// is listed, the answer is the first whose sigma_n^b lies inside its bounds, and a ratio reached
+// only outside them is infeasible with sigma_n^b clamped.
+TEST(TableAnswer, NonMonotoneRatioTakesTheFirstRootInsideTheSigmaNBounds) {
+  cal::ResponseTable tab;
+  tab.grid = {cal::Param::Alpha, 0.0, 0.1, 1.6, 4};
+  tab.sigma_n_ref = 1;
+  tab.t = tab.grid.values();  // 0.1, 0.252, 0.635, 1.6
+  tab.c_over_sn = {0.1, 0.25, 0.62, 1.4};
+  tab.f_over_sn = {0.072, 0.24, 0.5, 0.52};
+  for (size_t i = 0; i < tab.t.size(); ++i) tab.ratio.push_back(tab.c_over_sn[i] / tab.f_over_sn[i]);
+  tab.c_over_sn_sem = tab.f_over_sn_sem = std::vector<double>(4, NAN);
+  // Ratio 1.2: 1.389 -> 1.042 on the first segment, 1.042 -> 1.24 on the second.
+  const auto root = [&](size_t i) {
+    const double lo = tab.ratio[i] - 1.2, hi = tab.ratio[i + 1] - 1.2;
+    return tab.t[i] + (tab.t[i + 1] - tab.t[i]) * lo / (lo - hi);
+  };
+  const auto sigma_n_at = [&](size_t i, double t) {
+    const double w = (t - tab.t[i]) / (tab.t[i + 1] - tab.t[i]);
+    const double c = tab.c_over_sn[i] + w * (tab.c_over_sn[i + 1] - tab.c_over_sn[i]);
+    const double f = tab.f_over_sn[i] + w * (tab.f_over_sn[i + 1] - tab.f_over_sn[i]);
+    return std::sqrt(1.2 / c * 1.0 / f);
+  };
+  const double t0 = root(0), t1 = root(1);
+  ASSERT_GT(sigma_n_at(0, t0), 5.0);  // the first root needs a strong bond
+  ASSERT_LT(sigma_n_at(1, t1), 5.0);
+
+  const cal::TableAnswer in = cal::table_answer(tab, 1.2, 1.0, 0.01, 5.0);
+  EXPECT_TRUE(in.feasible);
+  EXPECT_FALSE(in.sigma_n_out_of_bounds);
+  ASSERT_EQ(in.roots.size(), 2u);
+  EXPECT_DOUBLE_EQ(in.roots[0], t0);
+  EXPECT_DOUBLE_EQ(in.t, t1);
+  EXPECT_NEAR(in.sigma_n_MPa, sigma_n_at(1, t1), 1e-12);
+
+  const cal::TableAnswer wide = cal::table_answer(tab, 1.2, 1.0, 0.01, 50.0);
+  EXPECT_TRUE(wide.feasible);
+  EXPECT_DOUBLE_EQ(wide.t, t0);
+
+  const cal::TableAnswer out = cal::table_answer(tab, 1.2, 1.0, 0.01, 1.0);
+  EXPECT_FALSE(out.feasible);
+  EXPECT_TRUE(out.sigma_n_out_of_bounds);
+  EXPECT_DOUBLE_EQ(out.t, t0);
+  EXPECT_EQ(out.sigma_n_MPa, 1.0);
+
+  // The inversion's rows say so.
+  cal::InvertOptions o;
+  o.shape = cal::Param::Alpha, o.fixed_value = 0, o.lower = 0.1, o.upper = 1.6, o.table_points = 4;
+  o.check = 0, o.sigma_n_upper = 5.0;
+  const cal::Forward none = [](const cal::Point&, bool, bool) -> cal::Strengths {
+    ADD_FAILURE() << "no run expected";
+    return {};
+  };
+  const cal::InvertReport r = cal::invert(none, {{"two-roots", 1.2, 1.0, 0}}, o, {}, {}, &tab);
+  EXPECT_TRUE(r.rows[0].feasible);
+  EXPECT_NE(r.rows[0].reason.find("also reached at alpha = "), std::string::npos)
+      << r.rows[0].reason;
+  o.sigma_n_upper = 1.0;
+  const cal::InvertReport q = cal::invert(none, {{"too-strong", 1.2, 1.0, 0}}, o, {}, {}, &tab);
+  EXPECT_FALSE(q.rows[0].feasible);
+  EXPECT_NE(q.rows[0].reason.find("only with sigma_n^b outside [0.01, 1] MPa"), std::string::npos)
+      << q.rows[0].reason;
+}
+
+// On ensembles a check allows twice the standard error of (check - target): the first check of a
+// table answer with the table's noise and its own, a polished check its own alone; single runs
+// the tolerance. The forward reads sigma_f 5 % high with 2 % standard errors.
+TEST(Invert, EnsembleChecksAllowTwiceTheStandardErrorOfCheckMinusTarget) {
+  const cal::Strengths truth = analytic({0.5, 0.5, 0.3});
+  const std::vector<cal::MeasuredPair> pairs = {{"p", truth.sigma_c_MPa, truth.sigma_f_MPa, 0}};
+  cal::InvertOptions o;
+  o.check = 0;
+  const cal::Forward exact = [](const cal::Point& p, bool, bool) { return analytic(p); };
+  cal::ResponseTable tab = cal::invert(exact, pairs, o).table;
+  o.check = -1;
+  std::atomic<int> calls{0};
+  const cal::Forward ensemble = [&](const cal::Point& p, bool, bool) {
+    ++calls;
+    cal::Strengths s = analytic(p);
+    s.sigma_f_MPa *= 1.05;
+    s.sigma_c_sem_MPa = 0.02 * s.sigma_c_MPa, s.sigma_f_sem_MPa = 0.02 * s.sigma_f_MPa;
+    s.realizations = 6;
+    return s;
+  };
+  // The table's 2 % beside the check's: 2 sqrt(0.021^2 + 0.02^2) = 5.8 % > 5 %: one check.
+  tab.realizations = 6;
+  for (size_t i = 0; i < tab.t.size(); ++i)
+    tab.c_over_sn_sem.at(i) = 0.02 * tab.c_over_sn[i], tab.f_over_sn_sem.at(i) = 0.02 * tab.f_over_sn[i];
+  const cal::InvertRow a = cal::invert(ensemble, pairs, o, {}, {}, &tab).rows[0];
+  EXPECT_EQ(a.checks, 1);
+  EXPECT_TRUE(a.within_tolerance) << a.err_c << " " << a.err_f;
+  EXPECT_NEAR(a.err_f, 0.05, 0.002);
+  EXPECT_NEAR(a.allowed_f, 2 * std::hypot(0.02 * (1 + a.err_f), 0.02), 1e-3);
+  // A table without noise: 2 x 2.1 % < 5 %, so the answer is polished; the polished check's
+  // allowance is its own noise.
+  for (size_t i = 0; i < tab.t.size(); ++i) tab.c_over_sn_sem[i] = tab.f_over_sn_sem[i] = 0;
+  const cal::InvertRow b = cal::invert(ensemble, pairs, o, {}, {}, &tab).rows[0];
+  EXPECT_GE(b.checks, 2);
+  EXPECT_TRUE(b.within_tolerance) << b.err_c << " " << b.err_f;
+  EXPECT_LT(std::abs(b.err_f), 0.04);
+  EXPECT_NEAR(b.allowed_f, 2 * 0.02 * (1 + b.err_f), 1e-9);
+  // Single runs: the tolerance.
+  const cal::Forward single = [](const cal::Point& p, bool, bool) {
+    cal::Strengths s = analytic(p);
+    s.sigma_f_MPa *= 1.05;
+    return s;
+  };
+  const cal::InvertRow c = cal::invert(single, pairs, o, {}, {}, &tab).rows[0];
+  EXPECT_EQ(c.allowed_c, o.rel_tolerance);
+  EXPECT_EQ(c.allowed_f, o.rel_tolerance);
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 #include "calibrate/workflow/invert.h"
 
 #include <algorithm>
+#include <array>
 #include <charconv>
 #include <chrono>
 #include <cmath>
@@ -259,11 +260,24 @@ InvertRow row_from_table(const Inversion& v, const MeasuredPair& pr, const std::
       table_answer(tab, pr.sigma_c_MPa, pr.sigma_f_MPa, o.sigma_n_lower, o.sigma_n_upper);
   row.feasible = a.feasible;
   t = a.t, sn = a.sigma_n_MPa;
+  const double R = pr.sigma_c_MPa / pr.sigma_f_MPa;
+  std::string others;
+  for (double root : a.roots)
+    if (root != a.t) others += (others.empty() ? "" : ", ") + cell(root, "%.4g");
   // The range the table really covers: runs that failed (at mu_b = 1 the compression test
   // has no peak) are not in it, so name their t rather than the requested range.
-  if (!row.feasible)
-    row.reason = "ratio " + cell(pr.sigma_c_MPa / pr.sigma_f_MPa, "%.4g") +
-                 " outside the reachable range [" + cell(a.ratio_lower, "%.4g") + ", " +
+  if (a.sigma_n_out_of_bounds)
+    row.reason = "ratio " + cell(R, "%.4g") + " reached at " + shape + " = " + cell(t, "%.4g") +
+                 (others.empty() ? "" : " (and " + others + ")") +
+                 " only with sigma_n^b outside [" + cell(o.sigma_n_lower, "%.4g") + ", " +
+                 cell(o.sigma_n_upper, "%.4g") + "] MPa; nearest reachable point at sigma_n^b = " +
+                 cell(sn, "%.4g") + " MPa";
+  else if (row.feasible && !others.empty())
+    row.reason = "ratio " + cell(R, "%.4g") + " also reached at " + shape + " = " + others +
+                 " (the table's ratio is not monotone there); answered at the first root with "
+                 "sigma_n^b inside its bounds";
+  else if (!row.feasible)
+    row.reason = "ratio " + cell(R, "%.4g") + " outside the reachable range [" + cell(a.ratio_lower, "%.4g") + ", " +
                  cell(a.ratio_upper, "%.4g") + "] for " + shape + " in [" +
                  cell(tab.t.front(), "%.4g") + ", " + cell(tab.t.back(), "%.4g") + "]" + note +
                  "; nearest reachable point at " + shape + " = " + cell(t, "%.4g");
@@ -277,8 +291,28 @@ struct Polish {  // a checked pair's Newton iteration between its checks
   bool done = false;
 };
 
+// The error a check may show on each strength: the tolerance, or twice the standard error of
+// (check - target) when larger. The first check of a table answer differs from the target by
+// the check's noise and by the table's (the answer was placed by the table's means), as a
+// fresh-seed validation differs from its fit (calibrate/dem/ensemble.h); after a Newton step the
+// point was placed by the check's own runs, so only their noise is left. Single runs: the
+// tolerance.
+std::array<double, 2> allowed_errors(const InvertOptions& o, const ResponseTable& tab,
+                                     const MeasuredPair& pr, const Strengths& s, const Polish& st) {
+  const auto [tc, tf] = st.step == 0 ? table_relative_sems(tab, st.t) : std::array{0.0, 0.0};
+  const auto allowed = [&](double sem, double target, double table_rel) {
+    const double rel = sem / target;
+    if (!std::isfinite(rel)) return o.rel_tolerance;
+    return std::max(o.rel_tolerance,
+                    2 * std::sqrt(rel * rel + (std::isfinite(table_rel) ? table_rel * table_rel : 0)));
+  };
+  return {allowed(s.sigma_c_sem_MPa, pr.sigma_c_MPa, tc),
+          allowed(s.sigma_f_sem_MPa, pr.sigma_f_MPa, tf)};
+}
+
 // One check of a pair at p with result s: the best check so far kept, and while outside the
-// tolerance a Newton step in (log sn, t) from the scaling law column and the table's t slopes.
+// allowed errors a Newton step in (log sn, t) from the scaling law column and the table's t
+// slopes. An infeasible pair is not polished: its point is already the nearest reachable one.
 void take_check(const Inversion& v, const MeasuredPair& pr, const Point& p, const Strengths& s,
                 InvertRow& row, Polish& st) {
   const InvertOptions& o = v.o;
@@ -295,17 +329,18 @@ void take_check(const Inversion& v, const MeasuredPair& pr, const Point& p, cons
   const double cost = ec * ec + ef * ef;
   if (cost < st.best_cost) {
     st.best_cost = cost;
+    const auto [ac, af] = allowed_errors(o, tab, pr, s, st);
     row.point = p, row.achieved = s, row.err_c = ec, row.err_f = ef;
+    row.allowed_c = ac, row.allowed_f = af;
   }
-  row.within_tolerance =
-      std::abs(row.err_c) < o.rel_tolerance && std::abs(row.err_f) < o.rel_tolerance;
-  if (row.within_tolerance || st.step == o.polish) return;
+  row.within_tolerance = std::abs(row.err_c) < row.allowed_c && std::abs(row.err_f) < row.allowed_f;
+  if (row.within_tolerance || st.step == o.polish || !row.feasible) return;
   // Newton in (log sn, t): the scaling law column and the table's t slopes.
   const double gc = std::log(s.sigma_c_MPa / pr.sigma_c_MPa),
                gf = std::log(s.sigma_f_MPa / pr.sigma_f_MPa);
   const auto [a, b] = table_log_slopes(tab, st.t);
   double dt = 0;
-  if (row.feasible && std::abs(a - b) > 1e-9) dt = -(gc - gf) / (a - b);
+  if (std::abs(a - b) > 1e-9) dt = -(gc - gf) / (a - b);
   const double t_new = std::clamp(st.t + dt, tab.t.front(), tab.t.back());
   dt = t_new - st.t;
   const double dlsn = -0.5 * ((gc + a * dt) + (gf + b * dt));
@@ -467,6 +502,8 @@ std::vector<io::Json> rows_json(const InvertReport& rep, const std::vector<io::J
         .add("within_tolerance", r.within_tolerance)
         .add("err_sigma_c", r.err_c)
         .add("err_sigma_f", r.err_f)
+        .add("allowed_sigma_c", r.allowed_c)
+        .add("allowed_sigma_f", r.allowed_f)
         .add("checks", r.checks)
         .add("reason", r.reason);
     if (r.three_targets)

@@ -6,9 +6,12 @@
 // interpolation, then sigma_n^b by division (balancing the two strengths' errors). Each pair is
 // then forward-checked (all of them, a subset, or none) and, while outside the tolerance, polished
 // by Newton steps whose t slopes come from the table and whose sigma_n^b column is the scaling law;
-// that corrects the loading-rate effects the law ignores. A pair whose ratio lies outside the
-// table's range is infeasible and gets the nearest reachable point (t at the end of the range). The
-// forward runs go out in batches (see invert()).
+// that corrects the loading-rate effects the law ignores. On ensembles a check is within the
+// tolerance when each error is below max(tolerance, twice the standard error of check minus
+// target): the first check of a table answer carries the table's noise and the check's, a
+// polished one the check's alone. A pair whose ratio lies outside the table's range (or is reached
+// only with sigma_n^b outside its bounds) is infeasible: it gets the nearest reachable point and
+// one check, no polish. The forward runs go out in batches (see invert()).
 #pragma once
 
 #include <cmath>
@@ -72,6 +75,9 @@ struct InvertRow {
   bool within_tolerance = false;
   Strengths achieved;                 // of the last (best) check
   double err_c = kNaN, err_f = kNaN;  // relative errors of the check
+  // The errors the check allowed (the best check's): the tolerance, or for ensembles twice the
+  // standard error of (check - target) when that is larger; see take_check in invert.cpp.
+  double allowed_c = kNaN, allowed_f = kNaN;
   int checks = 0;                     // forward pairs spent on this pair
 };
 

@@ -107,28 +107,42 @@ TableAnswer table_answer(const ResponseTable& tab, double sigma_c, double sigma_
                          double sn_upper) {
   TableAnswer a;
   const double R = sigma_c / sigma_f;
-  // t from the ratio: the first table segment that brackets it.
+  // sigma_n balancing both strengths' errors at t (exact for both when the ratio matches).
+  const auto balancing_sigma_n = [&](double t) {
+    return std::sqrt(sigma_c / interp(tab.t, tab.c_over_sn, t) * sigma_f /
+                     interp(tab.t, tab.f_over_sn, t));
+  };
+  const auto in_bounds = [&](double sn) { return sn >= sn_lower && sn <= sn_upper; };
+  // Every table segment that brackets the ratio gives a root (a ratio curve that is not
+  // monotone has several); the answer is the first whose sigma_n^b needs no clamp.
   for (size_t i = 0; i + 1 < tab.t.size(); ++i) {
     const double lo = tab.ratio[i] - R, hi = tab.ratio[i + 1] - R;
-    if (lo * hi <= 0) {
-      a.t = lo == hi ? tab.t[i] : tab.t[i] + (tab.t[i + 1] - tab.t[i]) * lo / (lo - hi);
-      break;
-    }
+    if (lo * hi > 0) continue;
+    const double t = lo == hi ? tab.t[i] : tab.t[i] + (tab.t[i + 1] - tab.t[i]) * lo / (lo - hi);
+    if (!a.roots.empty() && a.roots.back() == t) continue;  // a root on a grid point, once
+    a.roots.push_back(t);
+    if (!std::isfinite(a.t) && in_bounds(balancing_sigma_n(t))) a.t = t;
   }
   a.feasible = std::isfinite(a.t);
   a.ratio_lower = *std::min_element(tab.ratio.begin(), tab.ratio.end());
   a.ratio_upper = *std::max_element(tab.ratio.begin(), tab.ratio.end());
-  if (!a.feasible) {
+  a.sigma_n_out_of_bounds = !a.feasible && !a.roots.empty();
+  if (a.sigma_n_out_of_bounds) {
+    a.t = a.roots.front();  // the ratio is reached, but not inside the sigma_n^b bounds
+  } else if (!a.feasible) {
     size_t best = 0;
     for (size_t i = 1; i < tab.t.size(); ++i)
       if (std::abs(std::log(tab.ratio[i] / R)) < std::abs(std::log(tab.ratio[best] / R))) best = i;
     a.t = tab.t[best];
   }
-  // sigma_n balancing both strengths' errors (exact for both when the ratio matches).
-  const double cs = interp(tab.t, tab.c_over_sn, a.t), fs = interp(tab.t, tab.f_over_sn, a.t);
-  a.sigma_n_MPa = std::clamp(std::sqrt(sigma_c / cs * sigma_f / fs), sn_lower, sn_upper);
+  a.sigma_n_MPa = std::clamp(balancing_sigma_n(a.t), sn_lower, sn_upper);
   a.point = tab.grid.point_at(a.sigma_n_MPa, a.t);
   return a;
+}
+
+std::array<double, 2> table_relative_sems(const ResponseTable& tab, double t) {
+  return {interp(tab.t, tab.c_over_sn_sem, t) / interp(tab.t, tab.c_over_sn, t),
+          interp(tab.t, tab.f_over_sn_sem, t) / interp(tab.t, tab.f_over_sn, t)};
 }
 
 std::array<double, 2> table_log_slopes(const ResponseTable& tab, double t) {

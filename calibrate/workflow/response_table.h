@@ -55,18 +55,26 @@ using TableLog = std::function<void(const std::string&)>;
 ResponseTable build_response_table(const BatchExecutor& executor, const TableGrid& grid,
                                    double sigma_n_ref, int threads, const TableLog& log = {});
 
-// The table's answer for a (sigma_c, sigma_f) pair: t from the ratio (the first segment that
-// brackets it), then sigma_n^b balancing both strengths' errors (exact for both when the ratio
-// matches), clamped into [sigma_n_lower, sigma_n_upper]. A ratio outside the table is infeasible:
-// t at the grid point of the nearest ratio.
+// The table's answer for a (sigma_c, sigma_f) pair: t from the ratio, then sigma_n^b balancing
+// both strengths' errors (exact for both when the ratio matches). Where the ratio curve is not
+// monotone several segments bracket the ratio; the answer is the first root (lowest t) whose
+// sigma_n^b lies in [sigma_n_lower, sigma_n_upper], the others are listed. Infeasible: a ratio
+// outside the table (t at the grid point of the nearest ratio), or reached only where sigma_n^b
+// leaves its bounds (t at the first root, sigma_n^b clamped).
 struct TableAnswer {
   bool feasible = false;
+  bool sigma_n_out_of_bounds = false;  // infeasible although a root exists
   double t = kNaN, sigma_n_MPa = kNaN;
   Point point;
+  std::vector<double> roots;                      // every t where the table's ratio is the pair's
   double ratio_lower = kNaN, ratio_upper = kNaN;  // the ratios the table reaches
 };
 TableAnswer table_answer(const ResponseTable& table, double sigma_c_MPa, double sigma_f_MPa,
                          double sigma_n_lower, double sigma_n_upper);
+
+// The relative standard errors of the table's sigma_c and sigma_f at t (interpolated; NaN for a
+// table of single runs).
+std::array<double, 2> table_relative_sems(const ResponseTable& table, double t);
 
 // The table's slopes at t: d log(sigma_c) / dt and d log(sigma_f) / dt over the segment holding t.
 std::array<double, 2> table_log_slopes(const ResponseTable& table, double t);

@@ -364,6 +364,8 @@ py::dict invert_dict(const cal::CalibrationConfig& c, const cal::InvertOptions& 
     row["within_tolerance"] = r.within_tolerance;
     row["err_sigma_c"] = r.err_c;
     row["err_sigma_f"] = r.err_f;
+    row["allowed_sigma_c"] = r.allowed_c;
+    row["allowed_sigma_f"] = r.allowed_f;
     row["checks"] = r.checks;
     row["reason"] = r.reason;
     if (r.three_targets) {  // the keys of `icedem invert --json` (cal::invert_json)
