@@ -152,19 +152,23 @@ void load_problem(const InvertArgs& a, Problem& p) {
 // With a table and an ensemble, the checks run at fresh seeds (seeds the table never saw, as
 // `icedem validate` does: calibrate/dem/ensemble.h); else the forward itself. Under mpirun the
 // ranks hold the table's forward: the checks keep its seeds there.
+// sets: how many sets of the table's realizations the seeds move on (1: the checks; 2: the
+// validation of polished rows, seeds neither the table nor the checks used).
 std::optional<cal::DemForward> fresh_forward(const Problem& p, const cal::BatchExecutor& executor,
-                                             const std::function<void(const std::string&)>& log) {
+                                             const std::function<void(const std::string&)>& log,
+                                             int sets = 1) {
   if (!p.table || p.table->realizations < 2) return std::nullopt;
   if (executor) {
-    log("invert: under mpirun the checks run at the table's seeds");
+    if (sets == 1) log("invert: under mpirun the checks run at the table's seeds");
     return std::nullopt;
   }
   cal::SceneEdit c, b;
-  c.seed = p.forward->base_seed(cal::SceneKind::Compression) + p.table->realizations;
-  b.seed = p.forward->base_seed(cal::SceneKind::Bending) + p.table->realizations;
-  log("invert: the checks run at fresh seeds " + std::to_string(*c.seed) + ", " +
-      std::to_string(*b.seed) + " and on (" + std::to_string(p.forward->realizations()) +
-      " realizations)");
+  const int offset = sets * p.table->realizations;
+  c.seed = p.forward->base_seed(cal::SceneKind::Compression) + offset;
+  b.seed = p.forward->base_seed(cal::SceneKind::Bending) + offset;
+  log(std::string("invert: the ") + (sets == 1 ? "checks" : "validations of polished rows") +
+      " run at fresh seeds " + std::to_string(*c.seed) + ", " + std::to_string(*b.seed) +
+      " and on (" + std::to_string(p.forward->realizations()) + " realizations)");
   return p.forward->with_base_edits(c, b, p.forward->realizations());
 }
 
@@ -195,6 +199,18 @@ void solve(const InvertArgs& a, const Problem& p, const cal::BatchExecutor& exec
               : executor;
   try {
     rep = cal::invert_rows(p.c, forward, p.pairs, o, log_line, runs, p.table ? &*p.table : nullptr);
+    // Not through the journal: it keys runs by point, and these are points it holds at the
+    // checks' seeds.
+    if (fresh) {
+      const bool polished = std::any_of(rep.rows.begin(), rep.rows.end(), [](const auto& r) {
+        return r.feasible && !r.three_targets && r.checks > 1;
+      });
+      const std::optional<cal::DemForward> second =
+          polished ? fresh_forward(p, executor, log_line, 2) : std::nullopt;
+      cal::validate_polished_rows(
+          rep, o, second ? cal::thread_executor(second->forward()) : cal::BatchExecutor{},
+          log_line);
+    }
   } catch (const io::ConfigError& e) {
     throw Exit(kExitBadInput, std::string("invert: ") + e.what());
   } catch (const std::runtime_error& e) {

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "calibrate/problem/executor.h"
 #include "calibrate/workflow/calibration_config.h"
 #include "calibrate/workflow/invert.h"
 #include "tests/analytic_strengths.h"
@@ -202,7 +203,8 @@ TEST(TableAnswer, NonMonotoneRatioTakesTheFirstRootInsideTheSigmaNBounds) {
   tab.t = tab.grid.values();  // 0.1, 0.252, 0.635, 1.6
   tab.c_over_sn = {0.1, 0.25, 0.62, 1.4};
   tab.f_over_sn = {0.072, 0.24, 0.5, 0.52};
-  for (size_t i = 0; i < tab.t.size(); ++i) tab.ratio.push_back(tab.c_over_sn[i] / tab.f_over_sn[i]);
+  for (size_t i = 0; i < tab.t.size(); ++i)
+    tab.ratio.push_back(tab.c_over_sn[i] / tab.f_over_sn[i]);
   tab.c_over_sn_sem = tab.f_over_sn_sem = std::vector<double>(4, NAN);
   // Ratio 1.2: 1.389 -> 1.042 on the first segment, 1.042 -> 1.24 on the second.
   const auto root = [&](size_t i) {
@@ -279,7 +281,8 @@ TEST(Invert, EnsembleChecksAllowTwiceTheStandardErrorOfCheckMinusTarget) {
   // The table's 2 % beside the check's: 2 sqrt(0.021^2 + 0.02^2) = 5.8 % > 5 %: one check.
   tab.realizations = 6;
   for (size_t i = 0; i < tab.t.size(); ++i)
-    tab.c_over_sn_sem.at(i) = 0.02 * tab.c_over_sn[i], tab.f_over_sn_sem.at(i) = 0.02 * tab.f_over_sn[i];
+    tab.c_over_sn_sem.at(i) = 0.02 * tab.c_over_sn[i],
+    tab.f_over_sn_sem.at(i) = 0.02 * tab.f_over_sn[i];
   const cal::InvertRow a = cal::invert(ensemble, pairs, o, {}, {}, &tab).rows[0];
   EXPECT_EQ(a.checks, 1);
   EXPECT_TRUE(a.within_tolerance) << a.err_c << " " << a.err_f;
@@ -302,6 +305,70 @@ TEST(Invert, EnsembleChecksAllowTwiceTheStandardErrorOfCheckMinusTarget) {
   const cal::InvertRow c = cal::invert(single, pairs, o, {}, {}, &tab).rows[0];
   EXPECT_EQ(c.allowed_c, o.rel_tolerance);
   EXPECT_EQ(c.allowed_f, o.rel_tolerance);
+}
+
+// A polished row's answer was placed by its checks' runs: validate_polished_rows runs it once more
+// through the fresh executor and judges it by the fresh-seed rule (its last check as the fit); a
+// row whose first check agreed is validated by that check and costs no run.
+TEST(Invert, PolishedRowsAreValidatedAtSeedsTheirChecksDidNotUse) {
+  const std::vector<cal::MeasuredPair> pairs = {
+      {"polished", analytic({0.5, 0.5, 0.3}).sigma_c_MPa, analytic({0.5, 0.5, 0.3}).sigma_f_MPa, 0},
+      {"first", analytic({0.8, 0.8, 0.1}).sigma_c_MPa, analytic({0.8, 0.8, 0.1}).sigma_f_MPa, 0}};
+  cal::InvertOptions o;
+  o.check = 0;
+  const cal::Forward exact = [](const cal::Point& p, bool, bool) { return analytic(p); };
+  cal::ResponseTable tab = cal::invert(exact, pairs, o).table;
+  tab.realizations = 6;
+  for (size_t i = 0; i < tab.t.size(); ++i) tab.c_over_sn_sem.at(i) = tab.f_over_sn_sem.at(i) = 0;
+  o.check = -1;
+  // sigma_f reads 5 % high for the first pair only (2 % sems): it is polished, the other is not.
+  const auto ensemble = [&](double bias_first) {
+    return [&, bias_first](const cal::Point& p, bool, bool) {
+      cal::Strengths s = analytic(p);
+      if (p.mu_b > 0.2) s.sigma_f_MPa *= bias_first;
+      s.sigma_c_sem_MPa = 0.02 * s.sigma_c_MPa, s.sigma_f_sem_MPa = 0.02 * s.sigma_f_MPa;
+      s.realizations = 6;
+      return s;
+    };
+  };
+  const cal::Forward checks = ensemble(1.05);
+  cal::InvertReport r = cal::invert(checks, pairs, o, {}, {}, &tab);
+  ASSERT_GE(r.rows[0].checks, 2);
+  ASSERT_EQ(r.rows[1].checks, 1);
+  ASSERT_TRUE(r.rows[1].within_tolerance);
+  const int before = r.evaluations;
+  // Fresh seeds that read as the checks did: the polished answer agrees.
+  cal::InvertReport same = r;
+  std::atomic<int> calls{0};
+  const cal::Forward like_checks = [&](const cal::Point& p, bool c, bool f) {
+    ++calls;
+    return checks(p, c, f);
+  };
+  cal::validate_polished_rows(same, o, cal::thread_executor(like_checks));
+  EXPECT_EQ(calls.load(), 1);  // the polished row alone
+  EXPECT_EQ(same.evaluations, before + 1);
+  EXPECT_TRUE(same.fresh_checks);
+  EXPECT_TRUE(same.rows[0].validation.ran);
+  EXPECT_TRUE(same.rows[0].validated);
+  EXPECT_NEAR(
+      same.rows[0].validation.allowed_f,
+      2 * std::hypot(0.02 * (1 + same.rows[0].validation.err_f), 0.02 * (1 + same.rows[0].err_f)),
+      1e-9);
+  EXPECT_FALSE(same.rows[1].validation.ran);
+  EXPECT_TRUE(same.rows[1].validated);
+  EXPECT_EQ(same.counts().validated, 2);
+  // Fresh seeds that read sigma_f 15 % higher than the checks: it does not agree.
+  cal::InvertReport other = r;
+  cal::validate_polished_rows(other, o, cal::thread_executor(ensemble(1.05 * 1.15)));
+  EXPECT_TRUE(other.rows[0].validation.ran);
+  EXPECT_NEAR(other.rows[0].validation.err_f, 1.15 * (1 + r.rows[0].err_f) - 1, 1e-9);
+  EXPECT_FALSE(other.rows[0].validated);
+  EXPECT_TRUE(other.rows[1].validated);
+  const std::string json = cal::invert_json(other, o, "").str();
+  EXPECT_NE(json.find("\"validated\": 1"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"validation\": {"), std::string::npos) << json;
+  // Without fresh checks the rows carry no verdict of their own.
+  EXPECT_EQ(cal::invert_json(r, o, "").str().find("\"validated\""), std::string::npos);
 }
 
 }  // namespace

@@ -344,6 +344,9 @@ TEST(TableCli, EnsembleChecksRunAtFreshSeeds) {
   EXPECT_NE(inv.err.find("compression seed 3"), std::string::npos) << inv.err;
   EXPECT_NE(inv.err.find("bending seed 4"), std::string::npos) << inv.err;
   EXPECT_EQ(inv.err.find("compression seed 1:"), std::string::npos) << inv.err;
+  // Checks at fresh seeds give each row a verdict; unpolished, none needs a validation run.
+  EXPECT_NE(inv.out.find("\"validated\": "), std::string::npos) << inv.out;
+  EXPECT_EQ(inv.err.find("validations of polished rows"), std::string::npos) << inv.err;
 }
 
 }  // namespace

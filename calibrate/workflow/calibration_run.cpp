@@ -229,7 +229,7 @@ std::optional<Point> table_guess(const Session& s) {
   if (s.log)
     s.log("start: the response table answers sigma_n^b " + formatted(a.sigma_n_MPa, "%.5g") +
           " MPa, " + to_string(c.table_start->grid.shape) + " " + formatted(a.t, "%.4g") +
-          (a.feasible               ? ""
+          (a.feasible                ? ""
            : a.sigma_n_out_of_bounds ? " (the target ratio is reached only outside the sigma_n^b "
                                        "bounds: clamped)"
                                      : " (the target ratio is outside the table: its nearest "

@@ -11,6 +11,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "calibrate/dem/ensemble.h"
 #include "calibrate/problem/executor.h"
 #include "calibrate/problem/report_text.h"
 #include "io/config.h"
@@ -270,17 +271,17 @@ InvertRow row_from_table(const Inversion& v, const MeasuredPair& pr, const std::
     row.reason = "ratio " + cell(R, "%.4g") + " reached at " + shape + " = " + cell(t, "%.4g") +
                  (others.empty() ? "" : " (and " + others + ")") +
                  " only with sigma_n^b outside [" + cell(o.sigma_n_lower, "%.4g") + ", " +
-                 cell(o.sigma_n_upper, "%.4g") + "] MPa; nearest reachable point at sigma_n^b = " +
-                 cell(sn, "%.4g") + " MPa";
+                 cell(o.sigma_n_upper, "%.4g") +
+                 "] MPa; nearest reachable point at sigma_n^b = " + cell(sn, "%.4g") + " MPa";
   else if (row.feasible && !others.empty())
     row.reason = "ratio " + cell(R, "%.4g") + " also reached at " + shape + " = " + others +
                  " (the table's ratio is not monotone there); answered at the first root with "
                  "sigma_n^b inside its bounds";
   else if (!row.feasible)
-    row.reason = "ratio " + cell(R, "%.4g") + " outside the reachable range [" + cell(a.ratio_lower, "%.4g") + ", " +
-                 cell(a.ratio_upper, "%.4g") + "] for " + shape + " in [" +
-                 cell(tab.t.front(), "%.4g") + ", " + cell(tab.t.back(), "%.4g") + "]" + note +
-                 "; nearest reachable point at " + shape + " = " + cell(t, "%.4g");
+    row.reason = "ratio " + cell(R, "%.4g") + " outside the reachable range [" +
+                 cell(a.ratio_lower, "%.4g") + ", " + cell(a.ratio_upper, "%.4g") + "] for " +
+                 shape + " in [" + cell(tab.t.front(), "%.4g") + ", " + cell(tab.t.back(), "%.4g") +
+                 "]" + note + "; nearest reachable point at " + shape + " = " + cell(t, "%.4g");
   row.point = a.point;
   return row;
 }
@@ -300,14 +301,10 @@ struct Polish {  // a checked pair's Newton iteration between its checks
 std::array<double, 2> allowed_errors(const InvertOptions& o, const ResponseTable& tab,
                                      const MeasuredPair& pr, const Strengths& s, const Polish& st) {
   const auto [tc, tf] = st.step == 0 ? table_relative_sems(tab, st.t) : std::array{0.0, 0.0};
-  const auto allowed = [&](double sem, double target, double table_rel) {
-    const double rel = sem / target;
-    if (!std::isfinite(rel)) return o.rel_tolerance;
-    return std::max(o.rel_tolerance,
-                    2 * std::sqrt(rel * rel + (std::isfinite(table_rel) ? table_rel * table_rel : 0)));
-  };
-  return {allowed(s.sigma_c_sem_MPa, pr.sigma_c_MPa, tc),
-          allowed(s.sigma_f_sem_MPa, pr.sigma_f_MPa, tf)};
+  return {
+      fresh_seed_allowance(s.sigma_c_sem_MPa, tc * pr.sigma_c_MPa, pr.sigma_c_MPa, o.rel_tolerance),
+      fresh_seed_allowance(s.sigma_f_sem_MPa, tf * pr.sigma_f_MPa, pr.sigma_f_MPa,
+                           o.rel_tolerance)};
 }
 
 // One check of a pair at p with result s: the best check so far kept, and while outside the
@@ -436,6 +433,51 @@ InvertReport invert(const Forward& forward, const std::vector<MeasuredPair>& pai
   return rep;
 }
 
+void validate_polished_rows(InvertReport& rep, const InvertOptions& o, const BatchExecutor& fresh,
+                            const InvertLog& log) {
+  rep.fresh_checks = true;
+  std::vector<size_t> who;
+  std::vector<Point> points;
+  for (size_t k = 0; k < rep.rows.size(); ++k) {
+    InvertRow& row = rep.rows[k];
+    if (row.three_targets || !row.checked || !row.achieved.ok) continue;
+    if (row.checks == 1) row.validated = row.within_tolerance;  // a check at fresh seeds
+    if (row.checks > 1 && row.feasible) who.push_back(k), points.push_back(row.point);
+  }
+  if (who.empty() || !fresh) return;
+  const auto t0 = std::chrono::steady_clock::now();
+  if (log)
+    log("invert: validating " + std::to_string(who.size()) +
+        " polished row(s) at seeds neither the table nor the checks used");
+  rep.evaluations += static_cast<int>(points.size());
+  std::vector<Strengths> runs(points.size());
+  std::mutex m;
+  fresh(points, true, true, o.threads, [&](std::size_t i, const Strengths& s, double) {
+    std::lock_guard lock(m);
+    runs.at(i) = s;
+  });
+  for (size_t n = 0; n < who.size(); ++n) {
+    InvertRow& row = rep.rows[who[n]];
+    const Strengths& s = runs[n];
+    InvertRow::Validation& v = row.validation;
+    v.ran = true, v.achieved = s;
+    if (!s.ok) continue;
+    const MeasuredPair& pr = row.pair;
+    v.err_c = s.sigma_c_MPa / pr.sigma_c_MPa - 1, v.err_f = s.sigma_f_MPa / pr.sigma_f_MPa - 1;
+    v.allowed_c = fresh_seed_allowance(s.sigma_c_sem_MPa, row.achieved.sigma_c_sem_MPa,
+                                       pr.sigma_c_MPa, o.rel_tolerance);
+    v.allowed_f = fresh_seed_allowance(s.sigma_f_sem_MPa, row.achieved.sigma_f_sem_MPa,
+                                       pr.sigma_f_MPa, o.rel_tolerance);
+    row.validated = std::abs(v.err_c) < v.allowed_c && std::abs(v.err_f) < v.allowed_f;
+    if (log)
+      log("invert: " + pr.id + " validated at fresh seeds: sigma_c " +
+          cell(100 * v.err_c, "%+.2f") + " % (allowed " + cell(100 * v.allowed_c, "%.2f") +
+          "), sigma_f " + cell(100 * v.err_f, "%+.2f") + " % (allowed " +
+          cell(100 * v.allowed_f, "%.2f") + ")" + (row.validated ? "" : ": does not agree"));
+  }
+  rep.wall_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
 namespace {
 
 bool any_three_targets(const InvertReport& r) {
@@ -506,6 +548,15 @@ std::vector<io::Json> rows_json(const InvertReport& rep, const std::vector<io::J
         .add("allowed_sigma_f", r.allowed_f)
         .add("checks", r.checks)
         .add("reason", r.reason);
+    if (rep.fresh_checks) row.add("validated", r.validated);
+    if (r.validation.ran)
+      row.add("validation", io::Json()
+                                .add("sigma_c_MPa", r.validation.achieved.sigma_c_MPa)
+                                .add("sigma_f_MPa", r.validation.achieved.sigma_f_MPa)
+                                .add("err_sigma_c", r.validation.err_c)
+                                .add("err_sigma_f", r.validation.err_f)
+                                .add("allowed_sigma_c", r.validation.allowed_c)
+                                .add("allowed_sigma_f", r.validation.allowed_f));
     if (r.three_targets)
       row.add("three_targets", true)
           .add("sigma_confined_MPa", r.pair.sigma_confined_MPa)
@@ -527,7 +578,8 @@ std::string fixed_name(const InvertOptions& o) {
 InvertCounts InvertReport::counts() const {
   InvertCounts n;
   for (const auto& r : rows)
-    n.feasible += r.feasible, n.within_tolerance += r.within_tolerance, n.checked += r.checked;
+    n.feasible += r.feasible, n.within_tolerance += r.within_tolerance, n.checked += r.checked,
+        n.validated += r.validated;
   return n;
 }
 
@@ -540,10 +592,9 @@ io::Json invert_json(const InvertReport& rep, const InvertOptions& /*o: the tabl
       .add("feasible", n.feasible)
       .add("checked", n.checked)
       .add("within_tolerance", n.within_tolerance)
-      .add("evaluations", rep.evaluations)
-      .add("wall_s", rep.wall_s)
-      .add("table", table)
-      .add("rows", rows_json(rep, row_posteriors));
+      .add("evaluations", rep.evaluations);
+  if (rep.fresh_checks) j.add("validated", n.validated);
+  j.add("wall_s", rep.wall_s).add("table", table).add("rows", rows_json(rep, row_posteriors));
   if (!out.empty()) j.add("out", out);
   return j;
 }
@@ -551,11 +602,16 @@ io::Json invert_json(const InvertReport& rep, const InvertOptions& /*o: the tabl
 std::string invert_report(const InvertReport& rep, const InvertOptions& o, const std::string& out) {
   const InvertCounts n = rep.counts();
   std::string s;
+  const std::string tol = shown(100 * o.rel_tolerance, "%.3g") + " %";
   appendf(s,
-          "inverted %zu pairs with %s = %s: %d feasible, %d of %d checked within %s %%; %d "
+          "inverted %zu pairs with %s = %s: %d feasible, %d of %d checked within %s%s; %d "
           "forward pairs, %.1f s\n",
           rep.rows.size(), fixed_name(o).c_str(), shown(o.fixed_value).c_str(), n.feasible,
-          n.within_tolerance, n.checked, shown(100 * o.rel_tolerance, "%.3g").c_str(),
+          n.within_tolerance, n.checked,
+          (rep.table.realizations > 1 ? "max(" + tol + ", 2 sem)" : tol).c_str(),
+          rep.fresh_checks
+              ? (", " + std::to_string(n.validated) + " validated at fresh seeds").c_str()
+              : "",
           rep.evaluations, rep.wall_s);
   appendf(s, "  %-10s %8s %8s %7s %8s %10s %8s %9s %9s\n", "id", "sigma_c", "sigma_f", "ratio",
           "feasible", "sigma_n", to_string(o.shape).c_str(), "err_c %", "err_f %");

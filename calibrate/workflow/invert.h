@@ -78,18 +78,28 @@ struct InvertRow {
   // The errors the check allowed (the best check's): the tolerance, or for ensembles twice the
   // standard error of (check - target) when that is larger; see take_check in invert.cpp.
   double allowed_c = kNaN, allowed_f = kNaN;
-  int checks = 0;                     // forward pairs spent on this pair
+  // With the checks at fresh seeds (validate_polished_rows): whether the answer agrees with an
+  // ensemble at seeds it was not placed by, its first check or, for a polished row, the
+  // validation ensemble below.
+  bool validated = false;
+  struct Validation {
+    bool ran = false;
+    Strengths achieved;
+    double err_c = kNaN, err_f = kNaN, allowed_c = kNaN, allowed_f = kNaN;
+  } validation;
+  int checks = 0;  // forward pairs spent on this pair
 };
 
 struct InvertCounts {
-  int feasible = 0, checked = 0, within_tolerance = 0;  // rows
+  int feasible = 0, checked = 0, within_tolerance = 0, validated = 0;  // rows
 };
 
 struct InvertReport {
   ResponseTable table;  // built by the inversion, or the stored one it answered from
   std::vector<InvertRow> rows;
-  int evaluations = 0;  // forward pairs in all: probe + table + checks
+  int evaluations = 0;  // forward pairs in all: probe + table + checks (+ validations)
   double wall_s = 0;
+  bool fresh_checks = false;  // the checks ran at seeds the table never saw; rows carry validated
   InvertCounts counts() const;
 };
 
@@ -107,6 +117,15 @@ using InvertLog = std::function<void(const std::string&)>;
 InvertReport invert(const Forward& forward, const std::vector<MeasuredPair>& pairs,
                     const InvertOptions& options, const InvertLog& log = {},
                     const BatchExecutor& executor = {}, const ResponseTable* table = nullptr);
+
+// The checks of a stored ensemble table run at fresh seeds (`icedem invert --table`), so a row
+// whose first check is within its allowance is validated by it. A polished row was placed by its
+// checks' own runs: each feasible one runs once more through fresh (seeds neither the table nor
+// the checks used), as one batch, and is validated when each error lies within max(tolerance,
+// 2 sqrt(sem^2 + sem_check^2) / target), the fresh-seed rule of calibrate/dem/ensemble.h with
+// the last check as the fit. Sets rep.fresh_checks; adds the runs to rep.evaluations.
+void validate_polished_rows(InvertReport& rep, const InvertOptions& o, const BatchExecutor& fresh,
+                            const InvertLog& log = {});
 
 // The output CSV: id, targets, feasible, parameters, check results, reason.
 std::string fitted_csv(const InvertReport& r);
