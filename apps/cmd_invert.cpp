@@ -202,9 +202,8 @@ void solve(const InvertArgs& a, const Problem& p, const cal::BatchExecutor& exec
     // Not through the journal: it keys runs by point, and these are points it holds at the
     // checks' seeds.
     if (fresh) {
-      const bool polished = std::any_of(rep.rows.begin(), rep.rows.end(), [](const auto& r) {
-        return r.feasible && !r.three_targets && r.checks > 1;
-      });
+      const bool polished =
+          std::any_of(rep.rows.begin(), rep.rows.end(), cal::needs_validation_run);
       const std::optional<cal::DemForward> second =
           polished ? fresh_forward(p, executor, log_line, 2) : std::nullopt;
       cal::validate_polished_rows(

@@ -348,20 +348,20 @@ TEST(Invert, PolishedRowsAreValidatedAtSeedsTheirChecksDidNotUse) {
   EXPECT_EQ(calls.load(), 1);  // the polished row alone
   EXPECT_EQ(same.evaluations, before + 1);
   EXPECT_TRUE(same.fresh_checks);
-  EXPECT_TRUE(same.rows[0].validation.ran);
+  ASSERT_TRUE(same.rows[0].validation.has_value());
   EXPECT_TRUE(same.rows[0].validated);
   EXPECT_NEAR(
-      same.rows[0].validation.allowed_f,
-      2 * std::hypot(0.02 * (1 + same.rows[0].validation.err_f), 0.02 * (1 + same.rows[0].err_f)),
+      same.rows[0].validation->allowed_f,
+      2 * std::hypot(0.02 * (1 + same.rows[0].validation->err_f), 0.02 * (1 + same.rows[0].err_f)),
       1e-9);
-  EXPECT_FALSE(same.rows[1].validation.ran);
+  EXPECT_FALSE(same.rows[1].validation.has_value());
   EXPECT_TRUE(same.rows[1].validated);
   EXPECT_EQ(same.counts().validated, 2);
   // Fresh seeds that read sigma_f 15 % higher than the checks: it does not agree.
   cal::InvertReport other = r;
   cal::validate_polished_rows(other, o, cal::thread_executor(ensemble(1.05 * 1.15)));
-  EXPECT_TRUE(other.rows[0].validation.ran);
-  EXPECT_NEAR(other.rows[0].validation.err_f, 1.15 * (1 + r.rows[0].err_f) - 1, 1e-9);
+  ASSERT_TRUE(other.rows[0].validation.has_value());
+  EXPECT_NEAR(other.rows[0].validation->err_f, 1.15 * (1 + r.rows[0].err_f) - 1, 1e-9);
   EXPECT_FALSE(other.rows[0].validated);
   EXPECT_TRUE(other.rows[1].validated);
   const std::string json = cal::invert_json(other, o, "").str();

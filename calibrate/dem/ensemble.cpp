@@ -161,7 +161,6 @@ FreshSeedCheck fresh_seed_check(const DemForward& forward, const Point& p, const
   FreshSeedCheck out;
   out.realizations = realizations;
   out.seed_offset = seed_offset;
-  out.fit = fit;
   out.first_seed_c =
       forward.base_seed(SceneKind::Compression) + static_cast<std::uint64_t>(seed_offset);
   out.first_seed_f =
@@ -174,13 +173,20 @@ FreshSeedCheck fresh_seed_check(const DemForward& forward, const Point& p, const
   const std::vector<SceneTask> tasks = fresh.tasks(p, true, true);
   std::vector<SceneRun> runs(tasks.size());
   run_tasks_side_by_side(fresh, tasks, runs, 2, runner);
-  out.strengths = fresh.combine(tasks, runs, true, true);
+  judge_fresh_seeds(fresh.combine(tasks, runs, true, true), targets, tolerance, fit, out);
+  out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+void judge_fresh_seeds(const Strengths& s, const Targets& targets, double tolerance,
+                       const FitSems& fit, FreshSeedCheck& out) {
+  out.strengths = s;
+  out.fit = fit;
   // Targets as plain numbers; a ratio with one strength implies the other (as validate does).
   double tc = targets.sigma_c_MPa.value_or(kNaN), tf = targets.sigma_f_MPa.value_or(kNaN);
   const double tr = targets.ratio ? *targets.ratio : tc / tf;
   if (std::isnan(tc) && std::isfinite(tr)) tc = tr * tf;
   if (std::isnan(tf) && std::isfinite(tr)) tf = tc / tr;
-  const Strengths& s = out.strengths;
   out.agrees = s.ok;
   // Each strength with a target: its error, its allowance, and whether it is within; a target
   // whose strength did not run cannot agree.
@@ -195,8 +201,6 @@ FreshSeedCheck fresh_seed_check(const DemForward& forward, const Point& p, const
   judge(s.sigma_f_MPa, s.sigma_f_sem_MPa, fit.sigma_f, tf, out.err_f, out.allowed_f);
   judge(s.sigma_confined_MPa, s.sigma_confined_sem_MPa, fit.sigma_confined,
         targets.sigma_confined_MPa.value_or(kNaN), out.err_confined, out.allowed_confined);
-  out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  return out;
 }
 
 FitSems fit_sems(const Strengths& s) {

@@ -92,6 +92,13 @@ FreshSeedCheck fresh_seed_check(const DemForward& forward, const Point& p, const
                                 double tolerance = kFreshSeedTolerance,
                                 const SceneRunner& runner = {}, const FitSems& fit = {});
 
+// The verdict of fresh_seed_check on strengths s that have run: out's strengths, errors,
+// allowances (each target present: max(tolerance, 2 sqrt(sem^2 + sem_fit^2) / target)) and
+// agrees; out's other fields are left as they are. A ratio target with one strength implies the
+// other, as validate takes it.
+void judge_fresh_seeds(const Strengths& s, const Targets& targets, double tolerance,
+                       const FitSems& fit, FreshSeedCheck& out);
+
 // The sems of an ensemble's means as the fresh-seed check takes them: 0 for a single run or a
 // strength that did not run.
 FitSems fit_sems(const Strengths& s);

@@ -433,6 +433,10 @@ InvertReport invert(const Forward& forward, const std::vector<MeasuredPair>& pai
   return rep;
 }
 
+bool needs_validation_run(const InvertRow& row) {
+  return !row.three_targets && row.checked && row.achieved.ok && row.checks > 1 && row.feasible;
+}
+
 void validate_polished_rows(InvertReport& rep, const InvertOptions& o, const BatchExecutor& fresh,
                             const InvertLog& log) {
   rep.fresh_checks = true;
@@ -440,9 +444,9 @@ void validate_polished_rows(InvertReport& rep, const InvertOptions& o, const Bat
   std::vector<Point> points;
   for (size_t k = 0; k < rep.rows.size(); ++k) {
     InvertRow& row = rep.rows[k];
-    if (row.three_targets || !row.checked || !row.achieved.ok) continue;
-    if (row.checks == 1) row.validated = row.within_tolerance;  // a check at fresh seeds
-    if (row.checks > 1 && row.feasible) who.push_back(k), points.push_back(row.point);
+    if (row.checks == 1 && !row.three_targets && row.checked && row.achieved.ok)
+      row.validated = row.within_tolerance;  // a check at fresh seeds
+    if (needs_validation_run(row)) who.push_back(k), points.push_back(row.point);
   }
   if (who.empty() || !fresh) return;
   const auto t0 = std::chrono::steady_clock::now();
@@ -450,27 +454,16 @@ void validate_polished_rows(InvertReport& rep, const InvertOptions& o, const Bat
     log("invert: validating " + std::to_string(who.size()) +
         " polished row(s) at seeds neither the table nor the checks used");
   rep.evaluations += static_cast<int>(points.size());
-  std::vector<Strengths> runs(points.size());
-  std::mutex m;
-  fresh(points, true, true, o.threads, [&](std::size_t i, const Strengths& s, double) {
-    std::lock_guard lock(m);
-    runs.at(i) = s;
-  });
+  const std::vector<Strengths> runs = run_points(fresh, points, true, true, o.threads);
   for (size_t n = 0; n < who.size(); ++n) {
     InvertRow& row = rep.rows[who[n]];
-    const Strengths& s = runs[n];
-    InvertRow::Validation& v = row.validation;
-    v.ran = true, v.achieved = s;
-    if (!s.ok) continue;
-    const MeasuredPair& pr = row.pair;
-    v.err_c = s.sigma_c_MPa / pr.sigma_c_MPa - 1, v.err_f = s.sigma_f_MPa / pr.sigma_f_MPa - 1;
-    v.allowed_c = fresh_seed_allowance(s.sigma_c_sem_MPa, row.achieved.sigma_c_sem_MPa,
-                                       pr.sigma_c_MPa, o.rel_tolerance);
-    v.allowed_f = fresh_seed_allowance(s.sigma_f_sem_MPa, row.achieved.sigma_f_sem_MPa,
-                                       pr.sigma_f_MPa, o.rel_tolerance);
-    row.validated = std::abs(v.err_c) < v.allowed_c && std::abs(v.err_f) < v.allowed_f;
-    if (log)
-      log("invert: " + pr.id + " validated at fresh seeds: sigma_c " +
+    Targets targets;
+    targets.sigma_c_MPa = row.pair.sigma_c_MPa, targets.sigma_f_MPa = row.pair.sigma_f_MPa;
+    FreshSeedCheck& v = row.validation.emplace();
+    judge_fresh_seeds(runs[n], targets, o.rel_tolerance, fit_sems(row.achieved), v);
+    row.validated = v.agrees;
+    if (log && runs[n].ok)
+      log("invert: " + row.pair.id + " validated at fresh seeds: sigma_c " +
           cell(100 * v.err_c, "%+.2f") + " % (allowed " + cell(100 * v.allowed_c, "%.2f") +
           "), sigma_f " + cell(100 * v.err_f, "%+.2f") + " % (allowed " +
           cell(100 * v.allowed_f, "%.2f") + ")" + (row.validated ? "" : ": does not agree"));
@@ -549,14 +542,14 @@ std::vector<io::Json> rows_json(const InvertReport& rep, const std::vector<io::J
         .add("checks", r.checks)
         .add("reason", r.reason);
     if (rep.fresh_checks) row.add("validated", r.validated);
-    if (r.validation.ran)
+    if (const auto& v = r.validation)
       row.add("validation", io::Json()
-                                .add("sigma_c_MPa", r.validation.achieved.sigma_c_MPa)
-                                .add("sigma_f_MPa", r.validation.achieved.sigma_f_MPa)
-                                .add("err_sigma_c", r.validation.err_c)
-                                .add("err_sigma_f", r.validation.err_f)
-                                .add("allowed_sigma_c", r.validation.allowed_c)
-                                .add("allowed_sigma_f", r.validation.allowed_f));
+                                .add("sigma_c_MPa", v->strengths.sigma_c_MPa)
+                                .add("sigma_f_MPa", v->strengths.sigma_f_MPa)
+                                .add("err_sigma_c", v->err_c)
+                                .add("err_sigma_f", v->err_f)
+                                .add("allowed_sigma_c", v->allowed_c)
+                                .add("allowed_sigma_f", v->allowed_f));
     if (r.three_targets)
       row.add("three_targets", true)
           .add("sigma_confined_MPa", r.pair.sigma_confined_MPa)

@@ -16,10 +16,12 @@
 
 #include <cmath>
 #include <functional>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
 
+#include "calibrate/dem/ensemble.h"
 #include "calibrate/problem/objective.h"
 #include "calibrate/problem/parameters.h"
 #include "calibrate/workflow/response_table.h"
@@ -82,12 +84,8 @@ struct InvertRow {
   // ensemble at seeds it was not placed by, its first check or, for a polished row, the
   // validation ensemble below.
   bool validated = false;
-  struct Validation {
-    bool ran = false;
-    Strengths achieved;
-    double err_c = kNaN, err_f = kNaN, allowed_c = kNaN, allowed_f = kNaN;
-  } validation;
-  int checks = 0;  // forward pairs spent on this pair
+  std::optional<FreshSeedCheck> validation;  // a polished row's (its strengths, errors, allowances)
+  int checks = 0;                            // forward pairs spent on this pair
 };
 
 struct InvertCounts {
@@ -126,6 +124,8 @@ InvertReport invert(const Forward& forward, const std::vector<MeasuredPair>& pai
 // the last check as the fit. Sets rep.fresh_checks; adds the runs to rep.evaluations.
 void validate_polished_rows(InvertReport& rep, const InvertOptions& o, const BatchExecutor& fresh,
                             const InvertLog& log = {});
+// Whether validate_polished_rows runs the row: a feasible table row placed by its checks' runs.
+bool needs_validation_run(const InvertRow& row);
 
 // The output CSV: id, targets, feasible, parameters, check results, reason.
 std::string fitted_csv(const InvertReport& r);
