@@ -245,6 +245,10 @@ void add_study_command(CLI::App& app) {
                   "resolution: keep each size's calibration journal in PREFIX_hD<N>.h5 (resumed "
                   "when it exists, so a killed study goes on where it stopped)");
   cmd->add_flag("--quiet", r.quiet, "resolution: no calibration progress on stderr");
+  cmd->add_flag(
+      "--cold-starts", r.cold_starts,
+      "resolution: start every size by the calibration's own start rule (default: every size "
+      "after the first starts at the previous size's fit)");
   cmd->callback([a] { study_command(*a); });
 }
 

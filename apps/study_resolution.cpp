@@ -41,14 +41,15 @@ void print_fits(const study::ResolutionReport& r) {
       "Resolution: the same targets calibrated at each h / D (spheres across each test's shorter "
       "section side).\n\n"
       "| h/D | D compression (mm) | D bending (mm) | sigma_n^b (MPa) | alpha | mu_b | sigma_c "
-      "(MPa) | sigma_f (MPa) | status | pairs | wall (s) |\n"
-      "|---|---|---|---|---|---|---|---|---|---|---|\n");
+      "(MPa) | sigma_f (MPa) | status | pairs | wall (s) | start |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (const study::SizeFit& f : r.fits) {
     const cal::FitResult& x = f.outcome.fit;
-    std::printf("| %s | %.3f | %.3f | %.4f | %.4f | %.4f | %.4f | %.4f | %s | %d | %.0f |\n",
+    std::printf("| %s | %.3f | %.3f | %.4f | %.4f | %.4f | %.4f | %.4f | %s | %d | %.0f | %s |\n",
                 io::number_text(f.across).c_str(), f.d_c_mm, f.d_b_mm, x.point.sigma_n_MPa,
                 x.point.alpha(), x.point.mu_b, x.strengths.sigma_c_MPa, x.strengths.sigma_f_MPa,
-                cal::to_string(f.outcome.status).c_str(), f.outcome.evaluations, f.outcome.wall_s);
+                cal::to_string(f.outcome.status).c_str(), f.outcome.evaluations, f.outcome.wall_s,
+                study::start_name(f).c_str());
   }
 }
 
@@ -56,6 +57,7 @@ void print_fits(const study::ResolutionReport& r) {
 
 void resolution_study(const ResolutionArgs& a) {
   study::ResolutionOptions o = a;
+  o.warm_starts = !a.cold_starts;
   o.on_size = [](const std::string& label) {
     std::fprintf(stderr, "study resolution: calibrating at %s\n", label.c_str());
   };

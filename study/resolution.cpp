@@ -1,5 +1,6 @@
 #include "study/resolution.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <memory>
@@ -55,6 +56,20 @@ std::unique_ptr<cal::JournalFile> open_size_journal(const ResolutionOptions& a,
   });
 }
 
+// The calibration of a size starts where the previous size's fit landed: its free parameters
+// become the [parameters] initial values, with start = "initial". Between neighbouring sizes
+// the fit moves by a few per cent, while the paper's Eqs. 12-14 start random packings about
+// 86 % off (docs/validation.md 16.4), so the cold start spends its first evaluations getting back.
+void start_at_fit(cal::CalibrationConfig& c, const cal::Point& fit) {
+  const auto start = [](cal::ParamEntry& e, double v) {
+    if (!e.fixed) e.initial = std::clamp(v, e.lower, e.upper);
+  };
+  start(c.sigma_n, fit.sigma_n_MPa);
+  start(c.alpha, fit.alpha());
+  start(c.mu_b, fit.mu_b);
+  c.start = cal::StartRule::Initial;
+}
+
 // One calibration per size, in the order given (the first is the transfer check's source).
 std::vector<SizeFit> calibrate_sizes(const ResolutionOptions& a,
                                      const cal::CalibrationConfig& base) {
@@ -62,12 +77,14 @@ std::vector<SizeFit> calibrate_sizes(const ResolutionOptions& a,
   for (double n : a.spheres_across) {
     cal::CalibrationConfig c = base;
     c.spheres_across = n;
+    const bool warm = a.warm_starts && !fits.empty();
+    if (warm) start_at_fit(c, fits.back().outcome.fit.point);
     c.validate();
     cal::DemForward forward = cal::make_forward(c);
     forward.set_packing_progress(a.packing);
     if (a.on_size) a.on_size("h/D " + io::number_text(n));
     const std::unique_ptr<cal::JournalFile> journal = open_size_journal(a, c, forward, n);
-    SizeFit f{n, 0, 0, cal::run_calibration(c, forward, journal.get(), a.log)};
+    SizeFit f{n, 0, 0, warm, cal::run_calibration(c, forward, journal.get(), a.log)};
     f.d_c_mm = scene_diameter_mm(forward, cal::SceneKind::Compression, f.outcome.fit.point);
     f.d_b_mm = scene_diameter_mm(forward, cal::SceneKind::Bending, f.outcome.fit.point);
     fits.push_back(std::move(f));
@@ -133,6 +150,10 @@ auto named(F&& f) -> decltype(f()) {
 
 }  // namespace
 
+std::string start_name(const SizeFit& f) {
+  return f.from_previous_fit ? "previous_fit" : cal::to_string(f.outcome.start);
+}
+
 ResolutionReport run_resolution(const ResolutionOptions& o) {
   if (o.spheres_across.empty())
     throw io::ConfigError("", "", "study resolution: no --spheres-across");
@@ -169,7 +190,8 @@ io::Json resolution_json(const ResolutionReport& r) {
         .add("sigma_f_MPa", x.strengths.sigma_f_MPa)
         .add("status", cal::to_string(f.outcome.status))
         .add("evaluations", f.outcome.evaluations)
-        .add("wall_s", f.outcome.wall_s);
+        .add("wall_s", f.outcome.wall_s)
+        .add("start", start_name(f));
     fits.push_back(j);
   }
   for (const ParameterLaw& l : r.laws) {
@@ -203,13 +225,13 @@ io::Json resolution_json(const ResolutionReport& r) {
 std::string resolution_csv(const ResolutionReport& r) {
   std::ostringstream csv;
   csv << "spheres_across,d_compression_mm,d_bending_mm,sigma_n_MPa,alpha,mu_b,sigma_c_MPa,"
-         "sigma_f_MPa,status,evaluations,wall_s\n";
+         "sigma_f_MPa,status,evaluations,wall_s,start\n";
   for (const SizeFit& f : r.fits) {
     const cal::FitResult& x = f.outcome.fit;
     csv << f.across << "," << f.d_c_mm << "," << f.d_b_mm << "," << x.point.sigma_n_MPa << ","
         << x.point.alpha() << "," << x.point.mu_b << "," << x.strengths.sigma_c_MPa << ","
         << x.strengths.sigma_f_MPa << "," << cal::to_string(f.outcome.status) << ","
-        << f.outcome.evaluations << "," << f.outcome.wall_s << "\n";
+        << f.outcome.evaluations << "," << f.outcome.wall_s << "," << start_name(f) << "\n";
   }
   return csv.str();
 }

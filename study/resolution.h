@@ -25,16 +25,24 @@ struct ResolutionOptions {
   int max_evaluations = 0;       // 0: the calibration file's budget
   int realizations = 0;          // 0: the calibration file's (scenes.realizations)
   std::string journals;  // "" = none; else each size's journal PREFIX_hD<N>.h5, resumed if there
+  // Each size after the first starts at the previous size's fit; false: every size starts by the
+  // calibration file's own start rule (Eqs. 12-14 by default).
+  bool warm_starts = true;
   std::function<void(const std::string& label)> on_size;  // a size's calibration starts
   cal::CalibrationLog log;                                // its progress lines
   cal::DemForward::PackingProgress packing;  // its packings' trials (cal::scene_packing_lines)
 };
 
 struct SizeFit {
-  double across = 0;              // h / D
-  double d_c_mm = 0, d_b_mm = 0;  // the diameters it gives the two tests [mm]
+  double across = 0;               // h / D
+  double d_c_mm = 0, d_b_mm = 0;   // the diameters it gives the two tests [mm]
+  bool from_previous_fit = false;  // started at the previous size's fit (warm_starts)
   cal::CalibrationOutcome outcome;
 };
+
+// Where a size's calibration started: "previous_fit", else the start rule it ran
+// ("scaling", "paper", "initial").
+std::string start_name(const SizeFit& f);
 
 // p = p_inf (1 + k D / h) of one free parameter, least squares in p.
 struct ParameterLaw {
@@ -62,9 +70,9 @@ struct ResolutionReport {
 ResolutionReport run_resolution(const ResolutionOptions& o);
 
 // Keys: spheres_across, fits [{spheres_across, d_compression_mm, d_bending_mm, sigma_n_MPa,
-// alpha, mu_b, sigma_c_MPa, sigma_f_MPa, status, evaluations, wall_s}], laws [{parameter, p_inf,
-// k, r2, max_relative_residual}], transfer [{spheres_across, sigma_c_MPa, gap_c, sigma_f_MPa,
-// gap_f, predicted_gap}] (gaps as fractions).
+// alpha, mu_b, sigma_c_MPa, sigma_f_MPa, status, evaluations, wall_s, start}], laws [{parameter,
+// p_inf, k, r2, max_relative_residual}], transfer [{spheres_across, sigma_c_MPa, gap_c,
+// sigma_f_MPa, gap_f, predicted_gap}] (gaps as fractions).
 io::Json resolution_json(const ResolutionReport& r);
 
 // The fits as CSV (`--csv`).

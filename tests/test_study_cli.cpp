@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "io/hdf5_file.h"
 #include "tests/cli.h"
 
 namespace {
@@ -96,16 +97,19 @@ TEST(StudyCli, ParticleSizeStudyOnCoarseSizes) {
 
 // The resolution study on two coarse resolutions of small lattice samples (h / D = 2 and 3:
 // D = 20 and 13.3 mm across a 40 mm section), three pairs each: one fit per size in the table
-// and the CSV, a law per free parameter, and the first fit run at the other size.
+// and the CSV, a law per free parameter, and the first fit run at the other size. The first
+// size starts from Eqs. 12-14 (the default "scaling" start), the second at the first size's fit:
+// the first point of its journal is that fit.
 TEST(StudyCli, ResolutionStudyCalibratesAtEachSize) {
   const auto dir = cli::temp_dir("test_study_cli_resolution");
   const auto csv = dir / "resolution.csv";
-  const cli::Output o = cli::icedem(
-      "study resolution --spheres-across 2,3 --sigma-c 2.0 --sigma-f 1.0 --max-evaluations 3"
-      " --quiet --set compression.a1_mm=40 --set compression.a2_mm=40"
+  const std::string study =
+      "study resolution --spheres-across 2,3 --sigma-c 2.0 --sigma-f 1.0 --quiet"
+      " --set compression.a1_mm=40 --set compression.a2_mm=40"
       " --set compression.height_mm=80 --set bending.width_mm=40 --set bending.height_mm=40"
-      " --set bending.length_mm=200 --set bending.span_mm=160 --csv " +
-          csv.string(),
+      " --set bending.length_mm=200 --set bending.span_mm=160";
+  const cli::Output o = cli::icedem(
+      study + " --max-evaluations 3 --journals " + (dir / "j").string() + " --csv " + csv.string(),
       dir);
   ASSERT_EQ(o.code, 0) << o.err;
   for (const char* row : {"| 2 | 20.000 | 20.000 |", "| 3 | 13.333 | 13.333 |", "| sigma_n_MPa |",
@@ -116,14 +120,34 @@ TEST(StudyCli, ResolutionStudyCalibratesAtEachSize) {
   ASSERT_EQ(lines.size(), 3u) << "a header and one row per size";
   EXPECT_EQ(lines[0],
             "spheres_across,d_compression_mm,d_bending_mm,sigma_n_MPa,alpha,mu_b,sigma_c_MPa,"
-            "sigma_f_MPa,status,evaluations,wall_s");
+            "sigma_f_MPa,status,evaluations,wall_s,start");
+  std::vector<std::vector<std::string>> rows;
   for (size_t k = 1; k < lines.size(); ++k) {
     const std::vector<std::string> f = split(lines[k], ',');
-    ASSERT_EQ(f.size(), 11u) << lines[k];
+    ASSERT_EQ(f.size(), 12u) << lines[k];
     EXPECT_GT(std::stod(f[3]), 0) << lines[k];  // a fitted sigma_n^b
     EXPECT_GT(std::stod(f[6]), 0) << lines[k];  // and the sigma_c it reached
     EXPECT_LE(std::stoi(f[9]), 3) << lines[k];  // within the budget
+    rows.push_back(f);
   }
+  EXPECT_EQ(rows[0][11], "scaling");
+  EXPECT_EQ(rows[1][11], "previous_fit");
+  const auto first_point = [&](const char* journal, const char* column) {
+    return io::read_doubles((dir / journal).string(), std::string("/journal/") + column).at(0);
+  };
+  // The CSV prints 6 significant digits.
+  EXPECT_NEAR(first_point("j_hD3.h5", "sigma_n_MPa"), std::stod(rows[0][3]),
+              1e-5 * std::stod(rows[0][3]));
+  EXPECT_NEAR(first_point("j_hD3.h5", "mu_b"), std::stod(rows[0][5]), 1e-5);
+  // --cold-starts: the second size starts where the first did (Eqs. 12-14), one pair suffices.
+  const cli::Output cold = cli::icedem(
+      study + " --max-evaluations 1 --cold-starts --json --journals " + (dir / "cold").string(),
+      dir);
+  ASSERT_EQ(cold.code, 0) << cold.err;
+  EXPECT_NE(cold.out.find("\"start\": \"scaling\""), std::string::npos) << cold.out;
+  EXPECT_EQ(cold.out.find("previous_fit"), std::string::npos) << cold.out;
+  EXPECT_EQ(first_point("cold_hD3.h5", "sigma_n_MPa"), first_point("cold_hD2.h5", "sigma_n_MPa"));
+  EXPECT_EQ(first_point("cold_hD3.h5", "mu_b"), first_point("cold_hD2.h5", "mu_b"));
   EXPECT_EQ(cli::icedem("study resolution --spheres-across 10", dir).code, 2) << "no targets";
   // A case-study flag has nothing to act on here: refused, named, before anything runs.
   const cli::Output jobs =

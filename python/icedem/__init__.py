@@ -485,7 +485,8 @@ def study(name: str, *, replicates: Optional[int] = None, group: Optional[str] =
           compression: Optional[Union[str, "os.PathLike[str]"]] = None,
           bending: Optional[Union[str, "os.PathLike[str]"]] = None,
           max_evaluations: Optional[int] = None, realizations: Optional[int] = None,
-          journals: Optional[str] = None, log: Optional[Callable[[str], None]] = None) -> Record:
+          journals: Optional[str] = None, cold_starts: bool = False,
+          log: Optional[Callable[[str], None]] = None) -> Record:
     """A built-in study, as ``icedem study NAME --json``, through the same library calls.
 
     The case studies (:func:`study_names`: study::select_cases, run_cases, case_report) return
@@ -501,7 +502,9 @@ def study(name: str, *, replicates: Optional[int] = None, group: Optional[str] =
     ``"resolution"`` (study::run_resolution) calibrates the same targets at each h / D of
     spheres_across (default 10, 15, 20) and returns spheres_across, fits, laws, transfer (gaps
     as fractions) and csv (the text of ``--csv``). calibration, target, sigma_c, sigma_f,
-    compression, bending, max_evaluations, realizations and journals are its flags; log is
+    compression, bending, max_evaluations, realizations, journals and cold_starts are its
+    flags (each size after the first starts at the previous size's fit unless cold_starts; a
+    fit's start says which); log is
     called with each progress line (the packings' trials among them). Ctrl-C is seen when it ends (journals keep each size).
 
     set: overrides of every case or both run files (``--set``), section: both scenes' section
@@ -520,7 +523,8 @@ def study(name: str, *, replicates: Optional[int] = None, group: Optional[str] =
                    "target": target, "sigma_c": sigma_c, "sigma_f": sigma_f,
                    "compression": compression and os.fspath(compression),
                    "bending": bending and os.fspath(bending), "max_evaluations": max_evaluations,
-                   "realizations": realizations, "journals": journals, "set": set,
+                   "realizations": realizations, "journals": journals,
+                   "cold_starts": bool(cold_starts), "set": set,
                    "section": section}
         return Record(_core.resolution(options, log))
     if replicates is not None and not 1 <= replicates <= 64:

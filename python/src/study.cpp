@@ -125,7 +125,7 @@ py::object case_study(const std::string& name, int replicates, const std::string
 
 // `icedem study resolution` (study::run_resolution); options are the CLI's flags by their Python
 // names (spheres_across, calibration, target, sigma_c, sigma_f, compression, bending, set,
-// max_evaluations, realizations, journals).
+// max_evaluations, realizations, journals, cold_starts).
 py::object resolution(const py::dict& options, const py::object& log) {
   study::ResolutionOptions o;
   const auto get = [&](const char* key, auto& field) {
@@ -142,6 +142,9 @@ py::object resolution(const py::dict& options, const py::object& log) {
   get("max_evaluations", o.max_evaluations);
   get("realizations", o.realizations);
   get("journals", o.journals);
+  bool cold_starts = false;
+  get("cold_starts", cold_starts);
+  o.warm_starts = !cold_starts;
   if (options.contains("set")) o.set = override_strings(options["set"]);
   if (options.contains("section") && !options["section"].is_none())
     for (const std::string& s : io::section_overrides(options["section"].cast<std::string>()))

@@ -182,6 +182,12 @@ def test_the_resolution_study_is_the_cli_calibration_at_each_size():
     ratio = r.fits[0]["sigma_n_MPa"] / r.fits[1]["sigma_n_MPa"] - 1
     assert r.transfer[0]["predicted_gap"] == pytest.approx(ratio, rel=1e-12)
     assert "calibrating at h/D 2" in lines and r.csv.count("\n") == 3
+    # Each size after the first starts at the previous size's fit, unless cold_starts.
+    assert [f["start"] for f in r.fits] == ["scaling", "previous_fit"]
+    cold = icedem.study("resolution", spheres_across=[2, 3], sigma_c=2.0, sigma_f=1.0,
+                        max_evaluations=1, set=RESOLUTION_SETS, cold_starts=True)
+    assert [f["start"] for f in cold.fits] == ["scaling", "scaling"]
+    assert cold.fits[0]["sigma_n_MPa"] == cold.fits[1]["sigma_n_MPa"]  # the same Eqs. 12-14 guess
 
 
 def test_the_resolution_study_without_targets_is_the_cli_error():
