@@ -26,14 +26,15 @@ void print_transfer(const study::ResolutionReport& r) {
   const std::string first = io::number_text(r.fits.front().across);
   std::printf(
       "\nTransfer: the fit at h/D %s run at each size (gap = strength / target - 1; predicted: "
-      "sigma_n^b(h/D %s) / sigma_n^b(size) - 1):\n\n"
-      "| h/D | sigma_c (MPa) | gap | sigma_f (MPa) | gap | predicted gap |\n"
-      "|---|---|---|---|---|---|\n",
+      "sigma_n^b(h/D %s) / sigma_n^b(size) - 1; source: a run of its own, or the size's "
+      "calibration, which had run that point):\n\n"
+      "| h/D | sigma_c (MPa) | gap | sigma_f (MPa) | gap | predicted gap | source |\n"
+      "|---|---|---|---|---|---|---|\n",
       first.c_str(), first.c_str());
   for (const study::TransferRow& t : r.transfer)
-    std::printf("| %s | %.4f | %+.2f %% | %.4f | %+.2f %% | %+.2f %% |\n",
+    std::printf("| %s | %.4f | %+.2f %% | %.4f | %+.2f %% | %+.2f %% | %s |\n",
                 io::number_text(t.across).c_str(), t.sigma_c_MPa, 100 * t.gap_c, t.sigma_f_MPa,
-                100 * t.gap_f, 100 * t.predicted_gap);
+                100 * t.gap_f, 100 * t.predicted_gap, t.from_calibration ? "calibration" : "run");
 }
 
 void print_fits(const study::ResolutionReport& r) {

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include "calibrate/workflow/journal.h"
@@ -112,8 +113,25 @@ std::vector<ParameterLaw> parameter_laws(const std::vector<SizeFit>& fits) {
   return laws;
 }
 
+// The strengths a size's calibration already measured at p (within the unit box's round trip,
+// 1e-12 in each parameter), with every one the transfer check needs; none if it did not.
+std::optional<cal::Strengths> measured_at(const SizeFit& f, const cal::Point& p, bool c, bool b) {
+  const auto same = [](double x, double y) {
+    return x == y || std::abs(x - y) <= 1e-12 * std::max(std::abs(x), std::abs(y));
+  };
+  for (const cal::Evaluation& e : f.outcome.history)
+    if (e.ok && same(e.point.sigma_n_MPa, p.sigma_n_MPa) &&
+        same(e.point.sigma_s_MPa, p.sigma_s_MPa) && same(e.point.mu_b, p.mu_b) &&
+        (!c || std::isfinite(e.strengths.sigma_c_MPa)) &&
+        (!b || std::isfinite(e.strengths.sigma_f_MPa)))
+      return e.strengths;
+  return std::nullopt;
+}
+
 // The first size's fit run at every other size (the strengths scale with sigma_n^b at fixed
-// alpha and mu_b, docs/model.md 5.7, so the gap is the sigma_n^b ratio where they agree).
+// alpha and mu_b, docs/model.md 5.7, so the gap is the sigma_n^b ratio where they agree). A
+// size whose calibration started at that fit (the second, with warm starts) has run it: its
+// first evaluation is the transfer, not run again.
 std::vector<TransferRow> transfer(const std::vector<SizeFit>& fits,
                                   const cal::CalibrationConfig& base,
                                   const cal::DemForward::PackingProgress& packing) {
@@ -121,19 +139,24 @@ std::vector<TransferRow> transfer(const std::vector<SizeFit>& fits,
   if (fits.size() < 2) return rows;
   const cal::Targets t = cal::make_targets(base);
   const cal::Point p0 = fits.front().outcome.fit.point;
+  const bool need_c = t.sigma_c_MPa.has_value() || t.ratio;
+  const bool need_f = t.sigma_f_MPa.has_value() || t.ratio;
   const auto gap = [](double v, const std::optional<double>& target) {
     return target ? v / *target - 1 : NAN;
   };
   for (size_t k = 1; k < fits.size(); ++k) {
-    cal::CalibrationConfig c = base;
-    c.spheres_across = fits[k].across;
-    cal::DemForward forward = cal::make_forward(c);
-    forward.set_packing_progress(packing);
-    const cal::Strengths s =
-        forward(p0, t.sigma_c_MPa.has_value() || t.ratio, t.sigma_f_MPa.has_value() || t.ratio);
-    rows.push_back({fits[k].across, s.sigma_c_MPa, gap(s.sigma_c_MPa, t.sigma_c_MPa), s.sigma_f_MPa,
-                    gap(s.sigma_f_MPa, t.sigma_f_MPa),
-                    p0.sigma_n_MPa / fits[k].outcome.fit.point.sigma_n_MPa - 1});
+    std::optional<cal::Strengths> s = measured_at(fits[k], p0, need_c, need_f);
+    const bool reused = s.has_value();
+    if (!s) {
+      cal::CalibrationConfig c = base;
+      c.spheres_across = fits[k].across;
+      cal::DemForward forward = cal::make_forward(c);
+      forward.set_packing_progress(packing);
+      s = forward(p0, need_c, need_f);
+    }
+    rows.push_back({fits[k].across, s->sigma_c_MPa, gap(s->sigma_c_MPa, t.sigma_c_MPa),
+                    s->sigma_f_MPa, gap(s->sigma_f_MPa, t.sigma_f_MPa),
+                    p0.sigma_n_MPa / fits[k].outcome.fit.point.sigma_n_MPa - 1, reused});
   }
   return rows;
 }
@@ -210,7 +233,8 @@ io::Json resolution_json(const ResolutionReport& r) {
         .add("gap_c", t.gap_c)
         .add("sigma_f_MPa", t.sigma_f_MPa)
         .add("gap_f", t.gap_f)
-        .add("predicted_gap", t.predicted_gap);
+        .add("predicted_gap", t.predicted_gap)
+        .add("from_calibration", t.from_calibration);
     transfer.push_back(j);
   }
   io::Json j;

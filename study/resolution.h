@@ -55,6 +55,7 @@ struct ParameterLaw {
 struct TransferRow {
   double across = 0;
   double sigma_c_MPa = 0, gap_c = 0, sigma_f_MPa = 0, gap_f = 0, predicted_gap = 0;
+  bool from_calibration = false;  // the size's calibration had run that point: not run again
 };
 
 struct ResolutionReport {
@@ -72,7 +73,7 @@ ResolutionReport run_resolution(const ResolutionOptions& o);
 // Keys: spheres_across, fits [{spheres_across, d_compression_mm, d_bending_mm, sigma_n_MPa,
 // alpha, mu_b, sigma_c_MPa, sigma_f_MPa, status, evaluations, wall_s, start}], laws [{parameter,
 // p_inf, k, r2, max_relative_residual}], transfer [{spheres_across, sigma_c_MPa, gap_c,
-// sigma_f_MPa, gap_f, predicted_gap}] (gaps as fractions).
+// sigma_f_MPa, gap_f, predicted_gap, from_calibration}] (gaps as fractions).
 io::Json resolution_json(const ResolutionReport& r);
 
 // The fits as CSV (`--csv`).

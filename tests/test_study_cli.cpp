@@ -139,6 +139,8 @@ TEST(StudyCli, ResolutionStudyCalibratesAtEachSize) {
   EXPECT_NEAR(first_point("j_hD3.h5", "sigma_n_MPa"), std::stod(rows[0][3]),
               1e-5 * std::stod(rows[0][3]));
   EXPECT_NEAR(first_point("j_hD3.h5", "mu_b"), std::stod(rows[0][5]), 1e-5);
+  // That first point is the transfer check's: taken from the calibration, not run again.
+  EXPECT_NE(o.out.find("% | calibration |"), std::string::npos) << o.out;
   // --cold-starts: the second size starts where the first did (Eqs. 12-14), one pair suffices.
   const cli::Output cold = cli::icedem(
       study + " --max-evaluations 1 --cold-starts --json --journals " + (dir / "cold").string(),
@@ -148,6 +150,13 @@ TEST(StudyCli, ResolutionStudyCalibratesAtEachSize) {
   EXPECT_EQ(cold.out.find("previous_fit"), std::string::npos) << cold.out;
   EXPECT_EQ(first_point("cold_hD3.h5", "sigma_n_MPa"), first_point("cold_hD2.h5", "sigma_n_MPa"));
   EXPECT_EQ(first_point("cold_hD3.h5", "mu_b"), first_point("cold_hD2.h5", "mu_b"));
+  // With one pair per size, that start is also the first size's fit: the transfer check reads
+  // the second size's run of it, to the bit.
+  EXPECT_NE(cold.out.find("\"from_calibration\": true"), std::string::npos) << cold.out;
+  EXPECT_EQ(cli::json_number(cold.out, "sigma_c_MPa", "transfer"),
+            first_point("cold_hD3.h5", "sigma_c_MPa"));
+  EXPECT_EQ(cli::json_number(cold.out, "sigma_f_MPa", "transfer"),
+            first_point("cold_hD3.h5", "sigma_f_MPa"));
   EXPECT_EQ(cli::icedem("study resolution --spheres-across 10", dir).code, 2) << "no targets";
   // A case-study flag has nothing to act on here: refused, named, before anything runs.
   const cli::Output jobs =
