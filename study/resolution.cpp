@@ -1,6 +1,7 @@
 #include "study/resolution.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <memory>
@@ -57,11 +58,49 @@ std::unique_ptr<cal::JournalFile> open_size_journal(const ResolutionOptions& a,
   });
 }
 
+// The slopes of log(sigma_c / sigma_n^b) and log(sigma_f / sigma_n^b) in the free shape
+// parameter t at a size's fit: the secant to the evaluation nearest in t that is at least
+// secant_min_step of the unit box away (the scaling method's own rule). None when t is not
+// free or no such evaluation ran.
+std::optional<std::array<double, 2>> fit_log_slopes(const cal::CalibrationConfig& c,
+                                                    const SizeFit& f) {
+  const cal::ParameterSpace space = cal::make_space(c);
+  int i = space.free_index(cal::Param::Alpha);
+  if (i < 0) i = space.free_index(cal::Param::MuB);
+  if (i < 0) return std::nullopt;
+  const cal::Param q = space.free_spec(i).param;
+  const cal::FitResult& b = f.outcome.fit;
+  const double t0 = cal::value_of(b.point, q), u0 = space.to_unit(i, t0);
+  // log(sigma / sigma_n^b) of both tests; not finite when a test did not run.
+  const auto per_sn = [](const cal::Point& p, const cal::Strengths& s) {
+    return std::array<double, 2>{std::log(s.sigma_c_MPa / p.sigma_n_MPa),
+                                 std::log(s.sigma_f_MPa / p.sigma_n_MPa)};
+  };
+  const auto finite = [](const std::array<double, 2>& g) {
+    return std::isfinite(g[0]) && std::isfinite(g[1]);
+  };
+  const std::array<double, 2> g0 = per_sn(b.point, b.strengths);
+  if (!finite(g0)) return std::nullopt;
+  std::optional<std::array<double, 2>> slopes;
+  double nearest = INFINITY;
+  for (const cal::Evaluation& e : f.outcome.history) {
+    const double t = cal::value_of(e.point, q), du = std::abs(space.to_unit(i, t) - u0);
+    const std::array<double, 2> g = per_sn(e.point, e.strengths);
+    if (!e.ok || !finite(g) || du < c.secant_min_step || du >= nearest) continue;
+    slopes = {(g0[0] - g[0]) / (t0 - t), (g0[1] - g[1]) / (t0 - t)};
+    nearest = du;
+  }
+  return slopes;
+}
+
 // The calibration of a size starts where the previous size's fit landed: its free parameters
-// become the [parameters] initial values, with start = "initial". Between neighbouring sizes
-// the fit moves by a few per cent, while the paper's Eqs. 12-14 start random packings about
-// 86 % off (docs/validation.md 16.4), so the cold start spends its first evaluations getting back.
-void start_at_fit(cal::CalibrationConfig& c, const cal::Point& fit) {
+// become the [parameters] initial values, with start = "initial", and the scaling method's
+// first step takes that fit's slopes in the shape parameter. Between neighbouring sizes the fit
+// moves by a few per cent, while the paper's Eqs. 12-14 start random packings about 86 % off
+// (docs/validation.md 16.4), so a cold start spends its first evaluations getting back; and
+// without a slope the first step in alpha is a blind probe.
+void start_at_fit(cal::CalibrationConfig& c, const SizeFit& previous) {
+  const cal::Point& fit = previous.outcome.fit.point;
   const auto start = [](cal::ParamEntry& e, double v) {
     if (!e.fixed) e.initial = std::clamp(v, e.lower, e.upper);
   };
@@ -69,6 +108,7 @@ void start_at_fit(cal::CalibrationConfig& c, const cal::Point& fit) {
   start(c.alpha, fit.alpha());
   start(c.mu_b, fit.mu_b);
   c.start = cal::StartRule::Initial;
+  c.start_log_slopes = fit_log_slopes(c, previous);
 }
 
 // One calibration per size, in the order given (the first is the transfer check's source).
@@ -79,11 +119,15 @@ std::vector<SizeFit> calibrate_sizes(const ResolutionOptions& a,
     cal::CalibrationConfig c = base;
     c.spheres_across = n;
     const bool warm = a.warm_starts && !fits.empty();
-    if (warm) start_at_fit(c, fits.back().outcome.fit.point);
+    if (warm) start_at_fit(c, fits.back());
     c.validate();
     cal::DemForward forward = cal::make_forward(c);
     forward.set_packing_progress(a.packing);
-    if (a.on_size) a.on_size("h/D " + io::number_text(n));
+    if (a.on_size)
+      a.on_size("h/D " + io::number_text(n) +
+                (warm ? ", starting at the h/D " + io::number_text(fits.back().across) + " fit" +
+                            (c.start_log_slopes ? " and its slopes" : "")
+                      : ""));
     const std::unique_ptr<cal::JournalFile> journal = open_size_journal(a, c, forward, n);
     SizeFit f{n, 0, 0, warm, cal::run_calibration(c, forward, journal.get(), a.log)};
     f.d_c_mm = scene_diameter_mm(forward, cal::SceneKind::Compression, f.outcome.fit.point);

@@ -7,6 +7,7 @@
 // and a table of other scenes refused with exit 2.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <atomic>
 #include <bit>
 #include <cmath>
@@ -222,6 +223,41 @@ TEST(CalibrateFromTable, TheOtherMethodsStartAtTheTablesAnswer) {
     EXPECT_NEAR(r.history.front().point.sigma_n_MPa, a.sigma_n_MPa, 1e-12) << to_string(start);
     EXPECT_NEAR(r.history.front().point.mu_b, a.t, 1e-12) << to_string(start);
   }
+}
+
+// A start with slopes (CalibrationConfig::start_log_slopes, what `study resolution` hands a size
+// from the previous size's fit): the scaling method's first step in alpha is a Newton step on
+// them, where without them it is a blind probe (alpha x 1.58 on the log box [0.1, 10]). On the
+// analytic model, started 10 % off in sigma_n^b and alpha 1.2 for a target at alpha 1.4, the
+// second point lands next to the target and the fit takes fewer forward pairs.
+TEST(CalibrateFromSlopes, TheStartsSlopesReplaceTheProbeStep) {
+  const cal::Point truth{0.5, 0.7, 0.3};  // alpha 1.4
+  const cal::Strengths target = analytic(truth);
+  cal::CalibrationConfig c;
+  c.fix = cal::Fix::MuB;
+  c.fix_value = 0.3;
+  c.sensitivity = false;
+  c.sigma_c_MPa = target.sigma_c_MPa;
+  c.sigma_f_MPa = target.sigma_f_MPa;
+  c.start = cal::StartRule::Initial;
+  c.sigma_n.initial = 0.55;
+  c.alpha.initial = 1.2;
+  const cal::CalibrationOutcome probe = cal::run_calibration(c, kAnalytic, nullptr);
+  // The model's own slopes at the start, by a central difference in alpha at fixed sigma_n^b.
+  const auto per_sn = [](double alpha) {
+    const cal::Strengths s = analytic(cal::Point{1.0, alpha, 0.3});
+    return std::array<double, 2>{std::log(s.sigma_c_MPa), std::log(s.sigma_f_MPa)};
+  };
+  const std::array<double, 2> up = per_sn(1.2 + 1e-4), down = per_sn(1.2 - 1e-4);
+  c.start_log_slopes = {(up[0] - down[0]) / 2e-4, (up[1] - down[1]) / 2e-4};
+  const cal::CalibrationOutcome sloped = cal::run_calibration(c, kAnalytic, nullptr);
+  ASSERT_GE(probe.history.size(), 2u);
+  ASSERT_GE(sloped.history.size(), 2u);
+  EXPECT_NEAR(probe.history[1].point.alpha(), 1.2 * std::pow(10.0, 0.2), 1e-9) << "the probe";
+  EXPECT_NEAR(sloped.history[1].point.alpha(), 1.4, 0.05) << "the Newton step on the slopes";
+  ASSERT_TRUE(sloped.feasible) << sloped.reason;
+  ASSERT_TRUE(probe.feasible) << probe.reason;
+  EXPECT_LT(sloped.evaluations, probe.evaluations);
 }
 
 // The small lattice of test_calibrate_dem.cpp, as --set overrides of both example files.

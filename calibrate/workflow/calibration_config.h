@@ -10,6 +10,7 @@
 // (resolve_constraint): alpha = 1 on the paper's lattices, mu_b = 0 on random packings.
 #pragma once
 
+#include <array>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -118,6 +119,11 @@ struct CalibrationConfig {
   // and the constraint by start_from_table) whose answer for the targets is the start of the
   // scaling method and of the other methods' start rules. Not a file key: null = none.
   std::shared_ptr<const ResponseTable> table_start;
+  // The slopes of log(sigma_c / sigma_n^b) and log(sigma_f / sigma_n^b) in the free shape
+  // parameter, for the scaling method's first step until it has a secant of its own (in place of
+  // Eqs. 12-13 or the probe step; a table's slopes take precedence). `study resolution` passes
+  // the previous size's. Not a file key: none = none.
+  std::optional<std::array<double, 2>> start_log_slopes;
 
   // [fitted]: a parameter set to validate (written by calibrate into its result); 0 = absent.
   double fitted_sigma_n = 0, fitted_alpha = 0, fitted_mu_b = -1;

@@ -184,6 +184,7 @@ def test_the_resolution_study_is_the_cli_calibration_at_each_size():
     assert "calibrating at h/D 2" in lines and r.csv.count("\n") == 3
     # Each size after the first starts at the previous size's fit, unless cold_starts.
     assert [f["start"] for f in r.fits] == ["scaling", "previous_fit"]
+    assert "calibrating at h/D 3, starting at the h/D 2 fit and its slopes" in lines, lines
     cold = icedem.study("resolution", spheres_across=[2, 3], sigma_c=2.0, sigma_f=1.0,
                         max_evaluations=1, set=RESOLUTION_SETS, cold_starts=True)
     assert [f["start"] for f in cold.fits] == ["scaling", "scaling"]
