@@ -17,6 +17,12 @@ namespace study {
 
 namespace {
 
+// A size's fit has a point to start from (not one whose every run failed).
+bool has_point(const SizeFit& f) {
+  const cal::Point& p = f.outcome.fit.point;
+  return std::isfinite(p.sigma_n_MPa) && std::isfinite(p.sigma_s_MPa) && std::isfinite(p.mu_b);
+}
+
 double scene_diameter_mm(const cal::DemForward& f, cal::SceneKind scene, const cal::Point& p) {
   return 1e3 * std::visit([](const auto& s) { return s.diameter; }, f.config(scene, p).scene);
 }
@@ -118,7 +124,7 @@ std::vector<SizeFit> calibrate_sizes(const ResolutionOptions& a,
   for (double n : a.spheres_across) {
     cal::CalibrationConfig c = base;
     c.spheres_across = n;
-    const bool warm = a.warm_starts && !fits.empty();
+    const bool warm = a.warm_starts && !fits.empty() && has_point(fits.back());
     if (warm) start_at_fit(c, fits.back());
     c.validate();
     cal::DemForward forward = cal::make_forward(c);
@@ -130,8 +136,10 @@ std::vector<SizeFit> calibrate_sizes(const ResolutionOptions& a,
                       : ""));
     const std::unique_ptr<cal::JournalFile> journal = open_size_journal(a, c, forward, n);
     SizeFit f{n, 0, 0, warm, cal::run_calibration(c, forward, journal.get(), a.log)};
-    f.d_c_mm = scene_diameter_mm(forward, cal::SceneKind::Compression, f.outcome.fit.point);
-    f.d_b_mm = scene_diameter_mm(forward, cal::SceneKind::Bending, f.outcome.fit.point);
+    // The diameters do not depend on the bonds: any valid point resolves them.
+    const cal::Point& at = has_point(f) ? f.outcome.fit.point : f.outcome.first_guess;
+    f.d_c_mm = scene_diameter_mm(forward, cal::SceneKind::Compression, at);
+    f.d_b_mm = scene_diameter_mm(forward, cal::SceneKind::Bending, at);
     fits.push_back(std::move(f));
   }
   return fits;
@@ -144,7 +152,7 @@ std::vector<ParameterLaw> parameter_laws(const std::vector<SizeFit>& fits) {
   for (const std::string& name : fits.front().outcome.fit.free_names) {
     std::vector<double> x, y;
     for (const SizeFit& f : fits)
-      if (f.outcome.fit.parameters.count(name)) {
+      if (has_point(f) && f.outcome.fit.parameters.count(name)) {
         x.push_back(1 / f.across);
         y.push_back(f.outcome.fit.parameters.at(name));
       }
@@ -180,7 +188,7 @@ std::vector<TransferRow> transfer(const std::vector<SizeFit>& fits,
                                   const cal::CalibrationConfig& base,
                                   const cal::DemForward::PackingProgress& packing) {
   std::vector<TransferRow> rows;
-  if (fits.size() < 2) return rows;
+  if (fits.size() < 2 || !has_point(fits.front())) return rows;
   const cal::Targets t = cal::make_targets(base);
   const cal::Point p0 = fits.front().outcome.fit.point;
   const bool need_c = t.sigma_c_MPa.has_value() || t.ratio;

@@ -157,6 +157,15 @@ TEST(StudyCli, ResolutionStudyCalibratesAtEachSize) {
             first_point("cold_hD3.h5", "sigma_c_MPa"));
   EXPECT_EQ(cli::json_number(cold.out, "sigma_f_MPa", "transfer"),
             first_point("cold_hD3.h5", "sigma_f_MPa"));
+  // Every run failing (10 steps: no peak): each size reports "failed", the second starts by the
+  // rule (the first found no point to start from), and there is no transfer check to run.
+  const cli::Output failed =
+      cli::icedem(study + " --max-evaluations 1 --json --set run.max_steps=10", dir);
+  ASSERT_EQ(failed.code, 0) << failed.err;
+  EXPECT_NE(failed.out.find("\"status\": \"failed\", \"evaluations\": 1, "), std::string::npos)
+      << failed.out;
+  EXPECT_EQ(failed.out.find("previous_fit"), std::string::npos) << failed.out;
+  EXPECT_NE(failed.out.find("\"transfer\": []"), std::string::npos) << failed.out;
   EXPECT_EQ(cli::icedem("study resolution --spheres-across 10", dir).code, 2) << "no targets";
   // A case-study flag has nothing to act on here: refused, named, before anything runs.
   const cli::Output jobs =
