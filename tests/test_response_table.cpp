@@ -200,6 +200,17 @@ TEST(InvertFromTable, AStoredTableGivesTheRowsOfInvertBuildingItsOwn) {
                   .point);
 }
 
+// A calibration of both strengths of target with one shape parameter fixed, no sensitivity.
+cal::CalibrationConfig calibrating(const cal::Strengths& target, cal::Fix fix, double value) {
+  cal::CalibrationConfig c;
+  c.fix = fix;
+  c.fix_value = value;
+  c.sensitivity = false;
+  c.sigma_c_MPa = target.sigma_c_MPa;
+  c.sigma_f_MPa = target.sigma_f_MPa;
+  return c;
+}
+
 // The other methods start at the table's answer too: --start paper and initial take it in place
 // of Eqs. 12-14 or the [parameters] initial values, and their first forward pair is there.
 TEST(CalibrateFromTable, TheOtherMethodsStartAtTheTablesAnswer) {
@@ -208,12 +219,7 @@ TEST(CalibrateFromTable, TheOtherMethodsStartAtTheTablesAnswer) {
   const cal::TableAnswer a =
       cal::table_answer(table, target.sigma_c_MPa, target.sigma_f_MPa, 0.05, 5.0);
   for (const cal::StartRule start : {cal::StartRule::Paper, cal::StartRule::Initial}) {
-    cal::CalibrationConfig c;
-    c.fix = cal::Fix::Alpha;
-    c.fix_value = 1.0;
-    c.sensitivity = false;
-    c.sigma_c_MPa = target.sigma_c_MPa;
-    c.sigma_f_MPa = target.sigma_f_MPa;
+    cal::CalibrationConfig c = calibrating(target, cal::Fix::Alpha, 1.0);
     c.method = cal::Method::Bobyqa;
     c.start = start;
     c.max_evaluations = 3;
@@ -232,13 +238,7 @@ TEST(CalibrateFromTable, TheOtherMethodsStartAtTheTablesAnswer) {
 // second point lands next to the target and the fit takes fewer forward pairs.
 TEST(CalibrateFromSlopes, TheStartsSlopesReplaceTheProbeStep) {
   const cal::Point truth{0.5, 0.7, 0.3};  // alpha 1.4
-  const cal::Strengths target = analytic(truth);
-  cal::CalibrationConfig c;
-  c.fix = cal::Fix::MuB;
-  c.fix_value = 0.3;
-  c.sensitivity = false;
-  c.sigma_c_MPa = target.sigma_c_MPa;
-  c.sigma_f_MPa = target.sigma_f_MPa;
+  cal::CalibrationConfig c = calibrating(analytic(truth), cal::Fix::MuB, 0.3);
   c.start = cal::StartRule::Initial;
   c.sigma_n.initial = 0.55;
   c.alpha.initial = 1.2;
