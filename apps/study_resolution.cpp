@@ -58,7 +58,6 @@ void print_fits(const study::ResolutionReport& r) {
 
 void resolution_study(const ResolutionArgs& a) {
   study::ResolutionOptions o = a;
-  o.warm_starts = !a.cold_starts;
   o.on_size = [](const std::string& label) {
     std::fprintf(stderr, "study resolution: calibrating at %s\n", label.c_str());
   };

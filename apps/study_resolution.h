@@ -11,7 +11,6 @@ namespace app {
 struct ResolutionArgs : study::ResolutionOptions {
   std::string csv;
   bool quiet = false;
-  bool cold_starts = false;  // --cold-starts: ResolutionOptions::warm_starts = false
   bool json = false;
 };
 

@@ -124,16 +124,17 @@ std::vector<SizeFit> calibrate_sizes(const ResolutionOptions& a,
   for (double n : a.spheres_across) {
     cal::CalibrationConfig c = base;
     c.spheres_across = n;
-    const bool warm = a.warm_starts && !fits.empty() && has_point(fits.back());
+    const bool warm = !a.cold_starts && !fits.empty() && has_point(fits.back());
     if (warm) start_at_fit(c, fits.back());
     c.validate();
     cal::DemForward forward = cal::make_forward(c);
     forward.set_packing_progress(a.packing);
-    if (a.on_size)
-      a.on_size("h/D " + io::number_text(n) +
-                (warm ? ", starting at the h/D " + io::number_text(fits.back().across) + " fit" +
-                            (c.start_log_slopes ? " and its slopes" : "")
-                      : ""));
+    if (a.on_size) {
+      std::string label = "h/D " + io::number_text(n);
+      if (warm) label += ", starting at the h/D " + io::number_text(fits.back().across) + " fit";
+      if (c.start_log_slopes) label += " and its slopes";
+      a.on_size(label);
+    }
     const std::unique_ptr<cal::JournalFile> journal = open_size_journal(a, c, forward, n);
     SizeFit f{n, 0, 0, warm, cal::run_calibration(c, forward, journal.get(), a.log)};
     // The diameters do not depend on the bonds: any valid point resolves them.
@@ -191,20 +192,18 @@ std::vector<TransferRow> transfer(const std::vector<SizeFit>& fits,
   if (fits.size() < 2 || !has_point(fits.front())) return rows;
   const cal::Targets t = cal::make_targets(base);
   const cal::Point p0 = fits.front().outcome.fit.point;
-  const bool need_c = t.sigma_c_MPa.has_value() || t.ratio;
-  const bool need_f = t.sigma_f_MPa.has_value() || t.ratio;
   const auto gap = [](double v, const std::optional<double>& target) {
     return target ? v / *target - 1 : NAN;
   };
   for (size_t k = 1; k < fits.size(); ++k) {
-    std::optional<cal::Strengths> s = measured_at(fits[k], p0, need_c, need_f);
+    std::optional<cal::Strengths> s = measured_at(fits[k], p0, t.need_c(), t.need_f());
     const bool reused = s.has_value();
     if (!s) {
       cal::CalibrationConfig c = base;
       c.spheres_across = fits[k].across;
       cal::DemForward forward = cal::make_forward(c);
       forward.set_packing_progress(packing);
-      s = forward(p0, need_c, need_f);
+      s = forward(p0, t.need_c(), t.need_f());
     }
     rows.push_back({fits[k].across, s->sigma_c_MPa, gap(s->sigma_c_MPa, t.sigma_c_MPa),
                     s->sigma_f_MPa, gap(s->sigma_f_MPa, t.sigma_f_MPa),

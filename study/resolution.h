@@ -25,9 +25,9 @@ struct ResolutionOptions {
   int max_evaluations = 0;       // 0: the calibration file's budget
   int realizations = 0;          // 0: the calibration file's (scenes.realizations)
   std::string journals;  // "" = none; else each size's journal PREFIX_hD<N>.h5, resumed if there
-  // Each size after the first starts at the previous size's fit; false: every size starts by the
-  // calibration file's own start rule (Eqs. 12-14 by default).
-  bool warm_starts = true;
+  // Every size starts by the calibration file's own start rule (Eqs. 12-14 by default); false:
+  // each size after the first starts at the previous size's fit (`--cold-starts` sets it).
+  bool cold_starts = false;
   std::function<void(const std::string& label)> on_size;  // a size's calibration starts
   cal::CalibrationLog log;                                // its progress lines
   cal::DemForward::PackingProgress packing;  // its packings' trials (cal::scene_packing_lines)
@@ -36,7 +36,7 @@ struct ResolutionOptions {
 struct SizeFit {
   double across = 0;               // h / D
   double d_c_mm = 0, d_b_mm = 0;   // the diameters it gives the two tests [mm]
-  bool from_previous_fit = false;  // started at the previous size's fit (warm_starts)
+  bool from_previous_fit = false;  // started at the previous size's fit (not cold_starts)
   cal::CalibrationOutcome outcome;
 };
 

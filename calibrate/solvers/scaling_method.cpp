@@ -498,7 +498,7 @@ ScalingSolver::Slope ScalingSolver::slope_in_t() {
   } else if (options_.prior_log_slopes) {
     sl.jt = table_column(s_, options_.prior_log_slopes(center_.t));
     sl.known = true;
-    note_ = "slope from " + options_.prior_source;
+    note_ = "slope given at the start";
   } else if (s_.t == Param::MuB) {
     sl.jt = paper_mu_column(s_, center_.t);
     sl.known = true;

@@ -71,7 +71,6 @@ struct ScalingOptions {
   // log sigma_f in t, used until a secant exists (in place of Eqs. 12-13 or the probe step).
   std::optional<Point> first_guess;
   std::function<std::array<double, 2>(double t)> prior_log_slopes;
-  std::string prior_source = "the response table";  // where they come from, for the progress note
 };
 
 // The quantity the shape parameter t moves: the ratio sigma_c / sigma_f with both strengths as

@@ -263,7 +263,6 @@ Start start_phase(Session& s, Objective& a, CalibrationOutcome& out) {
       so.prior_log_slopes = [table](double t) { return table_log_slopes(*table, t); };
     } else if (c.start_log_slopes) {
       so.prior_log_slopes = [k = *c.start_log_slopes](double) { return k; };
-      so.prior_source = "the start's slopes";
     }
     std::string why;
     if (scaling_applicable(s.space, s.targets, &why)) {

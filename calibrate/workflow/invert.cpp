@@ -433,8 +433,15 @@ InvertReport invert(const Forward& forward, const std::vector<MeasuredPair>& pai
   return rep;
 }
 
+namespace {
+// A two-target row whose ensemble check ran: the rows the fresh-seed verdict speaks of.
+bool checked_pair(const InvertRow& row) {
+  return !row.three_targets && row.checked && row.achieved.ok;
+}
+}  // namespace
+
 bool needs_validation_run(const InvertRow& row) {
-  return !row.three_targets && row.checked && row.achieved.ok && row.checks > 1 && row.feasible;
+  return checked_pair(row) && row.checks > 1 && row.feasible;
 }
 
 void validate_polished_rows(InvertReport& rep, const InvertOptions& o, const BatchExecutor& fresh,
@@ -444,7 +451,7 @@ void validate_polished_rows(InvertReport& rep, const InvertOptions& o, const Bat
   std::vector<Point> points;
   for (size_t k = 0; k < rep.rows.size(); ++k) {
     InvertRow& row = rep.rows[k];
-    if (row.checks == 1 && !row.three_targets && row.checked && row.achieved.ok)
+    if (checked_pair(row) && row.checks == 1)
       row.validated = row.within_tolerance;  // a check at fresh seeds
     if (needs_validation_run(row)) who.push_back(k), points.push_back(row.point);
   }

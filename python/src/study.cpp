@@ -142,9 +142,7 @@ py::object resolution(const py::dict& options, const py::object& log) {
   get("max_evaluations", o.max_evaluations);
   get("realizations", o.realizations);
   get("journals", o.journals);
-  bool cold_starts = false;
-  get("cold_starts", cold_starts);
-  o.warm_starts = !cold_starts;
+  get("cold_starts", o.cold_starts);
   if (options.contains("set")) o.set = override_strings(options["set"]);
   if (options.contains("section") && !options["section"].is_none())
     for (const std::string& s : io::section_overrides(options["section"].cast<std::string>()))
